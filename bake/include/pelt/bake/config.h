@@ -1,0 +1,81 @@
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace pelt::bake {
+
+// One coat of hair (paper 3.1): `count` hairs per tile with base radius, tip height and curl (the tip's
+// horizontal displacement) drawn uniformly from [min, max]. Lengths are in tile units, like the volume.
+struct CoatConfig {
+    std::string name;
+    uint32_t count = 0;
+    std::array<float, 2> radius{0.0f, 0.0f};
+    std::array<float, 2> length{0.0f, 0.0f};
+    std::array<float, 2> curl{0.0f, 0.0f};
+};
+
+enum class Sampling { fibonacci, random };
+enum class Below { opaque, open };
+enum class ZhMode { paper, refined };
+
+// The resolved bake configuration. The defaults (docs/bake.md "Config reference") are the paper's setup:
+// a 32x32 tile, 16 levels, 5 bands, an undercoat and an overcoat.
+struct BakeConfig {
+    struct Volume {
+        std::array<uint32_t, 3> size{32, 32, 16}; // X, Y, Z voxels; z = 0 at the skin
+        float tile = 1.0f;                        // tile width in x and y
+        float height = 0.5f;                      // fur height (z extent)
+        uint32_t planes = 4;                      // box-filter planes per voxel
+    } volume;
+    struct Hair {
+        uint64_t seed = 1;
+        std::vector<CoatConfig> coats; // default_config() fills undercoat and overcoat
+    } hair;
+    struct Transfer {
+        uint32_t bands = 5;        // L, 1..8: L*L coefficients
+        uint32_t directions = 512; // N
+        Sampling sampling = Sampling::fibonacci;
+        uint64_t seed = 1; // for sampling = random
+        float extinction = 32.0f; // r, per unit length
+        Below below = Below::opaque;
+        float min_transmittance = 1.0e-4f; // 0 disables the early stop
+        float max_distance = 8.0f;         // path length cap, tile units
+    } transfer;
+    struct Zh {
+        ZhMode mode = ZhMode::refined;
+        uint32_t candidates = 512; // K, on the hemisphere
+    } zh;
+
+    uint64_t voxel_count() const { return uint64_t(volume.size[0]) * volume.size[1] * volume.size[2]; }
+    uint32_t coeff_count() const { return transfer.bands * transfer.bands; }
+    uint32_t lobe_floats() const { return 1 + 4 * (transfer.bands - 1); }
+};
+
+// The built-in default (what `pelt bake` uses without a config file).
+BakeConfig default_config();
+
+// Strict parse of a (possibly partial) nested JSON config on top of the defaults. Throws pelt::Error
+// naming the dotted key for an unknown key, a wrong type or an out-of-range value.
+BakeConfig parse_config(const nlohmann::json& json);
+
+// The full resolved config as nested JSON (every key present); parse_config(to_json(c)) == c.
+nlohmann::json to_json(const BakeConfig& config);
+
+// Applies one `--set` assignment "dotted.path=value" to a JSON document: the value is parsed as JSON
+// when it parses, else taken as a string; numeric path parts index arrays (hair.coats.1.count=50).
+// Throws pelt::Error naming the assignment when it has no '=' or the path crosses a non-object.
+void apply_override(nlohmann::json& json, std::string_view assignment);
+
+// Reads CONFIG.json (empty path: none), applies the overrides in order, then parse_config. Errors name
+// the file (missing, unreadable, broken JSON with line and column).
+BakeConfig load_config(const std::filesystem::path& file, std::span<const std::string> overrides);
+
+} // namespace pelt::bake

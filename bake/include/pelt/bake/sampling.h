@@ -1,0 +1,28 @@
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+#include "pelt/bake/config.h"
+
+namespace pelt::bake {
+
+// Spherical Fibonacci point i of n (METHOD.md): z = 1 - (2i+1)/n, phi = i pi (3 - sqrt 5).
+std::vector<glm::vec3> fibonacci_sphere(uint32_t n);
+// The same spiral over the upper hemisphere only: z = 1 - (i + 1/2)/n (every z > 0).
+std::vector<glm::vec3> fibonacci_hemisphere(uint32_t n);
+// n i.i.d. uniform directions (rejection from the unit ball, normalised), reproducible from seed.
+std::vector<glm::vec3> random_sphere(uint32_t n, uint64_t seed);
+
+// The transfer's direction set for the config (sampling, directions, seed).
+std::vector<glm::vec3> transfer_directions(const BakeConfig& config);
+
+// SH basis values of each direction, bands*bands per direction, in the shader's float evaluation.
+std::vector<float> basis_table(const std::vector<glm::vec3>& directions, uint32_t bands);
+
+// Angular spacing (radians) of n points spread evenly over the hemisphere: sqrt(2 pi / n).
+float hemisphere_spacing(uint32_t n);
+
+} // namespace pelt::bake

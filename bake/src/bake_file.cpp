@@ -1,0 +1,387 @@
+#include "pelt/bake/bake_file.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cstdio>
+#include <limits>
+#include <memory>
+#include <sstream>
+#include <system_error>
+
+#include <unistd.h>
+
+#include <OpenImageIO/imageio.h>
+
+#include "pelt/gpu/error.h"
+
+namespace pelt::bake {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr const char* conventions_text =
+    "real SH, Condon-Shortley phase, index l*l+l+m; lobe SH = g*Y_lm(axis); axes unit vectors in the "
+    "tangent frame (x=+u, y=+v, z=normal), upper hemisphere; level 0 at the skin; voxel (x,y,k) = pixel "
+    "(x,y) of part k";
+
+std::string quoted(const fs::path& path) {
+    return "'" + path.string() + "'";
+}
+
+// The layout of one voxel in the file: density, the SH coefficients, then the lobe floats in the order
+// BakeResult keeps them, so that channel c of the pixel is value c of the voxel.
+std::vector<std::string> channel_names(uint32_t bands) {
+    std::vector<std::string> names{"density"};
+    for (uint32_t i = 0; i < bands * bands; ++i) {
+        names.push_back("sh." + std::to_string(i));
+    }
+    names.push_back("zh.0.g");
+    for (uint32_t l = 1; l < bands; ++l) {
+        for (const char* component : {"g", "x", "y", "z"}) {
+            names.push_back("zh." + std::to_string(l) + "." + component);
+        }
+    }
+    return names;
+}
+
+std::string or_unknown(std::string message) {
+    return message.empty() ? "unknown OpenImageIO error" : message;
+}
+
+std::string oiio_error() {
+    return or_unknown(OIIO::geterror());
+}
+
+std::unique_ptr<OIIO::ImageInput> open_exr(const fs::path& path) {
+    std::error_code ec;
+    if (!fs::exists(path, ec)) {
+        throw Error(quoted(path) + ": no such file");
+    }
+    if (fs::is_directory(path, ec)) {
+        throw Error(quoted(path) + ": is a directory, not an OpenEXR file");
+    }
+    auto input = OIIO::ImageInput::open(path.string());
+    if (!input) {
+        throw Error(quoted(path) + ": cannot open: " + oiio_error());
+    }
+    if (std::string_view(input->format_name()) != "openexr") {
+        throw Error(quoted(path) + ": not an OpenEXR file (it reads as " + input->format_name() + ")");
+    }
+    return input;
+}
+
+// Every part in file order; seek_subimage is the portable way to count them.
+std::vector<OIIO::ImageSpec> read_specs(OIIO::ImageInput& input, const fs::path& path) {
+    std::vector<OIIO::ImageSpec> specs;
+    while (input.seek_subimage(static_cast<int>(specs.size()), 0)) {
+        const OIIO::ImageSpec& spec = input.spec();
+        if (spec.deep) {
+            throw Error(quoted(path) + ": part " + std::to_string(specs.size()) + " is a deep image");
+        }
+        specs.push_back(spec);
+    }
+    (void)input.geterror(); // seeking past the last part records an error that is not one
+    if (specs.empty()) {
+        throw Error(quoted(path) + ": has no image parts");
+    }
+    return specs;
+}
+
+std::string list_channels(const OIIO::ImageSpec& spec) {
+    std::string list;
+    for (const std::string& name : spec.channelnames) {
+        list += (list.empty() ? "" : ", ") + name;
+    }
+    return list;
+}
+
+// OpenEXR keeps channels sorted by name (sh.10 before sh.2), so positions in the file mean nothing.
+int find_channel(const OIIO::ImageSpec& spec, const std::string& name, const fs::path& path, int part) {
+    const auto it = std::find(spec.channelnames.begin(), spec.channelnames.end(), name);
+    if (it == spec.channelnames.end()) {
+        throw Error(quoted(path) + ": part " + std::to_string(part) + " has no '" + name +
+                    "' channel (channels: " + list_channels(spec) + ")");
+    }
+    return static_cast<int>(it - spec.channelnames.begin());
+}
+
+// All channels of one part as interleaved float32, whatever the stored pixel type.
+std::vector<float> read_part(OIIO::ImageInput& input, const OIIO::ImageSpec& spec, int part,
+                             const fs::path& path) {
+    std::vector<float> pixels(size_t(spec.width) * size_t(spec.height) * size_t(spec.nchannels));
+    if (!input.read_image(part, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, pixels.data())) {
+        throw Error(quoted(path) + ": cannot read part " + std::to_string(part) + ": " +
+                    or_unknown(input.geterror()));
+    }
+    return pixels;
+}
+
+void check_sizes(const BakeResult& bake, const fs::path& path) {
+    const BakeConfig& config = bake.config;
+    const uint64_t voxels = config.voxel_count();
+    const auto check = [&](const char* what, size_t actual, uint64_t expected) {
+        if (actual != expected) {
+            throw Error("cannot write " + quoted(path) + ": " + what + " has " + std::to_string(actual) +
+                        " values, expected " + std::to_string(expected) + " for the config");
+        }
+    };
+    check("density", bake.density.size(), voxels);
+    check("sh", bake.sh.size(), voxels * config.coeff_count());
+    check("lobes", bake.lobes.size(), voxels * config.lobe_floats());
+}
+
+fs::path temporary_path(const fs::path& path) {
+    // The counter keeps two writers in one process (threads) off each other's temporary.
+    static std::atomic<unsigned> counter{0};
+    const std::string name = path.filename().string() + ".tmp-" + std::to_string(::getpid()) + "-" +
+                             std::to_string(counter.fetch_add(1)) + ".exr";
+    return path.parent_path() / name;
+}
+
+void write_parts(const fs::path& temporary, const BakeResult& bake) {
+    const BakeConfig& config = bake.config;
+    const uint32_t X = config.volume.size[0];
+    const uint32_t Y = config.volume.size[1];
+    const uint32_t Z = config.volume.size[2];
+    const uint32_t coeffs = config.coeff_count();
+    const uint32_t lobe_floats = config.lobe_floats();
+    const std::vector<std::string> names = channel_names(config.transfer.bands);
+    const int channels = static_cast<int>(names.size());
+    const std::string config_text = to_json(config).dump();
+
+    std::vector<OIIO::ImageSpec> specs;
+    for (uint32_t k = 0; k < Z; ++k) {
+        OIIO::ImageSpec spec(static_cast<int>(X), static_cast<int>(Y), channels, OIIO::TypeDesc::FLOAT);
+        spec.channelnames = names;
+        spec.attribute("name", "level." + std::to_string(k));
+        spec.attribute("compression", "zip");
+        spec.attribute("pelt:format_version", bake_format_version);
+        spec.attribute("pelt:config", config_text);
+        spec.attribute("pelt:conventions", conventions_text);
+        spec.attribute("pelt:level", static_cast<int>(k));
+        specs.push_back(std::move(spec));
+    }
+
+    auto output = OIIO::ImageOutput::create(temporary.string());
+    if (!output) {
+        throw Error(oiio_error());
+    }
+    if (Z > 1 && !output->supports("multiimage")) {
+        throw Error(std::string("the ") + output->format_name() + " writer cannot write multi-part files");
+    }
+    if (!output->open(temporary.string(), static_cast<int>(Z), specs.data())) {
+        throw Error(or_unknown(output->geterror()));
+    }
+    std::vector<float> pixels(size_t(X) * Y * size_t(channels));
+    for (uint32_t k = 0; k < Z; ++k) {
+        if (k > 0 && !output->open(temporary.string(), specs[k], OIIO::ImageOutput::AppendSubimage)) {
+            throw Error(or_unknown(output->geterror()));
+        }
+        for (uint32_t y = 0; y < Y; ++y) {
+            for (uint32_t x = 0; x < X; ++x) {
+                const size_t voxel = (size_t(k) * Y + y) * X + x;
+                float* pixel = pixels.data() + (size_t(y) * X + x) * size_t(channels);
+                pixel[0] = bake.density[voxel];
+                std::copy_n(bake.sh.data() + voxel * coeffs, coeffs, pixel + 1);
+                std::copy_n(bake.lobes.data() + voxel * lobe_floats, lobe_floats, pixel + 1 + coeffs);
+            }
+        }
+        if (!output->write_image(OIIO::TypeDesc::FLOAT, pixels.data())) {
+            throw Error(or_unknown(output->geterror()));
+        }
+    }
+    if (!output->close()) {
+        throw Error(or_unknown(output->geterror()));
+    }
+}
+
+struct ChannelStats {
+    float min = std::numeric_limits<float>::infinity();
+    float max = -std::numeric_limits<float>::infinity();
+    double sum = 0.0;
+    uint64_t count = 0;
+
+    void add(float value) {
+        min = std::min(min, value);
+        max = std::max(max, value);
+        sum += value;
+        ++count;
+    }
+};
+
+std::string format_stats(const std::string& name, const ChannelStats& stats) {
+    char line[160];
+    std::snprintf(line, sizeof line, "  %-10s min %-12.6g max %-12.6g mean %.6g\n", name.c_str(), stats.min,
+                  stats.max, stats.count ? stats.sum / double(stats.count) : 0.0);
+    return line;
+}
+
+} // namespace
+
+void write_bake_file(const std::filesystem::path& path, const BakeResult& bake) {
+    check_sizes(bake, path);
+    try {
+        // A config that cannot be parsed back would make the file unreadable by read_bake_file.
+        (void)parse_config(to_json(bake.config));
+    } catch (const Error& error) {
+        throw Error("cannot write " + quoted(path) + ": invalid config: " + error.what());
+    }
+    const fs::path directory = path.parent_path().empty() ? fs::path(".") : path.parent_path();
+    std::error_code ec;
+    if (!fs::is_directory(directory, ec)) {
+        throw Error("cannot write " + quoted(path) + ": directory " + quoted(directory) + " does not exist");
+    }
+
+    const fs::path temporary = temporary_path(path);
+    try {
+        write_parts(temporary, bake);
+        fs::rename(temporary, path);
+    } catch (const std::exception& error) {
+        fs::remove(temporary, ec);
+        throw Error("cannot write " + quoted(path) + ": " + error.what());
+    }
+}
+
+BakeResult read_bake_file(const std::filesystem::path& path) {
+    auto input = open_exr(path);
+    const std::vector<OIIO::ImageSpec> specs = read_specs(*input, path);
+    const OIIO::ImageSpec& first = specs[0];
+
+    const OIIO::ParamValue* version = first.find_attribute("pelt:format_version", OIIO::TypeDesc::INT);
+    if (version == nullptr) {
+        throw Error(quoted(path) + ": not a Pelt bake file (no pelt:format_version attribute)");
+    }
+    if (version->get_int() != bake_format_version) {
+        throw Error(quoted(path) + ": unsupported bake format version " + std::to_string(version->get_int()) +
+                    " (this build reads version " + std::to_string(bake_format_version) + ")");
+    }
+    const OIIO::ParamValue* config_attribute = first.find_attribute("pelt:config", OIIO::TypeDesc::STRING);
+    if (config_attribute == nullptr) {
+        throw Error(quoted(path) + ": not a Pelt bake file (no pelt:config attribute)");
+    }
+
+    BakeResult bake;
+    try {
+        bake.config = parse_config(nlohmann::json::parse(config_attribute->get_string()));
+    } catch (const nlohmann::json::exception& error) {
+        throw Error(quoted(path) + ": pelt:config is not valid JSON: " + error.what());
+    } catch (const Error& error) {
+        throw Error(quoted(path) + ": pelt:config: " + error.what());
+    }
+
+    const BakeConfig& config = bake.config;
+    const uint32_t X = config.volume.size[0];
+    const uint32_t Y = config.volume.size[1];
+    const uint32_t Z = config.volume.size[2];
+    if (specs.size() != Z) {
+        throw Error(quoted(path) + ": has " + std::to_string(specs.size()) + " parts, expected " +
+                    std::to_string(Z) + " (volume.size[2] of its config)");
+    }
+    const std::vector<std::string> names = channel_names(config.transfer.bands);
+    const uint32_t coeffs = config.coeff_count();
+    const uint32_t lobe_floats = config.lobe_floats();
+    bake.density.resize(config.voxel_count());
+    bake.sh.resize(config.voxel_count() * coeffs);
+    bake.lobes.resize(config.voxel_count() * lobe_floats);
+
+    std::vector<int> columns(names.size());
+    for (uint32_t k = 0; k < Z; ++k) {
+        const OIIO::ImageSpec& spec = specs[k];
+        const int part = static_cast<int>(k);
+        if (spec.width != int(X) || spec.height != int(Y) || spec.depth != 1) {
+            throw Error(quoted(path) + ": part " + std::to_string(k) + " is " + std::to_string(spec.width) +
+                        " x " + std::to_string(spec.height) + " pixels, expected " + std::to_string(X) +
+                        " x " + std::to_string(Y));
+        }
+        for (size_t c = 0; c < names.size(); ++c) {
+            columns[c] = find_channel(spec, names[c], path, part);
+        }
+        const std::vector<float> pixels = read_part(*input, spec, part, path);
+        const size_t stride = size_t(spec.nchannels);
+        for (uint32_t y = 0; y < Y; ++y) {
+            for (uint32_t x = 0; x < X; ++x) {
+                const size_t voxel = (size_t(k) * Y + y) * X + x;
+                const float* pixel = pixels.data() + (size_t(y) * X + x) * stride;
+                bake.density[voxel] = pixel[columns[0]];
+                for (uint32_t c = 0; c < coeffs; ++c) {
+                    bake.sh[voxel * coeffs + c] = pixel[columns[1 + c]];
+                }
+                for (uint32_t i = 0; i < lobe_floats; ++i) {
+                    bake.lobes[voxel * lobe_floats + i] = pixel[columns[1 + coeffs + i]];
+                }
+            }
+        }
+    }
+    return bake;
+}
+
+DensityVolume read_density_volume(const std::filesystem::path& path) {
+    auto input = open_exr(path);
+    const std::vector<OIIO::ImageSpec> specs = read_specs(*input, path);
+    const int width = specs[0].width;
+    const int height = specs[0].height;
+
+    DensityVolume volume;
+    volume.size = {uint32_t(width), uint32_t(height), uint32_t(specs.size())};
+    const size_t layer = size_t(width) * size_t(height);
+    volume.density.resize(layer * specs.size());
+    for (size_t k = 0; k < specs.size(); ++k) {
+        const OIIO::ImageSpec& spec = specs[k];
+        const int part = static_cast<int>(k);
+        if (spec.width != width || spec.height != height || spec.depth != 1) {
+            throw Error(quoted(path) + ": part " + std::to_string(k) + " is " + std::to_string(spec.width) +
+                        " x " + std::to_string(spec.height) + " pixels, but part 0 is " +
+                        std::to_string(width) + " x " + std::to_string(height));
+        }
+        const int column = find_channel(spec, "density", path, part);
+        const std::vector<float> pixels = read_part(*input, spec, part, path);
+        for (size_t i = 0; i < layer; ++i) {
+            volume.density[k * layer + i] = pixels[i * size_t(spec.nchannels) + size_t(column)];
+        }
+    }
+    return volume;
+}
+
+std::string summarize_bake_file(const std::filesystem::path& path) {
+    const BakeResult bake = read_bake_file(path);
+    const BakeConfig& config = bake.config;
+    const uint32_t bands = config.transfer.bands;
+    const uint32_t coeffs = config.coeff_count();
+    const uint32_t lobe_floats = config.lobe_floats();
+    const uint64_t voxels = config.voxel_count();
+
+    ChannelStats density;
+    ChannelStats sh0;
+    std::vector<ChannelStats> lobe_g(bands);
+    for (uint64_t v = 0; v < voxels; ++v) {
+        density.add(bake.density[v]);
+        sh0.add(bake.sh[v * coeffs]);
+        lobe_g[0].add(bake.lobes[v * lobe_floats]);
+        for (uint32_t l = 1; l < bands; ++l) {
+            lobe_g[l].add(bake.lobes[v * lobe_floats + 1 + 4 * (l - 1)]);
+        }
+    }
+
+    const nlohmann::json resolved = to_json(config);
+    const auto& size = config.volume.size;
+    std::ostringstream text;
+    text << "file: " << path.string() << "\n";
+    text << "format version: " << bake_format_version << "\n";
+    text << "size: " << size[0] << " x " << size[1] << " x " << size[2] << " voxels\n";
+    text << "bands: " << bands << " (" << coeffs << " SH coefficients, " << bands << " ZH lobes)\n";
+    text << "tile: " << config.volume.tile << ", height: " << config.volume.height << "\n";
+    text << "zh mode: " << resolved["zh"]["mode"].get<std::string>() << " (" << config.zh.candidates
+         << " candidates)\n";
+    text << "directions: " << config.transfer.directions << " ("
+         << resolved["transfer"]["sampling"].get<std::string>() << ")\n";
+    text << "channels:\n";
+    text << format_stats("density", density);
+    text << format_stats("sh.0", sh0);
+    for (uint32_t l = 0; l < bands; ++l) {
+        text << format_stats("zh." + std::to_string(l) + ".g", lobe_g[l]);
+    }
+    text << "config:\n" << resolved.dump(2) << "\n";
+    return text.str();
+}
+
+} // namespace pelt::bake

@@ -1,0 +1,144 @@
+// SH transfer: GPU dispatch (shaders/bake/transfer.comp) and its CPU twin; the traversal is
+// shaders/common/transfer.h.
+#include <cmath>
+#include <cstdint>
+#include <numbers>
+
+#include "common/cxx.h"
+#include "parallel.h"
+#include "pelt/bake/sampling.h"
+#include "pelt/bake/stages.h"
+#include "pelt/gpu/buffer.h"
+#include "pelt/gpu/compute_pipeline.h"
+#include "pelt/gpu/context.h"
+#include "pelt/gpu/error.h"
+#include "pelt/gpu/timestamps.h"
+#include "pelt_spirv/transfer_comp.h"
+#include "stage_util.h"
+
+namespace pelt::bake::transfer {
+namespace {
+
+shader::TransferParams make_params(const BakeConfig& config) {
+    const auto& t = config.transfer;
+    shader::TransferParams p{};
+    p.size_x = config.volume.size[0];
+    p.size_y = config.volume.size[1];
+    p.size_z = config.volume.size[2];
+    p.direction_count = t.directions;
+    p.tile = config.volume.tile;
+    p.height = config.volume.height;
+    p.extinction = t.extinction;
+    // T < min_transmittance  <=>  r * sum rho l > -ln(min_transmittance)
+    p.optical_limit = t.min_transmittance > 0.0f ? -std::log(t.min_transmittance) : shader::TRANSFER_NEVER;
+    p.max_distance = t.max_distance;
+    p.below_open = t.below == Below::open ? 1u : 0u;
+    p.weight = float(4.0 * std::numbers::pi / t.directions);
+    return p;
+}
+
+void check_density(const BakeConfig& config, std::span<const float> density) {
+    if (density.size() != config.voxel_count()) {
+        throw Error("transfer: density has " + std::to_string(density.size()) + " voxels, volume.size needs " +
+                    std::to_string(config.voxel_count()));
+    }
+}
+
+std::vector<glm::vec4> padded(const std::vector<glm::vec3>& directions) {
+    std::vector<glm::vec4> out;
+    out.reserve(directions.size());
+    for (const glm::vec3& d : directions) {
+        out.emplace_back(d, 0.0f);
+    }
+    return out;
+}
+
+} // namespace
+
+std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, std::span<const float> density,
+                           StageTiming* timing, const ProgressFn& progress) {
+    check_density(config, density);
+    const Stopwatch clock;
+    const uint32_t coeffs = config.coeff_count();
+    const uint64_t voxels = config.voxel_count();
+    const std::vector<glm::vec3> directions = transfer_directions(config);
+    const std::vector<float> basis = basis_table(directions, config.transfer.bands);
+
+    gpu::Buffer density_buffer = gpu::create_storage_buffer(ctx, std::as_bytes(density), "transfer density");
+    gpu::Buffer direction_buffer = gpu::create_storage_buffer(ctx, bytes_of(padded(directions)), "transfer directions");
+    gpu::Buffer basis_buffer = gpu::create_storage_buffer(ctx, bytes_of(basis), "transfer basis");
+    gpu::Buffer sh_buffer = gpu::create_storage_buffer(ctx, voxels * coeffs * sizeof(float), "transfer sh");
+    const int32_t specialization[] = {int32_t(config.transfer.bands)};
+    const gpu::ComputePipeline pipeline(ctx, pelt_spirv_transfer_comp, 4, sizeof(shader::TransferParams),
+                                        specialization, "transfer");
+    gpu::GpuTimer timer(ctx);
+    shader::TransferParams params = make_params(config);
+    const gpu::Buffer* buffers[] = {&density_buffer, &direction_buffer, &basis_buffer, &sh_buffer};
+    for (const Chunk& chunk :
+         plan_chunks(voxels, shader::TRANSFER_GROUP_SIZE, ctx.properties().limits.maxComputeWorkGroupCount[0])) {
+        params.voxel_begin = chunk.begin;
+        params.voxel_count = chunk.count;
+        ctx.submit_and_wait([&](VkCommandBuffer cmd) {
+            timer.begin(cmd);
+            pipeline.dispatch(cmd, buffers, &params,
+                              (chunk.count + shader::TRANSFER_GROUP_SIZE - 1) / shader::TRANSFER_GROUP_SIZE);
+            timer.end(cmd);
+        });
+        timer.collect();
+        if (progress) {
+            progress(double(chunk.begin + chunk.count) / double(voxels));
+        }
+    }
+    std::vector<float> sh(voxels * coeffs);
+    gpu::read_storage_buffer(ctx, sh_buffer, std::as_writable_bytes(std::span(sh)));
+    if (timing) {
+        timing->wall_ms = clock.elapsed_ms();
+        timing->gpu_ms = timer.supported() ? std::optional(timer.total_ms()) : std::nullopt;
+    }
+    return sh;
+}
+
+std::vector<float> run_cpu(const BakeConfig& config, std::span<const float> density, StageTiming* timing,
+                           const ProgressFn& progress) {
+    check_density(config, density);
+    const Stopwatch clock;
+    const uint32_t coeffs = config.coeff_count();
+    const uint64_t voxels = config.voxel_count();
+    const std::vector<glm::vec3> directions = transfer_directions(config);
+    const std::vector<float> basis = basis_table(directions, config.transfer.bands);
+    const shader::TransferParams params = make_params(config);
+    std::vector<float> sh(voxels * coeffs);
+    for (const Chunk& chunk : plan_chunks(voxels, shader::TRANSFER_GROUP_SIZE, UINT32_MAX)) {
+        parallel_for(chunk.count, shader::TRANSFER_GROUP_SIZE, [&](size_t begin, size_t end) {
+            float c[shader::SH_MAX_COEFFS];
+            for (size_t v = begin; v < end; ++v) {
+                const uint32_t index = chunk.begin + uint32_t(v);
+                std::fill(c, c + coeffs, 0.0f);
+                // Same order of operations as transfer.comp.
+                for (uint32_t n = 0; n < params.direction_count; ++n) {
+                    const float t = shader::transfer_transmittance(density.data(), params, index, directions[n]);
+                    if (t == 0.0f) {
+                        continue;
+                    }
+                    const float* y = &basis[size_t(n) * coeffs];
+                    for (uint32_t i = 0; i < coeffs; ++i) {
+                        c[i] += t * y[i];
+                    }
+                }
+                for (uint32_t i = 0; i < coeffs; ++i) {
+                    sh[size_t(index) * coeffs + i] = params.weight * c[i];
+                }
+            }
+        });
+        if (progress) {
+            progress(double(chunk.begin + chunk.count) / double(voxels));
+        }
+    }
+    if (timing) {
+        timing->wall_ms = clock.elapsed_ms();
+        timing->gpu_ms.reset();
+    }
+    return sh;
+}
+
+} // namespace pelt::bake::transfer

@@ -1,0 +1,179 @@
+// Voxelize: GPU dispatch (shaders/bake/voxelize.comp) and its CPU twin; the math is
+// shaders/common/voxelize.h.
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+
+#include "common/cxx.h"
+#include "parallel.h"
+#include "pelt/bake/hairs.h"
+#include "pelt/bake/stages.h"
+#include "pelt/gpu/buffer.h"
+#include "pelt/gpu/compute_pipeline.h"
+#include "pelt/gpu/context.h"
+#include "pelt/gpu/error.h"
+#include "pelt/gpu/timestamps.h"
+#include "pelt_spirv/voxelize_comp.h"
+#include "stage_util.h"
+
+namespace pelt::bake::voxelize {
+namespace {
+
+std::vector<shader::Hair> shader_hairs(const BakeConfig& config, std::span<const HairSpec> specs) {
+    std::vector<shader::Hair> hairs;
+    for (const HairSpec& h : specs) {
+        if (!(h.base_radius >= 0.0f && h.base_radius <= 0.5f * config.volume.tile) || !(h.tip_height > 0.0f)) {
+            throw Error("voxelize: hair " + std::to_string(hairs.size()) + " has base_radius " +
+                        std::to_string(h.base_radius) + " and tip_height " + std::to_string(h.tip_height) +
+                        "; expected 0 <= base_radius <= volume.tile / 2 and tip_height > 0");
+        }
+        shader::Hair hair{};
+        hair.root = h.root;
+        hair.curl = h.curl;
+        hair.base_radius = h.base_radius;
+        hair.tip_height = h.tip_height;
+        hairs.push_back(hair);
+    }
+    return hairs;
+}
+
+// Hairs per voxel column (CSR: offsets per column, then hair indices), so a voxel visits only the hairs
+// that can reach it. A hair's footprint is the box around its axis (root to root + curl) widened by its
+// base radius; columns wrap.
+struct Bins {
+    std::vector<uint32_t> offsets;
+    std::vector<uint32_t> hairs;
+};
+
+Bins bin_hairs(const BakeConfig& config, const std::vector<shader::Hair>& hairs) {
+    const int64_t nx = config.volume.size[0];
+    const int64_t ny = config.volume.size[1];
+    const double cell_x = double(config.volume.tile) / double(nx);
+    const double cell_y = double(config.volume.tile) / double(ny);
+    std::vector<std::vector<uint32_t>> columns(size_t(nx * ny));
+    for (uint32_t h = 0; h < hairs.size(); ++h) {
+        const shader::Hair& hair = hairs[h];
+        const double r = hair.base_radius;
+        const double x0 = std::min(hair.root.x, hair.root.x + hair.curl.x) - r;
+        const double x1 = std::max(hair.root.x, hair.root.x + hair.curl.x) + r;
+        const double y0 = std::min(hair.root.y, hair.root.y + hair.curl.y) - r;
+        const double y1 = std::max(hair.root.y, hair.root.y + hair.curl.y) + r;
+        // One extra column on each side covers rounding at the box edges.
+        int64_t i0 = int64_t(std::floor(x0 / cell_x)) - 1;
+        int64_t i1 = int64_t(std::floor(x1 / cell_x)) + 1;
+        int64_t j0 = int64_t(std::floor(y0 / cell_y)) - 1;
+        int64_t j1 = int64_t(std::floor(y1 / cell_y)) + 1;
+        if (i1 - i0 + 1 >= nx) {
+            i0 = 0;
+            i1 = nx - 1;
+        }
+        if (j1 - j0 + 1 >= ny) {
+            j0 = 0;
+            j1 = ny - 1;
+        }
+        for (int64_t j = j0; j <= j1; ++j) {
+            for (int64_t i = i0; i <= i1; ++i) {
+                const int64_t wi = ((i % nx) + nx) % nx;
+                const int64_t wj = ((j % ny) + ny) % ny;
+                columns[size_t(wj * nx + wi)].push_back(h);
+            }
+        }
+    }
+    Bins bins;
+    bins.offsets.reserve(columns.size() + 1);
+    bins.offsets.push_back(0);
+    for (const auto& column : columns) {
+        bins.hairs.insert(bins.hairs.end(), column.begin(), column.end());
+        bins.offsets.push_back(uint32_t(bins.hairs.size()));
+    }
+    return bins;
+}
+
+shader::VoxelizeParams make_params(const BakeConfig& config, size_t hair_count) {
+    shader::VoxelizeParams p{};
+    p.size_x = config.volume.size[0];
+    p.size_y = config.volume.size[1];
+    p.size_z = config.volume.size[2];
+    p.planes = config.volume.planes;
+    p.tile = config.volume.tile;
+    p.height = config.volume.height;
+    p.hair_count = uint32_t(hair_count);
+    return p;
+}
+
+} // namespace
+
+std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, StageTiming* timing,
+                           const ProgressFn& progress) {
+    return run_gpu(ctx, config, generate_hairs(config), timing, progress);
+}
+
+std::vector<float> run_cpu(const BakeConfig& config, StageTiming* timing, const ProgressFn& progress) {
+    return run_cpu(config, generate_hairs(config), timing, progress);
+}
+
+std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, std::span<const HairSpec> specs,
+                           StageTiming* timing, const ProgressFn& progress) {
+    const Stopwatch clock;
+    const std::vector<shader::Hair> hairs = shader_hairs(config, specs);
+    const Bins bins = bin_hairs(config, hairs);
+    const uint64_t voxels = config.voxel_count();
+    gpu::Buffer hair_buffer = gpu::create_storage_buffer(ctx, bytes_of(hairs), "voxelize hairs");
+    gpu::Buffer bin_hair_buffer = gpu::create_storage_buffer(ctx, bytes_of(bins.hairs), "voxelize bin hairs");
+    gpu::Buffer bin_offset_buffer = gpu::create_storage_buffer(ctx, bytes_of(bins.offsets), "voxelize bin offsets");
+    gpu::Buffer density_buffer = gpu::create_storage_buffer(ctx, voxels * sizeof(float), "voxelize density");
+    const gpu::ComputePipeline pipeline(ctx, pelt_spirv_voxelize_comp, 4, sizeof(shader::VoxelizeParams), {},
+                                        "voxelize");
+    gpu::GpuTimer timer(ctx);
+    shader::VoxelizeParams params = make_params(config, hairs.size());
+    const gpu::Buffer* buffers[] = {&hair_buffer, &bin_hair_buffer, &bin_offset_buffer, &density_buffer};
+    const auto chunks = plan_chunks(voxels, shader::VOXELIZE_GROUP_SIZE, ctx.properties().limits.maxComputeWorkGroupCount[0]);
+    for (const Chunk& chunk : chunks) {
+        params.voxel_begin = chunk.begin;
+        params.voxel_count = chunk.count;
+        ctx.submit_and_wait([&](VkCommandBuffer cmd) {
+            timer.begin(cmd);
+            pipeline.dispatch(cmd, buffers, &params, (chunk.count + shader::VOXELIZE_GROUP_SIZE - 1) / shader::VOXELIZE_GROUP_SIZE);
+            timer.end(cmd);
+        });
+        timer.collect();
+        if (progress) {
+            progress(double(chunk.begin + chunk.count) / double(voxels));
+        }
+    }
+    std::vector<float> density(voxels);
+    gpu::read_storage_buffer(ctx, density_buffer, std::as_writable_bytes(std::span(density)));
+    if (timing) {
+        timing->wall_ms = clock.elapsed_ms();
+        timing->gpu_ms = timer.supported() ? std::optional(timer.total_ms()) : std::nullopt;
+    }
+    return density;
+}
+
+std::vector<float> run_cpu(const BakeConfig& config, std::span<const HairSpec> specs, StageTiming* timing,
+                           const ProgressFn& progress) {
+    const Stopwatch clock;
+    const std::vector<shader::Hair> hairs = shader_hairs(config, specs);
+    const Bins bins = bin_hairs(config, hairs);
+    const uint64_t voxels = config.voxel_count();
+    const shader::VoxelizeParams params = make_params(config, hairs.size());
+    std::vector<float> density(voxels);
+    for (const Chunk& chunk : plan_chunks(voxels, shader::VOXELIZE_GROUP_SIZE, UINT32_MAX)) {
+        parallel_for(chunk.count, shader::VOXELIZE_GROUP_SIZE, [&](size_t begin, size_t end) {
+            for (size_t i = begin; i < end; ++i) {
+                const uint32_t index = chunk.begin + uint32_t(i);
+                density[index] = shader::voxelize_density(hairs.data(), bins.hairs.data(), bins.offsets.data(), params, index);
+            }
+        });
+        if (progress) {
+            progress(double(chunk.begin + chunk.count) / double(voxels));
+        }
+    }
+    if (timing) {
+        timing->wall_ms = clock.elapsed_ms();
+        timing->gpu_ms.reset();
+    }
+    return density;
+}
+
+} // namespace pelt::bake::voxelize

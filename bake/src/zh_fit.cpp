@@ -1,0 +1,141 @@
+// ZH fit: GPU dispatch (shaders/bake/zh_fit.comp) and its CPU twin; the math is shaders/common/zh.h.
+#include <cmath>
+#include <cstdint>
+#include <numbers>
+
+#include "common/cxx.h"
+#include "parallel.h"
+#include "pelt/bake/sampling.h"
+#include "pelt/bake/stages.h"
+#include "pelt/gpu/buffer.h"
+#include "pelt/gpu/compute_pipeline.h"
+#include "pelt/gpu/context.h"
+#include "pelt/gpu/error.h"
+#include "pelt/gpu/timestamps.h"
+#include "pelt_spirv/zh_fit_comp.h"
+#include "stage_util.h"
+
+namespace pelt::bake::zh_fit {
+namespace {
+
+shader::ZhFitParams make_params(const BakeConfig& config) {
+    shader::ZhFitParams p{};
+    p.candidate_count = config.zh.candidates;
+    p.mode = config.zh.mode == ZhMode::refined ? shader::ZH_MODE_REFINED : shader::ZH_MODE_PAPER;
+    p.candidate_step = hemisphere_spacing(config.zh.candidates);
+    return p;
+}
+
+void check_sh(const BakeConfig& config, std::span<const float> sh) {
+    if (sh.size() != config.voxel_count() * config.coeff_count()) {
+        throw Error("zh_fit: got " + std::to_string(sh.size()) + " SH values, volume.size and transfer.bands need " +
+                    std::to_string(config.voxel_count() * config.coeff_count()));
+    }
+}
+
+std::vector<glm::vec4> candidate_axes(const BakeConfig& config) {
+    std::vector<glm::vec4> out;
+    for (const glm::vec3& d : fibonacci_hemisphere(config.zh.candidates)) {
+        out.emplace_back(d, 0.0f);
+    }
+    return out;
+}
+
+std::vector<float> candidate_basis(const std::vector<glm::vec4>& axes, uint32_t bands) {
+    std::vector<glm::vec3> dirs;
+    for (const glm::vec4& a : axes) {
+        dirs.emplace_back(a);
+    }
+    return basis_table(dirs, bands);
+}
+
+} // namespace
+
+std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, std::span<const float> sh,
+                           StageTiming* timing, const ProgressFn& progress) {
+    check_sh(config, sh);
+    const Stopwatch clock;
+    const uint64_t voxels = config.voxel_count();
+    const std::vector<glm::vec4> axes = candidate_axes(config);
+    const std::vector<float> basis = candidate_basis(axes, config.transfer.bands);
+
+    gpu::Buffer sh_buffer = gpu::create_storage_buffer(ctx, std::as_bytes(sh), "zh_fit sh");
+    gpu::Buffer axis_buffer = gpu::create_storage_buffer(ctx, bytes_of(axes), "zh_fit candidates");
+    gpu::Buffer basis_buffer = gpu::create_storage_buffer(ctx, bytes_of(basis), "zh_fit candidate basis");
+    gpu::Buffer lobe_buffer = gpu::create_storage_buffer(ctx, voxels * config.lobe_floats() * sizeof(float), "zh_fit lobes");
+    const int32_t specialization[] = {int32_t(config.transfer.bands)};
+    const gpu::ComputePipeline pipeline(ctx, pelt_spirv_zh_fit_comp, 4, sizeof(shader::ZhFitParams), specialization,
+                                        "zh_fit");
+    gpu::GpuTimer timer(ctx);
+    shader::ZhFitParams params = make_params(config);
+    const gpu::Buffer* buffers[] = {&sh_buffer, &axis_buffer, &basis_buffer, &lobe_buffer};
+    for (const Chunk& chunk :
+         plan_chunks(voxels, shader::ZH_FIT_GROUP_SIZE, ctx.properties().limits.maxComputeWorkGroupCount[0])) {
+        params.voxel_begin = chunk.begin;
+        params.voxel_count = chunk.count;
+        ctx.submit_and_wait([&](VkCommandBuffer cmd) {
+            timer.begin(cmd);
+            pipeline.dispatch(cmd, buffers, &params,
+                              (chunk.count + shader::ZH_FIT_GROUP_SIZE - 1) / shader::ZH_FIT_GROUP_SIZE);
+            timer.end(cmd);
+        });
+        timer.collect();
+        if (progress) {
+            progress(double(chunk.begin + chunk.count) / double(voxels));
+        }
+    }
+    std::vector<float> lobes(voxels * config.lobe_floats());
+    gpu::read_storage_buffer(ctx, lobe_buffer, std::as_writable_bytes(std::span(lobes)));
+    if (timing) {
+        timing->wall_ms = clock.elapsed_ms();
+        timing->gpu_ms = timer.supported() ? std::optional(timer.total_ms()) : std::nullopt;
+    }
+    return lobes;
+}
+
+std::vector<float> run_cpu(const BakeConfig& config, std::span<const float> sh, StageTiming* timing,
+                           const ProgressFn& progress) {
+    check_sh(config, sh);
+    const Stopwatch clock;
+    const uint64_t voxels = config.voxel_count();
+    const int bands = int(config.transfer.bands);
+    const int coeffs = int(config.coeff_count());
+    const uint32_t lobe_floats = config.lobe_floats();
+    const std::vector<glm::vec4> axes = candidate_axes(config);
+    const std::vector<float> basis = candidate_basis(axes, config.transfer.bands);
+    const shader::ZhFitParams params = make_params(config);
+    std::vector<float> lobes(voxels * lobe_floats);
+    for (const Chunk& chunk : plan_chunks(voxels, shader::ZH_FIT_GROUP_SIZE, UINT32_MAX)) {
+        parallel_for(chunk.count, shader::ZH_FIT_GROUP_SIZE, [&](size_t begin, size_t end) {
+            for (size_t v = begin; v < end; ++v) {
+                const size_t index = chunk.begin + v;
+                const float* c = &sh[index * coeffs];
+                float* out = &lobes[index * lobe_floats];
+                // Same steps as zh_fit.comp.
+                out[0] = std::sqrt(4.0f * std::numbers::pi_v<float>) * c[0];
+                for (int l = 1; l < bands; ++l) {
+                    float f[shader::SH_MAX_BAND_WIDTH];
+                    for (int k = 0; k < shader::SH_MAX_BAND_WIDTH; ++k) {
+                        f[k] = k < 2 * l + 1 ? c[l * l + k] : 0.0f;
+                    }
+                    const glm::vec4 lobe = shader::zh_fit_band(axes.data(), basis.data(), params, coeffs, l, f);
+                    float* o = out + 1 + 4 * (l - 1);
+                    o[0] = lobe.w;
+                    o[1] = lobe.x;
+                    o[2] = lobe.y;
+                    o[3] = lobe.z;
+                }
+            }
+        });
+        if (progress) {
+            progress(double(chunk.begin + chunk.count) / double(voxels));
+        }
+    }
+    if (timing) {
+        timing->wall_ms = clock.elapsed_ms();
+        timing->gpu_ms.reset();
+    }
+    return lobes;
+}
+
+} // namespace pelt::bake::zh_fit

@@ -1,0 +1,150 @@
+// pelt-bench: times each bake stage on both backends in one run, on the same inputs, and prints the
+// CPU/GPU ratios and the backends' agreement. A program, not a test: docs/bake.md keeps its output with
+// the command and the machine.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "pelt/bake/bake.h"
+#include "pelt/bake/config.h"
+#include "pelt/gpu/context.h"
+#include "pelt/gpu/error.h"
+
+namespace {
+
+struct Case {
+    std::string name;
+    pelt::bake::BakeConfig config;
+};
+
+double relative_rms(const std::vector<float>& a, const std::vector<float>& b) {
+    double num = 0.0;
+    double den = 0.0;
+    for (size_t i = 0; i < a.size(); ++i) {
+        num += (double(a[i]) - b[i]) * (double(a[i]) - b[i]);
+        den += double(b[i]) * b[i];
+    }
+    return den > 0.0 ? std::sqrt(num / den) : std::sqrt(num);
+}
+
+struct Row {
+    std::string stage;
+    double cpu_ms;
+    double gpu_wall_ms;
+    double gpu_ms;
+    double agreement;
+};
+
+std::string format_ms(double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.1f", v);
+    return buf;
+}
+
+std::string format_ratio(double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.2fx", v);
+    return buf;
+}
+
+std::string format_sci(double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.1e", v);
+    return buf;
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+    std::string markdown;
+    std::vector<std::string> only;
+    for (int i = 1; i < argc; ++i) {
+        const std::string a = argv[i];
+        if (a == "--markdown" && i + 1 < argc) {
+            markdown = argv[++i];
+        } else if (a == "--case" && i + 1 < argc) {
+            only.push_back(argv[++i]);
+        } else if (a == "-h" || a == "--help") {
+            std::cout << "usage: pelt-bench [--case default|large]... [--markdown FILE]\n"
+                         "Times voxelize, transfer and zh_fit on the GPU (Vulkan) and CPU backends, on the same\n"
+                         "inputs, for the default config and a large one (128x128x32, 1024 directions).\n";
+            return 0;
+        } else {
+            std::cerr << "pelt-bench: unknown argument '" << a << "' (try --help)\n";
+            return 2;
+        }
+    }
+    try {
+        std::vector<Case> cases;
+        cases.push_back({"default", pelt::bake::default_config()});
+        pelt::bake::BakeConfig large = pelt::bake::default_config();
+        large.volume.size = {128, 128, 32};
+        large.transfer.directions = 1024;
+        cases.push_back({"large", large});
+
+        const auto ctx = pelt::gpu::Context::create();
+        const unsigned threads = std::max(1u, std::thread::hardware_concurrency());
+        std::ostringstream md;
+        md << "Device: " << ctx->device_name() << "; CPU twin on " << threads << " threads.\n\n";
+        md << "| case | stage | CPU ms | GPU wall ms | GPU ms (timestamps) | CPU/GPU wall | CPU/GPU gpu_ms | GPU vs CPU rel. RMS |\n";
+        md << "|---|---|---:|---:|---:|---:|---:|---:|\n";
+        std::cout << md.str();
+        for (const Case& c : cases) {
+            if (!only.empty() && std::find(only.begin(), only.end(), c.name) == only.end()) {
+                continue;
+            }
+            const auto& cfg = c.config;
+            std::vector<Row> rows;
+            pelt::bake::StageTiming cpu_t;
+            pelt::bake::StageTiming gpu_t;
+            const auto density_cpu = pelt::bake::voxelize::run_cpu(cfg, &cpu_t);
+            const auto density_gpu = pelt::bake::voxelize::run_gpu(*ctx, cfg, &gpu_t);
+            rows.push_back({"voxelize", cpu_t.wall_ms, gpu_t.wall_ms, gpu_t.gpu_ms.value_or(NAN),
+                            relative_rms(density_gpu, density_cpu)});
+            const auto sh_cpu = pelt::bake::transfer::run_cpu(cfg, density_cpu, &cpu_t);
+            const auto sh_gpu = pelt::bake::transfer::run_gpu(*ctx, cfg, density_cpu, &gpu_t);
+            rows.push_back({"transfer", cpu_t.wall_ms, gpu_t.wall_ms, gpu_t.gpu_ms.value_or(NAN),
+                            relative_rms(sh_gpu, sh_cpu)});
+            const auto lobes_cpu = pelt::bake::zh_fit::run_cpu(cfg, sh_cpu, &cpu_t);
+            const auto lobes_gpu = pelt::bake::zh_fit::run_gpu(*ctx, cfg, sh_cpu, &gpu_t);
+            rows.push_back({"zh_fit", cpu_t.wall_ms, gpu_t.wall_ms, gpu_t.gpu_ms.value_or(NAN),
+                            relative_rms(lobes_gpu, lobes_cpu)});
+            double cpu_total = 0.0;
+            double gpu_total = 0.0;
+            for (const Row& r : rows) {
+                std::ostringstream line;
+                line << "| " << c.name << " (" << cfg.volume.size[0] << "x" << cfg.volume.size[1] << "x"
+                     << cfg.volume.size[2] << ", N=" << cfg.transfer.directions << ", K=" << cfg.zh.candidates
+                     << ") | " << r.stage << " | " << format_ms(r.cpu_ms) << " | " << format_ms(r.gpu_wall_ms)
+                     << " | " << format_ms(r.gpu_ms) << " | " << format_ratio(r.cpu_ms / r.gpu_wall_ms) << " | "
+                     << format_ratio(r.cpu_ms / r.gpu_ms) << " | " << format_sci(r.agreement) << " |\n";
+                std::cout << line.str() << std::flush;
+                md << line.str();
+                cpu_total += r.cpu_ms;
+                gpu_total += r.gpu_wall_ms;
+            }
+            std::ostringstream total;
+            total << "| " << c.name << " | **total** | " << format_ms(cpu_total) << " | " << format_ms(gpu_total)
+                  << " | | " << format_ratio(cpu_total / gpu_total) << " | | |\n";
+            std::cout << total.str() << std::flush;
+            md << total.str();
+        }
+        if (!markdown.empty()) {
+            std::ofstream out(markdown);
+            out << md.str();
+            if (!out) {
+                throw pelt::Error("pelt-bench: cannot write '" + markdown + "'");
+            }
+        }
+    } catch (const std::exception& e) {
+        std::cerr << "pelt-bench: error: " << e.what() << "\n";
+        return 1;
+    }
+    return 0;
+}

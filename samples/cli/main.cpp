@@ -1,0 +1,241 @@
+// pelt: the command line. `pelt bake` bakes fur (or a user's density volume) into a bake file;
+// `pelt info` summarises one. docs/bake.md describes every option.
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "pelt/bake/bake.h"
+#include "pelt/bake/bake_file.h"
+#include "pelt/bake/config.h"
+#include "pelt/gpu/context.h"
+#include "pelt/gpu/error.h"
+
+namespace {
+
+constexpr const char* usage_text = R"(usage:
+  pelt bake [CONFIG.json] [--set key=value]... [--volume DENSITY.exr] [--backend gpu|cpu]
+            [--timings] [--validate] [--device NAME] -o OUT.exr
+  pelt info FILE.exr
+  pelt --help
+
+bake      synthesize the fur volume (or read --volume), bake SH transfer and ZH lobes, write OUT.exr
+          (multi-part OpenEXR). Without CONFIG.json: the built-in default (the paper's setup).
+  --set key=value   override a config key by dotted path (e.g. transfer.bands=4, volume.size=[64,64,16],
+                    hair.coats.1.count=300); the value is JSON when it parses, else a string
+  --volume FILE     bake transfer and lobes for a density volume (channel 'density', one part per level);
+                    its size sets volume.size
+  --backend B       gpu (default: compute shaders on the Vulkan device) or cpu (the CPU twin)
+  --timings         print {"device", "backend", "stages": {stage: {"wall_ms", "gpu_ms"}}} as JSON on stdout
+  --validate        enable the Vulkan validation layer (with synchronization validation); any message fails
+  --device NAME     pick the Vulkan device whose name contains NAME (default: $PELT_DEVICE, else the best)
+  -o OUT.exr        output file (written to a temporary and renamed: a failure leaves nothing)
+info      print a bake file's size, bands, config and value ranges
+)";
+
+struct UsageError : pelt::Error {
+    using pelt::Error::Error;
+};
+
+// A one-line progress bar on stderr, shown only on a terminal and only once the bake has run a second.
+class ProgressBar {
+public:
+    ProgressBar() : enabled_(isatty(STDERR_FILENO)), start_(std::chrono::steady_clock::now()) {}
+    ~ProgressBar() { finish(); }
+
+    void update(const char* stage, double fraction) {
+        if (!enabled_) {
+            return;
+        }
+        const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+        if (elapsed < 1.0) {
+            return;
+        }
+        constexpr int width = 40;
+        const int filled = int(fraction * width + 0.5);
+        std::fprintf(stderr, "\r[%s%s] %3d%% %-10s %6.1fs", std::string(size_t(filled), '#').c_str(),
+                     std::string(size_t(width - filled), '.').c_str(), int(fraction * 100.0 + 0.5), stage, elapsed);
+        std::fflush(stderr);
+        shown_ = true;
+    }
+
+    void finish() {
+        if (shown_) {
+            std::fprintf(stderr, "\n");
+            shown_ = false;
+        }
+    }
+
+private:
+    bool enabled_;
+    bool shown_ = false;
+    std::chrono::steady_clock::time_point start_;
+};
+
+nlohmann::json stage_json(const pelt::bake::StageTiming& t) {
+    nlohmann::json j;
+    j["wall_ms"] = t.wall_ms;
+    if (t.gpu_ms) {
+        j["gpu_ms"] = *t.gpu_ms;
+    }
+    return j;
+}
+
+int report_validation(const pelt::gpu::Context* ctx) {
+    if (!ctx || !ctx->validation_enabled()) {
+        return 0;
+    }
+    const auto messages = ctx->validation_messages();
+    for (const auto& m : messages) {
+        std::cerr << "pelt: " << m << "\n";
+    }
+    return messages.empty() ? 0 : 3;
+}
+
+int run_bake(const std::vector<std::string>& args) {
+    std::string config_file;
+    std::vector<std::string> overrides;
+    std::string volume_file;
+    std::string output;
+    std::string backend_name = "gpu";
+    std::string device;
+    bool timings = false;
+    bool validate = false;
+    for (size_t i = 0; i < args.size(); ++i) {
+        const std::string& a = args[i];
+        auto value = [&](const char* option) -> const std::string& {
+            if (i + 1 >= args.size()) {
+                throw UsageError(std::string("bake: ") + option + " needs a value");
+            }
+            return args[++i];
+        };
+        if (a == "--set") {
+            overrides.push_back(value("--set"));
+        } else if (a.rfind("--set=", 0) == 0) {
+            overrides.push_back(a.substr(6));
+        } else if (a == "--volume") {
+            volume_file = value("--volume");
+        } else if (a == "--backend") {
+            backend_name = value("--backend");
+        } else if (a == "--device") {
+            device = value("--device");
+        } else if (a == "--timings") {
+            timings = true;
+        } else if (a == "--validate") {
+            validate = true;
+        } else if (a == "-o" || a == "--output") {
+            output = value("-o");
+        } else if (a == "-h" || a == "--help") {
+            std::cout << usage_text;
+            return 0;
+        } else if (!a.empty() && a[0] == '-') {
+            throw UsageError("bake: unknown option '" + a + "'");
+        } else if (config_file.empty()) {
+            config_file = a;
+        } else {
+            throw UsageError("bake: more than one config file ('" + config_file + "' and '" + a + "')");
+        }
+    }
+    if (output.empty()) {
+        throw UsageError("bake: missing -o OUT.exr");
+    }
+    if (backend_name != "gpu" && backend_name != "cpu") {
+        throw UsageError("bake: --backend expects gpu or cpu, got '" + backend_name + "'");
+    }
+
+    std::optional<pelt::bake::DensityVolume> volume;
+    if (!volume_file.empty()) {
+        volume = pelt::bake::read_density_volume(volume_file);
+        const auto& s = volume->size;
+        overrides.push_back("volume.size=[" + std::to_string(s[0]) + "," + std::to_string(s[1]) + "," +
+                            std::to_string(s[2]) + "]");
+    }
+    const pelt::bake::BakeConfig config = pelt::bake::load_config(config_file, overrides);
+
+    std::unique_ptr<pelt::gpu::Context> ctx;
+    pelt::bake::BakeOptions options;
+    options.backend = backend_name == "gpu" ? pelt::bake::Backend::gpu : pelt::bake::Backend::cpu;
+    if (options.backend == pelt::bake::Backend::gpu) {
+        pelt::gpu::ContextOptions context_options;
+        context_options.validation = validate;
+        context_options.synchronization_validation = validate;
+        context_options.device_filter = device;
+        ctx = pelt::gpu::Context::create(context_options);
+        options.context = ctx.get();
+    }
+    ProgressBar bar;
+    options.progress = [&bar](const char* stage, double fraction) { bar.update(stage, fraction); };
+
+    pelt::bake::BakeTimings stage_timings;
+    const pelt::bake::BakeResult result = volume ? pelt::bake::bake_volume(config, *volume, options, &stage_timings)
+                                                 : pelt::bake::bake(config, options, &stage_timings);
+    bar.finish();
+    const int validation_status = report_validation(ctx.get());
+    if (validation_status != 0) {
+        std::cerr << "pelt: bake: validation reported problems; no output written\n";
+        return validation_status;
+    }
+    pelt::bake::write_bake_file(output, result);
+
+    if (timings) {
+        nlohmann::json j;
+        j["device"] = ctx ? ctx->device_name()
+                          : "cpu (" + std::to_string(std::max(1u, std::thread::hardware_concurrency())) + " threads)";
+        j["backend"] = backend_name;
+        nlohmann::json stages;
+        if (stage_timings.voxelize) {
+            stages["voxelize"] = stage_json(*stage_timings.voxelize);
+        }
+        stages["transfer"] = stage_json(stage_timings.transfer);
+        stages["zh_fit"] = stage_json(stage_timings.zh_fit);
+        j["stages"] = stages;
+        std::cout << j.dump() << "\n";
+    }
+    return 0;
+}
+
+int run_info(const std::vector<std::string>& args) {
+    if (args.size() != 1) {
+        throw UsageError("info: expects exactly one FILE.exr");
+    }
+    std::cout << pelt::bake::summarize_bake_file(args[0]);
+    return 0;
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+    std::vector<std::string> args(argv + 1, argv + argc);
+    try {
+        if (args.empty()) {
+            std::cerr << usage_text;
+            return 2;
+        }
+        const std::string command = args[0];
+        args.erase(args.begin());
+        if (command == "-h" || command == "--help" || command == "help") {
+            std::cout << usage_text;
+            return 0;
+        }
+        if (command == "bake") {
+            return run_bake(args);
+        }
+        if (command == "info") {
+            return run_info(args);
+        }
+        throw UsageError("unknown command '" + command + "'");
+    } catch (const UsageError& e) {
+        std::cerr << "pelt: " << e.what() << "\n(run 'pelt --help' for usage)\n";
+        return 2;
+    } catch (const std::exception& e) {
+        std::cerr << "pelt: error: " << e.what() << "\n";
+        return 1;
+    }
+}

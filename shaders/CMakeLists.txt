@@ -1,0 +1,8 @@
+# GLSL compiled at build time and embedded as SPIR-V (cmake/PeltShaders.cmake).
+pelt_add_shaders(TARGET pelt_bake_shaders
+  SOURCES bake/voxelize.comp bake/transfer.comp bake/zh_fit.comp
+  INCLUDE_DIRS ${CMAKE_CURRENT_SOURCE_DIR})
+
+# The polyglot headers, for the C++ twins.
+add_library(pelt_shader_common INTERFACE)
+target_include_directories(pelt_shader_common INTERFACE $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>)

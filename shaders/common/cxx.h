@@ -1,0 +1,32 @@
+// C++ view of the polyglot shader headers: the same GLSL math, compiled for the CPU twins and the tests
+// inside namespace pelt::shader with GLM standing in for GLSL's types and built-ins.
+#pragma once
+
+#include <glm/glm.hpp>
+
+#include <cstddef>
+
+namespace pelt::shader {
+
+using glm::ivec3;
+using glm::mat3;
+using glm::uvec3;
+using glm::vec2;
+using glm::vec3;
+using glm::vec4;
+using uint = glm::uint;
+using namespace glm;
+
+#include "common/bake_interface.h"
+#include "common/sh.h"
+#include "common/transfer.h"
+#include "common/voxelize.h"
+#include "common/zh.h"
+
+// std430 layouts as the shaders see them.
+static_assert(sizeof(Hair) == 32 && offsetof(Hair, curl) == 8 && offsetof(Hair, base_radius) == 16);
+static_assert(sizeof(VoxelizeParams) == 48 && offsetof(VoxelizeParams, tile) == 16);
+static_assert(sizeof(TransferParams) == 64 && offsetof(TransferParams, weight) == 48);
+static_assert(sizeof(ZhFitParams) == 32 && offsetof(ZhFitParams, candidate_step) == 16);
+
+} // namespace pelt::shader

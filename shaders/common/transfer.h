@@ -1,0 +1,78 @@
+// SH transfer (paper 3.2, docs/bake.md "Transfer"): the transmittance from a voxel centre along a
+// direction, T = exp(-r * sum_k rho_k l_k), by exact voxel traversal (Amanatides & Woo) with x and y
+// wrapping, until the ray leaves through the top (z >= height).
+#ifndef PELT_TRANSFER_H
+#define PELT_TRANSFER_H
+
+#include "bake_interface.h"
+
+// A direction component this small is treated as parallel to the cell faces: its boundary distance is
+// taken as this value, which is beyond any max_distance the config accepts.
+PELT_CONST float TRANSFER_NEVER = 3.0e38f;
+
+PELT_FN float transfer_transmittance(PELT_BUFFER_ARG(float, density) TransferParams p, uint index, vec3 d) {
+    if (d.z < 0.0f && p.below_open == 0u) {
+        return 0.0f; // every downward ray reaches the opaque skin
+    }
+    const ivec3 size = ivec3(int(p.size_x), int(p.size_y), int(p.size_z));
+    ivec3 v = ivec3(int(index % p.size_x), int((index / p.size_x) % p.size_y),
+                    int(index / (p.size_x * p.size_y)));
+    const vec3 cell = vec3(p.tile / float(p.size_x), p.tile / float(p.size_y), p.height / float(p.size_z));
+    // Path length per cell crossed on each axis; the ray starts at the cell centre, so the n-th crossing
+    // of axis a happens at t = (n + 1/2) * delta_a. Counting crossings keeps t exact to rounding instead
+    // of accumulating it.
+    const vec3 ad = abs(d);
+    const vec3 delta = vec3(ad.x > 0.0f ? cell.x / ad.x : TRANSFER_NEVER, ad.y > 0.0f ? cell.y / ad.y : TRANSFER_NEVER,
+                            ad.z > 0.0f ? cell.z / ad.z : TRANSFER_NEVER);
+    const ivec3 step = ivec3(d.x > 0.0f ? 1 : -1, d.y > 0.0f ? 1 : -1, d.z > 0.0f ? 1 : -1);
+    vec3 crossings = vec3(0.0f);
+    float t = 0.0f;
+    float optical = 0.0f; // sum rho_k l_k
+    for (;;) {
+        const vec3 t_cross = (crossings + 0.5f) * delta;
+        int axis = 0;
+        float t_next = t_cross.x;
+        if (t_cross.y < t_next) {
+            axis = 1;
+            t_next = t_cross.y;
+        }
+        if (t_cross.z < t_next) {
+            axis = 2;
+            t_next = t_cross.z;
+        }
+        const bool capped = t_next >= p.max_distance;
+        if (capped) {
+            t_next = p.max_distance;
+        }
+        const uint voxel = uint((v.z * size.y + v.y) * size.x + v.x);
+        optical += density[voxel] * (t_next - t);
+        t = t_next;
+        if (p.extinction * optical > p.optical_limit) {
+            return 0.0f; // below min_transmittance: counted as blocked
+        }
+        if (capped) {
+            break;
+        }
+        if (axis == 0) {
+            v.x += step.x;
+            crossings.x += 1.0f;
+            v.x = v.x < 0 ? v.x + size.x : (v.x >= size.x ? v.x - size.x : v.x);
+        } else if (axis == 1) {
+            v.y += step.y;
+            crossings.y += 1.0f;
+            v.y = v.y < 0 ? v.y + size.y : (v.y >= size.y ? v.y - size.y : v.y);
+        } else {
+            v.z += step.z;
+            crossings.z += 1.0f;
+            if (v.z >= size.z) {
+                break; // out through the top
+            }
+            if (v.z < 0) {
+                break; // out through the bottom (only when below_open)
+            }
+        }
+    }
+    return exp(-p.extinction * optical);
+}
+
+#endif

@@ -1,0 +1,186 @@
+// ZH fit (paper 2.2 eq. 2.7-2.10, docs/bake.md "ZH fit"): per band l >= 1 one rotated zonal lobe
+// g* Y_lm(s) approximating the band's coefficients f_lm. For a fixed unit axis s the best coefficient is
+// g* = 4 pi / (2l+1) * p(s) with p(s) = sum_m Y_lm(s) f_lm, and the squared residual is
+// |f_l|^2 - 4 pi / (2l+1) * p(s)^2, so the best axis maximises |p(s)| on the sphere.
+#ifndef PELT_ZH_H
+#define PELT_ZH_H
+
+#include "bake_interface.h"
+#include "sh.h"
+
+PELT_CONST int ZH_NEWTON_ITERATIONS = 8;
+// Central-difference step (radians) for the Hessian of p from its analytic gradient: the truncation
+// error is O(h^2) and the rounding error O(eps / h); h = 1e-3 balances the two in float32.
+PELT_CONST float ZH_HESSIAN_STEP = 1.0e-3f;
+
+// Orthonormal tangent vectors t1, t2 with (t1, t2, n) right-handed, for any unit n
+// (Duff et al. 2017, "Building an orthonormal basis, revisited").
+PELT_FN void zh_tangent_frame(vec3 n, PELT_OUT(vec3) t1, PELT_OUT(vec3) t2) {
+    const float sgn = n.z >= 0.0f ? 1.0f : -1.0f;
+    const float a = -1.0f / (sgn + n.z);
+    const float b = n.x * n.y * a;
+    t1 = vec3(1.0f + sgn * n.x * n.x * a, sgn * b, -sgn * n.x);
+    t2 = vec3(b, sgn + n.y * n.y * a, -n.y);
+}
+
+// p(s) and its ambient gradient for band l with coefficients f[m + l].
+PELT_FN float zh_band_value_grad(int l, vec3 s, PELT_IN_ARRAY(float, f, SH_MAX_BAND_WIDTH), PELT_OUT(vec3) grad) {
+    float value[SH_MAX_BAND_WIDTH];
+    vec3 g[SH_MAX_BAND_WIDTH];
+    sh_eval_band_grad(l, s, value, g);
+    float p = 0.0f;
+    grad = vec3(0.0f);
+    for (int k = 0; k < 2 * l + 1; ++k) {
+        p += value[k] * f[k];
+        grad += f[k] * g[k];
+    }
+    return p;
+}
+
+PELT_FN float zh_band_value(int l, vec3 s, PELT_IN_ARRAY(float, f, SH_MAX_BAND_WIDTH)) {
+    vec3 unused;
+    return zh_band_value_grad(l, s, f, unused);
+}
+
+// The lobe's axis on the upper hemisphere (s and -s give the same lobe): z > 0, or on the equator y > 0,
+// or x > 0 on the line z = y = 0.
+PELT_FN vec3 zh_canonical_axis(vec3 s) {
+    const bool flip = s.z < 0.0f || (s.z == 0.0f && (s.y < 0.0f || (s.y == 0.0f && s.x < 0.0f)));
+    return flip ? -s : s;
+}
+
+// Band 1: p(s) = 0.488603 * dot((-f_1,1, -f_1,-1, f_1,0), s), maximised exactly by that vector.
+PELT_FN vec3 zh_band1_axis(PELT_IN_ARRAY(float, f, SH_MAX_BAND_WIDTH)) {
+    const vec3 v = vec3(-f[2], -f[0], f[1]);
+    const float len2 = dot(v, v);
+    return len2 > 0.0f ? v * inversesqrt(len2) : vec3(0.0f, 0.0f, 1.0f);
+}
+
+// Band 2: on the unit sphere p(s) = s^T A s with A symmetric and traceless (3z^2 - 1 = 2z^2 - x^2 - y^2),
+// so |p| is largest on the eigenvector of A with the largest |eigenvalue|. Cyclic Jacobi rotations.
+PELT_FN vec3 zh_band2_axis(PELT_IN_ARRAY(float, f, SH_MAX_BAND_WIDTH)) {
+    // Y_2,-2 = k xy, Y_2,-1 = -k yz, Y_2,0 = c (3z^2 - 1), Y_2,1 = -k xz, Y_2,2 = k/2 (x^2 - y^2),
+    // k = sqrt(15 / (4 pi)), c = sqrt(5 / (16 pi)).
+    const float k = sqrt(15.0f / (4.0f * PELT_PI));
+    const float c = sqrt(5.0f / (16.0f * PELT_PI));
+    mat3 a = mat3(0.0f);
+    a[0][0] = -c * f[2] + 0.5f * k * f[4];
+    a[1][1] = -c * f[2] - 0.5f * k * f[4];
+    a[2][2] = 2.0f * c * f[2];
+    a[0][1] = 0.5f * k * f[0];
+    a[1][0] = a[0][1];
+    a[1][2] = -0.5f * k * f[1];
+    a[2][1] = a[1][2];
+    a[0][2] = -0.5f * k * f[3];
+    a[2][0] = a[0][2];
+    mat3 v = mat3(1.0f);
+    for (int sweep = 0; sweep < 8; ++sweep) {
+        for (int pq = 0; pq < 3; ++pq) {
+            const int p = pq == 2 ? 1 : 0;
+            const int q = pq == 0 ? 1 : 2;
+            const float apq = a[p][q];
+            if (abs(apq) <= 1.0e-30f) {
+                continue;
+            }
+            // Rotation that zeroes a[p][q]: tan = sign(theta) / (|theta| + sqrt(theta^2 + 1)).
+            const float theta = (a[q][q] - a[p][p]) / (2.0f * apq);
+            const float t = (theta >= 0.0f ? 1.0f : -1.0f) / (abs(theta) + sqrt(theta * theta + 1.0f));
+            const float cs = inversesqrt(t * t + 1.0f);
+            const float sn = t * cs;
+            mat3 r = mat3(1.0f);
+            r[p][p] = cs;
+            r[q][q] = cs;
+            r[q][p] = sn; // row p, column q (GLSL and GLM index [column][row])
+            r[p][q] = -sn;
+            a = transpose(r) * a * r;
+            v = v * r;
+        }
+    }
+    int best = 0;
+    for (int i = 1; i < 3; ++i) {
+        if (abs(a[i][i]) > abs(a[best][best])) {
+            best = i;
+        }
+    }
+    return normalize(v[best]);
+}
+
+// Newton's method on the sphere for a stationary point of p near s, then the better of s and the result
+// (never worse than the start). The Riemannian Hessian is P Hess(F) P - (s . grad F) I in the tangent
+// plane; the ambient part comes from central differences of the analytic gradient.
+PELT_FN vec3 zh_refine_axis(int l, vec3 s0, PELT_IN_ARRAY(float, f, SH_MAX_BAND_WIDTH), float max_step) {
+    vec3 s = s0;
+    for (int it = 0; it < ZH_NEWTON_ITERATIONS; ++it) {
+        vec3 t1;
+        vec3 t2;
+        zh_tangent_frame(s, t1, t2);
+        vec3 grad;
+        zh_band_value_grad(l, s, f, grad);
+        const vec2 g = vec2(dot(grad, t1), dot(grad, t2));
+        vec3 gp1;
+        vec3 gm1;
+        vec3 gp2;
+        vec3 gm2;
+        const float h = ZH_HESSIAN_STEP;
+        zh_band_value_grad(l, normalize(s + h * t1), f, gp1);
+        zh_band_value_grad(l, normalize(s - h * t1), f, gm1);
+        zh_band_value_grad(l, normalize(s + h * t2), f, gp2);
+        zh_band_value_grad(l, normalize(s - h * t2), f, gm2);
+        const float radial = dot(grad, s);
+        const float h11 = dot(gp1 - gm1, t1) / (2.0f * h) - radial;
+        const float h22 = dot(gp2 - gm2, t2) / (2.0f * h) - radial;
+        const float h12 = 0.5f * (dot(gp1 - gm1, t2) + dot(gp2 - gm2, t1)) / (2.0f * h);
+        const float det = h11 * h22 - h12 * h12;
+        vec2 delta = vec2(0.0f);
+        if (abs(det) > 0.0f) {
+            delta = -vec2(h22 * g.x - h12 * g.y, h11 * g.y - h12 * g.x) / det;
+        }
+        const float len = length(delta);
+        if (!(len <= max_step)) {
+            break; // outside the candidate's basin (or not finite): keep what we have
+        }
+        s = normalize(s + delta.x * t1 + delta.y * t2);
+        if (len < 1.0e-7f) {
+            break;
+        }
+    }
+    return abs(zh_band_value(l, s, f)) >= abs(zh_band_value(l, s0, f)) ? s : s0;
+}
+
+// One band's lobe: (axis, g*). Mode paper: the best of the K hemisphere candidates (the paper's method).
+// Mode refined: closed forms for bands 1 and 2; for l >= 3 the best candidate refined by Newton's method.
+// candidate_basis[k * coeffs + i] holds Y_i at candidate k.
+PELT_FN vec4 zh_fit_band(PELT_BUFFER_ARG(vec4, candidates) PELT_BUFFER_ARG(float, candidate_basis) ZhFitParams p,
+                         int coeffs, int l, PELT_IN_ARRAY(float, f, SH_MAX_BAND_WIDTH)) {
+    vec3 s;
+    const bool refined = p.mode == ZH_MODE_REFINED;
+    if (refined && l == 1) {
+        s = zh_band1_axis(f);
+    } else if (refined && l == 2) {
+        s = zh_band2_axis(f);
+    } else {
+        float best = -1.0f;
+        uint best_k = 0u;
+        for (uint k = 0u; k < p.candidate_count; ++k) {
+            const uint base = k * uint(coeffs) + uint(l * l);
+            float v = 0.0f;
+            for (int m = 0; m < 2 * l + 1; ++m) {
+                v += candidate_basis[base + uint(m)] * f[m];
+            }
+            if (abs(v) > best) {
+                best = abs(v);
+                best_k = k;
+            }
+        }
+        const vec4 c = candidates[best_k];
+        s = vec3(c.x, c.y, c.z);
+        if (refined) {
+            s = zh_refine_axis(l, s, f, p.candidate_step);
+        }
+    }
+    s = zh_canonical_axis(s);
+    const float g = 4.0f * PELT_PI / float(2 * l + 1) * zh_band_value(l, s, f);
+    return vec4(s.x, s.y, s.z, g);
+}
+
+#endif

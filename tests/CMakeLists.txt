@@ -1,0 +1,37 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Where tests find ../shared/assets (they skip cleanly when it is absent) and the pelt CLI.
+get_filename_component(PELT_SHARED_DIR ${PROJECT_SOURCE_DIR}/../shared ABSOLUTE)
+
+# Math and file tests: no Vulkan.
+file(GLOB unit_sources CONFIGURE_DEPENDS unit/*.cpp)
+add_executable(pelt_unit_tests ${unit_sources})
+target_link_libraries(pelt_unit_tests PRIVATE pelt::bake pelt_shader_common pelt_warnings GTest::gtest_main
+  PkgConfig::OpenImageIO)
+target_compile_definitions(pelt_unit_tests PRIVATE PELT_SHARED_DIR="${PELT_SHARED_DIR}")
+gtest_discover_tests(pelt_unit_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+
+# GPU-vs-CPU tests on a Vulkan device with the validation layer (and synchronization validation).
+file(GLOB gpu_sources CONFIGURE_DEPENDS gpu/*.cpp)
+add_executable(pelt_gpu_tests ${gpu_sources})
+target_link_libraries(pelt_gpu_tests PRIVATE pelt::bake pelt_shader_common pelt_warnings GTest::gtest_main)
+target_compile_definitions(pelt_gpu_tests PRIVATE PELT_SHARED_DIR="${PELT_SHARED_DIR}")
+gtest_discover_tests(pelt_gpu_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS gpu)
+
+# The command line, end to end.
+file(GLOB cli_sources CONFIGURE_DEPENDS cli/*.cpp)
+add_executable(pelt_cli_tests ${cli_sources})
+target_link_libraries(pelt_cli_tests PRIVATE pelt::bake pelt_warnings GTest::gtest_main)
+target_compile_definitions(pelt_cli_tests PRIVATE PELT_CLI="$<TARGET_FILE:pelt>")
+add_dependencies(pelt_cli_tests pelt)
+gtest_discover_tests(pelt_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS cli)
+
+# find_package(pelt CONFIG) from a separate project against an installed tree.
+add_test(NAME consumer_find_package
+  COMMAND ${CMAKE_COMMAND}
+    -DPELT_BINARY_DIR=${PROJECT_BINARY_DIR}
+    -DCONSUMER_SOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
+set_tests_properties(consumer_find_package PROPERTIES LABELS consumer)

@@ -1,0 +1,80 @@
+// GPU vs CPU twin for every bake stage, on the default config and on small random configs with odd
+// sizes: density and SH within 1e-5 relative RMS; ZH residual per band equal within 1e-4 of |f_l|.
+#include <cmath>
+#include <random>
+#include <string>
+
+#include "common/cxx.h"
+#include "pelt/bake/bake.h"
+#include "pelt/bake/config.h"
+#include "pelt/bake/stages.h"
+#include "stage_compare.h"
+#include "vulkan_fixture.h"
+
+namespace pelt::test {
+namespace {
+
+using bake::BakeConfig;
+
+class StagesTest : public VulkanTest {
+protected:
+    // Runs every stage on both backends (each backend's ZH fit from the same CPU SH, the transfer from the
+    // same CPU density) and compares.
+    void compare_backends(const BakeConfig& config, const std::string& label) {
+        SCOPED_TRACE(label);
+        const auto density_cpu = bake::voxelize::run_cpu(config);
+        const auto density_gpu = bake::voxelize::run_gpu(ctx(), config);
+        EXPECT_LE(relative_rms(density_gpu, density_cpu), 1e-5);
+        const auto sh_cpu = bake::transfer::run_cpu(config, density_cpu);
+        const auto sh_gpu = bake::transfer::run_gpu(ctx(), config, density_cpu);
+        EXPECT_LE(relative_rms(sh_gpu, sh_cpu), 1e-5);
+        const auto lobes_cpu = bake::zh_fit::run_cpu(config, sh_cpu);
+        const auto lobes_gpu = bake::zh_fit::run_gpu(ctx(), config, sh_cpu);
+        expect_same_lobe_residuals(config, sh_cpu, lobes_gpu, lobes_cpu, 1e-4);
+        for (float v : density_gpu) {
+            ASSERT_TRUE(std::isfinite(v) && v >= 0.0f && v <= 1.0f) << v;
+        }
+        for (float v : sh_gpu) {
+            ASSERT_TRUE(std::isfinite(v)) << v;
+        }
+        for (float v : lobes_gpu) {
+            ASSERT_TRUE(std::isfinite(v)) << v;
+        }
+    }
+};
+
+TEST_F(StagesTest, DefaultConfigAgrees) { compare_backends(bake::default_config(), "default"); }
+
+TEST_F(StagesTest, RandomSmallConfigsAgree) {
+    std::mt19937 rng(20261213);
+    const std::array<std::array<uint32_t, 3>, 5> sizes{{{7, 5, 3}, {13, 9, 6}, {1, 1, 5}, {17, 3, 2}, {5, 11, 9}}};
+    for (size_t c = 0; c < sizes.size(); ++c) {
+        BakeConfig config = bake::default_config();
+        config.volume.size = sizes[c];
+        config.volume.tile = std::uniform_real_distribution<float>(0.5f, 2.0f)(rng);
+        config.volume.height = std::uniform_real_distribution<float>(0.3f, 1.0f)(rng) * config.volume.tile;
+        config.volume.planes = 1 + rng() % 6;
+        config.hair.seed = rng();
+        for (auto& coat : config.hair.coats) {
+            coat.count = 20 + rng() % 200;
+            const float s = config.volume.tile;
+            coat.radius = {0.004f * s, std::uniform_real_distribution<float>(0.01f, 0.2f)(rng) * s};
+            coat.length = {0.3f * config.volume.height, config.volume.height};
+            coat.curl = {0.0f, 0.1f * s};
+        }
+        config.transfer.bands = 1 + rng() % 8;
+        config.transfer.directions = 17 + rng() % 300;
+        config.transfer.sampling = rng() % 2 ? bake::Sampling::random : bake::Sampling::fibonacci;
+        config.transfer.seed = rng();
+        config.transfer.extinction = std::uniform_real_distribution<float>(1.0f, 60.0f)(rng);
+        config.transfer.below = rng() % 2 ? bake::Below::open : bake::Below::opaque;
+        config.transfer.min_transmittance = rng() % 2 ? 0.0f : 1e-3f;
+        config.transfer.max_distance = std::uniform_real_distribution<float>(1.0f, 10.0f)(rng);
+        config.zh.mode = rng() % 2 ? bake::ZhMode::paper : bake::ZhMode::refined;
+        config.zh.candidates = 1 + rng() % 400;
+        compare_backends(config, "random config " + std::to_string(c) + ": " + bake::to_json(config).dump());
+    }
+}
+
+} // namespace
+} // namespace pelt::test
