@@ -1,6 +1,6 @@
 # GLSL compiled at build time and embedded as SPIR-V (cmake/PeltShaders.cmake).
 pelt_add_shaders(TARGET pelt_bake_shaders
-  SOURCES bake/voxelize.comp bake/transfer.comp bake/zh_fit.comp
+  SOURCES bake/voxelize.comp bake/transfer_trace.comp bake/transfer_project.comp bake/zh_fit.comp
   INCLUDE_DIRS ${CMAKE_CURRENT_SOURCE_DIR})
 
 # The polyglot headers, for the C++ twins.

@@ -22,7 +22,7 @@ gtest_discover_tests(pelt_gpu_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS gpu)
 # The command line, end to end.
 file(GLOB cli_sources CONFIGURE_DEPENDS cli/*.cpp)
 add_executable(pelt_cli_tests ${cli_sources})
-target_link_libraries(pelt_cli_tests PRIVATE pelt::bake pelt_warnings GTest::gtest_main)
+target_link_libraries(pelt_cli_tests PRIVATE pelt::bake pelt_warnings GTest::gtest_main PkgConfig::OpenImageIO)
 target_compile_definitions(pelt_cli_tests PRIVATE PELT_CLI="$<TARGET_FILE:pelt>")
 add_dependencies(pelt_cli_tests pelt)
 gtest_discover_tests(pelt_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS cli)

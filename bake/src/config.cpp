@@ -9,6 +9,7 @@
 #include <system_error>
 #include <utility>
 
+#include "pelt/bake/limits.h"
 #include "pelt/gpu/error.h"
 
 namespace pelt::bake {
@@ -24,8 +25,10 @@ constexpr uint64_t max_planes = 64;
 constexpr uint64_t max_coat_count = 1000000;
 constexpr uint64_t max_hairs = 1000000;
 constexpr uint64_t max_bands = 8;
-constexpr uint64_t max_directions = 65536;
-constexpr uint64_t max_candidates = 65536;
+// One invocation loops over all directions (transfer projection) or all candidates (ZH fit of one band):
+// both stay inside shader_loop_budget (limits.h).
+constexpr uint64_t max_directions = 32768;
+constexpr uint64_t max_candidates = 32768;
 constexpr float max_distance_limit = 1.0e6f;
 constexpr uint64_t no_limit = std::numeric_limits<uint64_t>::max();
 
@@ -381,6 +384,18 @@ void check_coats(const BakeConfig& config) {
     }
 }
 
+// One transfer ray is one shader invocation's loop: its step bound must fit the loop budget.
+void check_transfer_steps(const BakeConfig& config) {
+    const uint64_t steps = transfer_max_steps(config);
+    if (steps > shader_loop_budget) {
+        const double per_length = double(steps - 3) / config.transfer.max_distance;
+        fail("transfer.max_distance",
+             "a path of at most " + std::to_string(shader_loop_budget) + " voxel steps, i.e. <= " +
+                 format_float(float(double(shader_loop_budget - 3) / per_length)) + " for this volume",
+             format_float(config.transfer.max_distance) + " (" + std::to_string(steps) + " steps)");
+    }
+}
+
 struct Assignment {
     std::vector<std::string> path;
     json value;
@@ -589,6 +604,7 @@ BakeConfig parse_config(const nlohmann::json& doc) {
         read_zh(*v, config.zh);
     }
     check_coats(config);
+    check_transfer_steps(config);
     return config;
 }
 

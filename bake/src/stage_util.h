@@ -28,13 +28,15 @@ struct Chunk {
     uint32_t count;
 };
 
-inline std::vector<Chunk> plan_chunks(uint64_t voxel_count, uint32_t group_size, uint32_t max_groups) {
+inline std::vector<Chunk> plan_chunks(uint64_t voxel_count, uint32_t group_size, uint32_t max_groups,
+                                      uint64_t max_chunk = UINT64_MAX) {
     // About 32 chunks for a large bake, none smaller than 4096 voxels (fewer submissions for small ones).
     constexpr uint64_t min_chunk = 4096;
     constexpr uint64_t target_chunks = 32;
     uint64_t chunk = std::max(min_chunk, (voxel_count + target_chunks - 1) / target_chunks);
     chunk = (chunk + group_size - 1) / group_size * group_size;
     chunk = std::min<uint64_t>(chunk, uint64_t(max_groups) * group_size);
+    chunk = std::max<uint64_t>(group_size, std::min(chunk, max_chunk / group_size * group_size));
     std::vector<Chunk> chunks;
     for (uint64_t begin = 0; begin < voxel_count; begin += chunk) {
         chunks.push_back({uint32_t(begin), uint32_t(std::min(chunk, voxel_count - begin))});

@@ -1,11 +1,12 @@
-// SH transfer: GPU dispatch (shaders/bake/transfer.comp) and its CPU twin; the traversal is
-// shaders/common/transfer.h.
+// SH transfer: GPU dispatch (shaders/bake/transfer_trace.comp, transfer_project.comp) and its CPU twin;
+// the traversal is shaders/common/transfer.h.
 #include <cmath>
 #include <cstdint>
 #include <numbers>
 
 #include "common/cxx.h"
 #include "parallel.h"
+#include "pelt/bake/limits.h"
 #include "pelt/bake/sampling.h"
 #include "pelt/bake/stages.h"
 #include "pelt/gpu/buffer.h"
@@ -13,7 +14,9 @@
 #include "pelt/gpu/context.h"
 #include "pelt/gpu/error.h"
 #include "pelt/gpu/timestamps.h"
-#include "pelt_spirv/transfer_comp.h"
+#include "pelt/gpu/barriers.h"
+#include "pelt_spirv/transfer_project_comp.h"
+#include "pelt_spirv/transfer_trace_comp.h"
 #include "stage_util.h"
 
 namespace pelt::bake::transfer {
@@ -34,8 +37,18 @@ shader::TransferParams make_params(const BakeConfig& config) {
     p.max_distance = t.max_distance;
     p.below_open = t.below == Below::open ? 1u : 0u;
     p.weight = float(4.0 * std::numbers::pi / t.directions);
+    const uint64_t steps = transfer_max_steps(config);
+    if (steps > shader_loop_budget) {
+        throw Error("transfer: transfer.max_distance " + std::to_string(t.max_distance) + " allows " +
+                    std::to_string(steps) + " voxel steps per ray; at most " + std::to_string(shader_loop_budget) +
+                    " are supported (docs/bake.md \"Limits\")");
+    }
+    p.max_steps = uint32_t(steps);
     return p;
 }
+
+// Transmittance buffer of one chunk: chunk voxels x N floats, at most 32 MiB.
+constexpr uint64_t max_transmittance_floats = uint64_t(8) << 20;
 
 void check_density(const BakeConfig& config, std::span<const float> density) {
     if (density.size() != config.voxel_count()) {
@@ -64,24 +77,44 @@ std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, st
     const std::vector<glm::vec3> directions = transfer_directions(config);
     const std::vector<float> basis = basis_table(directions, config.transfer.bands);
 
+    const uint32_t n_directions = config.transfer.directions;
+    const auto chunks = plan_chunks(voxels, shader::TRANSFER_GROUP_SIZE,
+                                    ctx.properties().limits.maxComputeWorkGroupCount[0],
+                                    max_transmittance_floats / n_directions);
+    uint64_t largest_chunk = 0;
+    for (const Chunk& chunk : chunks) {
+        largest_chunk = std::max<uint64_t>(largest_chunk, chunk.count);
+    }
     gpu::Buffer density_buffer = gpu::create_storage_buffer(ctx, std::as_bytes(density), "transfer density");
     gpu::Buffer direction_buffer = gpu::create_storage_buffer(ctx, bytes_of(padded(directions)), "transfer directions");
     gpu::Buffer basis_buffer = gpu::create_storage_buffer(ctx, bytes_of(basis), "transfer basis");
+    gpu::Buffer transmittance_buffer =
+        gpu::create_storage_buffer(ctx, largest_chunk * n_directions * sizeof(float), "transfer transmittance");
     gpu::Buffer sh_buffer = gpu::create_storage_buffer(ctx, voxels * coeffs * sizeof(float), "transfer sh");
+    const gpu::ComputePipeline trace(ctx, pelt_spirv_transfer_trace_comp, 3, sizeof(shader::TransferParams), {},
+                                     "transfer trace");
     const int32_t specialization[] = {int32_t(config.transfer.bands)};
-    const gpu::ComputePipeline pipeline(ctx, pelt_spirv_transfer_comp, 4, sizeof(shader::TransferParams),
-                                        specialization, "transfer");
+    const gpu::ComputePipeline project(ctx, pelt_spirv_transfer_project_comp, 3, sizeof(shader::TransferParams),
+                                       specialization, "transfer project");
     gpu::GpuTimer timer(ctx);
     shader::TransferParams params = make_params(config);
-    const gpu::Buffer* buffers[] = {&density_buffer, &direction_buffer, &basis_buffer, &sh_buffer};
-    for (const Chunk& chunk :
-         plan_chunks(voxels, shader::TRANSFER_GROUP_SIZE, ctx.properties().limits.maxComputeWorkGroupCount[0])) {
+    const gpu::Buffer* trace_buffers[] = {&density_buffer, &direction_buffer, &transmittance_buffer};
+    const gpu::Buffer* project_buffers[] = {&transmittance_buffer, &basis_buffer, &sh_buffer};
+    for (const Chunk& chunk : chunks) {
         params.voxel_begin = chunk.begin;
         params.voxel_count = chunk.count;
+        const uint32_t groups = (chunk.count + shader::TRANSFER_GROUP_SIZE - 1) / shader::TRANSFER_GROUP_SIZE;
         ctx.submit_and_wait([&](VkCommandBuffer cmd) {
             timer.begin(cmd);
-            pipeline.dispatch(cmd, buffers, &params,
-                              (chunk.count + shader::TRANSFER_GROUP_SIZE - 1) / shader::TRANSFER_GROUP_SIZE);
+            trace.dispatch(cmd, trace_buffers, &params, groups, n_directions);
+            gpu::buffer_barrier(cmd, transmittance_buffer, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                                VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                                VK_ACCESS_2_SHADER_STORAGE_READ_BIT);
+            project.dispatch(cmd, project_buffers, &params, groups);
+            // The next chunk's trace overwrites the transmittance this projection reads.
+            gpu::buffer_barrier(cmd, transmittance_buffer, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                                VK_ACCESS_2_SHADER_STORAGE_READ_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                                VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
             timer.end(cmd);
         });
         timer.collect();
@@ -108,13 +141,14 @@ std::vector<float> run_cpu(const BakeConfig& config, std::span<const float> dens
     const std::vector<float> basis = basis_table(directions, config.transfer.bands);
     const shader::TransferParams params = make_params(config);
     std::vector<float> sh(voxels * coeffs);
-    for (const Chunk& chunk : plan_chunks(voxels, shader::TRANSFER_GROUP_SIZE, UINT32_MAX)) {
+    for (const Chunk& chunk : plan_chunks(voxels, shader::TRANSFER_GROUP_SIZE, UINT32_MAX,
+                                          max_transmittance_floats / params.direction_count)) {
         parallel_for(chunk.count, shader::TRANSFER_GROUP_SIZE, [&](size_t begin, size_t end) {
             float c[shader::SH_MAX_COEFFS];
             for (size_t v = begin; v < end; ++v) {
                 const uint32_t index = chunk.begin + uint32_t(v);
                 std::fill(c, c + coeffs, 0.0f);
-                // Same order of operations as transfer.comp.
+                // transfer_trace.comp then transfer_project.comp, in the same order of operations.
                 for (uint32_t n = 0; n < params.direction_count; ++n) {
                     const float t = shader::transfer_transmittance(density.data(), params, index, directions[n]);
                     if (t == 0.0f) {

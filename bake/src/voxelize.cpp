@@ -7,6 +7,7 @@
 #include "common/cxx.h"
 #include "parallel.h"
 #include "pelt/bake/hairs.h"
+#include "pelt/bake/limits.h"
 #include "pelt/bake/stages.h"
 #include "pelt/gpu/buffer.h"
 #include "pelt/gpu/compute_pipeline.h"
@@ -77,6 +78,18 @@ Bins bin_hairs(const BakeConfig& config, const std::vector<shader::Hair>& hairs)
                 const int64_t wj = ((j % ny) + ny) % ny;
                 columns[size_t(wj * nx + wi)].push_back(h);
             }
+        }
+    }
+    // One voxel's invocation loops over planes x (hairs of its column): that must fit the loop budget.
+    for (size_t c = 0; c < columns.size(); ++c) {
+        const uint64_t iterations = uint64_t(columns[c].size()) * config.volume.planes;
+        if (iterations > shader_loop_budget) {
+            throw Error("voxelize: voxel column (" + std::to_string(c % size_t(nx)) + ", " +
+                        std::to_string(c / size_t(nx)) + ") is reached by " + std::to_string(columns[c].size()) +
+                        " hairs; with volume.planes = " + std::to_string(config.volume.planes) +
+                        " that is more than the " + std::to_string(shader_loop_budget) +
+                        " loop iterations one invocation may run (docs/bake.md \"Limits\"): use fewer or "
+                        "thinner hairs, fewer planes or a finer volume.size");
         }
     }
     Bins bins;

@@ -76,7 +76,8 @@ std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, st
         ctx.submit_and_wait([&](VkCommandBuffer cmd) {
             timer.begin(cmd);
             pipeline.dispatch(cmd, buffers, &params,
-                              (chunk.count + shader::ZH_FIT_GROUP_SIZE - 1) / shader::ZH_FIT_GROUP_SIZE);
+                              (chunk.count + shader::ZH_FIT_GROUP_SIZE - 1) / shader::ZH_FIT_GROUP_SIZE,
+                              std::max(1u, config.transfer.bands - 1));
             timer.end(cmd);
         });
         timer.collect();

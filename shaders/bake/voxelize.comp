@@ -1,6 +1,7 @@
 #version 460
 // Voxelize: one invocation per voxel; the math is common/voxelize.h, shared with Voxelize::run_cpu.
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_control_flow_attributes : require
 
 #include "common/bake_interface.h"
 

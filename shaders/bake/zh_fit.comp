@@ -1,7 +1,9 @@
 #version 460
-// ZH fit: one invocation per voxel, all bands. The math is common/zh.h, shared with ZhFit::run_cpu; the
-// candidates' basis values are tabulated (candidate_basis[k * COEFFS + i]).
+// ZH fit: one invocation per (voxel, band l >= 1); the lanes of a workgroup are 64 voxels of the chunk
+// with the same band. The math is common/zh.h, shared with zh_fit::run_cpu; the candidates' basis
+// values are tabulated (candidate_basis[k * COEFFS + i]).
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_control_flow_attributes : require
 
 #include "common/bake_interface.h"
 
@@ -22,21 +24,25 @@ layout(push_constant) uniform Push { ZhFitParams params; };
 
 void main() {
     const uint local = gl_GlobalInvocationID.x;
+    const int l = int(gl_GlobalInvocationID.y) + 1;
     if (local >= params.voxel_count) {
         return;
     }
     const uint index = params.voxel_begin + local;
-    lobes[index * LOBE_FLOATS] = sqrt(4.0 * PELT_PI) * sh[index * COEFFS];
-    for (int l = 1; l < BANDS; ++l) {
-        float f[SH_MAX_BAND_WIDTH];
-        for (int k = 0; k < SH_MAX_BAND_WIDTH; ++k) {
-            f[k] = k < 2 * l + 1 ? sh[index * COEFFS + l * l + k] : 0.0;
-        }
-        const vec4 lobe = zh_fit_band(params, COEFFS, l, f);
-        const uint o = index * LOBE_FLOATS + 1 + 4 * (l - 1);
-        lobes[o] = lobe.w;
-        lobes[o + 1] = lobe.x;
-        lobes[o + 2] = lobe.y;
-        lobes[o + 3] = lobe.z;
+    if (l == 1) {
+        lobes[index * LOBE_FLOATS] = sqrt(4.0 * PELT_PI) * sh[index * COEFFS];
     }
+    if (l >= BANDS) {
+        return; // BANDS = 1: the dispatch's one row writes band 0 only
+    }
+    float f[SH_MAX_BAND_WIDTH];
+    [[unroll]] for (int k = 0; k < SH_MAX_BAND_WIDTH; ++k) {
+        f[k] = k < 2 * l + 1 ? sh[index * COEFFS + l * l + k] : 0.0;
+    }
+    const vec4 lobe = zh_fit_band(params, COEFFS, l, f);
+    const uint o = index * LOBE_FLOATS + 1 + 4 * (l - 1);
+    lobes[o] = lobe.w;
+    lobes[o + 1] = lobe.x;
+    lobes[o + 2] = lobe.y;
+    lobes[o + 3] = lobe.z;
 }

@@ -7,7 +7,7 @@
 #include "polyglot.h"
 
 PELT_CONST uint VOXELIZE_GROUP_SIZE = 64;
-PELT_CONST uint TRANSFER_GROUP_SIZE = 64;
+PELT_CONST uint TRANSFER_GROUP_SIZE = 64; // both transfer kernels: 64 voxels of a chunk
 PELT_CONST uint ZH_FIT_GROUP_SIZE = 64;
 
 // Voxel v = (i, j, k) is element (k * size_y + j) * size_x + i of every per-voxel buffer: a level k
@@ -54,9 +54,9 @@ struct TransferParams {
     uint voxel_begin;
     uint voxel_count;
     float weight;        // 4 pi / N, the quadrature weight
+    uint max_steps;      // voxel steps after which a ray stops (transfer_max_steps: never reached first)
     uint pad0;
     uint pad1;
-    uint pad2;
 };
 
 PELT_CONST uint ZH_MODE_PAPER = 0;

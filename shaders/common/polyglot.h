@@ -8,6 +8,8 @@
 //   - a storage buffer that GLSL reaches as a global is passed explicitly in C++ with PELT_BUFFER_ARG and
 //     PELT_BUFFER_PASS (both expand to nothing in GLSL);
 //   - every function is declared PELT_FN (inline in C++);
+//   - loops inside a shader invocation's inner work have constant trip counts and are marked PELT_UNROLL,
+//     so they do not count against the shader loop budget (bake/include/pelt/bake/limits.h);
 //   - no struct constructors, no pointers, no integer % on negative numbers.
 #ifndef PELT_POLYGLOT_H
 #define PELT_POLYGLOT_H
@@ -22,6 +24,7 @@
 #define PELT_BUFFER_PASS(name) name,
 #define PELT_CONST static constexpr
 #define PELT_FN inline
+#define PELT_UNROLL
 #else
 #define PELT_OUT(T) out T
 #define PELT_INOUT(T) inout T
@@ -32,6 +35,8 @@
 #define PELT_BUFFER_PASS(name)
 #define PELT_CONST const
 #define PELT_FN
+// Needs GL_EXT_control_flow_attributes in the shader.
+#define PELT_UNROLL [[unroll]]
 #endif
 
 PELT_CONST float PELT_PI = 3.14159265358979323846f;

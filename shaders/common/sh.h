@@ -66,45 +66,50 @@ PELT_FN void sh_eval(vec3 d, int bands, PELT_INOUT_ARRAY(float, y, SH_MAX_COEFFS
 // value[m + l] = Y_l,m(d), grad[m + l] = (dY/dx, dY/dy, dY/dz). Uses dC_m/dx = m C_{m-1},
 // dC_m/dy = -m S_{m-1}, dS_m/dx = m S_{m-1}, dS_m/dy = m C_{m-1} and the derivative of the recurrence.
 PELT_FN void sh_eval_band_grad(int l, vec3 d, PELT_OUT_ARRAY(float, value, SH_MAX_BAND_WIDTH),
-                       PELT_OUT_ARRAY(vec3, grad, SH_MAX_BAND_WIDTH)) {
+                               PELT_OUT_ARRAY(vec3, grad, SH_MAX_BAND_WIDTH)) {
     const float sqrt2 = sqrt(2.0f);
     float c = 1.0f;
     float s = 0.0f;
     float c_prev = 0.0f; // C_{m-1}
     float s_prev = 0.0f; // S_{m-1}
     float qmm = 1.0f / sqrt(4.0f * PELT_PI);
-    for (int m = 0; m <= l; ++m) {
-        if (m > 0) {
-            c_prev = c;
-            s_prev = s;
-            c = d.x * c_prev - d.y * s_prev;
-            s = d.x * s_prev + d.y * c_prev;
-            qmm *= -sqrt(float(2 * m + 1) / float(2 * m));
-        }
-        // Q_l^m(z) and dQ/dz by the recurrence from l' = m up to l.
-        float q2 = 0.0f;
-        float dq2 = 0.0f;
-        float q1 = qmm;
-        float dq1 = 0.0f;
-        for (int k = m + 1; k <= l; ++k) {
-            const float a = sh_a(k, m);
-            const float b = k > m + 1 ? sh_b(k, m) : 0.0f;
-            const float q = a * d.z * q1 - b * q2;
-            const float dq = a * (q1 + d.z * dq1) - b * dq2;
-            q2 = q1;
-            dq2 = dq1;
-            q1 = q;
-            dq1 = dq;
-        }
-        const float fm = float(m);
-        if (m == 0) {
-            value[l] = q1;
-            grad[l] = vec3(0.0f, 0.0f, dq1);
-        } else {
-            value[l + m] = sqrt2 * q1 * c;
-            grad[l + m] = sqrt2 * vec3(q1 * fm * c_prev, -q1 * fm * s_prev, dq1 * c);
-            value[l - m] = sqrt2 * q1 * s;
-            grad[l - m] = sqrt2 * vec3(q1 * fm * s_prev, q1 * fm * c_prev, dq1 * s);
+    // Constant trip counts with guards (m <= l, m < k <= l), so the loops unroll.
+    PELT_UNROLL for (int m = 0; m < SH_MAX_BANDS; ++m) {
+        if (m <= l) {
+            if (m > 0) {
+                c_prev = c;
+                s_prev = s;
+                c = d.x * c_prev - d.y * s_prev;
+                s = d.x * s_prev + d.y * c_prev;
+                qmm *= -sqrt(float(2 * m + 1) / float(2 * m));
+            }
+            // Q_l^m(z) and dQ/dz by the recurrence from l' = m up to l.
+            float q2 = 0.0f;
+            float dq2 = 0.0f;
+            float q1 = qmm;
+            float dq1 = 0.0f;
+            PELT_UNROLL for (int k = 1; k < SH_MAX_BANDS; ++k) {
+                if (k > m && k <= l) {
+                    const float a = sh_a(k, m);
+                    const float b = k > m + 1 ? sh_b(k, m) : 0.0f;
+                    const float q = a * d.z * q1 - b * q2;
+                    const float dq = a * (q1 + d.z * dq1) - b * dq2;
+                    q2 = q1;
+                    dq2 = dq1;
+                    q1 = q;
+                    dq1 = dq;
+                }
+            }
+            const float fm = float(m);
+            if (m == 0) {
+                value[l] = q1;
+                grad[l] = vec3(0.0f, 0.0f, dq1);
+            } else {
+                value[l + m] = sqrt2 * q1 * c;
+                grad[l + m] = sqrt2 * vec3(q1 * fm * c_prev, -q1 * fm * s_prev, dq1 * c);
+                value[l - m] = sqrt2 * q1 * s;
+                grad[l - m] = sqrt2 * vec3(q1 * fm * s_prev, q1 * fm * c_prev, dq1 * s);
+            }
         }
     }
 }

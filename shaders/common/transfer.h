@@ -28,7 +28,9 @@ PELT_FN float transfer_transmittance(PELT_BUFFER_ARG(float, density) TransferPar
     vec3 crossings = vec3(0.0f);
     float t = 0.0f;
     float optical = 0.0f; // sum rho_k l_k
-    for (;;) {
+    // max_steps bounds the loop (the config keeps max_distance within it, so it never cuts a ray short)
+    // and keeps one invocation inside the shader loop budget (bake/include/pelt/bake/limits.h).
+    for (uint steps = 0u; steps < p.max_steps; ++steps) {
         const vec3 t_cross = (crossings + 0.5f) * delta;
         int axis = 0;
         float t_next = t_cross.x;

@@ -23,7 +23,7 @@ PELT_FN float voxelize_asin(float x) {
     const float s2 = s * s;
     float term = s;
     float sum = s;
-    for (int n = 1; n < VOXELIZE_ASIN_TERMS; ++n) {
+    PELT_UNROLL for (int n = 1; n < VOXELIZE_ASIN_TERMS; ++n) {
         const float odd = float(2 * n - 1);
         term *= s2 * odd * odd / (float(2 * n) * float(2 * n + 1));
         sum += term;
@@ -97,8 +97,8 @@ PELT_FN float voxelize_plane_coverage(PELT_BUFFER_ARG(Hair, hairs) PELT_BUFFER_A
         // Nearest periodic image of the centre, then its neighbours where the disc can still reach.
         c -= p.tile * floor((c - mid) / p.tile + 0.5f);
         float area = 0.0f;
-        for (int dy = -1; dy <= 1; ++dy) {
-            for (int dx = -1; dx <= 1; ++dx) {
+        PELT_UNROLL for (int dy = -1; dy <= 1; ++dy) {
+            PELT_UNROLL for (int dx = -1; dx <= 1; ++dx) {
                 area += voxelize_disc_rect_area(c + p.tile * vec2(float(dx), float(dy)), r, lo, hi);
             }
         }
@@ -108,7 +108,8 @@ PELT_FN float voxelize_plane_coverage(PELT_BUFFER_ARG(Hair, hairs) PELT_BUFFER_A
 }
 
 // Density of voxel `index` (layout in bake_interface.h): mean coverage over the planes, which sit at
-// the centres of `planes` equal slabs of the voxel.
+// the centres of `planes` equal slabs of the voxel. The counted loops run planes x (hairs in the bin)
+// iterations; voxelize checks that against the shader loop budget.
 // bin_offsets[c] .. bin_offsets[c + 1] delimit column c = j * size_x + i in bin_hairs.
 PELT_FN float voxelize_density(PELT_BUFFER_ARG(Hair, hairs) PELT_BUFFER_ARG(uint, bin_hairs)
                                    PELT_BUFFER_ARG(uint, bin_offsets) VoxelizeParams p,

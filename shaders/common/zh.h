@@ -30,9 +30,11 @@ PELT_FN float zh_band_value_grad(int l, vec3 s, PELT_IN_ARRAY(float, f, SH_MAX_B
     sh_eval_band_grad(l, s, value, g);
     float p = 0.0f;
     grad = vec3(0.0f);
-    for (int k = 0; k < 2 * l + 1; ++k) {
-        p += value[k] * f[k];
-        grad += f[k] * g[k];
+    PELT_UNROLL for (int k = 0; k < SH_MAX_BAND_WIDTH; ++k) {
+        if (k < 2 * l + 1) {
+            p += value[k] * f[k];
+            grad += f[k] * g[k];
+        }
     }
     return p;
 }
@@ -74,8 +76,8 @@ PELT_FN vec3 zh_band2_axis(PELT_IN_ARRAY(float, f, SH_MAX_BAND_WIDTH)) {
     a[0][2] = -0.5f * k * f[3];
     a[2][0] = a[0][2];
     mat3 v = mat3(1.0f);
-    for (int sweep = 0; sweep < 8; ++sweep) {
-        for (int pq = 0; pq < 3; ++pq) {
+    PELT_UNROLL for (int sweep = 0; sweep < 8; ++sweep) {
+        PELT_UNROLL for (int pq = 0; pq < 3; ++pq) {
             const int p = pq == 2 ? 1 : 0;
             const int q = pq == 0 ? 1 : 2;
             const float apq = a[p][q];
@@ -97,7 +99,7 @@ PELT_FN vec3 zh_band2_axis(PELT_IN_ARRAY(float, f, SH_MAX_BAND_WIDTH)) {
         }
     }
     int best = 0;
-    for (int i = 1; i < 3; ++i) {
+    PELT_UNROLL for (int i = 1; i < 3; ++i) {
         if (abs(a[i][i]) > abs(a[best][best])) {
             best = i;
         }
@@ -149,7 +151,8 @@ PELT_FN vec3 zh_refine_axis(int l, vec3 s0, PELT_IN_ARRAY(float, f, SH_MAX_BAND_
 
 // One band's lobe: (axis, g*). Mode paper: the best of the K hemisphere candidates (the paper's method).
 // Mode refined: closed forms for bands 1 and 2; for l >= 3 the best candidate refined by Newton's method.
-// candidate_basis[k * coeffs + i] holds Y_i at candidate k.
+// candidate_basis[k * coeffs + i] holds Y_i at candidate k. The candidate loop (K <= 32768) and the
+// Newton iterations are the only counted loops.
 PELT_FN vec4 zh_fit_band(PELT_BUFFER_ARG(vec4, candidates) PELT_BUFFER_ARG(float, candidate_basis) ZhFitParams p,
                          int coeffs, int l, PELT_IN_ARRAY(float, f, SH_MAX_BAND_WIDTH)) {
     vec3 s;
@@ -164,8 +167,10 @@ PELT_FN vec4 zh_fit_band(PELT_BUFFER_ARG(vec4, candidates) PELT_BUFFER_ARG(float
         for (uint k = 0u; k < p.candidate_count; ++k) {
             const uint base = k * uint(coeffs) + uint(l * l);
             float v = 0.0f;
-            for (int m = 0; m < 2 * l + 1; ++m) {
-                v += candidate_basis[base + uint(m)] * f[m];
+            PELT_UNROLL for (int m = 0; m < SH_MAX_BAND_WIDTH; ++m) {
+                if (m < 2 * l + 1) {
+                    v += candidate_basis[base + uint(m)] * f[m];
+                }
             }
             if (abs(v) > best) {
                 best = abs(v);

@@ -8,6 +8,7 @@
 #include "pelt/bake/bake.h"
 #include "pelt/bake/config.h"
 #include "pelt/bake/stages.h"
+#include "pelt/gpu/error.h"
 #include "stage_compare.h"
 #include "vulkan_fixture.h"
 
@@ -73,6 +74,48 @@ TEST_F(StagesTest, RandomSmallConfigsAgree) {
         config.zh.mode = rng() % 2 ? bake::ZhMode::paper : bake::ZhMode::refined;
         config.zh.candidates = 1 + rng() % 400;
         compare_backends(config, "random config " + std::to_string(c) + ": " + bake::to_json(config).dump());
+    }
+}
+
+} // namespace
+} // namespace pelt::test
+
+namespace pelt::test {
+namespace {
+
+// Settings at the edges of the shader loop budget (bake/include/pelt/bake/limits.h): the most directions,
+// candidates and bands, and a max_distance whose step bound is close to the budget. lavapipe silently ends
+// an invocation's loops past 65535 iterations, so a layout mistake shows here as a GPU/CPU mismatch.
+class LoopBudgetTest : public StagesTest {};
+
+TEST_F(LoopBudgetTest, LargestSettingsAgree) {
+    BakeConfig config = bake::default_config();
+    config.volume.size = {4, 4, 2};
+    config.volume.planes = 64;
+    config.hair.coats[0].count = 300; // about 200 hairs per column: 64 planes x 200 stays in the budget
+    config.hair.coats[1].count = 100;
+    config.transfer.bands = 8;
+    config.transfer.directions = 32768;
+    config.transfer.min_transmittance = 0.0f;
+    config.transfer.extinction = 0.5f;
+    // Steps per unit length: 4 + 4 + 2 / 0.5 = 12; 4900 * 12 + 3 = 58803 steps.
+    config.transfer.max_distance = 4900.0f;
+    config.zh.candidates = 32768;
+    config.zh.mode = bake::ZhMode::paper;
+    compare_backends(config, "loop budget, paper");
+    config.zh.mode = bake::ZhMode::refined;
+    config.transfer.directions = 4096;
+    compare_backends(config, "loop budget, refined");
+}
+
+TEST(LoopBudget, ConfigRejectsTooLongRays) {
+    nlohmann::json j;
+    j["transfer"]["max_distance"] = 10000.0;
+    try {
+        bake::parse_config(j);
+        FAIL() << "expected an error";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("transfer.max_distance"), std::string::npos) << e.what();
     }
 }
 

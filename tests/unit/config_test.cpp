@@ -159,13 +159,13 @@ TEST(Config, RoundTripThroughText) {
     config.hair.coats[1].length = {0.1f, 0.3333333f};
     config.hair.coats[1].curl = {1.0e-7f, 3.1415927f};
     config.transfer.bands = 8;
-    config.transfer.directions = 65536;
+    config.transfer.directions = 32768;
     config.transfer.sampling = pelt::bake::Sampling::random;
     config.transfer.seed = 0;
     config.transfer.extinction = 123.456789f;
     config.transfer.below = pelt::bake::Below::open;
     config.transfer.min_transmittance = 0.0f;
-    config.transfer.max_distance = 1.0e6f;
+    config.transfer.max_distance = 1234.5678f;
     config.zh.mode = pelt::bake::ZhMode::paper;
     config.zh.candidates = 1;
     const std::string text = pelt::bake::to_json(config).dump();
@@ -270,9 +270,12 @@ TEST(Config, VolumeSize) {
         const std::string message = parse_error(json{{"volume", {{"size", json::parse(bad)}}}});
         EXPECT_NE(message.find("config: volume.size: expected"), std::string::npos) << bad << ": " << message;
     }
-    const BakeConfig config =
-        pelt::bake::parse_config(json::parse(R"({"volume": {"size": [4096, 4096, 8]}})"));
+    // The largest size needs a shorter max_distance to keep one ray within the shader loop budget.
+    const BakeConfig config = pelt::bake::parse_config(
+        json::parse(R"({"volume": {"size": [4096, 4096, 8]}, "transfer": {"max_distance": 4}})"));
     EXPECT_EQ(config.volume.size[2], 8u);
+    EXPECT_NE(parse_error(json::parse(R"({"volume": {"size": [4096, 4096, 8]}})")).find("transfer.max_distance"),
+              std::string::npos);
 }
 
 TEST(Config, FloatRanges) {

@@ -77,7 +77,7 @@ ComputePipeline::~ComputePipeline() {
 }
 
 void ComputePipeline::dispatch(VkCommandBuffer cmd, std::span<const Buffer* const> buffers,
-                               const void* push_constants, uint32_t group_count_x) const {
+                               const void* push_constants, uint32_t group_count_x, uint32_t group_count_y) const {
     if (buffers.size() != storage_buffer_count_) {
         throw Error("ComputePipeline::dispatch: expected " + std::to_string(storage_buffer_count_) + " buffers, got " +
                     std::to_string(buffers.size()));
@@ -98,7 +98,7 @@ void ComputePipeline::dispatch(VkCommandBuffer cmd, std::span<const Buffer* cons
     if (push_constant_size_) {
         vkCmdPushConstants(cmd, layout_, VK_SHADER_STAGE_COMPUTE_BIT, 0, push_constant_size_, push_constants);
     }
-    vkCmdDispatch(cmd, group_count_x, 1, 1);
+    vkCmdDispatch(cmd, group_count_x, group_count_y, 1);
 }
 
 } // namespace pelt::gpu

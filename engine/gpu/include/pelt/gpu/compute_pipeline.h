@@ -21,9 +21,9 @@ public:
     ComputePipeline& operator=(const ComputePipeline&) = delete;
 
     // Binds the pipeline, pushes buffers[i] as binding i and the push constants, then dispatches
-    // group_count_x workgroups.
+    // group_count_x * group_count_y workgroups.
     void dispatch(VkCommandBuffer cmd, std::span<const Buffer* const> buffers, const void* push_constants,
-                  uint32_t group_count_x) const;
+                  uint32_t group_count_x, uint32_t group_count_y = 1) const;
 
 private:
     const Context& ctx_;

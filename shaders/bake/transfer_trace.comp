@@ -1,0 +1,30 @@
+#version 460
+// SH transfer, pass 1: the transmittance of one ray, one invocation per (voxel, direction); the lanes of a
+// workgroup are 64 voxels of the chunk with the same direction, whose paths are nearly alike. The
+// traversal is common/transfer.h, shared with transfer::run_cpu. One ray per invocation keeps the
+// invocation's loop inside the shader loop budget (bake/include/pelt/bake/limits.h).
+#extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_control_flow_attributes : require
+
+#include "common/bake_interface.h"
+
+layout(local_size_x = TRANSFER_GROUP_SIZE) in;
+
+layout(std430, binding = 0) readonly buffer DensityBuffer { float density[]; };
+layout(std430, binding = 1) readonly buffer DirectionBuffer { vec4 directions[]; };
+// transmittance[n * voxel_count + v] for voxel voxel_begin + v and direction n.
+layout(std430, binding = 2) writeonly buffer TransmittanceBuffer { float transmittance[]; };
+
+#include "common/transfer.h"
+
+layout(push_constant) uniform Push { TransferParams params; };
+
+void main() {
+    const uint local = gl_GlobalInvocationID.x;
+    const uint n = gl_GlobalInvocationID.y;
+    if (local >= params.voxel_count) {
+        return;
+    }
+    transmittance[n * params.voxel_count + local] =
+        transfer_transmittance(params, params.voxel_begin + local, directions[n].xyz);
+}
