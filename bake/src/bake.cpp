@@ -17,7 +17,9 @@ ProgressFn stage_progress(const BakeOptions& options, const char* stage, double 
     if (!options.progress) {
         return {};
     }
-    return [&options, stage, start, share](double fraction) { options.progress(stage, start + share * fraction); };
+    return [&options, stage, start, share](double fraction) {
+        options.progress(stage, start + share * fraction);
+    };
 }
 
 void check_backend(const BakeOptions& options) {

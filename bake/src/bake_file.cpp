@@ -1,5 +1,7 @@
 #include "pelt/bake/bake_file.h"
 
+#include <cmath>
+
 #include <algorithm>
 #include <atomic>
 #include <cstdio>
@@ -336,7 +338,13 @@ DensityVolume read_density_volume(const std::filesystem::path& path) {
         const int column = find_channel(spec, "density", path, part);
         const std::vector<float> pixels = read_part(*input, spec, part, path);
         for (size_t i = 0; i < layer; ++i) {
-            volume.density[k * layer + i] = pixels[i * size_t(spec.nchannels) + size_t(column)];
+            const float d = pixels[i * size_t(spec.nchannels) + size_t(column)];
+            if (!(d >= 0.0f) || !std::isfinite(d)) {
+                throw Error(quoted(path) + ": density at voxel (" + std::to_string(i % size_t(width)) + ", " +
+                            std::to_string(i / size_t(width)) + ", " + std::to_string(k) + ") is " +
+                            std::to_string(d) + "; expected a finite value >= 0");
+            }
+            volume.density[k * layer + i] = d;
         }
     }
     return volume;

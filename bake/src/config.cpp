@@ -661,6 +661,10 @@ BakeConfig load_config(const std::filesystem::path& file, std::span<const std::s
             throw Error("config: '" + file.string() + "': invalid JSON at line " + std::to_string(line) +
                         ", column " + std::to_string(column) + ": " + parse_error_reason(error));
         }
+        if (!doc.is_object()) {
+            throw Error("config: '" + file.string() + "': expected a JSON object at the top level, got " +
+                        describe(doc));
+        }
     }
     const json defaults = to_json(default_config());
     for (const std::string& text : overrides) {

@@ -66,6 +66,8 @@ std::vector<float> basis_table(const std::vector<glm::vec3>& directions, uint32_
     return table;
 }
 
-float hemisphere_spacing(uint32_t n) { return float(std::sqrt(2.0 * std::numbers::pi / n)); }
+float hemisphere_spacing(uint32_t n) {
+    return float(std::sqrt(2.0 * std::numbers::pi / n));
+}
 
 } // namespace pelt::bake

@@ -9,12 +9,12 @@
 #include "pelt/bake/limits.h"
 #include "pelt/bake/sampling.h"
 #include "pelt/bake/stages.h"
+#include "pelt/gpu/barriers.h"
 #include "pelt/gpu/buffer.h"
 #include "pelt/gpu/compute_pipeline.h"
 #include "pelt/gpu/context.h"
 #include "pelt/gpu/error.h"
 #include "pelt/gpu/timestamps.h"
-#include "pelt/gpu/barriers.h"
 #include "pelt_spirv/transfer_project_comp.h"
 #include "pelt_spirv/transfer_trace_comp.h"
 #include "stage_util.h"
@@ -40,8 +40,8 @@ shader::TransferParams make_params(const BakeConfig& config) {
     const uint64_t steps = transfer_max_steps(config);
     if (steps > shader_loop_budget) {
         throw Error("transfer: transfer.max_distance " + std::to_string(t.max_distance) + " allows " +
-                    std::to_string(steps) + " voxel steps per ray; at most " + std::to_string(shader_loop_budget) +
-                    " are supported (docs/bake.md \"Limits\")");
+                    std::to_string(steps) + " voxel steps per ray; at most " +
+                    std::to_string(shader_loop_budget) + " are supported (docs/bake.md \"Limits\")");
     }
     p.max_steps = uint32_t(steps);
     return p;
@@ -52,8 +52,8 @@ constexpr uint64_t max_transmittance_floats = uint64_t(8) << 20;
 
 void check_density(const BakeConfig& config, std::span<const float> density) {
     if (density.size() != config.voxel_count()) {
-        throw Error("transfer: density has " + std::to_string(density.size()) + " voxels, volume.size needs " +
-                    std::to_string(config.voxel_count()));
+        throw Error("transfer: density has " + std::to_string(density.size()) +
+                    " voxels, volume.size needs " + std::to_string(config.voxel_count()));
     }
 }
 
@@ -78,24 +78,27 @@ std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, st
     const std::vector<float> basis = basis_table(directions, config.transfer.bands);
 
     const uint32_t n_directions = config.transfer.directions;
-    const auto chunks = plan_chunks(voxels, shader::TRANSFER_GROUP_SIZE,
-                                    ctx.properties().limits.maxComputeWorkGroupCount[0],
-                                    max_transmittance_floats / n_directions);
+    const auto chunks =
+        plan_chunks(voxels, shader::TRANSFER_GROUP_SIZE, ctx.properties().limits.maxComputeWorkGroupCount[0],
+                    max_transmittance_floats / n_directions);
     uint64_t largest_chunk = 0;
     for (const Chunk& chunk : chunks) {
         largest_chunk = std::max<uint64_t>(largest_chunk, chunk.count);
     }
     gpu::Buffer density_buffer = gpu::create_storage_buffer(ctx, std::as_bytes(density), "transfer density");
-    gpu::Buffer direction_buffer = gpu::create_storage_buffer(ctx, bytes_of(padded(directions)), "transfer directions");
+    gpu::Buffer direction_buffer =
+        gpu::create_storage_buffer(ctx, bytes_of(padded(directions)), "transfer directions");
     gpu::Buffer basis_buffer = gpu::create_storage_buffer(ctx, bytes_of(basis), "transfer basis");
-    gpu::Buffer transmittance_buffer =
-        gpu::create_storage_buffer(ctx, largest_chunk * n_directions * sizeof(float), "transfer transmittance");
+    gpu::Buffer transmittance_buffer = gpu::create_storage_buffer(
+        ctx, largest_chunk * n_directions * sizeof(float), "transfer transmittance");
     gpu::Buffer sh_buffer = gpu::create_storage_buffer(ctx, voxels * coeffs * sizeof(float), "transfer sh");
-    const gpu::ComputePipeline trace(ctx, pelt_spirv_transfer_trace_comp, 3, sizeof(shader::TransferParams), {},
-                                     "transfer trace");
-    const int32_t specialization[] = {int32_t(config.transfer.bands)};
-    const gpu::ComputePipeline project(ctx, pelt_spirv_transfer_project_comp, 3, sizeof(shader::TransferParams),
-                                       specialization, "transfer project");
+    const int32_t specialization[] = {int32_t(config.transfer.bands), int32_t(config.volume.size[0]),
+                                      int32_t(config.volume.size[1]), int32_t(config.volume.size[2])};
+    const gpu::ComputePipeline trace(ctx, pelt_spirv_transfer_trace_comp, 3, sizeof(shader::TransferParams),
+                                     specialization, "transfer trace");
+    const gpu::ComputePipeline project(ctx, pelt_spirv_transfer_project_comp, 3,
+                                       sizeof(shader::TransferParams), std::span(specialization, 1),
+                                       "transfer project");
     gpu::GpuTimer timer(ctx);
     shader::TransferParams params = make_params(config);
     const gpu::Buffer* trace_buffers[] = {&density_buffer, &direction_buffer, &transmittance_buffer};
@@ -150,7 +153,8 @@ std::vector<float> run_cpu(const BakeConfig& config, std::span<const float> dens
                 std::fill(c, c + coeffs, 0.0f);
                 // transfer_trace.comp then transfer_project.comp, in the same order of operations.
                 for (uint32_t n = 0; n < params.direction_count; ++n) {
-                    const float t = shader::transfer_transmittance(density.data(), params, index, directions[n]);
+                    const float t =
+                        shader::transfer_transmittance(density.data(), params, index, directions[n]);
                     if (t == 0.0f) {
                         continue;
                     }

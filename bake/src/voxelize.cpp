@@ -23,7 +23,8 @@ namespace {
 std::vector<shader::Hair> shader_hairs(const BakeConfig& config, std::span<const HairSpec> specs) {
     std::vector<shader::Hair> hairs;
     for (const HairSpec& h : specs) {
-        if (!(h.base_radius >= 0.0f && h.base_radius <= 0.5f * config.volume.tile) || !(h.tip_height > 0.0f)) {
+        if (!(h.base_radius >= 0.0f && h.base_radius <= 0.5f * config.volume.tile) ||
+            !(h.tip_height > 0.0f)) {
             throw Error("voxelize: hair " + std::to_string(hairs.size()) + " has base_radius " +
                         std::to_string(h.base_radius) + " and tip_height " + std::to_string(h.tip_height) +
                         "; expected 0 <= base_radius <= volume.tile / 2 and tip_height > 0");
@@ -38,9 +39,9 @@ std::vector<shader::Hair> shader_hairs(const BakeConfig& config, std::span<const
     return hairs;
 }
 
-// Hairs per voxel column (CSR: offsets per column, then hair indices), so a voxel visits only the hairs
-// that can reach it. A hair's footprint is the box around its axis (root to root + curl) widened by its
-// base radius; columns wrap.
+// Hair images per voxel column (CSR: offsets per column, then entries as voxelize.h encodes them), so a
+// voxel visits only the hairs that can reach it, each through the one periodic image that does. A hair's
+// footprint is the box around its axis (root to root + curl) widened by its base radius; columns wrap.
 struct Bins {
     std::vector<uint32_t> offsets;
     std::vector<uint32_t> hairs;
@@ -64,19 +65,22 @@ Bins bin_hairs(const BakeConfig& config, const std::vector<shader::Hair>& hairs)
         int64_t i1 = int64_t(std::floor(x1 / cell_x)) + 1;
         int64_t j0 = int64_t(std::floor(y0 / cell_y)) - 1;
         int64_t j1 = int64_t(std::floor(y1 / cell_y)) + 1;
-        if (i1 - i0 + 1 >= nx) {
-            i0 = 0;
-            i1 = nx - 1;
-        }
-        if (j1 - j0 + 1 >= ny) {
-            j0 = 0;
-            j1 = ny - 1;
-        }
+        // A footprint wider than the tile visits a column once per image that reaches it.
         for (int64_t j = j0; j <= j1; ++j) {
             for (int64_t i = i0; i <= i1; ++i) {
                 const int64_t wi = ((i % nx) + nx) % nx;
                 const int64_t wj = ((j % ny) + ny) % ny;
-                columns[size_t(wj * nx + wi)].push_back(h);
+                // The image that lands on column (wi, wj) from unwrapped column (i, j).
+                const int64_t sx = (wi - i) / nx;
+                const int64_t sy = (wj - j) / ny;
+                if (sx < -8 || sx > 7 || sy < -8 || sy > 7) {
+                    throw Error("voxelize: hair " + std::to_string(h) +
+                                " reaches more than 7 tiles from its root " +
+                                "(curl too long for volume.tile)");
+                }
+                const uint32_t entry = (h << 8) | uint32_t(sx + int64_t(shader::VOXELIZE_SHIFT_BIAS)) << 4 |
+                                       uint32_t(sy + int64_t(shader::VOXELIZE_SHIFT_BIAS));
+                columns[size_t(wj * nx + wi)].push_back(entry);
             }
         }
     }
@@ -85,7 +89,8 @@ Bins bin_hairs(const BakeConfig& config, const std::vector<shader::Hair>& hairs)
         const uint64_t iterations = uint64_t(columns[c].size()) * config.volume.planes;
         if (iterations > shader_loop_budget) {
             throw Error("voxelize: voxel column (" + std::to_string(c % size_t(nx)) + ", " +
-                        std::to_string(c / size_t(nx)) + ") is reached by " + std::to_string(columns[c].size()) +
+                        std::to_string(c / size_t(nx)) + ") is reached by " +
+                        std::to_string(columns[c].size()) +
                         " hairs; with volume.planes = " + std::to_string(config.volume.planes) +
                         " that is more than the " + std::to_string(shader_loop_budget) +
                         " loop iterations one invocation may run (docs/bake.md \"Limits\"): use fewer or "
@@ -133,20 +138,26 @@ std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, st
     const uint64_t voxels = config.voxel_count();
     gpu::Buffer hair_buffer = gpu::create_storage_buffer(ctx, bytes_of(hairs), "voxelize hairs");
     gpu::Buffer bin_hair_buffer = gpu::create_storage_buffer(ctx, bytes_of(bins.hairs), "voxelize bin hairs");
-    gpu::Buffer bin_offset_buffer = gpu::create_storage_buffer(ctx, bytes_of(bins.offsets), "voxelize bin offsets");
+    gpu::Buffer bin_offset_buffer =
+        gpu::create_storage_buffer(ctx, bytes_of(bins.offsets), "voxelize bin offsets");
     gpu::Buffer density_buffer = gpu::create_storage_buffer(ctx, voxels * sizeof(float), "voxelize density");
-    const gpu::ComputePipeline pipeline(ctx, pelt_spirv_voxelize_comp, 4, sizeof(shader::VoxelizeParams), {},
-                                        "voxelize");
+    // constant_id 0 is unused by voxelize.comp (ids follow the other bake shaders: 0 bands, 1-3 size).
+    const int32_t specialization[] = {0, int32_t(config.volume.size[0]), int32_t(config.volume.size[1]),
+                                      int32_t(config.volume.size[2])};
+    const gpu::ComputePipeline pipeline(ctx, pelt_spirv_voxelize_comp, 4, sizeof(shader::VoxelizeParams),
+                                        specialization, "voxelize");
     gpu::GpuTimer timer(ctx);
     shader::VoxelizeParams params = make_params(config, hairs.size());
     const gpu::Buffer* buffers[] = {&hair_buffer, &bin_hair_buffer, &bin_offset_buffer, &density_buffer};
-    const auto chunks = plan_chunks(voxels, shader::VOXELIZE_GROUP_SIZE, ctx.properties().limits.maxComputeWorkGroupCount[0]);
+    const auto chunks =
+        plan_chunks(voxels, shader::VOXELIZE_GROUP_SIZE, ctx.properties().limits.maxComputeWorkGroupCount[0]);
     for (const Chunk& chunk : chunks) {
         params.voxel_begin = chunk.begin;
         params.voxel_count = chunk.count;
         ctx.submit_and_wait([&](VkCommandBuffer cmd) {
             timer.begin(cmd);
-            pipeline.dispatch(cmd, buffers, &params, (chunk.count + shader::VOXELIZE_GROUP_SIZE - 1) / shader::VOXELIZE_GROUP_SIZE);
+            pipeline.dispatch(cmd, buffers, &params,
+                              (chunk.count + shader::VOXELIZE_GROUP_SIZE - 1) / shader::VOXELIZE_GROUP_SIZE);
             timer.end(cmd);
         });
         timer.collect();
@@ -175,7 +186,8 @@ std::vector<float> run_cpu(const BakeConfig& config, std::span<const HairSpec> s
         parallel_for(chunk.count, shader::VOXELIZE_GROUP_SIZE, [&](size_t begin, size_t end) {
             for (size_t i = begin; i < end; ++i) {
                 const uint32_t index = chunk.begin + uint32_t(i);
-                density[index] = shader::voxelize_density(hairs.data(), bins.hairs.data(), bins.offsets.data(), params, index);
+                density[index] = shader::voxelize_density(hairs.data(), bins.hairs.data(),
+                                                          bins.offsets.data(), params, index);
             }
         });
         if (progress) {

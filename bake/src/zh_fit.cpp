@@ -28,7 +28,8 @@ shader::ZhFitParams make_params(const BakeConfig& config) {
 
 void check_sh(const BakeConfig& config, std::span<const float> sh) {
     if (sh.size() != config.voxel_count() * config.coeff_count()) {
-        throw Error("zh_fit: got " + std::to_string(sh.size()) + " SH values, volume.size and transfer.bands need " +
+        throw Error("zh_fit: got " + std::to_string(sh.size()) +
+                    " SH values, volume.size and transfer.bands need " +
                     std::to_string(config.voxel_count() * config.coeff_count()));
     }
 }
@@ -62,15 +63,16 @@ std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, st
     gpu::Buffer sh_buffer = gpu::create_storage_buffer(ctx, std::as_bytes(sh), "zh_fit sh");
     gpu::Buffer axis_buffer = gpu::create_storage_buffer(ctx, bytes_of(axes), "zh_fit candidates");
     gpu::Buffer basis_buffer = gpu::create_storage_buffer(ctx, bytes_of(basis), "zh_fit candidate basis");
-    gpu::Buffer lobe_buffer = gpu::create_storage_buffer(ctx, voxels * config.lobe_floats() * sizeof(float), "zh_fit lobes");
+    gpu::Buffer lobe_buffer =
+        gpu::create_storage_buffer(ctx, voxels * config.lobe_floats() * sizeof(float), "zh_fit lobes");
     const int32_t specialization[] = {int32_t(config.transfer.bands)};
-    const gpu::ComputePipeline pipeline(ctx, pelt_spirv_zh_fit_comp, 4, sizeof(shader::ZhFitParams), specialization,
-                                        "zh_fit");
+    const gpu::ComputePipeline pipeline(ctx, pelt_spirv_zh_fit_comp, 4, sizeof(shader::ZhFitParams),
+                                        specialization, "zh_fit");
     gpu::GpuTimer timer(ctx);
     shader::ZhFitParams params = make_params(config);
     const gpu::Buffer* buffers[] = {&sh_buffer, &axis_buffer, &basis_buffer, &lobe_buffer};
-    for (const Chunk& chunk :
-         plan_chunks(voxels, shader::ZH_FIT_GROUP_SIZE, ctx.properties().limits.maxComputeWorkGroupCount[0])) {
+    for (const Chunk& chunk : plan_chunks(voxels, shader::ZH_FIT_GROUP_SIZE,
+                                          ctx.properties().limits.maxComputeWorkGroupCount[0])) {
         params.voxel_begin = chunk.begin;
         params.voxel_count = chunk.count;
         ctx.submit_and_wait([&](VkCommandBuffer cmd) {
@@ -119,7 +121,8 @@ std::vector<float> run_cpu(const BakeConfig& config, std::span<const float> sh, 
                     for (int k = 0; k < shader::SH_MAX_BAND_WIDTH; ++k) {
                         f[k] = k < 2 * l + 1 ? c[l * l + k] : 0.0f;
                     }
-                    const glm::vec4 lobe = shader::zh_fit_band(axes.data(), basis.data(), params, coeffs, l, f);
+                    const glm::vec4 lobe =
+                        shader::zh_fit_band(axes.data(), basis.data(), params, coeffs, l, f);
                     float* o = out + 1 + 4 * (l - 1);
                     o[0] = lobe.w;
                     o[1] = lobe.x;

@@ -71,9 +71,10 @@ int main(int argc, char** argv) {
         } else if (a == "--case" && i + 1 < argc) {
             only.push_back(argv[++i]);
         } else if (a == "-h" || a == "--help") {
-            std::cout << "usage: pelt-bench [--case default|large]... [--markdown FILE]\n"
-                         "Times voxelize, transfer and zh_fit on the GPU (Vulkan) and CPU backends, on the same\n"
-                         "inputs, for the default config and a large one (128x128x32, 1024 directions).\n";
+            std::cout
+                << "usage: pelt-bench [--case default|large]... [--markdown FILE]\n"
+                   "Times voxelize, transfer and zh_fit on the GPU (Vulkan) and CPU backends, on the same\n"
+                   "inputs, for the default config and a large one (128x128x32, 1024 directions).\n";
             return 0;
         } else {
             std::cerr << "pelt-bench: unknown argument '" << a << "' (try --help)\n";
@@ -92,7 +93,8 @@ int main(int argc, char** argv) {
         const unsigned threads = std::max(1u, std::thread::hardware_concurrency());
         std::ostringstream md;
         md << "Device: " << ctx->device_name() << "; CPU twin on " << threads << " threads.\n\n";
-        md << "| case | stage | CPU ms | GPU wall ms | GPU ms (timestamps) | CPU/GPU wall | CPU/GPU gpu_ms | GPU vs CPU rel. RMS |\n";
+        md << "| case | stage | CPU ms | GPU wall ms | GPU ms (timestamps) | CPU/GPU wall | CPU/GPU gpu_ms | "
+              "GPU vs CPU rel. RMS |\n";
         md << "|---|---|---:|---:|---:|---:|---:|---:|\n";
         std::cout << md.str();
         for (const Case& c : cases) {
@@ -122,16 +124,17 @@ int main(int argc, char** argv) {
                 line << "| " << c.name << " (" << cfg.volume.size[0] << "x" << cfg.volume.size[1] << "x"
                      << cfg.volume.size[2] << ", N=" << cfg.transfer.directions << ", K=" << cfg.zh.candidates
                      << ") | " << r.stage << " | " << format_ms(r.cpu_ms) << " | " << format_ms(r.gpu_wall_ms)
-                     << " | " << format_ms(r.gpu_ms) << " | " << format_ratio(r.cpu_ms / r.gpu_wall_ms) << " | "
-                     << format_ratio(r.cpu_ms / r.gpu_ms) << " | " << format_sci(r.agreement) << " |\n";
+                     << " | " << format_ms(r.gpu_ms) << " | " << format_ratio(r.cpu_ms / r.gpu_wall_ms)
+                     << " | " << format_ratio(r.cpu_ms / r.gpu_ms) << " | " << format_sci(r.agreement)
+                     << " |\n";
                 std::cout << line.str() << std::flush;
                 md << line.str();
                 cpu_total += r.cpu_ms;
                 gpu_total += r.gpu_wall_ms;
             }
             std::ostringstream total;
-            total << "| " << c.name << " | **total** | " << format_ms(cpu_total) << " | " << format_ms(gpu_total)
-                  << " | | " << format_ratio(cpu_total / gpu_total) << " | | |\n";
+            total << "| " << c.name << " | **total** | " << format_ms(cpu_total) << " | "
+                  << format_ms(gpu_total) << " | | " << format_ratio(cpu_total / gpu_total) << " | | |\n";
             std::cout << total.str() << std::flush;
             md << total.str();
         }

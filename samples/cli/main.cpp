@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <optional>
 #include <string>
@@ -54,14 +55,16 @@ public:
         if (!enabled_) {
             return;
         }
-        const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+        const double elapsed =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
         if (elapsed < 1.0) {
             return;
         }
         constexpr int width = 40;
         const int filled = int(fraction * width + 0.5);
         std::fprintf(stderr, "\r[%s%s] %3d%% %-10s %6.1fs", std::string(size_t(filled), '#').c_str(),
-                     std::string(size_t(width - filled), '.').c_str(), int(fraction * 100.0 + 0.5), stage, elapsed);
+                     std::string(size_t(width - filled), '.').c_str(), int(fraction * 100.0 + 0.5), stage,
+                     elapsed);
         std::fflush(stderr);
         shown_ = true;
     }
@@ -146,6 +149,12 @@ int run_bake(const std::vector<std::string>& args) {
     if (output.empty()) {
         throw UsageError("bake: missing -o OUT.exr");
     }
+    // Fail before the bake, not after it, when the output cannot be written.
+    const std::filesystem::path output_dir = std::filesystem::path(output).parent_path();
+    if (!output_dir.empty() && !std::filesystem::is_directory(output_dir)) {
+        throw pelt::Error("cannot write '" + output + "': directory '" + output_dir.string() +
+                          "' does not exist");
+    }
     if (backend_name != "gpu" && backend_name != "cpu") {
         throw UsageError("bake: --backend expects gpu or cpu, got '" + backend_name + "'");
     }
@@ -174,8 +183,9 @@ int run_bake(const std::vector<std::string>& args) {
     options.progress = [&bar](const char* stage, double fraction) { bar.update(stage, fraction); };
 
     pelt::bake::BakeTimings stage_timings;
-    const pelt::bake::BakeResult result = volume ? pelt::bake::bake_volume(config, *volume, options, &stage_timings)
-                                                 : pelt::bake::bake(config, options, &stage_timings);
+    const pelt::bake::BakeResult result =
+        volume ? pelt::bake::bake_volume(config, *volume, options, &stage_timings)
+               : pelt::bake::bake(config, options, &stage_timings);
     bar.finish();
     const int validation_status = report_validation(ctx.get());
     if (validation_status != 0) {
@@ -186,8 +196,9 @@ int run_bake(const std::vector<std::string>& args) {
 
     if (timings) {
         nlohmann::json j;
-        j["device"] = ctx ? ctx->device_name()
-                          : "cpu (" + std::to_string(std::max(1u, std::thread::hardware_concurrency())) + " threads)";
+        j["device"] =
+            ctx ? ctx->device_name()
+                : "cpu (" + std::to_string(std::max(1u, std::thread::hardware_concurrency())) + " threads)";
         j["backend"] = backend_name;
         nlohmann::json stages;
         if (stage_timings.voxelize) {

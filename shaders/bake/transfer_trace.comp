@@ -9,6 +9,11 @@
 #include "common/bake_interface.h"
 
 layout(local_size_x = TRANSFER_GROUP_SIZE) in;
+// The volume size as specialization constants too: the voxel index arithmetic then divides by constants,
+// which compiles to multiplies (a vector integer division costs about as much as a whole ray step).
+layout(constant_id = 1) const uint SIZE_X = 1;
+layout(constant_id = 2) const uint SIZE_Y = 1;
+layout(constant_id = 3) const uint SIZE_Z = 1;
 
 layout(std430, binding = 0) readonly buffer DensityBuffer { float density[]; };
 layout(std430, binding = 1) readonly buffer DirectionBuffer { vec4 directions[]; };
@@ -25,6 +30,9 @@ void main() {
     if (local >= params.voxel_count) {
         return;
     }
-    transmittance[n * params.voxel_count + local] =
-        transfer_transmittance(params, params.voxel_begin + local, directions[n].xyz);
+    TransferParams p = params;
+    p.size_x = SIZE_X;
+    p.size_y = SIZE_Y;
+    p.size_z = SIZE_Z;
+    transmittance[n * params.voxel_count + local] = transfer_transmittance(p, params.voxel_begin + local, directions[n].xyz);
 }

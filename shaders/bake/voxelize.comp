@@ -1,11 +1,15 @@
 #version 460
-// Voxelize: one invocation per voxel; the math is common/voxelize.h, shared with Voxelize::run_cpu.
+// Voxelize: one invocation per voxel; the math is common/voxelize.h, shared with voxelize::run_cpu.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
 
 #include "common/bake_interface.h"
 
 layout(local_size_x = VOXELIZE_GROUP_SIZE) in;
+// The volume size as specialization constants: index arithmetic divides by constants (multiplies).
+layout(constant_id = 1) const uint SIZE_X = 1;
+layout(constant_id = 2) const uint SIZE_Y = 1;
+layout(constant_id = 3) const uint SIZE_Z = 1;
 
 layout(std430, binding = 0) readonly buffer HairBuffer { Hair hairs[]; };
 layout(std430, binding = 1) readonly buffer BinHairBuffer { uint bin_hairs[]; };
@@ -22,6 +26,15 @@ void main() {
     if (local >= params.voxel_count) {
         return;
     }
-    const uint index = params.voxel_begin + local;
-    density[index] = voxelize_density(params, index);
+    // Invocations run level-fastest (g = column * size_z + k): the lanes of a SIMD group are levels of
+    // one voxel column, so they walk the same bin of hairs in step.
+    VoxelizeParams p = params;
+    p.size_x = SIZE_X;
+    p.size_y = SIZE_Y;
+    p.size_z = SIZE_Z;
+    const uint g = p.voxel_begin + local;
+    const uint k = g % SIZE_Z;
+    const uint column = g / SIZE_Z;
+    const uint index = k * SIZE_X * SIZE_Y + column;
+    density[index] = voxelize_density(p, index);
 }

@@ -29,9 +29,9 @@ struct VoxelizeParams {
     uint size_x;
     uint size_y;
     uint size_z;
-    uint planes;      // horizontal planes per voxel for the box filter
-    float tile;       // tile width in x and y
-    float height;     // volume height (z extent)
+    uint planes;  // horizontal planes per voxel for the box filter
+    float tile;   // tile width in x and y
+    float height; // volume height (z extent)
     uint hair_count;
     uint voxel_begin; // first voxel of this dispatch
     uint voxel_count; // voxels in this dispatch
@@ -53,8 +53,8 @@ struct TransferParams {
     uint below_open;     // 0: the skin is opaque (T = 0 for rays heading down); 1: open, as in the paper
     uint voxel_begin;
     uint voxel_count;
-    float weight;        // 4 pi / N, the quadrature weight
-    uint max_steps;      // voxel steps after which a ray stops (transfer_max_steps: never reached first)
+    float weight;   // 4 pi / N, the quadrature weight
+    uint max_steps; // voxel steps after which a ray stops (transfer_max_steps: never reached first)
     uint pad0;
     uint pad1;
 };

@@ -20,7 +20,7 @@
 #define PELT_IN_ARRAY(T, name, N) const T(&name)[N]
 #define PELT_OUT_ARRAY(T, name, N) T(&name)[N]
 #define PELT_INOUT_ARRAY(T, name, N) T(&name)[N]
-#define PELT_BUFFER_ARG(T, name) const T* name,
+#define PELT_BUFFER_ARG(T, name) const T *name,
 #define PELT_BUFFER_PASS(name) name,
 #define PELT_CONST static constexpr
 #define PELT_FN inline

@@ -21,12 +21,17 @@ PELT_CONST int SH_MAX_BANDS = 8;
 PELT_CONST int SH_MAX_COEFFS = SH_MAX_BANDS * SH_MAX_BANDS;
 PELT_CONST int SH_MAX_BAND_WIDTH = 2 * SH_MAX_BANDS - 1;
 
-PELT_FN int sh_index(int l, int m) { return l * l + l + m; }
+PELT_FN int sh_index(int l, int m) {
+    return l * l + l + m;
+}
 
-PELT_FN float sh_a(int l, int m) { return sqrt(float(4 * l * l - 1) / float(l * l - m * m)); }
+PELT_FN float sh_a(int l, int m) {
+    return sqrt(float(4 * l * l - 1) / float(l * l - m * m));
+}
 
 PELT_FN float sh_b(int l, int m) {
-    return sqrt(float(2 * l + 1) / float(2 * l - 3) * float((l - 1) * (l - 1) - m * m) / float(l * l - m * m));
+    return sqrt(float(2 * l + 1) / float(2 * l - 3) * float((l - 1) * (l - 1) - m * m) /
+                float(l * l - m * m));
 }
 
 // All coefficients of bands 0 .. bands-1 at the unit direction d; y[i] for i >= bands*bands is untouched.
@@ -42,8 +47,8 @@ PELT_FN void sh_eval(vec3 d, int bands, PELT_INOUT_ARRAY(float, y, SH_MAX_COEFFS
             c = c_next;
             qmm *= -sqrt(float(2 * m + 1) / float(2 * m));
         }
-        float q2 = 0.0f;  // Q_{l-2}^m
-        float q1 = qmm;   // Q_{l-1}^m, starting at l = m
+        float q2 = 0.0f; // Q_{l-2}^m
+        float q1 = qmm;  // Q_{l-1}^m, starting at l = m
         for (int l = m; l < bands; ++l) {
             float q = qmm;
             if (l > m) {

@@ -15,64 +15,53 @@ PELT_FN float transfer_transmittance(PELT_BUFFER_ARG(float, density) TransferPar
         return 0.0f; // every downward ray reaches the opaque skin
     }
     const ivec3 size = ivec3(int(p.size_x), int(p.size_y), int(p.size_z));
-    ivec3 v = ivec3(int(index % p.size_x), int((index / p.size_x) % p.size_y),
-                    int(index / (p.size_x * p.size_y)));
+    ivec3 v =
+        ivec3(int(index % p.size_x), int((index / p.size_x) % p.size_y), int(index / (p.size_x * p.size_y)));
     const vec3 cell = vec3(p.tile / float(p.size_x), p.tile / float(p.size_y), p.height / float(p.size_z));
     // Path length per cell crossed on each axis; the ray starts at the cell centre, so the n-th crossing
     // of axis a happens at t = (n + 1/2) * delta_a. Counting crossings keeps t exact to rounding instead
     // of accumulating it.
     const vec3 ad = abs(d);
-    const vec3 delta = vec3(ad.x > 0.0f ? cell.x / ad.x : TRANSFER_NEVER, ad.y > 0.0f ? cell.y / ad.y : TRANSFER_NEVER,
-                            ad.z > 0.0f ? cell.z / ad.z : TRANSFER_NEVER);
+    const vec3 delta =
+        vec3(ad.x > 0.0f ? cell.x / ad.x : TRANSFER_NEVER, ad.y > 0.0f ? cell.y / ad.y : TRANSFER_NEVER,
+             ad.z > 0.0f ? cell.z / ad.z : TRANSFER_NEVER);
     const ivec3 step = ivec3(d.x > 0.0f ? 1 : -1, d.y > 0.0f ? 1 : -1, d.z > 0.0f ? 1 : -1);
     vec3 crossings = vec3(0.0f);
     float t = 0.0f;
     float optical = 0.0f; // sum rho_k l_k
     // max_steps bounds the loop (the config keeps max_distance within it, so it never cuts a ray short)
     // and keeps one invocation inside the shader loop budget (bake/include/pelt/bake/limits.h).
+    // The body is branch-free apart from the exits: SIMD devices that run every branch under a mask
+    // (lavapipe) pay only for what a step needs.
+    bool blocked = false;
     for (uint steps = 0u; steps < p.max_steps; ++steps) {
         const vec3 t_cross = (crossings + 0.5f) * delta;
-        int axis = 0;
-        float t_next = t_cross.x;
-        if (t_cross.y < t_next) {
-            axis = 1;
-            t_next = t_cross.y;
-        }
-        if (t_cross.z < t_next) {
-            axis = 2;
-            t_next = t_cross.z;
-        }
-        const bool capped = t_next >= p.max_distance;
-        if (capped) {
-            t_next = p.max_distance;
-        }
+        const float t_face = min(t_cross.x, min(t_cross.y, t_cross.z));
+        // The axis crossed: the first (x, y, z) whose face is nearest.
+        const bool on_x = t_cross.x == t_face;
+        const bool on_y = !on_x && t_cross.y == t_face;
+        const bool on_z = !on_x && !on_y;
+        const float t_next = min(t_face, p.max_distance);
         const uint voxel = uint((v.z * size.y + v.y) * size.x + v.x);
         optical += density[voxel] * (t_next - t);
         t = t_next;
         if (p.extinction * optical > p.optical_limit) {
-            return 0.0f; // below min_transmittance: counted as blocked
-        }
-        if (capped) {
+            blocked = true; // below min_transmittance: counted as blocked
             break;
         }
-        if (axis == 0) {
-            v.x += step.x;
-            crossings.x += 1.0f;
-            v.x = v.x < 0 ? v.x + size.x : (v.x >= size.x ? v.x - size.x : v.x);
-        } else if (axis == 1) {
-            v.y += step.y;
-            crossings.y += 1.0f;
-            v.y = v.y < 0 ? v.y + size.y : (v.y >= size.y ? v.y - size.y : v.y);
-        } else {
-            v.z += step.z;
-            crossings.z += 1.0f;
-            if (v.z >= size.z) {
-                break; // out through the top
-            }
-            if (v.z < 0) {
-                break; // out through the bottom (only when below_open)
-            }
+        if (t_face >= p.max_distance) {
+            break; // capped: the rest of the path counts as empty
         }
+        v += ivec3(on_x ? step.x : 0, on_y ? step.y : 0, on_z ? step.z : 0);
+        crossings += vec3(on_x ? 1.0f : 0.0f, on_y ? 1.0f : 0.0f, on_z ? 1.0f : 0.0f);
+        v.x = v.x < 0 ? v.x + size.x : (v.x >= size.x ? v.x - size.x : v.x);
+        v.y = v.y < 0 ? v.y + size.y : (v.y >= size.y ? v.y - size.y : v.y);
+        if (v.z >= size.z || v.z < 0) {
+            break; // out through the top (or the bottom, when below_open)
+        }
+    }
+    if (blocked) {
+        return 0.0f;
     }
     return exp(-p.extinction * optical);
 }

@@ -9,33 +9,39 @@
 
 #include "bake_interface.h"
 
-// asin to float precision with only arithmetic and sqrt, so both backends agree: GLSL's built-in asin
-// may be a coarse approximation (Mesa's measured about 1e-4 here). Taylor series
-// asin(s) = sum_n c_n s^(2n+1), c_0 = 1, c_n = c_(n-1) (2n-1)^2 / (2n (2n+1)), for |s| <= 1/2, where
-// each term shrinks by at least 4x (12 terms: below 1e-8), and the half-angle identity
-// asin(x) = pi/2 - 2 asin(sqrt((1 - x) / 2)) above 1/2.
-PELT_CONST int VOXELIZE_ASIN_TERMS = 12;
-
-PELT_FN float voxelize_asin(float x) {
-    const float a = min(abs(x), 1.0f);
-    const bool upper = a > 0.5f;
-    const float s = upper ? sqrt(0.5f * (1.0f - a)) : a;
-    const float s2 = s * s;
-    float term = s;
-    float sum = s;
-    PELT_UNROLL for (int n = 1; n < VOXELIZE_ASIN_TERMS; ++n) {
-        const float odd = float(2 * n - 1);
-        term *= s2 * odd * odd / (float(2 * n) * float(2 * n + 1));
-        sum += term;
-    }
-    const float result = upper ? 0.5f * PELT_PI - 2.0f * sum : sum;
-    return x < 0.0f ? -result : result;
+// asin(a / r) for 0 <= a <= r, to float precision with only arithmetic and sqrt, so both backends
+// agree: GLSL's built-in asin may be a coarse approximation (Mesa's differed from the CPU's by about 1e-4
+// here). Taylor series asin(s) = sum_n c_n s^(2n+1), c_n = (2n)! / (4^n (n!)^2 (2n+1)), for s <= 1/2,
+// where terms n = 0..11 leave an error below 1e-8 (each term shrinks at least 4x); above a = r / 2 the
+// half-angle identity asin(x) = pi/2 - 2 asin(sqrt((1 - x) / 2)) with its argument taken from r - a,
+// which is exact there, instead of from the rounded a / r (sqrt would turn that rounding into
+// ~sqrt(eps) near a = r). One series evaluation, Horner form, no loop.
+PELT_FN float voxelize_asin_ratio(float a, float r) {
+    const bool upper = a > 0.5f * r;
+    const float s = upper ? sqrt(0.5f * (r - a) / r) : a / r;
+    const float z = s * s;
+    float p = 88179.0f / 12058624.0f;
+    p = p * z + 46189.0f / 5505024.0f;
+    p = p * z + 12155.0f / 1245184.0f;
+    p = p * z + 6435.0f / 557056.0f;
+    p = p * z + 143.0f / 10240.0f;
+    p = p * z + 231.0f / 13312.0f;
+    p = p * z + 63.0f / 2816.0f;
+    p = p * z + 35.0f / 1152.0f;
+    p = p * z + 5.0f / 112.0f;
+    p = p * z + 3.0f / 40.0f;
+    p = p * z + 1.0f / 6.0f;
+    const float series = s + s * z * p;
+    return upper ? 0.5f * PELT_PI - 2.0f * series : series;
 }
 
-// Integral of sqrt(r^2 - u^2) du from 0 to t, for |t| <= r.
+// Integral of sqrt(r^2 - u^2) du from 0 to t, for |t| <= r. (r - a)(r + a), not r^2 - t^2, which cancels
+// near |t| = r.
 PELT_FN float voxelize_half_chord_integral(float t, float r) {
-    const float root = sqrt(max(r * r - t * t, 0.0f));
-    return 0.5f * (t * root + r * r * voxelize_asin(t / r));
+    const float a = min(abs(t), r);
+    const float root = sqrt((r - a) * (r + a));
+    const float h = 0.5f * (a * root + r * r * voxelize_asin_ratio(a, r));
+    return t < 0.0f ? -h : h;
 }
 
 // Area of the disc of radius r at the origin inside the quadrant {u >= x, v >= y}:
@@ -49,7 +55,7 @@ PELT_FN float voxelize_quadrant_area(float x, float y, float r) {
     if (y <= -r) {
         return 2.0f * (voxelize_half_chord_integral(r, r) - voxelize_half_chord_integral(xl, r));
     }
-    const float w = sqrt(max(r * r - y * y, 0.0f));
+    const float w = sqrt(max((r - y) * (r + y), 0.0f));
     // |u| < w: the chord crosses v = y, the part above y has length s(u) - y.
     const float a = clamp(xl, -w, w);
     float area = voxelize_half_chord_integral(w, r) - voxelize_half_chord_integral(a, r) - y * (w - a);
@@ -75,35 +81,43 @@ PELT_FN float voxelize_disc_rect_area(vec2 c, float r, vec2 lo, vec2 hi) {
     return max(area, 0.0f); // the four terms cancel to rounding when the overlap is a sliver
 }
 
-// Covered fraction of cell (i, j) in the plane at height z, over the hairs of the cell's bin:
-// bin_hairs[bin_begin .. bin_end) are the indices of the hairs whose footprint (the box around the axis
-// from root to root + curl, widened by base_radius) overlaps column (i, j), in increasing order.
-PELT_FN float voxelize_plane_coverage(PELT_BUFFER_ARG(Hair, hairs) PELT_BUFFER_ARG(uint, bin_hairs) VoxelizeParams p,
+// A bin entry: hair index << 8 | (image x shift + 8) << 4 | (image y shift + 8), the shifts in tiles
+// (-8 .. 7) of the periodic image of the hair that reaches the column.
+PELT_CONST uint VOXELIZE_SHIFT_BIAS = 8u;
+
+// Covered fraction of cell (i, j) in the plane at height z, over the entries of the cell's bin:
+// bin_hairs[bin_begin .. bin_end) are the hair images whose footprint (the box around the axis from root
+// to root + curl, widened by base_radius) overlaps column (i, j), in increasing hair order. One exact
+// disc-rectangle area per entry: the binning already chose the image.
+PELT_FN float voxelize_plane_coverage(PELT_BUFFER_ARG(Hair, hairs) PELT_BUFFER_ARG(uint, bin_hairs)
+                                          VoxelizeParams p,
                                       uint i, uint j, uint bin_begin, uint bin_end, float z) {
     const vec2 cell = vec2(p.tile / float(p.size_x), p.tile / float(p.size_y));
     const vec2 lo = vec2(float(i) * cell.x, float(j) * cell.y);
     const vec2 hi = lo + cell;
-    const vec2 mid = lo + 0.5f * cell;
     const float cell_area = cell.x * cell.y;
     float uncovered = 1.0f;
+    // Images of one hair are disjoint (r <= tile / 2) and adjacent in the bin: their areas add, and only
+    // distinct hairs combine as independent coverage.
+    uint current = 0xffffffffu;
+    float hair_area = 0.0f;
     for (uint n = bin_begin; n < bin_end; ++n) {
-        const Hair hair = hairs[bin_hairs[n]];
-        if (z >= hair.tip_height) {
-            continue;
+        const uint entry = bin_hairs[n];
+        if ((entry >> 8u) != current) {
+            uncovered *= 1.0f - min(hair_area / cell_area, 1.0f);
+            hair_area = 0.0f;
+            current = entry >> 8u;
         }
+        const Hair hair = hairs[entry >> 8u];
+        const vec2 shift = vec2(float(int((entry >> 4u) & 15u) - int(VOXELIZE_SHIFT_BIAS)),
+                                float(int(entry & 15u) - int(VOXELIZE_SHIFT_BIAS)));
+        // Above the tip the radius is <= 0 and the area 0.
         const float t = z / hair.tip_height;
         const float r = hair.base_radius * (1.0f - t);
-        vec2 c = hair.root + hair.curl * (t * t);
-        // Nearest periodic image of the centre, then its neighbours where the disc can still reach.
-        c -= p.tile * floor((c - mid) / p.tile + 0.5f);
-        float area = 0.0f;
-        PELT_UNROLL for (int dy = -1; dy <= 1; ++dy) {
-            PELT_UNROLL for (int dx = -1; dx <= 1; ++dx) {
-                area += voxelize_disc_rect_area(c + p.tile * vec2(float(dx), float(dy)), r, lo, hi);
-            }
-        }
-        uncovered *= 1.0f - min(area / cell_area, 1.0f);
+        const vec2 c = hair.root + hair.curl * (t * t) + p.tile * shift;
+        hair_area += voxelize_disc_rect_area(c, r, lo, hi);
     }
+    uncovered *= 1.0f - min(hair_area / cell_area, 1.0f); // rounding can put a covered cell a hair above 1
     return 1.0f - uncovered;
 }
 
@@ -124,7 +138,8 @@ PELT_FN float voxelize_density(PELT_BUFFER_ARG(Hair, hairs) PELT_BUFFER_ARG(uint
     float sum = 0.0f;
     for (uint s = 0; s < p.planes; ++s) {
         const float z = (float(k) + (float(s) + 0.5f) / float(p.planes)) * dz;
-        sum += voxelize_plane_coverage(PELT_BUFFER_PASS(hairs) PELT_BUFFER_PASS(bin_hairs) p, i, j, bin_begin, bin_end, z);
+        sum += voxelize_plane_coverage(PELT_BUFFER_PASS(hairs) PELT_BUFFER_PASS(bin_hairs) p, i, j, bin_begin,
+                                       bin_end, z);
     }
     return sum / float(p.planes);
 }

@@ -9,6 +9,11 @@
 #include "sh.h"
 
 PELT_CONST int ZH_NEWTON_ITERATIONS = 8;
+// Refined mode polishes the best candidate of this many distinct peaks of |p| (measured on random bands
+// l = 3..7: one peak missed the global optimum in 19 of 500, three in none).
+PELT_CONST int ZH_PEAKS = 3;
+// Candidates within this many candidate spacings of a peak's best candidate belong to that peak.
+PELT_CONST float ZH_PEAK_SEPARATION = 2.5f;
 // Central-difference step (radians) for the Hessian of p from its analytic gradient: the truncation
 // error is O(h^2) and the rounding error O(eps / h); h = 1e-3 balances the two in float32.
 PELT_CONST float ZH_HESSIAN_STEP = 1.0e-3f;
@@ -24,7 +29,8 @@ PELT_FN void zh_tangent_frame(vec3 n, PELT_OUT(vec3) t1, PELT_OUT(vec3) t2) {
 }
 
 // p(s) and its ambient gradient for band l with coefficients f[m + l].
-PELT_FN float zh_band_value_grad(int l, vec3 s, PELT_IN_ARRAY(float, f, SH_MAX_BAND_WIDTH), PELT_OUT(vec3) grad) {
+PELT_FN float zh_band_value_grad(int l, vec3 s, PELT_IN_ARRAY(float, f, SH_MAX_BAND_WIDTH),
+                                 PELT_OUT(vec3) grad) {
     float value[SH_MAX_BAND_WIDTH];
     vec3 g[SH_MAX_BAND_WIDTH];
     sh_eval_band_grad(l, s, value, g);
@@ -153,7 +159,8 @@ PELT_FN vec3 zh_refine_axis(int l, vec3 s0, PELT_IN_ARRAY(float, f, SH_MAX_BAND_
 // Mode refined: closed forms for bands 1 and 2; for l >= 3 the best candidate refined by Newton's method.
 // candidate_basis[k * coeffs + i] holds Y_i at candidate k. The candidate loop (K <= 32768) and the
 // Newton iterations are the only counted loops.
-PELT_FN vec4 zh_fit_band(PELT_BUFFER_ARG(vec4, candidates) PELT_BUFFER_ARG(float, candidate_basis) ZhFitParams p,
+PELT_FN vec4 zh_fit_band(PELT_BUFFER_ARG(vec4, candidates) PELT_BUFFER_ARG(float, candidate_basis)
+                             ZhFitParams p,
                          int coeffs, int l, PELT_IN_ARRAY(float, f, SH_MAX_BAND_WIDTH)) {
     vec3 s;
     const bool refined = p.mode == ZH_MODE_REFINED;
@@ -162,8 +169,13 @@ PELT_FN vec4 zh_fit_band(PELT_BUFFER_ARG(vec4, candidates) PELT_BUFFER_ARG(float
     } else if (refined && l == 2) {
         s = zh_band2_axis(f);
     } else {
-        float best = -1.0f;
-        uint best_k = 0u;
+        // The best candidate of each of the ZH_PEAKS highest peaks of |p| (peak = candidates closer than
+        // ZH_PEAK_SEPARATION spacings): the global optimum's peak is not always the one whose best
+        // candidate scores highest, so refined mode polishes all of them. peak_i = (axis, |p|).
+        const float same_peak = cos(ZH_PEAK_SEPARATION * p.candidate_step);
+        vec4 peak0 = vec4(0.0f, 0.0f, 1.0f, -1.0f);
+        vec4 peak1 = peak0;
+        vec4 peak2 = peak0;
         for (uint k = 0u; k < p.candidate_count; ++k) {
             const uint base = k * uint(coeffs) + uint(l * l);
             float v = 0.0f;
@@ -172,15 +184,51 @@ PELT_FN vec4 zh_fit_band(PELT_BUFFER_ARG(vec4, candidates) PELT_BUFFER_ARG(float
                     v += candidate_basis[base + uint(m)] * f[m];
                 }
             }
-            if (abs(v) > best) {
-                best = abs(v);
-                best_k = k;
+            v = abs(v);
+            if (v > peak2.w) {
+                const vec4 c = candidates[k];
+                const vec4 e = vec4(c.x, c.y, c.z, v);
+                const vec3 a = vec3(c.x, c.y, c.z);
+                // |dot|: s and -s are the same lobe, and the hemisphere's rim meets itself.
+                const bool near0 =
+                    peak0.w >= 0.0f && abs(dot(a, vec3(peak0.x, peak0.y, peak0.z))) > same_peak;
+                const bool near1 =
+                    peak1.w >= 0.0f && abs(dot(a, vec3(peak1.x, peak1.y, peak1.z))) > same_peak;
+                if (near0) {
+                    peak0 = v > peak0.w ? e : peak0;
+                } else if (near1) {
+                    peak1 = v > peak1.w ? e : peak1;
+                } else {
+                    peak2 = e; // a new peak (or the third's better candidate) replaces the lowest
+                }
+                // Keep peak0.w >= peak1.w >= peak2.w.
+                if (peak2.w > peak1.w) {
+                    const vec4 t = peak1;
+                    peak1 = peak2;
+                    peak2 = t;
+                }
+                if (peak1.w > peak0.w) {
+                    const vec4 t = peak0;
+                    peak0 = peak1;
+                    peak1 = t;
+                }
             }
         }
-        const vec4 c = candidates[best_k];
-        s = vec3(c.x, c.y, c.z);
+        s = vec3(peak0.x, peak0.y, peak0.z);
         if (refined) {
-            s = zh_refine_axis(l, s, f, p.candidate_step);
+            float best = -1.0f;
+            PELT_UNROLL for (int i = 0; i < ZH_PEAKS; ++i) {
+                const vec4 peak = i == 0 ? peak0 : (i == 1 ? peak1 : peak2);
+                if (peak.w >= 0.0f) {
+                    const vec3 polished =
+                        zh_refine_axis(l, vec3(peak.x, peak.y, peak.z), f, p.candidate_step);
+                    const float v = abs(zh_band_value(l, polished, f));
+                    if (v > best) {
+                        best = v;
+                        s = polished;
+                    }
+                }
+            }
         }
     }
     s = zh_canonical_axis(s);

@@ -528,7 +528,7 @@ TEST_F(Cli, FailureKeepsAnExistingOutput) {
 
 // Disabled: a config file whose top level is not an object gets a message that names neither the file nor
 // the problem once a --set is applied ("'' is an array and 'volume' is not an index"). Enable with the fix.
-TEST_F(Cli, DISABLED_ConfigFileThatIsNotAnObjectNamesTheFile) {
+TEST_F(Cli, ConfigFileThatIsNotAnObjectNamesTheFile) {
     write_text(dir_ / "list.json", "[1]");
     expect_failure(cat({{"bake", "list.json", "--backend", "cpu"}, small(), {"-o", "out.exr"}}), exit_error,
                    {"list.json", "object"});

@@ -20,7 +20,8 @@ using bake::BakeConfig;
 constexpr double pi = std::numbers::pi;
 
 // SH of a zonal function h(z) by Gauss-Legendre quadrature in z (double; n nodes on [lo, hi]).
-std::vector<double> zonal_projection(int bands, double lo, double hi, const std::function<double(double)>& h) {
+std::vector<double> zonal_projection(int bands, double lo, double hi,
+                                     const std::function<double(double)>& h) {
     // Gauss-Legendre nodes by Newton's method on P_n.
     const int n = 200;
     std::vector<double> coeffs(size_t(bands * bands), 0.0);
@@ -59,7 +60,8 @@ std::vector<double> zonal_projection(int bands, double lo, double hi, const std:
                 }
                 legendre = b;
             }
-            coeffs[size_t(l * l + l)] += w * 2.0 * pi * h(z) * std::sqrt((2.0 * l + 1.0) / (4.0 * pi)) * legendre;
+            coeffs[size_t(l * l + l)] +=
+                w * 2.0 * pi * h(z) * std::sqrt((2.0 * l + 1.0) / (4.0 * pi)) * legendre;
         }
     }
     return coeffs;
@@ -104,14 +106,17 @@ TEST_F(AnalyticTest, EmptyVolumeIsTheHemisphereIndicatorOrOne) {
         }
         // And the analytic projection, to the accuracy of 4096 Fibonacci directions on the indicator's hard
         // edge (measured 2.6e-3 at most here).
-        const auto analytic = zonal_projection(int(config.transfer.bands), below == bake::Below::open ? -1.0 : 0.0, 1.0,
-                                               [](double) { return 1.0; });
+        const auto analytic =
+            zonal_projection(int(config.transfer.bands), below == bake::Below::open ? -1.0 : 0.0, 1.0,
+                             [](double) { return 1.0; });
         for (size_t v = 0; v < config.voxel_count(); ++v) {
             for (uint32_t i = 0; i < coeffs; ++i) {
                 // float32 sums of 4096 terms: 3e-5 relative to the DC term.
                 const double tolerance = 3e-5 * expected[0];
-                EXPECT_NEAR(gpu[v * coeffs + i], expected[i], tolerance) << "voxel " << v << " coefficient " << i;
-                EXPECT_NEAR(cpu[v * coeffs + i], expected[i], tolerance) << "voxel " << v << " coefficient " << i;
+                EXPECT_NEAR(gpu[v * coeffs + i], expected[i], tolerance)
+                    << "voxel " << v << " coefficient " << i;
+                EXPECT_NEAR(cpu[v * coeffs + i], expected[i], tolerance)
+                    << "voxel " << v << " coefficient " << i;
                 EXPECT_NEAR(gpu[v * coeffs + i], analytic[i], 4e-3) << "voxel " << v << " coefficient " << i;
             }
         }
@@ -185,7 +190,8 @@ TEST_F(AnalyticTest, PureRotatedLobesAreRecovered) {
     }
     for (int backend = 0; backend < 2; ++backend) {
         SCOPED_TRACE(backend == 0 ? "gpu" : "cpu");
-        const auto lobes = backend == 0 ? bake::zh_fit::run_gpu(ctx(), config, sh) : bake::zh_fit::run_cpu(config, sh);
+        const auto lobes =
+            backend == 0 ? bake::zh_fit::run_gpu(ctx(), config, sh) : bake::zh_fit::run_cpu(config, sh);
         for (size_t v = 0; v < config.voxel_count(); ++v) {
             const float* lobe = &lobes[v * config.lobe_floats()];
             EXPECT_NEAR(lobe[0], std::sqrt(4.0 * pi) * sh[v * coeffs], 1e-5);

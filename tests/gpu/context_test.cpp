@@ -21,7 +21,8 @@ TEST_F(ContextTest, StorageBufferRoundTrip) {
     for (size_t i = 0; i < values.size(); ++i) {
         values[i] = float(i) * 0.5f - 3.0f;
     }
-    const gpu::Buffer buffer = gpu::create_storage_buffer(ctx(), std::as_bytes(std::span(values)), "roundtrip");
+    const gpu::Buffer buffer =
+        gpu::create_storage_buffer(ctx(), std::as_bytes(std::span(values)), "roundtrip");
     std::vector<float> back(values.size());
     gpu::read_storage_buffer(ctx(), buffer, std::as_writable_bytes(std::span(back)));
     EXPECT_EQ(back, values);
@@ -50,7 +51,8 @@ TEST(ContextSelection, WrapsHostHandlesWithoutOwningThem) {
         const auto guest = gpu::Context::wrap(host);
         EXPECT_FALSE(guest->owns_device());
         std::vector<uint32_t> values{1, 2, 3};
-        const gpu::Buffer buffer = gpu::create_storage_buffer(*guest, std::as_bytes(std::span(values)), "guest");
+        const gpu::Buffer buffer =
+            gpu::create_storage_buffer(*guest, std::as_bytes(std::span(values)), "guest");
         std::vector<uint32_t> back(3);
         gpu::read_storage_buffer(*guest, buffer, std::as_writable_bytes(std::span(back)));
         EXPECT_EQ(back, values);

@@ -67,10 +67,11 @@ inline void expect_same_lobe_residuals(const bake::BakeConfig& config, std::span
             const double rb = lobe_residual(f, lb, l);
             const double norm = band_norm(f, l);
             const float* axis = &la[1 + 4 * (l - 1) + 1];
-            const double len = std::sqrt(double(axis[0]) * axis[0] + double(axis[1]) * axis[1] + double(axis[2]) * axis[2]);
+            const double len =
+                std::sqrt(double(axis[0]) * axis[0] + double(axis[1]) * axis[1] + double(axis[2]) * axis[2]);
             if (std::abs(ra - rb) > tolerance * norm + 1e-7 || std::abs(len - 1.0) > 1e-5 || axis[2] < 0.0f) {
-                ADD_FAILURE() << "voxel " << v << " band " << l << ": residuals " << ra << " vs " << rb << ", |f_l| "
-                              << norm << ", axis length " << len << ", axis z " << axis[2];
+                ADD_FAILURE() << "voxel " << v << " band " << l << ": residuals " << ra << " vs " << rb
+                              << ", |f_l| " << norm << ", axis length " << len << ", axis z " << axis[2];
                 ++failures;
             }
         }

@@ -44,11 +44,14 @@ protected:
     }
 };
 
-TEST_F(StagesTest, DefaultConfigAgrees) { compare_backends(bake::default_config(), "default"); }
+TEST_F(StagesTest, DefaultConfigAgrees) {
+    compare_backends(bake::default_config(), "default");
+}
 
 TEST_F(StagesTest, RandomSmallConfigsAgree) {
     std::mt19937 rng(20261213);
-    const std::array<std::array<uint32_t, 3>, 5> sizes{{{7, 5, 3}, {13, 9, 6}, {1, 1, 5}, {17, 3, 2}, {5, 11, 9}}};
+    const std::array<std::array<uint32_t, 3>, 5> sizes{
+        {{7, 5, 3}, {13, 9, 6}, {1, 1, 5}, {17, 3, 2}, {5, 11, 9}}};
     for (size_t c = 0; c < sizes.size(); ++c) {
         BakeConfig config = bake::default_config();
         config.volume.size = sizes[c];

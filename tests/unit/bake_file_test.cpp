@@ -299,12 +299,26 @@ TEST_F(BakeFile, WrongPartCountFails) {
 }
 
 TEST_F(BakeFile, DensityVolumeOfABakeFile) {
-    const BakeResult bake = random_bake(5, 3, 4, 3);
+    BakeResult bake = random_bake(5, 3, 4, 3);
+    for (float& d : bake.density) {
+        d = std::abs(d); // a density volume must be >= 0
+    }
     const fs::path file = dir_ / "fur.exr";
     pelt::bake::write_bake_file(file, bake);
     const pelt::bake::DensityVolume volume = pelt::bake::read_density_volume(file);
     EXPECT_EQ(volume.size, (std::array<uint32_t, 3>{5, 3, 4}));
     EXPECT_TRUE(same_bits(volume.density, bake.density));
+    // A negative density is rejected, naming the file and the voxel.
+    bake.density[2] = -1.0f;
+    pelt::bake::write_bake_file(file, bake);
+    try {
+        pelt::bake::read_density_volume(file);
+        FAIL() << "expected an error";
+    } catch (const pelt::Error& e) {
+        const std::string what = e.what();
+        EXPECT_NE(what.find(file.string()), std::string::npos) << what;
+        EXPECT_NE(what.find("(2, 0, 0)"), std::string::npos) << what;
+    }
 }
 
 TEST_F(BakeFile, Summary) {

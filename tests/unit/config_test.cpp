@@ -274,8 +274,9 @@ TEST(Config, VolumeSize) {
     const BakeConfig config = pelt::bake::parse_config(
         json::parse(R"({"volume": {"size": [4096, 4096, 8]}, "transfer": {"max_distance": 4}})"));
     EXPECT_EQ(config.volume.size[2], 8u);
-    EXPECT_NE(parse_error(json::parse(R"({"volume": {"size": [4096, 4096, 8]}})")).find("transfer.max_distance"),
-              std::string::npos);
+    EXPECT_NE(
+        parse_error(json::parse(R"({"volume": {"size": [4096, 4096, 8]}})")).find("transfer.max_distance"),
+        std::string::npos);
 }
 
 TEST(Config, FloatRanges) {

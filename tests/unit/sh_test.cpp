@@ -32,11 +32,17 @@ Dir normalized(Dir d) {
     return {d.x / len, d.y / len, d.z / len};
 }
 
-double dot(Dir a, Dir b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+double dot(Dir a, Dir b) {
+    return a.x * b.x + a.y * b.y + a.z * b.z;
+}
 
-Dir cross(Dir a, Dir b) { return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x}; }
+Dir cross(Dir a, Dir b) {
+    return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
 
-ps::vec3 to_float(Dir d) { return ps::vec3(float(d.x), float(d.y), float(d.z)); }
+ps::vec3 to_float(Dir d) {
+    return ps::vec3(float(d.x), float(d.y), float(d.z));
+}
 
 // The direction the float code actually sees, back in double, so the oracle and the code under test
 // evaluate the same point.
@@ -152,9 +158,10 @@ void gauss_legendre(int n, std::vector<double>& nodes, std::vector<double>& weig
     }
 }
 
-// Product rule on the sphere: Gauss-Legendre in z on [z0, z1] times uniform in phi. It integrates
-// z^a * (trig polynomial in phi of degree < n_phi) exactly for a <= 2 n_z - 1, which covers products of
-// two SH of band < 8 (degree <= 14 in z, <= 14 in phi).
+// Product rule on the sphere: Gauss-Legendre in z on [z0, z1] times uniform in phi. For a product of two
+// SH of band < 8 the phi rule (64 nodes) integrates every cos/sin(k phi), k <= 14, exactly, so terms with
+// |m1| != |m2| vanish exactly; what remains is a polynomial in z of degree <= 14, which 32 Gauss nodes
+// (degree <= 63) integrate exactly.
 struct Node {
     Dir w;
     double weight;
@@ -170,7 +177,8 @@ std::vector<Node> sphere_rule(int n_z, int n_phi, double z0 = -1.0, double z1 = 
         const double s = std::sqrt(std::max(0.0, 1.0 - z * z));
         for (int j = 0; j < n_phi; ++j) {
             const double phi = 2.0 * kPi * (j + 0.5) / n_phi;
-            rule.push_back({{s * std::cos(phi), s * std::sin(phi), z}, 0.5 * (z1 - z0) * wx[i] * 2.0 * kPi / n_phi});
+            rule.push_back(
+                {{s * std::cos(phi), s * std::sin(phi), z}, 0.5 * (z1 - z0) * wx[i] * 2.0 * kPi / n_phi});
         }
     }
     return rule;
@@ -180,15 +188,16 @@ std::vector<Node> sphere_rule(int n_z, int n_phi, double z0 = -1.0, double z1 = 
 // reach it in float: near the poles |Y_l0| ~ 1 and the l-step recurrence accumulates ~10 ulps (measured
 // 1.1e-6 and 1.5e-6 on 2000 random directions, 1.1e-6 and 1.4e-6 even against P_l of the float z itself,
 // so it is arithmetic, not the input's rounding). Those two bands get 2e-6, i.e. ~17 ulps of |Y| = 1.
-double oracle_tolerance(int l) { return l < 6 ? 1e-6 : 2e-6; }
+double oracle_tolerance(int l) {
+    return l < 6 ? 1e-6 : 2e-6;
+}
 
 // Directions where angle-based and Cartesian evaluations are most fragile.
 std::vector<Dir> special_directions() {
     const double e = 1e-7;
-    return {{0, 0, 1},       {0, 0, -1},       {1, 0, 0},         {-1, 0, 0},       {0, 1, 0},
-            {0, -1, 0},      {e, 0, 1},        {0, e, 1},         {-e, e, 1},       {e, -e, -1},
-            {-e, 0, -1},     {0, -e, -1},      {1, e, 0},         {e, 1, 0},        {1, 1, 0},
-            {-1, -1, e},     {1, 0, 1},        {0, -1, 1},        {0.6, 0.8, 0},    {0.6, 0.0, -0.8}};
+    return {{0, 0, 1}, {0, 0, -1},  {1, 0, 0},   {-1, 0, 0},  {0, 1, 0},     {0, -1, 0},      {e, 0, 1},
+            {0, e, 1}, {-e, e, 1},  {e, -e, -1}, {-e, 0, -1}, {0, -e, -1},   {1, e, 0},       {e, 1, 0},
+            {1, 1, 0}, {-1, -1, e}, {1, 0, 1},   {0, -1, 1},  {0.6, 0.8, 0}, {0.6, 0.0, -0.8}};
 }
 
 TEST(ShEval, QuadratureRuleIsExactForTheOracle) {
@@ -314,7 +323,10 @@ TEST(ShEval, MatchesIndependentOracle) {
         }
     }
     for (int l = 0; l < kBands; ++l) {
-        std::printf("[ measured ] band %d: max |sh_eval - oracle| = %.3g (m = %d at %.9f %.9f %.9f, |w|-1 = %.3g)\n", l, worst[l], worst_m[l], worst_at[l].x, worst_at[l].y, worst_at[l].z, std::sqrt(dot(worst_at[l], worst_at[l])) - 1.0);
+        std::printf(
+            "[ measured ] band %d: max |sh_eval - oracle| = %.3g (m = %d at %.9f %.9f %.9f, |w|-1 = %.3g)\n",
+            l, worst[l], worst_m[l], worst_at[l].x, worst_at[l].y, worst_at[l].z,
+            std::sqrt(dot(worst_at[l], worst_at[l])) - 1.0);
         EXPECT_LE(worst[l], oracle_tolerance(l)) << "band " << l;
     }
 }
@@ -348,8 +360,8 @@ TEST(ShEval, FiniteAtPolesAndAxesAndWritesOnlyItsBands) {
                     ASSERT_EQ(y[i], sentinel) << "bands " << bands << " wrote y[" << i << "]";
                     continue;
                 }
-                ASSERT_TRUE(std::isfinite(y[i])) << "bands " << bands << ", i " << i << " at (" << wd.x << ", "
-                                                 << wd.y << ", " << wd.z << ")";
+                ASSERT_TRUE(std::isfinite(y[i])) << "bands " << bands << ", i " << i << " at (" << wd.x
+                                                 << ", " << wd.y << ", " << wd.z << ")";
                 ASSERT_NE(y[i], sentinel) << "bands " << bands << " left y[" << i << "] unwritten";
                 if (in.unit) {
                     const int l = int(std::sqrt(double(i)));
@@ -449,6 +461,7 @@ TEST(ShEval, AdditionTheorem) {
                 const double expected = peak * legendre(l, dot(normalized(a), normalized(w)));
                 const double err = std::abs(sum - expected);
                 worst[l] = std::max(worst[l], err / peak);
+                // 2l+1 float products: measured <= 6.5e-7 of the peak.
                 ASSERT_LE(err, 2e-6 * peak) << "l = " << l;
             }
         }

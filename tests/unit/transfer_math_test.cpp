@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <random>
 #include <vector>
@@ -40,8 +41,17 @@ struct Volume {
         return axis == 2 ? double(p.height) / p.size_z : double(p.tile) / (axis == 0 ? p.size_x : p.size_y);
     }
 
+    // 0: max_steps from the bound the bake uses (transfer_max_steps in bake/include/pelt/bake/limits.h),
+    // which a ray of length max_distance never reaches; otherwise this many steps.
+    uint32_t steps_override = 0;
+
     float transmittance(uint32_t i, uint32_t j, uint32_t k, ps::vec3 d) const {
-        return ps::transfer_transmittance(density.data(), p, index(i, j, k), d);
+        ps::TransferParams q = p;
+        const double per_length =
+            p.size_x / double(p.tile) + p.size_y / double(p.tile) + p.size_z / double(p.height);
+        q.max_steps =
+            steps_override != 0 ? steps_override : uint32_t(double(p.max_distance) * per_length) + 3u;
+        return ps::transfer_transmittance(density.data(), q, index(i, j, k), d);
     }
 
     // Independent oracle: the optical depth sum rho l along the ray from the centre of voxel (i, j, k),
@@ -85,7 +95,8 @@ struct Volume {
                 const long c = long(std::floor((start[a] + d[a] * mid) / cell(a)));
                 v[a] = a == 2 ? std::clamp(c, 0L, size[2] - 1) : ((c % size[a]) + size[a]) % size[a];
             }
-            optical += double(density[index(uint32_t(v[0]), uint32_t(v[1]), uint32_t(v[2]))]) * (ts[n + 1] - ts[n]);
+            optical +=
+                double(density[index(uint32_t(v[0]), uint32_t(v[1]), uint32_t(v[2]))]) * (ts[n + 1] - ts[n]);
         }
         return optical;
     }
@@ -159,7 +170,8 @@ TEST(TransferTransmittance, HomogeneousVolume) {
         const double depth = double(v.p.height) - (k + 0.5) * v.cell(2); // from the voxel centre to the top
         const double expected = std::exp(-r * rho * depth / double(d.z));
         const double got = v.transmittance(uint32_t(n % 8), uint32_t(n % 6), k, d);
-        EXPECT_NEAR(got, expected, 1e-5 * expected) << "k " << k << ", d (" << d.x << ", " << d.y << ", " << d.z << ")";
+        EXPECT_NEAR(got, expected, 1e-5 * expected)
+            << "k " << k << ", d (" << d.x << ", " << d.y << ", " << d.z << ")";
         worst = std::max(worst, std::abs(got - expected) / expected);
     }
     std::printf("[ measured ] homogeneous volume: max relative error of T %.3g\n", worst);
@@ -229,16 +241,19 @@ TEST(TransferTransmittance, WrapsInXAndY) {
             const double z0 = (k + 0.5) * v.cell(2);
             const double t_end = (height - z0) / double(d.z);
             const double x0 = (n - 0.5) * w;
-            const double expected = length_in_wrapped_column(x0, double(axis == 0 ? d.x : d.y), t_end, tile, w);
+            const double expected =
+                length_in_wrapped_column(x0, double(axis == 0 ? d.x : d.y), t_end, tile, w);
             ASSERT_GT(expected, 0.0);
             const float got = axis == 0 ? v.transmittance(n - 1, 1, k, d) : v.transmittance(2, n - 1, k, d);
-            EXPECT_NEAR(-std::log(double(got)), expected, 1e-5 * expected) << "axis " << axis << ", slope " << slope;
+            EXPECT_NEAR(-std::log(double(got)), expected, 1e-5 * expected)
+                << "axis " << axis << ", slope " << slope;
             // Heading the other way from column (row) 1 crosses column 0 first, then wraps to the last.
             // Mirrored about x = w/2 (column 0 onto itself) it starts at -w/2 heading +x.
             const ps::vec3 back = axis == 0 ? unit(-1.0, 0.0, slope) : unit(0.0, -1.0, slope);
             const double along = std::abs(double(axis == 0 ? back.x : back.y));
             const double expected_back = length_in_wrapped_column(-0.5 * w, along, t_end, tile, w);
-            const float got_back = axis == 0 ? v.transmittance(1, 1, k, back) : v.transmittance(2, 1, k, back);
+            const float got_back =
+                axis == 0 ? v.transmittance(1, 1, k, back) : v.transmittance(2, 1, k, back);
             EXPECT_NEAR(-std::log(double(got_back)), expected_back, 1e-5 * expected_back)
                 << "axis " << axis << ", slope " << slope << " (backwards)";
         }
@@ -266,11 +281,13 @@ TEST(TransferTransmittance, MatchesSortedCrossingsOracle) {
         const double got = v.transmittance(i, j, k, d);
         // Relative to the optical depth (what the traversal sums), with a floor for T near 1.
         const double tol = 1e-5 * std::max(1.0, double(v.p.extinction) * optical) * expected;
-        EXPECT_NEAR(got, expected, tol) << "voxel (" << i << ", " << j << ", " << k << "), d (" << d.x << ", " << d.y
-                                        << ", " << d.z << ")";
-        worst = std::max(worst, std::abs(got - expected) / tol * 1e-5);
+        EXPECT_NEAR(got, expected, tol) << "voxel (" << i << ", " << j << ", " << k << "), d (" << d.x << ", "
+                                        << d.y << ", " << d.z << ")";
+        worst = std::max(worst, std::abs(got - expected) / (tol / 1e-5));
     }
-    std::printf("[ measured ] random volume vs sorted-crossings oracle: max error / tolerance scale %.3g\n", worst);
+    std::printf("[ measured ] random volume vs sorted-crossings oracle: max |T - T_oracle| / (max(1, r rho "
+                "l) T) = %.3g\n",
+                worst);
 }
 
 TEST(TransferTransmittance, OpticalLimitAndMaxDistance) {
@@ -308,6 +325,24 @@ TEST(TransferTransmittance, OpticalLimitAndMaxDistance) {
     v.p.max_distance = 7.3f;
     const double horizontal = std::exp(-r * rho * 7.3);
     EXPECT_NEAR(v.transmittance(3, 2, 5, unit(0.8, 0.6, 0.0)), horizontal, 1e-4 * horizontal);
+}
+
+TEST(TransferTransmittance, MaxStepsBoundsTheWalk) {
+    // A vertical ray from the bottom voxel: step 1 is the start voxel's half cell, each further step one
+    // whole cell; max_steps = n keeps exactly the first n of them.
+    const double rho = 0.6;
+    Volume v(2, 2, 8, 1.0f, 1.0f, 1.0f);
+    std::fill(v.density.begin(), v.density.end(), float(rho));
+    const double dz = v.cell(2);
+    for (uint32_t n = 1; n <= 8; ++n) {
+        v.steps_override = n;
+        const double expected = std::exp(-rho * dz * (n - 0.5));
+        EXPECT_NEAR(v.transmittance(0, 1, 0, ps::vec3(0, 0, 1)), expected, 1e-6 * expected)
+            << "max_steps " << n;
+    }
+    // More steps than the ray needs change nothing.
+    v.steps_override = 1000;
+    EXPECT_NEAR(v.transmittance(0, 1, 0, ps::vec3(0, 0, 1)), std::exp(-rho * dz * 7.5), 1e-6);
 }
 
 } // namespace

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <random>
 #include <vector>
@@ -43,7 +44,8 @@ struct DiscRect {
 };
 
 float area_under_test(const DiscRect& d) {
-    return ps::voxelize_disc_rect_area(ps::vec2(d.cx, d.cy), d.r, ps::vec2(d.lox, d.loy), ps::vec2(d.hix, d.hiy));
+    return ps::voxelize_disc_rect_area(ps::vec2(d.cx, d.cy), d.r, ps::vec2(d.lox, d.loy),
+                                       ps::vec2(d.hix, d.hiy));
 }
 
 double area_numeric(const DiscRect& d) {
@@ -62,6 +64,24 @@ void expect_area(const DiscRect& d, double expected, const char* what) {
     EXPECT_NEAR(got, expected, area_tolerance(d, expected))
         << what << ": disc (" << d.cx << ", " << d.cy << ") r " << d.r << ", rect [" << d.lox << ", " << d.hix
         << "] x [" << d.loy << ", " << d.hiy << "]";
+}
+
+TEST(VoxelizeAsin, MatchesTheLibraryAsin) {
+    // The arithmetic-only asin(a / r) that both backends share: float rounding (~1.2e-7 near pi/2) is all
+    // the error it may add, over [0, 1] including both ends and the series/half-angle switch at 1/2.
+    double worst = 0.0;
+    for (int i = 0; i <= 200000; ++i) {
+        const float x = float(i / 200000.0);
+        worst = std::max(worst, std::abs(double(ps::voxelize_asin_ratio(x, 1.0f)) - std::asin(double(x))));
+    }
+    for (const float x : {1.0f, 0.5f, std::nextafter(0.5f, 1.0f), std::nextafter(1.0f, 0.0f), 1e-30f}) {
+        worst = std::max(worst, std::abs(double(ps::voxelize_asin_ratio(x, 1.0f)) - std::asin(double(x))));
+        // Scaled: asin(a / r) depends on the ratio only.
+        worst = std::max(worst,
+                         std::abs(double(ps::voxelize_asin_ratio(0.25f * x, 0.25f)) - std::asin(double(x))));
+    }
+    EXPECT_LE(worst, 3e-7);
+    std::printf("[ measured ] voxelize_asin: max |error| %.3g\n", worst);
 }
 
 TEST(VoxelizeDiscRectArea, NumericOracleIsAccurate) {
@@ -92,7 +112,8 @@ TEST(VoxelizeDiscRectArea, RandomDiscsAndRectangles) {
         }
     }
     EXPECT_GT(nonzero, 1000); // the sample must actually exercise overlaps
-    std::printf("[ measured ] disc-rect area: max error / r^2 = %.3g over %d overlapping cases\n", worst, nonzero);
+    std::printf("[ measured ] disc-rect area: max error / r^2 = %.3g over %d overlapping cases\n", worst,
+                nonzero);
 }
 
 TEST(VoxelizeDiscRectArea, EdgesNearTheCentreLineOrTheRim) {
@@ -127,7 +148,8 @@ TEST(VoxelizeDiscRectArea, SpecialConfigurations) {
     const double pi_r2 = kPi * 0.2 * 0.2;
     expect_area({0.5f, 0.5f, 0.2f, 0.0f, 0.0f, 1.0f, 1.0f}, pi_r2, "disc inside");
     expect_area({0.5f, 0.5f, 0.2f, 0.5f, 0.5f, 5.0f, 5.0f}, pi_r2 / 4.0, "centre on the lower-left corner");
-    expect_area({0.5f, 0.5f, 0.2f, -5.0f, -5.0f, 0.5f, 0.5f}, pi_r2 / 4.0, "centre on the upper-right corner");
+    expect_area({0.5f, 0.5f, 0.2f, -5.0f, -5.0f, 0.5f, 0.5f}, pi_r2 / 4.0,
+                "centre on the upper-right corner");
     expect_area({0.5f, 0.5f, 0.2f, -5.0f, 0.5f, 0.5f, 5.0f}, pi_r2 / 4.0, "centre on the upper-left corner");
     expect_area({0.5f, 0.5f, 0.2f, 0.5f, -5.0f, 5.0f, 5.0f}, pi_r2 / 2.0, "centre on an edge");
     // Rectangle inside the disc: its own area (its corners are within 0.059 of the centre).
@@ -176,33 +198,51 @@ ps::VoxelizeParams grid(uint32_t nx, uint32_t ny, uint32_t nz, uint32_t planes, 
     return p;
 }
 
-// The hair bins the voxelizer reads: bin_hairs[offsets[c] .. offsets[c + 1]) for column c = j * size_x + i.
+// A bin entry as voxelize.h documents it: hair index << 8 | (x shift + bias) << 4 | (y shift + bias), the
+// shifts in whole tiles, selecting the periodic image root + tile * shift.
+uint32_t bin_entry(uint32_t hair, int shift_x, int shift_y) {
+    const int bias = int(ps::VOXELIZE_SHIFT_BIAS);
+    return hair << 8 | uint32_t(shift_x + bias) << 4 | uint32_t(shift_y + bias);
+}
+
+// Every hair at each of its nine images around the tile (shifts -1..1), in hair order: a superset of
+// the images whose footprint reaches a cell, so the result must be the exact periodic coverage (an
+// image that misses the cell adds nothing). Choosing the images is the CPU binning's job
+// (bake/src/voxelize.cpp), not tested here.
+std::vector<uint32_t> all_images(uint32_t hair_count) {
+    std::vector<uint32_t> bin;
+    for (uint32_t h = 0; h < hair_count; ++h) {
+        for (int sy = -1; sy <= 1; ++sy) {
+            for (int sx = -1; sx <= 1; ++sx) {
+                bin.push_back(bin_entry(h, sx, sy));
+            }
+        }
+    }
+    return bin;
+}
+
+// The bins voxelize_density reads: bin_hairs[offsets[c] .. offsets[c + 1]) for column c = j * size_x + i.
 struct Bins {
     std::vector<uint32_t> hairs;
     std::vector<uint32_t> offsets;
 };
 
-// Every hair in every column's bin: a superset of the true footprints, which must not change the result
-// (a hair that misses the cell adds nothing).
-Bins all_in_every_bin(uint32_t columns, uint32_t hair_count) {
+Bins all_images_in_every_bin(uint32_t columns, uint32_t hair_count) {
     Bins b;
+    const std::vector<uint32_t> bin = all_images(hair_count);
     for (uint32_t c = 0; c < columns; ++c) {
         b.offsets.push_back(uint32_t(b.hairs.size()));
-        for (uint32_t h = 0; h < hair_count; ++h) {
-            b.hairs.push_back(h);
-        }
+        b.hairs.insert(b.hairs.end(), bin.begin(), bin.end());
     }
     b.offsets.push_back(uint32_t(b.hairs.size()));
     return b;
 }
 
-// Coverage of cell (i, j) by hairs[0 .. count).
-float coverage(const ps::Hair* hairs, uint32_t count, const ps::VoxelizeParams& p, uint32_t i, uint32_t j, float z) {
-    std::vector<uint32_t> bin(count);
-    for (uint32_t h = 0; h < count; ++h) {
-        bin[h] = h;
-    }
-    return ps::voxelize_plane_coverage(hairs, bin.data(), p, i, j, 0u, count, z);
+// Coverage of cell (i, j) by hairs[0 .. count) and all their images.
+float coverage(const ps::Hair* hairs, uint32_t count, const ps::VoxelizeParams& p, uint32_t i, uint32_t j,
+               float z) {
+    const std::vector<uint32_t> bin = all_images(count);
+    return ps::voxelize_plane_coverage(hairs, bin.data(), p, i, j, 0u, uint32_t(bin.size()), z);
 }
 
 TEST(VoxelizeDensity, StraightHairInACellCentre) {
@@ -212,7 +252,7 @@ TEST(VoxelizeDensity, StraightHairInACellCentre) {
     const double tip = 0.8; // the top voxel has planes above the tip
     // Cell (1, 2), centre (0.375, 0.625): i and j differ, so a swapped index would show.
     const ps::Hair hair = straight_hair(0.375f, 0.625f, float(r0), float(tip));
-    const Bins bins = all_in_every_bin(16, 1);
+    const Bins bins = all_images_in_every_bin(16, 1);
     for (uint32_t index = 0; index < 4 * 4 * 4; ++index) {
         const uint32_t i = index % 4;
         const uint32_t j = (index / 4) % 4;
@@ -234,16 +274,19 @@ TEST(VoxelizeDensity, StraightHairInACellCentre) {
 TEST(VoxelizeCoverage, DiscAcrossTheTileEdgeWraps) {
     const ps::VoxelizeParams p = grid(4, 4, 4, 1, 1);
     const double cell_area = 0.0625;
-    const double r = 0.05;
-    const double full = kPi * r * r;
-    // Across x = 0 (root exactly on the edge, and a little either side), then across the corner.
+    // Across x = 0 (root exactly on the edge, and a little either side), then across the corner. The last
+    // two are 0.9 tiles wide: a cell can then meet two images of one disc (the nearest and a neighbour).
     struct Case {
         float x;
         float y;
+        float r;
     };
-    for (const Case c : {Case{0.0f, 0.625f}, Case{0.02f, 0.625f}, Case{0.98f, 0.625f}, Case{1.0f, 0.625f},
-                         Case{-0.03f, 0.625f}, Case{0.0f, 0.0f}, Case{0.99f, 0.015f}}) {
-        const ps::Hair hair = straight_hair(c.x, c.y, float(r), 10.0f); // tall: r(0) = r
+    for (const Case c : {Case{0.0f, 0.625f, 0.05f}, Case{0.02f, 0.625f, 0.05f}, Case{0.98f, 0.625f, 0.05f},
+                         Case{1.0f, 0.625f, 0.05f}, Case{-0.03f, 0.625f, 0.05f}, Case{0.0f, 0.0f, 0.05f},
+                         Case{0.99f, 0.015f, 0.05f}, Case{0.1f, 0.5f, 0.45f}, Case{0.1f, 0.12f, 0.45f}}) {
+        const double r = c.r;
+        const double full = kPi * r * r;
+        const ps::Hair hair = straight_hair(c.x, c.y, c.r, 10.0f); // tall: r(0) = r
         double total = 0.0;
         for (uint32_t j = 0; j < 4; ++j) {
             for (uint32_t i = 0; i < 4; ++i) {
@@ -253,17 +296,21 @@ TEST(VoxelizeCoverage, DiscAcrossTheTileEdgeWraps) {
                 double expected = 0.0;
                 for (int dy = -1; dy <= 1; ++dy) {
                     for (int dx = -1; dx <= 1; ++dx) {
-                        expected += disc_rect_area_numeric(double(c.x) + dx, double(c.y) + dy, r, 0.25 * i, 0.25 * j,
-                                                           0.25 * (i + 1), 0.25 * (j + 1));
+                        expected += disc_rect_area_numeric(double(c.x) + dx, double(c.y) + dy, r, 0.25 * i,
+                                                           0.25 * j, 0.25 * (i + 1), 0.25 * (j + 1));
                     }
                 }
-                EXPECT_NEAR(cov, expected / cell_area, 1e-5 * expected / cell_area + 2e-7)
+                // The area's float floor (see area_tolerance) in units of the cell, plus 1 - (1 - a)'s.
+                const double tol = std::max(1e-5 * expected, 2e-6 * r * r) / cell_area + 2e-7;
+                EXPECT_NEAR(cov, expected / cell_area, tol)
                     << "root (" << c.x << ", " << c.y << ") cell (" << i << ", " << j << ")";
             }
         }
         EXPECT_NEAR(total, full, 1e-5 * full) << "root (" << c.x << ", " << c.y << ")";
     }
     // Root exactly on x = 0: cells 0 and 3 of row 2 each hold half the disc.
+    const double r = 0.05;
+    const double full = kPi * r * r;
     const ps::Hair edge = straight_hair(0.0f, 0.625f, float(r), 10.0f);
     EXPECT_NEAR(coverage(&edge, 1, p, 0, 2, 0.0f) * cell_area, full / 2.0, 1e-5 * full);
     EXPECT_NEAR(coverage(&edge, 1, p, 3, 2, 0.0f) * cell_area, full / 2.0, 1e-5 * full);
@@ -272,7 +319,8 @@ TEST(VoxelizeCoverage, DiscAcrossTheTileEdgeWraps) {
 TEST(VoxelizeCoverage, OverlappingHairsCombineIndependently) {
     const ps::VoxelizeParams p = grid(4, 4, 4, 1, 2);
     // Overlapping each other and spilling over the cell boundary at x = 0.25.
-    const ps::Hair hairs[2] = {straight_hair(0.30f, 0.60f, 0.06f, 1.0f), straight_hair(0.33f, 0.63f, 0.05f, 1.0f)};
+    const ps::Hair hairs[2] = {straight_hair(0.30f, 0.60f, 0.06f, 1.0f),
+                               straight_hair(0.33f, 0.63f, 0.05f, 1.0f)};
     int checked = 0;
     for (const float z : {0.0f, 0.3f, 0.7f}) {
         for (uint32_t j = 0; j < 4; ++j) {
@@ -292,14 +340,14 @@ TEST(VoxelizeDensity, ReadsItsColumnsBin) {
     // Two hairs over the same cell, but column (2, 1)'s bin lists only the second: the density there is
     // that hair's alone, and every other column (bins listing both) sees both.
     const ps::VoxelizeParams p = grid(4, 3, 2, 2, 2);
-    const ps::Hair hairs[2] = {straight_hair(0.60f, 0.50f, 0.05f, 1.0f), straight_hair(0.65f, 0.52f, 0.04f, 1.0f)};
+    const ps::Hair hairs[2] = {straight_hair(0.60f, 0.50f, 0.05f, 1.0f),
+                               straight_hair(0.65f, 0.52f, 0.04f, 1.0f)};
     Bins bins;
+    const std::vector<uint32_t> both = all_images(2);
     for (uint32_t c = 0; c < 12; ++c) {
         bins.offsets.push_back(uint32_t(bins.hairs.size()));
-        if (c != 1 * 4 + 2) {
-            bins.hairs.push_back(0);
-        }
-        bins.hairs.push_back(1);
+        // The second hair's nine entries follow the first's.
+        bins.hairs.insert(bins.hairs.end(), both.begin() + (c == 1 * 4 + 2 ? 9 : 0), both.end());
     }
     bins.offsets.push_back(uint32_t(bins.hairs.size()));
     for (uint32_t index = 0; index < 4 * 3 * 2; ++index) {
@@ -310,9 +358,11 @@ TEST(VoxelizeDensity, ReadsItsColumnsBin) {
         double expected = 0.0;
         for (int s = 0; s < 2; ++s) {
             const float z = float((k + (s + 0.5) / 2.0) * 0.5);
-            expected += 0.5 * (only_second ? coverage(&hairs[1], 1, p, i, j, z) : coverage(hairs, 2, p, i, j, z));
+            expected +=
+                0.5 * (only_second ? coverage(&hairs[1], 1, p, i, j, z) : coverage(hairs, 2, p, i, j, z));
         }
-        EXPECT_NEAR(ps::voxelize_density(hairs, bins.hairs.data(), bins.offsets.data(), p, index), expected, 1e-6)
+        EXPECT_NEAR(ps::voxelize_density(hairs, bins.hairs.data(), bins.offsets.data(), p, index), expected,
+                    1e-6)
             << "voxel (" << i << ", " << j << ", " << k << ")";
     }
     // The check above is only meaningful if the first hair does reach that cell.
@@ -329,8 +379,7 @@ TEST(VoxelizeCoverage, CurledHairFollowsItsParabola) {
         const ps::Hair straight = straight_hair(0.40f + 0.3f * t * t, 0.45f - 0.2f * t * t, 0.07f, 0.9f);
         for (uint32_t j = 0; j < 8; ++j) {
             for (uint32_t i = 0; i < 8; ++i) {
-                EXPECT_NEAR(coverage(&curled, 1, p, i, j, z),
-                            coverage(&straight, 1, p, i, j, z), 1e-5);
+                EXPECT_NEAR(coverage(&curled, 1, p, i, j, z), coverage(&straight, 1, p, i, j, z), 1e-5);
             }
         }
     }

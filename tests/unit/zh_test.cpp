@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <random>
 #include <vector>
@@ -32,15 +33,25 @@ Dir normalized(Dir d) {
     return {d.x / len, d.y / len, d.z / len};
 }
 
-double dot(Dir a, Dir b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+double dot(Dir a, Dir b) {
+    return a.x * b.x + a.y * b.y + a.z * b.z;
+}
 
-Dir cross(Dir a, Dir b) { return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x}; }
+Dir cross(Dir a, Dir b) {
+    return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
 
-double length(Dir d) { return std::sqrt(dot(d, d)); }
+double length(Dir d) {
+    return std::sqrt(dot(d, d));
+}
 
-Dir to_double(ps::vec3 v) { return {double(v.x), double(v.y), double(v.z)}; }
+Dir to_double(ps::vec3 v) {
+    return {double(v.x), double(v.y), double(v.z)};
+}
 
-ps::vec3 to_float(Dir d) { return ps::vec3(float(d.x), float(d.y), float(d.z)); }
+ps::vec3 to_float(Dir d) {
+    return ps::vec3(float(d.x), float(d.y), float(d.z));
+}
 
 Dir random_unit(std::mt19937& rng) {
     std::normal_distribution<double> n(0.0, 1.0);
@@ -222,8 +233,8 @@ struct BruteForce {
                 const double a = 2.0 * kPi * k / 8.0;
                 const double u = step * std::cos(a);
                 const double v = step * std::sin(a);
-                const Dir c = normalized({s.x + u * t1.x + v * t2.x, s.y + u * t1.y + v * t2.y,
-                                          s.z + u * t1.z + v * t2.z});
+                const Dir c = normalized(
+                    {s.x + u * t1.x + v * t2.x, s.y + u * t1.y + v * t2.y, s.z + u * t1.z + v * t2.z});
                 const double pc = std::abs(oracle.p(c, f));
                 if (pc > best) {
                     best = pc;
@@ -317,8 +328,8 @@ TEST(ZhFitBand, RecoversAPureRotatedLobe) {
 
 TEST(ZhCanonicalAxis, UpperHemisphereAndSameLobe) {
     std::mt19937 rng(23);
-    std::vector<Dir> axes = {{0, 0, -1}, {0, 0, 1}, {1, 0, 0}, {-1, 0, 0}, {0, -1, 0}, {0, 1, 0},
-                             {0.6, -0.8, 0}, {-0.6, 0.8, 0}, {0.6, 0.0, -0.8}};
+    std::vector<Dir> axes = {{0, 0, -1}, {0, 0, 1},      {1, 0, 0},      {-1, 0, 0},      {0, -1, 0},
+                             {0, 1, 0},  {0.6, -0.8, 0}, {-0.6, 0.8, 0}, {0.6, 0.0, -0.8}};
     for (int i = 0; i < 500; ++i) {
         axes.push_back(random_unit(rng));
     }
@@ -395,9 +406,13 @@ void expect_closed_form_optimal(int l, std::uint32_t seed) {
     }
 }
 
-TEST(ZhFitBand, BandOneClosedFormIsOptimal) { expect_closed_form_optimal(1, 24); }
+TEST(ZhFitBand, BandOneClosedFormIsOptimal) {
+    expect_closed_form_optimal(1, 24);
+}
 
-TEST(ZhFitBand, BandTwoClosedFormIsOptimal) { expect_closed_form_optimal(2, 25); }
+TEST(ZhFitBand, BandTwoClosedFormIsOptimal) {
+    expect_closed_form_optimal(2, 25);
+}
 
 // ---- Refined mode vs the paper's mode vs brute force ----
 
@@ -461,18 +476,18 @@ TEST(ZhFitBand, RefinedNeverWorseThanPaperAndLocallyOptimal) {
             worst_global = std::max(worst_global, (r.refined - r.global) / r.norm_f);
             gain += (r.paper - r.refined) / r.norm_f / double(fits.size());
         }
-        std::printf("[ measured ] band %d: refined misses the global optimum in %d/%zu (worst (refined - optimum) / |f| = %.3g), "
+        std::printf("[ measured ] band %d: refined misses the global optimum in %d/%zu (worst (refined - "
+                    "optimum) / |f| = %.3g), "
                     "mean (paper - refined) / |f| = %.3g\n",
                     l, missed_global, fits.size(), worst_global, gain);
     }
 }
 
-// Refined mode refines only the best of the K candidates, so when another basin holds the global maximum
-// but its best sample is lower, it converges to the wrong peak (the test above shows it does reach its
-// own basin's maximum). Measured: 19 of 500 random bands (l = 3..7) missed, residual up to 4.5% above the
-// optimum; refining the best 2 candidates missed 1/500, the best 3 none. Enable this test when
-// zh_fit_band refines several candidates.
-TEST(ZhFitBand, DISABLED_RefinedMatchesGlobalBruteForce) {
+// Refining only the best of the K candidates converges to the wrong peak when another basin holds the
+// global maximum but its best sample is lower (measured: 19 of 500 random bands, l = 3..7, residual up to
+// 4.5% above the optimum; the best 2 peaks missed 1/500, the best 3 none). zh_fit_band therefore refines
+// the best candidate of each of its ZH_PEAKS highest peaks; this checks it reaches the global optimum.
+TEST(ZhFitBand, RefinedMatchesGlobalBruteForce) {
     for (int l = 3; l < kBands; ++l) {
         const auto fits = compare_fits(l, 40, 26 + std::uint32_t(l));
         for (std::size_t t = 0; t < fits.size(); ++t) {

@@ -57,9 +57,13 @@ Buffer::Buffer(const Context& ctx, VkDeviceSize size, VkBufferUsageFlags usage, 
     coherent_ = props.memoryTypes[alloc.memoryTypeIndex].propertyFlags & VK_MEMORY_PROPERTY_HOST_COHERENT_BIT;
 }
 
-Buffer::~Buffer() { release(); }
+Buffer::~Buffer() {
+    release();
+}
 
-Buffer::Buffer(Buffer&& other) noexcept { *this = std::move(other); }
+Buffer::Buffer(Buffer&& other) noexcept {
+    *this = std::move(other);
+}
 
 Buffer& Buffer::operator=(Buffer&& other) noexcept {
     if (this != &other) {
@@ -138,10 +142,12 @@ void read_storage_buffer(const Context& ctx, const Buffer& buffer, std::span<std
     if (out.empty()) {
         return;
     }
-    Buffer staging(ctx, out.size(), VK_BUFFER_USAGE_TRANSFER_DST_BIT, MemoryUsage::readback, "staging readback");
+    Buffer staging(ctx, out.size(), VK_BUFFER_USAGE_TRANSFER_DST_BIT, MemoryUsage::readback,
+                   "staging readback");
     ctx.submit_and_wait([&](VkCommandBuffer cmd) {
-        buffer_barrier(cmd, buffer, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
-                       VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_READ_BIT);
+        buffer_barrier(cmd, buffer, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                       VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT, VK_PIPELINE_STAGE_2_COPY_BIT,
+                       VK_ACCESS_2_TRANSFER_READ_BIT);
         const VkBufferCopy region{0, 0, out.size()};
         vkCmdCopyBuffer(cmd, buffer.handle(), staging.handle(), 1, &region);
         buffer_barrier(cmd, staging, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,

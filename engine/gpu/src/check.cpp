@@ -6,8 +6,8 @@ namespace pelt::gpu {
 
 const char* result_name(VkResult result) {
     switch (result) {
-#define PELT_RESULT_CASE(name)                                                                           \
-    case name:                                                                                           \
+#define PELT_RESULT_CASE(name)                                                                               \
+    case name:                                                                                               \
         return #name;
         PELT_RESULT_CASE(VK_SUCCESS)
         PELT_RESULT_CASE(VK_NOT_READY)
@@ -45,8 +45,8 @@ const char* result_name(VkResult result) {
 }
 
 void throw_vulkan_error(VkResult result, const char* call, const char* file, int line) {
-    throw Error(std::string("vulkan: ") + call + " failed: " + result_name(result) + " (" + std::to_string(int(result)) +
-                ") at " + file + ":" + std::to_string(line));
+    throw Error(std::string("vulkan: ") + call + " failed: " + result_name(result) + " (" +
+                std::to_string(int(result)) + ") at " + file + ":" + std::to_string(line));
 }
 
 } // namespace pelt::gpu

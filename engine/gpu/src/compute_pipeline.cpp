@@ -9,9 +9,9 @@
 
 namespace pelt::gpu {
 
-ComputePipeline::ComputePipeline(const Context& ctx, std::span<const uint32_t> spirv, uint32_t storage_buffer_count,
-                                 uint32_t push_constant_size, std::span<const int32_t> specialization,
-                                 const char* name)
+ComputePipeline::ComputePipeline(const Context& ctx, std::span<const uint32_t> spirv,
+                                 uint32_t storage_buffer_count, uint32_t push_constant_size,
+                                 std::span<const int32_t> specialization, const char* name)
     : ctx_(ctx), storage_buffer_count_(storage_buffer_count), push_constant_size_(push_constant_size) {
     const VkDevice device = ctx.device();
     std::vector<VkDescriptorSetLayoutBinding> bindings(storage_buffer_count);
@@ -77,10 +77,11 @@ ComputePipeline::~ComputePipeline() {
 }
 
 void ComputePipeline::dispatch(VkCommandBuffer cmd, std::span<const Buffer* const> buffers,
-                               const void* push_constants, uint32_t group_count_x, uint32_t group_count_y) const {
+                               const void* push_constants, uint32_t group_count_x,
+                               uint32_t group_count_y) const {
     if (buffers.size() != storage_buffer_count_) {
-        throw Error("ComputePipeline::dispatch: expected " + std::to_string(storage_buffer_count_) + " buffers, got " +
-                    std::to_string(buffers.size()));
+        throw Error("ComputePipeline::dispatch: expected " + std::to_string(storage_buffer_count_) +
+                    " buffers, got " + std::to_string(buffers.size()));
     }
     vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline_);
     std::vector<VkDescriptorBufferInfo> infos(buffers.size());

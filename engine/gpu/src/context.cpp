@@ -62,8 +62,9 @@ bool has_device_extension(VkPhysicalDevice device, const char* name) {
     vkEnumerateDeviceExtensionProperties(device, nullptr, &count, nullptr);
     std::vector<VkExtensionProperties> extensions(count);
     vkEnumerateDeviceExtensionProperties(device, nullptr, &count, extensions.data());
-    return std::any_of(extensions.begin(), extensions.end(),
-                       [&](const VkExtensionProperties& e) { return std::strcmp(e.extensionName, name) == 0; });
+    return std::any_of(extensions.begin(), extensions.end(), [&](const VkExtensionProperties& e) {
+        return std::strcmp(e.extensionName, name) == 0;
+    });
 }
 
 // The queue family Pelt uses: graphics and compute if there is one (the renderer needs both), else
@@ -89,8 +90,8 @@ uint32_t pick_queue_family(VkPhysicalDevice device) {
 } // namespace
 
 VkBool32 VKAPI_CALL Context::debug_callback(VkDebugUtilsMessageSeverityFlagBitsEXT severity,
-                                             VkDebugUtilsMessageTypeFlagsEXT, const VkDebugUtilsMessengerCallbackDataEXT* data,
-                                             void* user) {
+                                            VkDebugUtilsMessageTypeFlagsEXT,
+                                            const VkDebugUtilsMessengerCallbackDataEXT* data, void* user) {
     auto* self = static_cast<Context*>(user);
     const char* level = (severity & VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT) ? "error" : "warning";
     std::string message = std::string("validation ") + level + ": " + (data->pMessage ? data->pMessage : "");
@@ -106,8 +107,9 @@ std::unique_ptr<Context> Context::create(const ContextOptions& options) {
     uint32_t loader_version = VK_API_VERSION_1_0;
     vkEnumerateInstanceVersion(&loader_version);
     if (loader_version < VK_API_VERSION_1_3) {
-        throw Error("vulkan: the Vulkan loader supports version " + std::to_string(VK_API_VERSION_MAJOR(loader_version)) +
-                    "." + std::to_string(VK_API_VERSION_MINOR(loader_version)) + "; Pelt needs 1.3");
+        throw Error("vulkan: the Vulkan loader supports version " +
+                    std::to_string(VK_API_VERSION_MAJOR(loader_version)) + "." +
+                    std::to_string(VK_API_VERSION_MINOR(loader_version)) + "; Pelt needs 1.3");
     }
 
     std::vector<const char*> layers;
@@ -128,7 +130,8 @@ std::unique_ptr<Context> Context::create(const ContextOptions& options) {
     app.pEngineName = "pelt";
     app.apiVersion = VK_API_VERSION_1_3;
 
-    VkDebugUtilsMessengerCreateInfoEXT messenger_info{VK_STRUCTURE_TYPE_DEBUG_UTILS_MESSENGER_CREATE_INFO_EXT};
+    VkDebugUtilsMessengerCreateInfoEXT messenger_info{
+        VK_STRUCTURE_TYPE_DEBUG_UTILS_MESSENGER_CREATE_INFO_EXT};
     messenger_info.messageSeverity =
         VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT;
     messenger_info.messageType = VK_DEBUG_UTILS_MESSAGE_TYPE_GENERAL_BIT_EXT |
@@ -137,7 +140,8 @@ std::unique_ptr<Context> Context::create(const ContextOptions& options) {
     messenger_info.pfnUserCallback = &Context::debug_callback;
     messenger_info.pUserData = ctx.get();
 
-    const VkValidationFeatureEnableEXT sync_feature = VK_VALIDATION_FEATURE_ENABLE_SYNCHRONIZATION_VALIDATION_EXT;
+    const VkValidationFeatureEnableEXT sync_feature =
+        VK_VALIDATION_FEATURE_ENABLE_SYNCHRONIZATION_VALIDATION_EXT;
     VkValidationFeaturesEXT features{VK_STRUCTURE_TYPE_VALIDATION_FEATURES_EXT};
     features.enabledValidationFeatureCount = 1;
     features.pEnabledValidationFeatures = &sync_feature;
@@ -156,8 +160,9 @@ std::unique_ptr<Context> Context::create(const ContextOptions& options) {
     }
     const VkResult instance_result = vkCreateInstance(&instance_info, nullptr, &ctx->instance_);
     if (instance_result == VK_ERROR_INCOMPATIBLE_DRIVER) {
-        throw Error("vulkan: no Vulkan driver found (vkCreateInstance: VK_ERROR_INCOMPATIBLE_DRIVER); install a "
-                    "driver, e.g. Mesa's lavapipe (Debian package mesa-vulkan-drivers)");
+        throw Error(
+            "vulkan: no Vulkan driver found (vkCreateInstance: VK_ERROR_INCOMPATIBLE_DRIVER); install a "
+            "driver, e.g. Mesa's lavapipe (Debian package mesa-vulkan-drivers)");
     }
     PELT_VK_CHECK(instance_result);
 
@@ -188,7 +193,8 @@ std::unique_ptr<Context> Context::create(const ContextOptions& options) {
         VkPhysicalDeviceProperties props;
         vkGetPhysicalDeviceProperties(device, &props);
         tried << "\n  " << props.deviceName << " (" << type_name(props.deviceType) << ", Vulkan "
-              << VK_API_VERSION_MAJOR(props.apiVersion) << "." << VK_API_VERSION_MINOR(props.apiVersion) << "): ";
+              << VK_API_VERSION_MAJOR(props.apiVersion) << "." << VK_API_VERSION_MINOR(props.apiVersion)
+              << "): ";
         if (!filter.empty() && lower(props.deviceName).find(lower(filter)) == std::string::npos) {
             tried << "does not match PELT_DEVICE / device filter '" << filter << "'";
             continue;
@@ -214,8 +220,8 @@ std::unique_ptr<Context> Context::create(const ContextOptions& options) {
         }
     }
     if (best == VK_NULL_HANDLE) {
-        throw Error("vulkan: no usable Vulkan device; found " + std::to_string(device_count) + " device(s):" +
-                    (device_count ? tried.str() : std::string(" none")));
+        throw Error("vulkan: no usable Vulkan device; found " + std::to_string(device_count) +
+                    " device(s):" + (device_count ? tried.str() : std::string(" none")));
     }
     ctx->physical_device_ = best;
     ctx->queue_family_ = best_family;
@@ -272,13 +278,14 @@ void Context::init_device_functions() {
         timestamp_period_ns_ = properties_.limits.timestampPeriod;
     }
 
-    cmd_push_descriptor_set =
-        reinterpret_cast<PFN_vkCmdPushDescriptorSetKHR>(vkGetDeviceProcAddr(device_, "vkCmdPushDescriptorSetKHR"));
+    cmd_push_descriptor_set = reinterpret_cast<PFN_vkCmdPushDescriptorSetKHR>(
+        vkGetDeviceProcAddr(device_, "vkCmdPushDescriptorSetKHR"));
     if (!cmd_push_descriptor_set) {
-        throw Error("vulkan: the device has no vkCmdPushDescriptorSetKHR (VK_KHR_push_descriptor not enabled)");
+        throw Error(
+            "vulkan: the device has no vkCmdPushDescriptorSetKHR (VK_KHR_push_descriptor not enabled)");
     }
-    set_object_name_ =
-        reinterpret_cast<PFN_vkSetDebugUtilsObjectNameEXT>(vkGetInstanceProcAddr(instance_, "vkSetDebugUtilsObjectNameEXT"));
+    set_object_name_ = reinterpret_cast<PFN_vkSetDebugUtilsObjectNameEXT>(
+        vkGetInstanceProcAddr(instance_, "vkSetDebugUtilsObjectNameEXT"));
 
     VkCommandPoolCreateInfo pool_info{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
     pool_info.flags = VK_COMMAND_POOL_CREATE_TRANSIENT_BIT;
@@ -323,7 +330,8 @@ uint32_t Context::find_memory_type(uint32_t type_bits, VkMemoryPropertyFlags req
         }
     }
     if (fallback == UINT32_MAX) {
-        throw Error("vulkan: no memory type with properties 0x" + std::to_string(required) + " on " + device_name());
+        throw Error("vulkan: no memory type with properties 0x" + std::to_string(required) + " on " +
+                    device_name());
     }
     return fallback;
 }

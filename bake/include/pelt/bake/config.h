@@ -43,7 +43,7 @@ struct BakeConfig {
         uint32_t bands = 5;        // L, 1..8: L*L coefficients
         uint32_t directions = 512; // N
         Sampling sampling = Sampling::fibonacci;
-        uint64_t seed = 1; // for sampling = random
+        uint64_t seed = 1;        // for sampling = random
         float extinction = 32.0f; // r, per unit length
         Below below = Below::opaque;
         float min_transmittance = 1.0e-4f; // 0 disables the early stop

@@ -31,20 +31,21 @@ namespace voxelize {
 // Density per voxel from the config's hairs (generate_hairs in hairs.h).
 std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, StageTiming* timing = nullptr,
                            const ProgressFn& progress = {});
-std::vector<float> run_cpu(const BakeConfig& config, StageTiming* timing = nullptr, const ProgressFn& progress = {});
+std::vector<float> run_cpu(const BakeConfig& config, StageTiming* timing = nullptr,
+                           const ProgressFn& progress = {});
 // The same for hairs given explicitly (config.hair is ignored; radii must stay below volume.tile / 2).
 std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, std::span<const HairSpec> hairs,
                            StageTiming* timing = nullptr, const ProgressFn& progress = {});
-std::vector<float> run_cpu(const BakeConfig& config, std::span<const HairSpec> hairs, StageTiming* timing = nullptr,
-                           const ProgressFn& progress = {});
+std::vector<float> run_cpu(const BakeConfig& config, std::span<const HairSpec> hairs,
+                           StageTiming* timing = nullptr, const ProgressFn& progress = {});
 } // namespace voxelize
 
 namespace transfer {
 // config.coeff_count() SH coefficients of the transmittance per voxel.
 std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, std::span<const float> density,
                            StageTiming* timing = nullptr, const ProgressFn& progress = {});
-std::vector<float> run_cpu(const BakeConfig& config, std::span<const float> density, StageTiming* timing = nullptr,
-                           const ProgressFn& progress = {});
+std::vector<float> run_cpu(const BakeConfig& config, std::span<const float> density,
+                           StageTiming* timing = nullptr, const ProgressFn& progress = {});
 } // namespace transfer
 
 namespace zh_fit {

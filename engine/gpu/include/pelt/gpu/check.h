@@ -14,10 +14,10 @@ const char* result_name(VkResult result);
 } // namespace pelt::gpu
 
 // Always on (not an assert): every Vulkan call whose result matters goes through it.
-#define PELT_VK_CHECK(call)                                                                              \
-    do {                                                                                                 \
-        const VkResult pelt_vk_result_ = (call);                                                         \
-        if (pelt_vk_result_ != VK_SUCCESS) {                                                             \
-            ::pelt::gpu::throw_vulkan_error(pelt_vk_result_, #call, __FILE__, __LINE__);                 \
-        }                                                                                                \
+#define PELT_VK_CHECK(call)                                                                                  \
+    do {                                                                                                     \
+        const VkResult pelt_vk_result_ = (call);                                                             \
+        if (pelt_vk_result_ != VK_SUCCESS) {                                                                 \
+            ::pelt::gpu::throw_vulkan_error(pelt_vk_result_, #call, __FILE__, __LINE__);                     \
+        }                                                                                                    \
     } while (false)
