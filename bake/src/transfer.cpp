@@ -1,5 +1,6 @@
 // SH transfer: GPU dispatch (shaders/bake/transfer_trace.comp, transfer_project.comp) and its CPU twin;
 // the traversal is shaders/common/transfer.h.
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <numbers>
@@ -11,6 +12,7 @@
 #include "pelt/bake/stages.h"
 #include "pelt/gpu/barriers.h"
 #include "pelt/gpu/buffer.h"
+#include "pelt/gpu/buffer_view.h"
 #include "pelt/gpu/compute_pipeline.h"
 #include "pelt/gpu/context.h"
 #include "pelt/gpu/error.h"
@@ -44,6 +46,8 @@ shader::TransferParams make_params(const BakeConfig& config) {
                     std::to_string(shader_loop_budget) + " are supported (docs/bake.md \"Limits\")");
     }
     p.max_steps = uint32_t(steps);
+    // Directions per trace invocation: up to 32, as many as the loop budget allows.
+    p.batch = uint32_t(std::clamp<uint64_t>(shader_loop_budget / (steps + 1), 1, 32));
     return p;
 }
 
@@ -94,26 +98,33 @@ std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, st
     gpu::Buffer sh_buffer = gpu::create_storage_buffer(ctx, voxels * coeffs * sizeof(float), "transfer sh");
     const int32_t specialization[] = {int32_t(config.transfer.bands), int32_t(config.volume.size[0]),
                                       int32_t(config.volume.size[1]), int32_t(config.volume.size[2])};
-    const gpu::ComputePipeline trace(ctx, pelt_spirv_transfer_trace_comp, 3, sizeof(shader::TransferParams),
+    // The density is read through a texel view: scattered reads (one voxel per lane) are several times
+    // faster that way than from a storage buffer on lavapipe (docs/bake.md "Performance").
+    const gpu::BufferView density_texels(ctx, density_buffer, VK_FORMAT_R32_SFLOAT, "transfer density texels");
+    const VkDescriptorType trace_layout[] = {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
+    const VkDescriptorType project_layout[] = {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
+    const gpu::ComputePipeline trace(ctx, pelt_spirv_transfer_trace_comp, trace_layout, sizeof(shader::TransferParams),
                                      specialization, "transfer trace");
-    const gpu::ComputePipeline project(ctx, pelt_spirv_transfer_project_comp, 3,
+    const gpu::ComputePipeline project(ctx, pelt_spirv_transfer_project_comp, project_layout,
                                        sizeof(shader::TransferParams), std::span(specialization, 1),
                                        "transfer project");
     gpu::GpuTimer timer(ctx);
     shader::TransferParams params = make_params(config);
-    const gpu::Buffer* trace_buffers[] = {&density_buffer, &direction_buffer, &transmittance_buffer};
-    const gpu::Buffer* project_buffers[] = {&transmittance_buffer, &basis_buffer, &sh_buffer};
+    const gpu::Binding trace_bindings[] = {gpu::Binding::texels(density_texels), gpu::Binding::storage(direction_buffer),
+                                           gpu::Binding::storage(transmittance_buffer)};
+    const gpu::Binding project_bindings[] = {gpu::Binding::storage(transmittance_buffer),
+                                             gpu::Binding::storage(basis_buffer), gpu::Binding::storage(sh_buffer)};
     for (const Chunk& chunk : chunks) {
         params.voxel_begin = chunk.begin;
         params.voxel_count = chunk.count;
         const uint32_t groups = (chunk.count + shader::TRANSFER_GROUP_SIZE - 1) / shader::TRANSFER_GROUP_SIZE;
         ctx.submit_and_wait([&](VkCommandBuffer cmd) {
             timer.begin(cmd);
-            trace.dispatch(cmd, trace_buffers, &params, groups, n_directions);
+            trace.dispatch(cmd, trace_bindings, &params, groups, (n_directions + params.batch - 1) / params.batch);
             gpu::buffer_barrier(cmd, transmittance_buffer, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
                                 VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
                                 VK_ACCESS_2_SHADER_STORAGE_READ_BIT);
-            project.dispatch(cmd, project_buffers, &params, groups);
+            project.dispatch(cmd, project_bindings, &params, groups);
             // The next chunk's trace overwrites the transmittance this projection reads.
             gpu::buffer_barrier(cmd, transmittance_buffer, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
                                 VK_ACCESS_2_SHADER_STORAGE_READ_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,

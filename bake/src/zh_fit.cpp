@@ -66,11 +66,13 @@ std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, st
     gpu::Buffer lobe_buffer =
         gpu::create_storage_buffer(ctx, voxels * config.lobe_floats() * sizeof(float), "zh_fit lobes");
     const int32_t specialization[] = {int32_t(config.transfer.bands)};
-    const gpu::ComputePipeline pipeline(ctx, pelt_spirv_zh_fit_comp, 4, sizeof(shader::ZhFitParams),
+    const VkDescriptorType storage_layout[] = {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
+    const gpu::ComputePipeline pipeline(ctx, pelt_spirv_zh_fit_comp, storage_layout, sizeof(shader::ZhFitParams),
                                         specialization, "zh_fit");
     gpu::GpuTimer timer(ctx);
     shader::ZhFitParams params = make_params(config);
-    const gpu::Buffer* buffers[] = {&sh_buffer, &axis_buffer, &basis_buffer, &lobe_buffer};
+    const gpu::Binding buffers[] = {gpu::Binding::storage(sh_buffer), gpu::Binding::storage(axis_buffer),
+                                    gpu::Binding::storage(basis_buffer), gpu::Binding::storage(lobe_buffer)};
     for (const Chunk& chunk : plan_chunks(voxels, shader::ZH_FIT_GROUP_SIZE,
                                           ctx.properties().limits.maxComputeWorkGroupCount[0])) {
         params.voxel_begin = chunk.begin;

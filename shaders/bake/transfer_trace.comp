@@ -1,8 +1,9 @@
 #version 460
-// SH transfer, pass 1: the transmittance of one ray, one invocation per (voxel, direction); the lanes of a
-// workgroup are 64 voxels of the chunk with the same direction, whose paths are nearly alike. The
-// traversal is common/transfer.h, shared with transfer::run_cpu. One ray per invocation keeps the
-// invocation's loop inside the shader loop budget (bake/include/pelt/bake/limits.h).
+// SH transfer, pass 1: transmittances, one invocation per (voxel, batch of `batch` directions); the lanes
+// of a workgroup are 64 voxels of the chunk tracing the same direction, whose paths are nearly alike. The
+// traversal is common/transfer.h, shared with transfer::run_cpu. The batch amortises the per-invocation
+// cost (on lavapipe about as much as a short ray) and is sized so that batch x max_steps stays inside the
+// shader loop budget (bake/include/pelt/bake/limits.h).
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
 
@@ -15,7 +16,9 @@ layout(constant_id = 1) const uint SIZE_X = 1;
 layout(constant_id = 2) const uint SIZE_Y = 1;
 layout(constant_id = 3) const uint SIZE_Z = 1;
 
-layout(std430, binding = 0) readonly buffer DensityBuffer { float density[]; };
+// The density through a texel view (much faster scattered reads than a storage buffer on lavapipe).
+layout(binding = 0) uniform samplerBuffer density_texels;
+#define TRANSFER_DENSITY(i) texelFetch(density_texels, int(i)).r
 layout(std430, binding = 1) readonly buffer DirectionBuffer { vec4 directions[]; };
 // transmittance[n * voxel_count + v] for voxel voxel_begin + v and direction n.
 layout(std430, binding = 2) writeonly buffer TransmittanceBuffer { float transmittance[]; };
@@ -26,7 +29,6 @@ layout(push_constant) uniform Push { TransferParams params; };
 
 void main() {
     const uint local = gl_GlobalInvocationID.x;
-    const uint n = gl_GlobalInvocationID.y;
     if (local >= params.voxel_count) {
         return;
     }
@@ -34,5 +36,9 @@ void main() {
     p.size_x = SIZE_X;
     p.size_y = SIZE_Y;
     p.size_z = SIZE_Z;
-    transmittance[n * params.voxel_count + local] = transfer_transmittance(p, params.voxel_begin + local, directions[n].xyz);
+    const uint first = gl_GlobalInvocationID.y * p.batch;
+    const uint last = min(first + p.batch, p.direction_count);
+    for (uint n = first; n < last; ++n) {
+        transmittance[n * p.voxel_count + local] = transfer_transmittance(p, p.voxel_begin + local, directions[n].xyz);
+    }
 }

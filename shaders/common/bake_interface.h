@@ -55,8 +55,8 @@ struct TransferParams {
     uint voxel_count;
     float weight;   // 4 pi / N, the quadrature weight
     uint max_steps; // voxel steps after which a ray stops (transfer_max_steps: never reached first)
+    uint batch;     // directions traced by one invocation of transfer_trace.comp
     uint pad0;
-    uint pad1;
 };
 
 PELT_CONST uint ZH_MODE_PAPER = 0;

@@ -8,8 +8,10 @@
 //   - a storage buffer that GLSL reaches as a global is passed explicitly in C++ with PELT_BUFFER_ARG and
 //     PELT_BUFFER_PASS (both expand to nothing in GLSL);
 //   - every function is declared PELT_FN (inline in C++);
-//   - loops inside a shader invocation's inner work have constant trip counts and are marked PELT_UNROLL,
-//     so they do not count against the shader loop budget (bake/include/pelt/bake/limits.h);
+//   - every loop iteration counts against the shader loop budget (bake/include/pelt/bake/limits.h):
+//     loops run very many times per invocation have constant trip counts and are marked PELT_UNROLL;
+//     loops around large bodies are marked PELT_DONT_UNROLL, since unrolled copies of big code spill
+//     registers on SIMD devices (lavapipe: an 8-iteration Newton loop unrolled ran 20x slower);
 //   - no struct constructors, no pointers, no integer % on negative numbers.
 #ifndef PELT_POLYGLOT_H
 #define PELT_POLYGLOT_H
@@ -25,6 +27,7 @@
 #define PELT_CONST static constexpr
 #define PELT_FN inline
 #define PELT_UNROLL
+#define PELT_DONT_UNROLL
 #else
 #define PELT_OUT(T) out T
 #define PELT_INOUT(T) inout T
@@ -37,6 +40,7 @@
 #define PELT_FN
 // Needs GL_EXT_control_flow_attributes in the shader.
 #define PELT_UNROLL [[unroll]]
+#define PELT_DONT_UNROLL [[dont_unroll]]
 #endif
 
 PELT_CONST float PELT_PI = 3.14159265358979323846f;

@@ -6,6 +6,12 @@
 
 #include "bake_interface.h"
 
+// How the traversal reads the density of voxel i: a shader may define it (to read a texel buffer, say)
+// before including this header; by default the `density` buffer.
+#ifndef TRANSFER_DENSITY
+#define TRANSFER_DENSITY(i) density[i]
+#endif
+
 // A direction component this small is treated as parallel to the cell faces: its boundary distance is
 // taken as this value, which is beyond any max_distance the config accepts.
 PELT_CONST float TRANSFER_NEVER = 3.0e38f;
@@ -29,12 +35,16 @@ PELT_FN float transfer_transmittance(PELT_BUFFER_ARG(float, density) TransferPar
     vec3 crossings = vec3(0.0f);
     float t = 0.0f;
     float optical = 0.0f; // sum rho_k l_k
-    // max_steps bounds the loop (the config keeps max_distance within it, so it never cuts a ray short)
-    // and keeps one invocation inside the shader loop budget (bake/include/pelt/bake/limits.h).
-    // The body is branch-free apart from the exits: SIMD devices that run every branch under a mask
+    // The body is branch-free apart from the exit: SIMD devices that run every branch under a mask
     // (lavapipe) pay only for what a step needs.
+    // The voxel's linear index moves with v: +-1 per x step, +-size_x per y step, +-size_x * size_y per z
+    // step, and -+size_x (or size_x * size_y) when x (or y) wraps; no multiply in the loop.
+    const int row = size.x;
+    const int level = size.x * size.y;
+    int voxel = int(index);
     bool blocked = false;
-    for (uint steps = 0u; steps < p.max_steps; ++steps) {
+    uint steps = 0u;
+    for (;;) {
         const vec3 t_cross = (crossings + 0.5f) * delta;
         const float t_face = min(t_cross.x, min(t_cross.y, t_cross.z));
         // The axis crossed: the first (x, y, z) whose face is nearest.
@@ -42,22 +52,28 @@ PELT_FN float transfer_transmittance(PELT_BUFFER_ARG(float, density) TransferPar
         const bool on_y = !on_x && t_cross.y == t_face;
         const bool on_z = !on_x && !on_y;
         const float t_next = min(t_face, p.max_distance);
-        const uint voxel = uint((v.z * size.y + v.y) * size.x + v.x);
-        optical += density[voxel] * (t_next - t);
+        optical += TRANSFER_DENSITY(uint(voxel)) * (t_next - t);
         t = t_next;
-        if (p.extinction * optical > p.optical_limit) {
-            blocked = true; // below min_transmittance: counted as blocked
-            break;
-        }
-        if (t_face >= p.max_distance) {
-            break; // capped: the rest of the path counts as empty
-        }
-        v += ivec3(on_x ? step.x : 0, on_y ? step.y : 0, on_z ? step.z : 0);
+        blocked = p.extinction * optical > p.optical_limit; // below min_transmittance: counted as blocked
+        const int dx = on_x ? step.x : 0;
+        const int dy = on_y ? step.y : 0;
+        const int dz = on_z ? step.z : 0;
+        v += ivec3(dx, dy, dz);
+        voxel += dx + dy * row + dz * level;
         crossings += vec3(on_x ? 1.0f : 0.0f, on_y ? 1.0f : 0.0f, on_z ? 1.0f : 0.0f);
-        v.x = v.x < 0 ? v.x + size.x : (v.x >= size.x ? v.x - size.x : v.x);
-        v.y = v.y < 0 ? v.y + size.y : (v.y >= size.y ? v.y - size.y : v.y);
-        if (v.z >= size.z || v.z < 0) {
-            break; // out through the top (or the bottom, when below_open)
+        const int wrap_x = v.x < 0 ? 1 : (v.x >= size.x ? -1 : 0);
+        const int wrap_y = v.y < 0 ? 1 : (v.y >= size.y ? -1 : 0);
+        v.x += wrap_x * size.x;
+        v.y += wrap_y * size.y;
+        voxel += wrap_x * row + wrap_y * level;
+        ++steps;
+        // One exit (each break costs a mask update on SIMD devices that run every branch under a mask,
+        // like lavapipe): blocked; capped at max_distance (the rest of the path counts as empty); out
+        // through the top (or the bottom, when below_open); or max_steps, which bounds the loop (the
+        // config keeps max_distance within it, so it never cuts a ray short) and keeps the invocation
+        // inside the shader loop budget (bake/include/pelt/bake/limits.h).
+        if (blocked || t_face >= p.max_distance || v.z >= size.z || v.z < 0 || steps >= p.max_steps) {
+            break;
         }
     }
     if (blocked) {

@@ -118,7 +118,7 @@ PELT_FN vec3 zh_band2_axis(PELT_IN_ARRAY(float, f, SH_MAX_BAND_WIDTH)) {
 // plane; the ambient part comes from central differences of the analytic gradient.
 PELT_FN vec3 zh_refine_axis(int l, vec3 s0, PELT_IN_ARRAY(float, f, SH_MAX_BAND_WIDTH), float max_step) {
     vec3 s = s0;
-    for (int it = 0; it < ZH_NEWTON_ITERATIONS; ++it) {
+    PELT_DONT_UNROLL for (int it = 0; it < ZH_NEWTON_ITERATIONS; ++it) {
         vec3 t1;
         vec3 t2;
         zh_tangent_frame(s, t1, t2);
@@ -157,8 +157,8 @@ PELT_FN vec3 zh_refine_axis(int l, vec3 s0, PELT_IN_ARRAY(float, f, SH_MAX_BAND_
 
 // One band's lobe: (axis, g*). Mode paper: the best of the K hemisphere candidates (the paper's method).
 // Mode refined: closed forms for bands 1 and 2; for l >= 3 the best candidate refined by Newton's method.
-// candidate_basis[k * coeffs + i] holds Y_i at candidate k. The candidate loop (K <= 32768) and the
-// Newton iterations are the only counted loops.
+// candidate_basis[k * coeffs + i] holds Y_i at candidate k. The candidate loop (K <= 32768), the peaks
+// and the Newton iterations are the only counted loops; the last two stay rolled (PELT_DONT_UNROLL).
 PELT_FN vec4 zh_fit_band(PELT_BUFFER_ARG(vec4, candidates) PELT_BUFFER_ARG(float, candidate_basis)
                              ZhFitParams p,
                          int coeffs, int l, PELT_IN_ARRAY(float, f, SH_MAX_BAND_WIDTH)) {
@@ -217,7 +217,7 @@ PELT_FN vec4 zh_fit_band(PELT_BUFFER_ARG(vec4, candidates) PELT_BUFFER_ARG(float
         s = vec3(peak0.x, peak0.y, peak0.z);
         if (refined) {
             float best = -1.0f;
-            PELT_UNROLL for (int i = 0; i < ZH_PEAKS; ++i) {
+            PELT_DONT_UNROLL for (int i = 0; i < ZH_PEAKS; ++i) {
                 const vec4 peak = i == 0 ? peak0 : (i == 1 ? peak1 : peak2);
                 if (peak.w >= 0.0f) {
                     const vec3 polished =

@@ -111,8 +111,10 @@ void Buffer::invalidate() const {
 }
 
 namespace {
-constexpr VkBufferUsageFlags storage_usage =
-    VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT;
+// Storage buffers can also be read through a texel view (buffer_view.h).
+constexpr VkBufferUsageFlags storage_usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT |
+                                             VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT |
+                                             VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT;
 }
 
 Buffer create_storage_buffer(const Context& ctx, VkDeviceSize size, const char* name) {

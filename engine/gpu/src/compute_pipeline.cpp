@@ -4,23 +4,24 @@
 #include <vector>
 
 #include "pelt/gpu/buffer.h"
+#include "pelt/gpu/buffer_view.h"
 #include "pelt/gpu/check.h"
 #include "pelt/gpu/context.h"
 
 namespace pelt::gpu {
 
 ComputePipeline::ComputePipeline(const Context& ctx, std::span<const uint32_t> spirv,
-                                 uint32_t storage_buffer_count, uint32_t push_constant_size,
+                                 std::span<const VkDescriptorType> layout, uint32_t push_constant_size,
                                  std::span<const int32_t> specialization, const char* name)
-    : ctx_(ctx), storage_buffer_count_(storage_buffer_count), push_constant_size_(push_constant_size) {
+    : ctx_(ctx), layout_types_(layout.begin(), layout.end()), push_constant_size_(push_constant_size) {
     const VkDevice device = ctx.device();
-    std::vector<VkDescriptorSetLayoutBinding> bindings(storage_buffer_count);
-    for (uint32_t i = 0; i < storage_buffer_count; ++i) {
-        bindings[i] = {i, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
+    std::vector<VkDescriptorSetLayoutBinding> bindings(layout.size());
+    for (uint32_t i = 0; i < layout.size(); ++i) {
+        bindings[i] = {i, layout[i], 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
     }
     VkDescriptorSetLayoutCreateInfo set_info{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
     set_info.flags = VK_DESCRIPTOR_SET_LAYOUT_CREATE_PUSH_DESCRIPTOR_BIT_KHR;
-    set_info.bindingCount = storage_buffer_count;
+    set_info.bindingCount = uint32_t(bindings.size());
     set_info.pBindings = bindings.data();
 
     VkShaderModule module = VK_NULL_HANDLE;
@@ -76,23 +77,31 @@ ComputePipeline::~ComputePipeline() {
     vkDestroyDescriptorSetLayout(device, set_layout_, nullptr);
 }
 
-void ComputePipeline::dispatch(VkCommandBuffer cmd, std::span<const Buffer* const> buffers,
-                               const void* push_constants, uint32_t group_count_x,
-                               uint32_t group_count_y) const {
-    if (buffers.size() != storage_buffer_count_) {
-        throw Error("ComputePipeline::dispatch: expected " + std::to_string(storage_buffer_count_) +
-                    " buffers, got " + std::to_string(buffers.size()));
+void ComputePipeline::dispatch(VkCommandBuffer cmd, std::span<const Binding> bindings, const void* push_constants,
+                               uint32_t group_count_x, uint32_t group_count_y) const {
+    if (bindings.size() != layout_types_.size()) {
+        throw Error("ComputePipeline::dispatch: expected " + std::to_string(layout_types_.size()) +
+                    " bindings, got " + std::to_string(bindings.size()));
     }
     vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline_);
-    std::vector<VkDescriptorBufferInfo> infos(buffers.size());
-    std::vector<VkWriteDescriptorSet> writes(buffers.size());
-    for (uint32_t i = 0; i < buffers.size(); ++i) {
-        infos[i] = {buffers[i]->handle(), 0, VK_WHOLE_SIZE};
+    std::vector<VkDescriptorBufferInfo> infos(bindings.size());
+    std::vector<VkBufferView> views(bindings.size());
+    std::vector<VkWriteDescriptorSet> writes(bindings.size());
+    for (uint32_t i = 0; i < bindings.size(); ++i) {
+        if (bindings[i].type != layout_types_[i]) {
+            throw Error("ComputePipeline::dispatch: binding " + std::to_string(i) + " has the wrong descriptor type");
+        }
         writes[i] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
         writes[i].dstBinding = i;
         writes[i].descriptorCount = 1;
-        writes[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-        writes[i].pBufferInfo = &infos[i];
+        writes[i].descriptorType = bindings[i].type;
+        if (bindings[i].type == VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER) {
+            views[i] = bindings[i].view->handle();
+            writes[i].pTexelBufferView = &views[i];
+        } else {
+            infos[i] = {bindings[i].buffer->handle(), 0, VK_WHOLE_SIZE};
+            writes[i].pBufferInfo = &infos[i];
+        }
     }
     ctx_.cmd_push_descriptor_set(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, layout_, 0, uint32_t(writes.size()),
                                  writes.data());

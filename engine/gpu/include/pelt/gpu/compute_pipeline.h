@@ -2,32 +2,46 @@
 
 #include <cstdint>
 #include <span>
+#include <vector>
 
 #include <vulkan/vulkan.h>
 
 namespace pelt::gpu {
 
 class Buffer;
+class BufferView;
 class Context;
 
-// A compute pipeline whose bindings 0 .. n-1 are storage buffers (pushed with VK_KHR_push_descriptor) and
-// whose push constant block is `push_constant_size` bytes. specialization[i] is constant_id i (int32).
+// One descriptor of a dispatch: a storage buffer or a uniform texel buffer (a formatted view of a buffer).
+struct Binding {
+    VkDescriptorType type = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+    const Buffer* buffer = nullptr;
+    const BufferView* view = nullptr;
+
+    static Binding storage(const Buffer& buffer) { return {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, &buffer, nullptr}; }
+    static Binding texels(const BufferView& view) {
+        return {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, nullptr, &view};
+    }
+};
+
+// A compute pipeline whose binding i has descriptor type layout[i] (pushed with VK_KHR_push_descriptor)
+// and whose push constant block is `push_constant_size` bytes. specialization[i] is constant_id i (int32).
 class ComputePipeline {
 public:
-    ComputePipeline(const Context& ctx, std::span<const uint32_t> spirv, uint32_t storage_buffer_count,
+    ComputePipeline(const Context& ctx, std::span<const uint32_t> spirv, std::span<const VkDescriptorType> layout,
                     uint32_t push_constant_size, std::span<const int32_t> specialization, const char* name);
     ~ComputePipeline();
     ComputePipeline(const ComputePipeline&) = delete;
     ComputePipeline& operator=(const ComputePipeline&) = delete;
 
-    // Binds the pipeline, pushes buffers[i] as binding i and the push constants, then dispatches
+    // Binds the pipeline, pushes bindings[i] as binding i and the push constants, then dispatches
     // group_count_x * group_count_y workgroups.
-    void dispatch(VkCommandBuffer cmd, std::span<const Buffer* const> buffers, const void* push_constants,
+    void dispatch(VkCommandBuffer cmd, std::span<const Binding> bindings, const void* push_constants,
                   uint32_t group_count_x, uint32_t group_count_y = 1) const;
 
 private:
     const Context& ctx_;
-    uint32_t storage_buffer_count_ = 0;
+    std::vector<VkDescriptorType> layout_types_;
     uint32_t push_constant_size_ = 0;
     VkDescriptorSetLayout set_layout_ = VK_NULL_HANDLE;
     VkPipelineLayout layout_ = VK_NULL_HANDLE;
