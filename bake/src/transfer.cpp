@@ -100,27 +100,35 @@ std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, st
                                       int32_t(config.volume.size[1]), int32_t(config.volume.size[2])};
     // The density is read through a texel view: scattered reads (one voxel per lane) are several times
     // faster that way than from a storage buffer on lavapipe (docs/bake.md "Performance").
-    const gpu::BufferView density_texels(ctx, density_buffer, VK_FORMAT_R32_SFLOAT, "transfer density texels");
-    const VkDescriptorType trace_layout[] = {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
-    const VkDescriptorType project_layout[] = {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
-    const gpu::ComputePipeline trace(ctx, pelt_spirv_transfer_trace_comp, trace_layout, sizeof(shader::TransferParams),
-                                     specialization, "transfer trace");
+    const gpu::BufferView density_texels(ctx, density_buffer, VK_FORMAT_R32_SFLOAT,
+                                         "transfer density texels");
+    const VkDescriptorType trace_layout[] = {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
+                                             VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                                             VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
+    const VkDescriptorType project_layout[] = {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                                               VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                                               VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
+    const gpu::ComputePipeline trace(ctx, pelt_spirv_transfer_trace_comp, trace_layout,
+                                     sizeof(shader::TransferParams), specialization, "transfer trace");
     const gpu::ComputePipeline project(ctx, pelt_spirv_transfer_project_comp, project_layout,
                                        sizeof(shader::TransferParams), std::span(specialization, 1),
                                        "transfer project");
     gpu::GpuTimer timer(ctx);
     shader::TransferParams params = make_params(config);
-    const gpu::Binding trace_bindings[] = {gpu::Binding::texels(density_texels), gpu::Binding::storage(direction_buffer),
+    const gpu::Binding trace_bindings[] = {gpu::Binding::texels(density_texels),
+                                           gpu::Binding::storage(direction_buffer),
                                            gpu::Binding::storage(transmittance_buffer)};
     const gpu::Binding project_bindings[] = {gpu::Binding::storage(transmittance_buffer),
-                                             gpu::Binding::storage(basis_buffer), gpu::Binding::storage(sh_buffer)};
+                                             gpu::Binding::storage(basis_buffer),
+                                             gpu::Binding::storage(sh_buffer)};
     for (const Chunk& chunk : chunks) {
         params.voxel_begin = chunk.begin;
         params.voxel_count = chunk.count;
         const uint32_t groups = (chunk.count + shader::TRANSFER_GROUP_SIZE - 1) / shader::TRANSFER_GROUP_SIZE;
         ctx.submit_and_wait([&](VkCommandBuffer cmd) {
             timer.begin(cmd);
-            trace.dispatch(cmd, trace_bindings, &params, groups, (n_directions + params.batch - 1) / params.batch);
+            trace.dispatch(cmd, trace_bindings, &params, groups,
+                           (n_directions + params.batch - 1) / params.batch);
             gpu::buffer_barrier(cmd, transmittance_buffer, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
                                 VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
                                 VK_ACCESS_2_SHADER_STORAGE_READ_BIT);

@@ -144,13 +144,16 @@ std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, st
     // constant_id 0 is unused by voxelize.comp (ids follow the other bake shaders: 0 bands, 1-3 size).
     const int32_t specialization[] = {0, int32_t(config.volume.size[0]), int32_t(config.volume.size[1]),
                                       int32_t(config.volume.size[2])};
-    const VkDescriptorType storage_layout[] = {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
-    const gpu::ComputePipeline pipeline(ctx, pelt_spirv_voxelize_comp, storage_layout, sizeof(shader::VoxelizeParams),
-                                        specialization, "voxelize");
+    const VkDescriptorType storage_layout[] = {
+        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
+    const gpu::ComputePipeline pipeline(ctx, pelt_spirv_voxelize_comp, storage_layout,
+                                        sizeof(shader::VoxelizeParams), specialization, "voxelize");
     gpu::GpuTimer timer(ctx);
     shader::VoxelizeParams params = make_params(config, hairs.size());
-    const gpu::Binding buffers[] = {gpu::Binding::storage(hair_buffer), gpu::Binding::storage(bin_hair_buffer),
-                                    gpu::Binding::storage(bin_offset_buffer), gpu::Binding::storage(density_buffer)};
+    const gpu::Binding buffers[] = {
+        gpu::Binding::storage(hair_buffer), gpu::Binding::storage(bin_hair_buffer),
+        gpu::Binding::storage(bin_offset_buffer), gpu::Binding::storage(density_buffer)};
     const auto chunks =
         plan_chunks(voxels, shader::VOXELIZE_GROUP_SIZE, ctx.properties().limits.maxComputeWorkGroupCount[0]);
     for (const Chunk& chunk : chunks) {

@@ -1,13 +1,17 @@
 // ZH fit: GPU dispatch (shaders/bake/zh_fit.comp) and its CPU twin; the math is shaders/common/zh.h.
 #include <cmath>
 #include <cstdint>
+#include <memory>
 #include <numbers>
+#include <string>
 
 #include "common/cxx.h"
 #include "parallel.h"
 #include "pelt/bake/sampling.h"
 #include "pelt/bake/stages.h"
+#include "pelt/gpu/barriers.h"
 #include "pelt/gpu/buffer.h"
+#include "pelt/gpu/buffer_view.h"
 #include "pelt/gpu/compute_pipeline.h"
 #include "pelt/gpu/context.h"
 #include "pelt/gpu/error.h"
@@ -65,23 +69,43 @@ std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, st
     gpu::Buffer basis_buffer = gpu::create_storage_buffer(ctx, bytes_of(basis), "zh_fit candidate basis");
     gpu::Buffer lobe_buffer =
         gpu::create_storage_buffer(ctx, voxels * config.lobe_floats() * sizeof(float), "zh_fit lobes");
-    const int32_t specialization[] = {int32_t(config.transfer.bands)};
-    const VkDescriptorType storage_layout[] = {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
-    const gpu::ComputePipeline pipeline(ctx, pelt_spirv_zh_fit_comp, storage_layout, sizeof(shader::ZhFitParams),
-                                        specialization, "zh_fit");
+    // The candidate table through a texel view (zh_fit.comp says why).
+    const gpu::BufferView basis_texels(ctx, basis_buffer, VK_FORMAT_R32_SFLOAT,
+                                       "zh_fit candidate basis texels");
+    const VkDescriptorType layout[] = {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                                       VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
+                                       VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
+    // One pipeline per band l >= 1 (constant_id 4; ids 1-3 are unused here). With one band, the band-1
+    // pipeline writes band 0 alone.
+    std::vector<std::unique_ptr<gpu::ComputePipeline>> pipelines;
+    for (uint32_t l = 1; l < std::max(2u, config.transfer.bands); ++l) {
+        const int32_t specialization[] = {int32_t(config.transfer.bands), 0, 0, 0, int32_t(l)};
+        const std::string name = "zh_fit band " + std::to_string(l);
+        pipelines.push_back(std::make_unique<gpu::ComputePipeline>(
+            ctx, pelt_spirv_zh_fit_comp, layout, sizeof(shader::ZhFitParams), specialization, name.c_str()));
+    }
     gpu::GpuTimer timer(ctx);
     shader::ZhFitParams params = make_params(config);
     const gpu::Binding buffers[] = {gpu::Binding::storage(sh_buffer), gpu::Binding::storage(axis_buffer),
-                                    gpu::Binding::storage(basis_buffer), gpu::Binding::storage(lobe_buffer)};
+                                    gpu::Binding::texels(basis_texels), gpu::Binding::storage(lobe_buffer)};
     for (const Chunk& chunk : plan_chunks(voxels, shader::ZH_FIT_GROUP_SIZE,
                                           ctx.properties().limits.maxComputeWorkGroupCount[0])) {
         params.voxel_begin = chunk.begin;
         params.voxel_count = chunk.count;
         ctx.submit_and_wait([&](VkCommandBuffer cmd) {
             timer.begin(cmd);
-            pipeline.dispatch(cmd, buffers, &params,
-                              (chunk.count + shader::ZH_FIT_GROUP_SIZE - 1) / shader::ZH_FIT_GROUP_SIZE,
-                              std::max(1u, config.transfer.bands - 1));
+            for (size_t b = 0; b < pipelines.size(); ++b) {
+                if (b > 0) {
+                    // The bands write disjoint lobe values, but each dispatch binds the whole buffer.
+                    gpu::buffer_barrier(cmd, lobe_buffer, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                                        VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
+                                        VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                                        VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
+                }
+                pipelines[b]->dispatch(cmd, buffers, &params,
+                                       (chunk.count + shader::ZH_FIT_GROUP_SIZE - 1) /
+                                           shader::ZH_FIT_GROUP_SIZE);
+            }
             timer.end(cmd);
         });
         timer.collect();

@@ -36,6 +36,7 @@ double relative_rms(const std::vector<float>& a, const std::vector<float>& b) {
 struct Row {
     std::string stage;
     double cpu_ms;
+    double gpu_cold_ms;
     double gpu_wall_ms;
     double gpu_ms;
     double agreement;
@@ -93,7 +94,8 @@ int main(int argc, char** argv) {
         const unsigned threads = std::max(1u, std::thread::hardware_concurrency());
         std::ostringstream md;
         md << "Device: " << ctx->device_name() << "; CPU twin on " << threads << " threads.\n\n";
-        md << "| case | stage | CPU ms | GPU wall ms | GPU ms (timestamps) | CPU/GPU wall | CPU/GPU gpu_ms | "
+        md << "| case | stage | CPU ms | GPU first run ms | GPU wall ms | GPU ms (timestamps) | CPU/GPU wall "
+              "| "
               "GPU vs CPU rel. RMS |\n";
         md << "|---|---|---:|---:|---:|---:|---:|---:|\n";
         std::cout << md.str();
@@ -105,36 +107,59 @@ int main(int argc, char** argv) {
             std::vector<Row> rows;
             pelt::bake::StageTiming cpu_t;
             pelt::bake::StageTiming gpu_t;
+            // lavapipe compiles a pipeline's machine code at its first dispatch (inside the timestamps)
+            // and caches it on disk, so a GPU stage runs twice: the second run is the steady state a user
+            // sees from the second bake of a config on. A first run over 10 s is not repeated (the
+            // compile, well under a second, is then noise) and reported as both.
+            const auto run_twice = [&](const auto& run, pelt::bake::StageTiming& cold,
+                                       pelt::bake::StageTiming& warm) {
+                auto result = run(cold);
+                warm = cold;
+                if (cold.wall_ms < 10000.0) {
+                    result = run(warm);
+                }
+                return result;
+            };
+            pelt::bake::StageTiming gpu_cold;
             const auto density_cpu = pelt::bake::voxelize::run_cpu(cfg, &cpu_t);
-            const auto density_gpu = pelt::bake::voxelize::run_gpu(*ctx, cfg, &gpu_t);
-            rows.push_back({"voxelize", cpu_t.wall_ms, gpu_t.wall_ms, gpu_t.gpu_ms.value_or(NAN),
-                            relative_rms(density_gpu, density_cpu)});
+            const auto density_gpu = run_twice(
+                [&](pelt::bake::StageTiming& t) { return pelt::bake::voxelize::run_gpu(*ctx, cfg, &t); },
+                gpu_cold, gpu_t);
+            rows.push_back({"voxelize", cpu_t.wall_ms, gpu_cold.wall_ms, gpu_t.wall_ms,
+                            gpu_t.gpu_ms.value_or(NAN), relative_rms(density_gpu, density_cpu)});
             const auto sh_cpu = pelt::bake::transfer::run_cpu(cfg, density_cpu, &cpu_t);
-            const auto sh_gpu = pelt::bake::transfer::run_gpu(*ctx, cfg, density_cpu, &gpu_t);
-            rows.push_back({"transfer", cpu_t.wall_ms, gpu_t.wall_ms, gpu_t.gpu_ms.value_or(NAN),
-                            relative_rms(sh_gpu, sh_cpu)});
+            const auto sh_gpu = run_twice(
+                [&](pelt::bake::StageTiming& t) {
+                    return pelt::bake::transfer::run_gpu(*ctx, cfg, density_cpu, &t);
+                },
+                gpu_cold, gpu_t);
+            rows.push_back({"transfer", cpu_t.wall_ms, gpu_cold.wall_ms, gpu_t.wall_ms,
+                            gpu_t.gpu_ms.value_or(NAN), relative_rms(sh_gpu, sh_cpu)});
             const auto lobes_cpu = pelt::bake::zh_fit::run_cpu(cfg, sh_cpu, &cpu_t);
-            const auto lobes_gpu = pelt::bake::zh_fit::run_gpu(*ctx, cfg, sh_cpu, &gpu_t);
-            rows.push_back({"zh_fit", cpu_t.wall_ms, gpu_t.wall_ms, gpu_t.gpu_ms.value_or(NAN),
-                            relative_rms(lobes_gpu, lobes_cpu)});
+            const auto lobes_gpu = run_twice(
+                [&](pelt::bake::StageTiming& t) {
+                    return pelt::bake::zh_fit::run_gpu(*ctx, cfg, sh_cpu, &t);
+                },
+                gpu_cold, gpu_t);
+            rows.push_back({"zh_fit", cpu_t.wall_ms, gpu_cold.wall_ms, gpu_t.wall_ms,
+                            gpu_t.gpu_ms.value_or(NAN), relative_rms(lobes_gpu, lobes_cpu)});
             double cpu_total = 0.0;
             double gpu_total = 0.0;
             for (const Row& r : rows) {
                 std::ostringstream line;
                 line << "| " << c.name << " (" << cfg.volume.size[0] << "x" << cfg.volume.size[1] << "x"
                      << cfg.volume.size[2] << ", N=" << cfg.transfer.directions << ", K=" << cfg.zh.candidates
-                     << ") | " << r.stage << " | " << format_ms(r.cpu_ms) << " | " << format_ms(r.gpu_wall_ms)
-                     << " | " << format_ms(r.gpu_ms) << " | " << format_ratio(r.cpu_ms / r.gpu_wall_ms)
-                     << " | " << format_ratio(r.cpu_ms / r.gpu_ms) << " | " << format_sci(r.agreement)
-                     << " |\n";
+                     << ") | " << r.stage << " | " << format_ms(r.cpu_ms) << " | " << format_ms(r.gpu_cold_ms)
+                     << " | " << format_ms(r.gpu_wall_ms) << " | " << format_ms(r.gpu_ms) << " | "
+                     << format_ratio(r.cpu_ms / r.gpu_wall_ms) << " | " << format_sci(r.agreement) << " |\n";
                 std::cout << line.str() << std::flush;
                 md << line.str();
                 cpu_total += r.cpu_ms;
                 gpu_total += r.gpu_wall_ms;
             }
             std::ostringstream total;
-            total << "| " << c.name << " | **total** | " << format_ms(cpu_total) << " | "
-                  << format_ms(gpu_total) << " | | " << format_ratio(cpu_total / gpu_total) << " | | |\n";
+            total << "| " << c.name << " | **total** | " << format_ms(cpu_total) << " | | "
+                  << format_ms(gpu_total) << " | | " << format_ratio(cpu_total / gpu_total) << " | |\n";
             std::cout << total.str() << std::flush;
             md << total.str();
         }

@@ -1,6 +1,6 @@
 #version 460
-// ZH fit: one invocation per (voxel, band l >= 1); the lanes of a workgroup are 64 voxels of the chunk
-// with the same band. The math is common/zh.h, shared with zh_fit::run_cpu; the candidates' basis
+// ZH fit: one invocation per voxel for the pipeline's band l >= 1; the lanes of a workgroup are 64 voxels
+// of the chunk. The math is common/zh.h, shared with zh_fit::run_cpu; the candidates' basis
 // values are tabulated (candidate_basis[k * COEFFS + i]).
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
@@ -9,12 +9,18 @@
 
 layout(local_size_x = ZH_FIT_GROUP_SIZE) in;
 layout(constant_id = 0) const int BANDS = 5;
+// The band this pipeline fits: a specialization constant, so the band's loops fold to their exact trip
+// counts (no masked-off work for m > l, and a small shader that compiles fast). One pipeline per band.
+layout(constant_id = 4) const int BAND = 1;
 const int COEFFS = BANDS * BANDS;
 const int LOBE_FLOATS = 1 + 4 * (BANDS - 1);
 
 layout(std430, binding = 0) readonly buffer ShBuffer { float sh[]; };
 layout(std430, binding = 1) readonly buffer CandidateBuffer { vec4 candidates[]; };
-layout(std430, binding = 2) readonly buffer CandidateBasisBuffer { float candidate_basis[]; };
+// Through a texel view: every lane reads the same candidate, which a storage buffer turns into a
+// per-lane loop on lavapipe and a texel fetch into one gather (docs/bake.md "Performance").
+layout(binding = 2) uniform samplerBuffer candidate_basis_texels;
+#define ZH_CANDIDATE_BASIS(i) texelFetch(candidate_basis_texels, int(i)).r
 layout(std430, binding = 3) writeonly buffer LobeBuffer { float lobes[]; };
 
 // The shared math reaches the buffers above as globals.
@@ -24,7 +30,7 @@ layout(push_constant) uniform Push { ZhFitParams params; };
 
 void main() {
     const uint local = gl_GlobalInvocationID.x;
-    const int l = int(gl_GlobalInvocationID.y) + 1;
+    const int l = BAND;
     if (local >= params.voxel_count) {
         return;
     }
@@ -33,7 +39,7 @@ void main() {
         lobes[index * LOBE_FLOATS] = sqrt(4.0 * PELT_PI) * sh[index * COEFFS];
     }
     if (l >= BANDS) {
-        return; // BANDS = 1: the dispatch's one row writes band 0 only
+        return; // BANDS = 1: the one pipeline writes band 0 only
     }
     float f[SH_MAX_BAND_WIDTH];
     [[unroll]] for (int k = 0; k < SH_MAX_BAND_WIDTH; ++k) {

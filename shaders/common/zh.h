@@ -8,6 +8,12 @@
 #include "bake_interface.h"
 #include "sh.h"
 
+// How the candidate search reads candidate_basis[i]: a shader may define it (to read a texel buffer)
+// before including this header; by default the `candidate_basis` buffer.
+#ifndef ZH_CANDIDATE_BASIS
+#define ZH_CANDIDATE_BASIS(i) candidate_basis[i]
+#endif
+
 PELT_CONST int ZH_NEWTON_ITERATIONS = 8;
 // Refined mode polishes the best candidate of this many distinct peaks of |p| (measured on random bands
 // l = 3..7: one peak missed the global optimum in 19 of 500, three in none).
@@ -113,8 +119,8 @@ PELT_FN vec3 zh_band2_axis(PELT_IN_ARRAY(float, f, SH_MAX_BAND_WIDTH)) {
     return normalize(v[best]);
 }
 
-// Newton's method on the sphere for a stationary point of p near s, then the better of s and the result
-// (never worse than the start). The Riemannian Hessian is P Hess(F) P - (s . grad F) I in the tangent
+// Newton's method on the sphere for a stationary point of p near s (the caller keeps the start when the
+// result is worse). The Riemannian Hessian is P Hess(F) P - (s . grad F) I in the tangent
 // plane; the ambient part comes from central differences of the analytic gradient.
 PELT_FN vec3 zh_refine_axis(int l, vec3 s0, PELT_IN_ARRAY(float, f, SH_MAX_BAND_WIDTH), float max_step) {
     vec3 s = s0;
@@ -122,18 +128,26 @@ PELT_FN vec3 zh_refine_axis(int l, vec3 s0, PELT_IN_ARRAY(float, f, SH_MAX_BAND_
         vec3 t1;
         vec3 t2;
         zh_tangent_frame(s, t1, t2);
-        vec3 grad;
-        zh_band_value_grad(l, s, f, grad);
-        const vec2 g = vec2(dot(grad, t1), dot(grad, t2));
-        vec3 gp1;
-        vec3 gm1;
-        vec3 gp2;
-        vec3 gm2;
         const float h = ZH_HESSIAN_STEP;
-        zh_band_value_grad(l, normalize(s + h * t1), f, gp1);
-        zh_band_value_grad(l, normalize(s - h * t1), f, gm1);
-        zh_band_value_grad(l, normalize(s + h * t2), f, gp2);
-        zh_band_value_grad(l, normalize(s - h * t2), f, gm2);
+        // The gradient at s and at s +- h t1, s +- h t2, in one rolled loop: one copy of the (large)
+        // gradient code instead of five keeps the shader small and quick to compile.
+        vec3 grad = vec3(0.0f);
+        vec3 gp1 = vec3(0.0f);
+        vec3 gm1 = vec3(0.0f);
+        vec3 gp2 = vec3(0.0f);
+        vec3 gm2 = vec3(0.0f);
+        PELT_DONT_UNROLL for (int point = 0; point < 5; ++point) {
+            const vec3 offset =
+                point == 1 ? t1 : (point == 2 ? -t1 : (point == 3 ? t2 : (point == 4 ? -t2 : vec3(0.0f))));
+            vec3 g;
+            zh_band_value_grad(l, normalize(s + h * offset), f, g);
+            grad = point == 0 ? g : grad;
+            gp1 = point == 1 ? g : gp1;
+            gm1 = point == 2 ? g : gm1;
+            gp2 = point == 3 ? g : gp2;
+            gm2 = point == 4 ? g : gm2;
+        }
+        const vec2 g = vec2(dot(grad, t1), dot(grad, t2));
         const float radial = dot(grad, s);
         const float h11 = dot(gp1 - gm1, t1) / (2.0f * h) - radial;
         const float h22 = dot(gp2 - gm2, t2) / (2.0f * h) - radial;
@@ -152,7 +166,7 @@ PELT_FN vec3 zh_refine_axis(int l, vec3 s0, PELT_IN_ARRAY(float, f, SH_MAX_BAND_
             break;
         }
     }
-    return abs(zh_band_value(l, s, f)) >= abs(zh_band_value(l, s0, f)) ? s : s0;
+    return s;
 }
 
 // One band's lobe: (axis, g*). Mode paper: the best of the K hemisphere candidates (the paper's method).
@@ -181,7 +195,7 @@ PELT_FN vec4 zh_fit_band(PELT_BUFFER_ARG(vec4, candidates) PELT_BUFFER_ARG(float
             float v = 0.0f;
             PELT_UNROLL for (int m = 0; m < SH_MAX_BAND_WIDTH; ++m) {
                 if (m < 2 * l + 1) {
-                    v += candidate_basis[base + uint(m)] * f[m];
+                    v += ZH_CANDIDATE_BASIS(base + uint(m)) * f[m];
                 }
             }
             v = abs(v);
@@ -216,16 +230,22 @@ PELT_FN vec4 zh_fit_band(PELT_BUFFER_ARG(vec4, candidates) PELT_BUFFER_ARG(float
         }
         s = vec3(peak0.x, peak0.y, peak0.z);
         if (refined) {
+            // Each peak's start and its Newton result compete (Newton may wander to a saddle): 2 x ZH_PEAKS
+            // points, scored in one rolled loop (one copy of the band evaluation).
             float best = -1.0f;
-            PELT_DONT_UNROLL for (int i = 0; i < ZH_PEAKS; ++i) {
-                const vec4 peak = i == 0 ? peak0 : (i == 1 ? peak1 : peak2);
+            vec3 polished = s;
+            PELT_DONT_UNROLL for (int i = 0; i < 2 * ZH_PEAKS; ++i) {
+                const vec4 peak = i < 2 ? peak0 : (i < 4 ? peak1 : peak2);
                 if (peak.w >= 0.0f) {
-                    const vec3 polished =
-                        zh_refine_axis(l, vec3(peak.x, peak.y, peak.z), f, p.candidate_step);
-                    const float v = abs(zh_band_value(l, polished, f));
+                    const vec3 start = vec3(peak.x, peak.y, peak.z);
+                    if (i % 2 == 1) {
+                        polished = zh_refine_axis(l, start, f, p.candidate_step);
+                    }
+                    const vec3 point = i % 2 == 1 ? polished : start;
+                    const float v = abs(zh_band_value(l, point, f));
                     if (v > best) {
                         best = v;
-                        s = polished;
+                        s = point;
                     }
                 }
             }

@@ -112,10 +112,10 @@ void Buffer::invalidate() const {
 
 namespace {
 // Storage buffers can also be read through a texel view (buffer_view.h).
-constexpr VkBufferUsageFlags storage_usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT |
-                                             VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT |
-                                             VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT;
-}
+constexpr VkBufferUsageFlags storage_usage =
+    VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT |
+    VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT;
+} // namespace
 
 Buffer create_storage_buffer(const Context& ctx, VkDeviceSize size, const char* name) {
     return Buffer(ctx, std::max<VkDeviceSize>(size, 4), storage_usage, MemoryUsage::device, name);

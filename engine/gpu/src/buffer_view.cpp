@@ -14,8 +14,8 @@ BufferView::BufferView(const Context& ctx, const Buffer& buffer, VkFormat format
     VkFormatProperties props;
     vkGetPhysicalDeviceFormatProperties(ctx.physical_device(), format, &props);
     if (!(props.bufferFeatures & VK_FORMAT_FEATURE_UNIFORM_TEXEL_BUFFER_BIT)) {
-        throw Error("vulkan: format " + std::to_string(int(format)) + " is not usable as a uniform texel buffer on " +
-                    ctx.device_name());
+        throw Error("vulkan: format " + std::to_string(int(format)) +
+                    " is not usable as a uniform texel buffer on " + ctx.device_name());
     }
     VkBufferViewCreateInfo info{VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO};
     info.buffer = buffer.handle();
@@ -33,7 +33,8 @@ BufferView::~BufferView() {
 }
 
 BufferView::BufferView(BufferView&& other) noexcept
-    : device_(std::exchange(other.device_, VK_NULL_HANDLE)), view_(std::exchange(other.view_, VK_NULL_HANDLE)) {}
+    : device_(std::exchange(other.device_, VK_NULL_HANDLE)),
+      view_(std::exchange(other.view_, VK_NULL_HANDLE)) {}
 
 BufferView& BufferView::operator=(BufferView&& other) noexcept {
     if (this != &other) {

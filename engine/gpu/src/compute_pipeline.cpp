@@ -77,8 +77,9 @@ ComputePipeline::~ComputePipeline() {
     vkDestroyDescriptorSetLayout(device, set_layout_, nullptr);
 }
 
-void ComputePipeline::dispatch(VkCommandBuffer cmd, std::span<const Binding> bindings, const void* push_constants,
-                               uint32_t group_count_x, uint32_t group_count_y) const {
+void ComputePipeline::dispatch(VkCommandBuffer cmd, std::span<const Binding> bindings,
+                               const void* push_constants, uint32_t group_count_x,
+                               uint32_t group_count_y) const {
     if (bindings.size() != layout_types_.size()) {
         throw Error("ComputePipeline::dispatch: expected " + std::to_string(layout_types_.size()) +
                     " bindings, got " + std::to_string(bindings.size()));
@@ -89,7 +90,8 @@ void ComputePipeline::dispatch(VkCommandBuffer cmd, std::span<const Binding> bin
     std::vector<VkWriteDescriptorSet> writes(bindings.size());
     for (uint32_t i = 0; i < bindings.size(); ++i) {
         if (bindings[i].type != layout_types_[i]) {
-            throw Error("ComputePipeline::dispatch: binding " + std::to_string(i) + " has the wrong descriptor type");
+            throw Error("ComputePipeline::dispatch: binding " + std::to_string(i) +
+                        " has the wrong descriptor type");
         }
         writes[i] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
         writes[i].dstBinding = i;

@@ -18,7 +18,9 @@ struct Binding {
     const Buffer* buffer = nullptr;
     const BufferView* view = nullptr;
 
-    static Binding storage(const Buffer& buffer) { return {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, &buffer, nullptr}; }
+    static Binding storage(const Buffer& buffer) {
+        return {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, &buffer, nullptr};
+    }
     static Binding texels(const BufferView& view) {
         return {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, nullptr, &view};
     }
@@ -28,8 +30,9 @@ struct Binding {
 // and whose push constant block is `push_constant_size` bytes. specialization[i] is constant_id i (int32).
 class ComputePipeline {
 public:
-    ComputePipeline(const Context& ctx, std::span<const uint32_t> spirv, std::span<const VkDescriptorType> layout,
-                    uint32_t push_constant_size, std::span<const int32_t> specialization, const char* name);
+    ComputePipeline(const Context& ctx, std::span<const uint32_t> spirv,
+                    std::span<const VkDescriptorType> layout, uint32_t push_constant_size,
+                    std::span<const int32_t> specialization, const char* name);
     ~ComputePipeline();
     ComputePipeline(const ComputePipeline&) = delete;
     ComputePipeline& operator=(const ComputePipeline&) = delete;
