@@ -10,6 +10,7 @@
 #include "pelt/bake/limits.h"
 #include "pelt/bake/stages.h"
 #include "pelt/gpu/buffer.h"
+#include "pelt/gpu/buffer_view.h"
 #include "pelt/gpu/compute_pipeline.h"
 #include "pelt/gpu/context.h"
 #include "pelt/gpu/error.h"
@@ -144,16 +145,20 @@ std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, st
     // constant_id 0 is unused by voxelize.comp (ids follow the other bake shaders: 0 bands, 1-3 size).
     const int32_t specialization[] = {0, int32_t(config.volume.size[0]), int32_t(config.volume.size[1]),
                                       int32_t(config.volume.size[2])};
-    const VkDescriptorType storage_layout[] = {
-        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
-    const gpu::ComputePipeline pipeline(ctx, pelt_spirv_voxelize_comp, storage_layout,
-                                        sizeof(shader::VoxelizeParams), specialization, "voxelize");
+    // Hairs and bin entries through texel views (voxelize.comp says why).
+    const gpu::BufferView hair_texels(ctx, hair_buffer, VK_FORMAT_R32G32B32A32_SFLOAT,
+                                      "voxelize hair texels");
+    const gpu::BufferView bin_texels(ctx, bin_hair_buffer, VK_FORMAT_R32_UINT, "voxelize bin texels");
+    const VkDescriptorType layout[] = {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
+                                       VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
+                                       VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
+    const gpu::ComputePipeline pipeline(ctx, pelt_spirv_voxelize_comp, layout, sizeof(shader::VoxelizeParams),
+                                        specialization, "voxelize");
     gpu::GpuTimer timer(ctx);
     shader::VoxelizeParams params = make_params(config, hairs.size());
-    const gpu::Binding buffers[] = {
-        gpu::Binding::storage(hair_buffer), gpu::Binding::storage(bin_hair_buffer),
-        gpu::Binding::storage(bin_offset_buffer), gpu::Binding::storage(density_buffer)};
+    const gpu::Binding buffers[] = {gpu::Binding::texels(hair_texels), gpu::Binding::texels(bin_texels),
+                                    gpu::Binding::storage(bin_offset_buffer),
+                                    gpu::Binding::storage(density_buffer)};
     const auto chunks =
         plan_chunks(voxels, shader::VOXELIZE_GROUP_SIZE, ctx.properties().limits.maxComputeWorkGroupCount[0]);
     for (const Chunk& chunk : chunks) {

@@ -11,10 +11,28 @@ layout(constant_id = 1) const uint SIZE_X = 1;
 layout(constant_id = 2) const uint SIZE_Y = 1;
 layout(constant_id = 3) const uint SIZE_Z = 1;
 
-layout(std430, binding = 0) readonly buffer HairBuffer { Hair hairs[]; };
-layout(std430, binding = 1) readonly buffer BinHairBuffer { uint bin_hairs[]; };
+// Hairs and bin entries through texel views: the lanes of a SIMD group read the same entry, which a
+// storage buffer turns into a per-lane loop on lavapipe and a texel fetch into one gather
+// (docs/bake.md "Performance"). A Hair is two RGBA32F texels (bake_interface.h: 32 bytes).
+layout(binding = 0) uniform samplerBuffer hair_texels;
+layout(binding = 1) uniform usamplerBuffer bin_texels;
 layout(std430, binding = 2) readonly buffer BinOffsetBuffer { uint bin_offsets[]; };
 layout(std430, binding = 3) writeonly buffer DensityBuffer { float density[]; };
+
+Hair voxelize_fetch_hair(uint i) {
+    const vec4 a = texelFetch(hair_texels, int(2u * i));
+    const vec4 b = texelFetch(hair_texels, int(2u * i + 1u));
+    Hair hair;
+    hair.root = a.xy;
+    hair.curl = a.zw;
+    hair.base_radius = b.x;
+    hair.tip_height = b.y;
+    hair.pad0 = 0.0;
+    hair.pad1 = 0.0;
+    return hair;
+}
+#define VOXELIZE_HAIR(i) voxelize_fetch_hair(i)
+#define VOXELIZE_BIN_ENTRY(n) texelFetch(bin_texels, int(n)).r
 
 // The shared math reaches the buffers above as globals.
 #include "common/voxelize.h"

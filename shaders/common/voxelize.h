@@ -9,6 +9,15 @@
 
 #include "bake_interface.h"
 
+// How the coverage loop reads bin entry n and hair i: a shader may define these (to read texel buffers)
+// before including this header; by default the `bin_hairs` and `hairs` buffers.
+#ifndef VOXELIZE_BIN_ENTRY
+#define VOXELIZE_BIN_ENTRY(n) bin_hairs[n]
+#endif
+#ifndef VOXELIZE_HAIR
+#define VOXELIZE_HAIR(i) hairs[i]
+#endif
+
 // asin(a / r) for 0 <= a <= r, to float precision with only arithmetic and sqrt, so both backends
 // agree: GLSL's built-in asin may be a coarse approximation (Mesa's differed from the CPU's by about 1e-4
 // here). Taylor series asin(s) = sum_n c_n s^(2n+1), c_n = (2n)! / (4^n (n!)^2 (2n+1)), for s <= 1/2,
@@ -102,13 +111,13 @@ PELT_FN float voxelize_plane_coverage(PELT_BUFFER_ARG(Hair, hairs) PELT_BUFFER_A
     uint current = 0xffffffffu;
     float hair_area = 0.0f;
     for (uint n = bin_begin; n < bin_end; ++n) {
-        const uint entry = bin_hairs[n];
+        const uint entry = VOXELIZE_BIN_ENTRY(n);
         if ((entry >> 8u) != current) {
             uncovered *= 1.0f - min(hair_area / cell_area, 1.0f);
             hair_area = 0.0f;
             current = entry >> 8u;
         }
-        const Hair hair = hairs[entry >> 8u];
+        const Hair hair = VOXELIZE_HAIR(entry >> 8u);
         const vec2 shift = vec2(float(int((entry >> 4u) & 15u) - int(VOXELIZE_SHIFT_BIAS)),
                                 float(int(entry & 15u) - int(VOXELIZE_SHIFT_BIAS)));
         // Above the tip the radius is <= 0 and the area 0.
