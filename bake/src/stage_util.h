@@ -6,7 +6,10 @@
 #include <span>
 #include <vector>
 
+#include "parallel.h"
 #include "pelt/bake/stages.h"
+#include "pelt/gpu/context.h"
+#include "pelt/gpu/timestamps.h"
 
 namespace pelt::bake {
 
@@ -45,13 +48,49 @@ inline std::vector<Chunk> plan_chunks(uint64_t voxel_count, uint32_t group_size,
 }
 
 template <typename T>
-std::span<const std::byte> bytes_of(std::span<const T> values) {
-    return std::as_bytes(values);
-}
-
-template <typename T>
 std::span<const std::byte> bytes_of(const std::vector<T>& values) {
     return std::as_bytes(std::span<const T>(values));
+}
+
+// The GPU side of a stage: for each chunk, record(cmd, chunk) between the timer's marks, submit, wait,
+// then report progress.
+template <typename Record>
+void run_gpu_chunks(const gpu::Context& ctx, const std::vector<Chunk>& chunks, uint64_t voxels,
+                    gpu::GpuTimer& timer, const ProgressFn& progress, const Record& record) {
+    for (const Chunk& chunk : chunks) {
+        ctx.submit_and_wait([&](VkCommandBuffer cmd) {
+            timer.begin(cmd);
+            record(cmd, chunk);
+            timer.end(cmd);
+        });
+        timer.collect();
+        if (progress) {
+            progress(double(chunk.begin + chunk.count) / double(voxels));
+        }
+    }
+}
+
+// The CPU twin's side: voxel(index) for every voxel of each chunk on all threads, then progress.
+template <typename Voxel>
+void run_cpu_chunks(const std::vector<Chunk>& chunks, uint64_t voxels, uint32_t grain,
+                    const ProgressFn& progress, const Voxel& voxel) {
+    for (const Chunk& chunk : chunks) {
+        parallel_for(chunk.count, grain, [&](size_t begin, size_t end) {
+            for (size_t i = begin; i < end; ++i) {
+                voxel(chunk.begin + uint32_t(i));
+            }
+        });
+        if (progress) {
+            progress(double(chunk.begin + chunk.count) / double(voxels));
+        }
+    }
+}
+
+inline void record_timing(StageTiming* timing, const Stopwatch& clock, const gpu::GpuTimer* timer) {
+    if (timing) {
+        timing->wall_ms = clock.elapsed_ms();
+        timing->gpu_ms = timer && timer->supported() ? std::optional(timer->total_ms()) : std::nullopt;
+    }
 }
 
 } // namespace pelt::bake

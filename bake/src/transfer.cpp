@@ -6,7 +6,6 @@
 #include <numbers>
 
 #include "common/cxx.h"
-#include "parallel.h"
 #include "pelt/bake/limits.h"
 #include "pelt/bake/sampling.h"
 #include "pelt/bake/stages.h"
@@ -121,35 +120,24 @@ std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, st
     const gpu::Binding project_bindings[] = {gpu::Binding::storage(transmittance_buffer),
                                              gpu::Binding::storage(basis_buffer),
                                              gpu::Binding::storage(sh_buffer)};
-    for (const Chunk& chunk : chunks) {
+    run_gpu_chunks(ctx, chunks, voxels, timer, progress, [&](VkCommandBuffer cmd, const Chunk& chunk) {
         params.voxel_begin = chunk.begin;
         params.voxel_count = chunk.count;
         const uint32_t groups = (chunk.count + shader::TRANSFER_GROUP_SIZE - 1) / shader::TRANSFER_GROUP_SIZE;
-        ctx.submit_and_wait([&](VkCommandBuffer cmd) {
-            timer.begin(cmd);
-            trace.dispatch(cmd, trace_bindings, &params, groups,
-                           (n_directions + params.batch - 1) / params.batch);
-            gpu::buffer_barrier(cmd, transmittance_buffer, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
-                                VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
-                                VK_ACCESS_2_SHADER_STORAGE_READ_BIT);
-            project.dispatch(cmd, project_bindings, &params, groups);
-            // The next chunk's trace overwrites the transmittance this projection reads.
-            gpu::buffer_barrier(cmd, transmittance_buffer, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
-                                VK_ACCESS_2_SHADER_STORAGE_READ_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
-                                VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
-            timer.end(cmd);
-        });
-        timer.collect();
-        if (progress) {
-            progress(double(chunk.begin + chunk.count) / double(voxels));
-        }
-    }
+        trace.dispatch(cmd, trace_bindings, &params, groups,
+                       (n_directions + params.batch - 1) / params.batch);
+        gpu::buffer_barrier(cmd, transmittance_buffer, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                            VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                            VK_ACCESS_2_SHADER_STORAGE_READ_BIT);
+        project.dispatch(cmd, project_bindings, &params, groups);
+        // The next chunk's trace overwrites the transmittance this projection reads.
+        gpu::buffer_barrier(cmd, transmittance_buffer, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                            VK_ACCESS_2_SHADER_STORAGE_READ_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                            VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
+    });
     std::vector<float> sh(voxels * coeffs);
     gpu::read_storage_buffer(ctx, sh_buffer, std::as_writable_bytes(std::span(sh)));
-    if (timing) {
-        timing->wall_ms = clock.elapsed_ms();
-        timing->gpu_ms = timer.supported() ? std::optional(timer.total_ms()) : std::nullopt;
-    }
+    record_timing(timing, clock, &timer);
     return sh;
 }
 
@@ -163,38 +151,27 @@ std::vector<float> run_cpu(const BakeConfig& config, std::span<const float> dens
     const std::vector<float> basis = basis_table(directions, config.transfer.bands);
     const shader::TransferParams params = make_params(config);
     std::vector<float> sh(voxels * coeffs);
-    for (const Chunk& chunk : plan_chunks(voxels, shader::TRANSFER_GROUP_SIZE, UINT32_MAX,
-                                          max_transmittance_floats / params.direction_count)) {
-        parallel_for(chunk.count, shader::TRANSFER_GROUP_SIZE, [&](size_t begin, size_t end) {
-            float c[shader::SH_MAX_COEFFS];
-            for (size_t v = begin; v < end; ++v) {
-                const uint32_t index = chunk.begin + uint32_t(v);
-                std::fill(c, c + coeffs, 0.0f);
-                // transfer_trace.comp then transfer_project.comp, in the same order of operations.
-                for (uint32_t n = 0; n < params.direction_count; ++n) {
-                    const float t =
-                        shader::transfer_transmittance(density.data(), params, index, directions[n]);
-                    if (t == 0.0f) {
-                        continue;
-                    }
-                    const float* y = &basis[size_t(n) * coeffs];
-                    for (uint32_t i = 0; i < coeffs; ++i) {
-                        c[i] += t * y[i];
-                    }
-                }
-                for (uint32_t i = 0; i < coeffs; ++i) {
-                    sh[size_t(index) * coeffs + i] = params.weight * c[i];
-                }
+    const auto chunks = plan_chunks(voxels, shader::TRANSFER_GROUP_SIZE, UINT32_MAX,
+                                    max_transmittance_floats / params.direction_count);
+    run_cpu_chunks(chunks, voxels, shader::TRANSFER_GROUP_SIZE, progress, [&](uint32_t index) {
+        // transfer_trace.comp then transfer_project.comp, in the same order of operations.
+        float c[shader::SH_MAX_COEFFS];
+        std::fill(c, c + coeffs, 0.0f);
+        for (uint32_t n = 0; n < params.direction_count; ++n) {
+            const float t = shader::transfer_transmittance(density.data(), params, index, directions[n]);
+            if (t == 0.0f) {
+                continue;
             }
-        });
-        if (progress) {
-            progress(double(chunk.begin + chunk.count) / double(voxels));
+            const float* y = &basis[size_t(n) * coeffs];
+            for (uint32_t i = 0; i < coeffs; ++i) {
+                c[i] += t * y[i];
+            }
         }
-    }
-    if (timing) {
-        timing->wall_ms = clock.elapsed_ms();
-        timing->gpu_ms.reset();
-    }
+        for (uint32_t i = 0; i < coeffs; ++i) {
+            sh[size_t(index) * coeffs + i] = params.weight * c[i];
+        }
+    });
+    record_timing(timing, clock, nullptr);
     return sh;
 }
 

@@ -5,7 +5,6 @@
 #include <cstdint>
 
 #include "common/cxx.h"
-#include "parallel.h"
 #include "pelt/bake/hairs.h"
 #include "pelt/bake/limits.h"
 #include "pelt/bake/stages.h"
@@ -161,26 +160,15 @@ std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, st
                                     gpu::Binding::storage(density_buffer)};
     const auto chunks =
         plan_chunks(voxels, shader::VOXELIZE_GROUP_SIZE, ctx.properties().limits.maxComputeWorkGroupCount[0]);
-    for (const Chunk& chunk : chunks) {
+    run_gpu_chunks(ctx, chunks, voxels, timer, progress, [&](VkCommandBuffer cmd, const Chunk& chunk) {
         params.voxel_begin = chunk.begin;
         params.voxel_count = chunk.count;
-        ctx.submit_and_wait([&](VkCommandBuffer cmd) {
-            timer.begin(cmd);
-            pipeline.dispatch(cmd, buffers, &params,
-                              (chunk.count + shader::VOXELIZE_GROUP_SIZE - 1) / shader::VOXELIZE_GROUP_SIZE);
-            timer.end(cmd);
-        });
-        timer.collect();
-        if (progress) {
-            progress(double(chunk.begin + chunk.count) / double(voxels));
-        }
-    }
+        pipeline.dispatch(cmd, buffers, &params,
+                          (chunk.count + shader::VOXELIZE_GROUP_SIZE - 1) / shader::VOXELIZE_GROUP_SIZE);
+    });
     std::vector<float> density(voxels);
     gpu::read_storage_buffer(ctx, density_buffer, std::as_writable_bytes(std::span(density)));
-    if (timing) {
-        timing->wall_ms = clock.elapsed_ms();
-        timing->gpu_ms = timer.supported() ? std::optional(timer.total_ms()) : std::nullopt;
-    }
+    record_timing(timing, clock, &timer);
     return density;
 }
 
@@ -192,22 +180,12 @@ std::vector<float> run_cpu(const BakeConfig& config, std::span<const HairSpec> s
     const uint64_t voxels = config.voxel_count();
     const shader::VoxelizeParams params = make_params(config, hairs.size());
     std::vector<float> density(voxels);
-    for (const Chunk& chunk : plan_chunks(voxels, shader::VOXELIZE_GROUP_SIZE, UINT32_MAX)) {
-        parallel_for(chunk.count, shader::VOXELIZE_GROUP_SIZE, [&](size_t begin, size_t end) {
-            for (size_t i = begin; i < end; ++i) {
-                const uint32_t index = chunk.begin + uint32_t(i);
-                density[index] = shader::voxelize_density(hairs.data(), bins.hairs.data(),
-                                                          bins.offsets.data(), params, index);
-            }
-        });
-        if (progress) {
-            progress(double(chunk.begin + chunk.count) / double(voxels));
-        }
-    }
-    if (timing) {
-        timing->wall_ms = clock.elapsed_ms();
-        timing->gpu_ms.reset();
-    }
+    run_cpu_chunks(plan_chunks(voxels, shader::VOXELIZE_GROUP_SIZE, UINT32_MAX), voxels,
+                   shader::VOXELIZE_GROUP_SIZE, progress, [&](uint32_t index) {
+                       density[index] = shader::voxelize_density(hairs.data(), bins.hairs.data(),
+                                                                 bins.offsets.data(), params, index);
+                   });
+    record_timing(timing, clock, nullptr);
     return density;
 }
 

@@ -6,7 +6,6 @@
 #include <string>
 
 #include "common/cxx.h"
-#include "parallel.h"
 #include "pelt/bake/sampling.h"
 #include "pelt/bake/stages.h"
 #include "pelt/gpu/barriers.h"
@@ -88,37 +87,26 @@ std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, st
     shader::ZhFitParams params = make_params(config);
     const gpu::Binding buffers[] = {gpu::Binding::storage(sh_buffer), gpu::Binding::storage(axis_buffer),
                                     gpu::Binding::texels(basis_texels), gpu::Binding::storage(lobe_buffer)};
-    for (const Chunk& chunk : plan_chunks(voxels, shader::ZH_FIT_GROUP_SIZE,
-                                          ctx.properties().limits.maxComputeWorkGroupCount[0])) {
+    const auto chunks =
+        plan_chunks(voxels, shader::ZH_FIT_GROUP_SIZE, ctx.properties().limits.maxComputeWorkGroupCount[0]);
+    run_gpu_chunks(ctx, chunks, voxels, timer, progress, [&](VkCommandBuffer cmd, const Chunk& chunk) {
         params.voxel_begin = chunk.begin;
         params.voxel_count = chunk.count;
-        ctx.submit_and_wait([&](VkCommandBuffer cmd) {
-            timer.begin(cmd);
-            for (size_t b = 0; b < pipelines.size(); ++b) {
-                if (b > 0) {
-                    // The bands write disjoint lobe values, but each dispatch binds the whole buffer.
-                    gpu::buffer_barrier(cmd, lobe_buffer, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
-                                        VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
-                                        VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
-                                        VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
-                }
-                pipelines[b]->dispatch(cmd, buffers, &params,
-                                       (chunk.count + shader::ZH_FIT_GROUP_SIZE - 1) /
-                                           shader::ZH_FIT_GROUP_SIZE);
+        for (size_t b = 0; b < pipelines.size(); ++b) {
+            if (b > 0) {
+                // The bands write disjoint lobe values, but each dispatch binds the whole buffer.
+                gpu::buffer_barrier(cmd, lobe_buffer, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                                    VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
+                                    VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                                    VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
             }
-            timer.end(cmd);
-        });
-        timer.collect();
-        if (progress) {
-            progress(double(chunk.begin + chunk.count) / double(voxels));
+            pipelines[b]->dispatch(cmd, buffers, &params,
+                                   (chunk.count + shader::ZH_FIT_GROUP_SIZE - 1) / shader::ZH_FIT_GROUP_SIZE);
         }
-    }
+    });
     std::vector<float> lobes(voxels * config.lobe_floats());
     gpu::read_storage_buffer(ctx, lobe_buffer, std::as_writable_bytes(std::span(lobes)));
-    if (timing) {
-        timing->wall_ms = clock.elapsed_ms();
-        timing->gpu_ms = timer.supported() ? std::optional(timer.total_ms()) : std::nullopt;
-    }
+    record_timing(timing, clock, &timer);
     return lobes;
 }
 
@@ -134,37 +122,27 @@ std::vector<float> run_cpu(const BakeConfig& config, std::span<const float> sh, 
     const std::vector<float> basis = candidate_basis(axes, config.transfer.bands);
     const shader::ZhFitParams params = make_params(config);
     std::vector<float> lobes(voxels * lobe_floats);
-    for (const Chunk& chunk : plan_chunks(voxels, shader::ZH_FIT_GROUP_SIZE, UINT32_MAX)) {
-        parallel_for(chunk.count, shader::ZH_FIT_GROUP_SIZE, [&](size_t begin, size_t end) {
-            for (size_t v = begin; v < end; ++v) {
-                const size_t index = chunk.begin + v;
-                const float* c = &sh[index * coeffs];
-                float* out = &lobes[index * lobe_floats];
-                // Same steps as zh_fit.comp.
-                out[0] = std::sqrt(4.0f * std::numbers::pi_v<float>) * c[0];
-                for (int l = 1; l < bands; ++l) {
-                    float f[shader::SH_MAX_BAND_WIDTH];
-                    for (int k = 0; k < shader::SH_MAX_BAND_WIDTH; ++k) {
-                        f[k] = k < 2 * l + 1 ? c[l * l + k] : 0.0f;
-                    }
-                    const glm::vec4 lobe =
-                        shader::zh_fit_band(axes.data(), basis.data(), params, coeffs, l, f);
-                    float* o = out + 1 + 4 * (l - 1);
-                    o[0] = lobe.w;
-                    o[1] = lobe.x;
-                    o[2] = lobe.y;
-                    o[3] = lobe.z;
-                }
-            }
-        });
-        if (progress) {
-            progress(double(chunk.begin + chunk.count) / double(voxels));
-        }
-    }
-    if (timing) {
-        timing->wall_ms = clock.elapsed_ms();
-        timing->gpu_ms.reset();
-    }
+    run_cpu_chunks(plan_chunks(voxels, shader::ZH_FIT_GROUP_SIZE, UINT32_MAX), voxels,
+                   shader::ZH_FIT_GROUP_SIZE, progress, [&](uint32_t index) {
+                       const float* c = &sh[size_t(index) * coeffs];
+                       float* out = &lobes[size_t(index) * lobe_floats];
+                       // Same steps as zh_fit.comp.
+                       out[0] = std::sqrt(4.0f * std::numbers::pi_v<float>) * c[0];
+                       for (int l = 1; l < bands; ++l) {
+                           float f[shader::SH_MAX_BAND_WIDTH];
+                           for (int k = 0; k < shader::SH_MAX_BAND_WIDTH; ++k) {
+                               f[k] = k < 2 * l + 1 ? c[l * l + k] : 0.0f;
+                           }
+                           const glm::vec4 lobe =
+                               shader::zh_fit_band(axes.data(), basis.data(), params, coeffs, l, f);
+                           float* o = out + 1 + 4 * (l - 1);
+                           o[0] = lobe.w;
+                           o[1] = lobe.x;
+                           o[2] = lobe.y;
+                           o[3] = lobe.z;
+                       }
+                   });
+    record_timing(timing, clock, nullptr);
     return lobes;
 }
 
