@@ -559,3 +559,23 @@ TEST_F(Cli, UnknownCommandIsAUsageError) {
 }
 
 } // namespace
+
+namespace {
+
+// On a terminal a bake longer than a second shows a progress bar on stderr. `script` (util-linux) runs the
+// CLI on a pseudo-terminal; off a terminal (every other test here) stderr stays empty.
+TEST_F(Cli, ProgressBarOnATerminal) {
+    if (std::system("command -v script > /dev/null 2>&1") != 0) {
+        GTEST_SKIP() << "script (util-linux) is not installed";
+    }
+    const std::string command =
+        "cd '" + dir_.string() + "' && script -qec \"'" + std::string(PELT_CLI) +
+        "' bake --backend cpu --set volume.size=[64,64,16] -o out.exr\" /dev/null > tty.log 2>&1";
+    ASSERT_EQ(std::system(command.c_str()), 0) << read_text(dir_ / "tty.log");
+    const std::string log = read_text(dir_ / "tty.log");
+    EXPECT_TRUE(contains(log, "] 100%")) << log;
+    EXPECT_TRUE(contains(log, "transfer") || contains(log, "zh_fit")) << log;
+    EXPECT_TRUE(fs::exists(dir_ / "out.exr"));
+}
+
+} // namespace
