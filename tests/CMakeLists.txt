@@ -7,7 +7,7 @@ get_filename_component(PELT_SHARED_DIR ${PROJECT_SOURCE_DIR}/../shared ABSOLUTE)
 # Math and file tests: no Vulkan.
 file(GLOB unit_sources CONFIGURE_DEPENDS unit/*.cpp)
 add_executable(pelt_unit_tests ${unit_sources})
-target_link_libraries(pelt_unit_tests PRIVATE pelt::bake pelt_shader_common pelt_warnings GTest::gtest_main
+target_link_libraries(pelt_unit_tests PRIVATE pelt::bake pelt::engine pelt_shader_common pelt_warnings GTest::gtest_main
   PkgConfig::OpenImageIO)
 target_compile_definitions(pelt_unit_tests PRIVATE PELT_SHARED_DIR="${PELT_SHARED_DIR}")
 gtest_discover_tests(pelt_unit_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
@@ -15,7 +15,7 @@ gtest_discover_tests(pelt_unit_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit
 # GPU-vs-CPU tests on a Vulkan device with the validation layer (and synchronization validation).
 file(GLOB gpu_sources CONFIGURE_DEPENDS gpu/*.cpp)
 add_executable(pelt_gpu_tests ${gpu_sources})
-target_link_libraries(pelt_gpu_tests PRIVATE pelt::bake pelt_shader_common pelt_warnings GTest::gtest_main)
+target_link_libraries(pelt_gpu_tests PRIVATE pelt::bake pelt::engine pelt_shader_common pelt_warnings GTest::gtest_main)
 target_compile_definitions(pelt_gpu_tests PRIVATE PELT_SHARED_DIR="${PELT_SHARED_DIR}")
 gtest_discover_tests(pelt_gpu_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS gpu)
 

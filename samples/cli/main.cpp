@@ -1,5 +1,6 @@
 // pelt: the command line. `pelt bake` bakes fur (or a user's density volume) into a bake file;
-// `pelt info` summarises one. docs/bake.md describes every option.
+// `pelt info` summarises one; `pelt sh` projects an environment map to SH lighting. docs/bake.md and
+// docs/lighting.md describe every option.
 #include <unistd.h>
 
 #include <chrono>
@@ -16,6 +17,7 @@
 #include "pelt/bake/bake.h"
 #include "pelt/bake/bake_file.h"
 #include "pelt/bake/config.h"
+#include "pelt/engine/lighting.h"
 #include "pelt/gpu/context.h"
 #include "pelt/gpu/error.h"
 
@@ -25,6 +27,8 @@ constexpr const char* usage_text = R"(usage:
   pelt bake [CONFIG.json] [--set key=value]... [--volume DENSITY.exr] [--backend gpu|cpu]
             [--timings] [--validate] [--device NAME] -o OUT.exr
   pelt info FILE.exr
+  pelt sh MAP.hdr|MAP.exr [--bands L] [--backend gpu|cpu] [--window none|hann|lanczos]
+          [--validate] [--device NAME]
   pelt --help
 
 bake      synthesize the fur volume (or read --volume), bake SH transfer and ZH lobes, write OUT.exr
@@ -39,6 +43,12 @@ bake      synthesize the fur volume (or read --volume), bake SH transfer and ZH 
   --device NAME     pick the Vulkan device whose name contains NAME (default: $PELT_DEVICE, else the best)
   -o OUT.exr        output file (written to a temporary and renamed: a failure leaves nothing)
 info      print a bake file's size, bands, config and value ranges
+sh        project an equirectangular environment map (+z up, row 0 = zenith) to SH lighting and print
+          {"bands": L, "coefficients": [[r, g, b], ...]} (index l*l + l + m) as JSON (docs/lighting.md)
+  --bands L         SH bands, 1..8 (default 5)
+  --backend B       gpu (default) or cpu
+  --window W        de-ringing window: none (default), hann or lanczos
+  --validate, --device NAME   as for bake
 )";
 
 struct UsageError : pelt::Error {
@@ -220,6 +230,92 @@ int run_info(const std::vector<std::string>& args) {
     return 0;
 }
 
+int run_sh(const std::vector<std::string>& args) {
+    std::string map_file;
+    std::string backend_name = "gpu";
+    std::string window_name = "none";
+    std::string device;
+    std::string bands_text = "5";
+    bool validate = false;
+    for (size_t i = 0; i < args.size(); ++i) {
+        const std::string& a = args[i];
+        auto value = [&](const char* option) -> const std::string& {
+            if (i + 1 >= args.size()) {
+                throw UsageError(std::string("sh: ") + option + " needs a value");
+            }
+            return args[++i];
+        };
+        if (a == "--bands") {
+            bands_text = value("--bands");
+        } else if (a == "--backend") {
+            backend_name = value("--backend");
+        } else if (a == "--window") {
+            window_name = value("--window");
+        } else if (a == "--device") {
+            device = value("--device");
+        } else if (a == "--validate") {
+            validate = true;
+        } else if (a == "-h" || a == "--help") {
+            std::cout << usage_text;
+            return 0;
+        } else if (!a.empty() && a[0] == '-') {
+            throw UsageError("sh: unknown option '" + a + "'");
+        } else if (map_file.empty()) {
+            map_file = a;
+        } else {
+            throw UsageError("sh: more than one map ('" + map_file + "' and '" + a + "')");
+        }
+    }
+    if (map_file.empty()) {
+        throw UsageError("sh: missing MAP.hdr or MAP.exr");
+    }
+    uint32_t bands = 0;
+    if (bands_text.empty() || bands_text.find_first_not_of("0123456789") != std::string::npos ||
+        bands_text.size() > 2 || (bands = uint32_t(std::stoul(bands_text))) < 1 || bands > 8) {
+        throw UsageError("sh: --bands expects an integer in [1, 8], got '" + bands_text + "'");
+    }
+    if (backend_name != "gpu" && backend_name != "cpu") {
+        throw UsageError("sh: --backend expects gpu or cpu, got '" + backend_name + "'");
+    }
+    pelt::engine::Window window = pelt::engine::Window::none;
+    if (window_name == "hann") {
+        window = pelt::engine::Window::hann;
+    } else if (window_name == "lanczos") {
+        window = pelt::engine::Window::lanczos;
+    } else if (window_name != "none") {
+        throw UsageError("sh: --window expects none, hann or lanczos, got '" + window_name + "'");
+    }
+
+    const pelt::engine::EnvironmentMap map = pelt::engine::load_environment(map_file);
+    std::unique_ptr<pelt::gpu::Context> ctx;
+    pelt::engine::ShLighting lighting;
+    if (backend_name == "gpu") {
+        pelt::gpu::ContextOptions context_options;
+        context_options.validation = validate;
+        context_options.synchronization_validation = validate;
+        context_options.device_filter = device;
+        ctx = pelt::gpu::Context::create(context_options);
+        lighting = pelt::engine::project_environment_gpu(*ctx, map, bands);
+    } else {
+        lighting = pelt::engine::project_environment_cpu(map, bands);
+    }
+    const int validation_status = report_validation(ctx.get());
+    if (validation_status != 0) {
+        std::cerr << "pelt: sh: validation reported problems\n";
+        return validation_status;
+    }
+    lighting = pelt::engine::apply_window(lighting, window);
+    nlohmann::json coefficients = nlohmann::json::array();
+    for (const glm::vec3& c : lighting.coefficients) {
+        coefficients.push_back({c.r, c.g, c.b});
+    }
+    nlohmann::json j;
+    j["bands"] = lighting.bands;
+    j["coefficients"] = coefficients;
+    std::cout << j.dump() << "\n";
+    return 0;
+}
+
 } // namespace
 
 int main(int argc, char** argv) {
@@ -240,6 +336,9 @@ int main(int argc, char** argv) {
         }
         if (command == "info") {
             return run_info(args);
+        }
+        if (command == "sh") {
+            return run_sh(args);
         }
         throw UsageError("unknown command '" + command + "'");
     } catch (const UsageError& e) {

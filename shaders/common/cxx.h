@@ -18,6 +18,7 @@ using uint = glm::uint;
 using namespace glm;
 
 #include "common/bake_interface.h"
+#include "common/env_project.h"
 #include "common/sh.h"
 #include "common/transfer.h"
 #include "common/voxelize.h"

@@ -579,3 +579,59 @@ TEST_F(Cli, ProgressBarOnATerminal) {
 }
 
 } // namespace
+
+namespace {
+
+// `pelt sh` on a constant map: the DC coefficient is c sqrt(4 pi), the rest ~0; both backends agree and
+// bad bands are rejected.
+TEST_F(Cli, ShOfAConstantMap) {
+    // Pixel-centre sampling leaves ~1e-4 of the DC in the other coefficients at this size.
+    constexpr int width = 256;
+    constexpr int height = 128;
+    const float color[3] = {2.0f, 3.0f, 4.0f};
+    {
+        auto output = OIIO::ImageOutput::create((dir_ / "sky.exr").string());
+        ASSERT_TRUE(output);
+        OIIO::ImageSpec spec(width, height, 3, OIIO::TypeDesc::FLOAT);
+        ASSERT_TRUE(output->open((dir_ / "sky.exr").string(), spec));
+        std::vector<float> pixels;
+        for (int i = 0; i < width * height; ++i) {
+            pixels.insert(pixels.end(), color, color + 3);
+        }
+        ASSERT_TRUE(output->write_image(OIIO::TypeDesc::FLOAT, pixels.data()));
+        ASSERT_TRUE(output->close());
+    }
+    std::vector<json> results;
+    for (const char* backend : {"cpu", "gpu"}) {
+        Args args{"sh", "sky.exr", "--bands", "3", "--backend", backend};
+        if (std::string(backend) == "gpu") {
+            args.push_back("--validate");
+        }
+        const Outcome run = pelt(args);
+        ASSERT_EQ(run.status, 0) << run.err;
+        EXPECT_EQ(run.err, "");
+        const json j = json::parse(run.out);
+        EXPECT_EQ(j.value("bands", 0), 3);
+        ASSERT_EQ(j["coefficients"].size(), 9u);
+        for (int c = 0; c < 3; ++c) {
+            EXPECT_NEAR(j["coefficients"][0][c].get<double>(), color[c] * std::sqrt(4.0 * M_PI),
+                        1e-4 * color[c]);
+            for (int i = 1; i < 9; ++i) {
+                EXPECT_NEAR(j["coefficients"][i][c].get<double>(), 0.0, 1e-3 * color[c])
+                    << "coefficient " << i;
+            }
+        }
+        results.push_back(j);
+    }
+    for (int i = 0; i < 9; ++i) {
+        for (int c = 0; c < 3; ++c) {
+            EXPECT_NEAR(results[0]["coefficients"][i][c].get<double>(),
+                        results[1]["coefficients"][i][c].get<double>(), 1e-5 * color[c]);
+        }
+    }
+    const Outcome bad = pelt({"sh", "sky.exr", "--bands", "9"});
+    EXPECT_NE(bad.status, 0);
+    EXPECT_TRUE(contains(bad.err, "bands")) << bad.err;
+}
+
+} // namespace

@@ -1,0 +1,75 @@
+#pragma once
+
+// The renderer's lighting as spherical harmonics (docs/lighting.md): directional lights, a constant
+// ambient, and equirectangular environment maps projected on the GPU (shaders/render/env_project.comp)
+// or by its CPU twin. SH convention: ../shared/METHOD.md "Real spherical harmonics" (Condon-Shortley
+// phase, index i = l*l + l + m), the same basis as the bake (shaders/common/sh.h).
+
+#include <cstdint>
+#include <filesystem>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+namespace pelt::gpu {
+class Context;
+}
+
+namespace pelt::engine {
+
+// Incident radiance L(w) = sum_i coefficients[i] * Y_i(w), one RGB triple per coefficient,
+// bands * bands of them, index i = l*l + l + m. Bands are 1 .. 8.
+struct ShLighting {
+    uint32_t bands = 0;
+    std::vector<glm::vec3> coefficients;
+};
+
+// An equirectangular (latitude-longitude) map, width = 2 * height, pixels row-major with row 0 at the top.
+// Orientation (docs/lighting.md "Orientation"): +z is up; the centre of pixel (x, y) looks along
+//   theta = pi (y + 0.5) / height   (polar angle from +z: row 0 is the zenith),
+//   phi   = 2 pi (x + 0.5) / width  (azimuth from +x towards +y),
+//   w     = (sin theta cos phi, sin theta sin phi, cos theta).
+struct EnvironmentMap {
+    uint32_t width = 0;
+    uint32_t height = 0;
+    std::vector<glm::vec3> pixels; // linear RGB radiance
+};
+
+// The clamped-cosine lobe max(0, n.w) truncated to `bands` bands, evaluated on its own axis:
+//   CosWtInt(L) = sum_{l<L} A_l Y_l0(+z) = sum_{l<L} (2l+1)/2 * integral_0^1 x P_l(x) dx
+// (A_l: the lobe's zonal coefficients, METHOD.md). 1/4, 3/4, 17/16, 17/16, 31/32 (0.96875), 31/32,
+// 261/256, 261/256 for L = 1..8. DirectXMath's XMSHEvalDirectionalLight divides by the same sum
+// (it starts at order 2).
+double cos_weight_integral(uint32_t bands);
+
+// A directional light of radiance E arriving from `direction` (towards the light; normalised here,
+// must be finite and non-zero): c_lm = E Y_lm(d) pi / CosWtInt(L). A surface facing the light, shaded with
+// the clamped-cosine transfer truncated to the same L bands, receives irradiance exactly pi * E, so a
+// white Lambertian surface reflects radiance E (docs/lighting.md "Directional light").
+ShLighting directional_light(glm::vec3 direction, glm::vec3 radiance, uint32_t bands);
+
+// Radiance constant over the sphere: only the DC term, radiance * sqrt(4 pi).
+ShLighting constant_ambient(glm::vec3 radiance, uint32_t bands);
+
+// Reads an equirectangular .hdr or .exr (first three channels as RGB float). Throws pelt::Error naming
+// the file when it cannot be read, is not 2:1, has fewer than 3 channels or holds a NaN/Inf pixel
+// (named by its x, y; nothing is clamped).
+EnvironmentMap load_environment(const std::filesystem::path& path);
+
+// c_lm = sum_pixels L(w_p) Y_lm(w_p) dOmega_p, with the exact solid angle of each pixel,
+// dOmega = (2 pi / W) (cos theta_top - cos theta_bottom). The GPU stage writes one partial sum per
+// (row, segment of 128 pixels); both backends compute the same partials with shaders/common/env_project.h
+// and add them up on the host in the same order (in double).
+ShLighting project_environment_gpu(const gpu::Context& ctx, const EnvironmentMap& map, uint32_t bands);
+ShLighting project_environment_cpu(const EnvironmentMap& map, uint32_t bands);
+
+// De-ringing windows, scaling band l by w_l (never applied unless asked; docs/lighting.md "Windows"):
+//   hann:    w_l = (1 + cos(pi l / width)) / 2  for l < width, else 0
+//   lanczos: w_l = sinc(pi l / width) = sin(pi l / width) / (pi l / width), w_0 = 1, 0 for l >= width
+// with width = bands (the default, width <= 0) or the given width.
+enum class Window { none, hann, lanczos };
+ShLighting apply_window(const ShLighting& lighting, Window window, float width = 0.0f);
+// The factors w_0 .. w_{bands-1} of apply_window.
+std::vector<float> window_factors(Window window, uint32_t bands, float width = 0.0f);
+
+} // namespace pelt::engine
