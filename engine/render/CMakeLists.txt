@@ -1,4 +1,5 @@
-# pelt::engine: the renderer. So far its lighting: directional lights, constant ambient and environment
+# pelt::engine: the renderer, on top of pelt::bake (it reads bake files and can bake on demand) and
+# pelt::gpu. So far its lighting: directional lights, constant ambient and environment
 # maps projected to SH (shaders/render/env_project.comp, with a CPU twin).
 file(GLOB pelt_engine_sources CONFIGURE_DEPENDS src/*.cpp)
 add_library(pelt_engine ${pelt_engine_sources})
@@ -8,7 +9,7 @@ target_include_directories(pelt_engine PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(pelt_engine
-  PUBLIC pelt_gpu glm::glm
+  PUBLIC pelt_bake pelt_gpu glm::glm
   PRIVATE PkgConfig::OpenImageIO Threads::Threads
           $<BUILD_INTERFACE:pelt_render_shaders> $<BUILD_INTERFACE:pelt_shader_common>
           $<BUILD_INTERFACE:pelt_warnings>)

@@ -4,17 +4,14 @@
 #include "pelt/engine/lighting.h"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
-#include <exception>
-#include <mutex>
 #include <numbers>
 #include <string>
-#include <thread>
 
 #include <OpenImageIO/imageio.h>
 
 #include "common/cxx.h"
+#include "pelt/bake/parallel.h"
 #include "pelt/gpu/barriers.h"
 #include "pelt/gpu/buffer.h"
 #include "pelt/gpu/compute_pipeline.h"
@@ -123,40 +120,6 @@ ShLighting sum_partials(const std::vector<glm::vec4>& partial, uint32_t items, u
         out.coefficients[i] = glm::vec3(sum[i]);
     }
     return out;
-}
-
-// body(item) for item in [0, count) on all hardware threads; the first exception is rethrown.
-template <typename Body>
-void parallel_items(uint32_t count, const Body& body) {
-    const uint32_t threads = std::max(1u, std::thread::hardware_concurrency());
-    std::atomic<uint32_t> next{0};
-    std::exception_ptr error;
-    std::mutex error_mutex;
-    auto worker = [&] {
-        for (uint32_t item = next++; item < count; item = next++) {
-            try {
-                body(item);
-            } catch (...) {
-                const std::lock_guard lock(error_mutex);
-                if (!error) {
-                    error = std::current_exception();
-                }
-                next = count;
-                return;
-            }
-        }
-    };
-    std::vector<std::thread> pool;
-    for (uint32_t i = 1; i < threads; ++i) {
-        pool.emplace_back(worker);
-    }
-    worker();
-    for (std::thread& t : pool) {
-        t.join();
-    }
-    if (error) {
-        std::rethrow_exception(error);
-    }
 }
 
 std::vector<glm::vec4> padded(const std::vector<glm::vec3>& pixels) {
@@ -303,12 +266,15 @@ ShLighting project_environment_cpu(const EnvironmentMap& map, uint32_t bands) {
     const uint32_t items = params.height * params.segments;
     std::vector<glm::vec4> partial(size_t(items) * shader::SH_MAX_COEFFS);
     // env_project.comp, invocation `item`, in the same order of operations.
-    parallel_items(items, [&](uint32_t item) {
-        glm::vec3 c[shader::SH_MAX_COEFFS];
-        shader::env_project_segment(radiance.data(), tables.rows.data(), tables.columns.data(), params,
-                                    item / params.segments, item % params.segments, int(bands), c);
-        for (uint32_t i = 0; i < bands * bands; ++i) {
-            partial[size_t(item) * shader::SH_MAX_COEFFS + i] = glm::vec4(c[i], 0.0f);
+    bake::parallel_for(items, 1, [&](size_t first, size_t last) {
+        for (size_t item = first; item < last; ++item) {
+            glm::vec3 c[shader::SH_MAX_COEFFS];
+            shader::env_project_segment(radiance.data(), tables.rows.data(), tables.columns.data(), params,
+                                        uint32_t(item) / params.segments, uint32_t(item) % params.segments,
+                                        int(bands), c);
+            for (uint32_t i = 0; i < bands * bands; ++i) {
+                partial[item * shader::SH_MAX_COEFFS + i] = glm::vec4(c[i], 0.0f);
+            }
         }
     });
     return sum_partials(partial, items, bands);
