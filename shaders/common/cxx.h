@@ -20,6 +20,8 @@ using namespace glm;
 #include "common/bake_interface.h"
 #include "common/env_project.h"
 #include "common/sh.h"
+#include "common/shading.h"
+#include "common/shading_interface.h"
 #include "common/transfer.h"
 #include "common/voxelize.h"
 #include "common/zh.h"
@@ -29,5 +31,9 @@ static_assert(sizeof(Hair) == 32 && offsetof(Hair, curl) == 8 && offsetof(Hair, 
 static_assert(sizeof(VoxelizeParams) == 48 && offsetof(VoxelizeParams, tile) == 16);
 static_assert(sizeof(TransferParams) == 64 && offsetof(TransferParams, weight) == 48);
 static_assert(sizeof(ZhFitParams) == 32 && offsetof(ZhFitParams, candidate_step) == 16);
+static_assert(sizeof(ShadingProbeCase) == 192 && offsetof(ShadingProbeCase, tangent) == 112 &&
+              offsetof(ShadingProbeCase, albedo) == 160 && offsetof(ShadingProbeCase, g0) == 176 &&
+              offsetof(ShadingProbeCase, bands) == 180);
+static_assert(sizeof(ShadingProbeParams) == 16);
 
 } // namespace pelt::shader
