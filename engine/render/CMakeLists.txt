@@ -1,6 +1,8 @@
 # pelt::engine: the renderer, on top of pelt::bake (it reads bake files and can bake on demand) and
 # pelt::gpu. So far its lighting: directional lights, constant ambient and environment
 # maps projected to SH (shaders/render/env_project.comp, with a CPU twin).
+# glTF meshes (src/mesh.cpp) through Debian's shared libtinygltf, which carries its own stb_image.
+find_package(TinyGLTF CONFIG REQUIRED)
 file(GLOB pelt_engine_sources CONFIGURE_DEPENDS src/*.cpp)
 add_library(pelt_engine ${pelt_engine_sources})
 add_library(pelt::engine ALIAS pelt_engine)
@@ -10,7 +12,7 @@ target_include_directories(pelt_engine PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(pelt_engine
   PUBLIC pelt_bake pelt_gpu glm::glm
-  PRIVATE PkgConfig::OpenImageIO Threads::Threads
+  PRIVATE PkgConfig::OpenImageIO Threads::Threads TinyGLTF::TinyGLTF
           $<BUILD_INTERFACE:pelt_render_shaders> $<BUILD_INTERFACE:pelt_shader_common>
           $<BUILD_INTERFACE:pelt_warnings>)
 install(TARGETS pelt_engine EXPORT peltTargets)

@@ -1,0 +1,359 @@
+// Tests of the meshes (engine/render/src/mesh.cpp, docs/meshes.md): the built-ins' frames against their
+// parameterisations (evaluated here independently, by finite differences), generated normals and
+// tangents against the analytic ones, the shipped glTF models, and the loader's errors.
+#include "pelt/engine/mesh.h"
+
+#include <gtest/gtest.h>
+
+#include <glm/geometric.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <string>
+#include <unistd.h>
+
+#include "pelt/gpu/error.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using pelt::engine::Mesh;
+
+constexpr double kPi = 3.14159265358979323846;
+
+// The documented parameterisations, in double.
+glm::dvec3 sphere_point(double u, double v) {
+    const double phi = 2.0 * kPi * u, theta = kPi * (1.0 - v);
+    return {std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi), std::cos(theta)};
+}
+glm::dvec3 torus_point(double u, double v) {
+    const double phi = 2.0 * kPi * u, psi = 2.0 * kPi * v;
+    const double rho = 1.0 + 0.4 * std::cos(psi);
+    return {rho * std::cos(phi), rho * std::sin(phi), 0.4 * std::sin(psi)};
+}
+glm::dvec3 plane_point(double u, double v) {
+    return {(u - 0.5) * 2.0, (v - 0.5) * 2.0, 0.0};
+}
+
+std::string error_of(const std::function<void()>& fn) {
+    try {
+        fn();
+    } catch (const pelt::Error& e) {
+        return e.what();
+    }
+    return "(no pelt::Error thrown)";
+}
+
+void expect_valid_frames(const Mesh& m, const std::string& name) {
+    SCOPED_TRACE(name);
+    ASSERT_EQ(m.normals.size(), m.positions.size());
+    ASSERT_EQ(m.tangents.size(), m.positions.size());
+    ASSERT_EQ(m.uvs.size(), m.positions.size());
+    ASSERT_EQ(m.indices.size() % 3, 0u);
+    ASSERT_FALSE(m.indices.empty());
+    for (uint32_t i : m.indices) {
+        ASSERT_LT(i, m.positions.size());
+    }
+    for (size_t i = 0; i < m.positions.size(); ++i) {
+        const glm::vec3 p = m.positions[i], n = m.normals[i], t = glm::vec3(m.tangents[i]);
+        ASSERT_TRUE(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)) << "vertex " << i;
+        ASSERT_TRUE(std::isfinite(m.uvs[i].x) && std::isfinite(m.uvs[i].y)) << "vertex " << i;
+        ASSERT_NEAR(glm::length(n), 1.0f, 1e-4f) << "vertex " << i;
+        ASSERT_NEAR(glm::length(t), 1.0f, 1e-4f) << "vertex " << i;
+        ASSERT_NEAR(glm::dot(n, t), 0.0f, 1e-4f) << "vertex " << i;
+        ASSERT_TRUE(m.tangents[i].w == 1.0f || m.tangents[i].w == -1.0f) << "vertex " << i;
+    }
+}
+
+// Every non-degenerate triangle is counter-clockwise seen from its vertices' normals.
+void expect_outward_winding(const Mesh& m) {
+    for (size_t t = 0; t < m.indices.size(); t += 3) {
+        const glm::dvec3 p0 = m.positions[m.indices[t]], p1 = m.positions[m.indices[t + 1]],
+                         p2 = m.positions[m.indices[t + 2]];
+        const glm::dvec3 face = glm::cross(p1 - p0, p2 - p0);
+        if (glm::length(face) < 1e-9) {
+            continue;
+        }
+        const glm::dvec3 n = glm::dvec3(m.normals[m.indices[t]]) + glm::dvec3(m.normals[m.indices[t + 1]]) +
+                             glm::dvec3(m.normals[m.indices[t + 2]]);
+        ASSERT_GT(glm::dot(face, n), 0.0) << "triangle " << t / 3;
+    }
+}
+
+// Tangent along dp/du and bitangent w * cross(n, t) along dp/dv, by central differences of `point`.
+void expect_frame_matches(const Mesh& m, const std::function<glm::dvec3(double, double)>& point,
+                          const std::function<bool(glm::vec2)>& skip) {
+    const double h = 1e-4;
+    for (size_t i = 0; i < m.positions.size(); ++i) {
+        const glm::vec2 uv = m.uvs[i];
+        if (skip(uv)) {
+            continue;
+        }
+        const glm::dvec3 dp_du = glm::normalize(point(uv.x + h, uv.y) - point(uv.x - h, uv.y));
+        const glm::dvec3 dp_dv = glm::normalize(point(uv.x, uv.y + h) - point(uv.x, uv.y - h));
+        const glm::dvec3 n = m.normals[i], t = glm::dvec3(m.tangents[i]);
+        const glm::dvec3 b = double(m.tangents[i].w) * glm::cross(n, t);
+        ASSERT_GT(glm::dot(t, dp_du), 0.9999) << "vertex " << i << " uv " << uv.x << "," << uv.y;
+        ASSERT_GT(glm::dot(b, dp_dv), 0.9999) << "vertex " << i << " uv " << uv.x << "," << uv.y;
+        ASSERT_LT(glm::length(glm::dvec3(m.positions[i]) - point(uv.x, uv.y)), 1e-5)
+            << "vertex " << i << " is not at its uv";
+    }
+}
+
+TEST(MeshBuiltins, PlaneFrameAndUvMapping) {
+    const Mesh m = pelt::engine::make_plane(2.0f, 4);
+    expect_valid_frames(m, "plane");
+    expect_outward_winding(m);
+    EXPECT_EQ(m.positions.size(), 25u);
+    EXPECT_EQ(m.indices.size(), 4u * 4u * 6u);
+    for (size_t i = 0; i < m.positions.size(); ++i) {
+        EXPECT_EQ(m.normals[i], glm::vec3(0, 0, 1));
+        EXPECT_NEAR(m.uvs[i].x, m.positions[i].x / 2.0f + 0.5f, 1e-6f);
+        EXPECT_NEAR(m.uvs[i].y, m.positions[i].y / 2.0f + 0.5f, 1e-6f);
+        EXPECT_EQ(m.positions[i].z, 0.0f);
+    }
+    expect_frame_matches(m, plane_point, [](glm::vec2) { return false; });
+}
+
+TEST(MeshBuiltins, SphereNormalsAreRadialAndFramesFollowUv) {
+    const Mesh m = pelt::engine::make_sphere(1.0f, 64, 32);
+    expect_valid_frames(m, "sphere");
+    expect_outward_winding(m);
+    for (size_t i = 0; i < m.positions.size(); ++i) {
+        EXPECT_NEAR(glm::length(m.positions[i]), 1.0f, 1e-5f);
+        EXPECT_GT(glm::dot(m.normals[i], glm::normalize(m.positions[i])), 0.99999f) << i;
+    }
+    // dp/du vanishes at the poles: compare away from them.
+    expect_frame_matches(m, sphere_point, [](glm::vec2 uv) { return uv.y < 1e-3f || uv.y > 1.0f - 1e-3f; });
+    const Mesh r2 = pelt::engine::make_sphere(2.5f, 8, 4);
+    EXPECT_NEAR(glm::length(r2.positions[5]), 2.5f, 1e-5f);
+}
+
+TEST(MeshBuiltins, TorusNormalsAreAnalyticAndFramesFollowUv) {
+    const Mesh m = pelt::engine::make_builtin("torus");
+    expect_valid_frames(m, "torus");
+    expect_outward_winding(m);
+    for (size_t i = 0; i < m.positions.size(); ++i) {
+        const glm::vec3 p = m.positions[i];
+        const glm::vec3 centre = glm::normalize(glm::vec3(p.x, p.y, 0.0f)); // on the major circle, R = 1
+        const glm::vec3 n = (p - centre) / 0.4f;
+        EXPECT_NEAR(glm::length(p - centre), 0.4f, 1e-5f) << i;
+        EXPECT_GT(glm::dot(m.normals[i], n), 0.99999f) << i;
+    }
+    expect_frame_matches(m, torus_point, [](glm::vec2) { return false; });
+    // u and v each run 0..1 once.
+    float u_max = 0, v_max = 0;
+    for (glm::vec2 uv : m.uvs) {
+        EXPECT_GE(uv.x, 0.0f);
+        EXPECT_GE(uv.y, 0.0f);
+        u_max = std::max(u_max, uv.x);
+        v_max = std::max(v_max, uv.y);
+    }
+    EXPECT_EQ(u_max, 1.0f);
+    EXPECT_EQ(v_max, 1.0f);
+}
+
+TEST(MeshBuiltins, BuiltinNamesAndArguments) {
+    EXPECT_EQ(pelt::engine::make_builtin("plane").positions.size(),
+              pelt::engine::make_plane().positions.size());
+    EXPECT_EQ(pelt::engine::make_builtin("sphere").indices, pelt::engine::make_sphere().indices);
+    const std::string unknown = error_of([] { pelt::engine::make_builtin("cube"); });
+    EXPECT_NE(unknown.find("'cube'"), std::string::npos) << unknown;
+    EXPECT_NE(unknown.find("plane, sphere, torus"), std::string::npos) << unknown;
+    EXPECT_NE(error_of([] { pelt::engine::make_torus(1.0f, 1.5f, 8, 8); }).find("minor_radius"),
+              std::string::npos);
+    EXPECT_NE(error_of([] { pelt::engine::make_sphere(1.0f, 2, 8); }).find("segments"), std::string::npos);
+    EXPECT_NE(error_of([] { pelt::engine::make_plane(0.0f, 2); }).find("size"), std::string::npos);
+}
+
+// Regenerated from positions and uvs only, the frames match the analytic ones away from seams and poles.
+void expect_regenerated_match(const Mesh& analytic, const std::function<bool(glm::vec2)>& skip) {
+    Mesh m = analytic;
+    m.normals.clear();
+    m.tangents.clear();
+    pelt::engine::generate_normals(m);
+    pelt::engine::generate_tangents(m);
+    expect_valid_frames(m, "regenerated");
+    size_t compared = 0;
+    for (size_t i = 0; i < m.positions.size(); ++i) {
+        if (skip(m.uvs[i])) {
+            continue;
+        }
+        ++compared;
+        ASSERT_GT(glm::dot(m.normals[i], analytic.normals[i]), 0.999f) << "vertex " << i;
+        ASSERT_GT(glm::dot(glm::vec3(m.tangents[i]), glm::vec3(analytic.tangents[i])), 0.999f)
+            << "vertex " << i;
+        ASSERT_EQ(m.tangents[i].w, analytic.tangents[i].w) << "vertex " << i;
+    }
+    EXPECT_GT(compared, m.positions.size() / 2);
+}
+
+TEST(MeshGenerated, MatchAnalyticFramesOnBuiltins) {
+    const auto seam = [](glm::vec2 uv) { return uv.x < 1e-3f || uv.x > 1.0f - 1e-3f; };
+    expect_regenerated_match(pelt::engine::make_plane(), [](glm::vec2) { return false; });
+    expect_regenerated_match(pelt::engine::make_sphere(),
+                             [&](glm::vec2 uv) { return seam(uv) || uv.y < 0.05f || uv.y > 0.95f; });
+    expect_regenerated_match(pelt::engine::make_torus(),
+                             [&](glm::vec2 uv) { return seam(uv) || uv.y < 1e-3f || uv.y > 1.0f - 1e-3f; });
+}
+
+TEST(MeshGenerated, DegenerateTrianglesUseTheFallbacks) {
+    Mesh m;
+    // Triangle 0 is a proper one; triangle 1 has zero area (vertex 3 on 4-5's line... all collinear);
+    // triangle 2 has area but zero UV area.
+    m.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 5}, {1, 0, 5},
+                   {2, 0, 5}, {0, 0, 9}, {1, 0, 9}, {0, 1, 9}};
+    m.uvs = {{0, 0}, {1, 0}, {0, 1}, {0, 0}, {1, 0}, {0, 1}, {0.5f, 0.5f}, {0.5f, 0.5f}, {0.5f, 0.5f}};
+    m.indices = {0, 1, 2, 3, 4, 5, 6, 7, 8};
+    pelt::engine::generate_normals(m);
+    pelt::engine::generate_tangents(m);
+    expect_valid_frames(m, "degenerate");
+    EXPECT_EQ(m.normals[0], glm::vec3(0, 0, 1));
+    EXPECT_EQ(glm::vec3(m.tangents[0]), glm::vec3(1, 0, 0));
+    EXPECT_EQ(m.normals[3], glm::vec3(0, 0, 1)); // zero area: the documented fallback
+    EXPECT_EQ(m.normals[6], glm::vec3(0, 0, 1)); // a real normal; its tangent comes from the ONB fallback
+    EXPECT_EQ(m.tangents[6].w, 1.0f);
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// glTF
+
+fs::path models_dir() {
+    return fs::path(PELT_SHARED_DIR) / "assets" / "models";
+}
+
+#define SKIP_WITHOUT_ASSETS()                                                                                \
+    if (!fs::is_directory(models_dir())) {                                                                   \
+        GTEST_SKIP() << "no " << models_dir() << " (the shared test assets are absent)";                     \
+    }
+
+TEST(MeshGltf, LoadsTheSharedModels) {
+    SKIP_WITHOUT_ASSETS();
+    struct Expected {
+        const char* file;
+        size_t triangles;
+    };
+    for (const Expected& e : {Expected{"Fox.glb", 576}, Expected{"CesiumMan.glb", 4672},
+                              Expected{"BoxTextured.glb", 12}, Expected{"sphere/sphere.gltf", 3968}}) {
+        const Mesh m = pelt::engine::load_gltf(models_dir() / e.file);
+        expect_valid_frames(m, e.file);
+        EXPECT_EQ(m.indices.size(), 3 * e.triangles) << e.file;
+    }
+    // Fox has no indices: one vertex per corner, indices 0..n-1.
+    const Mesh fox = pelt::engine::load_gltf(models_dir() / "Fox.glb");
+    EXPECT_EQ(fox.positions.size(), 1728u);
+    for (size_t i = 0; i < fox.indices.size(); ++i) {
+        ASSERT_EQ(fox.indices[i], i);
+    }
+    // The sphere's normals in the file are radial; no transform moves its centre.
+    const Mesh sphere = pelt::engine::load_gltf(models_dir() / "sphere/sphere.gltf");
+    for (size_t i = 0; i < sphere.positions.size(); ++i) {
+        ASSERT_NEAR(glm::length(sphere.positions[i]), 1.0f, 1e-3f);
+        ASSERT_GT(glm::dot(sphere.normals[i], glm::normalize(sphere.positions[i])), 0.99f);
+    }
+}
+
+TEST(MeshGltf, BoxTexturedKeepsItsRepeatedUvs) {
+    SKIP_WITHOUT_ASSETS();
+    const Mesh box = pelt::engine::load_gltf(models_dir() / "BoxTextured.glb");
+    float u_min = 1e9f, u_max = -1e9f;
+    for (glm::vec2 uv : box.uvs) {
+        u_min = std::min(u_min, uv.x);
+        u_max = std::max(u_max, uv.x);
+    }
+    EXPECT_NEAR(u_min, 0.0f, 1e-5f);
+    EXPECT_NEAR(u_max, 6.0f, 1e-5f);
+    expect_outward_winding(box);
+}
+
+TEST(MeshGltf, ModelWithoutUvsIsRejected) {
+    SKIP_WITHOUT_ASSETS();
+    const std::string what = error_of([] { pelt::engine::load_gltf(models_dir() / "SimpleSkin.gltf"); });
+    EXPECT_NE(what.find("SimpleSkin.gltf"), std::string::npos) << what;
+    EXPECT_NE(what.find("has no TEXCOORD_0 (fur needs UVs)"), std::string::npos) << what;
+}
+
+class TempDir {
+public:
+    TempDir() : path_(fs::temp_directory_path() / ("pelt_mesh_" + std::to_string(::getpid()))) {
+        fs::create_directories(path_);
+    }
+    ~TempDir() {
+        std::error_code ec;
+        fs::remove_all(path_, ec);
+    }
+    fs::path write(const std::string& name, const std::string& text) const {
+        std::ofstream(path_ / name) << text;
+        return path_ / name;
+    }
+
+private:
+    fs::path path_;
+};
+
+// One triangle: 3 positions (36 bytes) then 3 uvs (24 bytes) in an embedded buffer.
+std::string triangle_gltf(const std::string& base64, const std::string& node_extra, int mode = 4) {
+    return R"({"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}],
+  "nodes": [{"mesh": 0)" +
+           node_extra + R"(}],
+  "meshes": [{"name": "tri", "primitives": [{"attributes": {"POSITION": 0, "TEXCOORD_0": 1}, "mode": )" +
+           std::to_string(mode) + R"(}]}],
+  "buffers": [{"byteLength": 60, "uri": "data:application/octet-stream;base64,)" +
+           base64 + R"("}],
+  "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 36},
+                  {"buffer": 0, "byteOffset": 36, "byteLength": 24}],
+  "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
+                 "min": [0,0,0], "max": [1,1,0]},
+                {"bufferView": 1, "componentType": 5126, "count": 3, "type": "VEC2"}]})";
+}
+const char* kGoodTriangle =
+    "AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAAAAAAAAAAAAAAAIA/AAAAAAAAAAAAAIA/";
+const char* kNanTriangle = "AADAfwAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAAAAAAAAAAAAAAAIA/AAAAAAAAAAAAAIA/";
+
+TEST(MeshGltf, NodeTransformsAndMirroring) {
+    const TempDir dir;
+    const Mesh plain = pelt::engine::load_gltf(dir.write("plain.gltf", triangle_gltf(kGoodTriangle, "")));
+    expect_valid_frames(plain, "plain");
+    EXPECT_EQ(plain.normals[0], glm::vec3(0, 0, 1));
+    EXPECT_EQ(plain.tangents[0], glm::vec4(1, 0, 0, 1));
+
+    // Mirrored in x and moved: the winding is restored and the frame still follows +u and +v.
+    const Mesh m = pelt::engine::load_gltf(dir.write(
+        "mirror.gltf", triangle_gltf(kGoodTriangle, R"(, "translation": [1, 2, 3], "scale": [-2, 1, 1])")));
+    expect_valid_frames(m, "mirrored");
+    expect_outward_winding(m);
+    EXPECT_EQ(m.positions[1], glm::vec3(-1, 2, 3)); // (1,0,0) scaled by -2 then moved
+    const glm::vec3 dp_du = m.positions[1] - m.positions[0], dp_dv = m.positions[2] - m.positions[0];
+    for (size_t i = 0; i < 3; ++i) {
+        const glm::vec3 t(m.tangents[i]);
+        const glm::vec3 b = m.tangents[i].w * glm::cross(m.normals[i], t);
+        EXPECT_GT(glm::dot(t, glm::normalize(dp_du)), 0.999f);
+        EXPECT_GT(glm::dot(b, glm::normalize(dp_dv)), 0.999f);
+    }
+}
+
+TEST(MeshGltf, BadInputNamesTheCulprit) {
+    const TempDir dir;
+    const std::string missing = error_of([] { pelt::engine::load_gltf("/nonexistent/pelt/nothing.glb"); });
+    EXPECT_NE(missing.find("nothing.glb"), std::string::npos) << missing;
+
+    const fs::path broken = dir.write("broken.gltf", R"({"asset": {"version": "2.0"}, "meshes": [)");
+    const std::string not_json = error_of([&] { pelt::engine::load_gltf(broken); });
+    EXPECT_NE(not_json.find("broken.gltf"), std::string::npos) << not_json;
+
+    const fs::path nan = dir.write("nan.gltf", triangle_gltf(kNanTriangle, ""));
+    const std::string nan_error = error_of([&] { pelt::engine::load_gltf(nan); });
+    EXPECT_NE(nan_error.find("nan.gltf"), std::string::npos) << nan_error;
+    EXPECT_NE(nan_error.find("accessor 0"), std::string::npos) << nan_error;
+    EXPECT_NE(nan_error.find("POSITION"), std::string::npos) << nan_error;
+    EXPECT_NE(nan_error.find("NaN"), std::string::npos) << nan_error;
+
+    const fs::path lines = dir.write("lines.gltf", triangle_gltf(kGoodTriangle, "", 1));
+    const std::string mode_error = error_of([&] { pelt::engine::load_gltf(lines); });
+    EXPECT_NE(mode_error.find("mesh 'tri' primitive 0"), std::string::npos) << mode_error;
+    EXPECT_NE(mode_error.find("TRIANGLES"), std::string::npos) << mode_error;
+}
+
+} // namespace
