@@ -19,6 +19,7 @@ using namespace glm;
 
 #include "common/bake_interface.h"
 #include "common/env_project.h"
+#include "common/octahedral.h"
 #include "common/sh.h"
 #include "common/shading.h"
 #include "common/shading_interface.h"

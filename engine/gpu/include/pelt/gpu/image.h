@@ -1,0 +1,105 @@
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+
+#include <vulkan/vulkan.h>
+
+namespace pelt::gpu {
+
+class Context;
+
+// The format's name ("VK_FORMAT_R16G16_SNORM") for messages; "VkFormat <n>" for formats Pelt never uses.
+const char* format_name(VkFormat format);
+// Bytes per texel of the uncompressed formats Pelt uses; throws pelt::Error naming any other format.
+uint32_t format_texel_size(VkFormat format);
+// Throws pelt::Error naming the format, `what` and the missing features when the device's optimal tiling
+// lacks any of `features` for `format`.
+void require_format_features(const Context& ctx, VkFormat format, VkFormatFeatureFlags features,
+                             const char* what);
+
+// A 2D array image (one mip level) with its own memory and a 2D-array view of all layers; move-only,
+// destroyed exactly once. It remembers the layout and the last stages/accesses that used it, so that
+// upload_image and read_image can place the barriers that order them after earlier work.
+class Image {
+public:
+    Image() = default;
+    // Throws pelt::Error naming `name` and the format when the format does not support `usage`.
+    Image(const Context& ctx, uint32_t width, uint32_t height, uint32_t layers, VkFormat format,
+          VkImageUsageFlags usage, const char* name);
+    ~Image();
+    Image(Image&& other) noexcept;
+    Image& operator=(Image&& other) noexcept;
+    Image(const Image&) = delete;
+    Image& operator=(const Image&) = delete;
+
+    VkImage handle() const { return image_; }
+    VkImageView view() const { return view_; }
+    VkFormat format() const { return format_; }
+    uint32_t width() const { return width_; }
+    uint32_t height() const { return height_; }
+    uint32_t layers() const { return layers_; }
+    // Tightly packed texel bytes of all layers (what upload_image takes and read_image returns).
+    VkDeviceSize byte_size() const {
+        return VkDeviceSize(width_) * height_ * layers_ * format_texel_size(format_);
+    }
+
+    VkImageLayout layout() const { return layout_; }
+    // Records that the commands just recorded left the image in `layout`, last used by `stage`/`access`.
+    void set_state(VkImageLayout layout, VkPipelineStageFlags2 stage, VkAccessFlags2 access) {
+        layout_ = layout;
+        stage_ = stage;
+        access_ = access;
+    }
+    VkPipelineStageFlags2 last_stage() const { return stage_; }
+    VkAccessFlags2 last_access() const { return access_; }
+
+private:
+    void release();
+
+    VkDevice device_ = VK_NULL_HANDLE;
+    VkImage image_ = VK_NULL_HANDLE;
+    VkDeviceMemory memory_ = VK_NULL_HANDLE;
+    VkImageView view_ = VK_NULL_HANDLE;
+    VkFormat format_ = VK_FORMAT_UNDEFINED;
+    uint32_t width_ = 0;
+    uint32_t height_ = 0;
+    uint32_t layers_ = 0;
+    VkImageLayout layout_ = VK_IMAGE_LAYOUT_UNDEFINED;
+    VkPipelineStageFlags2 stage_ = VK_PIPELINE_STAGE_2_NONE;
+    VkAccessFlags2 access_ = VK_ACCESS_2_NONE;
+};
+
+// Fills every layer of `image` with `data` (layer-major, tightly packed, image.byte_size() bytes) through a
+// staging buffer and leaves it in `final_layout`: SHADER_READ_ONLY_OPTIMAL (visible to fragment and compute
+// shader sampling), TRANSFER_SRC_OPTIMAL or GENERAL (compute storage access). Waits for the device. The
+// old contents are discarded. Throws pelt::Error naming the image for a wrong size or another layout.
+void upload_image(const Context& ctx, Image& image, std::span<const std::byte> data,
+                  VkImageLayout final_layout);
+
+// Copies every layer back to the host (layer-major, tightly packed; out.size() == image.byte_size()),
+// ordered after the image's last recorded use, and returns the image to its layout. Waits for the device.
+// The image needs VK_IMAGE_USAGE_TRANSFER_SRC_BIT.
+void read_image(const Context& ctx, Image& image, std::span<std::byte> out);
+
+// A sampler for tiling fur textures: repeat addressing in u and v (the tile repeats over the surface),
+// linear filtering, a single mip level. Move-only.
+class Sampler {
+public:
+    Sampler() = default;
+    Sampler(const Context& ctx, const char* name);
+    ~Sampler();
+    Sampler(Sampler&& other) noexcept;
+    Sampler& operator=(Sampler&& other) noexcept;
+    Sampler(const Sampler&) = delete;
+    Sampler& operator=(const Sampler&) = delete;
+
+    VkSampler handle() const { return sampler_; }
+
+private:
+    VkDevice device_ = VK_NULL_HANDLE;
+    VkSampler sampler_ = VK_NULL_HANDLE;
+};
+
+} // namespace pelt::gpu

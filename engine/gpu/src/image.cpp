@@ -1,0 +1,353 @@
+#include "pelt/gpu/image.h"
+
+#include <cstring>
+#include <string>
+#include <utility>
+
+#include "pelt/gpu/barriers.h"
+#include "pelt/gpu/buffer.h"
+#include "pelt/gpu/check.h"
+#include "pelt/gpu/context.h"
+#include "pelt/gpu/error.h"
+
+namespace pelt::gpu {
+
+namespace {
+
+struct FormatInfo {
+    VkFormat format;
+    const char* name;
+    uint32_t texel_size;
+};
+
+// The formats Pelt's images use; others are refused by name rather than guessed at.
+constexpr FormatInfo format_table[] = {
+    {VK_FORMAT_R8_UNORM, "VK_FORMAT_R8_UNORM", 1},
+    {VK_FORMAT_R8G8_UNORM, "VK_FORMAT_R8G8_UNORM", 2},
+    {VK_FORMAT_R8G8_SNORM, "VK_FORMAT_R8G8_SNORM", 2},
+    {VK_FORMAT_R8G8B8A8_UNORM, "VK_FORMAT_R8G8B8A8_UNORM", 4},
+    {VK_FORMAT_R16_SFLOAT, "VK_FORMAT_R16_SFLOAT", 2},
+    {VK_FORMAT_R16G16_UNORM, "VK_FORMAT_R16G16_UNORM", 4},
+    {VK_FORMAT_R16G16_SNORM, "VK_FORMAT_R16G16_SNORM", 4},
+    {VK_FORMAT_R16G16_SFLOAT, "VK_FORMAT_R16G16_SFLOAT", 4},
+    {VK_FORMAT_R16G16B16A16_SFLOAT, "VK_FORMAT_R16G16B16A16_SFLOAT", 8},
+    {VK_FORMAT_R32_SFLOAT, "VK_FORMAT_R32_SFLOAT", 4},
+    {VK_FORMAT_R32G32_SFLOAT, "VK_FORMAT_R32G32_SFLOAT", 8},
+    {VK_FORMAT_R32G32B32A32_SFLOAT, "VK_FORMAT_R32G32B32A32_SFLOAT", 16},
+};
+
+const FormatInfo* find_format(VkFormat format) {
+    for (const FormatInfo& info : format_table) {
+        if (info.format == format) {
+            return &info;
+        }
+    }
+    return nullptr;
+}
+
+// The optimal-tiling features an image of `usage` needs.
+VkFormatFeatureFlags features_for_usage(VkImageUsageFlags usage) {
+    VkFormatFeatureFlags features = 0;
+    if (usage & VK_IMAGE_USAGE_SAMPLED_BIT) {
+        features |= VK_FORMAT_FEATURE_SAMPLED_IMAGE_BIT;
+    }
+    if (usage & VK_IMAGE_USAGE_STORAGE_BIT) {
+        features |= VK_FORMAT_FEATURE_STORAGE_IMAGE_BIT;
+    }
+    if (usage & VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT) {
+        features |= VK_FORMAT_FEATURE_COLOR_ATTACHMENT_BIT;
+    }
+    if (usage & VK_IMAGE_USAGE_TRANSFER_SRC_BIT) {
+        features |= VK_FORMAT_FEATURE_TRANSFER_SRC_BIT;
+    }
+    if (usage & VK_IMAGE_USAGE_TRANSFER_DST_BIT) {
+        features |= VK_FORMAT_FEATURE_TRANSFER_DST_BIT;
+    }
+    return features;
+}
+
+std::string feature_names(VkFormatFeatureFlags features) {
+    static constexpr std::pair<VkFormatFeatureFlags, const char*> names[] = {
+        {VK_FORMAT_FEATURE_SAMPLED_IMAGE_BIT, "sampled image"},
+        {VK_FORMAT_FEATURE_SAMPLED_IMAGE_FILTER_LINEAR_BIT, "linear filtering"},
+        {VK_FORMAT_FEATURE_STORAGE_IMAGE_BIT, "storage image"},
+        {VK_FORMAT_FEATURE_COLOR_ATTACHMENT_BIT, "color attachment"},
+        {VK_FORMAT_FEATURE_TRANSFER_SRC_BIT, "transfer source"},
+        {VK_FORMAT_FEATURE_TRANSFER_DST_BIT, "transfer destination"},
+    };
+    std::string text;
+    for (const auto& [bit, name] : names) {
+        if (features & bit) {
+            text += text.empty() ? name : std::string(", ") + name;
+        }
+    }
+    return text.empty() ? "features " + std::to_string(features) : text;
+}
+
+// Where and how an image in `layout` is used after upload_image.
+struct LayoutUse {
+    VkPipelineStageFlags2 stage;
+    VkAccessFlags2 access;
+};
+
+LayoutUse use_of_layout(VkImageLayout layout, const char* name) {
+    switch (layout) {
+    case VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL:
+        return {VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT | VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                VK_ACCESS_2_SHADER_SAMPLED_READ_BIT};
+    case VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL:
+        return {VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_READ_BIT};
+    case VK_IMAGE_LAYOUT_GENERAL:
+        return {VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT};
+    default:
+        throw Error(std::string("upload_image: image \"") + name + "\": final layout " +
+                    std::to_string(int(layout)) +
+                    " is not one of SHADER_READ_ONLY_OPTIMAL, TRANSFER_SRC_OPTIMAL, GENERAL");
+    }
+}
+
+} // namespace
+
+const char* format_name(VkFormat format) {
+    if (const FormatInfo* info = find_format(format)) {
+        return info->name;
+    }
+    thread_local std::string unknown;
+    unknown = "VkFormat " + std::to_string(int(format));
+    return unknown.c_str();
+}
+
+uint32_t format_texel_size(VkFormat format) {
+    if (const FormatInfo* info = find_format(format)) {
+        return info->texel_size;
+    }
+    throw Error(std::string("image format ") + format_name(format) + " is not supported by pelt::gpu::Image");
+}
+
+void require_format_features(const Context& ctx, VkFormat format, VkFormatFeatureFlags features,
+                             const char* what) {
+    VkFormatProperties properties;
+    vkGetPhysicalDeviceFormatProperties(ctx.physical_device(), format, &properties);
+    const VkFormatFeatureFlags missing = features & ~properties.optimalTilingFeatures;
+    if (missing) {
+        throw Error(std::string(what) + ": format " + format_name(format) + " lacks " +
+                    feature_names(missing) + " on " + ctx.device_name());
+    }
+}
+
+Image::Image(const Context& ctx, uint32_t width, uint32_t height, uint32_t layers, VkFormat format,
+             VkImageUsageFlags usage, const char* name)
+    : device_(ctx.device()), format_(format), width_(width), height_(height), layers_(layers) {
+    format_texel_size(format); // refuses formats whose byte layout we do not know
+    const VkPhysicalDeviceLimits& limits = ctx.properties().limits;
+    if (width == 0 || height == 0 || layers == 0 || width > limits.maxImageDimension2D ||
+        height > limits.maxImageDimension2D || layers > limits.maxImageArrayLayers) {
+        throw Error(std::string("image \"") + name + "\": size " + std::to_string(width) + " x " +
+                    std::to_string(height) + " x " + std::to_string(layers) + " layers is outside 1 .. " +
+                    std::to_string(limits.maxImageDimension2D) + " (layers 1 .. " +
+                    std::to_string(limits.maxImageArrayLayers) + ")");
+    }
+    require_format_features(ctx, format, features_for_usage(usage),
+                            (std::string("image \"") + name + "\"").c_str());
+
+    VkImageCreateInfo info{VK_STRUCTURE_TYPE_IMAGE_CREATE_INFO};
+    info.imageType = VK_IMAGE_TYPE_2D;
+    info.format = format;
+    info.extent = {width, height, 1};
+    info.mipLevels = 1;
+    info.arrayLayers = layers;
+    info.samples = VK_SAMPLE_COUNT_1_BIT;
+    info.tiling = VK_IMAGE_TILING_OPTIMAL;
+    info.usage = usage;
+    info.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
+    info.initialLayout = VK_IMAGE_LAYOUT_UNDEFINED;
+    PELT_VK_CHECK(vkCreateImage(device_, &info, nullptr, &image_));
+    ctx.set_name(VK_OBJECT_TYPE_IMAGE, uint64_t(image_), name);
+    try {
+        VkMemoryRequirements requirements;
+        vkGetImageMemoryRequirements(device_, image_, &requirements);
+        VkMemoryAllocateInfo alloc{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
+        alloc.allocationSize = requirements.size;
+        alloc.memoryTypeIndex =
+            ctx.find_memory_type(requirements.memoryTypeBits, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
+        PELT_VK_CHECK(vkAllocateMemory(device_, &alloc, nullptr, &memory_));
+        PELT_VK_CHECK(vkBindImageMemory(device_, image_, memory_, 0));
+
+        VkImageViewCreateInfo view{VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO};
+        view.image = image_;
+        view.viewType = VK_IMAGE_VIEW_TYPE_2D_ARRAY;
+        view.format = format;
+        view.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, layers};
+        PELT_VK_CHECK(vkCreateImageView(device_, &view, nullptr, &view_));
+        ctx.set_name(VK_OBJECT_TYPE_IMAGE_VIEW, uint64_t(view_), name);
+    } catch (...) {
+        release();
+        throw;
+    }
+}
+
+Image::~Image() {
+    release();
+}
+
+Image::Image(Image&& other) noexcept {
+    *this = std::move(other);
+}
+
+Image& Image::operator=(Image&& other) noexcept {
+    if (this != &other) {
+        release();
+        device_ = std::exchange(other.device_, VK_NULL_HANDLE);
+        image_ = std::exchange(other.image_, VK_NULL_HANDLE);
+        memory_ = std::exchange(other.memory_, VK_NULL_HANDLE);
+        view_ = std::exchange(other.view_, VK_NULL_HANDLE);
+        format_ = std::exchange(other.format_, VK_FORMAT_UNDEFINED);
+        width_ = std::exchange(other.width_, 0);
+        height_ = std::exchange(other.height_, 0);
+        layers_ = std::exchange(other.layers_, 0);
+        layout_ = std::exchange(other.layout_, VK_IMAGE_LAYOUT_UNDEFINED);
+        stage_ = std::exchange(other.stage_, VK_PIPELINE_STAGE_2_NONE);
+        access_ = std::exchange(other.access_, VK_ACCESS_2_NONE);
+    }
+    return *this;
+}
+
+void Image::release() {
+    if (view_) {
+        vkDestroyImageView(device_, view_, nullptr);
+        view_ = VK_NULL_HANDLE;
+    }
+    if (image_) {
+        vkDestroyImage(device_, image_, nullptr);
+        image_ = VK_NULL_HANDLE;
+    }
+    if (memory_) {
+        vkFreeMemory(device_, memory_, nullptr);
+        memory_ = VK_NULL_HANDLE;
+    }
+}
+
+namespace {
+
+VkBufferImageCopy whole_image_copy(const Image& image) {
+    VkBufferImageCopy region{};
+    region.bufferOffset = 0;
+    region.bufferRowLength = 0; // tightly packed rows and layers
+    region.bufferImageHeight = 0;
+    region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, image.layers()};
+    region.imageExtent = {image.width(), image.height(), 1};
+    return region;
+}
+
+} // namespace
+
+void upload_image(const Context& ctx, Image& image, std::span<const std::byte> data,
+                  VkImageLayout final_layout) {
+    if (!image.handle()) {
+        throw Error("upload_image: the image is empty");
+    }
+    const LayoutUse use = use_of_layout(final_layout, "upload");
+    if (data.size() != image.byte_size()) {
+        throw Error("upload_image: " + std::to_string(data.size()) + " bytes for an image of " +
+                    std::to_string(image.byte_size()) + " bytes (" + std::to_string(image.width()) + " x " +
+                    std::to_string(image.height()) + " x " + std::to_string(image.layers()) + " " +
+                    format_name(image.format()) + ")");
+    }
+    Buffer staging(ctx, data.size(), VK_BUFFER_USAGE_TRANSFER_SRC_BIT, MemoryUsage::upload,
+                   "staging image upload");
+    std::memcpy(staging.mapped(), data.data(), data.size());
+    staging.flush();
+    ctx.submit_and_wait([&](VkCommandBuffer cmd) {
+        // From UNDEFINED the old contents are discarded, but earlier users of the image (a previous
+        // upload, shaders sampling it) must still finish before the transition writes it.
+        image_barrier(cmd, image, image.last_stage(), image.last_access(), VK_PIPELINE_STAGE_2_COPY_BIT,
+                      VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
+                      VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL);
+        const VkBufferImageCopy region = whole_image_copy(image);
+        vkCmdCopyBufferToImage(cmd, staging.handle(), image.handle(), VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1,
+                               &region);
+        // The readers are recorded in later submissions; this barrier makes the copy visible to them.
+        image_barrier(cmd, image, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, use.stage,
+                      use.access, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, final_layout);
+    });
+    image.set_state(final_layout, use.stage, use.access);
+}
+
+void read_image(const Context& ctx, Image& image, std::span<std::byte> out) {
+    if (!image.handle()) {
+        throw Error("read_image: the image is empty");
+    }
+    if (out.size() != image.byte_size()) {
+        throw Error("read_image: " + std::to_string(out.size()) + " bytes for an image of " +
+                    std::to_string(image.byte_size()) + " bytes");
+    }
+    if (image.layout() == VK_IMAGE_LAYOUT_UNDEFINED) {
+        throw Error("read_image: the image has no contents (never uploaded or written)");
+    }
+    Buffer staging(ctx, out.size(), VK_BUFFER_USAGE_TRANSFER_DST_BIT, MemoryUsage::readback,
+                   "staging image readback");
+    const VkImageLayout layout = image.layout();
+    ctx.submit_and_wait([&](VkCommandBuffer cmd) {
+        image_barrier(cmd, image, image.last_stage(), image.last_access(), VK_PIPELINE_STAGE_2_COPY_BIT,
+                      VK_ACCESS_2_TRANSFER_READ_BIT, layout, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL);
+        const VkBufferImageCopy region = whole_image_copy(image);
+        vkCmdCopyImageToBuffer(cmd, image.handle(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, staging.handle(), 1,
+                               &region);
+        buffer_barrier(cmd, staging, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
+                       VK_PIPELINE_STAGE_2_HOST_BIT, VK_ACCESS_2_HOST_READ_BIT);
+        // Back to where its users expect it; they wait for the copy's read before writing the layout.
+        if (layout != VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL) {
+            const LayoutUse use = use_of_layout(layout, "readback");
+            image_barrier(cmd, image, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_NONE, use.stage, use.access,
+                          VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, layout);
+        }
+    });
+    if (layout == VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL) {
+        image.set_state(layout, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_NONE);
+    } else {
+        image.set_state(layout, use_of_layout(layout, "readback").stage,
+                        use_of_layout(layout, "readback").access);
+    }
+    staging.invalidate();
+    std::memcpy(out.data(), staging.mapped(), out.size());
+}
+
+Sampler::Sampler(const Context& ctx, const char* name) : device_(ctx.device()) {
+    VkSamplerCreateInfo info{VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO};
+    info.magFilter = VK_FILTER_LINEAR;
+    info.minFilter = VK_FILTER_LINEAR;
+    info.mipmapMode = VK_SAMPLER_MIPMAP_MODE_NEAREST;
+    // The fur tile repeats over the surface; array layers (the levels) are not addressed by these modes.
+    info.addressModeU = VK_SAMPLER_ADDRESS_MODE_REPEAT;
+    info.addressModeV = VK_SAMPLER_ADDRESS_MODE_REPEAT;
+    info.addressModeW = VK_SAMPLER_ADDRESS_MODE_REPEAT;
+    info.minLod = 0.0f;
+    info.maxLod = 0.0f;
+    info.anisotropyEnable = VK_FALSE;
+    PELT_VK_CHECK(vkCreateSampler(device_, &info, nullptr, &sampler_));
+    ctx.set_name(VK_OBJECT_TYPE_SAMPLER, uint64_t(sampler_), name);
+}
+
+Sampler::~Sampler() {
+    if (sampler_) {
+        vkDestroySampler(device_, sampler_, nullptr);
+    }
+}
+
+Sampler::Sampler(Sampler&& other) noexcept
+    : device_(std::exchange(other.device_, VK_NULL_HANDLE)),
+      sampler_(std::exchange(other.sampler_, VK_NULL_HANDLE)) {}
+
+Sampler& Sampler::operator=(Sampler&& other) noexcept {
+    if (this != &other) {
+        if (sampler_) {
+            vkDestroySampler(device_, sampler_, nullptr);
+        }
+        device_ = std::exchange(other.device_, VK_NULL_HANDLE);
+        sampler_ = std::exchange(other.sampler_, VK_NULL_HANDLE);
+    }
+    return *this;
+}
+
+} // namespace pelt::gpu

@@ -1,0 +1,114 @@
+#pragma once
+
+// A baked fur volume as GPU textures (docs/rendering.md "Fur textures and precision"): what the shell
+// shader samples. One array layer per level z = 0 (skin) .. Z-1, each X x Y texels, in three 2D array
+// textures:
+//   density       R (float32 or float16), Z layers: layer k = level k.
+//   coefficients  R (float32 or float16), Z * bands layers: layer l * Z + k holds g*_l of level k
+//                 (l = 0: g0).
+//   axes          Z * (bands - 1) layers: layer (l - 1) * Z + k holds the unit axis of band l's lobe,
+//                 either as a unit vector (RGBA float32/float16, xyz, w = 0) or octahedrally encoded
+//                 (shaders/common/octahedral.h: RG16_SNORM or RG8_SNORM; decode with oct_decode).
+// A lobe's SH coefficients are g*_l Y_lm(axis), as in bake::BakeResult and engine/shading.h.
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <vector>
+
+#include <vulkan/vulkan.h>
+
+#include "pelt/bake/bake_result.h"
+#include "pelt/gpu/image.h"
+
+namespace pelt::gpu {
+class Context;
+}
+
+namespace pelt::engine {
+
+enum class Precision { float32, float16 };
+enum class AxisEncoding { unit_vector, octahedral16, octahedral8 };
+
+const char* to_string(Precision precision);
+const char* to_string(AxisEncoding axes);
+
+// How the fur's textures store their values. The defaults are the smallest storage whose band-4 lobe error
+// stays under 1e-3 of the lobe's magnitude on the default bake (measured by tests/unit/fur_storage_test.cpp,
+// table in docs/rendering.md "Fur textures and precision").
+struct StorageOptions {
+    Precision precision = Precision::float16; // density, g* and unit-vector axes
+    AxisEncoding axes = AxisEncoding::octahedral16;
+};
+
+// One texture's contents as uploaded: layer-major, tightly packed texels of `format`.
+struct FurTexture {
+    VkFormat format = VK_FORMAT_UNDEFINED;
+    uint32_t layers = 0;
+    std::vector<std::byte> texels;
+};
+
+// The CPU side of the encoding: the exact bits the GPU textures hold.
+struct FurTextures {
+    uint32_t width = 0;  // X
+    uint32_t height = 0; // Y
+    uint32_t levels = 0; // Z
+    uint32_t bands = 0;  // L
+    StorageOptions storage;
+    FurTexture density;
+    FurTexture coefficients;
+    FurTexture axes; // with a single band: one zero layer, so the shader's bindings stay the same
+    std::size_t byte_size() const {
+        return density.texels.size() + coefficients.texels.size() + axes.texels.size();
+    }
+};
+
+// Throws pelt::Error naming the field when the bake's arrays do not match its config.
+FurTextures encode_fur_textures(const bake::BakeResult& bake, const StorageOptions& storage);
+// What a shader reads back from the textures (nearest texel), on the CPU: the density per voxel and the
+// lobes in bake::BakeResult's layout (g*_0, then (g*_l, x, y, z) for l = 1 .. L-1, axes decoded to unit
+// vectors exactly as the shaders decode them).
+std::vector<float> decode_density(const FurTextures& textures);
+std::vector<float> decode_lobes(const FurTextures& textures);
+
+// The fur's textures on the GPU, with a repeating linear sampler. Move-only (it owns images).
+class FurAsset {
+public:
+    // Throws pelt::Error for a malformed bake or a device lacking sampling with linear filtering for
+    // one of the formats (naming the format; float16 storage is the usual way out).
+    FurAsset(const gpu::Context& ctx, const bake::BakeResult& bake, const StorageOptions& storage = {});
+    // Reads a bake file (bake::read_bake_file) and uploads it.
+    static FurAsset load(const gpu::Context& ctx, const std::filesystem::path& bake_file,
+                         const StorageOptions& storage = {});
+
+    const gpu::Image& density() const { return density_; }
+    const gpu::Image& coefficients() const { return coefficients_; }
+    const gpu::Image& axes() const { return axes_; }
+    // Images are non-const for gpu::read_image, which records their state.
+    gpu::Image& density() { return density_; }
+    gpu::Image& coefficients() { return coefficients_; }
+    gpu::Image& axes() { return axes_; }
+    const gpu::Sampler& sampler() const { return sampler_; }
+
+    StorageOptions storage() const { return storage_; }
+    uint32_t bands() const { return bands_; }
+    std::array<uint32_t, 3> size() const { return size_; } // X, Y, Z
+    float tile() const { return tile_; }
+    float height() const { return height_; }
+    // Bytes of all three textures' texels (what the GPU stores, without alignment padding).
+    VkDeviceSize texture_bytes() const;
+
+private:
+    StorageOptions storage_;
+    uint32_t bands_ = 0;
+    std::array<uint32_t, 3> size_{0, 0, 0};
+    float tile_ = 0.0f;
+    float height_ = 0.0f;
+    gpu::Image density_;
+    gpu::Image coefficients_;
+    gpu::Image axes_;
+    gpu::Sampler sampler_;
+};
+
+} // namespace pelt::engine
