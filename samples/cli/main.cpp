@@ -1,9 +1,12 @@
 // pelt: the command line. `pelt bake` bakes fur (or a user's density volume) into a bake file;
-// `pelt info` summarises one; `pelt sh` projects an environment map to SH lighting. docs/bake.md and
-// docs/lighting.md describe every option.
+// `pelt info` summarises one; `pelt sh` projects an environment map to SH lighting; `pelt render` draws
+// a furry mesh headless into a PNG. docs/bake.md, docs/lighting.md and docs/rendering.md describe every
+// option.
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -12,12 +15,17 @@
 #include <thread>
 #include <vector>
 
+#include <glm/gtc/packing.hpp>
 #include <nlohmann/json.hpp>
 
 #include "pelt/bake/bake.h"
 #include "pelt/bake/bake_file.h"
 #include "pelt/bake/config.h"
+#include "pelt/engine/fur_asset.h"
 #include "pelt/engine/lighting.h"
+#include "pelt/engine/mesh.h"
+#include "pelt/engine/offscreen.h"
+#include "pelt/engine/shell_renderer.h"
 #include "pelt/gpu/context.h"
 #include "pelt/gpu/error.h"
 
@@ -29,6 +37,9 @@ constexpr const char* usage_text = R"(usage:
   pelt info FILE.exr
   pelt sh MAP.hdr|MAP.exr [--bands L] [--backend gpu|cpu] [--window none|hann|lanczos]
           [--validate] [--device NAME]
+  pelt render [--mesh torus|sphere|plane|FILE] [--fur BAKE.exr] [--light DIR,RGB]... [--size WxH]
+              [--shells N] [--fur-length L] [--tiling U,V] [--shading prt|fill] [--timings]
+              [--validate] [--device NAME] -o OUT.png
   pelt --help
 
 bake      synthesize the fur volume (or read --volume), bake SH transfer and ZH lobes, write OUT.exr
@@ -48,6 +59,19 @@ sh        project an equirectangular environment map (+z up, row 0 = zenith) to 
   --bands L         SH bands, 1..8 (default 5)
   --backend B       gpu (default) or cpu
   --window W        de-ringing window: none (default), hann or lanczos
+  --validate, --device NAME   as for bake
+render    draw a mesh with shell fur, PRT-shaded, headless into OUT.png (docs/rendering.md "Shell renderer")
+  --mesh M          torus (default), sphere, plane or a .gltf/.glb file
+  --fur FILE        a bake file (default: bake the built-in default config on the GPU first)
+  --light X,Y,Z,R,G,B  a directional light towards X,Y,Z of radiance R,G,B; repeatable; replaces the
+                    built-in light from above the camera (the constant ambient 0.1 stays)
+  --size WxH        image size (default 1024x768)
+  --shells N        shell count (default 16; 0: the skin alone)
+  --fur-length L    object-space length of the outermost shell's offset (default 0.1)
+  --tiling U,V      fur tiles per unit of uv (default 32,12: about square tiles on the default torus)
+  --shading S       prt (default) or fill (density only: the fill-rate floor)
+  --timings         print {"device", "size", "shells", "first_frame_ms", "frame_ms"} as JSON on stdout
+                    (frame_ms: median of 3 further frames, read-back included)
   --validate, --device NAME   as for bake
 )";
 
@@ -316,6 +340,222 @@ int run_sh(const std::vector<std::string>& args) {
     return 0;
 }
 
+std::vector<float> parse_floats(const std::string& text, size_t count, const std::string& what) {
+    std::vector<float> out;
+    size_t start = 0;
+    while (start <= text.size()) {
+        const size_t end = std::min(text.find(',', start), text.size());
+        const std::string part = text.substr(start, end - start);
+        size_t used = 0;
+        float v = 0.0f;
+        try {
+            v = std::stof(part, &used);
+        } catch (const std::exception&) {
+            used = 0;
+        }
+        if (part.empty() || used != part.size() || !std::isfinite(v)) {
+            throw UsageError("render: " + what + " expects " + std::to_string(count) +
+                             " comma-separated numbers, got '" + text + "'");
+        }
+        out.push_back(v);
+        start = end + 1;
+    }
+    if (out.size() != count) {
+        throw UsageError("render: " + what + " expects " + std::to_string(count) +
+                         " comma-separated numbers, got '" + text + "'");
+    }
+    return out;
+}
+
+uint32_t parse_count(const std::string& text, uint32_t min, uint32_t max, const std::string& what) {
+    if (text.empty() || text.size() > 6 || text.find_first_not_of("0123456789") != std::string::npos ||
+        std::stoul(text) < min || std::stoul(text) > max) {
+        throw UsageError("render: " + what + " expects an integer in [" + std::to_string(min) + ", " +
+                         std::to_string(max) + "], got '" + text + "'");
+    }
+    return uint32_t(std::stoul(text));
+}
+
+// Linear to sRGB-encoded 8 bits (PNG's convention), from the half-float target.
+uint8_t encode_srgb(float linear) {
+    const float c = std::clamp(linear, 0.0f, 1.0f);
+    const float s = c <= 0.0031308f ? 12.92f * c : 1.055f * std::pow(c, 1.0f / 2.4f) - 0.055f;
+    return uint8_t(std::lround(s * 255.0f));
+}
+
+int run_render(const std::vector<std::string>& args) {
+    std::string mesh_name = "torus";
+    std::string fur_file;
+    std::vector<std::string> light_texts;
+    std::string size_text = "1024x768";
+    std::string shells_text = "16";
+    std::string length_text = "0.1";
+    std::string tiling_text = "32,12";
+    std::string shading_name = "prt";
+    std::string output;
+    std::string device;
+    bool timings = false;
+    bool validate = false;
+    for (size_t i = 0; i < args.size(); ++i) {
+        const std::string& a = args[i];
+        auto value = [&](const char* option) -> const std::string& {
+            if (i + 1 >= args.size()) {
+                throw UsageError(std::string("render: ") + option + " needs a value");
+            }
+            return args[++i];
+        };
+        if (a == "--mesh") {
+            mesh_name = value("--mesh");
+        } else if (a == "--fur") {
+            fur_file = value("--fur");
+        } else if (a == "--light") {
+            light_texts.push_back(value("--light"));
+        } else if (a == "--size") {
+            size_text = value("--size");
+        } else if (a == "--shells") {
+            shells_text = value("--shells");
+        } else if (a == "--fur-length") {
+            length_text = value("--fur-length");
+        } else if (a == "--tiling") {
+            tiling_text = value("--tiling");
+        } else if (a == "--shading") {
+            shading_name = value("--shading");
+        } else if (a == "--device") {
+            device = value("--device");
+        } else if (a == "--timings") {
+            timings = true;
+        } else if (a == "--validate") {
+            validate = true;
+        } else if (a == "-o" || a == "--output") {
+            output = value("-o");
+        } else if (a == "-h" || a == "--help") {
+            std::cout << usage_text;
+            return 0;
+        } else {
+            throw UsageError("render: unknown argument '" + a + "'");
+        }
+    }
+    if (output.empty()) {
+        throw UsageError("render: missing -o OUT.png");
+    }
+    const size_t x = size_text.find('x');
+    if (x == std::string::npos) {
+        throw UsageError("render: --size expects WxH, got '" + size_text + "'");
+    }
+    const uint32_t width = parse_count(size_text.substr(0, x), 1, 16384, "--size width");
+    const uint32_t height = parse_count(size_text.substr(x + 1), 1, 16384, "--size height");
+    pelt::engine::Frame frame;
+    frame.shells = parse_count(shells_text, 0, 1024, "--shells");
+    frame.fur_length = parse_floats(length_text, 1, "--fur-length")[0];
+    const std::vector<float> tiling = parse_floats(tiling_text, 2, "--tiling");
+    frame.tiling = {tiling[0], tiling[1]};
+    if (shading_name != "prt" && shading_name != "fill") {
+        throw UsageError("render: --shading expects prt or fill, got '" + shading_name + "'");
+    }
+    frame.shading =
+        shading_name == "fill" ? pelt::engine::ShellShading::fill : pelt::engine::ShellShading::prt;
+    std::vector<std::vector<float>> lights;
+    for (const std::string& text : light_texts) {
+        lights.push_back(parse_floats(text, 6, "--light"));
+    }
+    // Fail before the bake, not after it, when the output cannot be written.
+    const std::filesystem::path output_dir = std::filesystem::path(output).parent_path();
+    if (!output_dir.empty() && !std::filesystem::is_directory(output_dir)) {
+        throw pelt::Error("cannot write '" + output + "': directory '" + output_dir.string() +
+                          "' does not exist");
+    }
+    const bool builtin = mesh_name == "torus" || mesh_name == "sphere" || mesh_name == "plane";
+    const pelt::engine::Mesh mesh =
+        builtin ? pelt::engine::make_builtin(mesh_name) : pelt::engine::load_gltf(mesh_name);
+
+    pelt::gpu::ContextOptions context_options;
+    context_options.validation = validate;
+    context_options.synchronization_validation = validate;
+    context_options.device_filter = device;
+    const std::unique_ptr<pelt::gpu::Context> ctx = pelt::gpu::Context::create(context_options);
+
+    std::optional<pelt::engine::FurAsset> fur;
+    if (fur_file.empty()) {
+        pelt::bake::BakeOptions options;
+        options.context = ctx.get();
+        ProgressBar bar;
+        options.progress = [&bar](const char* stage, double fraction) { bar.update(stage, fraction); };
+        fur.emplace(*ctx, pelt::bake::bake(pelt::bake::default_config(), options));
+    } else {
+        fur.emplace(pelt::engine::FurAsset::load(*ctx, fur_file));
+    }
+
+    const uint32_t bands = fur->bands();
+    if (lights.empty()) {
+        frame.lighting = pelt::engine::default_lighting(bands);
+    } else {
+        frame.lighting = pelt::engine::constant_ambient(glm::vec3(0.1f), bands);
+        for (const std::vector<float>& l : lights) {
+            const pelt::engine::ShLighting d =
+                pelt::engine::directional_light({l[0], l[1], l[2]}, {l[3], l[4], l[5]}, bands);
+            for (size_t i = 0; i < d.coefficients.size(); ++i) {
+                frame.lighting.coefficients[i] += d.coefficients[i];
+            }
+        }
+    }
+
+    const pelt::engine::MeshGpu gpu_mesh(*ctx, mesh);
+    frame.view_projection = pelt::engine::orbit_view_projection(gpu_mesh.bounds_min(), gpu_mesh.bounds_max(),
+                                                                float(width) / float(height));
+    // Half-float colour, encoded to sRGB on the host: 8-bit linear would band in the dark fur.
+    constexpr VkFormat color_format = VK_FORMAT_R16G16B16A16_SFLOAT;
+    pelt::engine::ShellRenderer renderer(*ctx, color_format, VK_FORMAT_D32_SFLOAT);
+    pelt::engine::OffscreenTarget target(*ctx, width, height, color_format);
+    const glm::vec4 background(0.02f, 0.02f, 0.025f, 1.0f);
+    auto render = [&] {
+        return pelt::engine::render_to_image(*ctx, renderer, target, gpu_mesh, *fur, frame, background);
+    };
+    auto ms_since = [](std::chrono::steady_clock::time_point start) {
+        return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    };
+    auto start = std::chrono::steady_clock::now();
+    const std::vector<std::byte> texels = render();
+    const double first_frame_ms = ms_since(start);
+    std::vector<double> frame_ms;
+    if (timings) {
+        for (int i = 0; i < 3; ++i) {
+            start = std::chrono::steady_clock::now();
+            (void)render();
+            frame_ms.push_back(ms_since(start));
+        }
+        std::sort(frame_ms.begin(), frame_ms.end());
+    }
+    const int validation_status = report_validation(ctx.get());
+    if (validation_status != 0) {
+        std::cerr << "pelt: render: validation reported problems; no output written\n";
+        return validation_status;
+    }
+
+    std::vector<std::byte> rgba8(size_t(width) * height * 4);
+    const auto* halves = reinterpret_cast<const uint16_t*>(texels.data());
+    for (size_t p = 0; p < size_t(width) * height; ++p) {
+        const float a = std::clamp(glm::unpackHalf1x16(halves[4 * p + 3]), 0.0f, 1.0f);
+        for (int c = 0; c < 3; ++c) {
+            // The target is premultiplied; PNG stores straight alpha.
+            const float v = glm::unpackHalf1x16(halves[4 * p + c]);
+            rgba8[4 * p + c] = std::byte{encode_srgb(a > 0.0f ? v / a : 0.0f)};
+        }
+        rgba8[4 * p + 3] = std::byte{uint8_t(std::lround(a * 255.0f))};
+    }
+    pelt::engine::write_png(output, width, height, rgba8);
+
+    if (timings) {
+        nlohmann::json j;
+        j["device"] = ctx->device_name();
+        j["size"] = {width, height};
+        j["shells"] = frame.shells;
+        j["first_frame_ms"] = first_frame_ms;
+        j["frame_ms"] = frame_ms[1];
+        std::cout << j.dump() << "\n";
+    }
+    return 0;
+}
+
 } // namespace
 
 int main(int argc, char** argv) {
@@ -339,6 +579,9 @@ int main(int argc, char** argv) {
         }
         if (command == "sh") {
             return run_sh(args);
+        }
+        if (command == "render") {
+            return run_render(args);
         }
         throw UsageError("unknown command '" + command + "'");
     } catch (const UsageError& e) {

@@ -23,6 +23,7 @@ using namespace glm;
 #include "common/sh.h"
 #include "common/shading.h"
 #include "common/shading_interface.h"
+#include "common/shell_interface.h"
 #include "common/transfer.h"
 #include "common/voxelize.h"
 #include "common/zh.h"

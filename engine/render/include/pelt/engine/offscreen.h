@@ -1,0 +1,59 @@
+#pragma once
+
+// Headless rendering (docs/rendering.md "Shell renderer"): the renderer's own colour and depth images,
+// one call that clears, records the shell renderer and reads the colour back, and a PNG writer.
+
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <span>
+#include <vector>
+
+#include <glm/vec4.hpp>
+#include <vulkan/vulkan.h>
+
+#include "pelt/engine/shell_renderer.h"
+#include "pelt/gpu/image.h"
+
+namespace pelt::gpu {
+class Context;
+}
+
+namespace pelt::engine {
+
+// A W x H colour image (the renderer's colour format, readable back) and a D32_SFLOAT depth image.
+// Move-only.
+class OffscreenTarget {
+public:
+    OffscreenTarget(const gpu::Context& ctx, uint32_t width, uint32_t height, VkFormat color_format);
+    ~OffscreenTarget();
+    OffscreenTarget(const OffscreenTarget&) = delete;
+    OffscreenTarget& operator=(const OffscreenTarget&) = delete;
+
+    uint32_t width() const { return color_.width(); }
+    uint32_t height() const { return color_.height(); }
+    gpu::Image& color() { return color_; }
+    VkImage depth_image() const { return depth_image_; }
+    VkImageView depth_view() const { return depth_view_; }
+
+private:
+    const gpu::Context& ctx_;
+    gpu::Image color_;
+    VkImage depth_image_ = VK_NULL_HANDLE;
+    VkDeviceMemory depth_memory_ = VK_NULL_HANDLE;
+    VkImageView depth_view_ = VK_NULL_HANDLE;
+};
+
+// Clears the target to `clear_color` (premultiplied RGBA), records renderer.record into one command
+// buffer, submits it, waits, and returns the colour texels (row-major, top row first, tightly packed in
+// the target's format). The renderer's colour format must be the target's.
+std::vector<std::byte> render_to_image(const gpu::Context& ctx, ShellRenderer& renderer,
+                                       OffscreenTarget& target, const MeshGpu& mesh, const FurAsset& fur,
+                                       const Frame& frame, glm::vec4 clear_color = glm::vec4(0.0f));
+
+// Writes 8-bit RGBA (row-major, top row first, width * height * 4 bytes) as PNG, through a temporary file
+// renamed into place (a failure leaves nothing). Throws pelt::Error naming the file.
+void write_png(const std::filesystem::path& path, uint32_t width, uint32_t height,
+               std::span<const std::byte> rgba8);
+
+} // namespace pelt::engine

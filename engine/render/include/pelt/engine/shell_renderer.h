@@ -1,0 +1,122 @@
+#pragma once
+
+// The headless-first shell renderer (docs/rendering.md "Shell renderer"): the skin (the mesh, opaque) and
+// n shells (one instanced draw, premultiplied alpha, inner to outer) shaded per fragment with the fur's
+// PRT lobes (shaders/render/shell.vert, shell.frag). It records into the caller's command buffer and
+// attachments, so a host engine embeds it as one more pass.
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <utility>
+
+#include <glm/mat4x4.hpp>
+#include <glm/vec2.hpp>
+#include <glm/vec3.hpp>
+#include <glm/vec4.hpp>
+#include <vulkan/vulkan.h>
+
+#include "pelt/engine/fur_asset.h"
+#include "pelt/engine/lighting.h"
+#include "pelt/engine/mesh.h"
+#include "pelt/gpu/buffer.h"
+
+namespace pelt::gpu {
+class Context;
+}
+
+namespace pelt::engine {
+
+// A mesh's vertices on the GPU, interleaved as shaders/common/shell_interface.h's ShellVertex
+// (position xyz, normal xyz, tangent xyzw, uv: 48 bytes), and its uint32 indices. Move-only.
+class MeshGpu {
+public:
+    // Throws pelt::Error when the mesh's arrays differ in length or it has no triangles.
+    MeshGpu(const gpu::Context& ctx, const Mesh& mesh);
+
+    const gpu::Buffer& vertices() const { return vertices_; }
+    const gpu::Buffer& indices() const { return indices_; }
+    uint32_t index_count() const { return index_count_; }
+    // The object-space bounding box of the positions.
+    glm::vec3 bounds_min() const { return bounds_min_; }
+    glm::vec3 bounds_max() const { return bounds_max_; }
+
+private:
+    gpu::Buffer vertices_;
+    gpu::Buffer indices_;
+    uint32_t index_count_ = 0;
+    glm::vec3 bounds_min_{0.0f};
+    glm::vec3 bounds_max_{0.0f};
+};
+
+// Where to draw: the caller's attachments, colour in COLOR_ATTACHMENT_OPTIMAL and depth in
+// DEPTH_ATTACHMENT_OPTIMAL when record() runs (they stay there). With `clear`, both are cleared at the
+// start of rendering (depth to 1); otherwise their contents are kept (several meshes into one target).
+struct DrawTarget {
+    VkImageView color = VK_NULL_HANDLE;
+    VkImageView depth = VK_NULL_HANDLE;
+    VkExtent2D extent{0, 0};
+    bool clear = false;
+    glm::vec4 clear_color{0.0f}; // premultiplied RGBA
+};
+
+enum class ShellShading {
+    prt,  // shade_prt with the shell level's lobes (shaders/common/shading.h)
+    fill, // density only, as premultiplied grey: the fill-rate floor of the shell pass
+};
+
+// One draw's parameters; the defaults in one place.
+struct Frame {
+    glm::mat4 view_projection{1.0f}; // world -> Vulkan clip space (y down, depth 0..1)
+    glm::mat4 model{1.0f};           // object -> world
+    ShLighting lighting;             // 1..8 bands; uploaded by record() (vkCmdUpdateBuffer)
+    glm::vec3 albedo{0.8f, 0.6f, 0.4f};
+    uint32_t shells = 16;    // n; 0 draws the skin alone
+    float fur_length = 0.1f; // object-space offset of the outermost shell
+    glm::vec2 tiling{1.0f};  // fur tiles per unit of uv
+    ShellShading shading = ShellShading::prt;
+};
+
+// The fixed default camera of `pelt render` (docs/rendering.md "Shell renderer"): it orbits the centre of
+// the box [bounds_min, bounds_max] at azimuth -60 degrees (from +x towards +y) and elevation 30 degrees
+// above the xy plane, +z up, with a 35 degree vertical field of view at the distance where the box's
+// bounding sphere fills 90% of the view's height. Vulkan clip space: y down, depth 0..1.
+glm::mat4 orbit_view_projection(glm::vec3 bounds_min, glm::vec3 bounds_max, float aspect);
+
+// The built-in lighting of `pelt render`: a directional light of radiance (0.8, 0.77, 0.72) from above the
+// default camera (the direction halfway between the camera's and +z) and a constant ambient of 0.1.
+ShLighting default_lighting(uint32_t bands = 5);
+
+class ShellRenderer {
+public:
+    // color_format: VK_FORMAT_R8G8B8A8_UNORM or VK_FORMAT_R16G16B16A16_SFLOAT; depth_format:
+    // VK_FORMAT_D32_SFLOAT. Throws pelt::Error for another format. Pipelines are built on first use.
+    ShellRenderer(const gpu::Context& ctx, VkFormat color_format, VkFormat depth_format);
+    ~ShellRenderer();
+    ShellRenderer(const ShellRenderer&) = delete;
+    ShellRenderer& operator=(const ShellRenderer&) = delete;
+
+    // Records, into `cmd` (outside any rendering): the upload of the frame's uniforms, then one
+    // vkCmdBeginRendering into the target with the skin and, when frame.shells > 0, the shells. The fur's
+    // textures must be in SHADER_READ_ONLY_OPTIMAL (as FurAsset leaves them). Successive records into
+    // one command buffer (or into command buffers submitted in order) are ordered by barriers on the
+    // renderer's uniform buffer; the buffers must outlive the command buffer's execution.
+    void record(VkCommandBuffer cmd, const DrawTarget& target, const MeshGpu& mesh, const FurAsset& fur,
+                const Frame& frame);
+
+    VkFormat color_format() const { return color_format_; }
+    VkFormat depth_format() const { return depth_format_; }
+
+private:
+    VkPipeline pipeline(int pass, int axes);
+
+    const gpu::Context& ctx_;
+    VkFormat color_format_;
+    VkFormat depth_format_;
+    VkDescriptorSetLayout set_layout_ = VK_NULL_HANDLE;
+    VkPipelineLayout layout_ = VK_NULL_HANDLE;
+    std::map<std::pair<int, int>, VkPipeline> pipelines_; // (pass, axes) -> pipeline
+    gpu::Buffer frame_buffer_;                            // ShellFrame (uniform)
+};
+
+} // namespace pelt::engine

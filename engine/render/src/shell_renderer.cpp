@@ -1,0 +1,405 @@
+// The shell renderer (docs/rendering.md "Shell renderer"): graphics pipelines with push descriptors and
+// dynamic rendering, recorded into the caller's command buffer.
+#include "pelt/engine/shell_renderer.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+#include <glm/gtc/matrix_transform.hpp>
+
+#include "common/cxx.h"
+#include "pelt/gpu/barriers.h"
+#include "pelt/gpu/check.h"
+#include "pelt/gpu/context.h"
+#include "pelt/gpu/error.h"
+#include "pelt_spirv/shell_frag.h"
+#include "pelt_spirv/shell_vert.h"
+
+namespace pelt::engine {
+
+namespace {
+
+// A device-local buffer of `usage` holding `data`, through a staging copy; the barrier at the end makes
+// the copy visible to `dst_stage`/`dst_access` of later submissions.
+gpu::Buffer upload_buffer(const gpu::Context& ctx, std::span<const std::byte> data, VkBufferUsageFlags usage,
+                          VkPipelineStageFlags2 dst_stage, VkAccessFlags2 dst_access, const char* name) {
+    gpu::Buffer staging(ctx, data.size(), VK_BUFFER_USAGE_TRANSFER_SRC_BIT, gpu::MemoryUsage::upload, name);
+    std::memcpy(staging.mapped(), data.data(), data.size());
+    staging.flush();
+    gpu::Buffer buffer(ctx, data.size(), usage | VK_BUFFER_USAGE_TRANSFER_DST_BIT, gpu::MemoryUsage::device,
+                       name);
+    ctx.submit_and_wait([&](VkCommandBuffer cmd) {
+        const VkBufferCopy region{0, 0, data.size()};
+        vkCmdCopyBuffer(cmd, staging.handle(), buffer.handle(), 1, &region);
+        gpu::buffer_barrier(cmd, buffer, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
+                            dst_stage, dst_access);
+    });
+    return buffer;
+}
+
+// RAII for the shader modules of one pipeline build.
+struct ShaderModule {
+    VkDevice device;
+    VkShaderModule module = VK_NULL_HANDLE;
+    ShaderModule(VkDevice d, std::span<const uint32_t> spirv) : device(d) {
+        VkShaderModuleCreateInfo info{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
+        info.codeSize = spirv.size_bytes();
+        info.pCode = spirv.data();
+        PELT_VK_CHECK(vkCreateShaderModule(device, &info, nullptr, &module));
+    }
+    ~ShaderModule() { vkDestroyShaderModule(device, module, nullptr); }
+    ShaderModule(const ShaderModule&) = delete;
+    ShaderModule& operator=(const ShaderModule&) = delete;
+};
+
+int axes_variant(AxisEncoding axes) {
+    return axes == AxisEncoding::unit_vector ? shader::SHELL_AXES_UNIT : shader::SHELL_AXES_OCT;
+}
+
+} // namespace
+
+// The default camera's direction from the target, shared by the camera and the default light.
+glm::vec3 orbit_direction() {
+    const float azimuth = glm::radians(-60.0f);
+    const float elevation = glm::radians(30.0f);
+    return {std::cos(elevation) * std::cos(azimuth), std::cos(elevation) * std::sin(azimuth),
+            std::sin(elevation)};
+}
+
+glm::mat4 orbit_view_projection(glm::vec3 bounds_min, glm::vec3 bounds_max, float aspect) {
+    const glm::vec3 centre = 0.5f * (bounds_min + bounds_max);
+    const float radius = std::max(0.5f * glm::length(bounds_max - bounds_min), 1e-6f);
+    const float fov = glm::radians(35.0f);
+    const float distance = radius / (0.9f * std::sin(0.5f * fov));
+    const glm::vec3 eye = centre + distance * orbit_direction();
+    const glm::mat4 view = glm::lookAtRH(eye, centre, glm::vec3(0.0f, 0.0f, 1.0f));
+    glm::mat4 projection = glm::perspectiveRH_ZO(
+        fov, aspect, std::max(distance - 2.0f * radius, 1e-3f * distance), distance + 2.0f * radius);
+    projection[1][1] = -projection[1][1]; // Vulkan's clip-space y points down
+    return projection * view;
+}
+
+ShLighting default_lighting(uint32_t bands) {
+    const glm::vec3 direction = glm::normalize(orbit_direction() + glm::vec3(0.0f, 0.0f, 1.0f));
+    ShLighting lighting = directional_light(direction, glm::vec3(0.8f, 0.77f, 0.72f), bands);
+    const ShLighting ambient = constant_ambient(glm::vec3(0.1f), bands);
+    for (size_t i = 0; i < lighting.coefficients.size(); ++i) {
+        lighting.coefficients[i] += ambient.coefficients[i];
+    }
+    return lighting;
+}
+
+MeshGpu::MeshGpu(const gpu::Context& ctx, const Mesh& mesh) {
+    const size_t n = mesh.positions.size();
+    if (n == 0 || mesh.normals.size() != n || mesh.tangents.size() != n || mesh.uvs.size() != n) {
+        throw Error("MeshGpu: positions, normals, tangents and uvs must have the same non-zero length (" +
+                    std::to_string(n) + ", " + std::to_string(mesh.normals.size()) + ", " +
+                    std::to_string(mesh.tangents.size()) + ", " + std::to_string(mesh.uvs.size()) + ")");
+    }
+    if (mesh.indices.empty() || mesh.indices.size() % 3 != 0) {
+        throw Error("MeshGpu: the index count must be a non-zero multiple of 3, got " +
+                    std::to_string(mesh.indices.size()));
+    }
+    for (const uint32_t i : mesh.indices) {
+        if (i >= n) {
+            throw Error("MeshGpu: index " + std::to_string(i) + " out of range (" + std::to_string(n) +
+                        " vertices)");
+        }
+    }
+    std::vector<shader::ShellVertex> vertices(n);
+    bounds_min_ = bounds_max_ = mesh.positions[0];
+    for (size_t i = 0; i < n; ++i) {
+        vertices[i] = {mesh.positions[i], mesh.normals[i], mesh.tangents[i], mesh.uvs[i]};
+        bounds_min_ = glm::min(bounds_min_, mesh.positions[i]);
+        bounds_max_ = glm::max(bounds_max_, mesh.positions[i]);
+    }
+    vertices_ = upload_buffer(ctx, std::as_bytes(std::span(vertices)), VK_BUFFER_USAGE_VERTEX_BUFFER_BIT,
+                              VK_PIPELINE_STAGE_2_VERTEX_ATTRIBUTE_INPUT_BIT,
+                              VK_ACCESS_2_VERTEX_ATTRIBUTE_READ_BIT, "mesh vertices");
+    indices_ = upload_buffer(ctx, std::as_bytes(std::span(mesh.indices)), VK_BUFFER_USAGE_INDEX_BUFFER_BIT,
+                             VK_PIPELINE_STAGE_2_INDEX_INPUT_BIT, VK_ACCESS_2_INDEX_READ_BIT, "mesh indices");
+    index_count_ = uint32_t(mesh.indices.size());
+}
+
+ShellRenderer::ShellRenderer(const gpu::Context& ctx, VkFormat color_format, VkFormat depth_format)
+    : ctx_(ctx), color_format_(color_format), depth_format_(depth_format) {
+    if (color_format != VK_FORMAT_R8G8B8A8_UNORM && color_format != VK_FORMAT_R16G16B16A16_SFLOAT) {
+        throw Error(std::string("ShellRenderer: colour format must be VK_FORMAT_R8G8B8A8_UNORM or "
+                                "VK_FORMAT_R16G16B16A16_SFLOAT, got ") +
+                    gpu::format_name(color_format));
+    }
+    if (depth_format != VK_FORMAT_D32_SFLOAT) {
+        throw Error(std::string("ShellRenderer: depth format must be VK_FORMAT_D32_SFLOAT, got ") +
+                    gpu::format_name(depth_format));
+    }
+    const VkDevice device = ctx.device();
+    const VkShaderStageFlags both = VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT;
+    const std::array<VkDescriptorSetLayoutBinding, 4> bindings{{
+        {0, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1, both, nullptr},
+        {1, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr},
+        {2, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr},
+        {3, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr},
+    }};
+    VkDescriptorSetLayoutCreateInfo set_info{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
+    set_info.flags = VK_DESCRIPTOR_SET_LAYOUT_CREATE_PUSH_DESCRIPTOR_BIT_KHR;
+    set_info.bindingCount = uint32_t(bindings.size());
+    set_info.pBindings = bindings.data();
+    PELT_VK_CHECK(vkCreateDescriptorSetLayout(device, &set_info, nullptr, &set_layout_));
+    try {
+        const VkPushConstantRange range{both, 0, sizeof(shader::ShellPush)};
+        VkPipelineLayoutCreateInfo layout_info{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
+        layout_info.setLayoutCount = 1;
+        layout_info.pSetLayouts = &set_layout_;
+        layout_info.pushConstantRangeCount = 1;
+        layout_info.pPushConstantRanges = &range;
+        PELT_VK_CHECK(vkCreatePipelineLayout(device, &layout_info, nullptr, &layout_));
+        frame_buffer_ = gpu::Buffer(ctx, sizeof(shader::ShellFrame),
+                                    VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+                                    gpu::MemoryUsage::device, "shell frame");
+    } catch (...) {
+        vkDestroyPipelineLayout(device, layout_, nullptr);
+        vkDestroyDescriptorSetLayout(device, set_layout_, nullptr);
+        throw;
+    }
+}
+
+ShellRenderer::~ShellRenderer() {
+    const VkDevice device = ctx_.device();
+    for (const auto& [key, pipeline] : pipelines_) {
+        vkDestroyPipeline(device, pipeline, nullptr);
+    }
+    vkDestroyPipelineLayout(device, layout_, nullptr);
+    vkDestroyDescriptorSetLayout(device, set_layout_, nullptr);
+}
+
+VkPipeline ShellRenderer::pipeline(int pass, int axes) {
+    const auto found = pipelines_.find({pass, axes});
+    if (found != pipelines_.end()) {
+        return found->second;
+    }
+    const VkDevice device = ctx_.device();
+    const ShaderModule vert(device, pelt_spirv_shell_vert);
+    const ShaderModule frag(device, pelt_spirv_shell_frag);
+
+    const std::array<int32_t, 2> constants{pass, axes};
+    const std::array<VkSpecializationMapEntry, 2> entries{{
+        {uint32_t(shader::SHELL_SPEC_PASS), 0, sizeof(int32_t)},
+        {uint32_t(shader::SHELL_SPEC_AXES), sizeof(int32_t), sizeof(int32_t)},
+    }};
+    const VkSpecializationInfo spec{uint32_t(entries.size()), entries.data(), sizeof(constants),
+                                    constants.data()};
+    std::array<VkPipelineShaderStageCreateInfo, 2> stages{};
+    stages[0] = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO};
+    stages[0].stage = VK_SHADER_STAGE_VERTEX_BIT;
+    stages[0].module = vert.module;
+    stages[0].pName = "main";
+    stages[0].pSpecializationInfo = &spec;
+    stages[1] = stages[0];
+    stages[1].stage = VK_SHADER_STAGE_FRAGMENT_BIT;
+    stages[1].module = frag.module;
+
+    const VkVertexInputBindingDescription binding{0, sizeof(shader::ShellVertex),
+                                                  VK_VERTEX_INPUT_RATE_VERTEX};
+    const std::array<VkVertexInputAttributeDescription, 4> attributes{{
+        {0, 0, VK_FORMAT_R32G32B32_SFLOAT, uint32_t(offsetof(shader::ShellVertex, position))},
+        {1, 0, VK_FORMAT_R32G32B32_SFLOAT, uint32_t(offsetof(shader::ShellVertex, normal))},
+        {2, 0, VK_FORMAT_R32G32B32A32_SFLOAT, uint32_t(offsetof(shader::ShellVertex, tangent))},
+        {3, 0, VK_FORMAT_R32G32_SFLOAT, uint32_t(offsetof(shader::ShellVertex, uv))},
+    }};
+    VkPipelineVertexInputStateCreateInfo vertex_input{
+        VK_STRUCTURE_TYPE_PIPELINE_VERTEX_INPUT_STATE_CREATE_INFO};
+    vertex_input.vertexBindingDescriptionCount = 1;
+    vertex_input.pVertexBindingDescriptions = &binding;
+    vertex_input.vertexAttributeDescriptionCount = uint32_t(attributes.size());
+    vertex_input.pVertexAttributeDescriptions = attributes.data();
+
+    VkPipelineInputAssemblyStateCreateInfo assembly{
+        VK_STRUCTURE_TYPE_PIPELINE_INPUT_ASSEMBLY_STATE_CREATE_INFO};
+    assembly.topology = VK_PRIMITIVE_TOPOLOGY_TRIANGLE_LIST;
+    VkPipelineViewportStateCreateInfo viewport{VK_STRUCTURE_TYPE_PIPELINE_VIEWPORT_STATE_CREATE_INFO};
+    viewport.viewportCount = 1;
+    viewport.scissorCount = 1;
+
+    // Back faces culled for skin and shells: the mesh is closed or seen from its front, and a shell's back
+    // faces lie behind the opaque skin. Counter-clockwise fronts, as in the mesh (the projection flips y).
+    VkPipelineRasterizationStateCreateInfo raster{VK_STRUCTURE_TYPE_PIPELINE_RASTERIZATION_STATE_CREATE_INFO};
+    raster.polygonMode = VK_POLYGON_MODE_FILL;
+    raster.cullMode = VK_CULL_MODE_BACK_BIT;
+    raster.frontFace = VK_FRONT_FACE_COUNTER_CLOCKWISE;
+    raster.lineWidth = 1.0f;
+    VkPipelineMultisampleStateCreateInfo multisample{
+        VK_STRUCTURE_TYPE_PIPELINE_MULTISAMPLE_STATE_CREATE_INFO};
+    multisample.rasterizationSamples = VK_SAMPLE_COUNT_1_BIT;
+
+    const bool skin = pass == shader::SHELL_PASS_SKIN;
+    // The skin writes depth; the shells test against it but do not write, so every shell behind the
+    // outer ones still blends (drawn inner to outer: instance order).
+    VkPipelineDepthStencilStateCreateInfo depth{VK_STRUCTURE_TYPE_PIPELINE_DEPTH_STENCIL_STATE_CREATE_INFO};
+    depth.depthTestEnable = VK_TRUE;
+    depth.depthWriteEnable = skin ? VK_TRUE : VK_FALSE;
+    depth.depthCompareOp = VK_COMPARE_OP_LESS;
+
+    // Premultiplied alpha "over": dst = src + (1 - src.a) dst, in colour and alpha alike.
+    VkPipelineColorBlendAttachmentState blend{};
+    blend.blendEnable = skin ? VK_FALSE : VK_TRUE;
+    blend.srcColorBlendFactor = VK_BLEND_FACTOR_ONE;
+    blend.dstColorBlendFactor = VK_BLEND_FACTOR_ONE_MINUS_SRC_ALPHA;
+    blend.colorBlendOp = VK_BLEND_OP_ADD;
+    blend.srcAlphaBlendFactor = VK_BLEND_FACTOR_ONE;
+    blend.dstAlphaBlendFactor = VK_BLEND_FACTOR_ONE_MINUS_SRC_ALPHA;
+    blend.alphaBlendOp = VK_BLEND_OP_ADD;
+    blend.colorWriteMask = VK_COLOR_COMPONENT_R_BIT | VK_COLOR_COMPONENT_G_BIT | VK_COLOR_COMPONENT_B_BIT |
+                           VK_COLOR_COMPONENT_A_BIT;
+    VkPipelineColorBlendStateCreateInfo blend_state{VK_STRUCTURE_TYPE_PIPELINE_COLOR_BLEND_STATE_CREATE_INFO};
+    blend_state.attachmentCount = 1;
+    blend_state.pAttachments = &blend;
+
+    const std::array<VkDynamicState, 2> dynamic_states{VK_DYNAMIC_STATE_VIEWPORT, VK_DYNAMIC_STATE_SCISSOR};
+    VkPipelineDynamicStateCreateInfo dynamic{VK_STRUCTURE_TYPE_PIPELINE_DYNAMIC_STATE_CREATE_INFO};
+    dynamic.dynamicStateCount = uint32_t(dynamic_states.size());
+    dynamic.pDynamicStates = dynamic_states.data();
+
+    VkPipelineRenderingCreateInfo rendering{VK_STRUCTURE_TYPE_PIPELINE_RENDERING_CREATE_INFO};
+    rendering.colorAttachmentCount = 1;
+    rendering.pColorAttachmentFormats = &color_format_;
+    rendering.depthAttachmentFormat = depth_format_;
+
+    VkGraphicsPipelineCreateInfo info{VK_STRUCTURE_TYPE_GRAPHICS_PIPELINE_CREATE_INFO};
+    info.pNext = &rendering;
+    info.stageCount = uint32_t(stages.size());
+    info.pStages = stages.data();
+    info.pVertexInputState = &vertex_input;
+    info.pInputAssemblyState = &assembly;
+    info.pViewportState = &viewport;
+    info.pRasterizationState = &raster;
+    info.pMultisampleState = &multisample;
+    info.pDepthStencilState = &depth;
+    info.pColorBlendState = &blend_state;
+    info.pDynamicState = &dynamic;
+    info.layout = layout_;
+    VkPipeline pipeline = VK_NULL_HANDLE;
+    PELT_VK_CHECK(vkCreateGraphicsPipelines(device, VK_NULL_HANDLE, 1, &info, nullptr, &pipeline));
+    const std::string name = std::string(skin                             ? "skin"
+                                         : pass == shader::SHELL_PASS_PRT ? "shells prt"
+                                                                          : "shells fill") +
+                             (axes == shader::SHELL_AXES_OCT ? " (octahedral axes)" : " (unit axes)");
+    ctx_.set_name(VK_OBJECT_TYPE_PIPELINE, uint64_t(pipeline), name.c_str());
+    pipelines_.emplace(std::pair{pass, axes}, pipeline);
+    return pipeline;
+}
+
+void ShellRenderer::record(VkCommandBuffer cmd, const DrawTarget& target, const MeshGpu& mesh,
+                           const FurAsset& fur, const Frame& frame) {
+    const ShLighting& lighting = frame.lighting;
+    if (lighting.bands < 1 || lighting.bands > uint32_t(shader::SH_MAX_BANDS) ||
+        lighting.coefficients.size() != size_t(lighting.bands) * lighting.bands) {
+        throw Error("ShellRenderer::record: lighting must have 1..8 bands and bands^2 coefficients, got " +
+                    std::to_string(lighting.bands) + " bands and " +
+                    std::to_string(lighting.coefficients.size()) + " coefficients");
+    }
+    if (target.color == VK_NULL_HANDLE || target.depth == VK_NULL_HANDLE || target.extent.width == 0 ||
+        target.extent.height == 0) {
+        throw Error("ShellRenderer::record: the target needs colour and depth views and a non-zero extent");
+    }
+    const int axes = axes_variant(fur.storage().axes);
+    const VkPipeline skin_pipeline = pipeline(shader::SHELL_PASS_SKIN, axes);
+    const VkPipeline shell_pipeline =
+        frame.shells > 0
+            ? pipeline(frame.shading == ShellShading::fill ? shader::SHELL_PASS_FILL : shader::SHELL_PASS_PRT,
+                       axes)
+            : VK_NULL_HANDLE;
+
+    shader::ShellFrame uniforms{};
+    uniforms.view_projection = frame.view_projection;
+    uniforms.model = frame.model;
+    uniforms.normal_matrix = glm::mat4(glm::transpose(glm::inverse(glm::mat3(frame.model))));
+    uniforms.albedo = glm::vec4(frame.albedo, 0.0f);
+    for (size_t i = 0; i < lighting.coefficients.size(); ++i) {
+        uniforms.lighting[i] = glm::vec4(lighting.coefficients[i], 0.0f);
+    }
+    // The previous record's draws read the uniforms (write-after-read: an execution dependency), then
+    // this record's draws read the new ones.
+    const VkPipelineStageFlags2 shader_stages =
+        VK_PIPELINE_STAGE_2_VERTEX_SHADER_BIT | VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT;
+    gpu::buffer_barrier(cmd, frame_buffer_, shader_stages, VK_ACCESS_2_NONE, VK_PIPELINE_STAGE_2_TRANSFER_BIT,
+                        VK_ACCESS_2_TRANSFER_WRITE_BIT);
+    vkCmdUpdateBuffer(cmd, frame_buffer_.handle(), 0, sizeof(uniforms), &uniforms);
+    gpu::buffer_barrier(cmd, frame_buffer_, VK_PIPELINE_STAGE_2_TRANSFER_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
+                        shader_stages, VK_ACCESS_2_UNIFORM_READ_BIT);
+
+    VkRenderingAttachmentInfo color{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
+    color.imageView = target.color;
+    color.imageLayout = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL;
+    color.loadOp = target.clear ? VK_ATTACHMENT_LOAD_OP_CLEAR : VK_ATTACHMENT_LOAD_OP_LOAD;
+    color.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
+    color.clearValue.color = {
+        {target.clear_color.r, target.clear_color.g, target.clear_color.b, target.clear_color.a}};
+    VkRenderingAttachmentInfo depth{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
+    depth.imageView = target.depth;
+    depth.imageLayout = VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL;
+    depth.loadOp = color.loadOp;
+    depth.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
+    depth.clearValue.depthStencil = {1.0f, 0};
+    VkRenderingInfo rendering{VK_STRUCTURE_TYPE_RENDERING_INFO};
+    rendering.renderArea = {{0, 0}, target.extent};
+    rendering.layerCount = 1;
+    rendering.colorAttachmentCount = 1;
+    rendering.pColorAttachments = &color;
+    rendering.pDepthAttachment = &depth;
+    vkCmdBeginRendering(cmd, &rendering);
+
+    const VkViewport viewport{0.0f, 0.0f, float(target.extent.width), float(target.extent.height),
+                              0.0f, 1.0f};
+    const VkRect2D scissor{{0, 0}, target.extent};
+    vkCmdSetViewport(cmd, 0, 1, &viewport);
+    vkCmdSetScissor(cmd, 0, 1, &scissor);
+
+    const VkDescriptorBufferInfo frame_info{frame_buffer_.handle(), 0, VK_WHOLE_SIZE};
+    const VkSampler sampler = fur.sampler().handle();
+    const std::array<VkDescriptorImageInfo, 3> images{{
+        {sampler, fur.density().view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL},
+        {sampler, fur.coefficients().view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL},
+        {sampler, fur.axes().view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL},
+    }};
+    std::array<VkWriteDescriptorSet, 4> writes{};
+    for (uint32_t i = 0; i < writes.size(); ++i) {
+        writes[i] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
+        writes[i].dstBinding = i;
+        writes[i].descriptorCount = 1;
+        if (i == 0) {
+            writes[i].descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER;
+            writes[i].pBufferInfo = &frame_info;
+        } else {
+            writes[i].descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
+            writes[i].pImageInfo = &images[i - 1];
+        }
+    }
+    const auto size = fur.size();
+    const shader::ShellPush push{frame.shells, size[2], fur.bands(), frame.fur_length, frame.tiling, 0u, 0u};
+    const VkDeviceSize offset = 0;
+    const VkBuffer vertex_buffer = mesh.vertices().handle();
+    vkCmdBindVertexBuffers(cmd, 0, 1, &vertex_buffer, &offset);
+    vkCmdBindIndexBuffer(cmd, mesh.indices().handle(), 0, VK_INDEX_TYPE_UINT32);
+
+    // Push descriptors and push constants are set after each bind: both pipelines share the layout.
+    for (const VkPipeline p : {skin_pipeline, shell_pipeline}) {
+        if (p == VK_NULL_HANDLE) {
+            continue;
+        }
+        vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, p);
+        ctx_.cmd_push_descriptor_set(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, layout_, 0,
+                                     uint32_t(writes.size()), writes.data());
+        vkCmdPushConstants(cmd, layout_, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0,
+                           sizeof(push), &push);
+        // Skin: one instance. Shells: instance i = shell i, in order, so inner shells blend first.
+        vkCmdDrawIndexed(cmd, mesh.index_count(), p == skin_pipeline ? 1 : frame.shells, 0, 0, 0);
+    }
+    vkCmdEndRendering(cmd);
+}
+
+} // namespace pelt::engine

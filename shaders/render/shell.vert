@@ -1,0 +1,40 @@
+#version 460
+// The shell renderer's vertex shader (docs/rendering.md "Shell renderer"), one pipeline per pass
+// (constant_id 0): the skin draws the mesh itself; the shells are one instanced draw, instance i offset
+// along the normal by (i + 1) / n * fur_length and sampling fur level shell_level(i, n, Z).
+// Layout: shaders/common/shell_interface.h.
+#extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_control_flow_attributes : require
+
+#include "common/shell_interface.h"
+
+layout(constant_id = 0) const int PASS = SHELL_PASS_SKIN;
+
+layout(location = 0) in vec3 in_position;
+layout(location = 1) in vec3 in_normal;
+layout(location = 2) in vec4 in_tangent;
+layout(location = 3) in vec2 in_uv;
+
+layout(location = 0) out vec3 out_normal;
+layout(location = 1) out vec4 out_tangent;
+layout(location = 2) out vec2 out_uv;
+layout(location = 3) flat out uint out_level;
+
+layout(std140, binding = 0) uniform FrameBlock { ShellFrame frame; };
+layout(push_constant) uniform Push { ShellPush push; };
+
+void main() {
+    float offset = 0.0;
+    uint level = 0u;
+    if (PASS != SHELL_PASS_SKIN) {
+        const uint i = uint(gl_InstanceIndex);
+        offset = float(i + 1u) / float(push.shells) * push.fur_length;
+        level = shell_level(i, push.shells, push.levels);
+    }
+    const vec4 world = frame.model * vec4(in_position + offset * in_normal, 1.0);
+    gl_Position = frame.view_projection * world;
+    out_normal = mat3(frame.normal_matrix) * in_normal;
+    out_tangent = vec4(mat3(frame.model) * in_tangent.xyz, in_tangent.w);
+    out_uv = in_uv * push.tiling;
+    out_level = level;
+}

@@ -1,0 +1,159 @@
+// The shell renderer (docs/rendering.md "Shell renderer") on small headless targets: fur of zero density
+// adds nothing to the skin, the fill variant covers exactly the pixels the PRT variant covers, shells
+// grow the silhouette, and repeated frames into one target are validation-clean (the fixture fails on
+// any validation or synchronization message).
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "pelt/bake/bake_result.h"
+#include "pelt/bake/config.h"
+#include "pelt/engine/fur_asset.h"
+#include "pelt/engine/lighting.h"
+#include "pelt/engine/mesh.h"
+#include "pelt/engine/offscreen.h"
+#include "pelt/engine/shell_renderer.h"
+#include "vulkan_fixture.h"
+
+namespace pelt::test {
+namespace {
+
+constexpr uint32_t kWidth = 128;
+constexpr uint32_t kHeight = 96;
+constexpr uint32_t kBands = 3;
+
+// A hand-made bake (no GPU bake, to keep lavapipe fast): X x Y x Z voxels, density 1 on the strands
+// (texels where (3i + 5j) % 4 == 0, every level) or nowhere, and the same lobes everywhere: g*_0 = 1 and
+// band lobes along the normal.
+bake::BakeResult synthetic_bake(bool strands) {
+    bake::BakeResult bake;
+    bake.config = bake::default_config();
+    bake.config.volume.size = {8, 8, 4};
+    bake.config.transfer.bands = kBands;
+    const auto [X, Y, Z] = bake.config.volume.size;
+    const uint64_t voxels = bake.config.voxel_count();
+    bake.density.assign(voxels, 0.0f);
+    bake.sh.assign(voxels * bake.config.coeff_count(), 0.0f);
+    bake.lobes.assign(voxels * bake.config.lobe_floats(), 0.0f);
+    for (uint32_t k = 0; k < Z; ++k) {
+        for (uint32_t j = 0; j < Y; ++j) {
+            for (uint32_t i = 0; i < X; ++i) {
+                const uint64_t v = (uint64_t(k) * Y + j) * X + i;
+                bake.density[v] = strands && (3 * i + 5 * j) % 4 == 0 ? 1.0f : 0.0f;
+                float* lobe = bake.lobes.data() + v * bake.config.lobe_floats();
+                lobe[0] = 1.0f;
+                for (uint32_t l = 1; l < kBands; ++l) {
+                    float* band = lobe + 1 + 4 * (l - 1);
+                    band[0] = 0.5f / float(l);
+                    band[3] = 1.0f; // axis (0, 0, 1): the normal
+                }
+            }
+        }
+    }
+    return bake;
+}
+
+struct Scene {
+    engine::Mesh mesh = engine::make_torus(1.0f, 0.4f, 48, 24);
+    engine::MeshGpu gpu_mesh;
+    engine::Frame frame;
+    explicit Scene(const gpu::Context& ctx) : gpu_mesh(ctx, mesh) {
+        frame.view_projection = engine::orbit_view_projection(gpu_mesh.bounds_min(), gpu_mesh.bounds_max(),
+                                                              float(kWidth) / float(kHeight));
+        frame.lighting = engine::default_lighting(kBands);
+        frame.shells = 8;
+        frame.fur_length = 0.15f;
+        frame.tiling = {12.0f, 4.0f};
+    }
+};
+
+size_t count_alpha(const std::vector<std::byte>& rgba, bool covered) {
+    size_t n = 0;
+    for (size_t i = 3; i < rgba.size(); i += 4) {
+        n += (rgba[i] != std::byte{0}) == covered ? 1 : 0;
+    }
+    return n;
+}
+
+class ShellRendererTest : public VulkanTest {};
+
+TEST_F(ShellRendererTest, ZeroDensityFurRendersExactlyTheSkin) {
+    Scene scene(ctx());
+    const engine::FurAsset fur(ctx(), synthetic_bake(false));
+    engine::ShellRenderer renderer(ctx(), VK_FORMAT_R8G8B8A8_UNORM, VK_FORMAT_D32_SFLOAT);
+    engine::OffscreenTarget target(ctx(), kWidth, kHeight, VK_FORMAT_R8G8B8A8_UNORM);
+
+    const auto with_shells =
+        engine::render_to_image(ctx(), renderer, target, scene.gpu_mesh, fur, scene.frame);
+    engine::Frame skin_only = scene.frame;
+    skin_only.shells = 0;
+    const auto skin = engine::render_to_image(ctx(), renderer, target, scene.gpu_mesh, fur, skin_only);
+
+    // The skin is there (opaque, lit) and not everywhere, so the comparison means something.
+    EXPECT_GT(count_alpha(skin, true), size_t(kWidth * kHeight / 20));
+    EXPECT_GT(count_alpha(skin, false), size_t(kWidth * kHeight / 5));
+    size_t lit = 0;
+    for (size_t i = 0; i < skin.size(); i += 4) {
+        lit += skin[i] > std::byte{10} ? 1 : 0;
+    }
+    EXPECT_GT(lit, size_t(0));
+    EXPECT_EQ(with_shells, skin);
+}
+
+TEST_F(ShellRendererTest, FillCoversThePixelsOfPrt) {
+    Scene scene(ctx());
+    const engine::FurAsset fur(ctx(), synthetic_bake(true));
+    engine::ShellRenderer renderer(ctx(), VK_FORMAT_R8G8B8A8_UNORM, VK_FORMAT_D32_SFLOAT);
+    engine::OffscreenTarget target(ctx(), kWidth, kHeight, VK_FORMAT_R8G8B8A8_UNORM);
+
+    const auto prt = engine::render_to_image(ctx(), renderer, target, scene.gpu_mesh, fur, scene.frame);
+    engine::Frame fill_frame = scene.frame;
+    fill_frame.shading = engine::ShellShading::fill;
+    const auto fill = engine::render_to_image(ctx(), renderer, target, scene.gpu_mesh, fur, fill_frame);
+    ASSERT_EQ(prt.size(), fill.size());
+    size_t differ = 0;
+    for (size_t i = 3; i < prt.size(); i += 4) {
+        differ += (prt[i] != std::byte{0}) != (fill[i] != std::byte{0}) ? 1 : 0;
+    }
+    EXPECT_EQ(differ, size_t(0));
+    EXPECT_GT(count_alpha(prt, true), size_t(0));
+}
+
+TEST_F(ShellRendererTest, TorusHasFurAndBackground) {
+    Scene scene(ctx());
+    const engine::FurAsset fur(ctx(), synthetic_bake(true));
+    engine::ShellRenderer renderer(ctx(), VK_FORMAT_R8G8B8A8_UNORM, VK_FORMAT_D32_SFLOAT);
+    engine::OffscreenTarget target(ctx(), kWidth, kHeight, VK_FORMAT_R8G8B8A8_UNORM);
+
+    const auto furry = engine::render_to_image(ctx(), renderer, target, scene.gpu_mesh, fur, scene.frame);
+    engine::Frame skin_only = scene.frame;
+    skin_only.shells = 0;
+    const auto skin = engine::render_to_image(ctx(), renderer, target, scene.gpu_mesh, fur, skin_only);
+
+    size_t fur_pixels = 0; // covered by shells alone, outside the skin's silhouette
+    size_t changed = 0;    // inside the silhouette, changed by the shells
+    for (size_t i = 0; i < furry.size(); i += 4) {
+        const bool skin_covered = skin[i + 3] != std::byte{0};
+        fur_pixels += !skin_covered && furry[i + 3] != std::byte{0} ? 1 : 0;
+        changed += skin_covered && (furry[i] != skin[i] || furry[i + 1] != skin[i + 1]) ? 1 : 0;
+    }
+    EXPECT_GT(fur_pixels, size_t(0));
+    EXPECT_GT(changed, size_t(0));
+    EXPECT_GT(count_alpha(furry, false), size_t(kWidth * kHeight / 5));
+}
+
+TEST_F(ShellRendererTest, HalfFloatTargetAndUnitAxes) {
+    Scene scene(ctx());
+    engine::StorageOptions storage;
+    storage.axes = engine::AxisEncoding::unit_vector;
+    const engine::FurAsset fur(ctx(), synthetic_bake(true), storage);
+    engine::ShellRenderer renderer(ctx(), VK_FORMAT_R16G16B16A16_SFLOAT, VK_FORMAT_D32_SFLOAT);
+    engine::OffscreenTarget target(ctx(), kWidth, kHeight, VK_FORMAT_R16G16B16A16_SFLOAT);
+    const auto image = engine::render_to_image(ctx(), renderer, target, scene.gpu_mesh, fur, scene.frame);
+    EXPECT_EQ(image.size(), size_t(kWidth) * kHeight * 8);
+}
+
+} // namespace
+} // namespace pelt::test
