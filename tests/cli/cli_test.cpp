@@ -635,3 +635,35 @@ TEST_F(Cli, ShOfAConstantMap) {
 }
 
 } // namespace
+
+namespace {
+
+// `pelt render` end to end: a small validated render writes a PNG of the requested size; bad input fails
+// naming the culprit and writes nothing.
+TEST_F(Cli, RenderWritesAPng) {
+    const Outcome ok = pelt({"render", "--validate", "--size", "96x64", "--shells", "4", "-o", "torus.png"});
+    ASSERT_EQ(ok.status, 0) << ok.err;
+    EXPECT_EQ(ok.err, "");
+    auto input = OIIO::ImageInput::open((dir_ / "torus.png").string());
+    ASSERT_TRUE(input) << OIIO::geterror();
+    EXPECT_EQ(input->spec().width, 96);
+    EXPECT_EQ(input->spec().height, 64);
+    input->close();
+}
+
+TEST_F(Cli, RenderBadInputWritesNothing) {
+    const std::vector<std::pair<Args, std::string>> cases = {
+        {{"render", "--size", "0x10", "-o", "x.png"}, "--size"},
+        {{"render", "--mesh", "nothere.gltf", "-o", "x.png"}, "nothere.gltf"},
+        {{"render", "--shading", "wireframe", "-o", "x.png"}, "--shading"},
+        {{"render", "--frobnicate", "-o", "x.png"}, "--frobnicate"},
+    };
+    for (const auto& [args, culprit] : cases) {
+        const Outcome run = pelt(args);
+        EXPECT_NE(run.status, 0) << args[1];
+        EXPECT_TRUE(contains(run.err, culprit)) << run.err;
+        EXPECT_FALSE(fs::exists(dir_ / "x.png"));
+    }
+}
+
+} // namespace
