@@ -16,7 +16,8 @@ int main() {
     options.backend = pelt::bake::Backend::cpu;
     const pelt::bake::BakeResult result = pelt::bake::bake(config, options);
     const pelt::engine::Mesh torus = pelt::engine::make_builtin("torus");
-    const pelt::engine::ShLighting light = pelt::engine::directional_light({0.0f, 0.0f, 1.0f}, {1.0f, 1.0f, 1.0f}, 5);
+    const pelt::engine::ShLighting light =
+        pelt::engine::directional_light({0.0f, 0.0f, 1.0f}, {1.0f, 1.0f, 1.0f}, 5);
     std::printf("consumer: %zu voxels, %zu SH values, torus %zu indices, light %zu coefficients\n",
                 result.density.size(), result.sh.size(), torus.indices.size(), light.coefficients.size());
     return result.sh.size() == 32 * 25 && !torus.indices.empty() && light.coefficients.size() == 25 ? 0 : 1;
