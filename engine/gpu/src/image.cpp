@@ -34,6 +34,7 @@ constexpr FormatInfo format_table[] = {
     {VK_FORMAT_R32_SFLOAT, "VK_FORMAT_R32_SFLOAT", 4},
     {VK_FORMAT_R32G32_SFLOAT, "VK_FORMAT_R32G32_SFLOAT", 8},
     {VK_FORMAT_R32G32B32A32_SFLOAT, "VK_FORMAT_R32G32B32A32_SFLOAT", 16},
+    {VK_FORMAT_D32_SFLOAT, "VK_FORMAT_D32_SFLOAT", 4},
 };
 
 const FormatInfo* find_format(VkFormat format) {
@@ -56,6 +57,9 @@ VkFormatFeatureFlags features_for_usage(VkImageUsageFlags usage) {
     }
     if (usage & VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT) {
         features |= VK_FORMAT_FEATURE_COLOR_ATTACHMENT_BIT;
+    }
+    if (usage & VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT) {
+        features |= VK_FORMAT_FEATURE_DEPTH_STENCIL_ATTACHMENT_BIT;
     }
     if (usage & VK_IMAGE_USAGE_TRANSFER_SRC_BIT) {
         features |= VK_FORMAT_FEATURE_TRANSFER_SRC_BIT;
@@ -118,6 +122,10 @@ const char* format_name(VkFormat format) {
     return unknown.c_str();
 }
 
+VkImageAspectFlags format_aspect(VkFormat format) {
+    return format == VK_FORMAT_D32_SFLOAT ? VK_IMAGE_ASPECT_DEPTH_BIT : VK_IMAGE_ASPECT_COLOR_BIT;
+}
+
 uint32_t format_texel_size(VkFormat format) {
     if (const FormatInfo* info = find_format(format)) {
         return info->texel_size;
@@ -178,7 +186,7 @@ Image::Image(const Context& ctx, uint32_t width, uint32_t height, uint32_t layer
         view.image = image_;
         view.viewType = VK_IMAGE_VIEW_TYPE_2D_ARRAY;
         view.format = format;
-        view.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, layers};
+        view.subresourceRange = {format_aspect(format), 0, 1, 0, layers};
         PELT_VK_CHECK(vkCreateImageView(device_, &view, nullptr, &view_));
         ctx.set_name(VK_OBJECT_TYPE_IMAGE_VIEW, uint64_t(view_), name);
     } catch (...) {

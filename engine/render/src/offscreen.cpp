@@ -17,81 +17,12 @@ namespace pelt::engine {
 
 namespace fs = std::filesystem;
 
-namespace {
-
-// gpu::image_barrier covers colour aspects only; the depth attachment's transitions go through this.
-void depth_barrier(VkCommandBuffer cmd, VkImage image, VkPipelineStageFlags2 src_stage,
-                   VkAccessFlags2 src_access, VkPipelineStageFlags2 dst_stage, VkAccessFlags2 dst_access,
-                   VkImageLayout old_layout, VkImageLayout new_layout) {
-    VkImageMemoryBarrier2 barrier{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER_2};
-    barrier.srcStageMask = src_stage;
-    barrier.srcAccessMask = src_access;
-    barrier.dstStageMask = dst_stage;
-    barrier.dstAccessMask = dst_access;
-    barrier.oldLayout = old_layout;
-    barrier.newLayout = new_layout;
-    barrier.srcQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
-    barrier.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
-    barrier.image = image;
-    barrier.subresourceRange = {VK_IMAGE_ASPECT_DEPTH_BIT, 0, 1, 0, 1};
-    VkDependencyInfo dependency{VK_STRUCTURE_TYPE_DEPENDENCY_INFO};
-    dependency.imageMemoryBarrierCount = 1;
-    dependency.pImageMemoryBarriers = &barrier;
-    vkCmdPipelineBarrier2(cmd, &dependency);
-}
-
-} // namespace
-
 OffscreenTarget::OffscreenTarget(const gpu::Context& ctx, uint32_t width, uint32_t height,
                                  VkFormat color_format)
-    : ctx_(ctx),
-      color_(ctx, width, height, 1, color_format,
-             VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT, "offscreen colour") {
-    gpu::require_format_features(ctx, VK_FORMAT_D32_SFLOAT, VK_FORMAT_FEATURE_DEPTH_STENCIL_ATTACHMENT_BIT,
-                                 "offscreen depth");
-    const VkDevice device = ctx.device();
-    VkImageCreateInfo info{VK_STRUCTURE_TYPE_IMAGE_CREATE_INFO};
-    info.imageType = VK_IMAGE_TYPE_2D;
-    info.format = VK_FORMAT_D32_SFLOAT;
-    info.extent = {width, height, 1};
-    info.mipLevels = 1;
-    info.arrayLayers = 1;
-    info.samples = VK_SAMPLE_COUNT_1_BIT;
-    info.tiling = VK_IMAGE_TILING_OPTIMAL;
-    info.usage = VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT;
-    info.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
-    info.initialLayout = VK_IMAGE_LAYOUT_UNDEFINED;
-    PELT_VK_CHECK(vkCreateImage(device, &info, nullptr, &depth_image_));
-    try {
-        ctx.set_name(VK_OBJECT_TYPE_IMAGE, uint64_t(depth_image_), "offscreen depth");
-        VkMemoryRequirements requirements;
-        vkGetImageMemoryRequirements(device, depth_image_, &requirements);
-        VkMemoryAllocateInfo alloc{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
-        alloc.allocationSize = requirements.size;
-        alloc.memoryTypeIndex =
-            ctx.find_memory_type(requirements.memoryTypeBits, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
-        PELT_VK_CHECK(vkAllocateMemory(device, &alloc, nullptr, &depth_memory_));
-        PELT_VK_CHECK(vkBindImageMemory(device, depth_image_, depth_memory_, 0));
-        VkImageViewCreateInfo view{VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO};
-        view.image = depth_image_;
-        view.viewType = VK_IMAGE_VIEW_TYPE_2D;
-        view.format = VK_FORMAT_D32_SFLOAT;
-        view.subresourceRange = {VK_IMAGE_ASPECT_DEPTH_BIT, 0, 1, 0, 1};
-        PELT_VK_CHECK(vkCreateImageView(device, &view, nullptr, &depth_view_));
-    } catch (...) {
-        vkDestroyImageView(device, depth_view_, nullptr);
-        vkDestroyImage(device, depth_image_, nullptr);
-        vkFreeMemory(device, depth_memory_, nullptr);
-        throw;
-    }
-}
-
-OffscreenTarget::~OffscreenTarget() {
-    const VkDevice device = ctx_.device();
-    vkDestroyImageView(device, depth_view_, nullptr);
-    vkDestroyImage(device, depth_image_, nullptr);
-    vkFreeMemory(device, depth_memory_, nullptr);
-}
+    : color_(ctx, width, height, 1, color_format,
+             VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT, "offscreen colour"),
+      depth_(ctx, width, height, 1, VK_FORMAT_D32_SFLOAT, VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT,
+             "offscreen depth") {}
 
 std::vector<std::byte> render_to_image(const gpu::Context& ctx, ShellRenderer& renderer,
                                        OffscreenTarget& target, const MeshGpu& mesh, const FurAsset& fur,
@@ -114,11 +45,11 @@ std::vector<std::byte> render_to_image(const gpu::Context& ctx, ShellRenderer& r
         gpu::image_barrier(cmd, color, color.last_stage(), VK_ACCESS_2_NONE,
                            VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, color_access,
                            VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL);
-        depth_barrier(cmd, target.depth_image(), tests, VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT, tests,
-                      depth_access, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL);
+        gpu::image_barrier(cmd, target.depth(), tests, VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT, tests,
+                           depth_access, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL);
         DrawTarget draw;
         draw.color = color.view();
-        draw.depth = target.depth_view();
+        draw.depth = target.depth().view();
         draw.extent = {target.width(), target.height()};
         draw.clear = true;
         draw.clear_color = clear_color;

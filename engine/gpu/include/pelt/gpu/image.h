@@ -12,6 +12,8 @@ class Context;
 
 // The format's name ("VK_FORMAT_R16G16_SNORM") for messages; "VkFormat <n>" for formats Pelt never uses.
 const char* format_name(VkFormat format);
+// The aspect of a format Pelt's images use: depth for D32_SFLOAT, else colour.
+VkImageAspectFlags format_aspect(VkFormat format);
 // Bytes per texel of the uncompressed formats Pelt uses; throws pelt::Error naming any other format.
 uint32_t format_texel_size(VkFormat format);
 // Throws pelt::Error naming the format, `what` and the missing features when the device's optimal tiling

@@ -26,22 +26,15 @@ namespace pelt::engine {
 class OffscreenTarget {
 public:
     OffscreenTarget(const gpu::Context& ctx, uint32_t width, uint32_t height, VkFormat color_format);
-    ~OffscreenTarget();
-    OffscreenTarget(const OffscreenTarget&) = delete;
-    OffscreenTarget& operator=(const OffscreenTarget&) = delete;
 
     uint32_t width() const { return color_.width(); }
     uint32_t height() const { return color_.height(); }
     gpu::Image& color() { return color_; }
-    VkImage depth_image() const { return depth_image_; }
-    VkImageView depth_view() const { return depth_view_; }
+    gpu::Image& depth() { return depth_; }
 
 private:
-    const gpu::Context& ctx_;
     gpu::Image color_;
-    VkImage depth_image_ = VK_NULL_HANDLE;
-    VkDeviceMemory depth_memory_ = VK_NULL_HANDLE;
-    VkImageView depth_view_ = VK_NULL_HANDLE;
+    gpu::Image depth_;
 };
 
 // Clears the target to `clear_color` (premultiplied RGBA), records renderer.record into one command
