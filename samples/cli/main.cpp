@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <map>
 #include <optional>
 #include <string>
 #include <thread>
@@ -116,6 +117,63 @@ private:
     std::chrono::steady_clock::time_point start_;
 };
 
+// A command's options: `--name VALUE` (or `--name=VALUE`) into a string, repeatable ones into a list,
+// flags; arguments not starting with '-' are positionals. Returns false after printing the usage for
+// -h / --help.
+struct OptionSpec {
+    std::map<std::string, std::string*> values;
+    std::map<std::string, std::vector<std::string>*> lists;
+    std::map<std::string, bool*> flags;
+};
+
+bool parse_options(const std::string& command, const std::vector<std::string>& args, const OptionSpec& spec,
+                   std::vector<std::string>& positionals) {
+    for (size_t i = 0; i < args.size(); ++i) {
+        const std::string& a = args[i];
+        if (a == "-h" || a == "--help") {
+            std::cout << usage_text;
+            return false;
+        }
+        if (a.empty() || a[0] != '-') {
+            positionals.push_back(a);
+            continue;
+        }
+        if (const auto flag = spec.flags.find(a); flag != spec.flags.end()) {
+            *flag->second = true;
+            continue;
+        }
+        const size_t equals = a.find('=');
+        const std::string name = a.substr(0, equals);
+        const auto value = spec.values.find(name);
+        const auto list = spec.lists.find(name);
+        if (value == spec.values.end() && list == spec.lists.end()) {
+            throw UsageError(command + ": unknown option '" + a + "'");
+        }
+        std::string text;
+        if (equals != std::string::npos) {
+            text = a.substr(equals + 1);
+        } else if (i + 1 < args.size()) {
+            text = args[++i];
+        } else {
+            throw UsageError(command + ": " + name + " needs a value");
+        }
+        if (value != spec.values.end()) {
+            *value->second = text;
+        } else {
+            list->second->push_back(text);
+        }
+    }
+    return true;
+}
+
+// Fail before the work, not after it, when the output cannot be written.
+void check_output_directory(const std::string& output) {
+    const std::filesystem::path dir = std::filesystem::path(output).parent_path();
+    if (!dir.empty() && !std::filesystem::is_directory(dir)) {
+        throw pelt::Error("cannot write '" + output + "': directory '" + dir.string() + "' does not exist");
+    }
+}
+
 nlohmann::json stage_json(const pelt::bake::StageTiming& t) {
     nlohmann::json j;
     j["wall_ms"] = t.wall_ms;
@@ -145,50 +203,28 @@ int run_bake(const std::vector<std::string>& args) {
     std::string device;
     bool timings = false;
     bool validate = false;
-    for (size_t i = 0; i < args.size(); ++i) {
-        const std::string& a = args[i];
-        auto value = [&](const char* option) -> const std::string& {
-            if (i + 1 >= args.size()) {
-                throw UsageError(std::string("bake: ") + option + " needs a value");
-            }
-            return args[++i];
-        };
-        if (a == "--set") {
-            overrides.push_back(value("--set"));
-        } else if (a.rfind("--set=", 0) == 0) {
-            overrides.push_back(a.substr(6));
-        } else if (a == "--volume") {
-            volume_file = value("--volume");
-        } else if (a == "--backend") {
-            backend_name = value("--backend");
-        } else if (a == "--device") {
-            device = value("--device");
-        } else if (a == "--timings") {
-            timings = true;
-        } else if (a == "--validate") {
-            validate = true;
-        } else if (a == "-o" || a == "--output") {
-            output = value("-o");
-        } else if (a == "-h" || a == "--help") {
-            std::cout << usage_text;
-            return 0;
-        } else if (!a.empty() && a[0] == '-') {
-            throw UsageError("bake: unknown option '" + a + "'");
-        } else if (config_file.empty()) {
-            config_file = a;
-        } else {
-            throw UsageError("bake: more than one config file ('" + config_file + "' and '" + a + "')");
-        }
+    std::vector<std::string> positionals;
+    const OptionSpec spec{{{"--volume", &volume_file},
+                           {"--backend", &backend_name},
+                           {"--device", &device},
+                           {"-o", &output},
+                           {"--output", &output}},
+                          {{"--set", &overrides}},
+                          {{"--timings", &timings}, {"--validate", &validate}}};
+    if (!parse_options("bake", args, spec, positionals)) {
+        return 0;
+    }
+    if (positionals.size() > 1) {
+        throw UsageError("bake: more than one config file ('" + positionals[0] + "' and '" + positionals[1] +
+                         "')");
+    }
+    if (!positionals.empty()) {
+        config_file = positionals[0];
     }
     if (output.empty()) {
         throw UsageError("bake: missing -o OUT.exr");
     }
-    // Fail before the bake, not after it, when the output cannot be written.
-    const std::filesystem::path output_dir = std::filesystem::path(output).parent_path();
-    if (!output_dir.empty() && !std::filesystem::is_directory(output_dir)) {
-        throw pelt::Error("cannot write '" + output + "': directory '" + output_dir.string() +
-                          "' does not exist");
-    }
+    check_output_directory(output);
     if (backend_name != "gpu" && backend_name != "cpu") {
         throw UsageError("bake: --backend expects gpu or cpu, got '" + backend_name + "'");
     }
@@ -261,34 +297,21 @@ int run_sh(const std::vector<std::string>& args) {
     std::string device;
     std::string bands_text = "5";
     bool validate = false;
-    for (size_t i = 0; i < args.size(); ++i) {
-        const std::string& a = args[i];
-        auto value = [&](const char* option) -> const std::string& {
-            if (i + 1 >= args.size()) {
-                throw UsageError(std::string("sh: ") + option + " needs a value");
-            }
-            return args[++i];
-        };
-        if (a == "--bands") {
-            bands_text = value("--bands");
-        } else if (a == "--backend") {
-            backend_name = value("--backend");
-        } else if (a == "--window") {
-            window_name = value("--window");
-        } else if (a == "--device") {
-            device = value("--device");
-        } else if (a == "--validate") {
-            validate = true;
-        } else if (a == "-h" || a == "--help") {
-            std::cout << usage_text;
-            return 0;
-        } else if (!a.empty() && a[0] == '-') {
-            throw UsageError("sh: unknown option '" + a + "'");
-        } else if (map_file.empty()) {
-            map_file = a;
-        } else {
-            throw UsageError("sh: more than one map ('" + map_file + "' and '" + a + "')");
-        }
+    std::vector<std::string> positionals;
+    const OptionSpec spec{{{"--bands", &bands_text},
+                           {"--backend", &backend_name},
+                           {"--window", &window_name},
+                           {"--device", &device}},
+                          {},
+                          {{"--validate", &validate}}};
+    if (!parse_options("sh", args, spec, positionals)) {
+        return 0;
+    }
+    if (positionals.size() > 1) {
+        throw UsageError("sh: more than one map ('" + positionals[0] + "' and '" + positionals[1] + "')");
+    }
+    if (!positionals.empty()) {
+        map_file = positionals[0];
     }
     if (map_file.empty()) {
         throw UsageError("sh: missing MAP.hdr or MAP.exr");
@@ -396,44 +419,24 @@ int run_render(const std::vector<std::string>& args) {
     std::string device;
     bool timings = false;
     bool validate = false;
-    for (size_t i = 0; i < args.size(); ++i) {
-        const std::string& a = args[i];
-        auto value = [&](const char* option) -> const std::string& {
-            if (i + 1 >= args.size()) {
-                throw UsageError(std::string("render: ") + option + " needs a value");
-            }
-            return args[++i];
-        };
-        if (a == "--mesh") {
-            mesh_name = value("--mesh");
-        } else if (a == "--fur") {
-            fur_file = value("--fur");
-        } else if (a == "--light") {
-            light_texts.push_back(value("--light"));
-        } else if (a == "--size") {
-            size_text = value("--size");
-        } else if (a == "--shells") {
-            shells_text = value("--shells");
-        } else if (a == "--fur-length") {
-            length_text = value("--fur-length");
-        } else if (a == "--tiling") {
-            tiling_text = value("--tiling");
-        } else if (a == "--shading") {
-            shading_name = value("--shading");
-        } else if (a == "--device") {
-            device = value("--device");
-        } else if (a == "--timings") {
-            timings = true;
-        } else if (a == "--validate") {
-            validate = true;
-        } else if (a == "-o" || a == "--output") {
-            output = value("-o");
-        } else if (a == "-h" || a == "--help") {
-            std::cout << usage_text;
-            return 0;
-        } else {
-            throw UsageError("render: unknown argument '" + a + "'");
-        }
+    std::vector<std::string> positionals;
+    const OptionSpec spec{{{"--mesh", &mesh_name},
+                           {"--fur", &fur_file},
+                           {"--size", &size_text},
+                           {"--shells", &shells_text},
+                           {"--fur-length", &length_text},
+                           {"--tiling", &tiling_text},
+                           {"--shading", &shading_name},
+                           {"--device", &device},
+                           {"-o", &output},
+                           {"--output", &output}},
+                          {{"--light", &light_texts}},
+                          {{"--timings", &timings}, {"--validate", &validate}}};
+    if (!parse_options("render", args, spec, positionals)) {
+        return 0;
+    }
+    if (!positionals.empty()) {
+        throw UsageError("render: unexpected argument '" + positionals[0] + "'");
     }
     if (output.empty()) {
         throw UsageError("render: missing -o OUT.png");
@@ -458,12 +461,7 @@ int run_render(const std::vector<std::string>& args) {
     for (const std::string& text : light_texts) {
         lights.push_back(parse_floats(text, 6, "--light"));
     }
-    // Fail before the bake, not after it, when the output cannot be written.
-    const std::filesystem::path output_dir = std::filesystem::path(output).parent_path();
-    if (!output_dir.empty() && !std::filesystem::is_directory(output_dir)) {
-        throw pelt::Error("cannot write '" + output + "': directory '" + output_dir.string() +
-                          "' does not exist");
-    }
+    check_output_directory(output);
     const bool builtin = mesh_name == "torus" || mesh_name == "sphere" || mesh_name == "plane";
     const pelt::engine::Mesh mesh =
         builtin ? pelt::engine::make_builtin(mesh_name) : pelt::engine::load_gltf(mesh_name);
