@@ -2,6 +2,7 @@
 // identities and against an independent double-precision evaluation through angles, the paper's eq. 2.2
 // form. The conventions are ../shared/METHOD.md's: Condon-Shortley phase, index i = l*l + l + m.
 #include "common/cxx.h"
+#include "support/sh_oracle.h"
 
 #include <gtest/gtest.h>
 
@@ -79,36 +80,6 @@ std::array<float, kCoeffs> eval_float(Dir d, int bands = kBands) {
     return out;
 }
 
-// ---- Independent oracle (double): Y_lm = K_l^m P_l^m(cos theta) times cos(m phi) or sin(|m| phi). ----
-
-double factorial(int n) {
-    double f = 1.0;
-    for (int k = 2; k <= n; ++k) {
-        f *= k;
-    }
-    return f;
-}
-
-// Associated Legendre P_l^m(x), m >= 0, with the Condon-Shortley phase: P_m^m = (-1)^m (2m-1)!! sin^m,
-// P_{m+1}^m = x (2m+1) P_m^m, (l-m) P_l^m = (2l-1) x P_{l-1}^m - (l+m-1) P_{l-2}^m.
-double assoc_legendre(int l, int m, double x, double sin_theta) {
-    double p_mm = 1.0;
-    for (int k = 1; k <= m; ++k) {
-        p_mm *= -(2.0 * k - 1.0) * sin_theta;
-    }
-    if (l == m) {
-        return p_mm;
-    }
-    double p_prev = p_mm;
-    double p = x * (2.0 * m + 1.0) * p_mm;
-    for (int k = m + 2; k <= l; ++k) {
-        const double next = ((2.0 * k - 1.0) * x * p - (k + m - 1.0) * p_prev) / (k - m);
-        p_prev = p;
-        p = next;
-    }
-    return p;
-}
-
 // Legendre polynomial P_l(x) (Bonnet's recurrence).
 double legendre(int l, double x) {
     double p_prev = 1.0;
@@ -125,16 +96,7 @@ double legendre(int l, double x) {
 }
 
 double sh_oracle(int l, int m, Dir d) {
-    const Dir w = normalized(d);
-    const double theta = std::atan2(std::hypot(w.x, w.y), w.z);
-    const double phi = std::atan2(w.y, w.x);
-    const int am = std::abs(m);
-    const double k = std::sqrt((2.0 * l + 1.0) / (4.0 * kPi) * factorial(l - am) / factorial(l + am));
-    const double p = assoc_legendre(l, am, std::cos(theta), std::sin(theta));
-    if (m == 0) {
-        return k * p;
-    }
-    return m > 0 ? std::sqrt(2.0) * k * std::cos(m * phi) * p : std::sqrt(2.0) * k * std::sin(am * phi) * p;
+    return pelt::test::oracle::sh(l, m, d.x, d.y, d.z);
 }
 
 // Gauss-Legendre nodes and weights on [-1, 1] (Newton's method on P_n): exact for degree <= 2n - 1.

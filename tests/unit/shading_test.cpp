@@ -16,6 +16,7 @@
 #include "pelt/engine/lighting.h"
 #include "pelt/engine/shading.h"
 #include "pelt/gpu/error.h"
+#include "support/sh_oracle.h"
 
 namespace pelt::test {
 namespace {
@@ -23,46 +24,8 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr int kMaxBands = shader::SH_MAX_BANDS;
 
-// ---- Independent oracle (double): Y_lm = K_l^m P_l^m(cos theta) times cos(m phi) or sin(|m| phi). ----
-
-double factorial(int n) {
-    double f = 1.0;
-    for (int k = 2; k <= n; ++k) {
-        f *= k;
-    }
-    return f;
-}
-
-// Associated Legendre P_l^m(x), m >= 0, with the Condon-Shortley phase.
-double assoc_legendre(int l, int m, double x, double sin_theta) {
-    double p_mm = 1.0;
-    for (int k = 1; k <= m; ++k) {
-        p_mm *= -(2.0 * k - 1.0) * sin_theta;
-    }
-    if (l == m) {
-        return p_mm;
-    }
-    double p_prev = p_mm;
-    double p = x * (2.0 * m + 1.0) * p_mm;
-    for (int k = m + 2; k <= l; ++k) {
-        const double next = ((2.0 * k - 1.0) * x * p - (k + m - 1.0) * p_prev) / (k - m);
-        p_prev = p;
-        p = next;
-    }
-    return p;
-}
-
 double sh_oracle(int l, int m, glm::dvec3 w) {
-    w = glm::normalize(w);
-    const double theta = std::atan2(std::hypot(w.x, w.y), w.z);
-    const double phi = std::atan2(w.y, w.x);
-    const int am = std::abs(m);
-    const double k = std::sqrt((2.0 * l + 1.0) / (4.0 * kPi) * factorial(l - am) / factorial(l + am));
-    const double p = assoc_legendre(l, am, std::cos(theta), std::sin(theta));
-    if (m == 0) {
-        return k * p;
-    }
-    return std::sqrt(2.0) * k * p * (m > 0 ? std::cos(m * phi) : std::sin(am * phi));
+    return oracle::sh(l, m, w.x, w.y, w.z);
 }
 
 // ---- Random inputs ----
