@@ -13,55 +13,13 @@
 #include "pelt/engine/lighting.h"
 #include "pelt/engine/shading.h"
 #include "pelt/gpu/error.h"
+#include "support/shading_cases.h"
 #include "vulkan_fixture.h"
 
 namespace pelt::test {
 namespace {
 
 constexpr uint32_t kMaxBands = 8;
-
-glm::vec3 random_unit(std::mt19937& rng) {
-    std::normal_distribution<float> n(0.0f, 1.0f);
-    for (;;) {
-        const glm::vec3 v(n(rng), n(rng), n(rng));
-        const float len = glm::length(v);
-        if (len > 1e-3f) {
-            return v / len;
-        }
-    }
-}
-
-// A random rotation, sometimes mirrored, or a frame from a tangent nearly parallel to the normal,
-// orthonormalised in float (what a degenerate UV mapping gives).
-glm::mat3 random_frame(std::mt19937& rng) {
-    std::uniform_int_distribution<int> kind(0, 3);
-    std::uniform_real_distribution<float> log_eps(-5.0f, -2.0f);
-    const int k = kind(rng);
-    const glm::vec3 n = random_unit(rng);
-    const glm::vec3 t0 =
-        k <= 1 ? random_unit(rng) : glm::normalize(n + std::pow(10.0f, log_eps(rng)) * random_unit(rng));
-    const glm::vec3 t = glm::normalize(t0 - glm::dot(t0, n) * n);
-    glm::mat3 frame(t, glm::cross(n, t), n);
-    if (k == 1) {
-        frame[1] = -frame[1];
-    }
-    return frame;
-}
-
-engine::ShadingCase random_case(std::mt19937& rng, uint32_t bands) {
-    std::uniform_real_distribution<float> g(-2.5f, 2.5f);
-    std::uniform_real_distribution<float> g0(0.0f, 3.5f);
-    std::uniform_real_distribution<float> albedo(0.05f, 1.0f);
-    engine::ShadingCase c;
-    for (glm::vec4& lobe : c.lobes) {
-        lobe = glm::vec4(g(rng), random_unit(rng));
-    }
-    c.g0 = g0(rng);
-    c.tbn = random_frame(rng);
-    c.albedo = glm::vec3(albedo(rng), albedo(rng), albedo(rng));
-    c.bands = bands;
-    return c;
-}
 
 // 1..4 directional lights and an ambient term.
 engine::ShLighting random_lighting(std::mt19937& rng, uint32_t bands) {
