@@ -17,6 +17,7 @@
 
 #include "common/cxx.h"
 #include "pelt/gpu/error.h"
+#include <glm/gtc/matrix_transform.hpp>
 
 namespace {
 
@@ -324,3 +325,41 @@ TEST(Lighting, ShippedMapsDcMatchesTheirMeans) {
 }
 
 } // namespace
+
+namespace pelt::test {
+namespace {
+
+// A rotated directional light is the light from the rotated direction, to float rounding; rotating back
+// restores the original; the DC term and each band's energy are invariant.
+TEST(RotateLighting, TurnsADirectionalLight) {
+    const glm::vec3 from = glm::normalize(glm::vec3(0.3f, -0.5f, 0.8f));
+    const glm::mat3 rotation =
+        glm::mat3(glm::rotate(glm::mat4(1.0f), 1.1f, glm::normalize(glm::vec3(1, 2, 3))));
+    for (uint32_t bands = 1; bands <= 8; ++bands) {
+        const engine::ShLighting light = engine::directional_light(from, glm::vec3(1.0f, 0.5f, 0.25f), bands);
+        const engine::ShLighting expected =
+            engine::directional_light(rotation * from, glm::vec3(1.0f, 0.5f, 0.25f), bands);
+        const engine::ShLighting turned = engine::rotate_lighting(light, rotation);
+        const engine::ShLighting back = engine::rotate_lighting(turned, glm::transpose(rotation));
+        ASSERT_EQ(turned.coefficients.size(), expected.coefficients.size());
+        for (size_t i = 0; i < expected.coefficients.size(); ++i) {
+            for (int c = 0; c < 3; ++c) {
+                EXPECT_NEAR(turned.coefficients[i][c], expected.coefficients[i][c], 5e-6f)
+                    << bands << " " << i;
+                EXPECT_NEAR(back.coefficients[i][c], light.coefficients[i][c], 5e-6f) << bands << " " << i;
+            }
+        }
+    }
+}
+
+TEST(RotateLighting, RejectsWhatIsNotARotation) {
+    const engine::ShLighting light = engine::constant_ambient(glm::vec3(1.0f), 3);
+    EXPECT_THROW(engine::rotate_lighting(light, glm::mat3(2.0f)), Error);
+    EXPECT_THROW(engine::rotate_lighting(light, glm::mat3(-1.0f)), Error); // a reflection
+    engine::ShLighting bad = light;
+    bad.coefficients.pop_back();
+    EXPECT_THROW(engine::rotate_lighting(bad, glm::mat3(1.0f)), Error);
+}
+
+} // namespace
+} // namespace pelt::test

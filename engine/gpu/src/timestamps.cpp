@@ -43,7 +43,8 @@ void GpuTimer::collect() {
     uint64_t ticks[2] = {0, 0};
     PELT_VK_CHECK(vkGetQueryPoolResults(ctx_.device(), pool_, 0, 2, sizeof(ticks), ticks, sizeof(uint64_t),
                                         VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT));
-    total_ms_ += double(ticks[1] - ticks[0]) * ctx_.timestamp_period_ns() * 1.0e-6;
+    last_ms_ = double(ticks[1] - ticks[0]) * ctx_.timestamp_period_ns() * 1.0e-6;
+    total_ms_ += last_ms_;
 }
 
 } // namespace pelt::gpu

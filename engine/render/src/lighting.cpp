@@ -9,6 +9,7 @@
 #include <string>
 
 #include <OpenImageIO/imageio.h>
+#include <glm/glm.hpp>
 
 #include "common/cxx.h"
 #include "pelt/bake/parallel.h"
@@ -314,6 +315,101 @@ ShLighting apply_window(const ShLighting& lighting, Window window, float width) 
         }
     }
     return out;
+}
+
+} // namespace pelt::engine
+
+namespace pelt::engine {
+
+namespace {
+
+// Gauss-Legendre nodes and weights on [-1, 1] (n >= 1): the roots of P_n by Newton's method from
+// Tricomi's initial guesses cos(pi (i + 3/4) / (n + 1/2)), weights 2 / ((1 - x^2) P_n'(x)^2).
+void gauss_legendre(int n, std::vector<double>& nodes, std::vector<double>& weights) {
+    nodes.assign(size_t(n), 0.0);
+    weights.assign(size_t(n), 0.0);
+    for (int i = 0; i < n; ++i) {
+        double x = std::cos(std::numbers::pi * (double(i) + 0.75) / (double(n) + 0.5));
+        double derivative = 1.0;
+        for (int iteration = 0; iteration < 100; ++iteration) {
+            double p0 = 1.0; // P_0
+            double p1 = x;   // P_1
+            for (int k = 2; k <= n; ++k) {
+                const double p2 = ((2.0 * k - 1.0) * x * p1 - (k - 1.0) * p0) / double(k);
+                p0 = p1;
+                p1 = p2;
+            }
+            const double pn = n == 1 ? x : p1;
+            const double pn1 = n == 1 ? 1.0 : p0; // P_{n-1}
+            derivative = double(n) * (x * pn - pn1) / (x * x - 1.0);
+            const double step = pn / derivative;
+            x -= step;
+            if (std::abs(step) < 1e-15) {
+                break;
+            }
+        }
+        nodes[size_t(i)] = x;
+        weights[size_t(i)] = 2.0 / ((1.0 - x * x) * derivative * derivative);
+    }
+}
+
+} // namespace
+
+ShLighting rotate_lighting(const ShLighting& lighting, const glm::mat3& rotation) {
+    if (lighting.bands < 1 || lighting.bands > uint32_t(shader::SH_MAX_BANDS) ||
+        lighting.coefficients.size() != size_t(lighting.bands) * lighting.bands) {
+        throw Error("rotate_lighting: lighting must have 1..8 bands and bands^2 coefficients, got " +
+                    std::to_string(lighting.bands) + " bands and " +
+                    std::to_string(lighting.coefficients.size()) + " coefficients");
+    }
+    const glm::mat3 gram = glm::transpose(rotation) * rotation;
+    float worst = std::abs(glm::determinant(rotation) - 1.0f);
+    for (int c = 0; c < 3; ++c) {
+        for (int r = 0; r < 3; ++r) {
+            worst = std::max(worst, std::abs(gram[c][r] - (c == r ? 1.0f : 0.0f)));
+        }
+    }
+    if (!(worst <= 1e-4f)) {
+        throw Error(
+            "rotate_lighting: the rotation must be orthonormal with determinant +1 (to 1e-4), it is off "
+            "by " +
+            std::to_string(worst));
+    }
+    const int bands = int(lighting.bands);
+    const int count = bands * bands;
+    std::vector<double> nodes;
+    std::vector<double> weights;
+    gauss_legendre(bands, nodes, weights);
+    const int azimuths = 2 * bands;
+    std::vector<glm::dvec3> sum(size_t(count), glm::dvec3(0.0));
+    const glm::mat3 inverse = glm::transpose(rotation);
+    for (int i = 0; i < bands; ++i) {
+        const double z = nodes[size_t(i)];
+        const double s = std::sqrt(std::max(0.0, 1.0 - z * z));
+        const double weight = weights[size_t(i)] * 2.0 * std::numbers::pi / double(azimuths);
+        for (int j = 0; j < azimuths; ++j) {
+            const double phi = 2.0 * std::numbers::pi * (double(j) + 0.5) / double(azimuths);
+            const glm::vec3 w(float(s * std::cos(phi)), float(s * std::sin(phi)), float(z));
+            float y_source[shader::SH_MAX_COEFFS];
+            float y_target[shader::SH_MAX_COEFFS];
+            shader::sh_eval(glm::normalize(inverse * w), bands, y_source);
+            shader::sh_eval(w, bands, y_target);
+            glm::dvec3 radiance(0.0);
+            for (int k = 0; k < count; ++k) {
+                radiance += double(y_source[k]) * glm::dvec3(lighting.coefficients[size_t(k)]);
+            }
+            for (int k = 0; k < count; ++k) {
+                sum[size_t(k)] += weight * double(y_target[k]) * radiance;
+            }
+        }
+    }
+    ShLighting rotated;
+    rotated.bands = lighting.bands;
+    rotated.coefficients.resize(size_t(count));
+    for (int k = 0; k < count; ++k) {
+        rotated.coefficients[size_t(k)] = glm::vec3(sum[size_t(k)]);
+    }
+    return rotated;
 }
 
 } // namespace pelt::engine

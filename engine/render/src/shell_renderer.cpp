@@ -13,6 +13,7 @@
 #include <glm/gtc/matrix_transform.hpp>
 
 #include "common/cxx.h"
+#include "pelt/engine/camera.h"
 #include "pelt/gpu/barriers.h"
 #include "pelt/gpu/check.h"
 #include "pelt/gpu/context.h"
@@ -63,29 +64,12 @@ int axes_variant(AxisEncoding axes) {
 
 } // namespace
 
-// The default camera's direction from the target, shared by the camera and the default light.
-glm::vec3 orbit_direction() {
-    const float azimuth = glm::radians(-60.0f);
-    const float elevation = glm::radians(30.0f);
-    return {std::cos(elevation) * std::cos(azimuth), std::cos(elevation) * std::sin(azimuth),
-            std::sin(elevation)};
-}
-
 glm::mat4 orbit_view_projection(glm::vec3 bounds_min, glm::vec3 bounds_max, float aspect) {
-    const glm::vec3 centre = 0.5f * (bounds_min + bounds_max);
-    const float radius = std::max(0.5f * glm::length(bounds_max - bounds_min), 1e-6f);
-    const float fov = glm::radians(35.0f);
-    const float distance = radius / (0.9f * std::sin(0.5f * fov));
-    const glm::vec3 eye = centre + distance * orbit_direction();
-    const glm::mat4 view = glm::lookAtRH(eye, centre, glm::vec3(0.0f, 0.0f, 1.0f));
-    glm::mat4 projection = glm::perspectiveRH_ZO(
-        fov, aspect, std::max(distance - 2.0f * radius, 1e-3f * distance), distance + 2.0f * radius);
-    projection[1][1] = -projection[1][1]; // Vulkan's clip-space y points down
-    return projection * view;
+    return view_projection(default_camera(bounds_min, bounds_max), aspect, bounds_min, bounds_max);
 }
 
 ShLighting default_lighting(uint32_t bands) {
-    const glm::vec3 direction = glm::normalize(orbit_direction() + glm::vec3(0.0f, 0.0f, 1.0f));
+    const glm::vec3 direction = glm::normalize(default_view_direction() + glm::vec3(0.0f, 0.0f, 1.0f));
     ShLighting lighting = directional_light(direction, glm::vec3(0.8f, 0.77f, 0.72f), bands);
     const ShLighting ambient = constant_ambient(glm::vec3(0.1f), bands);
     for (size_t i = 0; i < lighting.coefficients.size(); ++i) {
@@ -294,7 +278,7 @@ VkPipeline ShellRenderer::pipeline(int pass, int axes) {
 }
 
 void ShellRenderer::record(VkCommandBuffer cmd, const DrawTarget& target, const MeshGpu& mesh,
-                           const FurAsset& fur, const Frame& frame) {
+                           const FurAsset& fur, const Frame& frame, const PassTimers& timers) {
     const ShLighting& lighting = frame.lighting;
     if (lighting.bands < 1 || lighting.bands > uint32_t(shader::SH_MAX_BANDS) ||
         lighting.coefficients.size() != size_t(lighting.bands) * lighting.bands) {
@@ -351,13 +335,9 @@ void ShellRenderer::record(VkCommandBuffer cmd, const DrawTarget& target, const 
     rendering.colorAttachmentCount = 1;
     rendering.pColorAttachments = &color;
     rendering.pDepthAttachment = &depth;
-    vkCmdBeginRendering(cmd, &rendering);
-
     const VkViewport viewport{0.0f, 0.0f, float(target.extent.width), float(target.extent.height),
                               0.0f, 1.0f};
     const VkRect2D scissor{{0, 0}, target.extent};
-    vkCmdSetViewport(cmd, 0, 1, &viewport);
-    vkCmdSetScissor(cmd, 0, 1, &scissor);
 
     const VkDescriptorBufferInfo frame_info{frame_buffer_.handle(), 0, VK_WHOLE_SIZE};
     const VkSampler sampler = fur.sampler().handle();
@@ -386,20 +366,56 @@ void ShellRenderer::record(VkCommandBuffer cmd, const DrawTarget& target, const 
     vkCmdBindVertexBuffers(cmd, 0, 1, &vertex_buffer, &offset);
     vkCmdBindIndexBuffer(cmd, mesh.indices().handle(), 0, VK_INDEX_TYPE_UINT32);
 
+    const auto begin_rendering = [&] {
+        vkCmdBeginRendering(cmd, &rendering);
+        vkCmdSetViewport(cmd, 0, 1, &viewport);
+        vkCmdSetScissor(cmd, 0, 1, &scissor);
+    };
     // Push descriptors and push constants are set after each bind: both pipelines share the layout.
-    for (const VkPipeline p : {skin_pipeline, shell_pipeline}) {
-        if (p == VK_NULL_HANDLE) {
-            continue;
-        }
+    const auto draw = [&](VkPipeline p, uint32_t instances) {
         vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, p);
         ctx_.cmd_push_descriptor_set(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, layout_, 0,
                                      uint32_t(writes.size()), writes.data());
         vkCmdPushConstants(cmd, layout_, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0,
                            sizeof(push), &push);
-        // Skin: one instance. Shells: instance i = shell i, in order, so inner shells blend first.
-        vkCmdDrawIndexed(cmd, mesh.index_count(), p == skin_pipeline ? 1 : frame.shells, 0, 0, 0);
+        vkCmdDrawIndexed(cmd, mesh.index_count(), instances, 0, 0, 0);
+    };
+    const bool timed = timers.skin != nullptr || timers.shells != nullptr;
+    if (timers.skin != nullptr) {
+        timers.skin->begin(cmd);
+    }
+    begin_rendering();
+    draw(skin_pipeline, 1);
+    if (timed) {
+        vkCmdEndRendering(cmd);
+        if (timers.skin != nullptr) {
+            timers.skin->end(cmd);
+        }
+        if (timers.shells != nullptr) {
+            timers.shells->begin(cmd);
+        }
+        // The shells' scope loads what the skin's stored: attachment writes before reads and writes.
+        const VkPipelineStageFlags2 stages = VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT |
+                                             VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT |
+                                             VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT;
+        gpu::memory_barrier(
+            cmd, stages,
+            VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT | VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT, stages,
+            VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT |
+                VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT |
+                VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT);
+        color.loadOp = VK_ATTACHMENT_LOAD_OP_LOAD;
+        depth.loadOp = VK_ATTACHMENT_LOAD_OP_LOAD;
+        begin_rendering();
+    }
+    // Instance i = shell i, in order, so inner shells blend first.
+    if (shell_pipeline != VK_NULL_HANDLE) {
+        draw(shell_pipeline, frame.shells);
     }
     vkCmdEndRendering(cmd);
+    if (timers.shells != nullptr) {
+        timers.shells->end(cmd);
+    }
 }
 
 } // namespace pelt::engine

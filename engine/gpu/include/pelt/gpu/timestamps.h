@@ -24,11 +24,14 @@ public:
     // After the submission has completed: adds its interval to the total.
     void collect();
     double total_ms() const { return total_ms_; }
+    // The interval of the last collect(), 0 before the first.
+    double last_ms() const { return last_ms_; }
 
 private:
     const Context& ctx_;
     VkQueryPool pool_ = VK_NULL_HANDLE;
     double total_ms_ = 0.0;
+    double last_ms_ = 0.0;
 };
 
 } // namespace pelt::gpu

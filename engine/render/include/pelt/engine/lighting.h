@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <vector>
 
+#include <glm/mat3x3.hpp>
 #include <glm/vec3.hpp>
 
 namespace pelt::gpu {
@@ -62,6 +63,13 @@ EnvironmentMap load_environment(const std::filesystem::path& path);
 // and add them up on the host in the same order (in double).
 ShLighting project_environment_gpu(const gpu::Context& ctx, const EnvironmentMap& map, uint32_t bands);
 ShLighting project_environment_cpu(const EnvironmentMap& map, uint32_t bands);
+
+// The lighting turned by `rotation` (orthonormal with determinant +1, to 1e-4; otherwise pelt::Error):
+// L'(w) = L(rotation^T w), so light that arrived from d arrives from rotation * d. Exact for band-limited
+// lighting: c'_i = integral L(R^T w) Y_i(w) dw by a product quadrature (Gauss-Legendre in z with `bands`
+// nodes, 2 * bands uniform azimuths), exact for the degree <= 2 (bands - 1) integrand
+// (docs/lighting.md "Rotation"). Rebuild it when the rotation changes, not per fragment.
+ShLighting rotate_lighting(const ShLighting& lighting, const glm::mat3& rotation);
 
 // De-ringing windows, scaling band l by w_l (never applied unless asked; docs/lighting.md "Windows"):
 //   hann:    w_l = (1 + cos(pi l / width)) / 2  for l < width, else 0

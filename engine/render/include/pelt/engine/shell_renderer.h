@@ -20,6 +20,7 @@
 #include "pelt/engine/lighting.h"
 #include "pelt/engine/mesh.h"
 #include "pelt/gpu/buffer.h"
+#include "pelt/gpu/timestamps.h"
 
 namespace pelt::gpu {
 class Context;
@@ -77,15 +78,23 @@ struct Frame {
     ShellShading shading = ShellShading::prt;
 };
 
-// The fixed default camera of `pelt render` (docs/rendering.md "Shell renderer"): it orbits the centre of
-// the box [bounds_min, bounds_max] at azimuth -60 degrees (from +x towards +y) and elevation 30 degrees
-// above the xy plane, +z up, with a 35 degree vertical field of view at the distance where the box's
-// bounding sphere fills 90% of the view's height. Vulkan clip space: y down, depth 0..1.
+// view_projection(default_camera(bounds_min, bounds_max), aspect, bounds_min, bounds_max): the default
+// view of `pelt render` (pelt/engine/camera.h).
 glm::mat4 orbit_view_projection(glm::vec3 bounds_min, glm::vec3 bounds_max, float aspect);
 
 // The built-in lighting of `pelt render`: a directional light of radiance (0.8, 0.77, 0.72) from above the
-// default camera (the direction halfway between the camera's and +z) and a constant ambient of 0.1.
+// default camera (the direction halfway between default_view_direction() and +z) and a constant ambient of
+// 0.1.
 ShLighting default_lighting(uint32_t bands = 5);
+
+// Optional GPU timing of record()'s two passes. With either timer set, record() splits its rendering in
+// two (the skin, then the shells loading the skin's attachments) and brackets each with the timer's
+// timestamps: a binning rasterizer such as lavapipe runs a whole rendering scope at once, so timestamps
+// inside one scope would not separate the passes. Collect the timers after the submission completes.
+struct PassTimers {
+    gpu::GpuTimer* skin = nullptr;
+    gpu::GpuTimer* shells = nullptr;
+};
 
 class ShellRenderer {
 public:
@@ -102,7 +111,7 @@ public:
     // one command buffer (or into command buffers submitted in order) are ordered by barriers on the
     // renderer's uniform buffer; the buffers must outlive the command buffer's execution.
     void record(VkCommandBuffer cmd, const DrawTarget& target, const MeshGpu& mesh, const FurAsset& fur,
-                const Frame& frame);
+                const Frame& frame, const PassTimers& timers = {});
 
     VkFormat color_format() const { return color_format_; }
     VkFormat depth_format() const { return depth_format_; }
