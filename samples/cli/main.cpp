@@ -399,13 +399,6 @@ uint32_t parse_count(const std::string& text, uint32_t min, uint32_t max, const 
     return uint32_t(std::stoul(text));
 }
 
-// Linear to sRGB-encoded 8 bits (PNG's convention), from the half-float target.
-uint8_t encode_srgb(float linear) {
-    const float c = std::clamp(linear, 0.0f, 1.0f);
-    const float s = c <= 0.0031308f ? 12.92f * c : 1.055f * std::pow(c, 1.0f / 2.4f) - 0.055f;
-    return uint8_t(std::lround(s * 255.0f));
-}
-
 int run_render(const std::vector<std::string>& args) {
     std::string mesh_name = "torus";
     std::string fur_file;
@@ -529,17 +522,7 @@ int run_render(const std::vector<std::string>& args) {
         return validation_status;
     }
 
-    std::vector<std::byte> rgba8(size_t(width) * height * 4);
-    const auto* halves = reinterpret_cast<const uint16_t*>(texels.data());
-    for (size_t p = 0; p < size_t(width) * height; ++p) {
-        const float a = std::clamp(glm::unpackHalf1x16(halves[4 * p + 3]), 0.0f, 1.0f);
-        for (int c = 0; c < 3; ++c) {
-            // The target is premultiplied; PNG stores straight alpha.
-            const float v = glm::unpackHalf1x16(halves[4 * p + c]);
-            rgba8[4 * p + c] = std::byte{encode_srgb(a > 0.0f ? v / a : 0.0f)};
-        }
-        rgba8[4 * p + 3] = std::byte{uint8_t(std::lround(a * 255.0f))};
-    }
+    const std::vector<std::byte> rgba8 = pelt::engine::encode_srgb8(texels, width, height);
     pelt::engine::write_png(output, width, height, rgba8);
 
     if (timings) {

@@ -2,10 +2,14 @@
 // clears and draws, the read-back and a PNG writer.
 #include "pelt/engine/offscreen.h"
 
+#include <algorithm>
+#include <cmath>
+#include <cstring>
 #include <string>
 #include <system_error>
 
 #include <OpenImageIO/imageio.h>
+#include <glm/gtc/packing.hpp>
 #include <unistd.h>
 
 #include "pelt/gpu/barriers.h"
@@ -63,6 +67,37 @@ std::vector<std::byte> render_to_image(const gpu::Context& ctx, ShellRenderer& r
     std::vector<std::byte> texels(color.byte_size());
     gpu::read_image(ctx, color, texels);
     return texels;
+}
+
+namespace {
+
+uint8_t encode_srgb(float linear) {
+    const float c = std::clamp(linear, 0.0f, 1.0f);
+    const float s = c <= 0.0031308f ? 12.92f * c : 1.055f * std::pow(c, 1.0f / 2.4f) - 0.055f;
+    return uint8_t(std::lround(s * 255.0f));
+}
+
+} // namespace
+
+std::vector<std::byte> encode_srgb8(std::span<const std::byte> rgba16f, uint32_t width, uint32_t height) {
+    const size_t pixels = size_t(width) * height;
+    if (rgba16f.size() != pixels * 4 * sizeof(uint16_t)) {
+        throw Error("encode_srgb8: " + std::to_string(rgba16f.size()) + " bytes for " +
+                    std::to_string(width) + " x " + std::to_string(height) + " RGBA16F pixels (expected " +
+                    std::to_string(pixels * 8) + ")");
+    }
+    std::vector<std::byte> rgba8(pixels * 4);
+    for (size_t p = 0; p < pixels; ++p) {
+        uint16_t halves[4];
+        std::memcpy(halves, rgba16f.data() + p * sizeof(halves), sizeof(halves));
+        const float a = std::clamp(glm::unpackHalf1x16(halves[3]), 0.0f, 1.0f);
+        for (int c = 0; c < 3; ++c) {
+            const float v = glm::unpackHalf1x16(halves[c]);
+            rgba8[4 * p + c] = std::byte{encode_srgb(a > 0.0f ? v / a : 0.0f)};
+        }
+        rgba8[4 * p + 3] = std::byte{uint8_t(std::lround(a * 255.0f))};
+    }
+    return rgba8;
 }
 
 void write_png(const fs::path& path, uint32_t width, uint32_t height, std::span<const std::byte> rgba8) {

@@ -44,6 +44,12 @@ std::vector<std::byte> render_to_image(const gpu::Context& ctx, ShellRenderer& r
                                        OffscreenTarget& target, const MeshGpu& mesh, const FurAsset& fur,
                                        const Frame& frame, glm::vec4 clear_color = glm::vec4(0.0f));
 
+// Premultiplied linear RGBA16F texels (render_to_image of an R16G16B16A16_SFLOAT target) to straight-alpha
+// sRGB-encoded RGBA8 (PNG's convention): colour = encode(clamp(rgb / a, 0, 1)) with the exact sRGB curve,
+// alpha = a, both rounded to nearest; a pixel of alpha 0 is black. Throws pelt::Error when the size does
+// not match.
+std::vector<std::byte> encode_srgb8(std::span<const std::byte> rgba16f, uint32_t width, uint32_t height);
+
 // Writes 8-bit RGBA (row-major, top row first, width * height * 4 bytes) as PNG, through a temporary file
 // renamed into place (a failure leaves nothing). Throws pelt::Error naming the file.
 void write_png(const std::filesystem::path& path, uint32_t width, uint32_t height,
