@@ -3,7 +3,7 @@ pelt_add_shaders(TARGET pelt_bake_shaders
   SOURCES bake/voxelize.comp bake/transfer_trace.comp bake/transfer_project.comp bake/zh_fit.comp
   INCLUDE_DIRS ${CMAKE_CURRENT_SOURCE_DIR})
 pelt_add_shaders(TARGET pelt_render_shaders
-  SOURCES render/env_project.comp render/shading_probe.comp render/shell.vert render/shell.frag
+  SOURCES render/band_table.comp render/env_project.comp render/shading_probe.comp render/shell.vert render/shell.frag
   INCLUDE_DIRS ${CMAKE_CURRENT_SOURCE_DIR})
 
 # The polyglot headers, for the C++ twins.

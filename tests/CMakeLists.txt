@@ -25,7 +25,9 @@ gtest_discover_tests(pelt_gpu_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS gpu)
 file(GLOB cli_sources CONFIGURE_DEPENDS cli/*.cpp)
 add_executable(pelt_cli_tests ${cli_sources})
 target_link_libraries(pelt_cli_tests PRIVATE pelt::bake pelt_warnings GTest::gtest_main PkgConfig::OpenImageIO)
-target_compile_definitions(pelt_cli_tests PRIVATE PELT_CLI="$<TARGET_FILE:pelt>")
+target_compile_definitions(pelt_cli_tests PRIVATE PELT_CLI="$<TARGET_FILE:pelt>"
+  PELT_SHARED_DIR="${PELT_SHARED_DIR}" PELT_GOLDEN_DIR="${CMAKE_CURRENT_SOURCE_DIR}/golden")
+target_include_directories(pelt_cli_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 add_dependencies(pelt_cli_tests pelt)
 gtest_discover_tests(pelt_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS cli)
 
@@ -37,3 +39,15 @@ add_test(NAME consumer_find_package
     -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer
     -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
 set_tests_properties(consumer_find_package PROPERTIES LABELS consumer)
+
+# pelt-viewer end to end under xvfb-run (a virtual X server), and its camera controls. The windowed tests
+# share one X display number pool, so they take turns.
+if(TARGET pelt-viewer)
+  file(GLOB viewer_sources CONFIGURE_DEPENDS viewer/*.cpp)
+  add_executable(pelt_viewer_tests ${viewer_sources})
+  target_link_libraries(pelt_viewer_tests PRIVATE pelt::bake pelt::engine pelt_viewer_controls pelt_warnings
+    GTest::gtest_main PkgConfig::OpenImageIO)
+  target_compile_definitions(pelt_viewer_tests PRIVATE PELT_VIEWER="$<TARGET_FILE:pelt-viewer>")
+  add_dependencies(pelt_viewer_tests pelt-viewer)
+  gtest_discover_tests(pelt_viewer_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS viewer RESOURCE_LOCK xvfb)
+endif()

@@ -15,6 +15,7 @@
 #include "pelt/bake/config.h"
 #include "pelt/gpu/context.h"
 #include "pelt/gpu/error.h"
+#include "render_case.h"
 
 namespace {
 
@@ -60,22 +61,117 @@ std::string format_sci(double v) {
     return buf;
 }
 
+// The bake cases selected, timed on both backends: returns their markdown table (also printed).
+template <typename Selected>
+std::string run_bake_cases(const std::vector<Case>& cases, const Selected& selected) {
+    const auto ctx = pelt::gpu::Context::create();
+    const unsigned threads = std::max(1u, std::thread::hardware_concurrency());
+    std::ostringstream md;
+    md << "Device: " << ctx->device_name() << "; CPU twin on " << threads << " threads.\n\n";
+    md << "| case | stage | CPU ms | GPU first run ms | GPU wall ms | GPU ms (timestamps) | CPU/GPU wall "
+          "| "
+          "GPU vs CPU rel. RMS |\n";
+    md << "|---|---|---:|---:|---:|---:|---:|---:|\n";
+    std::cout << md.str();
+    for (const Case& c : cases) {
+        if (!selected(c.name)) {
+            continue;
+        }
+        const auto& cfg = c.config;
+        std::vector<Row> rows;
+        pelt::bake::StageTiming cpu_t;
+        pelt::bake::StageTiming gpu_t;
+        // lavapipe compiles a pipeline's machine code at its first dispatch (inside the timestamps)
+        // and caches it on disk, so a GPU stage runs twice: the second run is the steady state a user
+        // sees from the second bake of a config on. A first run over 10 s is not repeated (the
+        // compile, well under a second, is then noise) and reported as both.
+        const auto run_twice = [&](const auto& run, pelt::bake::StageTiming& cold,
+                                   pelt::bake::StageTiming& warm) {
+            auto result = run(cold);
+            warm = cold;
+            if (cold.wall_ms < 10000.0) {
+                result = run(warm);
+            }
+            return result;
+        };
+        pelt::bake::StageTiming gpu_cold;
+        const auto density_cpu = pelt::bake::voxelize::run_cpu(cfg, &cpu_t);
+        const auto density_gpu = run_twice(
+            [&](pelt::bake::StageTiming& t) { return pelt::bake::voxelize::run_gpu(*ctx, cfg, &t); },
+            gpu_cold, gpu_t);
+        rows.push_back({"voxelize", cpu_t.wall_ms, gpu_cold.wall_ms, gpu_t.wall_ms,
+                        gpu_t.gpu_ms.value_or(NAN), relative_rms(density_gpu, density_cpu)});
+        const auto sh_cpu = pelt::bake::transfer::run_cpu(cfg, density_cpu, &cpu_t);
+        const auto sh_gpu = run_twice(
+            [&](pelt::bake::StageTiming& t) {
+                return pelt::bake::transfer::run_gpu(*ctx, cfg, density_cpu, &t);
+            },
+            gpu_cold, gpu_t);
+        rows.push_back({"transfer", cpu_t.wall_ms, gpu_cold.wall_ms, gpu_t.wall_ms,
+                        gpu_t.gpu_ms.value_or(NAN), relative_rms(sh_gpu, sh_cpu)});
+        const auto lobes_cpu = pelt::bake::zh_fit::run_cpu(cfg, sh_cpu, &cpu_t);
+        const auto lobes_gpu = run_twice(
+            [&](pelt::bake::StageTiming& t) {
+                return pelt::bake::zh_fit::run_gpu(*ctx, cfg, sh_cpu, &t);
+            },
+            gpu_cold, gpu_t);
+        rows.push_back({"zh_fit", cpu_t.wall_ms, gpu_cold.wall_ms, gpu_t.wall_ms,
+                        gpu_t.gpu_ms.value_or(NAN), relative_rms(lobes_gpu, lobes_cpu)});
+        double cpu_total = 0.0;
+        double gpu_total = 0.0;
+        for (const Row& r : rows) {
+            std::ostringstream line;
+            line << "| " << c.name << " (" << cfg.volume.size[0] << "x" << cfg.volume.size[1] << "x"
+                 << cfg.volume.size[2] << ", N=" << cfg.transfer.directions << ", K=" << cfg.zh.candidates
+                 << ") | " << r.stage << " | " << format_ms(r.cpu_ms) << " | " << format_ms(r.gpu_cold_ms)
+                 << " | " << format_ms(r.gpu_wall_ms) << " | " << format_ms(r.gpu_ms) << " | "
+                 << format_ratio(r.cpu_ms / r.gpu_wall_ms) << " | " << format_sci(r.agreement) << " |\n";
+            std::cout << line.str() << std::flush;
+            md << line.str();
+            cpu_total += r.cpu_ms;
+            gpu_total += r.gpu_wall_ms;
+        }
+        std::ostringstream total;
+        total << "| " << c.name << " | **total** | " << format_ms(cpu_total) << " | | "
+              << format_ms(gpu_total) << " | | " << format_ratio(cpu_total / gpu_total) << " | |\n";
+        std::cout << total.str() << std::flush;
+        md << total.str();
+    }
+    return md.str();
+}
 } // namespace
 
 int main(int argc, char** argv) {
     std::string markdown;
     std::vector<std::string> only;
+    pelt::bench::RenderCaseOptions render_options;
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
         if (a == "--markdown" && i + 1 < argc) {
             markdown = argv[++i];
         } else if (a == "--case" && i + 1 < argc) {
             only.push_back(argv[++i]);
+            if (only.back() != "default" && only.back() != "large" && only.back() != "render") {
+                std::cerr << "pelt-bench: --case expects default, large or render, got '" << only.back()
+                          << "'\n";
+                return 2;
+            }
+        } else if (a == "--rounds" && i + 1 < argc) {
+            const std::string n = argv[++i];
+            if (n.empty() || n.size() > 4 || n.find_first_not_of("0123456789") != std::string::npos ||
+                std::stoul(n) == 0) {
+                std::cerr << "pelt-bench: --rounds expects a positive integer, got '" << n << "'\n";
+                return 2;
+            }
+            render_options.rounds = uint32_t(std::stoul(n));
         } else if (a == "-h" || a == "--help") {
             std::cout
-                << "usage: pelt-bench [--case default|large]... [--markdown FILE]\n"
-                   "Times voxelize, transfer and zh_fit on the GPU (Vulkan) and CPU backends, on the same\n"
-                   "inputs, for the default config and a large one (128x128x32, 1024 directions).\n";
+                << "usage: pelt-bench [--case default|large|render]... [--rounds N] [--markdown FILE]\n"
+                   "default, large: times voxelize, transfer and zh_fit on the GPU (Vulkan) and CPU backends,\n"
+                   "  on the same inputs, for the default config and a large one (128x128x32, 1024 directions).\n"
+                   "render: the paper's scene (torus, default fur, 16 shells, 1024x768) with every shading\n"
+                   "  variant, N interleaved rounds (default 7): frame and pass times, error vs the full basis.\n"
+                   "Without --case: all three. --markdown writes the tables to FILE.\n";
             return 0;
         } else {
             std::cerr << "pelt-bench: unknown argument '" << a << "' (try --help)\n";
@@ -90,78 +186,17 @@ int main(int argc, char** argv) {
         large.transfer.directions = 1024;
         cases.push_back({"large", large});
 
-        const auto ctx = pelt::gpu::Context::create();
-        const unsigned threads = std::max(1u, std::thread::hardware_concurrency());
+        const auto selected = [&](const std::string& name) {
+            return only.empty() || std::find(only.begin(), only.end(), name) != only.end();
+        };
         std::ostringstream md;
-        md << "Device: " << ctx->device_name() << "; CPU twin on " << threads << " threads.\n\n";
-        md << "| case | stage | CPU ms | GPU first run ms | GPU wall ms | GPU ms (timestamps) | CPU/GPU wall "
-              "| "
-              "GPU vs CPU rel. RMS |\n";
-        md << "|---|---|---:|---:|---:|---:|---:|---:|\n";
-        std::cout << md.str();
-        for (const Case& c : cases) {
-            if (!only.empty() && std::find(only.begin(), only.end(), c.name) == only.end()) {
-                continue;
-            }
-            const auto& cfg = c.config;
-            std::vector<Row> rows;
-            pelt::bake::StageTiming cpu_t;
-            pelt::bake::StageTiming gpu_t;
-            // lavapipe compiles a pipeline's machine code at its first dispatch (inside the timestamps)
-            // and caches it on disk, so a GPU stage runs twice: the second run is the steady state a user
-            // sees from the second bake of a config on. A first run over 10 s is not repeated (the
-            // compile, well under a second, is then noise) and reported as both.
-            const auto run_twice = [&](const auto& run, pelt::bake::StageTiming& cold,
-                                       pelt::bake::StageTiming& warm) {
-                auto result = run(cold);
-                warm = cold;
-                if (cold.wall_ms < 10000.0) {
-                    result = run(warm);
-                }
-                return result;
-            };
-            pelt::bake::StageTiming gpu_cold;
-            const auto density_cpu = pelt::bake::voxelize::run_cpu(cfg, &cpu_t);
-            const auto density_gpu = run_twice(
-                [&](pelt::bake::StageTiming& t) { return pelt::bake::voxelize::run_gpu(*ctx, cfg, &t); },
-                gpu_cold, gpu_t);
-            rows.push_back({"voxelize", cpu_t.wall_ms, gpu_cold.wall_ms, gpu_t.wall_ms,
-                            gpu_t.gpu_ms.value_or(NAN), relative_rms(density_gpu, density_cpu)});
-            const auto sh_cpu = pelt::bake::transfer::run_cpu(cfg, density_cpu, &cpu_t);
-            const auto sh_gpu = run_twice(
-                [&](pelt::bake::StageTiming& t) {
-                    return pelt::bake::transfer::run_gpu(*ctx, cfg, density_cpu, &t);
-                },
-                gpu_cold, gpu_t);
-            rows.push_back({"transfer", cpu_t.wall_ms, gpu_cold.wall_ms, gpu_t.wall_ms,
-                            gpu_t.gpu_ms.value_or(NAN), relative_rms(sh_gpu, sh_cpu)});
-            const auto lobes_cpu = pelt::bake::zh_fit::run_cpu(cfg, sh_cpu, &cpu_t);
-            const auto lobes_gpu = run_twice(
-                [&](pelt::bake::StageTiming& t) {
-                    return pelt::bake::zh_fit::run_gpu(*ctx, cfg, sh_cpu, &t);
-                },
-                gpu_cold, gpu_t);
-            rows.push_back({"zh_fit", cpu_t.wall_ms, gpu_cold.wall_ms, gpu_t.wall_ms,
-                            gpu_t.gpu_ms.value_or(NAN), relative_rms(lobes_gpu, lobes_cpu)});
-            double cpu_total = 0.0;
-            double gpu_total = 0.0;
-            for (const Row& r : rows) {
-                std::ostringstream line;
-                line << "| " << c.name << " (" << cfg.volume.size[0] << "x" << cfg.volume.size[1] << "x"
-                     << cfg.volume.size[2] << ", N=" << cfg.transfer.directions << ", K=" << cfg.zh.candidates
-                     << ") | " << r.stage << " | " << format_ms(r.cpu_ms) << " | " << format_ms(r.gpu_cold_ms)
-                     << " | " << format_ms(r.gpu_wall_ms) << " | " << format_ms(r.gpu_ms) << " | "
-                     << format_ratio(r.cpu_ms / r.gpu_wall_ms) << " | " << format_sci(r.agreement) << " |\n";
-                std::cout << line.str() << std::flush;
-                md << line.str();
-                cpu_total += r.cpu_ms;
-                gpu_total += r.gpu_wall_ms;
-            }
-            std::ostringstream total;
-            total << "| " << c.name << " | **total** | " << format_ms(cpu_total) << " | | "
-                  << format_ms(gpu_total) << " | | " << format_ratio(cpu_total / gpu_total) << " | |\n";
-            std::cout << total.str() << std::flush;
-            md << total.str();
+        if (selected("default") || selected("large")) {
+            md << run_bake_cases(cases, selected);
+        }
+        if (selected("render")) {
+            const std::string table = pelt::bench::run_render_case(render_options);
+            std::cout << table << std::flush;
+            md << (md.tellp() > 0 ? "\n" : "") << table;
         }
         if (!markdown.empty()) {
             std::ofstream out(markdown);

@@ -95,4 +95,31 @@ PELT_FN vec3 shade_prt(PELT_IN_ARRAY(vec4, lobes, SHADING_MAX_LOBES), float g0, 
     return albedo * max(sum, vec3(0.0f));
 }
 
+// shade_prt with every band's basis functions evaluated per lobe (sh_eval) and band l's kept: the same
+// sum, the straightforward way to write it, kept as the baseline of the per-fragment strategies
+// (SHELL_EVAL_FULL, docs/rendering.md "Per-fragment cost").
+PELT_FN vec3 shade_prt_full(PELT_IN_ARRAY(vec4, lobes, SHADING_MAX_LOBES), float g0, mat3 tbn,
+                            PELT_IN_ARRAY(vec3, lighting, SH_MAX_COEFFS), int bands, vec3 albedo) {
+    vec3 sum = (g0 / sqrt(4.0f * PELT_PI)) * lighting[0];
+    PELT_UNROLL for (int k = 0; k < SHADING_MAX_LOBES; ++k) {
+        const int l = k + 1;
+        if (l < bands) {
+            const vec3 axis = tbn * vec3(lobes[k].y, lobes[k].z, lobes[k].w);
+            const float length2 = dot(axis, axis);
+            if (length2 > 0.0f) {
+                float y[SH_MAX_COEFFS];
+                sh_eval(axis / sqrt(length2), bands, y);
+                vec3 band = vec3(0.0f);
+                PELT_UNROLL for (int m = -SH_MAX_BANDS + 1; m < SH_MAX_BANDS; ++m) {
+                    if (m >= -l && m <= l) {
+                        band += y[l * l + l + m] * lighting[l * l + l + m];
+                    }
+                }
+                sum += lobes[k].x * band;
+            }
+        }
+    }
+    return albedo * max(sum, vec3(0.0f));
+}
+
 #endif

@@ -1,8 +1,10 @@
 #version 460
-// The shell renderer's fragment shader (docs/rendering.md "Shell renderer"). Skin: opaque, shade_prt
-// with fur level 0's lobes (the light that reaches the skin through the fur above it). Shells: the
-// density of the shell's level, discarded at 0 before any PRT math, then shade_prt with that level's
-// lobes; premultiplied output with alpha = density. Fill: density only, the fill-rate floor.
+// The shell renderer's fragment shader (docs/rendering.md "Shell renderer"). Skin: opaque, PRT with fur
+// level 0's lobes (the light that reaches the skin through the fur above it). Shells: the density of the
+// shell's level, discarded at 0 before any PRT math, then PRT with that level's lobes; premultiplied
+// output with alpha = density. Fill: density only, the fill-rate floor. The band count, the axis encoding
+// and the evaluation strategy are specialization constants, so every loop below unrolls to straight-line
+// code for exactly the fur's bands (docs/rendering.md "Per-fragment cost").
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
 
@@ -12,6 +14,11 @@
 
 layout(constant_id = 0) const int PASS = SHELL_PASS_SKIN;
 layout(constant_id = 1) const int AXES = SHELL_AXES_OCT;
+layout(constant_id = 2) const int BANDS = 5;
+layout(constant_id = 3) const int EVAL = SHELL_EVAL_BAND;
+// Under SHELL_EVAL_TABLE, bands below TABLE_FROM are still evaluated (band 1 is linear in the axis,
+// cheaper than a fetch); docs/rendering.md "Per-fragment cost" has the measurements behind the default.
+layout(constant_id = 4) const int TABLE_FROM = 1;
 
 layout(location = 0) in vec3 in_normal;
 layout(location = 1) in vec4 in_tangent;
@@ -21,16 +28,25 @@ layout(location = 3) flat in uint in_level;
 layout(location = 0) out vec4 out_color;
 
 layout(std140, binding = 0) uniform FrameBlock { ShellFrame frame; };
-layout(binding = 1) uniform sampler2DArray density_texture;
-layout(binding = 2) uniform sampler2DArray coefficient_texture;
-layout(binding = 3) uniform sampler2DArray axis_texture;
+layout(binding = 1) uniform sampler2DArray density_texture;     // (density, g*_0)
+layout(binding = 2) uniform sampler2DArray coefficient_texture; // g*_l, four bands per texel
+layout(binding = 3) uniform sampler2DArray axis_texture;        // two octahedral axes or one unit vector
+layout(binding = 4) uniform sampler2DArray band_table;          // SHELL_EVAL_TABLE only
 layout(push_constant) uniform Push { ShellPush push; };
+
+// Band l of the lighting along the world-space direction `axis` (any length > 0), from the band table.
+vec3 band_lookup(int l, vec3 axis) {
+    const vec2 uv = band_table_uv(oct_encode(axis), float(SHELL_TABLE_SIZE));
+    return texture(band_table, vec3(uv, float(l - 1))).rgb;
+}
 
 void main() {
     const float level = float(in_level);
+    const float z = float(push.levels);
+    const vec2 density_g0 = texture(density_texture, vec3(in_uv, level)).rg;
     float alpha = 1.0;
     if (PASS != SHELL_PASS_SKIN) {
-        alpha = clamp(texture(density_texture, vec3(in_uv, level)).r, 0.0, 1.0);
+        alpha = clamp(density_g0.r, 0.0, 1.0);
         if (alpha <= 0.0) {
             discard;
         }
@@ -39,28 +55,65 @@ void main() {
         out_color = vec4(alpha);
         return;
     }
-    const float z = float(push.levels);
-    const int bands = int(push.bands);
+    // lobes[l - 1] = (g*_l, axis in the tangent frame), l = 1 .. BANDS-1; the rest stay zero.
     vec4 lobes[SHADING_MAX_LOBES];
     [[unroll]] for (int k = 0; k < SHADING_MAX_LOBES; ++k) {
-        const int l = k + 1;
         lobes[k] = vec4(0.0);
-        if (l < bands) {
-            const float g = texture(coefficient_texture, vec3(in_uv, float(l) * z + level)).r;
-            const vec3 at = vec3(in_uv, float(l - 1) * z + level);
-            const vec3 axis =
-                AXES == SHELL_AXES_OCT ? oct_decode(texture(axis_texture, at).rg) : texture(axis_texture, at).xyz;
-            lobes[k] = vec4(g, axis);
+    }
+    [[unroll]] for (int q = 0; q < (SHADING_MAX_LOBES + 3) / 4; ++q) {
+        if (4 * q + 1 < BANDS) {
+            const vec4 g = texture(coefficient_texture, vec3(in_uv, float(q) * z + level));
+            [[unroll]] for (int c = 0; c < 4; ++c) {
+                if (4 * q + c < SHADING_MAX_LOBES) {
+                    lobes[4 * q + c].x = g[c];
+                }
+            }
         }
     }
-    const float g0 = texture(coefficient_texture, vec3(in_uv, level)).r;
+    if (AXES == SHELL_AXES_OCT) {
+        [[unroll]] for (int p = 0; p < (SHADING_MAX_LOBES + 1) / 2; ++p) {
+            if (2 * p + 1 < BANDS) {
+                const vec4 e = texture(axis_texture, vec3(in_uv, float(p) * z + level));
+                lobes[2 * p].yzw = oct_decode(e.xy);
+                if (2 * p + 1 < SHADING_MAX_LOBES) {
+                    lobes[2 * p + 1].yzw = oct_decode(e.zw);
+                }
+            }
+        }
+    } else {
+        [[unroll]] for (int k = 0; k < SHADING_MAX_LOBES; ++k) {
+            if (k + 1 < BANDS) {
+                lobes[k].yzw = texture(axis_texture, vec3(in_uv, float(k) * z + level)).xyz;
+            }
+        }
+    }
+    const float g0 = density_g0.g;
+    const vec3 n = normalize(in_normal);
+    const vec3 t = normalize(in_tangent.xyz - dot(in_tangent.xyz, n) * n);
+    const vec3 b = in_tangent.w * cross(n, t);
+    const mat3 tbn = mat3(t, b, n);
+    vec3 radiance;
     vec3 lighting[SH_MAX_COEFFS];
     [[unroll]] for (int j = 0; j < SH_MAX_COEFFS; ++j) {
         lighting[j] = frame.lighting[j].rgb;
     }
-    const vec3 n = normalize(in_normal);
-    const vec3 t = normalize(in_tangent.xyz - dot(in_tangent.xyz, n) * n);
-    const vec3 b = in_tangent.w * cross(n, t);
-    const vec3 radiance = shade_prt(lobes, g0, mat3(t, b, n), lighting, bands, frame.albedo.rgb);
+    if (EVAL == SHELL_EVAL_TABLE) {
+        vec3 sum = (g0 / sqrt(4.0 * PELT_PI)) * lighting[0];
+        [[unroll]] for (int k = 0; k < SHADING_MAX_LOBES; ++k) {
+            const int l = k + 1;
+            if (l < BANDS) {
+                const vec3 axis = tbn * lobes[k].yzw;
+                const float length2 = dot(axis, axis);
+                if (length2 > 0.0) {
+                    sum += lobes[k].x * (l < TABLE_FROM ? sh_band_dot(l, axis / sqrt(length2), lighting)
+                                                                    : band_lookup(l, axis));
+                }
+            }
+        }
+        radiance = frame.albedo.rgb * max(sum, vec3(0.0));
+    } else {
+        radiance = EVAL == SHELL_EVAL_FULL ? shade_prt_full(lobes, g0, tbn, lighting, BANDS, frame.albedo.rgb)
+                                           : shade_prt(lobes, g0, tbn, lighting, BANDS, frame.albedo.rgb);
+    }
     out_color = vec4(radiance * alpha, alpha);
 }

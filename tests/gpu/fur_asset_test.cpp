@@ -47,8 +47,10 @@ TEST_F(FurAssetTest, TexturesReadBackAsTheCpuEncoding) {
             EXPECT_EQ(asset.bands(), bake.config.transfer.bands);
             EXPECT_EQ(asset.size(), bake.config.volume.size);
             EXPECT_EQ(asset.density().layers(), bake.config.volume.size[2]);
-            EXPECT_EQ(asset.coefficients().layers(), bake.config.volume.size[2] * asset.bands());
-            EXPECT_EQ(asset.axes().layers(), bake.config.volume.size[2] * (asset.bands() - 1));
+            // 5 bands: g*_1..4 in one RGBA group; 4 axes in 2 octahedral pairs or 4 unit-vector groups.
+            EXPECT_EQ(asset.coefficients().layers(), bake.config.volume.size[2]);
+            EXPECT_EQ(asset.axes().layers(),
+                      bake.config.volume.size[2] * (axes == AxisEncoding::unit_vector ? 4u : 2u));
             EXPECT_EQ(asset.axes().format(), expected.axes.format);
             EXPECT_EQ(asset.texture_bytes(), expected.byte_size());
             EXPECT_NE(asset.sampler().handle(), VK_NULL_HANDLE);
@@ -77,7 +79,8 @@ TEST_F(FurAssetTest, Float32UnitVectorsDecodeBitIdentical) {
 
 TEST_F(FurAssetTest, DefaultStorageSizeIsReported) {
     engine::FurAsset asset(ctx(), default_bake());
-    // float16 density (32 KiB) + 5 bands of float16 g* (160 KiB) + 4 bands of RG16 axes (256 KiB).
+    // Per voxel: RG16F (density, g*_0) 4 B + RGBA16F g*_1..4 8 B + two RGBA16_SNORM axis pairs 16 B = 28 B,
+    // times 32 x 32 x 16 voxels.
     EXPECT_EQ(asset.texture_bytes(), 458752u);
     std::printf("default fur textures: %llu bytes\n", static_cast<unsigned long long>(asset.texture_bytes()));
 }

@@ -26,10 +26,12 @@ constexpr FormatInfo format_table[] = {
     {VK_FORMAT_R8G8_UNORM, "VK_FORMAT_R8G8_UNORM", 2},
     {VK_FORMAT_R8G8_SNORM, "VK_FORMAT_R8G8_SNORM", 2},
     {VK_FORMAT_R8G8B8A8_UNORM, "VK_FORMAT_R8G8B8A8_UNORM", 4},
+    {VK_FORMAT_R8G8B8A8_SNORM, "VK_FORMAT_R8G8B8A8_SNORM", 4},
     {VK_FORMAT_R16_SFLOAT, "VK_FORMAT_R16_SFLOAT", 2},
     {VK_FORMAT_R16G16_UNORM, "VK_FORMAT_R16G16_UNORM", 4},
     {VK_FORMAT_R16G16_SNORM, "VK_FORMAT_R16G16_SNORM", 4},
     {VK_FORMAT_R16G16_SFLOAT, "VK_FORMAT_R16G16_SFLOAT", 4},
+    {VK_FORMAT_R16G16B16A16_SNORM, "VK_FORMAT_R16G16B16A16_SNORM", 8},
     {VK_FORMAT_R16G16B16A16_SFLOAT, "VK_FORMAT_R16G16B16A16_SFLOAT", 8},
     {VK_FORMAT_R32_SFLOAT, "VK_FORMAT_R32_SFLOAT", 4},
     {VK_FORMAT_R32G32_SFLOAT, "VK_FORMAT_R32G32_SFLOAT", 8},
@@ -321,15 +323,16 @@ void read_image(const Context& ctx, Image& image, std::span<std::byte> out) {
     std::memcpy(out.data(), staging.mapped(), out.size());
 }
 
-Sampler::Sampler(const Context& ctx, const char* name) : device_(ctx.device()) {
+Sampler::Sampler(const Context& ctx, const char* name, VkSamplerAddressMode address_mode)
+    : device_(ctx.device()) {
     VkSamplerCreateInfo info{VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO};
     info.magFilter = VK_FILTER_LINEAR;
     info.minFilter = VK_FILTER_LINEAR;
     info.mipmapMode = VK_SAMPLER_MIPMAP_MODE_NEAREST;
-    // The fur tile repeats over the surface; array layers (the levels) are not addressed by these modes.
-    info.addressModeU = VK_SAMPLER_ADDRESS_MODE_REPEAT;
-    info.addressModeV = VK_SAMPLER_ADDRESS_MODE_REPEAT;
-    info.addressModeW = VK_SAMPLER_ADDRESS_MODE_REPEAT;
+    // Array layers are not addressed by these modes.
+    info.addressModeU = address_mode;
+    info.addressModeV = address_mode;
+    info.addressModeW = address_mode;
     info.minLod = 0.0f;
     info.maxLod = 0.0f;
     info.anisotropyEnable = VK_FALSE;

@@ -20,20 +20,23 @@ uint32_t axis_bits(AxisEncoding axes) {
     return axes == AxisEncoding::octahedral16 ? 16 : 8;
 }
 
-VkFormat scalar_format(Precision precision) {
-    return precision == Precision::float32 ? VK_FORMAT_R32_SFLOAT : VK_FORMAT_R16_SFLOAT;
+VkFormat pair_format(Precision precision) {
+    return precision == Precision::float32 ? VK_FORMAT_R32G32_SFLOAT : VK_FORMAT_R16G16_SFLOAT;
+}
+
+VkFormat quad_format(Precision precision) {
+    return precision == Precision::float32 ? VK_FORMAT_R32G32B32A32_SFLOAT : VK_FORMAT_R16G16B16A16_SFLOAT;
 }
 
 VkFormat axis_format(const StorageOptions& storage) {
     switch (storage.axes) {
     case AxisEncoding::unit_vector:
         // RGB formats are rarely sampleable, so xyz pads to RGBA.
-        return storage.precision == Precision::float32 ? VK_FORMAT_R32G32B32A32_SFLOAT
-                                                       : VK_FORMAT_R16G16B16A16_SFLOAT;
+        return quad_format(storage.precision);
     case AxisEncoding::octahedral16:
-        return VK_FORMAT_R16G16_SNORM;
+        return VK_FORMAT_R16G16B16A16_SNORM;
     case AxisEncoding::octahedral8:
-        return VK_FORMAT_R8G8_SNORM;
+        return VK_FORMAT_R8G8B8A8_SNORM;
     }
     return VK_FORMAT_UNDEFINED;
 }
@@ -128,6 +131,16 @@ const char* to_string(AxisEncoding axes) {
     return "?";
 }
 
+uint32_t FurTextures::coefficient_groups() const {
+    return std::max((bands + 2) / 4, 1u); // ceil((bands - 1) / 4), at least one
+}
+
+uint32_t FurTextures::axis_groups() const {
+    const uint32_t lobes = bands - 1;
+    const uint32_t per_texel = storage.axes == AxisEncoding::unit_vector ? 1 : 2;
+    return std::max((lobes + per_texel - 1) / per_texel, 1u);
+}
+
 FurTextures encode_fur_textures(const bake::BakeResult& bake, const StorageOptions& storage) {
     check_bake(bake);
     const bake::BakeConfig& config = bake.config;
@@ -139,43 +152,54 @@ FurTextures encode_fur_textures(const bake::BakeResult& bake, const StorageOptio
     t.storage = storage;
     const uint64_t voxels = config.voxel_count();
     const uint32_t lobe_floats = config.lobe_floats();
+    const Precision precision = storage.precision;
+    // g*_l of voxel v, 0 past the last band (padding of the last group).
+    const auto g = [&](uint64_t v, uint32_t l) {
+        return l < t.bands ? bake.lobes[v * lobe_floats + (l == 0 ? 0 : 1 + 4 * (l - 1))] : 0.0f;
+    };
+    const auto axis = [&](uint64_t v, uint32_t l) {
+        if (l >= t.bands) {
+            return glm::vec3(0.0f, 0.0f, 1.0f); // padding: any unit axis, its g* is 0
+        }
+        const float* lobe = &bake.lobes[v * lobe_floats + 1 + 4 * (l - 1)];
+        return glm::vec3(lobe[1], lobe[2], lobe[3]);
+    };
 
-    // Voxel (i, j, k) is element (k Y + j) X + i: level-major already, so texel order is voxel order.
-    t.density.format = scalar_format(storage.precision);
+    // Voxel (i, j, k) is element (k Y + j) X + i: level-major already, so texel order is voxel order
+    // within a group of Z layers.
+    t.density.format = pair_format(precision);
     t.density.layers = t.levels;
-    t.density.texels.reserve(voxels * float_size(storage.precision));
-    for (const float value : bake.density) {
-        put_float(t.density.texels, value, storage.precision);
+    t.density.texels.reserve(voxels * 2 * float_size(precision));
+    for (uint64_t v = 0; v < voxels; ++v) {
+        put_float(t.density.texels, bake.density[v], precision);
+        put_float(t.density.texels, g(v, 0), precision);
     }
 
-    t.coefficients.format = scalar_format(storage.precision);
-    t.coefficients.layers = t.levels * t.bands;
-    t.coefficients.texels.reserve(voxels * t.bands * float_size(storage.precision));
-    for (uint32_t l = 0; l < t.bands; ++l) {
-        const uint32_t offset = l == 0 ? 0 : 1 + 4 * (l - 1);
+    t.coefficients.format = quad_format(precision);
+    t.coefficients.layers = t.levels * t.coefficient_groups();
+    t.coefficients.texels.reserve(voxels * t.coefficient_groups() * 4 * float_size(precision));
+    for (uint32_t q = 0; q < t.coefficient_groups(); ++q) {
         for (uint64_t v = 0; v < voxels; ++v) {
-            put_float(t.coefficients.texels, bake.lobes[v * lobe_floats + offset], storage.precision);
+            for (uint32_t c = 0; c < 4; ++c) {
+                put_float(t.coefficients.texels, g(v, 1 + 4 * q + c), precision);
+            }
         }
     }
 
     t.axes.format = axis_format(storage);
-    t.axes.layers = std::max(t.levels * (t.bands - 1), 1u);
-    const uint32_t axis_texel = gpu::format_texel_size(t.axes.format);
-    t.axes.texels.reserve(uint64_t(t.width) * t.height * t.axes.layers * axis_texel);
-    if (t.bands == 1) {
-        t.axes.texels.resize(uint64_t(t.width) * t.height * axis_texel);
-    }
-    for (uint32_t l = 1; l < t.bands; ++l) {
+    t.axes.layers = t.levels * t.axis_groups();
+    t.axes.texels.reserve(voxels * t.axis_groups() * gpu::format_texel_size(t.axes.format));
+    for (uint32_t p = 0; p < t.axis_groups(); ++p) {
         for (uint64_t v = 0; v < voxels; ++v) {
-            const float* lobe = &bake.lobes[v * lobe_floats + 1 + 4 * (l - 1)];
-            const glm::vec3 axis(lobe[1], lobe[2], lobe[3]);
             if (storage.axes == AxisEncoding::unit_vector) {
+                const glm::vec3 a = axis(v, 1 + p);
                 for (int c = 0; c < 3; ++c) {
-                    put_float(t.axes.texels, axis[c], storage.precision);
+                    put_float(t.axes.texels, a[c], precision);
                 }
-                put_float(t.axes.texels, 0.0f, storage.precision);
+                put_float(t.axes.texels, 0.0f, precision);
             } else {
-                put_octahedral(t.axes.texels, axis, axis_bits(storage.axes));
+                put_octahedral(t.axes.texels, axis(v, 1 + 2 * p), axis_bits(storage.axes));
+                put_octahedral(t.axes.texels, axis(v, 2 + 2 * p), axis_bits(storage.axes));
             }
         }
     }
@@ -187,37 +211,40 @@ std::vector<float> decode_density(const FurTextures& t) {
     const uint64_t voxels = uint64_t(t.width) * t.height * t.levels;
     std::vector<float> density(voxels);
     for (uint64_t v = 0; v < voxels; ++v) {
-        density[v] = get_float(&t.density.texels[v * float_size(precision)], precision);
+        density[v] = get_float(&t.density.texels[v * 2 * float_size(precision)], precision);
     }
     return density;
 }
 
 std::vector<float> decode_lobes(const FurTextures& t) {
     const Precision precision = t.storage.precision;
+    const uint32_t size = float_size(precision);
     const uint64_t voxels = uint64_t(t.width) * t.height * t.levels;
     const uint32_t lobe_floats = 1 + 4 * (t.bands - 1);
     const uint32_t axis_texel = gpu::format_texel_size(t.axes.format);
+    const uint32_t oct_bytes = axis_texel / 2; // one encoded axis: half an RGBA SNORM texel
     std::vector<float> lobes(voxels * lobe_floats);
-    for (uint32_t l = 0; l < t.bands; ++l) {
-        const uint32_t offset = l == 0 ? 0 : 1 + 4 * (l - 1);
-        for (uint64_t v = 0; v < voxels; ++v) {
-            const uint64_t texel = uint64_t(l) * voxels + v;
-            lobes[v * lobe_floats + offset] =
-                get_float(&t.coefficients.texels[texel * float_size(precision)], precision);
-            if (l == 0) {
-                continue;
-            }
-            const std::byte* axis_bytes = &t.axes.texels[((l - 1) * voxels + v) * axis_texel];
+    for (uint64_t v = 0; v < voxels; ++v) {
+        float* lobe = &lobes[v * lobe_floats];
+        lobe[0] = get_float(&t.density.texels[(v * 2 + 1) * size], precision);
+        for (uint32_t l = 1; l < t.bands; ++l) {
+            const uint32_t q = (l - 1) / 4;
+            const uint32_t c = (l - 1) % 4;
+            float* band = lobe + 1 + 4 * (l - 1);
+            band[0] = get_float(&t.coefficients.texels[((q * voxels + v) * 4 + c) * size], precision);
             glm::vec3 axis;
             if (t.storage.axes == AxisEncoding::unit_vector) {
-                for (int c = 0; c < 3; ++c) {
-                    axis[c] = get_float(axis_bytes + c * float_size(precision), precision);
+                const std::byte* texel = &t.axes.texels[((l - 1) * voxels + v) * axis_texel];
+                for (int k = 0; k < 3; ++k) {
+                    axis[k] = get_float(texel + k * size, precision);
                 }
             } else {
-                axis = get_octahedral(axis_bytes, axis_bits(t.storage.axes));
+                const uint32_t p = (l - 1) / 2;
+                const std::byte* texel = &t.axes.texels[(p * voxels + v) * axis_texel + ((l - 1) % 2) * oct_bytes];
+                axis = get_octahedral(texel, axis_bits(t.storage.axes));
             }
-            for (int c = 0; c < 3; ++c) {
-                lobes[v * lobe_floats + offset + 1 + c] = axis[c];
+            for (int k = 0; k < 3; ++k) {
+                band[1 + k] = axis[k];
             }
         }
     }

@@ -28,9 +28,9 @@ OffscreenTarget::OffscreenTarget(const gpu::Context& ctx, uint32_t width, uint32
       depth_(ctx, width, height, 1, VK_FORMAT_D32_SFLOAT, VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT,
              "offscreen depth") {}
 
-std::vector<std::byte> render_to_image(const gpu::Context& ctx, ShellRenderer& renderer,
-                                       OffscreenTarget& target, const MeshGpu& mesh, const FurAsset& fur,
-                                       const Frame& frame, glm::vec4 clear_color) {
+void render_offscreen(const gpu::Context& ctx, ShellRenderer& renderer, OffscreenTarget& target,
+                      const MeshGpu& mesh, const FurAsset& fur, const Frame& frame, glm::vec4 clear_color,
+                      const PassTimers& timers) {
     gpu::Image& color = target.color();
     if (renderer.color_format() != color.format()) {
         throw Error(std::string("render_to_image: the renderer draws ") +
@@ -57,16 +57,32 @@ std::vector<std::byte> render_to_image(const gpu::Context& ctx, ShellRenderer& r
         draw.extent = {target.width(), target.height()};
         draw.clear = true;
         draw.clear_color = clear_color;
-        renderer.record(cmd, draw, mesh, fur, frame);
+        renderer.record(cmd, draw, mesh, fur, frame, timers);
         gpu::image_barrier(cmd, color, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
                            VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT, VK_PIPELINE_STAGE_2_COPY_BIT,
                            VK_ACCESS_2_TRANSFER_READ_BIT, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL,
                            VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL);
     });
     color.set_state(VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_NONE);
-    std::vector<std::byte> texels(color.byte_size());
-    gpu::read_image(ctx, color, texels);
+    if (timers.skin != nullptr) {
+        timers.skin->collect();
+    }
+    if (timers.shells != nullptr) {
+        timers.shells->collect();
+    }
+}
+
+std::vector<std::byte> read_color(const gpu::Context& ctx, OffscreenTarget& target) {
+    std::vector<std::byte> texels(target.color().byte_size());
+    gpu::read_image(ctx, target.color(), texels);
     return texels;
+}
+
+std::vector<std::byte> render_to_image(const gpu::Context& ctx, ShellRenderer& renderer,
+                                       OffscreenTarget& target, const MeshGpu& mesh, const FurAsset& fur,
+                                       const Frame& frame, glm::vec4 clear_color) {
+    render_offscreen(ctx, renderer, target, mesh, fur, frame, clear_color);
+    return read_color(ctx, target);
 }
 
 namespace {

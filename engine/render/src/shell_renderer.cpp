@@ -18,6 +18,7 @@
 #include "pelt/gpu/check.h"
 #include "pelt/gpu/context.h"
 #include "pelt/gpu/error.h"
+#include "pelt_spirv/band_table_comp.h"
 #include "pelt_spirv/shell_frag.h"
 #include "pelt_spirv/shell_vert.h"
 
@@ -123,11 +124,12 @@ ShellRenderer::ShellRenderer(const gpu::Context& ctx, VkFormat color_format, VkF
     }
     const VkDevice device = ctx.device();
     const VkShaderStageFlags both = VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT;
-    const std::array<VkDescriptorSetLayoutBinding, 4> bindings{{
+    const std::array<VkDescriptorSetLayoutBinding, 5> bindings{{
         {0, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1, both, nullptr},
         {1, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr},
         {2, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr},
         {3, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr},
+        {4, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr},
     }};
     VkDescriptorSetLayoutCreateInfo set_info{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
     set_info.flags = VK_DESCRIPTOR_SET_LAYOUT_CREATE_PUSH_DESCRIPTOR_BIT_KHR;
@@ -145,7 +147,43 @@ ShellRenderer::ShellRenderer(const gpu::Context& ctx, VkFormat color_format, VkF
         frame_buffer_ = gpu::Buffer(ctx, sizeof(shader::ShellFrame),
                                     VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
                                     gpu::MemoryUsage::device, "shell frame");
+
+        // The band table: one layer per band l >= 1 of the most bands a fur can have, in GENERAL for
+        // both its storage writes and its sampling. Created even when unused: the shader declares it.
+        constexpr VkFormat table_format = VK_FORMAT_R16G16B16A16_SFLOAT;
+        gpu::require_format_features(ctx, table_format,
+                                     VK_FORMAT_FEATURE_STORAGE_IMAGE_BIT |
+                                         VK_FORMAT_FEATURE_SAMPLED_IMAGE_FILTER_LINEAR_BIT,
+                                     "ShellRenderer band table");
+        band_table_ = gpu::Image(ctx, shader::SHELL_TABLE_SIZE, shader::SHELL_TABLE_SIZE,
+                                 shader::SH_MAX_BANDS - 1, table_format,
+                                 VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_SAMPLED_BIT, "band table");
+        ctx.submit_and_wait([&](VkCommandBuffer cmd) {
+            gpu::image_barrier(cmd, band_table_, VK_PIPELINE_STAGE_2_NONE, VK_ACCESS_2_NONE,
+                               VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT,
+                               VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT | VK_ACCESS_2_SHADER_SAMPLED_READ_BIT,
+                               VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_GENERAL);
+        });
+        band_table_.set_state(VK_IMAGE_LAYOUT_GENERAL, VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT,
+                              VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
+        // Texel centres lie on the map's edges, so clamping never reaches past them.
+        table_sampler_ = gpu::Sampler(ctx, "band table sampler", VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE);
+        const std::array<VkDescriptorSetLayoutBinding, 2> table_bindings{{
+            {0, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr},
+            {1, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr},
+        }};
+        VkDescriptorSetLayoutCreateInfo table_set_info{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
+        table_set_info.flags = VK_DESCRIPTOR_SET_LAYOUT_CREATE_PUSH_DESCRIPTOR_BIT_KHR;
+        table_set_info.bindingCount = uint32_t(table_bindings.size());
+        table_set_info.pBindings = table_bindings.data();
+        PELT_VK_CHECK(vkCreateDescriptorSetLayout(device, &table_set_info, nullptr, &table_set_layout_));
+        VkPipelineLayoutCreateInfo table_layout_info{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
+        table_layout_info.setLayoutCount = 1;
+        table_layout_info.pSetLayouts = &table_set_layout_;
+        PELT_VK_CHECK(vkCreatePipelineLayout(device, &table_layout_info, nullptr, &table_layout_));
     } catch (...) {
+        vkDestroyPipelineLayout(device, table_layout_, nullptr);
+        vkDestroyDescriptorSetLayout(device, table_set_layout_, nullptr);
         vkDestroyPipelineLayout(device, layout_, nullptr);
         vkDestroyDescriptorSetLayout(device, set_layout_, nullptr);
         throw;
@@ -157,12 +195,17 @@ ShellRenderer::~ShellRenderer() {
     for (const auto& [key, pipeline] : pipelines_) {
         vkDestroyPipeline(device, pipeline, nullptr);
     }
+    for (const auto& [bands, pipeline] : table_pipelines_) {
+        vkDestroyPipeline(device, pipeline, nullptr);
+    }
+    vkDestroyPipelineLayout(device, table_layout_, nullptr);
+    vkDestroyDescriptorSetLayout(device, table_set_layout_, nullptr);
     vkDestroyPipelineLayout(device, layout_, nullptr);
     vkDestroyDescriptorSetLayout(device, set_layout_, nullptr);
 }
 
-VkPipeline ShellRenderer::pipeline(int pass, int axes) {
-    const auto found = pipelines_.find({pass, axes});
+VkPipeline ShellRenderer::pipeline(const PipelineKey& key) {
+    const auto found = pipelines_.find(key);
     if (found != pipelines_.end()) {
         return found->second;
     }
@@ -170,10 +213,14 @@ VkPipeline ShellRenderer::pipeline(int pass, int axes) {
     const ShaderModule vert(device, pelt_spirv_shell_vert);
     const ShaderModule frag(device, pelt_spirv_shell_frag);
 
-    const std::array<int32_t, 2> constants{pass, axes};
-    const std::array<VkSpecializationMapEntry, 2> entries{{
+    const int pass = key.pass;
+    const std::array<int32_t, 5> constants{key.pass, key.axes, key.bands, key.evaluation, key.table_from};
+    const std::array<VkSpecializationMapEntry, 5> entries{{
         {uint32_t(shader::SHELL_SPEC_PASS), 0, sizeof(int32_t)},
         {uint32_t(shader::SHELL_SPEC_AXES), sizeof(int32_t), sizeof(int32_t)},
+        {uint32_t(shader::SHELL_SPEC_BANDS), 2 * sizeof(int32_t), sizeof(int32_t)},
+        {uint32_t(shader::SHELL_SPEC_EVAL), 3 * sizeof(int32_t), sizeof(int32_t)},
+        {uint32_t(shader::SHELL_SPEC_TABLE_FROM), 4 * sizeof(int32_t), sizeof(int32_t)},
     }};
     const VkSpecializationInfo spec{uint32_t(entries.size()), entries.data(), sizeof(constants),
                                     constants.data()};
@@ -268,13 +315,81 @@ VkPipeline ShellRenderer::pipeline(int pass, int axes) {
     info.layout = layout_;
     VkPipeline pipeline = VK_NULL_HANDLE;
     PELT_VK_CHECK(vkCreateGraphicsPipelines(device, VK_NULL_HANDLE, 1, &info, nullptr, &pipeline));
+    const char* evaluations[] = {"full", "band", "table"};
     const std::string name = std::string(skin                             ? "skin"
                                          : pass == shader::SHELL_PASS_PRT ? "shells prt"
                                                                           : "shells fill") +
-                             (axes == shader::SHELL_AXES_OCT ? " (octahedral axes)" : " (unit axes)");
+                             (key.axes == shader::SHELL_AXES_OCT ? " (octahedral axes, " : " (unit axes, ") +
+                             std::to_string(key.bands) + " bands, " + evaluations[key.evaluation] +
+                             (key.evaluation == shader::SHELL_EVAL_TABLE
+                                  ? " from band " + std::to_string(key.table_from)
+                                  : std::string()) +
+                             ")";
     ctx_.set_name(VK_OBJECT_TYPE_PIPELINE, uint64_t(pipeline), name.c_str());
-    pipelines_.emplace(std::pair{pass, axes}, pipeline);
+    pipelines_.emplace(key, pipeline);
     return pipeline;
+}
+
+void ShellRenderer::record_band_table(VkCommandBuffer cmd, const Frame& frame, uint32_t bands) {
+    if (frame.evaluation != ShellEvaluation::table || bands < 2) {
+        return;
+    }
+    // The table holds band l of the lighting for l < bands; rebuilt when those coefficients change.
+    ShLighting wanted;
+    wanted.bands = bands;
+    wanted.coefficients.assign(size_t(bands) * bands, glm::vec3(0.0f));
+    for (size_t i = 0; i < wanted.coefficients.size() && i < frame.lighting.coefficients.size(); ++i) {
+        wanted.coefficients[i] = frame.lighting.coefficients[i];
+    }
+    if (table_lighting_.bands == wanted.bands && table_lighting_.coefficients == wanted.coefficients) {
+        return;
+    }
+    auto found = table_pipelines_.find(int(bands));
+    if (found == table_pipelines_.end()) {
+        const ShaderModule comp(ctx_.device(), pelt_spirv_band_table_comp);
+        const int32_t constant = int32_t(bands);
+        const VkSpecializationMapEntry entry{uint32_t(shader::SHELL_SPEC_BANDS), 0, sizeof(int32_t)};
+        const VkSpecializationInfo spec{1, &entry, sizeof(constant), &constant};
+        VkComputePipelineCreateInfo info{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
+        info.stage = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO};
+        info.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
+        info.stage.module = comp.module;
+        info.stage.pName = "main";
+        info.stage.pSpecializationInfo = &spec;
+        info.layout = table_layout_;
+        VkPipeline pipeline = VK_NULL_HANDLE;
+        PELT_VK_CHECK(vkCreateComputePipelines(ctx_.device(), VK_NULL_HANDLE, 1, &info, nullptr, &pipeline));
+        ctx_.set_name(VK_OBJECT_TYPE_PIPELINE, uint64_t(pipeline),
+                      ("band table (" + std::to_string(bands) + " bands)").c_str());
+        found = table_pipelines_.emplace(int(bands), pipeline).first;
+    }
+    // Earlier draws sampled the table (write-after-read), then the fragments read what this writes.
+    gpu::image_barrier(cmd, band_table_, VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, VK_ACCESS_2_NONE,
+                       VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
+                       VK_IMAGE_LAYOUT_GENERAL, VK_IMAGE_LAYOUT_GENERAL);
+    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, found->second);
+    const VkDescriptorBufferInfo frame_info{frame_buffer_.handle(), 0, VK_WHOLE_SIZE};
+    const VkDescriptorImageInfo table_info{VK_NULL_HANDLE, band_table_.view(), VK_IMAGE_LAYOUT_GENERAL};
+    std::array<VkWriteDescriptorSet, 2> writes{};
+    writes[0] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
+    writes[0].dstBinding = 0;
+    writes[0].descriptorCount = 1;
+    writes[0].descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER;
+    writes[0].pBufferInfo = &frame_info;
+    writes[1] = writes[0];
+    writes[1].dstBinding = 1;
+    writes[1].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_IMAGE;
+    writes[1].pBufferInfo = nullptr;
+    writes[1].pImageInfo = &table_info;
+    ctx_.cmd_push_descriptor_set(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, table_layout_, 0,
+                                 uint32_t(writes.size()), writes.data());
+    const uint32_t groups = (uint32_t(shader::SHELL_TABLE_SIZE) + shader::SHELL_TABLE_GROUP - 1) /
+                            uint32_t(shader::SHELL_TABLE_GROUP);
+    vkCmdDispatch(cmd, groups, groups, bands - 1);
+    gpu::image_barrier(cmd, band_table_, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                       VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT, VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT,
+                       VK_ACCESS_2_SHADER_SAMPLED_READ_BIT, VK_IMAGE_LAYOUT_GENERAL, VK_IMAGE_LAYOUT_GENERAL);
+    table_lighting_ = std::move(wanted);
 }
 
 void ShellRenderer::record(VkCommandBuffer cmd, const DrawTarget& target, const MeshGpu& mesh,
@@ -291,12 +406,16 @@ void ShellRenderer::record(VkCommandBuffer cmd, const DrawTarget& target, const 
         throw Error("ShellRenderer::record: the target needs colour and depth views and a non-zero extent");
     }
     const int axes = axes_variant(fur.storage().axes);
-    const VkPipeline skin_pipeline = pipeline(shader::SHELL_PASS_SKIN, axes);
+    const int bands = int(fur.bands());
+    const int evaluation = frame.evaluation == ShellEvaluation::full   ? shader::SHELL_EVAL_FULL
+                           : frame.evaluation == ShellEvaluation::band ? shader::SHELL_EVAL_BAND
+                                                                       : shader::SHELL_EVAL_TABLE;
+    // Only the table variant depends on table_from; the others share one pipeline whatever it is.
+    const int table_from = evaluation == shader::SHELL_EVAL_TABLE ? int(frame.table_from) : 1;
+    const VkPipeline skin_pipeline = pipeline({shader::SHELL_PASS_SKIN, axes, bands, evaluation, table_from});
+    const int shell_pass = frame.shading == ShellShading::fill ? shader::SHELL_PASS_FILL : shader::SHELL_PASS_PRT;
     const VkPipeline shell_pipeline =
-        frame.shells > 0
-            ? pipeline(frame.shading == ShellShading::fill ? shader::SHELL_PASS_FILL : shader::SHELL_PASS_PRT,
-                       axes)
-            : VK_NULL_HANDLE;
+        frame.shells > 0 ? pipeline({shell_pass, axes, bands, evaluation, table_from}) : VK_NULL_HANDLE;
 
     shader::ShellFrame uniforms{};
     uniforms.view_projection = frame.view_projection;
@@ -308,13 +427,15 @@ void ShellRenderer::record(VkCommandBuffer cmd, const DrawTarget& target, const 
     }
     // The previous record's draws read the uniforms (write-after-read: an execution dependency), then
     // this record's draws read the new ones.
-    const VkPipelineStageFlags2 shader_stages =
-        VK_PIPELINE_STAGE_2_VERTEX_SHADER_BIT | VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT;
+    const VkPipelineStageFlags2 shader_stages = VK_PIPELINE_STAGE_2_VERTEX_SHADER_BIT |
+                                                VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT |
+                                                VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT;
     gpu::buffer_barrier(cmd, frame_buffer_, shader_stages, VK_ACCESS_2_NONE, VK_PIPELINE_STAGE_2_TRANSFER_BIT,
                         VK_ACCESS_2_TRANSFER_WRITE_BIT);
     vkCmdUpdateBuffer(cmd, frame_buffer_.handle(), 0, sizeof(uniforms), &uniforms);
     gpu::buffer_barrier(cmd, frame_buffer_, VK_PIPELINE_STAGE_2_TRANSFER_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
                         shader_stages, VK_ACCESS_2_UNIFORM_READ_BIT);
+    record_band_table(cmd, frame, uint32_t(bands));
 
     VkRenderingAttachmentInfo color{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
     color.imageView = target.color;
@@ -341,12 +462,13 @@ void ShellRenderer::record(VkCommandBuffer cmd, const DrawTarget& target, const 
 
     const VkDescriptorBufferInfo frame_info{frame_buffer_.handle(), 0, VK_WHOLE_SIZE};
     const VkSampler sampler = fur.sampler().handle();
-    const std::array<VkDescriptorImageInfo, 3> images{{
+    const std::array<VkDescriptorImageInfo, 4> images{{
         {sampler, fur.density().view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL},
         {sampler, fur.coefficients().view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL},
         {sampler, fur.axes().view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL},
+        {table_sampler_.handle(), band_table_.view(), VK_IMAGE_LAYOUT_GENERAL},
     }};
-    std::array<VkWriteDescriptorSet, 4> writes{};
+    std::array<VkWriteDescriptorSet, 5> writes{};
     for (uint32_t i = 0; i < writes.size(); ++i) {
         writes[i] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
         writes[i].dstBinding = i;

@@ -85,12 +85,14 @@ void upload_image(const Context& ctx, Image& image, std::span<const std::byte> d
 // The image needs VK_IMAGE_USAGE_TRANSFER_SRC_BIT.
 void read_image(const Context& ctx, Image& image, std::span<std::byte> out);
 
-// A sampler for tiling fur textures: repeat addressing in u and v (the tile repeats over the surface),
-// linear filtering, a single mip level. Move-only.
+// A sampler with linear filtering and a single mip level, repeat addressing by default (the fur tile) or
+// another mode. Move-only.
 class Sampler {
 public:
     Sampler() = default;
-    Sampler(const Context& ctx, const char* name);
+    // Linear filtering, no mipmaps; REPEAT suits the fur tile, which repeats over the surface.
+    Sampler(const Context& ctx, const char* name,
+            VkSamplerAddressMode address_mode = VK_SAMPLER_ADDRESS_MODE_REPEAT);
     ~Sampler();
     Sampler(Sampler&& other) noexcept;
     Sampler& operator=(Sampler&& other) noexcept;

@@ -2,13 +2,17 @@
 
 // A baked fur volume as GPU textures (docs/rendering.md "Fur textures and precision"): what the shell
 // shader samples. One array layer per level z = 0 (skin) .. Z-1, each X x Y texels, in three 2D array
-// textures:
-//   density       R (float32 or float16), Z layers: layer k = level k.
-//   coefficients  R (float32 or float16), Z * bands layers: layer l * Z + k holds g*_l of level k
-//                 (l = 0: g0).
-//   axes          Z * (bands - 1) layers: layer (l - 1) * Z + k holds the unit axis of band l's lobe,
-//                 either as a unit vector (RGBA float32/float16, xyz, w = 0) or octahedrally encoded
-//                 (shaders/common/octahedral.h: RG16_SNORM or RG8_SNORM; decode with oct_decode).
+// textures packed so that a fragment needs few fetches (each filtered fetch costs about the same whatever
+// its channel count on a software rasterizer; docs/rendering.md "Per-fragment cost"):
+//   density       RG (float32 or float16), Z layers: layer k = (density, g*_0) of level k. The fill
+//                 pass reads it too, so the fill-rate floor pays the same first fetch.
+//   coefficients  RGBA (float32 or float16), Z * G layers, G = max(1, ceil((bands - 1) / 4)): layer q Z + k
+//                 holds g*_l for l = 4q + 1 .. 4q + 4 of level k (0 past the last band).
+//   axes          the unit axes of the lobes l = 1 .. bands-1, either as unit vectors (RGBA float32/float16,
+//                 xyz, w = 0; one lobe per layer group: layer (l - 1) Z + k) or octahedrally encoded
+//                 (shaders/common/octahedral.h: RGBA16_SNORM or RGBA8_SNORM, two lobes per texel: layer
+//                 p Z + k holds lobe 2p + 1 in RG and lobe 2p + 2 in BA; decode with oct_decode). Padding
+//                 past the last band is the axis +z. At least one layer group (a single band has none).
 // A lobe's SH coefficients are g*_l Y_lm(axis), as in bake::BakeResult and engine/shading.h.
 
 #include <array>
@@ -58,7 +62,10 @@ struct FurTextures {
     StorageOptions storage;
     FurTexture density;
     FurTexture coefficients;
-    FurTexture axes; // with a single band: one zero layer, so the shader's bindings stay the same
+    FurTexture axes;
+    // Layer groups (of Z layers each) of the coefficient and axis textures.
+    uint32_t coefficient_groups() const;
+    uint32_t axis_groups() const;
     std::size_t byte_size() const {
         return density.texels.size() + coefficients.texels.size() + axes.texels.size();
     }

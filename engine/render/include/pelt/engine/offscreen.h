@@ -37,9 +37,16 @@ private:
     gpu::Image depth_;
 };
 
-// Clears the target to `clear_color` (premultiplied RGBA), records renderer.record into one command
-// buffer, submits it, waits, and returns the colour texels (row-major, top row first, tightly packed in
-// the target's format). The renderer's colour format must be the target's.
+// Clears the target to `clear_color` (premultiplied RGBA), records renderer.record (with `timers`) into
+// one command buffer, submits it, waits and collects the timers; the colour is left ready for read_color. The renderer's colour
+// format must be the target's.
+void render_offscreen(const gpu::Context& ctx, ShellRenderer& renderer, OffscreenTarget& target,
+                      const MeshGpu& mesh, const FurAsset& fur, const Frame& frame,
+                      glm::vec4 clear_color = glm::vec4(0.0f), const PassTimers& timers = {});
+// The colour texels of the last render_offscreen (row-major, top row first, tightly packed in the target's
+// format).
+std::vector<std::byte> read_color(const gpu::Context& ctx, OffscreenTarget& target);
+// render_offscreen, then read_color.
 std::vector<std::byte> render_to_image(const gpu::Context& ctx, ShellRenderer& renderer,
                                        OffscreenTarget& target, const MeshGpu& mesh, const FurAsset& fur,
                                        const Frame& frame, glm::vec4 clear_color = glm::vec4(0.0f));

@@ -6,6 +6,7 @@
 // attachments, so a host engine embeds it as one more pass.
 
 #include <cstdint>
+#include <compare>
 #include <map>
 #include <memory>
 #include <utility>
@@ -20,6 +21,7 @@
 #include "pelt/engine/lighting.h"
 #include "pelt/engine/mesh.h"
 #include "pelt/gpu/buffer.h"
+#include "pelt/gpu/image.h"
 #include "pelt/gpu/timestamps.h"
 
 namespace pelt::gpu {
@@ -66,6 +68,14 @@ enum class ShellShading {
     fill, // density only, as premultiplied grey: the fill-rate floor of the shell pass
 };
 
+// How a fragment evaluates each lobe's band of the lighting (docs/rendering.md "Per-fragment cost", with the
+// measured times and errors). All three compute the same sum; table approximates it.
+enum class ShellEvaluation {
+    full,  // every band's basis functions per lobe, band l's kept (the baseline)
+    band,  // band l's 2l + 1 basis functions only (shade_prt, shaders/common/shading.h)
+    table, // a bilinear fetch per lobe from the band table, rebuilt when the lighting changes
+};
+
 // One draw's parameters; the defaults in one place.
 struct Frame {
     glm::mat4 view_projection{1.0f}; // world -> Vulkan clip space (y down, depth 0..1)
@@ -76,6 +86,9 @@ struct Frame {
     float fur_length = 0.1f; // object-space offset of the outermost shell
     glm::vec2 tiling{1.0f};  // fur tiles per unit of uv
     ShellShading shading = ShellShading::prt;
+    ShellEvaluation evaluation = ShellEvaluation::band;
+    // Under ShellEvaluation::table, bands 1 .. table_from-1 are still evaluated (band, not fetched).
+    uint32_t table_from = 1;
 };
 
 // view_projection(default_camera(bounds_min, bounds_max), aspect, bounds_min, bounds_max): the default
@@ -117,15 +130,34 @@ public:
     VkFormat depth_format() const { return depth_format_; }
 
 private:
-    VkPipeline pipeline(int pass, int axes);
+    struct PipelineKey {
+        int pass;
+        int axes;
+        int bands;
+        int evaluation;
+        int table_from;
+        auto operator<=>(const PipelineKey&) const = default;
+    };
+    VkPipeline pipeline(const PipelineKey& key);
+    // Records the band table's rebuild when `frame` needs the table and its lighting differs from the
+    // table's (after the uniform upload, before rendering).
+    void record_band_table(VkCommandBuffer cmd, const Frame& frame, uint32_t bands);
 
     const gpu::Context& ctx_;
     VkFormat color_format_;
     VkFormat depth_format_;
     VkDescriptorSetLayout set_layout_ = VK_NULL_HANDLE;
     VkPipelineLayout layout_ = VK_NULL_HANDLE;
-    std::map<std::pair<int, int>, VkPipeline> pipelines_; // (pass, axes) -> pipeline
-    gpu::Buffer frame_buffer_;                            // ShellFrame (uniform)
+    std::map<PipelineKey, VkPipeline> pipelines_;
+    gpu::Buffer frame_buffer_; // ShellFrame (uniform)
+    // The band table (shaders/common/shell_interface.h), in GENERAL layout from construction on, its
+    // compute pipelines by band count, and the lighting it holds (bands 0: never built).
+    gpu::Image band_table_;
+    gpu::Sampler table_sampler_;
+    VkDescriptorSetLayout table_set_layout_ = VK_NULL_HANDLE;
+    VkPipelineLayout table_layout_ = VK_NULL_HANDLE;
+    std::map<int, VkPipeline> table_pipelines_;
+    ShLighting table_lighting_;
 };
 
 } // namespace pelt::engine

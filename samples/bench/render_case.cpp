@@ -1,0 +1,175 @@
+// pelt-bench's render case (docs/rendering.md "Measured"): the paper's scene (the torus, the default fur,
+// 16 shells, 1024 x 768) drawn headless with every shading variant in one run, frames interleaved round
+// by round so that machine noise hits all variants alike, and each variant's image compared with the
+// exact baseline (prt with the full basis per lobe).
+#include "render_case.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "pelt/bake/bake.h"
+#include "pelt/bake/config.h"
+#include "pelt/engine/camera.h"
+#include "pelt/engine/fur_asset.h"
+#include "pelt/engine/mesh.h"
+#include "pelt/engine/offscreen.h"
+#include "pelt/engine/shell_renderer.h"
+#include "pelt/gpu/context.h"
+#include "pelt/gpu/timestamps.h"
+
+namespace pelt::bench {
+
+namespace {
+
+struct Variant {
+    std::string name;
+    uint32_t shells;
+    engine::ShellShading shading;
+    engine::ShellEvaluation evaluation;
+    uint32_t table_from;
+    bool every_round; // false: timed in one round only (the full basis takes seconds a frame here)
+    std::vector<double> frame_ms;
+    std::vector<double> skin_ms;
+    std::vector<double> shells_ms;
+    std::vector<std::byte> srgb8;
+};
+
+double median(std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    const size_t n = v.size();
+    return n == 0 ? 0.0 : n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+struct ImageError {
+    int max_abs = 0;     // in 1/255 steps, over RGB of every pixel
+    double rms = 0.0;    // in 1/255 steps
+    double psnr = 0.0;   // dB, 8-bit peak; infinite when identical
+    double over_1 = 0.0; // fraction of pixels with a channel more than 1/255 off
+};
+
+ImageError compare(const std::vector<std::byte>& a, const std::vector<std::byte>& b) {
+    ImageError e;
+    double sum = 0.0;
+    size_t over = 0;
+    const size_t pixels = a.size() / 4;
+    for (size_t p = 0; p < pixels; ++p) {
+        int worst = 0;
+        for (int c = 0; c < 3; ++c) {
+            const int d = std::abs(int(a[4 * p + c]) - int(b[4 * p + c]));
+            worst = std::max(worst, d);
+            sum += double(d) * d;
+        }
+        e.max_abs = std::max(e.max_abs, worst);
+        over += worst > 1 ? 1 : 0;
+    }
+    e.rms = std::sqrt(sum / double(3 * pixels));
+    e.psnr = e.rms > 0.0 ? 20.0 * std::log10(255.0 / e.rms) : INFINITY;
+    e.over_1 = double(over) / double(pixels);
+    return e;
+}
+
+std::string fixed(double v, int digits) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+    return buf;
+}
+
+} // namespace
+
+std::string run_render_case(const RenderCaseOptions& options) {
+    const auto ctx = gpu::Context::create();
+    const bake::BakeConfig config = bake::default_config();
+    bake::BakeOptions bake_options;
+    bake_options.context = ctx.get();
+    const engine::FurAsset fur(*ctx, bake::bake(config, bake_options));
+    const engine::MeshGpu mesh(*ctx, engine::make_builtin("torus"));
+    constexpr VkFormat color_format = VK_FORMAT_R16G16B16A16_SFLOAT;
+    engine::ShellRenderer renderer(*ctx, color_format, VK_FORMAT_D32_SFLOAT);
+    engine::OffscreenTarget target(*ctx, options.width, options.height, color_format);
+    const glm::vec4 background(0.02f, 0.02f, 0.025f, 1.0f);
+
+    engine::Frame base;
+    base.view_projection = engine::orbit_view_projection(mesh.bounds_min(), mesh.bounds_max(),
+                                                         float(options.width) / float(options.height));
+    base.lighting = engine::default_lighting(fur.bands());
+    base.shells = options.shells;
+    base.tiling = {32.0f, 12.0f};
+
+    using engine::ShellEvaluation;
+    using engine::ShellShading;
+    std::vector<Variant> variants = {
+        {"skin only", 0, ShellShading::prt, ShellEvaluation::band, 1, true, {}, {}, {}, {}},
+        {"fill", options.shells, ShellShading::fill, ShellEvaluation::band, 1, true, {}, {}, {}, {}},
+        {"prt full basis", options.shells, ShellShading::prt, ShellEvaluation::full, 1, false, {}, {}, {}, {}},
+        {"prt band only", options.shells, ShellShading::prt, ShellEvaluation::band, 1, true, {}, {}, {}, {}},
+    };
+    for (uint32_t from = 1; from < fur.bands(); ++from) {
+        variants.push_back({"prt band table from band " + std::to_string(from), options.shells, ShellShading::prt,
+                            ShellEvaluation::table, from, true, {}, {}, {}, {}});
+    }
+    gpu::GpuTimer skin_timer(*ctx);
+    gpu::GpuTimer shells_timer(*ctx);
+    const engine::PassTimers timers{&skin_timer, &shells_timer};
+    const auto frame_of = [&](const Variant& v) {
+        engine::Frame frame = base;
+        frame.shells = v.shells;
+        frame.shading = v.shading;
+        frame.evaluation = v.evaluation;
+        frame.table_from = v.table_from;
+        return frame;
+    };
+    // Warm-up: builds each pipeline and lets lavapipe compile its shaders (inside the first draw).
+    for (Variant& v : variants) {
+        for (int i = 0; i < (v.every_round ? 2 : 1); ++i) {
+            engine::render_offscreen(*ctx, renderer, target, mesh, fur, frame_of(v), background, timers);
+        }
+        v.srgb8 = engine::encode_srgb8(engine::read_color(*ctx, target), options.width, options.height);
+    }
+    for (uint32_t round = 0; round < options.rounds; ++round) {
+        for (Variant& v : variants) {
+            if (!v.every_round && round > 0) {
+                continue;
+            }
+            const auto start = std::chrono::steady_clock::now();
+            engine::render_offscreen(*ctx, renderer, target, mesh, fur, frame_of(v), background, timers);
+            v.frame_ms.push_back(
+                std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+            v.skin_ms.push_back(skin_timer.last_ms());
+            v.shells_ms.push_back(v.shells > 0 ? shells_timer.last_ms() : 0.0);
+        }
+    }
+
+    const Variant& fill = variants[1];
+    const Variant& exact = variants[2];
+    std::ostringstream md;
+    md << "Device: " << ctx->device_name() << ". Scene: torus, default fur (" << fur.bands() << " bands), "
+       << options.shells << " shells, " << options.width << "x" << options.height << ", default camera and "
+       << "lighting. Median of " << options.rounds << " interleaved rounds (the full basis: one frame, "
+       << "it takes seconds); frame = submit to completion of "
+       << "one frame's command buffer (clear, skin, shells; no read-back), passes by GPU timestamps.\n\n";
+    md << "| variant | frame ms | fps | skin GPU ms | shells GPU ms | shells / fill | frame / fill | "
+          "max err vs full (1/255) | RMS err (1/255) | PSNR dB | pixels > 1/255 |\n";
+    md << "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+    for (const Variant& v : variants) {
+        const double frame = median(v.frame_ms);
+        const double shells = median(v.shells_ms);
+        const ImageError e = compare(v.srgb8, exact.srgb8);
+        const bool comparable = v.shells > 0 && v.shading == ShellShading::prt;
+        md << "| " << v.name << " | " << fixed(frame, 1) << " | " << fixed(1000.0 / frame, 1) << " | "
+           << fixed(median(v.skin_ms), 1) << " | " << (v.shells > 0 ? fixed(shells, 1) : "-") << " | "
+           << (v.shells > 0 ? fixed(shells / median(fill.shells_ms), 2) + "x" : "-") << " | "
+           << fixed(frame / median(fill.frame_ms), 2) << "x | " << (comparable ? std::to_string(e.max_abs) : "-")
+           << " | " << (comparable ? fixed(e.rms, 3) : "-") << " | "
+           << (comparable ? (std::isinf(e.psnr) ? std::string("identical") : fixed(e.psnr, 1)) : "-") << " | "
+           << (comparable ? fixed(100.0 * e.over_1, 3) + "%" : "-") << " |\n";
+    }
+    return md.str();
+}
+
+} // namespace pelt::bench
