@@ -111,12 +111,10 @@ std::string run_bake_cases(const std::vector<Case>& cases, const Selected& selec
                         gpu_t.gpu_ms.value_or(NAN), relative_rms(sh_gpu, sh_cpu)});
         const auto lobes_cpu = pelt::bake::zh_fit::run_cpu(cfg, sh_cpu, &cpu_t);
         const auto lobes_gpu = run_twice(
-            [&](pelt::bake::StageTiming& t) {
-                return pelt::bake::zh_fit::run_gpu(*ctx, cfg, sh_cpu, &t);
-            },
+            [&](pelt::bake::StageTiming& t) { return pelt::bake::zh_fit::run_gpu(*ctx, cfg, sh_cpu, &t); },
             gpu_cold, gpu_t);
-        rows.push_back({"zh_fit", cpu_t.wall_ms, gpu_cold.wall_ms, gpu_t.wall_ms,
-                        gpu_t.gpu_ms.value_or(NAN), relative_rms(lobes_gpu, lobes_cpu)});
+        rows.push_back({"zh_fit", cpu_t.wall_ms, gpu_cold.wall_ms, gpu_t.wall_ms, gpu_t.gpu_ms.value_or(NAN),
+                        relative_rms(lobes_gpu, lobes_cpu)});
         double cpu_total = 0.0;
         double gpu_total = 0.0;
         for (const Row& r : rows) {
@@ -167,10 +165,13 @@ int main(int argc, char** argv) {
         } else if (a == "-h" || a == "--help") {
             std::cout
                 << "usage: pelt-bench [--case default|large|render]... [--rounds N] [--markdown FILE]\n"
-                   "default, large: times voxelize, transfer and zh_fit on the GPU (Vulkan) and CPU backends,\n"
-                   "  on the same inputs, for the default config and a large one (128x128x32, 1024 directions).\n"
+                   "default, large: times voxelize, transfer and zh_fit on the GPU (Vulkan) and CPU "
+                   "backends,\n"
+                   "  on the same inputs, for the default config and a large one (128x128x32, 1024 "
+                   "directions).\n"
                    "render: the paper's scene (torus, default fur, 16 shells, 1024x768) with every shading\n"
-                   "  variant, N interleaved rounds (default 7): frame and pass times, error vs the full basis.\n"
+                   "  variant, N interleaved rounds (default 7): frame and pass times, error vs the full "
+                   "basis.\n"
                    "Without --case: all three. --markdown writes the tables to FILE.\n";
             return 0;
         } else {

@@ -88,7 +88,8 @@ std::string run_render_case(const RenderCaseOptions& options) {
     bake::BakeOptions bake_options;
     bake_options.context = ctx.get();
     const engine::FurAsset fur(*ctx, bake::bake(config, bake_options));
-    const engine::MeshGpu mesh(*ctx, engine::make_builtin("torus"));
+    const engine::Mesh torus = engine::make_builtin("torus");
+    const engine::MeshGpu mesh(*ctx, torus);
     constexpr VkFormat color_format = VK_FORMAT_R16G16B16A16_SFLOAT;
     engine::ShellRenderer renderer(*ctx, color_format, VK_FORMAT_D32_SFLOAT);
     engine::OffscreenTarget target(*ctx, options.width, options.height, color_format);
@@ -99,19 +100,38 @@ std::string run_render_case(const RenderCaseOptions& options) {
                                                          float(options.width) / float(options.height));
     base.lighting = engine::default_lighting(fur.bands());
     base.shells = options.shells;
-    base.tiling = {32.0f, 12.0f};
+    const engine::FurLayout layout = engine::default_fur_layout(torus, fur.tile(), fur.height());
+    base.fur_length = layout.fur_length;
+    base.tiling = layout.tiling;
 
     using engine::ShellEvaluation;
     using engine::ShellShading;
     std::vector<Variant> variants = {
         {"skin only", 0, ShellShading::prt, ShellEvaluation::band, 1, true, {}, {}, {}, {}},
         {"fill", options.shells, ShellShading::fill, ShellEvaluation::band, 1, true, {}, {}, {}, {}},
-        {"prt full basis", options.shells, ShellShading::prt, ShellEvaluation::full, 1, false, {}, {}, {}, {}},
+        {"prt full basis",
+         options.shells,
+         ShellShading::prt,
+         ShellEvaluation::full,
+         1,
+         false,
+         {},
+         {},
+         {},
+         {}},
         {"prt band only", options.shells, ShellShading::prt, ShellEvaluation::band, 1, true, {}, {}, {}, {}},
     };
     for (uint32_t from = 1; from < fur.bands(); ++from) {
-        variants.push_back({"prt band table from band " + std::to_string(from), options.shells, ShellShading::prt,
-                            ShellEvaluation::table, from, true, {}, {}, {}, {}});
+        variants.push_back({"prt band table from band " + std::to_string(from),
+                            options.shells,
+                            ShellShading::prt,
+                            ShellEvaluation::table,
+                            from,
+                            true,
+                            {},
+                            {},
+                            {},
+                            {}});
     }
     gpu::GpuTimer skin_timer(*ctx);
     gpu::GpuTimer shells_timer(*ctx);
@@ -164,10 +184,10 @@ std::string run_render_case(const RenderCaseOptions& options) {
         md << "| " << v.name << " | " << fixed(frame, 1) << " | " << fixed(1000.0 / frame, 1) << " | "
            << fixed(median(v.skin_ms), 1) << " | " << (v.shells > 0 ? fixed(shells, 1) : "-") << " | "
            << (v.shells > 0 ? fixed(shells / median(fill.shells_ms), 2) + "x" : "-") << " | "
-           << fixed(frame / median(fill.frame_ms), 2) << "x | " << (comparable ? std::to_string(e.max_abs) : "-")
-           << " | " << (comparable ? fixed(e.rms, 3) : "-") << " | "
-           << (comparable ? (std::isinf(e.psnr) ? std::string("identical") : fixed(e.psnr, 1)) : "-") << " | "
-           << (comparable ? fixed(100.0 * e.over_1, 3) + "%" : "-") << " |\n";
+           << fixed(frame / median(fill.frame_ms), 2) << "x | "
+           << (comparable ? std::to_string(e.max_abs) : "-") << " | " << (comparable ? fixed(e.rms, 3) : "-")
+           << " | " << (comparable ? (std::isinf(e.psnr) ? std::string("identical") : fixed(e.psnr, 1)) : "-")
+           << " | " << (comparable ? fixed(100.0 * e.over_1, 3) + "%" : "-") << " |\n";
     }
     return md.str();
 }

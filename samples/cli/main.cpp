@@ -16,12 +16,13 @@
 #include <thread>
 #include <vector>
 
-#include <glm/gtc/packing.hpp>
+#include <glm/glm.hpp>
 #include <nlohmann/json.hpp>
 
 #include "pelt/bake/bake.h"
 #include "pelt/bake/bake_file.h"
 #include "pelt/bake/config.h"
+#include "pelt/engine/camera.h"
 #include "pelt/engine/fur_asset.h"
 #include "pelt/engine/lighting.h"
 #include "pelt/engine/mesh.h"
@@ -29,6 +30,7 @@
 #include "pelt/engine/shell_renderer.h"
 #include "pelt/gpu/context.h"
 #include "pelt/gpu/error.h"
+#include "pelt/gpu/timestamps.h"
 
 namespace {
 
@@ -38,9 +40,11 @@ constexpr const char* usage_text = R"(usage:
   pelt info FILE.exr
   pelt sh MAP.hdr|MAP.exr [--bands L] [--backend gpu|cpu] [--window none|hann|lanczos]
           [--validate] [--device NAME]
-  pelt render [--mesh torus|sphere|plane|FILE] [--fur BAKE.exr] [--light DIR,RGB]... [--size WxH]
-              [--shells N] [--fur-length L] [--tiling U,V] [--shading prt|fill] [--timings]
-              [--validate] [--device NAME] -o OUT.png
+  pelt render [--mesh torus|sphere|plane|FILE] [--fur BAKE.exr] [--env MAP.hdr|MAP.exr]
+              [--env-up X,Y,Z] [--env-forward X,Y,Z] [--light DIR,RGB]... [--window W]
+              [--camera EX,EY,EZ[,TX,TY,TZ[,FOV]]] [--size WxH] [--shells N] [--fur-length L]
+              [--tiling U,V] [--shading prt|fill] [--evaluation full|band|table] [--frames N]
+              [--timings] [--validate] [--device NAME] -o OUT.png|OUT.exr
   pelt --help
 
 bake      synthesize the fur volume (or read --volume), bake SH transfer and ZH lobes, write OUT.exr
@@ -61,18 +65,33 @@ sh        project an equirectangular environment map (+z up, row 0 = zenith) to 
   --backend B       gpu (default) or cpu
   --window W        de-ringing window: none (default), hann or lanczos
   --validate, --device NAME   as for bake
-render    draw a mesh with shell fur, PRT-shaded, headless into OUT.png (docs/rendering.md "Shell renderer")
+render    draw a mesh with shell fur, PRT-shaded, headless into OUT.png (sRGB, straight alpha) or OUT.exr
+          (linear half float, premultiplied alpha); docs/rendering.md. No options: the paper's torus with
+          the default fur under the built-in sky and sun at 1024x768
   --mesh M          torus (default), sphere, plane or a .gltf/.glb file
   --fur FILE        a bake file (default: bake the built-in default config on the GPU first)
+  --env MAP         an equirectangular .hdr/.exr environment (+z up, row 0 = zenith), projected to SH on
+                    the GPU; replaces the built-in sky and sun
+  --env-up X,Y,Z    where the map's zenith points (default 0,0,1)
+  --env-forward X,Y,Z  where the map's azimuth 0 (+x) points, made orthogonal to --env-up (default 1,0,0)
   --light X,Y,Z,R,G,B  a directional light towards X,Y,Z of radiance R,G,B; repeatable; replaces the
-                    built-in light from above the camera (the constant ambient 0.1 stays)
+                    built-in sun (the sky or the map stays)
+  --window W        de-ringing window on the lighting: none (default), hann or lanczos
+  --camera E[,T[,F]]  eye E = X,Y,Z, target T (default: the mesh's centre), vertical field of view F in
+                    degrees (default 35); default: the built-in view of the mesh
   --size WxH        image size (default 1024x768)
   --shells N        shell count (default 16; 0: the skin alone)
-  --fur-length L    object-space length of the outermost shell's offset (default 0.1)
-  --tiling U,V      fur tiles per unit of uv (default 32,12: about square tiles on the default torus)
+  --fur-length L    object-space length of the outermost shell's offset (default: 5% of the mesh's
+                    bounding radius, 0.101 on the torus)
+  --tiling U,V      fur tiles per unit of uv (default: whole tiles fur-length * tile / height wide in
+                    the world, the baked hairs' proportions; 34,12 on the torus)
   --shading S       prt (default) or fill (density only: the fill-rate floor)
-  --timings         print {"device", "size", "shells", "first_frame_ms", "frame_ms"} as JSON on stdout
-                    (frame_ms: median of 3 further frames, read-back included)
+  --evaluation E    how a fragment evaluates a lobe's band: full, band (default) or table
+                    (docs/rendering.md "Per-fragment cost")
+  --frames N        with --timings, the frames timed after the first (default 5)
+  --timings         print {"device", "frame_ms", "passes": {"skin": {"gpu_ms"}, "shells": {"gpu_ms"}},
+                    "frames", "first_frame_ms", "size", "shells", "shading", "evaluation"} as JSON on
+                    stdout: medians over the timed frames (frame_ms: submit to completion, no read-back)
   --validate, --device NAME   as for bake
 )";
 
@@ -290,6 +309,19 @@ int run_info(const std::vector<std::string>& args) {
     return 0;
 }
 
+pelt::engine::Window parse_window(const std::string& command, const std::string& name) {
+    if (name == "hann") {
+        return pelt::engine::Window::hann;
+    }
+    if (name == "lanczos") {
+        return pelt::engine::Window::lanczos;
+    }
+    if (name != "none") {
+        throw UsageError(command + ": --window expects none, hann or lanczos, got '" + name + "'");
+    }
+    return pelt::engine::Window::none;
+}
+
 int run_sh(const std::vector<std::string>& args) {
     std::string map_file;
     std::string backend_name = "gpu";
@@ -324,14 +356,7 @@ int run_sh(const std::vector<std::string>& args) {
     if (backend_name != "gpu" && backend_name != "cpu") {
         throw UsageError("sh: --backend expects gpu or cpu, got '" + backend_name + "'");
     }
-    pelt::engine::Window window = pelt::engine::Window::none;
-    if (window_name == "hann") {
-        window = pelt::engine::Window::hann;
-    } else if (window_name == "lanczos") {
-        window = pelt::engine::Window::lanczos;
-    } else if (window_name != "none") {
-        throw UsageError("sh: --window expects none, hann or lanczos, got '" + window_name + "'");
-    }
+    const pelt::engine::Window window = parse_window("sh", window_name);
 
     const pelt::engine::EnvironmentMap map = pelt::engine::load_environment(map_file);
     std::unique_ptr<pelt::gpu::Context> ctx;
@@ -399,15 +424,70 @@ uint32_t parse_count(const std::string& text, uint32_t min, uint32_t max, const 
     return uint32_t(std::stoul(text));
 }
 
+// The rotation taking the environment map's frame (+x: azimuth 0, +z: zenith) to `forward` and `up`:
+// up normalised, forward made orthogonal to it (Gram-Schmidt).
+glm::mat3 environment_rotation(const std::vector<float>& up_values,
+                               const std::vector<float>& forward_values) {
+    const glm::vec3 up_in(up_values[0], up_values[1], up_values[2]);
+    const glm::vec3 forward_in(forward_values[0], forward_values[1], forward_values[2]);
+    const float up_length = glm::length(up_in);
+    if (!(up_length > 0.0f) || !std::isfinite(up_length)) {
+        throw UsageError("render: --env-up must be a finite non-zero vector");
+    }
+    const glm::vec3 up = up_in / up_length;
+    const glm::vec3 side = forward_in - glm::dot(forward_in, up) * up;
+    const float side_length = glm::length(side);
+    if (!(side_length > 1e-6f * std::max(glm::length(forward_in), 1e-30f)) || !std::isfinite(side_length)) {
+        throw UsageError("render: --env-forward must be finite, non-zero and not parallel to --env-up");
+    }
+    const glm::vec3 forward = side / side_length;
+    return glm::mat3(forward, glm::cross(up, forward), up);
+}
+
+pelt::engine::Camera parse_camera(const std::string& text, const pelt::engine::MeshGpu& mesh) {
+    const size_t commas = size_t(std::count(text.begin(), text.end(), ','));
+    if (commas != 2 && commas != 5 && commas != 6) {
+        throw UsageError("render: --camera expects EX,EY,EZ[,TX,TY,TZ[,FOV_DEGREES]], got '" + text + "'");
+    }
+    const std::vector<float> v = parse_floats(text, commas + 1, "--camera");
+    pelt::engine::Camera camera = pelt::engine::default_camera(mesh.bounds_min(), mesh.bounds_max());
+    camera.eye = {v[0], v[1], v[2]};
+    if (v.size() >= 6) {
+        camera.target = {v[3], v[4], v[5]};
+    }
+    if (v.size() == 7) {
+        camera.vertical_fov_degrees = v[6];
+    }
+    try {
+        pelt::engine::validate_camera(camera);
+    } catch (const pelt::Error& e) {
+        throw UsageError(std::string("render: --camera: ") + e.what());
+    }
+    return camera;
+}
+
+double median(std::vector<double> values) {
+    std::sort(values.begin(), values.end());
+    const size_t n = values.size();
+    return n == 0 ? 0.0 : n % 2 == 1 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
+}
+
 int run_render(const std::vector<std::string>& args) {
     std::string mesh_name = "torus";
     std::string fur_file;
+    std::string env_file;
+    std::string env_up_text = "0,0,1";
+    std::string env_forward_text = "1,0,0";
+    std::string window_name = "none";
     std::vector<std::string> light_texts;
+    std::string camera_text;
     std::string size_text = "1024x768";
     std::string shells_text = "16";
-    std::string length_text = "0.1";
-    std::string tiling_text = "32,12";
+    std::string length_text;
+    std::string tiling_text;
     std::string shading_name = "prt";
+    std::string evaluation_name = "band";
+    std::string frames_text = "5";
     std::string output;
     std::string device;
     bool timings = false;
@@ -415,11 +495,18 @@ int run_render(const std::vector<std::string>& args) {
     std::vector<std::string> positionals;
     const OptionSpec spec{{{"--mesh", &mesh_name},
                            {"--fur", &fur_file},
+                           {"--env", &env_file},
+                           {"--env-up", &env_up_text},
+                           {"--env-forward", &env_forward_text},
+                           {"--window", &window_name},
+                           {"--camera", &camera_text},
                            {"--size", &size_text},
                            {"--shells", &shells_text},
                            {"--fur-length", &length_text},
                            {"--tiling", &tiling_text},
                            {"--shading", &shading_name},
+                           {"--evaluation", &evaluation_name},
+                           {"--frames", &frames_text},
                            {"--device", &device},
                            {"-o", &output},
                            {"--output", &output}},
@@ -432,7 +519,11 @@ int run_render(const std::vector<std::string>& args) {
         throw UsageError("render: unexpected argument '" + positionals[0] + "'");
     }
     if (output.empty()) {
-        throw UsageError("render: missing -o OUT.png");
+        throw UsageError("render: missing -o OUT.png|OUT.exr");
+    }
+    const std::string extension = std::filesystem::path(output).extension().string();
+    if (extension != ".png" && extension != ".exr") {
+        throw UsageError("render: -o expects a .png or .exr file, got '" + output + "'");
     }
     const size_t x = size_text.find('x');
     if (x == std::string::npos) {
@@ -442,22 +533,49 @@ int run_render(const std::vector<std::string>& args) {
     const uint32_t height = parse_count(size_text.substr(x + 1), 1, 16384, "--size height");
     pelt::engine::Frame frame;
     frame.shells = parse_count(shells_text, 0, 1024, "--shells");
-    frame.fur_length = parse_floats(length_text, 1, "--fur-length")[0];
-    const std::vector<float> tiling = parse_floats(tiling_text, 2, "--tiling");
-    frame.tiling = {tiling[0], tiling[1]};
+    std::optional<float> fur_length;
+    if (!length_text.empty()) {
+        fur_length = parse_floats(length_text, 1, "--fur-length")[0];
+        if (!(std::isfinite(*fur_length) && *fur_length >= 0.0f)) {
+            throw UsageError("render: --fur-length expects a finite length >= 0, got '" + length_text + "'");
+        }
+    }
+    std::optional<glm::vec2> tiling;
+    if (!tiling_text.empty()) {
+        const std::vector<float> t = parse_floats(tiling_text, 2, "--tiling");
+        if (!(std::isfinite(t[0]) && std::isfinite(t[1]) && t[0] > 0.0f && t[1] > 0.0f)) {
+            throw UsageError("render: --tiling expects two finite numbers > 0, got '" + tiling_text + "'");
+        }
+        tiling = glm::vec2(t[0], t[1]);
+    }
     if (shading_name != "prt" && shading_name != "fill") {
         throw UsageError("render: --shading expects prt or fill, got '" + shading_name + "'");
     }
     frame.shading =
         shading_name == "fill" ? pelt::engine::ShellShading::fill : pelt::engine::ShellShading::prt;
+    if (evaluation_name == "full") {
+        frame.evaluation = pelt::engine::ShellEvaluation::full;
+    } else if (evaluation_name == "band") {
+        frame.evaluation = pelt::engine::ShellEvaluation::band;
+    } else if (evaluation_name == "table") {
+        frame.evaluation = pelt::engine::ShellEvaluation::table;
+    } else {
+        throw UsageError("render: --evaluation expects full, band or table, got '" + evaluation_name + "'");
+    }
+    const uint32_t frames = parse_count(frames_text, 1, 10000, "--frames");
+    const pelt::engine::Window window = parse_window("render", window_name);
     std::vector<std::vector<float>> lights;
     for (const std::string& text : light_texts) {
         lights.push_back(parse_floats(text, 6, "--light"));
     }
+    const glm::mat3 env_rotation = environment_rotation(parse_floats(env_up_text, 3, "--env-up"),
+                                                        parse_floats(env_forward_text, 3, "--env-forward"));
     check_output_directory(output);
     const bool builtin = mesh_name == "torus" || mesh_name == "sphere" || mesh_name == "plane";
     const pelt::engine::Mesh mesh =
         builtin ? pelt::engine::make_builtin(mesh_name) : pelt::engine::load_gltf(mesh_name);
+    const std::optional<pelt::engine::EnvironmentMap> environment =
+        env_file.empty() ? std::nullopt : std::optional(pelt::engine::load_environment(env_file));
 
     pelt::gpu::ContextOptions context_options;
     context_options.validation = validate;
@@ -476,62 +594,96 @@ int run_render(const std::vector<std::string>& args) {
         fur.emplace(pelt::engine::FurAsset::load(*ctx, fur_file));
     }
 
+    // The sky (the map or the built-in one) turned by --env-up/--env-forward, plus the lights: the
+    // --light list, or the built-in sun when neither lights nor a map are given.
+    // The exact identity leaves the coefficients untouched (no quadrature rounding).
+    const bool turned = env_rotation != glm::mat3(1.0f);
     const uint32_t bands = fur->bands();
-    if (lights.empty()) {
-        frame.lighting = pelt::engine::default_lighting(bands);
-    } else {
-        frame.lighting = pelt::engine::constant_ambient(glm::vec3(0.1f), bands);
+    if (environment || !lights.empty()) {
+        frame.lighting = environment
+                             ? pelt::engine::project_environment_gpu(*ctx, *environment, bands)
+                             : pelt::engine::project_environment_cpu(pelt::engine::builtin_sky(), bands);
+        if (turned) {
+            frame.lighting = pelt::engine::rotate_lighting(frame.lighting, env_rotation);
+        }
         for (const std::vector<float>& l : lights) {
-            const pelt::engine::ShLighting d =
-                pelt::engine::directional_light({l[0], l[1], l[2]}, {l[3], l[4], l[5]}, bands);
-            for (size_t i = 0; i < d.coefficients.size(); ++i) {
-                frame.lighting.coefficients[i] += d.coefficients[i];
-            }
+            pelt::engine::accumulate(frame.lighting, pelt::engine::directional_light(
+                                                         {l[0], l[1], l[2]}, {l[3], l[4], l[5]}, bands));
+        }
+    } else {
+        frame.lighting = pelt::engine::default_lighting(bands);
+        if (turned) {
+            // The built-in sun turns with the sky.
+            frame.lighting = pelt::engine::rotate_lighting(frame.lighting, env_rotation);
         }
     }
+    frame.lighting = pelt::engine::apply_window(frame.lighting, window);
 
+    const pelt::engine::FurLayout layout = pelt::engine::default_fur_layout(mesh, fur->tile(), fur->height());
+    frame.fur_length = fur_length.value_or(layout.fur_length);
+    frame.tiling = tiling.value_or(layout.tiling);
     const pelt::engine::MeshGpu gpu_mesh(*ctx, mesh);
-    frame.view_projection = pelt::engine::orbit_view_projection(gpu_mesh.bounds_min(), gpu_mesh.bounds_max(),
-                                                                float(width) / float(height));
-    // Half-float colour, encoded to sRGB on the host: 8-bit linear would band in the dark fur.
+    const pelt::engine::Camera camera =
+        camera_text.empty() ? pelt::engine::default_camera(gpu_mesh.bounds_min(), gpu_mesh.bounds_max())
+                            : parse_camera(camera_text, gpu_mesh);
+    frame.view_projection = pelt::engine::view_projection(camera, float(width) / float(height),
+                                                          gpu_mesh.bounds_min(), gpu_mesh.bounds_max());
+    // Half-float colour: linear for EXR, encoded to sRGB on the host for PNG (8-bit linear would band in
+    // the dark fur).
     constexpr VkFormat color_format = VK_FORMAT_R16G16B16A16_SFLOAT;
     pelt::engine::ShellRenderer renderer(*ctx, color_format, VK_FORMAT_D32_SFLOAT);
     pelt::engine::OffscreenTarget target(*ctx, width, height, color_format);
     const glm::vec4 background(0.02f, 0.02f, 0.025f, 1.0f);
-    auto render = [&] {
-        return pelt::engine::render_to_image(*ctx, renderer, target, gpu_mesh, *fur, frame, background);
-    };
+    pelt::gpu::GpuTimer skin_timer(*ctx);
+    pelt::gpu::GpuTimer shells_timer(*ctx);
+    const pelt::engine::PassTimers timers{&skin_timer, timings ? &shells_timer : nullptr};
     auto ms_since = [](std::chrono::steady_clock::time_point start) {
         return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     };
+    // The first frame builds the pipelines (and lavapipe compiles their shaders at the first draw); the
+    // timed frames after it are the steady state. Without --timings one frame is drawn.
     auto start = std::chrono::steady_clock::now();
-    const std::vector<std::byte> texels = render();
+    pelt::engine::render_offscreen(*ctx, renderer, target, gpu_mesh, *fur, frame, background,
+                                   timings ? timers : pelt::engine::PassTimers{});
     const double first_frame_ms = ms_since(start);
     std::vector<double> frame_ms;
+    std::vector<double> skin_ms;
+    std::vector<double> shell_ms;
     if (timings) {
-        for (int i = 0; i < 3; ++i) {
+        for (uint32_t i = 0; i < frames; ++i) {
             start = std::chrono::steady_clock::now();
-            (void)render();
+            pelt::engine::render_offscreen(*ctx, renderer, target, gpu_mesh, *fur, frame, background, timers);
             frame_ms.push_back(ms_since(start));
+            skin_ms.push_back(skin_timer.last_ms());
+            shell_ms.push_back(shells_timer.last_ms());
         }
-        std::sort(frame_ms.begin(), frame_ms.end());
     }
+    const std::vector<std::byte> texels = pelt::engine::read_color(*ctx, target);
     const int validation_status = report_validation(ctx.get());
     if (validation_status != 0) {
         std::cerr << "pelt: render: validation reported problems; no output written\n";
         return validation_status;
     }
-
-    const std::vector<std::byte> rgba8 = pelt::engine::encode_srgb8(texels, width, height);
-    pelt::engine::write_png(output, width, height, rgba8);
+    if (extension == ".exr") {
+        pelt::engine::write_exr(output, width, height, texels);
+    } else {
+        pelt::engine::write_png(output, width, height, pelt::engine::encode_srgb8(texels, width, height));
+    }
 
     if (timings) {
         nlohmann::json j;
         j["device"] = ctx->device_name();
+        j["frame_ms"] = median(frame_ms);
+        const bool gpu_times = skin_timer.supported();
+        j["passes"]["skin"]["gpu_ms"] = gpu_times ? nlohmann::json(median(skin_ms)) : nlohmann::json();
+        j["passes"]["shells"]["gpu_ms"] =
+            gpu_times && frame.shells > 0 ? nlohmann::json(median(shell_ms)) : nlohmann::json();
+        j["frames"] = frames;
+        j["first_frame_ms"] = first_frame_ms;
         j["size"] = {width, height};
         j["shells"] = frame.shells;
-        j["first_frame_ms"] = first_frame_ms;
-        j["frame_ms"] = frame_ms[1];
+        j["shading"] = shading_name;
+        j["evaluation"] = evaluation_name;
         std::cout << j.dump() << "\n";
     }
     return 0;

@@ -316,7 +316,8 @@ TEST(MeshGltf, NodeTransformsAndMirroring) {
     const TempDir dir;
     const Mesh plain = pelt::engine::load_gltf(dir.write("plain.gltf", triangle_gltf(kGoodTriangle, "")));
     expect_valid_frames(plain, "plain");
-    EXPECT_EQ(plain.normals[0], glm::vec3(0, 0, 1));
+    // glTF's +z (the triangle's normal there) becomes Pelt's -y; +x stays: (x, y, z) -> (x, -z, y).
+    EXPECT_EQ(plain.normals[0], glm::vec3(0, -1, 0));
     EXPECT_EQ(plain.tangents[0], glm::vec4(1, 0, 0, 1));
 
     // Mirrored in x and moved: the winding is restored and the frame still follows +u and +v.
@@ -324,7 +325,8 @@ TEST(MeshGltf, NodeTransformsAndMirroring) {
         "mirror.gltf", triangle_gltf(kGoodTriangle, R"(, "translation": [1, 2, 3], "scale": [-2, 1, 1])")));
     expect_valid_frames(m, "mirrored");
     expect_outward_winding(m);
-    EXPECT_EQ(m.positions[1], glm::vec3(-1, 2, 3)); // (1,0,0) scaled by -2 then moved
+    // (1,0,0) scaled by -2 then moved to glTF (-1, 2, 3), which is Pelt's (-1, -3, 2).
+    EXPECT_EQ(m.positions[1], glm::vec3(-1, -3, 2));
     const glm::vec3 dp_du = m.positions[1] - m.positions[0], dp_dv = m.positions[2] - m.positions[0];
     for (size_t i = 0; i < 3; ++i) {
         const glm::vec3 t(m.tangents[i]);
@@ -354,6 +356,25 @@ TEST(MeshGltf, BadInputNamesTheCulprit) {
     const std::string mode_error = error_of([&] { pelt::engine::load_gltf(lines); });
     EXPECT_NE(mode_error.find("mesh 'tri' primitive 0"), std::string::npos) << mode_error;
     EXPECT_NE(mode_error.find("TRIANGLES"), std::string::npos) << mode_error;
+}
+
+} // namespace
+
+namespace {
+
+// uv_scale of the built-in torus: |dp/du| averages 2 pi R (the major circle; area weighting of the
+// (R + r cos v) factor gives exactly 2 pi (R + r^2 / (2R))), |dp/dv| is 2 pi r everywhere.
+TEST(MeshUvScale, TorusMatchesItsCircles) {
+    const Mesh torus = pelt::engine::make_torus(1.0f, 0.4f, 96, 48);
+    const glm::vec2 scale = pelt::engine::uv_scale(torus);
+    const double pi = 3.14159265358979323846;
+    EXPECT_NEAR(scale.x, 2.0 * pi * (1.0 + 0.4 * 0.4 / 2.0), 0.02);
+    EXPECT_NEAR(scale.y, 2.0 * pi * 0.4, 0.01);
+    Mesh flat = torus;
+    for (glm::vec2& uv : flat.uvs) {
+        uv = glm::vec2(0.0f);
+    }
+    EXPECT_EQ(pelt::engine::uv_scale(flat), glm::vec2(0.0f));
 }
 
 } // namespace

@@ -240,7 +240,8 @@ std::vector<float> decode_lobes(const FurTextures& t) {
                 }
             } else {
                 const uint32_t p = (l - 1) / 2;
-                const std::byte* texel = &t.axes.texels[(p * voxels + v) * axis_texel + ((l - 1) % 2) * oct_bytes];
+                const std::byte* texel =
+                    &t.axes.texels[(p * voxels + v) * axis_texel + ((l - 1) % 2) * oct_bytes];
                 axis = get_octahedral(texel, axis_bits(t.storage.axes));
             }
             for (int k = 0; k < 3; ++k) {

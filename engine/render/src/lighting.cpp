@@ -355,6 +355,39 @@ void gauss_legendre(int n, std::vector<double>& nodes, std::vector<double>& weig
 
 } // namespace
 
+void accumulate(ShLighting& into, const ShLighting& other) {
+    if (into.bands != other.bands || into.coefficients.size() != other.coefficients.size()) {
+        throw Error("accumulate: lighting of " + std::to_string(into.bands) + " and " +
+                    std::to_string(other.bands) + " bands cannot be added");
+    }
+    for (size_t i = 0; i < into.coefficients.size(); ++i) {
+        into.coefficients[i] += other.coefficients[i];
+    }
+}
+
+EnvironmentMap builtin_sky(uint32_t width) {
+    if (width < 4 || width % 2 != 0 || width > 16384) {
+        throw Error("builtin_sky: width must be even and in [4, 16384], got " + std::to_string(width));
+    }
+    const glm::vec3 horizon(0.06f, 0.065f, 0.07f);
+    const glm::vec3 zenith(0.035f, 0.05f, 0.09f);
+    const glm::vec3 ground(0.025f, 0.02f, 0.015f);
+    EnvironmentMap map;
+    map.width = width;
+    map.height = width / 2;
+    map.pixels.resize(size_t(map.width) * map.height);
+    for (uint32_t y = 0; y < map.height; ++y) {
+        // The pixel row's direction z = cos theta, theta = pi (y + 0.5) / height (the map's orientation).
+        const float z = float(std::cos(std::numbers::pi * (double(y) + 0.5) / double(map.height)));
+        const glm::vec3 radiance =
+            z >= 0.0f ? glm::mix(horizon, zenith, z) : glm::mix(horizon, ground, std::min(1.0f, -4.0f * z));
+        for (uint32_t x = 0; x < map.width; ++x) {
+            map.pixels[size_t(y) * map.width + x] = radiance;
+        }
+    }
+    return map;
+}
+
 ShLighting rotate_lighting(const ShLighting& lighting, const glm::mat3& rotation) {
     if (lighting.bands < 1 || lighting.bands > uint32_t(shader::SH_MAX_BANDS) ||
         lighting.coefficients.size() != size_t(lighting.bands) * lighting.bands) {

@@ -26,6 +26,15 @@ namespace pelt::engine {
 
 namespace {
 
+// glTF's +y up to Pelt's +z up: (x, y, z) -> (x, -z, y), a rotation of +90 degrees about x (columns are the
+// images of the glTF axes). Determinant +1, so windings and tangent handedness are unchanged.
+const glm::dmat4 kGltfToPelt(glm::dvec4(1, 0, 0, 0), glm::dvec4(0, 0, 1, 0), glm::dvec4(0, -1, 0, 0),
+                             glm::dvec4(0, 0, 0, 1));
+
+} // namespace
+
+namespace {
+
 // Used when a vertex touches no triangle of non-zero area, so no normal can be formed from the surface.
 // Such a vertex draws nothing of its own; any unit vector keeps the frame valid.
 constexpr glm::vec3 kFallbackNormal{0.0f, 0.0f, 1.0f};
@@ -485,6 +494,33 @@ bool skip_image(tinygltf::Image*, const int, std::string*, std::string*, int, in
 
 } // namespace
 
+glm::vec2 uv_scale(const Mesh& mesh) {
+    glm::dvec2 sum(0.0);
+    double weight = 0.0;
+    for (size_t t = 0; t + 2 < mesh.indices.size(); t += 3) {
+        const uint32_t i0 = mesh.indices[t], i1 = mesh.indices[t + 1], i2 = mesh.indices[t + 2];
+        if (i0 >= mesh.positions.size() || i1 >= mesh.positions.size() || i2 >= mesh.positions.size() ||
+            i0 >= mesh.uvs.size() || i1 >= mesh.uvs.size() || i2 >= mesh.uvs.size()) {
+            continue;
+        }
+        const glm::dvec3 e1 = glm::dvec3(mesh.positions[i1]) - glm::dvec3(mesh.positions[i0]);
+        const glm::dvec3 e2 = glm::dvec3(mesh.positions[i2]) - glm::dvec3(mesh.positions[i0]);
+        const glm::dvec2 d1 = glm::dvec2(mesh.uvs[i1]) - glm::dvec2(mesh.uvs[i0]);
+        const glm::dvec2 d2 = glm::dvec2(mesh.uvs[i2]) - glm::dvec2(mesh.uvs[i0]);
+        const double det = d1.x * d2.y - d1.y * d2.x;
+        const double area = 0.5 * glm::length(glm::cross(e1, e2));
+        if (!(std::abs(det) > 0.0) || !(area > 0.0) || !std::isfinite(det) || !std::isfinite(area)) {
+            continue;
+        }
+        // [e1 e2] = [dp/du dp/dv] [d1 d2]: solve for the two columns.
+        const glm::dvec3 dp_du = (e1 * d2.y - e2 * d1.y) / det;
+        const glm::dvec3 dp_dv = (e2 * d1.x - e1 * d2.x) / det;
+        sum += area * glm::dvec2(glm::length(dp_du), glm::length(dp_dv));
+        weight += area;
+    }
+    return weight > 0.0 ? glm::vec2(sum / weight) : glm::vec2(0.0f);
+}
+
 Mesh load_gltf(const std::filesystem::path& path) {
     const std::string file = "'" + path.string() + "'";
     std::error_code ec;
@@ -517,7 +553,7 @@ Mesh load_gltf(const std::filesystem::path& path) {
     const GltfReader reader{model, file};
     Mesh mesh;
     for (int node : model.scenes[size_t(scene)].nodes) {
-        reader.visit(mesh, node, glm::dmat4(1.0), 0);
+        reader.visit(mesh, node, kGltfToPelt, 0);
     }
     if (mesh.indices.empty()) {
         throw Error(file + ": scene " + std::to_string(scene) + " holds no triangles");

@@ -116,25 +116,24 @@ std::vector<std::byte> encode_srgb8(std::span<const std::byte> rgba16f, uint32_t
     return rgba8;
 }
 
-void write_png(const fs::path& path, uint32_t width, uint32_t height, std::span<const std::byte> rgba8) {
+namespace {
+
+// Writes one image through OpenImageIO to a temporary file beside `path` with the same extension (how
+// OpenImageIO picks the writer), renamed into place; a failure removes the temporary.
+void write_image(const fs::path& path, const char* format, const OIIO::ImageSpec& spec, OIIO::TypeDesc type,
+                 const void* pixels) {
     const std::string name = "cannot write \"" + path.string() + "\": ";
-    if (rgba8.size() != size_t(width) * height * 4 || width == 0 || height == 0) {
-        throw Error(name + std::to_string(rgba8.size()) + " bytes for " + std::to_string(width) + " x " +
-                    std::to_string(height) + " RGBA8 pixels");
-    }
-    // The temporary keeps the .png extension, which is how OpenImageIO picks the writer.
     const fs::path directory = path.parent_path().empty() ? fs::path(".") : path.parent_path();
     const fs::path temporary =
-        directory / ("." + path.filename().string() + ".tmp" + std::to_string(getpid()) + ".png");
+        directory / ("." + path.filename().string() + ".tmp" + std::to_string(getpid()) + "." + format);
     std::error_code ec;
     try {
-        auto output = OIIO::ImageOutput::create("png");
+        auto output = OIIO::ImageOutput::create(format);
         if (!output) {
-            throw Error("no PNG writer: " + OIIO::geterror());
+            throw Error(std::string("no ") + format + " writer: " + OIIO::geterror());
         }
-        const OIIO::ImageSpec spec(int(width), int(height), 4, OIIO::TypeDesc::UINT8);
-        if (!output->open(temporary.string(), spec) ||
-            !output->write_image(OIIO::TypeDesc::UINT8, rgba8.data()) || !output->close()) {
+        if (!output->open(temporary.string(), spec) || !output->write_image(type, pixels) ||
+            !output->close()) {
             throw Error(output->geterror());
         }
         fs::rename(temporary, path);
@@ -142,6 +141,28 @@ void write_png(const fs::path& path, uint32_t width, uint32_t height, std::span<
         fs::remove(temporary, ec);
         throw Error(name + error.what());
     }
+}
+
+} // namespace
+
+void write_png(const fs::path& path, uint32_t width, uint32_t height, std::span<const std::byte> rgba8) {
+    if (rgba8.size() != size_t(width) * height * 4 || width == 0 || height == 0) {
+        throw Error("cannot write \"" + path.string() + "\": " + std::to_string(rgba8.size()) +
+                    " bytes for " + std::to_string(width) + " x " + std::to_string(height) + " RGBA8 pixels");
+    }
+    const OIIO::ImageSpec spec(int(width), int(height), 4, OIIO::TypeDesc::UINT8);
+    write_image(path, "png", spec, OIIO::TypeDesc::UINT8, rgba8.data());
+}
+
+void write_exr(const fs::path& path, uint32_t width, uint32_t height, std::span<const std::byte> rgba16f) {
+    if (rgba16f.size() != size_t(width) * height * 8 || width == 0 || height == 0) {
+        throw Error("cannot write \"" + path.string() + "\": " + std::to_string(rgba16f.size()) +
+                    " bytes for " + std::to_string(width) + " x " + std::to_string(height) +
+                    " RGBA16F pixels");
+    }
+    OIIO::ImageSpec spec(int(width), int(height), 4, OIIO::TypeDesc::HALF);
+    spec.attribute("compression", "zip");
+    write_image(path, "exr", spec, OIIO::TypeDesc::HALF, rgba16f.data());
 }
 
 } // namespace pelt::engine

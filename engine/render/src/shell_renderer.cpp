@@ -69,13 +69,34 @@ glm::mat4 orbit_view_projection(glm::vec3 bounds_min, glm::vec3 bounds_max, floa
     return view_projection(default_camera(bounds_min, bounds_max), aspect, bounds_min, bounds_max);
 }
 
-ShLighting default_lighting(uint32_t bands) {
-    const glm::vec3 direction = glm::normalize(default_view_direction() + glm::vec3(0.0f, 0.0f, 1.0f));
-    ShLighting lighting = directional_light(direction, glm::vec3(0.8f, 0.77f, 0.72f), bands);
-    const ShLighting ambient = constant_ambient(glm::vec3(0.1f), bands);
-    for (size_t i = 0; i < lighting.coefficients.size(); ++i) {
-        lighting.coefficients[i] += ambient.coefficients[i];
+FurLayout default_fur_layout(const Mesh& mesh, float tile, float height) {
+    if (mesh.positions.empty()) {
+        throw Error("default_fur_layout: the mesh has no positions");
     }
+    if (!(tile > 0.0f && height > 0.0f && std::isfinite(tile) && std::isfinite(height))) {
+        throw Error("default_fur_layout: tile and height must be finite and > 0");
+    }
+    glm::vec3 lo = mesh.positions[0];
+    glm::vec3 hi = mesh.positions[0];
+    for (const glm::vec3& p : mesh.positions) {
+        lo = glm::min(lo, p);
+        hi = glm::max(hi, p);
+    }
+    FurLayout layout;
+    layout.fur_length = 0.05f * 0.5f * glm::length(hi - lo);
+    const float tile_world = layout.fur_length * tile / height;
+    const glm::vec2 scale = uv_scale(mesh);
+    for (int c = 0; c < 2; ++c) {
+        layout.tiling[c] =
+            scale[c] > 0.0f && tile_world > 0.0f ? std::max(1.0f, std::round(scale[c] / tile_world)) : 1.0f;
+    }
+    return layout;
+}
+
+ShLighting default_lighting(uint32_t bands) {
+    const glm::vec3 direction = glm::normalize(glm::vec3(-0.4f, -0.6f, 0.7f));
+    ShLighting lighting = directional_light(direction, glm::vec3(1.0f, 0.96f, 0.9f), bands);
+    accumulate(lighting, project_environment_cpu(builtin_sky(), bands));
     return lighting;
 }
 
@@ -155,12 +176,13 @@ ShellRenderer::ShellRenderer(const gpu::Context& ctx, VkFormat color_format, VkF
                                      VK_FORMAT_FEATURE_STORAGE_IMAGE_BIT |
                                          VK_FORMAT_FEATURE_SAMPLED_IMAGE_FILTER_LINEAR_BIT,
                                      "ShellRenderer band table");
-        band_table_ = gpu::Image(ctx, shader::SHELL_TABLE_SIZE, shader::SHELL_TABLE_SIZE,
-                                 shader::SH_MAX_BANDS - 1, table_format,
-                                 VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_SAMPLED_BIT, "band table");
+        band_table_ =
+            gpu::Image(ctx, shader::SHELL_TABLE_SIZE, shader::SHELL_TABLE_SIZE, shader::SH_MAX_BANDS - 1,
+                       table_format, VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_SAMPLED_BIT, "band table");
         ctx.submit_and_wait([&](VkCommandBuffer cmd) {
             gpu::image_barrier(cmd, band_table_, VK_PIPELINE_STAGE_2_NONE, VK_ACCESS_2_NONE,
-                               VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT,
+                               VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT |
+                                   VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT,
                                VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT | VK_ACCESS_2_SHADER_SAMPLED_READ_BIT,
                                VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_GENERAL);
         });
@@ -316,15 +338,15 @@ VkPipeline ShellRenderer::pipeline(const PipelineKey& key) {
     VkPipeline pipeline = VK_NULL_HANDLE;
     PELT_VK_CHECK(vkCreateGraphicsPipelines(device, VK_NULL_HANDLE, 1, &info, nullptr, &pipeline));
     const char* evaluations[] = {"full", "band", "table"};
-    const std::string name = std::string(skin                             ? "skin"
-                                         : pass == shader::SHELL_PASS_PRT ? "shells prt"
-                                                                          : "shells fill") +
-                             (key.axes == shader::SHELL_AXES_OCT ? " (octahedral axes, " : " (unit axes, ") +
-                             std::to_string(key.bands) + " bands, " + evaluations[key.evaluation] +
-                             (key.evaluation == shader::SHELL_EVAL_TABLE
-                                  ? " from band " + std::to_string(key.table_from)
-                                  : std::string()) +
-                             ")";
+    const std::string name =
+        std::string(skin                             ? "skin"
+                    : pass == shader::SHELL_PASS_PRT ? "shells prt"
+                                                     : "shells fill") +
+        (key.axes == shader::SHELL_AXES_OCT ? " (octahedral axes, " : " (unit axes, ") +
+        std::to_string(key.bands) + " bands, " + evaluations[key.evaluation] +
+        (key.evaluation == shader::SHELL_EVAL_TABLE ? " from band " + std::to_string(key.table_from)
+                                                    : std::string()) +
+        ")";
     ctx_.set_name(VK_OBJECT_TYPE_PIPELINE, uint64_t(pipeline), name.c_str());
     pipelines_.emplace(key, pipeline);
     return pipeline;
@@ -413,7 +435,8 @@ void ShellRenderer::record(VkCommandBuffer cmd, const DrawTarget& target, const 
     // Only the table variant depends on table_from; the others share one pipeline whatever it is.
     const int table_from = evaluation == shader::SHELL_EVAL_TABLE ? int(frame.table_from) : 1;
     const VkPipeline skin_pipeline = pipeline({shader::SHELL_PASS_SKIN, axes, bands, evaluation, table_from});
-    const int shell_pass = frame.shading == ShellShading::fill ? shader::SHELL_PASS_FILL : shader::SHELL_PASS_PRT;
+    const int shell_pass =
+        frame.shading == ShellShading::fill ? shader::SHELL_PASS_FILL : shader::SHELL_PASS_PRT;
     const VkPipeline shell_pipeline =
         frame.shells > 0 ? pipeline({shell_pass, axes, bands, evaluation, table_from}) : VK_NULL_HANDLE;
 

@@ -52,6 +52,17 @@ ShLighting directional_light(glm::vec3 direction, glm::vec3 radiance, uint32_t b
 // Radiance constant over the sphere: only the DC term, radiance * sqrt(4 pi).
 ShLighting constant_ambient(glm::vec3 radiance, uint32_t bands);
 
+// into += other, coefficient by coefficient (the lighting of both light sources). Throws pelt::Error when
+// their band counts differ.
+void accumulate(ShLighting& into, const ShLighting& other);
+
+// The built-in sky of `pelt render` (docs/lighting.md "Built-in sky"), an equirectangular map of
+// width x width / 2 pixels (width even, >= 4): radiance mix(horizon, zenith, z) above the horizon, and below
+// it mix(horizon, ground, min(1, -4 z)) for the direction's z, with horizon (0.06, 0.065, 0.07), zenith
+// (0.035, 0.05, 0.09) and ground (0.025, 0.02, 0.015): a dim blue sky over a dark brown ground, smooth
+// everywhere so its SH rings little.
+EnvironmentMap builtin_sky(uint32_t width = 256);
+
 // Reads an equirectangular .hdr or .exr (first three channels as RGB float). Throws pelt::Error naming
 // the file when it cannot be read, is not 2:1, has fewer than 3 channels or holds a NaN/Inf pixel
 // (named by its x, y; nothing is clamped).

@@ -27,10 +27,16 @@ struct Mesh {
 };
 
 // Reads a .gltf or .glb: every TRIANGLES primitive of every node of the default scene (scene 0 when none
-// is marked), baked into world space by the node transforms and merged into one mesh. POSITION and
+// is marked), baked into world space by the node transforms and merged into one mesh. glTF's +y up becomes
+// Pelt's +z up: (x, y, z) -> (x, -z, y), a rotation, applied above the scene's root nodes. POSITION and
 // TEXCOORD_0 are required; NORMAL and TANGENT are generated when absent (docs/meshes.md "Loading").
 // Throws pelt::Error naming the file and the mesh, primitive or accessor at fault.
 Mesh load_gltf(const std::filesystem::path& path);
+
+// The world length of one unit of u and of v: |dp/du| and |dp/dv| of each triangle's linear map from uv to
+// position, averaged with the triangles' areas as weights (0 when the mesh has no triangle with a
+// non-degenerate uv map). Used to tile the fur in square world-space tiles (default_fur_layout).
+glm::vec2 uv_scale(const Mesh& mesh);
 
 // Smooth area-weighted vertex normals from positions and indices; vertices at bitwise equal positions
 // share one normal, so shells extruded along it do not crack at the edges of unindexed meshes.

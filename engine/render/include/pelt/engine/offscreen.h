@@ -38,8 +38,8 @@ private:
 };
 
 // Clears the target to `clear_color` (premultiplied RGBA), records renderer.record (with `timers`) into
-// one command buffer, submits it, waits and collects the timers; the colour is left ready for read_color. The renderer's colour
-// format must be the target's.
+// one command buffer, submits it, waits and collects the timers; the colour is left ready for read_color. The
+// renderer's colour format must be the target's.
 void render_offscreen(const gpu::Context& ctx, ShellRenderer& renderer, OffscreenTarget& target,
                       const MeshGpu& mesh, const FurAsset& fur, const Frame& frame,
                       glm::vec4 clear_color = glm::vec4(0.0f), const PassTimers& timers = {});
@@ -61,5 +61,9 @@ std::vector<std::byte> encode_srgb8(std::span<const std::byte> rgba16f, uint32_t
 // renamed into place (a failure leaves nothing). Throws pelt::Error naming the file.
 void write_png(const std::filesystem::path& path, uint32_t width, uint32_t height,
                std::span<const std::byte> rgba8);
+// Writes linear premultiplied RGBA16F texels (OpenEXR's convention: linear light, premultiplied alpha) as a
+// half-float OpenEXR file, ZIP-compressed, the same way (temporary file, rename).
+void write_exr(const std::filesystem::path& path, uint32_t width, uint32_t height,
+               std::span<const std::byte> rgba16f);
 
 } // namespace pelt::engine

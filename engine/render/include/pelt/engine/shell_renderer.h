@@ -5,8 +5,8 @@
 // PRT lobes (shaders/render/shell.vert, shell.frag). It records into the caller's command buffer and
 // attachments, so a host engine embeds it as one more pass.
 
-#include <cstdint>
 #include <compare>
+#include <cstdint>
 #include <map>
 #include <memory>
 #include <utility>
@@ -81,8 +81,8 @@ struct Frame {
     glm::mat4 view_projection{1.0f}; // world -> Vulkan clip space (y down, depth 0..1)
     glm::mat4 model{1.0f};           // object -> world
     ShLighting lighting;             // 1..8 bands; uploaded by record() (vkCmdUpdateBuffer)
-    glm::vec3 albedo{0.8f, 0.6f, 0.4f};
-    uint32_t shells = 16;    // n; 0 draws the skin alone
+    glm::vec3 albedo = glm::vec3(0.8f, 0.6f, 0.4f) / 3.14159265f; // reflectance rho / pi (docs/rendering.md)
+    uint32_t shells = 16;                                         // n; 0 draws the skin alone
     float fur_length = 0.1f; // object-space offset of the outermost shell
     glm::vec2 tiling{1.0f};  // fur tiles per unit of uv
     ShellShading shading = ShellShading::prt;
@@ -91,13 +91,28 @@ struct Frame {
     uint32_t table_from = 1;
 };
 
+// Where the fur goes on a mesh by default.
+struct FurLayout {
+    float fur_length = 0.0f; // Frame::fur_length
+    glm::vec2 tiling{1.0f};  // Frame::tiling
+};
+
+// The default layout for `mesh` and a fur baked `tile` wide and `height` tall (bake config volume.tile,
+// volume.height): fur_length = 5% of the radius of the sphere around its bounding box (0.101 on the built-in
+// torus), and tiling such that one tile spans fur_length * tile / height in world units along u and v
+// (uv_scale), so the baked hairs keep their proportions, rounded to whole tiles (at least 1) so the fur
+// meets itself across a closed mesh's uv seam (34 x 12 on the built-in torus). Tiling 1 along a
+// direction whose uv scale is 0. Throws pelt::Error for an empty mesh or a non-positive
+// tile or height.
+FurLayout default_fur_layout(const Mesh& mesh, float tile, float height);
+
 // view_projection(default_camera(bounds_min, bounds_max), aspect, bounds_min, bounds_max): the default
 // view of `pelt render` (pelt/engine/camera.h).
 glm::mat4 orbit_view_projection(glm::vec3 bounds_min, glm::vec3 bounds_max, float aspect);
 
-// The built-in lighting of `pelt render`: a directional light of radiance (0.8, 0.77, 0.72) from above the
-// default camera (the direction halfway between default_view_direction() and +z) and a constant ambient of
-// 0.1.
+// The built-in lighting of `pelt render`: the sun, a directional light of radiance (1, 0.96, 0.9) from
+// (-0.4, -0.6, 0.7) (normalised: above and to the left of the default camera, so the fur shows its
+// self-shadowing), under the built-in sky (builtin_sky(), projected on the CPU).
 ShLighting default_lighting(uint32_t bands = 5);
 
 // Optional GPU timing of record()'s two passes. With either timer set, record() splits its rendering in
