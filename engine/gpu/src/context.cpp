@@ -68,23 +68,26 @@ bool has_device_extension(VkPhysicalDevice device, const char* name) {
 }
 
 // The queue family Pelt uses: graphics and compute if there is one (the renderer needs both), else
-// compute only. Returns UINT32_MAX when the device has no compute queue.
-uint32_t pick_queue_family(VkPhysicalDevice device) {
+// compute only; with a filter, only families it accepts. Returns UINT32_MAX when there is none.
+uint32_t pick_queue_family(VkInstance instance, VkPhysicalDevice device,
+                           const std::function<bool(VkInstance, VkPhysicalDevice, uint32_t)>& filter) {
     uint32_t count = 0;
     vkGetPhysicalDeviceQueueFamilyProperties(device, &count, nullptr);
     std::vector<VkQueueFamilyProperties> families(count);
     vkGetPhysicalDeviceQueueFamilyProperties(device, &count, families.data());
-    uint32_t compute_only = UINT32_MAX;
     for (uint32_t i = 0; i < count; ++i) {
         const VkQueueFlags flags = families[i].queueFlags;
-        if ((flags & VK_QUEUE_GRAPHICS_BIT) && (flags & VK_QUEUE_COMPUTE_BIT)) {
+        if ((flags & VK_QUEUE_GRAPHICS_BIT) && (flags & VK_QUEUE_COMPUTE_BIT) &&
+            (!filter || filter(instance, device, i))) {
             return i;
         }
-        if ((flags & VK_QUEUE_COMPUTE_BIT) && compute_only == UINT32_MAX) {
-            compute_only = i;
+    }
+    for (uint32_t i = 0; i < count; ++i) {
+        if ((families[i].queueFlags & VK_QUEUE_COMPUTE_BIT) && (!filter || filter(instance, device, i))) {
+            return i;
         }
     }
-    return compute_only;
+    return UINT32_MAX;
 }
 
 } // namespace
@@ -123,6 +126,12 @@ std::unique_ptr<Context> Context::create(const ContextOptions& options) {
         extensions.push_back(VK_EXT_DEBUG_UTILS_EXTENSION_NAME);
         extensions.push_back(VK_EXT_VALIDATION_FEATURES_EXTENSION_NAME);
         ctx->validation_ = true;
+    }
+    for (const char* name : options.instance_extensions) {
+        if (std::none_of(extensions.begin(), extensions.end(),
+                         [&](const char* e) { return std::strcmp(e, name) == 0; })) {
+            extensions.push_back(name);
+        }
     }
 
     VkApplicationInfo app{VK_STRUCTURE_TYPE_APPLICATION_INFO};
@@ -164,6 +173,15 @@ std::unique_ptr<Context> Context::create(const ContextOptions& options) {
             "vulkan: no Vulkan driver found (vkCreateInstance: VK_ERROR_INCOMPATIBLE_DRIVER); install a "
             "driver, e.g. Mesa's lavapipe (Debian package mesa-vulkan-drivers)");
     }
+    if (instance_result == VK_ERROR_EXTENSION_NOT_PRESENT) {
+        std::string names;
+        for (const char* name : extensions) {
+            names += std::string(names.empty() ? "" : ", ") + name;
+        }
+        throw Error(
+            "vulkan: vkCreateInstance: VK_ERROR_EXTENSION_NOT_PRESENT (requested instance extensions: " +
+            names + ")");
+    }
     PELT_VK_CHECK(instance_result);
 
     if (ctx->validation_) {
@@ -203,13 +221,21 @@ std::unique_ptr<Context> Context::create(const ContextOptions& options) {
             tried << "needs Vulkan 1.3";
             continue;
         }
-        const uint32_t family = pick_queue_family(device);
+        const uint32_t family = pick_queue_family(ctx->instance_, device, options.queue_family_filter);
         if (family == UINT32_MAX) {
-            tried << "no compute queue";
+            tried << (options.queue_family_filter ? "no compute queue accepted by the queue family filter"
+                                                  : "no compute queue");
             continue;
         }
         if (!has_device_extension(device, VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME)) {
             tried << "no " << VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME;
+            continue;
+        }
+        const auto missing =
+            std::find_if(options.device_extensions.begin(), options.device_extensions.end(),
+                         [&](const char* name) { return !has_device_extension(device, name); });
+        if (missing != options.device_extensions.end()) {
+            tried << "no " << *missing;
             continue;
         }
         tried << "usable";
@@ -238,13 +264,19 @@ std::unique_ptr<Context> Context::create(const ContextOptions& options) {
     VkPhysicalDeviceFeatures2 features2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2};
     features2.pNext = &features13;
 
-    const char* device_extensions[] = {VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME};
+    std::vector<const char*> device_extensions{VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME};
+    for (const char* name : options.device_extensions) {
+        if (std::none_of(device_extensions.begin(), device_extensions.end(),
+                         [&](const char* e) { return std::strcmp(e, name) == 0; })) {
+            device_extensions.push_back(name);
+        }
+    }
     VkDeviceCreateInfo device_info{VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO};
     device_info.pNext = &features2;
     device_info.queueCreateInfoCount = 1;
     device_info.pQueueCreateInfos = &queue_info;
-    device_info.enabledExtensionCount = 1;
-    device_info.ppEnabledExtensionNames = device_extensions;
+    device_info.enabledExtensionCount = uint32_t(device_extensions.size());
+    device_info.ppEnabledExtensionNames = device_extensions.data();
     PELT_VK_CHECK(vkCreateDevice(best, &device_info, nullptr, &ctx->device_));
     vkGetDeviceQueue(ctx->device_, best_family, 0, &ctx->queue_);
     ctx->init_device_functions();

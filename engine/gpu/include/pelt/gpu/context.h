@@ -20,6 +20,19 @@ struct ContextOptions {
     // and without it the best device by type: discrete > integrated > virtual > CPU.
     std::string device_filter;
     std::string application_name = "pelt";
+
+    // For presenting (a window): instance extensions enabled besides Pelt's own, e.g. what
+    // glfwGetRequiredInstanceExtensions returns, and device extensions enabled besides
+    // VK_KHR_push_descriptor, e.g. VK_KHR_swapchain. A device lacking one of the device extensions is not
+    // usable; a missing instance extension fails vkCreateInstance (naming it). The strings must outlive
+    // create().
+    std::vector<const char*> instance_extensions;
+    std::vector<const char*> device_extensions;
+    // When set, only queue families it accepts are used (e.g. those that can present to the window:
+    // glfwGetPhysicalDevicePresentationSupport), and a device with none is not usable. It is called during
+    // create(), with the new instance, for every candidate device and every family that create() would
+    // otherwise consider (graphics and compute first, then compute only). Unset: any family.
+    std::function<bool(VkInstance, VkPhysicalDevice, uint32_t queue_family)> queue_family_filter;
 };
 
 // A host application's Vulkan objects, for embedding: Pelt uses them and destroys none of them. The
