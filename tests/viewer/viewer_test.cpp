@@ -149,12 +149,15 @@ protected:
     // does: same mesh, fur, lighting, camera, shells, tiling and background; encoded to sRGB on the host.
     static std::vector<std::byte> reference() {
         const pelt::engine::FurAsset fur = pelt::engine::FurAsset::load(*ctx_, fur_file());
-        const pelt::engine::MeshGpu mesh(*ctx_, pelt::engine::make_builtin("torus"));
+        const pelt::engine::Mesh torus = pelt::engine::make_builtin("torus");
+        const pelt::engine::MeshGpu mesh(*ctx_, torus);
         pelt::engine::Frame frame;
         frame.lighting = pelt::engine::default_lighting(fur.bands());
         frame.shells = 16;
-        frame.fur_length = 0.1f;
-        frame.tiling = {32.0f, 12.0f};
+        const pelt::engine::FurLayout layout =
+            pelt::engine::default_fur_layout(torus, fur.tile(), fur.height());
+        frame.fur_length = layout.fur_length;
+        frame.tiling = layout.tiling;
         frame.view_projection =
             pelt::engine::view_projection(pelt::engine::default_camera(mesh.bounds_min(), mesh.bounds_max()),
                                           float(width) / float(height), mesh.bounds_min(), mesh.bounds_max());
