@@ -313,7 +313,7 @@ void read_hair(const json& value, BakeConfig::Hair& hair) {
 void read_transfer(const json& value, BakeConfig::Transfer& transfer) {
     check_object(value, "transfer",
                  {"bands", "directions", "sampling", "seed", "extinction", "below", "min_transmittance",
-                  "max_distance"});
+                  "max_distance", "skip_hidden"});
     if (const json* v = member(value, "bands")) {
         transfer.bands = read_u32(*v, "transfer.bands", 1, max_bands);
     }
@@ -340,6 +340,12 @@ void read_transfer(const json& value, BakeConfig::Transfer& transfer) {
     if (const json* v = member(value, "max_distance")) {
         transfer.max_distance = read_float(*v, "transfer.max_distance", "a number in (0, 1e6]",
                                            [](float x) { return x > 0.0f && x <= max_distance_limit; });
+    }
+    if (const json* v = member(value, "skip_hidden")) {
+        if (!v->is_boolean()) {
+            fail("transfer.skip_hidden", "true or false", describe(*v));
+        }
+        transfer.skip_hidden = v->get<bool>();
     }
 }
 
@@ -638,6 +644,7 @@ nlohmann::json to_json(const BakeConfig& config) {
                          {"below", enum_name(transfer.below, below_names)},
                          {"min_transmittance", tidy(transfer.min_transmittance)},
                          {"max_distance", tidy(transfer.max_distance)},
+                         {"skip_hidden", transfer.skip_hidden},
                      })},
         {"zh", json::object({
                    {"mode", enum_name(config.zh.mode, zh_mode_names)},

@@ -9,6 +9,7 @@
 #include "pelt/bake/limits.h"
 #include "pelt/bake/sampling.h"
 #include "pelt/bake/stages.h"
+#include "pelt/bake/visibility.h"
 #include "pelt/gpu/barriers.h"
 #include "pelt/gpu/buffer.h"
 #include "pelt/gpu/buffer_view.h"
@@ -60,6 +61,19 @@ void check_density(const BakeConfig& config, std::span<const float> density) {
     }
 }
 
+// The traced voxels' SH (in the order of `visible`) into the whole volume, zero for the hidden voxels.
+std::vector<float> scatter(const std::vector<float>& compact, const std::vector<uint32_t>& visible,
+                           uint64_t voxels, uint32_t coeffs) {
+    if (visible.size() == voxels) {
+        return compact;
+    }
+    std::vector<float> sh(voxels * coeffs, 0.0f);
+    for (size_t v = 0; v < visible.size(); ++v) {
+        std::copy_n(&compact[v * coeffs], coeffs, &sh[uint64_t(visible[v]) * coeffs]);
+    }
+    return sh;
+}
+
 std::vector<glm::vec4> padded(const std::vector<glm::vec3>& directions) {
     std::vector<glm::vec4> out;
     out.reserve(directions.size());
@@ -77,12 +91,14 @@ std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, st
     const Stopwatch clock;
     const uint32_t coeffs = config.coeff_count();
     const uint64_t voxels = config.voxel_count();
+    const std::vector<uint32_t> visible = visible_voxels(config, density);
+    const uint64_t traced = visible.size();
     const std::vector<glm::vec3> directions = transfer_directions(config);
     const std::vector<float> basis = basis_table(directions, config.transfer.bands);
 
     const uint32_t n_directions = config.transfer.directions;
     const auto chunks =
-        plan_chunks(voxels, shader::TRANSFER_GROUP_SIZE, ctx.properties().limits.maxComputeWorkGroupCount[0],
+        plan_chunks(traced, shader::TRANSFER_GROUP_SIZE, ctx.properties().limits.maxComputeWorkGroupCount[0],
                     max_transmittance_floats / n_directions);
     uint64_t largest_chunk = 0;
     for (const Chunk& chunk : chunks) {
@@ -94,16 +110,18 @@ std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, st
     gpu::Buffer basis_buffer = gpu::create_storage_buffer(ctx, bytes_of(basis), "transfer basis");
     gpu::Buffer transmittance_buffer = gpu::create_storage_buffer(
         ctx, largest_chunk * n_directions * sizeof(float), "transfer transmittance");
-    gpu::Buffer sh_buffer = gpu::create_storage_buffer(ctx, voxels * coeffs * sizeof(float), "transfer sh");
+    gpu::Buffer sh_buffer = gpu::create_storage_buffer(ctx, traced * coeffs * sizeof(float), "transfer sh");
+    gpu::Buffer index_buffer =
+        gpu::create_storage_buffer(ctx, std::as_bytes(std::span(visible)), "transfer voxels");
     const int32_t specialization[] = {int32_t(config.transfer.bands), int32_t(config.volume.size[0]),
                                       int32_t(config.volume.size[1]), int32_t(config.volume.size[2])};
     // The density is read through a texel view: scattered reads (one voxel per lane) are several times
     // faster that way than from a storage buffer on lavapipe (docs/bake.md "Performance").
     const gpu::BufferView density_texels(ctx, density_buffer, VK_FORMAT_R32_SFLOAT,
                                          "transfer density texels");
-    const VkDescriptorType trace_layout[] = {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
-                                             VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-                                             VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
+    const VkDescriptorType trace_layout[] = {
+        VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
     const VkDescriptorType project_layout[] = {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
                                                VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
                                                VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
@@ -114,13 +132,13 @@ std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, st
                                        "transfer project");
     gpu::GpuTimer timer(ctx);
     shader::TransferParams params = make_params(config);
-    const gpu::Binding trace_bindings[] = {gpu::Binding::texels(density_texels),
-                                           gpu::Binding::storage(direction_buffer),
-                                           gpu::Binding::storage(transmittance_buffer)};
+    const gpu::Binding trace_bindings[] = {
+        gpu::Binding::texels(density_texels), gpu::Binding::storage(direction_buffer),
+        gpu::Binding::storage(transmittance_buffer), gpu::Binding::storage(index_buffer)};
     const gpu::Binding project_bindings[] = {gpu::Binding::storage(transmittance_buffer),
                                              gpu::Binding::storage(basis_buffer),
                                              gpu::Binding::storage(sh_buffer)};
-    run_gpu_chunks(ctx, chunks, voxels, timer, progress, [&](VkCommandBuffer cmd, const Chunk& chunk) {
+    run_gpu_chunks(ctx, chunks, traced, timer, progress, [&](VkCommandBuffer cmd, const Chunk& chunk) {
         params.voxel_begin = chunk.begin;
         params.voxel_count = chunk.count;
         const uint32_t groups = (chunk.count + shader::TRANSFER_GROUP_SIZE - 1) / shader::TRANSFER_GROUP_SIZE;
@@ -135,8 +153,9 @@ std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, st
                             VK_ACCESS_2_SHADER_STORAGE_READ_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
                             VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
     });
-    std::vector<float> sh(voxels * coeffs);
-    gpu::read_storage_buffer(ctx, sh_buffer, std::as_writable_bytes(std::span(sh)));
+    std::vector<float> compact(traced * coeffs);
+    gpu::read_storage_buffer(ctx, sh_buffer, std::as_writable_bytes(std::span(compact)));
+    std::vector<float> sh = scatter(compact, visible, voxels, coeffs);
     record_timing(timing, clock, &timer);
     return sh;
 }
@@ -150,10 +169,13 @@ std::vector<float> run_cpu(const BakeConfig& config, std::span<const float> dens
     const std::vector<glm::vec3> directions = transfer_directions(config);
     const std::vector<float> basis = basis_table(directions, config.transfer.bands);
     const shader::TransferParams params = make_params(config);
-    std::vector<float> sh(voxels * coeffs);
-    const auto chunks = plan_chunks(voxels, shader::TRANSFER_GROUP_SIZE, UINT32_MAX,
+    const std::vector<uint32_t> visible = visible_voxels(config, density);
+    const uint64_t traced = visible.size();
+    std::vector<float> compact(traced * coeffs);
+    const auto chunks = plan_chunks(traced, shader::TRANSFER_GROUP_SIZE, UINT32_MAX,
                                     max_transmittance_floats / params.direction_count);
-    run_cpu_chunks(chunks, voxels, shader::TRANSFER_GROUP_SIZE, progress, [&](uint32_t index) {
+    run_cpu_chunks(chunks, traced, shader::TRANSFER_GROUP_SIZE, progress, [&](uint32_t slot) {
+        const uint32_t index = visible[slot];
         // transfer_trace.comp then transfer_project.comp, in the same order of operations.
         float c[shader::SH_MAX_COEFFS];
         std::fill(c, c + coeffs, 0.0f);
@@ -168,9 +190,10 @@ std::vector<float> run_cpu(const BakeConfig& config, std::span<const float> dens
             }
         }
         for (uint32_t i = 0; i < coeffs; ++i) {
-            sh[size_t(index) * coeffs + i] = params.weight * c[i];
+            compact[size_t(slot) * coeffs + i] = params.weight * c[i];
         }
     });
+    std::vector<float> sh = scatter(compact, visible, voxels, coeffs);
     record_timing(timing, clock, nullptr);
     return sh;
 }

@@ -1,4 +1,5 @@
 // ZH fit: GPU dispatch (shaders/bake/zh_fit.comp) and its CPU twin; the math is shaders/common/zh.h.
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <memory>
@@ -53,17 +54,55 @@ std::vector<float> candidate_basis(const std::vector<glm::vec4>& axes, uint32_t 
     return basis_table(dirs, bands);
 }
 
+// The voxels to fit: those whose SH is not all zero, in order, plus one all-zero entry at the end whose fit
+// stands for every voxel left out (the hidden voxels of the transfer and any voxel that sees nothing), so
+// skipping changes no voxel's lobes (docs/bake.md "Skipping hidden voxels").
+struct Compaction {
+    std::vector<uint32_t> fitted; // voxel indices, the zero entry not included
+    std::vector<float> sh;        // (fitted.size() + 1) * coeffs
+};
+
+Compaction compact_sh(std::span<const float> sh, uint64_t voxels, uint32_t coeffs) {
+    Compaction c;
+    for (uint64_t v = 0; v < voxels; ++v) {
+        const float* values = &sh[v * coeffs];
+        if (std::any_of(values, values + coeffs, [](float x) { return x != 0.0f; })) {
+            c.fitted.push_back(uint32_t(v));
+            c.sh.insert(c.sh.end(), values, values + coeffs);
+        }
+    }
+    c.sh.resize(c.sh.size() + coeffs, 0.0f);
+    return c;
+}
+
+// The compacted fit's lobes back into the whole volume.
+std::vector<float> scatter(const Compaction& c, const std::vector<float>& compact, uint64_t voxels,
+                           uint32_t lobe_floats) {
+    std::vector<float> lobes(voxels * lobe_floats);
+    const float* zero_fit = &compact[c.fitted.size() * lobe_floats];
+    for (uint64_t v = 0; v < voxels; ++v) {
+        std::copy_n(zero_fit, lobe_floats, &lobes[v * lobe_floats]);
+    }
+    for (size_t f = 0; f < c.fitted.size(); ++f) {
+        std::copy_n(&compact[f * lobe_floats], lobe_floats, &lobes[uint64_t(c.fitted[f]) * lobe_floats]);
+    }
+    return lobes;
+}
+
 } // namespace
 
 std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, std::span<const float> sh,
                            StageTiming* timing, const ProgressFn& progress) {
     check_sh(config, sh);
     const Stopwatch clock;
-    const uint64_t voxels = config.voxel_count();
+    const uint64_t all_voxels = config.voxel_count();
+    const Compaction compaction = compact_sh(sh, all_voxels, config.coeff_count());
+    const uint64_t voxels = compaction.fitted.size() + 1;
     const std::vector<glm::vec4> axes = candidate_axes(config);
     const std::vector<float> basis = candidate_basis(axes, config.transfer.bands);
 
-    gpu::Buffer sh_buffer = gpu::create_storage_buffer(ctx, std::as_bytes(sh), "zh_fit sh");
+    gpu::Buffer sh_buffer =
+        gpu::create_storage_buffer(ctx, std::as_bytes(std::span(compaction.sh)), "zh_fit sh");
     gpu::Buffer axis_buffer = gpu::create_storage_buffer(ctx, bytes_of(axes), "zh_fit candidates");
     gpu::Buffer basis_buffer = gpu::create_storage_buffer(ctx, bytes_of(basis), "zh_fit candidate basis");
     gpu::Buffer lobe_buffer =
@@ -104,8 +143,9 @@ std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, st
                                    (chunk.count + shader::ZH_FIT_GROUP_SIZE - 1) / shader::ZH_FIT_GROUP_SIZE);
         }
     });
-    std::vector<float> lobes(voxels * config.lobe_floats());
-    gpu::read_storage_buffer(ctx, lobe_buffer, std::as_writable_bytes(std::span(lobes)));
+    std::vector<float> compact(voxels * config.lobe_floats());
+    gpu::read_storage_buffer(ctx, lobe_buffer, std::as_writable_bytes(std::span(compact)));
+    std::vector<float> lobes = scatter(compaction, compact, all_voxels, config.lobe_floats());
     record_timing(timing, clock, &timer);
     return lobes;
 }
@@ -114,18 +154,20 @@ std::vector<float> run_cpu(const BakeConfig& config, std::span<const float> sh, 
                            const ProgressFn& progress) {
     check_sh(config, sh);
     const Stopwatch clock;
-    const uint64_t voxels = config.voxel_count();
+    const uint64_t all_voxels = config.voxel_count();
+    const Compaction compaction = compact_sh(sh, all_voxels, config.coeff_count());
+    const uint64_t voxels = compaction.fitted.size() + 1;
     const int bands = int(config.transfer.bands);
     const int coeffs = int(config.coeff_count());
     const uint32_t lobe_floats = config.lobe_floats();
     const std::vector<glm::vec4> axes = candidate_axes(config);
     const std::vector<float> basis = candidate_basis(axes, config.transfer.bands);
     const shader::ZhFitParams params = make_params(config);
-    std::vector<float> lobes(voxels * lobe_floats);
+    std::vector<float> compact(voxels * lobe_floats);
     run_cpu_chunks(plan_chunks(voxels, shader::ZH_FIT_GROUP_SIZE, UINT32_MAX), voxels,
                    shader::ZH_FIT_GROUP_SIZE, progress, [&](uint32_t index) {
-                       const float* c = &sh[size_t(index) * coeffs];
-                       float* out = &lobes[size_t(index) * lobe_floats];
+                       const float* c = &compaction.sh[size_t(index) * coeffs];
+                       float* out = &compact[size_t(index) * lobe_floats];
                        // Same steps as zh_fit.comp.
                        out[0] = std::sqrt(4.0f * std::numbers::pi_v<float>) * c[0];
                        for (int l = 1; l < bands; ++l) {
@@ -142,6 +184,7 @@ std::vector<float> run_cpu(const BakeConfig& config, std::span<const float> sh, 
                            o[3] = lobe.z;
                        }
                    });
+    std::vector<float> lobes = scatter(compaction, compact, all_voxels, lobe_floats);
     record_timing(timing, clock, nullptr);
     return lobes;
 }

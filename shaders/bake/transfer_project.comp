@@ -1,6 +1,7 @@
 #version 460
 // SH transfer, pass 2: c_i = 4 pi / N sum_n T(w_n) Y_i(w_n) per voxel, with the basis values of each
-// direction tabulated (basis[n * COEFFS + i]). Same order of operations as transfer::run_cpu.
+// direction tabulated (basis[n * COEFFS + i]). Same order of operations as transfer::run_cpu. The SH is
+// written in the order of the traced voxels (voxel_begin + local); the host scatters it.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
 

@@ -20,8 +20,10 @@ layout(constant_id = 3) const uint SIZE_Z = 1;
 layout(binding = 0) uniform samplerBuffer density_texels;
 #define TRANSFER_DENSITY(i) texelFetch(density_texels, int(i)).r
 layout(std430, binding = 1) readonly buffer DirectionBuffer { vec4 directions[]; };
-// transmittance[n * voxel_count + v] for voxel voxel_begin + v and direction n.
+// transmittance[n * voxel_count + v] for voxel voxel_indices[voxel_begin + v] and direction n.
 layout(std430, binding = 2) writeonly buffer TransmittanceBuffer { float transmittance[]; };
+// The voxels traced, ascending (bake/include/pelt/bake/visibility.h): hidden ones are skipped.
+layout(std430, binding = 3) readonly buffer IndexBuffer { uint voxel_indices[]; };
 
 #include "common/transfer.h"
 
@@ -36,9 +38,10 @@ void main() {
     p.size_x = SIZE_X;
     p.size_y = SIZE_Y;
     p.size_z = SIZE_Z;
+    const uint voxel = voxel_indices[p.voxel_begin + local];
     const uint first = gl_GlobalInvocationID.y * p.batch;
     const uint last = min(first + p.batch, p.direction_count);
     for (uint n = first; n < last; ++n) {
-        transmittance[n * p.voxel_count + local] = transfer_transmittance(p, p.voxel_begin + local, directions[n].xyz);
+        transmittance[n * p.voxel_count + local] = transfer_transmittance(p, voxel, directions[n].xyz);
     }
 }

@@ -91,6 +91,8 @@ TEST_F(AnalyticTest, EmptyVolumeIsTheHemisphereIndicatorOrOne) {
     for (const bake::Below below : {bake::Below::opaque, bake::Below::open}) {
         BakeConfig config = small_config({3, 2, 4}, 6, 4096);
         config.transfer.below = below;
+        // Every voxel traced: an empty volume hides every level above the skin from the shells.
+        config.transfer.skip_hidden = false;
         const std::vector<float> density(config.voxel_count(), 0.0f);
         const auto [gpu, cpu] = transfer_both(config, density);
         // Exactly the direction-set quadrature of the indicator (or of 1), evaluated here in double.

@@ -48,6 +48,7 @@ struct BakeConfig {
         Below below = Below::opaque;
         float min_transmittance = 1.0e-4f; // 0 disables the early stop
         float max_distance = 8.0f;         // path length cap, tile units
+        bool skip_hidden = true;           // no transfer for voxels no shell fetch sees (visibility.h)
     } transfer;
     struct Zh {
         ZhMode mode = ZhMode::refined;
