@@ -16,6 +16,7 @@
 #include "pelt/gpu/context.h"
 #include "pelt/gpu/error.h"
 #include "render_case.h"
+#include "skip_case.h"
 
 namespace {
 
@@ -149,8 +150,9 @@ int main(int argc, char** argv) {
             markdown = argv[++i];
         } else if (a == "--case" && i + 1 < argc) {
             only.push_back(argv[++i]);
-            if (only.back() != "default" && only.back() != "large" && only.back() != "render") {
-                std::cerr << "pelt-bench: --case expects default, large or render, got '" << only.back()
+            if (only.back() != "default" && only.back() != "large" && only.back() != "render" &&
+                only.back() != "skip") {
+                std::cerr << "pelt-bench: --case expects default, large, render or skip, got '" << only.back()
                           << "'\n";
                 return 2;
             }
@@ -164,7 +166,7 @@ int main(int argc, char** argv) {
             render_options.rounds = uint32_t(std::stoul(n));
         } else if (a == "-h" || a == "--help") {
             std::cout
-                << "usage: pelt-bench [--case default|large|render]... [--rounds N] [--markdown FILE]\n"
+                << "usage: pelt-bench [--case default|large|render|skip]... [--rounds N] [--markdown FILE]\n"
                    "default, large: times voxelize, transfer and zh_fit on the GPU (Vulkan) and CPU "
                    "backends,\n"
                    "  on the same inputs, for the default config and a large one (128x128x32, 1024 "
@@ -172,7 +174,9 @@ int main(int argc, char** argv) {
                    "render: the paper's scene (torus, default fur, 16 shells, 1024x768) with every shading\n"
                    "  variant, N interleaved rounds (default 7): frame and pass times, error vs the full "
                    "basis.\n"
-                   "Without --case: all three. --markdown writes the tables to FILE.\n";
+                   "skip: transfer and ZH fit of the default and a sparse fur with and without skipping\n"
+                   "  hidden voxels (N rounds).\n"
+                   "Without --case: all four. --markdown writes the tables to FILE.\n";
             return 0;
         } else {
             std::cerr << "pelt-bench: unknown argument '" << a << "' (try --help)\n";
@@ -196,6 +200,11 @@ int main(int argc, char** argv) {
         }
         if (selected("render")) {
             const std::string table = pelt::bench::run_render_case(render_options);
+            std::cout << table << std::flush;
+            md << (md.tellp() > 0 ? "\n" : "") << table;
+        }
+        if (selected("skip")) {
+            const std::string table = pelt::bench::run_skip_case(render_options.rounds);
             std::cout << table << std::flush;
             md << (md.tellp() > 0 ? "\n" : "") << table;
         }
