@@ -69,6 +69,30 @@ glm::mat4 orbit_view_projection(glm::vec3 bounds_min, glm::vec3 bounds_max, floa
     return view_projection(default_camera(bounds_min, bounds_max), aspect, bounds_min, bounds_max);
 }
 
+std::vector<glm::vec4> band_table_cpu(const ShLighting& lighting, uint32_t bands) {
+    if (bands < 2 || bands > uint32_t(shader::SH_MAX_BANDS)) {
+        throw Error("band_table_cpu: bands must be in [2, 8], got " + std::to_string(bands));
+    }
+    // The shader's copy of the uniform lighting: zero past the lighting's own bands.
+    glm::vec3 coefficients[shader::SH_MAX_COEFFS] = {};
+    for (size_t i = 0; i < lighting.coefficients.size() && i < size_t(shader::SH_MAX_COEFFS); ++i) {
+        coefficients[i] = lighting.coefficients[i];
+    }
+    const int size = shader::SHELL_TABLE_SIZE;
+    std::vector<glm::vec4> texels(size_t(bands - 1) * size * size);
+    for (uint32_t l = 1; l < bands; ++l) {
+        for (int y = 0; y < size; ++y) {
+            for (int x = 0; x < size; ++x) {
+                const glm::vec3 d =
+                    shader::oct_decode(shader::band_table_oct(glm::vec2(float(x), float(y)), float(size)));
+                texels[(size_t(l - 1) * size + y) * size + x] =
+                    glm::vec4(shader::sh_band_dot(int(l), d, coefficients), 0.0f);
+            }
+        }
+    }
+    return texels;
+}
+
 FurLayout default_fur_layout(const Mesh& mesh, float tile, float height) {
     if (mesh.positions.empty()) {
         throw Error("default_fur_layout: the mesh has no positions");
@@ -176,9 +200,11 @@ ShellRenderer::ShellRenderer(const gpu::Context& ctx, VkFormat color_format, VkF
                                      VK_FORMAT_FEATURE_STORAGE_IMAGE_BIT |
                                          VK_FORMAT_FEATURE_SAMPLED_IMAGE_FILTER_LINEAR_BIT,
                                      "ShellRenderer band table");
-        band_table_ =
-            gpu::Image(ctx, shader::SHELL_TABLE_SIZE, shader::SHELL_TABLE_SIZE, shader::SH_MAX_BANDS - 1,
-                       table_format, VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_SAMPLED_BIT, "band table");
+        band_table_ = gpu::Image(
+            ctx, shader::SHELL_TABLE_SIZE, shader::SHELL_TABLE_SIZE, shader::SH_MAX_BANDS - 1, table_format,
+            // TRANSFER_SRC: tests read the table back (band_table()).
+            VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT,
+            "band table");
         ctx.submit_and_wait([&](VkCommandBuffer cmd) {
             gpu::image_barrier(cmd, band_table_, VK_PIPELINE_STAGE_2_NONE, VK_ACCESS_2_NONE,
                                VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT |

@@ -10,6 +10,7 @@
 #include <map>
 #include <memory>
 #include <utility>
+#include <vector>
 
 #include <glm/mat4x4.hpp>
 #include <glm/vec2.hpp>
@@ -91,6 +92,12 @@ struct Frame {
     uint32_t table_from = 1;
 };
 
+// What band_table.comp writes for `lighting` truncated to `bands` (its CPU twin, in float): layer-major,
+// SHELL_TABLE_SIZE x SHELL_TABLE_SIZE texels (row-major) per band l = 1 .. bands-1, each (sum_m Y_lm(d)
+// L_lm, 0) at the texel's direction d (shaders/common/shell_interface.h). Throws pelt::Error for bands
+// outside 2 .. 8.
+std::vector<glm::vec4> band_table_cpu(const ShLighting& lighting, uint32_t bands);
+
 // Where the fur goes on a mesh by default.
 struct FurLayout {
     float fur_length = 0.0f; // Frame::fur_length
@@ -142,6 +149,9 @@ public:
                 const Frame& frame, const PassTimers& timers = {});
 
     VkFormat color_format() const { return color_format_; }
+    // The band table (for tests and tools): RGBA16F, SHELL_TABLE_SIZE^2 texels per layer, layer l - 1 for
+    // band l, in GENERAL layout; holds the lighting of the last record() that used it.
+    gpu::Image& band_table() { return band_table_; }
     VkFormat depth_format() const { return depth_format_; }
 
 private:
