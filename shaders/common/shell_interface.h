@@ -26,7 +26,7 @@ PELT_CONST int SHELL_EVAL_FULL = 0;
 PELT_CONST int SHELL_EVAL_BAND = 1;
 PELT_CONST int SHELL_EVAL_TABLE = 2;
 
-// The band table: SHELL_TABLE_SIZE^2 texels per band l = 1 .. bands-1 (layer l - 1), RGBA16F, texel (i, j)
+// The band table: SHELL_TABLE_SIZE^2 texels per band l = 1 .. bands-1 (layer l - 1), RGBA32F, texel (i, j)
 // holding sum_m Y_lm(d) L_lm at d = oct_decode(band_table_oct(i, j)). Texel centres sit on the square's
 // edges (e = -1 and +1 are texel centres), so bilinear lookups never need the octahedral border wrap.
 PELT_CONST int SHELL_TABLE_SIZE = 64;

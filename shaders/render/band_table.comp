@@ -13,7 +13,7 @@ layout(local_size_x = SHELL_TABLE_GROUP, local_size_y = SHELL_TABLE_GROUP) in;
 layout(constant_id = 2) const int BANDS = 5;
 
 layout(std140, binding = 0) uniform FrameBlock { ShellFrame frame; };
-layout(binding = 1, rgba16f) uniform writeonly image2DArray table;
+layout(binding = 1, rgba32f) uniform writeonly image2DArray table;
 
 void main() {
     const ivec3 texel = ivec3(gl_GlobalInvocationID);

@@ -1,5 +1,5 @@
 // The band table (shaders/render/band_table.comp, docs/rendering.md "Per-fragment cost"): the GPU table
-// read back equals its CPU twin band_table_cpu to RGBA16F rounding; it follows the lighting when the
+// read back equals its CPU twin band_table_cpu to float rounding; it follows the lighting when the
 // lighting changes; and its bilinear lookup approximates the exact band evaluation to a small error
 // (measured here and in docs/rendering.md).
 #include <cmath>
@@ -8,7 +8,7 @@
 #include <vector>
 
 #include <glm/glm.hpp>
-#include <glm/gtc/packing.hpp>
+#include <cstring>
 #include <gtest/gtest.h>
 
 #include "common/cxx.h"
@@ -42,19 +42,14 @@ engine::ShLighting lighting_from(glm::vec3 direction) {
     return l;
 }
 
-// The table's texels as floats (RGBA16F, layer-major), the first kBands - 1 layers.
+// The table's texels (RGBA32F, layer-major), the first kBands - 1 layers.
 std::vector<glm::vec4> read_table(const gpu::Context& ctx, engine::ShellRenderer& renderer) {
     gpu::Image& table = renderer.band_table();
     std::vector<std::byte> bytes(table.byte_size());
     gpu::read_image(ctx, table, bytes);
     const size_t texels = size_t(kBands - 1) * shader::SHELL_TABLE_SIZE * shader::SHELL_TABLE_SIZE;
     std::vector<glm::vec4> out(texels);
-    for (size_t t = 0; t < texels; ++t) {
-        uint16_t h[4];
-        std::memcpy(h, bytes.data() + t * sizeof(h), sizeof(h));
-        out[t] = glm::vec4(glm::unpackHalf1x16(h[0]), glm::unpackHalf1x16(h[1]), glm::unpackHalf1x16(h[2]),
-                           glm::unpackHalf1x16(h[3]));
-    }
+    std::memcpy(out.data(), bytes.data(), texels * sizeof(glm::vec4));
     return out;
 }
 
@@ -79,7 +74,7 @@ TEST_F(BandTableTest, GpuTableMatchesItsCpuTwinAndFollowsTheLighting) {
         float worst = 0.0f;
         for (size_t t = 0; t < cpu.size(); ++t) {
             for (int c = 0; c < 3; ++c) {
-                // RGBA16F rounds to 11 significant bits: 2^-11 relative, plus float noise near zero.
+                // Float rounding of the same polynomials (the GPU may contract into FMAs).
                 worst = std::max(worst, std::abs(gpu[t][c] - cpu[t][c]) / (std::abs(cpu[t][c]) + 1e-3f));
             }
         }

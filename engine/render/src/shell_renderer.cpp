@@ -195,7 +195,8 @@ ShellRenderer::ShellRenderer(const gpu::Context& ctx, VkFormat color_format, VkF
 
         // The band table: one layer per band l >= 1 of the most bands a fur can have, in GENERAL for
         // both its storage writes and its sampling. Created even when unused: the shader declares it.
-        constexpr VkFormat table_format = VK_FORMAT_R16G16B16A16_SFLOAT;
+        // float32: a bright sun (1e5) would overflow float16, and the table is small (229 KiB at 8 bands).
+        constexpr VkFormat table_format = VK_FORMAT_R32G32B32A32_SFLOAT;
         gpu::require_format_features(ctx, table_format,
                                      VK_FORMAT_FEATURE_STORAGE_IMAGE_BIT |
                                          VK_FORMAT_FEATURE_SAMPLED_IMAGE_FILTER_LINEAR_BIT,

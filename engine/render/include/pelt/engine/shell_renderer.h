@@ -149,7 +149,7 @@ public:
                 const Frame& frame, const PassTimers& timers = {});
 
     VkFormat color_format() const { return color_format_; }
-    // The band table (for tests and tools): RGBA16F, SHELL_TABLE_SIZE^2 texels per layer, layer l - 1 for
+    // The band table (for tests and tools): RGBA32F, SHELL_TABLE_SIZE^2 texels per layer, layer l - 1 for
     // band l, in GENERAL layout; holds the lighting of the last record() that used it.
     gpu::Image& band_table() { return band_table_; }
     VkFormat depth_format() const { return depth_format_; }

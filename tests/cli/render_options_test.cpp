@@ -1,0 +1,676 @@
+// The options of `pelt render`, end to end: each test runs the real binary on a small bake at 96 x 72 and
+// checks its exit status, its stdout (the --timings JSON), the images it wrote (PNG and EXR) and that a
+// failing run leaves nothing behind. The images are compared with each other, not with goldens
+// (tests/cli/golden_test.cpp has those): an option must change the image when it should and keep it when
+// it should not.
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <initializer_list>
+#include <limits>
+#include <numbers>
+#include <set>
+#include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <OpenImageIO/imageio.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "support/cli_fixture.h"
+#include "support/png_image.h"
+
+namespace pelt::test {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using Args = std::vector<std::string>;
+
+// The exit statuses of samples/cli/main.cpp.
+constexpr int exit_error = 1;
+constexpr int exit_usage = 2;
+
+constexpr int kWidth = 96;
+constexpr int kHeight = 72;
+constexpr size_t kPixels = size_t(kWidth) * kHeight;
+
+// The background of `pelt render` (samples/cli/main.cpp), linear (0.02, 0.02, 0.025) with alpha 1, encoded
+// to 8-bit sRGB.
+constexpr uint8_t kBackground[4] = {39, 39, 44, 255};
+
+Args cat(std::initializer_list<Args> parts) {
+    Args all;
+    for (const Args& part : parts) {
+        all.insert(all.end(), part.begin(), part.end());
+    }
+    return all;
+}
+
+bool contains(const std::string& text, const std::string& part) {
+    return text.find(part) != std::string::npos;
+}
+
+bool is_background(const Image8& image, int x, int y) {
+    return std::equal(kBackground, kBackground + 4, image.at(x, y));
+}
+
+// The pixels the mesh or its fur covers: those that are not the background.
+std::set<size_t> covered(const Image8& image) {
+    std::set<size_t> pixels;
+    for (int y = 0; y < image.height; ++y) {
+        for (int x = 0; x < image.width; ++x) {
+            if (!is_background(image, x, y)) {
+                pixels.insert(size_t(y) * image.width + x);
+            }
+        }
+    }
+    return pixels;
+}
+
+// Pixels with a channel differing by more than `tolerance` (of 255), and the largest difference.
+struct Difference {
+    size_t over = 0;
+    int max = 0;
+};
+
+Difference difference(const Image8& a, const Image8& b, int tolerance) {
+    EXPECT_EQ(a.width, b.width);
+    EXPECT_EQ(a.height, b.height);
+    EXPECT_EQ(a.channels, b.channels);
+    Difference d;
+    if (a.width != b.width || a.height != b.height || a.channels != b.channels) {
+        d.over = std::numeric_limits<size_t>::max();
+        return d;
+    }
+    for (int y = 0; y < a.height; ++y) {
+        for (int x = 0; x < a.width; ++x) {
+            int worst = 0;
+            for (int c = 0; c < a.channels; ++c) {
+                worst = std::max(worst, std::abs(int(a.at(x, y)[c]) - int(b.at(x, y)[c])));
+            }
+            d.over += worst > tolerance ? 1 : 0;
+            d.max = std::max(d.max, worst);
+        }
+    }
+    return d;
+}
+
+// The sum of the red, green and blue bytes over the image: which of two renders is brighter.
+double brightness(const Image8& image) {
+    double sum = 0.0;
+    for (int y = 0; y < image.height; ++y) {
+        for (int x = 0; x < image.width; ++x) {
+            sum += double(image.at(x, y)[0]) + image.at(x, y)[1] + image.at(x, y)[2];
+        }
+    }
+    return sum;
+}
+
+// The linear-to-sRGB encoding of samples/cli/main.cpp's PNG output (engine/render/src/offscreen.cpp).
+int encode_srgb(float linear) {
+    const float c = std::clamp(linear, 0.0f, 1.0f);
+    const float s = c <= 0.0031308f ? 12.92f * c : 1.055f * std::pow(c, 1.0f / 2.4f) - 0.055f;
+    return int(std::lround(s * 255.0f));
+}
+
+// The linear RGBA pixels of an EXR that `pelt render` wrote, as float; a failure is a test failure and
+// zeros.
+std::vector<float> read_exr(const fs::path& path) {
+    std::vector<float> pixels(kPixels * 4, 0.0f);
+    auto input = OIIO::ImageInput::open(path.string());
+    if (!input) {
+        ADD_FAILURE() << "cannot read " << path << ": " << OIIO::geterror();
+        return pixels;
+    }
+    const OIIO::ImageSpec& spec = input->spec();
+    if (spec.width != kWidth || spec.height != kHeight || spec.nchannels != 4) {
+        ADD_FAILURE() << path << " is " << spec.width << " x " << spec.height << " x " << spec.nchannels
+                      << ", expected " << kWidth << " x " << kHeight << " x 4";
+        return pixels;
+    }
+    if (!input->read_image(0, 0, 0, 4, OIIO::TypeDesc::FLOAT, pixels.data())) {
+        ADD_FAILURE() << "cannot read " << path << ": " << input->geterror();
+    }
+    return pixels;
+}
+
+// The background in a linear EXR pixel: the clear colour to half-float precision.
+bool is_background(const float* rgba) {
+    return std::abs(rgba[0] - 0.02f) < 1e-4f && std::abs(rgba[1] - 0.02f) < 1e-4f &&
+           std::abs(rgba[2] - 0.025f) < 1e-4f;
+}
+
+// An equirectangular RGB float EXR, `radiance(x, y)` at pixel (x, y) (row 0 = the zenith; docs/lighting.md).
+void write_environment(const fs::path& path, int width, int height,
+                       const std::function<float(int, int)>& radiance) {
+    auto output = OIIO::ImageOutput::create(path.string());
+    ASSERT_TRUE(output) << OIIO::geterror();
+    const OIIO::ImageSpec spec(width, height, 3, OIIO::TypeDesc::FLOAT);
+    std::vector<float> pixels;
+    for (int y = 0; y < height; ++y) {
+        for (int x = 0; x < width; ++x) {
+            pixels.insert(pixels.end(), 3, radiance(x, y));
+        }
+    }
+    ASSERT_TRUE(output->open(path.string(), spec)) << output->geterror();
+    ASSERT_TRUE(output->write_image(OIIO::TypeDesc::FLOAT, pixels.data())) << output->geterror();
+    ASSERT_TRUE(output->close()) << output->geterror();
+}
+
+// The maps below are 64 x 32: pixel (x, y) looks along theta = pi (y + 1/2) / 32 from +z and
+// phi = 2 pi (x + 1/2) / 64 from +x towards +y (docs/lighting.md).
+constexpr int kMapWidth = 64;
+constexpr int kMapHeight = 32;
+
+float bright_above(int, int y) {
+    return y < kMapHeight / 2 ? 2.0f : 0.0f; // z > 0
+}
+float bright_below(int, int y) {
+    return y >= kMapHeight / 2 ? 2.0f : 0.0f; // z < 0
+}
+float bright_towards_x(int x, int) {
+    return x < kMapWidth / 4 || x >= 3 * kMapWidth / 4 ? 2.0f : 0.0f; // cos phi > 0
+}
+float bright_towards_y(int x, int) {
+    return x < kMapWidth / 2 ? 2.0f : 0.0f; // sin phi > 0
+}
+
+// The eye of the default camera on the built-in torus (engine/render/src/camera.cpp default_camera): the
+// torus (major radius 1, minor 0.4; its vertices reach the extremes) has the bounding box
+// [-1.4, 1.4]^2 x [-0.4, 0.4], centred on the origin, with bounding sphere radius r = |(2.8, 2.8, 0.8)| / 2;
+// the eye looks from (sqrt 3, -3, 2) / 4 at the distance r / (0.9 sin(35 deg / 2)).
+std::string default_torus_eye() {
+    const double radius = 0.5 * std::sqrt(2.8 * 2.8 + 2.8 * 2.8 + 0.8 * 0.8);
+    const double distance = radius / (0.9 * std::sin(0.5 * 35.0 * std::numbers::pi / 180.0));
+    std::ostringstream text;
+    text.precision(9);
+    text << distance * std::sqrt(3.0) / 4.0 << "," << distance * -3.0 / 4.0 << "," << distance * 2.0 / 4.0;
+    return text.str();
+}
+
+class RenderOptions : public CliTest {
+protected:
+    static void TearDownTestSuite() {
+        std::error_code ec;
+        if (!fur_directory_.empty()) {
+            fs::remove_all(fur_directory_, ec);
+        }
+        fur_directory_.clear();
+    }
+
+    // A small fur (docs/bake.md), baked once per process (on the CPU twin: the tests are about the render)
+    // into a directory of its own, outside dir_, so that a test's listing() holds only what the render under
+    // test wrote.
+    std::string fur() {
+        if (fur_directory_.empty()) {
+            const fs::path directory = root_.parent_path() / (root_.filename().string() + "-fur");
+            fs::create_directories(directory);
+            const Outcome bake = pelt({"bake", "--backend", "cpu", "--set", "volume.size=[8,8,4]", "--set",
+                                       "transfer.directions=32", "--set", "zh.candidates=32", "-o",
+                                       (directory / "fur.exr").string()});
+            EXPECT_EQ(bake.status, 0) << bake.err;
+            fur_directory_ = directory;
+        }
+        return (fur_directory_ / "fur.exr").string();
+    }
+
+    Args base() {
+        return {"render", "--fur", fur(), "--size", std::to_string(kWidth) + "x" + std::to_string(kHeight)};
+    }
+
+    Outcome render(const Args& options, const std::string& output) {
+        return pelt(cat({base(), options, {"-o", output}}));
+    }
+
+    // Renders into dir_/`output`, expecting success: exit 0, nothing on stderr, a PNG of the size asked for.
+    Image8 rendered(const Args& options, const std::string& output) {
+        const Outcome run = render(options, output);
+        EXPECT_EQ(run.status, 0) << "stderr:\n" << run.err;
+        EXPECT_EQ(run.err, "");
+        // Without --timings stdout stays empty, so that the CLI composes in scripts.
+        EXPECT_EQ(run.out, "");
+        if (run.status != 0) {
+            return {};
+        }
+        const Image8 image = read_image8(dir_ / output);
+        EXPECT_EQ(image.width, kWidth);
+        EXPECT_EQ(image.height, kHeight);
+        EXPECT_EQ(image.channels, 4);
+        return image;
+    }
+
+    // A failing render: the exit status, stderr naming every culprit, stdout empty and nothing changed on
+    // disk (no output, no temporary).
+    void expect_failure(const Args& args, int status, const std::vector<std::string>& culprits,
+                        const std::string& output) {
+        const std::set<std::string> before = listing();
+        const Outcome run = pelt(args);
+        EXPECT_EQ(run.status, status) << "stderr:\n" << run.err;
+        for (const std::string& culprit : culprits) {
+            EXPECT_TRUE(contains(run.err, culprit)) << "stderr does not name '" << culprit << "':\n"
+                                                    << run.err;
+        }
+        EXPECT_EQ(run.out, "");
+        EXPECT_EQ(listing(), before);
+        EXPECT_EQ(fs::exists(dir_ / output), before.count(output) == 1);
+    }
+
+    static inline fs::path fur_directory_;
+};
+
+// --timings ------------------------------------------------------------------------------------------------
+
+// The --timings document: exactly one JSON object, on one line.
+json parse_timings(const std::string& out) {
+    EXPECT_FALSE(out.empty());
+    EXPECT_EQ(out.find('\n'), out.size() - 1) << "expected exactly one line:\n" << out;
+    try {
+        const json j = json::parse(out);
+        EXPECT_TRUE(j.is_object()) << out;
+        return j;
+    } catch (const json::exception& error) {
+        ADD_FAILURE() << "stdout is not JSON (" << error.what() << "):\n" << out;
+        return json::object();
+    }
+}
+
+TEST_F(RenderOptions, TimingsPrintOneJsonObject) {
+    const Outcome run = render({"--timings", "--frames", "3"}, "out.png");
+    ASSERT_EQ(run.status, 0) << run.err;
+    EXPECT_EQ(run.err, "");
+    const json j = parse_timings(run.out);
+    ASSERT_TRUE(j.contains("device")) << j.dump();
+    EXPECT_TRUE(j["device"].is_string());
+    EXPECT_FALSE(j["device"].get<std::string>().empty());
+    ASSERT_TRUE(j.contains("frame_ms") && j["frame_ms"].is_number()) << j.dump();
+    EXPECT_GT(j["frame_ms"].get<double>(), 0.0);
+    for (const char* pass : {"skin", "shells"}) {
+        SCOPED_TRACE(pass);
+        ASSERT_TRUE(j.contains("passes") && j["passes"].contains(pass)) << j.dump();
+        const json& gpu_ms = j["passes"][pass]["gpu_ms"];
+        ASSERT_TRUE(gpu_ms.is_number()) << j.dump();
+        EXPECT_GE(gpu_ms.get<double>(), 0.0);
+    }
+    // 3, not the default 5.
+    EXPECT_EQ(j.value("frames", 0), 3) << j.dump();
+    EXPECT_EQ(j.value("shells", 0), 16) << j.dump();
+    EXPECT_EQ(j["size"], json({kWidth, kHeight})) << j.dump();
+    // --timings still writes the image.
+    EXPECT_TRUE(fs::exists(dir_ / "out.png"));
+}
+
+// With no shells the shell pass does not run: its time is null, not 0 (a pass that took no time).
+TEST_F(RenderOptions, TimingsWithoutShellsHaveNoShellTime) {
+    const Outcome run = render({"--timings", "--shells", "0"}, "out.png");
+    ASSERT_EQ(run.status, 0) << run.err;
+    const json j = parse_timings(run.out);
+    ASSERT_TRUE(j.contains("passes")) << j.dump();
+    ASSERT_TRUE(j["passes"].contains("shells") && j["passes"]["shells"].contains("gpu_ms")) << j.dump();
+    EXPECT_TRUE(j["passes"]["shells"]["gpu_ms"].is_null()) << j.dump();
+    EXPECT_TRUE(j["passes"]["skin"]["gpu_ms"].is_number()) << j.dump();
+    EXPECT_EQ(j.value("frames", 0), 5) << j.dump();
+    EXPECT_EQ(j.value("shells", -1), 0) << j.dump();
+}
+
+// -o OUT.exr ----------------------------------------------------------------------------------------------
+
+// The EXR holds the linear half-float pixels the PNG was encoded from: the PNG is the EXR divided by its
+// alpha (straight alpha), encoded to sRGB.
+TEST_F(RenderOptions, ExrIsTheLinearImageOfThePng) {
+    const Image8 png = rendered({"--validate"}, "out.png");
+    const Outcome run = render({"--validate"}, "out.exr");
+    ASSERT_EQ(run.status, 0) << run.err;
+    EXPECT_EQ(run.err, "");
+    ASSERT_FALSE(HasFailure());
+
+    auto input = OIIO::ImageInput::open((dir_ / "out.exr").string());
+    ASSERT_TRUE(input) << OIIO::geterror();
+    const OIIO::ImageSpec spec = input->spec();
+    EXPECT_EQ(input->format_name(), std::string("openexr"));
+    ASSERT_EQ(spec.width, kWidth);
+    ASSERT_EQ(spec.height, kHeight);
+    ASSERT_EQ(spec.nchannels, 4);
+    EXPECT_EQ(spec.format, OIIO::TypeDesc::HALF);
+    EXPECT_EQ(spec.alpha_channel, 3);
+    std::vector<float> exr(kPixels * 4);
+    ASSERT_TRUE(input->read_image(0, 0, 0, 4, OIIO::TypeDesc::FLOAT, exr.data())) << input->geterror();
+    input->close();
+
+    // The background is the clear colour, linear (an sRGB-encoded 0.02 would be 0.15), alpha 1.
+    size_t background = 0;
+    for (size_t p = 0; p < kPixels; ++p) {
+        const float* px = &exr[4 * p];
+        if (is_background(px)) {
+            ++background;
+            EXPECT_EQ(px[3], 1.0f) << "background pixel " << p;
+        }
+    }
+    // The PNG's background bytes hold those pixels and the few fur pixels whose colour rounds to them.
+    const size_t png_background = kPixels - covered(png).size();
+    EXPECT_LE(background, png_background);
+    EXPECT_GE(background, png_background * 99 / 100);
+    EXPECT_GT(background, kPixels / 10);
+    EXPECT_LT(background, kPixels * 9 / 10);
+
+    size_t mismatches = 0;
+    int worst = 0;
+    for (int y = 0; y < kHeight; ++y) {
+        for (int x = 0; x < kWidth; ++x) {
+            const float* px = &exr[4 * (size_t(y) * kWidth + x)];
+            const float alpha = std::clamp(px[3], 0.0f, 1.0f);
+            int pixel_worst = std::abs(int(std::lround(alpha * 255.0f)) - int(png.at(x, y)[3]));
+            for (int c = 0; c < 3; ++c) {
+                const int encoded = encode_srgb(alpha > 0.0f ? px[c] / alpha : 0.0f);
+                pixel_worst = std::max(pixel_worst, std::abs(encoded - int(png.at(x, y)[c])));
+            }
+            mismatches += pixel_worst > 1 ? 1 : 0;
+            worst = std::max(worst, pixel_worst);
+        }
+    }
+    EXPECT_LE(double(mismatches), 0.001 * double(kPixels)) << "largest difference " << worst << "/255";
+}
+
+// --camera ------------------------------------------------------------------------------------------------
+
+// An eye equal to the default camera's is the default view (the target stays the mesh's centre, the field
+// of view 35 degrees); another eye or field of view is another view.
+TEST_F(RenderOptions, CameraSetsTheView) {
+    const Image8 standard = rendered({}, "default.png");
+    const Image8 given = rendered({"--camera", default_torus_eye()}, "given.png");
+    // From straight above (a view a little off the vertical: +z up is not parallel to it), and from the
+    // default eye with a narrower field of view.
+    const Image8 above = rendered({"--camera", "0.1,0,8"}, "above.png");
+    const Image8 zoomed = rendered({"--camera", default_torus_eye() + ",0,0,0,20"}, "zoomed.png");
+    ASSERT_FALSE(HasFailure());
+    // The eye given in decimal may differ from the computed one in the last bit of a float, which can move
+    // a silhouette pixel across a pixel centre; nothing else may change.
+    const Difference d = difference(standard, given, 1);
+    EXPECT_LE(double(d.over), 0.001 * double(kPixels)) << "largest difference " << d.max << "/255";
+    EXPECT_GT(difference(standard, above, 8).over, kPixels / 10);
+    // The torus fills more of a narrower view.
+    EXPECT_GT(covered(zoomed).size(), covered(standard).size() * 3 / 2);
+}
+
+// --env, --env-up, --env-forward --------------------------------------------------------------------------
+
+// A constant environment of radiance c lights the skin, and the shading is linear in the lighting (the
+// clamp keeps it so: max(0, k x) = k max(0, x) for k > 0; --shells 0: no blending with the background):
+// doubling c doubles every skin pixel of the linear EXR, and c = 0 leaves the skin black.
+TEST_F(RenderOptions, ConstantEnvironmentLightsTheSkinLinearly) {
+    for (const auto& [name, c] :
+         {std::pair{"half", 0.5f}, std::pair{"one", 1.0f}, std::pair{"black", 0.0f}}) {
+        write_environment(dir_ / (std::string(name) + ".map.exr"), kMapWidth, kMapHeight,
+                          [c](int, int) { return c; });
+        ASSERT_FALSE(HasFatalFailure());
+        const Outcome run =
+            render({"--env", std::string(name) + ".map.exr", "--shells", "0"}, std::string(name) + ".exr");
+        ASSERT_EQ(run.status, 0) << run.err;
+        EXPECT_EQ(run.err, "");
+    }
+    const std::vector<float> half = read_exr(dir_ / "half.exr");
+    const std::vector<float> one = read_exr(dir_ / "one.exr");
+    const std::vector<float> black = read_exr(dir_ / "black.exr");
+    ASSERT_FALSE(HasFailure());
+    size_t skin = 0;
+    size_t lit = 0;
+    size_t not_black = 0;
+    size_t not_linear = 0;
+    for (size_t p = 0; p < kPixels; ++p) {
+        if (is_background(&black[4 * p])) {
+            continue;
+        }
+        ++skin;
+        for (size_t c = 0; c < 3; ++c) {
+            const size_t i = 4 * p + c;
+            not_black += black[i] != 0.0f ? 1 : 0;
+            // Half floats keep 11 significant bits.
+            not_linear += std::abs(one[i] - 2.0f * half[i]) > 2e-3f * one[i] + 1e-4f ? 1 : 0;
+        }
+        lit += one[4 * p] > 0.05f ? 1 : 0;
+    }
+    EXPECT_GT(skin, kPixels / 10);
+    EXPECT_GT(lit, skin * 9 / 10);
+    EXPECT_EQ(not_black, 0u) << "skin channels lit under a black environment";
+    EXPECT_EQ(not_linear, 0u) << "skin channels not doubled by doubling the environment";
+}
+
+// --env-up 0,0,-1 turns the map upside down (and --env-forward 1,0,0 keeps its azimuth 0 on +x, so that
+// phi -> -phi): the map bright above becomes the map bright below. Both are symmetric in phi and the pixel
+// grid is symmetric under theta -> pi - theta, so the two lightings are the same up to rounding.
+TEST_F(RenderOptions, EnvUpTurnsTheMap) {
+    write_environment(dir_ / "above.exr", kMapWidth, kMapHeight, bright_above);
+    write_environment(dir_ / "below.exr", kMapWidth, kMapHeight, bright_below);
+    ASSERT_FALSE(HasFatalFailure());
+    const Image8 above = rendered({"--env", "above.exr"}, "above.png");
+    const Image8 turned =
+        rendered({"--env", "above.exr", "--env-up", "0,0,-1", "--env-forward", "1,0,0"}, "turned.png");
+    const Image8 below = rendered({"--env", "below.exr"}, "below.png");
+    ASSERT_FALSE(HasFailure());
+    EXPECT_GT(difference(above, turned, 8).over, covered(above).size() / 4);
+    // The camera looks from above, at the sides of the torus that face the sky.
+    EXPECT_LT(brightness(turned), brightness(above));
+    const Difference d = difference(turned, below, 1);
+    EXPECT_LE(double(d.over), 0.001 * double(kPixels)) << "largest difference " << d.max << "/255";
+}
+
+// --env-forward 0,2,5 is made orthogonal to --env-up (+z): 0,1,0, the map's azimuth 0 on +y. The map bright
+// towards +x then lights from +y: it is the map bright towards +y (a shift of a quarter of the columns,
+// exact on the grid).
+TEST_F(RenderOptions, EnvForwardTurnsTheMapAboutTheUpAxis) {
+    write_environment(dir_ / "x.exr", kMapWidth, kMapHeight, bright_towards_x);
+    write_environment(dir_ / "y.exr", kMapWidth, kMapHeight, bright_towards_y);
+    ASSERT_FALSE(HasFatalFailure());
+    const Image8 x = rendered({"--env", "x.exr"}, "x.png");
+    const Image8 turned = rendered({"--env", "x.exr", "--env-forward", "0,2,5"}, "turned.png");
+    const Image8 y = rendered({"--env", "y.exr"}, "y.png");
+    ASSERT_FALSE(HasFailure());
+    EXPECT_GT(difference(x, turned, 8).over, covered(x).size() / 4);
+    const Difference d = difference(turned, y, 1);
+    EXPECT_LE(double(d.over), 0.001 * double(kPixels)) << "largest difference " << d.max << "/255";
+}
+
+// --evaluation --------------------------------------------------------------------------------------------
+
+// full and band compute the same sum (shell_renderer.h ShellEvaluation); table approximates it by a
+// bilinear fetch, within filament's renderdiff tolerance and a little more (6/255).
+TEST_F(RenderOptions, EvaluationsAgree) {
+    const Image8 band = rendered({"--evaluation", "band"}, "band.png");
+    const Image8 full = rendered({"--evaluation", "full"}, "full.png");
+    const Image8 table = rendered({"--evaluation", "table"}, "table.png");
+    ASSERT_FALSE(HasFailure());
+    const Difference f = difference(band, full, 1);
+    EXPECT_EQ(f.over, 0u) << "largest difference " << f.max << "/255";
+    const Difference t = difference(band, table, 6);
+    EXPECT_LE(double(t.over), 0.001 * double(kPixels)) << "largest difference " << t.max << "/255";
+    // A shaded image, not a flat one (which every evaluation would agree on): many shades of red.
+    std::set<uint8_t> reds;
+    for (const size_t p : covered(band)) {
+        reds.insert(band.at(int(p % kWidth), int(p / kWidth))[0]);
+    }
+    EXPECT_GT(reds.size(), 30u);
+}
+
+// --light, --window ---------------------------------------------------------------------------------------
+
+TEST_F(RenderOptions, LightDirectionChangesTheImage) {
+    const Image8 from_above = rendered({"--light", "0,0,1,2,2,2"}, "above.png");
+    const Image8 from_below = rendered({"--light", "0,0,-1,2,2,2"}, "below.png");
+    // Lights add up (their SH coefficients do, onto the built-in sky's): two lights of radiance 1 are one of
+    // radiance 2, up to the rounding of the sums.
+    const Image8 twice = rendered({"--light", "0,0,1,1,1,1", "--light", "0,0,1,1,1,1"}, "twice.png");
+    ASSERT_FALSE(HasFailure());
+    EXPECT_GT(difference(from_above, from_below, 8).over, covered(from_above).size() / 4);
+    EXPECT_EQ(difference(from_above, twice, 1).over, 0u);
+}
+
+TEST_F(RenderOptions, WindowChangesTheLighting) {
+    const Image8 none = rendered({"--window", "none"}, "none.png");
+    const Image8 hann = rendered({"--window", "hann"}, "hann.png");
+    const Image8 lanczos = rendered({"--window", "lanczos"}, "lanczos.png");
+    ASSERT_FALSE(HasFailure());
+    // The windows damp the sun's higher bands (band 0, the ambient and the sun's DC, stays).
+    EXPECT_GT(difference(none, hann, 1).over, covered(none).size() / 10);
+    EXPECT_GT(difference(none, lanczos, 1).over, covered(none).size() / 10);
+    EXPECT_GT(difference(hann, lanczos, 0).over, 0u);
+}
+
+// --shells, --fur-length ----------------------------------------------------------------------------------
+
+// Coverage by design: the skin is drawn (and depth-tested) the same way with and without shells, and the
+// shells only blend fur over it and, offset along the normal by up to the fur length, beyond its
+// silhouette; the longer the fur, the further. With fur length 0 the shells lie on the skin and cover no
+// pixel outside it (they may still blend on it, so that image is not the skin's).
+TEST_F(RenderOptions, ShellsAddFurBeyondTheSkin) {
+    const Image8 bare = rendered({"--shells", "0"}, "skin.png");
+    const Image8 furry = rendered({}, "furry.png");
+    const Image8 flat = rendered({"--fur-length", "0"}, "flat.png");
+    const Image8 shaggy = rendered({"--fur-length", "0.3"}, "shaggy.png");
+    ASSERT_FALSE(HasFailure());
+    const std::set<size_t> skin = covered(bare);
+    const std::set<size_t> fur = covered(furry);
+    const std::set<size_t> long_fur = covered(shaggy);
+    ASSERT_GT(skin.size(), kPixels / 10);
+    EXPECT_TRUE(std::includes(fur.begin(), fur.end(), skin.begin(), skin.end()));
+    EXPECT_GT(fur.size(), skin.size() + 20);
+    EXPECT_TRUE(std::includes(long_fur.begin(), long_fur.end(), skin.begin(), skin.end()));
+    EXPECT_GT(long_fur.size(), fur.size() + 20);
+    EXPECT_EQ(covered(flat), skin);
+    // The shells show on the skin, too.
+    EXPECT_GT(difference(furry, bare, 8).over, skin.size() / 4);
+}
+
+// --tiling ------------------------------------------------------------------------------------------------
+
+TEST_F(RenderOptions, TilingChangesTheFur) {
+    const Image8 standard = rendered({}, "default.png");
+    // The torus's default tiling (shell_renderer.h default_fur_layout).
+    const Image8 same = rendered({"--tiling", "34,12"}, "same.png");
+    const Image8 coarse = rendered({"--tiling", "3,1"}, "coarse.png");
+    ASSERT_FALSE(HasFailure());
+    EXPECT_EQ(difference(standard, same, 0).over, 0u);
+    EXPECT_GT(difference(standard, coarse, 8).over, covered(standard).size() / 10);
+}
+
+// Failures -------------------------------------------------------------------------------------------------
+
+// One bad invocation: the options after `pelt render --size 96x72`, the exit status, what stderr must
+// name, the files to create first, whether it needs the small fur (a failure found after the fur is loaded;
+// the others are given none, so they fail before any bake) and the output it names. One test runs them all
+// (each pelt process costs a third of a second before main), each failure traced to its case's name.
+struct BadCase {
+    std::string name;
+    Args options;
+    int status;
+    std::vector<std::string> culprits;
+    std::function<void(const fs::path&)> prepare = {};
+    bool needs_fur = false;
+    std::string output = "out.png";
+};
+
+std::vector<BadCase> bad_cases() {
+    const auto map = [](const std::string& name, int width, int height, float bad) {
+        return [=](const fs::path& dir) {
+            write_environment(dir / name, width, height,
+                              [bad](int x, int y) { return x == 5 && y == 3 ? bad : 1.0f; });
+        };
+    };
+    constexpr float nan = std::numeric_limits<float>::quiet_NaN();
+    constexpr bool fur = true;
+    return {
+        {"JpegOutput", {"-o", "out.jpg"}, exit_usage, {"-o", "out.jpg"}, {}, false, "out.jpg"},
+        {"OutputWithoutExtension", {"-o", "out"}, exit_usage, {"-o", "'out'"}, {}, false, "out"},
+        {"CameraEyeOnTarget", {"--camera", "1,2,3,1,2,3"}, exit_usage, {"--camera", "differ"}, {}, fur},
+        {"CameraOfTwoNumbers", {"--camera", "1,2"}, exit_usage, {"--camera", "'1,2'"}, {}, fur},
+        {"CameraWithNan", {"--camera", "nan,0,5"}, exit_usage, {"--camera"}, {}, fur},
+        {"CameraWithInfinity", {"--camera", "0,inf,5"}, exit_usage, {"--camera"}, {}, fur},
+        {"CameraFieldOfView180", {"--camera", "0,-5,3,0,0,0,180"}, exit_usage, {"--camera", "180"}, {}, fur},
+        {"CameraLookingAlongUp", {"--camera", "0,0,5"}, exit_usage, {"--camera", "up"}, {}, fur},
+        {"EnvForwardParallelToUp",
+         {"--env", "sky.exr", "--env-forward", "0,0,2"},
+         exit_usage,
+         {"--env-forward"},
+         map("sky.exr", kMapWidth, kMapHeight, 1.0f)},
+        {"EnvForwardAgainstTurnedUp",
+         {"--env-up", "1,0,0", "--env-forward", "-3,0,0"},
+         exit_usage,
+         {"--env-forward"}},
+        {"EnvUpZero", {"--env-up", "0,0,0"}, exit_usage, {"--env-up"}},
+        {"EnvUpOfTwoNumbers", {"--env-up", "0,1"}, exit_usage, {"--env-up"}},
+        {"EnvMissing", {"--env", "nowhere.exr"}, exit_error, {"nowhere.exr"}},
+        {"EnvWithNanPixel",
+         {"--env", "nan.exr"},
+         exit_error,
+         {"nan.exr", "pixel (5, 3)"},
+         map("nan.exr", kMapWidth, kMapHeight, nan)},
+        {"EnvNotTwoToOne",
+         {"--env", "square.exr"},
+         exit_error,
+         {"square.exr", "2:1"},
+         map("square.exr", 32, 32, 1.0f)},
+        {"EvaluationBogus", {"--evaluation", "bogus"}, exit_usage, {"--evaluation", "'bogus'"}},
+        {"LightOfTwoNumbers", {"--light", "1,2"}, exit_usage, {"--light", "'1,2'"}},
+        {"LightWithNan", {"--light", "0,0,1,nan,1,1"}, exit_usage, {"--light"}},
+        {"WindowBogus", {"--window", "x"}, exit_usage, {"--window", "'x'"}},
+        {"TilingZero", {"--tiling", "0,1"}, exit_usage, {"--tiling", "'0,1'"}},
+        {"TilingOfOneNumber", {"--tiling", "4"}, exit_usage, {"--tiling"}},
+        {"FurLengthNegative", {"--fur-length", "-1"}, exit_usage, {"--fur-length", "'-1'"}},
+        {"FurLengthNan", {"--fur-length", "nan"}, exit_usage, {"--fur-length"}},
+        {"ShellsNegative", {"--shells", "-1"}, exit_usage, {"--shells"}},
+        {"FramesZero", {"--timings", "--frames", "0"}, exit_usage, {"--frames"}},
+        {"FurMissing", {"--fur", "nowhere.exr"}, exit_error, {"nowhere.exr"}},
+    };
+}
+
+TEST_F(RenderOptions, BadOptionsFailNamingTheOptionAndWriteNothing) {
+    for (const BadCase& bad : bad_cases()) {
+        SCOPED_TRACE(bad.name);
+        if (bad.prepare) {
+            bad.prepare(dir_);
+            ASSERT_FALSE(HasFatalFailure());
+        }
+        Args args = cat({{"render", "--size", std::to_string(kWidth) + "x" + std::to_string(kHeight)},
+                         bad.needs_fur ? Args{"--fur", fur()} : Args{},
+                         bad.options});
+        // A case with its own -o names it last.
+        if (std::find(bad.options.begin(), bad.options.end(), "-o") == bad.options.end()) {
+            args.insert(args.end(), {"-o", bad.output});
+        }
+        expect_failure(args, bad.status, bad.culprits, bad.output);
+    }
+}
+
+
+// after the device and the fur: `pelt render --light 0,0,0,1,1,1 -o out.png` exits 1 with
+// "pelt: error: directional_light: direction must be finite and non-zero, got (0.000000, 0.000000,
+// 0.000000)", which does not name --light. A bad option value should exit 2 naming the option, as
+// --env-up 0,0,0 does.
+TEST_F(RenderOptions, LightTowardsNowhereIsAUsageError) {
+    expect_failure(cat({base(), {"--light", "0,0,0,1,1,1", "-o", "out.png"}}), exit_usage, {"--light"},
+                   "out.png");
+}
+
+// A failure after the frame was drawn, when the PNG is written (the output is a directory), removes the
+// temporary it wrote.
+TEST_F(RenderOptions, OutputOntoADirectoryLeavesNoTemporary) {
+    fs::create_directory(dir_ / "taken.png");
+    expect_failure(cat({base(), {"-o", "taken.png"}}), exit_error, {"taken.png"}, "taken.png");
+    EXPECT_TRUE(fs::is_directory(dir_ / "taken.png"));
+}
+
+// A failed render leaves an earlier output as it was.
+TEST_F(RenderOptions, FailureKeepsAnExistingOutput) {
+    std::ofstream(dir_ / "out.png") << "previous";
+    expect_failure(cat({base(), {"--camera", "1,2,3,1,2,3", "-o", "out.png"}}), exit_usage, {"--camera"},
+                   "out.png");
+    EXPECT_EQ(read_text(dir_ / "out.png"), "previous");
+}
+
+} // namespace
+} // namespace pelt::test
