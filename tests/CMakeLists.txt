@@ -51,3 +51,10 @@ if(TARGET pelt-viewer)
   add_dependencies(pelt_viewer_tests pelt-viewer)
   gtest_discover_tests(pelt_viewer_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS viewer RESOURCE_LOCK xvfb)
 endif()
+
+# Numerical stress: extreme inputs through every stage on both backends (docs/accuracy.md).
+file(GLOB stress_sources CONFIGURE_DEPENDS stress/*.cpp)
+add_executable(pelt_stress_tests ${stress_sources})
+target_link_libraries(pelt_stress_tests PRIVATE pelt::bake pelt::engine pelt_shader_common pelt_warnings GTest::gtest_main)
+target_include_directories(pelt_stress_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+gtest_discover_tests(pelt_stress_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS stress)

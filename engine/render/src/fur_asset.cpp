@@ -143,6 +143,21 @@ uint32_t FurTextures::axis_groups() const {
 
 FurTextures encode_fur_textures(const bake::BakeResult& bake, const StorageOptions& storage) {
     check_bake(bake);
+    if (storage.precision == Precision::float16) {
+        // float16's largest finite value; a larger one would be stored as infinity, and nothing is clamped.
+        constexpr float half_max = 65504.0f;
+        const auto check = [&](const std::vector<float>& values, const char* what, uint32_t per_voxel) {
+            for (size_t i = 0; i < values.size(); ++i) {
+                if (!(std::abs(values[i]) <= half_max)) {
+                    throw Error(std::string("FurAsset: ") + what + " value " + std::to_string(values[i]) +
+                                " of voxel " + std::to_string(i / per_voxel) +
+                                " does not fit float16 storage (|x| <= 65504); use Precision::float32");
+                }
+            }
+        };
+        check(bake.density, "density", 1);
+        check(bake.lobes, "lobe", bake.config.lobe_floats());
+    }
     const bake::BakeConfig& config = bake.config;
     FurTextures t;
     t.width = config.volume.size[0];

@@ -141,6 +141,21 @@ MeshGpu::MeshGpu(const gpu::Context& ctx, const Mesh& mesh) {
                         " vertices)");
         }
     }
+    const auto finite = [](auto v) {
+        for (int c = 0; c < v.length(); ++c) {
+            if (!std::isfinite(v[c])) {
+                return false;
+            }
+        }
+        return true;
+    };
+    for (size_t i = 0; i < n; ++i) {
+        if (!finite(mesh.positions[i]) || !finite(mesh.normals[i]) || !finite(mesh.tangents[i]) ||
+            !finite(mesh.uvs[i])) {
+            throw Error("MeshGpu: vertex " + std::to_string(i) +
+                        " has a NaN or infinite position, normal, tangent or uv");
+        }
+    }
     std::vector<shader::ShellVertex> vertices(n);
     bounds_min_ = bounds_max_ = mesh.positions[0];
     for (size_t i = 0; i < n; ++i) {

@@ -71,7 +71,8 @@ struct FurTextures {
     }
 };
 
-// Throws pelt::Error naming the field when the bake's arrays do not match its config.
+// Throws pelt::Error naming the field when the bake's arrays do not match its config, and with float16
+// storage when a value does not fit float16 (|x| > 65504, or not finite), naming the voxel.
 FurTextures encode_fur_textures(const bake::BakeResult& bake, const StorageOptions& storage);
 // What a shader reads back from the textures (nearest texel), on the CPU: the density per voxel and the
 // lobes in bake::BakeResult's layout (g*_0, then (g*_l, x, y, z) for l = 1 .. L-1, axes decoded to unit

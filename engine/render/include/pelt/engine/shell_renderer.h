@@ -35,7 +35,8 @@ namespace pelt::engine {
 // (position xyz, normal xyz, tangent xyzw, uv: 48 bytes), and its uint32 indices. Move-only.
 class MeshGpu {
 public:
-    // Throws pelt::Error when the mesh's arrays differ in length or it has no triangles.
+    // Throws pelt::Error when the mesh's arrays differ in length, it has no triangles, an index is out of
+    // range or a vertex holds a NaN or infinity (naming the vertex).
     MeshGpu(const gpu::Context& ctx, const Mesh& mesh);
 
     const gpu::Buffer& vertices() const { return vertices_; }
