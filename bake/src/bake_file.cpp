@@ -12,6 +12,7 @@
 
 #include <unistd.h>
 
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
 #include "pelt/gpu/error.h"
@@ -244,9 +245,11 @@ void write_bake_file(const std::filesystem::path& path, const BakeResult& bake) 
     }
 }
 
-BakeResult read_bake_file(const std::filesystem::path& path) {
-    auto input = open_exr(path);
-    const std::vector<OIIO::ImageSpec> specs = read_specs(*input, path);
+namespace {
+
+// The body of both read_bake_file overloads: `path` names the file in errors.
+BakeResult read_bake(OIIO::ImageInput& input, const fs::path& path) {
+    const std::vector<OIIO::ImageSpec> specs = read_specs(input, path);
     const OIIO::ImageSpec& first = specs[0];
 
     const OIIO::ParamValue* version = first.find_attribute("pelt:format_version", OIIO::TypeDesc::INT);
@@ -298,7 +301,7 @@ BakeResult read_bake_file(const std::filesystem::path& path) {
         for (size_t c = 0; c < names.size(); ++c) {
             columns[c] = find_channel(spec, names[c], path, part);
         }
-        const std::vector<float> pixels = read_part(*input, spec, part, path);
+        const std::vector<float> pixels = read_part(input, spec, part, path);
         const size_t stride = size_t(spec.nchannels);
         for (uint32_t y = 0; y < Y; ++y) {
             for (uint32_t x = 0; x < X; ++x) {
@@ -315,6 +318,26 @@ BakeResult read_bake_file(const std::filesystem::path& path) {
         }
     }
     return bake;
+}
+
+} // namespace
+
+BakeResult read_bake_file(const std::filesystem::path& path) {
+    auto input = open_exr(path);
+    return read_bake(*input, path);
+}
+
+BakeResult read_bake_file(std::span<const std::byte> bytes, const std::filesystem::path& name) {
+    // The proxy outlives the reader that reads through it (locals end in reverse order).
+    OIIO::Filesystem::IOMemReader proxy(bytes.data(), bytes.size());
+    auto input = OIIO::ImageInput::open(name.string(), nullptr, &proxy);
+    if (!input) {
+        throw Error(quoted(name) + ": cannot open: " + oiio_error());
+    }
+    if (std::string_view(input->format_name()) != "openexr") {
+        throw Error(quoted(name) + ": not an OpenEXR file (it reads as " + input->format_name() + ")");
+    }
+    return read_bake(*input, name);
 }
 
 DensityVolume read_density_volume(const std::filesystem::path& path) {

@@ -15,6 +15,7 @@
 #include "pelt/bake/config.h"
 #include "pelt/gpu/context.h"
 #include "pelt/gpu/error.h"
+#include "reference_case.h"
 #include "render_case.h"
 #include "skip_case.h"
 
@@ -144,6 +145,7 @@ int main(int argc, char** argv) {
     std::string markdown;
     std::vector<std::string> only;
     pelt::bench::RenderCaseOptions render_options;
+    pelt::bench::ReferenceCaseOptions reference_options;
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
         if (a == "--markdown" && i + 1 < argc) {
@@ -151,9 +153,9 @@ int main(int argc, char** argv) {
         } else if (a == "--case" && i + 1 < argc) {
             only.push_back(argv[++i]);
             if (only.back() != "default" && only.back() != "large" && only.back() != "render" &&
-                only.back() != "skip") {
-                std::cerr << "pelt-bench: --case expects default, large, render or skip, got '" << only.back()
-                          << "'\n";
+                only.back() != "skip" && only.back() != "reference") {
+                std::cerr << "pelt-bench: --case expects default, large, render, skip or reference, got '"
+                          << only.back() << "'\n";
                 return 2;
             }
         } else if (a == "--rounds" && i + 1 < argc) {
@@ -164,9 +166,18 @@ int main(int argc, char** argv) {
                 return 2;
             }
             render_options.rounds = uint32_t(std::stoul(n));
+        } else if (a == "--images" && i + 1 < argc) {
+            reference_options.images = argv[++i];
+        } else if (a == "--reference-size" && i + 1 < argc) {
+            if (std::sscanf(argv[++i], "%ux%u", &reference_options.width, &reference_options.height) != 2) {
+                std::cerr << "pelt-bench: --reference-size expects WxH\n";
+                return 2;
+            }
         } else if (a == "-h" || a == "--help") {
             std::cout
-                << "usage: pelt-bench [--case default|large|render|skip]... [--rounds N] [--markdown FILE]\n"
+                << "usage: pelt-bench [--case default|large|render|skip|reference]... [--rounds N] "
+                   "[--markdown FILE]\n"
+                   "                  [--reference-size WxH] [--images DIR]\n"
                    "default, large: times voxelize, transfer and zh_fit on the GPU (Vulkan) and CPU "
                    "backends,\n"
                    "  on the same inputs, for the default config and a large one (128x128x32, 1024 "
@@ -176,7 +187,9 @@ int main(int argc, char** argv) {
                    "basis.\n"
                    "skip: transfer and ZH fit of the default and a sparse fur with and without skipping\n"
                    "  hidden voxels (N rounds).\n"
-                   "Without --case: all four. --markdown writes the tables to FILE.\n";
+                   "reference: PRT vs the CPU reference renderer on the plane (docs/accuracy.md; minutes,\n"
+                   "  only when named), --reference-size WxH (default 512x384), PNGs into --images DIR.\n"
+                   "Without --case: all four but reference. --markdown writes the tables to FILE.\n";
             return 0;
         } else {
             std::cerr << "pelt-bench: unknown argument '" << a << "' (try --help)\n";
@@ -206,6 +219,10 @@ int main(int argc, char** argv) {
         if (selected("skip")) {
             const std::string table = pelt::bench::run_skip_case(render_options.rounds);
             std::cout << table << std::flush;
+            md << (md.tellp() > 0 ? "\n" : "") << table;
+        }
+        if (std::find(only.begin(), only.end(), "reference") != only.end()) {
+            const std::string table = pelt::bench::run_reference_case(reference_options);
             md << (md.tellp() > 0 ? "\n" : "") << table;
         }
         if (!markdown.empty()) {

@@ -21,12 +21,14 @@
 
 #include "pelt/bake/bake.h"
 #include "pelt/bake/bake_file.h"
+#include "pelt/bake/cache.h"
 #include "pelt/bake/config.h"
 #include "pelt/engine/camera.h"
 #include "pelt/engine/fur_asset.h"
 #include "pelt/engine/lighting.h"
 #include "pelt/engine/mesh.h"
 #include "pelt/engine/offscreen.h"
+#include "pelt/engine/reference.h"
 #include "pelt/engine/shell_renderer.h"
 #include "pelt/gpu/context.h"
 #include "pelt/gpu/error.h"
@@ -36,15 +38,16 @@ namespace {
 
 constexpr const char* usage_text = R"(usage:
   pelt bake [CONFIG.json] [--set key=value]... [--volume DENSITY.exr] [--backend gpu|cpu]
-            [--timings] [--validate] [--device NAME] -o OUT.exr
+            [--cache DIR] [--timings] [--validate] [--device NAME] -o OUT.exr
   pelt info FILE.exr
   pelt sh MAP.hdr|MAP.exr [--bands L] [--backend gpu|cpu] [--window none|hann|lanczos]
           [--validate] [--device NAME]
   pelt render [--mesh torus|sphere|plane|FILE] [--fur BAKE.exr] [--env MAP.hdr|MAP.exr]
               [--env-up X,Y,Z] [--env-forward X,Y,Z] [--light DIR,RGB]... [--window W]
               [--camera EX,EY,EZ[,TX,TY,TZ[,FOV]]] [--size WxH] [--shells N] [--fur-length L]
-              [--tiling U,V] [--shading prt|fill] [--evaluation full|band|table] [--frames N]
-              [--timings] [--validate] [--device NAME] -o OUT.png|OUT.exr
+              [--tiling U,V] [--shading prt|fill|reference] [--reference-directions N]
+              [--evaluation full|band|table] [--frames N]
+              [--no-cache] [--timings] [--validate] [--device NAME] -o OUT.png|OUT.exr
   pelt --help
 
 bake      synthesize the fur volume (or read --volume), bake SH transfer and ZH lobes, write OUT.exr
@@ -54,7 +57,12 @@ bake      synthesize the fur volume (or read --volume), bake SH transfer and ZH 
   --volume FILE     bake transfer and lobes for a density volume (channel 'density', one part per level);
                     its size sets volume.size
   --backend B       gpu (default: compute shaders on the Vulkan device) or cpu (the CPU twin)
-  --timings         print {"device", "backend", "stages": {stage: {"wall_ms", "gpu_ms"}}} as JSON on stdout
+  --cache DIR       reuse bakes kept in DIR (created if missing), keyed by the SHA-256 of the resolved
+                    config, the volume's densities, the backend and the format: a hit copies the kept file
+                    (byte for byte, no GPU work), a miss bakes and keeps the result; a damaged entry is
+                    rebuilt (docs/bake.md "Bake cache")
+  --timings         print {"device", "backend", "stages": {stage: {"wall_ms", "gpu_ms"}}} as JSON on stdout;
+                    with --cache also "cache": "hit" or "miss" (a hit has no device and no stages)
   --validate        enable the Vulkan validation layer (with synchronization validation); any message fails
   --device NAME     pick the Vulkan device whose name contains NAME (default: $PELT_DEVICE, else the best)
   -o OUT.exr        output file (written to a temporary and renamed: a failure leaves nothing)
@@ -69,7 +77,10 @@ render    draw a mesh with shell fur, PRT-shaded, headless into OUT.png (sRGB, s
           (linear half float, premultiplied alpha); docs/rendering.md. No options: the paper's torus with
           the default fur under the built-in sky and sun at 1024x768
   --mesh M          torus (default), sphere, plane or a .gltf/.glb file
-  --fur FILE        a bake file (default: bake the built-in default config on the GPU first)
+  --fur FILE        a bake file (default: bake the built-in default config on the GPU first, or reuse
+                    that bake from the cache in $PELT_CACHE_DIR, else $XDG_CACHE_HOME/pelt, else
+                    $HOME/.cache/pelt; docs/bake.md "Bake cache")
+  --no-cache        bake the default fur afresh, neither reading nor writing the cache
   --env MAP         an equirectangular .hdr/.exr environment (+z up, row 0 = zenith), projected to SH on
                     the GPU; replaces the built-in sky and sun
   --env-up X,Y,Z    where the map's zenith points (default 0,0,1)
@@ -85,13 +96,19 @@ render    draw a mesh with shell fur, PRT-shaded, headless into OUT.png (sRGB, s
                     bounding radius, 0.101 on the torus)
   --tiling U,V      fur tiles per unit of uv (default: whole tiles fur-length * tile / height wide in
                     the world, the baked hairs' proportions; 34,12 on the torus)
-  --shading S       prt (default) or fill (density only: the fill-rate floor)
-  --evaluation E    how a fragment evaluates a lobe's band: full, band (default) or table
+  --shading S       prt (default), fill (density only: the fill-rate floor) or reference (the ground
+                    truth on the CPU, slow: the fur marched as a volume with exact light transmittance to
+                    the unprojected sky and lights; built-in meshes only; no --window; --shells and
+                    --evaluation do not apply; docs/accuracy.md "Reference renderer")
+  --reference-directions N  environment directions of --shading reference (default 1024)
+  --evaluation E    how a fragment evaluates a lobe's band: full, band or table (default: the band
+                    table for bands 3 and up)
                     (docs/rendering.md "Per-fragment cost")
   --frames N        with --timings, the frames timed after the first (default 5)
   --timings         print {"device", "frame_ms", "passes": {"skin": {"gpu_ms"}, "shells": {"gpu_ms"}},
                     "frames", "first_frame_ms", "size", "shells", "shading", "evaluation"} as JSON on
-                    stdout: medians over the timed frames (frame_ms: submit to completion, no read-back)
+                    stdout: medians over the timed frames (frame_ms: submit to completion, no read-back);
+                    without --fur also "cache": "hit" or "miss" when the bake cache was used
   --validate, --device NAME   as for bake
 )";
 
@@ -220,12 +237,14 @@ int run_bake(const std::vector<std::string>& args) {
     std::string output;
     std::string backend_name = "gpu";
     std::string device;
+    std::string cache_dir;
     bool timings = false;
     bool validate = false;
     std::vector<std::string> positionals;
     const OptionSpec spec{{{"--volume", &volume_file},
                            {"--backend", &backend_name},
                            {"--device", &device},
+                           {"--cache", &cache_dir},
                            {"-o", &output},
                            {"--output", &output}},
                           {{"--set", &overrides}},
@@ -256,10 +275,35 @@ int run_bake(const std::vector<std::string>& args) {
                             std::to_string(s[2]) + "]");
     }
     const pelt::bake::BakeConfig config = pelt::bake::load_config(config_file, overrides);
+    const pelt::bake::Backend backend =
+        backend_name == "gpu" ? pelt::bake::Backend::gpu : pelt::bake::Backend::cpu;
+
+    // A hit copies the entry's verified bytes and returns before any Vulkan object exists.
+    std::optional<pelt::bake::BakeCache> cache;
+    std::string key;
+    if (!cache_dir.empty()) {
+        cache.emplace(cache_dir);
+        key = pelt::bake::bake_key(config, backend, volume ? &*volume : nullptr);
+        const pelt::bake::CacheLookup found = cache->lookup(key);
+        if (found.state == pelt::bake::CacheLookup::State::hit) {
+            pelt::bake::write_file_bytes(output, found.bytes);
+            if (timings) {
+                nlohmann::json j;
+                j["backend"] = backend_name;
+                j["cache"] = "hit";
+                j["stages"] = nlohmann::json::object();
+                std::cout << j.dump() << "\n";
+            }
+            return 0;
+        }
+        if (found.state == pelt::bake::CacheLookup::State::corrupt) {
+            std::cerr << "pelt: warning: " << found.problem << "; rebuilding it\n";
+        }
+    }
 
     std::unique_ptr<pelt::gpu::Context> ctx;
     pelt::bake::BakeOptions options;
-    options.backend = backend_name == "gpu" ? pelt::bake::Backend::gpu : pelt::bake::Backend::cpu;
+    options.backend = backend;
     if (options.backend == pelt::bake::Backend::gpu) {
         pelt::gpu::ContextOptions context_options;
         context_options.validation = validate;
@@ -282,6 +326,14 @@ int run_bake(const std::vector<std::string>& args) {
         return validation_status;
     }
     pelt::bake::write_bake_file(output, result);
+    if (cache) {
+        // The output is written; a cache that cannot keep it costs the next run a bake, not this one.
+        try {
+            cache->store(key, pelt::bake::read_file_bytes(output));
+        } catch (const pelt::Error& e) {
+            std::cerr << "pelt: warning: bake cache: " << e.what() << "\n";
+        }
+    }
 
     if (timings) {
         nlohmann::json j;
@@ -296,6 +348,9 @@ int run_bake(const std::vector<std::string>& args) {
         stages["transfer"] = stage_json(stage_timings.transfer);
         stages["zh_fit"] = stage_json(stage_timings.zh_fit);
         j["stages"] = stages;
+        if (cache) {
+            j["cache"] = "miss";
+        }
         std::cout << j.dump() << "\n";
     }
     return 0;
@@ -444,13 +499,13 @@ glm::mat3 environment_rotation(const std::vector<float>& up_values,
     return glm::mat3(forward, glm::cross(up, forward), up);
 }
 
-pelt::engine::Camera parse_camera(const std::string& text, const pelt::engine::MeshGpu& mesh) {
+pelt::engine::Camera parse_camera(const std::string& text, glm::vec3 bounds_min, glm::vec3 bounds_max) {
     const size_t commas = size_t(std::count(text.begin(), text.end(), ','));
     if (commas != 2 && commas != 5 && commas != 6) {
         throw UsageError("render: --camera expects EX,EY,EZ[,TX,TY,TZ[,FOV_DEGREES]], got '" + text + "'");
     }
     const std::vector<float> v = parse_floats(text, commas + 1, "--camera");
-    pelt::engine::Camera camera = pelt::engine::default_camera(mesh.bounds_min(), mesh.bounds_max());
+    pelt::engine::Camera camera = pelt::engine::default_camera(bounds_min, bounds_max);
     camera.eye = {v[0], v[1], v[2]};
     if (v.size() >= 6) {
         camera.target = {v[3], v[4], v[5]};
@@ -472,6 +527,133 @@ double median(std::vector<double> values) {
     return n == 0 ? 0.0 : n % 2 == 1 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
 }
 
+// The default config's bake for `pelt render` without --fur, through the bake cache unless it is off or
+// unusable: a render never fails for its cache. `cache_state` becomes "hit" or "miss" when it was used.
+pelt::bake::BakeResult default_fur(const pelt::gpu::Context& ctx, bool use_cache, std::string& cache_state) {
+    const pelt::bake::BakeConfig config = pelt::bake::default_config();
+    std::optional<pelt::bake::BakeCache> cache;
+    if (use_cache) {
+        if (const auto dir = pelt::bake::default_cache_directory()) {
+            try {
+                cache.emplace(*dir);
+            } catch (const pelt::Error& e) {
+                std::cerr << "pelt: note: render: " << e.what() << "; baking the default fur uncached\n";
+            }
+        } else {
+            std::cerr << "pelt: note: render: no bake cache (PELT_CACHE_DIR, XDG_CACHE_HOME and HOME are "
+                         "unset); baking the default fur uncached\n";
+        }
+    }
+    const std::string key = pelt::bake::bake_key(config, pelt::bake::Backend::gpu);
+    if (cache) {
+        pelt::bake::BakeResult cached;
+        const pelt::bake::CacheLookup found = cache->load(key, cached);
+        if (found.state == pelt::bake::CacheLookup::State::hit) {
+            cache_state = "hit";
+            return cached;
+        }
+        if (found.state == pelt::bake::CacheLookup::State::corrupt) {
+            std::cerr << "pelt: warning: " << found.problem << "; rebuilding it\n";
+        }
+    }
+
+    pelt::bake::BakeOptions options;
+    options.context = &ctx;
+    ProgressBar bar;
+    options.progress = [&bar](const char* stage, double fraction) { bar.update(stage, fraction); };
+    pelt::bake::BakeResult result = pelt::bake::bake(config, options);
+    bar.finish();
+    if (cache) {
+        cache_state = "miss";
+        try {
+            cache->store(key, result);
+        } catch (const pelt::Error& e) {
+            std::cerr << "pelt: note: render: bake cache: " << e.what() << "\n";
+        }
+    }
+    return result;
+}
+
+// What `pelt render --shading reference` needs besides the bake: the scene as the PRT path sets it up.
+struct ReferenceRequest {
+    std::string mesh_name;
+    const pelt::engine::Mesh* mesh = nullptr;
+    glm::vec3 bounds_min{0.0f};
+    glm::vec3 bounds_max{0.0f};
+    pelt::engine::Camera camera;
+    uint32_t width = 0;
+    uint32_t height = 0;
+    std::optional<float> fur_length;
+    std::optional<glm::vec2> tiling;
+    const std::optional<pelt::engine::EnvironmentMap>* environment = nullptr;
+    glm::mat3 env_rotation{1.0f};
+    const std::vector<std::vector<float>>* lights = nullptr;
+    uint32_t directions = 1024;
+    std::string output;
+    bool timings = false;
+    std::string fur_cache;
+};
+
+// The reference renderer on the CPU (docs/accuracy.md "Reference renderer") with the PRT path's defaults:
+// the same camera, layout, albedo and background, and the unprojected sources of its lighting.
+int render_reference(const ReferenceRequest& r, const pelt::bake::BakeResult& bake) {
+    pelt::engine::ReferenceScene scene;
+    scene.surface = pelt::engine::reference_surface(r.mesh_name);
+    const pelt::engine::FurLayout layout =
+        pelt::engine::default_fur_layout(*r.mesh, bake.config.volume.tile, bake.config.volume.height);
+    scene.fur_length = r.fur_length.value_or(layout.fur_length);
+    scene.tiling = r.tiling.value_or(layout.tiling);
+    scene.albedo = pelt::engine::Frame{}.albedo;
+    scene.view_projection =
+        pelt::engine::view_projection(r.camera, float(r.width) / float(r.height), r.bounds_min, r.bounds_max);
+    // The PRT path's sources: the map or the built-in sky, turned, plus the --light list; or the built-in
+    // sun and sky, turned together.
+    if (*r.environment || !r.lights->empty()) {
+        scene.lighting.environment = *r.environment ? **r.environment : pelt::engine::builtin_sky();
+        scene.lighting.environment_rotation = r.env_rotation;
+        for (const std::vector<float>& l : *r.lights) {
+            scene.lighting.lights.push_back({{l[0], l[1], l[2]}, {l[3], l[4], l[5]}});
+        }
+    } else {
+        scene.lighting = pelt::engine::default_reference_lighting();
+        scene.lighting.environment_rotation = r.env_rotation;
+        for (pelt::engine::DirectionalSource& light : scene.lighting.lights) {
+            light.direction = r.env_rotation * light.direction;
+        }
+    }
+    pelt::engine::ReferenceOptions options;
+    options.directions = r.directions;
+    ProgressBar bar;
+    options.progress = [&bar](double fraction) { bar.update("reference", fraction); };
+    const auto start = std::chrono::steady_clock::now();
+    const pelt::engine::ReferenceImage image =
+        pelt::engine::render_reference(scene, bake, r.width, r.height, options);
+    const double ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    bar.finish();
+    const std::vector<std::byte> texels = pelt::engine::to_rgba16f(image);
+    if (std::filesystem::path(r.output).extension() == ".exr") {
+        pelt::engine::write_exr(r.output, r.width, r.height, texels);
+    } else {
+        pelt::engine::write_png(r.output, r.width, r.height,
+                                pelt::engine::encode_srgb8(texels, r.width, r.height));
+    }
+    if (r.timings) {
+        nlohmann::json j;
+        j["device"] =
+            "cpu (" + std::to_string(std::max(1u, std::thread::hardware_concurrency())) + " threads)";
+        j["frame_ms"] = ms;
+        j["size"] = {r.width, r.height};
+        j["shading"] = "reference";
+        j["directions"] = r.directions;
+        if (!r.fur_cache.empty()) {
+            j["cache"] = r.fur_cache;
+        }
+        std::cout << j.dump() << "\n";
+    }
+    return 0;
+}
+
 int run_render(const std::vector<std::string>& args) {
     std::string mesh_name = "torus";
     std::string fur_file;
@@ -486,12 +668,14 @@ int run_render(const std::vector<std::string>& args) {
     std::string length_text;
     std::string tiling_text;
     std::string shading_name = "prt";
-    std::string evaluation_name = "band";
+    std::string reference_directions_text = "1024";
+    std::string evaluation_name = "table";
     std::string frames_text = "5";
     std::string output;
     std::string device;
     bool timings = false;
     bool validate = false;
+    bool no_cache = false;
     std::vector<std::string> positionals;
     const OptionSpec spec{{{"--mesh", &mesh_name},
                            {"--fur", &fur_file},
@@ -505,13 +689,14 @@ int run_render(const std::vector<std::string>& args) {
                            {"--fur-length", &length_text},
                            {"--tiling", &tiling_text},
                            {"--shading", &shading_name},
+                           {"--reference-directions", &reference_directions_text},
                            {"--evaluation", &evaluation_name},
                            {"--frames", &frames_text},
                            {"--device", &device},
                            {"-o", &output},
                            {"--output", &output}},
                           {{"--light", &light_texts}},
-                          {{"--timings", &timings}, {"--validate", &validate}}};
+                          {{"--timings", &timings}, {"--validate", &validate}, {"--no-cache", &no_cache}}};
     if (!parse_options("render", args, spec, positionals)) {
         return 0;
     }
@@ -548,9 +733,12 @@ int run_render(const std::vector<std::string>& args) {
         }
         tiling = glm::vec2(t[0], t[1]);
     }
-    if (shading_name != "prt" && shading_name != "fill") {
-        throw UsageError("render: --shading expects prt or fill, got '" + shading_name + "'");
+    if (shading_name != "prt" && shading_name != "fill" && shading_name != "reference") {
+        throw UsageError("render: --shading expects prt, fill or reference, got '" + shading_name + "'");
     }
+    const bool reference = shading_name == "reference";
+    const uint32_t reference_directions =
+        parse_count(reference_directions_text, 1, 1u << 20, "--reference-directions");
     frame.shading =
         shading_name == "fill" ? pelt::engine::ShellShading::fill : pelt::engine::ShellShading::prt;
     if (evaluation_name == "full") {
@@ -567,6 +755,10 @@ int run_render(const std::vector<std::string>& args) {
     std::vector<std::vector<float>> lights;
     for (const std::string& text : light_texts) {
         lights.push_back(parse_floats(text, 6, "--light"));
+        const glm::vec3 direction(lights.back()[0], lights.back()[1], lights.back()[2]);
+        if (!(glm::length(direction) > 0.0f) || !std::isfinite(glm::length(direction))) {
+            throw UsageError("render: --light expects a finite non-zero direction X,Y,Z, got '" + text + "'");
+        }
     }
     const glm::mat3 env_rotation = environment_rotation(parse_floats(env_up_text, 3, "--env-up"),
                                                         parse_floats(env_forward_text, 3, "--env-forward"));
@@ -574,25 +766,53 @@ int run_render(const std::vector<std::string>& args) {
     const bool builtin = mesh_name == "torus" || mesh_name == "sphere" || mesh_name == "plane";
     const pelt::engine::Mesh mesh =
         builtin ? pelt::engine::make_builtin(mesh_name) : pelt::engine::load_gltf(mesh_name);
+    // The camera is checked before any device work: the mesh's box is all it needs.
+    glm::vec3 bounds_min = mesh.positions.empty() ? glm::vec3(0.0f) : mesh.positions[0];
+    glm::vec3 bounds_max = bounds_min;
+    for (const glm::vec3& p : mesh.positions) {
+        bounds_min = glm::min(bounds_min, p);
+        bounds_max = glm::max(bounds_max, p);
+    }
+    const pelt::engine::Camera camera = camera_text.empty()
+                                            ? pelt::engine::default_camera(bounds_min, bounds_max)
+                                            : parse_camera(camera_text, bounds_min, bounds_max);
     const std::optional<pelt::engine::EnvironmentMap> environment =
         env_file.empty() ? std::nullopt : std::optional(pelt::engine::load_environment(env_file));
+    if (reference) {
+        if (window != pelt::engine::Window::none) {
+            throw UsageError("render: --window applies to SH lighting; --shading reference has none");
+        }
+        try {
+            (void)pelt::engine::reference_surface(mesh_name);
+        } catch (const pelt::Error& e) {
+            throw UsageError("render: --shading reference: " + std::string(e.what()));
+        }
+    }
 
     pelt::gpu::ContextOptions context_options;
     context_options.validation = validate;
     context_options.synchronization_validation = validate;
     context_options.device_filter = device;
-    const std::unique_ptr<pelt::gpu::Context> ctx = pelt::gpu::Context::create(context_options);
+    // The reference renders on the CPU: a device only to bake the default fur.
+    const std::unique_ptr<pelt::gpu::Context> ctx =
+        reference && !fur_file.empty() ? nullptr : pelt::gpu::Context::create(context_options);
 
     std::optional<pelt::engine::FurAsset> fur;
-    if (fur_file.empty()) {
-        pelt::bake::BakeOptions options;
-        options.context = ctx.get();
-        ProgressBar bar;
-        options.progress = [&bar](const char* stage, double fraction) { bar.update(stage, fraction); };
-        fur.emplace(*ctx, pelt::bake::bake(pelt::bake::default_config(), options));
-    } else {
-        fur.emplace(pelt::engine::FurAsset::load(*ctx, fur_file));
+    std::string fur_cache; // "hit" or "miss" when the default fur went through the bake cache
+    const pelt::bake::BakeResult bake =
+        fur_file.empty() ? default_fur(*ctx, !no_cache, fur_cache) : pelt::bake::read_bake_file(fur_file);
+    if (reference) {
+        const int validation_status = report_validation(ctx.get());
+        if (validation_status != 0) {
+            std::cerr << "pelt: render: validation reported problems; no output written\n";
+            return validation_status;
+        }
+        return render_reference({mesh_name, &mesh, bounds_min, bounds_max, camera, width, height, fur_length,
+                                 tiling, &environment, env_rotation, &lights, reference_directions, output,
+                                 timings, fur_cache},
+                                bake);
     }
+    fur.emplace(*ctx, bake);
 
     // The sky (the map or the built-in one) turned by --env-up/--env-forward, plus the lights: the
     // --light list, or the built-in sun when neither lights nor a map are given.
@@ -623,9 +843,6 @@ int run_render(const std::vector<std::string>& args) {
     frame.fur_length = fur_length.value_or(layout.fur_length);
     frame.tiling = tiling.value_or(layout.tiling);
     const pelt::engine::MeshGpu gpu_mesh(*ctx, mesh);
-    const pelt::engine::Camera camera =
-        camera_text.empty() ? pelt::engine::default_camera(gpu_mesh.bounds_min(), gpu_mesh.bounds_max())
-                            : parse_camera(camera_text, gpu_mesh);
     frame.view_projection = pelt::engine::view_projection(camera, float(width) / float(height),
                                                           gpu_mesh.bounds_min(), gpu_mesh.bounds_max());
     // Half-float colour: linear for EXR, encoded to sRGB on the host for PNG (8-bit linear would band in
@@ -684,6 +901,9 @@ int run_render(const std::vector<std::string>& args) {
         j["shells"] = frame.shells;
         j["shading"] = shading_name;
         j["evaluation"] = evaluation_name;
+        if (!fur_cache.empty()) {
+            j["cache"] = fur_cache;
+        }
         std::cout << j.dump() << "\n";
     }
     return 0;

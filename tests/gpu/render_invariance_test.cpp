@@ -219,6 +219,10 @@ TEST_P(RenderInvariance, RotatingMeshLightingAndCameraTogetherChangesNothing) {
     frame.view_projection = camera_view_projection(base_camera());
     frame.lighting = asymmetric_lighting();
     frame.shells = 8;
+    // The exact evaluation: the band table (the default) samples a grid fixed in world space, so turning the
+    // lighting moves its lookups between texels, a change of up to its interpolation error (3/255,
+    // docs/rendering.md "Measured") that this test's tolerance would rightly call a difference.
+    frame.evaluation = engine::ShellEvaluation::band;
     frame.fur_length = kFurLength;
     frame.tiling = {12.0f, 4.0f};
     const std::vector<std::byte> reference = render(gpu_mesh, frame);

@@ -2,7 +2,8 @@
 
 // The end-to-end tests of the `pelt` command line (tests/cli): a fixture that gives each test a fresh work
 // directory and runs the real binary (PELT_CLI) in it as a child process, capturing its exit status,
-// stdout and stderr.
+// stdout and stderr. The child gets this process's environment with env_ laid over it; env_ starts with a
+// bake cache of the test's own (PELT_CACHE_DIR), so that no test reads or fills the user's.
 
 #include <fcntl.h>
 #include <signal.h>
@@ -15,6 +16,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <map>
 #include <set>
 #include <string>
 #include <thread>
@@ -50,6 +52,7 @@ protected:
         // what the CLI wrote and what the test put there.
         dir_ = root_ / "work";
         std::filesystem::create_directories(dir_);
+        env_["PELT_CACHE_DIR"] = (root_ / "cache").string();
     }
 
     void TearDown() override {
@@ -71,6 +74,21 @@ protected:
             argv.push_back(s.data());
         }
         argv.push_back(nullptr);
+        std::vector<std::string> environment;
+        for (char** variable = environ; *variable != nullptr; ++variable) {
+            const std::string entry = *variable;
+            if (env_.count(entry.substr(0, entry.find('='))) == 0) {
+                environment.push_back(entry);
+            }
+        }
+        for (const auto& [name, value] : env_) {
+            environment.push_back(name + "=" + value);
+        }
+        std::vector<char*> envp;
+        for (std::string& s : environment) {
+            envp.push_back(s.data());
+        }
+        envp.push_back(nullptr);
 
         const pid_t pid = ::fork();
         if (pid < 0) {
@@ -91,7 +109,7 @@ protected:
                     ::close(fd);
                 }
             }
-            ::execv(argv[0], argv.data());
+            ::execve(argv[0], argv.data(), envp.data());
             ::_exit(127);
         }
 
@@ -138,6 +156,7 @@ protected:
 
     std::filesystem::path root_;
     std::filesystem::path dir_;
+    std::map<std::string, std::string> env_; // set for the child, replacing inherited values
 };
 
 } // namespace pelt::test

@@ -15,6 +15,7 @@
 #include <glm/glm.hpp>
 #include <glm/gtc/packing.hpp>
 
+#include "common/cxx.h"
 #include "pelt/bake/parallel.h"
 #include "pelt/bake/sampling.h"
 #include "pelt/engine/offscreen.h"
@@ -127,6 +128,9 @@ ReferenceRenderer::ReferenceRenderer(const ReferenceScene& scene, const bake::Ba
             "max_optical_step must be finite and > 0");
     require(options.min_transmittance >= 0.0f && options.min_transmittance < 1.0f,
             "min_transmittance must be in [0, 1)");
+    require(options.shells <= 1024, "shells must be at most 1024");
+    require(options.shells == 0 || s.kind != ReferenceSurface::Kind::torus,
+            "the shell diagnostic supports the plane and the sphere");
 
     density_ = bake.density;
     cell_ = glm::dvec3(double(volume.tile) / size_x_, double(volume.tile) / size_y_,
@@ -200,7 +204,18 @@ ReferenceRenderer::ReferenceRenderer(const ReferenceScene& scene, const bake::Ba
     const double world_cell = std::min({uv_length.x / (double(scene.tiling.x) * size_x_),
                                         uv_length.y / (double(scene.tiling.y) * size_y_), length / size_z_});
     nominal_chord_ = options.step * world_cell;
-    min_chord_ = 1e-3 * nominal_chord_;
+    // Near the sphere's poles the u direction of shell space degenerates (every tile's column meets
+    // there) and a chord of `step` voxels shrinks towards zero length; a floor keeps the march finite
+    // there, at the price of straight volume chords longer than `step` within about a voxel of the axis.
+    min_chord_ = 0.05 * nominal_chord_;
+    empty_ = std::all_of(density_.begin(), density_.end(), [](float rho) { return rho == 0.0f; });
+    top_empty_level_ = int(size_z_);
+    const size_t level_size = size_t(size_x_) * size_y_;
+    while (top_empty_level_ > 0 && std::all_of(density_.begin() + (top_empty_level_ - 1) * level_size,
+                                               density_.begin() + top_empty_level_ * level_size,
+                                               [](float rho) { return rho == 0.0f; })) {
+        --top_empty_level_;
+    }
 }
 
 ShellPoint ReferenceRenderer::shell_point(glm::dvec3 p) const {
@@ -349,41 +364,68 @@ ReferenceRenderer::Chord ReferenceRenderer::chord(glm::dvec3 q0, glm::dvec3 q1, 
     int ix = wrap(n[0], nx);
     int iy = wrap(n[1], ny);
     const float* d = density_.data();
+    const size_t level_size = size_t(size_x_) * size_y_;
+    // The current cell's density: its four bilinear corners (or the voxel's value), the coefficient of s^2
+    // of the bilinear function along the segment, and its value at the start of the current piece. The
+    // bilinear reconstruction is continuous across x and y cell boundaries, so a piece's end value starts
+    // the next piece there; a level change (z) starts afresh.
+    double f00 = 0.0, f10 = 0.0, f01 = 0.0, f11 = 0.0, curvature = 0.0, f_start = 0.0;
+    bool empty_cell = true;
+    const auto load = [&] {
+        const size_t level = size_t(std::clamp(n[2], 0, nz - 1)) * level_size;
+        if (bilinear) {
+            const int ix1 = ix + 1 == nx ? 0 : ix + 1;
+            const size_t row0 = level + size_t(iy) * nx;
+            const size_t row1 = level + size_t(iy + 1 == ny ? 0 : iy + 1) * nx;
+            f00 = d[row0 + ix];
+            f10 = d[row0 + ix1];
+            f01 = d[row1 + ix];
+            f11 = d[row1 + ix1];
+            curvature = (f00 - f10 - f01 + f11) * dc.x * dc.y;
+            empty_cell = f00 + f10 + f01 + f11 == 0.0;
+        } else {
+            f00 = d[level + size_t(iy) * nx + ix];
+            empty_cell = f00 == 0.0;
+        }
+    };
+    const auto value_at = [&](double t) {
+        const double fx = c0.x + t * dc.x - n[0];
+        const double fy = c0.y + t * dc.y - n[1];
+        const double bottom = f00 + (f10 - f00) * fx;
+        const double top = f01 + (f11 - f01) * fx;
+        return bottom + (top - bottom) * fy;
+    };
+    load();
+    if (bilinear) {
+        f_start = empty_cell ? 0.0 : value_at(0.0);
+    }
     double s = 0.0;
     double weight_sum = 0.0;
     double weighted_position = 0.0;
     for (;;) {
+        // Above the last level holding any density, moving up or level: nothing more to integrate.
+        if (n[2] >= top_empty_level_ && step[2] >= 0) {
+            break;
+        }
         const double s_end = std::min({next[0], next[1], next[2], 1.0});
-        if (s_end > s) {
-            const double piece_length = (s_end - s) * length;
-            const int iz = std::clamp(n[2], 0, nz - 1);
-            const size_t level = size_t(iz) * size_y_ * size_x_;
-            double rho;
+        double f_end = f_start;
+        if (s_end > s && !empty_cell) {
+            const double ds = s_end - s;
+            double piece;
             if (bilinear) {
-                const int ix1 = ix + 1 == nx ? 0 : ix + 1;
-                const int iy1 = iy + 1 == ny ? 0 : iy + 1;
-                const double f00 = d[level + size_t(iy) * nx + ix];
-                const double f10 = d[level + size_t(iy) * nx + ix1];
-                const double f01 = d[level + size_t(iy1) * nx + ix];
-                const double f11 = d[level + size_t(iy1) * nx + ix1];
-                const auto at = [&](double t) {
-                    const double fx = c0.x + t * dc.x - n[0];
-                    const double fy = c0.y + t * dc.y - n[1];
-                    const double bottom = f00 + (f10 - f00) * fx;
-                    const double top = f01 + (f11 - f01) * fx;
-                    return bottom + (top - bottom) * fy;
-                };
-                rho = (at(s) + 4.0 * at(0.5 * (s + s_end)) + at(s_end)) / 6.0;
+                // A bilinear function along a line is quadratic in s: the trapezoid plus its exact
+                // correction.
+                f_end = value_at(s_end);
+                piece = (0.5 * (f_start + f_end) * ds - curvature * ds * ds * ds / 6.0) * length;
             } else {
-                rho = d[level + size_t(iy) * nx + ix];
+                piece = f00 * ds * length;
             }
-            const double piece = rho * piece_length;
             if constexpr (Emission) {
                 const double x = extinction_ * piece;
                 if (x > 0.0) {
                     const double w = std::exp(-extinction_ * out.depth) * -std::expm1(-x);
                     weight_sum += w;
-                    weighted_position += w * (s + (s_end - s) * emission_centre(x));
+                    weighted_position += w * (s + ds * emission_centre(x));
                 }
             }
             out.depth += piece;
@@ -403,6 +445,10 @@ ReferenceRenderer::Chord ReferenceRenderer::chord(glm::dvec3 q0, glm::dvec3 q1, 
             iy = iy + step[1] == ny ? 0 : (iy + step[1] < 0 ? ny - 1 : iy + step[1]);
         }
         s = s_end;
+        load();
+        if (bilinear) {
+            f_start = empty_cell ? 0.0 : (a == 2 || s_end <= 0.0 ? value_at(s) : f_end);
+        }
     }
     if constexpr (Emission) {
         if (weight_sum > 0.0) {
@@ -606,6 +652,9 @@ double ReferenceRenderer::transmittance_impl(glm::dvec3 p, glm::dvec3 w, bool on
             }
         }
     }
+    if (empty_) {
+        return 1.0;
+    }
     double depth = 0.0;
     for (const Interval& interval : list) {
         if (exact_plane && scene_.surface.kind == ReferenceSurface::Kind::plane) {
@@ -651,6 +700,9 @@ glm::dvec3 ReferenceRenderer::incident(glm::dvec3 p, bool on_skin) const {
 // skin's albedo incident(skin point).
 RaySample ReferenceRenderer::trace(glm::dvec3 origin, glm::dvec3 direction, double t_min,
                                    double t_max) const {
+    if (options_.shells > 0) {
+        return trace_shells(origin, direction, t_min, t_max);
+    }
     RaySample out;
     const glm::dvec3 albedo(scene_.albedo);
     std::vector<Interval> list;
@@ -717,6 +769,88 @@ RaySample ReferenceRenderer::trace(glm::dvec3 origin, glm::dvec3 direction, doub
             out.hit_skin = true;
             break;
         }
+    }
+    out.radiance = radiance + transmittance * glm::dvec3(scene_.background);
+    out.transmittance = transmittance;
+    return out;
+}
+
+// The density of `level` at volume point (x, y), bilinear with wrap (the shells' texture sampling).
+double ReferenceRenderer::density_at(double x, double y, uint32_t level) const {
+    const double cx = x / cell_.x - 0.5;
+    const double cy = y / cell_.y - 0.5;
+    const double fx0 = std::floor(cx);
+    const double fy0 = std::floor(cy);
+    const int ix = wrap(int(fx0), int(size_x_));
+    const int iy = wrap(int(fy0), int(size_y_));
+    const int ix1 = ix + 1 == int(size_x_) ? 0 : ix + 1;
+    const int iy1 = iy + 1 == int(size_y_) ? 0 : iy + 1;
+    const float* d = density_.data() + size_t(level) * size_y_ * size_x_;
+    const double fx = cx - fx0;
+    const double fy = cy - fy0;
+    const double bottom = d[size_t(iy) * size_x_ + ix] * (1.0 - fx) + d[size_t(iy) * size_x_ + ix1] * fx;
+    const double top = d[size_t(iy1) * size_x_ + ix] * (1.0 - fx) + d[size_t(iy1) * size_x_ + ix1] * fx;
+    return bottom * (1.0 - fy) + top * fy;
+}
+
+// The shell diagnostic (ReferenceOptions::shells): the shell renderer's slicing and opacity, exact light.
+RaySample ReferenceRenderer::trace_shells(glm::dvec3 origin, glm::dvec3 direction, double t_min,
+                                          double t_max) const {
+    const ReferenceSurface& surface = scene_.surface;
+    const uint32_t n = options_.shells;
+    const double length = scene_.fur_length;
+    // Where the ray enters the offset surface at height h (front faces only: the shells cull back faces).
+    const auto enter = [&](double h) {
+        if (surface.kind == ReferenceSurface::Kind::plane) {
+            if (!(direction.z < 0.0)) {
+                return kInfinity;
+            }
+            const double t = (h * length - origin.z) / direction.z;
+            return shell_point(origin + t * direction).in_domain ? t : kInfinity;
+        }
+        const double radius = surface.radius + h * length;
+        const double b = glm::dot(origin, direction);
+        const double disc = b * b - (glm::dot(origin, origin) - radius * radius);
+        return disc > 0.0 ? -b - std::sqrt(disc) : kInfinity;
+    };
+    RaySample out;
+    const glm::dvec3 albedo(scene_.albedo);
+    const double skin = enter(0.0);
+    const double t_end = std::min(t_max, skin);
+    double transmittance = 1.0;
+    glm::dvec3 radiance(0.0);
+    for (uint32_t i = n; i-- > 0;) {
+        const double t = enter(double(i + 1) / n);
+        if (!(t >= t_min && t < t_end)) {
+            continue;
+        }
+        out.covered = true;
+        const uint32_t level = shader::shell_level(i, n, size_z_);
+        const ShellPoint s = shell_point(origin + t * direction);
+        const glm::dvec3 q = volume_point(s);
+        const double rho = density_at(q.x, q.y, level);
+        double alpha = std::clamp(rho, 0.0, 1.0);
+        if (options_.shell_opacity == ReferenceOptions::ShellOpacity::medium) {
+            // The view ray's volume path through a slab 1/n of the fur thick, from the local rates of change
+            // of the volume point and the height along the ray.
+            const double dt = 1e-3 * nominal_chord_;
+            const ShellPoint ahead = shell_point(origin + (t + dt) * direction);
+            const double dh = std::abs(ahead.h - s.h);
+            const double dq = glm::length(chord_end(s, q, ahead) - q);
+            alpha = dh > 0.0 ? -std::expm1(-extinction_ * rho * dq / (dh * n)) : 1.0;
+        }
+        if (alpha > 0.0) {
+            const glm::dvec3 x = world_point(s.u, s.v, (level + 0.5) / size_z_);
+            radiance += transmittance * alpha * albedo * incident(x, false);
+            transmittance *= 1.0 - alpha;
+        }
+    }
+    if (skin >= t_min && skin <= t_max) {
+        out.covered = true;
+        out.hit_skin = true;
+        const ShellPoint s = shell_point(origin + skin * direction);
+        radiance += transmittance * albedo * incident(world_point(s.u, s.v, 0.5 / size_z_), false);
+        transmittance = 0.0;
     }
     out.radiance = radiance + transmittance * glm::dvec3(scene_.background);
     out.transmittance = transmittance;

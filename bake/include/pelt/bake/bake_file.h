@@ -1,7 +1,9 @@
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -21,6 +23,10 @@ void write_bake_file(const std::filesystem::path& path, const BakeResult& bake);
 
 // Reads a bake file written by write_bake_file. Throws pelt::Error naming the file and what is wrong.
 BakeResult read_bake_file(const std::filesystem::path& path);
+
+// The same from a bake file's bytes in memory (a verified cache entry); `name` stands for the file in
+// errors and picks the reader by its extension.
+BakeResult read_bake_file(std::span<const std::byte> bytes, const std::filesystem::path& name);
 
 // A user's density volume for `pelt bake --volume`: the bake layout's `density` channel, one part per
 // level (other channels are ignored). size is {X, Y, Z}.

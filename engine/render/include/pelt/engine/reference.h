@@ -89,6 +89,16 @@ struct ReferenceOptions {
     float max_optical_step = 0.1f;   // and a view chord's optical depth r * integral rho dl is at most this
     float min_transmittance = 1e-6f; // a light ray below this is counted as blocked; a view ray ends there
     DensityFilter density = DensityFilter::bilinear;
+    // 0: the reference. n > 0: a diagnostic that composites n shells the way the shell renderer does (shell i
+    // at height (i + 1) / n, level shell_level(i, n, Z), alpha = clamp(density, 0, 1), the skin lit as level
+    // 0's voxel centre) but lights each with the exact incident light at its level's voxel-centre height
+    // instead of the SH lobes: it separates PRT's slicing from its SH approximation (docs/accuracy.md).
+    // Plane and sphere only.
+    uint32_t shells = 0;
+    // The diagnostic's shell opacity: the shell renderer's coverage alpha = clamp(density, 0, 1), or the
+    // medium's, 1 - exp(-r density l) with l the view ray's volume path through the shell's 1/n of the fur.
+    enum class ShellOpacity { coverage, medium };
+    ShellOpacity shell_opacity = ShellOpacity::coverage;
     // Called with the fraction of rows done, from the rendering threads (one at a time).
     std::function<void(double)> progress;
 };
@@ -174,6 +184,8 @@ private:
     Chord chord(glm::dvec3 q0, glm::dvec3 q1, double limit) const;
     double march_depth(glm::dvec3 o, glm::dvec3 d, double t0, double t1, double limit) const;
     double transmittance_impl(glm::dvec3 p, glm::dvec3 w, bool on_skin, bool exact_plane) const;
+    RaySample trace_shells(glm::dvec3 origin, glm::dvec3 direction, double t_min, double t_max) const;
+    double density_at(double x, double y, uint32_t level) const;
 
     ReferenceScene scene_;
     ReferenceOptions options_;
@@ -184,6 +196,8 @@ private:
     double height_ = 0.0;
     double extinction_ = 0.0;
     bool below_open_ = false;
+    bool empty_ = false;      // every density 0
+    int top_empty_level_ = 0; // the levels from this one up hold no density
     std::vector<float> density_;
     std::vector<glm::dvec3> env_directions_; // Fibonacci directions with non-zero radiance
     std::vector<glm::dvec3> env_radiance_;   // their radiance times 4 pi / N

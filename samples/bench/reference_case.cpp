@@ -1,0 +1,231 @@
+// pelt-bench's accuracy case (docs/accuracy.md "PRT against the reference"): the default fur on the plane,
+// `pelt render`'s default camera, layout and lighting, drawn by the shell renderer (PRT) in its default
+// form and in variants that each relax one of its approximations (more shells, more SH bands), and once by
+// the reference renderer on the CPU; every PRT image is compared with the reference.
+#include "reference_case.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <glm/gtc/packing.hpp>
+
+#include "pelt/bake/bake.h"
+#include "pelt/bake/config.h"
+#include "pelt/engine/camera.h"
+#include "pelt/engine/fur_asset.h"
+#include "pelt/engine/mesh.h"
+#include "pelt/engine/offscreen.h"
+#include "pelt/engine/reference.h"
+#include "pelt/engine/shell_renderer.h"
+#include "pelt/gpu/context.h"
+
+namespace pelt::bench {
+
+namespace {
+
+std::string fixed(double v, int digits) {
+    if (std::isinf(v)) {
+        return "identical";
+    }
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+    return buf;
+}
+
+double ms_since(std::chrono::steady_clock::time_point start) {
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+}
+
+// The error image's scale: |difference| of the 8-bit sRGB values times this (docs/accuracy.md).
+constexpr float error_scale = 4.0f;
+
+// PSNR in 8-bit sRGB after averaging both images' linear radiance over `block` x `block` pixel blocks,
+// over the blocks whose pixels the reference covers entirely: the agreement of what survives a box
+// filter (the mean over a few voxels), without the per-pixel sampling noise of the fur's fine structure.
+double box_psnr(const std::vector<std::byte>& rgba16f, const engine::ReferenceImage& truth, uint32_t block) {
+    const uint32_t bw = truth.width / block;
+    const uint32_t bh = truth.height / block;
+    const std::vector<std::byte> truth16 = engine::to_rgba16f(truth);
+    engine::ReferenceImage a;
+    engine::ReferenceImage b;
+    a.width = b.width = bw;
+    a.height = b.height = bh;
+    a.rgba.assign(size_t(bw) * bh, glm::vec4(0.0f, 0.0f, 0.0f, 1.0f));
+    b.rgba = a.rgba;
+    a.covered.assign(size_t(bw) * bh, 1);
+    b.covered = a.covered;
+    const auto* ha = reinterpret_cast<const uint16_t*>(rgba16f.data());
+    const auto* hb = reinterpret_cast<const uint16_t*>(truth16.data());
+    for (uint32_t y = 0; y < bh * block; ++y) {
+        for (uint32_t x = 0; x < bw * block; ++x) {
+            const size_t p = size_t(y) * truth.width + x;
+            const size_t q = size_t(y / block) * bw + x / block;
+            b.covered[q] &= truth.covered[p];
+            for (int c = 0; c < 3; ++c) {
+                a.rgba[q][c] += glm::unpackHalf1x16(ha[4 * p + c]) / float(block * block);
+                b.rgba[q][c] += glm::unpackHalf1x16(hb[4 * p + c]) / float(block * block);
+            }
+        }
+    }
+    return engine::compare_with_reference(engine::to_rgba16f(a), b).psnr_srgb8_covered;
+}
+
+} // namespace
+
+std::string run_reference_case(const ReferenceCaseOptions& options) {
+    const auto ctx = gpu::Context::create();
+    const uint32_t w = options.width;
+    const uint32_t h = options.height;
+
+    // The default fur (5 bands) and the same fur with 8 SH bands (the bake's maximum): the voxels, hence
+    // the density the reference sees, are the same.
+    bake::BakeOptions bake_options;
+    bake_options.context = ctx.get();
+    const bake::BakeConfig config = bake::default_config();
+    const bake::BakeResult bake5 = bake::bake(config, bake_options);
+    bake::BakeConfig config8 = config;
+    config8.transfer.bands = 8;
+    const bake::BakeResult bake8 = bake::bake(config8, bake_options);
+
+    const engine::Mesh plane = engine::make_builtin("plane");
+    const engine::MeshGpu mesh(*ctx, plane);
+    const engine::FurLayout layout =
+        engine::default_fur_layout(plane, config.volume.tile, config.volume.height);
+    const engine::Camera camera = engine::default_camera(mesh.bounds_min(), mesh.bounds_max());
+    const glm::mat4 view_projection =
+        engine::view_projection(camera, float(w) / float(h), mesh.bounds_min(), mesh.bounds_max());
+    const glm::vec4 background(0.02f, 0.02f, 0.025f, 1.0f);
+
+    // The reference first: it takes minutes.
+    engine::ReferenceScene scene;
+    scene.surface = engine::reference_surface("plane");
+    scene.view_projection = view_projection;
+    scene.fur_length = layout.fur_length;
+    scene.tiling = layout.tiling;
+    scene.albedo = engine::Frame{}.albedo;
+    scene.lighting = engine::default_reference_lighting();
+    scene.background = background;
+    engine::ReferenceOptions reference_options;
+    reference_options.directions = options.directions;
+    int shown = -1;
+    reference_options.progress = [&shown](double fraction) {
+        const int percent = int(fraction * 100.0);
+        if (percent / 10 != shown / 10) {
+            shown = percent;
+            std::cerr << "reference: " << percent << "%\n";
+        }
+    };
+    auto start = std::chrono::steady_clock::now();
+    const engine::ReferenceImage reference = engine::render_reference(scene, bake5, w, h, reference_options);
+    const double reference_ms = ms_since(start);
+    // The shell diagnostic: PRT's 16 shells, alphas and sample heights, lit exactly.
+    engine::ReferenceOptions diagnostic_options = reference_options;
+    diagnostic_options.shells = 16;
+    start = std::chrono::steady_clock::now();
+    const engine::ReferenceImage diagnostic =
+        engine::render_reference(scene, bake5, w, h, diagnostic_options);
+    const double diagnostic_ms = ms_since(start);
+    diagnostic_options.shell_opacity = engine::ReferenceOptions::ShellOpacity::medium;
+    const engine::ReferenceImage diagnostic_medium =
+        engine::render_reference(scene, bake5, w, h, diagnostic_options);
+    const std::vector<std::byte> reference16 = engine::to_rgba16f(reference);
+    const std::vector<std::byte> diagnostic16 = engine::to_rgba16f(diagnostic);
+
+    constexpr VkFormat color_format = VK_FORMAT_R16G16B16A16_SFLOAT;
+    engine::ShellRenderer renderer(*ctx, color_format, VK_FORMAT_D32_SFLOAT);
+    engine::OffscreenTarget target(*ctx, w, h, color_format);
+    const engine::FurAsset fur5(*ctx, bake5);
+    const engine::FurAsset fur8(*ctx, bake8);
+    struct Variant {
+        std::string name;
+        const engine::FurAsset* fur;
+        uint32_t shells;
+    };
+    const std::vector<Variant> variants = {
+        {"PRT, `pelt render` default (5 bands, 16 shells)", &fur5, 16},
+        {"PRT, 5 bands, 32 shells", &fur5, 32},
+        {"PRT, 5 bands, 64 shells", &fur5, 64},
+        {"PRT, 8 bands, 16 shells", &fur8, 16},
+        {"PRT, 8 bands, 64 shells", &fur8, 64},
+        {"PRT, skin only (0 shells)", &fur5, 0},
+    };
+
+    std::ostringstream md;
+    size_t covered = 0;
+    for (const uint8_t c : reference.covered) {
+        covered += c;
+    }
+    md << "Scene: plane, default fur (" << config.volume.size[0] << "x" << config.volume.size[1] << "x"
+       << config.volume.size[2] << "), fur length " << fixed(layout.fur_length, 4) << ", tiling "
+       << fixed(layout.tiling.x, 0) << "x" << fixed(layout.tiling.y, 0)
+       << ", default camera, built-in sun and sky, " << w << "x" << h << ". PRT on " << ctx->device_name()
+       << "; reference on the CPU (" << std::max(1u, std::thread::hardware_concurrency()) << " threads, "
+       << options.directions << " directions, bilinear density): " << fixed(reference_ms / 1000.0, 1)
+       << " s; shell diagnostic (16 shells): " << fixed(diagnostic_ms / 1000.0, 1)
+       << " s. Covered pixels (the reference's rays meeting the fur or the skin): " << covered << " of "
+       << size_t(w) * h << ". Mean linear radiance of the covered pixels: reference "
+       << fixed(engine::compare_with_reference(reference16, reference).mean_linear_reference, 4) << ".\n\n";
+    md << "| image | against | PSNR sRGB8 covered dB | PSNR sRGB8 whole dB | PSNR linear covered dB | "
+          "PSNR linear whole dB | PSNR sRGB8 covered, 4x4 box dB | max abs sRGB8 (1/255) | mean linear "
+          "covered | frame ms |\n";
+    md << "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+    std::cout << md.str() << std::flush;
+    const auto row = [&](const std::string& name, const std::string& against,
+                         const std::vector<std::byte>& image, const engine::ReferenceImage& truth,
+                         double frame_ms) {
+        const engine::ImageComparison c = engine::compare_with_reference(image, truth);
+        std::ostringstream line;
+        line << "| " << name << " | " << against << " | " << fixed(c.psnr_srgb8_covered, 2) << " | "
+             << fixed(c.psnr_srgb8, 2) << " | " << fixed(c.psnr_linear_covered, 2) << " | "
+             << fixed(c.psnr_linear, 2) << " | " << fixed(box_psnr(image, truth, 4), 2) << " | "
+             << fixed(c.max_abs_srgb8, 0) << " | " << fixed(c.mean_linear, 4) << " | "
+             << (frame_ms > 0.0 ? fixed(frame_ms, 1) : "-") << " |\n";
+        std::cout << line.str() << std::flush;
+        md << line.str();
+    };
+    std::vector<std::byte> prt_default;
+    std::vector<std::byte> prt_8_bands;
+    for (const Variant& v : variants) {
+        engine::Frame frame;
+        frame.view_projection = view_projection;
+        frame.lighting = engine::default_lighting(v.fur->bands());
+        frame.shells = v.shells;
+        frame.fur_length = layout.fur_length;
+        frame.tiling = layout.tiling;
+        // The first frame builds the pipelines (lavapipe compiles at the first draw); time the second.
+        engine::render_offscreen(*ctx, renderer, target, mesh, *v.fur, frame, background);
+        start = std::chrono::steady_clock::now();
+        const std::vector<std::byte> texels =
+            engine::render_to_image(*ctx, renderer, target, mesh, *v.fur, frame, background);
+        row(v.name, "reference", texels, reference, ms_since(start));
+        if (&v == &variants[0]) {
+            prt_default = texels;
+        } else if (&v == &variants[3]) {
+            prt_8_bands = texels;
+        }
+    }
+    row("shell diagnostic (16 shells, exact light)", "reference", diagnostic16, reference, diagnostic_ms);
+    row("shell diagnostic, the medium's opacity", "reference", engine::to_rgba16f(diagnostic_medium),
+        reference, 0.0);
+    row(variants[0].name, "shell diagnostic", prt_default, diagnostic, 0.0);
+    row(variants[3].name, "shell diagnostic", prt_8_bands, diagnostic, 0.0);
+    if (!options.images.empty()) {
+        const std::filesystem::path dir(options.images);
+        engine::write_png(dir / "accuracy-plane-prt.png", w, h, engine::encode_srgb8(prt_default, w, h));
+        engine::write_png(dir / "accuracy-plane-reference.png", w, h,
+                          engine::encode_srgb8(reference16, w, h));
+        engine::write_png(dir / "accuracy-plane-error.png", w, h,
+                          engine::error_image(prt_default, reference, error_scale));
+    }
+    return md.str();
+}
+
+} // namespace pelt::bench

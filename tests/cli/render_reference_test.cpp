@@ -1,0 +1,162 @@
+// `pelt render --shading reference` end to end (docs/accuracy.md "Reference renderer"): the CPU reference
+// writes the same kind of images as the PRT path, over the same background, with the same framing; what it
+// cannot render is refused as a usage error before any work.
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <OpenImageIO/imageio.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "support/cli_fixture.h"
+#include "support/png_image.h"
+
+namespace pelt::test {
+namespace {
+
+namespace fs = std::filesystem;
+using Args = std::vector<std::string>;
+
+constexpr int kWidth = 32;
+constexpr int kHeight = 24;
+// `pelt render`'s background, linear (0.02, 0.02, 0.025), alpha 1, in 8-bit sRGB.
+constexpr uint8_t kBackground[4] = {39, 39, 44, 255};
+
+class RenderReference : public CliTest {
+protected:
+    static void TearDownTestSuite() {
+        std::error_code ec;
+        if (!fur_directory_.empty()) {
+            fs::remove_all(fur_directory_, ec);
+        }
+        fur_directory_.clear();
+    }
+
+    // A small fur baked once per process on the CPU twin, outside dir_.
+    std::string fur() {
+        if (fur_directory_.empty()) {
+            const fs::path directory = root_.parent_path() / (root_.filename().string() + "-fur");
+            fs::create_directories(directory);
+            const Outcome bake = pelt({"bake", "--backend", "cpu", "--set", "volume.size=[8,8,4]", "--set",
+                                       "transfer.directions=32", "--set", "zh.candidates=32", "-o",
+                                       (directory / "fur.exr").string()});
+            EXPECT_EQ(bake.status, 0) << bake.err;
+            fur_directory_ = directory;
+        }
+        return (fur_directory_ / "fur.exr").string();
+    }
+
+    Args render(const std::string& shading, const std::string& output) {
+        return {"render",
+                "--mesh",
+                "plane",
+                "--fur",
+                fur(),
+                "--size",
+                std::to_string(kWidth) + "x" + std::to_string(kHeight),
+                "--shading",
+                shading,
+                "--reference-directions",
+                "64",
+                "-o",
+                output};
+    }
+
+    static inline fs::path fur_directory_;
+};
+
+bool is_background(const Image8& image, int x, int y) {
+    for (int c = 0; c < 4; ++c) {
+        if (image.at(x, y)[c] != kBackground[c]) {
+            return false;
+        }
+    }
+    return true;
+}
+
+TEST_F(RenderReference, WritesAPngFramedLikeThePrtRender) {
+    const Outcome reference = pelt(render("reference", "reference.png"));
+    ASSERT_EQ(reference.status, 0) << reference.err;
+    EXPECT_EQ(reference.err, "");
+    EXPECT_EQ(reference.out, "");
+    const Outcome prt = pelt(render("prt", "prt.png"));
+    ASSERT_EQ(prt.status, 0) << prt.err;
+    const Image8 a = read_image8(dir_ / "reference.png");
+    const Image8 b = read_image8(dir_ / "prt.png");
+    ASSERT_EQ(a.width, kWidth);
+    ASSERT_EQ(a.height, kHeight);
+    // The same camera: the background where the PRT render has it (but at the fur's silhouette, where the
+    // reference's volume and the shells' slices differ), and fur inside.
+    int both = 0, only_one = 0, covered = 0;
+    double sum_a = 0.0, sum_b = 0.0;
+    for (int y = 0; y < kHeight; ++y) {
+        for (int x = 0; x < kWidth; ++x) {
+            const bool ba = is_background(a, x, y);
+            const bool bb = is_background(b, x, y);
+            both += ba && bb ? 1 : 0;
+            only_one += ba != bb ? 1 : 0;
+            if (!ba && !bb) {
+                ++covered;
+                for (int c = 0; c < 3; ++c) {
+                    sum_a += a.at(x, y)[c];
+                    sum_b += b.at(x, y)[c];
+                }
+            }
+        }
+    }
+    EXPECT_GT(covered, kWidth * kHeight / 20);
+    EXPECT_GT(both, kWidth * kHeight / 2);
+    EXPECT_LT(only_one, covered / 4);
+    // Roughly as bright: a factor of pi in either would be far outside.
+    EXPECT_NEAR(sum_a / sum_b, 1.0, 0.3);
+}
+
+TEST_F(RenderReference, ExrAndTimings) {
+    Args args = render("reference", "reference.exr");
+    args.push_back("--timings");
+    const Outcome run = pelt(args);
+    ASSERT_EQ(run.status, 0) << run.err;
+    const nlohmann::json j = nlohmann::json::parse(run.out);
+    EXPECT_EQ(j["shading"], "reference");
+    EXPECT_EQ(j["directions"], 64);
+    EXPECT_NE(j["device"].get<std::string>().find("cpu"), std::string::npos);
+    EXPECT_GT(j["frame_ms"].get<double>(), 0.0);
+    auto input = OIIO::ImageInput::open((dir_ / "reference.exr").string());
+    ASSERT_TRUE(input) << OIIO::geterror();
+    EXPECT_EQ(input->spec().width, kWidth);
+    EXPECT_EQ(input->spec().nchannels, 4);
+    std::vector<float> pixels(size_t(kWidth) * kHeight * 4);
+    ASSERT_TRUE(input->read_image(0, 0, 0, 4, OIIO::TypeDesc::FLOAT, pixels.data()));
+    for (size_t p = 0; p < pixels.size() / 4; ++p) {
+        EXPECT_EQ(pixels[4 * p + 3], 1.0f); // over the opaque background
+        EXPECT_TRUE(std::isfinite(pixels[4 * p]) && pixels[4 * p] >= 0.0f);
+    }
+}
+
+TEST_F(RenderReference, WhatItCannotRenderIsAUsageError) {
+    Args window = render("reference", "x.png");
+    window.insert(window.end(), {"--window", "hann"});
+    const Outcome w = pelt(window);
+    EXPECT_EQ(w.status, 2);
+    EXPECT_NE(w.err.find("--window"), std::string::npos) << w.err;
+    Args directions = render("reference", "x.png");
+    directions.insert(directions.end(), {"--reference-directions", "0"});
+    const Outcome d = pelt(directions);
+    EXPECT_EQ(d.status, 2);
+    EXPECT_NE(d.err.find("--reference-directions"), std::string::npos) << d.err;
+    const fs::path model = fs::path(PELT_SHARED_DIR) / "assets" / "models" / "Fox.glb";
+    if (fs::exists(model)) {
+        Args gltf = render("reference", "x.png");
+        gltf[2] = model.string();
+        const Outcome g = pelt(gltf);
+        EXPECT_EQ(g.status, 2);
+        EXPECT_NE(g.err.find("built-in meshes"), std::string::npos) << g.err;
+    }
+    EXPECT_FALSE(fs::exists(dir_ / "x.png"));
+}
+
+} // namespace
+} // namespace pelt::test

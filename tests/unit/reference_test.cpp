@@ -1,0 +1,489 @@
+// Tests of the reference renderer (engine/render/src/reference.cpp, docs/accuracy.md "Reference renderer")
+// on cases with known answers: empty fur under a constant sky, homogeneous slabs lit along the normal and
+// viewed along and across it (closed forms), the light march against the bake's exact voxel traversal
+// (shaders/common/transfer.h), curved paths on the sphere against an independent quadrature, the map's
+// orientation, and degenerate directions.
+#include "pelt/engine/reference.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+#include <glm/gtc/matrix_transform.hpp>
+
+#include "common/cxx.h"
+#include "pelt/bake/config.h"
+#include "pelt/bake/sampling.h"
+#include "pelt/engine/camera.h"
+#include "pelt/engine/lighting.h"
+#include "pelt/engine/mesh.h"
+#include "pelt/engine/shell_renderer.h"
+#include "pelt/gpu/error.h"
+
+namespace {
+
+using pelt::engine::ReferenceRenderer;
+using pelt::engine::ReferenceScene;
+using pelt::engine::ReferenceSurface;
+
+constexpr double kPi = 3.14159265358979323846;
+
+pelt::bake::BakeResult uniform_bake(uint32_t x, uint32_t y, uint32_t z, float rho) {
+    pelt::bake::BakeResult bake;
+    bake.config = pelt::bake::default_config();
+    bake.config.volume.size = {x, y, z};
+    bake.density.assign(size_t(x) * y * z, rho);
+    return bake;
+}
+
+pelt::engine::EnvironmentMap constant_map(glm::vec3 c) {
+    pelt::engine::EnvironmentMap map;
+    map.width = 8;
+    map.height = 4;
+    map.pixels.assign(32, c);
+    return map;
+}
+
+// The plane (make_plane: 2 wide) with fur 0.1 long and tiling 10: a tile is 0.2 wide in the world, so with
+// the bake's tile 1 and height 0.5 the volume scale is 5 per world unit along u, v and h alike.
+ReferenceScene plane_scene() {
+    ReferenceScene scene;
+    scene.surface = pelt::engine::reference_surface("plane");
+    scene.fur_length = 0.1f;
+    scene.tiling = glm::vec2(10.0f);
+    scene.albedo = glm::vec3(0.5f, 0.25f, 0.125f);
+    return scene;
+}
+
+// Radiance of a homogeneous slab of optical thickness tau = r rho H (H the volume height), lit by a
+// directional light along the normal (a delta of integral pi E), seen along a volume direction with
+// mu = cos(angle to the normal): the medium emits albedo pi E e^(-r rho depth) per unit optical depth and
+// attenuates both ways, over an opaque skin that sees the light through the whole slab:
+//   albedo pi E [ (1 - e^(-tau (1 + mu) / mu)) / (1 + mu) + e^(-tau / mu) e^(-tau) ].
+double slab_radiance(double albedo, double e, double tau, double mu) {
+    return albedo * kPi * e *
+           ((1.0 - std::exp(-tau * (1.0 + mu) / mu)) / (1.0 + mu) + std::exp(-tau / mu - tau));
+}
+
+TEST(Reference, ZeroDensitySkinUnderAConstantSkyIsTwoPiAlbedo) {
+    const glm::vec3 c(0.3f, 0.6f, 0.9f);
+    ReferenceScene scene = plane_scene();
+    scene.lighting.environment = constant_map(c);
+    const ReferenceRenderer reference(scene, uniform_bake(8, 8, 4, 0.0f));
+    // Every ray from a view point above the plane reaches the skin through empty fur; an even number of
+    // Fibonacci directions has exactly half with z > 0, so the quadrature of the hemisphere is exact.
+    for (const glm::dvec3 d : {glm::dvec3(0, 0, -1), glm::normalize(glm::dvec3(0.5, -0.3, -1)),
+                               glm::normalize(glm::dvec3(-2, 1, -0.4))}) {
+        const glm::dvec3 o = glm::dvec3(0.1, 0.2, 0.0) - 2.0 * d;
+        const pelt::engine::RaySample sample = reference.trace(o, d, 0.0, 10.0);
+        ASSERT_TRUE(sample.hit_skin);
+        EXPECT_TRUE(sample.covered);
+        for (int i = 0; i < 3; ++i) {
+            const double expected = double(scene.albedo[i]) * c[i] * 2.0 * kPi;
+            EXPECT_NEAR(sample.radiance[i], expected, 1e-6 * expected) << "channel " << i;
+        }
+    }
+}
+
+TEST(Reference, ZeroDensitySkinOfTheSphereSeesItsHemisphere) {
+    const glm::vec3 c(1.0f);
+    ReferenceScene scene;
+    scene.surface = pelt::engine::reference_surface("sphere");
+    scene.fur_length = 0.05f;
+    scene.tiling = glm::vec2(40.0f, 20.0f);
+    scene.albedo = glm::vec3(1.0f);
+    scene.lighting.environment = constant_map(c);
+    pelt::bake::BakeResult bake = uniform_bake(8, 8, 4, 0.0f);
+    const ReferenceRenderer opaque(scene, bake);
+    bake.config.transfer.below = pelt::bake::Below::open;
+    const ReferenceRenderer open(scene, bake);
+    std::mt19937 rng(7);
+    std::normal_distribution<double> normal;
+    double worst = 0.0;
+    for (int i = 0; i < 200; ++i) {
+        const glm::dvec3 n = glm::normalize(glm::dvec3(normal(rng), normal(rng), normal(rng)));
+        // The count of a 1024-point Fibonacci set in an arbitrary hemisphere is N/2 to within about
+        // 1% (measured worst over these normals: printed); at the poles (the plane's normal) it is exact.
+        const double error = std::abs(opaque.incident(n, true).x / (2.0 * kPi) - 1.0);
+        worst = std::max(worst, error);
+        EXPECT_LT(error, 0.015);
+        // Open skin: every direction passes (through the empty body), 4 pi exactly.
+        EXPECT_NEAR(open.incident(n, true).x, 4.0 * kPi, 1e-9);
+    }
+    std::printf("Fibonacci hemisphere quadrature at 1024 directions: worst relative error %.2e\n", worst);
+    EXPECT_NEAR(opaque.incident(glm::dvec3(0, 0, 1), true).x, 2.0 * kPi, 1e-9);
+}
+
+TEST(Reference, HomogeneousSlabSeenAlongTheNormal) {
+    double worst = 0.0;
+    for (const float rho : {0.02f, 0.1f, 0.3f, 1.0f}) {
+        for (const auto filter :
+             {pelt::engine::DensityFilter::bilinear, pelt::engine::DensityFilter::nearest}) {
+            ReferenceScene scene = plane_scene();
+            scene.lighting.lights.push_back({glm::vec3(0.0f, 0.0f, 1.0f), glm::vec3(1.0f, 0.5f, 2.0f)});
+            pelt::engine::ReferenceOptions options;
+            options.density = filter;
+            const pelt::bake::BakeResult bake = uniform_bake(8, 8, 4, rho);
+            const ReferenceRenderer reference(scene, bake, options);
+            const double tau = double(bake.config.transfer.extinction) * rho * bake.config.volume.height;
+            const pelt::engine::RaySample sample =
+                reference.trace(glm::dvec3(0.13, -0.07, 1.0), glm::dvec3(0, 0, -1), 0.0, 5.0);
+            // The ray reaches the skin unless the slab's transmittance falls below min_transmittance first.
+            EXPECT_EQ(sample.hit_skin, std::exp(-tau) >= 1e-6) << "rho " << rho;
+            for (int i = 0; i < 3; ++i) {
+                const double expected =
+                    slab_radiance(scene.albedo[i], scene.lighting.lights[0].radiance[i], tau, 1.0);
+                EXPECT_NEAR(sample.radiance[i], expected, 1e-3 * expected)
+                    << "rho " << rho << " channel " << i;
+                worst = std::max(worst, std::abs(sample.radiance[i] / expected - 1.0));
+            }
+        }
+    }
+    std::printf("slab along the normal: worst relative error %.2e\n", worst);
+}
+
+TEST(Reference, HomogeneousSlabSeenObliquely) {
+    // tiling 10: isotropic volume scale; tiling 20: the volume is stretched twice along u, so the view's
+    // angle in the volume (where the optical depth is measured) differs from the world's.
+    double worst = 0.0;
+    for (const float tiling : {10.0f, 20.0f}) {
+        for (const double degrees : {30.0, 60.0, 75.0}) {
+            for (const float rho : {0.05f, 0.4f}) {
+                ReferenceScene scene = plane_scene();
+                scene.tiling = glm::vec2(tiling, 10.0f);
+                scene.lighting.lights.push_back({glm::vec3(0.0f, 0.0f, 2.0f), glm::vec3(1.0f)});
+                const pelt::bake::BakeResult bake = uniform_bake(8, 8, 4, rho);
+                const ReferenceRenderer reference(scene, bake);
+                const double a = degrees * kPi / 180.0;
+                const glm::dvec3 d(std::sin(a) * 0.8, std::sin(a) * 0.6, -std::cos(a));
+                const pelt::engine::RaySample sample =
+                    reference.trace(glm::dvec3(0.0) - d * (0.1 / std::cos(a)), d, 0.0, 5.0);
+                // Volume scale per world unit: tiling * tile / size along u, v; height / fur_length along h.
+                const glm::dvec3 scale(tiling * 1.0 / 2.0, 10.0 * 1.0 / 2.0, 0.5 / 0.1);
+                const glm::dvec3 dv = glm::normalize(d * scale);
+                const double tau = double(bake.config.transfer.extinction) * rho * bake.config.volume.height;
+                EXPECT_EQ(sample.hit_skin, std::exp(tau / dv.z) >= 1e-6);
+                const double expected = slab_radiance(scene.albedo.x, 1.0, tau, -dv.z);
+                EXPECT_NEAR(sample.radiance.x, expected, 1e-3 * expected)
+                    << "tiling " << tiling << ", " << degrees << " degrees, rho " << rho;
+                worst = std::max(worst, std::abs(sample.radiance.x / expected - 1.0));
+            }
+        }
+    }
+    std::printf("oblique slab: worst relative error %.2e\n", worst);
+}
+
+// The shell diagnostic composites n = Z shells like the shell renderer, alpha = rho per shell, each lit at
+// its level's voxel centre: a geometric series over the levels, closed form for a homogeneous slab lit
+// along the normal.
+TEST(Reference, ShellDiagnosticCompositesLikeTheShells) {
+    const float rho = 0.3f;
+    ReferenceScene scene = plane_scene();
+    scene.lighting.lights.push_back({glm::vec3(0.0f, 0.0f, 1.0f), glm::vec3(1.0f)});
+    const pelt::bake::BakeResult bake = uniform_bake(8, 8, 4, rho);
+    pelt::engine::ReferenceOptions options;
+    options.shells = 4;
+    const double sigma = double(bake.config.transfer.extinction) * rho;
+    const double cell = bake.config.volume.height / 4.0;
+    for (const uint32_t n : {4u, 8u, 3u}) {
+        options.shells = n;
+        const pelt::engine::RaySample sample =
+            ReferenceRenderer(scene, bake, options)
+                .trace(glm::dvec3(0.21, 0.3, 1.0), glm::dvec3(0, 0, -1), 0.0, 5.0);
+        // Shell i of n (outermost first) shows level min(Z - 1, floor((i + 1/2) / n Z)), lit at its centre.
+        double expected = 0.0;
+        double t = 1.0;
+        for (int i = int(n) - 1; i >= 0; --i) {
+            const int level = std::min(3, int(std::floor((i + 0.5) / n * 4)));
+            expected += t * rho * std::exp(-sigma * (4 - level - 0.5) * cell);
+            t *= 1.0 - rho;
+        }
+        expected += t * std::exp(-sigma * 3.5 * cell); // the skin, lit as level 0's centre
+        expected *= scene.albedo.x * kPi;
+        EXPECT_TRUE(sample.hit_skin);
+        EXPECT_EQ(sample.transmittance, 0.0);
+        EXPECT_NEAR(sample.radiance.x, expected, 1e-6 * expected) << n << " shells";
+    }
+}
+
+// A random density volume on the plane with its default layout: the light march from each voxel centre
+// must equal the bake's traversal from that voxel (the plane's shell space is affine, both are exact).
+TEST(Reference, LightMarchOnThePlaneEqualsTheBakeTraversal) {
+    pelt::bake::BakeResult bake = uniform_bake(32, 32, 16, 0.0f);
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<float> uniform(0.0f, 1.0f);
+    for (float& rho : bake.density) {
+        rho = uniform(rng) < 0.6f ? 0.0f : uniform(rng) * 0.5f;
+    }
+    const auto& config = bake.config;
+    const pelt::engine::Mesh plane = pelt::engine::make_plane();
+    const pelt::engine::FurLayout layout =
+        pelt::engine::default_fur_layout(plane, config.volume.tile, config.volume.height);
+    ReferenceScene scene;
+    scene.surface = pelt::engine::reference_surface("plane");
+    scene.fur_length = layout.fur_length;
+    scene.tiling = layout.tiling;
+    pelt::engine::ReferenceOptions options;
+    options.density = pelt::engine::DensityFilter::nearest;
+    options.min_transmittance = 0.0f;
+    const ReferenceRenderer reference(scene, bake, options);
+
+    namespace ps = pelt::shader;
+    ps::TransferParams p{};
+    p.size_x = config.volume.size[0];
+    p.size_y = config.volume.size[1];
+    p.size_z = config.volume.size[2];
+    p.tile = config.volume.tile;
+    p.height = config.volume.height;
+    p.extinction = config.transfer.extinction;
+    p.optical_limit = 3.0e38f;
+    p.max_distance = 1.0e3f;
+    p.max_steps = 1000000u;
+    p.below_open = 0u;
+    // World -> volume scale of the default layout (nearly, not exactly, isotropic: 7 and 7.07).
+    const glm::dvec3 scale(layout.tiling.x * config.volume.tile / 2.0,
+                           layout.tiling.y * config.volume.tile / 2.0,
+                           config.volume.height / layout.fur_length);
+    const std::vector<glm::vec3> directions = pelt::bake::fibonacci_sphere(200);
+    double worst = 0.0;
+    int compared = 0;
+    std::uniform_int_distribution<uint32_t> pick(0, uint32_t(config.voxel_count() - 1));
+    for (int n = 0; n < 60; ++n) {
+        const uint32_t index = pick(rng);
+        const uint32_t i = index % p.size_x;
+        const uint32_t j = (index / p.size_x) % p.size_y;
+        const uint32_t k = index / (p.size_x * p.size_y);
+        // The voxel's centre in the tile in the middle of the plane (tile 7 of 14).
+        const double u = (7.0 + (i + 0.5) / p.size_x) / layout.tiling.x;
+        const double v = (7.0 + (j + 0.5) / p.size_y) / layout.tiling.y;
+        const glm::dvec3 x = reference.world_point(u, v, (k + 0.5) / p.size_z);
+        for (const glm::vec3& w : directions) {
+            // Upward directions steep enough to leave through the top within the plane's square.
+            if (w.z < 0.3f && w.z >= 0.0f) {
+                continue;
+            }
+            const glm::dvec3 world = glm::normalize(glm::dvec3(w) / scale);
+            const double expected = ps::transfer_transmittance(bake.density.data(), p, index, w);
+            const double exact = reference.transmittance(x, world);
+            const double marched = reference.transmittance_marched(x, world);
+            worst = std::max(worst, std::abs(exact - expected));
+            EXPECT_NEAR(exact, expected, 2e-5)
+                << "voxel " << index << " direction " << w.x << "," << w.y << "," << w.z;
+            EXPECT_NEAR(marched, exact, 1e-9);
+            ++compared;
+        }
+    }
+    EXPECT_GT(compared, 5000);
+    std::printf("light march vs transfer_transmittance: %d rays, max |dT| %.2e\n", compared, worst);
+}
+
+// Radial light rays on the sphere keep (u, v): T = exp(-r rho (1 - h) H) for a homogeneous medium.
+// Rays across it curve in the volume: against an independent quadrature of the volume path's length.
+TEST(Reference, SpherePathsFollowTheCurvedShellSpace) {
+    ReferenceScene scene;
+    scene.surface = pelt::engine::reference_surface("sphere");
+    scene.fur_length = 0.05f;
+    scene.tiling = glm::vec2(60.0f, 30.0f);
+    const float rho = 0.05f;
+    pelt::bake::BakeResult bake = uniform_bake(16, 16, 8, rho);
+    pelt::engine::ReferenceOptions options;
+    options.min_transmittance = 0.0f;
+    const ReferenceRenderer reference(scene, bake, options);
+    const double r = bake.config.transfer.extinction;
+    const double height = bake.config.volume.height;
+    for (const double h : {0.0, 0.3, 0.9}) {
+        const glm::dvec3 x = reference.world_point(0.3, 0.6, h);
+        EXPECT_NEAR(reference.transmittance(x, reference.skin_normal(x), h == 0.0),
+                    std::exp(-r * rho * (1.0 - h) * height), 1e-9);
+    }
+    // From (R, 0, 0) (u = 0, v = 1/2) in the equatorial plane, slightly upward: v stays 1/2, and
+    // dq/dt = (tiling.x * tile * dphi/dt / 2 pi, 0, height * d|p|/dt / L).
+    const double tile = bake.config.volume.tile;
+    for (const double rise : {0.05, 0.2, 1.0}) {
+        const glm::dvec3 d = glm::normalize(glm::dvec3(rise, 1.0, 0.0));
+        const glm::dvec3 o(1.0, 0.0, 0.0);
+        const double outer = 1.0 + scene.fur_length;
+        const double t_exit =
+            -glm::dot(o, d) + std::sqrt(glm::dot(o, d) * glm::dot(o, d) - 1.0 + outer * outer);
+        const int n = 200000;
+        double length = 0.0;
+        for (int i = 0; i <= n; ++i) {
+            const double t = t_exit * i / n;
+            const glm::dvec3 p = o + t * d;
+            const double radial2 = p.x * p.x + p.y * p.y;
+            const double dphi = (p.x * d.y - p.y * d.x) / radial2;
+            const double dr = glm::dot(p, d) / glm::length(p);
+            const double speed =
+                std::hypot(scene.tiling.x * tile * dphi / (2.0 * kPi), height * dr / scene.fur_length);
+            length += speed * (i == 0 || i == n ? 1.0 : (i % 2 == 1 ? 4.0 : 2.0));
+        }
+        length *= t_exit / n / 3.0;
+        const double expected = std::exp(-r * rho * length);
+        EXPECT_NEAR(reference.transmittance(o, d, true), expected, 2e-6 * expected) << "rise " << rise;
+    }
+}
+
+TEST(Reference, EnvironmentOrientationAndRotation) {
+    // Bright only within 10 degrees of the map's zenith (rows 0 .. 1 of 36).
+    pelt::engine::EnvironmentMap cap;
+    cap.height = 36;
+    cap.width = 72;
+    cap.pixels.assign(size_t(72) * 36, glm::vec3(0.0f));
+    for (uint32_t x = 0; x < 72; ++x) {
+        cap.pixels[x] = cap.pixels[72 + x] = glm::vec3(1.0f);
+    }
+    const double solid_angle = 2.0 * kPi * (1.0 - std::cos(10.0 * kPi / 180.0));
+    ReferenceScene scene = plane_scene();
+    scene.lighting.environment = cap;
+    pelt::engine::ReferenceOptions options;
+    options.directions = 1 << 16;
+    const pelt::bake::BakeResult empty = uniform_bake(4, 4, 2, 0.0f);
+    const glm::dvec3 skin(0.0);
+    EXPECT_NEAR(ReferenceRenderer(scene, empty, options).incident(skin, true).x, solid_angle,
+                0.01 * solid_angle);
+    // Zenith turned to +y (the horizon): half the cap above the skin's tangent plane; to -z: none.
+    scene.lighting.environment_rotation =
+        glm::mat3(glm::rotate(glm::mat4(1.0f), -0.5f * float(kPi), glm::vec3(1, 0, 0)));
+    EXPECT_NEAR(glm::dvec3(scene.lighting.environment_rotation * glm::vec3(0, 0, 1)).y, 1.0, 1e-6);
+    EXPECT_NEAR(ReferenceRenderer(scene, empty, options).incident(skin, true).x, 0.5 * solid_angle,
+                0.02 * solid_angle);
+    scene.lighting.environment_rotation =
+        glm::mat3(glm::rotate(glm::mat4(1.0f), float(kPi), glm::vec3(1, 0, 0)));
+    EXPECT_EQ(ReferenceRenderer(scene, empty, options).incident(skin, true).x, 0.0);
+}
+
+TEST(Reference, DefaultLightingIsTheProjectionOfTheDefaultSources) {
+    const pelt::engine::ReferenceLighting sources = pelt::engine::default_reference_lighting();
+    ASSERT_EQ(sources.lights.size(), 1u);
+    ASSERT_TRUE(sources.environment.has_value());
+    pelt::engine::ShLighting projected =
+        pelt::engine::directional_light(sources.lights[0].direction, sources.lights[0].radiance, 5);
+    pelt::engine::accumulate(projected, pelt::engine::project_environment_cpu(*sources.environment, 5));
+    const pelt::engine::ShLighting builtin = pelt::engine::default_lighting(5);
+    ASSERT_EQ(projected.coefficients.size(), builtin.coefficients.size());
+    for (size_t i = 0; i < builtin.coefficients.size(); ++i) {
+        for (int c = 0; c < 3; ++c) {
+            EXPECT_NEAR(projected.coefficients[i][c], builtin.coefficients[i][c], 1e-6) << i;
+        }
+    }
+}
+
+TEST(Reference, DegenerateDirectionsAreFinite) {
+    ReferenceScene scene = plane_scene();
+    scene.lighting.environment = constant_map(glm::vec3(1.0f));
+    scene.lighting.lights.push_back({glm::vec3(1.0f, 0.0f, 0.0f), glm::vec3(1.0f)}); // exactly horizontal
+    for (const auto below : {pelt::bake::Below::opaque, pelt::bake::Below::open}) {
+        pelt::bake::BakeResult bake = uniform_bake(8, 8, 4, 0.2f);
+        bake.config.transfer.below = below;
+        const ReferenceRenderer reference(scene, bake);
+        const glm::dvec3 fur = reference.world_point(0.5, 0.5, 0.5);
+        const glm::dvec3 skin = reference.world_point(0.5, 0.5, 0.0);
+        for (const glm::dvec3 w : {glm::dvec3(1, 0, 0), glm::dvec3(0, -1, 0), glm::dvec3(0, 0, 1),
+                                   glm::dvec3(0, 0, -1), glm::normalize(glm::dvec3(1, 1, 0))}) {
+            for (const glm::dvec3 p : {fur, skin}) {
+                const double t = reference.transmittance(p, w, p == skin);
+                EXPECT_TRUE(std::isfinite(t) && t >= 0.0 && t <= 1.0);
+                EXPECT_NEAR(reference.transmittance_marched(p, w, p == skin), t, 1e-9);
+            }
+        }
+        // A skin point sees nothing below its tangent plane when the skin is opaque; horizontal counts.
+        if (below == pelt::bake::Below::opaque) {
+            EXPECT_EQ(reference.transmittance(skin, glm::dvec3(1, 0, 0), true), 0.0);
+            EXPECT_EQ(reference.transmittance(skin, glm::dvec3(0, 0, -1), true), 0.0);
+        }
+        // A view ray along the fur, horizontal, and one grazing the top.
+        for (const glm::dvec3 o :
+             {glm::dvec3(-2, 0.1, 0.05), glm::dvec3(-2, 0.1, 0.1), glm::dvec3(-2, 0.1, 0.0)}) {
+            const pelt::engine::RaySample s = reference.trace(o, glm::dvec3(1, 0, 0), 0.0, 4.0);
+            EXPECT_TRUE(std::isfinite(s.radiance.x) && std::isfinite(s.radiance.y) &&
+                        std::isfinite(s.radiance.z));
+        }
+        const glm::vec3 i = glm::vec3(reference.incident(fur));
+        EXPECT_TRUE(std::isfinite(i.x) && i.x > 0.0f);
+    }
+}
+
+TEST(Reference, TorusSkinInsideTheHoleIsShadowedByTheOtherSide) {
+    ReferenceScene scene;
+    scene.surface = pelt::engine::reference_surface("torus");
+    scene.fur_length = 0.05f;
+    scene.tiling = glm::vec2(30.0f, 12.0f);
+    scene.lighting.environment = constant_map(glm::vec3(1.0f));
+    pelt::engine::ReferenceOptions options;
+    options.directions = 256;
+    const ReferenceRenderer reference(scene, uniform_bake(8, 8, 4, 0.0f), options);
+    // The outer equator (u = 0, v = 0) sees its whole hemisphere; the inner one (v = 1/2) faces the far
+    // side of the tube across the hole, which blocks the directions it subtends.
+    const double outer = reference.incident(reference.world_point(0.0, 0.0, 0.0), true).x;
+    const double inner = reference.incident(reference.world_point(0.0, 0.5, 0.0), true).x;
+    EXPECT_NEAR(outer, 2.0 * kPi, 0.02 * 2.0 * kPi);
+    EXPECT_LT(inner, 0.9 * outer);
+    EXPECT_GT(inner, 0.3 * outer);
+    // (u, v, h) -> world -> (u, v, h) round trip.
+    for (const double u : {0.1, 0.7}) {
+        for (const double v : {0.05, 0.4, 0.9}) {
+            const pelt::engine::ShellPoint s = reference.shell_point(reference.world_point(u, v, 0.6));
+            EXPECT_NEAR(s.u, u, 1e-12);
+            EXPECT_NEAR(s.v, v, 1e-12);
+            EXPECT_NEAR(s.h, 0.6, 1e-9);
+        }
+    }
+}
+
+TEST(Reference, RendersAFiniteImageOfTheSphere) {
+    ReferenceScene scene;
+    scene.surface = pelt::engine::reference_surface("sphere");
+    scene.fur_length = 0.05f;
+    scene.tiling = glm::vec2(40.0f, 20.0f);
+    scene.lighting = pelt::engine::default_reference_lighting();
+    const pelt::engine::Mesh sphere = pelt::engine::make_sphere();
+    const glm::vec3 lo(-1.0f), hi(1.0f);
+    scene.view_projection =
+        pelt::engine::view_projection(pelt::engine::default_camera(lo, hi), 16.0f / 12.0f, lo, hi);
+    pelt::bake::BakeResult bake = uniform_bake(8, 8, 4, 0.0f);
+    for (size_t i = 0; i < bake.density.size(); ++i) {
+        bake.density[i] = float((i * 7919) % 5) * 0.1f;
+    }
+    pelt::engine::ReferenceOptions options;
+    options.directions = 64;
+    const pelt::engine::ReferenceImage image = pelt::engine::render_reference(scene, bake, 16, 12, options);
+    ASSERT_EQ(image.rgba.size(), 16u * 12u);
+    size_t covered = 0;
+    for (size_t i = 0; i < image.rgba.size(); ++i) {
+        const glm::vec4 c = image.rgba[i];
+        EXPECT_TRUE(std::isfinite(c.r) && std::isfinite(c.g) && std::isfinite(c.b)) << i;
+        EXPECT_EQ(c.a, 1.0f);
+        covered += image.covered[i];
+        if (!image.covered[i]) {
+            EXPECT_EQ(c.r, scene.background.r);
+        }
+    }
+    // The sphere's bounding box's sphere (radius sqrt 3) fills 90% of the image height, the fur ball about
+    // 16% of the image.
+    EXPECT_GT(covered, 16u * 12u / 10u);
+    EXPECT_LT(covered, 16u * 12u);
+}
+
+TEST(Reference, RejectsMeshesWithoutAClosedForm) {
+    try {
+        (void)pelt::engine::reference_surface("fox.glb");
+        FAIL() << "no error";
+    } catch (const pelt::Error& e) {
+        EXPECT_NE(std::string(e.what()).find("fox.glb"), std::string::npos) << e.what();
+    }
+    ReferenceScene scene = plane_scene();
+    scene.fur_length = 0.0f;
+    EXPECT_THROW(ReferenceRenderer(scene, uniform_bake(4, 4, 2, 0.0f)), pelt::Error);
+    pelt::bake::BakeResult bad = uniform_bake(4, 4, 2, 0.0f);
+    bad.density.pop_back();
+    EXPECT_THROW(ReferenceRenderer(plane_scene(), bad), pelt::Error);
+}
+
+} // namespace
