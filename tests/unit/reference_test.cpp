@@ -274,6 +274,9 @@ TEST(Reference, LightMarchOnThePlaneEqualsTheBakeTraversal) {
             const double exact = reference.transmittance(x, world);
             const double marched = reference.transmittance_marched(x, world);
             worst = std::max(worst, std::abs(exact - expected));
+            // Both are exact; transfer.h accumulates the optical depth in float32 over up to about a hundred
+            // voxel steps (rounding ~6e-8 of the sum each), times r = 32: a few 1e-6 at worst in T.
+            // Measured: printed below.
             EXPECT_NEAR(exact, expected, 2e-5)
                 << "voxel " << index << " direction " << w.x << "," << w.y << "," << w.z;
             EXPECT_NEAR(marched, exact, 1e-9);
@@ -327,6 +330,33 @@ TEST(Reference, SpherePathsFollowTheCurvedShellSpace) {
         length *= t_exit / n / 3.0;
         const double expected = std::exp(-r * rho * length);
         EXPECT_NEAR(reference.transmittance(o, d, true), expected, 2e-6 * expected) << "rise " << rise;
+    }
+}
+
+// Near the sphere's poles every tile's column meets the axis: shell space degenerates, the chords hit
+// their floor (ReferenceOptions::step's note) and must still end. The fur pinched there is dense.
+TEST(Reference, SpherePolesAreFinite) {
+    ReferenceScene scene;
+    scene.surface = pelt::engine::reference_surface("sphere");
+    scene.fur_length = 0.0866f;
+    scene.tiling = glm::vec2(29.0f, 18.0f);
+    scene.lighting = pelt::engine::default_reference_lighting();
+    pelt::bake::BakeResult bake = uniform_bake(8, 8, 4, 0.0f);
+    for (size_t i = 0; i < bake.density.size(); ++i) {
+        bake.density[i] = float((i * 7919) % 5) * 0.05f;
+    }
+    pelt::engine::ReferenceOptions options;
+    options.directions = 64;
+    const ReferenceRenderer reference(scene, bake, options);
+    for (const double v : {0.99, 0.999, 0.99999, 1.0}) {
+        for (const double h : {0.0, 0.5, 0.95}) {
+            const glm::dvec3 e = reference.incident(reference.world_point(0.3, v, h), h == 0.0);
+            EXPECT_TRUE(std::isfinite(e.x) && e.x >= 0.0) << v << " " << h;
+        }
+        const glm::dvec3 top = reference.world_point(0.3, v, 1.5);
+        const pelt::engine::RaySample s = reference.trace(top, -glm::normalize(top), 0.0, 1.0);
+        EXPECT_TRUE(s.hit_skin || s.transmittance == 0.0);
+        EXPECT_TRUE(std::isfinite(s.radiance.x));
     }
 }
 

@@ -538,7 +538,7 @@ void ReferenceRenderer::intervals(glm::dvec3 o, glm::dvec3 d, double t_min, doub
 // The torus's fur intervals: sphere tracing (the distance to the outer torus and, inside the body, to the
 // skin are exact: |(radial - R, z)| - (r + L) and r - |(radial - R, z)|) between them; inside the fur, steps
 // of L / 16 and bisection where a step leaves it. A ray that dips below the skin (or out of the fur) and
-// back within one step is missed: its dip is shallower than about step^2 / (8 r), under 1e-5 voxels here.
+// back within one step is missed: its dip is shallower than step^2 / (8 r), about 1/500 of a voxel.
 void ReferenceRenderer::torus_intervals(glm::dvec3 o, glm::dvec3 d, double t_min, double t_max,
                                         bool stop_at_skin, std::vector<Interval>& out) const {
     const double length = scene_.fur_length;
@@ -613,7 +613,7 @@ double ReferenceRenderer::march_depth(glm::dvec3 o, glm::dvec3 d, double t0, dou
             s1 = shell_point(o + te * d);
             q1 = chord_end(s0, q0, s1);
             stretch = volume_stretch(q1 - q0);
-            if (stretch <= step || te - t <= min_chord_) {
+            if (stretch <= step || dt <= min_chord_) {
                 break;
             }
             dt = std::max(min_chord_, (te - t) * 0.9 * step / stretch);
@@ -730,13 +730,13 @@ RaySample ReferenceRenderer::trace(glm::dvec3 origin, glm::dvec3 direction, doub
                 s1 = shell_point(origin + te * direction);
                 q1 = chord_end(s0, q0, s1);
                 stretch = volume_stretch(q1 - q0);
-                if (stretch > step && te - t > min_chord_) {
+                if (stretch > step && dt > min_chord_) {
                     dt = std::max(min_chord_, (te - t) * 0.9 * step / stretch);
                     continue;
                 }
                 c = chord<true>(q0, q1, kInfinity);
                 tau = extinction_ * c.depth;
-                if (tau > max_tau && te - t > min_chord_) {
+                if (tau > max_tau && dt > min_chord_) {
                     dt = std::max(min_chord_, (te - t) * 0.9 * max_tau / tau);
                     continue;
                 }
