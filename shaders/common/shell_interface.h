@@ -8,16 +8,16 @@
 #include "sh.h"
 
 // Specialization constants of both shell shaders (and BANDS of band_table.comp).
-PELT_CONST int SHELL_SPEC_PASS = 0;  // constant_id 0: SHELL_PASS_*
-PELT_CONST int SHELL_SPEC_AXES = 1;  // constant_id 1: SHELL_AXES_*
-PELT_CONST int SHELL_SPEC_BANDS = 2; // constant_id 2: the fur's bands, 1 .. SH_MAX_BANDS
-PELT_CONST int SHELL_SPEC_EVAL = 3;  // constant_id 3: SHELL_EVAL_*
+PELT_CONST int SHELL_SPEC_PASS = 0;       // constant_id 0: SHELL_PASS_*
+PELT_CONST int SHELL_SPEC_AXES = 1;       // constant_id 1: SHELL_AXES_*
+PELT_CONST int SHELL_SPEC_BANDS = 2;      // constant_id 2: the fur's bands, 1 .. SH_MAX_BANDS
+PELT_CONST int SHELL_SPEC_EVAL = 3;       // constant_id 3: SHELL_EVAL_*
 PELT_CONST int SHELL_SPEC_TABLE_FROM = 4; // constant_id 4: under SHELL_EVAL_TABLE, the first band fetched
-PELT_CONST int SHELL_PASS_SKIN = 0; // the opaque mesh, PRT-shaded with level 0
-PELT_CONST int SHELL_PASS_PRT = 1;  // blended shells, PRT-shaded
-PELT_CONST int SHELL_PASS_FILL = 2; // blended shells, density only (the fill-rate floor)
-PELT_CONST int SHELL_AXES_UNIT = 0; // axes texture holds xyz unit vectors
-PELT_CONST int SHELL_AXES_OCT = 1;  // axes texture holds two octahedral axes per texel (oct_decode)
+PELT_CONST int SHELL_PASS_SKIN = 0;       // the opaque mesh, PRT-shaded with level 0
+PELT_CONST int SHELL_PASS_PRT = 1;        // blended shells, PRT-shaded
+PELT_CONST int SHELL_PASS_FILL = 2;       // blended shells, density only (the fill-rate floor)
+PELT_CONST int SHELL_AXES_UNIT = 0;       // axes texture holds xyz unit vectors
+PELT_CONST int SHELL_AXES_OCT = 1;        // axes texture holds two octahedral axes per texel (oct_decode)
 // How a fragment evaluates band l of the lighting along its lobe's axis (docs/rendering.md "Per-fragment
 // cost"): all bands' basis functions and keep band l's; band l's 2l + 1 functions only (shade_prt); or a
 // bilinear fetch from the band table, band l of the lighting tabulated over the sphere in an octahedral

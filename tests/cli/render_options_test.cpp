@@ -646,7 +646,6 @@ TEST_F(RenderOptions, BadOptionsFailNamingTheOptionAndWriteNothing) {
     }
 }
 
-
 // after the device and the fur: `pelt render --light 0,0,0,1,1,1 -o out.png` exits 1 with
 // "pelt: error: directional_light: direction must be finite and non-zero, got (0.000000, 0.000000,
 // 0.000000)", which does not name --light. A bad option value should exit 2 naming the option, as

@@ -7,8 +7,8 @@
 #include <random>
 #include <vector>
 
-#include <glm/glm.hpp>
 #include <cstring>
+#include <glm/glm.hpp>
 #include <gtest/gtest.h>
 
 #include "common/cxx.h"
