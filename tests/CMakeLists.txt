@@ -48,6 +48,7 @@ if(TARGET pelt-viewer)
   target_link_libraries(pelt_viewer_tests PRIVATE pelt::bake pelt::engine pelt_viewer_controls pelt_warnings
     GTest::gtest_main PkgConfig::OpenImageIO)
   target_compile_definitions(pelt_viewer_tests PRIVATE PELT_VIEWER="$<TARGET_FILE:pelt-viewer>")
+  target_include_directories(pelt_viewer_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   add_dependencies(pelt_viewer_tests pelt-viewer)
   gtest_discover_tests(pelt_viewer_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS viewer RESOURCE_LOCK xvfb)
 endif()

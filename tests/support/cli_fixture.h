@@ -24,18 +24,9 @@
 
 #include <gtest/gtest.h>
 
+#include "support/child_process.h"
+
 namespace pelt::test {
-
-struct Outcome {
-    int status = -1;
-    std::string out;
-    std::string err;
-};
-
-inline std::string read_text(const std::filesystem::path& path) {
-    std::ifstream stream(path, std::ios::binary);
-    return std::string(std::istreambuf_iterator<char>(stream), std::istreambuf_iterator<char>());
-}
 
 class CliTest : public ::testing::Test {
 protected:
@@ -67,13 +58,6 @@ protected:
         const std::string cwd = dir_.string();
         std::vector<std::string> strings{PELT_CLI};
         strings.insert(strings.end(), args.begin(), args.end());
-        // Everything the child needs is built before fork: between fork and exec only async-signal-safe
-        // calls are allowed.
-        std::vector<char*> argv;
-        for (std::string& s : strings) {
-            argv.push_back(s.data());
-        }
-        argv.push_back(nullptr);
         std::vector<std::string> environment;
         for (char** variable = environ; *variable != nullptr; ++variable) {
             const std::string entry = *variable;
@@ -84,65 +68,8 @@ protected:
         for (const auto& [name, value] : env_) {
             environment.push_back(name + "=" + value);
         }
-        std::vector<char*> envp;
-        for (std::string& s : environment) {
-            envp.push_back(s.data());
-        }
-        envp.push_back(nullptr);
-
-        const pid_t pid = ::fork();
-        if (pid < 0) {
-            ADD_FAILURE() << "fork failed";
-            return {};
-        }
-        if (pid == 0) {
-            const int in = ::open("/dev/null", O_RDONLY);
-            const int out = ::open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-            const int err = ::open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-            if (in < 0 || out < 0 || err < 0 || ::dup2(in, 0) < 0 || ::dup2(out, 1) < 0 ||
-                ::dup2(err, 2) < 0 || ::chdir(cwd.c_str()) != 0) {
-                ::_exit(126);
-            }
-            // The child should see only the three standard streams.
-            for (const int fd : {in, out, err}) {
-                if (fd > 2) {
-                    ::close(fd);
-                }
-            }
-            ::execve(argv[0], argv.data(), envp.data());
-            ::_exit(127);
-        }
-
-        // A hung child (a GPU that never signals a fence) must fail this test, not stall the suite.
-        const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
-        int wstatus = 0;
-        Outcome run;
-        while (true) {
-            const pid_t done = ::waitpid(pid, &wstatus, WNOHANG);
-            if (done == pid) {
-                break;
-            }
-            if (done < 0 && errno == EINTR) {
-                continue;
-            }
-            if (done < 0 || std::chrono::steady_clock::now() > deadline) {
-                ::kill(pid, SIGKILL);
-                ::waitpid(pid, &wstatus, 0);
-                ADD_FAILURE() << "pelt did not finish within 120 s";
-                break;
-            }
-            std::this_thread::sleep_for(std::chrono::milliseconds(2));
-        }
-        run.out = read_text(out_path);
-        run.err = read_text(err_path);
-        if (WIFEXITED(wstatus)) {
-            run.status = WEXITSTATUS(wstatus);
-        } else {
-            ADD_FAILURE() << "pelt was killed by signal " << (WIFSIGNALED(wstatus) ? WTERMSIG(wstatus) : 0)
-                          << "; stderr:\n"
-                          << run.err;
-        }
-        return run;
+        return run_child(std::move(strings), std::move(environment), cwd, out_path, err_path,
+                         std::chrono::seconds(120));
     }
 
     // The names in dir_ (and, recursively, below it).

@@ -33,6 +33,7 @@
 #include "pelt/engine/offscreen.h"
 #include "pelt/engine/shell_renderer.h"
 #include "pelt/gpu/context.h"
+#include "support/child_process.h"
 
 extern char** environ;
 
@@ -40,21 +41,13 @@ namespace {
 
 namespace fs = std::filesystem;
 using Args = std::vector<std::string>;
+using pelt::test::Outcome;
+using pelt::test::read_text;
+using pelt::test::run_child;
 
 constexpr int exit_usage = 2;
 constexpr uint32_t width = 320;
 constexpr uint32_t height = 240;
-
-struct Outcome {
-    int status = -1;
-    std::string out;
-    std::string err;
-};
-
-std::string read_text(const fs::path& path) {
-    std::ifstream stream(path, std::ios::binary);
-    return std::string(std::istreambuf_iterator<char>(stream), std::istreambuf_iterator<char>());
-}
 
 bool contains(const std::string& text, const std::string& part) {
     return text.find(part) != std::string::npos;
@@ -182,70 +175,8 @@ protected:
             env_strings.emplace_back(*e);
         }
         env_strings.insert(env_strings.end(), extra_env.begin(), extra_env.end());
-        // Everything the child needs is built before fork: between fork and exec only async-signal-safe
-        // calls are allowed.
-        std::vector<char*> argv;
-        for (std::string& s : strings) {
-            argv.push_back(s.data());
-        }
-        argv.push_back(nullptr);
-        std::vector<char*> envp;
-        for (std::string& s : env_strings) {
-            envp.push_back(s.data());
-        }
-        envp.push_back(nullptr);
-
-        const pid_t pid = ::fork();
-        if (pid < 0) {
-            ADD_FAILURE() << "fork failed";
-            return {};
-        }
-        if (pid == 0) {
-            const int in = ::open("/dev/null", O_RDONLY);
-            const int out = ::open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-            const int err = ::open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-            if (in < 0 || out < 0 || err < 0 || ::dup2(in, 0) < 0 || ::dup2(out, 1) < 0 ||
-                ::dup2(err, 2) < 0 || ::chdir(cwd.c_str()) != 0) {
-                ::_exit(126);
-            }
-            for (const int fd : {in, out, err}) {
-                if (fd > 2) {
-                    ::close(fd);
-                }
-            }
-            ::execve(argv[0], argv.data(), envp.data());
-            ::_exit(127);
-        }
-
-        const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(180);
-        int wstatus = 0;
-        Outcome outcome;
-        while (true) {
-            const pid_t done = ::waitpid(pid, &wstatus, WNOHANG);
-            if (done == pid) {
-                break;
-            }
-            if (done < 0 && errno == EINTR) {
-                continue;
-            }
-            if (done < 0 || std::chrono::steady_clock::now() > deadline) {
-                ::kill(pid, SIGKILL);
-                ::waitpid(pid, &wstatus, 0);
-                ADD_FAILURE() << program << " did not finish within 180 s";
-                break;
-            }
-            std::this_thread::sleep_for(std::chrono::milliseconds(5));
-        }
-        outcome.out = read_text(out_path);
-        outcome.err = read_text(err_path);
-        if (WIFEXITED(wstatus)) {
-            outcome.status = WEXITSTATUS(wstatus);
-        } else {
-            ADD_FAILURE() << program << " was killed by signal "
-                          << (WIFSIGNALED(wstatus) ? WTERMSIG(wstatus) : 0) << "; stderr:\n"
-                          << outcome.err;
-        }
-        return outcome;
+        return run_child(std::move(strings), std::move(env_strings), cwd, out_path, err_path,
+                         std::chrono::seconds(180));
     }
 
     // pelt-viewer under xvfb-run (a declared dependency: its absence fails, it does not skip).
