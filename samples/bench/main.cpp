@@ -11,13 +11,16 @@
 #include <thread>
 #include <vector>
 
+#include "bake_tradeoff_case.h"
 #include "pelt/bake/bake.h"
 #include "pelt/bake/config.h"
 #include "pelt/gpu/context.h"
 #include "pelt/gpu/error.h"
 #include "reference_case.h"
 #include "render_case.h"
+#include "render_error_case.h"
 #include "skip_case.h"
+#include "tradeoff.h"
 
 namespace {
 
@@ -146,15 +149,21 @@ int main(int argc, char** argv) {
     std::vector<std::string> only;
     pelt::bench::RenderCaseOptions render_options;
     pelt::bench::ReferenceCaseOptions reference_options;
+    pelt::bench::BakeTradeoffOptions tradeoff_options;
+    pelt::bench::RenderErrorOptions render_error_options;
+    const std::vector<std::string> case_names = {
+        "default",  "large",        "render",        "skip",           "reference",         "transfer-error",
+        "zh-error", "render-bands", "render-shells", "render-storage", "render-evaluation", "render-lod"};
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
         if (a == "--markdown" && i + 1 < argc) {
             markdown = argv[++i];
         } else if (a == "--case" && i + 1 < argc) {
             only.push_back(argv[++i]);
-            if (only.back() != "default" && only.back() != "large" && only.back() != "render" &&
-                only.back() != "skip" && only.back() != "reference") {
-                std::cerr << "pelt-bench: --case expects default, large, render, skip or reference, got '"
+            if (std::find(case_names.begin(), case_names.end(), only.back()) == case_names.end()) {
+                std::cerr << "pelt-bench: --case expects default, large, render, skip, reference, "
+                             "transfer-error, zh-error, render-bands, render-shells, render-storage, "
+                             "render-evaluation or render-lod, got '"
                           << only.back() << "'\n";
                 return 2;
             }
@@ -166,18 +175,34 @@ int main(int argc, char** argv) {
                 return 2;
             }
             render_options.rounds = uint32_t(std::stoul(n));
+            tradeoff_options.rounds = render_options.rounds;
+            render_error_options.rounds = render_options.rounds;
+        } else if (a == "--csv-dir" && i + 1 < argc) {
+            tradeoff_options.csv_dir = argv[++i];
+            render_error_options.csv_dir = tradeoff_options.csv_dir;
+            if (tradeoff_options.csv_dir.empty()) {
+                std::cerr << "pelt-bench: --csv-dir expects a directory\n";
+                return 2;
+            }
         } else if (a == "--images" && i + 1 < argc) {
             reference_options.images = argv[++i];
+        } else if (a == "--reference-cache" && i + 1 < argc) {
+            reference_options.cache = argv[++i];
+            render_error_options.cache = reference_options.cache;
         } else if (a == "--reference-size" && i + 1 < argc) {
-            if (std::sscanf(argv[++i], "%ux%u", &reference_options.width, &reference_options.height) != 2) {
+            if (std::sscanf(argv[++i], "%ux%u", &reference_options.width, &reference_options.height) != 2 ||
+                reference_options.width == 0 || reference_options.height == 0) {
                 std::cerr << "pelt-bench: --reference-size expects WxH\n";
                 return 2;
             }
+            render_error_options.width = reference_options.width;
+            render_error_options.height = reference_options.height;
         } else if (a == "-h" || a == "--help") {
             std::cout
-                << "usage: pelt-bench [--case default|large|render|skip|reference]... [--rounds N] "
-                   "[--markdown FILE]\n"
-                   "                  [--reference-size WxH] [--images DIR]\n"
+                << "usage: pelt-bench [--case "
+                   "default|large|render|skip|reference|transfer-error|zh-error]...\n"
+                   "                  [--rounds N] [--markdown FILE] [--reference-size WxH] [--images DIR]\n"
+                   "                  [--csv-dir DIR]\n"
                    "default, large: times voxelize, transfer and zh_fit on the GPU (Vulkan) and CPU "
                    "backends,\n"
                    "  on the same inputs, for the default config and a large one (128x128x32, 1024 "
@@ -189,7 +214,20 @@ int main(int argc, char** argv) {
                    "  hidden voxels (N rounds).\n"
                    "reference: PRT vs the CPU reference renderer on the plane (docs/accuracy.md; minutes,\n"
                    "  only when named), --reference-size WxH (default 512x384), PNGs into --images DIR.\n"
-                   "Without --case: all four but reference. --markdown writes the tables to FILE.\n";
+                   "  --reference-cache DIR keeps the reference renders there (keyed on the scene and fur).\n"
+                   "transfer-error: SH transfer GPU time against its error vs a converged bake (Fibonacci\n"
+                   "  N=16384) for N = 16 .. 4096 directions, Fibonacci and random (minutes, only when "
+                   "named).\n"
+                   "zh-error: ZH fit GPU time against the fit's error for K = 16 .. 4096 candidates, paper\n"
+                   "  and refined mode (minutes, only when named). Both take N rounds (default 7) and print\n"
+                   "  a table and whether the default is on the Pareto front; with --csv-dir DIR (created\n"
+                   "  when missing) each also writes DIR/<case>.csv for scripts/plot_tradeoffs.py; without\n"
+                   "  it no CSV is written.\n"
+                   "render-bands, render-shells, render-storage, render-evaluation: PRT settings on the\n"
+                   "  default plane against the reference (--reference-size, --reference-cache as for\n"
+                   "  reference; the reference is rendered once and cached), CSVs like transfer-error.\n"
+                   "render-lod: the shell LOD's counts against 16 shells as the torus recedes.\n"
+                   "Without --case: default, large, render and skip. --markdown writes the tables to FILE.\n";
             return 0;
         } else {
             std::cerr << "pelt-bench: unknown argument '" << a << "' (try --help)\n";
@@ -225,12 +263,28 @@ int main(int argc, char** argv) {
             const std::string table = pelt::bench::run_reference_case(reference_options);
             md << (md.tellp() > 0 ? "\n" : "") << table;
         }
-        if (!markdown.empty()) {
-            std::ofstream out(markdown);
-            out << md.str();
-            if (!out) {
-                throw pelt::Error("pelt-bench: cannot write '" + markdown + "'");
+        const auto named = [&](const std::string& name) {
+            return std::find(only.begin(), only.end(), name) != only.end();
+        };
+        if (named("transfer-error")) {
+            const std::string table = pelt::bench::run_transfer_error_case(tradeoff_options);
+            std::cout << table << std::flush;
+            md << (md.tellp() > 0 ? "\n" : "") << table;
+        }
+        if (named("zh-error")) {
+            const std::string table = pelt::bench::run_zh_error_case(tradeoff_options);
+            std::cout << table << std::flush;
+            md << (md.tellp() > 0 ? "\n" : "") << table;
+        }
+        for (const std::string& name : only) {
+            if (pelt::bench::is_render_error_case(name)) {
+                const std::string table = pelt::bench::run_render_error_case(name, render_error_options);
+                std::cout << table << std::flush;
+                md << (md.tellp() > 0 ? "\n" : "") << table;
             }
+        }
+        if (!markdown.empty()) {
+            pelt::bench::write_text_file(markdown, md.str());
         }
     } catch (const std::exception& e) {
         std::cerr << "pelt-bench: error: " << e.what() << "\n";

@@ -3,6 +3,7 @@
 // form and in variants that each relax one of its approximations (more shells, more SH bands), and once by
 // the reference renderer on the CPU; every PRT image is compared with the reference.
 #include "reference_case.h"
+#include "reference_store.h"
 
 #include <chrono>
 #include <cmath>
@@ -115,27 +116,18 @@ std::string run_reference_case(const ReferenceCaseOptions& options) {
     scene.background = background;
     engine::ReferenceOptions reference_options;
     reference_options.directions = options.directions;
-    int shown = -1;
-    reference_options.progress = [&shown](double fraction) {
-        const int percent = int(fraction * 100.0);
-        if (percent / 10 != shown / 10) {
-            shown = percent;
-            std::cerr << "reference: " << percent << "%\n";
-        }
-    };
-    auto start = std::chrono::steady_clock::now();
-    const engine::ReferenceImage reference = engine::render_reference(scene, bake5, w, h, reference_options);
-    const double reference_ms = ms_since(start);
+    double reference_ms = 0.0;
+    const engine::ReferenceImage reference =
+        cached_reference(options.cache, "reference", scene, bake5, w, h, reference_options, &reference_ms);
     // The shell diagnostic: PRT's 16 shells, alphas and sample heights, lit exactly.
     engine::ReferenceOptions diagnostic_options = reference_options;
     diagnostic_options.shells = 16;
-    start = std::chrono::steady_clock::now();
-    const engine::ReferenceImage diagnostic =
-        engine::render_reference(scene, bake5, w, h, diagnostic_options);
-    const double diagnostic_ms = ms_since(start);
+    double diagnostic_ms = 0.0;
+    const engine::ReferenceImage diagnostic = cached_reference(
+        options.cache, "shell diagnostic", scene, bake5, w, h, diagnostic_options, &diagnostic_ms);
     diagnostic_options.shell_opacity = engine::ReferenceOptions::ShellOpacity::medium;
-    const engine::ReferenceImage diagnostic_medium =
-        engine::render_reference(scene, bake5, w, h, diagnostic_options);
+    const engine::ReferenceImage diagnostic_medium = cached_reference(
+        options.cache, "shell diagnostic (medium opacity)", scene, bake5, w, h, diagnostic_options);
     const std::vector<std::byte> reference16 = engine::to_rgba16f(reference);
     const std::vector<std::byte> diagnostic16 = engine::to_rgba16f(diagnostic);
 
@@ -202,7 +194,7 @@ std::string run_reference_case(const ReferenceCaseOptions& options) {
         frame.tiling = layout.tiling;
         // The first frame builds the pipelines (lavapipe compiles at the first draw); time the second.
         engine::render_offscreen(*ctx, renderer, target, mesh, *v.fur, frame, background);
-        start = std::chrono::steady_clock::now();
+        const auto start = std::chrono::steady_clock::now();
         const std::vector<std::byte> texels =
             engine::render_to_image(*ctx, renderer, target, mesh, *v.fur, frame, background);
         row(v.name, "reference", texels, reference, ms_since(start));

@@ -10,6 +10,7 @@ struct ReferenceCaseOptions {
     uint32_t height = 384;
     uint32_t directions = 1024; // the reference's environment directions
     std::string images;         // directory for the PRT, reference and error PNGs (empty: none written)
+    std::string cache;          // directory of reference renders (reference_store.h; empty: none)
 };
 
 // The accuracy case (docs/accuracy.md): the default fur on the plane rendered by the shell renderer (PRT,

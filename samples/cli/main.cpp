@@ -46,7 +46,7 @@ constexpr const char* usage_text = R"(usage:
               [--env-up X,Y,Z] [--env-forward X,Y,Z] [--light DIR,RGB]... [--window W]
               [--camera EX,EY,EZ[,TX,TY,TZ[,FOV]]] [--size WxH] [--shells N] [--fur-length L]
               [--tiling U,V] [--shading prt|fill|reference] [--reference-directions N]
-              [--evaluation full|band|table] [--frames N]
+              [--evaluation full|band|table] [--opacity medium|coverage] [--frames N]
               [--no-cache] [--timings] [--validate] [--device NAME] -o OUT.png|OUT.exr
   pelt --help
 
@@ -104,9 +104,12 @@ render    draw a mesh with shell fur, PRT-shaded, headless into OUT.png (sRGB, s
   --evaluation E    how a fragment evaluates a lobe's band: full, band or table (default: the band
                     table for bands 3 and up)
                     (docs/rendering.md "Per-fragment cost")
+  --opacity O       a shell's alpha: medium (default: the fur's medium along the view ray through the
+                    shell's slab, 1 - exp(-r rho l)) or coverage (the paper's alpha = density)
+                    (docs/rendering.md "Shell opacity")
   --frames N        with --timings, the frames timed after the first (default 5)
   --timings         print {"device", "frame_ms", "passes": {"skin": {"gpu_ms"}, "shells": {"gpu_ms"}},
-                    "frames", "first_frame_ms", "size", "shells", "shading", "evaluation"} as JSON on
+                    "frames", "first_frame_ms", "size", "shells", "shading", "evaluation", "opacity"} as JSON on
                     stdout: medians over the timed frames (frame_ms: submit to completion, no read-back);
                     without --fur also "cache": "hit" or "miss" when the bake cache was used
   --validate, --device NAME   as for bake
@@ -670,6 +673,7 @@ int run_render(const std::vector<std::string>& args) {
     std::string shading_name = "prt";
     std::string reference_directions_text = "1024";
     std::string evaluation_name = "table";
+    std::string opacity_name = "medium";
     std::string frames_text = "5";
     std::string output;
     std::string device;
@@ -691,6 +695,7 @@ int run_render(const std::vector<std::string>& args) {
                            {"--shading", &shading_name},
                            {"--reference-directions", &reference_directions_text},
                            {"--evaluation", &evaluation_name},
+                           {"--opacity", &opacity_name},
                            {"--frames", &frames_text},
                            {"--device", &device},
                            {"-o", &output},
@@ -749,6 +754,13 @@ int run_render(const std::vector<std::string>& args) {
         frame.evaluation = pelt::engine::ShellEvaluation::table;
     } else {
         throw UsageError("render: --evaluation expects full, band or table, got '" + evaluation_name + "'");
+    }
+    if (opacity_name == "medium") {
+        frame.opacity = pelt::engine::ShellOpacity::medium;
+    } else if (opacity_name == "coverage") {
+        frame.opacity = pelt::engine::ShellOpacity::coverage;
+    } else {
+        throw UsageError("render: --opacity expects medium or coverage, got '" + opacity_name + "'");
     }
     const uint32_t frames = parse_count(frames_text, 1, 10000, "--frames");
     const pelt::engine::Window window = parse_window("render", window_name);
@@ -901,6 +913,7 @@ int run_render(const std::vector<std::string>& args) {
         j["shells"] = frame.shells;
         j["shading"] = shading_name;
         j["evaluation"] = evaluation_name;
+        j["opacity"] = opacity_name;
         if (!fur_cache.empty()) {
             j["cache"] = fur_cache;
         }

@@ -13,6 +13,7 @@ PELT_CONST int SHELL_SPEC_AXES = 1;       // constant_id 1: SHELL_AXES_*
 PELT_CONST int SHELL_SPEC_BANDS = 2;      // constant_id 2: the fur's bands, 1 .. SH_MAX_BANDS
 PELT_CONST int SHELL_SPEC_EVAL = 3;       // constant_id 3: SHELL_EVAL_*
 PELT_CONST int SHELL_SPEC_TABLE_FROM = 4; // constant_id 4: under SHELL_EVAL_TABLE, the first band fetched
+PELT_CONST int SHELL_SPEC_OPACITY = 5;    // constant_id 5: SHELL_OPACITY_*
 PELT_CONST int SHELL_PASS_SKIN = 0;       // the opaque mesh, PRT-shaded with level 0
 PELT_CONST int SHELL_PASS_PRT = 1;        // blended shells, PRT-shaded
 PELT_CONST int SHELL_PASS_FILL = 2;       // blended shells, density only (the fill-rate floor)
@@ -25,6 +26,17 @@ PELT_CONST int SHELL_AXES_OCT = 1;        // axes texture holds two octahedral a
 PELT_CONST int SHELL_EVAL_FULL = 0;
 PELT_CONST int SHELL_EVAL_BAND = 1;
 PELT_CONST int SHELL_EVAL_TABLE = 2;
+// A shell's alpha (docs/rendering.md "Shell opacity"): the medium's, 1 - exp(-optical depth of the view
+// ray's path through the slab the shell stands for), or the paper's coverage, alpha = density whatever
+// the view.
+PELT_CONST int SHELL_OPACITY_MEDIUM = 0;
+PELT_CONST int SHELL_OPACITY_COVERAGE = 1;
+// The medium opacity's cap on the view path through one slab, in slab thicknesses: a shell seen within
+// asin(1/64) = 0.9 degrees of edge-on (or with its interpolated normal turned past the view at a
+// silhouette, where the path would be infinite or 0/0) counts 64 thicknesses. At the default fur (one
+// slab's optical depth along the normal = density) a slab of density >= 0.07 is then opaque to within
+// exp(-64 * 0.07) = 1.1%, so the cap changes only near-empty slabs seen edge-on.
+PELT_CONST float SHELL_MAX_PATH_RATIO = 64.0f;
 
 // The band table: SHELL_TABLE_SIZE^2 texels per band l = 1 .. bands-1 (layer l - 1), RGBA32F, texel (i, j)
 // holding sum_m Y_lm(d) L_lm at d = oct_decode(band_table_oct(i, j)). Texel centres sit on the square's
@@ -59,6 +71,9 @@ struct ShellFrame {
     mat4 normal_matrix;           // inverse transpose of model's upper 3x3 (in a mat4)
     vec4 albedo;                  // rgb, w unused
     vec4 lighting[SH_MAX_COEFFS]; // RGB SH of the incident radiance, zero past its bands
+    // The camera in world space, homogeneous: (position, 1) for a perspective view, (direction towards
+    // the camera, 0) for an orthographic one; eye.xyz - eye.w * p points from p towards the camera.
+    vec4 eye;
 };
 
 // Push constants (both stages).
@@ -68,8 +83,14 @@ struct ShellPush {
     uint bands;       // L, the fur's bands
     float fur_length; // object-space length of the outermost shell's offset
     vec2 tiling;      // fur tiles per unit of uv
+    // The fur volume's stretch along the tangent and the bitangent relative to the normal: volume units
+    // per world unit along u and v over those along the normal (1, 1: the volume is isotropic in world
+    // space; shell_medium_opacity).
+    vec2 anisotropy;
+    float optical_height; // r * height: the fur's optical depth along the normal at density 1
     uint pad0;
     uint pad1;
+    uint pad2;
 };
 
 // The fur level shell i of n samples: k = min(Z - 1, floor((i + 0.5) / n * Z)), the level whose slab
@@ -78,12 +99,27 @@ PELT_FN uint shell_level(uint i, uint n, uint levels) {
     return min(levels - 1u, uint(floor((float(i) + 0.5f) / float(n) * float(levels))));
 }
 
+// The medium opacity of a shell (SHELL_OPACITY_MEDIUM) of density `density`, one of `shells` slabs of the
+// fur, seen along `view` (towards the camera, any length > 0) given in the tangent frame (t, b, n): the
+// view ray's path through the slab is (height / shells) * |A view| / |view.z| in volume units, A =
+// diag(anisotropy, 1), its optical depth density * optical_height / shells times that ratio, capped at
+// SHELL_MAX_PATH_RATIO slab thicknesses. The alphas of n shells of one density then composite to
+// 1 - exp(-density * optical_height * ratio) whatever n: the opacity of the whole fur along the view.
+PELT_FN float shell_medium_opacity(float density, float optical_height, uint shells, vec3 view, vec2 anisotropy) {
+    const float across = abs(view.z);
+    const float path = length(vec3(anisotropy.x * view.x, anisotropy.y * view.y, view.z));
+    const float ratio = across * SHELL_MAX_PATH_RATIO > path ? path / across : SHELL_MAX_PATH_RATIO;
+    return 1.0f - exp(-density * (optical_height / float(shells)) * ratio);
+}
+
 #ifdef __cplusplus
 // The layouts as the shaders see them (this header is included by shaders/common/cxx.h).
 static_assert(sizeof(ShellVertex) == 48 && offsetof(ShellVertex, tangent) == 24 &&
               offsetof(ShellVertex, uv) == 40);
-static_assert(sizeof(ShellFrame) == 1232 && offsetof(ShellFrame, lighting) == 208);
-static_assert(sizeof(ShellPush) == 32 && offsetof(ShellPush, tiling) == 16);
+static_assert(sizeof(ShellFrame) == 1248 && offsetof(ShellFrame, lighting) == 208 &&
+              offsetof(ShellFrame, eye) == 1232);
+static_assert(sizeof(ShellPush) == 48 && offsetof(ShellPush, tiling) == 16 && offsetof(ShellPush, anisotropy) == 24 &&
+              offsetof(ShellPush, optical_height) == 32);
 #endif
 
 #endif

@@ -2,9 +2,11 @@
 // The shell renderer's fragment shader (docs/rendering.md "Shell renderer"). Skin: opaque, PRT with fur
 // level 0's lobes (the light that reaches the skin through the fur above it). Shells: the density of the
 // shell's level, discarded at 0 before any PRT math, then PRT with that level's lobes; premultiplied
-// output with alpha = density. Fill: density only, the fill-rate floor. The band count, the axis encoding
-// and the evaluation strategy are specialization constants, so every loop below unrolls to straight-line
-// code for exactly the fur's bands (docs/rendering.md "Per-fragment cost").
+// output with the shell's opacity as alpha: the medium's along the view (shell_medium_opacity) or the
+// level's coverage (docs/rendering.md "Shell opacity"). Fill: the opacity only, the fill-rate floor. The
+// band count, the axis encoding, the evaluation strategy and the opacity are specialization constants, so
+// every loop below unrolls to straight-line code for exactly the fur's bands (docs/rendering.md
+// "Per-fragment cost").
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
 
@@ -19,11 +21,13 @@ layout(constant_id = 3) const int EVAL = SHELL_EVAL_BAND;
 // Under SHELL_EVAL_TABLE, bands below TABLE_FROM are still evaluated (band 1 is linear in the axis,
 // cheaper than a fetch); docs/rendering.md "Per-fragment cost" has the measurements behind the default.
 layout(constant_id = 4) const int TABLE_FROM = 1;
+layout(constant_id = 5) const int OPACITY = SHELL_OPACITY_MEDIUM;
 
 layout(location = 0) in vec3 in_normal;
 layout(location = 1) in vec4 in_tangent;
 layout(location = 2) in vec2 in_uv;
 layout(location = 3) flat in uint in_level;
+layout(location = 4) in vec3 in_world;
 
 layout(location = 0) out vec4 out_color;
 
@@ -44,11 +48,22 @@ void main() {
     const float level = float(in_level);
     const float z = float(push.levels);
     const vec2 density_g0 = texture(density_texture, vec3(in_uv, level)).rg;
+    const vec3 n = normalize(in_normal);
+    const vec3 t = normalize(in_tangent.xyz - dot(in_tangent.xyz, n) * n);
+    const vec3 b = in_tangent.w * cross(n, t);
+    const mat3 tbn = mat3(t, b, n);
     float alpha = 1.0;
     if (PASS != SHELL_PASS_SKIN) {
-        alpha = clamp(density_g0.r, 0.0, 1.0);
-        if (alpha <= 0.0) {
+        // Bilinear filtering of non-negative texels is non-negative; a negative or NaN density is a
+        // broken texture and draws nothing.
+        if (!(density_g0.r > 0.0)) {
             discard;
+        }
+        if (OPACITY == SHELL_OPACITY_MEDIUM) {
+            const vec3 view = (frame.eye.xyz - frame.eye.w * in_world) * tbn;
+            alpha = shell_medium_opacity(density_g0.r, push.optical_height, push.shells, view, push.anisotropy);
+        } else {
+            alpha = min(density_g0.r, 1.0);
         }
     }
     if (PASS == SHELL_PASS_FILL) {
@@ -88,10 +103,6 @@ void main() {
         }
     }
     const float g0 = density_g0.g;
-    const vec3 n = normalize(in_normal);
-    const vec3 t = normalize(in_tangent.xyz - dot(in_tangent.xyz, n) * n);
-    const vec3 b = in_tangent.w * cross(n, t);
-    const mat3 tbn = mat3(t, b, n);
     vec3 radiance;
     vec3 lighting[SH_MAX_COEFFS];
     [[unroll]] for (int j = 0; j < SH_MAX_COEFFS; ++j) {

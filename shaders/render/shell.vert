@@ -19,6 +19,7 @@ layout(location = 0) out vec3 out_normal;
 layout(location = 1) out vec4 out_tangent;
 layout(location = 2) out vec2 out_uv;
 layout(location = 3) flat out uint out_level;
+layout(location = 4) out vec3 out_world;
 
 layout(std140, binding = 0) uniform FrameBlock { ShellFrame frame; };
 layout(push_constant) uniform Push { ShellPush push; };
@@ -33,6 +34,7 @@ void main() {
     }
     const vec4 world = frame.model * vec4(in_position + offset * in_normal, 1.0);
     gl_Position = frame.view_projection * world;
+    out_world = world.xyz;
     out_normal = mat3(frame.normal_matrix) * in_normal;
     out_tangent = vec4(mat3(frame.model) * in_tangent.xyz, in_tangent.w);
     out_uv = in_uv * push.tiling;

@@ -4,6 +4,7 @@
 // (tests/cli/golden_test.cpp has those): an option must change the image when it should and keep it when
 // it should not.
 #include <algorithm>
+#include <iterator>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
@@ -497,6 +498,26 @@ TEST_F(RenderOptions, EvaluationsAgree) {
     EXPECT_GT(reds.size(), 30u);
 }
 
+// --opacity ----------------------------------------------------------------------------------------------
+
+// medium (the default) and coverage draw the same pixels (the fur's silhouette is where density is > 0 in
+// both) with different alphas: the default camera sees the fur obliquely, so the medium's shells are more
+// opaque than their coverage at the top of the fur and less at its sparse bottom; the images differ.
+TEST_F(RenderOptions, OpacityModes) {
+    const Image8 standard = rendered({}, "default.png");
+    const Image8 medium = rendered({"--opacity", "medium"}, "medium.png");
+    const Image8 coverage = rendered({"--opacity", "coverage"}, "coverage.png");
+    ASSERT_FALSE(HasFailure());
+    EXPECT_EQ(difference(standard, medium, 0).over, 0u);
+    // The same silhouette, but for pixels where one mode's faint fringe rounds to the background in 8 bits.
+    const std::set<size_t> a = covered(medium);
+    const std::set<size_t> b = covered(coverage);
+    std::vector<size_t> either;
+    std::set_symmetric_difference(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(either));
+    EXPECT_LE(double(either.size()), 0.02 * double(a.size()));
+    EXPECT_GT(difference(medium, coverage, 4).over, covered(medium).size() / 10);
+}
+
 // --light, --window ---------------------------------------------------------------------------------------
 
 TEST_F(RenderOptions, LightDirectionChangesTheImage) {
@@ -615,6 +636,7 @@ std::vector<BadCase> bad_cases() {
          {"square.exr", "2:1"},
          map("square.exr", 32, 32, 1.0f)},
         {"EvaluationBogus", {"--evaluation", "bogus"}, exit_usage, {"--evaluation", "'bogus'"}},
+        {"OpacityBogus", {"--opacity", "alpha"}, exit_usage, {"--opacity", "'alpha'"}},
         {"LightOfTwoNumbers", {"--light", "1,2"}, exit_usage, {"--light", "'1,2'"}},
         {"LightWithNan", {"--light", "0,0,1,nan,1,1"}, exit_usage, {"--light"}},
         {"WindowBogus", {"--window", "x"}, exit_usage, {"--window", "'x'"}},

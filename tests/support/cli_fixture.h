@@ -51,7 +51,9 @@ protected:
         std::filesystem::remove_all(root_, ec);
     }
 
-    // Runs PELT_CLI with `args` in dir_, stdin from /dev/null, stdout and stderr each to its own file.
+    // Runs PELT_CLI with `args` in dir_, stdin from /dev/null, stdout and stderr each to its own file. The
+    // time limit only catches a hung child: lavapipe compiles the full-basis shell pipeline (--evaluation
+    // full, every loop unrolled) in 55-90 s on the 2-core machine when other tests share it.
     Outcome pelt(const std::vector<std::string>& args) {
         const std::string out_path = (root_ / "stdout").string();
         const std::string err_path = (root_ / "stderr").string();
@@ -69,7 +71,7 @@ protected:
             environment.push_back(name + "=" + value);
         }
         return run_child(std::move(strings), std::move(environment), cwd, out_path, err_path,
-                         std::chrono::seconds(120));
+                         std::chrono::seconds(300));
     }
 
     // The names in dir_ (and, recursively, below it).

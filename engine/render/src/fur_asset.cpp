@@ -269,7 +269,8 @@ std::vector<float> decode_lobes(const FurTextures& t) {
 
 FurAsset::FurAsset(const gpu::Context& ctx, const bake::BakeResult& bake, const StorageOptions& storage)
     : storage_(storage), bands_(bake.config.transfer.bands), size_(bake.config.volume.size),
-      tile_(bake.config.volume.tile), height_(bake.config.volume.height) {
+      tile_(bake.config.volume.tile), height_(bake.config.volume.height),
+      extinction_(bake.config.transfer.extinction) {
     const FurTextures textures = encode_fur_textures(bake, storage);
     // TRANSFER_SRC lets tests (and tools) read the textures back.
     const VkImageUsageFlags usage =

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <cstring>
 #include <string>
 #include <vector>
@@ -117,6 +118,80 @@ FurLayout default_fur_layout(const Mesh& mesh, float tile, float height) {
     return layout;
 }
 
+glm::vec4 camera_eye(const glm::mat4& view_projection) {
+    // The camera centre C is the null vector of the clip transform's x, y and w rows: every point along
+    // a ray through C maps to the same (x/w, y/w), and C itself to w = 0. inverse(VP) (0, 0, 1, 0) is
+    // that null vector up to scale (its x, y, w rows give 0); for an orthographic view it is the
+    // direction of increasing depth, w = 0.
+    const glm::dvec4 h = glm::inverse(glm::dmat4(view_projection)) * glm::dvec4(0.0, 0.0, 1.0, 0.0);
+    const double scale = glm::length(glm::dvec3(h));
+    if (!(scale > 0.0) || !std::isfinite(scale) || !std::isfinite(h.w)) {
+        throw Error("camera_eye: the view-projection matrix is singular or not finite");
+    }
+    // |w| below 1e-12 of |xyz|: a camera farther than 1e12 scene units, orthographic to float precision.
+    if (std::abs(h.w) > 1e-12 * scale) {
+        return glm::vec4(glm::vec3(glm::dvec3(h) / h.w), 1.0f);
+    }
+    return glm::vec4(glm::vec3(-glm::dvec3(h) / scale), 0.0f);
+}
+
+glm::vec2 fur_anisotropy(glm::vec2 uv_scale, glm::vec2 tiling, float fur_length, float tile, float height) {
+    glm::vec2 anisotropy(1.0f);
+    // Volume units per world unit: tile * tiling / uv_scale along u and v, height / fur_length along the
+    // normal.
+    const float normal_rate = height / fur_length;
+    for (int c = 0; c < 2; ++c) {
+        const float rate = tile * tiling[c] / uv_scale[c];
+        if (uv_scale[c] > 0.0f && std::isfinite(rate) && normal_rate > 0.0f && std::isfinite(normal_rate)) {
+            anisotropy[c] = rate / normal_rate;
+        }
+    }
+    return anisotropy;
+}
+
+float projected_fur_pixels(const glm::mat4& view_projection, const glm::mat4& model, glm::vec3 bounds_min,
+                           glm::vec3 bounds_max, float fur_length, VkExtent2D extent) {
+    if (extent.width == 0 || extent.height == 0) {
+        throw Error("projected_fur_pixels: the viewport extent must be non-zero");
+    }
+    const glm::dmat4 vp = glm::dmat4(view_projection) * glm::dmat4(model);
+    const glm::vec4 eye = camera_eye(view_projection * model); // in object space
+    const glm::dvec3 centre = 0.5 * (glm::dvec3(bounds_min) + glm::dvec3(bounds_max));
+    // The bounding sphere grows by the fur itself (object units).
+    const double radius = 0.5 * glm::length(glm::dvec3(bounds_max) - glm::dvec3(bounds_min)) + fur_length;
+    glm::dvec3 toward = eye.w != 0.0f ? glm::dvec3(eye) - centre : glm::dvec3(eye);
+    const double distance = glm::length(toward);
+    if (eye.w != 0.0f && !(distance > radius)) {
+        return std::numeric_limits<float>::infinity();
+    }
+    toward /= distance;
+    const glm::dvec3 nearest = eye.w != 0.0f ? centre + radius * toward : centre;
+    // Two directions perpendicular to the view there: the fur's longest on-screen extent lies in their
+    // plane (to first order in fur_length / distance).
+    const glm::dvec3 helper = std::abs(toward.z) < 0.9 ? glm::dvec3(0.0, 0.0, 1.0) : glm::dvec3(1.0, 0.0, 0.0);
+    const glm::dvec3 u = glm::normalize(glm::cross(toward, helper));
+    const glm::dvec3 v = glm::cross(toward, u);
+    const auto pixel = [&](glm::dvec3 p) {
+        const glm::dvec4 clip = vp * glm::dvec4(p, 1.0);
+        return glm::dvec2(clip.x / clip.w * 0.5 * extent.width, clip.y / clip.w * 0.5 * extent.height);
+    };
+    const glm::dvec2 at = pixel(nearest);
+    const double length = fur_length;
+    const double longest =
+        std::max(glm::length(pixel(nearest + length * u) - at), glm::length(pixel(nearest + length * v) - at));
+    return std::isfinite(longest) ? float(longest) : std::numeric_limits<float>::infinity();
+}
+
+uint32_t lod_shells(float projected_pixels, uint32_t max_shells, float pixels_per_shell) {
+    if (!(pixels_per_shell > 0.0f) || !std::isfinite(pixels_per_shell) || max_shells == 0) {
+        throw Error("lod_shells: pixels_per_shell must be finite and > 0 and max_shells >= 1");
+    }
+    if (!(projected_pixels < float(max_shells) * pixels_per_shell)) {
+        return max_shells; // also infinite and NaN lengths
+    }
+    return std::max(1u, uint32_t(std::ceil(std::max(projected_pixels, 0.0f) / pixels_per_shell)));
+}
+
 ShLighting default_lighting(uint32_t bands) {
     const glm::vec3 direction = glm::normalize(glm::vec3(-0.4f, -0.6f, 0.7f));
     ShLighting lighting = directional_light(direction, glm::vec3(1.0f, 0.96f, 0.9f), bands);
@@ -169,6 +244,7 @@ MeshGpu::MeshGpu(const gpu::Context& ctx, const Mesh& mesh) {
     indices_ = upload_buffer(ctx, std::as_bytes(std::span(mesh.indices)), VK_BUFFER_USAGE_INDEX_BUFFER_BIT,
                              VK_PIPELINE_STAGE_2_INDEX_INPUT_BIT, VK_ACCESS_2_INDEX_READ_BIT, "mesh indices");
     index_count_ = uint32_t(mesh.indices.size());
+    uv_scale_ = engine::uv_scale(mesh);
 }
 
 ShellRenderer::ShellRenderer(const gpu::Context& ctx, VkFormat color_format, VkFormat depth_format)
@@ -278,13 +354,15 @@ VkPipeline ShellRenderer::pipeline(const PipelineKey& key) {
     const ShaderModule frag(device, pelt_spirv_shell_frag);
 
     const int pass = key.pass;
-    const std::array<int32_t, 5> constants{key.pass, key.axes, key.bands, key.evaluation, key.table_from};
-    const std::array<VkSpecializationMapEntry, 5> entries{{
+    const std::array<int32_t, 6> constants{key.pass,       key.axes,       key.bands,
+                                           key.evaluation, key.table_from, key.opacity};
+    const std::array<VkSpecializationMapEntry, 6> entries{{
         {uint32_t(shader::SHELL_SPEC_PASS), 0, sizeof(int32_t)},
         {uint32_t(shader::SHELL_SPEC_AXES), sizeof(int32_t), sizeof(int32_t)},
         {uint32_t(shader::SHELL_SPEC_BANDS), 2 * sizeof(int32_t), sizeof(int32_t)},
         {uint32_t(shader::SHELL_SPEC_EVAL), 3 * sizeof(int32_t), sizeof(int32_t)},
         {uint32_t(shader::SHELL_SPEC_TABLE_FROM), 4 * sizeof(int32_t), sizeof(int32_t)},
+        {uint32_t(shader::SHELL_SPEC_OPACITY), 5 * sizeof(int32_t), sizeof(int32_t)},
     }};
     const VkSpecializationInfo spec{uint32_t(entries.size()), entries.data(), sizeof(constants),
                                     constants.data()};
@@ -388,6 +466,9 @@ VkPipeline ShellRenderer::pipeline(const PipelineKey& key) {
         std::to_string(key.bands) + " bands, " + evaluations[key.evaluation] +
         (key.evaluation == shader::SHELL_EVAL_TABLE ? " from band " + std::to_string(key.table_from)
                                                     : std::string()) +
+        (skin                                          ? std::string()
+         : key.opacity == shader::SHELL_OPACITY_MEDIUM ? ", medium opacity"
+                                                       : ", coverage") +
         ")";
     ctx_.set_name(VK_OBJECT_TYPE_PIPELINE, uint64_t(pipeline), name.c_str());
     pipelines_.emplace(key, pipeline);
@@ -476,11 +557,16 @@ void ShellRenderer::record(VkCommandBuffer cmd, const DrawTarget& target, const 
                                                                        : shader::SHELL_EVAL_TABLE;
     // Only the table variant depends on table_from; the others share one pipeline whatever it is.
     const int table_from = evaluation == shader::SHELL_EVAL_TABLE ? int(frame.table_from) : 1;
-    const VkPipeline skin_pipeline = pipeline({shader::SHELL_PASS_SKIN, axes, bands, evaluation, table_from});
+    // The skin is opaque: one pipeline whatever the shells' opacity.
+    const VkPipeline skin_pipeline = pipeline(
+        {shader::SHELL_PASS_SKIN, axes, bands, evaluation, table_from, shader::SHELL_OPACITY_MEDIUM});
     const int shell_pass =
         frame.shading == ShellShading::fill ? shader::SHELL_PASS_FILL : shader::SHELL_PASS_PRT;
+    const int opacity =
+        frame.opacity == ShellOpacity::medium ? shader::SHELL_OPACITY_MEDIUM : shader::SHELL_OPACITY_COVERAGE;
     const VkPipeline shell_pipeline =
-        frame.shells > 0 ? pipeline({shell_pass, axes, bands, evaluation, table_from}) : VK_NULL_HANDLE;
+        frame.shells > 0 ? pipeline({shell_pass, axes, bands, evaluation, table_from, opacity})
+                         : VK_NULL_HANDLE;
 
     shader::ShellFrame uniforms{};
     uniforms.view_projection = frame.view_projection;
@@ -490,6 +576,7 @@ void ShellRenderer::record(VkCommandBuffer cmd, const DrawTarget& target, const 
     for (size_t i = 0; i < lighting.coefficients.size(); ++i) {
         uniforms.lighting[i] = glm::vec4(lighting.coefficients[i], 0.0f);
     }
+    uniforms.eye = camera_eye(frame.view_projection);
     // The previous record's draws read the uniforms (write-after-read: an execution dependency), then
     // this record's draws read the new ones.
     const VkPipelineStageFlags2 shader_stages = VK_PIPELINE_STAGE_2_VERTEX_SHADER_BIT |
@@ -547,7 +634,15 @@ void ShellRenderer::record(VkCommandBuffer cmd, const DrawTarget& target, const 
         }
     }
     const auto size = fur.size();
-    const shader::ShellPush push{frame.shells, size[2], fur.bands(), frame.fur_length, frame.tiling, 0u, 0u};
+    shader::ShellPush push{};
+    push.shells = frame.shells;
+    push.levels = size[2];
+    push.bands = fur.bands();
+    push.fur_length = frame.fur_length;
+    push.tiling = frame.tiling;
+    push.anisotropy =
+        fur_anisotropy(mesh.uv_scale(), frame.tiling, frame.fur_length, fur.tile(), fur.height());
+    push.optical_height = fur.extinction() * fur.height();
     const VkDeviceSize offset = 0;
     const VkBuffer vertex_buffer = mesh.vertices().handle();
     vkCmdBindVertexBuffers(cmd, 0, 1, &vertex_buffer, &offset);

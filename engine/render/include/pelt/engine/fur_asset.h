@@ -104,6 +104,7 @@ public:
     std::array<uint32_t, 3> size() const { return size_; } // X, Y, Z
     float tile() const { return tile_; }
     float height() const { return height_; }
+    float extinction() const { return extinction_; } // bake config transfer.extinction, r per tile unit
     // Bytes of all three textures' texels (what the GPU stores, without alignment padding).
     VkDeviceSize texture_bytes() const;
 
@@ -113,6 +114,7 @@ private:
     std::array<uint32_t, 3> size_{0, 0, 0};
     float tile_ = 0.0f;
     float height_ = 0.0f;
+    float extinction_ = 0.0f;
     gpu::Image density_;
     gpu::Image coefficients_;
     gpu::Image axes_;

@@ -95,8 +95,9 @@ struct ReferenceOptions {
     // instead of the SH lobes: it separates PRT's slicing from its SH approximation (docs/accuracy.md).
     // Plane and sphere only.
     uint32_t shells = 0;
-    // The diagnostic's shell opacity: the shell renderer's coverage alpha = clamp(density, 0, 1), or the
-    // medium's, 1 - exp(-r density l) with l the view ray's volume path through the shell's 1/n of the fur.
+    // The diagnostic's shell opacity (the shell renderer's ShellOpacity): the coverage alpha = clamp(density,
+    // 0, 1), or the medium's, 1 - exp(-r density l) with l the view ray's volume path through the shell's
+    // 1/n of the fur (measured from the exact local geometry, not shell_medium_opacity's mean anisotropy).
     enum class ShellOpacity { coverage, medium };
     ShellOpacity shell_opacity = ShellOpacity::coverage;
     // Called with the fraction of rows done, from the rendering threads (one at a time).

@@ -45,6 +45,8 @@ public:
     // The object-space bounding box of the positions.
     glm::vec3 bounds_min() const { return bounds_min_; }
     glm::vec3 bounds_max() const { return bounds_max_; }
+    // uv_scale(mesh) (pelt/engine/mesh.h): the mean world length of a unit of u and of v.
+    glm::vec2 uv_scale() const { return uv_scale_; }
 
 private:
     gpu::Buffer vertices_;
@@ -52,6 +54,7 @@ private:
     uint32_t index_count_ = 0;
     glm::vec3 bounds_min_{0.0f};
     glm::vec3 bounds_max_{0.0f};
+    glm::vec2 uv_scale_{0.0f};
 };
 
 // Where to draw: the caller's attachments, colour in COLOR_ATTACHMENT_OPTIMAL and depth in
@@ -78,6 +81,17 @@ enum class ShellEvaluation {
     table, // a bilinear fetch per lobe from the band table, rebuilt when the lighting changes
 };
 
+// A shell's alpha (docs/rendering.md "Shell opacity").
+enum class ShellOpacity {
+    // The medium's: 1 - exp(-r rho l) with l the view ray's volume path through the slab of height / n the
+    // shell stands for (shaders/common/shell_interface.h shell_medium_opacity). The fur's opacity along
+    // the view is then the bake's medium's whatever the view and the shell count n.
+    medium,
+    // The paper's: alpha = min(density, 1), the level's coverage, whatever the view and n (n shells per Z
+    // levels composite Z / n times the fur's coverage, docs/rendering.md).
+    coverage,
+};
+
 // One draw's parameters; the defaults in one place.
 struct Frame {
     glm::mat4 view_projection{1.0f}; // world -> Vulkan clip space (y down, depth 0..1)
@@ -93,6 +107,8 @@ struct Frame {
     ShellEvaluation evaluation = ShellEvaluation::table;
     // Under ShellEvaluation::table, bands 1 .. table_from-1 are still evaluated (band, not fetched).
     uint32_t table_from = 3;
+    // The default, medium, is the one measured closest to the reference renderer (docs/accuracy.md).
+    ShellOpacity opacity = ShellOpacity::medium;
 };
 
 // What band_table.comp writes for `lighting` truncated to `bands` (its CPU twin, in float): layer-major,
@@ -115,6 +131,32 @@ struct FurLayout {
 // direction whose uv scale is 0. Throws pelt::Error for an empty mesh or a non-positive
 // tile or height.
 FurLayout default_fur_layout(const Mesh& mesh, float tile, float height);
+
+// The camera of a view-projection matrix in world space, homogeneous (ShellFrame::eye): (centre, 1) for a
+// perspective projection, (unit direction towards the camera, 0) for an orthographic one. Throws
+// pelt::Error for a singular or non-finite matrix.
+glm::vec4 camera_eye(const glm::mat4& view_projection);
+
+// ShellPush::anisotropy: the fur volume's rate of volume units per world unit along u and v (tile * tiling
+// / uv_scale) over the rate along the normal (height / fur_length); 1 along a direction with uv_scale 0 or
+// a non-finite rate. A mesh's uv_scale is a mean (a sphere's u shrinks towards its poles), so the ratio is
+// exact on uniformly parameterised meshes (the plane) and a mean elsewhere.
+glm::vec2 fur_anisotropy(glm::vec2 uv_scale, glm::vec2 tiling, float fur_length, float tile, float height);
+
+// Shell LOD (docs/rendering.md "Shell LOD"): the largest length in pixels that the fur (fur_length along
+// the normal, object space) can have on screen for a mesh with object-space bounds [bounds_min,
+// bounds_max] under `model`, seen through `view_projection` in a viewport of `extent`: in object space
+// (view_projection * model), the fur length laid perpendicular to the view at the point nearest the camera
+// of the bounding sphere grown by the fur. Infinite when the camera is inside that sphere. Throws pelt::Error
+// for a singular view-projection (camera_eye) or a zero extent.
+float projected_fur_pixels(const glm::mat4& view_projection, const glm::mat4& model, glm::vec3 bounds_min,
+                           glm::vec3 bounds_max, float fur_length, VkExtent2D extent);
+
+// The shell count for fur `projected_pixels` long on screen: ceil(projected_pixels / pixels_per_shell),
+// at least 1 and at most max_shells (max_shells for an infinite or NaN length). With the medium opacity
+// (ShellOpacity::medium) fewer shells keep the fur's coverage: each stands for a thicker slab. Throws
+// pelt::Error for pixels_per_shell <= 0 or max_shells == 0.
+uint32_t lod_shells(float projected_pixels, uint32_t max_shells, float pixels_per_shell);
 
 // view_projection(default_camera(bounds_min, bounds_max), aspect, bounds_min, bounds_max): the default
 // view of `pelt render` (pelt/engine/camera.h).
@@ -164,6 +206,7 @@ private:
         int bands;
         int evaluation;
         int table_from;
+        int opacity;
         auto operator<=>(const PipelineKey&) const = default;
     };
     VkPipeline pipeline(const PipelineKey& key);

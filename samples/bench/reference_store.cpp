@@ -1,0 +1,183 @@
+#include "reference_store.h"
+
+#include <chrono>
+#include <cmath>
+#include <iostream>
+#include <span>
+#include <sstream>
+#include <vector>
+
+#include <unistd.h>
+
+#include <OpenImageIO/imageio.h>
+
+#include "pelt/bake/cache.h"
+#include "pelt/bake/config.h"
+#include "pelt/gpu/error.h"
+
+namespace pelt::bench {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// Bumped whenever the reference renderer changes what it draws, so stale entries are not reused.
+constexpr int kReferenceCacheVersion = 1;
+
+void put(std::ostringstream& s, std::span<const float> values) {
+    for (const float v : values) {
+        s << ' ' << v;
+    }
+}
+
+} // namespace
+
+std::string reference_key(const engine::ReferenceScene& scene, const engine::ReferenceOptions& options,
+                          const bake::BakeResult& bake, uint32_t width, uint32_t height) {
+    std::ostringstream s;
+    s.precision(9);
+    s << "pelt reference " << kReferenceCacheVersion << ' ' << width << 'x' << height << " surface "
+      << int(scene.surface.kind) << ' ' << scene.surface.size << ' ' << scene.surface.radius << ' '
+      << scene.surface.major_radius << ' ' << scene.surface.minor_radius << " view";
+    put(s, std::span(&scene.view_projection[0][0], 16));
+    s << " fur " << scene.fur_length << ' ' << scene.tiling.x << ' ' << scene.tiling.y << " albedo";
+    put(s, std::span(&scene.albedo[0], 3));
+    s << " background";
+    put(s, std::span(&scene.background[0], 4));
+    s << " lights";
+    for (const engine::DirectionalSource& light : scene.lighting.lights) {
+        put(s, std::span(&light.direction[0], 3));
+        put(s, std::span(&light.radiance[0], 3));
+    }
+    if (scene.lighting.environment) {
+        const engine::EnvironmentMap& map = *scene.lighting.environment;
+        s << " environment " << map.width << 'x' << map.height << ' '
+          << bake::sha256_hex(std::as_bytes(std::span(map.pixels))) << " rotation";
+        put(s, std::span(&scene.lighting.environment_rotation[0][0], 9));
+    }
+    s << " options " << options.directions << ' ' << options.step << ' ' << options.max_optical_step << ' '
+      << options.min_transmittance << ' ' << int(options.density) << ' ' << options.shells << ' '
+      << int(options.shell_opacity) << " config " << bake::to_json(bake.config).dump() << " density "
+      << bake::sha256_hex(std::as_bytes(std::span(bake.density)));
+    return bake::sha256_hex(s.str());
+}
+
+void write_reference_image(const fs::path& path, const engine::ReferenceImage& image) {
+    const size_t n = size_t(image.width) * image.height;
+    if (n == 0 || image.rgba.size() != n || image.covered.size() != n) {
+        throw Error("cannot write \"" + path.string() +
+                    "\": the reference image's arrays do not match its size");
+    }
+    std::vector<float> pixels(n * 5);
+    for (size_t i = 0; i < n; ++i) {
+        for (int c = 0; c < 4; ++c) {
+            pixels[5 * i + c] = image.rgba[i][c];
+        }
+        pixels[5 * i + 4] = image.covered[i] ? 1.0f : 0.0f;
+    }
+    OIIO::ImageSpec spec(int(image.width), int(image.height), 5, OIIO::TypeDesc::FLOAT);
+    spec.channelnames = {"R", "G", "B", "A", "covered"};
+    spec.alpha_channel = 3;
+    spec.attribute("compression", "zip");
+    const fs::path directory = path.parent_path().empty() ? fs::path(".") : path.parent_path();
+    const fs::path temporary =
+        directory / ("." + path.filename().string() + ".tmp" + std::to_string(getpid()) + ".exr");
+    std::error_code ec;
+    try {
+        auto output = OIIO::ImageOutput::create("exr");
+        if (!output) {
+            throw Error(std::string("no exr writer: ") + OIIO::geterror());
+        }
+        if (!output->open(temporary.string(), spec) ||
+            !output->write_image(OIIO::TypeDesc::FLOAT, pixels.data()) || !output->close()) {
+            throw Error(output->geterror());
+        }
+        fs::rename(temporary, path);
+    } catch (const std::exception& error) {
+        fs::remove(temporary, ec);
+        throw Error("cannot write \"" + path.string() + "\": " + error.what());
+    }
+}
+
+std::optional<engine::ReferenceImage> read_reference_image(const fs::path& path) {
+    std::error_code ec;
+    if (!fs::exists(path, ec)) {
+        return std::nullopt;
+    }
+    const std::string name = "\"" + path.string() + "\": ";
+    auto input = OIIO::ImageInput::open(path.string());
+    if (!input) {
+        throw Error("cannot read " + name + OIIO::geterror());
+    }
+    const OIIO::ImageSpec& spec = input->spec();
+    if (spec.nchannels != 5 || spec.channelnames.size() != 5 || spec.channelnames[4] != "covered" ||
+        spec.width < 1 || spec.height < 1) {
+        throw Error(name + "not a reference image (expected channels R, G, B, A, covered)");
+    }
+    engine::ReferenceImage image;
+    image.width = uint32_t(spec.width);
+    image.height = uint32_t(spec.height);
+    const size_t n = size_t(image.width) * image.height;
+    std::vector<float> pixels(n * 5);
+    if (!input->read_image(0, 0, 0, 5, OIIO::TypeDesc::FLOAT, pixels.data())) {
+        throw Error("cannot read " + name + input->geterror());
+    }
+    image.rgba.resize(n);
+    image.covered.resize(n);
+    for (size_t i = 0; i < n; ++i) {
+        for (int c = 0; c < 4; ++c) {
+            const float v = pixels[5 * i + c];
+            if (!std::isfinite(v)) {
+                throw Error(name + "pixel " + std::to_string(i % image.width) + ", " +
+                            std::to_string(i / image.width) + " is not finite");
+            }
+            image.rgba[i][c] = v;
+        }
+        image.covered[i] = pixels[5 * i + 4] > 0.5f ? 1 : 0;
+    }
+    return image;
+}
+
+engine::ReferenceImage cached_reference(const fs::path& cache_dir, const std::string& name,
+                                        const engine::ReferenceScene& scene, const bake::BakeResult& bake,
+                                        uint32_t width, uint32_t height, engine::ReferenceOptions options,
+                                        double* render_ms) {
+    fs::path entry;
+    if (!cache_dir.empty()) {
+        entry = cache_dir / ("reference-" + reference_key(scene, options, bake, width, height) + ".exr");
+        if (std::optional<engine::ReferenceImage> image = read_reference_image(entry)) {
+            if (image->width != width || image->height != height) {
+                throw Error("\"" + entry.string() + "\": " + std::to_string(image->width) + "x" +
+                            std::to_string(image->height) + " pixels, expected " + std::to_string(width) +
+                            "x" + std::to_string(height));
+            }
+            std::cerr << name << ": from the cache, " << entry.string() << "\n";
+            if (render_ms != nullptr) {
+                *render_ms = 0.0;
+            }
+            return std::move(*image);
+        }
+    }
+    int shown = -1;
+    options.progress = [&shown, &name](double fraction) {
+        const int percent = int(fraction * 100.0);
+        if (percent / 10 != shown / 10) {
+            shown = percent;
+            std::cerr << name << ": " << percent << "%\n";
+        }
+    };
+    const auto start = std::chrono::steady_clock::now();
+    engine::ReferenceImage image = engine::render_reference(scene, bake, width, height, options);
+    if (render_ms != nullptr) {
+        *render_ms =
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    }
+    if (!entry.empty()) {
+        fs::create_directories(cache_dir);
+        write_reference_image(entry, image);
+        std::cerr << name << ": stored " << entry.string() << "\n";
+    }
+    return image;
+}
+
+} // namespace pelt::bench

@@ -1,0 +1,34 @@
+#pragma once
+
+// A cache of reference renders for pelt-bench (docs/accuracy.md): the reference renderer takes tens of
+// minutes per image on a small CPU, and every accuracy case compares many PRT renders against the same
+// one. An entry is DIR/reference-<key>.exr, float RGBA plus a "covered" channel (1 where the reference's
+// ray met the fur region or the skin), keyed on a SHA-256 of everything the image depends on.
+#include <filesystem>
+#include <optional>
+#include <string>
+
+#include "pelt/bake/bake_result.h"
+#include "pelt/engine/reference.h"
+
+namespace pelt::bench {
+
+// The key of a reference render: the scene, the options that change the image (not `progress`), the
+// bake's config and density, and the image size.
+std::string reference_key(const engine::ReferenceScene& scene, const engine::ReferenceOptions& options,
+                          const bake::BakeResult& bake, uint32_t width, uint32_t height);
+
+// Writes `image` to `path` (temporary file, renamed into place). Throws pelt::Error naming the file.
+void write_reference_image(const std::filesystem::path& path, const engine::ReferenceImage& image);
+// Reads what write_reference_image wrote; std::nullopt when the file does not exist. Throws pelt::Error
+// naming the file when it exists but is not such an image.
+std::optional<engine::ReferenceImage> read_reference_image(const std::filesystem::path& path);
+
+// render_reference(scene, bake, width, height, options), or the entry of `cache_dir` with its key (empty
+// cache_dir: no cache). A render is stored there. `name` labels the progress and cache messages (stderr).
+engine::ReferenceImage cached_reference(const std::filesystem::path& cache_dir, const std::string& name,
+                                        const engine::ReferenceScene& scene, const bake::BakeResult& bake,
+                                        uint32_t width, uint32_t height, engine::ReferenceOptions options,
+                                        double* render_ms = nullptr);
+
+} // namespace pelt::bench

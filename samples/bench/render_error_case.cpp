@@ -1,0 +1,412 @@
+// pelt-bench's render-side sweeps (docs/accuracy.md "Run time against error"): PRT settings on the
+// default plane against the reference renderer, one CSV per sweep for scripts/plot_tradeoffs.py.
+#include "render_error_case.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <sstream>
+#include <vector>
+
+#include <glm/gtc/packing.hpp>
+
+#include "pelt/bake/bake.h"
+#include "pelt/bake/config.h"
+#include "pelt/engine/camera.h"
+#include "pelt/engine/fur_asset.h"
+#include "pelt/engine/mesh.h"
+#include "pelt/engine/offscreen.h"
+#include "pelt/engine/reference.h"
+#include "pelt/engine/shell_renderer.h"
+#include "pelt/gpu/context.h"
+#include "pelt/gpu/error.h"
+#include "pelt/gpu/timestamps.h"
+#include "reference_store.h"
+#include "tradeoff.h"
+
+namespace pelt::bench {
+
+namespace {
+
+constexpr std::array<const char*, 5> kCases = {"render-bands", "render-shells", "render-storage",
+                                               "render-evaluation", "render-lod"};
+
+std::string fixed(double v, int digits) {
+    if (std::isinf(v)) {
+        return "inf";
+    }
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+    return buf;
+}
+
+double median(std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    const size_t n = v.size();
+    return n == 0 ? 0.0 : n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+// RMS of the 8-bit sRGB difference over RGB of the covered pixels, from the PSNR (peak 255).
+double rms_from_psnr(double psnr) {
+    return std::isinf(psnr) ? 0.0 : 255.0 * std::pow(10.0, -psnr / 20.0);
+}
+
+// The largest 8-bit sRGB difference between two RGBA16F images over RGB of every pixel.
+int max_srgb8_difference(const std::vector<std::byte>& a, const std::vector<std::byte>& b, uint32_t w,
+                         uint32_t h) {
+    const std::vector<std::byte> sa = engine::encode_srgb8(a, w, h);
+    const std::vector<std::byte> sb = engine::encode_srgb8(b, w, h);
+    int worst = 0;
+    for (size_t i = 0; i < sa.size(); ++i) {
+        if (i % 4 != 3) {
+            worst = std::max(worst, std::abs(int(sa[i]) - int(sb[i])));
+        }
+    }
+    return worst;
+}
+
+// One PRT setting: the fur it draws, its frame, and what was measured.
+struct Setting {
+    std::string series;
+    std::string label;
+    const engine::FurAsset* fur = nullptr;
+    engine::Frame frame;
+    bool is_default = false;
+    std::vector<double> gpu_ms; // skin + shells, GPU timestamps
+    std::vector<std::byte> image;
+};
+
+// The scene every sweep draws: pelt render's default plane.
+struct PlaneScene {
+    engine::Mesh mesh = engine::make_builtin("plane");
+    std::unique_ptr<engine::MeshGpu> gpu_mesh;
+    engine::FurLayout layout;
+    glm::mat4 view_projection{1.0f};
+    glm::vec4 background{0.02f, 0.02f, 0.025f, 1.0f};
+    engine::ReferenceScene reference;
+};
+
+PlaneScene plane_scene(const gpu::Context& ctx, const bake::BakeConfig& config, uint32_t w, uint32_t h) {
+    PlaneScene s;
+    s.gpu_mesh = std::make_unique<engine::MeshGpu>(ctx, s.mesh);
+    s.layout = engine::default_fur_layout(s.mesh, config.volume.tile, config.volume.height);
+    const engine::Camera camera = engine::default_camera(s.gpu_mesh->bounds_min(), s.gpu_mesh->bounds_max());
+    s.view_projection = engine::view_projection(camera, float(w) / float(h), s.gpu_mesh->bounds_min(),
+                                                s.gpu_mesh->bounds_max());
+    s.reference.surface = engine::reference_surface("plane");
+    s.reference.view_projection = s.view_projection;
+    s.reference.fur_length = s.layout.fur_length;
+    s.reference.tiling = s.layout.tiling;
+    s.reference.albedo = engine::Frame{}.albedo;
+    s.reference.lighting = engine::default_reference_lighting();
+    s.reference.background = s.background;
+    return s;
+}
+
+// Times every setting in interleaved rounds (after two untimed frames that build and compile its
+// pipelines) and keeps its image.
+void measure(const gpu::Context& ctx, engine::ShellRenderer& renderer, engine::OffscreenTarget& target,
+             const engine::MeshGpu& mesh, std::vector<Setting>& settings, glm::vec4 background,
+             uint32_t rounds) {
+    gpu::GpuTimer skin_timer(ctx);
+    gpu::GpuTimer shells_timer(ctx);
+    const engine::PassTimers timers{&skin_timer, &shells_timer};
+    for (Setting& s : settings) {
+        s.image = engine::render_to_image(ctx, renderer, target, mesh, *s.fur, s.frame, background);
+        engine::render_offscreen(ctx, renderer, target, mesh, *s.fur, s.frame, background, timers);
+    }
+    for (uint32_t round = 0; round < rounds; ++round) {
+        for (Setting& s : settings) {
+            engine::render_offscreen(ctx, renderer, target, mesh, *s.fur, s.frame, background, timers);
+            s.gpu_ms.push_back(skin_timer.last_ms() + (s.frame.shells > 0 ? shells_timer.last_ms() : 0.0));
+        }
+    }
+}
+
+std::string finish(const std::string& name, std::vector<TradeoffPoint>& points,
+                   const RenderErrorOptions& options, const std::string& x_name, const std::string& x_header,
+                   const std::string& preamble) {
+    mark_pareto(points);
+    if (!options.csv_dir.empty()) {
+        std::filesystem::create_directories(options.csv_dir);
+        write_tradeoff_csv(options.csv_dir / (name + ".csv"), points, x_name, "rms_srgb8_covered");
+    }
+    std::ostringstream front;
+    report_defaults_on_front(points, front);
+    std::ostringstream md;
+    md << preamble << "\n\n"
+       << tradeoff_markdown(points, x_header, "RMS error sRGB8 covered (1/255)") << "\n"
+       << front.str();
+    return md.str();
+}
+
+} // namespace
+
+bool is_render_error_case(const std::string& name) {
+    return std::find(kCases.begin(), kCases.end(), name) != kCases.end();
+}
+
+std::string run_render_error_case(const std::string& name, const RenderErrorOptions& options) {
+    if (!is_render_error_case(name)) {
+        throw Error("pelt-bench: unknown render sweep '" + name + "'");
+    }
+    const auto ctx = gpu::Context::create();
+    const uint32_t w = options.width;
+    const uint32_t h = options.height;
+    bake::BakeOptions bake_options;
+    bake_options.context = ctx.get();
+    const bake::BakeConfig config = bake::default_config();
+    std::cerr << name << ": baking the default fur\n";
+    const bake::BakeResult bake5 = bake::bake(config, bake_options);
+    PlaneScene scene = plane_scene(*ctx, config, w, h);
+    constexpr VkFormat color_format = VK_FORMAT_R16G16B16A16_SFLOAT;
+    engine::ShellRenderer renderer(*ctx, color_format, VK_FORMAT_D32_SFLOAT);
+    engine::OffscreenTarget target(*ctx, w, h, color_format);
+    const engine::FurAsset fur5(*ctx, bake5);
+
+    engine::Frame base;
+    base.view_projection = scene.view_projection;
+    base.lighting = engine::default_lighting(bake5.config.transfer.bands);
+    base.fur_length = scene.layout.fur_length;
+    base.tiling = scene.layout.tiling;
+
+    std::ostringstream preamble;
+    preamble << "Device: " << ctx->device_name()
+             << ". Scene: plane, default fur, `pelt render`'s default camera, "
+             << "layout and lighting, " << w << "x" << h
+             << ". Time: GPU timestamps of the skin and shell passes, "
+             << "median of " << options.rounds
+             << " interleaved rounds. Error: RMS of the 8-bit sRGB difference "
+             << "over the pixels the reference covers";
+
+    // render-lod compares with the full shell count, not the reference.
+    if (name == "render-lod") {
+        // The torus of the paper scene receding from the default camera: at distance k times the default,
+        // the full 16 shells against the LOD's count for 0.5, 1 and 2 pixels per shell.
+        const engine::Mesh torus = engine::make_builtin("torus");
+        const engine::MeshGpu torus_gpu(*ctx, torus);
+        const engine::FurLayout layout =
+            engine::default_fur_layout(torus, config.volume.tile, config.volume.height);
+        const engine::Camera near_camera =
+            engine::default_camera(torus_gpu.bounds_min(), torus_gpu.bounds_max());
+        std::vector<TradeoffPoint> points;
+        std::ostringstream table;
+        table << "| distance | fur on screen px | pixels per shell | shells | GPU ms | full GPU ms | time / "
+                 "full | "
+                 "fur pixels | RMS vs full (1/255) | max vs full (1/255) | mean radiance vs full |\n"
+                 "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+        for (const double k : {1.0, 2.0, 4.0, 8.0, 16.0}) {
+            engine::Camera camera = near_camera;
+            camera.eye = camera.target + float(k) * (near_camera.eye - near_camera.target);
+            engine::Frame frame;
+            frame.view_projection = engine::view_projection(camera, float(w) / float(h),
+                                                            torus_gpu.bounds_min(), torus_gpu.bounds_max());
+            frame.lighting = base.lighting;
+            frame.fur_length = layout.fur_length;
+            frame.tiling = layout.tiling;
+            const float px =
+                engine::projected_fur_pixels(frame.view_projection, frame.model, torus_gpu.bounds_min(),
+                                             torus_gpu.bounds_max(), frame.fur_length, {w, h});
+            std::vector<Setting> settings;
+            settings.push_back({"full", "16 shells", &fur5, frame, false, {}, {}});
+            for (const float per_shell : {0.5f, 1.0f, 2.0f}) {
+                engine::Frame lod = frame;
+                lod.shells = engine::lod_shells(px, frame.shells, per_shell);
+                settings.push_back({"lod " + fixed(per_shell, 1) + " px",
+                                    "x" + fixed(k, 0),
+                                    &fur5,
+                                    lod,
+                                    per_shell == 1.0f,
+                                    {},
+                                    {}});
+            }
+            measure(*ctx, renderer, target, torus_gpu, settings, scene.background, options.rounds);
+            const double full_ms = median(settings[0].gpu_ms);
+            for (size_t i = 1; i < settings.size(); ++i) {
+                const Setting& s = settings[i];
+                // The full-count image as the truth, over the pixels where either image is not the
+                // background.
+                engine::ReferenceImage truth;
+                truth.width = w;
+                truth.height = h;
+                truth.rgba.resize(size_t(w) * h);
+                truth.covered.assign(size_t(w) * h, 0);
+                const auto* halves = reinterpret_cast<const uint16_t*>(settings[0].image.data());
+                const auto* lod_halves = reinterpret_cast<const uint16_t*>(s.image.data());
+                const uint16_t background_half = glm::packHalf1x16(scene.background.r);
+                for (size_t p = 0; p < truth.rgba.size(); ++p) {
+                    for (int c = 0; c < 4; ++c) {
+                        truth.rgba[p][c] = glm::unpackHalf1x16(halves[4 * p + c]);
+                    }
+                    truth.covered[p] =
+                        halves[4 * p] != background_half || lod_halves[4 * p] != background_half;
+                }
+                const engine::ImageComparison c = engine::compare_with_reference(s.image, truth);
+                const double ms = median(s.gpu_ms);
+                const double rms = rms_from_psnr(c.psnr_srgb8_covered);
+                table << "| " << fixed(k, 0) << "x | " << fixed(px, 1) << " | " << s.series.substr(4) << " | "
+                      << s.frame.shells << " | " << fixed(ms, 1) << " | " << fixed(full_ms, 1) << " | "
+                      << fixed(ms / full_ms, 2) << "x | " << c.covered_pixels << " | " << fixed(rms, 2)
+                      << " | " << fixed(c.max_abs_srgb8, 0) << " | "
+                      << fixed(100.0 * (c.mean_linear / c.mean_linear_reference - 1.0), 2) << "% |\n";
+                points.push_back({s.series,
+                                  s.label,
+                                  ms / full_ms,
+                                  rms,
+                                  s.is_default,
+                                  false,
+                                  {{"distance", fixed(k, 0)},
+                                   {"fur_px", fixed(px, 1)},
+                                   {"shells", std::to_string(s.frame.shells)}}});
+            }
+            std::cerr << name << ": distance " << k << " done\n";
+        }
+        mark_pareto(points);
+        if (!options.csv_dir.empty()) {
+            std::filesystem::create_directories(options.csv_dir);
+            write_tradeoff_csv(options.csv_dir / (name + ".csv"), points, "time_over_full",
+                               "rms_srgb8_vs_full");
+        }
+        std::ostringstream md;
+        md << "Device: " << ctx->device_name()
+           << ". Scene: the torus, default fur, `pelt render`'s default camera "
+           << "moved back to k times its distance, " << w << "x" << h << "; the full count is 16 shells. GPU "
+           << "timestamps (skin + shells), median of " << options.rounds
+           << " interleaved rounds; error against the 16-shell image over the fur pixels (where either "
+           << "image is not the background), 8-bit sRGB; mean radiance: of the fur pixels, linear.\n\n"
+           << table.str();
+        return md.str();
+    }
+
+    const engine::ReferenceOptions reference_options = [&] {
+        engine::ReferenceOptions o;
+        o.directions = options.directions;
+        return o;
+    }();
+    const engine::ReferenceImage reference =
+        cached_reference(options.cache, "reference", scene.reference, bake5, w, h, reference_options);
+
+    std::vector<std::unique_ptr<bake::BakeResult>> bakes;
+    std::vector<std::unique_ptr<engine::FurAsset>> furs;
+    std::vector<Setting> settings;
+    std::string x_name = "gpu_ms";
+    std::string x_header = "frame GPU ms";
+    if (name == "render-bands") {
+        for (uint32_t bands = 1; bands <= 8; ++bands) {
+            const engine::FurAsset* fur = &fur5;
+            if (bands != config.transfer.bands) {
+                bake::BakeConfig c = config;
+                c.transfer.bands = bands;
+                std::cerr << name << ": baking " << bands << " bands\n";
+                bakes.push_back(std::make_unique<bake::BakeResult>(bake::bake(c, bake_options)));
+                furs.push_back(std::make_unique<engine::FurAsset>(*ctx, *bakes.back()));
+                fur = furs.back().get();
+            }
+            engine::Frame frame = base;
+            frame.lighting = engine::default_lighting(bands);
+            settings.push_back(
+                {"bands", "L=" + std::to_string(bands), fur, frame, bands == config.transfer.bands, {}, {}});
+        }
+    } else if (name == "render-shells") {
+        for (const engine::ShellOpacity opacity :
+             {engine::ShellOpacity::medium, engine::ShellOpacity::coverage}) {
+            for (const uint32_t n : {4u, 6u, 8u, 12u, 16u, 24u, 32u, 48u, 64u}) {
+                engine::Frame frame = base;
+                frame.shells = n;
+                frame.opacity = opacity;
+                const bool medium = opacity == engine::ShellOpacity::medium;
+                settings.push_back({medium ? "medium opacity" : "coverage opacity",
+                                    "n=" + std::to_string(n),
+                                    &fur5,
+                                    frame,
+                                    medium && n == base.shells,
+                                    {},
+                                    {}});
+            }
+        }
+    } else if (name == "render-storage") {
+        x_name = "bytes";
+        x_header = "texture bytes";
+        for (const engine::Precision precision : {engine::Precision::float32, engine::Precision::float16}) {
+            for (const engine::AxisEncoding axes :
+                 {engine::AxisEncoding::unit_vector, engine::AxisEncoding::octahedral16,
+                  engine::AxisEncoding::octahedral8}) {
+                const engine::StorageOptions storage{precision, axes};
+                const engine::FurAsset* fur = &fur5;
+                if (precision != engine::StorageOptions{}.precision ||
+                    axes != engine::StorageOptions{}.axes) {
+                    furs.push_back(std::make_unique<engine::FurAsset>(*ctx, bake5, storage));
+                    fur = furs.back().get();
+                }
+                settings.push_back({std::string(engine::to_string(precision)),
+                                    std::string(engine::to_string(precision)) + " " + engine::to_string(axes),
+                                    fur,
+                                    base,
+                                    fur == &fur5,
+                                    {},
+                                    {}});
+            }
+        }
+    } else if (name == "render-evaluation") {
+        const auto add = [&](const std::string& label, engine::ShellEvaluation evaluation, uint32_t from) {
+            engine::Frame frame = base;
+            frame.evaluation = evaluation;
+            frame.table_from = from;
+            settings.push_back({"evaluation",
+                                label,
+                                &fur5,
+                                frame,
+                                evaluation == base.evaluation && from == base.table_from,
+                                {},
+                                {}});
+        };
+        add("full basis", engine::ShellEvaluation::full, 1);
+        add("band", engine::ShellEvaluation::band, 1);
+        for (uint32_t from = 1; from < config.transfer.bands; ++from) {
+            add("table from band " + std::to_string(from), engine::ShellEvaluation::table, from);
+        }
+    }
+    std::cerr << name << ": rendering " << settings.size() << " settings\n";
+    measure(*ctx, renderer, target, *scene.gpu_mesh, settings, scene.background, options.rounds);
+
+    // The float32, unit-vector image: what "within 1/255 of float" compares against.
+    const std::vector<std::byte>* exact = nullptr;
+    for (const Setting& s : settings) {
+        if (s.fur->storage().precision == engine::Precision::float32 &&
+            s.fur->storage().axes == engine::AxisEncoding::unit_vector) {
+            exact = &s.image;
+        }
+    }
+    std::vector<TradeoffPoint> points;
+    for (const Setting& s : settings) {
+        const engine::ImageComparison c = engine::compare_with_reference(s.image, reference);
+        TradeoffPoint p{
+            s.series, s.label, median(s.gpu_ms), rms_from_psnr(c.psnr_srgb8_covered), s.is_default,
+            false,    {}};
+        p.extra.push_back({"psnr_srgb8_covered", fixed(c.psnr_srgb8_covered, 2)});
+        p.extra.push_back({"psnr_srgb8_whole", fixed(c.psnr_srgb8, 2)});
+        p.extra.push_back({"mean_linear", fixed(c.mean_linear, 4)});
+        if (name == "render-storage") {
+            p.extra.push_back({"gpu_ms", fixed(p.time_ms, 2)});
+            p.time_ms = double(s.fur->texture_bytes());
+            if (exact != nullptr) {
+                p.extra.push_back(
+                    {"max_vs_float32_srgb8", std::to_string(max_srgb8_difference(s.image, *exact, w, h))});
+            }
+        } else {
+            p.extra.push_back({"shells", std::to_string(s.frame.shells)});
+        }
+        points.push_back(std::move(p));
+    }
+    preamble << " (mean linear radiance of the reference there: "
+             << fixed(engine::compare_with_reference(engine::to_rgba16f(reference), reference)
+                          .mean_linear_reference,
+                      4)
+             << ").";
+    return finish(name, points, options, x_name, x_header, preamble.str());
+}
+
+} // namespace pelt::bench
