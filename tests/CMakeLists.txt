@@ -56,6 +56,7 @@ endif()
 # Numerical stress: extreme inputs through every stage on both backends (docs/accuracy.md).
 file(GLOB stress_sources CONFIGURE_DEPENDS stress/*.cpp)
 add_executable(pelt_stress_tests ${stress_sources})
-target_link_libraries(pelt_stress_tests PRIVATE pelt::bake pelt::engine pelt_shader_common pelt_warnings GTest::gtest_main)
+target_link_libraries(pelt_stress_tests PRIVATE pelt::bake pelt::engine pelt_shader_common pelt_warnings GTest::gtest_main
+  PkgConfig::OpenImageIO)
 target_include_directories(pelt_stress_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 gtest_discover_tests(pelt_stress_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS stress)

@@ -23,31 +23,10 @@
 #include "pelt/engine/shading.h"
 #include "pelt/engine/shell_renderer.h"
 #include "pelt/gpu/error.h"
+#include "stress_support.h"
 
 namespace pelt::test {
 namespace {
-
-bool all_finite(const std::vector<float>& values) {
-    for (const float v : values) {
-        if (!std::isfinite(v)) {
-            return false;
-        }
-    }
-    return true;
-}
-
-// max |a - b| / (max |b| + floor): the backends' agreement relative to the data's scale.
-double relative_max(const std::vector<float>& a, const std::vector<float>& b, double floor) {
-    double worst = 0.0;
-    double scale = floor;
-    for (const float v : b) {
-        scale = std::max(scale, double(std::abs(v)));
-    }
-    for (size_t i = 0; i < a.size(); ++i) {
-        worst = std::max(worst, std::abs(double(a[i]) - double(b[i])));
-    }
-    return worst / scale;
-}
 
 class StressBake : public VulkanTest {};
 

@@ -154,9 +154,11 @@ Image::Image(const Context& ctx, uint32_t width, uint32_t height, uint32_t layer
     if (width == 0 || height == 0 || layers == 0 || width > limits.maxImageDimension2D ||
         height > limits.maxImageDimension2D || layers > limits.maxImageArrayLayers) {
         throw Error(std::string("image \"") + name + "\": size " + std::to_string(width) + " x " +
-                    std::to_string(height) + " x " + std::to_string(layers) + " layers is outside 1 .. " +
-                    std::to_string(limits.maxImageDimension2D) + " (layers 1 .. " +
-                    std::to_string(limits.maxImageArrayLayers) + ")");
+                    std::to_string(height) + " x " + std::to_string(layers) +
+                    " layers is outside the device's limits: 1 .. " +
+                    std::to_string(limits.maxImageDimension2D) +
+                    " texels wide and high (maxImageDimension2D), 1 .. " +
+                    std::to_string(limits.maxImageArrayLayers) + " layers (maxImageArrayLayers)");
     }
     require_format_features(ctx, format, features_for_usage(usage),
                             (std::string("image \"") + name + "\"").c_str());

@@ -39,6 +39,10 @@ namespace {
 // Such a vertex draws nothing of its own; any unit vector keeps the frame valid.
 constexpr glm::vec3 kFallbackNormal{0.0f, 0.0f, 1.0f};
 
+// A file tangent must leave the normal by at least this sine (0.06 degrees): closer, what is left across
+// the surface is under a thousandth of it, a remainder of rounding or of a broken exporter (docs/meshes.md).
+constexpr double kMinTangentSine = 1e-3;
+
 // A unit vector orthogonal to the unit vector n without a branch on its direction: the first vector of
 // the orthonormal basis of Duff et al., "Building an Orthonormal Basis, Revisited" (JCGT 2017).
 glm::vec3 any_orthogonal(glm::vec3 n) {
@@ -326,6 +330,8 @@ struct GltfReader {
     void append_primitive(Mesh& out, const tinygltf::Mesh& mesh, size_t p, const glm::dmat4& world) const {
         const tinygltf::Primitive& primitive = mesh.primitives[p];
         const std::string at = where(mesh.name, p);
+        // What an accessor is used for, in its errors (which name the file themselves).
+        const std::string use = "mesh '" + mesh.name + "' primitive " + std::to_string(p);
         if (primitive.mode != TINYGLTF_MODE_TRIANGLES && primitive.mode != -1) {
             throw Error(at + " has mode " + std::to_string(primitive.mode) +
                         "; only TRIANGLES (4) is supported");
@@ -345,15 +351,15 @@ struct GltfReader {
             throw Error(at + " has no TEXCOORD_0 (fur needs UVs)");
         }
         Mesh part;
-        part.positions = read_floats<3>(position_id, at + " POSITION", false);
+        part.positions = read_floats<3>(position_id, use + " POSITION", false);
         const size_t n = part.positions.size();
-        part.uvs = read_floats<2>(uv_id, at + " TEXCOORD_0", true);
+        part.uvs = read_floats<2>(uv_id, use + " TEXCOORD_0", true);
         if (part.uvs.size() != n) {
             throw Error(at + ": TEXCOORD_0 has " + std::to_string(part.uvs.size()) + " elements; expected " +
                         std::to_string(n) + " (as POSITION)");
         }
         if (normal_id >= 0) {
-            part.normals = read_floats<3>(normal_id, at + " NORMAL", false);
+            part.normals = read_floats<3>(normal_id, use + " NORMAL", false);
             if (part.normals.size() != n) {
                 throw Error(at + ": NORMAL has " + std::to_string(part.normals.size()) +
                             " elements; expected " + std::to_string(n) + " (as POSITION)");
@@ -361,14 +367,14 @@ struct GltfReader {
         }
         // glTF 2.0 (3.7.2.1): without NORMAL, the file's tangents must be ignored.
         if (tangent_id >= 0 && normal_id >= 0) {
-            part.tangents = read_floats<4>(tangent_id, at + " TANGENT", false);
+            part.tangents = read_floats<4>(tangent_id, use + " TANGENT", false);
             if (part.tangents.size() != n) {
                 throw Error(at + ": TANGENT has " + std::to_string(part.tangents.size()) +
                             " elements; expected " + std::to_string(n) + " (as POSITION)");
             }
         }
         if (primitive.indices >= 0) {
-            part.indices = read_indices(primitive.indices, n, at + " indices");
+            part.indices = read_indices(primitive.indices, n, use + " indices");
         } else {
             part.indices.resize(n);
             for (size_t i = 0; i < n; ++i) {
@@ -411,13 +417,25 @@ struct GltfReader {
             const float flip = det < 0.0 ? -1.0f : 1.0f;
             for (size_t i = 0; i < n; ++i) {
                 const glm::vec4 t = part.tangents[i];
-                const glm::vec3 n_i = part.normals[i];
+                const glm::dvec3 n_i = part.normals[i];
                 const float w = (t.w < 0.0f ? -1.0f : 1.0f) * flip;
-                const glm::vec3 transformed(linear * glm::dvec3(t));
-                // Handedness is kept from the file, so b is w * cross(n, t) itself.
-                glm::vec4 frame = orthonormal_tangent(n_i, transformed, glm::vec3(0.0f));
-                frame.w = w;
-                part.tangents[i] = frame;
+                // Gram-Schmidt in double (a tiny but valid tangent must not underflow). A tangent that is
+                // zero or lies along the normal gives no direction across the surface: refused by vertex
+                // rather than replaced by an arbitrary one (docs/meshes.md). A transform cannot make an
+                // orthogonal tangent degenerate: M t stays orthogonal to M^-T n.
+                const glm::dvec3 transformed = linear * glm::dvec3(t);
+                const glm::dvec3 across = transformed - n_i * glm::dot(n_i, transformed);
+                const double length = glm::length(across);
+                if (!(length > kMinTangentSine * glm::length(transformed))) {
+                    throw Error(file + ": accessor " + std::to_string(tangent_id) + " (" + use +
+                                " TANGENT): vertex " + std::to_string(i) + " has tangent (" +
+                                std::to_string(t.x) + ", " + std::to_string(t.y) + ", " +
+                                std::to_string(t.z) +
+                                "), zero or within 0.06 degrees of its normal; expected a unit vector across "
+                                "the surface (without TANGENT the tangents are generated from TEXCOORD_0)");
+                }
+                // w is the file's handedness (negated under a mirroring transform).
+                part.tangents[i] = glm::vec4(glm::vec3(across / length), w);
             }
         }
 
