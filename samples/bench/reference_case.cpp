@@ -48,37 +48,6 @@ double ms_since(std::chrono::steady_clock::time_point start) {
 // The error image's scale: |difference| of the 8-bit sRGB values times this (docs/accuracy.md).
 constexpr float error_scale = 4.0f;
 
-// PSNR in 8-bit sRGB after averaging both images' linear radiance over `block` x `block` pixel blocks,
-// over the blocks whose pixels the reference covers entirely: the agreement of what survives a box
-// filter (the mean over a few voxels), without the per-pixel sampling noise of the fur's fine structure.
-double box_psnr(const std::vector<std::byte>& rgba16f, const engine::ReferenceImage& truth, uint32_t block) {
-    const uint32_t bw = truth.width / block;
-    const uint32_t bh = truth.height / block;
-    const std::vector<std::byte> truth16 = engine::to_rgba16f(truth);
-    engine::ReferenceImage a;
-    engine::ReferenceImage b;
-    a.width = b.width = bw;
-    a.height = b.height = bh;
-    a.rgba.assign(size_t(bw) * bh, glm::vec4(0.0f, 0.0f, 0.0f, 1.0f));
-    b.rgba = a.rgba;
-    a.covered.assign(size_t(bw) * bh, 1);
-    b.covered = a.covered;
-    const auto* ha = reinterpret_cast<const uint16_t*>(rgba16f.data());
-    const auto* hb = reinterpret_cast<const uint16_t*>(truth16.data());
-    for (uint32_t y = 0; y < bh * block; ++y) {
-        for (uint32_t x = 0; x < bw * block; ++x) {
-            const size_t p = size_t(y) * truth.width + x;
-            const size_t q = size_t(y / block) * bw + x / block;
-            b.covered[q] &= truth.covered[p];
-            for (int c = 0; c < 3; ++c) {
-                a.rgba[q][c] += glm::unpackHalf1x16(ha[4 * p + c]) / float(block * block);
-                b.rgba[q][c] += glm::unpackHalf1x16(hb[4 * p + c]) / float(block * block);
-            }
-        }
-    }
-    return engine::compare_with_reference(engine::to_rgba16f(a), b).psnr_srgb8_covered;
-}
-
 } // namespace
 
 std::string run_reference_case(const ReferenceCaseOptions& options) {
@@ -140,14 +109,17 @@ std::string run_reference_case(const ReferenceCaseOptions& options) {
         std::string name;
         const engine::FurAsset* fur;
         uint32_t shells;
+        engine::ShellOpacity opacity = engine::ShellOpacity::medium;
     };
     const std::vector<Variant> variants = {
-        {"PRT, `pelt render` default (5 bands, 16 shells)", &fur5, 16},
+        {"PRT, `pelt render` default (5 bands, 16 shells, medium opacity)", &fur5, 16},
         {"PRT, 5 bands, 32 shells", &fur5, 32},
         {"PRT, 5 bands, 64 shells", &fur5, 64},
         {"PRT, 8 bands, 16 shells", &fur8, 16},
         {"PRT, 8 bands, 64 shells", &fur8, 64},
         {"PRT, skin only (0 shells)", &fur5, 0},
+        {"PRT, coverage opacity (the paper's), 16 shells", &fur5, 16, engine::ShellOpacity::coverage},
+        {"PRT, coverage opacity, 32 shells", &fur5, 32, engine::ShellOpacity::coverage},
     };
 
     std::ostringstream md;
@@ -185,11 +157,13 @@ std::string run_reference_case(const ReferenceCaseOptions& options) {
     };
     std::vector<std::byte> prt_default;
     std::vector<std::byte> prt_8_bands;
+    std::vector<std::byte> prt_coverage;
     for (const Variant& v : variants) {
         engine::Frame frame;
         frame.view_projection = view_projection;
         frame.lighting = engine::default_lighting(v.fur->bands());
         frame.shells = v.shells;
+        frame.opacity = v.opacity;
         frame.fur_length = layout.fur_length;
         frame.tiling = layout.tiling;
         // The first frame builds the pipelines (lavapipe compiles at the first draw); time the second.
@@ -202,13 +176,18 @@ std::string run_reference_case(const ReferenceCaseOptions& options) {
             prt_default = texels;
         } else if (&v == &variants[3]) {
             prt_8_bands = texels;
+        } else if (&v == &variants[6]) {
+            prt_coverage = texels;
         }
     }
-    row("shell diagnostic (16 shells, exact light)", "reference", diagnostic16, reference, diagnostic_ms);
-    row("shell diagnostic, the medium's opacity", "reference", engine::to_rgba16f(diagnostic_medium),
-        reference, 0.0);
-    row(variants[0].name, "shell diagnostic", prt_default, diagnostic, 0.0);
-    row(variants[3].name, "shell diagnostic", prt_8_bands, diagnostic, 0.0);
+    // The diagnostics light PRT's shells exactly: against them only PRT's SH lighting differs.
+    row("shell diagnostic (16 shells, exact light), coverage opacity", "reference", diagnostic16, reference,
+        diagnostic_ms);
+    row("shell diagnostic, medium opacity", "reference", engine::to_rgba16f(diagnostic_medium), reference,
+        0.0);
+    row(variants[0].name, "diagnostic, medium opacity", prt_default, diagnostic_medium, 0.0);
+    row(variants[3].name, "diagnostic, medium opacity", prt_8_bands, diagnostic_medium, 0.0);
+    row(variants[6].name, "diagnostic, coverage opacity", prt_coverage, diagnostic, 0.0);
     if (!options.images.empty()) {
         const std::filesystem::path dir(options.images);
         engine::write_png(dir / "accuracy-plane-prt.png", w, h, engine::encode_srgb8(prt_default, w, h));

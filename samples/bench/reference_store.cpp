@@ -7,6 +7,8 @@
 #include <sstream>
 #include <vector>
 
+#include <glm/gtc/packing.hpp>
+
 #include <unistd.h>
 
 #include <OpenImageIO/imageio.h>
@@ -136,6 +138,34 @@ std::optional<engine::ReferenceImage> read_reference_image(const fs::path& path)
         image.covered[i] = pixels[5 * i + 4] > 0.5f ? 1 : 0;
     }
     return image;
+}
+
+double box_psnr(const std::vector<std::byte>& rgba16f, const engine::ReferenceImage& truth, uint32_t block) {
+    const uint32_t bw = truth.width / block;
+    const uint32_t bh = truth.height / block;
+    const std::vector<std::byte> truth16 = engine::to_rgba16f(truth);
+    engine::ReferenceImage a;
+    engine::ReferenceImage b;
+    a.width = b.width = bw;
+    a.height = b.height = bh;
+    a.rgba.assign(size_t(bw) * bh, glm::vec4(0.0f, 0.0f, 0.0f, 1.0f));
+    b.rgba = a.rgba;
+    a.covered.assign(size_t(bw) * bh, 1);
+    b.covered = a.covered;
+    const auto* ha = reinterpret_cast<const uint16_t*>(rgba16f.data());
+    const auto* hb = reinterpret_cast<const uint16_t*>(truth16.data());
+    for (uint32_t y = 0; y < bh * block; ++y) {
+        for (uint32_t x = 0; x < bw * block; ++x) {
+            const size_t p = size_t(y) * truth.width + x;
+            const size_t q = size_t(y / block) * bw + x / block;
+            b.covered[q] &= truth.covered[p];
+            for (int c = 0; c < 3; ++c) {
+                a.rgba[q][c] += glm::unpackHalf1x16(ha[4 * p + c]) / float(block * block);
+                b.rgba[q][c] += glm::unpackHalf1x16(hb[4 * p + c]) / float(block * block);
+            }
+        }
+    }
+    return engine::compare_with_reference(engine::to_rgba16f(a), b).psnr_srgb8_covered;
 }
 
 engine::ReferenceImage cached_reference(const fs::path& cache_dir, const std::string& name,

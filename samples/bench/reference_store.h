@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "pelt/bake/bake_result.h"
 #include "pelt/engine/reference.h"
@@ -23,6 +24,12 @@ void write_reference_image(const std::filesystem::path& path, const engine::Refe
 // Reads what write_reference_image wrote; std::nullopt when the file does not exist. Throws pelt::Error
 // naming the file when it exists but is not such an image.
 std::optional<engine::ReferenceImage> read_reference_image(const std::filesystem::path& path);
+
+// PSNR in 8-bit sRGB after averaging both images' linear radiance over `block` x `block` pixel blocks,
+// over the blocks whose pixels `truth` covers entirely: the agreement of what survives a box filter (the
+// mean over a few voxels), without the per-pixel sampling noise of the fur's fine structure. `rgba16f` is
+// an image of truth's size (render_to_image's RGBA16F texels).
+double box_psnr(const std::vector<std::byte>& rgba16f, const engine::ReferenceImage& truth, uint32_t block);
 
 // render_reference(scene, bake, width, height, options), or the entry of `cache_dir` with its key (empty
 // cache_dir: no cache). A render is stored there. `name` labels the progress and cache messages (stderr).

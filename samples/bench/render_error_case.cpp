@@ -143,6 +143,126 @@ std::string finish(const std::string& name, std::vector<TradeoffPoint>& points,
     return md.str();
 }
 
+// render-lod: the torus of the paper scene receding from the default camera; at k times the default
+// distance the full 16 shells against the LOD's counts for several rules. The full-count image is the
+// truth, over the pixels where either image is not the background.
+std::string run_lod(const gpu::Context& ctx, engine::ShellRenderer& renderer, engine::OffscreenTarget& target,
+                    const engine::FurAsset& fur, const engine::Frame& base, glm::vec4 background,
+                    const RenderErrorOptions& options) {
+    const uint32_t w = options.width;
+    const uint32_t h = options.height;
+    const engine::Mesh torus = engine::make_builtin("torus");
+    const engine::MeshGpu mesh(ctx, torus);
+    const engine::FurLayout layout = engine::default_fur_layout(torus, fur.tile(), fur.height());
+    const engine::Camera near_camera = engine::default_camera(mesh.bounds_min(), mesh.bounds_max());
+    struct Rule {
+        float per_shell;
+        uint32_t min_shells;
+    };
+    const std::vector<Rule> rules = {{0.5f, engine::kLodMinShells},
+                                     {1.0f, 1u},
+                                     {engine::kLodPixelsPerShell, engine::kLodMinShells},
+                                     {2.0f, engine::kLodMinShells}};
+    std::vector<TradeoffPoint> points;
+    std::ostringstream table;
+    table << "| distance | fur on screen px | rule | shells | GPU ms | 16 shells GPU ms | time / full | fur "
+             "pixels | "
+             "RMS vs full (1/255) | RMS 4x4 box (1/255) | max vs full (1/255) | mean radiance vs full |\n"
+             "|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+    for (const double k : {1.0, 2.0, 4.0, 8.0, 16.0}) {
+        engine::Camera camera = near_camera;
+        camera.eye = camera.target + float(k) * (near_camera.eye - near_camera.target);
+        engine::Frame frame = base;
+        frame.view_projection =
+            engine::view_projection(camera, float(w) / float(h), mesh.bounds_min(), mesh.bounds_max());
+        frame.fur_length = layout.fur_length;
+        frame.tiling = layout.tiling;
+        frame.shells = 16;
+        const float px = engine::projected_fur_pixels(frame.view_projection, frame.model, mesh.bounds_min(),
+                                                      mesh.bounds_max(), frame.fur_length, {w, h});
+        std::vector<Setting> settings;
+        settings.push_back({"full", "16 shells", &fur, frame, false, {}, {}});
+        for (const Rule& rule : rules) {
+            engine::Frame lod = frame;
+            lod.shells = engine::lod_shells(px, frame.shells, rule.per_shell, rule.min_shells);
+            const bool standard =
+                rule.per_shell == engine::kLodPixelsPerShell && rule.min_shells == engine::kLodMinShells;
+            settings.push_back(
+                {fixed(rule.per_shell, 1) + " px per shell, at least " + std::to_string(rule.min_shells),
+                 "x" + fixed(k, 0),
+                 &fur,
+                 lod,
+                 standard,
+                 {},
+                 {}});
+        }
+        measure(ctx, renderer, target, mesh, settings, background, options.rounds);
+        engine::ReferenceImage truth;
+        truth.width = w;
+        truth.height = h;
+        truth.rgba.resize(size_t(w) * h);
+        const auto* full = reinterpret_cast<const uint16_t*>(settings[0].image.data());
+        for (size_t p = 0; p < truth.rgba.size(); ++p) {
+            for (int c = 0; c < 4; ++c) {
+                truth.rgba[p][c] = glm::unpackHalf1x16(full[4 * p + c]);
+            }
+        }
+        const auto is_background = [&](const uint16_t* texel) {
+            for (int c = 0; c < 3; ++c) {
+                if (std::abs(glm::unpackHalf1x16(texel[c]) - background[c]) > 1e-4f) {
+                    return false;
+                }
+            }
+            return true;
+        };
+        const double full_ms = median(settings[0].gpu_ms);
+        for (size_t i = 1; i < settings.size(); ++i) {
+            const Setting& s = settings[i];
+            const auto* lod = reinterpret_cast<const uint16_t*>(s.image.data());
+            truth.covered.assign(size_t(w) * h, 0);
+            for (size_t p = 0; p < truth.covered.size(); ++p) {
+                truth.covered[p] = !is_background(full + 4 * p) || !is_background(lod + 4 * p);
+            }
+            const engine::ImageComparison c = engine::compare_with_reference(s.image, truth);
+            const double ms = median(s.gpu_ms);
+            const double rms = rms_from_psnr(c.psnr_srgb8_covered);
+            const double mean = 100.0 * (c.mean_linear / c.mean_linear_reference - 1.0);
+            table << "| " << fixed(k, 0) << "x | " << fixed(px, 1) << " | " << s.series << " | "
+                  << s.frame.shells << " | " << fixed(ms, 1) << " | " << fixed(full_ms, 1) << " | "
+                  << fixed(ms / full_ms, 2) << "x | " << c.covered_pixels << " | " << fixed(rms, 2) << " | "
+                  << fixed(rms_from_psnr(box_psnr(s.image, truth, 4)), 2) << " | "
+                  << fixed(c.max_abs_srgb8, 0) << " | " << fixed(mean, 2) << "% |\n";
+            points.push_back({s.series,
+                              s.label,
+                              ms / full_ms,
+                              rms,
+                              s.is_default,
+                              false,
+                              {{"distance", fixed(k, 0)},
+                               {"fur_px", fixed(px, 1)},
+                               {"shells", std::to_string(s.frame.shells)},
+                               {"mean_radiance_change_percent", fixed(mean, 2)}}});
+        }
+        std::cerr << "render-lod: distance " << k << " done\n";
+    }
+    mark_pareto(points);
+    if (!options.csv_dir.empty()) {
+        std::filesystem::create_directories(options.csv_dir);
+        write_tradeoff_csv(options.csv_dir / "render-lod.csv", points, "time_over_full", "rms_srgb8_vs_full");
+    }
+    std::ostringstream md;
+    md << "Device: " << ctx.device_name()
+       << ". Scene: the torus, default fur, `pelt render`'s default camera moved "
+       << "back to k times its distance, " << w << "x" << h
+       << "; the full count is 16 shells. GPU timestamps "
+       << "(skin + shells), median of " << options.rounds
+       << " interleaved rounds; error against the 16-shell "
+       << "image over the fur pixels (where either image is not the background), 8-bit sRGB, per pixel and "
+       << "after a 4x4 box filter; mean radiance: of the fur pixels, linear.\n\n"
+       << table.str();
+    return md.str();
+}
+
 } // namespace
 
 bool is_render_error_case(const std::string& name) {
@@ -184,101 +304,7 @@ std::string run_render_error_case(const std::string& name, const RenderErrorOpti
 
     // render-lod compares with the full shell count, not the reference.
     if (name == "render-lod") {
-        // The torus of the paper scene receding from the default camera: at distance k times the default,
-        // the full 16 shells against the LOD's count for 0.5, 1 and 2 pixels per shell.
-        const engine::Mesh torus = engine::make_builtin("torus");
-        const engine::MeshGpu torus_gpu(*ctx, torus);
-        const engine::FurLayout layout =
-            engine::default_fur_layout(torus, config.volume.tile, config.volume.height);
-        const engine::Camera near_camera =
-            engine::default_camera(torus_gpu.bounds_min(), torus_gpu.bounds_max());
-        std::vector<TradeoffPoint> points;
-        std::ostringstream table;
-        table << "| distance | fur on screen px | pixels per shell | shells | GPU ms | full GPU ms | time / "
-                 "full | "
-                 "fur pixels | RMS vs full (1/255) | max vs full (1/255) | mean radiance vs full |\n"
-                 "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
-        for (const double k : {1.0, 2.0, 4.0, 8.0, 16.0}) {
-            engine::Camera camera = near_camera;
-            camera.eye = camera.target + float(k) * (near_camera.eye - near_camera.target);
-            engine::Frame frame;
-            frame.view_projection = engine::view_projection(camera, float(w) / float(h),
-                                                            torus_gpu.bounds_min(), torus_gpu.bounds_max());
-            frame.lighting = base.lighting;
-            frame.fur_length = layout.fur_length;
-            frame.tiling = layout.tiling;
-            const float px =
-                engine::projected_fur_pixels(frame.view_projection, frame.model, torus_gpu.bounds_min(),
-                                             torus_gpu.bounds_max(), frame.fur_length, {w, h});
-            std::vector<Setting> settings;
-            settings.push_back({"full", "16 shells", &fur5, frame, false, {}, {}});
-            for (const float per_shell : {0.5f, 1.0f, 2.0f}) {
-                engine::Frame lod = frame;
-                lod.shells = engine::lod_shells(px, frame.shells, per_shell);
-                settings.push_back({"lod " + fixed(per_shell, 1) + " px",
-                                    "x" + fixed(k, 0),
-                                    &fur5,
-                                    lod,
-                                    per_shell == 1.0f,
-                                    {},
-                                    {}});
-            }
-            measure(*ctx, renderer, target, torus_gpu, settings, scene.background, options.rounds);
-            const double full_ms = median(settings[0].gpu_ms);
-            for (size_t i = 1; i < settings.size(); ++i) {
-                const Setting& s = settings[i];
-                // The full-count image as the truth, over the pixels where either image is not the
-                // background.
-                engine::ReferenceImage truth;
-                truth.width = w;
-                truth.height = h;
-                truth.rgba.resize(size_t(w) * h);
-                truth.covered.assign(size_t(w) * h, 0);
-                const auto* halves = reinterpret_cast<const uint16_t*>(settings[0].image.data());
-                const auto* lod_halves = reinterpret_cast<const uint16_t*>(s.image.data());
-                const uint16_t background_half = glm::packHalf1x16(scene.background.r);
-                for (size_t p = 0; p < truth.rgba.size(); ++p) {
-                    for (int c = 0; c < 4; ++c) {
-                        truth.rgba[p][c] = glm::unpackHalf1x16(halves[4 * p + c]);
-                    }
-                    truth.covered[p] =
-                        halves[4 * p] != background_half || lod_halves[4 * p] != background_half;
-                }
-                const engine::ImageComparison c = engine::compare_with_reference(s.image, truth);
-                const double ms = median(s.gpu_ms);
-                const double rms = rms_from_psnr(c.psnr_srgb8_covered);
-                table << "| " << fixed(k, 0) << "x | " << fixed(px, 1) << " | " << s.series.substr(4) << " | "
-                      << s.frame.shells << " | " << fixed(ms, 1) << " | " << fixed(full_ms, 1) << " | "
-                      << fixed(ms / full_ms, 2) << "x | " << c.covered_pixels << " | " << fixed(rms, 2)
-                      << " | " << fixed(c.max_abs_srgb8, 0) << " | "
-                      << fixed(100.0 * (c.mean_linear / c.mean_linear_reference - 1.0), 2) << "% |\n";
-                points.push_back({s.series,
-                                  s.label,
-                                  ms / full_ms,
-                                  rms,
-                                  s.is_default,
-                                  false,
-                                  {{"distance", fixed(k, 0)},
-                                   {"fur_px", fixed(px, 1)},
-                                   {"shells", std::to_string(s.frame.shells)}}});
-            }
-            std::cerr << name << ": distance " << k << " done\n";
-        }
-        mark_pareto(points);
-        if (!options.csv_dir.empty()) {
-            std::filesystem::create_directories(options.csv_dir);
-            write_tradeoff_csv(options.csv_dir / (name + ".csv"), points, "time_over_full",
-                               "rms_srgb8_vs_full");
-        }
-        std::ostringstream md;
-        md << "Device: " << ctx->device_name()
-           << ". Scene: the torus, default fur, `pelt render`'s default camera "
-           << "moved back to k times its distance, " << w << "x" << h << "; the full count is 16 shells. GPU "
-           << "timestamps (skin + shells), median of " << options.rounds
-           << " interleaved rounds; error against the 16-shell image over the fur pixels (where either "
-           << "image is not the background), 8-bit sRGB; mean radiance: of the fur pixels, linear.\n\n"
-           << table.str();
-        return md.str();
+        return run_lod(*ctx, renderer, target, fur5, base, scene.background, options);
     }
 
     const engine::ReferenceOptions reference_options = [&] {

@@ -44,8 +44,9 @@ constexpr const char* usage_text = R"(usage:
           [--validate] [--device NAME]
   pelt render [--mesh torus|sphere|plane|FILE] [--fur BAKE.exr] [--env MAP.hdr|MAP.exr]
               [--env-up X,Y,Z] [--env-forward X,Y,Z] [--light DIR,RGB]... [--window W]
-              [--camera EX,EY,EZ[,TX,TY,TZ[,FOV]]] [--size WxH] [--shells N] [--fur-length L]
+              [--camera EX,EY,EZ[,TX,TY,TZ[,FOV]]] [--size WxH] [--shells N] [--lod PX|off] [--fur-length L]
               [--tiling U,V] [--shading prt|fill|reference] [--reference-directions N]
+              [--storage float32|float16|8-bit] [--axes unit|oct16|oct8]
               [--evaluation full|band|table] [--opacity medium|coverage] [--frames N]
               [--no-cache] [--timings] [--validate] [--device NAME] -o OUT.png|OUT.exr
   pelt --help
@@ -81,6 +82,10 @@ render    draw a mesh with shell fur, PRT-shaded, headless into OUT.png (sRGB, s
                     that bake from the cache in $PELT_CACHE_DIR, else $XDG_CACHE_HOME/pelt, else
                     $HOME/.cache/pelt; docs/bake.md "Bake cache")
   --no-cache        bake the default fur afresh, neither reading nor writing the cache
+  --storage P       how the fur's textures hold the density and the lobe coefficients: float32, float16
+                    (default) or 8-bit (scaled per band; docs/rendering.md "Fur textures and precision")
+  --axes A          how they hold the lobe axes: unit (xyz in the --storage precision), oct16 (default)
+                    or oct8 (octahedral, 16 or 8 bits per coordinate)
   --env MAP         an equirectangular .hdr/.exr environment (+z up, row 0 = zenith), projected to SH on
                     the GPU; replaces the built-in sky and sun
   --env-up X,Y,Z    where the map's zenith points (default 0,0,1)
@@ -91,7 +96,9 @@ render    draw a mesh with shell fur, PRT-shaded, headless into OUT.png (sRGB, s
   --camera E[,T[,F]]  eye E = X,Y,Z, target T (default: the mesh's centre), vertical field of view F in
                     degrees (default 35); default: the built-in view of the mesh
   --size WxH        image size (default 1024x768)
-  --shells N        shell count (default 16; 0: the skin alone)
+  --shells N        shell count (default 16; 0: the skin alone); with --lod, the most drawn
+  --lod PX|off      shell LOD: one shell per PX pixels of the fur's on-screen length, at least 4 and at
+                    most --shells (default 1; off: always --shells) (docs/rendering.md "Shell LOD")
   --fur-length L    object-space length of the outermost shell's offset (default: 5% of the mesh's
                     bounding radius, 0.101 on the torus)
   --tiling U,V      fur tiles per unit of uv (default: whole tiles fur-length * tile / height wide in
@@ -109,7 +116,8 @@ render    draw a mesh with shell fur, PRT-shaded, headless into OUT.png (sRGB, s
                     (docs/rendering.md "Shell opacity")
   --frames N        with --timings, the frames timed after the first (default 5)
   --timings         print {"device", "frame_ms", "passes": {"skin": {"gpu_ms"}, "shells": {"gpu_ms"}},
-                    "frames", "first_frame_ms", "size", "shells", "shading", "evaluation", "opacity"} as JSON on
+                    "frames", "first_frame_ms", "size", "shells" (drawn), "max_shells", "lod", "shading",
+                    "evaluation", "opacity", "storage", "axes"} as JSON on
                     stdout: medians over the timed frames (frame_ms: submit to completion, no read-back);
                     without --fur also "cache": "hit" or "miss" when the bake cache was used
   --validate, --device NAME   as for bake
@@ -668,8 +676,11 @@ int run_render(const std::vector<std::string>& args) {
     std::string camera_text;
     std::string size_text = "1024x768";
     std::string shells_text = "16";
+    std::string lod_text = "1";
     std::string length_text;
     std::string tiling_text;
+    std::string storage_name = "float16";
+    std::string axes_name = "oct16";
     std::string shading_name = "prt";
     std::string reference_directions_text = "1024";
     std::string evaluation_name = "table";
@@ -690,8 +701,11 @@ int run_render(const std::vector<std::string>& args) {
                            {"--camera", &camera_text},
                            {"--size", &size_text},
                            {"--shells", &shells_text},
+                           {"--lod", &lod_text},
                            {"--fur-length", &length_text},
                            {"--tiling", &tiling_text},
+                           {"--storage", &storage_name},
+                           {"--axes", &axes_name},
                            {"--shading", &shading_name},
                            {"--reference-directions", &reference_directions_text},
                            {"--evaluation", &evaluation_name},
@@ -723,6 +737,13 @@ int run_render(const std::vector<std::string>& args) {
     const uint32_t height = parse_count(size_text.substr(x + 1), 1, 16384, "--size height");
     pelt::engine::Frame frame;
     frame.shells = parse_count(shells_text, 0, 1024, "--shells");
+    std::optional<float> lod_pixels;
+    if (lod_text != "off") {
+        lod_pixels = parse_floats(lod_text, 1, "--lod")[0];
+        if (!(std::isfinite(*lod_pixels) && *lod_pixels > 0.0f)) {
+            throw UsageError("render: --lod expects pixels per shell > 0 or off, got '" + lod_text + "'");
+        }
+    }
     std::optional<float> fur_length;
     if (!length_text.empty()) {
         fur_length = parse_floats(length_text, 1, "--fur-length")[0];
@@ -737,6 +758,25 @@ int run_render(const std::vector<std::string>& args) {
             throw UsageError("render: --tiling expects two finite numbers > 0, got '" + tiling_text + "'");
         }
         tiling = glm::vec2(t[0], t[1]);
+    }
+    pelt::engine::StorageOptions storage;
+    if (storage_name == "float32") {
+        storage.precision = pelt::engine::Precision::float32;
+    } else if (storage_name == "float16") {
+        storage.precision = pelt::engine::Precision::float16;
+    } else if (storage_name == "8-bit") {
+        storage.precision = pelt::engine::Precision::unorm8;
+    } else {
+        throw UsageError("render: --storage expects float32, float16 or 8-bit, got '" + storage_name + "'");
+    }
+    if (axes_name == "unit") {
+        storage.axes = pelt::engine::AxisEncoding::unit_vector;
+    } else if (axes_name == "oct16") {
+        storage.axes = pelt::engine::AxisEncoding::octahedral16;
+    } else if (axes_name == "oct8") {
+        storage.axes = pelt::engine::AxisEncoding::octahedral8;
+    } else {
+        throw UsageError("render: --axes expects unit, oct16 or oct8, got '" + axes_name + "'");
     }
     if (shading_name != "prt" && shading_name != "fill" && shading_name != "reference") {
         throw UsageError("render: --shading expects prt, fill or reference, got '" + shading_name + "'");
@@ -824,7 +864,7 @@ int run_render(const std::vector<std::string>& args) {
                                  timings, fur_cache},
                                 bake);
     }
-    fur.emplace(*ctx, bake);
+    fur.emplace(*ctx, bake, storage);
 
     // The sky (the map or the built-in one) turned by --env-up/--env-forward, plus the lights: the
     // --light list, or the built-in sun when neither lights nor a map are given.
@@ -857,6 +897,13 @@ int run_render(const std::vector<std::string>& args) {
     const pelt::engine::MeshGpu gpu_mesh(*ctx, mesh);
     frame.view_projection = pelt::engine::view_projection(camera, float(width) / float(height),
                                                           gpu_mesh.bounds_min(), gpu_mesh.bounds_max());
+    const uint32_t max_shells = frame.shells;
+    if (lod_pixels) {
+        frame.shells = pelt::engine::lod_shells(
+            pelt::engine::projected_fur_pixels(frame.view_projection, frame.model, gpu_mesh.bounds_min(),
+                                               gpu_mesh.bounds_max(), frame.fur_length, {width, height}),
+            max_shells, *lod_pixels);
+    }
     // Half-float colour: linear for EXR, encoded to sRGB on the host for PNG (8-bit linear would band in
     // the dark fur).
     constexpr VkFormat color_format = VK_FORMAT_R16G16B16A16_SFLOAT;
@@ -911,9 +958,13 @@ int run_render(const std::vector<std::string>& args) {
         j["first_frame_ms"] = first_frame_ms;
         j["size"] = {width, height};
         j["shells"] = frame.shells;
+        j["max_shells"] = max_shells;
+        j["lod"] = lod_pixels ? nlohmann::json(*lod_pixels) : nlohmann::json("off");
         j["shading"] = shading_name;
         j["evaluation"] = evaluation_name;
         j["opacity"] = opacity_name;
+        j["storage"] = storage_name;
+        j["axes"] = axes_name;
         if (!fur_cache.empty()) {
             j["cache"] = fur_cache;
         }

@@ -42,7 +42,7 @@ using namespace pelt;
 
 constexpr const char* usage_text =
     R"(usage: pelt-viewer [--mesh torus|sphere|plane|FILE] [--fur BAKE.exr] [--env MAP.hdr|MAP.exr]
-                   [--size WxH] [--shells N] [--fur-length L] [--tiling U,V]
+                   [--size WxH] [--shells N] [--lod PX|off] [--fur-length L] [--tiling U,V]
                    [--camera EX,EY,EZ[,TX,TY,TZ[,FOV_DEG]]] [--frames N] [--screenshot OUT.png]
                    [--validate] [--device NAME]
 
@@ -52,7 +52,9 @@ Draws a mesh with shell fur, PRT-shaded, in a window (docs/viewer.md).
   --env MAP         light with an equirectangular .hdr/.exr projected to SH (default: the built-in sky and sun
                     of `pelt render`)
   --size WxH        window size (default 1024x768)
-  --shells N        shell count (default 16; 0: the skin alone)
+  --shells N        shell count (default 16; 0: the skin alone); with the LOD on, the most drawn
+  --lod PX|off      shell LOD: one shell per PX pixels of the fur's on-screen length, at least 4 and at
+                    most --shells (default 1, as pelt render; off: always --shells)
   --fur-length L    object-space length of the outermost shell's offset (default: as pelt render, 5%
                     of the mesh's bounding radius)
   --tiling U,V      fur tiles per unit of uv (default: as pelt render, from the mesh's uv scale)
@@ -65,7 +67,7 @@ Draws a mesh with shell fur, PRT-shaded, in a window (docs/viewer.md).
   --device NAME     pick the Vulkan device whose name contains NAME (default: $PELT_DEVICE, else the best)
 
 Controls: left drag orbits the camera, the wheel zooms, right drag turns the lighting; + and - add and
-remove a shell, [ and ] shorten and lengthen the fur; h/H more/fewer hairs, t/T thicker/thinner hairs,
+remove a shell (the LOD's maximum), l turns the shell LOD off and on, [ and ] shorten and lengthen the fur; h/H more/fewer hairs, t/T thicker/thinner hairs,
 c/C more/less curl (each re-bakes the fur); r resets the view and the lighting; Esc quits.
 )";
 
@@ -80,6 +82,7 @@ struct Options {
     uint32_t width = 1024;
     uint32_t height = 768;
     uint32_t shells = 16;
+    std::optional<float> lod = engine::kLodPixelsPerShell; // pixels per shell; empty: off
     std::optional<float> fur_length; // default: engine::default_fur_layout of the mesh, as pelt render
     std::optional<glm::vec2> tiling;
     std::vector<float> camera; // empty, or 3, 6 or 7 numbers
@@ -130,7 +133,7 @@ std::optional<Options> parse_arguments(const std::vector<std::string>& args) {
     Options o;
     const std::vector<std::string> valued{"--mesh",   "--fur",        "--env",    "--size",
                                           "--shells", "--fur-length", "--tiling", "--camera",
-                                          "--frames", "--screenshot", "--device"};
+                                          "--frames", "--screenshot", "--device", "--lod"};
     for (size_t i = 0; i < args.size(); ++i) {
         const std::string& a = args[i];
         if (a == "-h" || a == "--help") {
@@ -183,6 +186,16 @@ std::optional<Options> parse_arguments(const std::vector<std::string>& args) {
     }
     if (const std::string* v = value("--shells")) {
         o.shells = parse_count(*v, 0, 1024, "--shells");
+    }
+    if (const std::string* v = value("--lod")) {
+        if (*v == "off") {
+            o.lod.reset();
+        } else {
+            o.lod = parse_floats(*v, {1}, "--lod", "pixels per shell > 0 or off")[0];
+            if (!(std::isfinite(*o.lod) && *o.lod > 0.0f)) {
+                throw UsageError("--lod expects pixels per shell > 0 or off, got '" + *v + "'");
+            }
+        }
     }
     if (const std::string* v = value("--fur-length")) {
         o.fur_length = parse_floats(*v, {1}, "--fur-length", "a number >= 0")[0];
@@ -261,6 +274,7 @@ struct Input {
     glm::vec2 light_drag{0.0f};
     float wheel = 0.0f;
     int shell_steps = 0;
+    bool toggle_lod = false;
     int length_steps = 0;
     int hair_count_steps = 0;
     int radius_steps = 0;
@@ -298,6 +312,10 @@ void on_char(GLFWwindow* window, unsigned int codepoint) {
     case '-':
     case '_':
         --input.shell_steps;
+        break;
+    case 'l':
+    case 'L':
+        input.toggle_lod = !input.toggle_lod;
         break;
     case ']':
         ++input.length_steps;
@@ -442,7 +460,10 @@ int run(const Options& o) {
 
     engine::Frame frame;
     frame.lighting = base_lighting;
-    frame.shells = o.shells;
+    // The user's shell count; with the LOD on, frame.shells is chosen from it every frame.
+    uint32_t max_shells = o.shells;
+    std::optional<float> lod = o.lod;
+    frame.shells = max_shells;
     const engine::FurLayout layout = engine::default_fur_layout(mesh, fur->tile(), fur->height());
     frame.fur_length = o.fur_length.value_or(layout.fur_length);
     frame.tiling = o.tiling.value_or(layout.tiling);
@@ -506,8 +527,11 @@ int run(const Options& o) {
             title << "-- ms";
         }
         title.precision(3);
-        title << " | " << frame.shells << " shells | fur length " << frame.fur_length << " | "
-              << hair_count(config) << " hairs";
+        title << " | " << frame.shells << " shells";
+        if (lod) {
+            title << " (LOD, at most " << max_shells << ")";
+        }
+        title << " | fur length " << frame.fur_length << " | " << hair_count(config) << " hairs";
         glfwSetWindowTitle(window.handle(), title.str().c_str());
         last_title = clock::now();
         title_stale = false;
@@ -543,7 +567,11 @@ int run(const Options& o) {
             frame.lighting = engine::rotate_lighting(base_lighting, glm::mat3_cast(light_rotation));
         }
         if (input.shell_steps != 0) {
-            frame.shells = uint32_t(std::clamp(int(frame.shells) + input.shell_steps, 0, 1024));
+            max_shells = uint32_t(std::clamp(int(max_shells) + input.shell_steps, 0, 1024));
+            title_stale = true;
+        }
+        if (input.toggle_lod) {
+            lod = lod ? std::nullopt : std::optional<float>(o.lod.value_or(engine::kLodPixelsPerShell));
             title_stale = true;
         }
         if (input.length_steps != 0) {
@@ -592,6 +620,16 @@ int run(const Options& o) {
         const VkExtent2D size = presenter.extent();
         frame.view_projection =
             engine::view_projection(camera, float(size.width) / float(size.height), bounds_min, bounds_max);
+        const uint32_t shells =
+            lod ? engine::lod_shells(
+                      engine::projected_fur_pixels(frame.view_projection, frame.model, gpu_mesh.bounds_min(),
+                                                   gpu_mesh.bounds_max(), frame.fur_length, size),
+                      max_shells, *lod)
+                : max_shells;
+        if (shells != frame.shells) {
+            frame.shells = shells;
+            title_stale = true;
+        }
         const bool last = closing || (o.frames != 0 && frame_count + 1 == o.frames);
         viewer::Capture capture;
         const bool capturing = last && !o.screenshot.empty();

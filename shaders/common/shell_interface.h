@@ -74,6 +74,10 @@ struct ShellFrame {
     // The camera in world space, homogeneous: (position, 1) for a perspective view, (direction towards
     // the camera, 0) for an orthographic one; eye.xyz - eye.w * p points from p towards the camera.
     vec4 eye;
+    // s_l of the fur's storage, l = 0 .. 7 in storage_scale[l / 4][l % 4] (engine::FurAsset::
+    // coefficient_scales): a fetched g*_l (g*_0 included, the density not) is multiplied by s_l. 8-bit
+    // storage holds g*_l / s_l; float storage has s_l = 1, an exact multiplication.
+    vec4 storage_scale[SH_MAX_BANDS / 4];
 };
 
 // Push constants (both stages).
@@ -99,25 +103,41 @@ PELT_FN uint shell_level(uint i, uint n, uint levels) {
     return min(levels - 1u, uint(floor((float(i) + 0.5f) / float(n) * float(levels))));
 }
 
-// The medium opacity of a shell (SHELL_OPACITY_MEDIUM) of density `density`, one of `shells` slabs of the
-// fur, seen along `view` (towards the camera, any length > 0) given in the tangent frame (t, b, n): the
-// view ray's path through the slab is (height / shells) * |A view| / |view.z| in volume units, A =
-// diag(anisotropy, 1), its optical depth density * optical_height / shells times that ratio, capped at
-// SHELL_MAX_PATH_RATIO slab thicknesses. The alphas of n shells of one density then composite to
-// 1 - exp(-density * optical_height * ratio) whatever n: the opacity of the whole fur along the view.
-PELT_FN float shell_medium_opacity(float density, float optical_height, uint shells, vec3 view, vec2 anisotropy) {
+// The fur levels the slab of shell i of n overlaps, [i/n, (i+1)/n) of the fur height against level k's
+// [k/Z, (k+1)/Z): k = shell_first_level .. shell_last_level, and the overlap as a fraction of the fur
+// height, exact in integers: (min((i+1) Z, (k+1) n) - max(i Z, k n)) / (n Z).
+PELT_FN uint shell_first_level(uint i, uint n, uint levels) { return (i * levels) / n; }
+PELT_FN uint shell_last_level(uint i, uint n, uint levels) { return ((i + 1u) * levels - 1u) / n; }
+PELT_FN float shell_level_overlap(uint k, uint i, uint n, uint levels) {
+    const uint top = min((i + 1u) * levels, (k + 1u) * n);
+    const uint bottom = max(i * levels, k * n);
+    return top > bottom ? float(top - bottom) / (float(n) * float(levels)) : 0.0f;
+}
+
+// The medium opacity of a shell (SHELL_OPACITY_MEDIUM) whose slab holds the column `column` = sum over the
+// levels it overlaps of density_k * overlap_k (shell_level_overlap: a fraction of the fur height; density
+// / n for a slab inside one level), seen along `view` (towards the camera, any length > 0) in the tangent
+// frame (t, b, n): the view ray's path through the slab is |A view| / |view.z| slab thicknesses, A =
+// diag(anisotropy, 1), so its optical depth is column * optical_height times that ratio, the ratio capped
+// at SHELL_MAX_PATH_RATIO. The n alphas along a ray then composite to 1 - exp(-optical_height * ratio *
+// sum_k density_k / Z), the whole fur's opacity along the view, whatever n (the shell LOD's compensation:
+// fewer shells, the same coverage).
+PELT_FN float shell_path_ratio(vec3 view, vec2 anisotropy) {
     const float across = abs(view.z);
     const float path = length(vec3(anisotropy.x * view.x, anisotropy.y * view.y, view.z));
-    const float ratio = across * SHELL_MAX_PATH_RATIO > path ? path / across : SHELL_MAX_PATH_RATIO;
-    return 1.0f - exp(-density * (optical_height / float(shells)) * ratio);
+    return across * SHELL_MAX_PATH_RATIO > path ? path / across : SHELL_MAX_PATH_RATIO;
+}
+PELT_FN float shell_medium_opacity(float column, float optical_height, vec3 view, vec2 anisotropy) {
+    return 1.0f - exp(-column * optical_height * shell_path_ratio(view, anisotropy));
 }
 
 #ifdef __cplusplus
 // The layouts as the shaders see them (this header is included by shaders/common/cxx.h).
 static_assert(sizeof(ShellVertex) == 48 && offsetof(ShellVertex, tangent) == 24 &&
               offsetof(ShellVertex, uv) == 40);
-static_assert(sizeof(ShellFrame) == 1248 && offsetof(ShellFrame, lighting) == 208 &&
-              offsetof(ShellFrame, eye) == 1232);
+static_assert(SH_MAX_BANDS % 4 == 0);
+static_assert(sizeof(ShellFrame) == 1280 && offsetof(ShellFrame, lighting) == 208 &&
+              offsetof(ShellFrame, eye) == 1232 && offsetof(ShellFrame, storage_scale) == 1248);
 static_assert(sizeof(ShellPush) == 48 && offsetof(ShellPush, tiling) == 16 && offsetof(ShellPush, anisotropy) == 24 &&
               offsetof(ShellPush, optical_height) == 32);
 #endif

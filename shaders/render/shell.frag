@@ -28,15 +28,21 @@ layout(location = 1) in vec4 in_tangent;
 layout(location = 2) in vec2 in_uv;
 layout(location = 3) flat in uint in_level;
 layout(location = 4) in vec3 in_world;
+layout(location = 5) flat in uint in_shell;
 
 layout(location = 0) out vec4 out_color;
 
 layout(std140, binding = 0) uniform FrameBlock { ShellFrame frame; };
-layout(binding = 1) uniform sampler2DArray density_texture;     // (density, g*_0)
-layout(binding = 2) uniform sampler2DArray coefficient_texture; // g*_l, four bands per texel
+layout(binding = 1) uniform sampler2DArray density_texture;     // (density, g*_0 / s_0)
+layout(binding = 2) uniform sampler2DArray coefficient_texture; // g*_l / s_l, four bands per texel
 layout(binding = 3) uniform sampler2DArray axis_texture;        // two octahedral axes or one unit vector
 layout(binding = 4) uniform sampler2DArray band_table;          // SHELL_EVAL_TABLE only
 layout(push_constant) uniform Push { ShellPush push; };
+
+// s_l, the factor of a fetched g*_l (1 for float storage; ShellFrame::storage_scale).
+float storage_scale(int l) {
+    return frame.storage_scale[l / 4][l % 4];
+}
 
 // Band l of the lighting along the world-space direction `axis` (any length > 0), from the band table.
 vec3 band_lookup(int l, vec3 axis) {
@@ -46,6 +52,7 @@ vec3 band_lookup(int l, vec3 axis) {
 
 void main() {
     const float level = float(in_level);
+    float lobe_level = level; // the level whose lobes light the fragment
     const float z = float(push.levels);
     const vec2 density_g0 = texture(density_texture, vec3(in_uv, level)).rg;
     const vec3 n = normalize(in_normal);
@@ -54,15 +61,48 @@ void main() {
     const mat3 tbn = mat3(t, b, n);
     float alpha = 1.0;
     if (PASS != SHELL_PASS_SKIN) {
-        // Bilinear filtering of non-negative texels is non-negative; a negative or NaN density is a
-        // broken texture and draws nothing.
-        if (!(density_g0.r > 0.0)) {
-            discard;
-        }
         if (OPACITY == SHELL_OPACITY_MEDIUM) {
+            // The density column of the shell's slab (shell_medium_opacity): the fetch above when the slab
+            // lies inside one level (n >= Z: n a multiple of Z, or most shells otherwise), else every level
+            // it overlaps (n < Z, the shell LOD), so that fewer shells keep the fur's opacity.
+            const uint k0 = shell_first_level(in_shell, push.shells, push.levels);
+            const uint k1 = shell_last_level(in_shell, push.shells, push.levels);
             const vec3 view = (frame.eye.xyz - frame.eye.w * in_world) * tbn;
-            alpha = shell_medium_opacity(density_g0.r, push.optical_height, push.shells, view, push.anisotropy);
+            const float depth_per_column = push.optical_height * shell_path_ratio(view, push.anisotropy);
+            float column = density_g0.r / float(push.shells);
+            float clear = exp(-column * depth_per_column);
+            if (k0 != k1) {
+                // The levels front to back (outer first), compositing their opacities; the slab is lit
+                // with the lobes of the level nearest the mean of the level indices weighted by what each
+                // level adds to the pixel (clear above it times its alpha), not with the centre level's.
+                column = 0.0;
+                clear = 1.0;
+                float weight = 0.0;
+                float weighted_level = 0.0;
+                for (uint k = k1 + 1u; k-- > k0;) {
+                    const float c = texture(density_texture, vec3(in_uv, float(k))).r *
+                                    shell_level_overlap(k, in_shell, push.shells, push.levels);
+                    const float transmitted = exp(-c * depth_per_column);
+                    const float w = clear * (1.0 - transmitted);
+                    column += c;
+                    weight += w;
+                    weighted_level += w * float(k);
+                    clear *= transmitted;
+                }
+                if (weight > 0.0) {
+                    lobe_level = floor(weighted_level / weight + 0.5);
+                }
+            }
+            // Bilinear filtering of non-negative texels is non-negative; a negative or NaN column is a broken
+            // texture and draws nothing.
+            if (!(column > 0.0)) {
+                discard;
+            }
+            alpha = 1.0 - clear;
         } else {
+            if (!(density_g0.r > 0.0)) {
+                discard;
+            }
             alpha = min(density_g0.r, 1.0);
         }
     }
@@ -77,10 +117,10 @@ void main() {
     }
     [[unroll]] for (int q = 0; q < (SHADING_MAX_LOBES + 3) / 4; ++q) {
         if (4 * q + 1 < BANDS) {
-            const vec4 g = texture(coefficient_texture, vec3(in_uv, float(q) * z + level));
+            const vec4 g = texture(coefficient_texture, vec3(in_uv, float(q) * z + lobe_level));
             [[unroll]] for (int c = 0; c < 4; ++c) {
                 if (4 * q + c < SHADING_MAX_LOBES) {
-                    lobes[4 * q + c].x = g[c];
+                    lobes[4 * q + c].x = g[c] * storage_scale(4 * q + c + 1);
                 }
             }
         }
@@ -88,7 +128,7 @@ void main() {
     if (AXES == SHELL_AXES_OCT) {
         [[unroll]] for (int p = 0; p < (SHADING_MAX_LOBES + 1) / 2; ++p) {
             if (2 * p + 1 < BANDS) {
-                const vec4 e = texture(axis_texture, vec3(in_uv, float(p) * z + level));
+                const vec4 e = texture(axis_texture, vec3(in_uv, float(p) * z + lobe_level));
                 lobes[2 * p].yzw = oct_decode(e.xy);
                 if (2 * p + 1 < SHADING_MAX_LOBES) {
                     lobes[2 * p + 1].yzw = oct_decode(e.zw);
@@ -98,11 +138,13 @@ void main() {
     } else {
         [[unroll]] for (int k = 0; k < SHADING_MAX_LOBES; ++k) {
             if (k + 1 < BANDS) {
-                lobes[k].yzw = texture(axis_texture, vec3(in_uv, float(k) * z + level)).xyz;
+                lobes[k].yzw = texture(axis_texture, vec3(in_uv, float(k) * z + lobe_level)).xyz;
             }
         }
     }
-    const float g0 = density_g0.g;
+    // g*_0 of the lobes' level (the shell LOD may light the slab with another level than the one fetched).
+    const float g0 = (lobe_level == level ? density_g0.g : texture(density_texture, vec3(in_uv, lobe_level)).g) *
+                     storage_scale(0);
     vec3 radiance;
     vec3 lighting[SH_MAX_COEFFS];
     [[unroll]] for (int j = 0; j < SH_MAX_COEFFS; ++j) {

@@ -20,6 +20,7 @@ layout(location = 1) out vec4 out_tangent;
 layout(location = 2) out vec2 out_uv;
 layout(location = 3) flat out uint out_level;
 layout(location = 4) out vec3 out_world;
+layout(location = 5) flat out uint out_shell;
 
 layout(std140, binding = 0) uniform FrameBlock { ShellFrame frame; };
 layout(push_constant) uniform Push { ShellPush push; };
@@ -27,8 +28,9 @@ layout(push_constant) uniform Push { ShellPush push; };
 void main() {
     float offset = 0.0;
     uint level = 0u;
+    uint i = 0u;
     if (PASS != SHELL_PASS_SKIN) {
-        const uint i = uint(gl_InstanceIndex);
+        i = uint(gl_InstanceIndex);
         offset = float(i + 1u) / float(push.shells) * push.fur_length;
         level = shell_level(i, push.shells, push.levels);
     }
@@ -39,4 +41,5 @@ void main() {
     out_tangent = vec4(mat3(frame.model) * in_tangent.xyz, in_tangent.w);
     out_uv = in_uv * push.tiling;
     out_level = level;
+    out_shell = i;
 }

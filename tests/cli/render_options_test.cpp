@@ -4,7 +4,6 @@
 // (tests/cli/golden_test.cpp has those): an option must change the image when it should and keep it when
 // it should not.
 #include <algorithm>
-#include <iterator>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
@@ -12,6 +11,7 @@
 #include <fstream>
 #include <functional>
 #include <initializer_list>
+#include <iterator>
 #include <limits>
 #include <numbers>
 #include <set>
@@ -301,10 +301,32 @@ TEST_F(RenderOptions, TimingsPrintOneJsonObject) {
     }
     // 3, not the default 5.
     EXPECT_EQ(j.value("frames", 0), 3) << j.dump();
-    EXPECT_EQ(j.value("shells", 0), 16) << j.dump();
+    // The shell LOD is on by default: at this size the torus's fur is about 2 pixels long on screen, so
+    // the count drawn is the LOD's floor of 4 out of the 16 allowed.
+    EXPECT_EQ(j.value("shells", 0), 4) << j.dump();
+    EXPECT_EQ(j.value("max_shells", 0), 16) << j.dump();
+    EXPECT_EQ(j.value("lod", 0.0), 1.0) << j.dump();
     EXPECT_EQ(j["size"], json({kWidth, kHeight})) << j.dump();
     // --timings still writes the image.
     EXPECT_TRUE(fs::exists(dir_ / "out.png"));
+}
+
+// --lod: off draws --shells; finer rules and larger images draw more shells, never more than --shells; a
+// different count changes the image but not the fur's silhouette.
+TEST_F(RenderOptions, LodChoosesTheShellCount) {
+    const auto shells = [&](const Args& options) {
+        const Outcome run = render(cat({{"--timings", "--frames", "1"}, options}), "lod.png");
+        EXPECT_EQ(run.status, 0) << run.err;
+        return run.status == 0 ? parse_timings(run.out).value("shells", -1) : -1;
+    };
+    EXPECT_EQ(shells({"--lod", "off"}), 16);
+    EXPECT_EQ(shells({}), 4);
+    EXPECT_EQ(shells({"--lod", "0.25"}), 9);
+    EXPECT_EQ(shells({"--lod", "0.01"}), 16);
+    EXPECT_EQ(shells({"--lod", "0.01", "--shells", "7"}), 7);
+    EXPECT_EQ(shells({"--shells", "3"}), 3);
+    EXPECT_EQ(shells({"--size", "1024x768"}), 16);
+    EXPECT_EQ(shells({"--size", "512x384"}), 12);
 }
 
 // With no shells the shell pass does not run: its time is null, not 0 (a pass that took no time).
@@ -518,6 +540,50 @@ TEST_F(RenderOptions, OpacityModes) {
     EXPECT_GT(difference(medium, coverage, 4).over, covered(medium).size() / 10);
 }
 
+// --storage, --axes ---------------------------------------------------------------------------------------
+
+// The defaults are float16 and oct16 (the same image when named); float32 unit vectors and 8-bit storage
+// with 8-bit octahedral axes are other encodings of the same fur: other images (the option reaches the
+// textures; how close they are is measured in tests/gpu/fur_asset_test.cpp). float32 keeps the silhouette
+// but for pixels where a faint fringe rounds to the background in 8 bits; 8-bit storage adds no coverage
+// and loses some fringe: densities under 1 / 510 round to 0, which the shells discard (2.9% of the
+// silhouette on this small fur). --timings reports both choices.
+TEST_F(RenderOptions, StorageAndAxes) {
+    const Image8 standard = rendered({}, "default.png");
+    const Image8 named = rendered({"--storage", "float16", "--axes", "oct16"}, "named.png");
+    const Image8 unit = rendered({"--storage", "float32", "--axes", "unit"}, "unit.png");
+    const Outcome run =
+        render({"--storage", "8-bit", "--axes", "oct8", "--timings", "--frames", "1"}, "eight.png");
+    ASSERT_EQ(run.status, 0) << run.err;
+    const json j = parse_timings(run.out);
+    EXPECT_EQ(j.value("storage", ""), "8-bit") << j.dump();
+    EXPECT_EQ(j.value("axes", ""), "oct8") << j.dump();
+    const Image8 eight = read_image8(dir_ / "eight.png");
+    ASSERT_FALSE(HasFailure());
+    EXPECT_EQ(difference(standard, named, 0).over, 0u);
+    EXPECT_GT(difference(standard, unit, 0).over, 0u);
+    EXPECT_GT(difference(standard, eight, 0).over, 0u);
+
+    const std::set<size_t> silhouette = covered(standard);
+    const auto minus = [](const std::set<size_t>& a, const std::set<size_t>& b) {
+        std::vector<size_t> out;
+        std::set_difference(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(out));
+        return out.size();
+    };
+    const std::set<size_t> unit_silhouette = covered(unit);
+    EXPECT_LE(double(minus(silhouette, unit_silhouette) + minus(unit_silhouette, silhouette)),
+              0.02 * double(silhouette.size()));
+    const std::set<size_t> eight_silhouette = covered(eight);
+    EXPECT_EQ(minus(eight_silhouette, silhouette), 0u);
+    EXPECT_LE(double(minus(silhouette, eight_silhouette)), 0.05 * double(silhouette.size()));
+
+    const Outcome defaults = render({"--timings", "--frames", "1"}, "timed.png");
+    ASSERT_EQ(defaults.status, 0) << defaults.err;
+    const json d = parse_timings(defaults.out);
+    EXPECT_EQ(d.value("storage", ""), "float16") << d.dump();
+    EXPECT_EQ(d.value("axes", ""), "oct16") << d.dump();
+}
+
 // --light, --window ---------------------------------------------------------------------------------------
 
 TEST_F(RenderOptions, LightDirectionChangesTheImage) {
@@ -637,6 +703,12 @@ std::vector<BadCase> bad_cases() {
          map("square.exr", 32, 32, 1.0f)},
         {"EvaluationBogus", {"--evaluation", "bogus"}, exit_usage, {"--evaluation", "'bogus'"}},
         {"OpacityBogus", {"--opacity", "alpha"}, exit_usage, {"--opacity", "'alpha'"}},
+        {"LodZero", {"--lod", "0"}, exit_usage, {"--lod", "'0'"}},
+        {"LodWord", {"--lod", "on"}, exit_usage, {"--lod"}},
+        {"StorageBogus", {"--storage", "int8"}, exit_usage, {"--storage", "'int8'"}},
+        {"StorageMissesTheDash", {"--storage", "8bit"}, exit_usage, {"--storage", "'8bit'"}},
+        {"AxesBogus", {"--axes", "polar"}, exit_usage, {"--axes", "'polar'"}},
+        {"AxesLongName", {"--axes", "octahedral16"}, exit_usage, {"--axes", "'octahedral16'"}},
         {"LightOfTwoNumbers", {"--light", "1,2"}, exit_usage, {"--light", "'1,2'"}},
         {"LightWithNan", {"--light", "0,0,1,nan,1,1"}, exit_usage, {"--light"}},
         {"WindowBogus", {"--window", "x"}, exit_usage, {"--window", "'x'"}},

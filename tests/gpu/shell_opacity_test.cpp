@@ -1,10 +1,12 @@
-// Shell opacity (docs/rendering.md "Shell opacity") with a known answer: fur of one uniform density rho
-// over the plane, drawn with the fill shading (each shell's colour is its alpha) over a skin that PRT
-// shades black (all lobes zero). Along one pixel's ray every shell sees the same view direction, so the
-// medium opacity composites to the whole fur's 1 - exp(-rho r H |A v| / |v.n|) (shell_medium_opacity)
-// whatever the shell count, and the coverage opacity to 1 - (1 - rho)^n. Both are checked per pixel
-// against the CPU formulas, for shell counts below, at and above the level count and an anisotropic
-// tiling; the cases where the two modes give different answers make the check fail for the wrong mode.
+// Shell opacity (docs/rendering.md "Shell opacity") with a known answer: fur whose density is uniform
+// within each level (and differs between levels, one of them empty) over the plane, drawn with the fill
+// shading (each shell's colour is its alpha) over a skin that PRT shades black (all lobes zero). Along one
+// pixel's ray every shell sees the same view direction, so the medium opacity composites to the whole
+// fur's 1 - exp(-r H |A v| / |v.n| * sum_k rho_k / Z) (shell_medium_opacity) whatever the shell count,
+// fewer shells than levels (the shell LOD) included, and the coverage opacity to 1 - prod_i (1 - rho of
+// shell i's level). Both are checked per pixel against the CPU formulas, for shell counts below, at and
+// above the level count and an anisotropic tiling; the two modes give different answers, so the check
+// fails for the wrong mode.
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -31,16 +33,21 @@ namespace {
 
 constexpr uint32_t kWidth = 96;
 constexpr uint32_t kHeight = 72;
-constexpr float kDensity = 0.05f;
+// Level k's density; level 1 is empty.
+constexpr float kDensity[4] = {0.08f, 0.0f, 0.03f, 0.06f};
 
-// Uniform density, every lobe zero (so PRT shades the skin black), 8 x 8 x 4 voxels, 3 bands.
+// Density uniform per level (kDensity), every lobe zero (so PRT shades the skin black), 8 x 8 x 4 voxels,
+// 3 bands.
 bake::BakeResult uniform_bake() {
     bake::BakeResult bake;
     bake.config = bake::default_config();
     bake.config.volume.size = {8, 8, 4};
     bake.config.transfer.bands = 3;
     const uint64_t voxels = bake.config.voxel_count();
-    bake.density.assign(voxels, kDensity);
+    bake.density.resize(voxels);
+    for (uint64_t v = 0; v < voxels; ++v) {
+        bake.density[v] = kDensity[v / (8 * 8)];
+    }
     bake.sh.assign(voxels * bake.config.coeff_count(), 0.0f);
     bake.lobes.assign(voxels * bake.config.lobe_floats(), 0.0f);
     for (uint64_t v = 0; v < voxels; ++v) {
@@ -53,7 +60,7 @@ bake::BakeResult uniform_bake() {
 
 class ShellOpacityTest : public VulkanTest {};
 
-TEST_F(ShellOpacityTest, UniformFurCompositesToTheMediumsOpacityWhateverTheShellCount) {
+TEST_F(ShellOpacityTest, LayeredFurCompositesToTheMediumsOpacityWhateverTheShellCount) {
     const bake::BakeResult bake = uniform_bake();
     const engine::FurAsset fur(ctx(), bake);
     const engine::Mesh plane = engine::make_plane(2.0f);
@@ -83,7 +90,7 @@ TEST_F(ShellOpacityTest, UniformFurCompositesToTheMediumsOpacityWhateverTheShell
     };
     for (const engine::ShellOpacity opacity :
          {engine::ShellOpacity::medium, engine::ShellOpacity::coverage}) {
-        for (const uint32_t shells : {3u, 4u, 16u, 40u}) {
+        for (const uint32_t shells : {1u, 2u, 3u, 4u, 5u, 16u, 40u}) {
             frame.opacity = opacity;
             frame.shells = shells;
             const std::vector<std::byte> image =
@@ -112,11 +119,16 @@ TEST_F(ShellOpacityTest, UniformFurCompositesToTheMediumsOpacityWhateverTheShell
                     // The view vector in the plane's tangent frame (t = +x, b = +y, n = +z) is -d.
                     double expected = 0.0;
                     if (opacity == engine::ShellOpacity::medium) {
-                        const float one = shader::shell_medium_opacity(kDensity, optical_height, 1u,
-                                                                       glm::vec3(-d), anisotropy);
-                        expected = one; // one slab of the whole fur: the composite of n thinner ones
+                        // One slab of the whole fur: the composite of n thinner ones.
+                        const float column = (kDensity[0] + kDensity[1] + kDensity[2] + kDensity[3]) / 4.0f;
+                        expected =
+                            shader::shell_medium_opacity(column, optical_height, glm::vec3(-d), anisotropy);
                     } else {
-                        expected = 1.0 - std::pow(1.0 - kDensity, double(shells));
+                        double clear = 1.0;
+                        for (uint32_t i = 0; i < shells; ++i) {
+                            clear *= 1.0 - kDensity[shader::shell_level(i, shells, 4u)];
+                        }
+                        expected = 1.0 - clear;
                     }
                     const double got = glm::unpackHalf1x16(halves[4 * (size_t(y) * kWidth + x)]);
                     worst = std::max(worst, std::abs(got - expected));
@@ -134,26 +146,157 @@ TEST_F(ShellOpacityTest, UniformFurCompositesToTheMediumsOpacityWhateverTheShell
     }
 }
 
+// The shell LOD's lighting: a slab spanning several levels is lit with the lobes of the level nearest the
+// mean level index weighted by what each level adds to the pixel (front to back, outer level first).
+// Level k's lobes here are g*_0 = (k + 1) / 4 and nothing else, under a constant sky, so a shell's radiance
+// names the level it was lit with: with albedo a and sky radiance c, radiance = a c g*_0 (shade_prt's
+// band 0, g*_0 Y_00 L_00 with L_00 = c sqrt(4 pi)). Checked per pixel against the CPU composite for 1, 2
+// and 3 shells over the 4 levels (and 4 and 8, where every slab lies inside one level).
+TEST_F(ShellOpacityTest, LodSlabsAreLitWithTheirWeightedLevel) {
+    constexpr float kLayered[4] = {0.08f, 0.02f, 0.05f, 0.03f};
+    bake::BakeResult bake = uniform_bake();
+    const uint32_t floats = bake.config.lobe_floats();
+    for (uint64_t v = 0; v < bake.density.size(); ++v) {
+        const uint32_t k = uint32_t(v / 64);
+        bake.density[v] = kLayered[k];
+        bake.lobes[v * floats] = float(k + 1) / 4.0f;
+    }
+    const engine::FurAsset fur(ctx(), bake, {engine::Precision::float32, engine::AxisEncoding::unit_vector});
+    const engine::Mesh plane = engine::make_plane(2.0f);
+    const engine::MeshGpu mesh(ctx(), plane);
+    engine::ShellRenderer renderer(ctx(), VK_FORMAT_R16G16B16A16_SFLOAT, VK_FORMAT_D32_SFLOAT);
+    engine::OffscreenTarget target(ctx(), kWidth, kHeight, VK_FORMAT_R16G16B16A16_SFLOAT);
+    engine::Frame frame;
+    frame.view_projection =
+        engine::view_projection(engine::default_camera(mesh.bounds_min(), mesh.bounds_max()),
+                                float(kWidth) / kHeight, mesh.bounds_min(), mesh.bounds_max());
+    const float sky = 0.5f;
+    frame.lighting = engine::constant_ambient(glm::vec3(sky), 3);
+    frame.albedo = glm::vec3(1.0f);
+    frame.fur_length = 0.05f;
+    frame.tiling = {7.0f, 14.0f};
+    const glm::vec2 anisotropy =
+        engine::fur_anisotropy(mesh.uv_scale(), frame.tiling, frame.fur_length, fur.tile(), fur.height());
+    const float optical_height = bake.config.transfer.extinction * bake.config.volume.height;
+    const glm::dmat4 inverse = glm::inverse(glm::dmat4(frame.view_projection));
+    const auto unproject = [&](double x, double y, double z) {
+        const glm::dvec4 p = inverse * glm::dvec4(x, y, z, 1.0);
+        return glm::dvec3(p) / p.w;
+    };
+    const auto level_radiance = [&](uint32_t k) { return double(sky) * (k + 1) / 4.0; };
+    for (const uint32_t shells : {1u, 2u, 3u, 4u, 8u}) {
+        frame.shells = shells;
+        const std::vector<std::byte> image =
+            engine::render_to_image(ctx(), renderer, target, mesh, fur, frame);
+        const auto* halves = reinterpret_cast<const uint16_t*>(image.data());
+        size_t checked = 0;
+        double worst = 0.0;
+        for (uint32_t y = 0; y < kHeight; ++y) {
+            for (uint32_t x = 0; x < kWidth; ++x) {
+                const double nx = 2.0 * (x + 0.5) / kWidth - 1.0;
+                const double ny = 2.0 * (y + 0.5) / kHeight - 1.0;
+                const glm::dvec3 near = unproject(nx, ny, 0.0);
+                const glm::dvec3 d = glm::normalize(unproject(nx, ny, 1.0) - near);
+                bool inside = d.z < 0.0;
+                for (const double h : {0.0, double(frame.fur_length)}) {
+                    const glm::dvec3 p = near + (h - near.z) / d.z * d;
+                    inside = inside && std::abs(p.x) < 0.95 && std::abs(p.y) < 0.95;
+                }
+                if (!inside) {
+                    continue;
+                }
+                const float depth_per_column =
+                    optical_height * shader::shell_path_ratio(glm::vec3(-d), anisotropy);
+                // Outer shell first: what reaches the camera.
+                double radiance = 0.0;
+                double clear = 1.0;
+                for (uint32_t i = shells; i-- > 0;) {
+                    const uint32_t k0 = shader::shell_first_level(i, shells, 4u);
+                    const uint32_t k1 = shader::shell_last_level(i, shells, 4u);
+                    double slab_clear = 1.0;
+                    double weight = 0.0;
+                    double weighted = 0.0;
+                    for (uint32_t k = k1 + 1; k-- > k0;) {
+                        const double t =
+                            std::exp(-double(kLayered[k]) * shader::shell_level_overlap(k, i, shells, 4u) *
+                                     depth_per_column);
+                        weight += slab_clear * (1.0 - t);
+                        weighted += slab_clear * (1.0 - t) * k;
+                        slab_clear *= t;
+                    }
+                    const uint32_t lit = k0 == k1 ? k0 : uint32_t(std::floor(weighted / weight + 0.5));
+                    radiance += clear * (1.0 - slab_clear) * level_radiance(lit);
+                    clear *= slab_clear;
+                }
+                radiance += clear * level_radiance(0); // the skin: level 0's lobes
+                const double got = glm::unpackHalf1x16(halves[4 * (size_t(y) * kWidth + x)]);
+                worst = std::max(worst, std::abs(got - radiance));
+                ++checked;
+            }
+        }
+        ASSERT_GT(checked, size_t(kWidth * kHeight / 10));
+        EXPECT_LE(worst, (shells + 1) * std::ldexp(1.0, -11) * sky + 1e-4) << shells << " shells";
+    }
+}
+
 // The composite of n slabs equals one slab of the whole fur on the CPU too, and the formula has its
 // limits: the path along the normal is the slab's thickness, a grazing view is capped at
 // SHELL_MAX_PATH_RATIO thicknesses, a zero view vector gives the cap instead of NaN.
 TEST(ShellOpacityFormula, SlabsCompositeAndTheCapHolds) {
     const glm::vec2 iso(1.0f);
-    EXPECT_NEAR(shader::shell_medium_opacity(0.5f, 16.0f, 16u, glm::vec3(0, 0, 2), iso),
+    EXPECT_NEAR(shader::shell_medium_opacity(0.5f / 16.0f, 16.0f, glm::vec3(0, 0, 2), iso),
                 1.0f - std::exp(-0.5f), 1e-6f);
     const glm::vec3 oblique = glm::normalize(glm::vec3(1.0f, 0.5f, 0.3f));
     for (const uint32_t n : {1u, 2u, 7u, 64u}) {
-        const float a = shader::shell_medium_opacity(0.02f, 16.0f, n, oblique, iso);
-        EXPECT_NEAR(1.0 - std::pow(1.0 - double(a), double(n)), 1.0 - std::exp(-0.02 * 16.0 / oblique.z), 1e-5)
+        const float a = shader::shell_medium_opacity(0.02f / float(n), 16.0f, oblique, iso);
+        EXPECT_NEAR(1.0 - std::pow(1.0 - double(a), double(n)), 1.0 - std::exp(-0.02 * 16.0 / oblique.z),
+                    1e-5)
             << n;
     }
-    const float capped = shader::shell_medium_opacity(0.01f, 16.0f, 16u, glm::vec3(1, 0, 0), iso);
-    EXPECT_NEAR(capped, 1.0f - std::exp(-0.01f * 1.0f * shader::SHELL_MAX_PATH_RATIO), 1e-6f);
-    EXPECT_EQ(shader::shell_medium_opacity(0.01f, 16.0f, 16u, glm::vec3(0.0f), iso), capped);
-    EXPECT_EQ(shader::shell_medium_opacity(0.0f, 16.0f, 16u, oblique, iso), 0.0f);
+    const float capped = shader::shell_medium_opacity(0.01f / 16.0f, 16.0f, glm::vec3(1, 0, 0), iso);
+    EXPECT_NEAR(capped, 1.0f - std::exp(-0.01f * shader::SHELL_MAX_PATH_RATIO), 1e-6f);
+    EXPECT_EQ(shader::shell_medium_opacity(0.01f / 16.0f, 16.0f, glm::vec3(0.0f), iso), capped);
+    EXPECT_EQ(shader::shell_medium_opacity(0.0f, 16.0f, oblique, iso), 0.0f);
     // Anisotropy stretches the tangent part of the path only.
-    EXPECT_NEAR(shader::shell_medium_opacity(0.1f, 16.0f, 1u, glm::vec3(3, 0, 4), glm::vec2(2.0f, 1.0f)),
+    EXPECT_NEAR(shader::shell_medium_opacity(0.1f, 16.0f, glm::vec3(3, 0, 4), glm::vec2(2.0f, 1.0f)),
                 1.0f - std::exp(-0.1f * 16.0f * std::sqrt(36.0f + 16.0f) / 4.0f), 1e-5f);
+}
+
+// The slabs of n shells tile the fur height: for every n and Z the overlaps of each shell with its
+// levels sum to 1/n, the levels of consecutive shells meet, and each level's overlaps over all shells sum
+// to 1/Z; a shell inside one level holds the level of its centre (shell_level).
+TEST(ShellOpacityFormula, SlabsTileTheLevels) {
+    for (const uint32_t levels : {1u, 3u, 4u, 16u, 64u}) {
+        for (const uint32_t n : {1u, 2u, 3u, 5u, 15u, 16u, 17u, 40u, 1024u}) {
+            std::vector<double> per_level(levels, 0.0);
+            for (uint32_t i = 0; i < n; ++i) {
+                const uint32_t k0 = shader::shell_first_level(i, n, levels);
+                const uint32_t k1 = shader::shell_last_level(i, n, levels);
+                ASSERT_LE(k0, k1);
+                ASSERT_LT(k1, levels);
+                if (i + 1 < n) {
+                    const uint32_t next = shader::shell_first_level(i + 1, n, levels);
+                    EXPECT_TRUE(next == k1 || next == k1 + 1)
+                        << levels << " levels, " << n << " shells, " << i;
+                }
+                if (k0 == k1) {
+                    EXPECT_EQ(k0, shader::shell_level(i, n, levels));
+                }
+                double sum = 0.0;
+                for (uint32_t k = k0; k <= k1; ++k) {
+                    const double o = shader::shell_level_overlap(k, i, n, levels);
+                    EXPECT_GT(o, 0.0);
+                    sum += o;
+                    per_level[k] += o;
+                }
+                EXPECT_NEAR(sum, 1.0 / n, 1e-6) << levels << " levels, " << n << " shells, shell " << i;
+            }
+            for (uint32_t k = 0; k < levels; ++k) {
+                EXPECT_NEAR(per_level[k], 1.0 / levels, 1e-5)
+                    << levels << " levels, " << n << " shells, level " << k;
+            }
+        }
+    }
 }
 
 TEST(CameraEye, PerspectiveAndOrthographic) {

@@ -171,6 +171,22 @@ TEST(StressGltf, DegenerateTangentsAreRefusedNamingTheVertex) {
     }
 }
 
+// A zero file normal is refused naming the vertex (docs/meshes.md "File normals").
+TEST(StressGltf, ZeroNormalIsRefusedNamingTheVertex) {
+    const ScratchDir dir;
+    engine::Mesh plane = engine::make_plane(2.0f, 2);
+    plane.normals[3] = glm::vec3(0.0f);
+    const fs::path file = write_gltf(dir / "zero-normal.gltf", plane, {});
+    try {
+        (void)engine::load_gltf(file);
+        ADD_FAILURE() << "no error";
+    } catch (const Error& e) {
+        const std::string what = e.what();
+        EXPECT_NE(what.find(file.string()), std::string::npos) << what;
+        EXPECT_NE(what.find("NORMAL): vertex 3 has a zero normal"), std::string::npos) << what;
+    }
+}
+
 TEST(StressGltf, NearDegenerateAndGeneratedTangentsLoadToValidFrames) {
     const ScratchDir dir;
     const engine::Mesh plane = engine::make_plane(2.0f, 2);

@@ -139,7 +139,7 @@ protected:
     static fs::path fur_file() { return suite_dir_ / "fur.exr"; }
 
     // The first frame of `pelt-viewer --fur fur.exr --size 320x240` rendered headless, as `pelt render`
-    // does: same mesh, fur, lighting, camera, shells, tiling and background; encoded to sRGB on the host.
+    // does: same mesh, fur, lighting, camera, shell LOD, tiling and background; encoded to sRGB on the host.
     static std::vector<std::byte> reference() {
         const pelt::engine::FurAsset fur = pelt::engine::FurAsset::load(*ctx_, fur_file());
         const pelt::engine::Mesh torus = pelt::engine::make_builtin("torus");
@@ -154,6 +154,11 @@ protected:
         frame.view_projection =
             pelt::engine::view_projection(pelt::engine::default_camera(mesh.bounds_min(), mesh.bounds_max()),
                                           float(width) / float(height), mesh.bounds_min(), mesh.bounds_max());
+        // The viewer's default shell LOD (at most --shells 16; 8 shells at this size).
+        frame.shells = pelt::engine::lod_shells(
+            pelt::engine::projected_fur_pixels(frame.view_projection, frame.model, mesh.bounds_min(),
+                                               mesh.bounds_max(), frame.fur_length, {width, height}),
+            16);
         constexpr VkFormat color_format = VK_FORMAT_R16G16B16A16_SFLOAT;
         pelt::engine::ShellRenderer renderer(*ctx_, color_format, VK_FORMAT_D32_SFLOAT);
         pelt::engine::OffscreenTarget target(*ctx_, width, height, color_format);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <sstream>
 #include <string>
 
 #include <glm/gtc/packing.hpp>
@@ -14,18 +15,38 @@
 
 namespace pelt::engine {
 
+static_assert(fur_max_bands == uint32_t(shader::SH_MAX_BANDS));
+
 namespace {
 
 uint32_t axis_bits(AxisEncoding axes) {
     return axes == AxisEncoding::octahedral16 ? 16 : 8;
 }
 
+// (density, g*_0): both non-negative, so 8-bit storage spends its codes on [0, 1] (UNORM).
 VkFormat pair_format(Precision precision) {
-    return precision == Precision::float32 ? VK_FORMAT_R32G32_SFLOAT : VK_FORMAT_R16G16_SFLOAT;
+    switch (precision) {
+    case Precision::float32:
+        return VK_FORMAT_R32G32_SFLOAT;
+    case Precision::float16:
+        return VK_FORMAT_R16G16_SFLOAT;
+    case Precision::unorm8:
+        return VK_FORMAT_R8G8_UNORM;
+    }
+    return VK_FORMAT_UNDEFINED;
 }
 
+// g*_l for l >= 1 and unit-vector axes: signed (SNORM in 8 bits).
 VkFormat quad_format(Precision precision) {
-    return precision == Precision::float32 ? VK_FORMAT_R32G32B32A32_SFLOAT : VK_FORMAT_R16G16B16A16_SFLOAT;
+    switch (precision) {
+    case Precision::float32:
+        return VK_FORMAT_R32G32B32A32_SFLOAT;
+    case Precision::float16:
+        return VK_FORMAT_R16G16B16A16_SFLOAT;
+    case Precision::unorm8:
+        return VK_FORMAT_R8G8B8A8_SNORM;
+    }
+    return VK_FORMAT_UNDEFINED;
 }
 
 VkFormat axis_format(const StorageOptions& storage) {
@@ -65,8 +86,97 @@ float get_float(const std::byte* texel, Precision precision) {
     return glm::unpackHalf1x16(half);
 }
 
-uint32_t float_size(Precision precision) {
-    return precision == Precision::float32 ? 4 : 2;
+uint32_t channel_size(Precision precision) {
+    switch (precision) {
+    case Precision::float32:
+        return 4;
+    case Precision::float16:
+        return 2;
+    case Precision::unorm8:
+        return 1;
+    }
+    return 0;
+}
+
+// How an 8-bit channel holds its value: UNORM for the non-negative (density, g*_0), SNORM for the rest.
+enum class Range { unsigned_unit, signed_unit };
+
+// Appends value / scale in the texture's precision. Float storage ignores the scale (it is 1); 8-bit
+// storage rounds to the nearest code (in double, so the rounding is the only error): UNORM c = round(255 x),
+// SNORM c = round(127 x), x = value / scale in [0, 1] or [-1, 1] (encode_fur_textures checked it).
+void put_channel(std::vector<std::byte>& out, float value, Precision precision, float scale, Range range) {
+    if (precision != Precision::unorm8) {
+        put_float(out, value, precision);
+        return;
+    }
+    const double x = double(value) / double(scale);
+    if (range == Range::unsigned_unit) {
+        out.push_back(std::byte(uint8_t(std::lround(x * 255.0))));
+    } else {
+        out.push_back(std::byte(uint8_t(int8_t(std::lround(x * 127.0)))));
+    }
+}
+
+// What a shader computes from a channel: the format's conversion to float (Vulkan: UNORM c / 255, SNORM
+// max(c / 127, -1)), then times the scale, both in float.
+float get_channel(const std::byte* texel, Precision precision, float scale, Range range) {
+    if (precision != Precision::unorm8) {
+        return get_float(texel, precision) * scale;
+    }
+    const uint8_t code = std::to_integer<uint8_t>(*texel);
+    const float x =
+        range == Range::unsigned_unit ? float(code) / 255.0f : std::max(float(int8_t(code)) / 127.0f, -1.0f);
+    return x * scale;
+}
+
+std::string format_value(float value) {
+    std::ostringstream text;
+    text.precision(9); // every float reads back as itself
+    text << value;
+    return text.str();
+}
+
+// "voxel v (i, j, k)": the index and the texel (i, j) of level k.
+std::string voxel_name(const bake::BakeConfig& config, uint64_t v) {
+    const uint64_t x = config.volume.size[0];
+    const uint64_t y = config.volume.size[1];
+    return "voxel " + std::to_string(v) + " (" + std::to_string(v % x) + ", " + std::to_string(v / x % y) +
+           ", " + std::to_string(v / (x * y)) + ")";
+}
+
+// 8-bit storage holds the density as a coverage in [0, 1], g*_0 / s_0 in [0, 1] and the unit axes' xyz in
+// [-1, 1]; anything else is refused, naming the voxel and the value, rather than clamped.
+void check_unorm8(const bake::BakeResult& bake, const StorageOptions& storage) {
+    const bake::BakeConfig& config = bake.config;
+    const uint32_t stride = config.lobe_floats();
+    const auto refuse = [&](uint64_t v, const std::string& what, float value, const std::string& why) {
+        throw Error("FurAsset: " + what + " value " + format_value(value) + " of " + voxel_name(config, v) +
+                    " " + why + "; use Precision::float16 or float32");
+    };
+    for (uint64_t v = 0; v < config.voxel_count(); ++v) {
+        const float density = bake.density[v];
+        if (!(density >= 0.0f && density <= 1.0f)) {
+            refuse(v, "density", density, "is outside [0, 1], which 8-bit storage (RG8_UNORM) holds");
+        }
+        const float* lobe = &bake.lobes[v * stride];
+        if (!(lobe[0] >= 0.0f) || !std::isfinite(lobe[0])) {
+            refuse(v, "g*_0", lobe[0],
+                   "is negative or not finite, which 8-bit storage (RG8_UNORM) cannot hold");
+        }
+        for (uint32_t l = 1; l < config.transfer.bands; ++l) {
+            const float* band = lobe + 1 + 4 * (l - 1);
+            if (!std::isfinite(band[0])) {
+                refuse(v, "g*_" + std::to_string(l), band[0], "is not finite");
+            }
+            // A unit axis's components round to codes within +-127; one that would not is no unit axis.
+            for (int c = 1; c <= 3 && storage.axes == AxisEncoding::unit_vector; ++c) {
+                if (!(std::abs(band[c]) < 1.0f + 1.0f / 254.0f)) {
+                    refuse(v, "lobe " + std::to_string(l) + " axis", band[c],
+                           "is not a unit vector's component, which 8-bit storage (RGBA8_SNORM) holds");
+                }
+            }
+        }
+    }
 }
 
 void put_octahedral(std::vector<std::byte>& out, glm::vec3 axis, uint32_t bits) {
@@ -116,7 +226,15 @@ void check_bake(const bake::BakeResult& bake) {
 } // namespace
 
 const char* to_string(Precision precision) {
-    return precision == Precision::float32 ? "float32" : "float16";
+    switch (precision) {
+    case Precision::float32:
+        return "float32";
+    case Precision::float16:
+        return "float16";
+    case Precision::unorm8:
+        return "8-bit";
+    }
+    return "?";
 }
 
 const char* to_string(AxisEncoding axes) {
@@ -157,6 +275,8 @@ FurTextures encode_fur_textures(const bake::BakeResult& bake, const StorageOptio
         };
         check(bake.density, "density", 1);
         check(bake.lobes, "lobe", bake.config.lobe_floats());
+    } else if (storage.precision == Precision::unorm8) {
+        check_unorm8(bake, storage);
     }
     const bake::BakeConfig& config = bake.config;
     FurTextures t;
@@ -172,6 +292,17 @@ FurTextures encode_fur_textures(const bake::BakeResult& bake, const StorageOptio
     const auto g = [&](uint64_t v, uint32_t l) {
         return l < t.bands ? bake.lobes[v * lobe_floats + (l == 0 ? 0 : 1 + 4 * (l - 1))] : 0.0f;
     };
+    if (precision == Precision::unorm8) {
+        // s_l = max |g*_l|, so the largest value takes the format's largest code.
+        for (uint32_t l = 0; l < t.bands; ++l) {
+            float largest = 0.0f;
+            for (uint64_t v = 0; v < voxels; ++v) {
+                largest = std::max(largest, std::abs(g(v, l)));
+            }
+            t.coefficient_scales[l] = largest > 0.0f ? largest : 1.0f;
+        }
+    }
+    const auto scale = [&](uint32_t l) { return l < fur_max_bands ? t.coefficient_scales[l] : 1.0f; };
     const auto axis = [&](uint64_t v, uint32_t l) {
         if (l >= t.bands) {
             return glm::vec3(0.0f, 0.0f, 1.0f); // padding: any unit axis, its g* is 0
@@ -184,19 +315,20 @@ FurTextures encode_fur_textures(const bake::BakeResult& bake, const StorageOptio
     // within a group of Z layers.
     t.density.format = pair_format(precision);
     t.density.layers = t.levels;
-    t.density.texels.reserve(voxels * 2 * float_size(precision));
+    t.density.texels.reserve(voxels * 2 * channel_size(precision));
     for (uint64_t v = 0; v < voxels; ++v) {
-        put_float(t.density.texels, bake.density[v], precision);
-        put_float(t.density.texels, g(v, 0), precision);
+        put_channel(t.density.texels, bake.density[v], precision, 1.0f, Range::unsigned_unit);
+        put_channel(t.density.texels, g(v, 0), precision, scale(0), Range::unsigned_unit);
     }
 
     t.coefficients.format = quad_format(precision);
     t.coefficients.layers = t.levels * t.coefficient_groups();
-    t.coefficients.texels.reserve(voxels * t.coefficient_groups() * 4 * float_size(precision));
+    t.coefficients.texels.reserve(voxels * t.coefficient_groups() * 4 * channel_size(precision));
     for (uint32_t q = 0; q < t.coefficient_groups(); ++q) {
         for (uint64_t v = 0; v < voxels; ++v) {
             for (uint32_t c = 0; c < 4; ++c) {
-                put_float(t.coefficients.texels, g(v, 1 + 4 * q + c), precision);
+                const uint32_t l = 1 + 4 * q + c;
+                put_channel(t.coefficients.texels, g(v, l), precision, scale(l), Range::signed_unit);
             }
         }
     }
@@ -209,9 +341,9 @@ FurTextures encode_fur_textures(const bake::BakeResult& bake, const StorageOptio
             if (storage.axes == AxisEncoding::unit_vector) {
                 const glm::vec3 a = axis(v, 1 + p);
                 for (int c = 0; c < 3; ++c) {
-                    put_float(t.axes.texels, a[c], precision);
+                    put_channel(t.axes.texels, a[c], precision, 1.0f, Range::signed_unit);
                 }
-                put_float(t.axes.texels, 0.0f, precision);
+                put_channel(t.axes.texels, 0.0f, precision, 1.0f, Range::signed_unit);
             } else {
                 put_octahedral(t.axes.texels, axis(v, 1 + 2 * p), axis_bits(storage.axes));
                 put_octahedral(t.axes.texels, axis(v, 2 + 2 * p), axis_bits(storage.axes));
@@ -226,14 +358,15 @@ std::vector<float> decode_density(const FurTextures& t) {
     const uint64_t voxels = uint64_t(t.width) * t.height * t.levels;
     std::vector<float> density(voxels);
     for (uint64_t v = 0; v < voxels; ++v) {
-        density[v] = get_float(&t.density.texels[v * 2 * float_size(precision)], precision);
+        density[v] = get_channel(&t.density.texels[v * 2 * channel_size(precision)], precision, 1.0f,
+                                 Range::unsigned_unit);
     }
     return density;
 }
 
 std::vector<float> decode_lobes(const FurTextures& t) {
     const Precision precision = t.storage.precision;
-    const uint32_t size = float_size(precision);
+    const uint32_t size = channel_size(precision);
     const uint64_t voxels = uint64_t(t.width) * t.height * t.levels;
     const uint32_t lobe_floats = 1 + 4 * (t.bands - 1);
     const uint32_t axis_texel = gpu::format_texel_size(t.axes.format);
@@ -241,17 +374,19 @@ std::vector<float> decode_lobes(const FurTextures& t) {
     std::vector<float> lobes(voxels * lobe_floats);
     for (uint64_t v = 0; v < voxels; ++v) {
         float* lobe = &lobes[v * lobe_floats];
-        lobe[0] = get_float(&t.density.texels[(v * 2 + 1) * size], precision);
+        lobe[0] = get_channel(&t.density.texels[(v * 2 + 1) * size], precision, t.coefficient_scales[0],
+                              Range::unsigned_unit);
         for (uint32_t l = 1; l < t.bands; ++l) {
             const uint32_t q = (l - 1) / 4;
             const uint32_t c = (l - 1) % 4;
             float* band = lobe + 1 + 4 * (l - 1);
-            band[0] = get_float(&t.coefficients.texels[((q * voxels + v) * 4 + c) * size], precision);
+            band[0] = get_channel(&t.coefficients.texels[((q * voxels + v) * 4 + c) * size], precision,
+                                  t.coefficient_scales[l], Range::signed_unit);
             glm::vec3 axis;
             if (t.storage.axes == AxisEncoding::unit_vector) {
                 const std::byte* texel = &t.axes.texels[((l - 1) * voxels + v) * axis_texel];
                 for (int k = 0; k < 3; ++k) {
-                    axis[k] = get_float(texel + k * size, precision);
+                    axis[k] = get_channel(texel + k * size, precision, 1.0f, Range::signed_unit);
                 }
             } else {
                 const uint32_t p = (l - 1) / 2;
@@ -272,6 +407,7 @@ FurAsset::FurAsset(const gpu::Context& ctx, const bake::BakeResult& bake, const 
       tile_(bake.config.volume.tile), height_(bake.config.volume.height),
       extinction_(bake.config.transfer.extinction) {
     const FurTextures textures = encode_fur_textures(bake, storage);
+    coefficient_scales_ = textures.coefficient_scales;
     // TRANSFER_SRC lets tests (and tools) read the textures back.
     const VkImageUsageFlags usage =
         VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT;

@@ -405,10 +405,19 @@ struct GltfReader {
         if (part.normals.empty()) {
             generate_normals(part);
         } else {
-            for (glm::vec3& normal : part.normals) {
-                const glm::dvec3 transformed = normal_matrix * glm::dvec3(normal);
+            // A zero file normal gives the shells no direction to grow in: refused by vertex rather than
+            // replaced by an arbitrary one (docs/meshes.md). The normal matrix is invertible (det != 0
+            // above), so only a zero normal maps to zero.
+            for (size_t i = 0; i < part.normals.size(); ++i) {
+                const glm::dvec3 transformed = normal_matrix * glm::dvec3(part.normals[i]);
                 const double length = glm::length(transformed);
-                normal = length > 0.0 ? glm::vec3(transformed / length) : kFallbackNormal;
+                if (!(length > 0.0)) {
+                    throw Error(file + ": accessor " + std::to_string(normal_id) + " (" + use +
+                                " NORMAL): vertex " + std::to_string(i) +
+                                " has a zero normal; expected a unit vector (without NORMAL the normals are "
+                                "generated from the triangles)");
+                }
+                part.normals[i] = glm::vec3(transformed / length);
             }
         }
         if (part.tangents.empty()) {

@@ -5,8 +5,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <limits>
 #include <cstring>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -168,7 +168,8 @@ float projected_fur_pixels(const glm::mat4& view_projection, const glm::mat4& mo
     const glm::dvec3 nearest = eye.w != 0.0f ? centre + radius * toward : centre;
     // Two directions perpendicular to the view there: the fur's longest on-screen extent lies in their
     // plane (to first order in fur_length / distance).
-    const glm::dvec3 helper = std::abs(toward.z) < 0.9 ? glm::dvec3(0.0, 0.0, 1.0) : glm::dvec3(1.0, 0.0, 0.0);
+    const glm::dvec3 helper =
+        std::abs(toward.z) < 0.9 ? glm::dvec3(0.0, 0.0, 1.0) : glm::dvec3(1.0, 0.0, 0.0);
     const glm::dvec3 u = glm::normalize(glm::cross(toward, helper));
     const glm::dvec3 v = glm::cross(toward, u);
     const auto pixel = [&](glm::dvec3 p) {
@@ -177,19 +178,25 @@ float projected_fur_pixels(const glm::mat4& view_projection, const glm::mat4& mo
     };
     const glm::dvec2 at = pixel(nearest);
     const double length = fur_length;
-    const double longest =
-        std::max(glm::length(pixel(nearest + length * u) - at), glm::length(pixel(nearest + length * v) - at));
+    const double longest = std::max(glm::length(pixel(nearest + length * u) - at),
+                                    glm::length(pixel(nearest + length * v) - at));
     return std::isfinite(longest) ? float(longest) : std::numeric_limits<float>::infinity();
 }
 
-uint32_t lod_shells(float projected_pixels, uint32_t max_shells, float pixels_per_shell) {
-    if (!(pixels_per_shell > 0.0f) || !std::isfinite(pixels_per_shell) || max_shells == 0) {
-        throw Error("lod_shells: pixels_per_shell must be finite and > 0 and max_shells >= 1");
+uint32_t lod_shells(float projected_pixels, uint32_t max_shells, float pixels_per_shell,
+                    uint32_t min_shells) {
+    if (!(pixels_per_shell > 0.0f) || !std::isfinite(pixels_per_shell)) {
+        throw Error("lod_shells: pixels_per_shell must be finite and > 0");
     }
+    if (max_shells == 0) {
+        return 0;
+    }
+    const uint32_t floor = std::min(std::max(min_shells, 1u), max_shells);
     if (!(projected_pixels < float(max_shells) * pixels_per_shell)) {
         return max_shells; // also infinite and NaN lengths
     }
-    return std::max(1u, uint32_t(std::ceil(std::max(projected_pixels, 0.0f) / pixels_per_shell)));
+    const float wanted = std::ceil(std::max(projected_pixels, 0.0f) / pixels_per_shell);
+    return std::max(floor, uint32_t(wanted));
 }
 
 ShLighting default_lighting(uint32_t bands) {
@@ -577,6 +584,10 @@ void ShellRenderer::record(VkCommandBuffer cmd, const DrawTarget& target, const 
         uniforms.lighting[i] = glm::vec4(lighting.coefficients[i], 0.0f);
     }
     uniforms.eye = camera_eye(frame.view_projection);
+    const std::array<float, fur_max_bands> scales = fur.coefficient_scales();
+    for (uint32_t l = 0; l < fur_max_bands; ++l) {
+        uniforms.storage_scale[l / 4][l % 4] = scales[l];
+    }
     // The previous record's draws read the uniforms (write-after-read: an execution dependency), then
     // this record's draws read the new ones.
     const VkPipelineStageFlags2 shader_stages = VK_PIPELINE_STAGE_2_VERTEX_SHADER_BIT |

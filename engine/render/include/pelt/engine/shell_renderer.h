@@ -152,11 +152,20 @@ glm::vec2 fur_anisotropy(glm::vec2 uv_scale, glm::vec2 tiling, float fur_length,
 float projected_fur_pixels(const glm::mat4& view_projection, const glm::mat4& model, glm::vec3 bounds_min,
                            glm::vec3 bounds_max, float fur_length, VkExtent2D extent);
 
+// The shell LOD's defaults (docs/rendering.md "Shell LOD", measured by `pelt-bench --case render-lod` on the
+// receding torus): one shell per pixel of the fur's on-screen length keeps neighbouring shells at most a
+// pixel apart; at least 4 shells, because each slab is lit with one level's lobes: the fur's mean radiance
+// stayed within 1.9% of 16 shells' from 3 shells on, and was 4.6% too bright with 2.
+constexpr float kLodPixelsPerShell = 1.0f;
+constexpr uint32_t kLodMinShells = 4;
+
 // The shell count for fur `projected_pixels` long on screen: ceil(projected_pixels / pixels_per_shell),
-// at least 1 and at most max_shells (max_shells for an infinite or NaN length). With the medium opacity
-// (ShellOpacity::medium) fewer shells keep the fur's coverage: each stands for a thicker slab. Throws
-// pelt::Error for pixels_per_shell <= 0 or max_shells == 0.
-uint32_t lod_shells(float projected_pixels, uint32_t max_shells, float pixels_per_shell);
+// at least min(min_shells, max_shells) and at most max_shells (max_shells for an infinite or NaN length).
+// With the medium opacity (ShellOpacity::medium) fewer shells keep the fur's opacity: each stands for a
+// thicker slab and sums the density of the levels it spans. Throws pelt::Error for pixels_per_shell <= 0
+// or not finite.
+uint32_t lod_shells(float projected_pixels, uint32_t max_shells, float pixels_per_shell = kLodPixelsPerShell,
+                    uint32_t min_shells = kLodMinShells);
 
 // view_projection(default_camera(bounds_min, bounds_max), aspect, bounds_min, bounds_max): the default
 // view of `pelt render` (pelt/engine/camera.h).
