@@ -15,8 +15,14 @@ cd "$(dirname "$0")/.."
 declare -A plots=(
     [transfer-error]="SH transfer: GPU time vs error (default fur, lavapipe)|transfer GPU time, ms (timestamps, median)|relative RMS error of the SH vs Fibonacci N=16384"
     [zh-error]="ZH fit: GPU time vs error (default SH, lavapipe)|ZH fit GPU time, ms (timestamps, median)|relative RMS error of the fitted lobes' SH"
+    [render-bands]="SH bands: frame time vs error against the reference (default plane, lavapipe)|skin + shells GPU time, ms (timestamps, median)|RMS error vs reference, 8-bit sRGB (1/255)"
+    [render-shells]="Shells: frame time vs error against the reference (default plane, lavapipe)|skin + shells GPU time, ms (timestamps, median)|RMS error vs reference, 8-bit sRGB (1/255)"
+    [render-storage]="Texture storage: bytes vs error against the reference (default plane)|fur texture bytes|RMS error vs reference, 8-bit sRGB (1/255)"
+    [render-evaluation]="Per-fragment evaluation: frame time vs error against the reference (default plane, lavapipe)|skin + shells GPU time, ms (timestamps, median)|RMS error vs reference, 8-bit sRGB (1/255)"
 )
-cases=(transfer-error zh-error)
+# The render sweeps share one reference render (tens of minutes on two cores), kept between runs here.
+reference_cache=build/reference-cache
+cases=(transfer-error zh-error render-bands render-shells render-storage render-evaluation)
 if [[ $# -gt 0 ]]; then
     cases=("$@")
 fi
@@ -50,7 +56,7 @@ mkdir -p "$out"
 for c in "${cases[@]}"; do
     IFS='|' read -r title x_label y_label <<<"${plots[$c]}"
     if [[ "$plot_only" != 1 ]]; then
-        "$bench" --case "$c" "${rounds[@]}" --csv-dir "$out" --markdown "$out/$c.md"
+        "$bench" --case "$c" "${rounds[@]}" --csv-dir "$out" --markdown "$out/$c.md" --reference-cache "$reference_cache"
     fi
     "$python" scripts/plot_tradeoffs.py "$out/$c.csv" "$out/$c.png" --title "$title" --x-label "$x_label" \
         --y-label "$y_label"

@@ -356,7 +356,8 @@ std::string run_render_error_case(const std::string& name, const RenderErrorOpti
     } else if (name == "render-storage") {
         x_name = "bytes";
         x_header = "texture bytes";
-        for (const engine::Precision precision : {engine::Precision::float32, engine::Precision::float16}) {
+        for (const engine::Precision precision :
+             {engine::Precision::float32, engine::Precision::float16, engine::Precision::unorm8}) {
             for (const engine::AxisEncoding axes :
                  {engine::AxisEncoding::unit_vector, engine::AxisEncoding::octahedral16,
                   engine::AxisEncoding::octahedral8}) {

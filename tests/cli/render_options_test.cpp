@@ -526,9 +526,11 @@ TEST_F(RenderOptions, EvaluationsAgree) {
 // both) with different alphas: the default camera sees the fur obliquely, so the medium's shells are more
 // opaque than their coverage at the top of the fur and less at its sparse bottom; the images differ.
 TEST_F(RenderOptions, OpacityModes) {
-    const Image8 standard = rendered({}, "default.png");
-    const Image8 medium = rendered({"--opacity", "medium"}, "medium.png");
-    const Image8 coverage = rendered({"--opacity", "coverage"}, "coverage.png");
+    // 16 shells for both (--lod off): with fewer shells than levels the medium sums every level a slab
+    // spans, coverage samples one, and their silhouettes differ by design.
+    const Image8 standard = rendered({"--lod", "off"}, "default.png");
+    const Image8 medium = rendered({"--lod", "off", "--opacity", "medium"}, "medium.png");
+    const Image8 coverage = rendered({"--lod", "off", "--opacity", "coverage"}, "coverage.png");
     ASSERT_FALSE(HasFailure());
     EXPECT_EQ(difference(standard, medium, 0).over, 0u);
     // The same silhouette, but for pixels where one mode's faint fringe rounds to the background in 8 bits.
