@@ -17,7 +17,7 @@ declare -A plots=(
     [zh-error]="ZH fit: GPU time vs error (default SH, lavapipe)|ZH fit GPU time, ms (timestamps, median)|relative RMS error of the fitted lobes' SH"
     [render-bands]="SH bands: frame time vs error against the reference (default plane, lavapipe)|skin + shells GPU time, ms (timestamps, median)|RMS error vs reference, 8-bit sRGB (1/255)"
     [render-shells]="Shells: frame time vs error against the reference (default plane, lavapipe)|skin + shells GPU time, ms (timestamps, median)|RMS error vs reference, 8-bit sRGB (1/255)"
-    [render-storage]="Texture storage: bytes vs error against the reference (default plane)|fur texture bytes|RMS error vs reference, 8-bit sRGB (1/255)"
+    [render-storage]="Texture storage: bytes vs error against float32 storage (default plane)|fur texture bytes|RMS difference from the float32, unit-vector image, 8-bit sRGB (1/255)"
     [render-evaluation]="Per-fragment evaluation: frame time vs error against the reference (default plane, lavapipe)|skin + shells GPU time, ms (timestamps, median)|RMS error vs reference, 8-bit sRGB (1/255)"
 )
 # The render sweeps share one reference render (tens of minutes on two cores), kept between runs here.

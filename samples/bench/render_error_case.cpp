@@ -54,18 +54,23 @@ double rms_from_psnr(double psnr) {
     return std::isinf(psnr) ? 0.0 : 255.0 * std::pow(10.0, -psnr / 20.0);
 }
 
-// The largest 8-bit sRGB difference between two RGBA16F images over RGB of every pixel.
-int max_srgb8_difference(const std::vector<std::byte>& a, const std::vector<std::byte>& b, uint32_t w,
-                         uint32_t h) {
+// The largest 8-bit sRGB difference between two RGBA16F images over RGB of every pixel, and how many pixels
+// differ by more than 1/255 in some channel.
+std::pair<int, size_t> srgb8_difference(const std::vector<std::byte>& a, const std::vector<std::byte>& b,
+                                        uint32_t w, uint32_t h) {
     const std::vector<std::byte> sa = engine::encode_srgb8(a, w, h);
     const std::vector<std::byte> sb = engine::encode_srgb8(b, w, h);
     int worst = 0;
-    for (size_t i = 0; i < sa.size(); ++i) {
-        if (i % 4 != 3) {
-            worst = std::max(worst, std::abs(int(sa[i]) - int(sb[i])));
+    size_t over = 0;
+    for (size_t p = 0; p < sa.size() / 4; ++p) {
+        int pixel = 0;
+        for (size_t c = 0; c < 3; ++c) {
+            pixel = std::max(pixel, std::abs(int(sa[4 * p + c]) - int(sb[4 * p + c])));
         }
+        worst = std::max(worst, pixel);
+        over += pixel > 1 ? 1 : 0;
     }
-    return worst;
+    return {worst, over};
 }
 
 // One PRT setting: the fur it draws, its frame, and what was measured.
@@ -420,8 +425,22 @@ std::string run_render_error_case(const std::string& name, const RenderErrorOpti
             p.extra.push_back({"gpu_ms", fixed(p.time_ms, 2)});
             p.time_ms = double(s.fur->texture_bytes());
             if (exact != nullptr) {
+                // The storage's own error: against the float32, unit-vector image over the same pixels (the
+                // error against the reference is the same for all, within 0.03 dB, and stays a column).
+                engine::ReferenceImage float_truth = reference;
+                const auto* halves = reinterpret_cast<const uint16_t*>(exact->data());
+                for (size_t q = 0; q < float_truth.rgba.size(); ++q) {
+                    for (int c = 0; c < 4; ++c) {
+                        float_truth.rgba[q][c] = glm::unpackHalf1x16(halves[4 * q + c]);
+                    }
+                }
+                p.extra.insert(p.extra.begin(), {"rms_vs_reference", fixed(p.error, 3)});
+                p.error =
+                    rms_from_psnr(engine::compare_with_reference(s.image, float_truth).psnr_srgb8_covered);
                 p.extra.push_back(
-                    {"max_vs_float32_srgb8", std::to_string(max_srgb8_difference(s.image, *exact, w, h))});
+                    {"max_vs_float32_srgb8", std::to_string(srgb8_difference(s.image, *exact, w, h).first)});
+                p.extra.push_back({"pixels_over_1_vs_float32",
+                                   std::to_string(srgb8_difference(s.image, *exact, w, h).second)});
             }
         } else {
             p.extra.push_back({"shells", std::to_string(s.frame.shells)});
@@ -433,6 +452,12 @@ std::string run_render_error_case(const std::string& name, const RenderErrorOpti
                           .mean_linear_reference,
                       4)
              << ").";
+    if (name == "render-storage") {
+        preamble
+            << " For this sweep the plotted error is against the float32, unit-vector image over the same "
+               "pixels (the storage's own error); the error against the reference is the column "
+               "rms_vs_reference.";
+    }
     return finish(name, points, options, x_name, x_header, preamble.str());
 }
 

@@ -25,10 +25,10 @@ namespace {
 
 class ReferenceAgreement : public VulkanTest {};
 
-// PSNR over the covered pixels in 8-bit sRGB, PRT vs the reference: measured 26.2 dB at this size (the
-// full-size measurement and its breakdown: docs/accuracy.md). A factor of pi either way, the image or the
-// lighting upside down measured below 15 dB.
-constexpr double kMinPsnr = 22.0;
+// PSNR over the covered pixels in 8-bit sRGB, PRT vs the reference: measured 27.8 dB at this size with the
+// medium opacity, 26.2 dB with the paper's coverage alpha (the full-size measurement and its breakdown:
+// docs/accuracy.md). A factor of pi either way, the image or the lighting upside down measured below 13 dB.
+constexpr double kMinPsnr = 25.0;
 
 TEST_F(ReferenceAgreement, PrtAgreesRoughlyWithTheReferenceOnTheDefaultPlane) {
     constexpr uint32_t w = 64;
