@@ -2,6 +2,7 @@
 // of directions N, and of the ZH fit over the number of candidates K, each point the median GPU time of
 // interleaved rounds on the default fur.
 #include "bake_tradeoff_case.h"
+#include "bench_util.h"
 
 #include <algorithm>
 #include <cmath>
@@ -36,25 +37,10 @@ constexpr double near_tolerance = 1.0e-3;
 // "Performance") and would add minutes to the case.
 constexpr uint32_t cpu_twin_max_directions = 1024;
 
-std::string fixed(double v, int digits) {
-    char buf[64];
-    std::snprintf(buf, sizeof buf, "%.*f", digits, v);
-    return buf;
-}
-
 std::string sci(double v) {
     char buf[64];
     std::snprintf(buf, sizeof buf, "%.2e", v);
     return buf;
-}
-
-double median(std::vector<double> v) {
-    if (v.empty()) {
-        return NAN;
-    }
-    std::sort(v.begin(), v.end());
-    const size_t n = v.size();
-    return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
 // sqrt(sum (a - b)^2 / sum b^2) over all values: the error of a against the reference b.

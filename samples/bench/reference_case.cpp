@@ -3,6 +3,7 @@
 // form and in variants that each relax one of its approximations (more shells, more SH bands), and once by
 // the reference renderer on the CPU; every PRT image is compared with the reference.
 #include "reference_case.h"
+#include "bench_util.h"
 #include "reference_store.h"
 
 #include <chrono>
@@ -32,13 +33,8 @@ namespace pelt::bench {
 
 namespace {
 
-std::string fixed(double v, int digits) {
-    if (std::isinf(v)) {
-        return "identical";
-    }
-    char buf[64];
-    std::snprintf(buf, sizeof buf, "%.*f", digits, v);
-    return buf;
+std::string fixed_or_identical(double v, int digits) {
+    return fixed(v, digits, "identical");
 }
 
 double ms_since(std::chrono::steady_clock::time_point start) {
@@ -128,15 +124,17 @@ std::string run_reference_case(const ReferenceCaseOptions& options) {
         covered += c;
     }
     md << "Scene: plane, default fur (" << config.volume.size[0] << "x" << config.volume.size[1] << "x"
-       << config.volume.size[2] << "), fur length " << fixed(layout.fur_length, 4) << ", tiling "
-       << fixed(layout.tiling.x, 0) << "x" << fixed(layout.tiling.y, 0)
+       << config.volume.size[2] << "), fur length " << fixed_or_identical(layout.fur_length, 4) << ", tiling "
+       << fixed_or_identical(layout.tiling.x, 0) << "x" << fixed_or_identical(layout.tiling.y, 0)
        << ", default camera, built-in sun and sky, " << w << "x" << h << ". PRT on " << ctx->device_name()
        << "; reference on the CPU (" << std::max(1u, std::thread::hardware_concurrency()) << " threads, "
-       << options.directions << " directions, bilinear density): " << fixed(reference_ms / 1000.0, 1)
-       << " s; shell diagnostic (16 shells): " << fixed(diagnostic_ms / 1000.0, 1)
+       << options.directions
+       << " directions, bilinear density): " << fixed_or_identical(reference_ms / 1000.0, 1)
+       << " s; shell diagnostic (16 shells): " << fixed_or_identical(diagnostic_ms / 1000.0, 1)
        << " s. Covered pixels (the reference's rays meeting the fur or the skin): " << covered << " of "
        << size_t(w) * h << ". Mean linear radiance of the covered pixels: reference "
-       << fixed(engine::compare_with_reference(reference16, reference).mean_linear_reference, 4) << ".\n\n";
+       << fixed_or_identical(engine::compare_with_reference(reference16, reference).mean_linear_reference, 4)
+       << ".\n\n";
     md << "| image | against | PSNR sRGB8 covered dB | PSNR sRGB8 whole dB | PSNR linear covered dB | "
           "PSNR linear whole dB | PSNR sRGB8 covered, 4x4 box dB | max abs sRGB8 (1/255) | mean linear "
           "covered | frame ms |\n";
@@ -147,11 +145,12 @@ std::string run_reference_case(const ReferenceCaseOptions& options) {
                          double frame_ms) {
         const engine::ImageComparison c = engine::compare_with_reference(image, truth);
         std::ostringstream line;
-        line << "| " << name << " | " << against << " | " << fixed(c.psnr_srgb8_covered, 2) << " | "
-             << fixed(c.psnr_srgb8, 2) << " | " << fixed(c.psnr_linear_covered, 2) << " | "
-             << fixed(c.psnr_linear, 2) << " | " << fixed(box_psnr(image, truth, 4), 2) << " | "
-             << fixed(c.max_abs_srgb8, 0) << " | " << fixed(c.mean_linear, 4) << " | "
-             << (frame_ms > 0.0 ? fixed(frame_ms, 1) : "-") << " |\n";
+        line << "| " << name << " | " << against << " | " << fixed_or_identical(c.psnr_srgb8_covered, 2)
+             << " | " << fixed_or_identical(c.psnr_srgb8, 2) << " | "
+             << fixed_or_identical(c.psnr_linear_covered, 2) << " | " << fixed_or_identical(c.psnr_linear, 2)
+             << " | " << fixed_or_identical(box_psnr(image, truth, 4), 2) << " | "
+             << fixed_or_identical(c.max_abs_srgb8, 0) << " | " << fixed_or_identical(c.mean_linear, 4)
+             << " | " << (frame_ms > 0.0 ? fixed_or_identical(frame_ms, 1) : "-") << " |\n";
         std::cout << line.str() << std::flush;
         md << line.str();
     };

@@ -3,6 +3,7 @@
 // by round so that machine noise hits all variants alike, and each variant's image compared with the
 // exact baseline (prt with the full basis per lobe).
 #include "render_case.h"
+#include "bench_util.h"
 
 #include <algorithm>
 #include <chrono>
@@ -40,12 +41,6 @@ struct Variant {
     std::vector<std::byte> srgb8;
 };
 
-double median(std::vector<double> v) {
-    std::sort(v.begin(), v.end());
-    const size_t n = v.size();
-    return n == 0 ? 0.0 : n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
 struct ImageError {
     int max_abs = 0;     // in 1/255 steps, over RGB of every pixel
     double rms = 0.0;    // in 1/255 steps
@@ -72,12 +67,6 @@ ImageError compare(const std::vector<std::byte>& a, const std::vector<std::byte>
     e.psnr = e.rms > 0.0 ? 20.0 * std::log10(255.0 / e.rms) : INFINITY;
     e.over_1 = double(over) / double(pixels);
     return e;
-}
-
-std::string fixed(double v, int digits) {
-    char buf[64];
-    std::snprintf(buf, sizeof buf, "%.*f", digits, v);
-    return buf;
 }
 
 } // namespace

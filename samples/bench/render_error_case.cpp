@@ -1,6 +1,7 @@
 // pelt-bench's render-side sweeps (docs/accuracy.md "Run time against error"): PRT settings on the
 // default plane against the reference renderer, one CSV per sweep for scripts/plot_tradeoffs.py.
 #include "render_error_case.h"
+#include "bench_util.h"
 
 #include <algorithm>
 #include <array>
@@ -33,21 +34,6 @@ namespace {
 
 constexpr std::array<const char*, 5> kCases = {"render-bands", "render-shells", "render-storage",
                                                "render-evaluation", "render-lod"};
-
-std::string fixed(double v, int digits) {
-    if (std::isinf(v)) {
-        return "inf";
-    }
-    char buf[64];
-    std::snprintf(buf, sizeof buf, "%.*f", digits, v);
-    return buf;
-}
-
-double median(std::vector<double> v) {
-    std::sort(v.begin(), v.end());
-    const size_t n = v.size();
-    return n == 0 ? 0.0 : n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
 
 // RMS of the 8-bit sRGB difference over RGB of the covered pixels, from the PSNR (peak 255).
 double rms_from_psnr(double psnr) {

@@ -2,6 +2,7 @@
 // sparse fur, baked with and without skipping the voxels no shell fetch can see, interleaved, on the GPU
 // and the CPU twin; the visible voxels' results are compared bit for bit.
 #include "skip_case.h"
+#include "bench_util.h"
 
 #include <algorithm>
 #include <cstdio>
@@ -16,20 +17,7 @@
 
 namespace pelt::bench {
 
-namespace {
-
-std::string fixed(double v, int digits) {
-    char buf[64];
-    std::snprintf(buf, sizeof buf, "%.*f", digits, v);
-    return buf;
-}
-
-double median(std::vector<double> v) {
-    std::sort(v.begin(), v.end());
-    return v.empty() ? 0.0 : v[v.size() / 2];
-}
-
-} // namespace
+namespace {} // namespace
 
 std::string run_skip_case(uint32_t rounds) {
     const auto ctx = gpu::Context::create();

@@ -109,7 +109,7 @@ render    draw a mesh with shell fur, PRT-shaded, headless into OUT.png (sRGB, s
                     --evaluation do not apply; docs/accuracy.md "Reference renderer")
   --reference-directions N  environment directions of --shading reference (default 1024)
   --evaluation E    how a fragment evaluates a lobe's band: full, band or table (default: the band
-                    table for bands 3 and up)
+                    table for bands 2 and up)
                     (docs/rendering.md "Per-fragment cost")
   --opacity O       a shell's alpha: medium (default: the fur's medium along the view ray through the
                     shell's slab, 1 - exp(-r rho l)) or coverage (the paper's alpha = density)

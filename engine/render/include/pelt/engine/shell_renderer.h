@@ -102,11 +102,11 @@ struct Frame {
     float fur_length = 0.1f; // object-space offset of the outermost shell
     glm::vec2 tiling{1.0f};  // fur tiles per unit of uv
     ShellShading shading = ShellShading::prt;
-    // The default is the fastest strategy measured that keeps the image within 3/255 of the exact sum
-    // (docs/rendering.md "Measured"): the table for bands 3 and up, bands 1 and 2 evaluated.
+    // The default is on the measured fronts of time against error (docs/accuracy.md "f. Per-fragment
+    // evaluation", docs/rendering.md "Measured"): the table for bands 2 and up, band 1 evaluated.
     ShellEvaluation evaluation = ShellEvaluation::table;
     // Under ShellEvaluation::table, bands 1 .. table_from-1 are still evaluated (band, not fetched).
-    uint32_t table_from = 3;
+    uint32_t table_from = 2;
     // The default, medium, is the one measured closest to the reference renderer (docs/accuracy.md).
     ShellOpacity opacity = ShellOpacity::medium;
 };
