@@ -106,8 +106,12 @@ PELT_FN uint shell_level(uint i, uint n, uint levels) {
 // The fur levels the slab of shell i of n overlaps, [i/n, (i+1)/n) of the fur height against level k's
 // [k/Z, (k+1)/Z): k = shell_first_level .. shell_last_level, and the overlap as a fraction of the fur
 // height, exact in integers: (min((i+1) Z, (k+1) n) - max(i Z, k n)) / (n Z).
-PELT_FN uint shell_first_level(uint i, uint n, uint levels) { return (i * levels) / n; }
-PELT_FN uint shell_last_level(uint i, uint n, uint levels) { return ((i + 1u) * levels - 1u) / n; }
+PELT_FN uint shell_first_level(uint i, uint n, uint levels) {
+    return (i * levels) / n;
+}
+PELT_FN uint shell_last_level(uint i, uint n, uint levels) {
+    return ((i + 1u) * levels - 1u) / n;
+}
 PELT_FN float shell_level_overlap(uint k, uint i, uint n, uint levels) {
     const uint top = min((i + 1u) * levels, (k + 1u) * n);
     const uint bottom = max(i * levels, k * n);
@@ -138,8 +142,8 @@ static_assert(sizeof(ShellVertex) == 48 && offsetof(ShellVertex, tangent) == 24 
 static_assert(SH_MAX_BANDS % 4 == 0);
 static_assert(sizeof(ShellFrame) == 1280 && offsetof(ShellFrame, lighting) == 208 &&
               offsetof(ShellFrame, eye) == 1232 && offsetof(ShellFrame, storage_scale) == 1248);
-static_assert(sizeof(ShellPush) == 48 && offsetof(ShellPush, tiling) == 16 && offsetof(ShellPush, anisotropy) == 24 &&
-              offsetof(ShellPush, optical_height) == 32);
+static_assert(sizeof(ShellPush) == 48 && offsetof(ShellPush, tiling) == 16 &&
+              offsetof(ShellPush, anisotropy) == 24 && offsetof(ShellPush, optical_height) == 32);
 #endif
 
 #endif
