@@ -1,7 +1,9 @@
 #version 460
 // The shell renderer's fragment shader (docs/rendering.md "Shell renderer"). Skin: opaque, PRT with fur
 // level 0's lobes (the light that reaches the skin through the fur above it). Shells: the density of the
-// shell's level, discarded at 0 before any PRT math, then PRT with that level's lobes; premultiplied
+// shell's level (summed over the levels its slab spans when there are fewer shells than levels: the shell
+// LOD), discarded at 0 before any PRT math, then PRT with that level's lobes (with the LOD, the lobes of
+// the level weighted by what each adds to the pixel, docs/rendering.md "Shell LOD"); premultiplied
 // output with the shell's opacity as alpha: the medium's along the view (shell_medium_opacity) or the
 // level's coverage (docs/rendering.md "Shell opacity"). Fill: the opacity only, the fill-rate floor. The
 // band count, the axis encoding, the evaluation strategy and the opacity are specialization constants, so
