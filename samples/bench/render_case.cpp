@@ -18,6 +18,7 @@
 #include "pelt/bake/config.h"
 #include "pelt/engine/camera.h"
 #include "pelt/engine/fur_asset.h"
+#include "pelt/engine/lighting.h"
 #include "pelt/engine/mesh.h"
 #include "pelt/engine/offscreen.h"
 #include "pelt/engine/shell_renderer.h"
@@ -178,6 +179,44 @@ std::string run_render_case(const RenderCaseOptions& options) {
            << " | " << (comparable ? (std::isinf(e.psnr) ? std::string("identical") : fixed(e.psnr, 1)) : "-")
            << " | " << (comparable ? fixed(100.0 * e.over_1, 3) + "%" : "-") << " |\n";
     }
+
+    // The lighting's work before the rendering when the lighting changes every frame (the band table is
+    // rebuilt) against frames whose lighting is the previous frame's (skipped): frames a, a, b, b, ... with b
+    // the default lighting turned 90 degrees about +z.
+    gpu::GpuTimer lighting_timer(*ctx);
+    const engine::PassTimers all_timers{&skin_timer, &shells_timer, &lighting_timer};
+    engine::Frame lit_a = base;
+    engine::Frame lit_b = base;
+    lit_b.lighting = engine::rotate_lighting(
+        base.lighting,
+        glm::mat3(glm::vec3(0.0f, 1.0f, 0.0f), glm::vec3(-1.0f, 0.0f, 0.0f), glm::vec3(0.0f, 0.0f, 1.0f)));
+    std::vector<double> rebuilt_ms;
+    std::vector<double> skipped_ms;
+    std::vector<double> rebuilt_frame_ms;
+    std::vector<double> skipped_frame_ms;
+    std::vector<double> shell_pass_ms;
+    for (uint32_t round = 0; round < options.rounds; ++round) {
+        for (int i = 0; i < 4; ++i) {
+            const engine::Frame& f = i < 2 ? lit_a : lit_b;
+            const auto start = std::chrono::steady_clock::now();
+            engine::render_offscreen(*ctx, renderer, target, mesh, fur, f, background, all_timers);
+            const double frame_ms =
+                std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+            // Frames 0 and 2 of each group follow the other lighting: rebuilt; 1 and 3 repeat it: skipped.
+            (i % 2 == 0 ? rebuilt_ms : skipped_ms).push_back(lighting_timer.last_ms());
+            (i % 2 == 0 ? rebuilt_frame_ms : skipped_frame_ms).push_back(frame_ms);
+            shell_pass_ms.push_back(shells_timer.last_ms());
+        }
+    }
+    md << "\nLighting rebuilt only when it changes (" << options.rounds
+       << " rounds of frames a, a, b, b; GPU timestamps around the band table's rebuild, or around nothing "
+          "when "
+          "the lighting is unchanged):\n\n"
+       << "| frames | lighting GPU ms | frame ms | shells GPU ms (all frames) |\n|---|---:|---:|---:|\n"
+       << "| lighting changed: band table rebuilt | " << fixed(median(rebuilt_ms), 3) << " | "
+       << fixed(median(rebuilt_frame_ms), 1) << " | " << fixed(median(shell_pass_ms), 1) << " |\n"
+       << "| lighting unchanged: rebuild skipped | " << fixed(median(skipped_ms), 3) << " | "
+       << fixed(median(skipped_frame_ms), 1) << " | |\n";
     return md.str();
 }
 

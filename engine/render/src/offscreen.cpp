@@ -70,6 +70,9 @@ void render_offscreen(const gpu::Context& ctx, ShellRenderer& renderer, Offscree
     if (timers.shells != nullptr) {
         timers.shells->collect();
     }
+    if (timers.lighting != nullptr) {
+        timers.lighting->collect();
+    }
 }
 
 std::vector<std::byte> read_color(const gpu::Context& ctx, OffscreenTarget& target) {

@@ -598,7 +598,13 @@ void ShellRenderer::record(VkCommandBuffer cmd, const DrawTarget& target, const 
     vkCmdUpdateBuffer(cmd, frame_buffer_.handle(), 0, sizeof(uniforms), &uniforms);
     gpu::buffer_barrier(cmd, frame_buffer_, VK_PIPELINE_STAGE_2_TRANSFER_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
                         shader_stages, VK_ACCESS_2_UNIFORM_READ_BIT);
+    if (timers.lighting != nullptr) {
+        timers.lighting->begin(cmd);
+    }
     record_band_table(cmd, frame, uint32_t(bands));
+    if (timers.lighting != nullptr) {
+        timers.lighting->end(cmd);
+    }
 
     VkRenderingAttachmentInfo color{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
     color.imageView = target.color;

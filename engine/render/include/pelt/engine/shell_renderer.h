@@ -183,6 +183,9 @@ ShLighting default_lighting(uint32_t bands = 5);
 struct PassTimers {
     gpu::GpuTimer* skin = nullptr;
     gpu::GpuTimer* shells = nullptr;
+    // Brackets the lighting's work before the rendering: the band table's rebuild when the lighting
+    // changed, nothing otherwise (an interval of about 0): what rebuilding only on a change saves.
+    gpu::GpuTimer* lighting = nullptr;
 };
 
 class ShellRenderer {
