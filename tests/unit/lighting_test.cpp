@@ -161,7 +161,8 @@ TEST(Lighting, CosWeightIntegralMatchesDirectXMath) {
 
 TEST(Lighting, DirectionalLightAlongZIsZonal) {
     const glm::vec3 e(1.0f, 2.0f, 3.0f);
-    const ShLighting sh = pelt::engine::directional_light(glm::vec3(0.0f, 0.0f, 2.5f), e, 5);
+    const ShLighting sh = pelt::engine::directional_light(glm::vec3(0.0f, 0.0f, 2.5f), e, 5,
+                                                          pelt::engine::LightNormalization::clamped_cosine);
     ASSERT_EQ(sh.coefficients.size(), 25u);
     const double scale = kPi / 0.96875;
     for (int l = 0; l < 5; ++l) {
@@ -181,7 +182,8 @@ TEST(Lighting, DirectionalLightAlongZIsZonal) {
 TEST(Lighting, DirectionalLightIrradianceOfFacingSurfaceIsPiE) {
     const glm::vec3 d = glm::normalize(glm::vec3(0.3f, -0.5f, 0.8f));
     const glm::vec3 e(0.7f, 1.0f, 4.0f);
-    const ShLighting sh = pelt::engine::directional_light(d * 3.0f, e, 5);
+    const ShLighting sh =
+        pelt::engine::directional_light(d * 3.0f, e, 5, pelt::engine::LightNormalization::clamped_cosine);
     float y[pelt::shader::SH_MAX_COEFFS];
     pelt::shader::sh_eval(d, 5, y);
     for (int ch = 0; ch < 3; ++ch) {
@@ -193,6 +195,29 @@ TEST(Lighting, DirectionalLightIrradianceOfFacingSurfaceIsPiE) {
             }
         }
         EXPECT_NEAR(irradiance / (kPi * e[ch]), 1.0, 1e-5) << "channel " << ch;
+    }
+}
+
+// The default, exact: the projection of a delta of integral pi E, c_lm = pi E Y_lm(d); the clamped-cosine
+// normalisation is that divided by CosWtInt(L) for every L.
+TEST(Lighting, ExactDirectionalLightIsTheDeltaProjection) {
+    const glm::vec3 d = glm::normalize(glm::vec3(-0.4f, 0.2f, 0.9f));
+    const glm::vec3 e(0.5f, 1.0f, 2.0f);
+    for (uint32_t bands = 1; bands <= 8; ++bands) {
+        const ShLighting exact = pelt::engine::directional_light(d, e, bands);
+        const ShLighting cosine =
+            pelt::engine::directional_light(d, e, bands, pelt::engine::LightNormalization::clamped_cosine);
+        float y[pelt::shader::SH_MAX_COEFFS];
+        pelt::shader::sh_eval(d, int(bands), y);
+        const double ratio = pelt::engine::cos_weight_integral(bands);
+        for (uint32_t i = 0; i < bands * bands; ++i) {
+            for (int ch = 0; ch < 3; ++ch) {
+                EXPECT_NEAR(exact.coefficients[i][ch], kPi * e[ch] * y[i], 2e-6 * kPi * e[ch])
+                    << bands << ", " << i;
+                EXPECT_NEAR(cosine.coefficients[i][ch] * ratio, exact.coefficients[i][ch],
+                            2e-6 * kPi * e[ch]);
+            }
+        }
     }
 }
 

@@ -193,7 +193,8 @@ TEST(Shading, LambertianFacingLight) {
         c.tbn = random_frame(rng);
         c.albedo = glm::vec3(0.8f, 0.5f, 0.2f);
         const glm::vec3 e(1.0f, 2.0f, 3.0f);
-        const glm::vec3 got = shade(c, engine::directional_light(c.tbn[2], e, 5));
+        const glm::vec3 got =
+            shade(c, engine::directional_light(c.tbn[2], e, 5, engine::LightNormalization::clamped_cosine));
         const glm::vec3 want = float(kPi) * e * c.albedo;
         for (int ch = 0; ch < 3; ++ch) {
             EXPECT_NEAR(got[ch], want[ch], 1e-5 * want[ch]) << "trial " << trial << ", channel " << ch;

@@ -148,7 +148,8 @@ double cos_weight_integral(uint32_t bands) {
     return sum;
 }
 
-ShLighting directional_light(glm::vec3 direction, glm::vec3 radiance, uint32_t bands) {
+ShLighting directional_light(glm::vec3 direction, glm::vec3 radiance, uint32_t bands,
+                             LightNormalization normalization) {
     check_bands(bands, "directional_light");
     const float length = glm::length(direction);
     if (!std::isfinite(length) || !(length > 0.0f)) {
@@ -159,8 +160,10 @@ ShLighting directional_light(glm::vec3 direction, glm::vec3 radiance, uint32_t b
     const glm::vec3 d = direction / length;
     float y[shader::SH_MAX_COEFFS];
     shader::sh_eval(d, int(bands), y);
-    // pi / CosWtInt(L): the facing surface's truncated clamped-cosine irradiance becomes pi * E.
-    const float scale = float(pi / cos_weight_integral(bands));
+    // exact: the delta of integral pi E. clamped_cosine: pi / CosWtInt(L), so the facing surface's truncated
+    // clamped-cosine irradiance becomes pi E.
+    const float scale =
+        float(normalization == LightNormalization::exact ? pi : pi / cos_weight_integral(bands));
     ShLighting out{bands, std::vector<glm::vec3>(bands * bands)};
     for (uint32_t i = 0; i < bands * bands; ++i) {
         out.coefficients[i] = radiance * (y[i] * scale);

@@ -43,11 +43,23 @@ struct EnvironmentMap {
 // (it starts at order 2).
 double cos_weight_integral(uint32_t bands);
 
+// How a directional light's delta is projected (docs/lighting.md "Directional light").
+enum class LightNormalization {
+    // c_lm = pi E Y_lm(d): the exact projection of a delta of integral pi E (the irradiance a surface
+    // facing it receives; a white Lambertian surface facing it reflects E). Any transfer T then sees
+    // pi E T~(d), its own truncation at d, without a bias: what PRT of fur (whose transfer is no clamped
+    // cosine) wants, and what the reference renderer's sun is (docs/accuracy.md).
+    exact,
+    // c_lm = E Y_lm(d) pi / CosWtInt(L), DirectXMath's XMSHEvalDirectionalLight: a surface facing the light,
+    // shaded with the clamped-cosine transfer truncated to the same L bands, receives exactly pi E. For any
+    // other transfer the light is 1 / CosWtInt(L) too bright (+3.2% at 5 bands, 4x at 1 band).
+    clamped_cosine,
+};
+
 // A directional light of radiance E arriving from `direction` (towards the light; normalised here,
-// must be finite and non-zero): c_lm = E Y_lm(d) pi / CosWtInt(L). A surface facing the light, shaded with
-// the clamped-cosine transfer truncated to the same L bands, receives irradiance exactly pi * E, so a
-// white Lambertian surface reflects radiance E (docs/lighting.md "Directional light").
-ShLighting directional_light(glm::vec3 direction, glm::vec3 radiance, uint32_t bands);
+// must be finite and non-zero), projected to `bands` bands with `normalization`.
+ShLighting directional_light(glm::vec3 direction, glm::vec3 radiance, uint32_t bands,
+                             LightNormalization normalization = LightNormalization::exact);
 
 // Radiance constant over the sphere: only the DC term, radiance * sqrt(4 pi).
 ShLighting constant_ambient(glm::vec3 radiance, uint32_t bands);
