@@ -405,6 +405,8 @@ std::string run_render_error_case(const std::string& name, const RenderErrorOpti
             s.series, s.label, median(s.gpu_ms), rms_from_psnr(c.psnr_srgb8_covered), s.is_default,
             false,    {}};
         p.extra.push_back({"psnr_srgb8_covered", fixed(c.psnr_srgb8_covered, 2)});
+        // After a 4x4 box filter: the error without the per-pixel sub-voxel pattern (reference_store.h).
+        p.extra.push_back({"rms_box4_srgb8", fixed(rms_from_psnr(box_psnr(s.image, reference, 4)), 3)});
         p.extra.push_back({"psnr_srgb8_whole", fixed(c.psnr_srgb8, 2)});
         p.extra.push_back({"mean_linear", fixed(c.mean_linear, 4)});
         if (name == "render-storage") {
