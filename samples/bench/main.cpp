@@ -186,6 +186,18 @@ int main(int argc, char** argv) {
             }
         } else if (a == "--images" && i + 1 < argc) {
             reference_options.images = argv[++i];
+        } else if (a == "--sun" && i + 1 < argc) {
+            float x = 0.0f;
+            float y = 0.0f;
+            float z = 0.0f;
+            char tail = 0;
+            if (std::sscanf(argv[++i], "%f,%f,%f%c", &x, &y, &z, &tail) != 3 ||
+                !(std::isfinite(x) && std::isfinite(y) && std::isfinite(z)) ||
+                x * x + y * y + z * z == 0.0f) {
+                std::cerr << "pelt-bench: --sun expects X,Y,Z, a finite non-zero direction\n";
+                return 2;
+            }
+            render_error_options.sun = glm::vec3(x, y, z);
         } else if (a == "--reference-cache" && i + 1 < argc) {
             reference_options.cache = argv[++i];
             render_error_options.cache = reference_options.cache;
@@ -227,6 +239,7 @@ int main(int argc, char** argv) {
                    "  default plane against the reference (--reference-size, --reference-cache as for\n"
                    "  reference; the reference is rendered once and cached), CSVs like transfer-error.\n"
                    "render-lod: the shell LOD's counts against 16 shells as the torus recedes.\n"
+                   "  --sun X,Y,Z: the render sweeps with the sun from that direction (CSV <case>-sun.csv).\n"
                    "Without --case: default, large, render and skip. --markdown writes the tables to FILE.\n";
             return 0;
         } else {

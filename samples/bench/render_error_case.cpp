@@ -123,7 +123,8 @@ std::string finish(const std::string& name, std::vector<TradeoffPoint>& points,
     mark_pareto(points);
     if (!options.csv_dir.empty()) {
         std::filesystem::create_directories(options.csv_dir);
-        write_tradeoff_csv(options.csv_dir / (name + ".csv"), points, x_name, "rms_srgb8_covered");
+        write_tradeoff_csv(options.csv_dir / (name + (options.sun ? "-sun.csv" : ".csv")), points, x_name,
+                           "rms_srgb8_covered");
     }
     std::ostringstream front;
     report_defaults_on_front(points, front);
@@ -280,15 +281,30 @@ std::string run_render_error_case(const std::string& name, const RenderErrorOpti
 
     engine::Frame base;
     base.view_projection = scene.view_projection;
-    base.lighting = engine::default_lighting(bake5.config.transfer.bands);
+    // The lighting: the built-in sun and sky, or the sky and a sun from options.sun (both renderers).
+    const auto lighting_for = [&](uint32_t bands) {
+        if (!options.sun) {
+            return engine::default_lighting(bands);
+        }
+        engine::ShLighting l = engine::directional_light(*options.sun, glm::vec3(1.0f, 0.96f, 0.9f), bands);
+        engine::accumulate(l, engine::project_environment_cpu(engine::builtin_sky(), bands));
+        return l;
+    };
+    if (options.sun) {
+        scene.reference.lighting.lights[0].direction = glm::normalize(*options.sun);
+    }
+    base.lighting = lighting_for(bake5.config.transfer.bands);
     base.fur_length = scene.layout.fur_length;
     base.tiling = scene.layout.tiling;
 
     std::ostringstream preamble;
     preamble << "Device: " << ctx->device_name()
              << ". Scene: plane, default fur, `pelt render`'s default camera, "
-             << "layout and lighting, " << w << "x" << h
-             << ". Time: GPU timestamps of the skin and shell passes, "
+             << "layout and "
+             << (options.sun ? "a sun from (" + fixed(options.sun->x, 3) + ", " + fixed(options.sun->y, 3) +
+                                   ", " + fixed(options.sun->z, 3) + ") under the built-in sky"
+                             : std::string("lighting"))
+             << ", " << w << "x" << h << ". Time: GPU timestamps of the skin and shell passes, "
              << "median of " << options.rounds
              << " interleaved rounds. Error: RMS of the 8-bit sRGB difference "
              << "over the pixels the reference covers";
@@ -323,7 +339,7 @@ std::string run_render_error_case(const std::string& name, const RenderErrorOpti
                 fur = furs.back().get();
             }
             engine::Frame frame = base;
-            frame.lighting = engine::default_lighting(bands);
+            frame.lighting = lighting_for(bands);
             settings.push_back(
                 {"bands", "L=" + std::to_string(bands), fur, frame, bands == config.transfer.bands, {}, {}});
         }

@@ -2,7 +2,10 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
+
+#include <glm/vec3.hpp>
 
 namespace pelt::bench {
 
@@ -13,6 +16,9 @@ struct RenderErrorOptions {
     uint32_t directions = 1024;    // the reference's environment directions
     std::filesystem::path cache;   // reference renders (reference_store.h); empty: rendered every run
     std::filesystem::path csv_dir; // where <case>.csv goes; empty: no CSV
+    // The sun's direction (towards it) instead of the built-in one, for PRT and the reference alike (the
+    // built-in sky stays); CSVs then go to <case>-sun.csv.
+    std::optional<glm::vec3> sun;
 };
 
 // The render-side sweeps of docs/accuracy.md "Run time against error", each PRT on the default plane
