@@ -24,7 +24,7 @@ namespace fs = std::filesystem;
 namespace {
 
 // Bumped whenever the reference renderer changes what it draws, so stale entries are not reused.
-constexpr int kReferenceCacheVersion = 1;
+constexpr int kReferenceCacheVersion = 2;
 
 void put(std::ostringstream& s, std::span<const float> values) {
     for (const float v : values) {
@@ -59,8 +59,14 @@ std::string reference_key(const engine::ReferenceScene& scene, const engine::Ref
     }
     s << " options " << options.directions << ' ' << options.step << ' ' << options.max_optical_step << ' '
       << options.min_transmittance << ' ' << int(options.density) << ' ' << options.shells << ' '
-      << int(options.shell_opacity) << " config " << bake::to_json(bake.config).dump() << " density "
-      << bake::sha256_hex(std::as_bytes(std::span(bake.density)));
+      << int(options.shell_opacity);
+    // Of the bake, what the reference reads (engine/render/src/reference.cpp): the volume's size and extent,
+    // the medium's extinction, the skin below it and the density. Not the SH, the lobes or the settings that
+    // made them, so a change of bands, directions or candidates reuses the render.
+    const bake::BakeConfig& c = bake.config;
+    s << " volume " << c.volume.size[0] << 'x' << c.volume.size[1] << 'x' << c.volume.size[2] << ' '
+      << c.volume.tile << ' ' << c.volume.height << " extinction " << c.transfer.extinction << " below "
+      << int(c.transfer.below) << " density " << bake::sha256_hex(std::as_bytes(std::span(bake.density)));
     return bake::sha256_hex(s.str());
 }
 
