@@ -19,6 +19,7 @@
 #include <glm/glm.hpp>
 #include <nlohmann/json.hpp>
 
+#include "common/arguments.h"
 #include "pelt/bake/bake.h"
 #include "pelt/bake/bake_file.h"
 #include "pelt/bake/cache.h"
@@ -123,9 +124,7 @@ render    draw a mesh with shell fur, PRT-shaded, headless into OUT.png (sRGB, s
   --validate, --device NAME   as for bake
 )";
 
-struct UsageError : pelt::Error {
-    using pelt::Error::Error;
-};
+using pelt::samples::UsageError;
 
 // A one-line progress bar on stderr, shown only on a terminal and only once the bake has run a second.
 class ProgressBar {
@@ -455,39 +454,21 @@ int run_sh(const std::vector<std::string>& args) {
 }
 
 std::vector<float> parse_floats(const std::string& text, size_t count, const std::string& what) {
-    std::vector<float> out;
-    size_t start = 0;
-    while (start <= text.size()) {
-        const size_t end = std::min(text.find(',', start), text.size());
-        const std::string part = text.substr(start, end - start);
-        size_t used = 0;
-        float v = 0.0f;
-        try {
-            v = std::stof(part, &used);
-        } catch (const std::exception&) {
-            used = 0;
-        }
-        if (part.empty() || used != part.size() || !std::isfinite(v)) {
-            throw UsageError("render: " + what + " expects " + std::to_string(count) +
-                             " comma-separated numbers, got '" + text + "'");
-        }
-        out.push_back(v);
-        start = end + 1;
-    }
-    if (out.size() != count) {
+    const std::optional<std::vector<float>> v = pelt::samples::split_floats(text);
+    if (!v || v->size() != count) {
         throw UsageError("render: " + what + " expects " + std::to_string(count) +
                          " comma-separated numbers, got '" + text + "'");
     }
-    return out;
+    return *v;
 }
 
 uint32_t parse_count(const std::string& text, uint32_t min, uint32_t max, const std::string& what) {
-    if (text.empty() || text.size() > 6 || text.find_first_not_of("0123456789") != std::string::npos ||
-        std::stoul(text) < min || std::stoul(text) > max) {
+    const std::optional<uint32_t> v = pelt::samples::parse_uint(text, min, max);
+    if (!v) {
         throw UsageError("render: " + what + " expects an integer in [" + std::to_string(min) + ", " +
                          std::to_string(max) + "], got '" + text + "'");
     }
-    return uint32_t(std::stoul(text));
+    return *v;
 }
 
 // The rotation taking the environment map's frame (+x: azimuth 0, +z: zenith) to `forward` and `up`:

@@ -23,6 +23,7 @@
 #include "presenter.h"
 #include "window.h"
 
+#include "common/arguments.h"
 #include "pelt/bake/bake.h"
 #include "pelt/bake/bake_file.h"
 #include "pelt/bake/config.h"
@@ -71,9 +72,7 @@ remove a shell (the LOD's maximum), l turns the shell LOD off and on, [ and ] sh
 c/C more/less curl (each re-bakes the fur); r resets the view and the lighting; Esc quits.
 )";
 
-struct UsageError : Error {
-    using Error::Error;
-};
+using samples::UsageError;
 
 struct Options {
     std::string mesh = "torus";
@@ -93,38 +92,22 @@ struct Options {
 };
 
 uint32_t parse_count(const std::string& text, uint32_t min, uint32_t max, const std::string& what) {
-    if (text.empty() || text.size() > 9 || text.find_first_not_of("0123456789") != std::string::npos ||
-        std::stoul(text) < min || std::stoul(text) > max) {
+    const std::optional<uint32_t> v = samples::parse_uint(text, min, max);
+    if (!v) {
         throw UsageError(what + " expects an integer in [" + std::to_string(min) + ", " +
                          std::to_string(max) + "], got '" + text + "'");
     }
-    return uint32_t(std::stoul(text));
+    return *v;
 }
 
 // Comma-separated finite numbers; their count must be one of `counts`.
 std::vector<float> parse_floats(const std::string& text, const std::vector<size_t>& counts,
                                 const std::string& what, const std::string& expected) {
-    std::vector<float> out;
-    size_t start = 0;
-    bool ok = true;
-    while (ok && start <= text.size()) {
-        const size_t end = std::min(text.find(',', start), text.size());
-        const std::string part = text.substr(start, end - start);
-        size_t used = 0;
-        float v = 0.0f;
-        try {
-            v = std::stof(part, &used);
-        } catch (const std::exception&) {
-            used = 0;
-        }
-        ok = !part.empty() && used == part.size() && std::isfinite(v);
-        out.push_back(v);
-        start = end + 1;
-    }
-    if (!ok || std::find(counts.begin(), counts.end(), out.size()) == counts.end()) {
+    const std::optional<std::vector<float>> v = samples::split_floats(text);
+    if (!v || std::find(counts.begin(), counts.end(), v->size()) == counts.end()) {
         throw UsageError(what + " expects " + expected + ", got '" + text + "'");
     }
-    return out;
+    return *v;
 }
 
 // `--name VALUE` or `--name=VALUE`; nullopt after printing the usage for -h / --help.
