@@ -20,9 +20,11 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 using pelt::bake::Backend;
+using pelt::test::Args;
+using pelt::test::cat;
+using pelt::test::contains;
 using pelt::test::Outcome;
 using pelt::test::read_text;
-using Args = std::vector<std::string>;
 
 const std::vector<std::string> small_overrides{"volume.size=[8,8,4]", "transfer.directions=32",
                                                "zh.candidates=32"};
@@ -33,18 +35,6 @@ Args small() {
         args.insert(args.end(), {"--set", assignment});
     }
     return args;
-}
-
-Args cat(std::initializer_list<Args> parts) {
-    Args all;
-    for (const Args& part : parts) {
-        all.insert(all.end(), part.begin(), part.end());
-    }
-    return all;
-}
-
-bool contains(const std::string& text, const std::string& part) {
-    return text.find(part) != std::string::npos;
 }
 
 json timings_of(const Outcome& run) {

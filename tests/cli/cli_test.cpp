@@ -34,9 +34,11 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 using pelt::bake::BakeResult;
+using pelt::test::Args;
+using pelt::test::cat;
+using pelt::test::contains;
 using pelt::test::Outcome;
 using pelt::test::read_text;
-using Args = std::vector<std::string>;
 
 // The exit statuses of samples/cli/main.cpp.
 constexpr int exit_error = 1;
@@ -46,14 +48,6 @@ constexpr int exit_usage = 2;
 // on a shared 2-core machine.
 Args small() {
     return {"--set", "volume.size=[8,8,4]", "--set", "transfer.directions=32", "--set", "zh.candidates=32"};
-}
-
-Args cat(std::initializer_list<Args> parts) {
-    Args all;
-    for (const Args& part : parts) {
-        all.insert(all.end(), part.begin(), part.end());
-    }
-    return all;
 }
 
 void write_text(const fs::path& path, const std::string& text) {
@@ -104,10 +98,6 @@ double relative_rms(const std::vector<float>& actual, const std::vector<float>& 
     }
     const size_t count = std::max<size_t>(expected.size(), 1);
     return norm > 0.0 ? std::sqrt(diff / norm) : std::sqrt(diff / double(count));
-}
-
-bool contains(const std::string& text, const std::string& part) {
-    return text.find(part) != std::string::npos;
 }
 
 class Cli : public pelt::test::CliTest {

@@ -59,10 +59,6 @@ size_t differing_pixels(const Image8& a, const Image8& b) {
     return count;
 }
 
-bool contains(const std::string& text, const std::string& part) {
-    return text.find(part) != std::string::npos;
-}
-
 constexpr int kWidth = 160;
 constexpr int kHeight = 120;
 

@@ -32,7 +32,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
-using Args = std::vector<std::string>;
 
 // The exit statuses of samples/cli/main.cpp.
 constexpr int exit_error = 1;
@@ -42,24 +41,8 @@ constexpr int kWidth = 96;
 constexpr int kHeight = 72;
 constexpr size_t kPixels = size_t(kWidth) * kHeight;
 
-// The background of `pelt render` (samples/cli/main.cpp), linear (0.02, 0.02, 0.025) with alpha 1, encoded
-// to 8-bit sRGB.
-constexpr uint8_t kBackground[4] = {39, 39, 44, 255};
-
-Args cat(std::initializer_list<Args> parts) {
-    Args all;
-    for (const Args& part : parts) {
-        all.insert(all.end(), part.begin(), part.end());
-    }
-    return all;
-}
-
-bool contains(const std::string& text, const std::string& part) {
-    return text.find(part) != std::string::npos;
-}
-
 bool is_background(const Image8& image, int x, int y) {
-    return std::equal(kBackground, kBackground + 4, image.at(x, y));
+    return std::equal(kRenderBackground, kRenderBackground + 4, image.at(x, y));
 }
 
 // The pixels the mesh or its fur covers: those that are not the background.
@@ -196,32 +179,8 @@ std::string default_torus_eye() {
     return text.str();
 }
 
-class RenderOptions : public CliTest {
+class RenderOptions : public SmallFurCliTest {
 protected:
-    static void TearDownTestSuite() {
-        std::error_code ec;
-        if (!fur_directory_.empty()) {
-            fs::remove_all(fur_directory_, ec);
-        }
-        fur_directory_.clear();
-    }
-
-    // A small fur (docs/bake.md), baked once per process (on the CPU twin: the tests are about the render)
-    // into a directory of its own, outside dir_, so that a test's listing() holds only what the render under
-    // test wrote.
-    std::string fur() {
-        if (fur_directory_.empty()) {
-            const fs::path directory = root_.parent_path() / (root_.filename().string() + "-fur");
-            fs::create_directories(directory);
-            const Outcome bake = pelt({"bake", "--backend", "cpu", "--set", "volume.size=[8,8,4]", "--set",
-                                       "transfer.directions=32", "--set", "zh.candidates=32", "-o",
-                                       (directory / "fur.exr").string()});
-            EXPECT_EQ(bake.status, 0) << bake.err;
-            fur_directory_ = directory;
-        }
-        return (fur_directory_ / "fur.exr").string();
-    }
-
     Args base() {
         return {"render", "--fur", fur(), "--size", std::to_string(kWidth) + "x" + std::to_string(kHeight)};
     }
@@ -262,8 +221,6 @@ protected:
         EXPECT_EQ(listing(), before);
         EXPECT_EQ(fs::exists(dir_ / output), before.count(output) == 1);
     }
-
-    static inline fs::path fur_directory_;
 };
 
 // --timings ------------------------------------------------------------------------------------------------

@@ -18,37 +18,11 @@ namespace pelt::test {
 namespace {
 
 namespace fs = std::filesystem;
-using Args = std::vector<std::string>;
 
 constexpr int kWidth = 32;
 constexpr int kHeight = 24;
-// `pelt render`'s background, linear (0.02, 0.02, 0.025), alpha 1, in 8-bit sRGB.
-constexpr uint8_t kBackground[4] = {39, 39, 44, 255};
-
-class RenderReference : public CliTest {
+class RenderReference : public SmallFurCliTest {
 protected:
-    static void TearDownTestSuite() {
-        std::error_code ec;
-        if (!fur_directory_.empty()) {
-            fs::remove_all(fur_directory_, ec);
-        }
-        fur_directory_.clear();
-    }
-
-    // A small fur baked once per process on the CPU twin, outside dir_.
-    std::string fur() {
-        if (fur_directory_.empty()) {
-            const fs::path directory = root_.parent_path() / (root_.filename().string() + "-fur");
-            fs::create_directories(directory);
-            const Outcome bake = pelt({"bake", "--backend", "cpu", "--set", "volume.size=[8,8,4]", "--set",
-                                       "transfer.directions=32", "--set", "zh.candidates=32", "-o",
-                                       (directory / "fur.exr").string()});
-            EXPECT_EQ(bake.status, 0) << bake.err;
-            fur_directory_ = directory;
-        }
-        return (fur_directory_ / "fur.exr").string();
-    }
-
     Args render(const std::string& shading, const std::string& output) {
         return {"render",
                 "--mesh",
@@ -64,13 +38,11 @@ protected:
                 "-o",
                 output};
     }
-
-    static inline fs::path fur_directory_;
 };
 
 bool is_background(const Image8& image, int x, int y) {
     for (int c = 0; c < 4; ++c) {
-        if (image.at(x, y)[c] != kBackground[c]) {
+        if (image.at(x, y)[c] != kRenderBackground[c]) {
             return false;
         }
     }

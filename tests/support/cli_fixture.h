@@ -13,8 +13,10 @@
 #include <cctype>
 #include <cerrno>
 #include <chrono>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <initializer_list>
 #include <iterator>
 #include <map>
 #include <set>
@@ -27,6 +29,25 @@
 #include "support/child_process.h"
 
 namespace pelt::test {
+
+using Args = std::vector<std::string>;
+
+// The argument lists in order, one after the other.
+inline Args cat(std::initializer_list<Args> parts) {
+    Args all;
+    for (const Args& part : parts) {
+        all.insert(all.end(), part.begin(), part.end());
+    }
+    return all;
+}
+
+inline bool contains(const std::string& text, const std::string& part) {
+    return text.find(part) != std::string::npos;
+}
+
+// The background of `pelt render` (samples/cli/main.cpp), linear (0.02, 0.02, 0.025) with alpha 1, encoded
+// to 8-bit sRGB.
+constexpr uint8_t kRenderBackground[4] = {39, 39, 44, 255};
 
 class CliTest : public ::testing::Test {
 protected:
@@ -86,6 +107,37 @@ protected:
     std::filesystem::path root_;
     std::filesystem::path dir_;
     std::map<std::string, std::string> env_; // set for the child, replacing inherited values
+};
+
+// A CliTest with a small fur (8 x 8 x 4 voxels, 32 directions, 32 candidates; docs/bake.md) baked once per
+// process on the CPU twin (the tests using it are about the render) into a directory of its own, outside
+// dir_, so that a test's listing() holds only what the command under test wrote.
+class SmallFurCliTest : public CliTest {
+protected:
+    static void TearDownTestSuite() {
+        std::error_code ec;
+        if (!fur_directory_.empty()) {
+            std::filesystem::remove_all(fur_directory_, ec);
+        }
+        fur_directory_.clear();
+    }
+
+    std::string fur() {
+        if (fur_directory_.empty()) {
+            const std::filesystem::path directory =
+                root_.parent_path() / (root_.filename().string() + "-fur");
+            std::filesystem::create_directories(directory);
+            const Outcome bake = pelt({"bake", "--backend", "cpu", "--set", "volume.size=[8,8,4]", "--set",
+                                       "transfer.directions=32", "--set", "zh.candidates=32", "-o",
+                                       (directory / "fur.exr").string()});
+            EXPECT_EQ(bake.status, 0) << bake.err;
+            fur_directory_ = directory;
+        }
+        return (fur_directory_ / "fur.exr").string();
+    }
+
+private:
+    static inline std::filesystem::path fur_directory_;
 };
 
 } // namespace pelt::test
