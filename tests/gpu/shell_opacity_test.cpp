@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include <glm/gtc/packing.hpp>
@@ -58,6 +59,41 @@ bake::BakeResult uniform_bake() {
     return bake;
 }
 
+// The scene both image tests draw: the plane under pelt render's default camera, fur 0.05 long, tiled
+// 7 x 14 (volume units per world unit: 7 / 2 along u, 14 / 2 along v, 0.5 / 0.05 = 10 along the normal).
+engine::Frame plane_frame(const engine::MeshGpu& mesh) {
+    engine::Frame frame;
+    frame.view_projection =
+        engine::view_projection(engine::default_camera(mesh.bounds_min(), mesh.bounds_max()),
+                                float(kWidth) / kHeight, mesh.bounds_min(), mesh.bounds_max());
+    frame.fur_length = 0.05f;
+    frame.tiling = {7.0f, 14.0f};
+    return frame;
+}
+
+// The direction of pixel (x, y)'s centre ray, when it crosses the skin and the outermost shell well inside
+// the square (0.05 from its edges), so that every shell along it covers the pixel; nullopt otherwise.
+std::optional<glm::dvec3> ray_through_fur(const engine::Frame& frame, uint32_t x, uint32_t y) {
+    const glm::dmat4 inverse = glm::inverse(glm::dmat4(frame.view_projection));
+    const auto unproject = [&](double z) {
+        const glm::dvec4 p =
+            inverse * glm::dvec4(2.0 * (x + 0.5) / kWidth - 1.0, 2.0 * (y + 0.5) / kHeight - 1.0, z, 1.0);
+        return glm::dvec3(p) / p.w;
+    };
+    const glm::dvec3 near = unproject(0.0);
+    const glm::dvec3 d = glm::normalize(unproject(1.0) - near);
+    if (!(d.z < 0.0)) {
+        return std::nullopt;
+    }
+    for (const double h : {0.0, double(frame.fur_length)}) {
+        const glm::dvec3 p = near + (h - near.z) / d.z * d;
+        if (!(std::abs(p.x) < 0.95 && std::abs(p.y) < 0.95)) {
+            return std::nullopt;
+        }
+    }
+    return d;
+}
+
 class ShellOpacityTest : public VulkanTest {};
 
 TEST_F(ShellOpacityTest, LayeredFurCompositesToTheMediumsOpacityWhateverTheShellCount) {
@@ -68,26 +104,15 @@ TEST_F(ShellOpacityTest, LayeredFurCompositesToTheMediumsOpacityWhateverTheShell
     engine::ShellRenderer renderer(ctx(), VK_FORMAT_R16G16B16A16_SFLOAT, VK_FORMAT_D32_SFLOAT);
     engine::OffscreenTarget target(ctx(), kWidth, kHeight, VK_FORMAT_R16G16B16A16_SFLOAT);
 
-    engine::Frame frame;
-    frame.view_projection =
-        engine::view_projection(engine::default_camera(mesh.bounds_min(), mesh.bounds_max()),
-                                float(kWidth) / kHeight, mesh.bounds_min(), mesh.bounds_max());
+    engine::Frame frame = plane_frame(mesh);
     frame.lighting = engine::default_lighting(3);
     frame.shading = engine::ShellShading::fill;
-    frame.fur_length = 0.05f;
-    // Volume units per world unit: 7 / 2 along u, 14 / 2 along v, 0.5 / 0.05 = 10 along the normal.
-    frame.tiling = {7.0f, 14.0f};
     const glm::vec2 anisotropy =
         engine::fur_anisotropy(mesh.uv_scale(), frame.tiling, frame.fur_length, fur.tile(), fur.height());
     EXPECT_NEAR(anisotropy.x, 0.35f, 1e-6f);
     EXPECT_NEAR(anisotropy.y, 0.70f, 1e-6f);
     const float optical_height = bake.config.transfer.extinction * bake.config.volume.height;
 
-    const glm::dmat4 inverse = glm::inverse(glm::dmat4(frame.view_projection));
-    const auto unproject = [&](double x, double y, double z) {
-        const glm::dvec4 p = inverse * glm::dvec4(x, y, z, 1.0);
-        return glm::dvec3(p) / p.w;
-    };
     for (const engine::ShellOpacity opacity :
          {engine::ShellOpacity::medium, engine::ShellOpacity::coverage}) {
         for (const uint32_t shells : {1u, 2u, 3u, 4u, 5u, 16u, 40u}) {
@@ -101,21 +126,11 @@ TEST_F(ShellOpacityTest, LayeredFurCompositesToTheMediumsOpacityWhateverTheShell
             double mean_expected = 0.0;
             for (uint32_t y = 0; y < kHeight; ++y) {
                 for (uint32_t x = 0; x < kWidth; ++x) {
-                    // The pixel centre's ray; checked where it crosses the skin and the outermost shell well
-                    // inside the square (0.05 from its edges), so every shell of the ray covers the pixel.
-                    const glm::dvec3 near =
-                        unproject(2.0 * (x + 0.5) / kWidth - 1.0, 2.0 * (y + 0.5) / kHeight - 1.0, 0.0);
-                    const glm::dvec3 far =
-                        unproject(2.0 * (x + 0.5) / kWidth - 1.0, 2.0 * (y + 0.5) / kHeight - 1.0, 1.0);
-                    const glm::dvec3 d = glm::normalize(far - near);
-                    bool inside = d.z < 0.0;
-                    for (const double h : {0.0, double(frame.fur_length)}) {
-                        const glm::dvec3 p = near + (h - near.z) / d.z * d;
-                        inside = inside && std::abs(p.x) < 0.95 && std::abs(p.y) < 0.95;
-                    }
-                    if (!inside) {
+                    const std::optional<glm::dvec3> ray = ray_through_fur(frame, x, y);
+                    if (!ray) {
                         continue;
                     }
+                    const glm::dvec3 d = *ray;
                     // The view vector in the plane's tangent frame (t = +x, b = +y, n = +z) is -d.
                     double expected = 0.0;
                     if (opacity == engine::ShellOpacity::medium) {
@@ -166,23 +181,13 @@ TEST_F(ShellOpacityTest, LodSlabsAreLitWithTheirWeightedLevel) {
     const engine::MeshGpu mesh(ctx(), plane);
     engine::ShellRenderer renderer(ctx(), VK_FORMAT_R16G16B16A16_SFLOAT, VK_FORMAT_D32_SFLOAT);
     engine::OffscreenTarget target(ctx(), kWidth, kHeight, VK_FORMAT_R16G16B16A16_SFLOAT);
-    engine::Frame frame;
-    frame.view_projection =
-        engine::view_projection(engine::default_camera(mesh.bounds_min(), mesh.bounds_max()),
-                                float(kWidth) / kHeight, mesh.bounds_min(), mesh.bounds_max());
+    engine::Frame frame = plane_frame(mesh);
     const float sky = 0.5f;
     frame.lighting = engine::constant_ambient(glm::vec3(sky), 3);
     frame.albedo = glm::vec3(1.0f);
-    frame.fur_length = 0.05f;
-    frame.tiling = {7.0f, 14.0f};
     const glm::vec2 anisotropy =
         engine::fur_anisotropy(mesh.uv_scale(), frame.tiling, frame.fur_length, fur.tile(), fur.height());
     const float optical_height = bake.config.transfer.extinction * bake.config.volume.height;
-    const glm::dmat4 inverse = glm::inverse(glm::dmat4(frame.view_projection));
-    const auto unproject = [&](double x, double y, double z) {
-        const glm::dvec4 p = inverse * glm::dvec4(x, y, z, 1.0);
-        return glm::dvec3(p) / p.w;
-    };
     const auto level_radiance = [&](uint32_t k) { return double(sky) * (k + 1) / 4.0; };
     for (const uint32_t shells : {1u, 2u, 3u, 4u, 8u}) {
         frame.shells = shells;
@@ -193,18 +198,11 @@ TEST_F(ShellOpacityTest, LodSlabsAreLitWithTheirWeightedLevel) {
         double worst = 0.0;
         for (uint32_t y = 0; y < kHeight; ++y) {
             for (uint32_t x = 0; x < kWidth; ++x) {
-                const double nx = 2.0 * (x + 0.5) / kWidth - 1.0;
-                const double ny = 2.0 * (y + 0.5) / kHeight - 1.0;
-                const glm::dvec3 near = unproject(nx, ny, 0.0);
-                const glm::dvec3 d = glm::normalize(unproject(nx, ny, 1.0) - near);
-                bool inside = d.z < 0.0;
-                for (const double h : {0.0, double(frame.fur_length)}) {
-                    const glm::dvec3 p = near + (h - near.z) / d.z * d;
-                    inside = inside && std::abs(p.x) < 0.95 && std::abs(p.y) < 0.95;
-                }
-                if (!inside) {
+                const std::optional<glm::dvec3> ray = ray_through_fur(frame, x, y);
+                if (!ray) {
                     continue;
                 }
+                const glm::dvec3 d = *ray;
                 const float depth_per_column =
                     optical_height * shader::shell_path_ratio(glm::vec3(-d), anisotropy);
                 // Outer shell first: what reaches the camera.
