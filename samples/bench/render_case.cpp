@@ -210,8 +210,7 @@ std::string run_render_case(const RenderCaseOptions& options) {
     }
     md << "\nLighting rebuilt only when it changes (" << options.rounds
        << " rounds of frames a, a, b, b; GPU timestamps around the band table's rebuild, or around nothing "
-          "when "
-          "the lighting is unchanged):\n\n"
+          "when the lighting is unchanged):\n\n"
        << "| frames | lighting GPU ms | frame ms | shells GPU ms (all frames) |\n|---|---:|---:|---:|\n"
        << "| lighting changed: band table rebuilt | " << fixed(median(rebuilt_ms), 3) << " | "
        << fixed(median(rebuilt_frame_ms), 1) << " | " << fixed(median(shell_pass_ms), 1) << " |\n"

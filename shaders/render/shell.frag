@@ -70,15 +70,22 @@ void main() {
             const uint k0 = shell_first_level(in_shell, push.shells, push.levels);
             const uint k1 = shell_last_level(in_shell, push.shells, push.levels);
             const vec3 view = (frame.eye.xyz - frame.eye.w * in_world) * tbn;
-            const float depth_per_column = push.optical_height * shell_path_ratio(view, push.anisotropy);
-            float column = density_g0.r / float(push.shells);
-            float clear = exp(-column * depth_per_column);
-            if (k0 != k1) {
-                // The levels front to back (outer first), compositing their opacities; the slab is lit
-                // with the lobes of the level nearest the mean of the level indices weighted by what each
-                // level adds to the pixel (clear above it times its alpha), not with the centre level's.
-                column = 0.0;
-                clear = 1.0;
+            if (k0 == k1) {
+                const float column = density_g0.r / float(push.shells);
+                // Bilinear filtering of non-negative texels is non-negative; a negative or NaN column is a
+                // broken texture and draws nothing.
+                if (!(column > 0.0)) {
+                    discard;
+                }
+                alpha = shell_medium_opacity(column, push.optical_height, view, push.anisotropy);
+            } else {
+                // The levels front to back (outer first), compositing their opacities (whose product is
+                // shell_medium_opacity of the summed column); the slab is lit with the lobes of the level
+                // nearest the mean of the level indices weighted by what each level adds to the pixel (clear
+                // above it times its alpha), not with the centre level's.
+                const float depth_per_column = push.optical_height * shell_path_ratio(view, push.anisotropy);
+                float column = 0.0;
+                float clear = 1.0;
                 float weight = 0.0;
                 float weighted_level = 0.0;
                 for (uint k = k1 + 1u; k-- > k0;) {
@@ -91,16 +98,15 @@ void main() {
                     weighted_level += w * float(k);
                     clear *= transmitted;
                 }
+                if (!(column > 0.0)) {
+                    discard;
+                }
+                // A column too thin for any alpha to register (weight 0) keeps the centre level.
                 if (weight > 0.0) {
                     lobe_level = floor(weighted_level / weight + 0.5);
                 }
+                alpha = 1.0 - clear;
             }
-            // Bilinear filtering of non-negative texels is non-negative; a negative or NaN column is a broken
-            // texture and draws nothing.
-            if (!(column > 0.0)) {
-                discard;
-            }
-            alpha = 1.0 - clear;
         } else {
             if (!(density_g0.r > 0.0)) {
                 discard;
