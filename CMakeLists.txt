@@ -15,6 +15,7 @@ option(PELT_WERROR "Treat warnings as errors" OFF)
 
 include(GNUInstallDirs)
 include(cmake/PeltShaders.cmake)
+include(cmake/PeltModule.cmake)
 
 find_package(Vulkan 1.3 REQUIRED)
 find_package(glm CONFIG REQUIRED)
@@ -33,9 +34,13 @@ add_library(pelt_warnings INTERFACE)
 target_compile_options(pelt_warnings INTERFACE -Wall -Wextra -Wpedantic -Wno-missing-field-initializers
   $<$<AND:$<CXX_COMPILER_ID:GNU>,$<VERSION_LESS:$<CXX_COMPILER_VERSION>,13>>:-Wno-restrict> $<$<BOOL:${PELT_WERROR}>:-Werror>)
 
+# The layers, bottom up, as the data flows (docs/architecture.md): core (generic) -> gpu (Vulkan) ->
+# shaders (SPIR-V, embedded) -> bake (fur -> volume, transfer, lobes) -> engine (lobes + mesh -> pixels).
+add_subdirectory(core)
+add_subdirectory(gpu)
 add_subdirectory(shaders)
-add_subdirectory(engine)
 add_subdirectory(bake)
+add_subdirectory(engine)
 if(PELT_BUILD_SAMPLES)
   add_subdirectory(samples)
 endif()
@@ -44,7 +49,7 @@ if(PELT_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 
-# Package: find_package(pelt CONFIG) gives pelt::gpu and pelt::bake.
+# Package: find_package(pelt CONFIG) gives pelt::core, pelt::gpu, pelt::bake and pelt::engine.
 include(CMakePackageConfigHelpers)
 configure_package_config_file(cmake/peltConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/peltConfig.cmake
   INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pelt)

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Quick start, command 1: install, build, bake the default fur (the paper's setup) on the Vulkan device
 # into out/fur.exr (stage timings and a summary of the file), and render the paper's torus with it into
-# out/torus.png under the built-in sky and sun; when ../shared holds the HDR environment maps, also the
-# torus under one of them into out/torus-env.png.
+# out/torus.png under the built-in sky and sun; when ../shared/assets holds the HDR environment maps, also
+# the torus under one of them into out/torus-env.png.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=$(bash scripts/build.sh | tail -n 1)

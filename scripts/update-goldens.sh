@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Regenerates the golden images of tests/cli/golden_test.cpp from the current build (default
 # build/release; pass another build directory as the argument): the default scene into
-# tests/golden/torus_default.png and, when ../shared has Fox.glb, the fox with the default fur at 512x384
-# into tests/golden/fox.png. Look at the new images before committing them.
+# tests/golden/torus_default.png and, when ../shared/assets has Fox.glb, the fox with the default fur at
+# 512x384 into tests/golden/fox.png. Look at the new images before committing them.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build="${1:-build/release}"

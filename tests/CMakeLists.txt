@@ -9,7 +9,9 @@ file(GLOB unit_sources CONFIGURE_DEPENDS unit/*.cpp)
 add_executable(pelt_unit_tests ${unit_sources})
 target_link_libraries(pelt_unit_tests PRIVATE pelt::bake pelt::engine pelt_shader_common pelt_warnings GTest::gtest_main
   PkgConfig::OpenImageIO)
-target_compile_definitions(pelt_unit_tests PRIVATE PELT_SHARED_DIR="${PELT_SHARED_DIR}")
+# PELT_SOURCE_DIR: the tree references_test.cpp scans for paths outside it and names of missing files.
+target_compile_definitions(pelt_unit_tests PRIVATE PELT_SHARED_DIR="${PELT_SHARED_DIR}"
+  PELT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_include_directories(pelt_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 gtest_discover_tests(pelt_unit_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 
@@ -60,3 +62,9 @@ target_link_libraries(pelt_stress_tests PRIVATE pelt::bake pelt::engine pelt_sha
   PkgConfig::OpenImageIO)
 target_include_directories(pelt_stress_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 gtest_discover_tests(pelt_stress_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS stress)
+
+# The layering and the function-size rule of docs/architecture.md over the source tree.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME Architecture.LayersAndFunctionSizes
+  COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/architecture/check_architecture.py ${PROJECT_SOURCE_DIR})
+set_tests_properties(Architecture.LayersAndFunctionSizes PROPERTIES LABELS unit)

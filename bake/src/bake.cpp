@@ -3,7 +3,7 @@
 #include <cmath>
 #include <string>
 
-#include "pelt/gpu/error.h"
+#include "pelt/core/error.h"
 
 namespace pelt::bake {
 namespace {

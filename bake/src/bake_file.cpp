@@ -3,19 +3,18 @@
 #include <cmath>
 
 #include <algorithm>
-#include <atomic>
 #include <cstdio>
 #include <limits>
 #include <memory>
 #include <sstream>
 #include <system_error>
 
-#include <unistd.h>
 
 #include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
-#include "pelt/gpu/error.h"
+#include "pelt/core/error.h"
+#include "pelt/core/files.h"
 
 namespace pelt::bake {
 namespace {
@@ -26,10 +25,6 @@ constexpr const char* conventions_text =
     "real SH, Condon-Shortley phase, index l*l+l+m; lobe SH = g*Y_lm(axis); axes unit vectors in the "
     "tangent frame (x=+u, y=+v, z=normal), upper hemisphere; level 0 at the skin; voxel (x,y,k) = pixel "
     "(x,y) of part k";
-
-std::string quoted(const fs::path& path) {
-    return "'" + path.string() + "'";
-}
 
 // The layout of one voxel in the file: density, the SH coefficients, then the lobe floats in the order
 // BakeResult keeps them, so that channel c of the pixel is value c of the voxel.
@@ -133,14 +128,6 @@ void check_sizes(const BakeResult& bake, const fs::path& path) {
     check("lobes", bake.lobes.size(), voxels * config.lobe_floats());
 }
 
-fs::path temporary_path(const fs::path& path) {
-    // The counter keeps two writers in one process (threads) off each other's temporary.
-    static std::atomic<unsigned> counter{0};
-    const std::string name = path.filename().string() + ".tmp-" + std::to_string(::getpid()) + "-" +
-                             std::to_string(counter.fetch_add(1)) + ".exr";
-    return path.parent_path() / name;
-}
-
 void write_parts(const fs::path& temporary, const BakeResult& bake) {
     const BakeConfig& config = bake.config;
     const uint32_t X = config.volume.size[0];
@@ -229,20 +216,7 @@ void write_bake_file(const std::filesystem::path& path, const BakeResult& bake) 
     } catch (const Error& error) {
         throw Error("cannot write " + quoted(path) + ": invalid config: " + error.what());
     }
-    const fs::path directory = path.parent_path().empty() ? fs::path(".") : path.parent_path();
-    std::error_code ec;
-    if (!fs::is_directory(directory, ec)) {
-        throw Error("cannot write " + quoted(path) + ": directory " + quoted(directory) + " does not exist");
-    }
-
-    const fs::path temporary = temporary_path(path);
-    try {
-        write_parts(temporary, bake);
-        fs::rename(temporary, path);
-    } catch (const std::exception& error) {
-        fs::remove(temporary, ec);
-        throw Error("cannot write " + quoted(path) + ": " + error.what());
-    }
+    write_atomically(path, [&](const fs::path& temporary) { write_parts(temporary, bake); });
 }
 
 namespace {

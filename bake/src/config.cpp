@@ -6,11 +6,13 @@
 #include <cstdio>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <system_error>
 #include <utility>
 
 #include "pelt/bake/limits.h"
-#include "pelt/gpu/error.h"
+#include "pelt/core/error.h"
+#include "pelt/core/files.h"
 
 namespace pelt::bake {
 namespace {
@@ -31,19 +33,6 @@ constexpr uint64_t max_directions = 32768;
 constexpr uint64_t max_candidates = 32768;
 constexpr float max_distance_limit = 1.0e6f;
 constexpr uint64_t no_limit = std::numeric_limits<uint64_t>::max();
-
-constexpr std::array<std::pair<std::string_view, Sampling>, 2> sampling_names{{
-    {"fibonacci", Sampling::fibonacci},
-    {"random", Sampling::random},
-}};
-constexpr std::array<std::pair<std::string_view, Below>, 2> below_names{{
-    {"opaque", Below::opaque},
-    {"open", Below::open},
-}};
-constexpr std::array<std::pair<std::string_view, ZhMode>, 2> zh_mode_names{{
-    {"paper", ZhMode::paper},
-    {"refined", ZhMode::refined},
-}};
 
 [[noreturn]] void fail(const std::string& key, const std::string& expected, const std::string& got) {
     throw Error("config: " + key + ": expected " + expected + ", got " + got);
@@ -206,32 +195,20 @@ std::string read_string(const json& value, const std::string& key) {
     return value.get<std::string>();
 }
 
+// The enum's names are its table's (next to its declaration in config.h), quoted as JSON strings.
 template <class Enum, size_t N>
-Enum read_enum(const json& value, const std::string& key,
-               const std::array<std::pair<std::string_view, Enum>, N>& names) {
-    std::string expected = "one of ";
-    for (size_t i = 0; i < N; ++i) {
-        expected += (i ? ", \"" : "\"") + std::string(names[i].first) + "\"";
-    }
+Enum read_enum(const json& value, const std::string& key, const EnumNames<Enum, N>& names) {
     if (value.is_string()) {
-        const std::string& text = value.get_ref<const std::string&>();
-        for (const auto& [name, item] : names) {
-            if (text == name) {
-                return item;
-            }
+        if (const std::optional<Enum> item = enum_from_name(names, value.get_ref<const std::string&>())) {
+            return *item;
         }
     }
-    fail(key, expected, describe(value));
+    fail(key, "one of " + enum_name_list(names, "\"", ", "), describe(value));
 }
 
 template <class Enum, size_t N>
-std::string enum_name(Enum value, const std::array<std::pair<std::string_view, Enum>, N>& names) {
-    for (const auto& [name, item] : names) {
-        if (item == value) {
-            return std::string(name);
-        }
-    }
-    throw Error("config: invalid enum value " + std::to_string(static_cast<int>(value)));
+std::string enum_name(Enum value, const EnumNames<Enum, N>& names) {
+    return std::string(enum_to_name(names, value));
 }
 
 std::array<uint32_t, 3> read_size(const json& value, const std::string& key) {
@@ -524,30 +501,6 @@ void seed_default_arrays(json& doc, const std::vector<std::string>& path, const 
     }
 }
 
-std::string read_text(const std::filesystem::path& file) {
-    const auto cannot_read = [&](int error) {
-        return Error("config: cannot read '" + file.string() +
-                     "': " + std::generic_category().message(error));
-    };
-    errno = 0;
-    const std::unique_ptr<std::FILE, int (*)(std::FILE*)> stream(std::fopen(file.c_str(), "rb"),
-                                                                 &std::fclose);
-    if (!stream) {
-        throw cannot_read(errno);
-    }
-    std::string text;
-    char buffer[65536];
-    size_t count = 0;
-    while ((count = std::fread(buffer, 1, sizeof buffer, stream.get())) > 0) {
-        text.append(buffer, count);
-    }
-    if (std::ferror(stream.get())) {
-        // Opening a directory succeeds on Linux; reading it is what fails (EISDIR).
-        throw cannot_read(errno ? errno : EIO);
-    }
-    return text;
-}
-
 // nlohmann reports the byte offset of the offending character (1-based); editors want line and column.
 std::pair<size_t, size_t> line_and_column(const std::string& text, size_t byte) {
     const size_t offset = std::min(byte == 0 ? 0 : byte - 1, text.size());
@@ -660,7 +613,12 @@ void apply_override(nlohmann::json& doc, std::string_view assignment) {
 BakeConfig load_config(const std::filesystem::path& file, std::span<const std::string> overrides) {
     json doc = json::object();
     if (!file.empty()) {
-        const std::string text = read_text(file);
+        std::string text;
+        try {
+            text = read_file_text(file);
+        } catch (const Error& error) {
+            throw Error(std::string("config: ") + error.what());
+        }
         try {
             doc = json::parse(text);
         } catch (const json::parse_error& error) {

@@ -8,30 +8,6 @@
 
 namespace pelt::bake {
 
-std::vector<glm::vec3> fibonacci_sphere(uint32_t n) {
-    std::vector<glm::vec3> points(n);
-    const double golden = std::numbers::pi * (3.0 - std::sqrt(5.0));
-    for (uint32_t i = 0; i < n; ++i) {
-        const double z = 1.0 - (2.0 * i + 1.0) / n;
-        const double rho = std::sqrt(std::max(0.0, 1.0 - z * z));
-        const double phi = golden * i;
-        points[i] = glm::vec3(float(rho * std::cos(phi)), float(rho * std::sin(phi)), float(z));
-    }
-    return points;
-}
-
-std::vector<glm::vec3> fibonacci_hemisphere(uint32_t n) {
-    std::vector<glm::vec3> points(n);
-    const double golden = std::numbers::pi * (3.0 - std::sqrt(5.0));
-    for (uint32_t i = 0; i < n; ++i) {
-        const double z = 1.0 - (i + 0.5) / n;
-        const double rho = std::sqrt(std::max(0.0, 1.0 - z * z));
-        const double phi = golden * i;
-        points[i] = glm::vec3(float(rho * std::cos(phi)), float(rho * std::sin(phi)), float(z));
-    }
-    return points;
-}
-
 std::vector<glm::vec3> random_sphere(uint32_t n, uint64_t seed) {
     Pcg32 rng(seed, 0x2545f4914f6cdd1dULL);
     std::vector<glm::vec3> points(n);

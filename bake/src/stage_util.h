@@ -6,7 +6,7 @@
 #include <span>
 #include <vector>
 
-#include "pelt/bake/parallel.h"
+#include "pelt/core/parallel.h"
 #include "pelt/bake/stages.h"
 #include "pelt/gpu/context.h"
 #include "pelt/gpu/timestamps.h"

@@ -15,7 +15,7 @@
 #include "pelt/gpu/buffer_view.h"
 #include "pelt/gpu/compute_pipeline.h"
 #include "pelt/gpu/context.h"
-#include "pelt/gpu/error.h"
+#include "pelt/core/error.h"
 #include "pelt/gpu/timestamps.h"
 #include "pelt_spirv/transfer_project_comp.h"
 #include "pelt_spirv/transfer_trace_comp.h"
@@ -113,8 +113,11 @@ std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, st
     gpu::Buffer sh_buffer = gpu::create_storage_buffer(ctx, traced * coeffs * sizeof(float), "transfer sh");
     gpu::Buffer index_buffer =
         gpu::create_storage_buffer(ctx, std::as_bytes(std::span(visible)), "transfer voxels");
-    const int32_t specialization[] = {int32_t(config.transfer.bands), int32_t(config.volume.size[0]),
-                                      int32_t(config.volume.size[1]), int32_t(config.volume.size[2])};
+    gpu::Specialization specialization;
+    specialization.set(shader::BAKE_SPEC_BANDS, config.transfer.bands)
+        .set(shader::BAKE_SPEC_SIZE_X, config.volume.size[0])
+        .set(shader::BAKE_SPEC_SIZE_Y, config.volume.size[1])
+        .set(shader::BAKE_SPEC_SIZE_Z, config.volume.size[2]);
     // The density is read through a texel view: scattered reads (one voxel per lane) are several times
     // faster that way than from a storage buffer on lavapipe (docs/bake.md "Performance").
     const gpu::BufferView density_texels(ctx, density_buffer, VK_FORMAT_R32_SFLOAT,
@@ -128,7 +131,7 @@ std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, st
     const gpu::ComputePipeline trace(ctx, pelt_spirv_transfer_trace_comp, trace_layout,
                                      sizeof(shader::TransferParams), specialization, "transfer trace");
     const gpu::ComputePipeline project(ctx, pelt_spirv_transfer_project_comp, project_layout,
-                                       sizeof(shader::TransferParams), std::span(specialization, 1),
+                                       sizeof(shader::TransferParams), specialization,
                                        "transfer project");
     gpu::GpuTimer timer(ctx);
     shader::TransferParams params = make_params(config);
@@ -144,14 +147,14 @@ std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, st
         const uint32_t groups = (chunk.count + shader::TRANSFER_GROUP_SIZE - 1) / shader::TRANSFER_GROUP_SIZE;
         trace.dispatch(cmd, trace_bindings, &params, groups,
                        (n_directions + params.batch - 1) / params.batch);
-        gpu::buffer_barrier(cmd, transmittance_buffer, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+        gpu::pipeline_barrier(cmd, gpu::buffer_barrier(transmittance_buffer, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
                             VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
-                            VK_ACCESS_2_SHADER_STORAGE_READ_BIT);
+                            VK_ACCESS_2_SHADER_STORAGE_READ_BIT));
         project.dispatch(cmd, project_bindings, &params, groups);
         // The next chunk's trace overwrites the transmittance this projection reads.
-        gpu::buffer_barrier(cmd, transmittance_buffer, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+        gpu::pipeline_barrier(cmd, gpu::buffer_barrier(transmittance_buffer, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
                             VK_ACCESS_2_SHADER_STORAGE_READ_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
-                            VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
+                            VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT));
     });
     std::vector<float> compact(traced * coeffs);
     gpu::read_storage_buffer(ctx, sh_buffer, std::as_writable_bytes(std::span(compact)));

@@ -2,7 +2,7 @@
 
 #include <string>
 
-#include "pelt/gpu/error.h"
+#include "pelt/core/error.h"
 
 namespace pelt::bake {
 

@@ -12,7 +12,7 @@
 #include "pelt/gpu/buffer_view.h"
 #include "pelt/gpu/compute_pipeline.h"
 #include "pelt/gpu/context.h"
-#include "pelt/gpu/error.h"
+#include "pelt/core/error.h"
 #include "pelt/gpu/timestamps.h"
 #include "pelt_spirv/voxelize_comp.h"
 #include "stage_util.h"
@@ -141,9 +141,10 @@ std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, st
     gpu::Buffer bin_offset_buffer =
         gpu::create_storage_buffer(ctx, bytes_of(bins.offsets), "voxelize bin offsets");
     gpu::Buffer density_buffer = gpu::create_storage_buffer(ctx, voxels * sizeof(float), "voxelize density");
-    // constant_id 0 is unused by voxelize.comp (ids follow the other bake shaders: 0 bands, 1-3 size).
-    const int32_t specialization[] = {0, int32_t(config.volume.size[0]), int32_t(config.volume.size[1]),
-                                      int32_t(config.volume.size[2])};
+    gpu::Specialization specialization;
+    specialization.set(shader::BAKE_SPEC_SIZE_X, config.volume.size[0])
+        .set(shader::BAKE_SPEC_SIZE_Y, config.volume.size[1])
+        .set(shader::BAKE_SPEC_SIZE_Z, config.volume.size[2]);
     // Hairs and bin entries through texel views (voxelize.comp says why).
     const gpu::BufferView hair_texels(ctx, hair_buffer, VK_FORMAT_R32G32B32A32_SFLOAT,
                                       "voxelize hair texels");

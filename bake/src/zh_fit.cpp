@@ -14,7 +14,7 @@
 #include "pelt/gpu/buffer_view.h"
 #include "pelt/gpu/compute_pipeline.h"
 #include "pelt/gpu/context.h"
-#include "pelt/gpu/error.h"
+#include "pelt/core/error.h"
 #include "pelt/gpu/timestamps.h"
 #include "pelt_spirv/zh_fit_comp.h"
 #include "stage_util.h"
@@ -115,12 +115,13 @@ std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, st
                                        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
     // One pipeline per band l >= 1 (constant_id 4; ids 1-3 are unused here). With one band, the band-1
     // pipeline writes band 0 alone.
-    std::vector<std::unique_ptr<gpu::ComputePipeline>> pipelines;
+    std::vector<gpu::ComputePipeline> pipelines;
     for (uint32_t l = 1; l < std::max(2u, config.transfer.bands); ++l) {
-        const int32_t specialization[] = {int32_t(config.transfer.bands), 0, 0, 0, int32_t(l)};
+        gpu::Specialization specialization;
+        specialization.set(shader::BAKE_SPEC_BANDS, config.transfer.bands).set(shader::BAKE_SPEC_BAND, l);
         const std::string name = "zh_fit band " + std::to_string(l);
-        pipelines.push_back(std::make_unique<gpu::ComputePipeline>(
-            ctx, pelt_spirv_zh_fit_comp, layout, sizeof(shader::ZhFitParams), specialization, name.c_str()));
+        pipelines.emplace_back(ctx, pelt_spirv_zh_fit_comp, layout, sizeof(shader::ZhFitParams), specialization,
+                               name.c_str());
     }
     gpu::GpuTimer timer(ctx);
     shader::ZhFitParams params = make_params(config);
@@ -134,12 +135,12 @@ std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, st
         for (size_t b = 0; b < pipelines.size(); ++b) {
             if (b > 0) {
                 // The bands write disjoint lobe values, but each dispatch binds the whole buffer.
-                gpu::buffer_barrier(cmd, lobe_buffer, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                gpu::pipeline_barrier(cmd, gpu::buffer_barrier(lobe_buffer, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
                                     VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
                                     VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
-                                    VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
+                                    VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT));
             }
-            pipelines[b]->dispatch(cmd, buffers, &params,
+            pipelines[b].dispatch(cmd, buffers, &params,
                                    (chunk.count + shader::ZH_FIT_GROUP_SIZE - 1) / shader::ZH_FIT_GROUP_SIZE);
         }
     });

@@ -1,6 +1,7 @@
 add_executable(pelt-bench main.cpp bake_tradeoff_case.cpp reference_case.cpp reference_store.cpp render_case.cpp render_error_case.cpp skip_case.cpp
                           tradeoff.cpp)
 # pelt_shader_common: the SH basis (shaders/common/sh.h) for the ZH sweep's error.
-target_link_libraries(pelt-bench PRIVATE pelt::bake pelt::engine pelt_shader_common PkgConfig::OpenImageIO
+# pelt_sample_options: the option parser shared with the other sample programs (samples/common/).
+target_link_libraries(pelt-bench PRIVATE pelt_sample_options pelt::bake pelt::engine pelt_shader_common PkgConfig::OpenImageIO
                                          pelt_warnings)
 install(TARGETS pelt-bench)

@@ -6,16 +6,22 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include <glm/geometric.hpp>
+#include <glm/vec3.hpp>
+
 #include "bake_tradeoff_case.h"
+#include "common/options.h"
 #include "pelt/bake/bake.h"
 #include "pelt/bake/config.h"
+#include "pelt/core/error.h"
+#include "pelt/core/files.h"
 #include "pelt/gpu/context.h"
-#include "pelt/gpu/error.h"
 #include "reference_case.h"
 #include "render_case.h"
 #include "render_error_case.h"
@@ -142,166 +148,174 @@ std::string run_bake_cases(const std::vector<Case>& cases, const Selected& selec
     }
     return md.str();
 }
+
+constexpr const char* usage_text =
+    "usage: pelt-bench [--case "
+    "default|large|render|skip|reference|transfer-error|zh-error]...\n"
+    "                  [--rounds N] [--markdown FILE] [--reference-size WxH] [--images DIR]\n"
+    "                  [--csv-dir DIR]\n"
+    "default, large: times voxelize, transfer and zh_fit on the GPU (Vulkan) and CPU "
+    "backends,\n"
+    "  on the same inputs, for the default config and a large one (128x128x32, 1024 "
+    "directions).\n"
+    "render: the paper's scene (torus, default fur, 16 shells, 1024x768) with every shading\n"
+    "  variant, N interleaved rounds (default 7): frame and pass times, error vs the full "
+    "basis.\n"
+    "skip: transfer and ZH fit of the default and a sparse fur with and without skipping\n"
+    "  hidden voxels (N rounds).\n"
+    "reference: PRT vs the CPU reference renderer on the plane (docs/accuracy.md; minutes,\n"
+    "  only when named), --reference-size WxH (default 512x384), PNGs into --images DIR.\n"
+    "  --reference-cache DIR keeps the reference renders there (keyed on the scene and fur).\n"
+    "transfer-error: SH transfer GPU time against its error vs a converged bake (Fibonacci\n"
+    "  N=16384) for N = 16 .. 4096 directions, Fibonacci and random (minutes, only when "
+    "named).\n"
+    "zh-error: ZH fit GPU time against the fit's error for K = 16 .. 4096 candidates, paper\n"
+    "  and refined mode (minutes, only when named). Both take N rounds (default 7) and print\n"
+    "  a table and whether the default is on the Pareto front; with --csv-dir DIR (created\n"
+    "  when missing) each also writes DIR/<case>.csv for scripts/plot_tradeoffs.py; without\n"
+    "  it no CSV is written.\n"
+    "render-bands, render-shells, render-storage, render-evaluation: PRT settings on the\n"
+    "  default plane against the reference (--reference-size, --reference-cache as for\n"
+    "  reference; the reference is rendered once and cached), CSVs like transfer-error.\n"
+    "render-lod: the shell LOD's counts against 16 shells as the torus recedes.\n"
+    "  --sun X,Y,Z: the render sweeps with the sun from that direction (CSV <case>-sun.csv).\n"
+    "Without --case: default, large, render and skip. --markdown writes the tables to FILE.\n";
+
+// Every --case, in the order of the usage.
+const std::vector<std::string> case_names = {
+    "default",  "large",        "render",        "skip",           "reference",         "transfer-error",
+    "zh-error", "render-bands", "render-shells", "render-storage", "render-evaluation", "render-lod"};
+// --rounds: more than a sweep would finish in a day.
+constexpr uint32_t max_rounds = 9999;
+
+struct BenchOptions {
+    std::string markdown;
+    std::vector<std::string> only; // the --case names; empty: default, large, render and skip
+    pelt::bench::RenderCaseOptions render;
+    pelt::bench::ReferenceCaseOptions reference;
+    pelt::bench::BakeTradeoffOptions tradeoff;
+    pelt::bench::RenderErrorOptions render_error;
+};
+
+// Nullopt after printing the usage for --help.
+std::optional<BenchOptions> parse_options(const std::vector<std::string>& args) {
+    using pelt::samples::UsageError;
+    BenchOptions o;
+    pelt::samples::CommandLine line("", usage_text);
+    line.option("--markdown", o.markdown);
+    line.list("--case", [&o](const std::string& name) {
+        if (std::find(case_names.begin(), case_names.end(), name) == case_names.end()) {
+            std::string expected;
+            for (size_t i = 0; i < case_names.size(); ++i) {
+                expected += (i == 0 ? "" : i + 1 == case_names.size() ? " or " : ", ") + case_names[i];
+            }
+            throw UsageError("--case expects " + expected + ", got '" + name + "'");
+        }
+        o.only.push_back(name);
+    });
+    line.option("--rounds", [&o](const std::string& text) {
+        o.render.rounds = pelt::samples::parse_count(text, 1, max_rounds, "--rounds");
+        o.tradeoff.rounds = o.render.rounds;
+        o.render_error.rounds = o.render.rounds;
+    });
+    line.option("--csv-dir", [&o](const std::string& text) {
+        if (text.empty()) {
+            throw UsageError("--csv-dir expects a directory");
+        }
+        o.tradeoff.csv_dir = text;
+        o.render_error.csv_dir = o.tradeoff.csv_dir;
+    });
+    line.option("--images", o.reference.images);
+    line.option("--sun", [&o](const std::string& text) {
+        const std::vector<float> v =
+            pelt::samples::parse_numbers(text, {3}, "--sun", "X,Y,Z, a finite non-zero direction");
+        const glm::vec3 sun(v[0], v[1], v[2]);
+        if (!(glm::length(sun) > 0.0f)) {
+            throw UsageError("--sun expects X,Y,Z, a finite non-zero direction, got '" + text + "'");
+        }
+        o.render_error.sun = sun;
+    });
+    line.option("--reference-cache", [&o](const std::string& text) {
+        o.reference.cache = text;
+        o.render_error.cache = o.reference.cache;
+    });
+    line.option("--reference-size", [&o](const std::string& text) {
+        const pelt::samples::Size size = pelt::samples::parse_size(text, "--reference-size");
+        o.reference.width = o.render_error.width = size.width;
+        o.reference.height = o.render_error.height = size.height;
+    });
+    if (!line.parse(args)) {
+        return std::nullopt;
+    }
+    return o;
+}
+
+// Runs the cases `o` selects, printing each table as it is done; returns them all, for --markdown.
+std::string run_cases(const BenchOptions& o) {
+    std::vector<Case> cases;
+    cases.push_back({"default", pelt::bake::default_config()});
+    pelt::bake::BakeConfig large = pelt::bake::default_config();
+    large.volume.size = {128, 128, 32};
+    large.transfer.directions = 1024;
+    cases.push_back({"large", large});
+
+    // The minutes-long cases run only when named; the others also without --case.
+    const auto named = [&](const std::string& name) {
+        return std::find(o.only.begin(), o.only.end(), name) != o.only.end();
+    };
+    const auto selected = [&](const std::string& name) { return o.only.empty() || named(name); };
+    std::ostringstream md;
+    const auto add = [&md](const std::string& table, bool print) {
+        if (print) {
+            std::cout << table << std::flush;
+        }
+        md << (md.tellp() > 0 ? "\n" : "") << table;
+    };
+    if (selected("default") || selected("large")) {
+        md << run_bake_cases(cases, selected);
+    }
+    if (selected("render")) {
+        add(pelt::bench::run_render_case(o.render), true);
+    }
+    if (selected("skip")) {
+        add(pelt::bench::run_skip_case(o.render.rounds), true);
+    }
+    if (named("reference")) {
+        add(pelt::bench::run_reference_case(o.reference), false); // printed as it goes
+    }
+    if (named("transfer-error")) {
+        add(pelt::bench::run_transfer_error_case(o.tradeoff), true);
+    }
+    if (named("zh-error")) {
+        add(pelt::bench::run_zh_error_case(o.tradeoff), true);
+    }
+    for (const std::string& name : o.only) {
+        if (pelt::bench::is_render_error_case(name)) {
+            add(pelt::bench::run_render_error_case(name, o.render_error), true);
+        }
+    }
+    return md.str();
+}
+
 } // namespace
 
 int main(int argc, char** argv) {
-    std::string markdown;
-    std::vector<std::string> only;
-    pelt::bench::RenderCaseOptions render_options;
-    pelt::bench::ReferenceCaseOptions reference_options;
-    pelt::bench::BakeTradeoffOptions tradeoff_options;
-    pelt::bench::RenderErrorOptions render_error_options;
-    const std::vector<std::string> case_names = {
-        "default",  "large",        "render",        "skip",           "reference",         "transfer-error",
-        "zh-error", "render-bands", "render-shells", "render-storage", "render-evaluation", "render-lod"};
-    for (int i = 1; i < argc; ++i) {
-        const std::string a = argv[i];
-        if (a == "--markdown" && i + 1 < argc) {
-            markdown = argv[++i];
-        } else if (a == "--case" && i + 1 < argc) {
-            only.push_back(argv[++i]);
-            if (std::find(case_names.begin(), case_names.end(), only.back()) == case_names.end()) {
-                std::cerr << "pelt-bench: --case expects default, large, render, skip, reference, "
-                             "transfer-error, zh-error, render-bands, render-shells, render-storage, "
-                             "render-evaluation or render-lod, got '"
-                          << only.back() << "'\n";
-                return 2;
-            }
-        } else if (a == "--rounds" && i + 1 < argc) {
-            const std::string n = argv[++i];
-            if (n.empty() || n.size() > 4 || n.find_first_not_of("0123456789") != std::string::npos ||
-                std::stoul(n) == 0) {
-                std::cerr << "pelt-bench: --rounds expects a positive integer, got '" << n << "'\n";
-                return 2;
-            }
-            render_options.rounds = uint32_t(std::stoul(n));
-            tradeoff_options.rounds = render_options.rounds;
-            render_error_options.rounds = render_options.rounds;
-        } else if (a == "--csv-dir" && i + 1 < argc) {
-            tradeoff_options.csv_dir = argv[++i];
-            render_error_options.csv_dir = tradeoff_options.csv_dir;
-            if (tradeoff_options.csv_dir.empty()) {
-                std::cerr << "pelt-bench: --csv-dir expects a directory\n";
-                return 2;
-            }
-        } else if (a == "--images" && i + 1 < argc) {
-            reference_options.images = argv[++i];
-        } else if (a == "--sun" && i + 1 < argc) {
-            float x = 0.0f;
-            float y = 0.0f;
-            float z = 0.0f;
-            char tail = 0;
-            if (std::sscanf(argv[++i], "%f,%f,%f%c", &x, &y, &z, &tail) != 3 ||
-                !(std::isfinite(x) && std::isfinite(y) && std::isfinite(z)) ||
-                x * x + y * y + z * z == 0.0f) {
-                std::cerr << "pelt-bench: --sun expects X,Y,Z, a finite non-zero direction\n";
-                return 2;
-            }
-            render_error_options.sun = glm::vec3(x, y, z);
-        } else if (a == "--reference-cache" && i + 1 < argc) {
-            reference_options.cache = argv[++i];
-            render_error_options.cache = reference_options.cache;
-        } else if (a == "--reference-size" && i + 1 < argc) {
-            if (std::sscanf(argv[++i], "%ux%u", &reference_options.width, &reference_options.height) != 2 ||
-                reference_options.width == 0 || reference_options.height == 0) {
-                std::cerr << "pelt-bench: --reference-size expects WxH\n";
-                return 2;
-            }
-            render_error_options.width = reference_options.width;
-            render_error_options.height = reference_options.height;
-        } else if (a == "-h" || a == "--help") {
-            std::cout
-                << "usage: pelt-bench [--case "
-                   "default|large|render|skip|reference|transfer-error|zh-error]...\n"
-                   "                  [--rounds N] [--markdown FILE] [--reference-size WxH] [--images DIR]\n"
-                   "                  [--csv-dir DIR]\n"
-                   "default, large: times voxelize, transfer and zh_fit on the GPU (Vulkan) and CPU "
-                   "backends,\n"
-                   "  on the same inputs, for the default config and a large one (128x128x32, 1024 "
-                   "directions).\n"
-                   "render: the paper's scene (torus, default fur, 16 shells, 1024x768) with every shading\n"
-                   "  variant, N interleaved rounds (default 7): frame and pass times, error vs the full "
-                   "basis.\n"
-                   "skip: transfer and ZH fit of the default and a sparse fur with and without skipping\n"
-                   "  hidden voxels (N rounds).\n"
-                   "reference: PRT vs the CPU reference renderer on the plane (docs/accuracy.md; minutes,\n"
-                   "  only when named), --reference-size WxH (default 512x384), PNGs into --images DIR.\n"
-                   "  --reference-cache DIR keeps the reference renders there (keyed on the scene and fur).\n"
-                   "transfer-error: SH transfer GPU time against its error vs a converged bake (Fibonacci\n"
-                   "  N=16384) for N = 16 .. 4096 directions, Fibonacci and random (minutes, only when "
-                   "named).\n"
-                   "zh-error: ZH fit GPU time against the fit's error for K = 16 .. 4096 candidates, paper\n"
-                   "  and refined mode (minutes, only when named). Both take N rounds (default 7) and print\n"
-                   "  a table and whether the default is on the Pareto front; with --csv-dir DIR (created\n"
-                   "  when missing) each also writes DIR/<case>.csv for scripts/plot_tradeoffs.py; without\n"
-                   "  it no CSV is written.\n"
-                   "render-bands, render-shells, render-storage, render-evaluation: PRT settings on the\n"
-                   "  default plane against the reference (--reference-size, --reference-cache as for\n"
-                   "  reference; the reference is rendered once and cached), CSVs like transfer-error.\n"
-                   "render-lod: the shell LOD's counts against 16 shells as the torus recedes.\n"
-                   "  --sun X,Y,Z: the render sweeps with the sun from that direction (CSV <case>-sun.csv).\n"
-                   "Without --case: default, large, render and skip. --markdown writes the tables to FILE.\n";
-            return 0;
-        } else {
-            std::cerr << "pelt-bench: unknown argument '" << a << "' (try --help)\n";
-            return 2;
-        }
-    }
     try {
-        std::vector<Case> cases;
-        cases.push_back({"default", pelt::bake::default_config()});
-        pelt::bake::BakeConfig large = pelt::bake::default_config();
-        large.volume.size = {128, 128, 32};
-        large.transfer.directions = 1024;
-        cases.push_back({"large", large});
-
-        const auto selected = [&](const std::string& name) {
-            return only.empty() || std::find(only.begin(), only.end(), name) != only.end();
-        };
-        std::ostringstream md;
-        if (selected("default") || selected("large")) {
-            md << run_bake_cases(cases, selected);
+        const std::optional<BenchOptions> options =
+            parse_options(std::vector<std::string>(argv + 1, argv + argc));
+        if (!options) {
+            return pelt::samples::exit_success;
         }
-        if (selected("render")) {
-            const std::string table = pelt::bench::run_render_case(render_options);
-            std::cout << table << std::flush;
-            md << (md.tellp() > 0 ? "\n" : "") << table;
+        const std::string markdown = run_cases(*options);
+        if (!options->markdown.empty()) {
+            pelt::write_file_text(options->markdown, markdown);
         }
-        if (selected("skip")) {
-            const std::string table = pelt::bench::run_skip_case(render_options.rounds);
-            std::cout << table << std::flush;
-            md << (md.tellp() > 0 ? "\n" : "") << table;
-        }
-        if (std::find(only.begin(), only.end(), "reference") != only.end()) {
-            const std::string table = pelt::bench::run_reference_case(reference_options);
-            md << (md.tellp() > 0 ? "\n" : "") << table;
-        }
-        const auto named = [&](const std::string& name) {
-            return std::find(only.begin(), only.end(), name) != only.end();
-        };
-        if (named("transfer-error")) {
-            const std::string table = pelt::bench::run_transfer_error_case(tradeoff_options);
-            std::cout << table << std::flush;
-            md << (md.tellp() > 0 ? "\n" : "") << table;
-        }
-        if (named("zh-error")) {
-            const std::string table = pelt::bench::run_zh_error_case(tradeoff_options);
-            std::cout << table << std::flush;
-            md << (md.tellp() > 0 ? "\n" : "") << table;
-        }
-        for (const std::string& name : only) {
-            if (pelt::bench::is_render_error_case(name)) {
-                const std::string table = pelt::bench::run_render_error_case(name, render_error_options);
-                std::cout << table << std::flush;
-                md << (md.tellp() > 0 ? "\n" : "") << table;
-            }
-        }
-        if (!markdown.empty()) {
-            pelt::bench::write_text_file(markdown, md.str());
-        }
+    } catch (const pelt::samples::UsageError& e) {
+        std::cerr << "pelt-bench: " << e.what() << " (try --help)\n";
+        return pelt::samples::exit_usage;
     } catch (const std::exception& e) {
         std::cerr << "pelt-bench: error: " << e.what() << "\n";
-        return 1;
+        return pelt::samples::exit_error;
     }
-    return 0;
+    return pelt::samples::exit_success;
 }

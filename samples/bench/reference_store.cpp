@@ -9,13 +9,12 @@
 
 #include <glm/gtc/packing.hpp>
 
-#include <unistd.h>
-
 #include <OpenImageIO/imageio.h>
 
 #include "pelt/bake/cache.h"
 #include "pelt/bake/config.h"
-#include "pelt/gpu/error.h"
+#include "pelt/core/error.h"
+#include "pelt/core/files.h"
 
 namespace pelt::bench {
 
@@ -54,20 +53,20 @@ std::string reference_key(const engine::ReferenceScene& scene, const engine::Ref
     if (scene.lighting.environment) {
         const engine::EnvironmentMap& map = *scene.lighting.environment;
         s << " environment " << map.width << 'x' << map.height << ' '
-          << bake::sha256_hex(std::as_bytes(std::span(map.pixels))) << " rotation";
+          << sha256_hex(std::as_bytes(std::span(map.pixels))) << " rotation";
         put(s, std::span(&scene.lighting.environment_rotation[0][0], 9));
     }
     s << " options " << options.directions << ' ' << options.step << ' ' << options.max_optical_step << ' '
       << options.min_transmittance << ' ' << int(options.density) << ' ' << options.shells << ' '
       << int(options.shell_opacity);
-    // Of the bake, what the reference reads (engine/render/src/reference.cpp): the volume's size and extent,
+    // Of the bake, what the reference reads (engine/src/reference.cpp): the volume's size and extent,
     // the medium's extinction, the skin below it and the density. Not the SH, the lobes or the settings that
     // made them, so a change of bands, directions or candidates reuses the render.
     const bake::BakeConfig& c = bake.config;
     s << " volume " << c.volume.size[0] << 'x' << c.volume.size[1] << 'x' << c.volume.size[2] << ' '
       << c.volume.tile << ' ' << c.volume.height << " extinction " << c.transfer.extinction << " below "
-      << int(c.transfer.below) << " density " << bake::sha256_hex(std::as_bytes(std::span(bake.density)));
-    return bake::sha256_hex(s.str());
+      << int(c.transfer.below) << " density " << sha256_hex(std::as_bytes(std::span(bake.density)));
+    return sha256_hex(s.str());
 }
 
 void write_reference_image(const fs::path& path, const engine::ReferenceImage& image) {
@@ -87,11 +86,7 @@ void write_reference_image(const fs::path& path, const engine::ReferenceImage& i
     spec.channelnames = {"R", "G", "B", "A", "covered"};
     spec.alpha_channel = 3;
     spec.attribute("compression", "zip");
-    const fs::path directory = path.parent_path().empty() ? fs::path(".") : path.parent_path();
-    const fs::path temporary =
-        directory / ("." + path.filename().string() + ".tmp" + std::to_string(getpid()) + ".exr");
-    std::error_code ec;
-    try {
+    write_atomically(path, [&](const fs::path& temporary) {
         auto output = OIIO::ImageOutput::create("exr");
         if (!output) {
             throw Error(std::string("no exr writer: ") + OIIO::geterror());
@@ -100,11 +95,7 @@ void write_reference_image(const fs::path& path, const engine::ReferenceImage& i
             !output->write_image(OIIO::TypeDesc::FLOAT, pixels.data()) || !output->close()) {
             throw Error(output->geterror());
         }
-        fs::rename(temporary, path);
-    } catch (const std::exception& error) {
-        fs::remove(temporary, ec);
-        throw Error("cannot write \"" + path.string() + "\": " + error.what());
-    }
+    });
 }
 
 std::optional<engine::ReferenceImage> read_reference_image(const fs::path& path) {

@@ -18,9 +18,11 @@
 #include "pelt/bake/config.h"
 #include "pelt/engine/camera.h"
 #include "pelt/engine/fur_asset.h"
+#include "pelt/engine/fur_layout.h"
 #include "pelt/engine/lighting.h"
 #include "pelt/engine/mesh.h"
 #include "pelt/engine/offscreen.h"
+#include "pelt/engine/scene_defaults.h"
 #include "pelt/engine/shell_renderer.h"
 #include "pelt/gpu/context.h"
 #include "pelt/gpu/timestamps.h"
@@ -70,50 +72,20 @@ ImageError compare(const std::vector<std::byte>& a, const std::vector<std::byte>
     return e;
 }
 
-} // namespace
-
-std::string run_render_case(const RenderCaseOptions& options) {
-    const auto ctx = gpu::Context::create();
-    const bake::BakeConfig config = bake::default_config();
-    bake::BakeOptions bake_options;
-    bake_options.context = ctx.get();
-    const engine::FurAsset fur(*ctx, bake::bake(config, bake_options));
-    const engine::Mesh torus = engine::make_builtin("torus");
-    const engine::MeshGpu mesh(*ctx, torus);
-    constexpr VkFormat color_format = VK_FORMAT_R16G16B16A16_SFLOAT;
-    engine::ShellRenderer renderer(*ctx, color_format, VK_FORMAT_D32_SFLOAT);
-    engine::OffscreenTarget target(*ctx, options.width, options.height, color_format);
-    const glm::vec4 background(0.02f, 0.02f, 0.025f, 1.0f);
-
-    engine::Frame base;
-    base.view_projection = engine::orbit_view_projection(mesh.bounds_min(), mesh.bounds_max(),
-                                                         float(options.width) / float(options.height));
-    base.lighting = engine::default_lighting(fur.bands());
-    base.shells = options.shells;
-    const engine::FurLayout layout = engine::default_fur_layout(torus, fur.tile(), fur.height());
-    base.fur_length = layout.fur_length;
-    base.tiling = layout.tiling;
-
+// The shading variants of one run: the skin only, the fill, PRT with the full basis (the exact baseline),
+// PRT with the band only, and PRT with the band table from each band of the fur's `bands` on.
+std::vector<Variant> shading_variants(uint32_t shells, uint32_t bands) {
     using engine::ShellEvaluation;
     using engine::ShellShading;
     std::vector<Variant> variants = {
         {"skin only", 0, ShellShading::prt, ShellEvaluation::band, 1, true, {}, {}, {}, {}},
-        {"fill", options.shells, ShellShading::fill, ShellEvaluation::band, 1, true, {}, {}, {}, {}},
-        {"prt full basis",
-         options.shells,
-         ShellShading::prt,
-         ShellEvaluation::full,
-         1,
-         false,
-         {},
-         {},
-         {},
-         {}},
-        {"prt band only", options.shells, ShellShading::prt, ShellEvaluation::band, 1, true, {}, {}, {}, {}},
+        {"fill", shells, ShellShading::fill, ShellEvaluation::band, 1, true, {}, {}, {}, {}},
+        {"prt full basis", shells, ShellShading::prt, ShellEvaluation::full, 1, false, {}, {}, {}, {}},
+        {"prt band only", shells, ShellShading::prt, ShellEvaluation::band, 1, true, {}, {}, {}, {}},
     };
-    for (uint32_t from = 1; from < fur.bands(); ++from) {
+    for (uint32_t from = 1; from < bands; ++from) {
         variants.push_back({"prt band table from band " + std::to_string(from),
-                            options.shells,
+                            shells,
                             ShellShading::prt,
                             ShellEvaluation::table,
                             from,
@@ -123,23 +95,44 @@ std::string run_render_case(const RenderCaseOptions& options) {
                             {},
                             {}});
     }
-    gpu::GpuTimer skin_timer(*ctx);
-    gpu::GpuTimer shells_timer(*ctx);
-    const engine::PassTimers timers{&skin_timer, &shells_timer};
-    const auto frame_of = [&](const Variant& v) {
-        engine::Frame frame = base;
-        frame.shells = v.shells;
-        frame.shading = v.shading;
-        frame.evaluation = v.evaluation;
-        frame.table_from = v.table_from;
-        return frame;
-    };
+    return variants;
+}
+
+// What every frame of the run draws with: the renderer, its target, the torus and the default fur.
+struct Drawing {
+    const gpu::Context& ctx;
+    engine::ShellRenderer& renderer;
+    engine::OffscreenTarget& target;
+    const engine::MeshGpu& mesh;
+    const engine::FurAsset& fur;
+    glm::vec4 background;
+};
+
+double ms_since(std::chrono::steady_clock::time_point start) {
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+}
+
+// `base` drawn as the variant `v`.
+engine::Frame frame_of(const engine::Frame& base, const Variant& v) {
+    engine::Frame frame = base;
+    frame.shells = v.shells;
+    frame.shading = v.shading;
+    frame.evaluation = v.evaluation;
+    frame.table_from = v.table_from;
+    return frame;
+}
+
+// Keeps every variant's image (after its warm-up frames) and times it in interleaved rounds.
+void time_variants(const Drawing& d, const engine::Frame& base, std::vector<Variant>& variants,
+                   const RenderCaseOptions& options, const gpu::GpuTimer& skin_timer,
+                   const gpu::GpuTimer& shells_timer, const engine::PassTimers& timers) {
     // Warm-up: builds each pipeline and lets lavapipe compile its shaders (inside the first draw).
     for (Variant& v : variants) {
         for (int i = 0; i < (v.every_round ? 2 : 1); ++i) {
-            engine::render_offscreen(*ctx, renderer, target, mesh, fur, frame_of(v), background, timers);
+            engine::render_offscreen(d.ctx, d.renderer, d.target, d.mesh, d.fur, frame_of(base, v),
+                                     d.background, timers);
         }
-        v.srgb8 = engine::encode_srgb8(engine::read_color(*ctx, target), options.width, options.height);
+        v.srgb8 = engine::encode_srgb8(engine::read_color(d.ctx, d.target), options.width, options.height);
     }
     for (uint32_t round = 0; round < options.rounds; ++round) {
         for (Variant& v : variants) {
@@ -147,18 +140,22 @@ std::string run_render_case(const RenderCaseOptions& options) {
                 continue;
             }
             const auto start = std::chrono::steady_clock::now();
-            engine::render_offscreen(*ctx, renderer, target, mesh, fur, frame_of(v), background, timers);
-            v.frame_ms.push_back(
-                std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+            engine::render_offscreen(d.ctx, d.renderer, d.target, d.mesh, d.fur, frame_of(base, v),
+                                     d.background, timers);
+            v.frame_ms.push_back(ms_since(start));
             v.skin_ms.push_back(skin_timer.last_ms());
             v.shells_ms.push_back(v.shells > 0 ? shells_timer.last_ms() : 0.0);
         }
     }
+}
 
+// The report's preamble and its table of the variants, each compared with the exact baseline.
+std::string variants_report(const gpu::Context& ctx, const engine::FurAsset& fur,
+                            const std::vector<Variant>& variants, const RenderCaseOptions& options) {
     const Variant& fill = variants[1];
     const Variant& exact = variants[2];
     std::ostringstream md;
-    md << "Device: " << ctx->device_name() << ". Scene: torus, default fur (" << fur.bands() << " bands), "
+    md << "Device: " << ctx.device_name() << ". Scene: torus, default fur (" << fur.bands() << " bands), "
        << options.shells << " shells, " << options.width << "x" << options.height << ", default camera and "
        << "lighting. Median of " << options.rounds << " interleaved rounds (the full basis: one frame, "
        << "it takes seconds); frame = submit to completion of "
@@ -170,7 +167,7 @@ std::string run_render_case(const RenderCaseOptions& options) {
         const double frame = median(v.frame_ms);
         const double shells = median(v.shells_ms);
         const ImageError e = compare(v.srgb8, exact.srgb8);
-        const bool comparable = v.shells > 0 && v.shading == ShellShading::prt;
+        const bool comparable = v.shells > 0 && v.shading == engine::ShellShading::prt;
         md << "| " << v.name << " | " << fixed(frame, 1) << " | " << fixed(1000.0 / frame, 1) << " | "
            << fixed(median(v.skin_ms), 1) << " | " << (v.shells > 0 ? fixed(shells, 1) : "-") << " | "
            << (v.shells > 0 ? fixed(shells / median(fill.shells_ms), 2) + "x" : "-") << " | "
@@ -179,11 +176,15 @@ std::string run_render_case(const RenderCaseOptions& options) {
            << " | " << (comparable ? (std::isinf(e.psnr) ? std::string("identical") : fixed(e.psnr, 1)) : "-")
            << " | " << (comparable ? fixed(100.0 * e.over_1, 3) + "%" : "-") << " |\n";
     }
+    return md.str();
+}
 
-    // The lighting's work before the rendering when the lighting changes every frame (the band table is
-    // rebuilt) against frames whose lighting is the previous frame's (skipped): frames a, a, b, b, ... with b
-    // the default lighting turned 90 degrees about +z.
-    gpu::GpuTimer lighting_timer(*ctx);
+// The lighting's work before the rendering when the lighting changes every frame (the band table is
+// rebuilt) against frames whose lighting is the previous frame's (skipped): frames a, a, b, b, ... with b
+// the default lighting turned 90 degrees about +z. Returns the report's section on it.
+std::string lighting_report(const Drawing& d, const engine::Frame& base, gpu::GpuTimer& skin_timer,
+                            gpu::GpuTimer& shells_timer, const RenderCaseOptions& options) {
+    gpu::GpuTimer lighting_timer(d.ctx);
     const engine::PassTimers all_timers{&skin_timer, &shells_timer, &lighting_timer};
     engine::Frame lit_a = base;
     engine::Frame lit_b = base;
@@ -199,15 +200,15 @@ std::string run_render_case(const RenderCaseOptions& options) {
         for (int i = 0; i < 4; ++i) {
             const engine::Frame& f = i < 2 ? lit_a : lit_b;
             const auto start = std::chrono::steady_clock::now();
-            engine::render_offscreen(*ctx, renderer, target, mesh, fur, f, background, all_timers);
-            const double frame_ms =
-                std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+            engine::render_offscreen(d.ctx, d.renderer, d.target, d.mesh, d.fur, f, d.background, all_timers);
+            const double frame_ms = ms_since(start);
             // Frames 0 and 2 of each group follow the other lighting: rebuilt; 1 and 3 repeat it: skipped.
             (i % 2 == 0 ? rebuilt_ms : skipped_ms).push_back(lighting_timer.last_ms());
             (i % 2 == 0 ? rebuilt_frame_ms : skipped_frame_ms).push_back(frame_ms);
             shell_pass_ms.push_back(shells_timer.last_ms());
         }
     }
+    std::ostringstream md;
     md << "\nLighting rebuilt only when it changes (" << options.rounds
        << " rounds of frames a, a, b, b; GPU timestamps around the band table's rebuild, or around nothing "
           "when the lighting is unchanged):\n\n"
@@ -217,6 +218,41 @@ std::string run_render_case(const RenderCaseOptions& options) {
        << "| lighting unchanged: rebuild skipped | " << fixed(median(skipped_ms), 3) << " | "
        << fixed(median(skipped_frame_ms), 1) << " | |\n";
     return md.str();
+}
+
+} // namespace
+
+std::string run_render_case(const RenderCaseOptions& options) {
+    const auto ctx = gpu::Context::create();
+    const bake::BakeConfig config = bake::default_config();
+    bake::BakeOptions bake_options;
+    bake_options.context = ctx.get();
+    const engine::FurAsset fur(*ctx, bake::bake(config, bake_options));
+    const engine::Mesh torus = engine::make_builtin("torus");
+    const engine::MeshGpu mesh(*ctx, torus);
+    constexpr VkFormat color_format = VK_FORMAT_R16G16B16A16_SFLOAT;
+    engine::ShellRenderer renderer(*ctx, color_format, VK_FORMAT_D32_SFLOAT);
+    engine::OffscreenTarget target(*ctx, options.width, options.height, color_format);
+    const glm::vec4 background(0.02f, 0.02f, 0.025f, 1.0f);
+    const Drawing drawing{*ctx, renderer, target, mesh, fur, background};
+
+    engine::Frame base;
+    base.view_projection = engine::orbit_view_projection(mesh.bounds_min(), mesh.bounds_max(),
+                                                         float(options.width) / float(options.height));
+    base.lighting = engine::default_lighting(fur.bands());
+    base.shells = options.shells;
+    const engine::FurLayout layout = engine::default_fur_layout(torus, fur.tile(), fur.height());
+    base.fur_length = layout.fur_length;
+    base.tiling = layout.tiling;
+
+    std::vector<Variant> variants = shading_variants(options.shells, fur.bands());
+    gpu::GpuTimer skin_timer(*ctx);
+    gpu::GpuTimer shells_timer(*ctx);
+    const engine::PassTimers timers{&skin_timer, &shells_timer};
+    time_variants(drawing, base, variants, options, skin_timer, shells_timer, timers);
+    std::string md = variants_report(*ctx, fur, variants, options);
+    md += lighting_report(drawing, base, skin_timer, shells_timer, options);
+    return md;
 }
 
 } // namespace pelt::bench

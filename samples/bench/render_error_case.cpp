@@ -16,14 +16,17 @@
 
 #include "pelt/bake/bake.h"
 #include "pelt/bake/config.h"
+#include "pelt/core/error.h"
 #include "pelt/engine/camera.h"
 #include "pelt/engine/fur_asset.h"
+#include "pelt/engine/fur_layout.h"
 #include "pelt/engine/mesh.h"
 #include "pelt/engine/offscreen.h"
 #include "pelt/engine/reference.h"
+#include "pelt/engine/scene_defaults.h"
+#include "pelt/engine/shell_lod.h"
 #include "pelt/engine/shell_renderer.h"
 #include "pelt/gpu/context.h"
-#include "pelt/gpu/error.h"
 #include "pelt/gpu/timestamps.h"
 #include "reference_store.h"
 #include "tradeoff.h"
@@ -255,6 +258,245 @@ std::string run_lod(const gpu::Context& ctx, engine::ShellRenderer& renderer, en
     return md.str();
 }
 
+// The lighting with `bands` bands: the built-in sun and sky, or the sky and a sun from options.sun (both
+// renderers).
+engine::ShLighting lighting_for(const RenderErrorOptions& options, uint32_t bands) {
+    if (!options.sun) {
+        return engine::default_lighting(bands);
+    }
+    engine::ShLighting l = engine::directional_light(*options.sun, engine::default_sun().radiance, bands);
+    engine::accumulate(l, engine::project_environment_cpu(engine::builtin_sky(), bands));
+    return l;
+}
+
+// The start of every sweep's preamble: the device, the scene, the timing and the error.
+std::string preamble_head(const gpu::Context& ctx, const RenderErrorOptions& options) {
+    std::ostringstream preamble;
+    preamble << "Device: " << ctx.device_name()
+             << ". Scene: plane, default fur, `pelt render`'s default camera, "
+             << "layout and "
+             << (options.sun ? "a sun from (" + fixed(options.sun->x, 3) + ", " + fixed(options.sun->y, 3) +
+                                   ", " + fixed(options.sun->z, 3) + ") under the built-in sky"
+                             : std::string("lighting"))
+             << ", " << options.width << "x" << options.height
+             << ". Time: GPU timestamps of the skin and shell passes, "
+             << "median of " << options.rounds
+             << " interleaved rounds. Error: RMS of the 8-bit sRGB difference "
+             << "over the pixels the reference covers";
+    return preamble.str();
+}
+
+// The end of the preamble: the reference's mean radiance, and for render-storage what its error is against.
+std::string preamble_tail(const std::string& name, const engine::ReferenceImage& reference) {
+    std::ostringstream tail;
+    tail << " (mean linear radiance of the reference there: "
+         << fixed(engine::compare_with_reference(engine::to_rgba16f(reference), reference)
+                      .mean_linear_reference,
+                  4)
+         << ").";
+    if (name == "render-storage") {
+        tail << " For this sweep the plotted error is against the float32, unit-vector image over the same "
+                "pixels (the storage's own error); the error against the reference is the column "
+                "rms_vs_reference.";
+    }
+    return tail.str();
+}
+
+// One sweep's settings, the bakes and furs they draw beyond the default fur, and its x axis.
+struct Sweep {
+    std::vector<std::unique_ptr<bake::BakeResult>> bakes;
+    std::vector<std::unique_ptr<engine::FurAsset>> furs;
+    std::vector<Setting> settings;
+    std::string x_name = "gpu_ms";
+    std::string x_header = "frame GPU ms";
+};
+
+// What every sweep's settings start from: the default bake, its fur and the default frame on the plane.
+struct SweepBase {
+    const std::string& name;
+    const gpu::Context& ctx;
+    const bake::BakeConfig& config;
+    const bake::BakeOptions& bake_options;
+    const bake::BakeResult& bake5;
+    const engine::FurAsset& fur5;
+    const engine::Frame& base;
+};
+
+// render-bands: 1 to 8 SH bands, every count but the default's baked anew.
+Sweep bands_sweep(const SweepBase& b, const RenderErrorOptions& options) {
+    Sweep sweep;
+    for (uint32_t bands = 1; bands <= 8; ++bands) {
+        const engine::FurAsset* fur = &b.fur5;
+        if (bands != b.config.transfer.bands) {
+            bake::BakeConfig c = b.config;
+            c.transfer.bands = bands;
+            std::cerr << b.name << ": baking " << bands << " bands\n";
+            sweep.bakes.push_back(std::make_unique<bake::BakeResult>(bake::bake(c, b.bake_options)));
+            sweep.furs.push_back(std::make_unique<engine::FurAsset>(b.ctx, *sweep.bakes.back()));
+            fur = sweep.furs.back().get();
+        }
+        engine::Frame frame = b.base;
+        frame.lighting = lighting_for(options, bands);
+        sweep.settings.push_back(
+            {"bands", "L=" + std::to_string(bands), fur, frame, bands == b.config.transfer.bands, {}, {}});
+    }
+    return sweep;
+}
+
+// render-shells: shell counts from 4 to 64, with medium and with coverage opacity.
+Sweep shells_sweep(const SweepBase& b) {
+    Sweep sweep;
+    for (const engine::ShellOpacity opacity :
+         {engine::ShellOpacity::medium, engine::ShellOpacity::coverage}) {
+        for (const uint32_t n : {4u, 6u, 8u, 12u, 16u, 24u, 32u, 48u, 64u}) {
+            engine::Frame frame = b.base;
+            frame.shells = n;
+            frame.opacity = opacity;
+            const bool medium = opacity == engine::ShellOpacity::medium;
+            sweep.settings.push_back({medium ? "medium opacity" : "coverage opacity",
+                                      "n=" + std::to_string(n),
+                                      &b.fur5,
+                                      frame,
+                                      medium && n == b.base.shells,
+                                      {},
+                                      {}});
+        }
+    }
+    return sweep;
+}
+
+// render-storage: every texture precision with every axis encoding, against the texture bytes.
+Sweep storage_sweep(const SweepBase& b) {
+    Sweep sweep;
+    sweep.x_name = "bytes";
+    sweep.x_header = "texture bytes";
+    for (const engine::Precision precision :
+         {engine::Precision::float32, engine::Precision::float16, engine::Precision::unorm8}) {
+        for (const engine::AxisEncoding axes :
+             {engine::AxisEncoding::unit_vector, engine::AxisEncoding::octahedral16,
+              engine::AxisEncoding::octahedral8}) {
+            const engine::StorageOptions storage{precision, axes};
+            const engine::FurAsset* fur = &b.fur5;
+            if (precision != engine::StorageOptions{}.precision || axes != engine::StorageOptions{}.axes) {
+                sweep.furs.push_back(std::make_unique<engine::FurAsset>(b.ctx, b.bake5, storage));
+                fur = sweep.furs.back().get();
+            }
+            sweep.settings.push_back(
+                {std::string(engine::to_string(precision)),
+                 std::string(engine::to_string(precision)) + " " + engine::to_string(axes),
+                 fur,
+                 b.base,
+                 fur == &b.fur5,
+                 {},
+                 {}});
+        }
+    }
+    return sweep;
+}
+
+// render-evaluation: the full basis, the band only, and the band table from each band on.
+Sweep evaluation_sweep(const SweepBase& b) {
+    Sweep sweep;
+    const auto add = [&](const std::string& label, engine::ShellEvaluation evaluation, uint32_t from) {
+        engine::Frame frame = b.base;
+        frame.evaluation = evaluation;
+        frame.table_from = from;
+        sweep.settings.push_back({"evaluation",
+                                  label,
+                                  &b.fur5,
+                                  frame,
+                                  evaluation == b.base.evaluation && from == b.base.table_from,
+                                  {},
+                                  {}});
+    };
+    add("full basis", engine::ShellEvaluation::full, 1);
+    add("band", engine::ShellEvaluation::band, 1);
+    for (uint32_t from = 1; from < b.config.transfer.bands; ++from) {
+        add("table from band " + std::to_string(from), engine::ShellEvaluation::table, from);
+    }
+    return sweep;
+}
+
+// The settings of the sweep `b.name` (any but render-lod).
+Sweep sweep_settings(const SweepBase& b, const RenderErrorOptions& options) {
+    if (b.name == "render-bands") {
+        return bands_sweep(b, options);
+    }
+    if (b.name == "render-shells") {
+        return shells_sweep(b);
+    }
+    if (b.name == "render-storage") {
+        return storage_sweep(b);
+    }
+    if (b.name == "render-evaluation") {
+        return evaluation_sweep(b);
+    }
+    return {};
+}
+
+// The float32, unit-vector image: what "within 1/255 of float" compares against; null when none was drawn.
+const std::vector<std::byte>* float32_image(const std::vector<Setting>& settings) {
+    const std::vector<std::byte>* exact = nullptr;
+    for (const Setting& s : settings) {
+        if (s.fur->storage().precision == engine::Precision::float32 &&
+            s.fur->storage().axes == engine::AxisEncoding::unit_vector) {
+            exact = &s.image;
+        }
+    }
+    return exact;
+}
+
+// render-storage's columns of `p`: the texture bytes as its x, and as its error the storage's own error,
+// against the float32, unit-vector image `exact` over the same pixels (the error against the reference is
+// the same for all, within 0.03 dB, and stays a column).
+void add_storage_columns(TradeoffPoint& p, const Setting& s, const std::vector<std::byte>* exact,
+                         const engine::ReferenceImage& reference, uint32_t w, uint32_t h) {
+    p.extra.push_back({"gpu_ms", fixed(p.time_ms, 2)});
+    p.time_ms = double(s.fur->texture_bytes());
+    if (exact == nullptr) {
+        return;
+    }
+    engine::ReferenceImage float_truth = reference;
+    const auto* halves = reinterpret_cast<const uint16_t*>(exact->data());
+    for (size_t q = 0; q < float_truth.rgba.size(); ++q) {
+        for (int c = 0; c < 4; ++c) {
+            float_truth.rgba[q][c] = glm::unpackHalf1x16(halves[4 * q + c]);
+        }
+    }
+    p.extra.insert(p.extra.begin(), {"rms_vs_reference", fixed(p.error, 3)});
+    p.error = rms_from_psnr(engine::compare_with_reference(s.image, float_truth).psnr_srgb8_covered);
+    p.extra.push_back(
+        {"max_vs_float32_srgb8", std::to_string(srgb8_difference(s.image, *exact, w, h).first)});
+    p.extra.push_back(
+        {"pixels_over_1_vs_float32", std::to_string(srgb8_difference(s.image, *exact, w, h).second)});
+}
+
+// One point per measured setting of the sweep `name`: its median GPU time and its error against the
+// reference.
+std::vector<TradeoffPoint> tradeoff_points(const std::string& name, const std::vector<Setting>& settings,
+                                           const engine::ReferenceImage& reference, uint32_t w, uint32_t h) {
+    const std::vector<std::byte>* exact = float32_image(settings);
+    std::vector<TradeoffPoint> points;
+    for (const Setting& s : settings) {
+        const engine::ImageComparison c = engine::compare_with_reference(s.image, reference);
+        TradeoffPoint p{
+            s.series, s.label, median(s.gpu_ms), rms_from_psnr(c.psnr_srgb8_covered), s.is_default,
+            false,    {}};
+        p.extra.push_back({"psnr_srgb8_covered", fixed(c.psnr_srgb8_covered, 2)});
+        // After a 4x4 box filter: the error without the per-pixel sub-voxel pattern (reference_store.h).
+        p.extra.push_back({"rms_box4_srgb8", fixed(rms_from_psnr(box_psnr(s.image, reference, 4)), 3)});
+        p.extra.push_back({"psnr_srgb8_whole", fixed(c.psnr_srgb8, 2)});
+        p.extra.push_back({"mean_linear", fixed(c.mean_linear, 4)});
+        if (name == "render-storage") {
+            add_storage_columns(p, s, exact, reference, w, h);
+        } else {
+            p.extra.push_back({"shells", std::to_string(s.frame.shells)});
+        }
+        points.push_back(std::move(p));
+    }
+    return points;
+}
+
 } // namespace
 
 bool is_render_error_case(const std::string& name) {
@@ -281,33 +523,13 @@ std::string run_render_error_case(const std::string& name, const RenderErrorOpti
 
     engine::Frame base;
     base.view_projection = scene.view_projection;
-    // The lighting: the built-in sun and sky, or the sky and a sun from options.sun (both renderers).
-    const auto lighting_for = [&](uint32_t bands) {
-        if (!options.sun) {
-            return engine::default_lighting(bands);
-        }
-        engine::ShLighting l = engine::directional_light(*options.sun, glm::vec3(1.0f, 0.96f, 0.9f), bands);
-        engine::accumulate(l, engine::project_environment_cpu(engine::builtin_sky(), bands));
-        return l;
-    };
     if (options.sun) {
         scene.reference.lighting.lights[0].direction = glm::normalize(*options.sun);
     }
-    base.lighting = lighting_for(bake5.config.transfer.bands);
+    base.lighting = lighting_for(options, bake5.config.transfer.bands);
     base.fur_length = scene.layout.fur_length;
     base.tiling = scene.layout.tiling;
-
-    std::ostringstream preamble;
-    preamble << "Device: " << ctx->device_name()
-             << ". Scene: plane, default fur, `pelt render`'s default camera, "
-             << "layout and "
-             << (options.sun ? "a sun from (" + fixed(options.sun->x, 3) + ", " + fixed(options.sun->y, 3) +
-                                   ", " + fixed(options.sun->z, 3) + ") under the built-in sky"
-                             : std::string("lighting"))
-             << ", " << w << "x" << h << ". Time: GPU timestamps of the skin and shell passes, "
-             << "median of " << options.rounds
-             << " interleaved rounds. Error: RMS of the 8-bit sRGB difference "
-             << "over the pixels the reference covers";
+    std::string preamble = preamble_head(*ctx, options);
 
     // render-lod compares with the full shell count, not the reference.
     if (name == "render-lod") {
@@ -322,147 +544,12 @@ std::string run_render_error_case(const std::string& name, const RenderErrorOpti
     const engine::ReferenceImage reference =
         cached_reference(options.cache, "reference", scene.reference, bake5, w, h, reference_options);
 
-    std::vector<std::unique_ptr<bake::BakeResult>> bakes;
-    std::vector<std::unique_ptr<engine::FurAsset>> furs;
-    std::vector<Setting> settings;
-    std::string x_name = "gpu_ms";
-    std::string x_header = "frame GPU ms";
-    if (name == "render-bands") {
-        for (uint32_t bands = 1; bands <= 8; ++bands) {
-            const engine::FurAsset* fur = &fur5;
-            if (bands != config.transfer.bands) {
-                bake::BakeConfig c = config;
-                c.transfer.bands = bands;
-                std::cerr << name << ": baking " << bands << " bands\n";
-                bakes.push_back(std::make_unique<bake::BakeResult>(bake::bake(c, bake_options)));
-                furs.push_back(std::make_unique<engine::FurAsset>(*ctx, *bakes.back()));
-                fur = furs.back().get();
-            }
-            engine::Frame frame = base;
-            frame.lighting = lighting_for(bands);
-            settings.push_back(
-                {"bands", "L=" + std::to_string(bands), fur, frame, bands == config.transfer.bands, {}, {}});
-        }
-    } else if (name == "render-shells") {
-        for (const engine::ShellOpacity opacity :
-             {engine::ShellOpacity::medium, engine::ShellOpacity::coverage}) {
-            for (const uint32_t n : {4u, 6u, 8u, 12u, 16u, 24u, 32u, 48u, 64u}) {
-                engine::Frame frame = base;
-                frame.shells = n;
-                frame.opacity = opacity;
-                const bool medium = opacity == engine::ShellOpacity::medium;
-                settings.push_back({medium ? "medium opacity" : "coverage opacity",
-                                    "n=" + std::to_string(n),
-                                    &fur5,
-                                    frame,
-                                    medium && n == base.shells,
-                                    {},
-                                    {}});
-            }
-        }
-    } else if (name == "render-storage") {
-        x_name = "bytes";
-        x_header = "texture bytes";
-        for (const engine::Precision precision :
-             {engine::Precision::float32, engine::Precision::float16, engine::Precision::unorm8}) {
-            for (const engine::AxisEncoding axes :
-                 {engine::AxisEncoding::unit_vector, engine::AxisEncoding::octahedral16,
-                  engine::AxisEncoding::octahedral8}) {
-                const engine::StorageOptions storage{precision, axes};
-                const engine::FurAsset* fur = &fur5;
-                if (precision != engine::StorageOptions{}.precision ||
-                    axes != engine::StorageOptions{}.axes) {
-                    furs.push_back(std::make_unique<engine::FurAsset>(*ctx, bake5, storage));
-                    fur = furs.back().get();
-                }
-                settings.push_back({std::string(engine::to_string(precision)),
-                                    std::string(engine::to_string(precision)) + " " + engine::to_string(axes),
-                                    fur,
-                                    base,
-                                    fur == &fur5,
-                                    {},
-                                    {}});
-            }
-        }
-    } else if (name == "render-evaluation") {
-        const auto add = [&](const std::string& label, engine::ShellEvaluation evaluation, uint32_t from) {
-            engine::Frame frame = base;
-            frame.evaluation = evaluation;
-            frame.table_from = from;
-            settings.push_back({"evaluation",
-                                label,
-                                &fur5,
-                                frame,
-                                evaluation == base.evaluation && from == base.table_from,
-                                {},
-                                {}});
-        };
-        add("full basis", engine::ShellEvaluation::full, 1);
-        add("band", engine::ShellEvaluation::band, 1);
-        for (uint32_t from = 1; from < config.transfer.bands; ++from) {
-            add("table from band " + std::to_string(from), engine::ShellEvaluation::table, from);
-        }
-    }
-    std::cerr << name << ": rendering " << settings.size() << " settings\n";
-    measure(*ctx, renderer, target, *scene.gpu_mesh, settings, scene.background, options.rounds);
-
-    // The float32, unit-vector image: what "within 1/255 of float" compares against.
-    const std::vector<std::byte>* exact = nullptr;
-    for (const Setting& s : settings) {
-        if (s.fur->storage().precision == engine::Precision::float32 &&
-            s.fur->storage().axes == engine::AxisEncoding::unit_vector) {
-            exact = &s.image;
-        }
-    }
-    std::vector<TradeoffPoint> points;
-    for (const Setting& s : settings) {
-        const engine::ImageComparison c = engine::compare_with_reference(s.image, reference);
-        TradeoffPoint p{
-            s.series, s.label, median(s.gpu_ms), rms_from_psnr(c.psnr_srgb8_covered), s.is_default,
-            false,    {}};
-        p.extra.push_back({"psnr_srgb8_covered", fixed(c.psnr_srgb8_covered, 2)});
-        // After a 4x4 box filter: the error without the per-pixel sub-voxel pattern (reference_store.h).
-        p.extra.push_back({"rms_box4_srgb8", fixed(rms_from_psnr(box_psnr(s.image, reference, 4)), 3)});
-        p.extra.push_back({"psnr_srgb8_whole", fixed(c.psnr_srgb8, 2)});
-        p.extra.push_back({"mean_linear", fixed(c.mean_linear, 4)});
-        if (name == "render-storage") {
-            p.extra.push_back({"gpu_ms", fixed(p.time_ms, 2)});
-            p.time_ms = double(s.fur->texture_bytes());
-            if (exact != nullptr) {
-                // The storage's own error: against the float32, unit-vector image over the same pixels (the
-                // error against the reference is the same for all, within 0.03 dB, and stays a column).
-                engine::ReferenceImage float_truth = reference;
-                const auto* halves = reinterpret_cast<const uint16_t*>(exact->data());
-                for (size_t q = 0; q < float_truth.rgba.size(); ++q) {
-                    for (int c = 0; c < 4; ++c) {
-                        float_truth.rgba[q][c] = glm::unpackHalf1x16(halves[4 * q + c]);
-                    }
-                }
-                p.extra.insert(p.extra.begin(), {"rms_vs_reference", fixed(p.error, 3)});
-                p.error =
-                    rms_from_psnr(engine::compare_with_reference(s.image, float_truth).psnr_srgb8_covered);
-                p.extra.push_back(
-                    {"max_vs_float32_srgb8", std::to_string(srgb8_difference(s.image, *exact, w, h).first)});
-                p.extra.push_back({"pixels_over_1_vs_float32",
-                                   std::to_string(srgb8_difference(s.image, *exact, w, h).second)});
-            }
-        } else {
-            p.extra.push_back({"shells", std::to_string(s.frame.shells)});
-        }
-        points.push_back(std::move(p));
-    }
-    preamble << " (mean linear radiance of the reference there: "
-             << fixed(engine::compare_with_reference(engine::to_rgba16f(reference), reference)
-                          .mean_linear_reference,
-                      4)
-             << ").";
-    if (name == "render-storage") {
-        preamble
-            << " For this sweep the plotted error is against the float32, unit-vector image over the same "
-               "pixels (the storage's own error); the error against the reference is the column "
-               "rms_vs_reference.";
-    }
-    return finish(name, points, options, x_name, x_header, preamble.str());
+    Sweep sweep = sweep_settings({name, *ctx, config, bake_options, bake5, fur5, base}, options);
+    std::cerr << name << ": rendering " << sweep.settings.size() << " settings\n";
+    measure(*ctx, renderer, target, *scene.gpu_mesh, sweep.settings, scene.background, options.rounds);
+    std::vector<TradeoffPoint> points = tradeoff_points(name, sweep.settings, reference, w, h);
+    preamble += preamble_tail(name, reference);
+    return finish(name, points, options, sweep.x_name, sweep.x_header, preamble);
 }
 
 } // namespace pelt::bench

@@ -1,17 +1,15 @@
 // Pareto front, CSV and markdown of pelt-bench's time-against-error sweeps (tradeoff.h).
 #include "tradeoff.h"
 
-#include <unistd.h>
-
 #include <charconv>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <ostream>
 #include <sstream>
 #include <system_error>
 
-#include "pelt/gpu/error.h"
+#include "pelt/core/error.h"
+#include "pelt/core/files.h"
 
 namespace pelt::bench {
 
@@ -124,32 +122,6 @@ void mark_pareto(std::vector<TradeoffPoint>& points) {
     }
 }
 
-void write_text_file(const fs::path& path, const std::string& text) {
-    const fs::path directory = path.parent_path().empty() ? fs::path(".") : path.parent_path();
-    const fs::path temporary =
-        directory / ("." + path.filename().string() + ".tmp" + std::to_string(getpid()));
-    std::error_code ec;
-    const auto fail = [&](const std::string& why) {
-        fs::remove(temporary, ec);
-        throw Error("cannot write \"" + path.string() + "\": " + why);
-    };
-    {
-        std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-        if (!out) {
-            fail("cannot create \"" + temporary.string() + "\"");
-        }
-        out << text;
-        out.close();
-        if (!out) {
-            fail("write to \"" + temporary.string() + "\" failed");
-        }
-    }
-    fs::rename(temporary, path, ec);
-    if (ec) {
-        fail(ec.message());
-    }
-}
-
 void write_tradeoff_csv(const fs::path& path, const std::vector<TradeoffPoint>& points,
                         const std::string& time_name, const std::string& error_name) {
     const std::vector<std::string> extras = extra_names(points);
@@ -167,7 +139,7 @@ void write_tradeoff_csv(const fs::path& path, const std::vector<TradeoffPoint>& 
         }
         csv << "\n";
     }
-    write_text_file(path, csv.str());
+    write_file_text(path, csv.str());
 }
 
 std::string tradeoff_markdown(const std::vector<TradeoffPoint>& points, const std::string& time_header,

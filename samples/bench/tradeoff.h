@@ -54,8 +54,4 @@ std::string tradeoff_markdown(const std::vector<TradeoffPoint>& points, const st
 bool report_defaults_on_front(const std::vector<TradeoffPoint>& points, std::ostream& out,
                               double near_tolerance = 0.0);
 
-// Writes `text` to `path` through a temporary beside it and a rename (no partial file on failure);
-// throws pelt::Error naming the file.
-void write_text_file(const std::filesystem::path& path, const std::string& text);
-
 } // namespace pelt::bench

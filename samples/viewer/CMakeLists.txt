@@ -8,7 +8,7 @@ target_include_directories(pelt_viewer_controls PUBLIC ${CMAKE_CURRENT_SOURCE_DI
 target_link_libraries(pelt_viewer_controls PUBLIC pelt::engine PRIVATE pelt_warnings)
 
 add_executable(pelt-viewer main.cpp presenter.cpp window.cpp)
-# samples/common/ (argument parsing shared with the other sample programs).
-target_include_directories(pelt-viewer PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
-target_link_libraries(pelt-viewer PRIVATE pelt_viewer_controls pelt::bake pelt::engine glfw pelt_warnings)
+# pelt_sample_options: the option parser shared with the other sample programs (samples/common/).
+target_link_libraries(pelt-viewer PRIVATE pelt_sample_options pelt_viewer_controls pelt::bake pelt::engine glfw
+                                          pelt_warnings)
 install(TARGETS pelt-viewer)

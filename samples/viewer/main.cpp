@@ -7,9 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <filesystem>
 #include <iostream>
-#include <map>
 #include <memory>
 #include <optional>
 #include <sstream>
@@ -23,19 +21,21 @@
 #include "presenter.h"
 #include "window.h"
 
-#include "common/arguments.h"
+#include "common/options.h"
 #include "pelt/bake/bake.h"
 #include "pelt/bake/bake_file.h"
 #include "pelt/bake/config.h"
+#include "pelt/core/error.h"
 #include "pelt/engine/camera.h"
 #include "pelt/engine/fur_asset.h"
+#include "pelt/engine/fur_layout.h"
 #include "pelt/engine/lighting.h"
 #include "pelt/engine/mesh.h"
 #include "pelt/engine/offscreen.h"
+#include "pelt/engine/shell_lod.h"
 #include "pelt/engine/shell_renderer.h"
 #include "pelt/gpu/barriers.h"
 #include "pelt/gpu/context.h"
-#include "pelt/gpu/error.h"
 
 namespace {
 
@@ -74,13 +74,32 @@ c/C more/less curl (each re-bakes the fur); r resets the view and the lighting; 
 
 using samples::UsageError;
 
+// --frames: a script's length; far past any test, short of overflowing the frame counter.
+constexpr uint32_t max_frames = 100000000;
+constexpr VkFormat color_format = VK_FORMAT_R16G16B16A16_SFLOAT;
+constexpr VkFormat depth_format = VK_FORMAT_D32_SFLOAT;
+// As `pelt render`'s.
+const glm::vec4 background(0.02f, 0.02f, 0.025f, 1.0f);
+// The zoom's range: from inside the fur (a fraction of the bounding radius) to far away, and always
+// including the starting distance (these multiples of it).
+constexpr float zoom_in_radii = 0.2f;
+constexpr float zoom_in_start = 0.5f;
+constexpr float zoom_out_radii = 50.0f;
+constexpr float zoom_out_start = 2.0f;
+constexpr float min_radius = 1e-6f;
+constexpr float wheel_factor = 0.85f;       // the camera distance's factor per wheel notch
+constexpr float length_factor = 1.2f;       // the fur length's factor per [ or ]
+constexpr float regrown_length = 0.01f;     // what ] gives fur of length 0
+constexpr double newest_frame_weight = 0.1; // in the title's moving average of the frame time
+constexpr auto title_interval = std::chrono::milliseconds(250);
+constexpr double ms_per_s = 1000.0;
+
 struct Options {
     std::string mesh = "torus";
     std::string fur;
     std::string env;
-    uint32_t width = 1024;
-    uint32_t height = 768;
-    uint32_t shells = 16;
+    samples::Size size{1024, 768};
+    uint32_t shells = engine::Frame{}.shells;
     std::optional<float> lod = engine::kLodPixelsPerShell; // pixels per shell; empty: off
     std::optional<float> fur_length; // default: engine::default_fur_layout of the mesh, as pelt render
     std::optional<glm::vec2> tiling;
@@ -91,120 +110,49 @@ struct Options {
     std::string device;
 };
 
-uint32_t parse_count(const std::string& text, uint32_t min, uint32_t max, const std::string& what) {
-    const std::optional<uint32_t> v = samples::parse_uint(text, min, max);
-    if (!v) {
-        throw UsageError(what + " expects an integer in [" + std::to_string(min) + ", " +
-                         std::to_string(max) + "], got '" + text + "'");
-    }
-    return *v;
-}
-
-// Comma-separated finite numbers; their count must be one of `counts`.
-std::vector<float> parse_floats(const std::string& text, const std::vector<size_t>& counts,
-                                const std::string& what, const std::string& expected) {
-    const std::optional<std::vector<float>> v = samples::split_floats(text);
-    if (!v || std::find(counts.begin(), counts.end(), v->size()) == counts.end()) {
-        throw UsageError(what + " expects " + expected + ", got '" + text + "'");
-    }
-    return *v;
-}
-
-// `--name VALUE` or `--name=VALUE`; nullopt after printing the usage for -h / --help.
+// Nullopt after printing the usage for -h / --help.
 std::optional<Options> parse_arguments(const std::vector<std::string>& args) {
-    std::map<std::string, std::string> values;
     Options o;
-    const std::vector<std::string> valued{"--mesh",   "--fur",        "--env",    "--size",
-                                          "--shells", "--fur-length", "--tiling", "--camera",
-                                          "--frames", "--screenshot", "--device", "--lod"};
-    for (size_t i = 0; i < args.size(); ++i) {
-        const std::string& a = args[i];
-        if (a == "-h" || a == "--help") {
-            std::cout << usage_text;
-            return std::nullopt;
-        }
-        if (a == "--validate") {
-            o.validate = true;
-            continue;
-        }
-        if (a.empty() || a[0] != '-') {
-            throw UsageError("unexpected argument '" + a + "'");
-        }
-        const size_t equals = a.find('=');
-        const std::string name = a.substr(0, equals);
-        if (std::find(valued.begin(), valued.end(), name) == valued.end()) {
-            throw UsageError("unknown option '" + a + "'");
-        }
-        if (equals != std::string::npos) {
-            values[name] = a.substr(equals + 1);
-        } else if (i + 1 < args.size() && args[i + 1].rfind("--", 0) != 0) {
-            values[name] = args[++i];
-        } else {
-            throw UsageError(name + " needs a value");
-        }
-    }
-    auto value = [&](const char* name) -> const std::string* {
-        const auto found = values.find(name);
-        return found == values.end() ? nullptr : &found->second;
-    };
-    if (const std::string* v = value("--mesh")) {
-        if (v->empty()) {
+    samples::CommandLine line("", usage_text);
+    line.option("--mesh", [&o](const std::string& text) {
+        if (text.empty()) {
             throw UsageError("--mesh expects torus, sphere, plane or a .gltf/.glb file, got ''");
         }
-        o.mesh = *v;
-    }
-    if (const std::string* v = value("--fur")) {
-        o.fur = *v;
-    }
-    if (const std::string* v = value("--env")) {
-        o.env = *v;
-    }
-    if (const std::string* v = value("--size")) {
-        const size_t x = v->find('x');
-        if (x == std::string::npos) {
-            throw UsageError("--size expects WxH, got '" + *v + "'");
-        }
-        o.width = parse_count(v->substr(0, x), 1, 16384, "--size width");
-        o.height = parse_count(v->substr(x + 1), 1, 16384, "--size height");
-    }
-    if (const std::string* v = value("--shells")) {
-        o.shells = parse_count(*v, 0, 1024, "--shells");
-    }
-    if (const std::string* v = value("--lod")) {
-        if (*v == "off") {
-            o.lod.reset();
-        } else {
-            o.lod = parse_floats(*v, {1}, "--lod", "pixels per shell > 0 or off")[0];
-            if (!(std::isfinite(*o.lod) && *o.lod > 0.0f)) {
-                throw UsageError("--lod expects pixels per shell > 0 or off, got '" + *v + "'");
-            }
-        }
-    }
-    if (const std::string* v = value("--fur-length")) {
-        o.fur_length = parse_floats(*v, {1}, "--fur-length", "a number >= 0")[0];
-        if (!(*o.fur_length >= 0.0f)) {
-            throw UsageError("--fur-length expects a number >= 0, got '" + *v + "'");
-        }
-    }
-    if (const std::string* v = value("--tiling")) {
-        const std::vector<float> t = parse_floats(*v, {2}, "--tiling", "2 comma-separated numbers U,V");
+        o.mesh = text;
+    });
+    line.option("--fur", o.fur);
+    line.option("--env", o.env);
+    line.size("--size", o.size);
+    line.count("--shells", o.shells, 0, samples::max_shells);
+    line.option("--lod", [&o](const std::string& text) {
+        o.lod =
+            text == "off"
+                ? std::nullopt
+                : std::optional(samples::parse_length(text, true, "--lod", "pixels per shell > 0 or off"));
+    });
+    line.option("--fur-length", [&o](const std::string& text) {
+        o.fur_length = samples::parse_length(text, false, "--fur-length", "a number >= 0");
+    });
+    line.option("--tiling", [&o](const std::string& text) {
+        const std::vector<float> t =
+            samples::parse_numbers(text, {2}, "--tiling", "2 comma-separated numbers U,V");
         o.tiling = glm::vec2(t[0], t[1]);
-    }
-    if (const std::string* v = value("--camera")) {
-        o.camera = parse_floats(*v, {3, 6, 7}, "--camera",
-                                "EX,EY,EZ[,TX,TY,TZ[,FOV_DEG]] (3, 6 or 7 comma-separated numbers)");
-    }
-    if (const std::string* v = value("--frames")) {
-        o.frames = parse_count(*v, 0, 100000000, "--frames");
-    }
-    if (const std::string* v = value("--screenshot")) {
-        if (v->empty()) {
+    });
+    line.option("--camera", [&o](const std::string& text) {
+        o.camera = samples::parse_numbers(
+            text, {3, 6, 7}, "--camera", "EX,EY,EZ[,TX,TY,TZ[,FOV_DEG]] (3, 6 or 7 comma-separated numbers)");
+    });
+    line.count("--frames", o.frames, 0, max_frames);
+    line.option("--screenshot", [&o](const std::string& text) {
+        if (text.empty()) {
             throw UsageError("--screenshot expects a file name, got ''");
         }
-        o.screenshot = *v;
-    }
-    if (const std::string* v = value("--device")) {
-        o.device = *v;
+        o.screenshot = text;
+    });
+    line.flag("--validate", o.validate);
+    line.option("--device", o.device);
+    if (!line.parse(args)) {
+        return std::nullopt;
     }
     return o;
 }
@@ -230,22 +178,15 @@ engine::Camera initial_camera(const Options& o, glm::vec3 bounds_min, glm::vec3 
     return camera;
 }
 
-void check_output_directory(const std::string& output) {
-    const std::filesystem::path dir = std::filesystem::path(output).parent_path();
-    if (!dir.empty() && !std::filesystem::is_directory(dir)) {
-        throw Error("cannot write '" + output + "': directory '" + dir.string() + "' does not exist");
-    }
-}
-
 int report_validation(const gpu::Context& ctx) {
     if (!ctx.validation_enabled()) {
-        return 0;
+        return samples::exit_success;
     }
     const auto messages = ctx.validation_messages();
     for (const auto& m : messages) {
         std::cerr << "pelt-viewer: " << m << "\n";
     }
-    return messages.empty() ? 0 : 3;
+    return messages.empty() ? samples::exit_success : samples::exit_validation;
 }
 
 // What the GLFW callbacks gathered since the last frame; applied once per frame, so the lighting is
@@ -339,17 +280,22 @@ void on_key(GLFWwindow* window, int key, int, int action, int) {
     }
 }
 
-// The config after the hair keys: counts scaled by 1.25 per step, radii by 1.2, curl shifted by 0.01
-// (not below 0). Validated like a config file (bake::parse_config), so a step past a limit is refused
-// with the config's own message.
+// The hair keys' steps: big enough to see at once, small enough to stay near the baked look.
+constexpr double hair_count_factor = 1.25;
+constexpr float hair_radius_factor = 1.2f;
+constexpr float hair_curl_step = 0.01f;
+
+// The config after the hair keys: counts scaled by hair_count_factor per step, radii by
+// hair_radius_factor, curl shifted by hair_curl_step (not below 0). Validated like a config file
+// (bake::parse_config), so a step past a limit is refused with the config's own message.
 bake::BakeConfig edited_config(bake::BakeConfig config, int count_steps, int radius_steps, int curl_steps) {
     for (bake::CoatConfig& coat : config.hair.coats) {
-        coat.count = uint32_t(std::lround(double(coat.count) * std::pow(1.25, count_steps)));
+        coat.count = uint32_t(std::lround(double(coat.count) * std::pow(hair_count_factor, count_steps)));
         for (float& r : coat.radius) {
-            r *= std::pow(1.2f, float(radius_steps));
+            r *= std::pow(hair_radius_factor, float(radius_steps));
         }
         for (float& c : coat.curl) {
-            c = std::max(0.0f, c + 0.01f * float(curl_steps));
+            c = std::max(0.0f, c + hair_curl_step * float(curl_steps));
         }
     }
     return bake::parse_config(bake::to_json(config));
@@ -363,307 +309,418 @@ uint32_t hair_count(const bake::BakeConfig& config) {
     return count;
 }
 
-int run(const Options& o) {
+// What is read from disk and checked before a window opens.
+struct Inputs {
+    engine::Mesh mesh;
+    std::optional<engine::EnvironmentMap> env;
+    std::optional<bake::BakeResult> baked;
+};
+
+Inputs load_inputs(const Options& o) {
     if (!o.screenshot.empty()) {
-        check_output_directory(o.screenshot);
+        samples::check_output_directory(o.screenshot);
     }
+    Inputs in;
     const bool builtin = o.mesh == "torus" || o.mesh == "sphere" || o.mesh == "plane";
-    const engine::Mesh mesh = builtin ? engine::make_builtin(o.mesh) : engine::load_gltf(o.mesh);
-    if (!o.camera.empty() && !mesh.positions.empty()) {
+    in.mesh = builtin ? engine::make_builtin(o.mesh) : engine::load_gltf(o.mesh);
+    if (!o.camera.empty() && !in.mesh.positions.empty()) {
         // Refuse a bad --camera before opening anything (the bounds are MeshGpu's, computed the same way).
-        glm::vec3 lo = mesh.positions[0];
-        glm::vec3 hi = mesh.positions[0];
-        for (const glm::vec3& p : mesh.positions) {
+        glm::vec3 lo = in.mesh.positions[0];
+        glm::vec3 hi = in.mesh.positions[0];
+        for (const glm::vec3& p : in.mesh.positions) {
             lo = glm::min(lo, p);
             hi = glm::max(hi, p);
         }
         (void)initial_camera(o, lo, hi);
     }
-    std::optional<engine::EnvironmentMap> env;
     if (!o.env.empty()) {
-        env = engine::load_environment(o.env);
+        in.env = engine::load_environment(o.env);
     }
-    std::optional<bake::BakeResult> baked;
     if (!o.fur.empty()) {
-        baked = bake::read_bake_file(o.fur);
+        in.baked = bake::read_bake_file(o.fur);
     }
+    return in;
+}
 
-    viewer::Glfw glfw;
-    viewer::Window window(o.width, o.height, "pelt-viewer");
-    Input input;
-    glfwSetWindowUserPointer(window.handle(), &input);
-    glfwSetCursorPosCallback(window.handle(), &on_cursor);
-    glfwSetScrollCallback(window.handle(), &on_scroll);
-    glfwSetCharCallback(window.handle(), &on_char);
-    glfwSetKeyCallback(window.handle(), &on_key);
+std::unique_ptr<gpu::Context> create_context(const Options& o, const viewer::Glfw& glfw) {
+    gpu::ContextOptions options;
+    options.validation = o.validate;
+    options.synchronization_validation = o.validate;
+    options.device_filter = o.device;
+    options.application_name = "pelt-viewer";
+    options.instance_extensions = glfw.required_instance_extensions();
+    options.device_extensions = {VK_KHR_SWAPCHAIN_EXTENSION_NAME};
+    options.queue_family_filter = &viewer::presentation_supported;
+    return gpu::Context::create(options);
+}
 
-    gpu::ContextOptions context_options;
-    context_options.validation = o.validate;
-    context_options.synchronization_validation = o.validate;
-    context_options.device_filter = o.device;
-    context_options.application_name = "pelt-viewer";
-    context_options.instance_extensions = glfw.required_instance_extensions();
-    context_options.device_extensions = {VK_KHR_SWAPCHAIN_EXTENSION_NAME};
-    context_options.queue_family_filter = &viewer::presentation_supported;
-    const std::unique_ptr<gpu::Context> ctx = gpu::Context::create(context_options);
-    // Declared after the context, so destroyed before it.
-    const viewer::Surface surface(ctx->instance(), window);
-
-    bake::BakeConfig config = baked ? baked->config : bake::default_config();
-    std::optional<engine::FurAsset> fur;
-    auto bake_fur = [&](const bake::BakeConfig& c) {
-        glfwSetWindowTitle(window.handle(), "pelt-viewer | baking...");
-        bake::BakeOptions options;
-        options.context = ctx.get();
-        engine::FurAsset fresh(*ctx, bake::bake(c, options));
-        fur.reset();
-        fur.emplace(std::move(fresh));
-    };
-    if (baked) {
-        fur.emplace(*ctx, *baked);
-        baked.reset();
-    } else {
-        bake_fur(config);
-    }
-    const uint32_t bands = fur->bands();
-    const engine::ShLighting base_lighting =
-        env ? engine::project_environment_gpu(*ctx, *env, bands) : engine::default_lighting(bands);
-
-    const engine::MeshGpu gpu_mesh(*ctx, mesh);
-    const glm::vec3 bounds_min = gpu_mesh.bounds_min();
-    const glm::vec3 bounds_max = gpu_mesh.bounds_max();
-    const engine::Camera home = initial_camera(o, bounds_min, bounds_max);
-    // The zoom's range: from inside the fur to far away, and always including the starting distance.
-    const float radius = std::max(0.5f * glm::length(bounds_max - bounds_min), 1e-6f);
-    const float home_distance = glm::length(home.eye - home.target);
-    const float min_distance = std::min(0.2f * radius, 0.5f * home_distance);
-    const float max_distance = std::max(50.0f * radius, 2.0f * home_distance);
-    engine::Camera camera = home;
-    glm::quat light_rotation(1.0f, 0.0f, 0.0f, 0.0f);
-
-    engine::Frame frame;
-    frame.lighting = base_lighting;
-    // The user's shell count; with the LOD on, frame.shells is chosen from it every frame.
-    uint32_t max_shells = o.shells;
-    std::optional<float> lod = o.lod;
-    frame.shells = max_shells;
-    const engine::FurLayout layout = engine::default_fur_layout(mesh, fur->tile(), fur->height());
-    frame.fur_length = o.fur_length.value_or(layout.fur_length);
-    frame.tiling = o.tiling.value_or(layout.tiling);
-
-    constexpr VkFormat color_format = VK_FORMAT_R16G16B16A16_SFLOAT;
-    engine::ShellRenderer renderer(*ctx, color_format, VK_FORMAT_D32_SFLOAT);
-    viewer::PresenterOptions presenter_options;
-    // Testing aids (docs/viewer.md "Presenting"): the paths for surfaces without sRGB formats and for
-    // swapchains that cannot be read back.
+// Testing aids (docs/viewer.md "Presenting"): the paths for surfaces without sRGB formats and for
+// swapchains that cannot be read back.
+viewer::PresenterOptions presenter_options() {
+    viewer::PresenterOptions options;
     if (const char* swapchain = std::getenv("PELT_VIEWER_SWAPCHAIN")) {
         const std::string paths = std::string(",") + swapchain + ",";
-        presenter_options.force_unorm = paths.find(",unorm,") != std::string::npos;
-        presenter_options.force_unreadable = paths.find(",unreadable,") != std::string::npos;
+        options.force_unorm = paths.find(",unorm,") != std::string::npos;
+        options.force_unreadable = paths.find(",unreadable,") != std::string::npos;
     }
-    viewer::Presenter presenter(*ctx, surface.handle(), window.framebuffer_extent(), presenter_options);
-    std::optional<engine::OffscreenTarget> target;
-    target.emplace(*ctx, presenter.extent().width, presenter.extent().height, color_format);
-    if (!o.screenshot.empty() && !presenter.readable()) {
+    return options;
+}
+
+struct ZoomRange {
+    float min_distance = 0.0f;
+    float max_distance = 0.0f;
+};
+
+ZoomRange zoom_range(const engine::Camera& home, const engine::MeshGpu& mesh) {
+    const float radius = std::max(0.5f * glm::length(mesh.bounds_max() - mesh.bounds_min()), min_radius);
+    const float home_distance = glm::length(home.eye - home.target);
+    return {std::min(zoom_in_radii * radius, zoom_in_start * home_distance),
+            std::max(zoom_out_radii * radius, zoom_out_start * home_distance)};
+}
+
+// The window, the device and everything drawn, and the loop that turns input into frames.
+class Viewer {
+public:
+    Viewer(const Options& o, Inputs inputs);
+    Viewer(const Viewer&) = delete;
+    Viewer& operator=(const Viewer&) = delete;
+
+    // Until the window closes or --frames are drawn; the exit status.
+    int run();
+
+private:
+    using clock = std::chrono::steady_clock;
+    enum class WindowState { ready, minimised, gone };
+
+    engine::FurAsset bake_fur(const bake::BakeConfig& config);
+    engine::FurAsset first_fur(const std::optional<bake::BakeResult>& baked);
+    void install_callbacks();
+    void set_up_frame();
+    void apply_view_controls();
+    void apply_fur_controls();
+    void clear_input();
+    WindowState follow_window(bool closing);
+    void choose_shells();
+    void record(VkCommandBuffer cmd);
+    // Draws and presents a frame (and captures it when `capturing`); false when the swapchain was out of
+    // date and nothing was drawn.
+    bool present(bool capturing);
+    void time_frame();
+    void update_title();
+    void print_summary() const;
+
+    const Options& o_;
+    engine::Mesh mesh_;
+    std::optional<engine::EnvironmentMap> env_;
+    viewer::Glfw glfw_;
+    viewer::Window window_;
+    Input input_;
+    std::unique_ptr<gpu::Context> ctx_;
+    // Declared after the context, so destroyed before it.
+    viewer::Surface surface_;
+    bake::BakeConfig config_;
+    std::optional<engine::FurAsset> fur_;
+    engine::ShLighting base_lighting_;
+    engine::MeshGpu gpu_mesh_;
+    engine::Camera home_;
+    ZoomRange zoom_;
+    engine::Camera camera_;
+    glm::quat light_rotation_{1.0f, 0.0f, 0.0f, 0.0f};
+    engine::Frame frame_;
+    // The user's shell count; with the LOD on, frame_.shells is chosen from it every frame.
+    uint32_t max_shells_;
+    std::optional<float> lod_;
+    engine::ShellRenderer renderer_;
+    viewer::Presenter presenter_;
+    std::optional<engine::OffscreenTarget> target_;
+
+    std::optional<clock::time_point> last_frame_;
+    clock::time_point last_title_ = clock::now() - title_interval;
+    double smoothed_ms_ = 0.0; // exponential moving average of the time between presented frames
+    uint32_t timed_frames_ = 0;
+    bool title_stale_ = true;
+    bool recreate_ = false;
+    bool captured_ = false;
+    int status_ = samples::exit_success;
+    uint32_t frame_count_ = 0;
+};
+
+Viewer::Viewer(const Options& o, Inputs inputs)
+    : o_(o), mesh_(std::move(inputs.mesh)), env_(std::move(inputs.env)),
+      window_(o.size.width, o.size.height, "pelt-viewer"), ctx_(create_context(o, glfw_)),
+      surface_(ctx_->instance(), window_),
+      config_(inputs.baked ? inputs.baked->config : bake::default_config()), fur_(first_fur(inputs.baked)),
+      base_lighting_(env_ ? engine::project_environment_gpu(*ctx_, *env_, fur_->bands())
+                          : engine::default_lighting(fur_->bands())),
+      gpu_mesh_(*ctx_, mesh_), home_(initial_camera(o, gpu_mesh_.bounds_min(), gpu_mesh_.bounds_max())),
+      zoom_(zoom_range(home_, gpu_mesh_)), camera_(home_), max_shells_(o.shells), lod_(o.lod),
+      renderer_(*ctx_, color_format, depth_format),
+      presenter_(*ctx_, surface_.handle(), window_.framebuffer_extent(), presenter_options()) {
+    inputs.baked.reset();
+    install_callbacks();
+    set_up_frame();
+    target_.emplace(*ctx_, presenter_.extent().width, presenter_.extent().height, color_format);
+    if (!o_.screenshot.empty() && !presenter_.readable()) {
         std::cerr << "pelt-viewer: the swapchain images cannot be read back (no TRANSFER_SRC usage); the "
                      "screenshot is the offscreen image, encoded on the host\n";
     }
+}
 
-    const glm::vec4 background(0.02f, 0.02f, 0.025f, 1.0f);
-    auto record = [&](VkCommandBuffer cmd) {
-        gpu::Image& color = target->color();
-        const VkPipelineStageFlags2 tests =
-            VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT;
-        // Both attachments are cleared (old contents discarded); the colour after the previous frame's
-        // blit out of it, the depth after the previous frame's depth writes.
-        gpu::image_barrier(cmd, color, color.last_stage(), VK_ACCESS_2_NONE,
-                           VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
-                           VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
-                           VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL);
-        gpu::image_barrier(cmd, target->depth(), tests, VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT, tests,
-                           VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT |
-                               VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT,
-                           VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL);
-        engine::DrawTarget draw;
-        draw.color = color.view();
-        draw.depth = target->depth().view();
-        draw.extent = {target->width(), target->height()};
-        draw.clear = true;
-        draw.clear_color = background;
-        renderer.record(cmd, draw, gpu_mesh, *fur, frame);
-    };
+engine::FurAsset Viewer::bake_fur(const bake::BakeConfig& config) {
+    glfwSetWindowTitle(window_.handle(), "pelt-viewer | baking...");
+    bake::BakeOptions options;
+    options.context = ctx_.get();
+    return engine::FurAsset(*ctx_, bake::bake(config, options));
+}
 
-    using clock = std::chrono::steady_clock;
-    std::optional<clock::time_point> last_frame;
-    clock::time_point last_title = clock::now() - std::chrono::seconds(1);
-    double smoothed_ms = 0.0; // exponential moving average of the time between presented frames
-    uint32_t timed_frames = 0;
-    bool title_stale = true;
-    auto update_title = [&] {
-        std::ostringstream title;
-        title.setf(std::ios::fixed);
-        title.precision(1);
-        title << "pelt-viewer | ";
-        if (timed_frames > 0) {
-            title << smoothed_ms << " ms (" << 1000.0 / smoothed_ms << " fps)";
+engine::FurAsset Viewer::first_fur(const std::optional<bake::BakeResult>& baked) {
+    return baked ? engine::FurAsset(*ctx_, *baked) : bake_fur(config_);
+}
+
+void Viewer::install_callbacks() {
+    glfwSetWindowUserPointer(window_.handle(), &input_);
+    glfwSetCursorPosCallback(window_.handle(), &on_cursor);
+    glfwSetScrollCallback(window_.handle(), &on_scroll);
+    glfwSetCharCallback(window_.handle(), &on_char);
+    glfwSetKeyCallback(window_.handle(), &on_key);
+}
+
+void Viewer::set_up_frame() {
+    frame_.lighting = base_lighting_;
+    frame_.shells = max_shells_;
+    const engine::FurLayout layout = engine::default_fur_layout(mesh_, fur_->tile(), fur_->height());
+    frame_.fur_length = o_.fur_length.value_or(layout.fur_length);
+    frame_.tiling = o_.tiling.value_or(layout.tiling);
+}
+
+void Viewer::apply_view_controls() {
+    const float turn = viewer::turn_per_pixel(presenter_.extent().height);
+    if (input_.reset) {
+        camera_ = home_;
+        light_rotation_ = glm::quat(1.0f, 0.0f, 0.0f, 0.0f);
+        frame_.lighting = base_lighting_;
+    }
+    if (input_.orbit_drag != glm::vec2(0.0f)) {
+        camera_ = viewer::orbit(camera_, glm::vec2(-input_.orbit_drag.x, input_.orbit_drag.y) * turn);
+    }
+    if (input_.wheel != 0.0f) {
+        camera_ = viewer::dolly(camera_, std::pow(wheel_factor, input_.wheel), zoom_.min_distance,
+                                zoom_.max_distance);
+    }
+    if (input_.light_drag != glm::vec2(0.0f)) {
+        light_rotation_ =
+            glm::normalize(viewer::lighting_turn(camera_, input_.light_drag * turn) * light_rotation_);
+        frame_.lighting = engine::rotate_lighting(base_lighting_, glm::mat3_cast(light_rotation_));
+    }
+}
+
+void Viewer::apply_fur_controls() {
+    if (input_.shell_steps != 0) {
+        max_shells_ =
+            uint32_t(std::clamp(int(max_shells_) + input_.shell_steps, 0, int(samples::max_shells)));
+        title_stale_ = true;
+    }
+    if (input_.toggle_lod) {
+        lod_ = lod_ ? std::nullopt : std::optional<float>(o_.lod.value_or(engine::kLodPixelsPerShell));
+        title_stale_ = true;
+    }
+    if (input_.length_steps != 0) {
+        frame_.fur_length = frame_.fur_length > 0.0f || input_.length_steps < 0
+                                ? frame_.fur_length * std::pow(length_factor, float(input_.length_steps))
+                                : regrown_length;
+        title_stale_ = true;
+    }
+    if (input_.hair_count_steps != 0 || input_.radius_steps != 0 || input_.curl_steps != 0) {
+        try {
+            const bake::BakeConfig next =
+                edited_config(config_, input_.hair_count_steps, input_.radius_steps, input_.curl_steps);
+            presenter_.wait_idle(); // the old fur may still be read by frames in flight
+            engine::FurAsset fresh = bake_fur(next);
+            fur_.reset();
+            fur_.emplace(std::move(fresh));
+            config_ = next;
+        } catch (const Error& e) {
+            std::cerr << "pelt-viewer: re-bake refused: " << e.what() << "\n";
+        }
+        last_frame_.reset(); // the bake's time is not a frame time
+        title_stale_ = true;
+    }
+}
+
+// The events are consumed; the cursor is where it is.
+void Viewer::clear_input() {
+    const glm::dvec2 cursor = input_.cursor;
+    const bool have_cursor = input_.have_cursor;
+    input_ = Input{};
+    input_.cursor = cursor;
+    input_.have_cursor = have_cursor;
+}
+
+// The swapchain follows the window's framebuffer.
+Viewer::WindowState Viewer::follow_window(bool closing) {
+    const VkExtent2D extent = window_.framebuffer_extent();
+    if (extent.width == 0 || extent.height == 0) {
+        if (closing) {
+            std::cerr << "pelt-viewer: the window has no area; no screenshot written\n";
+            return WindowState::gone;
+        }
+        glfwWaitEvents(); // minimised
+        return WindowState::minimised;
+    }
+    if (recreate_ || extent.width != presenter_.extent().width ||
+        extent.height != presenter_.extent().height) {
+        presenter_.recreate(extent);
+        target_.emplace(*ctx_, presenter_.extent().width, presenter_.extent().height, color_format);
+        recreate_ = false;
+        last_frame_.reset();
+    }
+    return WindowState::ready;
+}
+
+void Viewer::choose_shells() {
+    const VkExtent2D size = presenter_.extent();
+    frame_.view_projection = engine::view_projection(camera_, float(size.width) / float(size.height),
+                                                     gpu_mesh_.bounds_min(), gpu_mesh_.bounds_max());
+    const uint32_t shells =
+        lod_ ? engine::lod_shells(engine::projected_fur_pixels(frame_.view_projection, frame_.model,
+                                                               gpu_mesh_.bounds_min(), gpu_mesh_.bounds_max(),
+                                                               frame_.fur_length, size),
+                                  max_shells_, *lod_)
+             : max_shells_;
+    if (shells != frame_.shells) {
+        frame_.shells = shells;
+        title_stale_ = true;
+    }
+}
+
+void Viewer::record(VkCommandBuffer cmd) {
+    gpu::Image& color = target_->color();
+    const VkPipelineStageFlags2 tests =
+        VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT;
+    // Both attachments are cleared (old contents discarded); the colour after the previous frame's
+    // blit out of it, the depth after the previous frame's depth writes.
+    gpu::pipeline_barrier(
+        cmd, gpu::image_barrier(
+                 color, color.last_stage(), VK_ACCESS_2_NONE, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
+                 VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
+                 VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL));
+    gpu::pipeline_barrier(cmd, gpu::image_barrier(target_->depth(), tests,
+                                                  VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT, tests,
+                                                  VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT |
+                                                      VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT,
+                                                  VK_IMAGE_LAYOUT_UNDEFINED,
+                                                  VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL));
+    engine::DrawTarget draw;
+    draw.color = color.view();
+    draw.depth = target_->depth().view();
+    draw.extent = {target_->width(), target_->height()};
+    draw.clear = true;
+    draw.clear_color = background;
+    renderer_.record(cmd, draw, gpu_mesh_, *fur_, frame_);
+}
+
+bool Viewer::present(bool capturing) {
+    viewer::Capture capture;
+    const viewer::Presenter::FrameResult result = presenter_.draw(
+        [this](VkCommandBuffer cmd) { record(cmd); }, target_->color(), capturing ? &capture : nullptr);
+    if (result.status == viewer::Presenter::Status::out_of_date) {
+        recreate_ = true;
+        return false;
+    }
+    recreate_ = result.suboptimal;
+    ++frame_count_;
+    time_frame();
+    if (capturing) {
+        captured_ = true;
+        status_ = report_validation(*ctx_);
+        if (status_ != samples::exit_success) {
+            std::cerr << "pelt-viewer: validation reported problems; no screenshot written\n";
         } else {
-            title << "-- ms";
-        }
-        title.precision(3);
-        title << " | " << frame.shells << " shells";
-        if (lod) {
-            title << " (LOD, at most " << max_shells << ")";
-        }
-        title << " | fur length " << frame.fur_length << " | " << hair_count(config) << " hairs";
-        glfwSetWindowTitle(window.handle(), title.str().c_str());
-        last_title = clock::now();
-        title_stale = false;
-    };
-
-    bool recreate = false;
-    bool captured = false;
-    int status = 0;
-    uint32_t frame_count = 0;
-    while (true) {
-        glfwPollEvents();
-        const bool closing = glfwWindowShouldClose(window.handle()) == GLFW_TRUE;
-        if (closing && (o.screenshot.empty() || captured)) {
-            break;
-        }
-
-        // Controls.
-        const float turn = viewer::turn_per_pixel(presenter.extent().height);
-        if (input.reset) {
-            camera = home;
-            light_rotation = glm::quat(1.0f, 0.0f, 0.0f, 0.0f);
-            frame.lighting = base_lighting;
-        }
-        if (input.orbit_drag != glm::vec2(0.0f)) {
-            camera = viewer::orbit(camera, glm::vec2(-input.orbit_drag.x, input.orbit_drag.y) * turn);
-        }
-        if (input.wheel != 0.0f) {
-            camera = viewer::dolly(camera, std::pow(0.85f, input.wheel), min_distance, max_distance);
-        }
-        if (input.light_drag != glm::vec2(0.0f)) {
-            light_rotation =
-                glm::normalize(viewer::lighting_turn(camera, input.light_drag * turn) * light_rotation);
-            frame.lighting = engine::rotate_lighting(base_lighting, glm::mat3_cast(light_rotation));
-        }
-        if (input.shell_steps != 0) {
-            max_shells = uint32_t(std::clamp(int(max_shells) + input.shell_steps, 0, 1024));
-            title_stale = true;
-        }
-        if (input.toggle_lod) {
-            lod = lod ? std::nullopt : std::optional<float>(o.lod.value_or(engine::kLodPixelsPerShell));
-            title_stale = true;
-        }
-        if (input.length_steps != 0) {
-            frame.fur_length = frame.fur_length > 0.0f || input.length_steps < 0
-                                   ? frame.fur_length * std::pow(1.2f, float(input.length_steps))
-                                   : 0.01f;
-            title_stale = true;
-        }
-        if (input.hair_count_steps != 0 || input.radius_steps != 0 || input.curl_steps != 0) {
-            try {
-                const bake::BakeConfig next =
-                    edited_config(config, input.hair_count_steps, input.radius_steps, input.curl_steps);
-                presenter.wait_idle(); // the old fur may still be read by frames in flight
-                bake_fur(next);
-                config = next;
-            } catch (const Error& e) {
-                std::cerr << "pelt-viewer: re-bake refused: " << e.what() << "\n";
-            }
-            last_frame.reset(); // the bake's time is not a frame time
-            title_stale = true;
-        }
-        const glm::dvec2 cursor = input.cursor;
-        const bool have_cursor = input.have_cursor;
-        input = Input{};
-        input.cursor = cursor;
-        input.have_cursor = have_cursor;
-
-        // The swapchain follows the window.
-        const VkExtent2D extent = window.framebuffer_extent();
-        if (extent.width == 0 || extent.height == 0) {
-            if (closing) {
-                std::cerr << "pelt-viewer: the window has no area; no screenshot written\n";
-                break;
-            }
-            glfwWaitEvents(); // minimised
-            continue;
-        }
-        if (recreate || extent.width != presenter.extent().width ||
-            extent.height != presenter.extent().height) {
-            presenter.recreate(extent);
-            target.emplace(*ctx, presenter.extent().width, presenter.extent().height, color_format);
-            recreate = false;
-            last_frame.reset();
-        }
-
-        const VkExtent2D size = presenter.extent();
-        frame.view_projection =
-            engine::view_projection(camera, float(size.width) / float(size.height), bounds_min, bounds_max);
-        const uint32_t shells =
-            lod ? engine::lod_shells(
-                      engine::projected_fur_pixels(frame.view_projection, frame.model, gpu_mesh.bounds_min(),
-                                                   gpu_mesh.bounds_max(), frame.fur_length, size),
-                      max_shells, *lod)
-                : max_shells;
-        if (shells != frame.shells) {
-            frame.shells = shells;
-            title_stale = true;
-        }
-        const bool last = closing || (o.frames != 0 && frame_count + 1 == o.frames);
-        viewer::Capture capture;
-        const bool capturing = last && !o.screenshot.empty();
-        const viewer::Presenter::FrameResult result =
-            presenter.draw(record, target->color(), capturing ? &capture : nullptr);
-        if (result.status == viewer::Presenter::Status::out_of_date) {
-            recreate = true;
-            continue;
-        }
-        recreate = result.suboptimal;
-        ++frame_count;
-
-        const clock::time_point now = clock::now();
-        if (last_frame) {
-            const double ms = std::chrono::duration<double, std::milli>(now - *last_frame).count();
-            smoothed_ms = timed_frames == 0 ? ms : 0.9 * smoothed_ms + 0.1 * ms;
-            ++timed_frames;
-        }
-        last_frame = now;
-        if (title_stale || now - last_title > std::chrono::milliseconds(250)) {
-            update_title();
-        }
-
-        if (capturing) {
-            captured = true;
-            status = report_validation(*ctx);
-            if (status != 0) {
-                std::cerr << "pelt-viewer: validation reported problems; no screenshot written\n";
-            } else {
-                engine::write_png(o.screenshot, capture.width, capture.height, capture.rgba8);
-            }
-        }
-        if (closing || (o.frames != 0 && frame_count >= o.frames)) {
-            break;
+            engine::write_png(o_.screenshot, capture.width, capture.height, capture.rgba8);
         }
     }
-    presenter.wait_idle();
+    return true;
+}
 
-    std::printf("pelt-viewer: %u frames at %ux%u on %s", frame_count, presenter.extent().width,
-                presenter.extent().height, ctx->device_name().c_str());
-    if (timed_frames > 0) {
-        std::printf(", %.1f ms per frame (smoothed, %.1f fps)", smoothed_ms, 1000.0 / smoothed_ms);
+void Viewer::time_frame() {
+    const clock::time_point now = clock::now();
+    if (last_frame_) {
+        const double ms = std::chrono::duration<double, std::milli>(now - *last_frame_).count();
+        smoothed_ms_ =
+            timed_frames_ == 0 ? ms : (1.0 - newest_frame_weight) * smoothed_ms_ + newest_frame_weight * ms;
+        ++timed_frames_;
+    }
+    last_frame_ = now;
+    if (title_stale_ || now - last_title_ > title_interval) {
+        update_title();
+    }
+}
+
+void Viewer::update_title() {
+    std::ostringstream title;
+    title.setf(std::ios::fixed);
+    title.precision(1);
+    title << "pelt-viewer | ";
+    if (timed_frames_ > 0) {
+        title << smoothed_ms_ << " ms (" << ms_per_s / smoothed_ms_ << " fps)";
+    } else {
+        title << "-- ms";
+    }
+    title.precision(3);
+    title << " | " << frame_.shells << " shells";
+    if (lod_) {
+        title << " (LOD, at most " << max_shells_ << ")";
+    }
+    title << " | fur length " << frame_.fur_length << " | " << hair_count(config_) << " hairs";
+    glfwSetWindowTitle(window_.handle(), title.str().c_str());
+    last_title_ = clock::now();
+    title_stale_ = false;
+}
+
+void Viewer::print_summary() const {
+    std::printf("pelt-viewer: %u frames at %ux%u on %s", frame_count_, presenter_.extent().width,
+                presenter_.extent().height, ctx_->device_name().c_str());
+    if (timed_frames_ > 0) {
+        std::printf(", %.1f ms per frame (smoothed, %.1f fps)", smoothed_ms_, ms_per_s / smoothed_ms_);
     }
     std::printf("\n");
-    if (status == 0) {
-        status = report_validation(*ctx);
-        if (status != 0) {
+}
+
+int Viewer::run() {
+    while (true) {
+        glfwPollEvents();
+        const bool closing = glfwWindowShouldClose(window_.handle()) == GLFW_TRUE;
+        if (closing && (o_.screenshot.empty() || captured_)) {
+            break;
+        }
+        apply_view_controls();
+        apply_fur_controls();
+        clear_input();
+        const WindowState state = follow_window(closing);
+        if (state == WindowState::gone) {
+            break;
+        }
+        if (state == WindowState::minimised) {
+            continue;
+        }
+        choose_shells();
+        const bool last = closing || (o_.frames != 0 && frame_count_ + 1 == o_.frames);
+        if (!present(last && !o_.screenshot.empty())) {
+            continue;
+        }
+        if (closing || (o_.frames != 0 && frame_count_ >= o_.frames)) {
+            break;
+        }
+    }
+    presenter_.wait_idle();
+    print_summary();
+    if (status_ == samples::exit_success) {
+        status_ = report_validation(*ctx_);
+        if (status_ != samples::exit_success) {
             std::cerr << "pelt-viewer: validation reported problems\n";
         }
     }
-    return status;
+    return status_;
 }
 
 } // namespace
@@ -673,14 +730,15 @@ int main(int argc, char** argv) {
     try {
         const std::optional<Options> options = parse_arguments(args);
         if (!options) {
-            return 0;
+            return samples::exit_success;
         }
-        return run(*options);
+        Viewer viewer(*options, load_inputs(*options));
+        return viewer.run();
     } catch (const UsageError& e) {
         std::cerr << "pelt-viewer: " << e.what() << "\n(run 'pelt-viewer --help' for usage)\n";
-        return 2;
+        return samples::exit_usage;
     } catch (const std::exception& e) {
         std::cerr << "pelt-viewer: error: " << e.what() << "\n";
-        return 1;
+        return samples::exit_error;
     }
 }

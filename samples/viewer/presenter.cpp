@@ -7,11 +7,11 @@
 #include <string>
 #include <utility>
 
+#include "pelt/core/error.h"
 #include "pelt/engine/offscreen.h"
 #include "pelt/gpu/barriers.h"
 #include "pelt/gpu/check.h"
 #include "pelt/gpu/context.h"
-#include "pelt/gpu/error.h"
 #include "pelt/gpu/image.h"
 
 namespace pelt::viewer {
@@ -111,25 +111,13 @@ VkSurfaceFormatKHR choose_format(const gpu::Context& ctx, VkSurfaceKHR surface, 
                 ctx.device_name() + " can blit into (VkFormat values offered: " + offered + ")");
 }
 
-// A colour image barrier on an image that is not a gpu::Image (swapchain images, the encode image).
+// A colour barrier on a swapchain image or the encode image (one layer, one level).
 void barrier(VkCommandBuffer cmd, VkImage image, VkPipelineStageFlags2 src_stage, VkAccessFlags2 src_access,
              VkPipelineStageFlags2 dst_stage, VkAccessFlags2 dst_access, VkImageLayout old_layout,
              VkImageLayout new_layout) {
-    VkImageMemoryBarrier2 b{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER_2};
-    b.srcStageMask = src_stage;
-    b.srcAccessMask = src_access;
-    b.dstStageMask = dst_stage;
-    b.dstAccessMask = dst_access;
-    b.oldLayout = old_layout;
-    b.newLayout = new_layout;
-    b.srcQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
-    b.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
-    b.image = image;
-    b.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
-    VkDependencyInfo dependency{VK_STRUCTURE_TYPE_DEPENDENCY_INFO};
-    dependency.imageMemoryBarrierCount = 1;
-    dependency.pImageMemoryBarriers = &b;
-    vkCmdPipelineBarrier2(cmd, &dependency);
+    constexpr VkImageSubresourceRange color_range{VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+    gpu::pipeline_barrier(cmd, gpu::image_barrier(image, color_range, src_stage, src_access, dst_stage,
+                                                  dst_access, old_layout, new_layout));
 }
 
 constexpr VkImageSubresourceLayers color_layer{VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
@@ -138,63 +126,6 @@ constexpr VkImageSubresourceLayers color_layer{VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 
 constexpr VkPipelineStageFlags2 present_stages = VK_PIPELINE_STAGE_2_BLIT_BIT | VK_PIPELINE_STAGE_2_COPY_BIT;
 
 } // namespace
-
-EncodeImage::EncodeImage(const gpu::Context& ctx, VkExtent2D extent, VkFormat format)
-    : device_(ctx.device()) {
-    VkImageCreateInfo info{VK_STRUCTURE_TYPE_IMAGE_CREATE_INFO};
-    info.imageType = VK_IMAGE_TYPE_2D;
-    info.format = format;
-    info.extent = {extent.width, extent.height, 1};
-    info.mipLevels = 1;
-    info.arrayLayers = 1;
-    info.samples = VK_SAMPLE_COUNT_1_BIT;
-    info.tiling = VK_IMAGE_TILING_OPTIMAL;
-    info.usage = VK_IMAGE_USAGE_TRANSFER_DST_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT;
-    info.initialLayout = VK_IMAGE_LAYOUT_UNDEFINED;
-    try {
-        PELT_VK_CHECK(vkCreateImage(device_, &info, nullptr, &image_));
-        VkMemoryRequirements requirements;
-        vkGetImageMemoryRequirements(device_, image_, &requirements);
-        VkMemoryAllocateInfo alloc{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
-        alloc.allocationSize = requirements.size;
-        alloc.memoryTypeIndex =
-            ctx.find_memory_type(requirements.memoryTypeBits, 0, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
-        PELT_VK_CHECK(vkAllocateMemory(device_, &alloc, nullptr, &memory_));
-        PELT_VK_CHECK(vkBindImageMemory(device_, image_, memory_, 0));
-    } catch (...) {
-        release();
-        throw;
-    }
-    ctx.set_name(VK_OBJECT_TYPE_IMAGE, uint64_t(image_), "viewer sRGB encode");
-}
-
-EncodeImage::~EncodeImage() {
-    release();
-}
-
-EncodeImage::EncodeImage(EncodeImage&& other) noexcept
-    : device_(std::exchange(other.device_, VK_NULL_HANDLE)),
-      image_(std::exchange(other.image_, VK_NULL_HANDLE)),
-      memory_(std::exchange(other.memory_, VK_NULL_HANDLE)) {}
-
-EncodeImage& EncodeImage::operator=(EncodeImage&& other) noexcept {
-    if (this != &other) {
-        release();
-        device_ = std::exchange(other.device_, VK_NULL_HANDLE);
-        image_ = std::exchange(other.image_, VK_NULL_HANDLE);
-        memory_ = std::exchange(other.memory_, VK_NULL_HANDLE);
-    }
-    return *this;
-}
-
-void EncodeImage::release() {
-    if (device_) {
-        vkDestroyImage(device_, image_, nullptr);
-        vkFreeMemory(device_, memory_, nullptr);
-    }
-    image_ = VK_NULL_HANDLE;
-    memory_ = VK_NULL_HANDLE;
-}
 
 Presenter::Presenter(const gpu::Context& ctx, VkSurfaceKHR surface, VkExtent2D extent,
                      const PresenterOptions& options)
@@ -219,52 +150,30 @@ Presenter::Presenter(const gpu::Context& ctx, VkSurfaceKHR surface, VkExtent2D e
     gpu::require_format_features(ctx, VK_FORMAT_R16G16B16A16_SFLOAT, VK_FORMAT_FEATURE_BLIT_SRC_BIT,
                                  "the viewer's blit source");
 
-    try {
-        VkCommandPoolCreateInfo pool_info{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
-        pool_info.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
-        pool_info.queueFamilyIndex = ctx.queue_family();
-        PELT_VK_CHECK(vkCreateCommandPool(ctx.device(), &pool_info, nullptr, &pool_));
-        slots_.resize(std::max(options.frames_in_flight, 1u));
-        for (FrameSlot& slot : slots_) {
-            VkCommandBufferAllocateInfo alloc{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
-            alloc.commandPool = pool_;
-            alloc.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
-            alloc.commandBufferCount = 1;
-            PELT_VK_CHECK(vkAllocateCommandBuffers(ctx.device(), &alloc, &slot.cmd));
-            VkFenceCreateInfo fence_info{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
-            fence_info.flags = VK_FENCE_CREATE_SIGNALED_BIT; // the first wait returns at once
-            PELT_VK_CHECK(vkCreateFence(ctx.device(), &fence_info, nullptr, &slot.done));
-            VkSemaphoreCreateInfo semaphore_info{VK_STRUCTURE_TYPE_SEMAPHORE_CREATE_INFO};
-            PELT_VK_CHECK(vkCreateSemaphore(ctx.device(), &semaphore_info, nullptr, &slot.acquired));
-            ctx.set_name(VK_OBJECT_TYPE_SEMAPHORE, uint64_t(slot.acquired), "viewer image acquired");
-        }
-        create_swapchain(extent);
-    } catch (...) {
-        release();
-        throw;
+    VkCommandPoolCreateInfo pool_info{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
+    pool_info.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
+    pool_info.queueFamilyIndex = ctx.queue_family();
+    pool_ = gpu::create_owned(vkCreateCommandPool, ctx.device(), pool_info, "vkCreateCommandPool");
+    slots_.resize(std::max(options.frames_in_flight, 1u));
+    for (FrameSlot& slot : slots_) {
+        VkCommandBufferAllocateInfo alloc{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
+        alloc.commandPool = pool_.get();
+        alloc.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
+        alloc.commandBufferCount = 1;
+        PELT_VK_CHECK(vkAllocateCommandBuffers(ctx.device(), &alloc, &slot.cmd));
+        VkFenceCreateInfo fence_info{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
+        fence_info.flags = VK_FENCE_CREATE_SIGNALED_BIT; // the first wait returns at once
+        slot.done = gpu::create_owned(vkCreateFence, ctx.device(), fence_info, "vkCreateFence");
+        const VkSemaphoreCreateInfo semaphore_info{VK_STRUCTURE_TYPE_SEMAPHORE_CREATE_INFO};
+        slot.acquired =
+            gpu::create_owned(vkCreateSemaphore, ctx.device(), semaphore_info, "vkCreateSemaphore");
+        ctx.set_name(slot.acquired.get(), "viewer image acquired");
     }
+    create_swapchain(extent);
 }
 
 Presenter::~Presenter() {
-    release();
-}
-
-void Presenter::release() {
-    const VkDevice device = ctx_.device();
-    vkDeviceWaitIdle(device);
-    for (FrameSlot& slot : slots_) {
-        vkDestroySemaphore(device, slot.acquired, nullptr);
-        vkDestroyFence(device, slot.done, nullptr);
-    }
-    slots_.clear();
-    for (VkSemaphore s : rendered_) {
-        vkDestroySemaphore(device, s, nullptr);
-    }
-    rendered_.clear();
-    vkDestroyCommandPool(device, pool_, nullptr);
-    pool_ = VK_NULL_HANDLE;
-    vkDestroySwapchainKHR(device, swapchain_, nullptr);
-    swapchain_ = VK_NULL_HANDLE;
+    vkDeviceWaitIdle(ctx_.device());
 }
 
 void Presenter::create_swapchain(VkExtent2D extent) {
@@ -311,28 +220,33 @@ void Presenter::create_swapchain(VkExtent2D extent) {
     // FIFO: always available, and it does not render frames nobody sees.
     info.presentMode = VK_PRESENT_MODE_FIFO_KHR;
     info.clipped = VK_TRUE;
-    info.oldSwapchain = swapchain_;
-    VkSwapchainKHR created = VK_NULL_HANDLE;
-    PELT_VK_CHECK(vkCreateSwapchainKHR(ctx_.device(), &info, nullptr, &created));
-    vkDestroySwapchainKHR(ctx_.device(), swapchain_, nullptr);
-    swapchain_ = created;
+    info.oldSwapchain = swapchain_.get();
+    // Assigning destroys the old swapchain once the new one exists.
+    swapchain_ = gpu::create_owned(vkCreateSwapchainKHR, ctx_.device(), info, "vkCreateSwapchainKHR");
     extent_ = extent;
-    ctx_.set_name(VK_OBJECT_TYPE_SWAPCHAIN_KHR, uint64_t(swapchain_), "viewer swapchain");
+    ctx_.set_name(swapchain_.get(), "viewer swapchain");
 
     uint32_t count = 0;
-    PELT_VK_CHECK(vkGetSwapchainImagesKHR(ctx_.device(), swapchain_, &count, nullptr));
+    PELT_VK_CHECK(vkGetSwapchainImagesKHR(ctx_.device(), swapchain_.get(), &count, nullptr));
     images_.resize(count);
-    PELT_VK_CHECK(vkGetSwapchainImagesKHR(ctx_.device(), swapchain_, &count, images_.data()));
+    PELT_VK_CHECK(vkGetSwapchainImagesKHR(ctx_.device(), swapchain_.get(), &count, images_.data()));
     // The render-finished semaphores are kept across recreation: every present waited on its semaphore
     // (even a present that returned OUT_OF_DATE), so each is unsignalled and free for reuse.
     while (rendered_.size() < count) {
-        VkSemaphoreCreateInfo semaphore_info{VK_STRUCTURE_TYPE_SEMAPHORE_CREATE_INFO};
-        VkSemaphore s = VK_NULL_HANDLE;
-        PELT_VK_CHECK(vkCreateSemaphore(ctx_.device(), &semaphore_info, nullptr, &s));
-        rendered_.push_back(s);
-        ctx_.set_name(VK_OBJECT_TYPE_SEMAPHORE, uint64_t(s), "viewer image rendered");
+        const VkSemaphoreCreateInfo semaphore_info{VK_STRUCTURE_TYPE_SEMAPHORE_CREATE_INFO};
+        rendered_.push_back(
+            gpu::create_owned(vkCreateSemaphore, ctx_.device(), semaphore_info, "vkCreateSemaphore"));
+        ctx_.set_name(rendered_.back().get(), "viewer image rendered");
     }
-    encode_image_ = encode_format_ != format_ ? EncodeImage(ctx_, extent_, encode_format_) : EncodeImage();
+    encode_image_ =
+        encode_format_ != format_
+            ? gpu::Image(ctx_, {.width = extent_.width,
+                                .height = extent_.height,
+                                .format = encode_format_,
+                                .usage = VK_IMAGE_USAGE_TRANSFER_DST_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT,
+                                .require_device_local = false,
+                                .name = "viewer sRGB encode"})
+            : gpu::Image();
 }
 
 void Presenter::recreate(VkExtent2D extent) {
@@ -356,9 +270,10 @@ void Presenter::record_present_copy(VkCommandBuffer cmd, gpu::Image& source, VkI
 
     // The renderer's image: colour attachment -> blit source (and copy source for a fallback capture).
     const VkPipelineStageFlags2 source_stages = blit | (capture_source ? copy : 0);
-    gpu::image_barrier(cmd, source, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
-                       VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT, source_stages, read,
-                       VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL);
+    gpu::pipeline_barrier(cmd, gpu::image_barrier(source, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
+                                                  VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT, source_stages, read,
+                                                  VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL,
+                                                  VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL));
     source.set_state(VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, source_stages, VK_ACCESS_2_NONE);
 
     // The blit's target is overwritten whole: its old contents are discarded (UNDEFINED). A swapchain
@@ -438,8 +353,8 @@ void Presenter::record_present_copy(VkCommandBuffer cmd, gpu::Image& source, VkI
         vkCmdCopyImageToBuffer2(cmd, &to_buffer_info);
     }
     if (capture) {
-        gpu::buffer_barrier(cmd, readback_, copy, write, VK_PIPELINE_STAGE_2_HOST_BIT,
-                            VK_ACCESS_2_HOST_READ_BIT);
+        gpu::pipeline_barrier(cmd, gpu::buffer_barrier(readback_, copy, write, VK_PIPELINE_STAGE_2_HOST_BIT,
+                                                       VK_ACCESS_2_HOST_READ_BIT));
     }
 }
 
@@ -453,11 +368,11 @@ Presenter::FrameResult Presenter::draw(const std::function<void(VkCommandBuffer)
     const VkDevice device = ctx_.device();
     FrameSlot& slot = slots_[next_slot_];
     // The slot's previous submission must have finished before its command buffer and semaphore are reused.
-    PELT_VK_CHECK(vkWaitForFences(device, 1, &slot.done, VK_TRUE, UINT64_MAX));
+    PELT_VK_CHECK(vkWaitForFences(device, 1, slot.done.address(), VK_TRUE, UINT64_MAX));
 
     uint32_t index = 0;
-    const VkResult acquired =
-        vkAcquireNextImageKHR(device, swapchain_, UINT64_MAX, slot.acquired, VK_NULL_HANDLE, &index);
+    const VkResult acquired = vkAcquireNextImageKHR(device, swapchain_.get(), UINT64_MAX, slot.acquired.get(),
+                                                    VK_NULL_HANDLE, &index);
     if (acquired == VK_ERROR_OUT_OF_DATE_KHR) {
         return {Status::out_of_date, false};
     }
@@ -467,7 +382,7 @@ Presenter::FrameResult Presenter::draw(const std::function<void(VkCommandBuffer)
         PELT_VK_CHECK(acquired);
     }
     // Reset only now: after an early return above the fence must stay signalled for the next wait.
-    PELT_VK_CHECK(vkResetFences(device, 1, &slot.done));
+    PELT_VK_CHECK(vkResetFences(device, 1, slot.done.address()));
     PELT_VK_CHECK(vkResetCommandBuffer(slot.cmd, 0));
     VkCommandBufferBeginInfo begin{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
     begin.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
@@ -478,10 +393,10 @@ Presenter::FrameResult Presenter::draw(const std::function<void(VkCommandBuffer)
 
     // The rendering does not wait for the image; only the first command that writes it does.
     VkSemaphoreSubmitInfo wait{VK_STRUCTURE_TYPE_SEMAPHORE_SUBMIT_INFO};
-    wait.semaphore = slot.acquired;
+    wait.semaphore = slot.acquired.get();
     wait.stageMask = srgb() ? VK_PIPELINE_STAGE_2_BLIT_BIT : VK_PIPELINE_STAGE_2_COPY_BIT;
     VkSemaphoreSubmitInfo signal{VK_STRUCTURE_TYPE_SEMAPHORE_SUBMIT_INFO};
-    signal.semaphore = rendered_[index];
+    signal.semaphore = rendered_[index].get();
     signal.stageMask = present_stages;
     VkCommandBufferSubmitInfo cmd_info{VK_STRUCTURE_TYPE_COMMAND_BUFFER_SUBMIT_INFO};
     cmd_info.commandBuffer = slot.cmd;
@@ -492,14 +407,14 @@ Presenter::FrameResult Presenter::draw(const std::function<void(VkCommandBuffer)
     submit.pCommandBufferInfos = &cmd_info;
     submit.signalSemaphoreInfoCount = 1;
     submit.pSignalSemaphoreInfos = &signal;
-    PELT_VK_CHECK(vkQueueSubmit2(ctx_.queue(), 1, &submit, slot.done));
+    PELT_VK_CHECK(vkQueueSubmit2(ctx_.queue(), 1, &submit, slot.done.get()));
     next_slot_ = (next_slot_ + 1) % uint32_t(slots_.size());
 
     VkPresentInfoKHR present{VK_STRUCTURE_TYPE_PRESENT_INFO_KHR};
     present.waitSemaphoreCount = 1;
-    present.pWaitSemaphores = &rendered_[index];
+    present.pWaitSemaphores = rendered_[index].address();
     present.swapchainCount = 1;
-    present.pSwapchains = &swapchain_;
+    present.pSwapchains = swapchain_.address();
     present.pImageIndices = &index;
     const VkResult presented = vkQueuePresentKHR(ctx_.queue(), &present);
     if (presented == VK_ERROR_OUT_OF_DATE_KHR || presented == VK_SUBOPTIMAL_KHR) {
@@ -509,7 +424,7 @@ Presenter::FrameResult Presenter::draw(const std::function<void(VkCommandBuffer)
     }
 
     if (capture) {
-        PELT_VK_CHECK(vkWaitForFences(device, 1, &slot.done, VK_TRUE, UINT64_MAX));
+        PELT_VK_CHECK(vkWaitForFences(device, 1, slot.done.address(), VK_TRUE, UINT64_MAX));
         readback_.invalidate();
         const size_t pixels = size_t(extent_.width) * extent_.height;
         capture->width = extent_.width;

@@ -14,6 +14,8 @@
 #include <vulkan/vulkan.h>
 
 #include "pelt/gpu/buffer.h"
+#include "pelt/gpu/handle.h"
+#include "pelt/gpu/image.h"
 
 namespace pelt::gpu {
 class Context;
@@ -32,27 +34,6 @@ struct PresenterOptions {
     bool force_unreadable = false;
 };
 
-// An image of the sRGB twin of a UNORM swapchain format (the blit's target on that path). Move-only.
-class EncodeImage {
-public:
-    EncodeImage() = default;
-    EncodeImage(const gpu::Context& ctx, VkExtent2D extent, VkFormat format);
-    ~EncodeImage();
-    EncodeImage(EncodeImage&& other) noexcept;
-    EncodeImage& operator=(EncodeImage&& other) noexcept;
-    EncodeImage(const EncodeImage&) = delete;
-    EncodeImage& operator=(const EncodeImage&) = delete;
-
-    VkImage handle() const { return image_; }
-
-private:
-    void release();
-
-    VkDevice device_ = VK_NULL_HANDLE;
-    VkImage image_ = VK_NULL_HANDLE;
-    VkDeviceMemory memory_ = VK_NULL_HANDLE;
-};
-
 // What a capture returned: straight 8-bit RGBA, top row first, and where it came from.
 struct Capture {
     uint32_t width = 0;
@@ -67,6 +48,7 @@ public:
     // surface offers no 8-bit RGBA/BGRA format, no transfer-destination usage, or the queue cannot present.
     Presenter(const gpu::Context& ctx, VkSurfaceKHR surface, VkExtent2D extent,
               const PresenterOptions& options = {});
+    // Waits for the device, then the members destroy their objects.
     ~Presenter();
     Presenter(const Presenter&) = delete;
     Presenter& operator=(const Presenter&) = delete;
@@ -103,28 +85,27 @@ public:
 
 private:
     struct FrameSlot {
-        VkCommandBuffer cmd = VK_NULL_HANDLE;
-        VkFence done = VK_NULL_HANDLE;
-        VkSemaphore acquired = VK_NULL_HANDLE;
+        VkCommandBuffer cmd = VK_NULL_HANDLE; // freed with the pool
+        gpu::Owned<VkFence> done;
+        gpu::Owned<VkSemaphore> acquired;
     };
 
     void create_swapchain(VkExtent2D extent);
-    void release(); // the raw handles; waits for the device first
     void record_present_copy(VkCommandBuffer cmd, gpu::Image& source, VkImage image, Capture* capture);
 
     const gpu::Context& ctx_;
     VkSurfaceKHR surface_;
     PresenterOptions options_;
-    VkSwapchainKHR swapchain_ = VK_NULL_HANDLE;
+    gpu::Owned<VkSwapchainKHR> swapchain_;
     VkFormat format_ = VK_FORMAT_UNDEFINED;
     VkFormat encode_format_ = VK_FORMAT_UNDEFINED; // what the blit writes: format_ or its sRGB twin
     VkColorSpaceKHR color_space_ = VK_COLOR_SPACE_SRGB_NONLINEAR_KHR;
     VkExtent2D extent_{0, 0};
     bool readable_ = false;
-    std::vector<VkImage> images_;
-    std::vector<VkSemaphore> rendered_; // one per swapchain image: present waits on it
-    EncodeImage encode_image_;          // UNORM path only
-    VkCommandPool pool_ = VK_NULL_HANDLE;
+    std::vector<VkImage> images_;                   // the swapchain's
+    std::vector<gpu::Owned<VkSemaphore>> rendered_; // one per swapchain image: present waits on it
+    gpu::Image encode_image_;                       // UNORM path only
+    gpu::Owned<VkCommandPool> pool_;                // before the slots, whose command buffers it frees
     std::vector<FrameSlot> slots_;
     uint32_t next_slot_ = 0;
     gpu::Buffer readback_;

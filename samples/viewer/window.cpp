@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <string>
 
+#include "pelt/core/error.h"
 #include "pelt/gpu/check.h"
-#include "pelt/gpu/error.h"
 
 namespace pelt::viewer {
 namespace {
@@ -54,30 +54,24 @@ bool presentation_supported(VkInstance instance, VkPhysicalDevice device, uint32
 Window::Window(uint32_t width, uint32_t height, const char* title) {
     glfwWindowHint(GLFW_CLIENT_API, GLFW_NO_API);
     glfwWindowHint(GLFW_RESIZABLE, GLFW_TRUE);
-    window_ = glfwCreateWindow(int(width), int(height), title, nullptr, nullptr);
+    window_.reset(glfwCreateWindow(int(width), int(height), title, nullptr, nullptr));
     if (!window_) {
         throw Error("cannot create a " + std::to_string(width) + " x " + std::to_string(height) +
                     " window (" + glfw_error() + ")");
     }
 }
 
-Window::~Window() {
-    glfwDestroyWindow(window_);
-}
-
 VkExtent2D Window::framebuffer_extent() const {
     int width = 0;
     int height = 0;
-    glfwGetFramebufferSize(window_, &width, &height);
+    glfwGetFramebufferSize(window_.get(), &width, &height);
     return {uint32_t(std::max(width, 0)), uint32_t(std::max(height, 0))};
 }
 
-Surface::Surface(VkInstance instance, const Window& window) : instance_(instance) {
-    PELT_VK_CHECK(glfwCreateWindowSurface(instance, window.handle(), nullptr, &surface_));
-}
-
-Surface::~Surface() {
-    vkDestroySurfaceKHR(instance_, surface_, nullptr);
+Surface::Surface(VkInstance instance, const Window& window) {
+    VkSurfaceKHR surface = VK_NULL_HANDLE;
+    PELT_VK_CHECK(glfwCreateWindowSurface(instance, window.handle(), nullptr, &surface));
+    surface_ = gpu::Owned<VkSurfaceKHR>(instance, surface);
 }
 
 } // namespace pelt::viewer

@@ -4,10 +4,13 @@
 // into it through a surface) and the surface. Each owns its handle exactly once.
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #define GLFW_INCLUDE_VULKAN
 #include <GLFW/glfw3.h>
+
+#include "pelt/gpu/handle.h"
 
 namespace pelt::viewer {
 
@@ -27,34 +30,31 @@ public:
 // the ContextOptions::queue_family_filter of the viewer.
 bool presentation_supported(VkInstance instance, VkPhysicalDevice device, uint32_t queue_family);
 
+// A GLFW window without a client API. Move-only.
 class Window {
 public:
     Window(uint32_t width, uint32_t height, const char* title);
-    ~Window();
-    Window(const Window&) = delete;
-    Window& operator=(const Window&) = delete;
 
-    GLFWwindow* handle() const { return window_; }
+    GLFWwindow* handle() const { return window_.get(); }
     // The framebuffer size in pixels (0 x 0 while minimised).
     VkExtent2D framebuffer_extent() const;
 
 private:
-    GLFWwindow* window_ = nullptr;
+    struct Destroy {
+        void operator()(GLFWwindow* window) const { glfwDestroyWindow(window); }
+    };
+    std::unique_ptr<GLFWwindow, Destroy> window_;
 };
 
 // A VkSurfaceKHR of a window; destroyed before the instance it belongs to (declare it after the context).
 class Surface {
 public:
     Surface(VkInstance instance, const Window& window);
-    ~Surface();
-    Surface(const Surface&) = delete;
-    Surface& operator=(const Surface&) = delete;
 
-    VkSurfaceKHR handle() const { return surface_; }
+    VkSurfaceKHR handle() const { return surface_.get(); }
 
 private:
-    VkInstance instance_ = VK_NULL_HANDLE;
-    VkSurfaceKHR surface_ = VK_NULL_HANDLE;
+    gpu::Owned<VkSurfaceKHR> surface_;
 };
 
 } // namespace pelt::viewer

@@ -8,7 +8,7 @@
 #include "common/bake_interface.h"
 
 layout(local_size_x = TRANSFER_GROUP_SIZE) in;
-layout(constant_id = 0) const int BANDS = 5;
+layout(constant_id = BAKE_SPEC_BANDS) const int BANDS = 5;
 const int COEFFS = BANDS * BANDS;
 
 layout(std430, binding = 0) readonly buffer TransmittanceBuffer { float transmittance[]; };

@@ -12,9 +12,9 @@
 layout(local_size_x = TRANSFER_GROUP_SIZE) in;
 // The volume size as specialization constants too: the voxel index arithmetic then divides by constants,
 // which compiles to multiplies (a vector integer division costs about as much as a whole ray step).
-layout(constant_id = 1) const uint SIZE_X = 1;
-layout(constant_id = 2) const uint SIZE_Y = 1;
-layout(constant_id = 3) const uint SIZE_Z = 1;
+layout(constant_id = BAKE_SPEC_SIZE_X) const uint SIZE_X = 1;
+layout(constant_id = BAKE_SPEC_SIZE_Y) const uint SIZE_Y = 1;
+layout(constant_id = BAKE_SPEC_SIZE_Z) const uint SIZE_Z = 1;
 
 // The density through a texel view (much faster scattered reads than a storage buffer on lavapipe).
 layout(binding = 0) uniform samplerBuffer density_texels;

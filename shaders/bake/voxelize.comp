@@ -7,9 +7,9 @@
 
 layout(local_size_x = VOXELIZE_GROUP_SIZE) in;
 // The volume size as specialization constants: index arithmetic divides by constants (multiplies).
-layout(constant_id = 1) const uint SIZE_X = 1;
-layout(constant_id = 2) const uint SIZE_Y = 1;
-layout(constant_id = 3) const uint SIZE_Z = 1;
+layout(constant_id = BAKE_SPEC_SIZE_X) const uint SIZE_X = 1;
+layout(constant_id = BAKE_SPEC_SIZE_Y) const uint SIZE_Y = 1;
+layout(constant_id = BAKE_SPEC_SIZE_Z) const uint SIZE_Z = 1;
 
 // Hairs and bin entries through texel views: the lanes of a SIMD group read the same entry, which a
 // storage buffer turns into a per-lane loop on lavapipe and a texel fetch into one gather

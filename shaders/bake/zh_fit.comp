@@ -8,10 +8,10 @@
 #include "common/bake_interface.h"
 
 layout(local_size_x = ZH_FIT_GROUP_SIZE) in;
-layout(constant_id = 0) const int BANDS = 5;
+layout(constant_id = BAKE_SPEC_BANDS) const int BANDS = 5;
 // The band this pipeline fits: a specialization constant, so the band's loops fold to their exact trip
 // counts (no masked-off work for m > l, and a small shader that compiles fast). One pipeline per band.
-layout(constant_id = 4) const int BAND = 1;
+layout(constant_id = BAKE_SPEC_BAND) const int BAND = 1;
 const int COEFFS = BANDS * BANDS;
 const int LOBE_FLOATS = 1 + 4 * (BANDS - 1);
 

@@ -1,10 +1,17 @@
 // The GPU interface of the three bake stages: push constants, buffer element layouts and workgroup
 // sizes, shared by shaders/bake/*.comp and bake/src/*.cpp. All members are 4-byte scalars or vec2
-// (std430 and C++ agree; the C++ side static_asserts sizes and offsets in bake/src/shader_math.h).
+// (std430 and C++ agree; the C++ side static_asserts sizes and offsets in shaders/common/cxx.h).
 #ifndef PELT_BAKE_INTERFACE_H
 #define PELT_BAKE_INTERFACE_H
 
 #include "polyglot.h"
+
+// Specialization constant ids of the bake shaders (each shader declares those it uses).
+PELT_CONST int BAKE_SPEC_BANDS = 0;  // the transfer's bands L
+PELT_CONST int BAKE_SPEC_SIZE_X = 1; // the volume's size in voxels
+PELT_CONST int BAKE_SPEC_SIZE_Y = 2;
+PELT_CONST int BAKE_SPEC_SIZE_Z = 3;
+PELT_CONST int BAKE_SPEC_BAND = 4; // zh_fit.comp: the one band l >= 1 a pipeline fits
 
 PELT_CONST uint VOXELIZE_GROUP_SIZE = 64;
 PELT_CONST uint TRANSFER_GROUP_SIZE = 64; // both transfer kernels: 64 voxels of a chunk

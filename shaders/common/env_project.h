@@ -11,6 +11,7 @@
 // runs at most 128 * 45 = 5760 loop iterations, far below lavapipe's silent cut-off at 65535.
 PELT_CONST uint ENV_SEGMENT = 128u;
 PELT_CONST uint ENV_GROUP_SIZE = 64u;
+PELT_CONST int ENV_SPEC_BANDS = 0; // specialization constant id: the bands L projected
 
 struct EnvProjectParams {
     uint width;    // pixels per row

@@ -1,7 +1,7 @@
 // Octahedral encoding of unit vectors (Cigolle et al. 2014, "A Survey of Efficient Representations for
 // Independent Unit Vectors"), written once for GLSL and C++ (docs/rendering.md "Fur textures and
 // precision"). The lobe axes are stored this way instead of as polar angles, whose resolution collapses
-// at the poles (METHOD.md "Lobe axes in textures").
+// at the poles (docs/conventions.md "Octahedral encoding").
 //
 // The sphere is projected onto the octahedron |x| + |y| + |z| = 1 and the lower half is folded over the
 // upper one, giving a point of the square [-1, 1]^2. Quantised as SNORM (q / (2^(bits-1) - 1)), 0 and

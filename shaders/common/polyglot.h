@@ -1,6 +1,6 @@
 // Polyglot support: the headers in shaders/common compile both as GLSL (in the compute shaders) and as
 // C++ (in the CPU twins), so a stage's math is written once. C++ includes them inside
-// namespace pelt::shader with GLM's types and functions in scope (see bake/src/shader_math.h).
+// namespace pelt::shader with GLM's types and functions in scope (see shaders/common/cxx.h).
 //
 // Conventions for shared code:
 //   - functions return values; out/inout parameters go through PELT_OUT / PELT_INOUT;
@@ -11,7 +11,7 @@
 //   - every loop iteration counts against the shader loop budget (bake/include/pelt/bake/limits.h):
 //     loops run very many times per invocation have constant trip counts and are marked PELT_UNROLL;
 //     loops around large bodies are marked PELT_DONT_UNROLL, since unrolled copies of big code spill
-//     registers on SIMD devices (lavapipe: an 8-iteration Newton loop unrolled ran 20x slower);
+//     registers on SIMD devices (docs/bake.md "Why lavapipe does not beat the CPU twin (profiled)");
 //   - no struct constructors, no pointers, no integer % on negative numbers.
 #ifndef PELT_POLYGLOT_H
 #define PELT_POLYGLOT_H

@@ -1,7 +1,7 @@
 // Real spherical harmonics, written once for GLSL and C++ (docs/bake.md "SH basis").
 //
-// Convention (../METHOD.md): real SH with the Condon-Shortley phase, index i = l*l + l + m, so that
-// Y_1,-1 = -0.488603 y, Y_1,0 = 0.488603 z, Y_1,1 = -0.488603 x.
+// Convention (docs/conventions.md "Real spherical harmonics"): real SH with the Condon-Shortley phase, index
+// i = l*l + l + m, so that Y_1,-1 = -0.488603 y, Y_1,0 = 0.488603 z, Y_1,1 = -0.488603 x.
 //
 // Evaluated from Cartesian coordinates of a unit vector, never through angles:
 //   Y_l,0  = Q_l^0(z)

@@ -1,13 +1,13 @@
 // Per-fragment PRT shading (docs/rendering.md "Shading function"), written once for GLSL and C++: the one
 // function the shell fragment shader calls, and the CPU twin and tests call too.
 //
-// ../METHOD.md "Data path": a voxel's transfer is one zonal lobe per band, (g*_l, s_l) with s_l in the
-// tangent frame (docs/bake.md). A lobe's SH coefficients are g*_l Y_lm(s_l) (METHOD.md "ZH fit"), so its
-// product with the lighting L_lm is, per band,
+// docs/conventions.md "Data path": a voxel's transfer is one zonal lobe per band, (g*_l, s_l) with s_l in the
+// tangent frame (docs/bake.md). A lobe's SH coefficients are g*_l Y_lm(s_l) (docs/conventions.md "ZH lobes"),
+// so its product with the lighting L_lm is, per band,
 //   g*_l sum_m Y_lm(axis_world) L_lm,   axis_world = normalize(TBN s_l),
 // and the radiance is albedo * max(0, g0 Y_00 L_00 + sum_{l>=1} g*_l sum_m Y_lm(axis_world) L_lm).
-// Only band l is evaluated for lobe l (2l+1 basis functions, METHOD.md "Lavapipe"): the full basis per
-// lobe and dynamically indexed 25..64-element arrays are what made the naive fragment shader slow.
+// Only band l is evaluated for lobe l (2l+1 basis functions, docs/rendering.md "Per-fragment cost"): the full
+// basis per lobe and dynamically indexed 25..64-element arrays are what made the naive fragment shader slow.
 #ifndef PELT_SHADING_H
 #define PELT_SHADING_H
 
@@ -73,11 +73,12 @@ PELT_FN vec3 sh_band_dot(int l, vec3 d, PELT_IN_ARRAY(vec3, lighting, SH_MAX_COE
 //                  after the rotation. A zero axis contributes nothing (instead of a NaN).
 //   g0           = band 0's coefficient (the DC term, Y_00 constant).
 //   tbn          = columns T, B, N in world space, orthonormal (a mirrored frame is fine).
-//   lighting[i]  = RGB SH of the incident radiance, i = l*l + l + m (METHOD.md); bands >= `bands` unused.
+//   lighting[i]  = RGB SH of the incident radiance, i = l*l + l + m; bands >= `bands` unused.
 //   bands        = 1 .. SH_MAX_BANDS.
 // The sum is clamped at 0 per channel: a truncated SH product rings negative on the side away from a
-// bright light (METHOD.md "Lighting": a sun through 5 bands), and negative radiance is not light; the
-// clamp hides the ringing rather than fixing it (a window on the lighting does that, docs/lighting.md).
+// bright light (docs/lighting.md "Windows (de-ringing)": a sun through 5 bands), and negative radiance is not
+// light; the clamp hides the ringing rather than fixing it (a window on the lighting does that,
+// docs/lighting.md).
 PELT_FN vec3 shade_prt(PELT_IN_ARRAY(vec4, lobes, SHADING_MAX_LOBES), float g0, mat3 tbn,
                        PELT_IN_ARRAY(vec3, lighting, SH_MAX_COEFFS), int bands, vec3 albedo) {
     vec3 sum = (g0 / sqrt(4.0f * PELT_PI)) * lighting[0];

@@ -1,4 +1,4 @@
-// The GPU interface of the shading probe (shaders/render/shading_probe.comp, engine/render/src/shading.cpp):
+// The GPU interface of the shading probe (shaders/render/shading_probe.comp, engine/src/shading.cpp):
 // the buffer element layout, push constants and workgroup size. Everything is vec4 or 4-byte scalars, so
 // std430 and C++ agree without the vec3/mat3 padding traps (the C++ side static_asserts the layout in
 // shaders/common/cxx.h). tbn is three vec4 columns for the same reason (std430 pads a mat3's columns).

@@ -1,5 +1,5 @@
 // The GPU interface of the shell renderer (shaders/render/shell.vert, shell.frag,
-// engine/render/src/shell_renderer.cpp): the vertex layout, the per-frame uniform block and the push
+// engine/src/shell_renderer.cpp): the vertex layout, the per-frame uniform block and the push
 // constants. The uniform block is all mat4/vec4, so std140 and C++ agree without padding traps (the C++
 // side static_asserts the layout in shaders/common/cxx.h).
 #ifndef PELT_SHELL_INTERFACE_H

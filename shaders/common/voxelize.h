@@ -19,12 +19,12 @@
 #endif
 
 // asin(a / r) for 0 <= a <= r, to float precision with only arithmetic and sqrt, so both backends
-// agree: GLSL's built-in asin may be a coarse approximation (Mesa's differed from the CPU's by about 1e-4
-// here). Taylor series asin(s) = sum_n c_n s^(2n+1), c_n = (2n)! / (4^n (n!)^2 (2n+1)), for s <= 1/2,
-// where terms n = 0..11 leave an error below 1e-8 (each term shrinks at least 4x); above a = r / 2 the
-// half-angle identity asin(x) = pi/2 - 2 asin(sqrt((1 - x) / 2)) with its argument taken from r - a,
-// which is exact there, instead of from the rounded a / r (sqrt would turn that rounding into
-// ~sqrt(eps) near a = r). One series evaluation, Horner form, no loop.
+// agree: GLSL's built-in asin may be a coarse approximation (the difference measured on lavapipe is in
+// docs/bake.md "Stage 1: voxelize"). Taylor series asin(s) = sum_n c_n s^(2n+1),
+// c_n = (2n)! / (4^n (n!)^2 (2n+1)), for s <= 1/2, where terms n = 0..11 leave an error below 1e-8 (each term
+// shrinks at least 4x); above a = r / 2 the half-angle identity asin(x) = pi/2 - 2 asin(sqrt((1 - x) / 2))
+// with its argument taken from r - a, which is exact there, instead of from the rounded a / r (sqrt would
+// turn that rounding into ~sqrt(eps) near a = r). One series evaluation, Horner form, no loop.
 PELT_FN float voxelize_asin_ratio(float a, float r) {
     const bool upper = a > 0.5f * r;
     const float s = upper ? sqrt(0.5f * (r - a) / r) : a / r;

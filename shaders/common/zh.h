@@ -15,8 +15,9 @@
 #endif
 
 PELT_CONST int ZH_NEWTON_ITERATIONS = 8;
-// Refined mode polishes the best candidate of this many distinct peaks of |p| (measured on random bands
-// l = 3..7: one peak missed the global optimum in 19 of 500, three in none).
+// Refined mode polishes the best candidate of this many distinct peaks of |p|: the best-scoring candidate
+// need not sit on the highest peak, so polishing one peak can miss the optimum (miss counts:
+// docs/bake.md "Stage 3: ZH fit").
 PELT_CONST int ZH_PEAKS = 3;
 // Candidates within this many candidate spacings of a peak's best candidate belong to that peak.
 PELT_CONST float ZH_PEAK_SEPARATION = 2.5f;

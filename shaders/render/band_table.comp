@@ -10,7 +10,7 @@
 #include "common/shell_interface.h"
 
 layout(local_size_x = SHELL_TABLE_GROUP, local_size_y = SHELL_TABLE_GROUP) in;
-layout(constant_id = 2) const int BANDS = 5;
+layout(constant_id = SHELL_SPEC_BANDS) const int BANDS = 5;
 
 layout(std140, binding = 0) uniform FrameBlock { ShellFrame frame; };
 layout(binding = 1, rgba32f) uniform writeonly image2DArray table;

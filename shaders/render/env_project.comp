@@ -1,6 +1,6 @@
 #version 460
 // Environment-map SH projection, one invocation per (row, segment of ENV_SEGMENT pixels): writes the
-// segment's partial sums; the host adds them up (engine/render/src/lighting.cpp). The math is
+// segment's partial sums; the host adds them up (engine/src/lighting.cpp). The math is
 // shaders/common/env_project.h, which the CPU twin runs too.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
@@ -14,7 +14,7 @@ layout(std430, binding = 3) writeonly buffer PartialBuffer { vec4 partial[]; };
 #include "common/env_project.h"
 
 layout(local_size_x = ENV_GROUP_SIZE) in;
-layout(constant_id = 0) const int BANDS = 5;
+layout(constant_id = ENV_SPEC_BANDS) const int BANDS = 5;
 const int COEFFS = BANDS * BANDS;
 
 layout(push_constant) uniform Push { EnvProjectParams params; };

@@ -1,7 +1,7 @@
 #version 460
 // The shading probe: shade_prt (shaders/common/shading.h, the shell fragment shader's function) over a
 // buffer of cases, one invocation per case, so the GPU's result can be held to the CPU twin
-// (engine/render/src/shading.cpp). Layout: shaders/common/shading_interface.h.
+// (engine/src/shading.cpp). Layout: shaders/common/shading_interface.h.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
 

@@ -16,14 +16,14 @@
 #include "common/shading.h"
 #include "common/shell_interface.h"
 
-layout(constant_id = 0) const int PASS = SHELL_PASS_SKIN;
-layout(constant_id = 1) const int AXES = SHELL_AXES_OCT;
-layout(constant_id = 2) const int BANDS = 5;
-layout(constant_id = 3) const int EVAL = SHELL_EVAL_BAND;
+layout(constant_id = SHELL_SPEC_PASS) const int PASS = SHELL_PASS_SKIN;
+layout(constant_id = SHELL_SPEC_AXES) const int AXES = SHELL_AXES_OCT;
+layout(constant_id = SHELL_SPEC_BANDS) const int BANDS = 5;
+layout(constant_id = SHELL_SPEC_EVAL) const int EVAL = SHELL_EVAL_BAND;
 // Under SHELL_EVAL_TABLE, bands below TABLE_FROM are still evaluated (band 1 is linear in the axis,
 // cheaper than a fetch); docs/rendering.md "Per-fragment cost" has the measurements behind the default.
-layout(constant_id = 4) const int TABLE_FROM = 1;
-layout(constant_id = 5) const int OPACITY = SHELL_OPACITY_MEDIUM;
+layout(constant_id = SHELL_SPEC_TABLE_FROM) const int TABLE_FROM = 1;
+layout(constant_id = SHELL_SPEC_OPACITY) const int OPACITY = SHELL_OPACITY_MEDIUM;
 
 layout(location = 0) in vec3 in_normal;
 layout(location = 1) in vec4 in_tangent;

@@ -8,7 +8,7 @@
 
 #include "common/shell_interface.h"
 
-layout(constant_id = 0) const int PASS = SHELL_PASS_SKIN;
+layout(constant_id = SHELL_SPEC_PASS) const int PASS = SHELL_PASS_SKIN;
 
 layout(location = 0) in vec3 in_position;
 layout(location = 1) in vec3 in_normal;

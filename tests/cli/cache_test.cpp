@@ -83,7 +83,7 @@ TEST_F(CacheCli, MissThenHitWritesTheSameBytes) {
     ASSERT_TRUE(fs::is_regular_file(entry));
     EXPECT_EQ(read_text(entry), read_text(dir_ / "first.exr"));
     EXPECT_EQ(read_text(dir_ / "cache" / (key + ".sha256")),
-              pelt::bake::sha256_hex(read_text(entry)) + "  " + key + ".exr\n");
+              pelt::sha256_hex(read_text(entry)) + "  " + key + ".exr\n");
 
     const Outcome hit = bake("gpu", "second.exr");
     ASSERT_EQ(hit.status, 0) << hit.err;

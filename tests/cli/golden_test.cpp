@@ -1,7 +1,7 @@
 // Golden images of `pelt render` (docs/rendering.md "Shell renderer"): the default scene (the torus with the
-// default fur baked on the fly, 1024 x 768) and, when ../shared has it, Fox.glb with the same default fur at
-// 512 x 384. The tolerance is filament's renderdiff's (../shared/STYLE.md): at most 0.1% of the pixels may
-// have a channel differing by more than 5/255. Regenerate the goldens with scripts/update-goldens.sh after
+// default fur baked on the fly, 1024 x 768) and, when ../shared/assets has it, Fox.glb with the same default
+// fur at 512 x 384. The tolerance is filament's renderdiff's: at most 0.1% of the pixels may have a channel
+// differing by more than 5/255. Regenerate the goldens with scripts/update-goldens.sh after
 // an intended change of the image, and look at them before committing.
 #include <algorithm>
 #include <cstdint>

@@ -97,7 +97,7 @@ double brightness(const Image8& image) {
     return sum;
 }
 
-// The linear-to-sRGB encoding of samples/cli/main.cpp's PNG output (engine/render/src/offscreen.cpp).
+// The linear-to-sRGB encoding of samples/cli/main.cpp's PNG output (engine/src/offscreen.cpp).
 int encode_srgb(float linear) {
     const float c = std::clamp(linear, 0.0f, 1.0f);
     const float s = c <= 0.0031308f ? 12.92f * c : 1.055f * std::pow(c, 1.0f / 2.4f) - 0.055f;
@@ -166,7 +166,7 @@ float bright_towards_y(int x, int) {
     return x < kMapWidth / 2 ? 2.0f : 0.0f; // sin phi > 0
 }
 
-// The eye of the default camera on the built-in torus (engine/render/src/camera.cpp default_camera): the
+// The eye of the default camera on the built-in torus (engine/src/camera.cpp default_camera): the
 // torus (major radius 1, minor 0.4; its vertices reach the extremes) has the bounding box
 // [-1.4, 1.4]^2 x [-0.4, 0.4], centred on the origin, with bounding sphere radius r = |(2.8, 2.8, 0.8)| / 2;
 // the eye looks from (sqrt 3, -3, 2) / 4 at the distance r / (0.9 sin(35 deg / 2)).
@@ -678,6 +678,7 @@ std::vector<BadCase> bad_cases() {
         {"ShellsNegative", {"--shells", "-1"}, exit_usage, {"--shells"}},
         {"FramesZero", {"--timings", "--frames", "0"}, exit_usage, {"--frames"}},
         {"FurMissing", {"--fur", "nowhere.exr"}, exit_error, {"nowhere.exr"}},
+        {"MeshValueIsAnOption", {"--mesh", "--timings"}, exit_usage, {"--mesh", "'--timings'"}},
     };
 }
 

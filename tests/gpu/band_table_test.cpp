@@ -14,6 +14,7 @@
 #include "common/cxx.h"
 #include "pelt/bake/bake.h"
 #include "pelt/bake/config.h"
+#include "pelt/engine/camera.h"
 #include "pelt/engine/fur_asset.h"
 #include "pelt/engine/lighting.h"
 #include "pelt/engine/mesh.h"

@@ -1,7 +1,7 @@
 #include <cstdlib>
 
+#include "pelt/core/error.h"
 #include "pelt/gpu/buffer.h"
-#include "pelt/gpu/error.h"
 #include "vulkan_fixture.h"
 
 namespace pelt::test {

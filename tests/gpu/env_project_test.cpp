@@ -7,8 +7,8 @@
 #include <random>
 #include <string>
 
+#include "pelt/core/error.h"
 #include "pelt/engine/lighting.h"
-#include "pelt/gpu/error.h"
 #include "vulkan_fixture.h"
 
 namespace pelt::test {

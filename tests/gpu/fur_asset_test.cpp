@@ -19,14 +19,18 @@
 
 #include "pelt/bake/bake.h"
 #include "pelt/bake/config.h"
+#include "pelt/core/error.h"
+#include "pelt/engine/camera.h"
 #include "pelt/engine/fur_asset.h"
 #include "pelt/engine/lighting.h"
 #include "pelt/engine/mesh.h"
 #include "pelt/engine/offscreen.h"
+#include "pelt/engine/scene_defaults.h"
 #include "pelt/engine/shell_renderer.h"
 #include "pelt/gpu/context.h"
-#include "pelt/gpu/error.h"
 #include "pelt/gpu/image.h"
+#include "support/render_bench.h"
+#include "support/synthetic_bake.h"
 #include "vulkan_fixture.h"
 
 namespace pelt::test {
@@ -123,36 +127,21 @@ constexpr uint32_t kBands = 5;
 constexpr std::array<float, kBands> kAmplitude = {2.5f, 0.8f, 0.3f, 0.12f, 0.05f};
 
 bake::BakeResult smooth_bake() {
-    bake::BakeResult bake;
-    bake.config = bake::default_config();
-    bake.config.volume.size = {16, 16, 4};
-    bake.config.transfer.bands = kBands;
-    const auto [X, Y, Z] = bake.config.volume.size;
-    const uint64_t voxels = bake.config.voxel_count();
-    bake.density.assign(voxels, 0.0f);
-    bake.sh.assign(voxels * bake.config.coeff_count(), 0.0f);
-    bake.lobes.assign(voxels * bake.config.lobe_floats(), 0.0f);
     const float w = 2.0f * 3.14159265f / 16.0f;
-    for (uint32_t k = 0; k < Z; ++k) {
-        for (uint32_t j = 0; j < Y; ++j) {
-            for (uint32_t i = 0; i < X; ++i) {
-                const uint64_t v = (uint64_t(k) * Y + j) * X + i;
-                bake.density[v] = 0.5f + 0.45f * std::sin(w * float(i + 2 * k)) * std::cos(w * float(j));
-                float* lobe = bake.lobes.data() + v * bake.config.lobe_floats();
-                lobe[0] = kAmplitude[0] * (0.6f + 0.4f * std::cos(w * float(i + j + k)));
-                for (uint32_t l = 1; l < kBands; ++l) {
-                    float* band = lobe + 1 + 4 * (l - 1);
-                    band[0] = kAmplitude[l] * std::sin(w * float(l * i + j) + float(k));
-                    const float theta = 1.047f * (0.5f + 0.5f * std::sin(w * float(i + l)));
-                    const float phi = w * float(j + 3 * l + k);
-                    band[1] = std::sin(theta) * std::cos(phi);
-                    band[2] = std::sin(theta) * std::sin(phi);
-                    band[3] = std::cos(theta);
-                }
-            }
-        }
-    }
-    return bake;
+    return filled_bake({16, 16, 4}, kBands,
+                       [w](uint32_t i, uint32_t j, uint32_t k, float& density, float* lobe) {
+                           density = 0.5f + 0.45f * std::sin(w * float(i + 2 * k)) * std::cos(w * float(j));
+                           lobe[0] = kAmplitude[0] * (0.6f + 0.4f * std::cos(w * float(i + j + k)));
+                           for (uint32_t l = 1; l < kBands; ++l) {
+                               float* band = lobe + 1 + 4 * (l - 1);
+                               band[0] = kAmplitude[l] * std::sin(w * float(l * i + j) + float(k));
+                               const float theta = 1.047f * (0.5f + 0.5f * std::sin(w * float(i + l)));
+                               const float phi = w * float(j + 3 * l + k);
+                               band[1] = std::sin(theta) * std::cos(phi);
+                               band[2] = std::sin(theta) * std::sin(phi);
+                               band[3] = std::cos(theta);
+                           }
+                       });
 }
 
 // The bake with the density and g* the storage decodes to (decode_density, decode_lobes) and its own axes
@@ -265,12 +254,7 @@ struct StorageScene {
     explicit StorageScene(const gpu::Context& ctx)
         : gpu_mesh(ctx, mesh), renderer(ctx, VK_FORMAT_R16G16B16A16_SFLOAT, VK_FORMAT_D32_SFLOAT),
           target(ctx, width, height, VK_FORMAT_R16G16B16A16_SFLOAT) {
-        frame.view_projection = engine::orbit_view_projection(gpu_mesh.bounds_min(), gpu_mesh.bounds_max(),
-                                                              float(width) / float(height));
-        frame.lighting = engine::default_lighting(kBands);
-        frame.shells = 8;
-        frame.fur_length = 0.15f;
-        frame.tiling = {4.0f, 4.0f};
+        frame = orbit_frame(gpu_mesh, width, height, kBands, 0.15f, {4.0f, 4.0f});
         // alpha = density: linear in the stored value, so the bound above holds as derived.
         frame.opacity = engine::ShellOpacity::coverage;
     }
@@ -337,11 +321,15 @@ TEST_F(FurAssetTest, StoragePrecisionsRenderWithinTheirQuantizationBounds) {
 }
 
 TEST_F(FurAssetTest, ImageRefusesWrongSizesByName) {
-    gpu::Image image(ctx(), 4, 4, 2, VK_FORMAT_R32_SFLOAT,
-                     VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT, "small");
+    gpu::Image image(ctx(),
+                     {.width = 4, .height = 4, .layers = 2, .format = VK_FORMAT_R32_SFLOAT, .name = "small"});
     const std::vector<std::byte> data(3);
     EXPECT_THROW(gpu::upload_image(ctx(), image, data, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL), Error);
-    EXPECT_THROW(gpu::Image(ctx(), 0, 4, 1, VK_FORMAT_R32_SFLOAT, VK_IMAGE_USAGE_SAMPLED_BIT, "empty"),
+    EXPECT_THROW(gpu::Image(ctx(), {.width = 0,
+                                    .height = 4,
+                                    .format = VK_FORMAT_R32_SFLOAT,
+                                    .usage = VK_IMAGE_USAGE_SAMPLED_BIT,
+                                    .name = "empty"}),
                  Error);
     EXPECT_THROW(gpu::format_texel_size(VK_FORMAT_BC1_RGB_UNORM_BLOCK), Error);
 }

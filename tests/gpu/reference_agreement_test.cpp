@@ -15,9 +15,11 @@
 #include "pelt/bake/config.h"
 #include "pelt/engine/camera.h"
 #include "pelt/engine/fur_asset.h"
+#include "pelt/engine/fur_layout.h"
 #include "pelt/engine/mesh.h"
 #include "pelt/engine/offscreen.h"
 #include "pelt/engine/reference.h"
+#include "pelt/engine/scene_defaults.h"
 #include "pelt/engine/shell_renderer.h"
 
 namespace pelt::test {

@@ -1,4 +1,4 @@
-// Rotation invariance of the shell renderer (../shared/STYLE.md "property tests"): turning the mesh (its
+// Rotation invariance of the shell renderer (a property test): turning the mesh (its
 // model matrix), the lighting (rotate_lighting) and the camera (eye, target and up) by one rotation R
 // leaves the image unchanged. The clip-space positions are the same up to float rounding, so only
 // rounding-sized differences are allowed. The fur's lobes are tilted away from the normal, each band in
@@ -28,6 +28,7 @@
 #include "pelt/engine/mesh.h"
 #include "pelt/engine/offscreen.h"
 #include "pelt/engine/shell_renderer.h"
+#include "support/synthetic_bake.h"
 #include "vulkan_fixture.h"
 
 namespace pelt::test {
@@ -58,35 +59,20 @@ constexpr double kMaxMeanLinear = 2e-5;     // mean |a - b| over the linear RGBA
 // at the texels where (3i + 5j) % 4 == 0, and lobes whose axes are tilted 35..70 degrees from the normal,
 // each band towards another azimuth in the tangent plane and turning from level to level.
 bake::BakeResult tilted_bake() {
-    bake::BakeResult bake;
-    bake.config = bake::default_config();
-    bake.config.volume.size = {8, 8, 4};
-    bake.config.transfer.bands = kBands;
-    const auto [X, Y, Z] = bake.config.volume.size;
-    const uint64_t voxels = bake.config.voxel_count();
-    bake.density.assign(voxels, 0.0f);
-    bake.sh.assign(voxels * bake.config.coeff_count(), 0.0f);
-    bake.lobes.assign(voxels * bake.config.lobe_floats(), 0.0f);
-    for (uint32_t k = 0; k < Z; ++k) {
-        for (uint32_t j = 0; j < Y; ++j) {
-            for (uint32_t i = 0; i < X; ++i) {
-                const uint64_t v = (uint64_t(k) * Y + j) * X + i;
-                bake.density[v] = (3 * i + 5 * j) % 4 == 0 ? 0.8f : 0.0f;
-                float* lobe = bake.lobes.data() + v * bake.config.lobe_floats();
-                lobe[0] = 1.0f;
-                for (uint32_t l = 1; l < kBands; ++l) {
-                    const float polar = glm::radians(25.0f + 10.0f * float(l) + 5.0f * float(k));
-                    const float azimuth = glm::radians(40.0f + 110.0f * float(l) + 30.0f * float(k));
-                    float* band = lobe + 1 + 4 * (l - 1);
-                    band[0] = 1.2f / float(l);
-                    band[1] = std::sin(polar) * std::cos(azimuth);
-                    band[2] = std::sin(polar) * std::sin(azimuth);
-                    band[3] = std::cos(polar);
-                }
+    return filled_bake(
+        {8, 8, 4}, kBands, [](uint32_t i, uint32_t j, uint32_t k, float& density, float* lobe) {
+            density = (3 * i + 5 * j) % 4 == 0 ? 0.8f : 0.0f;
+            lobe[0] = 1.0f;
+            for (uint32_t l = 1; l < kBands; ++l) {
+                const float polar = glm::radians(25.0f + 10.0f * float(l) + 5.0f * float(k));
+                const float azimuth = glm::radians(40.0f + 110.0f * float(l) + 30.0f * float(k));
+                float* band = lobe + 1 + 4 * (l - 1);
+                band[0] = 1.2f / float(l);
+                band[1] = std::sin(polar) * std::cos(azimuth);
+                band[2] = std::sin(polar) * std::sin(azimuth);
+                band[3] = std::cos(polar);
             }
-        }
-    }
-    return bake;
+        });
 }
 
 void add(engine::ShLighting& sum, const engine::ShLighting& term) {

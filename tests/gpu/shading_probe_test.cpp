@@ -10,9 +10,9 @@
 
 #include <glm/glm.hpp>
 
+#include "pelt/core/error.h"
 #include "pelt/engine/lighting.h"
 #include "pelt/engine/shading.h"
-#include "pelt/gpu/error.h"
 #include "support/shading_cases.h"
 #include "vulkan_fixture.h"
 

@@ -20,13 +20,16 @@
 #include "common/cxx.h"
 #include "pelt/bake/bake_result.h"
 #include "pelt/bake/config.h"
+#include "pelt/core/error.h"
 #include "pelt/engine/camera.h"
 #include "pelt/engine/fur_asset.h"
+#include "pelt/engine/fur_layout.h"
 #include "pelt/engine/lighting.h"
 #include "pelt/engine/mesh.h"
 #include "pelt/engine/offscreen.h"
+#include "pelt/engine/scene_defaults.h"
 #include "pelt/engine/shell_renderer.h"
-#include "pelt/gpu/error.h"
+#include "support/synthetic_bake.h"
 #include "vulkan_fixture.h"
 
 namespace pelt::test {
@@ -40,23 +43,12 @@ constexpr float kDensity[4] = {0.08f, 0.0f, 0.03f, 0.06f};
 // Density uniform per level (kDensity), every lobe zero (so PRT shades the skin black), 8 x 8 x 4 voxels,
 // 3 bands.
 bake::BakeResult uniform_bake() {
-    bake::BakeResult bake;
-    bake.config = bake::default_config();
-    bake.config.volume.size = {8, 8, 4};
-    bake.config.transfer.bands = 3;
-    const uint64_t voxels = bake.config.voxel_count();
-    bake.density.resize(voxels);
-    for (uint64_t v = 0; v < voxels; ++v) {
-        bake.density[v] = kDensity[v / (8 * 8)];
-    }
-    bake.sh.assign(voxels * bake.config.coeff_count(), 0.0f);
-    bake.lobes.assign(voxels * bake.config.lobe_floats(), 0.0f);
-    for (uint64_t v = 0; v < voxels; ++v) {
+    return filled_bake({8, 8, 4}, 3, [](uint32_t, uint32_t, uint32_t k, float& density, float* lobe) {
+        density = kDensity[k];
         for (uint32_t l = 1; l < 3; ++l) {
-            bake.lobes[v * bake.config.lobe_floats() + 4 * l] = 1.0f; // axis +z, g* = 0
+            lobe[4 * l] = 1.0f; // axis +z, g* = 0
         }
-    }
-    return bake;
+    });
 }
 
 // The scene both image tests draw: the plane under pelt render's default camera, fur 0.05 long, tiled

@@ -10,11 +10,15 @@
 
 #include "pelt/bake/bake_result.h"
 #include "pelt/bake/config.h"
+#include "pelt/engine/camera.h"
 #include "pelt/engine/fur_asset.h"
 #include "pelt/engine/lighting.h"
 #include "pelt/engine/mesh.h"
 #include "pelt/engine/offscreen.h"
+#include "pelt/engine/scene_defaults.h"
 #include "pelt/engine/shell_renderer.h"
+#include "support/render_bench.h"
+#include "support/synthetic_bake.h"
 #include "vulkan_fixture.h"
 
 namespace pelt::test {
@@ -28,45 +32,23 @@ constexpr uint32_t kBands = 3;
 // (texels where (3i + 5j) % 4 == 0, every level) or nowhere, and the same lobes everywhere: g*_0 = 1 and
 // band lobes along the normal.
 bake::BakeResult synthetic_bake(bool strands) {
-    bake::BakeResult bake;
-    bake.config = bake::default_config();
-    bake.config.volume.size = {8, 8, 4};
-    bake.config.transfer.bands = kBands;
-    const auto [X, Y, Z] = bake.config.volume.size;
-    const uint64_t voxels = bake.config.voxel_count();
-    bake.density.assign(voxels, 0.0f);
-    bake.sh.assign(voxels * bake.config.coeff_count(), 0.0f);
-    bake.lobes.assign(voxels * bake.config.lobe_floats(), 0.0f);
-    for (uint32_t k = 0; k < Z; ++k) {
-        for (uint32_t j = 0; j < Y; ++j) {
-            for (uint32_t i = 0; i < X; ++i) {
-                const uint64_t v = (uint64_t(k) * Y + j) * X + i;
-                bake.density[v] = strands && (3 * i + 5 * j) % 4 == 0 ? 1.0f : 0.0f;
-                float* lobe = bake.lobes.data() + v * bake.config.lobe_floats();
-                lobe[0] = 1.0f;
-                for (uint32_t l = 1; l < kBands; ++l) {
-                    float* band = lobe + 1 + 4 * (l - 1);
-                    band[0] = 0.5f / float(l);
-                    band[3] = 1.0f; // axis (0, 0, 1): the normal
-                }
-            }
+    return filled_bake({8, 8, 4}, kBands, [&](uint32_t i, uint32_t j, uint32_t, float& density, float* lobe) {
+        density = strands && (3 * i + 5 * j) % 4 == 0 ? 1.0f : 0.0f;
+        lobe[0] = 1.0f;
+        for (uint32_t l = 1; l < kBands; ++l) {
+            float* band = lobe + 1 + 4 * (l - 1);
+            band[0] = 0.5f / float(l);
+            band[3] = 1.0f; // axis (0, 0, 1): the normal
         }
-    }
-    return bake;
+    });
 }
 
 struct Scene {
     engine::Mesh mesh = engine::make_torus(1.0f, 0.4f, 48, 24);
     engine::MeshGpu gpu_mesh;
     engine::Frame frame;
-    explicit Scene(const gpu::Context& ctx) : gpu_mesh(ctx, mesh) {
-        frame.view_projection = engine::orbit_view_projection(gpu_mesh.bounds_min(), gpu_mesh.bounds_max(),
-                                                              float(kWidth) / float(kHeight));
-        frame.lighting = engine::default_lighting(kBands);
-        frame.shells = 8;
-        frame.fur_length = 0.15f;
-        frame.tiling = {12.0f, 4.0f};
-    }
+    explicit Scene(const gpu::Context& ctx)
+        : gpu_mesh(ctx, mesh), frame(orbit_frame(gpu_mesh, kWidth, kHeight, kBands, 0.15f, {12.0f, 4.0f})) {}
 };
 
 size_t count_alpha(const std::vector<std::byte>& rgba, bool covered) {

@@ -8,7 +8,7 @@
 #include "pelt/bake/bake.h"
 #include "pelt/bake/config.h"
 #include "pelt/bake/stages.h"
-#include "pelt/gpu/error.h"
+#include "pelt/core/error.h"
 #include "stage_compare.h"
 #include "vulkan_fixture.h"
 

@@ -1,4 +1,4 @@
-// Numerical stress of environment maps (engine/render/src/lighting.cpp load_environment, docs/lighting.md,
+// Numerical stress of environment maps (engine/src/lighting.cpp load_environment, docs/lighting.md,
 // docs/accuracy.md "Numerical stress"): .exr maps written by the test with a NaN, +infinity or -infinity
 // pixel (in the first and last pixel and in between, in each channel) are refused with an error naming the
 // file and the pixel. Radiance .hdr (RGBE) cannot store a NaN or infinity: what OpenImageIO writes for one
@@ -15,8 +15,8 @@
 #include <glm/glm.hpp>
 #include <gtest/gtest.h>
 
+#include "pelt/core/error.h"
 #include "pelt/engine/lighting.h"
-#include "pelt/gpu/error.h"
 #include "stress_support.h"
 
 namespace pelt::test {

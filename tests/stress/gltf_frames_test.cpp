@@ -1,4 +1,4 @@
-// Numerical stress of the glTF loader's tangent frames (engine/render/src/mesh.cpp load_gltf,
+// Numerical stress of the glTF loader's tangent frames (engine/src/mesh.cpp load_gltf,
 // docs/meshes.md "Loading glTF", docs/accuracy.md "Numerical stress"): glTF files written by the test whose
 // TANGENT holds a zero vector, a vector along the normal (either way, or closer to it than the loader
 // accepts), NaN or infinity at one vertex are refused with an error naming the file, the attribute and
@@ -20,13 +20,17 @@
 #include "../gpu/vulkan_fixture.h"
 #include "pelt/bake/bake_result.h"
 #include "pelt/bake/config.h"
+#include "pelt/core/error.h"
+#include "pelt/engine/camera.h"
 #include "pelt/engine/fur_asset.h"
 #include "pelt/engine/lighting.h"
 #include "pelt/engine/mesh.h"
 #include "pelt/engine/offscreen.h"
+#include "pelt/engine/scene_defaults.h"
 #include "pelt/engine/shell_renderer.h"
-#include "pelt/gpu/error.h"
 #include "stress_support.h"
+#include "support/render_bench.h"
+#include "support/synthetic_bake.h"
 
 namespace pelt::test {
 namespace {
@@ -224,14 +228,8 @@ TEST_F(StressGltfRender, NearDegenerateAndGeneratedFramesRenderFinite) {
                        tangents_with(plane, glm::vec4(off, std::sqrt(1.0f - off * off), 0.0f, 1.0f)))),
         engine::load_gltf(write_gltf(dir / "generated.gltf", plane, {}))};
 
-    bake::BakeResult bake;
-    bake.config = bake::default_config();
-    bake.config.volume.size = {8, 8, 4};
-    bake.config.transfer.bands = 3;
+    bake::BakeResult bake = blank_bake({8, 8, 4}, 3, 0.5f);
     const uint64_t voxels = bake.config.voxel_count();
-    bake.density.assign(voxels, 0.5f);
-    bake.sh.assign(voxels * bake.config.coeff_count(), 0.0f);
-    bake.lobes.assign(voxels * bake.config.lobe_floats(), 0.0f);
     for (uint64_t v = 0; v < voxels; ++v) {
         float* lobe = &bake.lobes[v * bake.config.lobe_floats()];
         lobe[0] = 1.0f;
@@ -247,13 +245,7 @@ TEST_F(StressGltfRender, NearDegenerateAndGeneratedFramesRenderFinite) {
     engine::OffscreenTarget target(ctx(), width, height, VK_FORMAT_R16G16B16A16_SFLOAT);
     for (size_t m = 0; m < meshes.size(); ++m) {
         const engine::MeshGpu gpu_mesh(ctx(), meshes[m]);
-        engine::Frame frame;
-        frame.view_projection = engine::orbit_view_projection(gpu_mesh.bounds_min(), gpu_mesh.bounds_max(),
-                                                              float(width) / float(height));
-        frame.lighting = engine::default_lighting(3);
-        frame.shells = 8;
-        frame.fur_length = 0.1f;
-        frame.tiling = glm::vec2(4.0f);
+        const engine::Frame frame = orbit_frame(gpu_mesh, width, height, 3, 0.1f, glm::vec2(4.0f));
         const std::vector<std::byte> image =
             engine::render_to_image(ctx(), renderer, target, gpu_mesh, fur, frame);
         ASSERT_EQ(image.size(), size_t(width) * height * 8);

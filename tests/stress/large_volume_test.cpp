@@ -29,11 +29,12 @@
 #include "pelt/bake/limits.h"
 #include "pelt/bake/stages.h"
 #include "pelt/bake/visibility.h"
+#include "pelt/core/error.h"
 #include "pelt/engine/fur_asset.h"
 #include "pelt/gpu/context.h"
-#include "pelt/gpu/error.h"
 #include "pelt/gpu/image.h"
 #include "stress_support.h"
+#include "support/synthetic_bake.h"
 
 namespace pelt::test {
 namespace {
@@ -167,15 +168,7 @@ TEST_F(StressLargeVolume, TransferZhFitAndTexturesAt256x256x64) {
 
 // A one-voxel-wide bake whose textures need more than the device allows, in layers or in width.
 bake::BakeResult thin_bake(uint32_t x, uint32_t z, uint32_t bands) {
-    bake::BakeResult bake;
-    bake.config = bake::default_config();
-    bake.config.volume.size = {x, 1, z};
-    bake.config.transfer.bands = bands;
-    const uint64_t voxels = bake.config.voxel_count();
-    bake.density.assign(voxels, 0.5f);
-    bake.sh.assign(voxels * bake.config.coeff_count(), 0.0f);
-    bake.lobes.assign(voxels * bake.config.lobe_floats(), 0.0f);
-    return bake;
+    return blank_bake({x, 1, z}, bands, 0.5f);
 }
 
 void expect_refused(const gpu::Context& ctx, const bake::BakeResult& bake,

@@ -1,4 +1,4 @@
-// Numerical stress of the reference renderer (engine/render/src/reference.cpp, docs/accuracy.md
+// Numerical stress of the reference renderer (engine/src/reference.cpp, docs/accuracy.md
 // "Numerical stress"): the bake stress test's densities (0, 1e-30, 1, 1e6, uniform and every other voxel
 // empty) and extinctions (0 and 1e6, with the default 32 between), under a sun of 1e5 and light exactly on
 // the poles and axes and grazing the skin, on the plane and the sphere. Single rays (transmittance,
@@ -15,10 +15,10 @@
 
 #include "pelt/bake/bake_result.h"
 #include "pelt/bake/config.h"
+#include "pelt/core/error.h"
 #include "pelt/engine/camera.h"
 #include "pelt/engine/lighting.h"
 #include "pelt/engine/reference.h"
-#include "pelt/gpu/error.h"
 
 namespace pelt::test {
 namespace {

@@ -1,7 +1,8 @@
 #pragma once
 
 // What the stress tests (docs/accuracy.md "Numerical stress") check over and over: every value finite, two
-// backends' agreement relative to the data's scale, and a scratch directory for the files they write.
+// backends' agreement relative to the data's scale, and (tests/support/scratch_dir.h) a scratch directory
+// for the files they write.
 
 #include <algorithm>
 #include <cctype>
@@ -20,6 +21,8 @@
 
 #include <glm/gtc/packing.hpp>
 #include <gtest/gtest.h>
+
+#include "support/scratch_dir.h"
 
 namespace pelt::test {
 
@@ -51,33 +54,5 @@ inline int64_t first_non_finite_half(std::span<const std::byte> rgba16f) {
     }
     return -1;
 }
-
-// A fresh directory under the system's temporary directory, named after the running test, removed with
-// everything in it at the end of the scope.
-class ScratchDir {
-public:
-    ScratchDir() {
-        const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-        std::string name = info ? std::string(info->test_suite_name()) + "-" + info->name() : "stress";
-        for (char& c : name) {
-            c = std::isalnum(static_cast<unsigned char>(c)) ? c : '-';
-        }
-        const auto stamp = std::chrono::steady_clock::now().time_since_epoch().count();
-        path_ = std::filesystem::temp_directory_path() /
-                ("pelt-" + name + "-" + std::to_string(::getpid()) + "-" + std::to_string(stamp));
-        std::filesystem::create_directories(path_);
-    }
-    ~ScratchDir() {
-        std::error_code ec;
-        std::filesystem::remove_all(path_, ec);
-    }
-    ScratchDir(const ScratchDir&) = delete;
-    ScratchDir& operator=(const ScratchDir&) = delete;
-
-    std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
-
-private:
-    std::filesystem::path path_;
-};
 
 } // namespace pelt::test

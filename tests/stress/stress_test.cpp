@@ -17,13 +17,14 @@
 #include "pelt/bake/bake.h"
 #include "pelt/bake/bake_file.h"
 #include "pelt/bake/config.h"
+#include "pelt/core/error.h"
 #include "pelt/engine/fur_asset.h"
 #include "pelt/engine/lighting.h"
 #include "pelt/engine/mesh.h"
 #include "pelt/engine/shading.h"
 #include "pelt/engine/shell_renderer.h"
-#include "pelt/gpu/error.h"
 #include "stress_support.h"
+#include "support/synthetic_bake.h"
 
 namespace pelt::test {
 namespace {
@@ -184,13 +185,7 @@ TEST_F(StressShading, SunOf1e5InAnEnvironmentMap) {
 
 // Values float16 cannot hold are refused by name rather than stored as infinity.
 TEST(StressStorage, Float16OverflowIsRefused) {
-    bake::BakeResult bake;
-    bake.config = bake::default_config();
-    bake.config.volume.size = {2, 2, 1};
-    bake.config.transfer.bands = 2;
-    bake.density.assign(4, 0.5f);
-    bake.sh.assign(4 * 4, 0.0f);
-    bake.lobes.assign(4 * bake.config.lobe_floats(), 0.0f);
+    bake::BakeResult bake = blank_bake({2, 2, 1}, 2, 0.5f);
     bake.lobes[bake.config.lobe_floats() * 3 + 1] = 1e6f; // g*_1 of voxel 3
     try {
         engine::encode_fur_textures(bake, {engine::Precision::float16, engine::AxisEncoding::octahedral16});

@@ -12,7 +12,7 @@
 #include <gtest/gtest.h>
 
 #include "pelt/bake/bake_file.h"
-#include "pelt/gpu/error.h"
+#include "pelt/core/error.h"
 
 namespace {
 

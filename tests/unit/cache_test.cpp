@@ -17,17 +17,17 @@
 #include <nlohmann/json.hpp>
 
 #include "pelt/bake/cache.h"
-#include "pelt/gpu/error.h"
+#include "pelt/core/error.h"
 
 namespace {
 
 namespace fs = std::filesystem;
+using pelt::sha256_hex;
 using pelt::bake::Backend;
 using pelt::bake::BakeCache;
 using pelt::bake::BakeConfig;
 using pelt::bake::CacheLookup;
 using pelt::bake::DensityVolume;
-using pelt::bake::sha256_hex;
 using State = CacheLookup::State;
 
 std::vector<std::byte> bytes_of(const std::string& text) {
@@ -54,7 +54,7 @@ TEST(Sha256, PiecesHashLikeTheWhole) {
     }
     const std::string whole = sha256_hex(text);
     for (size_t piece = 1; piece <= 130; piece += 3) {
-        pelt::bake::Sha256 hash;
+        pelt::Sha256 hash;
         for (size_t start = 0; start < text.size(); start += piece) {
             hash.update(std::string_view(text).substr(start, piece));
         }
@@ -171,7 +171,7 @@ TEST_F(Cache, StoreThenHit) {
     ASSERT_EQ(found.state, State::hit) << found.problem;
     EXPECT_EQ(found.bytes, entry_);
     // sha256sum's format; no temporaries left beside the entry.
-    EXPECT_EQ(pelt::bake::read_file_bytes(cache.digest_path(key_)),
+    EXPECT_EQ(pelt::read_file_bytes(cache.digest_path(key_)),
               bytes_of(sha256_hex(entry_) + "  " + key_ + ".exr\n"));
     EXPECT_EQ(std::distance(fs::directory_iterator(dir_), fs::directory_iterator()), 2);
 }
@@ -229,7 +229,7 @@ TEST_F(Cache, BakeEntriesRoundTrip) {
     pelt::bake::BakeResult loaded;
     const CacheLookup found = cache.load(key_, loaded);
     ASSERT_EQ(found.state, State::hit) << found.problem;
-    EXPECT_EQ(found.bytes, pelt::bake::read_file_bytes(cache.entry_path(key_)));
+    EXPECT_EQ(found.bytes, pelt::read_file_bytes(cache.entry_path(key_)));
     EXPECT_EQ(pelt::bake::to_json(loaded.config), pelt::bake::to_json(bake.config));
     EXPECT_EQ(loaded.density, bake.density);
     EXPECT_EQ(loaded.sh, bake.sh);
@@ -312,13 +312,13 @@ TEST(CacheFiles, WriteReplacesAtomicallyAndReportsFailures) {
         ("pelt-cache-files-" + std::to_string(std::chrono::steady_clock::now().time_since_epoch().count()));
     fs::create_directories(dir);
     const fs::path file = dir / "out.bin";
-    pelt::bake::write_file_bytes(file, bytes_of("first"));
-    pelt::bake::write_file_bytes(file, bytes_of("second"));
-    EXPECT_EQ(pelt::bake::read_file_bytes(file), bytes_of("second"));
+    pelt::write_file_bytes(file, bytes_of("first"));
+    pelt::write_file_bytes(file, bytes_of("second"));
+    EXPECT_EQ(pelt::read_file_bytes(file), bytes_of("second"));
     fs::create_directory(dir / "taken");
-    EXPECT_THROW(pelt::bake::write_file_bytes(dir / "taken", bytes_of("x")), pelt::Error);
-    EXPECT_THROW(pelt::bake::write_file_bytes(dir / "missing" / "x", bytes_of("x")), pelt::Error);
-    EXPECT_THROW(pelt::bake::read_file_bytes(dir / "nothing"), pelt::Error);
+    EXPECT_THROW(pelt::write_file_bytes(dir / "taken", bytes_of("x")), pelt::Error);
+    EXPECT_THROW(pelt::write_file_bytes(dir / "missing" / "x", bytes_of("x")), pelt::Error);
+    EXPECT_THROW(pelt::read_file_bytes(dir / "nothing"), pelt::Error);
     // Only the two names the test made: no temporaries.
     EXPECT_EQ(std::distance(fs::directory_iterator(dir), fs::directory_iterator()), 2);
     fs::remove_all(dir);

@@ -8,7 +8,7 @@
 #include <glm/glm.hpp>
 #include <gtest/gtest.h>
 
-#include "pelt/gpu/error.h"
+#include "pelt/core/error.h"
 
 namespace pelt::test {
 namespace {

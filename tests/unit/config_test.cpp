@@ -8,7 +8,8 @@
 #include <gtest/gtest.h>
 
 #include "pelt/bake/config.h"
-#include "pelt/gpu/error.h"
+#include "pelt/core/error.h"
+#include "support/scratch_dir.h"
 
 namespace {
 
@@ -71,24 +72,7 @@ void expect_same(const BakeConfig& a, const BakeConfig& b) {
     EXPECT_EQ(a.zh.candidates, b.zh.candidates);
 }
 
-class TempDir {
-public:
-    TempDir() {
-        const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-        const auto stamp = std::chrono::steady_clock::now().time_since_epoch().count();
-        path_ = fs::temp_directory_path() /
-                ("pelt-config-" + std::string(info->name()) + "-" + std::to_string(stamp));
-        fs::create_directories(path_);
-    }
-    ~TempDir() {
-        std::error_code ec;
-        fs::remove_all(path_, ec);
-    }
-    const fs::path& path() const { return path_; }
-
-private:
-    fs::path path_;
-};
+using pelt::test::ScratchDir;
 
 TEST(Config, Defaults) {
     const BakeConfig config = pelt::bake::default_config();
@@ -406,7 +390,7 @@ TEST(LoadConfig, NoFile) {
 }
 
 TEST(LoadConfig, FileThenOverridesInOrder) {
-    TempDir dir;
+    const ScratchDir dir;
     const fs::path file = dir.path() / "bake.json";
     std::ofstream(file) << R"({"transfer": {"bands": 3, "directions": 64}})";
     const std::vector<std::string> overrides{"transfer.bands=6", "transfer.bands=7"};
@@ -416,7 +400,7 @@ TEST(LoadConfig, FileThenOverridesInOrder) {
 }
 
 TEST(LoadConfig, MissingFile) {
-    TempDir dir;
+    const ScratchDir dir;
     const fs::path file = dir.path() / "absent.json";
     try {
         (void)pelt::bake::load_config(file, {});
@@ -428,12 +412,12 @@ TEST(LoadConfig, MissingFile) {
 }
 
 TEST(LoadConfig, Directory) {
-    TempDir dir;
+    const ScratchDir dir;
     EXPECT_THROW((void)pelt::bake::load_config(dir.path(), {}), pelt::Error);
 }
 
 TEST(LoadConfig, BrokenJson) {
-    TempDir dir;
+    const ScratchDir dir;
     const fs::path file = dir.path() / "broken.json";
     std::ofstream(file) << "{\n  \"transfer\": {\n    \"bands\": 3,\n  }\n}\n";
     try {

@@ -17,8 +17,8 @@
 #include "common/cxx.h"
 #include "pelt/bake/bake.h"
 #include "pelt/bake/config.h"
+#include "pelt/core/error.h"
 #include "pelt/engine/fur_asset.h"
-#include "pelt/gpu/error.h"
 
 namespace pelt::test {
 namespace {

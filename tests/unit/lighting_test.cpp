@@ -1,4 +1,4 @@
-// Tests of the SH lighting (engine/render/src/lighting.cpp, docs/lighting.md) on the CPU: environment
+// Tests of the SH lighting (engine/src/lighting.cpp, docs/lighting.md) on the CPU: environment
 // projections of maps with known coefficients, the directional light's normalisation, the windows, the
 // errors, and the shipped maps' DC terms against their independently decoded means.
 #include "pelt/engine/lighting.h"
@@ -16,7 +16,8 @@
 #include <vector>
 
 #include "common/cxx.h"
-#include "pelt/gpu/error.h"
+#include "pelt/core/error.h"
+#include "support/scratch_dir.h"
 #include <glm/gtc/matrix_transform.hpp>
 
 namespace {
@@ -28,7 +29,7 @@ using pelt::engine::ShLighting;
 constexpr double kPi = 3.14159265358979323846;
 const double kSqrt4Pi = std::sqrt(4.0 * kPi);
 
-// METHOD.md: zonal coefficients of max(0, z), l = 0..4.
+// Zonal coefficients of max(0, z), l = 0..4 (docs/conventions.md "Real spherical harmonics").
 constexpr double kClampedCosine[] = {0.886227, 1.023327, 0.495416, 0.0, -0.110778};
 
 // A map whose pixel centres take f(direction), directions by the documented convention (computed here
@@ -49,30 +50,8 @@ EnvironmentMap make_map(uint32_t height, const std::function<glm::vec3(double, d
     return map;
 }
 
-template <typename Fn>
-std::string error_of(const Fn& fn) {
-    try {
-        fn();
-    } catch (const pelt::Error& e) {
-        return e.what();
-    }
-    return "(no pelt::Error thrown)";
-}
-
-class TempDir {
-public:
-    TempDir() : path_(fs::temp_directory_path() / ("pelt_lighting_" + std::to_string(::getpid()))) {
-        fs::create_directories(path_);
-    }
-    ~TempDir() {
-        std::error_code ec;
-        fs::remove_all(path_, ec);
-    }
-    fs::path operator/(const std::string& name) const { return path_ / name; }
-
-private:
-    fs::path path_;
-};
+using pelt::test::error_of;
+using pelt::test::ScratchDir;
 
 void write_exr(const fs::path& path, int width, int height, int channels, const std::vector<float>& data) {
     auto out = OIIO::ImageOutput::create(path.string());
@@ -124,8 +103,8 @@ TEST(Lighting, ClampedCosineMapGivesZonalCoefficients) {
             }
         }
     }
-    std::printf("max(0, z) map 512x256, 5 bands: max |zonal - METHOD.md| %.2e, max |non-zonal| %.2e\n",
-                worst_zonal, worst_other);
+    std::printf("max(0, z) map 512x256, 5 bands: max |zonal - A_l| %.2e, max |non-zonal| %.2e\n", worst_zonal,
+                worst_other);
 }
 
 // The azimuth convention: phi from +x towards +y. max(0, x) and max(0, y) have band-1 coefficients
@@ -151,7 +130,7 @@ TEST(Lighting, CosWeightIntegralMatchesDirectXMath) {
     for (uint32_t bands = 1; bands <= 8; ++bands) {
         EXPECT_DOUBLE_EQ(pelt::engine::cos_weight_integral(bands), expected[bands - 1]) << bands;
     }
-    // The same sum from METHOD.md's zonal coefficients: sum_l A_l Y_l0(+z).
+    // The same sum from the zonal coefficients kClampedCosine: sum_l A_l Y_l0(+z).
     double sum = 0.0;
     for (int l = 0; l < 5; ++l) {
         sum += kClampedCosine[l] * std::sqrt((2.0 * l + 1.0) / (4.0 * kPi));
@@ -178,7 +157,7 @@ TEST(Lighting, DirectionalLightAlongZIsZonal) {
 
 // A surface facing the light, shaded with the clamped-cosine transfer truncated to L = 5 bands,
 // receives irradiance pi * E: sum_lm c_lm A_l sqrt(4 pi / (2l+1)) Y_lm(d) (Funk-Hecke), with A_l from
-// METHOD.md, for a direction off the axes.
+// kClampedCosine, for a direction off the axes.
 TEST(Lighting, DirectionalLightIrradianceOfFacingSurfaceIsPiE) {
     const glm::vec3 d = glm::normalize(glm::vec3(0.3f, -0.5f, 0.8f));
     const glm::vec3 e(0.7f, 1.0f, 4.0f);
@@ -275,7 +254,7 @@ TEST(Lighting, BadDirectionIsNamed) {
 }
 
 TEST(Lighting, BadFilesAreNamed) {
-    const TempDir dir;
+    const ScratchDir dir;
     const fs::path missing = dir / "missing.hdr";
     EXPECT_NE(error_of([&] { pelt::engine::load_environment(missing); }).find(missing.string()),
               std::string::npos);

@@ -1,4 +1,4 @@
-// Tests of the meshes (engine/render/src/mesh.cpp, docs/meshes.md): the built-ins' frames against their
+// Tests of the meshes (engine/src/mesh.cpp, docs/meshes.md): the built-ins' frames against their
 // parameterisations (evaluated here independently, by finite differences), generated normals and
 // tangents against the analytic ones, the shipped glTF models, and the loader's errors.
 #include "pelt/engine/mesh.h"
@@ -14,7 +14,8 @@
 #include <string>
 #include <unistd.h>
 
-#include "pelt/gpu/error.h"
+#include "pelt/core/error.h"
+#include "support/scratch_dir.h"
 
 namespace {
 
@@ -37,14 +38,7 @@ glm::dvec3 plane_point(double u, double v) {
     return {(u - 0.5) * 2.0, (v - 0.5) * 2.0, 0.0};
 }
 
-std::string error_of(const std::function<void()>& fn) {
-    try {
-        fn();
-    } catch (const pelt::Error& e) {
-        return e.what();
-    }
-    return "(no pelt::Error thrown)";
-}
+using pelt::test::error_of;
 
 void expect_valid_frames(const Mesh& m, const std::string& name) {
     SCOPED_TRACE(name);
@@ -275,23 +269,7 @@ TEST(MeshGltf, ModelWithoutUvsIsRejected) {
     EXPECT_NE(what.find("has no TEXCOORD_0 (fur needs UVs)"), std::string::npos) << what;
 }
 
-class TempDir {
-public:
-    TempDir() : path_(fs::temp_directory_path() / ("pelt_mesh_" + std::to_string(::getpid()))) {
-        fs::create_directories(path_);
-    }
-    ~TempDir() {
-        std::error_code ec;
-        fs::remove_all(path_, ec);
-    }
-    fs::path write(const std::string& name, const std::string& text) const {
-        std::ofstream(path_ / name) << text;
-        return path_ / name;
-    }
-
-private:
-    fs::path path_;
-};
+using pelt::test::ScratchDir;
 
 // One triangle: 3 positions (36 bytes) then 3 uvs (24 bytes) in an embedded buffer.
 std::string triangle_gltf(const std::string& base64, const std::string& node_extra, int mode = 4) {
@@ -313,7 +291,7 @@ const char* kGoodTriangle =
 const char* kNanTriangle = "AADAfwAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAAAAAAAAAAAAAAAIA/AAAAAAAAAAAAAIA/";
 
 TEST(MeshGltf, NodeTransformsAndMirroring) {
-    const TempDir dir;
+    const ScratchDir dir;
     const Mesh plain = pelt::engine::load_gltf(dir.write("plain.gltf", triangle_gltf(kGoodTriangle, "")));
     expect_valid_frames(plain, "plain");
     // glTF's +z (the triangle's normal there) becomes Pelt's -y; +x stays: (x, y, z) -> (x, -z, y).
@@ -337,7 +315,7 @@ TEST(MeshGltf, NodeTransformsAndMirroring) {
 }
 
 TEST(MeshGltf, BadInputNamesTheCulprit) {
-    const TempDir dir;
+    const ScratchDir dir;
     const std::string missing = error_of([] { pelt::engine::load_gltf("/nonexistent/pelt/nothing.glb"); });
     EXPECT_NE(missing.find("nothing.glb"), std::string::npos) << missing;
 

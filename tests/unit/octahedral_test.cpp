@@ -55,7 +55,8 @@ TEST(Octahedral, RoundTripErrorBounds) {
     const std::vector<glm::vec3> vectors = test_vectors();
     // The worst angle is about the diagonal of a quantisation cell where the map stretches most;
     // bounds have ~20-30% headroom over the measured values over the whole sphere (max / mean: 8 bits
-    // 0.95° / 0.34°, 10 bits 0.23° / 0.084°, 16 bits 0.0036° / 0.0013°, as METHOD.md quotes).
+    // 0.95° / 0.34°, 10 bits 0.23° / 0.084°, 16 bits 0.0036° / 0.0013°, docs/rendering.md "Fur textures and
+    // precision").
     struct Case {
         int bits;
         double max_deg;

@@ -1,4 +1,4 @@
-// Tests of the reference renderer (engine/render/src/reference.cpp, docs/accuracy.md "Reference renderer")
+// Tests of the reference renderer (engine/src/reference.cpp, docs/accuracy.md "Reference renderer")
 // on cases with known answers: empty fur under a constant sky, homogeneous slabs lit along the normal and
 // viewed along and across it (closed forms), the light march against the bake's exact voxel traversal
 // (shaders/common/transfer.h), curved paths on the sphere against an independent quadrature, the map's
@@ -21,11 +21,13 @@
 #include "common/cxx.h"
 #include "pelt/bake/config.h"
 #include "pelt/bake/sampling.h"
+#include "pelt/core/error.h"
 #include "pelt/engine/camera.h"
+#include "pelt/engine/fur_layout.h"
 #include "pelt/engine/lighting.h"
 #include "pelt/engine/mesh.h"
+#include "pelt/engine/scene_defaults.h"
 #include "pelt/engine/shell_renderer.h"
-#include "pelt/gpu/error.h"
 
 namespace {
 
@@ -251,7 +253,7 @@ TEST(Reference, LightMarchOnThePlaneEqualsTheBakeTraversal) {
     const glm::dvec3 scale(layout.tiling.x * config.volume.tile / 2.0,
                            layout.tiling.y * config.volume.tile / 2.0,
                            config.volume.height / layout.fur_length);
-    const std::vector<glm::vec3> directions = pelt::bake::fibonacci_sphere(200);
+    const std::vector<glm::vec3> directions = pelt::fibonacci_sphere(200);
     double worst = 0.0;
     int compared = 0;
     std::uniform_int_distribution<uint32_t> pick(0, uint32_t(config.voxel_count() - 1));

@@ -1,7 +1,9 @@
 // Tests of the real SH basis in shaders/common/sh.h (float, Cartesian recurrence) against quadrature
 // identities and against an independent double-precision evaluation through angles, the paper's eq. 2.2
-// form. The conventions are ../shared/METHOD.md's: Condon-Shortley phase, index i = l*l + l + m.
+// form. The conventions are docs/conventions.md "Real spherical harmonics": Condon-Shortley phase,
+// index i = l*l + l + m.
 #include "common/cxx.h"
+#include "support/directions.h"
 #include "support/sh_oracle.h"
 
 #include <gtest/gtest.h>
@@ -22,45 +24,13 @@ constexpr double kPi = 3.14159265358979323846;
 constexpr int kBands = ps::SH_MAX_BANDS;
 constexpr int kCoeffs = ps::SH_MAX_COEFFS;
 
-struct Dir {
-    double x;
-    double y;
-    double z;
-};
-
-Dir normalized(Dir d) {
-    const double len = std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
-    return {d.x / len, d.y / len, d.z / len};
-}
-
-double dot(Dir a, Dir b) {
-    return a.x * b.x + a.y * b.y + a.z * b.z;
-}
-
-Dir cross(Dir a, Dir b) {
-    return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
-}
-
-ps::vec3 to_float(Dir d) {
-    return ps::vec3(float(d.x), float(d.y), float(d.z));
-}
+using namespace pelt::test::sphere;
 
 // The direction the float code actually sees, back in double, so the oracle and the code under test
 // evaluate the same point.
 Dir as_seen(Dir d) {
     const ps::vec3 f = to_float(d);
     return {double(f.x), double(f.y), double(f.z)};
-}
-
-// Uniform on the sphere: a normalised Gaussian vector.
-Dir random_unit(std::mt19937& rng) {
-    std::normal_distribution<double> n(0.0, 1.0);
-    for (;;) {
-        const Dir d{n(rng), n(rng), n(rng)};
-        if (dot(d, d) > 1e-12) {
-            return normalized(d);
-        }
-    }
 }
 
 // A unit vector orthogonal to w, uniformly distributed on that great circle.

@@ -13,9 +13,9 @@
 #include <gtest/gtest.h>
 
 #include "common/cxx.h"
+#include "pelt/core/error.h"
 #include "pelt/engine/lighting.h"
 #include "pelt/engine/shading.h"
-#include "pelt/gpu/error.h"
 #include "support/sh_oracle.h"
 #include "support/shading_cases.h"
 
@@ -178,8 +178,9 @@ TEST(Shading, InvariantUnderJointRotation) {
 }
 
 // The clamped cosine max(0, N.w) as lobes on N: g*_l = 2 pi integral_0^1 x P_l(x) dx (its zonal
-// coefficients over Y_l0(+z), METHOD.md), i.e. pi, 2 pi / 3, pi / 4, 0, -pi / 24. A directional light of
-// radiance E along N (directional_light's normalisation, docs/lighting.md) then gives exactly pi E albedo.
+// coefficients over Y_l0(+z), docs/conventions.md "Real spherical harmonics"), i.e. pi, 2 pi / 3, pi / 4, 0,
+// -pi / 24. A directional light of radiance E along N (directional_light's normalisation, docs/lighting.md)
+// then gives exactly pi E albedo.
 TEST(Shading, LambertianFacingLight) {
     const float g[] = {float(kPi), float(2.0 * kPi / 3.0), float(kPi / 4.0), 0.0f, float(-kPi / 24.0)};
     std::mt19937 rng(5);

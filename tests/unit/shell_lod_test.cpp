@@ -7,9 +7,10 @@
 #include <glm/mat4x4.hpp>
 #include <gtest/gtest.h>
 
+#include "pelt/core/error.h"
 #include "pelt/engine/camera.h"
+#include "pelt/engine/shell_lod.h"
 #include "pelt/engine/shell_renderer.h"
-#include "pelt/gpu/error.h"
 
 namespace pelt::test {
 namespace {

@@ -2,6 +2,7 @@
 // centre by exact traversal with x/y wrap. Checked against closed forms and against an independent
 // double-precision traversal that sorts every plane crossing of the ray (no incremental stepping).
 #include "common/cxx.h"
+#include "support/directions.h"
 
 #include <gtest/gtest.h>
 
@@ -108,15 +109,7 @@ ps::vec3 unit(double x, double y, double z) {
 }
 
 ps::vec3 random_unit(std::mt19937& rng) {
-    std::normal_distribution<double> n(0.0, 1.0);
-    for (;;) {
-        const double x = n(rng);
-        const double y = n(rng);
-        const double z = n(rng);
-        if (x * x + y * y + z * z > 1e-12) {
-            return unit(x, y, z);
-        }
-    }
+    return pelt::test::sphere::to_float(pelt::test::sphere::random_unit(rng));
 }
 
 TEST(TransferTransmittance, OracleOnAClosedForm) {

@@ -7,7 +7,7 @@
 
 #include <gtest/gtest.h>
 
-#include "pelt/gpu/error.h"
+#include "pelt/core/error.h"
 
 namespace pelt::test {
 namespace {

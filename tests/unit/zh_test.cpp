@@ -2,6 +2,7 @@
 // is checked against exact lobes, against a dense double-precision search for the best axis, and against
 // the paper's candidate-only mode. Oracles here are double and do not use the header's SH code.
 #include "common/cxx.h"
+#include "support/directions.h"
 
 #include <gtest/gtest.h>
 
@@ -22,46 +23,7 @@ constexpr int kBands = ps::SH_MAX_BANDS;
 constexpr int kCoeffs = ps::SH_MAX_COEFFS;
 constexpr int kWidth = ps::SH_MAX_BAND_WIDTH;
 
-struct Dir {
-    double x;
-    double y;
-    double z;
-};
-
-Dir normalized(Dir d) {
-    const double len = std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
-    return {d.x / len, d.y / len, d.z / len};
-}
-
-double dot(Dir a, Dir b) {
-    return a.x * b.x + a.y * b.y + a.z * b.z;
-}
-
-Dir cross(Dir a, Dir b) {
-    return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
-}
-
-double length(Dir d) {
-    return std::sqrt(dot(d, d));
-}
-
-Dir to_double(ps::vec3 v) {
-    return {double(v.x), double(v.y), double(v.z)};
-}
-
-ps::vec3 to_float(Dir d) {
-    return ps::vec3(float(d.x), float(d.y), float(d.z));
-}
-
-Dir random_unit(std::mt19937& rng) {
-    std::normal_distribution<double> n(0.0, 1.0);
-    for (;;) {
-        const Dir d{n(rng), n(rng), n(rng)};
-        if (dot(d, d) > 1e-12) {
-            return normalized(d);
-        }
-    }
-}
+using namespace pelt::test::sphere;
 
 // ---- Double oracle of one SH band through angles: Y_lm = K_l^m P_l^|m|(cos theta) trig(m phi). ----
 

@@ -1,4 +1,4 @@
-// ContextOptions' presentation hooks (engine/gpu/include/pelt/gpu/context.h), which pelt-viewer uses for
+// ContextOptions' presentation hooks (gpu/include/pelt/gpu/context.h), which pelt-viewer uses for
 // its window: extra instance and device extensions and the queue family filter.
 #include <set>
 #include <string>
@@ -6,8 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include "pelt/core/error.h"
 #include "pelt/gpu/context.h"
-#include "pelt/gpu/error.h"
 
 namespace {
 

@@ -1,7 +1,7 @@
 // End-to-end tests of pelt-viewer: the real binary (PELT_VIEWER) runs as a child process under xvfb-run
 // (a virtual X server), renders a few frames with validation on and writes the presented swapchain image;
 // the test renders the same view headless in-process and compares the two images with the tolerance of
-// filament's renderdiff (../shared/STYLE.md "Tests and measurements"). Bad arguments must fail cleanly.
+// filament's renderdiff (at most 0.1% of the pixels over 5/255). Bad arguments must fail cleanly.
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -28,9 +28,12 @@
 #include "pelt/bake/config.h"
 #include "pelt/engine/camera.h"
 #include "pelt/engine/fur_asset.h"
+#include "pelt/engine/fur_layout.h"
 #include "pelt/engine/lighting.h"
 #include "pelt/engine/mesh.h"
 #include "pelt/engine/offscreen.h"
+#include "pelt/engine/scene_defaults.h"
+#include "pelt/engine/shell_lod.h"
 #include "pelt/engine/shell_renderer.h"
 #include "pelt/gpu/context.h"
 #include "support/child_process.h"
@@ -278,7 +281,7 @@ TEST_F(Viewer, BadArgumentsNameTheOption) {
         {{"--shells", "many"}, "--shells"},  {{"--camera", "1,2"}, "--camera"},
         {{"--camera", "0,0,5"}, "--camera"}, // looking straight down +z: up is parallel to the view
         {{"--tiling", "32"}, "--tiling"},    {{"--frames"}, "--frames"},
-        {{"--frobnicate"}, "--frobnicate"},
+        {{"--frobnicate"}, "--frobnicate"},  {{"--mesh", "--validate"}, "--mesh"},
     };
     for (const auto& [args, culprit] : cases) {
         Args all = args;

@@ -2,6 +2,8 @@
 
 #include <optional>
 
+#include "pelt/core/enum_names.h"
+
 #include "pelt/bake/bake_file.h"
 #include "pelt/bake/bake_result.h"
 #include "pelt/bake/stages.h"
@@ -9,6 +11,8 @@
 namespace pelt::bake {
 
 enum class Backend { gpu, cpu };
+// Their names in `--backend` and in the --timings JSON.
+inline constexpr EnumNames<Backend, 2> backend_names{{{Backend::gpu, "gpu"}, {Backend::cpu, "cpu"}}};
 
 struct BakeOptions {
     Backend backend = Backend::gpu;

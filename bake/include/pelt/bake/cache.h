@@ -17,29 +17,10 @@
 #include "pelt/bake/bake.h"
 #include "pelt/bake/bake_file.h"
 #include "pelt/bake/config.h"
+#include "pelt/core/files.h"
+#include "pelt/core/hash.h"
 
 namespace pelt::bake {
-
-// SHA-256 (FIPS 180-4), fed in pieces.
-class Sha256 {
-public:
-    Sha256();
-    Sha256& update(std::span<const std::byte> bytes);
-    Sha256& update(std::string_view text);
-    // The digest as 64 lowercase hex digits; the hasher is spent afterwards.
-    std::string hex_digest();
-
-private:
-    void compress(const uint8_t* block);
-
-    std::array<uint32_t, 8> state_;
-    std::array<uint8_t, 64> block_{};
-    size_t block_used_ = 0;
-    uint64_t length_ = 0; // bytes fed so far
-};
-
-std::string sha256_hex(std::span<const std::byte> bytes);
-std::string sha256_hex(std::string_view text);
 
 // The first line the key hashes. Bump it when a change makes a bake write different bytes for the same
 // config, backend and volume (a new stage, a fixed formula): old entries then stop matching.
@@ -90,12 +71,5 @@ private:
 // Where `pelt render` keeps its cache: $PELT_CACHE_DIR, else $XDG_CACHE_HOME/pelt, else
 // $HOME/.cache/pelt, the first of them set and not empty; nullopt when none is.
 std::optional<std::filesystem::path> default_cache_directory();
-
-// A whole file's bytes. Throws pelt::Error naming the file.
-std::vector<std::byte> read_file_bytes(const std::filesystem::path& path);
-
-// Writes the bytes to a temporary beside `path` and renames it onto `path`, so a failure leaves what was
-// there before. Throws pelt::Error naming the file.
-void write_file_bytes(const std::filesystem::path& path, std::span<const std::byte> bytes);
 
 } // namespace pelt::bake

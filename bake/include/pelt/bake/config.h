@@ -10,6 +10,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "pelt/core/enum_names.h"
+
 namespace pelt::bake {
 
 // One coat of hair (paper 3.1): `count` hairs per tile with base radius, tip height and curl (the tip's
@@ -25,6 +27,12 @@ struct CoatConfig {
 enum class Sampling { fibonacci, random };
 enum class Below { opaque, open };
 enum class ZhMode { paper, refined };
+
+// Their names in config files (transfer.sampling, transfer.below, zh.mode).
+inline constexpr EnumNames<Sampling, 2> sampling_names{
+    {{Sampling::fibonacci, "fibonacci"}, {Sampling::random, "random"}}};
+inline constexpr EnumNames<Below, 2> below_names{{{Below::opaque, "opaque"}, {Below::open, "open"}}};
+inline constexpr EnumNames<ZhMode, 2> zh_mode_names{{{ZhMode::paper, "paper"}, {ZhMode::refined, "refined"}}};
 
 // The resolved bake configuration. The defaults (docs/bake.md "Config reference") are the paper's setup:
 // a 32x32 tile, 16 levels, 5 bands, an undercoat and an overcoat.

@@ -6,13 +6,10 @@
 #include <glm/vec3.hpp>
 
 #include "pelt/bake/config.h"
+#include "pelt/core/sphere_points.h"
 
 namespace pelt::bake {
 
-// Spherical Fibonacci point i of n (METHOD.md): z = 1 - (2i+1)/n, phi = i pi (3 - sqrt 5).
-std::vector<glm::vec3> fibonacci_sphere(uint32_t n);
-// The same spiral over the upper hemisphere only: z = 1 - (i + 1/2)/n (every z > 0).
-std::vector<glm::vec3> fibonacci_hemisphere(uint32_t n);
 // n i.i.d. uniform directions (rejection from the unit ball, normalised), reproducible from seed.
 std::vector<glm::vec3> random_sphere(uint32_t n, uint64_t seed);
 

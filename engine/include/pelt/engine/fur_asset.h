@@ -1,0 +1,151 @@
+#pragma once
+
+// A baked fur volume as GPU textures (docs/rendering.md "Fur textures and precision"): what the shell
+// shader samples. One array layer per level z = 0 (skin) .. Z-1, each X x Y texels, in three 2D array
+// textures packed so that a fragment needs few fetches (each filtered fetch costs about the same whatever
+// its channel count on a software rasterizer; docs/rendering.md "Per-fragment cost"):
+//   density       RG (float32, float16 or 8-bit: RG8_UNORM), Z layers: layer k = (density, g*_0) of level
+//                 k. The fill pass reads it too, so the fill-rate floor pays the same first fetch.
+//   coefficients  RGBA (float32, float16 or 8-bit: RGBA8_SNORM), Z * G layers, G = max(1, ceil((bands - 1)
+//                 / 4)): layer q Z + k holds g*_l for l = 4q + 1 .. 4q + 4 of level k (0 past the last band).
+//   axes          the unit axes of the lobes l = 1 .. bands-1, either as unit vectors (RGBA float32/float16/
+//                 RGBA8_SNORM, xyz, w = 0; one lobe per layer group: layer (l - 1) Z + k) or octahedrally
+//                 encoded (shaders/common/octahedral.h: RGBA16_SNORM or RGBA8_SNORM, two lobes per texel:
+//                 layer p Z + k holds lobe 2p + 1 in RG and lobe 2p + 2 in BA; decode with oct_decode).
+//                 Padding past the last band is the axis +z. At least one layer group (a single band has
+//                 none).
+// 8-bit storage holds g*_l / s_l (per-band scales s_l, FurTextures::coefficient_scales); the shader
+// multiplies by s_l after the fetch (ShellFrame::storage_scale). The density is stored as is.
+// A lobe's SH coefficients are g*_l Y_lm(axis), as in bake::BakeResult and shaders/common/shading.h.
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <vector>
+
+#include <vulkan/vulkan.h>
+
+#include "pelt/bake/bake_result.h"
+#include "pelt/core/enum_names.h"
+#include "pelt/gpu/image.h"
+
+namespace pelt::gpu {
+class Context;
+}
+
+namespace pelt::engine {
+
+// unorm8: the density and g*_0 / s_0 in RG8_UNORM, g*_l / s_l in RGBA8_SNORM (to_string: "8-bit").
+enum class Precision { float32, float16, unorm8 };
+enum class AxisEncoding { unit_vector, octahedral16, octahedral8 };
+
+// Their names in `pelt render --storage/--axes`, its --timings JSON and pelt-bench's tables.
+inline constexpr EnumNames<Precision, 3> precision_names{
+    {{Precision::float32, "float32"}, {Precision::float16, "float16"}, {Precision::unorm8, "8-bit"}}};
+inline constexpr EnumNames<AxisEncoding, 3> axis_encoding_names{{{AxisEncoding::unit_vector, "unit"},
+                                                                 {AxisEncoding::octahedral16, "oct16"},
+                                                                 {AxisEncoding::octahedral8, "oct8"}}};
+
+const char* to_string(Precision precision);
+const char* to_string(AxisEncoding axes);
+
+// How the fur's textures store their values. The defaults are the smallest storage whose band-4 lobe error
+// stays under 1e-3 of the lobe's magnitude on the default bake (measured by tests/unit/fur_storage_test.cpp,
+// table in docs/rendering.md "Fur textures and precision").
+struct StorageOptions {
+    Precision precision = Precision::float16; // density, g* and unit-vector axes (unorm8: RGBA8_SNORM)
+    AxisEncoding axes = AxisEncoding::octahedral16;
+};
+
+// One texture's contents as uploaded: layer-major, tightly packed texels of `format`.
+struct FurTexture {
+    VkFormat format = VK_FORMAT_UNDEFINED;
+    uint32_t layers = 0;
+    std::vector<std::byte> texels;
+};
+
+// The most bands a fur can have: the length of the scale arrays; equals shader::SH_MAX_BANDS.
+inline constexpr uint32_t fur_max_bands = 8;
+
+// The CPU side of the encoding: the exact bits the GPU textures hold.
+struct FurTextures {
+    uint32_t width = 0;  // X
+    uint32_t height = 0; // Y
+    uint32_t levels = 0; // Z
+    uint32_t bands = 0;  // L
+    StorageOptions storage;
+    FurTexture density;
+    FurTexture coefficients;
+    FurTexture axes;
+    // s_l, l = 0 .. 7: what a fetched g*_l is multiplied by. 8-bit storage: the largest |g*_l| over the
+    // voxels (1 where all are 0 and past the last band), so the codes span the format's range; float
+    // storage: 1 (exact, so the float path reads the texel as is).
+    std::array<float, fur_max_bands> coefficient_scales{1.0f, 1.0f, 1.0f, 1.0f, 1.0f, 1.0f, 1.0f, 1.0f};
+    // Layer groups (of Z layers each) of the coefficient and axis textures.
+    uint32_t coefficient_groups() const;
+    uint32_t axis_groups() const;
+    std::size_t byte_size() const {
+        return density.texels.size() + coefficients.texels.size() + axes.texels.size();
+    }
+};
+
+// Throws pelt::Error naming the field when the bake's arrays do not match its config; with float16
+// storage when a value does not fit float16 (|x| > 65504, or not finite), naming the voxel; with 8-bit
+// storage when a density is outside [0, 1], a g*_0 is negative or a value is not finite, naming the voxel
+// and the value (nothing is clamped). 8-bit codes are rounded to nearest: a decoded g*_l is within s_l /
+// 254 of the bake's (SNORM step s_l / 127), g*_0 within s_0 / 510 and the density within 1 / 510 (UNORM
+// step 1 / 255), up to float rounding (docs/rendering.md "Fur textures and precision").
+FurTextures encode_fur_textures(const bake::BakeResult& bake, const StorageOptions& storage);
+// What a shader reads back from the textures (nearest texel), on the CPU: the density per voxel and the
+// lobes in bake::BakeResult's layout (g*_0, then (g*_l, x, y, z) for l = 1 .. L-1, axes decoded to unit
+// vectors exactly as the shaders decode them). 8-bit codes decode as Vulkan's conversions do (UNORM c /
+// 255, SNORM max(c / 127, -1), in float), then times s_l, as the shader multiplies them.
+std::vector<float> decode_density(const FurTextures& textures);
+std::vector<float> decode_lobes(const FurTextures& textures);
+
+// The fur's textures on the GPU, with a repeating linear sampler. Move-only (it owns images).
+class FurAsset {
+public:
+    // Throws pelt::Error for a malformed bake (encode_fur_textures) or a device lacking sampling with
+    // linear filtering for one of the formats (naming the format; float16 storage is the usual way out).
+    FurAsset(const gpu::Context& ctx, const bake::BakeResult& bake, const StorageOptions& storage = {});
+    // Reads a bake file (bake::read_bake_file) and uploads it.
+    static FurAsset load(const gpu::Context& ctx, const std::filesystem::path& bake_file,
+                         const StorageOptions& storage = {});
+
+    const gpu::Image& density() const { return density_; }
+    const gpu::Image& coefficients() const { return coefficients_; }
+    const gpu::Image& axes() const { return axes_; }
+    // Images are non-const for gpu::read_image, which records their state.
+    gpu::Image& density() { return density_; }
+    gpu::Image& coefficients() { return coefficients_; }
+    gpu::Image& axes() { return axes_; }
+    const gpu::Sampler& sampler() const { return sampler_; }
+
+    StorageOptions storage() const { return storage_; }
+    // FurTextures::coefficient_scales: s_l, the factor of a fetched g*_l (ShellFrame::storage_scale).
+    std::array<float, fur_max_bands> coefficient_scales() const { return coefficient_scales_; }
+    uint32_t bands() const { return bands_; }
+    std::array<uint32_t, 3> size() const { return size_; } // X, Y, Z
+    float tile() const { return tile_; }
+    float height() const { return height_; }
+    float extinction() const { return extinction_; } // bake config transfer.extinction, r per tile unit
+    // Bytes of all three textures' texels (what the GPU stores, without alignment padding).
+    VkDeviceSize texture_bytes() const;
+
+private:
+    StorageOptions storage_;
+    std::array<float, fur_max_bands> coefficient_scales_{};
+    uint32_t bands_ = 0;
+    std::array<uint32_t, 3> size_{0, 0, 0};
+    float tile_ = 0.0f;
+    float height_ = 0.0f;
+    float extinction_ = 0.0f;
+    gpu::Image density_;
+    gpu::Image coefficients_;
+    gpu::Image axes_;
+    gpu::Sampler sampler_;
+};
+
+} // namespace pelt::engine

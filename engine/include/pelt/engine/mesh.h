@@ -1,0 +1,72 @@
+#pragma once
+
+// Meshes for the shell renderer (docs/meshes.md): glTF loading with generated normals and tangents where
+// the file has none, and built-in parametric surfaces whose UVs tile the fur volume. The tangent frame
+// is docs/conventions.md "Frames and units": T = dp/du, B = dp/dv orthonormalised, N = normal.
+
+#include <cstdint>
+#include <filesystem>
+#include <string_view>
+#include <vector>
+
+#include <glm/vec2.hpp>
+#include <glm/vec3.hpp>
+#include <glm/vec4.hpp>
+
+namespace pelt::engine {
+
+// An indexed triangle list, counter-clockwise seen from the side the normal points to. All per-vertex
+// arrays have the same length. tangents[i].xyz is unit and orthogonal to normals[i]; tangents[i].w = +-1
+// is the handedness, such that bitangent = w * cross(normal, tangent.xyz) points along +v.
+struct Mesh {
+    std::vector<glm::vec3> positions;
+    std::vector<glm::vec3> normals;
+    std::vector<glm::vec4> tangents;
+    std::vector<glm::vec2> uvs;
+    std::vector<uint32_t> indices;
+};
+
+// Reads a .gltf or .glb: every TRIANGLES primitive of every node of the default scene (scene 0 when none
+// is marked), baked into world space by the node transforms and merged into one mesh. glTF's +y up becomes
+// Pelt's +z up: (x, y, z) -> (x, -z, y), a rotation, applied above the scene's root nodes. POSITION and
+// TEXCOORD_0 are required; NORMAL and TANGENT are generated when absent (docs/meshes.md "Loading").
+// Throws pelt::Error naming the file and the mesh, primitive or accessor at fault.
+Mesh load_gltf(const std::filesystem::path& path);
+
+// The world length of one unit of u and of v: |dp/du| and |dp/dv| of each triangle's linear map from uv to
+// position, averaged with the triangles' areas as weights (0 when the mesh has no triangle with a
+// non-degenerate uv map). Used to tile the fur in square world-space tiles (default_fur_layout).
+glm::vec2 uv_scale(const Mesh& mesh);
+
+// Smooth area-weighted vertex normals from positions and indices; vertices at bitwise equal positions
+// share one normal, so shells extruded along it do not crack at the edges of unindexed meshes.
+void generate_normals(Mesh& mesh);
+
+// Tangents from the UV parameterisation (per-triangle dp/du, dp/dv accumulated per vertex, Gram-Schmidt
+// against the normal, handedness from dp/dv). Needs normals and uvs.
+void generate_tangents(Mesh& mesh);
+
+// The xy plane centred on the origin, `size` wide, normal +z, uv = position.xy / size + 0.5,
+// subdivisions x subdivisions quads.
+Mesh make_plane(float size = 2.0f, uint32_t subdivisions = 8);
+
+// A UV sphere centred on the origin: u = azimuth / 2 pi from +x towards +y (segments columns, the seam
+// duplicated at u = 0 and 1), v = 0 at the south pole (-z) to 1 at the north pole (rings rows).
+Mesh make_sphere(float radius = 1.0f, uint32_t segments = 64, uint32_t rings = 32);
+
+// A torus around the z axis: u runs once around the major circle (from +x towards +y), v once around the
+// tube (starting at the outer equator, going up first), each 0..1; minor_radius < major_radius.
+Mesh make_torus(float major_radius = 1.0f, float minor_radius = 0.4f, uint32_t segments = 96,
+                uint32_t sides = 48);
+
+// "plane", "sphere" or "torus" with the defaults above; anything else throws pelt::Error listing them.
+Mesh make_builtin(std::string_view name);
+
+// The object-space bounding box of a mesh's positions. Throws pelt::Error for a mesh without positions.
+struct Bounds {
+    glm::vec3 min{0.0f};
+    glm::vec3 max{0.0f};
+};
+Bounds mesh_bounds(const Mesh& mesh);
+
+} // namespace pelt::engine

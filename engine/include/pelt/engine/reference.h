@@ -1,0 +1,230 @@
+#pragma once
+
+// The ground truth the shell renderer is measured against (docs/accuracy.md "Reference renderer"): the
+// same scene rendered on the CPU with none of PRT's approximations. Each view ray is marched through the
+// fur volume in shell space (height above the skin along the normal, UV tiled); the light arriving at each
+// sample is the integral of the unprojected sources (directional lights and an environment map) times the
+// transmittance along the exact straight light ray through the same medium, T = exp(-r sum rho l)
+// (docs/bake.md "Stage 2"), with no SH truncation, no lobe fit and no shell slicing; the samples are
+// composited front to back with the medium's opacity over the opaque skin. Slow by design (seconds for a
+// thumbnail, minutes for a full image), multi-threaded.
+//
+// Only the built-in meshes (make_plane, make_sphere, make_torus) are supported: their shell space has a
+// closed form, world point p(u, v, h) = S(u, v) + h * fur_length * N(u, v).
+
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <span>
+#include <string_view>
+#include <vector>
+
+#include <glm/mat3x3.hpp>
+#include <glm/mat4x4.hpp>
+#include <glm/vec2.hpp>
+#include <glm/vec3.hpp>
+#include <glm/vec4.hpp>
+
+#include "pelt/bake/bake_result.h"
+#include "pelt/engine/lighting.h"
+#include "pelt/engine/scene_defaults.h"
+
+namespace pelt::engine {
+
+// A built-in mesh as a closed-form surface, with make_builtin's dimensions by default.
+struct ReferenceSurface {
+    enum class Kind { plane, sphere, torus };
+    Kind kind = Kind::plane;
+    float size = 2.0f;         // plane: side length (make_plane)
+    float radius = 1.0f;       // sphere (make_sphere)
+    float major_radius = 1.0f; // torus (make_torus)
+    float minor_radius = 0.4f;
+};
+
+// "plane", "sphere" or "torus" with make_builtin's dimensions. Anything else (a glTF file) throws
+// pelt::Error: a general mesh has no closed-form map from a world point to shell space.
+ReferenceSurface reference_surface(std::string_view mesh_name);
+
+// The lighting as its unprojected sources.
+struct ReferenceLighting {
+    std::vector<DirectionalSource> lights;
+    std::optional<EnvironmentMap> environment; // equirectangular, docs/lighting.md "Orientation"
+    // Radiance from direction w is the map's at rotation^T w (rotate_lighting's convention: light that
+    // arrived from d arrives from rotation * d). Orthonormal with determinant +1.
+    glm::mat3 environment_rotation{1.0f};
+};
+
+// The sources of default_lighting() (pelt/engine/scene_defaults.h): default_sun() under builtin_sky().
+ReferenceLighting default_reference_lighting();
+
+// How the medium's density is read at a volume point (docs/accuracy.md "Reference renderer").
+enum class DensityFilter {
+    bilinear, // as the shells sample it: bilinear in x, y (wrapping), the level containing z (the default)
+    nearest,  // the voxel containing the point: the medium of the bake's transfer traversal
+};
+
+struct ReferenceScene {
+    ReferenceSurface surface;
+    glm::mat4 view_projection{1.0f};     // world -> Vulkan clip space (y down, depth 0..1), as Frame's
+    float fur_length = 0.1f;             // Frame::fur_length (the model matrix is the identity)
+    glm::vec2 tiling{1.0f};              // Frame::tiling
+    glm::vec3 albedo = default_albedo(); // Frame::albedo
+    ReferenceLighting lighting;
+    glm::vec4 background{0.02f, 0.02f, 0.025f, 1.0f}; // opaque, as `pelt render`'s
+};
+
+struct ReferenceOptions {
+    uint32_t directions = 1024;      // Fibonacci directions over the sphere for the environment
+    float step = 0.25f;              // a march chord moves at most this many voxels along each volume axis
+    float max_optical_step = 0.1f;   // and a view chord's optical depth r * integral rho dl is at most this
+    float min_transmittance = 1e-6f; // a light ray below this is counted as blocked; a view ray ends there
+    DensityFilter density = DensityFilter::bilinear;
+    // 0: the reference. n > 0: a diagnostic that composites n shells the way the shell renderer does (shell i
+    // at height (i + 1) / n, level shell_level(i, n, Z), alpha = clamp(density, 0, 1), the skin lit as level
+    // 0's voxel centre) but lights each with the exact incident light at its level's voxel-centre height
+    // instead of the SH lobes: it separates PRT's slicing from its SH approximation (docs/accuracy.md).
+    // Plane and sphere only.
+    uint32_t shells = 0;
+    // The diagnostic's shell opacity (the shell renderer's ShellOpacity): the coverage alpha = clamp(density,
+    // 0, 1), or the medium's, 1 - exp(-r density l) with l the view ray's volume path through the shell's
+    // 1/n of the fur (measured from the exact local geometry, not shell_medium_opacity's mean anisotropy).
+    enum class ShellOpacity { coverage, medium };
+    ShellOpacity shell_opacity = ShellOpacity::coverage;
+    // Called with the fraction of rows done, from the rendering threads (one at a time).
+    std::function<void(double)> progress;
+};
+
+// Linear premultiplied RGBA per pixel, row-major, top row first (alpha 1: the background is opaque), and
+// which pixels' rays met the fur region or the skin.
+struct ReferenceImage {
+    uint32_t width = 0;
+    uint32_t height = 0;
+    std::vector<glm::vec4> rgba;
+    std::vector<uint8_t> covered;
+};
+
+// Where a world point sits in shell space: (u, v) on the skin below it and the height h above the skin
+// in units of fur_length (0 at the skin, 1 at the fur's outer boundary). in_domain is false off the
+// plane's square (closed meshes: always true).
+struct ShellPoint {
+    double u = 0.0;
+    double v = 0.0;
+    double h = 0.0;
+    bool in_domain = true;
+};
+
+// What one view ray returns: linear radiance (the background included where the ray reaches it), whether
+// it met the fur region or the skin, and whether it ended on the skin.
+struct RaySample {
+    glm::dvec3 radiance{0.0};
+    double transmittance = 1.0; // of the fur along the ray (0 when it ended on the skin)
+    bool covered = false;
+    bool hit_skin = false;
+};
+
+class ReferenceRenderer {
+public:
+    // Throws pelt::Error naming the field for a malformed bake (arrays not matching its config), a
+    // non-positive or non-finite fur length, tiling or option, or a bad environment map or rotation.
+    ReferenceRenderer(const ReferenceScene& scene, const bake::BakeResult& bake,
+                      const ReferenceOptions& options = {});
+
+    // The closed-form shell space of the surface and its inverse.
+    ShellPoint shell_point(glm::dvec3 p) const;
+    glm::dvec3 world_point(double u, double v, double h) const;
+    // The skin's unit normal under p.
+    glm::dvec3 skin_normal(glm::dvec3 p) const;
+    // The medium's volume coordinates (x, y unwrapped: u * tiling.x * tile, v * tiling.y * tile;
+    // z = clamp(h, 0, 1) * height).
+    glm::dvec3 volume_point(const ShellPoint& s) const;
+
+    // T(p, w) along the straight world ray from p towards w (unit): exp(-r integral rho dl) with dl in
+    // volume units, 0 where the ray meets the skin (transfer.below = opaque) or falls below
+    // min_transmittance. `on_skin`: p is on the skin, and a ray not above its tangent plane is blocked
+    // (opaque) as the bake's level 0 assumes.
+    double transmittance(glm::dvec3 p, glm::dvec3 w, bool on_skin = false) const;
+    // The light arriving at p: integral of L(w) T(p, w) dw over the lights and the environment (RGB).
+    glm::dvec3 incident(glm::dvec3 p, bool on_skin = false) const;
+    // One view ray o + t d (d unit), t in [t_min, t_max].
+    RaySample trace(glm::dvec3 origin, glm::dvec3 direction, double t_min, double t_max) const;
+    // Every pixel's ray through its centre (the rasterizer's sample point) by unprojecting
+    // scene.view_projection; rows in parallel (pelt::parallel_for).
+    ReferenceImage render(uint32_t width, uint32_t height) const;
+
+    // Exposed for tests: the light march through the general code path (adaptive chords), which the plane
+    // otherwise replaces with one exact chord.
+    double transmittance_marched(glm::dvec3 p, glm::dvec3 w, bool on_skin = false) const;
+
+private:
+    struct Interval {
+        double t0;
+        double t1;
+        bool ends_on_skin;
+    };
+    struct Chord {
+        double depth = 0.0;    // integral rho dl over the chord, volume units
+        double centroid = 0.5; // where its emission is centred, as a fraction of the chord
+    };
+    void intervals(glm::dvec3 o, glm::dvec3 d, double t_min, double t_max, bool stop_at_skin,
+                   std::vector<Interval>& out) const;
+    void torus_intervals(glm::dvec3 o, glm::dvec3 d, double t_min, double t_max, bool stop_at_skin,
+                         std::vector<Interval>& out) const;
+    glm::dvec3 chord_end(const ShellPoint& s0, glm::dvec3 q0, const ShellPoint& s1) const;
+    double volume_stretch(glm::dvec3 dq) const;
+    template <bool Emission>
+    Chord chord(glm::dvec3 q0, glm::dvec3 q1, double limit) const;
+    double march_depth(glm::dvec3 o, glm::dvec3 d, double t0, double t1, double limit) const;
+    double transmittance_impl(glm::dvec3 p, glm::dvec3 w, bool on_skin, bool exact_plane) const;
+    RaySample trace_shells(glm::dvec3 origin, glm::dvec3 direction, double t_min, double t_max) const;
+    double density_at(double x, double y, uint32_t level) const;
+
+    ReferenceScene scene_;
+    ReferenceOptions options_;
+    uint32_t size_x_ = 0;
+    uint32_t size_y_ = 0;
+    uint32_t size_z_ = 0;
+    glm::dvec3 cell_{0.0};
+    double height_ = 0.0;
+    double extinction_ = 0.0;
+    bool below_open_ = false;
+    bool empty_ = false;      // every density 0
+    int top_empty_level_ = 0; // the levels from this one up hold no density
+    std::vector<float> density_;
+    std::vector<glm::dvec3> env_directions_; // Fibonacci directions with non-zero radiance
+    std::vector<glm::dvec3> env_radiance_;   // their radiance times 4 pi / N
+    std::vector<glm::dvec3> light_directions_;
+    std::vector<glm::dvec3> light_power_; // pi * E
+    double min_chord_ = 0.0;              // world units
+    double nominal_chord_ = 0.0;
+    glm::dvec3 bound_centre_{0.0};
+    double bound_radius_ = 0.0;
+};
+
+// ReferenceRenderer(scene, bake, options).render(width, height).
+ReferenceImage render_reference(const ReferenceScene& scene, const bake::BakeResult& bake, uint32_t width,
+                                uint32_t height, const ReferenceOptions& options = {});
+
+// The reference image as RGBA16F texels (render_to_image's format), for encode_srgb8 and write_exr.
+std::vector<std::byte> to_rgba16f(const ReferenceImage& image);
+
+// PSNR of an RGBA16F image (a PRT render of the same size) against the reference, over RGB, on the whole
+// image and on the reference's covered pixels: in 8-bit sRGB (encode_srgb8 of both, peak 255) and in
+// linear radiance (peak 1). Infinite where identical.
+struct ImageComparison {
+    double psnr_srgb8 = 0.0;
+    double psnr_linear = 0.0;
+    double psnr_srgb8_covered = 0.0;
+    double psnr_linear_covered = 0.0;
+    double max_abs_srgb8 = 0.0; // over covered pixels, 1/255 steps
+    double mean_linear = 0.0;   // mean linear radiance of the covered pixels: image, reference
+    double mean_linear_reference = 0.0;
+    size_t covered_pixels = 0;
+};
+ImageComparison compare_with_reference(std::span<const std::byte> rgba16f, const ReferenceImage& reference);
+
+// |srgb8(image) - srgb8(reference)| * scale per channel, clamped to 255, opaque (RGBA8 for write_png).
+std::vector<std::byte> error_image(std::span<const std::byte> rgba16f, const ReferenceImage& reference,
+                                   float scale);
+
+} // namespace pelt::engine

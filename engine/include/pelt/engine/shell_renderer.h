@@ -1,0 +1,192 @@
+#pragma once
+
+// The headless-first shell renderer (docs/rendering.md "Shell renderer"): the skin (the mesh, opaque) and
+// n shells (one instanced draw, premultiplied alpha, inner to outer) shaded per fragment with the fur's
+// PRT lobes (shaders/render/shell.vert, shell.frag). It records into the caller's command buffer and
+// attachments, so a host engine embeds it as one more pass.
+
+#include <compare>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <utility>
+#include <vector>
+
+#include <glm/mat4x4.hpp>
+#include <glm/vec2.hpp>
+#include <glm/vec3.hpp>
+#include <glm/vec4.hpp>
+#include <vulkan/vulkan.h>
+
+#include "pelt/engine/fur_asset.h"
+#include "pelt/engine/lighting.h"
+#include "pelt/engine/mesh.h"
+#include "pelt/engine/scene_defaults.h"
+#include "pelt/gpu/buffer.h"
+#include "pelt/gpu/image.h"
+#include "pelt/gpu/pipeline.h"
+#include "pelt/gpu/timestamps.h"
+
+namespace pelt::gpu {
+class Context;
+}
+
+namespace pelt::engine {
+
+// A mesh's vertices on the GPU, interleaved as shaders/common/shell_interface.h's ShellVertex
+// (position xyz, normal xyz, tangent xyzw, uv: 48 bytes), and its uint32 indices. Move-only.
+class MeshGpu {
+public:
+    // Throws pelt::Error when the mesh's arrays differ in length, it has no triangles, an index is out of
+    // range or a vertex holds a NaN or infinity (naming the vertex).
+    MeshGpu(const gpu::Context& ctx, const Mesh& mesh);
+
+    const gpu::Buffer& vertices() const { return vertices_; }
+    const gpu::Buffer& indices() const { return indices_; }
+    uint32_t index_count() const { return index_count_; }
+    // The object-space bounding box of the positions.
+    glm::vec3 bounds_min() const { return bounds_min_; }
+    glm::vec3 bounds_max() const { return bounds_max_; }
+    // uv_scale(mesh) (pelt/engine/mesh.h): the mean world length of a unit of u and of v.
+    glm::vec2 uv_scale() const { return uv_scale_; }
+
+private:
+    gpu::Buffer vertices_;
+    gpu::Buffer indices_;
+    uint32_t index_count_ = 0;
+    glm::vec3 bounds_min_{0.0f};
+    glm::vec3 bounds_max_{0.0f};
+    glm::vec2 uv_scale_{0.0f};
+};
+
+// Where to draw: the caller's attachments, colour in COLOR_ATTACHMENT_OPTIMAL and depth in
+// DEPTH_ATTACHMENT_OPTIMAL when record() runs (they stay there). With `clear`, both are cleared at the
+// start of rendering (depth to 1); otherwise their contents are kept (several meshes into one target).
+struct DrawTarget {
+    VkImageView color = VK_NULL_HANDLE;
+    VkImageView depth = VK_NULL_HANDLE;
+    VkExtent2D extent{0, 0};
+    bool clear = false;
+    glm::vec4 clear_color{0.0f}; // premultiplied RGBA
+};
+
+enum class ShellShading {
+    prt,  // shade_prt with the shell level's lobes (shaders/common/shading.h)
+    fill, // density only, as premultiplied grey: the fill-rate floor of the shell pass
+};
+
+// How a fragment evaluates each lobe's band of the lighting (docs/rendering.md "Per-fragment cost", with the
+// measured times and errors). All three compute the same sum; table approximates it.
+enum class ShellEvaluation {
+    full,  // every band's basis functions per lobe, band l's kept (the baseline)
+    band,  // band l's 2l + 1 basis functions only (shade_prt, shaders/common/shading.h)
+    table, // a bilinear fetch per lobe from the band table, rebuilt when the lighting changes
+};
+
+// A shell's alpha (docs/rendering.md "Shell opacity").
+enum class ShellOpacity {
+    // The medium's: 1 - exp(-r rho l) with l the view ray's volume path through the slab of height / n the
+    // shell stands for (shaders/common/shell_interface.h shell_medium_opacity). The fur's opacity along
+    // the view is then the bake's medium's whatever the view and the shell count n.
+    medium,
+    // The paper's: alpha = min(density, 1), the level's coverage, whatever the view and n (n shells per Z
+    // levels composite Z / n times the fur's coverage, docs/rendering.md).
+    coverage,
+};
+
+// One draw's parameters; the defaults in one place.
+struct Frame {
+    glm::mat4 view_projection{1.0f};     // world -> Vulkan clip space (y down, depth 0..1)
+    glm::mat4 model{1.0f};               // object -> world
+    ShLighting lighting;                 // 1..8 bands; uploaded by record() (vkCmdUpdateBuffer)
+    glm::vec3 albedo = default_albedo(); // reflectance rho / pi (docs/rendering.md)
+    uint32_t shells = 16;                // n; 0 draws the skin alone
+    float fur_length = 0.1f;             // object-space offset of the outermost shell
+    glm::vec2 tiling{1.0f};              // fur tiles per unit of uv
+    ShellShading shading = ShellShading::prt;
+    // The default is on the measured fronts of time against error (docs/accuracy.md "f. Per-fragment
+    // evaluation", docs/rendering.md "Measured"): the table for bands 2 and up, band 1 evaluated.
+    ShellEvaluation evaluation = ShellEvaluation::table;
+    // Under ShellEvaluation::table, bands 1 .. table_from-1 are still evaluated (band, not fetched).
+    uint32_t table_from = 2;
+    // The default, medium, is the one measured closest to the reference renderer (docs/accuracy.md).
+    ShellOpacity opacity = ShellOpacity::medium;
+};
+
+// What band_table.comp writes for `lighting` truncated to `bands` (its CPU twin, in float): layer-major,
+// SHELL_TABLE_SIZE x SHELL_TABLE_SIZE texels (row-major) per band l = 1 .. bands-1, each (sum_m Y_lm(d)
+// L_lm, 0) at the texel's direction d (shaders/common/shell_interface.h). Throws pelt::Error for bands
+// outside 2 .. 8.
+std::vector<glm::vec4> band_table_cpu(const ShLighting& lighting, uint32_t bands);
+
+// Optional GPU timing of record()'s two passes. With either timer set, record() splits its rendering in
+// two (the skin, then the shells loading the skin's attachments) and brackets each with the timer's
+// timestamps: a binning rasterizer such as lavapipe runs a whole rendering scope at once, so timestamps
+// inside one scope would not separate the passes. Collect the timers after the submission completes.
+struct PassTimers {
+    gpu::GpuTimer* skin = nullptr;
+    gpu::GpuTimer* shells = nullptr;
+    // Brackets the lighting's work before the rendering: the band table's rebuild when the lighting
+    // changed, nothing otherwise (an interval of about 0): what rebuilding only on a change saves.
+    gpu::GpuTimer* lighting = nullptr;
+};
+
+class ShellRenderer {
+public:
+    // color_format: VK_FORMAT_R8G8B8A8_UNORM or VK_FORMAT_R16G16B16A16_SFLOAT; depth_format:
+    // VK_FORMAT_D32_SFLOAT. Throws pelt::Error for another format. Pipelines are built on first use.
+    // Move-only; the context must outlive it.
+    ShellRenderer(const gpu::Context& ctx, VkFormat color_format, VkFormat depth_format);
+
+    // Records, into `cmd` (outside any rendering): the upload of the frame's uniforms, then one
+    // vkCmdBeginRendering into the target with the skin and, when frame.shells > 0, the shells. The fur's
+    // textures must be in SHADER_READ_ONLY_OPTIMAL (as FurAsset leaves them). Successive records into
+    // one command buffer (or into command buffers submitted in order) are ordered by barriers on the
+    // renderer's uniform buffer; the buffers must outlive the command buffer's execution.
+    void record(VkCommandBuffer cmd, const DrawTarget& target, const MeshGpu& mesh, const FurAsset& fur,
+                const Frame& frame, const PassTimers& timers = {});
+
+    VkFormat color_format() const { return color_format_; }
+    // The band table (for tests and tools): RGBA32F, SHELL_TABLE_SIZE^2 texels per layer, layer l - 1 for
+    // band l, in GENERAL layout; holds the lighting of the last record() that used it.
+    gpu::Image& band_table() { return band_table_; }
+    VkFormat depth_format() const { return depth_format_; }
+
+private:
+    // The specialization constants of one shell pipeline (shaders/common/shell_interface.h SHELL_SPEC_*).
+    struct PipelineKey {
+        int pass;
+        int axes;
+        int bands;
+        int evaluation;
+        int table_from;
+        int opacity;
+        auto operator<=>(const PipelineKey&) const = default;
+    };
+    VkPipeline pipeline(const PipelineKey& key);
+    // Records the band table's rebuild when `frame` needs the table and its lighting differs from the
+    // table's (after the uniform upload, before rendering).
+    void record_band_table(VkCommandBuffer cmd, const Frame& frame, uint32_t bands);
+    // The uniform block's update, ordered after the previous record's reads and before this one's.
+    void record_uniforms(VkCommandBuffer cmd, const Frame& frame, const FurAsset& fur);
+    // The skin, then the shells (in two rendering scopes when timed).
+    void record_passes(VkCommandBuffer cmd, const DrawTarget& target, const MeshGpu& mesh,
+                       const FurAsset& fur, const Frame& frame, VkPipeline skin, VkPipeline shells,
+                       const PassTimers& timers);
+
+    const gpu::Context* ctx_;
+    VkFormat color_format_;
+    VkFormat depth_format_;
+    gpu::PipelineLayout layout_;
+    std::map<PipelineKey, gpu::Owned<VkPipeline>> pipelines_;
+    gpu::Buffer frame_buffer_; // ShellFrame (uniform)
+    // The band table (shaders/common/shell_interface.h), in GENERAL layout from construction on, its
+    // compute pipelines by band count, and the lighting it holds (bands 0: never built).
+    gpu::Image band_table_;
+    gpu::Sampler table_sampler_;
+    gpu::PipelineLayout table_layout_;
+    std::map<int, gpu::Owned<VkPipeline>> table_pipelines_;
+    ShLighting table_lighting_;
+};
+
+} // namespace pelt::engine

@@ -1,0 +1,1025 @@
+// The reference renderer (docs/accuracy.md "Reference renderer"): the fur as a participating medium in
+// shell space, view rays marched and composited front to back, light rays traced exactly through the same
+// medium to the unprojected sources. Everything here is double precision; the density is the bake's
+// float32 volume.
+#include "pelt/engine/reference.h"
+#include "pelt/engine/scene_defaults.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <limits>
+#include <mutex>
+#include <numbers>
+#include <string>
+
+#include <glm/glm.hpp>
+#include <glm/gtc/packing.hpp>
+
+#include "common/cxx.h"
+#include "pelt/bake/sampling.h"
+#include "pelt/core/error.h"
+#include "pelt/core/parallel.h"
+#include "pelt/engine/offscreen.h"
+
+namespace pelt::engine {
+
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+constexpr double kInfinity = std::numeric_limits<double>::infinity();
+
+void require(bool ok, const std::string& message) {
+    if (!ok) {
+        throw Error("reference: " + message);
+    }
+}
+
+bool finite(glm::dvec3 v) {
+    return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
+}
+
+// x mod n in [0, n).
+int wrap(int x, int n) {
+    const int r = x % n;
+    return r < 0 ? r + n : r;
+}
+
+// A parameter difference across a periodic seam (u or v of a closed surface), in (-1/2, 1/2].
+double seam_difference(double d) {
+    return d > 0.5 ? d - 1.0 : (d <= -0.5 ? d + 1.0 : d);
+}
+
+// Where, as a fraction of a piece of optical depth x with constant density, the emission
+// integral_0^1 e^(-x s) s ds / integral_0^1 e^(-x s) ds of the piece is centred (1/2 as x -> 0).
+double emission_centre(double x) {
+    if (x < 1e-3) {
+        return 0.5 - x / 12.0;
+    }
+    return 1.0 / x - std::exp(-x) / -std::expm1(-x);
+}
+
+} // namespace
+
+ReferenceSurface reference_surface(std::string_view mesh_name) {
+    ReferenceSurface surface;
+    if (mesh_name == "plane") {
+        surface.kind = ReferenceSurface::Kind::plane;
+    } else if (mesh_name == "sphere") {
+        surface.kind = ReferenceSurface::Kind::sphere;
+    } else if (mesh_name == "torus") {
+        surface.kind = ReferenceSurface::Kind::torus;
+    } else {
+        throw Error("reference: the reference renderer supports the built-in meshes plane, sphere and torus, "
+                    "not '" +
+                    std::string(mesh_name) + "' (a general mesh has no closed-form shell space)");
+    }
+    return surface;
+}
+
+ReferenceLighting default_reference_lighting() {
+    ReferenceLighting lighting;
+    lighting.lights.push_back(default_sun());
+    lighting.environment = builtin_sky();
+    return lighting;
+}
+
+namespace {
+
+// Refuses a scene, bake or options the renderer cannot integrate, naming the field.
+void check_reference_inputs(const ReferenceScene& scene, const bake::BakeResult& bake,
+                            const ReferenceOptions& options) {
+    const auto& volume = bake.config.volume;
+    require(volume.size[0] >= 1 && volume.size[1] >= 1 && volume.size[2] >= 1,
+            "volume.size must be at least 1 in each axis");
+    require(bake.density.size() == bake.config.voxel_count(),
+            "the bake's density has " + std::to_string(bake.density.size()) + " voxels, volume.size needs " +
+                std::to_string(bake.config.voxel_count()));
+    require(std::isfinite(volume.tile) && volume.tile > 0.0f && std::isfinite(volume.height) &&
+                volume.height > 0.0f,
+            "volume.tile and volume.height must be finite and > 0");
+    require(std::isfinite(bake.config.transfer.extinction) && bake.config.transfer.extinction >= 0.0f,
+            "transfer.extinction must be finite and >= 0");
+    for (const float rho : bake.density) {
+        require(std::isfinite(rho) && rho >= 0.0f, "the bake's density must be finite and >= 0");
+    }
+    require(std::isfinite(scene.fur_length) && scene.fur_length > 0.0f, "fur_length must be finite and > 0");
+    require(std::isfinite(scene.tiling.x) && std::isfinite(scene.tiling.y) && scene.tiling.x > 0.0f &&
+                scene.tiling.y > 0.0f,
+            "tiling must be finite and > 0");
+    require(finite(glm::dvec3(scene.albedo)), "albedo must be finite");
+    const ReferenceSurface& s = scene.surface;
+    switch (s.kind) {
+    case ReferenceSurface::Kind::plane:
+        require(std::isfinite(s.size) && s.size > 0.0f, "the plane's size must be finite and > 0");
+        break;
+    case ReferenceSurface::Kind::sphere:
+        require(std::isfinite(s.radius) && s.radius > 0.0f, "the sphere's radius must be finite and > 0");
+        break;
+    case ReferenceSurface::Kind::torus:
+        require(std::isfinite(s.major_radius) && std::isfinite(s.minor_radius) && s.minor_radius > 0.0f &&
+                    s.minor_radius + scene.fur_length < s.major_radius,
+                "the torus needs 0 < minor_radius and minor_radius + fur_length < major_radius");
+        break;
+    }
+    require(options.directions >= 1 && options.directions <= (1u << 20), "directions must be in [1, 2^20]");
+    require(std::isfinite(options.step) && options.step > 0.0f && options.step <= 1.0f,
+            "step must be in (0, 1] voxels");
+    require(std::isfinite(options.max_optical_step) && options.max_optical_step > 0.0f,
+            "max_optical_step must be finite and > 0");
+    require(options.min_transmittance >= 0.0f && options.min_transmittance < 1.0f,
+            "min_transmittance must be in [0, 1)");
+    require(options.shells <= 1024, "shells must be at most 1024");
+    require(options.shells == 0 || s.kind != ReferenceSurface::Kind::torus,
+            "the shell diagnostic supports the plane and the sphere");
+}
+
+// The environment map as weighted samples at `count` Fibonacci directions (zero-radiance ones dropped).
+void sample_environment(const EnvironmentMap& map, const glm::mat3& rotation_matrix, uint32_t count,
+                        std::vector<glm::dvec3>& directions, std::vector<glm::dvec3>& radiance_samples) {
+    require(map.width >= 2 && map.width == 2 * map.height &&
+                map.pixels.size() == size_t(map.width) * map.height,
+            "the environment map must be 2:1 with width * height pixels");
+    const glm::dmat3 rotation(rotation_matrix);
+    const glm::dmat3 gram = glm::transpose(rotation) * rotation;
+    double worst = std::abs(glm::determinant(rotation) - 1.0);
+    for (int c = 0; c < 3; ++c) {
+        for (int r = 0; r < 3; ++r) {
+            worst = std::max(worst, std::abs(gram[c][r] - (c == r ? 1.0 : 0.0)));
+        }
+    }
+    require(worst <= 1e-4, "the environment rotation must be orthonormal with determinant +1");
+    const glm::dmat3 to_map = glm::transpose(rotation);
+    const double weight = 4.0 * kPi / count;
+    for (const glm::vec3& direction : pelt::fibonacci_sphere(count)) {
+        const glm::dvec3 w = glm::normalize(glm::dvec3(direction));
+        // The map as the piecewise-constant function over its pixels that project_environment_*
+        // integrates: the pixel containing the direction (docs/lighting.md "Orientation").
+        const glm::dvec3 m = to_map * w;
+        const double theta = std::acos(std::clamp(m.z, -1.0, 1.0));
+        double phi = std::atan2(m.y, m.x);
+        if (phi < 0.0) {
+            phi += 2.0 * kPi;
+        }
+        const uint32_t row = std::min(map.height - 1, uint32_t(theta / kPi * map.height));
+        const uint32_t column = std::min(map.width - 1, uint32_t(phi / (2.0 * kPi) * map.width));
+        const glm::dvec3 radiance(map.pixels[size_t(row) * map.width + column]);
+        require(finite(radiance), "the environment map must be finite");
+        if (radiance != glm::dvec3(0.0)) {
+            directions.push_back(w);
+            radiance_samples.push_back(weight * radiance);
+        }
+    }
+}
+
+} // namespace
+
+ReferenceRenderer::ReferenceRenderer(const ReferenceScene& scene, const bake::BakeResult& bake,
+                                     const ReferenceOptions& options)
+    : scene_(scene), options_(options) {
+    check_reference_inputs(scene, bake, options);
+    const auto& volume = bake.config.volume;
+    size_x_ = volume.size[0];
+    size_y_ = volume.size[1];
+    size_z_ = volume.size[2];
+    const ReferenceSurface& s = scene.surface;
+    density_ = bake.density;
+    cell_ = glm::dvec3(double(volume.tile) / size_x_, double(volume.tile) / size_y_,
+                       double(volume.height) / size_z_);
+    height_ = volume.height;
+    extinction_ = bake.config.transfer.extinction;
+    below_open_ = bake.config.transfer.below == bake::Below::open;
+
+    for (const DirectionalSource& light : scene.lighting.lights) {
+        const glm::dvec3 d(light.direction);
+        const double length = glm::length(d);
+        require(finite(d) && length > 0.0, "a directional light's direction must be finite and non-zero");
+        require(finite(glm::dvec3(light.radiance)), "a directional light's radiance must be finite");
+        light_directions_.push_back(d / length);
+        light_power_.push_back(kPi * glm::dvec3(light.radiance));
+    }
+    if (const auto& map = scene.lighting.environment) {
+        sample_environment(*map, scene.lighting.environment_rotation, options.directions, env_directions_,
+                           env_radiance_);
+    }
+    // The world size of a voxel at the surface's nominal scale (the plane's, the sphere's equator, the
+    // torus's tube centre): what the first chord of a march starts from.
+    const double length = scene.fur_length;
+    glm::dvec2 uv_length(1.0);
+    switch (s.kind) {
+    case ReferenceSurface::Kind::plane:
+        uv_length = glm::dvec2(s.size);
+        bound_radius_ = std::sqrt(0.5 * double(s.size) * s.size + length * length);
+        break;
+    case ReferenceSurface::Kind::sphere:
+        uv_length = glm::dvec2(2.0 * kPi * s.radius, kPi * s.radius);
+        bound_radius_ = s.radius + length;
+        break;
+    case ReferenceSurface::Kind::torus:
+        uv_length = glm::dvec2(2.0 * kPi * s.major_radius, 2.0 * kPi * s.minor_radius);
+        bound_radius_ = double(s.major_radius) + s.minor_radius + length;
+        break;
+    }
+    const double world_cell = std::min({uv_length.x / (double(scene.tiling.x) * size_x_),
+                                        uv_length.y / (double(scene.tiling.y) * size_y_), length / size_z_});
+    nominal_chord_ = options.step * world_cell;
+    // Near the sphere's poles the u direction of shell space degenerates (every tile's column meets
+    // there) and a chord of `step` voxels shrinks towards zero length; a floor keeps the march finite
+    // there, at the price of straight volume chords longer than `step` within about a voxel of the axis.
+    min_chord_ = 0.05 * nominal_chord_;
+    empty_ = std::all_of(density_.begin(), density_.end(), [](float rho) { return rho == 0.0f; });
+    top_empty_level_ = int(size_z_);
+    const size_t level_size = size_t(size_x_) * size_y_;
+    while (top_empty_level_ > 0 && std::all_of(density_.begin() + (top_empty_level_ - 1) * level_size,
+                                               density_.begin() + top_empty_level_ * level_size,
+                                               [](float rho) { return rho == 0.0f; })) {
+        --top_empty_level_;
+    }
+}
+
+ShellPoint ReferenceRenderer::shell_point(glm::dvec3 p) const {
+    const ReferenceSurface& s = scene_.surface;
+    const double length = scene_.fur_length;
+    ShellPoint out;
+    switch (s.kind) {
+    case ReferenceSurface::Kind::plane:
+        out.u = p.x / s.size + 0.5;
+        out.v = p.y / s.size + 0.5;
+        out.h = p.z / length;
+        out.in_domain = out.u >= 0.0 && out.u <= 1.0 && out.v >= 0.0 && out.v <= 1.0;
+        break;
+    case ReferenceSurface::Kind::sphere: {
+        const double r = glm::length(p);
+        out.h = (r - s.radius) / length;
+        double u = std::atan2(p.y, p.x) / (2.0 * kPi);
+        out.u = u < 0.0 ? u + 1.0 : u;
+        out.v = r > 0.0 ? 1.0 - std::acos(std::clamp(p.z / r, -1.0, 1.0)) / kPi : 0.5;
+        break;
+    }
+    case ReferenceSurface::Kind::torus: {
+        const double radial = std::hypot(p.x, p.y);
+        const double a = radial - s.major_radius;
+        double u = std::atan2(p.y, p.x) / (2.0 * kPi);
+        out.u = u < 0.0 ? u + 1.0 : u;
+        double v = std::atan2(p.z, a) / (2.0 * kPi);
+        out.v = v < 0.0 ? v + 1.0 : v;
+        out.h = (std::hypot(a, p.z) - s.minor_radius) / length;
+        break;
+    }
+    }
+    return out;
+}
+
+glm::dvec3 ReferenceRenderer::world_point(double u, double v, double h) const {
+    const ReferenceSurface& s = scene_.surface;
+    const double offset = h * scene_.fur_length;
+    switch (s.kind) {
+    case ReferenceSurface::Kind::plane:
+        return {(u - 0.5) * s.size, (v - 0.5) * s.size, offset};
+    case ReferenceSurface::Kind::sphere: {
+        const double phi = 2.0 * kPi * u;
+        const double theta = kPi * (1.0 - v);
+        const glm::dvec3 n(std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi), std::cos(theta));
+        return (s.radius + offset) * n;
+    }
+    case ReferenceSurface::Kind::torus: {
+        const double phi = 2.0 * kPi * u;
+        const double psi = 2.0 * kPi * v;
+        const glm::dvec3 radial(std::cos(phi), std::sin(phi), 0.0);
+        const glm::dvec3 n = std::cos(psi) * radial + glm::dvec3(0.0, 0.0, std::sin(psi));
+        return double(s.major_radius) * radial + (s.minor_radius + offset) * n;
+    }
+    }
+    return glm::dvec3(0.0);
+}
+
+glm::dvec3 ReferenceRenderer::skin_normal(glm::dvec3 p) const {
+    const ReferenceSurface& s = scene_.surface;
+    switch (s.kind) {
+    case ReferenceSurface::Kind::plane:
+        return {0.0, 0.0, 1.0};
+    case ReferenceSurface::Kind::sphere: {
+        const double r = glm::length(p);
+        return r > 0.0 ? p / r : glm::dvec3(0.0, 0.0, 1.0);
+    }
+    case ReferenceSurface::Kind::torus: {
+        const double radial = std::hypot(p.x, p.y);
+        const glm::dvec3 outward =
+            radial > 0.0 ? glm::dvec3(p.x, p.y, 0.0) / radial : glm::dvec3(1.0, 0.0, 0.0);
+        const glm::dvec3 n = (radial - s.major_radius) * outward + glm::dvec3(0.0, 0.0, p.z);
+        const double length = glm::length(n);
+        return length > 0.0 ? n / length : outward;
+    }
+    }
+    return {0.0, 0.0, 1.0};
+}
+
+glm::dvec3 ReferenceRenderer::volume_point(const ShellPoint& s) const {
+    const double tile = cell_.x * size_x_;
+    return {s.u * scene_.tiling.x * tile, s.v * double(scene_.tiling.y) * cell_.y * size_y_,
+            std::clamp(s.h, 0.0, 1.0) * height_};
+}
+
+// The volume point of s1 continued from (s0, q0) across the closed surfaces' uv seams, so that a chord's
+// volume vector is the short way round (its world length is a fraction of a voxel).
+glm::dvec3 ReferenceRenderer::chord_end(const ShellPoint& s0, glm::dvec3 q0, const ShellPoint& s1) const {
+    const ReferenceSurface::Kind kind = scene_.surface.kind;
+    double du = s1.u - s0.u;
+    double dv = s1.v - s0.v;
+    if (kind != ReferenceSurface::Kind::plane) {
+        du = seam_difference(du);
+    }
+    if (kind == ReferenceSurface::Kind::torus) {
+        dv = seam_difference(dv);
+    }
+    return {q0.x + du * scene_.tiling.x * cell_.x * size_x_,
+            q0.y + dv * double(scene_.tiling.y) * cell_.y * size_y_, std::clamp(s1.h, 0.0, 1.0) * height_};
+}
+
+double ReferenceRenderer::volume_stretch(glm::dvec3 dq) const {
+    return std::max({std::abs(dq.x) / cell_.x, std::abs(dq.y) / cell_.y, std::abs(dq.z) / cell_.z});
+}
+
+// integral rho dl along the straight volume segment q0 -> q1 (volume units), exactly: the segment is cut
+// where it crosses the cell boundaries of the density's reconstruction (voxel faces for nearest; texel
+// centre lines in x, y and level faces in z for bilinear), and on each piece the density is constant
+// (nearest) or bilinear along a line, a quadratic that Simpson's rule integrates exactly. Stops once the
+// depth exceeds `limit`. With Emission, also where the chord's emission (density times the view
+// transmittance from the chord's start, each piece taken as constant) is centred.
+// Long: one exact walk over the reconstruction's cells; its per-axis state (next crossing, advance, step)
+// and running sums are shared by every piece, and split into helpers they would be passed around whole.
+template <bool Emission>
+ReferenceRenderer::Chord ReferenceRenderer::chord(glm::dvec3 q0, glm::dvec3 q1, double limit) const {
+    Chord out;
+    const glm::dvec3 dq = q1 - q0;
+    const double length = glm::length(dq);
+    if (!(length > 0.0)) {
+        return out;
+    }
+    const bool bilinear = options_.density == DensityFilter::bilinear;
+    const double offset = bilinear ? 0.5 : 0.0;
+    const glm::dvec3 c0(q0.x / cell_.x - offset, q0.y / cell_.y - offset, q0.z / cell_.z);
+    const glm::dvec3 dc = dq / cell_;
+    const int nx = int(size_x_);
+    const int ny = int(size_y_);
+    const int nz = int(size_z_);
+    int n[3] = {int(std::floor(c0.x)), int(std::floor(c0.y)), int(std::floor(c0.z))};
+    double next[3];
+    double advance[3];
+    int step[3];
+    for (int a = 0; a < 3; ++a) {
+        if (dc[a] > 0.0) {
+            advance[a] = 1.0 / dc[a];
+            next[a] = (n[a] + 1 - c0[a]) * advance[a];
+            step[a] = 1;
+        } else if (dc[a] < 0.0) {
+            advance[a] = -1.0 / dc[a];
+            next[a] = (c0[a] - n[a]) * advance[a];
+            step[a] = -1;
+        } else {
+            advance[a] = 0.0;
+            next[a] = kInfinity;
+            step[a] = 0;
+        }
+    }
+    int ix = wrap(n[0], nx);
+    int iy = wrap(n[1], ny);
+    const float* d = density_.data();
+    const size_t level_size = size_t(size_x_) * size_y_;
+    // The current cell's density: its four bilinear corners (or the voxel's value), the coefficient of s^2
+    // of the bilinear function along the segment, and its value at the start of the current piece. The
+    // bilinear reconstruction is continuous across x and y cell boundaries, so a piece's end value starts
+    // the next piece there; a level change (z) starts afresh.
+    double f00 = 0.0, f10 = 0.0, f01 = 0.0, f11 = 0.0, curvature = 0.0, f_start = 0.0;
+    bool empty_cell = true;
+    const auto load = [&] {
+        const size_t level = size_t(std::clamp(n[2], 0, nz - 1)) * level_size;
+        if (bilinear) {
+            const int ix1 = ix + 1 == nx ? 0 : ix + 1;
+            const size_t row0 = level + size_t(iy) * nx;
+            const size_t row1 = level + size_t(iy + 1 == ny ? 0 : iy + 1) * nx;
+            f00 = d[row0 + ix];
+            f10 = d[row0 + ix1];
+            f01 = d[row1 + ix];
+            f11 = d[row1 + ix1];
+            curvature = (f00 - f10 - f01 + f11) * dc.x * dc.y;
+            empty_cell = f00 + f10 + f01 + f11 == 0.0;
+        } else {
+            f00 = d[level + size_t(iy) * nx + ix];
+            empty_cell = f00 == 0.0;
+        }
+    };
+    const auto value_at = [&](double t) {
+        const double fx = c0.x + t * dc.x - n[0];
+        const double fy = c0.y + t * dc.y - n[1];
+        const double bottom = f00 + (f10 - f00) * fx;
+        const double top = f01 + (f11 - f01) * fx;
+        return bottom + (top - bottom) * fy;
+    };
+    load();
+    if (bilinear) {
+        f_start = empty_cell ? 0.0 : value_at(0.0);
+    }
+    double s = 0.0;
+    double weight_sum = 0.0;
+    double weighted_position = 0.0;
+    for (;;) {
+        // Above the last level holding any density, moving up or level: nothing more to integrate.
+        if (n[2] >= top_empty_level_ && step[2] >= 0) {
+            break;
+        }
+        const double s_end = std::min({next[0], next[1], next[2], 1.0});
+        double f_end = f_start;
+        if (s_end > s && !empty_cell) {
+            const double ds = s_end - s;
+            double piece;
+            if (bilinear) {
+                // A bilinear function along a line is quadratic in s: the trapezoid plus its exact
+                // correction.
+                f_end = value_at(s_end);
+                piece = (0.5 * (f_start + f_end) * ds - curvature * ds * ds * ds / 6.0) * length;
+            } else {
+                piece = f00 * ds * length;
+            }
+            if constexpr (Emission) {
+                const double x = extinction_ * piece;
+                if (x > 0.0) {
+                    const double w = std::exp(-extinction_ * out.depth) * -std::expm1(-x);
+                    weight_sum += w;
+                    weighted_position += w * (s + ds * emission_centre(x));
+                }
+            }
+            out.depth += piece;
+            if (out.depth > limit) {
+                return out;
+            }
+        }
+        if (s_end >= 1.0) {
+            break;
+        }
+        const int a = next[0] == s_end ? 0 : (next[1] == s_end ? 1 : 2);
+        n[a] += step[a];
+        next[a] += advance[a];
+        if (a == 0) {
+            ix = ix + step[0] == nx ? 0 : (ix + step[0] < 0 ? nx - 1 : ix + step[0]);
+        } else if (a == 1) {
+            iy = iy + step[1] == ny ? 0 : (iy + step[1] < 0 ? ny - 1 : iy + step[1]);
+        }
+        s = s_end;
+        load();
+        if (bilinear) {
+            f_start = empty_cell ? 0.0 : (a == 2 || s_end <= 0.0 ? value_at(s) : f_end);
+        }
+    }
+    if constexpr (Emission) {
+        if (weight_sum > 0.0) {
+            out.centroid = weighted_position / weight_sum;
+        }
+    }
+    return out;
+}
+
+// The fur intervals of the ray o + t d, t in [t_min, t_max], in order (up to the first that ends on the
+// skin, with stop_at_skin); each says whether it ends on the skin. Closed forms for the plane (the box over
+// its square) and the sphere (two concentric spheres); the torus is found numerically (torus_intervals).
+void ReferenceRenderer::intervals(glm::dvec3 o, glm::dvec3 d, double t_min, double t_max, bool stop_at_skin,
+                                  std::vector<Interval>& out) const {
+    out.clear();
+    const ReferenceSurface& s = scene_.surface;
+    const double length = scene_.fur_length;
+    const auto add = [&](double t0, double t1, bool ends_on_skin) {
+        t0 = std::max(t0, t_min);
+        if (t1 > t_max) {
+            t1 = t_max;
+            ends_on_skin = false;
+        }
+        if (t1 > t0) {
+            out.push_back({t0, t1, ends_on_skin});
+        }
+    };
+    switch (s.kind) {
+    case ReferenceSurface::Kind::plane: {
+        const double half = 0.5 * s.size;
+        const glm::dvec3 lo(-half, -half, 0.0);
+        const glm::dvec3 hi(half, half, length);
+        double enter = -kInfinity;
+        double exit = kInfinity;
+        bool exit_on_skin = false;
+        for (int a = 0; a < 3; ++a) {
+            if (d[a] == 0.0) {
+                if (o[a] < lo[a] || o[a] > hi[a]) {
+                    return;
+                }
+                continue;
+            }
+            const double ta = (lo[a] - o[a]) / d[a];
+            const double tb = (hi[a] - o[a]) / d[a];
+            enter = std::max(enter, std::min(ta, tb));
+            const double far = std::max(ta, tb);
+            if (far < exit) {
+                exit = far;
+                exit_on_skin = a == 2 && d[a] < 0.0;
+            } else if (far == exit && a == 2 && d[a] < 0.0) {
+                exit_on_skin = true; // through the skin's edge: the skin
+            }
+        }
+        add(enter, exit, exit_on_skin);
+        return;
+    }
+    case ReferenceSurface::Kind::sphere: {
+        const double b = glm::dot(o, d);
+        const double oo = glm::dot(o, o);
+        const double outer = double(s.radius) + length;
+        const double disc = b * b - (oo - outer * outer);
+        if (!(disc > 0.0)) {
+            return;
+        }
+        const double root = std::sqrt(disc);
+        const double ta = -b - root;
+        const double tb = -b + root;
+        const double disc_skin = b * b - (oo - double(s.radius) * s.radius);
+        if (disc_skin > 0.0) {
+            const double root_skin = std::sqrt(disc_skin);
+            const size_t before = out.size();
+            add(ta, -b - root_skin, true);
+            if (!(stop_at_skin && out.size() > before && out.back().ends_on_skin)) {
+                add(-b + root_skin, tb, false);
+            }
+        } else {
+            add(ta, tb, false);
+        }
+        return;
+    }
+    case ReferenceSurface::Kind::torus:
+        torus_intervals(o, d, t_min, t_max, stop_at_skin, out);
+        return;
+    }
+}
+
+// The torus's fur intervals: sphere tracing (the distance to the outer torus and, inside the body, to the
+// skin are exact: |(radial - R, z)| - (r + L) and r - |(radial - R, z)|) between them; inside the fur, steps
+// of L / 16 and bisection where a step leaves it. A ray that dips below the skin (or out of the fur) and
+// back within one step is missed: its dip is shallower than step^2 / (8 r), about 1/500 of a voxel.
+void ReferenceRenderer::torus_intervals(glm::dvec3 o, glm::dvec3 d, double t_min, double t_max,
+                                        bool stop_at_skin, std::vector<Interval>& out) const {
+    const double length = scene_.fur_length;
+    const double epsilon = 1e-7 * length;
+    const double bracket = length / 16.0;
+    const auto inside = [](const ShellPoint& s) { return s.h >= 0.0 && s.h <= 1.0; };
+    double t = t_min;
+    for (int iteration = 0; iteration < 1000000 && t < t_max; ++iteration) {
+        const glm::dvec3 p = o + t * d;
+        const ShellPoint s = shell_point(p);
+        if (!inside(s)) {
+            if (glm::length(p) > bound_radius_ && glm::dot(p, d) > 0.0) {
+                return; // beyond the bounding sphere, moving away
+            }
+            const double distance = (s.h > 1.0 ? s.h - 1.0 : -s.h) * length;
+            // At the boundary and moving into the fur: an interval starts; otherwise trace on.
+            const ShellPoint ahead = shell_point(o + (t + epsilon) * d);
+            const bool entering = s.h > 1.0 ? ahead.h < s.h : ahead.h > s.h;
+            if (!(distance < epsilon && entering)) {
+                t += std::max(distance, epsilon);
+                continue;
+            }
+        }
+        const double start = t;
+        for (;;) {
+            const double te = std::min(t + bracket, t_max);
+            const ShellPoint se = shell_point(o + te * d);
+            if (inside(se)) {
+                t = te;
+                if (te >= t_max) {
+                    out.push_back({start, t_max, false});
+                    return;
+                }
+                continue;
+            }
+            double lo = t;
+            double hi = te;
+            for (int i = 0; i < 60 && hi - lo > 1e-15 * std::max(1.0, std::abs(hi)); ++i) {
+                const double mid = 0.5 * (lo + hi);
+                (inside(shell_point(o + mid * d)) ? lo : hi) = mid;
+            }
+            if (lo > start) {
+                out.push_back({start, lo, se.h < 0.0});
+                if (se.h < 0.0 && stop_at_skin) {
+                    return;
+                }
+            }
+            t = hi + epsilon;
+            break;
+        }
+    }
+}
+
+// integral rho dl (volume units) along o + t d over [t0, t1] inside the fur: chords of at most
+// options.step voxels along each volume axis (the world ray is straight, its volume path curves with the
+// surface: each chord is the straight volume segment between the exactly mapped ends), integrated
+// exactly (chord()).
+double ReferenceRenderer::march_depth(glm::dvec3 o, glm::dvec3 d, double t0, double t1, double limit) const {
+    const double step = options_.step;
+    double t = t0;
+    ShellPoint s0 = shell_point(o + t * d);
+    glm::dvec3 q0 = volume_point(s0);
+    double dt = nominal_chord_;
+    double depth = 0.0;
+    while (t < t1) {
+        double te;
+        ShellPoint s1;
+        glm::dvec3 q1;
+        double stretch;
+        for (;;) {
+            te = std::min(t + dt, t1);
+            s1 = shell_point(o + te * d);
+            q1 = chord_end(s0, q0, s1);
+            stretch = volume_stretch(q1 - q0);
+            if (stretch <= step || dt <= min_chord_) {
+                break;
+            }
+            dt = std::max(min_chord_, (te - t) * 0.9 * step / stretch);
+        }
+        depth += chord<false>(q0, q1, limit - depth).depth;
+        if (depth > limit) {
+            return depth;
+        }
+        if (stretch < 0.5 * step) {
+            dt *= 1.5;
+        }
+        t = te;
+        s0 = s1;
+        q0 = q1;
+    }
+    return depth;
+}
+
+double ReferenceRenderer::transmittance_impl(glm::dvec3 p, glm::dvec3 w, bool on_skin,
+                                             bool exact_plane) const {
+    if (!finite(p) || !finite(w) || !(glm::length(w) > 0.0)) {
+        return 0.0;
+    }
+    if (on_skin && !below_open_ && glm::dot(w, skin_normal(p)) <= 0.0) {
+        return 0.0; // below the skin's tangent plane
+    }
+    const double limit = options_.min_transmittance > 0.0f && extinction_ > 0.0
+                             ? -std::log(double(options_.min_transmittance)) / extinction_
+                             : kInfinity;
+    thread_local std::vector<Interval> list;
+    intervals(p, w, 0.0, kInfinity, !below_open_, list);
+    if (!below_open_) {
+        for (const Interval& interval : list) {
+            if (interval.ends_on_skin) {
+                return 0.0;
+            }
+        }
+    }
+    if (empty_) {
+        return 1.0;
+    }
+    double depth = 0.0;
+    for (const Interval& interval : list) {
+        if (exact_plane && scene_.surface.kind == ReferenceSurface::Kind::plane) {
+            // The plane's shell space is affine: the whole interval is one exact chord.
+            const glm::dvec3 q0 = volume_point(shell_point(p + interval.t0 * w));
+            const glm::dvec3 q1 = volume_point(shell_point(p + interval.t1 * w));
+            depth += chord<false>(q0, q1, limit - depth).depth;
+        } else {
+            depth += march_depth(p, w, interval.t0, interval.t1, limit - depth);
+        }
+        if (depth > limit) {
+            return 0.0;
+        }
+    }
+    return std::exp(-extinction_ * depth);
+}
+
+double ReferenceRenderer::transmittance(glm::dvec3 p, glm::dvec3 w, bool on_skin) const {
+    return transmittance_impl(p, w, on_skin, true);
+}
+
+double ReferenceRenderer::transmittance_marched(glm::dvec3 p, glm::dvec3 w, bool on_skin) const {
+    return transmittance_impl(p, w, on_skin, false);
+}
+
+glm::dvec3 ReferenceRenderer::incident(glm::dvec3 p, bool on_skin) const {
+    glm::dvec3 sum(0.0);
+    for (size_t i = 0; i < light_directions_.size(); ++i) {
+        sum += light_power_[i] * transmittance(p, light_directions_[i], on_skin);
+    }
+    for (size_t i = 0; i < env_directions_.size(); ++i) {
+        const double t = transmittance(p, env_directions_[i], on_skin);
+        if (t > 0.0) {
+            sum += env_radiance_[i] * t;
+        }
+    }
+    return sum;
+}
+
+// Front-to-back emission-absorption: each chord of optical depth tau = r integral rho dl (at most
+// options.step voxels per axis and max_optical_step deep) adds T (1 - e^-tau) albedo incident(x) with x
+// where the chord's emission is centred, then T *= e^-tau; a ray that reaches the skin adds T times the
+// skin's albedo incident(skin point).
+RaySample ReferenceRenderer::trace(glm::dvec3 origin, glm::dvec3 direction, double t_min,
+                                   double t_max) const {
+    if (options_.shells > 0) {
+        return trace_shells(origin, direction, t_min, t_max);
+    }
+    RaySample out;
+    const glm::dvec3 albedo(scene_.albedo);
+    std::vector<Interval> list;
+    intervals(origin, direction, t_min, t_max, true, list);
+    const double step = options_.step;
+    const double max_tau = options_.max_optical_step;
+    double transmittance = 1.0;
+    glm::dvec3 radiance(0.0);
+    for (const Interval& interval : list) {
+        out.covered = true;
+        double t = interval.t0;
+        ShellPoint s0 = shell_point(origin + t * direction);
+        glm::dvec3 q0 = volume_point(s0);
+        double dt = nominal_chord_;
+        bool opaque = false;
+        while (t < interval.t1) {
+            double te;
+            ShellPoint s1;
+            glm::dvec3 q1;
+            double stretch;
+            Chord c;
+            double tau;
+            for (;;) {
+                te = std::min(t + dt, interval.t1);
+                s1 = shell_point(origin + te * direction);
+                q1 = chord_end(s0, q0, s1);
+                stretch = volume_stretch(q1 - q0);
+                if (stretch > step && dt > min_chord_) {
+                    dt = std::max(min_chord_, (te - t) * 0.9 * step / stretch);
+                    continue;
+                }
+                c = chord<true>(q0, q1, kInfinity);
+                tau = extinction_ * c.depth;
+                if (tau > max_tau && dt > min_chord_) {
+                    dt = std::max(min_chord_, (te - t) * 0.9 * max_tau / tau);
+                    continue;
+                }
+                break;
+            }
+            if (tau > 0.0) {
+                const glm::dvec3 x = origin + (t + c.centroid * (te - t)) * direction;
+                radiance += transmittance * -std::expm1(-tau) * albedo * incident(x, false);
+                transmittance *= std::exp(-tau);
+            }
+            if (stretch < 0.5 * step && tau < 0.5 * max_tau) {
+                dt *= 1.5;
+            }
+            t = te;
+            s0 = s1;
+            q0 = q1;
+            if (transmittance < options_.min_transmittance) {
+                opaque = true;
+                break;
+            }
+        }
+        if (opaque) {
+            transmittance = 0.0;
+            break;
+        }
+        if (interval.ends_on_skin) {
+            const glm::dvec3 skin = origin + interval.t1 * direction;
+            radiance += transmittance * albedo * incident(skin, true);
+            transmittance = 0.0;
+            out.hit_skin = true;
+            break;
+        }
+    }
+    out.radiance = radiance + transmittance * glm::dvec3(scene_.background);
+    out.transmittance = transmittance;
+    return out;
+}
+
+// The density of `level` at volume point (x, y), bilinear with wrap (the shells' texture sampling).
+double ReferenceRenderer::density_at(double x, double y, uint32_t level) const {
+    const double cx = x / cell_.x - 0.5;
+    const double cy = y / cell_.y - 0.5;
+    const double fx0 = std::floor(cx);
+    const double fy0 = std::floor(cy);
+    const int ix = wrap(int(fx0), int(size_x_));
+    const int iy = wrap(int(fy0), int(size_y_));
+    const int ix1 = ix + 1 == int(size_x_) ? 0 : ix + 1;
+    const int iy1 = iy + 1 == int(size_y_) ? 0 : iy + 1;
+    const float* d = density_.data() + size_t(level) * size_y_ * size_x_;
+    const double fx = cx - fx0;
+    const double fy = cy - fy0;
+    const double bottom = d[size_t(iy) * size_x_ + ix] * (1.0 - fx) + d[size_t(iy) * size_x_ + ix1] * fx;
+    const double top = d[size_t(iy1) * size_x_ + ix] * (1.0 - fx) + d[size_t(iy1) * size_x_ + ix1] * fx;
+    return bottom * (1.0 - fy) + top * fy;
+}
+
+// The shell diagnostic (ReferenceOptions::shells): the shell renderer's slicing and opacity, exact light.
+RaySample ReferenceRenderer::trace_shells(glm::dvec3 origin, glm::dvec3 direction, double t_min,
+                                          double t_max) const {
+    const ReferenceSurface& surface = scene_.surface;
+    const uint32_t n = options_.shells;
+    const double length = scene_.fur_length;
+    // Where the ray enters the offset surface at height h (front faces only: the shells cull back faces).
+    const auto enter = [&](double h) {
+        if (surface.kind == ReferenceSurface::Kind::plane) {
+            if (!(direction.z < 0.0)) {
+                return kInfinity;
+            }
+            const double t = (h * length - origin.z) / direction.z;
+            return shell_point(origin + t * direction).in_domain ? t : kInfinity;
+        }
+        const double radius = surface.radius + h * length;
+        const double b = glm::dot(origin, direction);
+        const double disc = b * b - (glm::dot(origin, origin) - radius * radius);
+        return disc > 0.0 ? -b - std::sqrt(disc) : kInfinity;
+    };
+    RaySample out;
+    const glm::dvec3 albedo(scene_.albedo);
+    const double skin = enter(0.0);
+    const double t_end = std::min(t_max, skin);
+    double transmittance = 1.0;
+    glm::dvec3 radiance(0.0);
+    for (uint32_t i = n; i-- > 0;) {
+        const double t = enter(double(i + 1) / n);
+        if (!(t >= t_min && t < t_end)) {
+            continue;
+        }
+        out.covered = true;
+        const uint32_t level = shader::shell_level(i, n, size_z_);
+        const ShellPoint s = shell_point(origin + t * direction);
+        const glm::dvec3 q = volume_point(s);
+        const double rho = density_at(q.x, q.y, level);
+        double alpha = std::clamp(rho, 0.0, 1.0);
+        if (options_.shell_opacity == ReferenceOptions::ShellOpacity::medium) {
+            // The view ray's volume path through a slab 1/n of the fur thick, from the local rates of change
+            // of the volume point and the height along the ray.
+            const double dt = 1e-3 * nominal_chord_;
+            const ShellPoint ahead = shell_point(origin + (t + dt) * direction);
+            const double dh = std::abs(ahead.h - s.h);
+            const double dq = glm::length(chord_end(s, q, ahead) - q);
+            alpha = dh > 0.0 ? -std::expm1(-extinction_ * rho * dq / (dh * n)) : 1.0;
+        }
+        if (alpha > 0.0) {
+            const glm::dvec3 x = world_point(s.u, s.v, (level + 0.5) / size_z_);
+            radiance += transmittance * alpha * albedo * incident(x, false);
+            transmittance *= 1.0 - alpha;
+        }
+    }
+    if (skin >= t_min && skin <= t_max) {
+        out.covered = true;
+        out.hit_skin = true;
+        const ShellPoint s = shell_point(origin + skin * direction);
+        radiance += transmittance * albedo * incident(world_point(s.u, s.v, 0.5 / size_z_), false);
+        transmittance = 0.0;
+    }
+    out.radiance = radiance + transmittance * glm::dvec3(scene_.background);
+    out.transmittance = transmittance;
+    return out;
+}
+
+ReferenceImage ReferenceRenderer::render(uint32_t width, uint32_t height) const {
+    require(width >= 1 && height >= 1 && width <= 16384 && height <= 16384,
+            "the image size must be in [1, 16384] in each axis");
+    ReferenceImage image;
+    image.width = width;
+    image.height = height;
+    image.rgba.assign(size_t(width) * height, glm::vec4(0.0f));
+    image.covered.assign(size_t(width) * height, 0);
+    const glm::dmat4 inverse = glm::inverse(glm::dmat4(scene_.view_projection));
+    const auto unproject = [&](double x, double y, double z) {
+        const glm::dvec4 p = inverse * glm::dvec4(x, y, z, 1.0);
+        return glm::dvec3(p) / p.w;
+    };
+    const double background_alpha = scene_.background.a;
+    std::atomic<uint32_t> rows_done{0};
+    std::mutex progress_mutex;
+    pelt::parallel_for(height, 1, [&](size_t begin, size_t end) {
+        for (size_t y = begin; y < end; ++y) {
+            for (uint32_t x = 0; x < width; ++x) {
+                // The pixel centre in Vulkan's normalised device coordinates (row 0 at y = -1).
+                const double nx = 2.0 * (x + 0.5) / width - 1.0;
+                const double ny = 2.0 * (y + 0.5) / height - 1.0;
+                const glm::dvec3 near = unproject(nx, ny, 0.0);
+                const glm::dvec3 far = unproject(nx, ny, 1.0);
+                const double span = glm::length(far - near);
+                RaySample sample;
+                if (finite(near) && finite(far) && span > 0.0) {
+                    sample = trace(near, (far - near) / span, 0.0, span);
+                } else {
+                    sample.radiance = glm::dvec3(scene_.background);
+                }
+                const size_t i = y * width + x;
+                const double alpha = 1.0 - sample.transmittance * (1.0 - background_alpha);
+                image.rgba[i] = glm::vec4(glm::vec3(sample.radiance), float(alpha));
+                image.covered[i] = sample.covered ? 1 : 0;
+            }
+            const uint32_t done = ++rows_done;
+            if (options_.progress) {
+                std::lock_guard lock(progress_mutex);
+                options_.progress(double(done) / height);
+            }
+        }
+    });
+    return image;
+}
+
+ReferenceImage render_reference(const ReferenceScene& scene, const bake::BakeResult& bake, uint32_t width,
+                                uint32_t height, const ReferenceOptions& options) {
+    return ReferenceRenderer(scene, bake, options).render(width, height);
+}
+
+std::vector<std::byte> to_rgba16f(const ReferenceImage& image) {
+    std::vector<std::byte> texels(image.rgba.size() * 8);
+    auto* halves = reinterpret_cast<uint16_t*>(texels.data());
+    for (size_t i = 0; i < image.rgba.size(); ++i) {
+        for (int c = 0; c < 4; ++c) {
+            halves[4 * i + c] = glm::packHalf1x16(image.rgba[i][c]);
+        }
+    }
+    return texels;
+}
+
+namespace {
+
+void check_same_size(std::span<const std::byte> rgba16f, const ReferenceImage& reference, const char* what) {
+    if (rgba16f.size() != size_t(reference.width) * reference.height * 8) {
+        throw Error(std::string(what) + ": " + std::to_string(rgba16f.size()) + " bytes of RGBA16F for a " +
+                    std::to_string(reference.width) + "x" + std::to_string(reference.height) + " reference");
+    }
+}
+
+double psnr(double sum_squares, size_t count, double peak) {
+    if (count == 0) {
+        return 0.0;
+    }
+    const double mse = sum_squares / double(count);
+    return mse > 0.0 ? 10.0 * std::log10(peak * peak / mse) : kInfinity;
+}
+
+} // namespace
+
+ImageComparison compare_with_reference(std::span<const std::byte> rgba16f, const ReferenceImage& reference) {
+    check_same_size(rgba16f, reference, "compare_with_reference");
+    const uint32_t w = reference.width;
+    const uint32_t h = reference.height;
+    const std::vector<std::byte> a8 = encode_srgb8(rgba16f, w, h);
+    const std::vector<std::byte> reference16 = to_rgba16f(reference);
+    const std::vector<std::byte> b8 = encode_srgb8(reference16, w, h);
+    const auto* a16 = reinterpret_cast<const uint16_t*>(rgba16f.data());
+    const auto* b16 = reinterpret_cast<const uint16_t*>(reference16.data());
+    double srgb_all = 0.0;
+    double srgb_covered = 0.0;
+    double linear_all = 0.0;
+    double linear_covered = 0.0;
+    ImageComparison out;
+    double mean = 0.0;
+    double mean_reference = 0.0;
+    for (size_t p = 0; p < size_t(w) * h; ++p) {
+        const bool covered = reference.covered[p] != 0;
+        out.covered_pixels += covered ? 1 : 0;
+        for (int c = 0; c < 3; ++c) {
+            const double d8 = double(int(a8[4 * p + c]) - int(b8[4 * p + c]));
+            const double va = glm::unpackHalf1x16(a16[4 * p + c]);
+            const double vb = glm::unpackHalf1x16(b16[4 * p + c]);
+            srgb_all += d8 * d8;
+            linear_all += (va - vb) * (va - vb);
+            if (covered) {
+                srgb_covered += d8 * d8;
+                linear_covered += (va - vb) * (va - vb);
+                out.max_abs_srgb8 = std::max(out.max_abs_srgb8, std::abs(d8));
+                mean += va;
+                mean_reference += vb;
+            }
+        }
+    }
+    const size_t all = size_t(w) * h * 3;
+    const size_t covered = out.covered_pixels * 3;
+    out.psnr_srgb8 = psnr(srgb_all, all, 255.0);
+    out.psnr_linear = psnr(linear_all, all, 1.0);
+    out.psnr_srgb8_covered = psnr(srgb_covered, covered, 255.0);
+    out.psnr_linear_covered = psnr(linear_covered, covered, 1.0);
+    out.mean_linear = covered > 0 ? mean / double(covered) : 0.0;
+    out.mean_linear_reference = covered > 0 ? mean_reference / double(covered) : 0.0;
+    return out;
+}
+
+std::vector<std::byte> error_image(std::span<const std::byte> rgba16f, const ReferenceImage& reference,
+                                   float scale) {
+    check_same_size(rgba16f, reference, "error_image");
+    const uint32_t w = reference.width;
+    const uint32_t h = reference.height;
+    const std::vector<std::byte> a8 = encode_srgb8(rgba16f, w, h);
+    const std::vector<std::byte> b8 = encode_srgb8(to_rgba16f(reference), w, h);
+    std::vector<std::byte> out(a8.size());
+    for (size_t p = 0; p < size_t(w) * h; ++p) {
+        for (int c = 0; c < 3; ++c) {
+            const float d = std::abs(float(int(a8[4 * p + c]) - int(b8[4 * p + c]))) * scale;
+            out[4 * p + c] = std::byte(uint8_t(std::min(255.0f, std::round(d))));
+        }
+        out[4 * p + 3] = std::byte{255};
+    }
+    return out;
+}
+
+} // namespace pelt::engine

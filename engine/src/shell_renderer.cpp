@@ -1,0 +1,495 @@
+// The shell renderer (docs/rendering.md "Shell renderer"): graphics pipelines with push descriptors and
+// dynamic rendering, recorded into the caller's command buffer.
+#include "pelt/engine/shell_renderer.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+#include <glm/gtc/matrix_transform.hpp>
+
+#include "common/cxx.h"
+#include "pelt/core/error.h"
+#include "pelt/engine/camera.h"
+#include "pelt/engine/fur_layout.h"
+#include "pelt/gpu/barriers.h"
+#include "pelt/gpu/check.h"
+#include "pelt/gpu/context.h"
+#include "pelt_spirv/band_table_comp.h"
+#include "pelt_spirv/shell_frag.h"
+#include "pelt_spirv/shell_vert.h"
+
+namespace pelt::engine {
+
+namespace {
+
+// A device-local buffer of `usage` holding `data`, through a staging copy; the barrier at the end makes
+// the copy visible to `dst_stage`/`dst_access` of later submissions.
+gpu::Buffer upload_buffer(const gpu::Context& ctx, std::span<const std::byte> data, VkBufferUsageFlags usage,
+                          VkPipelineStageFlags2 dst_stage, VkAccessFlags2 dst_access, const char* name) {
+    gpu::Buffer staging(ctx, data.size(), VK_BUFFER_USAGE_TRANSFER_SRC_BIT, gpu::MemoryUsage::upload, name);
+    std::memcpy(staging.mapped(), data.data(), data.size());
+    staging.flush();
+    gpu::Buffer buffer(ctx, data.size(), usage | VK_BUFFER_USAGE_TRANSFER_DST_BIT, gpu::MemoryUsage::device,
+                       name);
+    ctx.submit_and_wait([&](VkCommandBuffer cmd) {
+        const VkBufferCopy region{0, 0, data.size()};
+        vkCmdCopyBuffer(cmd, staging.handle(), buffer.handle(), 1, &region);
+        gpu::pipeline_barrier(cmd,
+                              gpu::buffer_barrier(buffer, VK_PIPELINE_STAGE_2_COPY_BIT,
+                                                  VK_ACCESS_2_TRANSFER_WRITE_BIT, dst_stage, dst_access));
+    });
+    return buffer;
+}
+
+int axes_variant(AxisEncoding axes) {
+    return axes == AxisEncoding::unit_vector ? shader::SHELL_AXES_UNIT : shader::SHELL_AXES_OCT;
+}
+
+} // namespace
+
+std::vector<glm::vec4> band_table_cpu(const ShLighting& lighting, uint32_t bands) {
+    if (bands < 2 || bands > uint32_t(shader::SH_MAX_BANDS)) {
+        throw Error("band_table_cpu: bands must be in [2, 8], got " + std::to_string(bands));
+    }
+    // The shader's copy of the uniform lighting: zero past the lighting's own bands.
+    glm::vec3 coefficients[shader::SH_MAX_COEFFS] = {};
+    for (size_t i = 0; i < lighting.coefficients.size() && i < size_t(shader::SH_MAX_COEFFS); ++i) {
+        coefficients[i] = lighting.coefficients[i];
+    }
+    const int size = shader::SHELL_TABLE_SIZE;
+    std::vector<glm::vec4> texels(size_t(bands - 1) * size * size);
+    for (uint32_t l = 1; l < bands; ++l) {
+        for (int y = 0; y < size; ++y) {
+            for (int x = 0; x < size; ++x) {
+                const glm::vec3 d =
+                    shader::oct_decode(shader::band_table_oct(glm::vec2(float(x), float(y)), float(size)));
+                texels[(size_t(l - 1) * size + y) * size + x] =
+                    glm::vec4(shader::sh_band_dot(int(l), d, coefficients), 0.0f);
+            }
+        }
+    }
+    return texels;
+}
+
+MeshGpu::MeshGpu(const gpu::Context& ctx, const Mesh& mesh) {
+    const size_t n = mesh.positions.size();
+    if (n == 0 || mesh.normals.size() != n || mesh.tangents.size() != n || mesh.uvs.size() != n) {
+        throw Error("MeshGpu: positions, normals, tangents and uvs must have the same non-zero length (" +
+                    std::to_string(n) + ", " + std::to_string(mesh.normals.size()) + ", " +
+                    std::to_string(mesh.tangents.size()) + ", " + std::to_string(mesh.uvs.size()) + ")");
+    }
+    if (mesh.indices.empty() || mesh.indices.size() % 3 != 0) {
+        throw Error("MeshGpu: the index count must be a non-zero multiple of 3, got " +
+                    std::to_string(mesh.indices.size()));
+    }
+    for (const uint32_t i : mesh.indices) {
+        if (i >= n) {
+            throw Error("MeshGpu: index " + std::to_string(i) + " out of range (" + std::to_string(n) +
+                        " vertices)");
+        }
+    }
+    const auto finite = [](auto v) {
+        for (int c = 0; c < v.length(); ++c) {
+            if (!std::isfinite(v[c])) {
+                return false;
+            }
+        }
+        return true;
+    };
+    for (size_t i = 0; i < n; ++i) {
+        if (!finite(mesh.positions[i]) || !finite(mesh.normals[i]) || !finite(mesh.tangents[i]) ||
+            !finite(mesh.uvs[i])) {
+            throw Error("MeshGpu: vertex " + std::to_string(i) +
+                        " has a NaN or infinite position, normal, tangent or uv");
+        }
+    }
+    std::vector<shader::ShellVertex> vertices(n);
+    bounds_min_ = bounds_max_ = mesh.positions[0];
+    for (size_t i = 0; i < n; ++i) {
+        vertices[i] = {mesh.positions[i], mesh.normals[i], mesh.tangents[i], mesh.uvs[i]};
+        bounds_min_ = glm::min(bounds_min_, mesh.positions[i]);
+        bounds_max_ = glm::max(bounds_max_, mesh.positions[i]);
+    }
+    vertices_ = upload_buffer(ctx, std::as_bytes(std::span(vertices)), VK_BUFFER_USAGE_VERTEX_BUFFER_BIT,
+                              VK_PIPELINE_STAGE_2_VERTEX_ATTRIBUTE_INPUT_BIT,
+                              VK_ACCESS_2_VERTEX_ATTRIBUTE_READ_BIT, "mesh vertices");
+    indices_ = upload_buffer(ctx, std::as_bytes(std::span(mesh.indices)), VK_BUFFER_USAGE_INDEX_BUFFER_BIT,
+                             VK_PIPELINE_STAGE_2_INDEX_INPUT_BIT, VK_ACCESS_2_INDEX_READ_BIT, "mesh indices");
+    index_count_ = uint32_t(mesh.indices.size());
+    uv_scale_ = engine::uv_scale(mesh);
+}
+
+ShellRenderer::ShellRenderer(const gpu::Context& ctx, VkFormat color_format, VkFormat depth_format)
+    : ctx_(&ctx), color_format_(color_format), depth_format_(depth_format) {
+    if (color_format != VK_FORMAT_R8G8B8A8_UNORM && color_format != VK_FORMAT_R16G16B16A16_SFLOAT) {
+        throw Error(std::string("ShellRenderer: colour format must be VK_FORMAT_R8G8B8A8_UNORM or "
+                                "VK_FORMAT_R16G16B16A16_SFLOAT, got ") +
+                    gpu::format_name(color_format));
+    }
+    if (depth_format != VK_FORMAT_D32_SFLOAT) {
+        throw Error(std::string("ShellRenderer: depth format must be VK_FORMAT_D32_SFLOAT, got ") +
+                    gpu::format_name(depth_format));
+    }
+    const VkShaderStageFlags both = VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT;
+    constexpr VkDescriptorType sampled = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
+    const std::array<gpu::DescriptorBinding, 5> bindings{{
+        {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, both},
+        {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // density
+        {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // lobe coefficients
+        {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // lobe axes
+        {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // band table
+    }};
+    layout_ = gpu::PipelineLayout(ctx, bindings, sizeof(shader::ShellPush), both, "shells");
+    frame_buffer_ = gpu::Buffer(ctx, sizeof(shader::ShellFrame),
+                                VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+                                gpu::MemoryUsage::device, "shell frame");
+
+    // The band table: one layer per band l >= 1 of the most bands a fur can have, in GENERAL for
+    // both its storage writes and its sampling. Created even when unused: the shader declares it.
+    // float32: a bright sun (1e5) would overflow float16, and the table is small (229 KiB at 8 bands).
+    constexpr VkFormat table_format = VK_FORMAT_R32G32B32A32_SFLOAT;
+    gpu::require_format_features(ctx, table_format,
+                                 VK_FORMAT_FEATURE_STORAGE_IMAGE_BIT |
+                                     VK_FORMAT_FEATURE_SAMPLED_IMAGE_FILTER_LINEAR_BIT,
+                                 "ShellRenderer band table");
+    band_table_ = gpu::Image(ctx, {.width = uint32_t(shader::SHELL_TABLE_SIZE),
+                                   .height = uint32_t(shader::SHELL_TABLE_SIZE),
+                                   .layers = uint32_t(shader::SH_MAX_BANDS - 1),
+                                   .format = table_format,
+                                   // TRANSFER_SRC: tests read the table back (band_table()).
+                                   .usage = VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_SAMPLED_BIT |
+                                            VK_IMAGE_USAGE_TRANSFER_SRC_BIT,
+                                   .name = "band table"});
+    ctx.submit_and_wait([&](VkCommandBuffer cmd) {
+        gpu::pipeline_barrier(cmd, gpu::image_barrier(band_table_, VK_PIPELINE_STAGE_2_NONE, VK_ACCESS_2_NONE,
+                                                      VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT |
+                                                          VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT,
+                                                      VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT |
+                                                          VK_ACCESS_2_SHADER_SAMPLED_READ_BIT,
+                                                      VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_GENERAL));
+    });
+    band_table_.set_state(VK_IMAGE_LAYOUT_GENERAL, VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT,
+                          VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
+    // Texel centres lie on the map's edges, so clamping never reaches past them.
+    table_sampler_ = gpu::Sampler(ctx, "band table sampler", VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE);
+    const std::array<gpu::DescriptorBinding, 2> table_bindings{{
+        {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, VK_SHADER_STAGE_COMPUTE_BIT},
+        {VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, VK_SHADER_STAGE_COMPUTE_BIT},
+    }};
+    table_layout_ = gpu::PipelineLayout(ctx, table_bindings, 0, VK_SHADER_STAGE_COMPUTE_BIT, "band table");
+}
+
+namespace {
+
+std::string pipeline_name(int pass, int axes, int bands, int evaluation, int table_from, int opacity) {
+    const char* evaluations[] = {"full", "band", "table"};
+    const bool skin = pass == shader::SHELL_PASS_SKIN;
+    return std::string(skin                             ? "skin"
+                       : pass == shader::SHELL_PASS_PRT ? "shells prt"
+                                                        : "shells fill") +
+           (axes == shader::SHELL_AXES_OCT ? " (octahedral axes, " : " (unit axes, ") +
+           std::to_string(bands) + " bands, " + evaluations[evaluation] +
+           (evaluation == shader::SHELL_EVAL_TABLE ? " from band " + std::to_string(table_from)
+                                                   : std::string()) +
+           (skin                                      ? std::string()
+            : opacity == shader::SHELL_OPACITY_MEDIUM ? ", medium opacity"
+                                                      : ", coverage") +
+           ")";
+}
+
+} // namespace
+
+VkPipeline ShellRenderer::pipeline(const PipelineKey& key) {
+    const auto found = pipelines_.find(key);
+    if (found != pipelines_.end()) {
+        return found->second.get();
+    }
+    gpu::Specialization constants;
+    constants.set(shader::SHELL_SPEC_PASS, key.pass)
+        .set(shader::SHELL_SPEC_AXES, key.axes)
+        .set(shader::SHELL_SPEC_BANDS, key.bands)
+        .set(shader::SHELL_SPEC_EVAL, key.evaluation)
+        .set(shader::SHELL_SPEC_TABLE_FROM, key.table_from)
+        .set(shader::SHELL_SPEC_OPACITY, key.opacity);
+    const VkVertexInputBindingDescription binding{0, sizeof(shader::ShellVertex),
+                                                  VK_VERTEX_INPUT_RATE_VERTEX};
+    const std::array<VkVertexInputAttributeDescription, 4> attributes{{
+        {0, 0, VK_FORMAT_R32G32B32_SFLOAT, uint32_t(offsetof(shader::ShellVertex, position))},
+        {1, 0, VK_FORMAT_R32G32B32_SFLOAT, uint32_t(offsetof(shader::ShellVertex, normal))},
+        {2, 0, VK_FORMAT_R32G32B32A32_SFLOAT, uint32_t(offsetof(shader::ShellVertex, tangent))},
+        {3, 0, VK_FORMAT_R32G32_SFLOAT, uint32_t(offsetof(shader::ShellVertex, uv))},
+    }};
+    const bool skin = key.pass == shader::SHELL_PASS_SKIN;
+    const std::string name =
+        pipeline_name(key.pass, key.axes, key.bands, key.evaluation, key.table_from, key.opacity);
+    gpu::GraphicsPipelineDesc desc;
+    desc.layout = &layout_;
+    desc.vertex_spirv = pelt_spirv_shell_vert;
+    desc.fragment_spirv = pelt_spirv_shell_frag;
+    desc.specialization = &constants;
+    desc.vertex_bindings = std::span(&binding, 1);
+    desc.vertex_attributes = attributes;
+    // Back faces culled for skin and shells: the mesh is closed or seen from its front, and a shell's back
+    // faces lie behind the opaque skin. Counter-clockwise fronts, as in the mesh (the projection flips y).
+    desc.cull_mode = VK_CULL_MODE_BACK_BIT;
+    desc.front_face = VK_FRONT_FACE_COUNTER_CLOCKWISE;
+    // The skin writes depth; the shells test against it but do not write, so every shell behind the
+    // outer ones still blends (drawn inner to outer: instance order), premultiplied "over".
+    desc.depth_write = skin;
+    desc.blend = skin ? gpu::Blend::none : gpu::Blend::premultiplied_over;
+    desc.color_format = color_format_;
+    desc.depth_format = depth_format_;
+    desc.name = name.c_str();
+    return pipelines_.emplace(key, gpu::create_graphics_pipeline(*ctx_, desc)).first->second.get();
+}
+
+void ShellRenderer::record_band_table(VkCommandBuffer cmd, const Frame& frame, uint32_t bands) {
+    if (frame.evaluation != ShellEvaluation::table || bands < 2) {
+        return;
+    }
+    // The table holds band l of the lighting for l < bands; rebuilt when those coefficients change.
+    ShLighting wanted;
+    wanted.bands = bands;
+    wanted.coefficients.assign(size_t(bands) * bands, glm::vec3(0.0f));
+    for (size_t i = 0; i < wanted.coefficients.size() && i < frame.lighting.coefficients.size(); ++i) {
+        wanted.coefficients[i] = frame.lighting.coefficients[i];
+    }
+    if (table_lighting_.bands == wanted.bands && table_lighting_.coefficients == wanted.coefficients) {
+        return;
+    }
+    auto found = table_pipelines_.find(int(bands));
+    if (found == table_pipelines_.end()) {
+        gpu::Specialization constants;
+        constants.set(shader::SHELL_SPEC_BANDS, bands);
+        const std::string name = "band table (" + std::to_string(bands) + " bands)";
+        found = table_pipelines_
+                    .emplace(int(bands),
+                             gpu::create_compute_pipeline(*ctx_, table_layout_, pelt_spirv_band_table_comp,
+                                                          constants, name.c_str()))
+                    .first;
+    }
+    // Earlier draws sampled the table (write-after-read), then the fragments read what this writes.
+    gpu::pipeline_barrier(cmd, gpu::image_barrier(band_table_, VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT,
+                                                  VK_ACCESS_2_NONE, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                                                  VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
+                                                  VK_IMAGE_LAYOUT_GENERAL, VK_IMAGE_LAYOUT_GENERAL));
+    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, found->second.get());
+    const VkDescriptorBufferInfo frame_info{frame_buffer_.handle(), 0, VK_WHOLE_SIZE};
+    const VkDescriptorImageInfo table_info{VK_NULL_HANDLE, band_table_.view(), VK_IMAGE_LAYOUT_GENERAL};
+    std::array<VkWriteDescriptorSet, 2> writes{};
+    writes[0] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
+    writes[0].dstBinding = 0;
+    writes[0].descriptorCount = 1;
+    writes[0].descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER;
+    writes[0].pBufferInfo = &frame_info;
+    writes[1] = writes[0];
+    writes[1].dstBinding = 1;
+    writes[1].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_IMAGE;
+    writes[1].pBufferInfo = nullptr;
+    writes[1].pImageInfo = &table_info;
+    ctx_->cmd_push_descriptor_set(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, table_layout_.handle(), 0,
+                                  uint32_t(writes.size()), writes.data());
+    const uint32_t groups = (uint32_t(shader::SHELL_TABLE_SIZE) + shader::SHELL_TABLE_GROUP - 1) /
+                            uint32_t(shader::SHELL_TABLE_GROUP);
+    vkCmdDispatch(cmd, groups, groups, bands - 1);
+    gpu::pipeline_barrier(cmd, gpu::image_barrier(band_table_, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                                                  VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
+                                                  VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT,
+                                                  VK_ACCESS_2_SHADER_SAMPLED_READ_BIT,
+                                                  VK_IMAGE_LAYOUT_GENERAL, VK_IMAGE_LAYOUT_GENERAL));
+    table_lighting_ = std::move(wanted);
+}
+
+void ShellRenderer::record(VkCommandBuffer cmd, const DrawTarget& target, const MeshGpu& mesh,
+                           const FurAsset& fur, const Frame& frame, const PassTimers& timers) {
+    const ShLighting& lighting = frame.lighting;
+    if (lighting.bands < 1 || lighting.bands > uint32_t(shader::SH_MAX_BANDS) ||
+        lighting.coefficients.size() != size_t(lighting.bands) * lighting.bands) {
+        throw Error("ShellRenderer::record: lighting must have 1..8 bands and bands^2 coefficients, got " +
+                    std::to_string(lighting.bands) + " bands and " +
+                    std::to_string(lighting.coefficients.size()) + " coefficients");
+    }
+    if (target.color == VK_NULL_HANDLE || target.depth == VK_NULL_HANDLE || target.extent.width == 0 ||
+        target.extent.height == 0) {
+        throw Error("ShellRenderer::record: the target needs colour and depth views and a non-zero extent");
+    }
+    const int axes = axes_variant(fur.storage().axes);
+    const int bands = int(fur.bands());
+    const int evaluation = frame.evaluation == ShellEvaluation::full   ? shader::SHELL_EVAL_FULL
+                           : frame.evaluation == ShellEvaluation::band ? shader::SHELL_EVAL_BAND
+                                                                       : shader::SHELL_EVAL_TABLE;
+    // Only the table variant depends on table_from; the others share one pipeline whatever it is.
+    const int table_from = evaluation == shader::SHELL_EVAL_TABLE ? int(frame.table_from) : 1;
+    // The skin is opaque: one pipeline whatever the shells' opacity.
+    const VkPipeline skin_pipeline = pipeline(
+        {shader::SHELL_PASS_SKIN, axes, bands, evaluation, table_from, shader::SHELL_OPACITY_MEDIUM});
+    const int shell_pass =
+        frame.shading == ShellShading::fill ? shader::SHELL_PASS_FILL : shader::SHELL_PASS_PRT;
+    const int opacity =
+        frame.opacity == ShellOpacity::medium ? shader::SHELL_OPACITY_MEDIUM : shader::SHELL_OPACITY_COVERAGE;
+    const VkPipeline shell_pipeline =
+        frame.shells > 0 ? pipeline({shell_pass, axes, bands, evaluation, table_from, opacity})
+                         : VK_NULL_HANDLE;
+
+    record_uniforms(cmd, frame, fur);
+    if (timers.lighting != nullptr) {
+        timers.lighting->begin(cmd);
+    }
+    record_band_table(cmd, frame, uint32_t(bands));
+    if (timers.lighting != nullptr) {
+        timers.lighting->end(cmd);
+    }
+    record_passes(cmd, target, mesh, fur, frame, skin_pipeline, shell_pipeline, timers);
+}
+
+void ShellRenderer::record_uniforms(VkCommandBuffer cmd, const Frame& frame, const FurAsset& fur) {
+    shader::ShellFrame uniforms{};
+    uniforms.view_projection = frame.view_projection;
+    uniforms.model = frame.model;
+    uniforms.normal_matrix = glm::mat4(glm::transpose(glm::inverse(glm::mat3(frame.model))));
+    uniforms.albedo = glm::vec4(frame.albedo, 0.0f);
+    for (size_t i = 0; i < frame.lighting.coefficients.size(); ++i) {
+        uniforms.lighting[i] = glm::vec4(frame.lighting.coefficients[i], 0.0f);
+    }
+    uniforms.eye = camera_eye(frame.view_projection);
+    const std::array<float, fur_max_bands> scales = fur.coefficient_scales();
+    for (uint32_t l = 0; l < fur_max_bands; ++l) {
+        uniforms.storage_scale[l / 4][l % 4] = scales[l];
+    }
+    // The previous record's draws read the uniforms (write-after-read: an execution dependency), then
+    // this record's draws read the new ones.
+    const VkPipelineStageFlags2 shader_stages = VK_PIPELINE_STAGE_2_VERTEX_SHADER_BIT |
+                                                VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT |
+                                                VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT;
+    gpu::pipeline_barrier(cmd, gpu::buffer_barrier(frame_buffer_, shader_stages, VK_ACCESS_2_NONE,
+                                                   VK_PIPELINE_STAGE_2_TRANSFER_BIT,
+                                                   VK_ACCESS_2_TRANSFER_WRITE_BIT));
+    vkCmdUpdateBuffer(cmd, frame_buffer_.handle(), 0, sizeof(uniforms), &uniforms);
+    gpu::pipeline_barrier(cmd, gpu::buffer_barrier(frame_buffer_, VK_PIPELINE_STAGE_2_TRANSFER_BIT,
+                                                   VK_ACCESS_2_TRANSFER_WRITE_BIT, shader_stages,
+                                                   VK_ACCESS_2_UNIFORM_READ_BIT));
+}
+
+void ShellRenderer::record_passes(VkCommandBuffer cmd, const DrawTarget& target, const MeshGpu& mesh,
+                                  const FurAsset& fur, const Frame& frame, VkPipeline skin, VkPipeline shells,
+                                  const PassTimers& timers) {
+    VkRenderingAttachmentInfo color{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
+    color.imageView = target.color;
+    color.imageLayout = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL;
+    color.loadOp = target.clear ? VK_ATTACHMENT_LOAD_OP_CLEAR : VK_ATTACHMENT_LOAD_OP_LOAD;
+    color.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
+    color.clearValue.color = {
+        {target.clear_color.r, target.clear_color.g, target.clear_color.b, target.clear_color.a}};
+    VkRenderingAttachmentInfo depth{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
+    depth.imageView = target.depth;
+    depth.imageLayout = VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL;
+    depth.loadOp = color.loadOp;
+    depth.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
+    depth.clearValue.depthStencil = {1.0f, 0};
+    VkRenderingInfo rendering{VK_STRUCTURE_TYPE_RENDERING_INFO};
+    rendering.renderArea = {{0, 0}, target.extent};
+    rendering.layerCount = 1;
+    rendering.colorAttachmentCount = 1;
+    rendering.pColorAttachments = &color;
+    rendering.pDepthAttachment = &depth;
+    const VkViewport viewport{0.0f, 0.0f, float(target.extent.width), float(target.extent.height),
+                              0.0f, 1.0f};
+    const VkRect2D scissor{{0, 0}, target.extent};
+
+    const VkDescriptorBufferInfo frame_info{frame_buffer_.handle(), 0, VK_WHOLE_SIZE};
+    const VkSampler sampler = fur.sampler().handle();
+    const std::array<VkDescriptorImageInfo, 4> images{{
+        {sampler, fur.density().view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL},
+        {sampler, fur.coefficients().view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL},
+        {sampler, fur.axes().view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL},
+        {table_sampler_.handle(), band_table_.view(), VK_IMAGE_LAYOUT_GENERAL},
+    }};
+    std::array<VkWriteDescriptorSet, 5> writes{};
+    for (uint32_t i = 0; i < writes.size(); ++i) {
+        writes[i] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
+        writes[i].dstBinding = i;
+        writes[i].descriptorCount = 1;
+        if (i == 0) {
+            writes[i].descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER;
+            writes[i].pBufferInfo = &frame_info;
+        } else {
+            writes[i].descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
+            writes[i].pImageInfo = &images[i - 1];
+        }
+    }
+    const auto size = fur.size();
+    shader::ShellPush push{};
+    push.shells = frame.shells;
+    push.levels = size[2];
+    push.bands = fur.bands();
+    push.fur_length = frame.fur_length;
+    push.tiling = frame.tiling;
+    push.anisotropy =
+        fur_anisotropy(mesh.uv_scale(), frame.tiling, frame.fur_length, fur.tile(), fur.height());
+    push.optical_height = fur.extinction() * fur.height();
+    const VkDeviceSize offset = 0;
+    const VkBuffer vertex_buffer = mesh.vertices().handle();
+    vkCmdBindVertexBuffers(cmd, 0, 1, &vertex_buffer, &offset);
+    vkCmdBindIndexBuffer(cmd, mesh.indices().handle(), 0, VK_INDEX_TYPE_UINT32);
+
+    const auto begin_rendering = [&] {
+        vkCmdBeginRendering(cmd, &rendering);
+        vkCmdSetViewport(cmd, 0, 1, &viewport);
+        vkCmdSetScissor(cmd, 0, 1, &scissor);
+    };
+    // Push descriptors and push constants are set after each bind: both pipelines share the layout.
+    const auto draw = [&](VkPipeline p, uint32_t instances) {
+        vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, p);
+        ctx_->cmd_push_descriptor_set(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, layout_.handle(), 0,
+                                      uint32_t(writes.size()), writes.data());
+        vkCmdPushConstants(cmd, layout_.handle(), VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT,
+                           0, sizeof(push), &push);
+        vkCmdDrawIndexed(cmd, mesh.index_count(), instances, 0, 0, 0);
+    };
+    const bool timed = timers.skin != nullptr || timers.shells != nullptr;
+    if (timers.skin != nullptr) {
+        timers.skin->begin(cmd);
+    }
+    begin_rendering();
+    draw(skin, 1);
+    if (timed) {
+        vkCmdEndRendering(cmd);
+        if (timers.skin != nullptr) {
+            timers.skin->end(cmd);
+        }
+        if (timers.shells != nullptr) {
+            timers.shells->begin(cmd);
+        }
+        // The shells' scope loads what the skin's stored: attachment writes before reads and writes.
+        const VkPipelineStageFlags2 stages = VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT |
+                                             VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT |
+                                             VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT;
+        gpu::pipeline_barrier(cmd, gpu::memory_barrier(stages,
+                                                       VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT |
+                                                           VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT,
+                                                       stages,
+                                                       VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT |
+                                                           VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT |
+                                                           VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT |
+                                                           VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT));
+        color.loadOp = VK_ATTACHMENT_LOAD_OP_LOAD;
+        depth.loadOp = VK_ATTACHMENT_LOAD_OP_LOAD;
+        begin_rendering();
+    }
+    // Instance i = shell i, in order, so inner shells blend first.
+    if (shells != VK_NULL_HANDLE) {
+        draw(shells, frame.shells);
+    }
+    vkCmdEndRendering(cmd);
+    if (timers.shells != nullptr) {
+        timers.shells->end(cmd);
+    }
+}
+
+} // namespace pelt::engine

@@ -1,0 +1,535 @@
+// `pelt render`: a furry mesh drawn headless into a PNG or EXR, PRT-shaded with the shell renderer or as
+// the CPU reference (docs/rendering.md, docs/accuracy.md "Reference renderer").
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <iostream>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+#include <nlohmann/json.hpp>
+
+#include "commands.h"
+#include "common/shell_names.h"
+#include "pelt/bake/bake.h"
+#include "pelt/bake/bake_file.h"
+#include "pelt/bake/cache.h"
+#include "pelt/bake/config.h"
+#include "pelt/core/error.h"
+#include "pelt/engine/camera.h"
+#include "pelt/engine/fur_asset.h"
+#include "pelt/engine/fur_layout.h"
+#include "pelt/engine/lighting.h"
+#include "pelt/engine/mesh.h"
+#include "pelt/engine/offscreen.h"
+#include "pelt/engine/reference.h"
+#include "pelt/engine/shell_lod.h"
+#include "pelt/engine/shell_renderer.h"
+#include "pelt/gpu/context.h"
+#include "pelt/gpu/timestamps.h"
+
+namespace pelt::cli {
+namespace {
+
+using samples::UsageError;
+
+// --shading: the shell renderer's two shadings, or the CPU ground truth.
+enum class Shading { prt, fill, reference };
+constexpr EnumNames<Shading, 3> shading_names{
+    {{Shading::prt, "prt"}, {Shading::fill, "fill"}, {Shading::reference, "reference"}}};
+
+constexpr uint32_t max_frames = 10000;
+constexpr uint32_t max_reference_directions = 1u << 20;
+// Half-float colour: linear for EXR, encoded to sRGB on the host for PNG (8-bit linear would band in the
+// dark fur).
+constexpr VkFormat color_format = VK_FORMAT_R16G16B16A16_SFLOAT;
+constexpr VkFormat depth_format = VK_FORMAT_D32_SFLOAT;
+// Opaque, the reference renderer's (engine::ReferenceScene::background).
+const glm::vec4 background(0.02f, 0.02f, 0.025f, 1.0f);
+// A forward this much shorter than its length is taken as parallel to --env-up.
+constexpr float parallel_tolerance = 1e-6f;
+constexpr float tiny_length = 1e-30f;
+
+struct RenderCommand {
+    std::string mesh = "torus";
+    std::string fur;
+    std::string env;
+    std::vector<float> env_up{0.0f, 0.0f, 1.0f};
+    std::vector<float> env_forward{1.0f, 0.0f, 0.0f};
+    engine::Window window = engine::Window::none;
+    std::vector<std::vector<float>> lights; // X,Y,Z,R,G,B each
+    std::vector<float> camera;              // empty, or EX,EY,EZ[,TX,TY,TZ[,FOV]]
+    samples::Size size{1024, 768};
+    uint32_t shells = engine::Frame{}.shells;
+    std::optional<float> lod = engine::kLodPixelsPerShell; // pixels per shell; empty: off
+    std::optional<float> fur_length;
+    std::optional<glm::vec2> tiling;
+    engine::StorageOptions storage;
+    Shading shading = Shading::prt;
+    uint32_t reference_directions = engine::ReferenceOptions{}.directions;
+    engine::ShellEvaluation evaluation = engine::Frame{}.evaluation;
+    engine::ShellOpacity opacity = engine::Frame{}.opacity;
+    uint32_t frames = 5;
+    std::string output;
+    std::string device;
+    bool timings = false;
+    bool validate = false;
+    bool no_cache = false;
+};
+
+void add_scene_options(samples::CommandLine& line, RenderCommand& c) {
+    line.option("--mesh", c.mesh);
+    line.option("--fur", c.fur);
+    line.option("--env", c.env);
+    line.option("--env-up", [&c](const std::string& text) {
+        c.env_up = samples::parse_numbers(text, {3}, "--env-up", "X,Y,Z (3 comma-separated numbers)");
+    });
+    line.option("--env-forward", [&c](const std::string& text) {
+        c.env_forward =
+            samples::parse_numbers(text, {3}, "--env-forward", "X,Y,Z (3 comma-separated numbers)");
+    });
+    line.choice("--window", c.window, engine::window_names);
+    line.list("--light", [&c](const std::string& text) {
+        const std::vector<float> l =
+            samples::parse_numbers(text, {6}, "--light", "X,Y,Z,R,G,B (6 comma-separated numbers)");
+        const float length = glm::length(glm::vec3(l[0], l[1], l[2]));
+        if (!(length > 0.0f) || !std::isfinite(length)) {
+            throw UsageError("--light expects a finite non-zero direction X,Y,Z, got '" + text + "'");
+        }
+        c.lights.push_back(l);
+    });
+    line.option("--camera", [&c](const std::string& text) {
+        c.camera = samples::parse_numbers(text, {3, 6, 7}, "--camera", "EX,EY,EZ[,TX,TY,TZ[,FOV_DEGREES]]");
+    });
+}
+
+void add_fur_options(samples::CommandLine& line, RenderCommand& c) {
+    line.count("--shells", c.shells, 0, samples::max_shells);
+    line.option("--lod", [&c](const std::string& text) {
+        c.lod =
+            text == "off"
+                ? std::nullopt
+                : std::optional(samples::parse_length(text, true, "--lod", "pixels per shell > 0 or off"));
+    });
+    line.option("--fur-length", [&c](const std::string& text) {
+        c.fur_length = samples::parse_length(text, false, "--fur-length", "a finite length >= 0");
+    });
+    line.option("--tiling", [&c](const std::string& text) {
+        const std::vector<float> t = samples::parse_numbers(text, {2}, "--tiling", "two finite numbers > 0");
+        if (!(t[0] > 0.0f && t[1] > 0.0f)) {
+            throw UsageError("--tiling expects two finite numbers > 0, got '" + text + "'");
+        }
+        c.tiling = glm::vec2(t[0], t[1]);
+    });
+    line.choice("--storage", c.storage.precision, engine::precision_names);
+    line.choice("--axes", c.storage.axes, engine::axis_encoding_names);
+}
+
+void add_output_options(samples::CommandLine& line, RenderCommand& c) {
+    line.size("--size", c.size);
+    line.choice("--shading", c.shading, shading_names);
+    line.count("--reference-directions", c.reference_directions, 1, max_reference_directions);
+    line.choice("--evaluation", c.evaluation, samples::shell_evaluation_names);
+    line.choice("--opacity", c.opacity, samples::shell_opacity_names);
+    line.count("--frames", c.frames, 1, max_frames);
+    line.option("--device", c.device);
+    line.option("-o,--output", c.output);
+    line.flag("--timings", c.timings);
+    line.flag("--validate", c.validate);
+    line.flag("--no-cache", c.no_cache);
+}
+
+std::optional<RenderCommand> parse_render(const std::vector<std::string>& args) {
+    RenderCommand c;
+    samples::CommandLine line("render", usage_text);
+    add_scene_options(line, c);
+    add_fur_options(line, c);
+    add_output_options(line, c);
+    if (!line.parse(args)) {
+        return std::nullopt;
+    }
+    if (c.output.empty()) {
+        throw UsageError("render: missing -o OUT.png|OUT.exr");
+    }
+    const std::string extension = std::filesystem::path(c.output).extension().string();
+    if (extension != ".png" && extension != ".exr") {
+        throw UsageError("render: -o expects a .png or .exr file, got '" + c.output + "'");
+    }
+    return c;
+}
+
+// The rotation taking the environment map's frame (+x: azimuth 0, +z: zenith) to --env-forward and
+// --env-up: up normalised, forward made orthogonal to it (Gram-Schmidt).
+glm::mat3 environment_rotation(const RenderCommand& c) {
+    const glm::vec3 up_in(c.env_up[0], c.env_up[1], c.env_up[2]);
+    const glm::vec3 forward_in(c.env_forward[0], c.env_forward[1], c.env_forward[2]);
+    const float up_length = glm::length(up_in);
+    if (!(up_length > 0.0f) || !std::isfinite(up_length)) {
+        throw UsageError("render: --env-up must be a finite non-zero vector");
+    }
+    const glm::vec3 up = up_in / up_length;
+    const glm::vec3 side = forward_in - glm::dot(forward_in, up) * up;
+    const float side_length = glm::length(side);
+    if (!(side_length > parallel_tolerance * std::max(glm::length(forward_in), tiny_length)) ||
+        !std::isfinite(side_length)) {
+        throw UsageError("render: --env-forward must be finite, non-zero and not parallel to --env-up");
+    }
+    const glm::vec3 forward = side / side_length;
+    return glm::mat3(forward, glm::cross(up, forward), up);
+}
+
+// --camera over the built-in view of the mesh's box: the eye, the target, the field of view.
+engine::Camera render_camera(const RenderCommand& c, glm::vec3 bounds_min, glm::vec3 bounds_max) {
+    engine::Camera camera = engine::default_camera(bounds_min, bounds_max);
+    if (c.camera.empty()) {
+        return camera;
+    }
+    const std::vector<float>& v = c.camera;
+    camera.eye = {v[0], v[1], v[2]};
+    if (v.size() >= 6) {
+        camera.target = {v[3], v[4], v[5]};
+    }
+    if (v.size() == 7) {
+        camera.vertical_fov_degrees = v[6];
+    }
+    try {
+        engine::validate_camera(camera);
+    } catch (const Error& e) {
+        throw UsageError(std::string("render: --camera: ") + e.what());
+    }
+    return camera;
+}
+
+// Everything of the scene that can be checked before any device work: the mesh, its box, the camera, the
+// environment and its turn.
+struct Scene {
+    engine::Mesh mesh;
+    glm::vec3 bounds_min{0.0f};
+    glm::vec3 bounds_max{0.0f};
+    engine::Camera camera;
+    std::optional<engine::EnvironmentMap> environment;
+    glm::mat3 env_rotation{1.0f};
+};
+
+Scene load_scene(const RenderCommand& c) {
+    Scene s;
+    s.env_rotation = environment_rotation(c);
+    samples::check_output_directory(c.output);
+    const bool builtin = c.mesh == "torus" || c.mesh == "sphere" || c.mesh == "plane";
+    s.mesh = builtin ? engine::make_builtin(c.mesh) : engine::load_gltf(c.mesh);
+    s.bounds_min = s.mesh.positions.empty() ? glm::vec3(0.0f) : s.mesh.positions[0];
+    s.bounds_max = s.bounds_min;
+    for (const glm::vec3& p : s.mesh.positions) {
+        s.bounds_min = glm::min(s.bounds_min, p);
+        s.bounds_max = glm::max(s.bounds_max, p);
+    }
+    s.camera = render_camera(c, s.bounds_min, s.bounds_max);
+    if (!c.env.empty()) {
+        s.environment = engine::load_environment(c.env);
+    }
+    if (c.shading == Shading::reference) {
+        if (c.window != engine::Window::none) {
+            throw UsageError("render: --window applies to SH lighting; --shading reference has none");
+        }
+        try {
+            (void)engine::reference_surface(c.mesh);
+        } catch (const Error& e) {
+            throw UsageError("render: --shading reference: " + std::string(e.what()));
+        }
+    }
+    return s;
+}
+
+// The default config's bake for `pelt render` without --fur, through the bake cache unless it is off or
+// unusable: a render never fails for its cache. `cache_state` becomes "hit" or "miss" when it was used.
+std::optional<bake::BakeCache> open_default_cache(bool use_cache) {
+    std::optional<bake::BakeCache> cache;
+    if (!use_cache) {
+        return cache;
+    }
+    if (const auto dir = bake::default_cache_directory()) {
+        try {
+            cache.emplace(*dir);
+        } catch (const Error& e) {
+            std::cerr << "pelt: note: render: " << e.what() << "; baking the default fur uncached\n";
+        }
+    } else {
+        std::cerr << "pelt: note: render: no bake cache (PELT_CACHE_DIR, XDG_CACHE_HOME and HOME are "
+                     "unset); baking the default fur uncached\n";
+    }
+    return cache;
+}
+
+bake::BakeResult default_fur(const gpu::Context& ctx, bool use_cache, std::string& cache_state) {
+    const bake::BakeConfig config = bake::default_config();
+    std::optional<bake::BakeCache> cache = open_default_cache(use_cache);
+    const std::string key = bake::bake_key(config, bake::Backend::gpu);
+    if (cache) {
+        bake::BakeResult cached;
+        const bake::CacheLookup found = cache->load(key, cached);
+        if (found.state == bake::CacheLookup::State::hit) {
+            cache_state = "hit";
+            return cached;
+        }
+        if (found.state == bake::CacheLookup::State::corrupt) {
+            std::cerr << "pelt: warning: " << found.problem << "; rebuilding it\n";
+        }
+    }
+    bake::BakeOptions options;
+    options.context = &ctx;
+    ProgressBar bar;
+    options.progress = [&bar](const char* stage, double fraction) { bar.update(stage, fraction); };
+    bake::BakeResult result = bake::bake(config, options);
+    bar.finish();
+    if (cache) {
+        cache_state = "miss";
+        try {
+            cache->store(key, result);
+        } catch (const Error& e) {
+            std::cerr << "pelt: note: render: bake cache: " << e.what() << "\n";
+        }
+    }
+    return result;
+}
+
+void write_image(const std::string& output, uint32_t width, uint32_t height,
+                 const std::vector<std::byte>& texels) {
+    if (std::filesystem::path(output).extension() == ".exr") {
+        engine::write_exr(output, width, height, texels);
+    } else {
+        engine::write_png(output, width, height, engine::encode_srgb8(texels, width, height));
+    }
+}
+
+double ms_since(std::chrono::steady_clock::time_point start) {
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+}
+
+// The PRT path's sources unprojected: the map or the built-in sky, turned, plus the --light list; or the
+// built-in sun and sky, turned together.
+engine::ReferenceLighting reference_lighting(const RenderCommand& c, const Scene& s) {
+    engine::ReferenceLighting lighting;
+    if (s.environment || !c.lights.empty()) {
+        lighting.environment = s.environment ? *s.environment : engine::builtin_sky();
+        lighting.environment_rotation = s.env_rotation;
+        for (const std::vector<float>& l : c.lights) {
+            lighting.lights.push_back({{l[0], l[1], l[2]}, {l[3], l[4], l[5]}});
+        }
+        return lighting;
+    }
+    lighting = engine::default_reference_lighting();
+    lighting.environment_rotation = s.env_rotation;
+    for (engine::DirectionalSource& light : lighting.lights) {
+        light.direction = s.env_rotation * light.direction;
+    }
+    return lighting;
+}
+
+// The reference renderer on the CPU (docs/accuracy.md "Reference renderer") with the PRT path's defaults:
+// the same camera, layout, albedo and background.
+int render_reference(const RenderCommand& c, const Scene& s, const bake::BakeResult& bake,
+                     const std::string& fur_cache) {
+    const uint32_t width = c.size.width;
+    const uint32_t height = c.size.height;
+    engine::ReferenceScene scene;
+    scene.surface = engine::reference_surface(c.mesh);
+    const engine::FurLayout layout =
+        engine::default_fur_layout(s.mesh, bake.config.volume.tile, bake.config.volume.height);
+    scene.fur_length = c.fur_length.value_or(layout.fur_length);
+    scene.tiling = c.tiling.value_or(layout.tiling);
+    scene.albedo = engine::Frame{}.albedo;
+    scene.view_projection =
+        engine::view_projection(s.camera, float(width) / float(height), s.bounds_min, s.bounds_max);
+    scene.lighting = reference_lighting(c, s);
+    engine::ReferenceOptions options;
+    options.directions = c.reference_directions;
+    ProgressBar bar;
+    options.progress = [&bar](double fraction) { bar.update("reference", fraction); };
+    const auto start = std::chrono::steady_clock::now();
+    const engine::ReferenceImage image = engine::render_reference(scene, bake, width, height, options);
+    const double ms = ms_since(start);
+    bar.finish();
+    write_image(c.output, width, height, engine::to_rgba16f(image));
+    if (c.timings) {
+        nlohmann::json j;
+        j["device"] = cpu_device_name();
+        j["frame_ms"] = ms;
+        j["size"] = {width, height};
+        j["shading"] = "reference";
+        j["directions"] = c.reference_directions;
+        if (!fur_cache.empty()) {
+            j["cache"] = fur_cache;
+        }
+        std::cout << j.dump() << "\n";
+    }
+    return samples::exit_success;
+}
+
+// The sky (the map or the built-in one) turned by --env-up/--env-forward, plus the lights: the --light
+// list, or the built-in sun when neither lights nor a map are given; then --window.
+engine::ShLighting render_lighting(const gpu::Context& ctx, const RenderCommand& c, const Scene& s,
+                                   uint32_t bands) {
+    // The exact identity leaves the coefficients untouched (no quadrature rounding).
+    const bool turned = s.env_rotation != glm::mat3(1.0f);
+    engine::ShLighting lighting;
+    if (s.environment || !c.lights.empty()) {
+        lighting = s.environment ? engine::project_environment_gpu(ctx, *s.environment, bands)
+                                 : engine::project_environment_cpu(engine::builtin_sky(), bands);
+        if (turned) {
+            lighting = engine::rotate_lighting(lighting, s.env_rotation);
+        }
+        for (const std::vector<float>& l : c.lights) {
+            engine::accumulate(lighting,
+                               engine::directional_light({l[0], l[1], l[2]}, {l[3], l[4], l[5]}, bands));
+        }
+    } else {
+        lighting = engine::default_lighting(bands);
+        if (turned) {
+            // The built-in sun turns with the sky.
+            lighting = engine::rotate_lighting(lighting, s.env_rotation);
+        }
+    }
+    return engine::apply_window(lighting, c.window);
+}
+
+double median(std::vector<double> values) {
+    std::sort(values.begin(), values.end());
+    const size_t n = values.size();
+    return n == 0 ? 0.0 : n % 2 == 1 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
+}
+
+// The frame times of --timings: medians over the timed frames after the first.
+struct FrameTimes {
+    double first_frame_ms = 0.0;
+    std::vector<double> frame_ms;
+    std::vector<double> skin_ms;
+    std::vector<double> shell_ms;
+    bool gpu_times = false;
+};
+
+// The first frame builds the pipelines (and lavapipe compiles their shaders at the first draw); the timed
+// frames after it are the steady state. Without --timings one frame is drawn.
+FrameTimes draw_frames(const gpu::Context& ctx, const RenderCommand& c, engine::OffscreenTarget& target,
+                       const engine::MeshGpu& mesh, const engine::FurAsset& fur, const engine::Frame& frame) {
+    engine::ShellRenderer renderer(ctx, color_format, depth_format);
+    gpu::GpuTimer skin_timer(ctx);
+    gpu::GpuTimer shells_timer(ctx);
+    const engine::PassTimers timers{&skin_timer, c.timings ? &shells_timer : nullptr};
+    FrameTimes times;
+    auto start = std::chrono::steady_clock::now();
+    engine::render_offscreen(ctx, renderer, target, mesh, fur, frame, background,
+                             c.timings ? timers : engine::PassTimers{});
+    times.first_frame_ms = ms_since(start);
+    if (c.timings) {
+        for (uint32_t i = 0; i < c.frames; ++i) {
+            start = std::chrono::steady_clock::now();
+            engine::render_offscreen(ctx, renderer, target, mesh, fur, frame, background, timers);
+            times.frame_ms.push_back(ms_since(start));
+            times.skin_ms.push_back(skin_timer.last_ms());
+            times.shell_ms.push_back(shells_timer.last_ms());
+        }
+    }
+    times.gpu_times = skin_timer.supported();
+    return times;
+}
+
+void print_render_timings(const gpu::Context& ctx, const RenderCommand& c, const engine::Frame& frame,
+                          const FrameTimes& times, const std::string& fur_cache) {
+    nlohmann::json j;
+    j["device"] = ctx.device_name();
+    j["frame_ms"] = median(times.frame_ms);
+    j["passes"]["skin"]["gpu_ms"] =
+        times.gpu_times ? nlohmann::json(median(times.skin_ms)) : nlohmann::json();
+    j["passes"]["shells"]["gpu_ms"] =
+        times.gpu_times && frame.shells > 0 ? nlohmann::json(median(times.shell_ms)) : nlohmann::json();
+    j["frames"] = c.frames;
+    j["first_frame_ms"] = times.first_frame_ms;
+    j["size"] = {c.size.width, c.size.height};
+    j["shells"] = frame.shells;
+    j["max_shells"] = c.shells;
+    j["lod"] = c.lod ? nlohmann::json(*c.lod) : nlohmann::json("off");
+    j["shading"] = enum_to_name(shading_names, c.shading);
+    j["evaluation"] = enum_to_name(samples::shell_evaluation_names, c.evaluation);
+    j["opacity"] = enum_to_name(samples::shell_opacity_names, c.opacity);
+    j["storage"] = enum_to_name(engine::precision_names, c.storage.precision);
+    j["axes"] = enum_to_name(engine::axis_encoding_names, c.storage.axes);
+    if (!fur_cache.empty()) {
+        j["cache"] = fur_cache;
+    }
+    std::cout << j.dump() << "\n";
+}
+
+// The shell renderer's frame: the fur's layout unless given, the camera, the shells the LOD picks.
+engine::Frame render_frame(const RenderCommand& c, const Scene& s, const engine::MeshGpu& mesh,
+                           const engine::FurAsset& fur) {
+    engine::Frame frame;
+    frame.shading = c.shading == Shading::fill ? engine::ShellShading::fill : engine::ShellShading::prt;
+    frame.evaluation = c.evaluation;
+    frame.opacity = c.opacity;
+    const engine::FurLayout layout = engine::default_fur_layout(s.mesh, fur.tile(), fur.height());
+    frame.fur_length = c.fur_length.value_or(layout.fur_length);
+    frame.tiling = c.tiling.value_or(layout.tiling);
+    const VkExtent2D extent{c.size.width, c.size.height};
+    frame.view_projection = engine::view_projection(s.camera, float(extent.width) / float(extent.height),
+                                                    mesh.bounds_min(), mesh.bounds_max());
+    frame.shells = c.shells;
+    if (c.lod) {
+        frame.shells = engine::lod_shells(engine::projected_fur_pixels(frame.view_projection, frame.model,
+                                                                       mesh.bounds_min(), mesh.bounds_max(),
+                                                                       frame.fur_length, extent),
+                                          c.shells, *c.lod);
+    }
+    return frame;
+}
+
+int render_prt(const gpu::Context& ctx, const RenderCommand& c, const Scene& s, const bake::BakeResult& bake,
+               const std::string& fur_cache) {
+    const engine::FurAsset fur(ctx, bake, c.storage);
+    const engine::MeshGpu mesh(ctx, s.mesh);
+    engine::Frame frame = render_frame(c, s, mesh, fur);
+    frame.lighting = render_lighting(ctx, c, s, fur.bands());
+    engine::OffscreenTarget target(ctx, c.size.width, c.size.height, color_format);
+    const FrameTimes times = draw_frames(ctx, c, target, mesh, fur, frame);
+    const std::vector<std::byte> texels = engine::read_color(ctx, target);
+    const int validation_status = report_validation(&ctx);
+    if (validation_status != samples::exit_success) {
+        std::cerr << "pelt: render: validation reported problems; no output written\n";
+        return validation_status;
+    }
+    write_image(c.output, c.size.width, c.size.height, texels);
+    if (c.timings) {
+        print_render_timings(ctx, c, frame, times, fur_cache);
+    }
+    return samples::exit_success;
+}
+
+} // namespace
+
+int run_render(const std::vector<std::string>& args) {
+    const std::optional<RenderCommand> c = parse_render(args);
+    if (!c) {
+        return samples::exit_success;
+    }
+    const Scene scene = load_scene(*c);
+    const bool reference = c->shading == Shading::reference;
+    // The reference renders on the CPU: a device only to bake the default fur.
+    const std::unique_ptr<gpu::Context> ctx =
+        reference && !c->fur.empty() ? nullptr : create_context(c->validate, c->device);
+    std::string fur_cache; // "hit" or "miss" when the default fur went through the bake cache
+    const bake::BakeResult bake =
+        c->fur.empty() ? default_fur(*ctx, !c->no_cache, fur_cache) : bake::read_bake_file(c->fur);
+    if (!reference) {
+        return render_prt(*ctx, *c, scene, bake, fur_cache);
+    }
+    const int validation_status = report_validation(ctx.get());
+    if (validation_status != samples::exit_success) {
+        std::cerr << "pelt: render: validation reported problems; no output written\n";
+        return validation_status;
+    }
+    return render_reference(*c, scene, bake, fur_cache);
+}
+
+} // namespace pelt::cli
