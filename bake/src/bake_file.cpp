@@ -9,7 +9,6 @@
 #include <sstream>
 #include <system_error>
 
-
 #include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 

@@ -6,8 +6,8 @@
 #include <span>
 #include <vector>
 
-#include "pelt/core/parallel.h"
 #include "pelt/bake/stages.h"
+#include "pelt/core/parallel.h"
 #include "pelt/gpu/context.h"
 #include "pelt/gpu/timestamps.h"
 

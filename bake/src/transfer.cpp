@@ -10,12 +10,12 @@
 #include "pelt/bake/sampling.h"
 #include "pelt/bake/stages.h"
 #include "pelt/bake/visibility.h"
+#include "pelt/core/error.h"
 #include "pelt/gpu/barriers.h"
 #include "pelt/gpu/buffer.h"
 #include "pelt/gpu/buffer_view.h"
 #include "pelt/gpu/compute_pipeline.h"
 #include "pelt/gpu/context.h"
-#include "pelt/core/error.h"
 #include "pelt/gpu/timestamps.h"
 #include "pelt_spirv/transfer_project_comp.h"
 #include "pelt_spirv/transfer_trace_comp.h"
@@ -131,8 +131,7 @@ std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, st
     const gpu::ComputePipeline trace(ctx, pelt_spirv_transfer_trace_comp, trace_layout,
                                      sizeof(shader::TransferParams), specialization, "transfer trace");
     const gpu::ComputePipeline project(ctx, pelt_spirv_transfer_project_comp, project_layout,
-                                       sizeof(shader::TransferParams), specialization,
-                                       "transfer project");
+                                       sizeof(shader::TransferParams), specialization, "transfer project");
     gpu::GpuTimer timer(ctx);
     shader::TransferParams params = make_params(config);
     const gpu::Binding trace_bindings[] = {
@@ -147,14 +146,18 @@ std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, st
         const uint32_t groups = (chunk.count + shader::TRANSFER_GROUP_SIZE - 1) / shader::TRANSFER_GROUP_SIZE;
         trace.dispatch(cmd, trace_bindings, &params, groups,
                        (n_directions + params.batch - 1) / params.batch);
-        gpu::pipeline_barrier(cmd, gpu::buffer_barrier(transmittance_buffer, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
-                            VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
-                            VK_ACCESS_2_SHADER_STORAGE_READ_BIT));
+        gpu::pipeline_barrier(cmd, gpu::buffer_barrier(transmittance_buffer,
+                                                       VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                                                       VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
+                                                       VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                                                       VK_ACCESS_2_SHADER_STORAGE_READ_BIT));
         project.dispatch(cmd, project_bindings, &params, groups);
         // The next chunk's trace overwrites the transmittance this projection reads.
-        gpu::pipeline_barrier(cmd, gpu::buffer_barrier(transmittance_buffer, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
-                            VK_ACCESS_2_SHADER_STORAGE_READ_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
-                            VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT));
+        gpu::pipeline_barrier(cmd, gpu::buffer_barrier(transmittance_buffer,
+                                                       VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                                                       VK_ACCESS_2_SHADER_STORAGE_READ_BIT,
+                                                       VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                                                       VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT));
     });
     std::vector<float> compact(traced * coeffs);
     gpu::read_storage_buffer(ctx, sh_buffer, std::as_writable_bytes(std::span(compact)));

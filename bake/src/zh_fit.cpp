@@ -9,12 +9,12 @@
 #include "common/cxx.h"
 #include "pelt/bake/sampling.h"
 #include "pelt/bake/stages.h"
+#include "pelt/core/error.h"
 #include "pelt/gpu/barriers.h"
 #include "pelt/gpu/buffer.h"
 #include "pelt/gpu/buffer_view.h"
 #include "pelt/gpu/compute_pipeline.h"
 #include "pelt/gpu/context.h"
-#include "pelt/core/error.h"
 #include "pelt/gpu/timestamps.h"
 #include "pelt_spirv/zh_fit_comp.h"
 #include "stage_util.h"
@@ -120,8 +120,8 @@ std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, st
         gpu::Specialization specialization;
         specialization.set(shader::BAKE_SPEC_BANDS, config.transfer.bands).set(shader::BAKE_SPEC_BAND, l);
         const std::string name = "zh_fit band " + std::to_string(l);
-        pipelines.emplace_back(ctx, pelt_spirv_zh_fit_comp, layout, sizeof(shader::ZhFitParams), specialization,
-                               name.c_str());
+        pipelines.emplace_back(ctx, pelt_spirv_zh_fit_comp, layout, sizeof(shader::ZhFitParams),
+                               specialization, name.c_str());
     }
     gpu::GpuTimer timer(ctx);
     shader::ZhFitParams params = make_params(config);
@@ -135,13 +135,14 @@ std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, st
         for (size_t b = 0; b < pipelines.size(); ++b) {
             if (b > 0) {
                 // The bands write disjoint lobe values, but each dispatch binds the whole buffer.
-                gpu::pipeline_barrier(cmd, gpu::buffer_barrier(lobe_buffer, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
-                                    VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
-                                    VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
-                                    VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT));
+                gpu::pipeline_barrier(cmd,
+                                      gpu::buffer_barrier(lobe_buffer, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                                                          VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
+                                                          VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                                                          VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT));
             }
             pipelines[b].dispatch(cmd, buffers, &params,
-                                   (chunk.count + shader::ZH_FIT_GROUP_SIZE - 1) / shader::ZH_FIT_GROUP_SIZE);
+                                  (chunk.count + shader::ZH_FIT_GROUP_SIZE - 1) / shader::ZH_FIT_GROUP_SIZE);
         }
     });
     std::vector<float> compact(voxels * config.lobe_floats());

@@ -12,12 +12,12 @@
 #include <glm/glm.hpp>
 
 #include "common/cxx.h"
+#include "pelt/core/error.h"
 #include "pelt/core/parallel.h"
 #include "pelt/gpu/barriers.h"
 #include "pelt/gpu/buffer.h"
 #include "pelt/gpu/compute_pipeline.h"
 #include "pelt/gpu/context.h"
-#include "pelt/core/error.h"
 #include "pelt_spirv/env_project_comp.h"
 
 namespace pelt::engine {

@@ -6,11 +6,11 @@
 #include <string>
 
 #include "common/cxx.h"
+#include "pelt/core/error.h"
 #include "pelt/core/parallel.h"
 #include "pelt/gpu/buffer.h"
 #include "pelt/gpu/compute_pipeline.h"
 #include "pelt/gpu/context.h"
-#include "pelt/core/error.h"
 #include "pelt_spirv/shading_probe_comp.h"
 
 namespace pelt::engine {

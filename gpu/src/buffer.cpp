@@ -96,8 +96,9 @@ Buffer create_storage_buffer(const Context& ctx, std::span<const std::byte> data
         vkCmdCopyBuffer(cmd, staging.handle(), buffer.handle(), 1, &region);
         // The shaders that read it are recorded in later submissions; the submission order plus this
         // barrier make the copy visible to them.
-        pipeline_barrier(cmd, buffer_barrier(buffer, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
-                       VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_READ_BIT));
+        pipeline_barrier(
+            cmd, buffer_barrier(buffer, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
+                                VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_READ_BIT));
     });
     return buffer;
 }
@@ -110,12 +111,13 @@ void read_storage_buffer(const Context& ctx, const Buffer& buffer, std::span<std
                    "staging readback");
     ctx.submit_and_wait([&](VkCommandBuffer cmd) {
         pipeline_barrier(cmd, buffer_barrier(buffer, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
-                       VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT, VK_PIPELINE_STAGE_2_COPY_BIT,
-                       VK_ACCESS_2_TRANSFER_READ_BIT));
+                                             VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
+                                             VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_READ_BIT));
         const VkBufferCopy region{0, 0, out.size()};
         vkCmdCopyBuffer(cmd, buffer.handle(), staging.handle(), 1, &region);
-        pipeline_barrier(cmd, buffer_barrier(staging, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
-                       VK_PIPELINE_STAGE_2_HOST_BIT, VK_ACCESS_2_HOST_READ_BIT));
+        pipeline_barrier(cmd,
+                         buffer_barrier(staging, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
+                                        VK_PIPELINE_STAGE_2_HOST_BIT, VK_ACCESS_2_HOST_READ_BIT));
     });
     staging.invalidate();
     std::memcpy(out.data(), staging.mapped(), out.size());

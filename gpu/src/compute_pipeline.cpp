@@ -60,8 +60,8 @@ void ComputePipeline::dispatch(VkCommandBuffer cmd, std::span<const Binding> bin
     push_descriptor_set_(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, layout_.handle(), 0, uint32_t(writes.size()),
                          writes.data());
     if (layout_.push_constant_size()) {
-        vkCmdPushConstants(cmd, layout_.handle(), VK_SHADER_STAGE_COMPUTE_BIT, 0, layout_.push_constant_size(),
-                           push_constants);
+        vkCmdPushConstants(cmd, layout_.handle(), VK_SHADER_STAGE_COMPUTE_BIT, 0,
+                           layout_.push_constant_size(), push_constants);
     }
     vkCmdDispatch(cmd, group_count_x, group_count_y, 1);
 }

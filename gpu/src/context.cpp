@@ -118,7 +118,8 @@ void require_loader_1_3() {
 // `names` with each of `extra` appended once.
 std::vector<const char*> with_unique(std::vector<const char*> names, const std::vector<const char*>& extra) {
     for (const char* name : extra) {
-        if (std::none_of(names.begin(), names.end(), [&](const char* e) { return std::strcmp(e, name) == 0; })) {
+        if (std::none_of(names.begin(), names.end(),
+                         [&](const char* e) { return std::strcmp(e, name) == 0; })) {
             names.push_back(name);
         }
     }
@@ -126,8 +127,9 @@ std::vector<const char*> with_unique(std::vector<const char*> names, const std::
 }
 
 // Why `device` cannot be used under `options` and `filter`, or empty when it can; sets *family.
-std::string device_unusable(VkInstance instance, VkPhysicalDevice device, const VkPhysicalDeviceProperties& props,
-                            const ContextOptions& options, const std::string& filter, uint32_t* family) {
+std::string device_unusable(VkInstance instance, VkPhysicalDevice device,
+                            const VkPhysicalDeviceProperties& props, const ContextOptions& options,
+                            const std::string& filter, uint32_t* family) {
     if (!filter.empty() && lower(props.deviceName).find(lower(filter)) == std::string::npos) {
         return "does not match PELT_DEVICE / device filter '" + filter + "'";
     }
@@ -183,7 +185,8 @@ void Context::create_instance(const ContextOptions& options) {
     app.pEngineName = "pelt";
     app.apiVersion = VK_API_VERSION_1_3;
 
-    VkDebugUtilsMessengerCreateInfoEXT messenger_info{VK_STRUCTURE_TYPE_DEBUG_UTILS_MESSENGER_CREATE_INFO_EXT};
+    VkDebugUtilsMessengerCreateInfoEXT messenger_info{
+        VK_STRUCTURE_TYPE_DEBUG_UTILS_MESSENGER_CREATE_INFO_EXT};
     messenger_info.messageSeverity =
         VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT;
     messenger_info.messageType = VK_DEBUG_UTILS_MESSAGE_TYPE_GENERAL_BIT_EXT |
@@ -192,7 +195,8 @@ void Context::create_instance(const ContextOptions& options) {
     messenger_info.pfnUserCallback = &Context::debug_callback;
     messenger_info.pUserData = this;
 
-    const VkValidationFeatureEnableEXT sync_feature = VK_VALIDATION_FEATURE_ENABLE_SYNCHRONIZATION_VALIDATION_EXT;
+    const VkValidationFeatureEnableEXT sync_feature =
+        VK_VALIDATION_FEATURE_ENABLE_SYNCHRONIZATION_VALIDATION_EXT;
     VkValidationFeaturesEXT features{VK_STRUCTURE_TYPE_VALIDATION_FEATURES_EXT};
     features.enabledValidationFeatureCount = 1;
     features.pEnabledValidationFeatures = &sync_feature;
@@ -211,16 +215,18 @@ void Context::create_instance(const ContextOptions& options) {
     }
     const VkResult instance_result = vkCreateInstance(&instance_info, nullptr, &instance_);
     if (instance_result == VK_ERROR_INCOMPATIBLE_DRIVER) {
-        throw Error("vulkan: no Vulkan driver found (vkCreateInstance: VK_ERROR_INCOMPATIBLE_DRIVER); install a "
-                    "driver, e.g. Mesa's lavapipe (Debian package mesa-vulkan-drivers)");
+        throw Error(
+            "vulkan: no Vulkan driver found (vkCreateInstance: VK_ERROR_INCOMPATIBLE_DRIVER); install a "
+            "driver, e.g. Mesa's lavapipe (Debian package mesa-vulkan-drivers)");
     }
     if (instance_result == VK_ERROR_EXTENSION_NOT_PRESENT) {
         std::string names;
         for (const char* name : extensions) {
             names += std::string(names.empty() ? "" : ", ") + name;
         }
-        throw Error("vulkan: vkCreateInstance: VK_ERROR_EXTENSION_NOT_PRESENT (requested instance extensions: " +
-                    names + ")");
+        throw Error(
+            "vulkan: vkCreateInstance: VK_ERROR_EXTENSION_NOT_PRESENT (requested instance extensions: " +
+            names + ")");
     }
     PELT_VK_CHECK(instance_result);
 
@@ -251,7 +257,8 @@ void Context::pick_physical_device(const ContextOptions& options) {
         VkPhysicalDeviceProperties props;
         vkGetPhysicalDeviceProperties(device, &props);
         tried << "\n  " << props.deviceName << " (" << type_name(props.deviceType) << ", Vulkan "
-              << VK_API_VERSION_MAJOR(props.apiVersion) << "." << VK_API_VERSION_MINOR(props.apiVersion) << "): ";
+              << VK_API_VERSION_MAJOR(props.apiVersion) << "." << VK_API_VERSION_MINOR(props.apiVersion)
+              << "): ";
         uint32_t family = 0;
         const std::string why = device_unusable(instance_, device, props, options, filter, &family);
         tried << (why.empty() ? "usable" : why);

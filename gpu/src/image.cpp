@@ -3,11 +3,11 @@
 #include <cstring>
 #include <string>
 
+#include "pelt/core/error.h"
 #include "pelt/gpu/barriers.h"
 #include "pelt/gpu/buffer.h"
 #include "pelt/gpu/check.h"
 #include "pelt/gpu/context.h"
-#include "pelt/core/error.h"
 
 namespace pelt::gpu {
 
@@ -247,15 +247,16 @@ void upload_image(const Context& ctx, Image& image, std::span<const std::byte> d
     ctx.submit_and_wait([&](VkCommandBuffer cmd) {
         // From UNDEFINED the old contents are discarded, but earlier users of the image (a previous
         // upload, shaders sampling it) must still finish before the transition writes it.
-        pipeline_barrier(cmd, image_barrier(image, image.last_stage(), image.last_access(), VK_PIPELINE_STAGE_2_COPY_BIT,
-                      VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
-                      VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL));
+        pipeline_barrier(cmd, image_barrier(image, image.last_stage(), image.last_access(),
+                                            VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
+                                            VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL));
         const VkBufferImageCopy region = whole_image_copy(image);
         vkCmdCopyBufferToImage(cmd, staging.handle(), image.handle(), VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1,
                                &region);
         // The readers are recorded in later submissions; this barrier makes the copy visible to them.
-        pipeline_barrier(cmd, image_barrier(image, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, use.stage,
-                      use.access, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, final_layout));
+        pipeline_barrier(cmd, image_barrier(image, VK_PIPELINE_STAGE_2_COPY_BIT,
+                                            VK_ACCESS_2_TRANSFER_WRITE_BIT, use.stage, use.access,
+                                            VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, final_layout));
     });
     image.set_state(final_layout, use.stage, use.access);
 }
@@ -275,18 +276,21 @@ void read_image(const Context& ctx, Image& image, std::span<std::byte> out) {
                    "staging image readback");
     const VkImageLayout layout = image.layout();
     ctx.submit_and_wait([&](VkCommandBuffer cmd) {
-        pipeline_barrier(cmd, image_barrier(image, image.last_stage(), image.last_access(), VK_PIPELINE_STAGE_2_COPY_BIT,
-                      VK_ACCESS_2_TRANSFER_READ_BIT, layout, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL));
+        pipeline_barrier(cmd, image_barrier(image, image.last_stage(), image.last_access(),
+                                            VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_READ_BIT,
+                                            layout, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL));
         const VkBufferImageCopy region = whole_image_copy(image);
         vkCmdCopyImageToBuffer(cmd, image.handle(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, staging.handle(), 1,
                                &region);
-        pipeline_barrier(cmd, buffer_barrier(staging, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
-                       VK_PIPELINE_STAGE_2_HOST_BIT, VK_ACCESS_2_HOST_READ_BIT));
+        pipeline_barrier(cmd,
+                         buffer_barrier(staging, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
+                                        VK_PIPELINE_STAGE_2_HOST_BIT, VK_ACCESS_2_HOST_READ_BIT));
         // Back to where its users expect it; they wait for the copy's read before writing the layout.
         if (layout != VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL) {
             const LayoutUse use = use_of_layout(layout, "readback");
-            pipeline_barrier(cmd, image_barrier(image, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_NONE, use.stage, use.access,
-                          VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, layout));
+            pipeline_barrier(cmd,
+                             image_barrier(image, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_NONE, use.stage,
+                                           use.access, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, layout));
         }
     });
     if (layout == VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL) {

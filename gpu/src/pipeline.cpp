@@ -32,7 +32,8 @@ Owned<VkShaderModule> create_shader_module(const Context& ctx, std::span<const u
     VkShaderModuleCreateInfo info{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
     info.codeSize = spirv.size_bytes();
     info.pCode = spirv.data();
-    Owned<VkShaderModule> module = create_owned(vkCreateShaderModule, ctx.device(), info, "vkCreateShaderModule");
+    Owned<VkShaderModule> module =
+        create_owned(vkCreateShaderModule, ctx.device(), info, "vkCreateShaderModule");
     ctx.set_name(module.get(), name);
     return module;
 }
@@ -62,8 +63,8 @@ PipelineLayout::PipelineLayout(const Context& ctx, std::span<const DescriptorBin
 }
 
 Owned<VkPipeline> create_compute_pipeline(const Context& ctx, const PipelineLayout& layout,
-                                          std::span<const uint32_t> spirv, const Specialization& specialization,
-                                          const char* name) {
+                                          std::span<const uint32_t> spirv,
+                                          const Specialization& specialization, const char* name) {
     const Owned<VkShaderModule> module = create_shader_module(ctx, spirv, name);
     VkComputePipelineCreateInfo info{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
     info.stage = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO};
@@ -116,12 +117,14 @@ Owned<VkPipeline> create_graphics_pipeline(const Context& ctx, const GraphicsPip
     stages[1].stage = VK_SHADER_STAGE_FRAGMENT_BIT;
     stages[1].module = fragment.get();
 
-    VkPipelineVertexInputStateCreateInfo vertex_input{VK_STRUCTURE_TYPE_PIPELINE_VERTEX_INPUT_STATE_CREATE_INFO};
+    VkPipelineVertexInputStateCreateInfo vertex_input{
+        VK_STRUCTURE_TYPE_PIPELINE_VERTEX_INPUT_STATE_CREATE_INFO};
     vertex_input.vertexBindingDescriptionCount = uint32_t(desc.vertex_bindings.size());
     vertex_input.pVertexBindingDescriptions = desc.vertex_bindings.data();
     vertex_input.vertexAttributeDescriptionCount = uint32_t(desc.vertex_attributes.size());
     vertex_input.pVertexAttributeDescriptions = desc.vertex_attributes.data();
-    VkPipelineInputAssemblyStateCreateInfo assembly{VK_STRUCTURE_TYPE_PIPELINE_INPUT_ASSEMBLY_STATE_CREATE_INFO};
+    VkPipelineInputAssemblyStateCreateInfo assembly{
+        VK_STRUCTURE_TYPE_PIPELINE_INPUT_ASSEMBLY_STATE_CREATE_INFO};
     assembly.topology = desc.topology;
     VkPipelineViewportStateCreateInfo viewport{VK_STRUCTURE_TYPE_PIPELINE_VIEWPORT_STATE_CREATE_INFO};
     viewport.viewportCount = 1;
@@ -131,7 +134,8 @@ Owned<VkPipeline> create_graphics_pipeline(const Context& ctx, const GraphicsPip
     raster.cullMode = desc.cull_mode;
     raster.frontFace = desc.front_face;
     raster.lineWidth = 1.0f;
-    VkPipelineMultisampleStateCreateInfo multisample{VK_STRUCTURE_TYPE_PIPELINE_MULTISAMPLE_STATE_CREATE_INFO};
+    VkPipelineMultisampleStateCreateInfo multisample{
+        VK_STRUCTURE_TYPE_PIPELINE_MULTISAMPLE_STATE_CREATE_INFO};
     multisample.rasterizationSamples = VK_SAMPLE_COUNT_1_BIT;
     VkPipelineDepthStencilStateCreateInfo depth{VK_STRUCTURE_TYPE_PIPELINE_DEPTH_STENCIL_STATE_CREATE_INFO};
     depth.depthTestEnable = desc.depth_test ? VK_TRUE : VK_FALSE;

@@ -33,7 +33,8 @@ struct OwnedTraits;
 PELT_GPU_OWNED(VkBuffer, VkDevice, vkDestroyBuffer, VK_OBJECT_TYPE_BUFFER);
 PELT_GPU_OWNED(VkBufferView, VkDevice, vkDestroyBufferView, VK_OBJECT_TYPE_BUFFER_VIEW);
 PELT_GPU_OWNED(VkCommandPool, VkDevice, vkDestroyCommandPool, VK_OBJECT_TYPE_COMMAND_POOL);
-PELT_GPU_OWNED(VkDescriptorSetLayout, VkDevice, vkDestroyDescriptorSetLayout, VK_OBJECT_TYPE_DESCRIPTOR_SET_LAYOUT);
+PELT_GPU_OWNED(VkDescriptorSetLayout, VkDevice, vkDestroyDescriptorSetLayout,
+               VK_OBJECT_TYPE_DESCRIPTOR_SET_LAYOUT);
 PELT_GPU_OWNED(VkDeviceMemory, VkDevice, vkFreeMemory, VK_OBJECT_TYPE_DEVICE_MEMORY); // unmaps implicitly
 PELT_GPU_OWNED(VkFence, VkDevice, vkDestroyFence, VK_OBJECT_TYPE_FENCE);
 PELT_GPU_OWNED(VkImage, VkDevice, vkDestroyImage, VK_OBJECT_TYPE_IMAGE);
@@ -93,8 +94,8 @@ private:
 // `call` and the caller's file and line (as PELT_VK_CHECK does). Vulkan leaves the output undefined on
 // failure, so nothing is owned then.
 template <typename Parent, typename Info, typename T>
-Owned<T> create_owned(VkResult (*create)(Parent, const Info*, const VkAllocationCallbacks*, T*), Parent parent,
-                      const Info& info, const char* call,
+Owned<T> create_owned(VkResult (*create)(Parent, const Info*, const VkAllocationCallbacks*, T*),
+                      Parent parent, const Info& info, const char* call,
                       std::source_location where = std::source_location::current()) {
     T handle = VK_NULL_HANDLE;
     const VkResult result = create(parent, &info, nullptr, &handle);

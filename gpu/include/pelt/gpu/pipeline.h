@@ -46,8 +46,8 @@ struct DescriptorBinding {
 class PipelineLayout {
 public:
     PipelineLayout() = default;
-    PipelineLayout(const Context& ctx, std::span<const DescriptorBinding> bindings, uint32_t push_constant_size,
-                   VkShaderStageFlags push_stages, const char* name);
+    PipelineLayout(const Context& ctx, std::span<const DescriptorBinding> bindings,
+                   uint32_t push_constant_size, VkShaderStageFlags push_stages, const char* name);
 
     VkPipelineLayout handle() const { return layout_.get(); }
     VkDescriptorSetLayout set_layout() const { return set_.get(); }
@@ -60,8 +60,8 @@ private:
 };
 
 Owned<VkPipeline> create_compute_pipeline(const Context& ctx, const PipelineLayout& layout,
-                                          std::span<const uint32_t> spirv, const Specialization& specialization,
-                                          const char* name);
+                                          std::span<const uint32_t> spirv,
+                                          const Specialization& specialization, const char* name);
 
 enum class Blend {
     none,
