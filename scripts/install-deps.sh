@@ -11,6 +11,7 @@ packages=(
   glslang-tools spirv-tools
   # libraries
   libglm-dev libglfw3-dev libopenimageio-dev openimageio-tools libtinygltf-dev nlohmann-json3-dev
+  libdraco-dev libmeshoptimizer-dev
   libgtest-dev libgmock-dev libbenchmark-dev libssl-dev libcli11-dev
   # windowed tests and plots
   xvfb xauth python3 python3-matplotlib

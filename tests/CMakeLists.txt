@@ -13,12 +13,19 @@ target_link_libraries(pelt_unit_tests PRIVATE pelt::bake pelt::engine pelt_shade
 target_compile_definitions(pelt_unit_tests PRIVATE PELT_SHARED_DIR="${PELT_SHARED_DIR}"
   PELT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_include_directories(pelt_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+# gltf_accessor_test.cpp: the engine's private glTF accessor reader, and meshopt/draco encoders for its files.
+find_package(TinyGLTF CONFIG REQUIRED)
+find_package(draco CONFIG REQUIRED)
+find_package(meshoptimizer CONFIG REQUIRED)
+target_include_directories(pelt_unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/engine/src)
+target_link_libraries(pelt_unit_tests PRIVATE TinyGLTF::TinyGLTF draco::draco meshoptimizer::meshoptimizer)
 gtest_discover_tests(pelt_unit_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 
 # GPU-vs-CPU tests on a Vulkan device with the validation layer (and synchronization validation).
 file(GLOB gpu_sources CONFIGURE_DEPENDS gpu/*.cpp)
 add_executable(pelt_gpu_tests ${gpu_sources})
-target_link_libraries(pelt_gpu_tests PRIVATE pelt::bake pelt::engine pelt_shader_common pelt_warnings GTest::gtest_main)
+target_link_libraries(pelt_gpu_tests PRIVATE pelt::bake pelt::engine pelt_shader_common pelt_warnings GTest::gtest_main
+  PkgConfig::OpenImageIO)
 target_compile_definitions(pelt_gpu_tests PRIVATE PELT_SHARED_DIR="${PELT_SHARED_DIR}")
 target_include_directories(pelt_gpu_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 gtest_discover_tests(pelt_gpu_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS gpu)

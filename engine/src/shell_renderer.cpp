@@ -28,25 +28,6 @@ namespace pelt::engine {
 
 namespace {
 
-// A device-local buffer of `usage` holding `data`, through a staging copy; the barrier at the end makes
-// the copy visible to `dst_stage`/`dst_access` of later submissions.
-gpu::Buffer upload_buffer(const gpu::Context& ctx, std::span<const std::byte> data, VkBufferUsageFlags usage,
-                          VkPipelineStageFlags2 dst_stage, VkAccessFlags2 dst_access, const char* name) {
-    gpu::Buffer staging(ctx, data.size(), VK_BUFFER_USAGE_TRANSFER_SRC_BIT, gpu::MemoryUsage::upload, name);
-    std::memcpy(staging.mapped(), data.data(), data.size());
-    staging.flush();
-    gpu::Buffer buffer(ctx, data.size(), usage | VK_BUFFER_USAGE_TRANSFER_DST_BIT, gpu::MemoryUsage::device,
-                       name);
-    ctx.submit_and_wait([&](VkCommandBuffer cmd) {
-        const VkBufferCopy region{0, 0, data.size()};
-        vkCmdCopyBuffer(cmd, staging.handle(), buffer.handle(), 1, &region);
-        gpu::pipeline_barrier(cmd,
-                              gpu::buffer_barrier(buffer, VK_PIPELINE_STAGE_2_COPY_BIT,
-                                                  VK_ACCESS_2_TRANSFER_WRITE_BIT, dst_stage, dst_access));
-    });
-    return buffer;
-}
-
 int axes_variant(AxisEncoding axes) {
     return axes == AxisEncoding::unit_vector ? shader::SHELL_AXES_UNIT : shader::SHELL_AXES_OCT;
 }
@@ -77,54 +58,6 @@ std::vector<glm::vec4> band_table_cpu(const ShLighting& lighting, uint32_t bands
     return texels;
 }
 
-MeshGpu::MeshGpu(const gpu::Context& ctx, const Mesh& mesh) {
-    const size_t n = mesh.positions.size();
-    if (n == 0 || mesh.normals.size() != n || mesh.tangents.size() != n || mesh.uvs.size() != n) {
-        throw Error("MeshGpu: positions, normals, tangents and uvs must have the same non-zero length (" +
-                    std::to_string(n) + ", " + std::to_string(mesh.normals.size()) + ", " +
-                    std::to_string(mesh.tangents.size()) + ", " + std::to_string(mesh.uvs.size()) + ")");
-    }
-    if (mesh.indices.empty() || mesh.indices.size() % 3 != 0) {
-        throw Error("MeshGpu: the index count must be a non-zero multiple of 3, got " +
-                    std::to_string(mesh.indices.size()));
-    }
-    for (const uint32_t i : mesh.indices) {
-        if (i >= n) {
-            throw Error("MeshGpu: index " + std::to_string(i) + " out of range (" + std::to_string(n) +
-                        " vertices)");
-        }
-    }
-    const auto finite = [](auto v) {
-        for (int c = 0; c < v.length(); ++c) {
-            if (!std::isfinite(v[c])) {
-                return false;
-            }
-        }
-        return true;
-    };
-    for (size_t i = 0; i < n; ++i) {
-        if (!finite(mesh.positions[i]) || !finite(mesh.normals[i]) || !finite(mesh.tangents[i]) ||
-            !finite(mesh.uvs[i])) {
-            throw Error("MeshGpu: vertex " + std::to_string(i) +
-                        " has a NaN or infinite position, normal, tangent or uv");
-        }
-    }
-    std::vector<shader::ShellVertex> vertices(n);
-    bounds_min_ = bounds_max_ = mesh.positions[0];
-    for (size_t i = 0; i < n; ++i) {
-        vertices[i] = {mesh.positions[i], mesh.normals[i], mesh.tangents[i], mesh.uvs[i]};
-        bounds_min_ = glm::min(bounds_min_, mesh.positions[i]);
-        bounds_max_ = glm::max(bounds_max_, mesh.positions[i]);
-    }
-    vertices_ = upload_buffer(ctx, std::as_bytes(std::span(vertices)), VK_BUFFER_USAGE_VERTEX_BUFFER_BIT,
-                              VK_PIPELINE_STAGE_2_VERTEX_ATTRIBUTE_INPUT_BIT,
-                              VK_ACCESS_2_VERTEX_ATTRIBUTE_READ_BIT, "mesh vertices");
-    indices_ = upload_buffer(ctx, std::as_bytes(std::span(mesh.indices)), VK_BUFFER_USAGE_INDEX_BUFFER_BIT,
-                             VK_PIPELINE_STAGE_2_INDEX_INPUT_BIT, VK_ACCESS_2_INDEX_READ_BIT, "mesh indices");
-    index_count_ = uint32_t(mesh.indices.size());
-    uv_scale_ = engine::uv_scale(mesh);
-}
-
 ShellRenderer::ShellRenderer(const gpu::Context& ctx, VkFormat color_format, VkFormat depth_format)
     : ctx_(&ctx), color_format_(color_format), depth_format_(depth_format) {
     if (color_format != VK_FORMAT_R8G8B8A8_UNORM && color_format != VK_FORMAT_R16G16B16A16_SFLOAT) {
@@ -138,12 +71,13 @@ ShellRenderer::ShellRenderer(const gpu::Context& ctx, VkFormat color_format, VkF
     }
     const VkShaderStageFlags both = VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT;
     constexpr VkDescriptorType sampled = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
-    const std::array<gpu::DescriptorBinding, 5> bindings{{
+    const std::array<gpu::DescriptorBinding, 6> bindings{{
         {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, both},
         {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // density
         {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // lobe coefficients
         {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // lobe axes
         {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // band table
+        {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // the draw's base colour texture
     }};
     layout_ = gpu::PipelineLayout(ctx, bindings, sizeof(shader::ShellPush), both, "shells");
     frame_buffer_ = gpu::Buffer(ctx, sizeof(shader::ShellFrame),
@@ -217,27 +151,33 @@ VkPipeline ShellRenderer::pipeline(const PipelineKey& key) {
         .set(shader::SHELL_SPEC_EVAL, key.evaluation)
         .set(shader::SHELL_SPEC_TABLE_FROM, key.table_from)
         .set(shader::SHELL_SPEC_OPACITY, key.opacity);
-    const VkVertexInputBindingDescription binding{0, sizeof(shader::ShellVertex),
-                                                  VK_VERTEX_INPUT_RATE_VERTEX};
-    const std::array<VkVertexInputAttributeDescription, 4> attributes{{
-        {0, 0, VK_FORMAT_R32G32B32_SFLOAT, uint32_t(offsetof(shader::ShellVertex, position))},
-        {1, 0, VK_FORMAT_R32G32B32_SFLOAT, uint32_t(offsetof(shader::ShellVertex, normal))},
-        {2, 0, VK_FORMAT_R32G32B32A32_SFLOAT, uint32_t(offsetof(shader::ShellVertex, tangent))},
-        {3, 0, VK_FORMAT_R32G32_SFLOAT, uint32_t(offsetof(shader::ShellVertex, uv))},
+    const std::array<VkVertexInputBindingDescription, 2> bindings{{
+        {0, sizeof(shader::SkinVertex), VK_VERTEX_INPUT_RATE_VERTEX},
+        {1, sizeof(shader::ShellSurface), VK_VERTEX_INPUT_RATE_VERTEX},
+    }};
+    const std::array<VkVertexInputAttributeDescription, 6> attributes{{
+        {0, 0, VK_FORMAT_R32G32B32_SFLOAT, uint32_t(offsetof(shader::SkinVertex, position))},
+        {1, 0, VK_FORMAT_R32G32B32_SFLOAT, uint32_t(offsetof(shader::SkinVertex, normal))},
+        {2, 0, VK_FORMAT_R32G32B32A32_SFLOAT, uint32_t(offsetof(shader::SkinVertex, tangent))},
+        {3, 1, VK_FORMAT_R32G32_SFLOAT, uint32_t(offsetof(shader::ShellSurface, uv))},
+        {4, 1, VK_FORMAT_R32G32_SFLOAT, uint32_t(offsetof(shader::ShellSurface, color_uv))},
+        {5, 1, VK_FORMAT_R32G32B32A32_SFLOAT, uint32_t(offsetof(shader::ShellSurface, color))},
     }};
     const bool skin = key.pass == shader::SHELL_PASS_SKIN;
     const std::string name =
-        pipeline_name(key.pass, key.axes, key.bands, key.evaluation, key.table_from, key.opacity);
+        pipeline_name(key.pass, key.axes, key.bands, key.evaluation, key.table_from, key.opacity) +
+        (key.two_sided ? " two-sided" : "");
     gpu::GraphicsPipelineDesc desc;
     desc.layout = &layout_;
     desc.vertex_spirv = pelt_spirv_shell_vert;
     desc.fragment_spirv = pelt_spirv_shell_frag;
     desc.specialization = &constants;
-    desc.vertex_bindings = std::span(&binding, 1);
+    desc.vertex_bindings = bindings;
     desc.vertex_attributes = attributes;
     // Back faces culled for skin and shells: the mesh is closed or seen from its front, and a shell's back
     // faces lie behind the opaque skin. Counter-clockwise fronts, as in the mesh (the projection flips y).
-    desc.cull_mode = VK_CULL_MODE_BACK_BIT;
+    // A double-sided material's skin is drawn from both sides (its fur grows on the front side only).
+    desc.cull_mode = key.two_sided ? VK_CULL_MODE_NONE : VK_CULL_MODE_BACK_BIT;
     desc.front_face = VK_FRONT_FACE_COUNTER_CLOCKWISE;
     // The skin writes depth; the shells test against it but do not write, so every shell behind the
     // outer ones still blends (drawn inner to outer: instance order), premultiplied "over".
@@ -327,14 +267,20 @@ void ShellRenderer::record(VkCommandBuffer cmd, const DrawTarget& target, const 
     // Only the table variant depends on table_from; the others share one pipeline whatever it is.
     const int table_from = evaluation == shader::SHELL_EVAL_TABLE ? int(frame.table_from) : 1;
     // The skin is opaque: one pipeline whatever the shells' opacity.
-    const VkPipeline skin_pipeline = pipeline(
-        {shader::SHELL_PASS_SKIN, axes, bands, evaluation, table_from, shader::SHELL_OPACITY_MEDIUM});
+    const PipelineKey skin_key{shader::SHELL_PASS_SKIN,      axes, bands, evaluation, table_from,
+                               shader::SHELL_OPACITY_MEDIUM, false};
+    PipelineKey two_sided_key = skin_key;
+    two_sided_key.two_sided = true;
+    const bool any_two_sided = std::any_of(mesh.draws().begin(), mesh.draws().end(),
+                                           [](const MeshDraw& d) { return d.double_sided; });
+    const SkinPipelines skin_pipelines{pipeline(skin_key),
+                                       any_two_sided ? pipeline(two_sided_key) : VK_NULL_HANDLE};
     const int shell_pass =
         frame.shading == ShellShading::fill ? shader::SHELL_PASS_FILL : shader::SHELL_PASS_PRT;
     const int opacity =
         frame.opacity == ShellOpacity::medium ? shader::SHELL_OPACITY_MEDIUM : shader::SHELL_OPACITY_COVERAGE;
     const VkPipeline shell_pipeline =
-        frame.shells > 0 ? pipeline({shell_pass, axes, bands, evaluation, table_from, opacity})
+        frame.shells > 0 ? pipeline({shell_pass, axes, bands, evaluation, table_from, opacity, false})
                          : VK_NULL_HANDLE;
 
     record_uniforms(cmd, frame, fur);
@@ -345,7 +291,7 @@ void ShellRenderer::record(VkCommandBuffer cmd, const DrawTarget& target, const 
     if (timers.lighting != nullptr) {
         timers.lighting->end(cmd);
     }
-    record_passes(cmd, target, mesh, fur, frame, skin_pipeline, shell_pipeline, timers);
+    record_passes(cmd, target, mesh, fur, frame, skin_pipelines, shell_pipeline, timers);
 }
 
 void ShellRenderer::record_uniforms(VkCommandBuffer cmd, const Frame& frame, const FurAsset& fur) {
@@ -377,8 +323,8 @@ void ShellRenderer::record_uniforms(VkCommandBuffer cmd, const Frame& frame, con
 }
 
 void ShellRenderer::record_passes(VkCommandBuffer cmd, const DrawTarget& target, const MeshGpu& mesh,
-                                  const FurAsset& fur, const Frame& frame, VkPipeline skin, VkPipeline shells,
-                                  const PassTimers& timers) {
+                                  const FurAsset& fur, const Frame& frame, const SkinPipelines& skin,
+                                  VkPipeline shells, const PassTimers& timers) {
     VkRenderingAttachmentInfo color{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
     color.imageView = target.color;
     color.imageLayout = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL;
@@ -404,13 +350,14 @@ void ShellRenderer::record_passes(VkCommandBuffer cmd, const DrawTarget& target,
 
     const VkDescriptorBufferInfo frame_info{frame_buffer_.handle(), 0, VK_WHOLE_SIZE};
     const VkSampler sampler = fur.sampler().handle();
-    const std::array<VkDescriptorImageInfo, 4> images{{
+    std::array<VkDescriptorImageInfo, 5> images{{
         {sampler, fur.density().view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL},
         {sampler, fur.coefficients().view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL},
         {sampler, fur.axes().view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL},
         {table_sampler_.handle(), band_table_.view(), VK_IMAGE_LAYOUT_GENERAL},
+        {}, // per draw
     }};
-    std::array<VkWriteDescriptorSet, 5> writes{};
+    std::array<VkWriteDescriptorSet, 6> writes{};
     for (uint32_t i = 0; i < writes.size(); ++i) {
         writes[i] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
         writes[i].dstBinding = i;
@@ -433,9 +380,9 @@ void ShellRenderer::record_passes(VkCommandBuffer cmd, const DrawTarget& target,
     push.anisotropy =
         fur_anisotropy(mesh.uv_scale(), frame.tiling, frame.fur_length, fur.tile(), fur.height());
     push.optical_height = fur.extinction() * fur.height();
-    const VkDeviceSize offset = 0;
-    const VkBuffer vertex_buffer = mesh.vertices().handle();
-    vkCmdBindVertexBuffers(cmd, 0, 1, &vertex_buffer, &offset);
+    const std::array<VkDeviceSize, 2> offsets{0, 0};
+    const std::array<VkBuffer, 2> vertex_buffers{mesh.geometry().handle(), mesh.surface().handle()};
+    vkCmdBindVertexBuffers(cmd, 0, 2, vertex_buffers.data(), offsets.data());
     vkCmdBindIndexBuffer(cmd, mesh.indices().handle(), 0, VK_INDEX_TYPE_UINT32);
 
     const auto begin_rendering = [&] {
@@ -443,21 +390,29 @@ void ShellRenderer::record_passes(VkCommandBuffer cmd, const DrawTarget& target,
         vkCmdSetViewport(cmd, 0, 1, &viewport);
         vkCmdSetScissor(cmd, 0, 1, &scissor);
     };
-    // Push descriptors and push constants are set after each bind: both pipelines share the layout.
-    const auto draw = [&](VkPipeline p, uint32_t instances) {
+    // Push descriptors and push constants are set per draw (its base colour texture, cut-off and
+    // surface bits); every pipeline shares the layout.
+    const auto draw = [&](VkPipeline p, const MeshDraw& d, uint32_t instances) {
         vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, p);
+        images[4] = {mesh.texture_sampler(d.texture).handle(), mesh.texture(d.texture).view(),
+                     VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
         ctx_->cmd_push_descriptor_set(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, layout_.handle(), 0,
                                       uint32_t(writes.size()), writes.data());
+        push.alpha_cutoff = d.alpha_cutoff;
+        push.surface = (d.fur ? 0u : shader::SHELL_SURFACE_BARE) |
+                       (d.double_sided ? shader::SHELL_SURFACE_TWO_SIDED : 0u);
         vkCmdPushConstants(cmd, layout_.handle(), VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT,
                            0, sizeof(push), &push);
-        vkCmdDrawIndexed(cmd, mesh.index_count(), instances, 0, 0, 0);
+        vkCmdDrawIndexed(cmd, d.index_count, instances, d.first_index, 0, 0);
     };
     const bool timed = timers.skin != nullptr || timers.shells != nullptr;
     if (timers.skin != nullptr) {
         timers.skin->begin(cmd);
     }
     begin_rendering();
-    draw(skin, 1);
+    for (const MeshDraw& d : mesh.draws()) {
+        draw(d.double_sided ? skin.two_sided : skin.one_sided, d, 1);
+    }
     if (timed) {
         vkCmdEndRendering(cmd);
         if (timers.skin != nullptr) {
@@ -484,7 +439,11 @@ void ShellRenderer::record_passes(VkCommandBuffer cmd, const DrawTarget& target,
     }
     // Instance i = shell i, in order, so inner shells blend first.
     if (shells != VK_NULL_HANDLE) {
-        draw(shells, frame.shells);
+        for (const MeshDraw& d : mesh.draws()) {
+            if (d.fur) {
+                draw(shells, d, frame.shells);
+            }
+        }
     }
     vkCmdEndRendering(cmd);
     if (timers.shells != nullptr) {

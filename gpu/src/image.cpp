@@ -303,20 +303,23 @@ void read_image(const Context& ctx, Image& image, std::span<std::byte> out) {
     std::memcpy(out.data(), staging.mapped(), out.size());
 }
 
-Sampler::Sampler(const Context& ctx, const char* name, VkSamplerAddressMode address_mode) {
+Sampler::Sampler(const Context& ctx, const char* name, VkSamplerAddressMode address_mode)
+    : Sampler(ctx, SamplerDesc{.address_u = address_mode, .address_v = address_mode, .name = name}) {}
+
+Sampler::Sampler(const Context& ctx, const SamplerDesc& desc) {
     VkSamplerCreateInfo info{VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO};
-    info.magFilter = VK_FILTER_LINEAR;
-    info.minFilter = VK_FILTER_LINEAR;
+    info.magFilter = desc.magnify;
+    info.minFilter = desc.minify;
     info.mipmapMode = VK_SAMPLER_MIPMAP_MODE_NEAREST;
-    // Array layers are not addressed by these modes.
-    info.addressModeU = address_mode;
-    info.addressModeV = address_mode;
-    info.addressModeW = address_mode;
+    // Array layers are not addressed by W.
+    info.addressModeU = desc.address_u;
+    info.addressModeV = desc.address_v;
+    info.addressModeW = desc.address_u;
     info.minLod = 0.0f;
     info.maxLod = 0.0f;
     info.anisotropyEnable = VK_FALSE;
     sampler_ = create_owned(vkCreateSampler, ctx.device(), info, "vkCreateSampler");
-    ctx.set_name(sampler_.get(), name);
+    ctx.set_name(sampler_.get(), desc.name);
 }
 
 } // namespace pelt::gpu

@@ -24,11 +24,12 @@ constexpr double percent = 100.0;
 const char* const usage_text = R"(usage:
   pelt bake [CONFIG.json] [--set key=value]... [--volume DENSITY.exr] [--backend gpu|cpu]
             [--cache DIR] [--timings] [--validate] [--device NAME] -o OUT.exr
-  pelt info FILE.exr
+  pelt info FILE.exr|MODEL.gltf|MODEL.glb
   pelt sh MAP.hdr|MAP.exr [--bands L] [--backend gpu|cpu] [--window none|hann|lanczos]
           [--validate] [--device NAME]
   pelt render [--mesh torus|sphere|plane|FILE] [--fur BAKE.exr] [--env MAP.hdr|MAP.exr]
               [--env-up X,Y,Z] [--env-forward X,Y,Z] [--light DIR,RGB]... [--window W]
+              [--animation NAME|INDEX] [--time SECONDS] [--time-wrap loop|clamp]
               [--camera EX,EY,EZ[,TX,TY,TZ[,FOV]]] [--size WxH] [--shells N] [--lod PX|off] [--fur-length L]
               [--tiling U,V] [--shading prt|fill|reference] [--reference-directions N]
               [--storage float32|float16|8-bit] [--axes unit|oct16|oct8]
@@ -52,7 +53,8 @@ bake      synthesize the fur volume (or read --volume), bake SH transfer and ZH 
   --validate        enable the Vulkan validation layer (with synchronization validation); any message fails
   --device NAME     pick the Vulkan device whose name contains NAME (default: $PELT_DEVICE, else the best)
   -o OUT.exr        output file (written to a temporary and renamed: a failure leaves nothing)
-info      print a bake file's size, bands, config and value ranges
+info      print a bake file's size, bands, config and value ranges; or a glTF model's parts, materials,
+          textures, joints and animations (with their durations) and what the loader warns about
 sh        project an equirectangular environment map (+z up, row 0 = zenith) to SH lighting and print
           {"bands": L, "coefficients": [[r, g, b], ...]} (index l*l + l + m) as JSON (docs/lighting.md)
   --bands L         SH bands, 1..8 (default 5)
@@ -62,7 +64,12 @@ sh        project an equirectangular environment map (+z up, row 0 = zenith) to 
 render    draw a mesh with shell fur, PRT-shaded, headless into OUT.png (sRGB, straight alpha) or OUT.exr
           (linear half float, premultiplied alpha); docs/rendering.md. No options: the paper's torus with
           the default fur under the built-in sky and sun at 1024x768
-  --mesh M          torus (default), sphere, plane or a .gltf/.glb file
+  --mesh M          torus (default), sphere, plane or a .gltf/.glb file (its materials colour the fur;
+                    docs/characters.md)
+  --animation A     pose a glTF model by its animation A (a name or an index, as `pelt info MODEL` lists
+                    them), skinned on the GPU; without it the model is drawn in its rest pose
+  --time S          the animation's time in seconds (default 0)
+  --time-wrap W     loop (default: a time past the end wraps into the cycle) or clamp (held at the ends)
   --fur FILE        a bake file (default: bake the built-in default config on the GPU first, or reuse
                     that bake from the cache in $PELT_CACHE_DIR, else $XDG_CACHE_HOME/pelt, else
                     $HOME/.cache/pelt; docs/bake.md "Bake cache")

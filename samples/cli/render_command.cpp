@@ -24,8 +24,11 @@
 #include "pelt/engine/fur_layout.h"
 #include "pelt/engine/lighting.h"
 #include "pelt/engine/mesh.h"
+#include "pelt/engine/mesh_gpu.h"
+#include "pelt/engine/model.h"
 #include "pelt/engine/offscreen.h"
 #include "pelt/engine/reference.h"
+#include "pelt/engine/scene_defaults.h"
 #include "pelt/engine/shell_lod.h"
 #include "pelt/engine/shell_renderer.h"
 #include "pelt/gpu/context.h"
@@ -55,6 +58,9 @@ constexpr float tiny_length = 1e-30f;
 
 struct RenderCommand {
     std::string mesh = "torus";
+    std::string animation; // empty: the rest pose
+    float time = 0.0f;
+    engine::TimeWrap time_wrap = engine::TimeWrap::loop;
     std::string fur;
     std::string env;
     std::vector<float> env_up{0.0f, 0.0f, 1.0f};
@@ -82,6 +88,11 @@ struct RenderCommand {
 
 void add_scene_options(samples::CommandLine& line, RenderCommand& c) {
     line.option("--mesh", c.mesh);
+    line.option("--animation", c.animation);
+    line.option("--time", [&c](const std::string& text) {
+        c.time = samples::parse_numbers(text, {1}, "--time", "a finite number of seconds")[0];
+    });
+    line.choice("--time-wrap", c.time_wrap, engine::time_wrap_names);
     line.option("--fur", c.fur);
     line.option("--env", c.env);
     line.option("--env-up", [&c](const std::string& text) {
@@ -206,7 +217,10 @@ engine::Camera render_camera(const RenderCommand& c, glm::vec3 bounds_min, glm::
 // Everything of the scene that can be checked before any device work: the mesh, its box, the camera, the
 // environment and its turn.
 struct Scene {
-    engine::Mesh mesh;
+    engine::Mesh mesh; // the rest pose: the fur's layout and the camera's box
+    // With --animation: the bind mesh and the pose's joint palette, skinned on the GPU.
+    std::optional<engine::Mesh> bind_mesh;
+    std::vector<glm::mat4> palette;
     glm::vec3 bounds_min{0.0f};
     glm::vec3 bounds_max{0.0f};
     engine::Camera camera;
@@ -219,7 +233,31 @@ Scene load_scene(const RenderCommand& c) {
     s.env_rotation = environment_rotation(c);
     samples::check_output_directory(c.output);
     const bool builtin = c.mesh == "torus" || c.mesh == "sphere" || c.mesh == "plane";
-    s.mesh = builtin ? engine::make_builtin(c.mesh) : engine::load_gltf(c.mesh);
+    if (builtin) {
+        if (!c.animation.empty()) {
+            throw UsageError("render: --animation needs a glTF model; the built-in '" + c.mesh +
+                             "' has none");
+        }
+        s.mesh = engine::make_builtin(c.mesh);
+    } else {
+        engine::Model model = engine::load_model(c.mesh);
+        for (const std::string& warning : model.warnings) {
+            std::cerr << "pelt: warning: " << warning << "\n";
+        }
+        engine::Pose pose = engine::rest_pose(model);
+        s.mesh = engine::skin_cpu(model.mesh, engine::joint_palette(model, pose));
+        if (!c.animation.empty()) {
+            uint32_t index = 0;
+            try {
+                index = engine::find_animation(model, c.animation);
+            } catch (const Error& e) {
+                throw UsageError("render: --animation: '" + c.mesh + "': " + e.what());
+            }
+            engine::apply_animation(model.animations[index], c.time, c.time_wrap, pose);
+            s.palette = engine::joint_palette(model, pose);
+            s.bind_mesh = std::move(model.mesh);
+        }
+    }
     s.bounds_min = s.mesh.positions.empty() ? glm::vec3(0.0f) : s.mesh.positions[0];
     s.bounds_max = s.bounds_min;
     for (const glm::vec3& p : s.mesh.positions) {
@@ -466,6 +504,7 @@ void print_render_timings(const gpu::Context& ctx, const RenderCommand& c, const
 engine::Frame render_frame(const RenderCommand& c, const Scene& s, const engine::MeshGpu& mesh,
                            const engine::FurAsset& fur) {
     engine::Frame frame;
+    frame.albedo = engine::albedo_for(s.mesh);
     frame.shading = c.shading == Shading::fill ? engine::ShellShading::fill : engine::ShellShading::prt;
     frame.evaluation = c.evaluation;
     frame.opacity = c.opacity;
@@ -488,8 +527,16 @@ engine::Frame render_frame(const RenderCommand& c, const Scene& s, const engine:
 int render_prt(const gpu::Context& ctx, const RenderCommand& c, const Scene& s, const bake::BakeResult& bake,
                const std::string& fur_cache) {
     const engine::FurAsset fur(ctx, bake, c.storage);
-    const engine::MeshGpu mesh(ctx, s.mesh);
-    engine::Frame frame = render_frame(c, s, mesh, fur);
+    const engine::MeshGpu rest(ctx, s.mesh);
+    std::optional<engine::MeshGpu> posed;
+    if (s.bind_mesh) {
+        // One pose for every frame: skinned once, before them.
+        posed.emplace(ctx, *s.bind_mesh);
+        engine::Skinner skinner(ctx);
+        ctx.submit_and_wait([&](VkCommandBuffer cmd) { skinner.record(cmd, *posed, s.palette); });
+    }
+    const engine::MeshGpu& mesh = posed ? *posed : rest;
+    engine::Frame frame = render_frame(c, s, rest, fur);
     frame.lighting = render_lighting(ctx, c, s, fur.bands());
     engine::OffscreenTarget target(ctx, c.size.width, c.size.height, color_format);
     const FrameTimes times = draw_frames(ctx, c, target, mesh, fur, frame);

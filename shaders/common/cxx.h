@@ -11,6 +11,7 @@ namespace pelt::shader {
 using glm::ivec3;
 using glm::mat3;
 using glm::uvec3;
+using glm::uvec4;
 using glm::vec2;
 using glm::vec3;
 using glm::vec4;
@@ -24,6 +25,7 @@ using namespace glm;
 #include "common/shading.h"
 #include "common/shading_interface.h"
 #include "common/shell_interface.h"
+#include "common/skinning.h"
 #include "common/transfer.h"
 #include "common/voxelize.h"
 #include "common/zh.h"
@@ -37,5 +39,8 @@ static_assert(sizeof(ShadingProbeCase) == 192 && offsetof(ShadingProbeCase, tang
               offsetof(ShadingProbeCase, albedo) == 160 && offsetof(ShadingProbeCase, g0) == 176 &&
               offsetof(ShadingProbeCase, bands) == 180);
 static_assert(sizeof(ShadingProbeParams) == 16);
+static_assert(sizeof(SkinVertex) == 48 && offsetof(SkinVertex, tangent) == 32);
+static_assert(sizeof(SkinInfluence) == 48 && offsetof(SkinInfluence, weights1) == 32);
+static_assert(sizeof(SkinParams) == 16);
 
 } // namespace pelt::shader

@@ -123,4 +123,17 @@ PELT_FN vec3 shade_prt_full(PELT_IN_ARRAY(vec4, lobes, SHADING_MAX_LOBES), float
     return albedo * max(sum, vec3(0.0f));
 }
 
+// g*_l of the clamped cosine max(0, N . w) about N in the lobe convention above (its SH coefficients are
+// g*_l Y_lm(N)): g*_l = 2 pi integral_0^1 x P_l(x) dx, the irradiance factors A_l (pi, 2 pi / 3, pi / 4,
+// 0, -pi / 24, 0, pi / 64, 0 for l = 0 .. 7; zero for odd l > 1). A skin with no fur above it is lit by
+// lobes along N with these weights: albedo times its irradiance.
+PELT_FN float clamped_cosine_lobe(int l) {
+    return l == 0   ? PELT_PI
+           : l == 1 ? 2.0f * PELT_PI / 3.0f
+           : l == 2 ? PELT_PI / 4.0f
+           : l == 4 ? -PELT_PI / 24.0f
+           : l == 6 ? PELT_PI / 64.0f
+                    : 0.0f;
+}
+
 #endif

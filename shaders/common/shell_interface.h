@@ -6,6 +6,7 @@
 #define PELT_SHELL_INTERFACE_H
 
 #include "sh.h"
+#include "skinning.h"
 
 // Specialization constants of both shell shaders (and BANDS of band_table.comp).
 PELT_CONST int SHELL_SPEC_PASS = 0;       // constant_id 0: SHELL_PASS_*
@@ -31,6 +32,10 @@ PELT_CONST int SHELL_EVAL_TABLE = 2;
 // the view.
 PELT_CONST int SHELL_OPACITY_MEDIUM = 0;
 PELT_CONST int SHELL_OPACITY_COVERAGE = 1;
+// ShellPush::surface bits. BARE: a skin without fur above it (a primitive without fur coordinates), lit as
+// an unoccluded diffuse surface. TWO_SIDED: the skin's back faces are drawn with the frame turned over.
+PELT_CONST uint SHELL_SURFACE_BARE = 1u;
+PELT_CONST uint SHELL_SURFACE_TWO_SIDED = 2u;
 // The medium opacity's cap on the view path through one slab, in slab thicknesses: a shell seen within
 // asin(1/64) = 0.9 degrees of edge-on (or with its interpolated normal turned past the view at a
 // silhouette, where the path would be infinite or 0/0) counts 64 thicknesses. At the default fur (one
@@ -55,13 +60,14 @@ PELT_FN vec2 band_table_uv(vec2 e, float size) {
     return (e * 0.5f + vec2(0.5f)) * ((size - 1.0f) / size) + vec2(0.5f / size);
 }
 
-// Interleaved vertex (binding 0, 48 bytes, per vertex): location 0 position (xyz), 1 normal (xyz),
-// 2 tangent (xyz, w = handedness), 3 uv. Vertex input is not std430, so the vec3s pack tightly.
-struct ShellVertex {
-    vec3 position;
-    vec3 normal;
-    vec4 tangent;
+// Two vertex streams. Binding 0, the geometry, is SkinVertex (shaders/common/skinning.h, 48 bytes: what
+// the skinning pass writes): location 0 position (xyz), 1 normal (xyz), 2 tangent (xyz, w = handedness).
+// Binding 1, the surface, never changes with the pose (32 bytes): location 3 the fur's uv, 4 the base
+// colour texture's uv, 5 the linear RGBA base colour (material factor times COLOR_0).
+struct ShellSurface {
     vec2 uv;
+    vec2 color_uv;
+    vec4 color;
 };
 
 // Uniform block (binding 0), written by vkCmdUpdateBuffer in the command buffer before each draw.
@@ -92,9 +98,11 @@ struct ShellPush {
     // space; shell_medium_opacity).
     vec2 anisotropy;
     float optical_height; // r * height: the fur's optical depth along the normal at density 1
+    // Base colour alpha below it discards the fragment, skin and fur (alphaMode MASK); 0 cuts nothing.
+    float alpha_cutoff;
+    // Per draw (submesh): SHELL_SURFACE_* bits.
+    uint surface;
     uint pad0;
-    uint pad1;
-    uint pad2;
 };
 
 // The fur level shell i of n samples: k = min(Z - 1, floor((i + 0.5) / n * Z)), the level whose slab
@@ -137,13 +145,13 @@ PELT_FN float shell_medium_opacity(float column, float optical_height, vec3 view
 
 #ifdef __cplusplus
 // The layouts as the shaders see them (this header is included by shaders/common/cxx.h).
-static_assert(sizeof(ShellVertex) == 48 && offsetof(ShellVertex, tangent) == 24 &&
-              offsetof(ShellVertex, uv) == 40);
+static_assert(sizeof(ShellSurface) == 32 && offsetof(ShellSurface, color) == 16);
 static_assert(SH_MAX_BANDS % 4 == 0);
 static_assert(sizeof(ShellFrame) == 1280 && offsetof(ShellFrame, lighting) == 208 &&
               offsetof(ShellFrame, eye) == 1232 && offsetof(ShellFrame, storage_scale) == 1248);
 static_assert(sizeof(ShellPush) == 48 && offsetof(ShellPush, tiling) == 16 &&
-              offsetof(ShellPush, anisotropy) == 24 && offsetof(ShellPush, optical_height) == 32);
+              offsetof(ShellPush, anisotropy) == 24 && offsetof(ShellPush, optical_height) == 32 &&
+              offsetof(ShellPush, alpha_cutoff) == 36 && offsetof(ShellPush, surface) == 40);
 #endif
 
 #endif

@@ -31,6 +31,8 @@ layout(location = 2) in vec2 in_uv;
 layout(location = 3) flat in uint in_level;
 layout(location = 4) in vec3 in_world;
 layout(location = 5) flat in uint in_shell;
+layout(location = 6) in vec2 in_color_uv;
+layout(location = 7) in vec4 in_color;
 
 layout(location = 0) out vec4 out_color;
 
@@ -39,6 +41,7 @@ layout(binding = 1) uniform sampler2DArray density_texture;     // (density, g*_
 layout(binding = 2) uniform sampler2DArray coefficient_texture; // g*_l / s_l, four bands per texel
 layout(binding = 3) uniform sampler2DArray axis_texture;        // two octahedral axes or one unit vector
 layout(binding = 4) uniform sampler2DArray band_table;          // SHELL_EVAL_TABLE only
+layout(binding = 5) uniform sampler2DArray base_color_texture;  // sRGB, layer 0: the draw's material (white without)
 layout(push_constant) uniform Push { ShellPush push; };
 
 // s_l, the factor of a fetched g*_l (1 for float storage; ShellFrame::storage_scale).
@@ -53,11 +56,21 @@ vec3 band_lookup(int l, vec3 axis) {
 }
 
 void main() {
+    // The base colour: the vertex colour (material factor times COLOR_0) times the texture; where an
+    // alpha-masked material cuts, neither skin nor fur is drawn.
+    const vec4 base = in_color * texture(base_color_texture, vec3(in_color_uv, 0.0));
+    if (base.a < push.alpha_cutoff) {
+        discard;
+    }
+    const vec3 albedo = frame.albedo.rgb * base.rgb;
     const float level = float(in_level);
     float lobe_level = level; // the level whose lobes light the fragment
     const float z = float(push.levels);
     const vec2 density_g0 = texture(density_texture, vec3(in_uv, level)).rg;
-    const vec3 n = normalize(in_normal);
+    // A two-sided skin seen from behind is lit as the surface facing the viewer: the frame turned over
+    // (normal and bitangent negated, so T, B, N stay right-handed as before).
+    const float side = (push.surface & SHELL_SURFACE_TWO_SIDED) != 0u && !gl_FrontFacing ? -1.0 : 1.0;
+    const vec3 n = side * normalize(in_normal);
     const vec3 t = normalize(in_tangent.xyz - dot(in_tangent.xyz, n) * n);
     const vec3 b = in_tangent.w * cross(n, t);
     const mat3 tbn = mat3(t, b, n);
@@ -151,8 +164,15 @@ void main() {
         }
     }
     // g*_0 of the lobes' level (the shell LOD may light the slab with another level than the one fetched).
-    const float g0 = (lobe_level == level ? density_g0.g : texture(density_texture, vec3(in_uv, lobe_level)).g) *
-                     storage_scale(0);
+    float g0 = (lobe_level == level ? density_g0.g : texture(density_texture, vec3(in_uv, lobe_level)).g) *
+               storage_scale(0);
+    if (PASS == SHELL_PASS_SKIN && (push.surface & SHELL_SURFACE_BARE) != 0u) {
+        // No fur above: the clamped cosine about the normal, whatever the fur textures hold.
+        g0 = clamped_cosine_lobe(0);
+        [[unroll]] for (int k = 0; k < SHADING_MAX_LOBES; ++k) {
+            lobes[k] = vec4(clamped_cosine_lobe(k + 1), 0.0, 0.0, 1.0);
+        }
+    }
     vec3 radiance;
     vec3 lighting[SH_MAX_COEFFS];
     [[unroll]] for (int j = 0; j < SH_MAX_COEFFS; ++j) {
@@ -171,10 +191,10 @@ void main() {
                 }
             }
         }
-        radiance = frame.albedo.rgb * max(sum, vec3(0.0));
+        radiance = albedo * max(sum, vec3(0.0));
     } else {
-        radiance = EVAL == SHELL_EVAL_FULL ? shade_prt_full(lobes, g0, tbn, lighting, BANDS, frame.albedo.rgb)
-                                           : shade_prt(lobes, g0, tbn, lighting, BANDS, frame.albedo.rgb);
+        radiance = EVAL == SHELL_EVAL_FULL ? shade_prt_full(lobes, g0, tbn, lighting, BANDS, albedo)
+                                           : shade_prt(lobes, g0, tbn, lighting, BANDS, albedo);
     }
     out_color = vec4(radiance * alpha, alpha);
 }

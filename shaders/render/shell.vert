@@ -2,7 +2,8 @@
 // The shell renderer's vertex shader (docs/rendering.md "Shell renderer"), one pipeline per pass
 // (constant_id 0): the skin draws the mesh itself; the shells are one instanced draw, instance i offset
 // along the normal by (i + 1) / n * fur_length and sampling fur level shell_level(i, n, Z).
-// Layout: shaders/common/shell_interface.h.
+// Layout: shaders/common/shell_interface.h (two vertex streams: the geometry, which the skinning pass
+// writes for a skinned mesh, and the surface).
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
 
@@ -14,6 +15,8 @@ layout(location = 0) in vec3 in_position;
 layout(location = 1) in vec3 in_normal;
 layout(location = 2) in vec4 in_tangent;
 layout(location = 3) in vec2 in_uv;
+layout(location = 4) in vec2 in_color_uv;
+layout(location = 5) in vec4 in_color;
 
 layout(location = 0) out vec3 out_normal;
 layout(location = 1) out vec4 out_tangent;
@@ -21,6 +24,8 @@ layout(location = 2) out vec2 out_uv;
 layout(location = 3) flat out uint out_level;
 layout(location = 4) out vec3 out_world;
 layout(location = 5) flat out uint out_shell;
+layout(location = 6) out vec2 out_color_uv;
+layout(location = 7) out vec4 out_color;
 
 layout(std140, binding = 0) uniform FrameBlock { ShellFrame frame; };
 layout(push_constant) uniform Push { ShellPush push; };
@@ -42,4 +47,6 @@ void main() {
     out_uv = in_uv * push.tiling;
     out_level = level;
     out_shell = i;
+    out_color_uv = in_color_uv;
+    out_color = in_color;
 }

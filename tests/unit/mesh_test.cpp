@@ -2,6 +2,7 @@
 // parameterisations (evaluated here independently, by finite differences), generated normals and
 // tangents against the analytic ones, the shipped glTF models, and the loader's errors.
 #include "pelt/engine/mesh.h"
+#include "pelt/engine/model.h"
 
 #include <gtest/gtest.h>
 
@@ -262,11 +263,19 @@ TEST(MeshGltf, BoxTexturedKeepsItsRepeatedUvs) {
     expect_outward_winding(box);
 }
 
-TEST(MeshGltf, ModelWithoutUvsIsRejected) {
+TEST(MeshGltf, ModelWithoutUvsIsBareSkinWithAWarning) {
     SKIP_WITHOUT_ASSETS();
-    const std::string what = error_of([] { pelt::engine::load_gltf(models_dir() / "SimpleSkin.gltf"); });
-    EXPECT_NE(what.find("SimpleSkin.gltf"), std::string::npos) << what;
-    EXPECT_NE(what.find("has no TEXCOORD_0 (fur needs UVs)"), std::string::npos) << what;
+    const pelt::engine::Model model = pelt::engine::load_model(models_dir() / "SimpleSkin.gltf");
+    ASSERT_FALSE(model.mesh.submeshes.empty());
+    EXPECT_FALSE(model.mesh.submeshes[0].fur);
+    ASSERT_FALSE(model.warnings.empty());
+    EXPECT_NE(model.warnings[0].find("SimpleSkin.gltf"), std::string::npos) << model.warnings[0];
+    EXPECT_NE(model.warnings[0].find("has no TEXCOORD_0: drawn as skin without fur"), std::string::npos)
+        << model.warnings[0];
+    // Skinned and animated: its one animation moves the second joint.
+    EXPECT_EQ(model.joints.size(), 2u);
+    ASSERT_EQ(model.animations.size(), 1u);
+    EXPECT_GT(model.animations[0].duration(), 0.0f);
 }
 
 using pelt::test::ScratchDir;

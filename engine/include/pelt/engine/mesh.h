@@ -4,8 +4,10 @@
 // the file has none, and built-in parametric surfaces whose UVs tile the fur volume. The tangent frame
 // is docs/conventions.md "Frames and units": T = dp/du, B = dp/dv orthonormalised, N = normal.
 
+#include <array>
 #include <cstdint>
 #include <filesystem>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -15,22 +17,77 @@
 
 namespace pelt::engine {
 
+// How many joints may move one vertex: glTF's two influence sets, JOINTS_0/WEIGHTS_0 and JOINTS_1/WEIGHTS_1.
+inline constexpr uint32_t kMaxInfluences = 8;
+
+enum class TextureWrap { repeat, clamp_to_edge, mirrored_repeat };
+enum class TextureFilter { nearest, linear };
+
+// A decoded image with its sampler. rgba holds sRGB-encoded 8-bit RGBA rows, top row first.
+struct Texture {
+    std::string name;
+    uint32_t width = 0;
+    uint32_t height = 0;
+    std::vector<uint8_t> rgba;
+    TextureWrap wrap_u = TextureWrap::repeat;
+    TextureWrap wrap_v = TextureWrap::repeat;
+    TextureFilter magnify = TextureFilter::linear;
+    TextureFilter minify = TextureFilter::linear;
+    bool mipmaps = true; // minification between mip levels (glTF's *_MIPMAP_* filters, or none given)
+};
+
+enum class AlphaMode { opaque, mask, blend };
+
+// A glTF material as far as fur uses it (docs/characters.md "Colour"). The base colour factor and the
+// vertex colours are folded into Mesh::colors, the texture transform into Mesh::color_uvs; what is left
+// is per draw.
+struct Material {
+    std::string name;
+    int32_t base_color_texture = -1; // index into Mesh::textures, -1: none
+    AlphaMode alpha_mode = AlphaMode::opaque;
+    float alpha_cutoff = 0.5f; // mask: base colour alpha below it cuts (no skin, no fur)
+    bool double_sided = false; // the skin is drawn from both sides
+};
+
+// A run of triangles drawn with one material: indices [first_index, first_index + index_count).
+struct Submesh {
+    std::string name;
+    uint32_t first_index = 0;
+    uint32_t index_count = 0;
+    int32_t material = -1; // index into Mesh::materials, -1: white, opaque, one-sided
+    bool fur = true;       // false: the skin only (a primitive without TEXCOORD_0)
+};
+
 // An indexed triangle list, counter-clockwise seen from the side the normal points to. All per-vertex
-// arrays have the same length. tangents[i].xyz is unit and orthogonal to normals[i]; tangents[i].w = +-1
-// is the handedness, such that bitangent = w * cross(normal, tangent.xyz) points along +v.
+// arrays have the same length, except the optional ones, which are empty or of that length.
+// tangents[i].xyz is unit and orthogonal to normals[i]; tangents[i].w = +-1 is the handedness, such that
+// bitangent = w * cross(normal, tangent.xyz) points along +v.
 struct Mesh {
     std::vector<glm::vec3> positions;
     std::vector<glm::vec3> normals;
     std::vector<glm::vec4> tangents;
-    std::vector<glm::vec2> uvs;
+    std::vector<glm::vec2> uvs; // the fur's coordinates (TEXCOORD_0)
     std::vector<uint32_t> indices;
+    // Optional: the linear RGBA base colour (material factor times COLOR_0), empty: white.
+    std::vector<glm::vec4> colors;
+    // Optional: the base colour texture's coordinates (its texCoord set, KHR_texture_transform applied),
+    // empty: uvs.
+    std::vector<glm::vec2> color_uvs;
+    // Optional (skinned bind meshes, pelt/engine/model.h): palette indices and weights summing to 1.
+    std::vector<std::array<uint32_t, kMaxInfluences>> joints;
+    std::vector<std::array<float, kMaxInfluences>> weights;
+    // Empty: one submesh of every index, no material.
+    std::vector<Submesh> submeshes;
+    std::vector<Material> materials;
+    std::vector<Texture> textures;
 };
 
-// Reads a .gltf or .glb: every TRIANGLES primitive of every node of the default scene (scene 0 when none
-// is marked), baked into world space by the node transforms and merged into one mesh. glTF's +y up becomes
-// Pelt's +z up: (x, y, z) -> (x, -z, y), a rotation, applied above the scene's root nodes. POSITION and
-// TEXCOORD_0 are required; NORMAL and TANGENT are generated when absent (docs/meshes.md "Loading").
-// Throws pelt::Error naming the file and the mesh, primitive or accessor at fault.
+// Reads a .gltf or .glb in its rest pose: every TRIANGLES primitive of every node of the default scene
+// (scene 0 when none is marked), skinned or moved by the node transforms into world space and merged into
+// one mesh (load_model and skin_cpu at rest_pose, pelt/engine/model.h). glTF's +y up becomes Pelt's +z
+// up: (x, y, z) -> (x, -z, y), a rotation, applied above the scene's root nodes. POSITION is required;
+// NORMAL and TANGENT are generated when absent (docs/meshes.md "Loading"). Throws pelt::Error naming the
+// file and the mesh, primitive or accessor at fault.
 Mesh load_gltf(const std::filesystem::path& path);
 
 // The world length of one unit of u and of v: |dp/du| and |dp/dv| of each triangle's linear map from uv to

@@ -21,6 +21,7 @@
 #include "pelt/engine/fur_asset.h"
 #include "pelt/engine/lighting.h"
 #include "pelt/engine/mesh.h"
+#include "pelt/engine/mesh_gpu.h"
 #include "pelt/engine/scene_defaults.h"
 #include "pelt/gpu/buffer.h"
 #include "pelt/gpu/image.h"
@@ -32,32 +33,6 @@ class Context;
 }
 
 namespace pelt::engine {
-
-// A mesh's vertices on the GPU, interleaved as shaders/common/shell_interface.h's ShellVertex
-// (position xyz, normal xyz, tangent xyzw, uv: 48 bytes), and its uint32 indices. Move-only.
-class MeshGpu {
-public:
-    // Throws pelt::Error when the mesh's arrays differ in length, it has no triangles, an index is out of
-    // range or a vertex holds a NaN or infinity (naming the vertex).
-    MeshGpu(const gpu::Context& ctx, const Mesh& mesh);
-
-    const gpu::Buffer& vertices() const { return vertices_; }
-    const gpu::Buffer& indices() const { return indices_; }
-    uint32_t index_count() const { return index_count_; }
-    // The object-space bounding box of the positions.
-    glm::vec3 bounds_min() const { return bounds_min_; }
-    glm::vec3 bounds_max() const { return bounds_max_; }
-    // uv_scale(mesh) (pelt/engine/mesh.h): the mean world length of a unit of u and of v.
-    glm::vec2 uv_scale() const { return uv_scale_; }
-
-private:
-    gpu::Buffer vertices_;
-    gpu::Buffer indices_;
-    uint32_t index_count_ = 0;
-    glm::vec3 bounds_min_{0.0f};
-    glm::vec3 bounds_max_{0.0f};
-    glm::vec2 uv_scale_{0.0f};
-};
 
 // Where to draw: the caller's attachments, colour in COLOR_ATTACHMENT_OPTIMAL and depth in
 // DEPTH_ATTACHMENT_OPTIMAL when record() runs (they stay there). With `clear`, both are cleared at the
@@ -96,13 +71,15 @@ enum class ShellOpacity {
 
 // One draw's parameters; the defaults in one place.
 struct Frame {
-    glm::mat4 view_projection{1.0f};     // world -> Vulkan clip space (y down, depth 0..1)
-    glm::mat4 model{1.0f};               // object -> world
-    ShLighting lighting;                 // 1..8 bands; uploaded by record() (vkCmdUpdateBuffer)
-    glm::vec3 albedo = default_albedo(); // reflectance rho / pi (docs/rendering.md)
-    uint32_t shells = 16;                // n; 0 draws the skin alone
-    float fur_length = 0.1f;             // object-space offset of the outermost shell
-    glm::vec2 tiling{1.0f};              // fur tiles per unit of uv
+    glm::mat4 view_projection{1.0f}; // world -> Vulkan clip space (y down, depth 0..1)
+    glm::mat4 model{1.0f};           // object -> world
+    ShLighting lighting;             // 1..8 bands; uploaded by record() (vkCmdUpdateBuffer)
+    // Reflectance rho / pi of a white base colour (docs/rendering.md); the mesh's base colour multiplies
+    // it (scene_defaults.h albedo_for: white for a glTF model, whose materials carry its colours).
+    glm::vec3 albedo = default_albedo();
+    uint32_t shells = 16;    // n; 0 draws the skin alone
+    float fur_length = 0.1f; // object-space offset of the outermost shell
+    glm::vec2 tiling{1.0f};  // fur tiles per unit of uv
     ShellShading shading = ShellShading::prt;
     // The default is on the measured fronts of time against error (docs/accuracy.md "f. Per-fragment
     // evaluation", docs/rendering.md "Measured"): the table for bands 2 and up, band 1 evaluated.
@@ -139,7 +116,8 @@ public:
     ShellRenderer(const gpu::Context& ctx, VkFormat color_format, VkFormat depth_format);
 
     // Records, into `cmd` (outside any rendering): the upload of the frame's uniforms, then one
-    // vkCmdBeginRendering into the target with the skin and, when frame.shells > 0, the shells. The fur's
+    // vkCmdBeginRendering into the target with the skin and, when frame.shells > 0, the shells, per draw
+    // of the mesh (MeshGpu::draws: the skin of every draw, then the shells of those with fur). The fur's
     // textures must be in SHADER_READ_ONLY_OPTIMAL (as FurAsset leaves them). Successive records into
     // one command buffer (or into command buffers submitted in order) are ordered by barriers on the
     // renderer's uniform buffer; the buffers must outlive the command buffer's execution.
@@ -161,6 +139,7 @@ private:
         int evaluation;
         int table_from;
         int opacity;
+        bool two_sided; // the skin's back faces drawn (a double-sided material)
         auto operator<=>(const PipelineKey&) const = default;
     };
     VkPipeline pipeline(const PipelineKey& key);
@@ -169,9 +148,13 @@ private:
     void record_band_table(VkCommandBuffer cmd, const Frame& frame, uint32_t bands);
     // The uniform block's update, ordered after the previous record's reads and before this one's.
     void record_uniforms(VkCommandBuffer cmd, const Frame& frame, const FurAsset& fur);
+    struct SkinPipelines {
+        VkPipeline one_sided;
+        VkPipeline two_sided; // null when no draw is double-sided
+    };
     // The skin, then the shells (in two rendering scopes when timed).
     void record_passes(VkCommandBuffer cmd, const DrawTarget& target, const MeshGpu& mesh,
-                       const FurAsset& fur, const Frame& frame, VkPipeline skin, VkPipeline shells,
+                       const FurAsset& fur, const Frame& frame, const SkinPipelines& skin, VkPipeline shells,
                        const PassTimers& timers);
 
     const gpu::Context* ctx_;

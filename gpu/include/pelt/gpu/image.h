@@ -95,11 +95,21 @@ void upload_image(const Context& ctx, Image& image, std::span<const std::byte> d
 // The image needs VK_IMAGE_USAGE_TRANSFER_SRC_BIT.
 void read_image(const Context& ctx, Image& image, std::span<std::byte> out);
 
-// A sampler with linear filtering and a single mip level, repeat addressing by default (the fur tile) or
+// A sampler's filters and addressing; the defaults: linear, one mip level, repeat (the fur tile).
+struct SamplerDesc {
+    VkFilter magnify = VK_FILTER_LINEAR;
+    VkFilter minify = VK_FILTER_LINEAR;
+    VkSamplerAddressMode address_u = VK_SAMPLER_ADDRESS_MODE_REPEAT;
+    VkSamplerAddressMode address_v = VK_SAMPLER_ADDRESS_MODE_REPEAT;
+    const char* name = "sampler";
+};
+
+// A sampler with a single mip level, linear filtering and repeat addressing by default (the fur tile) or
 // another mode. Move-only.
 class Sampler {
 public:
     Sampler() = default;
+    Sampler(const Context& ctx, const SamplerDesc& desc);
     // Linear filtering, no mipmaps; REPEAT suits the fur tile, which repeats over the surface.
     Sampler(const Context& ctx, const char* name,
             VkSamplerAddressMode address_mode = VK_SAMPLER_ADDRESS_MODE_REPEAT);

@@ -1,0 +1,107 @@
+#pragma once
+
+// A mesh on the GPU for the shell renderer (docs/rendering.md "Shell renderer", docs/characters.md): two
+// vertex streams (the geometry, which the skinning pass rewrites for a skinned mesh, and the surface),
+// the indices, the submeshes with their materials' base colour textures; and the skinning pass.
+
+#include <cstdint>
+#include <map>
+#include <span>
+#include <vector>
+
+#include <glm/mat4x4.hpp>
+#include <glm/vec2.hpp>
+#include <glm/vec3.hpp>
+#include <vulkan/vulkan.h>
+
+#include "pelt/engine/mesh.h"
+#include "pelt/gpu/buffer.h"
+#include "pelt/gpu/image.h"
+#include "pelt/gpu/pipeline.h"
+#include "pelt/gpu/timestamps.h"
+
+namespace pelt::gpu {
+class Context;
+}
+
+namespace pelt::engine {
+
+// One draw of the mesh: a submesh with what its material asks of the shell renderer.
+struct MeshDraw {
+    uint32_t first_index = 0;
+    uint32_t index_count = 0;
+    bool fur = true;           // shells drawn over it
+    bool double_sided = false; // the skin drawn from both sides
+    float alpha_cutoff = 0.0f; // base colour alpha below it cuts skin and fur (0: nothing is cut)
+    uint32_t texture = 0;      // index into MeshGpu's textures (0: the white texture)
+};
+
+// Move-only. A mesh with joints (Mesh::joints, a bind mesh from load_model) is skinned: its geometry
+// stream is what Skinner::record last wrote (the bind pose until then).
+class MeshGpu {
+public:
+    // Throws pelt::Error when the mesh's arrays differ in length, it has no triangles, an index is out of
+    // range, a vertex holds a NaN or infinity (naming the vertex), a submesh or material reaches past its
+    // arrays, or a skinned mesh names a joint past SKIN_MAX_JOINTS.
+    MeshGpu(const gpu::Context& ctx, const Mesh& mesh);
+
+    // What the shell renderer binds: the geometry stream (shaders/common/skinning.h SkinVertex) and the
+    // surface stream (shaders/common/shell_interface.h ShellSurface).
+    const gpu::Buffer& geometry() const { return skinned() ? posed_ : geometry_; }
+    const gpu::Buffer& surface() const { return surface_; }
+    const gpu::Buffer& indices() const { return indices_; }
+    uint32_t index_count() const { return index_count_; }
+    uint32_t vertex_count() const { return vertex_count_; }
+    std::span<const MeshDraw> draws() const { return draws_; }
+    const gpu::Image& texture(uint32_t i) const { return textures_.at(i); }
+    const gpu::Sampler& texture_sampler(uint32_t i) const { return samplers_.at(i); }
+    // The object-space bounding box of the positions as given (the bind pose of a skinned mesh).
+    glm::vec3 bounds_min() const { return bounds_min_; }
+    glm::vec3 bounds_max() const { return bounds_max_; }
+    // uv_scale(mesh) (pelt/engine/mesh.h): the mean world length of a unit of u and of v.
+    glm::vec2 uv_scale() const { return uv_scale_; }
+
+    bool skinned() const { return joint_count_ > 0; }
+    // The palette size the mesh's joints index (1 + the largest joint index), 0 when not skinned.
+    uint32_t joint_count() const { return joint_count_; }
+
+private:
+    friend class Skinner;
+    gpu::Buffer geometry_; // the mesh as given (bind space when skinned)
+    gpu::Buffer surface_;
+    gpu::Buffer indices_;
+    gpu::Buffer influences_;           // skinned: SkinInfluence per vertex
+    gpu::Buffer palette_;              // skinned: mat4 per joint, written by Skinner::record
+    gpu::Buffer posed_;                // skinned: the geometry stream, written by Skinner::record
+    std::vector<gpu::Image> textures_; // [0]: white
+    std::vector<gpu::Sampler> samplers_;
+    std::vector<MeshDraw> draws_;
+    uint32_t index_count_ = 0;
+    uint32_t vertex_count_ = 0;
+    uint32_t joint_count_ = 0;
+    glm::vec3 bounds_min_{0.0f};
+    glm::vec3 bounds_max_{0.0f};
+    glm::vec2 uv_scale_{0.0f};
+};
+
+// The skinning pass (shaders/render/skin.comp): a compute dispatch that skins a MeshGpu's bind geometry by
+// a joint palette into its geometry stream. Move-only; the context must outlive it.
+class Skinner {
+public:
+    explicit Skinner(const gpu::Context& ctx);
+
+    // Records, into `cmd` (outside any rendering): the palette's upload (vkCmdUpdateBuffer), the
+    // dispatch, and the barrier that makes the new geometry visible to vertex input. Earlier draws that
+    // read the geometry and earlier dispatches are ordered before it. palette.size() must be at least
+    // mesh.joint_count(); throws pelt::Error otherwise or for a mesh that is not skinned. With a timer,
+    // the dispatch is bracketed by its timestamps.
+    void record(VkCommandBuffer cmd, MeshGpu& mesh, std::span<const glm::mat4> palette,
+                gpu::GpuTimer* timer = nullptr);
+
+private:
+    const gpu::Context* ctx_;
+    gpu::PipelineLayout layout_;
+    gpu::Owned<VkPipeline> pipeline_;
+};
+
+} // namespace pelt::engine

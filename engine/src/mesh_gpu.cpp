@@ -1,0 +1,289 @@
+// Meshes on the GPU and the skinning pass (docs/characters.md "Skinning").
+#include "pelt/engine/mesh_gpu.h"
+
+#include <array>
+#include <cmath>
+#include <cstring>
+#include <string>
+
+#include "common/cxx.h"
+#include "pelt/core/error.h"
+#include "pelt/gpu/barriers.h"
+#include "pelt/gpu/context.h"
+#include "pelt_spirv/skin_comp.h"
+
+namespace pelt::engine {
+
+namespace {
+
+// A device-local buffer of `usage` holding `data`, through a staging copy; the barrier at the end makes
+// the copy visible to `dst_stage`/`dst_access` of later submissions.
+gpu::Buffer upload_buffer(const gpu::Context& ctx, std::span<const std::byte> data, VkBufferUsageFlags usage,
+                          VkPipelineStageFlags2 dst_stage, VkAccessFlags2 dst_access, const char* name) {
+    gpu::Buffer staging(ctx, data.size(), VK_BUFFER_USAGE_TRANSFER_SRC_BIT, gpu::MemoryUsage::upload, name);
+    std::memcpy(staging.mapped(), data.data(), data.size());
+    staging.flush();
+    gpu::Buffer buffer(ctx, data.size(), usage | VK_BUFFER_USAGE_TRANSFER_DST_BIT, gpu::MemoryUsage::device,
+                       name);
+    ctx.submit_and_wait([&](VkCommandBuffer cmd) {
+        const VkBufferCopy region{0, 0, data.size()};
+        vkCmdCopyBuffer(cmd, staging.handle(), buffer.handle(), 1, &region);
+        gpu::pipeline_barrier(cmd,
+                              gpu::buffer_barrier(buffer, VK_PIPELINE_STAGE_2_COPY_BIT,
+                                                  VK_ACCESS_2_TRANSFER_WRITE_BIT, dst_stage, dst_access));
+    });
+    return buffer;
+}
+
+template <typename T>
+std::span<const std::byte> bytes(const std::vector<T>& v) {
+    return std::as_bytes(std::span(v));
+}
+
+void check_mesh(const Mesh& mesh) {
+    const size_t n = mesh.positions.size();
+    if (n == 0 || mesh.normals.size() != n || mesh.tangents.size() != n || mesh.uvs.size() != n) {
+        throw Error("MeshGpu: positions, normals, tangents and uvs must have the same non-zero length (" +
+                    std::to_string(n) + ", " + std::to_string(mesh.normals.size()) + ", " +
+                    std::to_string(mesh.tangents.size()) + ", " + std::to_string(mesh.uvs.size()) + ")");
+    }
+    const auto optional = [n](size_t size, const char* what) {
+        if (size != 0 && size != n) {
+            throw Error(std::string("MeshGpu: ") + what + " has " + std::to_string(size) +
+                        " elements; expected none or one per vertex (" + std::to_string(n) + ")");
+        }
+    };
+    optional(mesh.colors.size(), "colors");
+    optional(mesh.color_uvs.size(), "color_uvs");
+    optional(mesh.joints.size(), "joints");
+    if (mesh.weights.size() != mesh.joints.size()) {
+        throw Error("MeshGpu: weights must have one element per joints element");
+    }
+    if (mesh.indices.empty() || mesh.indices.size() % 3 != 0) {
+        throw Error("MeshGpu: the index count must be a non-zero multiple of 3, got " +
+                    std::to_string(mesh.indices.size()));
+    }
+    for (const uint32_t i : mesh.indices) {
+        if (i >= n) {
+            throw Error("MeshGpu: index " + std::to_string(i) + " out of range (" + std::to_string(n) +
+                        " vertices)");
+        }
+    }
+    const auto finite = [](auto v) {
+        for (int c = 0; c < v.length(); ++c) {
+            if (!std::isfinite(v[c])) {
+                return false;
+            }
+        }
+        return true;
+    };
+    for (size_t i = 0; i < n; ++i) {
+        if (!finite(mesh.positions[i]) || !finite(mesh.normals[i]) || !finite(mesh.tangents[i]) ||
+            !finite(mesh.uvs[i]) || (!mesh.colors.empty() && !finite(mesh.colors[i])) ||
+            (!mesh.color_uvs.empty() && !finite(mesh.color_uvs[i]))) {
+            throw Error("MeshGpu: vertex " + std::to_string(i) +
+                        " has a NaN or infinite position, normal, tangent, uv or colour");
+        }
+    }
+    for (const Submesh& s : mesh.submeshes) {
+        if (uint64_t(s.first_index) + s.index_count > mesh.indices.size() || s.index_count % 3 != 0 ||
+            s.material >= int32_t(mesh.materials.size())) {
+            throw Error("MeshGpu: submesh '" + s.name + "' reaches past the indices or the materials");
+        }
+    }
+    for (const Material& m : mesh.materials) {
+        if (m.base_color_texture >= int32_t(mesh.textures.size())) {
+            throw Error("MeshGpu: material '" + m.name + "' names texture " +
+                        std::to_string(m.base_color_texture) + " of " + std::to_string(mesh.textures.size()));
+        }
+    }
+}
+
+VkSamplerAddressMode address_mode(TextureWrap wrap) {
+    switch (wrap) {
+    case TextureWrap::clamp_to_edge:
+        return VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
+    case TextureWrap::mirrored_repeat:
+        return VK_SAMPLER_ADDRESS_MODE_MIRRORED_REPEAT;
+    case TextureWrap::repeat:
+        break;
+    }
+    return VK_SAMPLER_ADDRESS_MODE_REPEAT;
+}
+
+VkFilter filter(TextureFilter f) {
+    return f == TextureFilter::nearest ? VK_FILTER_NEAREST : VK_FILTER_LINEAR;
+}
+
+} // namespace
+
+MeshGpu::MeshGpu(const gpu::Context& ctx, const Mesh& mesh) {
+    check_mesh(mesh);
+    const size_t n = mesh.positions.size();
+    vertex_count_ = uint32_t(n);
+    std::vector<shader::SkinVertex> geometry(n);
+    std::vector<shader::ShellSurface> surface(n);
+    bounds_min_ = bounds_max_ = mesh.positions[0];
+    for (size_t i = 0; i < n; ++i) {
+        geometry[i] = {glm::vec4(mesh.positions[i], 1.0f), glm::vec4(mesh.normals[i], 0.0f),
+                       mesh.tangents[i]};
+        surface[i] = {mesh.uvs[i], mesh.color_uvs.empty() ? mesh.uvs[i] : mesh.color_uvs[i],
+                      mesh.colors.empty() ? glm::vec4(1.0f) : mesh.colors[i]};
+        bounds_min_ = glm::min(bounds_min_, mesh.positions[i]);
+        bounds_max_ = glm::max(bounds_max_, mesh.positions[i]);
+    }
+    const VkPipelineStageFlags2 vertex_input = VK_PIPELINE_STAGE_2_VERTEX_ATTRIBUTE_INPUT_BIT;
+    const VkAccessFlags2 attribute_read = VK_ACCESS_2_VERTEX_ATTRIBUTE_READ_BIT;
+    const bool skin = !mesh.joints.empty();
+    geometry_ = upload_buffer(ctx, bytes(geometry),
+                              skin ? VK_BUFFER_USAGE_STORAGE_BUFFER_BIT : VK_BUFFER_USAGE_VERTEX_BUFFER_BIT,
+                              skin ? VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT : vertex_input,
+                              skin ? VK_ACCESS_2_SHADER_STORAGE_READ_BIT : attribute_read, "mesh geometry");
+    surface_ = upload_buffer(ctx, bytes(surface), VK_BUFFER_USAGE_VERTEX_BUFFER_BIT, vertex_input,
+                             attribute_read, "mesh surface");
+    indices_ = upload_buffer(ctx, bytes(mesh.indices), VK_BUFFER_USAGE_INDEX_BUFFER_BIT,
+                             VK_PIPELINE_STAGE_2_INDEX_INPUT_BIT, VK_ACCESS_2_INDEX_READ_BIT, "mesh indices");
+    index_count_ = uint32_t(mesh.indices.size());
+    uv_scale_ = engine::uv_scale(mesh);
+
+    if (skin) {
+        std::vector<shader::SkinInfluence> influences(n);
+        for (size_t i = 0; i < n; ++i) {
+            for (uint32_t k = 0; k < kMaxInfluences; ++k) {
+                const uint32_t j = mesh.joints[i][k];
+                if (j >= uint32_t(shader::SKIN_MAX_JOINTS)) {
+                    throw Error("MeshGpu: vertex " + std::to_string(i) + " names joint " + std::to_string(j) +
+                                "; at most " + std::to_string(shader::SKIN_MAX_JOINTS) +
+                                " joints are supported");
+                }
+                joint_count_ = std::max(joint_count_, j + 1);
+                influences[i].joints[k / 2] |= j << (16 * (k % 2));
+                (k < 4 ? influences[i].weights0[k] : influences[i].weights1[k - 4]) = mesh.weights[i][k];
+            }
+        }
+        influences_ = upload_buffer(ctx, bytes(influences), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
+                                    VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                                    VK_ACCESS_2_SHADER_STORAGE_READ_BIT, "mesh influences");
+        palette_ = gpu::Buffer(ctx, VkDeviceSize(joint_count_) * sizeof(glm::mat4),
+                               VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+                               gpu::MemoryUsage::device, "joint palette");
+        // The bind pose until the first skinning pass: a copy of the bind geometry.
+        posed_ = upload_buffer(ctx, bytes(geometry),
+                               VK_BUFFER_USAGE_VERTEX_BUFFER_BIT | VK_BUFFER_USAGE_STORAGE_BUFFER_BIT |
+                                   VK_BUFFER_USAGE_TRANSFER_SRC_BIT /* tests read it back */,
+                               vertex_input, attribute_read, "posed geometry");
+    }
+
+    // Texture 0 is white: the base colour of draws without a texture.
+    const auto add_texture = [&](uint32_t width, uint32_t height, std::span<const uint8_t> rgba,
+                                 const gpu::SamplerDesc& sampler, const std::string& name) {
+        gpu::Image image(
+            ctx, {.width = width, .height = height, .format = VK_FORMAT_R8G8B8A8_SRGB, .name = name.c_str()});
+        gpu::upload_image(ctx, image, std::as_bytes(rgba), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
+        textures_.push_back(std::move(image));
+        samplers_.emplace_back(ctx, sampler);
+    };
+    const std::array<uint8_t, 4> white{255, 255, 255, 255};
+    add_texture(1, 1, white, {.name = "white texture sampler"}, "white texture");
+    for (const Texture& t : mesh.textures) {
+        if (t.rgba.size() != size_t(t.width) * t.height * 4 || t.width == 0 || t.height == 0) {
+            throw Error("MeshGpu: texture '" + t.name + "' has " + std::to_string(t.rgba.size()) +
+                        " bytes for " + std::to_string(t.width) + "x" + std::to_string(t.height) +
+                        " RGBA8 texels");
+        }
+        // Mip levels are not generated yet: minification samples the one level (docs/characters.md).
+        add_texture(t.width, t.height, t.rgba,
+                    {.magnify = filter(t.magnify),
+                     .minify = filter(t.minify),
+                     .address_u = address_mode(t.wrap_u),
+                     .address_v = address_mode(t.wrap_v),
+                     .name = "base colour sampler"},
+                    "base colour '" + t.name + "'");
+    }
+    if (mesh.submeshes.empty()) {
+        draws_.push_back({0, index_count_});
+    }
+    for (const Submesh& s : mesh.submeshes) {
+        MeshDraw draw{s.first_index, s.index_count, s.fur};
+        if (s.material >= 0) {
+            const Material& m = mesh.materials[size_t(s.material)];
+            draw.double_sided = m.double_sided;
+            draw.alpha_cutoff = m.alpha_mode == AlphaMode::mask ? m.alpha_cutoff : 0.0f;
+            draw.texture = m.base_color_texture >= 0 ? uint32_t(m.base_color_texture) + 1 : 0;
+        }
+        if (draw.index_count > 0) {
+            draws_.push_back(draw);
+        }
+    }
+}
+
+Skinner::Skinner(const gpu::Context& ctx) : ctx_(&ctx) {
+    const std::array<gpu::DescriptorBinding, 4> bindings{{
+        {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_SHADER_STAGE_COMPUTE_BIT}, // bind vertices
+        {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_SHADER_STAGE_COMPUTE_BIT}, // influences
+        {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_SHADER_STAGE_COMPUTE_BIT}, // palette
+        {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_SHADER_STAGE_COMPUTE_BIT}, // posed vertices
+    }};
+    layout_ = gpu::PipelineLayout(ctx, bindings, sizeof(shader::SkinParams), VK_SHADER_STAGE_COMPUTE_BIT,
+                                  "skinning");
+    pipeline_ =
+        gpu::create_compute_pipeline(ctx, layout_, pelt_spirv_skin_comp, gpu::Specialization{}, "skinning");
+}
+
+void Skinner::record(VkCommandBuffer cmd, MeshGpu& mesh, std::span<const glm::mat4> palette,
+                     gpu::GpuTimer* timer) {
+    if (!mesh.skinned()) {
+        throw Error("Skinner::record: the mesh has no joints");
+    }
+    if (palette.size() < mesh.joint_count()) {
+        throw Error("Skinner::record: the mesh's joints index " + std::to_string(mesh.joint_count()) +
+                    " palette entries; the palette has " + std::to_string(palette.size()));
+    }
+    const VkDeviceSize palette_bytes = VkDeviceSize(mesh.joint_count()) * sizeof(glm::mat4);
+    const VkPipelineStageFlags2 compute = VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT;
+    const VkPipelineStageFlags2 vertex_input = VK_PIPELINE_STAGE_2_VERTEX_ATTRIBUTE_INPUT_BIT;
+    // Write-after-read on the palette (the previous dispatch) and on the posed vertices (the previous
+    // draws), then the palette's upload before this dispatch reads it.
+    gpu::pipeline_barrier(cmd, gpu::buffer_barrier(mesh.palette_, compute, VK_ACCESS_2_NONE,
+                                                   VK_PIPELINE_STAGE_2_TRANSFER_BIT,
+                                                   VK_ACCESS_2_TRANSFER_WRITE_BIT));
+    vkCmdUpdateBuffer(cmd, mesh.palette_.handle(), 0, palette_bytes, palette.data());
+    const std::array<VkBufferMemoryBarrier2, 2> before{
+        gpu::buffer_barrier(mesh.palette_, VK_PIPELINE_STAGE_2_TRANSFER_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
+                            compute, VK_ACCESS_2_SHADER_STORAGE_READ_BIT),
+        gpu::buffer_barrier(mesh.posed_, vertex_input, VK_ACCESS_2_NONE, compute,
+                            VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT),
+    };
+    gpu::pipeline_barrier(cmd, gpu::Barriers{.buffers = before});
+    if (timer != nullptr) {
+        timer->begin(cmd);
+    }
+    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline_.get());
+    const std::array<VkDescriptorBufferInfo, 4> infos{{
+        {mesh.geometry_.handle(), 0, VK_WHOLE_SIZE},
+        {mesh.influences_.handle(), 0, VK_WHOLE_SIZE},
+        {mesh.palette_.handle(), 0, VK_WHOLE_SIZE},
+        {mesh.posed_.handle(), 0, VK_WHOLE_SIZE},
+    }};
+    std::array<VkWriteDescriptorSet, 4> writes{};
+    for (uint32_t i = 0; i < writes.size(); ++i) {
+        writes[i] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
+        writes[i].dstBinding = i;
+        writes[i].descriptorCount = 1;
+        writes[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+        writes[i].pBufferInfo = &infos[i];
+    }
+    ctx_->cmd_push_descriptor_set(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, layout_.handle(), 0,
+                                  uint32_t(writes.size()), writes.data());
+    const shader::SkinParams params{mesh.vertex_count(), 0, 0, 0};
+    vkCmdPushConstants(cmd, layout_.handle(), VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(params), &params);
+    vkCmdDispatch(
+        cmd, (mesh.vertex_count() + uint32_t(shader::SKIN_GROUP) - 1) / uint32_t(shader::SKIN_GROUP), 1, 1);
+    if (timer != nullptr) {
+        timer->end(cmd);
+    }
+    gpu::pipeline_barrier(cmd, gpu::buffer_barrier(mesh.posed_, compute, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
+                                                   vertex_input, VK_ACCESS_2_VERTEX_ATTRIBUTE_READ_BIT));
+}
+
+} // namespace pelt::engine
