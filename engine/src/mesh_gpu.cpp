@@ -55,6 +55,13 @@ void check_mesh(const Mesh& mesh) {
     };
     optional(mesh.colors.size(), "colors");
     optional(mesh.color_uvs.size(), "color_uvs");
+    optional(mesh.groom.size(), "groom");
+    for (const glm::vec2 g : mesh.groom) {
+        if (!(g.x >= 0.0f && g.x <= 1.0f && g.y >= 0.0f && g.y <= 1.0f)) {
+            throw Error("MeshGpu: a grooming scale (" + std::to_string(g.x) + ", " + std::to_string(g.y) +
+                        ") is outside [0, 1]");
+        }
+    }
     optional(mesh.joints.size(), "joints");
     if (mesh.weights.size() != mesh.joints.size()) {
         throw Error("MeshGpu: weights must have one element per joints element");
@@ -128,7 +135,8 @@ MeshGpu::MeshGpu(const gpu::Context& ctx, const Mesh& mesh) {
         geometry[i] = {glm::vec4(mesh.positions[i], 1.0f), glm::vec4(mesh.normals[i], 0.0f),
                        mesh.tangents[i]};
         surface[i] = {mesh.uvs[i], mesh.color_uvs.empty() ? mesh.uvs[i] : mesh.color_uvs[i],
-                      mesh.colors.empty() ? glm::vec4(1.0f) : mesh.colors[i]};
+                      mesh.colors.empty() ? glm::vec4(1.0f) : mesh.colors[i],
+                      mesh.groom.empty() ? glm::vec2(1.0f) : mesh.groom[i], glm::vec2(0.0f)};
         bounds_min_ = glm::min(bounds_min_, mesh.positions[i]);
         bounds_max_ = glm::max(bounds_max_, mesh.positions[i]);
     }
@@ -141,7 +149,11 @@ MeshGpu::MeshGpu(const gpu::Context& ctx, const Mesh& mesh) {
                               skin ? VK_ACCESS_2_SHADER_STORAGE_READ_BIT : attribute_read, "mesh geometry");
     surface_ = upload_buffer(ctx, bytes(surface), VK_BUFFER_USAGE_VERTEX_BUFFER_BIT, vertex_input,
                              attribute_read, "mesh surface");
-    indices_ = upload_buffer(ctx, bytes(mesh.indices), VK_BUFFER_USAGE_INDEX_BUFFER_BIT,
+    // The draws, and with a grooming map, after the mesh's indices, each furry draw's triangles that have
+    // fur: those with a vertex of groomed length > 0.
+    std::vector<uint32_t> indices = mesh.indices;
+    make_draws(mesh, indices);
+    indices_ = upload_buffer(ctx, bytes(indices), VK_BUFFER_USAGE_INDEX_BUFFER_BIT,
                              VK_PIPELINE_STAGE_2_INDEX_INPUT_BIT, VK_ACCESS_2_INDEX_READ_BIT, "mesh indices");
     index_count_ = uint32_t(mesh.indices.size());
     uv_scale_ = engine::uv_scale(mesh);
@@ -200,10 +212,14 @@ MeshGpu::MeshGpu(const gpu::Context& ctx, const Mesh& mesh) {
                      .name = "base colour sampler"},
                     "base colour '" + t.name + "'");
     }
-    if (mesh.submeshes.empty()) {
-        draws_.push_back({0, index_count_});
+}
+
+void MeshGpu::make_draws(const Mesh& mesh, std::vector<uint32_t>& indices) {
+    std::vector<Submesh> submeshes = mesh.submeshes;
+    if (submeshes.empty()) {
+        submeshes.push_back({"", 0, uint32_t(mesh.indices.size()), -1, true});
     }
-    for (const Submesh& s : mesh.submeshes) {
+    for (const Submesh& s : submeshes) {
         MeshDraw draw{s.first_index, s.index_count, s.fur};
         if (s.material >= 0) {
             const Material& m = mesh.materials[size_t(s.material)];
@@ -211,6 +227,26 @@ MeshGpu::MeshGpu(const gpu::Context& ctx, const Mesh& mesh) {
             draw.alpha_cutoff = m.alpha_mode == AlphaMode::mask ? m.alpha_cutoff : 0.0f;
             draw.texture = m.base_color_texture >= 0 ? uint32_t(m.base_color_texture) + 1 : 0;
         }
+        if (mesh.groom.empty()) {
+            // Every triangle has fur: the shells draw the submesh's own indices.
+            draw.fur_first_index = draw.first_index;
+            draw.fur_index_count = draw.fur ? draw.index_count : 0;
+            if (draw.index_count > 0) {
+                draws_.push_back(draw);
+            }
+            continue;
+        }
+        draw.fur_first_index = uint32_t(indices.size());
+        if (draw.fur) {
+            for (uint32_t t = s.first_index; t < s.first_index + s.index_count; t += 3) {
+                const auto has_length = [&](uint32_t k) { return mesh.groom[mesh.indices[t + k]].x > 0.0f; };
+                if (has_length(0) || has_length(1) || has_length(2)) {
+                    indices.insert(indices.end(),
+                                   {mesh.indices[t], mesh.indices[t + 1], mesh.indices[t + 2]});
+                }
+            }
+        }
+        draw.fur_index_count = uint32_t(indices.size()) - draw.fur_first_index;
         if (draw.index_count > 0) {
             draws_.push_back(draw);
         }

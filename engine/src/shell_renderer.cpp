@@ -155,13 +155,14 @@ VkPipeline ShellRenderer::pipeline(const PipelineKey& key) {
         {0, sizeof(shader::SkinVertex), VK_VERTEX_INPUT_RATE_VERTEX},
         {1, sizeof(shader::ShellSurface), VK_VERTEX_INPUT_RATE_VERTEX},
     }};
-    const std::array<VkVertexInputAttributeDescription, 6> attributes{{
+    const std::array<VkVertexInputAttributeDescription, 7> attributes{{
         {0, 0, VK_FORMAT_R32G32B32_SFLOAT, uint32_t(offsetof(shader::SkinVertex, position))},
         {1, 0, VK_FORMAT_R32G32B32_SFLOAT, uint32_t(offsetof(shader::SkinVertex, normal))},
         {2, 0, VK_FORMAT_R32G32B32A32_SFLOAT, uint32_t(offsetof(shader::SkinVertex, tangent))},
         {3, 1, VK_FORMAT_R32G32_SFLOAT, uint32_t(offsetof(shader::ShellSurface, uv))},
         {4, 1, VK_FORMAT_R32G32_SFLOAT, uint32_t(offsetof(shader::ShellSurface, color_uv))},
         {5, 1, VK_FORMAT_R32G32B32A32_SFLOAT, uint32_t(offsetof(shader::ShellSurface, color))},
+        {6, 1, VK_FORMAT_R32G32_SFLOAT, uint32_t(offsetof(shader::ShellSurface, groom))},
     }};
     const bool skin = key.pass == shader::SHELL_PASS_SKIN;
     const std::string name =
@@ -392,7 +393,8 @@ void ShellRenderer::record_passes(VkCommandBuffer cmd, const DrawTarget& target,
     };
     // Push descriptors and push constants are set per draw (its base colour texture, cut-off and
     // surface bits); every pipeline shares the layout.
-    const auto draw = [&](VkPipeline p, const MeshDraw& d, uint32_t instances) {
+    const auto draw = [&](VkPipeline p, const MeshDraw& d, uint32_t instances, uint32_t first_index,
+                          uint32_t index_count) {
         vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, p);
         images[4] = {mesh.texture_sampler(d.texture).handle(), mesh.texture(d.texture).view(),
                      VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
@@ -403,7 +405,7 @@ void ShellRenderer::record_passes(VkCommandBuffer cmd, const DrawTarget& target,
                        (d.double_sided ? shader::SHELL_SURFACE_TWO_SIDED : 0u);
         vkCmdPushConstants(cmd, layout_.handle(), VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT,
                            0, sizeof(push), &push);
-        vkCmdDrawIndexed(cmd, d.index_count, instances, d.first_index, 0, 0);
+        vkCmdDrawIndexed(cmd, index_count, instances, first_index, 0, 0);
     };
     const bool timed = timers.skin != nullptr || timers.shells != nullptr;
     if (timers.skin != nullptr) {
@@ -411,7 +413,7 @@ void ShellRenderer::record_passes(VkCommandBuffer cmd, const DrawTarget& target,
     }
     begin_rendering();
     for (const MeshDraw& d : mesh.draws()) {
-        draw(d.double_sided ? skin.two_sided : skin.one_sided, d, 1);
+        draw(d.double_sided ? skin.two_sided : skin.one_sided, d, 1, d.first_index, d.index_count);
     }
     if (timed) {
         vkCmdEndRendering(cmd);
@@ -440,8 +442,8 @@ void ShellRenderer::record_passes(VkCommandBuffer cmd, const DrawTarget& target,
     // Instance i = shell i, in order, so inner shells blend first.
     if (shells != VK_NULL_HANDLE) {
         for (const MeshDraw& d : mesh.draws()) {
-            if (d.fur) {
-                draw(shells, d, frame.shells);
+            if (d.fur && d.fur_index_count > 0) {
+                draw(shells, d, frame.shells, d.fur_first_index, d.fur_index_count);
             }
         }
     }

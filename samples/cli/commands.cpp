@@ -27,7 +27,7 @@ const char* const usage_text = R"(usage:
   pelt info FILE.exr|MODEL.gltf|MODEL.glb
   pelt sh MAP.hdr|MAP.exr [--bands L] [--backend gpu|cpu] [--window none|hann|lanczos]
           [--validate] [--device NAME]
-  pelt render [--mesh torus|sphere|plane|FILE] [--fur BAKE.exr] [--env MAP.hdr|MAP.exr]
+  pelt render [--mesh torus|sphere|plane|FILE] [--fur BAKE.exr] [--groom MAP.png] [--env MAP.hdr|MAP.exr]
               [--env-up X,Y,Z] [--env-forward X,Y,Z] [--light DIR,RGB]... [--window W]
               [--animation NAME|INDEX] [--time SECONDS] [--time-wrap loop|clamp]
               [--camera EX,EY,EZ[,TX,TY,TZ[,FOV]]] [--size WxH] [--shells N] [--lod PX|off] [--fur-length L]
@@ -70,6 +70,9 @@ render    draw a mesh with shell fur, PRT-shaded, headless into OUT.png (sRGB, s
                     them), skinned on the GPU; without it the model is drawn in its rest pose
   --time S          the animation's time in seconds (default 0)
   --time-wrap W     loop (default: a time past the end wraps into the cycle) or clamp (held at the ends)
+  --groom MAP       a grooming map over the model's texture layout: red scales the fur's length, green its
+                    density (one channel: both), 0 .. 1; no shells where the length is 0
+                    (docs/characters.md "Grooming")
   --fur FILE        a bake file (default: bake the built-in default config on the GPU first, or reuse
                     that bake from the cache in $PELT_CACHE_DIR, else $XDG_CACHE_HOME/pelt, else
                     $HOME/.cache/pelt; docs/bake.md "Bake cache")

@@ -22,6 +22,7 @@
 #include "pelt/engine/camera.h"
 #include "pelt/engine/fur_asset.h"
 #include "pelt/engine/fur_layout.h"
+#include "pelt/engine/groom.h"
 #include "pelt/engine/lighting.h"
 #include "pelt/engine/mesh.h"
 #include "pelt/engine/mesh_gpu.h"
@@ -62,6 +63,7 @@ struct RenderCommand {
     float time = 0.0f;
     engine::TimeWrap time_wrap = engine::TimeWrap::loop;
     std::string fur;
+    std::string groom; // a grooming map, empty: none
     std::string env;
     std::vector<float> env_up{0.0f, 0.0f, 1.0f};
     std::vector<float> env_forward{1.0f, 0.0f, 0.0f};
@@ -118,6 +120,7 @@ void add_scene_options(samples::CommandLine& line, RenderCommand& c) {
 }
 
 void add_fur_options(samples::CommandLine& line, RenderCommand& c) {
+    line.option("--groom", c.groom);
     line.count("--shells", c.shells, 0, samples::max_shells);
     line.option("--lod", [&c](const std::string& text) {
         c.lod =
@@ -264,6 +267,13 @@ Scene load_scene(const RenderCommand& c) {
         s.bounds_min = glm::min(s.bounds_min, p);
         s.bounds_max = glm::max(s.bounds_max, p);
     }
+    if (!c.groom.empty()) {
+        const engine::GroomMap groom = engine::load_groom_map(c.groom);
+        engine::apply_groom(s.mesh, groom);
+        if (s.bind_mesh) {
+            engine::apply_groom(*s.bind_mesh, groom);
+        }
+    }
     s.camera = render_camera(c, s.bounds_min, s.bounds_max);
     if (!c.env.empty()) {
         s.environment = engine::load_environment(c.env);
@@ -271,6 +281,10 @@ Scene load_scene(const RenderCommand& c) {
     if (c.shading == Shading::reference) {
         if (c.window != engine::Window::none) {
             throw UsageError("render: --window applies to SH lighting; --shading reference has none");
+        }
+        if (!c.groom.empty()) {
+            throw UsageError("render: --groom applies to the shell renderer; --shading reference draws the "
+                             "ungroomed fur");
         }
         try {
             (void)engine::reference_surface(c.mesh);

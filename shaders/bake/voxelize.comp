@@ -18,6 +18,8 @@ layout(binding = 0) uniform samplerBuffer hair_texels;
 layout(binding = 1) uniform usamplerBuffer bin_texels;
 layout(std430, binding = 2) readonly buffer BinOffsetBuffer { uint bin_offsets[]; };
 layout(std430, binding = 3) writeonly buffer DensityBuffer { float density[]; };
+// Per voxel (value, hue), the same index as the density.
+layout(std430, binding = 4) writeonly buffer TintBuffer { vec2 tint[]; };
 
 Hair voxelize_fetch_hair(uint i) {
     const vec4 a = texelFetch(hair_texels, int(2u * i));
@@ -27,8 +29,8 @@ Hair voxelize_fetch_hair(uint i) {
     hair.curl = a.zw;
     hair.base_radius = b.x;
     hair.tip_height = b.y;
-    hair.pad0 = 0.0;
-    hair.pad1 = 0.0;
+    hair.value = b.z;
+    hair.hue = b.w;
     return hair;
 }
 #define VOXELIZE_HAIR(i) voxelize_fetch_hair(i)
@@ -54,5 +56,7 @@ void main() {
     const uint k = g % SIZE_Z;
     const uint column = g / SIZE_Z;
     const uint index = k * SIZE_X * SIZE_Y + column;
-    density[index] = voxelize_density(p, index);
+    const vec3 voxel = voxelize_voxel(p, index);
+    density[index] = voxel.x;
+    tint[index] = voxel.yz;
 }

@@ -23,13 +23,15 @@ PELT_CONST uint ZH_FIT_GROUP_SIZE = 64;
 // One hair: a tapered, parabolically curled cylinder standing on the skin (docs/bake.md "Voxelize").
 // Its axis at height z in [0, tip_height] is root + curl * (z / tip_height)^2 and its radius there is
 // base_radius * (1 - z / tip_height). curl is the tip's horizontal displacement (direction times amount).
+// value and hue are the hair's tint (docs/bake.md "Tint"): its brightness factor (times the params'
+// root-to-tip gradient) and hue shift in turns.
 struct Hair {
     vec2 root;
     vec2 curl;
     float base_radius;
     float tip_height;
-    float pad0;
-    float pad1;
+    float value;
+    float hue;
 };
 
 struct VoxelizeParams {
@@ -42,9 +44,9 @@ struct VoxelizeParams {
     uint hair_count;
     uint voxel_begin; // first voxel of this dispatch
     uint voxel_count; // voxels in this dispatch
+    float root_value; // hair.tint: the value factor at a hair's root (z = 0) and at its tip, linear between
+    float tip_value;
     uint pad0;
-    uint pad1;
-    uint pad2;
 };
 
 struct TransferParams {

@@ -26,13 +26,16 @@ using namespace glm;
 #include "common/shading_interface.h"
 #include "common/shell_interface.h"
 #include "common/skinning.h"
+#include "common/tint.h"
 #include "common/transfer.h"
 #include "common/voxelize.h"
 #include "common/zh.h"
 
 // std430 layouts as the shaders see them.
-static_assert(sizeof(Hair) == 32 && offsetof(Hair, curl) == 8 && offsetof(Hair, base_radius) == 16);
-static_assert(sizeof(VoxelizeParams) == 48 && offsetof(VoxelizeParams, tile) == 16);
+static_assert(sizeof(Hair) == 32 && offsetof(Hair, curl) == 8 && offsetof(Hair, base_radius) == 16 &&
+              offsetof(Hair, value) == 24 && offsetof(Hair, hue) == 28);
+static_assert(sizeof(VoxelizeParams) == 48 && offsetof(VoxelizeParams, tile) == 16 &&
+              offsetof(VoxelizeParams, root_value) == 36 && offsetof(VoxelizeParams, tip_value) == 40);
 static_assert(sizeof(TransferParams) == 64 && offsetof(TransferParams, weight) == 48);
 static_assert(sizeof(ZhFitParams) == 32 && offsetof(ZhFitParams, candidate_step) == 16);
 static_assert(sizeof(ShadingProbeCase) == 192 && offsetof(ShadingProbeCase, tangent) == 112 &&

@@ -62,12 +62,15 @@ PELT_FN vec2 band_table_uv(vec2 e, float size) {
 
 // Two vertex streams. Binding 0, the geometry, is SkinVertex (shaders/common/skinning.h, 48 bytes: what
 // the skinning pass writes): location 0 position (xyz), 1 normal (xyz), 2 tangent (xyz, w = handedness).
-// Binding 1, the surface, never changes with the pose (32 bytes): location 3 the fur's uv, 4 the base
-// colour texture's uv, 5 the linear RGBA base colour (material factor times COLOR_0).
+// Binding 1, the surface, never changes with the pose (48 bytes): location 3 the fur's uv, 4 the base
+// colour texture's uv, 5 the linear RGBA base colour (material factor times COLOR_0), 6 the grooming
+// scales (length, density), each in [0, 1] (engine::apply_groom).
 struct ShellSurface {
     vec2 uv;
     vec2 color_uv;
     vec4 color;
+    vec2 groom;
+    vec2 pad;
 };
 
 // Uniform block (binding 0), written by vkCmdUpdateBuffer in the command buffer before each draw.
@@ -145,7 +148,8 @@ PELT_FN float shell_medium_opacity(float column, float optical_height, vec3 view
 
 #ifdef __cplusplus
 // The layouts as the shaders see them (this header is included by shaders/common/cxx.h).
-static_assert(sizeof(ShellSurface) == 32 && offsetof(ShellSurface, color) == 16);
+static_assert(sizeof(ShellSurface) == 48 && offsetof(ShellSurface, color) == 16 &&
+              offsetof(ShellSurface, groom) == 32);
 static_assert(SH_MAX_BANDS % 4 == 0);
 static_assert(sizeof(ShellFrame) == 1280 && offsetof(ShellFrame, lighting) == 208 &&
               offsetof(ShellFrame, eye) == 1232 && offsetof(ShellFrame, storage_scale) == 1248);

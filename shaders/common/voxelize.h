@@ -4,6 +4,9 @@
 // the cell is computed exactly (circle-rectangle intersection). Overlapping hairs combine as independent
 // coverage: coverage = 1 - prod_h (1 - a_h / cell_area), which stays in [0, 1] and does not depend on
 // the order of the hairs. x and y wrap: every periodic image of a disc that reaches the cell counts.
+// The voxel's tint (value, hue; docs/bake.md "Tint") is the mean of the tints of the hairs crossing it,
+// each weighted by its cross-section area inside the voxel's cell summed over the planes; (1, 0) where the
+// density is 0.
 #ifndef PELT_VOXELIZE_H
 #define PELT_VOXELIZE_H
 
@@ -94,13 +97,22 @@ PELT_FN float voxelize_disc_rect_area(vec2 c, float r, vec2 lo, vec2 hi) {
 // (-8 .. 7) of the periodic image of the hair that reaches the column.
 PELT_CONST uint VOXELIZE_SHIFT_BIAS = 8u;
 
+// The value factor of the hair tint at height fraction t = z / tip_height of a hair: the config's
+// root-to-tip gradient root_value + (tip_value - root_value) t (docs/bake.md "Tint"), t clamped to [0, 1]
+// (above the tip the hair covers nothing, so the clamp only keeps the factor finite and positive).
+PELT_FN float voxelize_value_gradient(VoxelizeParams p, float t) {
+    return p.root_value + (p.tip_value - p.root_value) * clamp(t, 0.0f, 1.0f);
+}
+
 // Covered fraction of cell (i, j) in the plane at height z, over the entries of the cell's bin:
 // bin_hairs[bin_begin .. bin_end) are the hair images whose footprint (the box around the axis from root
 // to root + curl, widened by base_radius) overlaps column (i, j), in increasing hair order. One exact
-// disc-rectangle area per entry: the binning already chose the image.
-PELT_FN float voxelize_plane_coverage(PELT_BUFFER_ARG(Hair, hairs) PELT_BUFFER_ARG(uint, bin_hairs)
-                                          VoxelizeParams p,
-                                      uint i, uint j, uint bin_begin, uint bin_end, float z) {
+// disc-rectangle area per entry: the binning already chose the image. tint_sums gains, per entry, its area
+// a, a times the hair's value (times the gradient at z) and a times its hue: the coverage weights of the
+// tint's mean (voxelize_mean_tint).
+PELT_FN float voxelize_plane(PELT_BUFFER_ARG(Hair, hairs) PELT_BUFFER_ARG(uint, bin_hairs) VoxelizeParams p,
+                             uint i, uint j, uint bin_begin, uint bin_end, float z,
+                             PELT_INOUT(vec3) tint_sums) {
     const vec2 cell = vec2(p.tile / float(p.size_x), p.tile / float(p.size_y));
     const vec2 lo = vec2(float(i) * cell.x, float(j) * cell.y);
     const vec2 hi = lo + cell;
@@ -124,19 +136,42 @@ PELT_FN float voxelize_plane_coverage(PELT_BUFFER_ARG(Hair, hairs) PELT_BUFFER_A
         const float t = z / hair.tip_height;
         const float r = hair.base_radius * (1.0f - t);
         const vec2 c = hair.root + hair.curl * (t * t) + p.tile * shift;
-        hair_area += voxelize_disc_rect_area(c, r, lo, hi);
+        const float area = voxelize_disc_rect_area(c, r, lo, hi);
+        hair_area += area;
+        tint_sums += area * vec3(1.0f, hair.value * voxelize_value_gradient(p, t), hair.hue);
     }
     uncovered *= 1.0f - min(hair_area / cell_area, 1.0f); // rounding can put a covered cell a hair above 1
     return 1.0f - uncovered;
 }
 
-// Density of voxel `index` (layout in bake_interface.h): mean coverage over the planes, which sit at
-// the centres of `planes` equal slabs of the voxel. The counted loops run planes x (hairs in the bin)
-// iterations; voxelize checks that against the shader loop budget.
+// voxelize_plane without the tint.
+PELT_FN float voxelize_plane_coverage(PELT_BUFFER_ARG(Hair, hairs) PELT_BUFFER_ARG(uint, bin_hairs)
+                                          VoxelizeParams p,
+                                      uint i, uint j, uint bin_begin, uint bin_end, float z) {
+    vec3 tint_sums = vec3(0.0f);
+    return voxelize_plane(PELT_BUFFER_PASS(hairs) PELT_BUFFER_PASS(bin_hairs) p, i, j, bin_begin, bin_end, z,
+                          tint_sums);
+}
+
+// The tint of a voxel (value, hue) from its density and its tint sums (weight, weight * value,
+// weight * hue): the coverage-weighted mean of its hairs' tints, and exactly the neutral (1, 0) where the
+// density is 0 (no hair, or only slivers whose coverage rounds to 0). The hue is averaged linearly, not on
+// the circle: |hue| <= 0.5 for every hair, so the mean is too, up to the rounding that the clamp removes.
+PELT_FN vec2 voxelize_mean_tint(float density, vec3 tint_sums) {
+    if (!(density > 0.0f) || !(tint_sums.x > 0.0f)) {
+        return vec2(1.0f, 0.0f);
+    }
+    return vec2(tint_sums.y / tint_sums.x, clamp(tint_sums.z / tint_sums.x, -0.5f, 0.5f));
+}
+
+// Density and tint of voxel `index` (layout in bake_interface.h) as (density, value, hue). The density is
+// the mean coverage over the planes, which sit at the centres of `planes` equal slabs of the voxel; the
+// tint the mean of voxelize_mean_tint over all planes' areas. The counted loops run planes x (hairs in the
+// bin) iterations; voxelize checks that against the shader loop budget.
 // bin_offsets[c] .. bin_offsets[c + 1] delimit column c = j * size_x + i in bin_hairs.
-PELT_FN float voxelize_density(PELT_BUFFER_ARG(Hair, hairs) PELT_BUFFER_ARG(uint, bin_hairs)
-                                   PELT_BUFFER_ARG(uint, bin_offsets) VoxelizeParams p,
-                               uint index) {
+PELT_FN vec3 voxelize_voxel(PELT_BUFFER_ARG(Hair, hairs) PELT_BUFFER_ARG(uint, bin_hairs)
+                                PELT_BUFFER_ARG(uint, bin_offsets) VoxelizeParams p,
+                            uint index) {
     const uint i = index % p.size_x;
     const uint j = (index / p.size_x) % p.size_y;
     const uint k = index / (p.size_x * p.size_y);
@@ -145,12 +180,23 @@ PELT_FN float voxelize_density(PELT_BUFFER_ARG(Hair, hairs) PELT_BUFFER_ARG(uint
     const uint bin_end = bin_offsets[column + 1u];
     const float dz = p.height / float(p.size_z);
     float sum = 0.0f;
+    vec3 tint_sums = vec3(0.0f);
     for (uint s = 0; s < p.planes; ++s) {
         const float z = (float(k) + (float(s) + 0.5f) / float(p.planes)) * dz;
-        sum += voxelize_plane_coverage(PELT_BUFFER_PASS(hairs) PELT_BUFFER_PASS(bin_hairs) p, i, j, bin_begin,
-                                       bin_end, z);
+        sum += voxelize_plane(PELT_BUFFER_PASS(hairs) PELT_BUFFER_PASS(bin_hairs) p, i, j, bin_begin, bin_end,
+                              z, tint_sums);
     }
-    return sum / float(p.planes);
+    const float density = sum / float(p.planes);
+    return vec3(density, voxelize_mean_tint(density, tint_sums));
+}
+
+// The density alone (voxelize_voxel's x).
+PELT_FN float voxelize_density(PELT_BUFFER_ARG(Hair, hairs) PELT_BUFFER_ARG(uint, bin_hairs)
+                                   PELT_BUFFER_ARG(uint, bin_offsets) VoxelizeParams p,
+                               uint index) {
+    return voxelize_voxel(PELT_BUFFER_PASS(hairs) PELT_BUFFER_PASS(bin_hairs) PELT_BUFFER_PASS(bin_offsets) p,
+                          index)
+        .x;
 }
 
 #endif

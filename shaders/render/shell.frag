@@ -33,6 +33,7 @@ layout(location = 4) in vec3 in_world;
 layout(location = 5) flat in uint in_shell;
 layout(location = 6) in vec2 in_color_uv;
 layout(location = 7) in vec4 in_color;
+layout(location = 8) in float in_density_scale; // the grooming map's thinning, 0 .. 1
 
 layout(location = 0) out vec4 out_color;
 
@@ -66,7 +67,8 @@ void main() {
     const float level = float(in_level);
     float lobe_level = level; // the level whose lobes light the fragment
     const float z = float(push.levels);
-    const vec2 density_g0 = texture(density_texture, vec3(in_uv, level)).rg;
+    vec2 density_g0 = texture(density_texture, vec3(in_uv, level)).rg;
+    density_g0.r *= in_density_scale;
     // A two-sided skin seen from behind is lit as the surface facing the viewer: the frame turned over
     // (normal and bitangent negated, so T, B, N stay right-handed as before).
     const float side = (push.surface & SHELL_SURFACE_TWO_SIDED) != 0u && !gl_FrontFacing ? -1.0 : 1.0;
@@ -102,7 +104,7 @@ void main() {
                 float weight = 0.0;
                 float weighted_level = 0.0;
                 for (uint k = k1 + 1u; k-- > k0;) {
-                    const float c = texture(density_texture, vec3(in_uv, float(k))).r *
+                    const float c = texture(density_texture, vec3(in_uv, float(k))).r * in_density_scale *
                                     shell_level_overlap(k, in_shell, push.shells, push.levels);
                     const float transmitted = exp(-c * depth_per_column);
                     const float w = clear * (1.0 - transmitted);

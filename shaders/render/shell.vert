@@ -17,6 +17,7 @@ layout(location = 2) in vec4 in_tangent;
 layout(location = 3) in vec2 in_uv;
 layout(location = 4) in vec2 in_color_uv;
 layout(location = 5) in vec4 in_color;
+layout(location = 6) in vec2 in_groom;
 
 layout(location = 0) out vec3 out_normal;
 layout(location = 1) out vec4 out_tangent;
@@ -26,6 +27,7 @@ layout(location = 4) out vec3 out_world;
 layout(location = 5) flat out uint out_shell;
 layout(location = 6) out vec2 out_color_uv;
 layout(location = 7) out vec4 out_color;
+layout(location = 8) out float out_density_scale;
 
 layout(std140, binding = 0) uniform FrameBlock { ShellFrame frame; };
 layout(push_constant) uniform Push { ShellPush push; };
@@ -36,7 +38,8 @@ void main() {
     uint i = 0u;
     if (PASS != SHELL_PASS_SKIN) {
         i = uint(gl_InstanceIndex);
-        offset = float(i + 1u) / float(push.shells) * push.fur_length;
+        // A groomed length squashes the fur volume over the vertex (the same coat, shorter).
+        offset = float(i + 1u) / float(push.shells) * push.fur_length * in_groom.x;
         level = shell_level(i, push.shells, push.levels);
     }
     const vec4 world = frame.model * vec4(in_position + offset * in_normal, 1.0);
@@ -49,4 +52,5 @@ void main() {
     out_shell = i;
     out_color_uv = in_color_uv;
     out_color = in_color;
+    out_density_scale = in_groom.y;
 }

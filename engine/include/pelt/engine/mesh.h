@@ -73,6 +73,9 @@ struct Mesh {
     // Optional: the base colour texture's coordinates (its texCoord set, KHR_texture_transform applied),
     // empty: uvs.
     std::vector<glm::vec2> color_uvs;
+    // Optional: (length scale, density scale) of the fur, each in [0, 1] (pelt/engine/groom.h), empty:
+    // (1, 1). The shells are not drawn over triangles whose three vertices have length 0.
+    std::vector<glm::vec2> groom;
     // Optional (skinned bind meshes, pelt/engine/model.h): palette indices and weights summing to 1.
     std::vector<std::array<uint32_t, kMaxInfluences>> joints;
     std::vector<std::array<float, kMaxInfluences>> weights;

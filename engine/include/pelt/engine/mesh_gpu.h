@@ -34,6 +34,9 @@ struct MeshDraw {
     bool double_sided = false; // the skin drawn from both sides
     float alpha_cutoff = 0.0f; // base colour alpha below it cuts skin and fur (0: nothing is cut)
     uint32_t texture = 0;      // index into MeshGpu's textures (0: the white texture)
+    // The shells' triangles: those of the submesh with fur over them (a vertex of groomed length > 0).
+    uint32_t fur_first_index = 0;
+    uint32_t fur_index_count = 0;
 };
 
 // Move-only. A mesh with joints (Mesh::joints, a bind mesh from load_model) is skinned: its geometry
@@ -67,6 +70,8 @@ public:
 
 private:
     friend class Skinner;
+    // The draws of the mesh's submeshes; appends each furry draw's shell triangles to `indices`.
+    void make_draws(const Mesh& mesh, std::vector<uint32_t>& indices);
     gpu::Buffer geometry_; // the mesh as given (bind space when skinned)
     gpu::Buffer surface_;
     gpu::Buffer indices_;
