@@ -28,10 +28,11 @@ void check_backend(const BakeOptions& options) {
     }
 }
 
-BakeResult finish(const BakeConfig& config, std::vector<float> density, const BakeOptions& options,
-                  BakeTimings* timings, double start) {
+BakeResult finish(const BakeConfig& config, std::vector<float> density, std::vector<float> tint,
+                  const BakeOptions& options, BakeTimings* timings, double start) {
     BakeResult result;
     result.config = config;
+    result.tint = std::move(tint);
     StageTiming transfer_timing;
     StageTiming zh_timing;
     const double transfer_share = 1.0 - start - zh_fit_share;
@@ -58,13 +59,15 @@ BakeResult bake(const BakeConfig& config, const BakeOptions& options, BakeTiming
     check_backend(options);
     StageTiming voxelize_timing;
     const auto progress = stage_progress(options, "voxelize", 0.0, voxelize_share);
-    std::vector<float> density = options.backend == Backend::gpu
-                                     ? voxelize::run_gpu(*options.context, config, &voxelize_timing, progress)
-                                     : voxelize::run_cpu(config, &voxelize_timing, progress);
+    VoxelizeOutput voxels =
+        options.backend == Backend::gpu
+            ? voxelize::run_gpu_with_tint(*options.context, config, &voxelize_timing, progress)
+            : voxelize::run_cpu_with_tint(config, &voxelize_timing, progress);
     if (timings) {
         timings->voxelize = voxelize_timing;
     }
-    return finish(config, std::move(density), options, timings, voxelize_share);
+    return finish(config, std::move(voxels.density), std::move(voxels.tint), options, timings,
+                  voxelize_share);
 }
 
 BakeResult bake_volume(const BakeConfig& config, const DensityVolume& volume, const BakeOptions& options,
@@ -89,7 +92,8 @@ BakeResult bake_volume(const BakeConfig& config, const DensityVolume& volume, co
     if (timings) {
         timings->voxelize.reset();
     }
-    return finish(config, volume.density, options, timings, 0.0);
+    // No hairs, no tint: neutral everywhere (an empty tint, bake_result.h).
+    return finish(config, volume.density, {}, options, timings, 0.0);
 }
 
 } // namespace pelt::bake

@@ -3,9 +3,11 @@
 #include <cmath>
 
 #include <algorithm>
+#include <array>
 #include <cstdio>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <system_error>
 
@@ -39,6 +41,38 @@ std::vector<std::string> channel_names(uint32_t bands) {
         }
     }
     return names;
+}
+
+// The tint's channels (docs/bake.md "File format"), after the others when the bake has a tint.
+constexpr const char* tint_value_channel = "tint.value";
+constexpr const char* tint_hue_channel = "tint.hue";
+
+std::vector<std::string> channel_names(const BakeResult& bake) {
+    std::vector<std::string> names = channel_names(bake.config.transfer.bands);
+    if (bake.has_tint()) {
+        names.push_back(tint_value_channel);
+        names.push_back(tint_hue_channel);
+    }
+    return names;
+}
+
+std::string voxel_text(uint64_t v, const BakeConfig& config) {
+    const uint64_t x = config.volume.size[0];
+    const uint64_t y = config.volume.size[1];
+    return "(" + std::to_string(v % x) + ", " + std::to_string(v / x % y) + ", " +
+           std::to_string(v / (x * y)) + ")";
+}
+
+// What a tint must be (bake_result.h): a finite value > 0 and a finite hue with |hue| <= 0.5. Empty when
+// it is, else what is wrong.
+std::string tint_problem(float value, float hue) {
+    if (!(value > 0.0f) || !std::isfinite(value)) {
+        return "tint value " + std::to_string(value) + "; expected a finite value > 0";
+    }
+    if (!(std::abs(hue) <= 0.5f)) {
+        return "tint hue " + std::to_string(hue) + "; expected a finite hue in [-0.5, 0.5] turns";
+    }
+    return {};
 }
 
 std::string or_unknown(std::string message) {
@@ -102,6 +136,39 @@ int find_channel(const OIIO::ImageSpec& spec, const std::string& name, const fs:
     return static_cast<int>(it - spec.channelnames.begin());
 }
 
+// The columns of tint.value and tint.hue in a part: both or neither (a file written without tint, which
+// reads as neutral); one without the other is an error.
+std::optional<std::array<int, 2>> find_tint_channels(const OIIO::ImageSpec& spec, const fs::path& path,
+                                                     int part) {
+    const auto has = [&](const char* name) {
+        return std::find(spec.channelnames.begin(), spec.channelnames.end(), name) != spec.channelnames.end();
+    };
+    if (!has(tint_value_channel) && !has(tint_hue_channel)) {
+        return std::nullopt;
+    }
+    return std::array<int, 2>{find_channel(spec, tint_value_channel, path, part),
+                              find_channel(spec, tint_hue_channel, path, part)};
+}
+
+// Copies and checks the tint of one part's pixels (interleaved, `stride` floats) into bake.tint.
+void read_part_tint(BakeResult& bake, const std::vector<float>& pixels, size_t stride,
+                    const std::array<int, 2>& columns, uint32_t k, const fs::path& path) {
+    const uint64_t layer = uint64_t(bake.config.volume.size[0]) * bake.config.volume.size[1];
+    for (uint64_t i = 0; i < layer; ++i) {
+        const float* pixel = pixels.data() + i * stride;
+        const uint64_t voxel = k * layer + i;
+        const float value = pixel[columns[0]];
+        const float hue = pixel[columns[1]];
+        const std::string problem = tint_problem(value, hue);
+        if (!problem.empty()) {
+            throw Error(quoted(path) + ": part " + std::to_string(k) + " (level." + std::to_string(k) +
+                        "), voxel " + voxel_text(voxel, bake.config) + " has " + problem);
+        }
+        bake.tint[2 * voxel] = value;
+        bake.tint[2 * voxel + 1] = hue;
+    }
+}
+
 // All channels of one part as interleaved float32, whatever the stored pixel type.
 std::vector<float> read_part(OIIO::ImageInput& input, const OIIO::ImageSpec& spec, int part,
                              const fs::path& path) {
@@ -125,6 +192,16 @@ void check_sizes(const BakeResult& bake, const fs::path& path) {
     check("density", bake.density.size(), voxels);
     check("sh", bake.sh.size(), voxels * config.coeff_count());
     check("lobes", bake.lobes.size(), voxels * config.lobe_floats());
+    if (bake.has_tint()) {
+        check("tint", bake.tint.size(), voxels * 2);
+        for (uint64_t v = 0; v < voxels; ++v) {
+            const std::string problem = tint_problem(bake.tint[2 * v], bake.tint[2 * v + 1]);
+            if (!problem.empty()) {
+                throw Error("cannot write " + quoted(path) + ": voxel " + voxel_text(v, config) + " has " +
+                            problem);
+            }
+        }
+    }
 }
 
 void write_parts(const fs::path& temporary, const BakeResult& bake) {
@@ -134,7 +211,7 @@ void write_parts(const fs::path& temporary, const BakeResult& bake) {
     const uint32_t Z = config.volume.size[2];
     const uint32_t coeffs = config.coeff_count();
     const uint32_t lobe_floats = config.lobe_floats();
-    const std::vector<std::string> names = channel_names(config.transfer.bands);
+    const std::vector<std::string> names = channel_names(bake);
     const int channels = static_cast<int>(names.size());
     const std::string config_text = to_json(config).dump();
 
@@ -173,6 +250,9 @@ void write_parts(const fs::path& temporary, const BakeResult& bake) {
                 pixel[0] = bake.density[voxel];
                 std::copy_n(bake.sh.data() + voxel * coeffs, coeffs, pixel + 1);
                 std::copy_n(bake.lobes.data() + voxel * lobe_floats, lobe_floats, pixel + 1 + coeffs);
+                if (bake.has_tint()) {
+                    std::copy_n(bake.tint.data() + voxel * 2, 2, pixel + 1 + coeffs + lobe_floats);
+                }
             }
         }
         if (!output->write_image(OIIO::TypeDesc::FLOAT, pixels.data())) {
@@ -220,19 +300,27 @@ void write_bake_file(const std::filesystem::path& path, const BakeResult& bake) 
 
 namespace {
 
+// The file's pelt:format_version, one this build reads.
+int format_version(const OIIO::ImageSpec& first, const fs::path& path) {
+    const OIIO::ParamValue* version = first.find_attribute("pelt:format_version", OIIO::TypeDesc::INT);
+    if (version == nullptr) {
+        throw Error(quoted(path) + ": not a Pelt bake file (no pelt:format_version attribute)");
+    }
+    const int number = version->get_int();
+    if (number < bake_format_oldest_readable || number > bake_format_version) {
+        throw Error(quoted(path) + ": unsupported bake format version " + std::to_string(number) +
+                    " (this build reads versions " + std::to_string(bake_format_oldest_readable) + " to " +
+                    std::to_string(bake_format_version) + ")");
+    }
+    return number;
+}
+
 // The body of both read_bake_file overloads: `path` names the file in errors.
 BakeResult read_bake(OIIO::ImageInput& input, const fs::path& path) {
     const std::vector<OIIO::ImageSpec> specs = read_specs(input, path);
     const OIIO::ImageSpec& first = specs[0];
 
-    const OIIO::ParamValue* version = first.find_attribute("pelt:format_version", OIIO::TypeDesc::INT);
-    if (version == nullptr) {
-        throw Error(quoted(path) + ": not a Pelt bake file (no pelt:format_version attribute)");
-    }
-    if (version->get_int() != bake_format_version) {
-        throw Error(quoted(path) + ": unsupported bake format version " + std::to_string(version->get_int()) +
-                    " (this build reads version " + std::to_string(bake_format_version) + ")");
-    }
+    (void)format_version(first, path);
     const OIIO::ParamValue* config_attribute = first.find_attribute("pelt:config", OIIO::TypeDesc::STRING);
     if (config_attribute == nullptr) {
         throw Error(quoted(path) + ": not a Pelt bake file (no pelt:config attribute)");
@@ -263,6 +351,7 @@ BakeResult read_bake(OIIO::ImageInput& input, const fs::path& path) {
     bake.lobes.resize(config.voxel_count() * lobe_floats);
 
     std::vector<int> columns(names.size());
+    bool tinted = false; // part 0 decides; every other part must agree
     for (uint32_t k = 0; k < Z; ++k) {
         const OIIO::ImageSpec& spec = specs[k];
         const int part = static_cast<int>(k);
@@ -274,8 +363,19 @@ BakeResult read_bake(OIIO::ImageInput& input, const fs::path& path) {
         for (size_t c = 0; c < names.size(); ++c) {
             columns[c] = find_channel(spec, names[c], path, part);
         }
+        const auto tint_columns = find_tint_channels(spec, path, part);
+        if (k == 0) {
+            tinted = tint_columns.has_value();
+            bake.tint.resize(tinted ? config.voxel_count() * 2 : 0);
+        } else if (tint_columns.has_value() != tinted) {
+            throw Error(quoted(path) + ": part " + std::to_string(k) + (tinted ? " has no" : " has") +
+                        " tint channels (tint.value, tint.hue) but part 0 " + (tinted ? "has" : "has none"));
+        }
         const std::vector<float> pixels = read_part(input, spec, part, path);
         const size_t stride = size_t(spec.nchannels);
+        if (tint_columns) {
+            read_part_tint(bake, pixels, stride, *tint_columns, k, path);
+        }
         for (uint32_t y = 0; y < Y; ++y) {
             for (uint32_t x = 0; x < X; ++x) {
                 const size_t voxel = (size_t(k) * Y + y) * X + x;
@@ -370,7 +470,7 @@ std::string summarize_bake_file(const std::filesystem::path& path) {
     const auto& size = config.volume.size;
     std::ostringstream text;
     text << "file: " << path.string() << "\n";
-    text << "format version: " << bake_format_version << "\n";
+    text << "format version: " << format_version(open_exr(path)->spec(), path) << "\n";
     text << "size: " << size[0] << " x " << size[1] << " x " << size[2] << " voxels\n";
     text << "bands: " << bands << " (" << coeffs << " SH coefficients, " << bands << " ZH lobes)\n";
     text << "tile: " << config.volume.tile << ", height: " << config.volume.height << "\n";
@@ -383,6 +483,17 @@ std::string summarize_bake_file(const std::filesystem::path& path) {
     text << format_stats("sh.0", sh0);
     for (uint32_t l = 0; l < bands; ++l) {
         text << format_stats("zh." + std::to_string(l) + ".g", lobe_g[l]);
+    }
+    if (bake.has_tint()) {
+        ChannelStats value;
+        ChannelStats hue;
+        for (uint64_t v = 0; v < voxels; ++v) {
+            value.add(bake.tint[2 * v]);
+            hue.add(bake.tint[2 * v + 1]);
+        }
+        text << "tint:\n" << format_stats(tint_value_channel, value) << format_stats(tint_hue_channel, hue);
+    } else {
+        text << "tint: none (neutral)\n";
     }
     text << "config:\n" << resolved.dump(2) << "\n";
     return text.str();

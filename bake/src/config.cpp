@@ -32,6 +32,9 @@ constexpr uint64_t max_bands = 8;
 constexpr uint64_t max_directions = 32768;
 constexpr uint64_t max_candidates = 32768;
 constexpr float max_distance_limit = 1.0e6f;
+// hair.tint.root_value and tip_value.
+constexpr float min_tint_value = 1.0e-3f;
+constexpr float max_tint_value = 1.0e3f;
 constexpr uint64_t no_limit = std::numeric_limits<uint64_t>::max();
 
 [[noreturn]] void fail(const std::string& key, const std::string& expected, const std::string& got) {
@@ -271,8 +274,31 @@ void read_volume(const json& value, BakeConfig::Volume& volume) {
     }
 }
 
+void read_tint(const json& value, BakeConfig::Hair::Tint& tint) {
+    check_object(value, "hair.tint", {"value_jitter", "hue_jitter", "root_value", "tip_value"});
+    if (const json* v = member(value, "value_jitter")) {
+        tint.value_jitter = read_float(*v, "hair.tint.value_jitter", "a number in [0, 1)",
+                                       [](float x) { return x >= 0.0f && x < 1.0f; });
+    }
+    if (const json* v = member(value, "hue_jitter")) {
+        tint.hue_jitter = read_float(*v, "hair.tint.hue_jitter", "a number of turns in [0, 0.5]",
+                                     [](float x) { return x >= 0.0f && x <= 0.5f; });
+    }
+    // A value factor is a multiplier of the base colour: positive, and bounded so that every product of
+    // the bake (jitter times gradient, coverage-weighted) stays a normal float and fits float16.
+    const auto factor = [](float x) { return x >= min_tint_value && x <= max_tint_value; };
+    const std::string factor_range =
+        "a number in [" + format_float(min_tint_value) + ", " + format_float(max_tint_value) + "]";
+    if (const json* v = member(value, "root_value")) {
+        tint.root_value = read_float(*v, "hair.tint.root_value", factor_range, factor);
+    }
+    if (const json* v = member(value, "tip_value")) {
+        tint.tip_value = read_float(*v, "hair.tint.tip_value", factor_range, factor);
+    }
+}
+
 void read_hair(const json& value, BakeConfig::Hair& hair) {
-    check_object(value, "hair", {"seed", "coats"});
+    check_object(value, "hair", {"seed", "coats", "tint"});
     if (const json* v = member(value, "seed")) {
         hair.seed = read_integer(*v, "hair.seed", 0, no_limit);
     }
@@ -284,6 +310,9 @@ void read_hair(const json& value, BakeConfig::Hair& hair) {
         for (size_t i = 0; i < v->size(); ++i) {
             hair.coats.push_back(read_coat((*v)[i], "hair.coats[" + std::to_string(i) + "]"));
         }
+    }
+    if (const json* v = member(value, "tint")) {
+        read_tint(*v, hair.tint);
     }
 }
 
@@ -580,6 +609,7 @@ nlohmann::json to_json(const BakeConfig& config) {
     }
     const auto& volume = config.volume;
     const auto& transfer = config.transfer;
+    const auto& tint = config.hair.tint;
     return json::object({
         {"volume", json::object({
                        {"size", json::array({volume.size[0], volume.size[1], volume.size[2]})},
@@ -587,7 +617,16 @@ nlohmann::json to_json(const BakeConfig& config) {
                        {"height", tidy(volume.height)},
                        {"planes", volume.planes},
                    })},
-        {"hair", json::object({{"seed", config.hair.seed}, {"coats", coats}})},
+        {"hair", json::object({
+                     {"seed", config.hair.seed},
+                     {"coats", coats},
+                     {"tint", json::object({
+                                  {"value_jitter", tidy(tint.value_jitter)},
+                                  {"hue_jitter", tidy(tint.hue_jitter)},
+                                  {"root_value", tidy(tint.root_value)},
+                                  {"tip_value", tidy(tint.tip_value)},
+                              })},
+                 })},
         {"transfer", json::object({
                          {"bands", transfer.bands},
                          {"directions", transfer.directions},

@@ -8,6 +8,8 @@ namespace pelt::bake {
 
 std::vector<HairSpec> generate_hairs(const BakeConfig& config) {
     Pcg32 rng(config.hair.seed);
+    Pcg32 tint_rng(config.hair.seed, hair_tint_stream);
+    const BakeConfig::Hair::Tint& tint = config.hair.tint;
     std::vector<HairSpec> hairs;
     const float tile = config.volume.tile;
     for (const CoatConfig& coat : config.hair.coats) {
@@ -24,6 +26,8 @@ std::vector<HairSpec> generate_hairs(const BakeConfig& config) {
                 len2 = glm::dot(direction, direction);
             } while (len2 > 1.0f || len2 < 1.0e-6f);
             hair.curl = direction / std::sqrt(len2) * rng.uniform(coat.curl[0], coat.curl[1]);
+            hair.value = tint_rng.uniform(1.0f - tint.value_jitter, 1.0f + tint.value_jitter);
+            hair.hue = tint_rng.uniform(-tint.hue_jitter, tint.hue_jitter);
             hairs.push_back(hair);
         }
     }

@@ -29,11 +29,18 @@ std::vector<shader::Hair> shader_hairs(const BakeConfig& config, std::span<const
                         std::to_string(h.base_radius) + " and tip_height " + std::to_string(h.tip_height) +
                         "; expected 0 <= base_radius <= volume.tile / 2 and tip_height > 0");
         }
+        if (!(h.value > 0.0f) || !std::isfinite(h.value) || !(std::abs(h.hue) <= 0.5f)) {
+            throw Error("voxelize: hair " + std::to_string(hairs.size()) + " has tint value " +
+                        std::to_string(h.value) + " and hue " + std::to_string(h.hue) +
+                        "; expected a finite value > 0 and |hue| <= 0.5");
+        }
         shader::Hair hair{};
         hair.root = h.root;
         hair.curl = h.curl;
         hair.base_radius = h.base_radius;
         hair.tip_height = h.tip_height;
+        hair.value = h.value;
+        hair.hue = h.hue;
         hairs.push_back(hair);
     }
     return hairs;
@@ -116,6 +123,8 @@ shader::VoxelizeParams make_params(const BakeConfig& config, size_t hair_count) 
     p.tile = config.volume.tile;
     p.height = config.volume.height;
     p.hair_count = uint32_t(hair_count);
+    p.root_value = config.hair.tint.root_value;
+    p.tip_value = config.hair.tint.tip_value;
     return p;
 }
 
@@ -123,15 +132,35 @@ shader::VoxelizeParams make_params(const BakeConfig& config, size_t hair_count) 
 
 std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, StageTiming* timing,
                            const ProgressFn& progress) {
-    return run_gpu(ctx, config, generate_hairs(config), timing, progress);
+    return run_gpu_with_tint(ctx, config, generate_hairs(config), timing, progress).density;
 }
 
 std::vector<float> run_cpu(const BakeConfig& config, StageTiming* timing, const ProgressFn& progress) {
-    return run_cpu(config, generate_hairs(config), timing, progress);
+    return run_cpu_with_tint(config, generate_hairs(config), timing, progress).density;
 }
 
 std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, std::span<const HairSpec> specs,
                            StageTiming* timing, const ProgressFn& progress) {
+    return run_gpu_with_tint(ctx, config, specs, timing, progress).density;
+}
+
+std::vector<float> run_cpu(const BakeConfig& config, std::span<const HairSpec> specs, StageTiming* timing,
+                           const ProgressFn& progress) {
+    return run_cpu_with_tint(config, specs, timing, progress).density;
+}
+
+VoxelizeOutput run_gpu_with_tint(const gpu::Context& ctx, const BakeConfig& config, StageTiming* timing,
+                                 const ProgressFn& progress) {
+    return run_gpu_with_tint(ctx, config, generate_hairs(config), timing, progress);
+}
+
+VoxelizeOutput run_cpu_with_tint(const BakeConfig& config, StageTiming* timing, const ProgressFn& progress) {
+    return run_cpu_with_tint(config, generate_hairs(config), timing, progress);
+}
+
+VoxelizeOutput run_gpu_with_tint(const gpu::Context& ctx, const BakeConfig& config,
+                                 std::span<const HairSpec> specs, StageTiming* timing,
+                                 const ProgressFn& progress) {
     const Stopwatch clock;
     const std::vector<shader::Hair> hairs = shader_hairs(config, specs);
     const Bins bins = bin_hairs(config, hairs);
@@ -141,6 +170,7 @@ std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, st
     gpu::Buffer bin_offset_buffer =
         gpu::create_storage_buffer(ctx, bytes_of(bins.offsets), "voxelize bin offsets");
     gpu::Buffer density_buffer = gpu::create_storage_buffer(ctx, voxels * sizeof(float), "voxelize density");
+    gpu::Buffer tint_buffer = gpu::create_storage_buffer(ctx, voxels * 2 * sizeof(float), "voxelize tint");
     gpu::Specialization specialization;
     specialization.set(shader::BAKE_SPEC_SIZE_X, config.volume.size[0])
         .set(shader::BAKE_SPEC_SIZE_Y, config.volume.size[1])
@@ -151,14 +181,16 @@ std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, st
     const gpu::BufferView bin_texels(ctx, bin_hair_buffer, VK_FORMAT_R32_UINT, "voxelize bin texels");
     const VkDescriptorType layout[] = {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
                                        VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
-                                       VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
+                                       VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                                       VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
     const gpu::ComputePipeline pipeline(ctx, pelt_spirv_voxelize_comp, layout, sizeof(shader::VoxelizeParams),
                                         specialization, "voxelize");
     gpu::GpuTimer timer(ctx);
     shader::VoxelizeParams params = make_params(config, hairs.size());
     const gpu::Binding buffers[] = {gpu::Binding::texels(hair_texels), gpu::Binding::texels(bin_texels),
                                     gpu::Binding::storage(bin_offset_buffer),
-                                    gpu::Binding::storage(density_buffer)};
+                                    gpu::Binding::storage(density_buffer),
+                                    gpu::Binding::storage(tint_buffer)};
     const auto chunks =
         plan_chunks(voxels, shader::VOXELIZE_GROUP_SIZE, ctx.properties().limits.maxComputeWorkGroupCount[0]);
     run_gpu_chunks(ctx, chunks, voxels, timer, progress, [&](VkCommandBuffer cmd, const Chunk& chunk) {
@@ -167,27 +199,35 @@ std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, st
         pipeline.dispatch(cmd, buffers, &params,
                           (chunk.count + shader::VOXELIZE_GROUP_SIZE - 1) / shader::VOXELIZE_GROUP_SIZE);
     });
-    std::vector<float> density(voxels);
-    gpu::read_storage_buffer(ctx, density_buffer, std::as_writable_bytes(std::span(density)));
+    VoxelizeOutput output;
+    output.density.resize(voxels);
+    output.tint.resize(voxels * 2);
+    gpu::read_storage_buffer(ctx, density_buffer, std::as_writable_bytes(std::span(output.density)));
+    gpu::read_storage_buffer(ctx, tint_buffer, std::as_writable_bytes(std::span(output.tint)));
     record_timing(timing, clock, &timer);
-    return density;
+    return output;
 }
 
-std::vector<float> run_cpu(const BakeConfig& config, std::span<const HairSpec> specs, StageTiming* timing,
-                           const ProgressFn& progress) {
+VoxelizeOutput run_cpu_with_tint(const BakeConfig& config, std::span<const HairSpec> specs,
+                                 StageTiming* timing, const ProgressFn& progress) {
     const Stopwatch clock;
     const std::vector<shader::Hair> hairs = shader_hairs(config, specs);
     const Bins bins = bin_hairs(config, hairs);
     const uint64_t voxels = config.voxel_count();
     const shader::VoxelizeParams params = make_params(config, hairs.size());
-    std::vector<float> density(voxels);
+    VoxelizeOutput output;
+    output.density.resize(voxels);
+    output.tint.resize(voxels * 2);
     run_cpu_chunks(plan_chunks(voxels, shader::VOXELIZE_GROUP_SIZE, UINT32_MAX), voxels,
                    shader::VOXELIZE_GROUP_SIZE, progress, [&](uint32_t index) {
-                       density[index] = shader::voxelize_density(hairs.data(), bins.hairs.data(),
-                                                                 bins.offsets.data(), params, index);
+                       const shader::vec3 voxel = shader::voxelize_voxel(hairs.data(), bins.hairs.data(),
+                                                                         bins.offsets.data(), params, index);
+                       output.density[index] = voxel.x;
+                       output.tint[2 * size_t(index)] = voxel.y;
+                       output.tint[2 * size_t(index) + 1] = voxel.z;
                    });
     record_timing(timing, clock, nullptr);
-    return density;
+    return output;
 }
 
 } // namespace pelt::bake::voxelize

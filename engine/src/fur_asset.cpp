@@ -221,6 +221,32 @@ void check_bake(const bake::BakeResult& bake) {
         throw Error("FurAsset: bake lobes has " + std::to_string(bake.lobes.size()) + " values, expected " +
                     std::to_string(voxels * config.lobe_floats()));
     }
+    if (bake.has_tint() && bake.tint.size() != voxels * 2) {
+        throw Error("FurAsset: bake tint has " + std::to_string(bake.tint.size()) + " values, expected " +
+                    std::to_string(voxels * 2) + " (or none)");
+    }
+}
+
+// The tint texture: RG16_SFLOAT (value, hue) in voxel order, (1, 0) without a tint. A value that float16
+// does not hold (or a tint that is no tint, bake_result.h) is refused, naming the voxel.
+FurTexture encode_tint(const bake::BakeResult& bake) {
+    FurTexture tint;
+    tint.format = VK_FORMAT_R16G16_SFLOAT;
+    tint.layers = bake.config.volume.size[2];
+    const uint64_t voxels = bake.config.voxel_count();
+    tint.texels.reserve(voxels * 2 * sizeof(uint16_t));
+    for (uint64_t v = 0; v < voxels; ++v) {
+        const float value = bake.tint_value(v);
+        const float hue = bake.tint_hue(v);
+        if (!(value > 0.0f && value <= 65504.0f) || !(std::abs(hue) <= 0.5f)) {
+            throw Error("FurAsset: tint (" + format_value(value) + ", " + format_value(hue) + ") of " +
+                        voxel_name(bake.config, v) +
+                        " is not a tint RG16_SFLOAT holds (expected 0 < value <= 65504, |hue| <= 0.5)");
+        }
+        put_float(tint.texels, value, Precision::float16);
+        put_float(tint.texels, hue, Precision::float16);
+    }
+    return tint;
 }
 
 } // namespace
@@ -335,6 +361,7 @@ FurTextures encode_fur_textures(const bake::BakeResult& bake, const StorageOptio
             }
         }
     }
+    t.tint = encode_tint(bake);
     return t;
 }
 
@@ -387,6 +414,15 @@ std::vector<float> decode_lobes(const FurTextures& t) {
     return lobes;
 }
 
+std::vector<float> decode_tint(const FurTextures& t) {
+    const uint64_t voxels = uint64_t(t.width) * t.height * t.levels;
+    std::vector<float> tint(voxels * 2);
+    for (uint64_t i = 0; i < voxels * 2; ++i) {
+        tint[i] = get_float(&t.tint.texels[i * sizeof(uint16_t)], Precision::float16);
+    }
+    return tint;
+}
+
 FurAsset::FurAsset(const gpu::Context& ctx, const bake::BakeResult& bake, const StorageOptions& storage)
     : storage_(storage), bands_(bake.config.transfer.bands), size_(bake.config.volume.size),
       tile_(bake.config.volume.tile), height_(bake.config.volume.height),
@@ -412,6 +448,7 @@ FurAsset::FurAsset(const gpu::Context& ctx, const bake::BakeResult& bake, const 
     density_ = make(textures.density, "fur density");
     coefficients_ = make(textures.coefficients, "fur lobe coefficients");
     axes_ = make(textures.axes, "fur lobe axes");
+    tint_ = make(textures.tint, "fur tint");
     sampler_ = gpu::Sampler(ctx, "fur sampler");
 }
 
@@ -421,7 +458,7 @@ FurAsset FurAsset::load(const gpu::Context& ctx, const std::filesystem::path& ba
 }
 
 VkDeviceSize FurAsset::texture_bytes() const {
-    return density_.byte_size() + coefficients_.byte_size() + axes_.byte_size();
+    return density_.byte_size() + coefficients_.byte_size() + axes_.byte_size() + tint_.byte_size();
 }
 
 } // namespace pelt::engine

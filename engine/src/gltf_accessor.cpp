@@ -1006,6 +1006,8 @@ void decode_draco_primitive(tinygltf::Model& model, size_t mesh_index, size_t p,
         throw Error(name + " has no indices; expected an accessor for the decoded triangles");
     }
     const tinygltf::Value& attributes = ext.Get("attributes");
+    const tinygltf::Accessor& indices = accessor_at(model, primitive.indices, name + ": indices accessor");
+    // Draco sizes its output by its own header; the accessors' counts are checked against it after.
     const std::unique_ptr<draco::Mesh> mesh = decode_draco_bytes(model, view, name);
     std::vector<unsigned char> data;
     struct Placed {
@@ -1016,7 +1018,6 @@ void decode_draco_primitive(tinygltf::Model& model, size_t mesh_index, size_t p,
     const auto place = [&](int accessor, size_t offset) {
         placed.push_back({accessor, offset, data.size() - offset});
     };
-    const tinygltf::Accessor& indices = accessor_at(model, primitive.indices, name + ": indices accessor");
     if (indices.count != size_t(mesh->num_faces()) * 3) {
         throw Error(name + ": indices accessor " + std::to_string(primitive.indices) + " has count " +
                     std::to_string(indices.count) + "; expected " +

@@ -820,12 +820,8 @@ Model load_model(const std::filesystem::path& path) {
     tinygltf::TinyGLTF loader;
     loader.SetImageLoader(keep_encoded_image, nullptr);
     tinygltf::Model model;
-    std::string error, warning;
-    const bool ok = extension == ".glb" ? loader.LoadBinaryFromFile(&model, &error, &warning, path.string())
-                                        : loader.LoadASCIIFromFile(&model, &error, &warning, path.string());
-    if (!ok) {
-        throw Error(file + ": not a valid glTF 2.0 file: " + (error.empty() ? warning : error));
-    }
+    // Through gltf_accessor's loader: it gets compressed files past what tinygltf refuses on its own.
+    gltf::load_model(loader, model, path, file);
     gltf::check_required_extensions(model, file);
     gltf::decode_compression(model, file);
     if (model.scenes.empty()) {

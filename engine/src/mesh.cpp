@@ -22,7 +22,6 @@
 
 namespace pelt::engine {
 
-
 namespace {
 
 // Used when a vertex touches no triangle of non-zero area, so no normal can be formed from the surface.

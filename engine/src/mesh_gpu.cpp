@@ -8,6 +8,7 @@
 
 #include "common/cxx.h"
 #include "pelt/core/error.h"
+#include "pelt/engine/model.h"
 #include "pelt/gpu/barriers.h"
 #include "pelt/gpu/context.h"
 #include "pelt_spirv/skin_comp.h"
@@ -124,25 +125,36 @@ VkFilter filter(TextureFilter f) {
 
 } // namespace
 
-MeshGpu::MeshGpu(const gpu::Context& ctx, const Mesh& mesh) {
+MeshGpu::MeshGpu(const gpu::Context& ctx, const Mesh& mesh, std::span<const glm::mat4> rest_palette) {
     check_mesh(mesh);
     const size_t n = mesh.positions.size();
     vertex_count_ = uint32_t(n);
+    const bool skin = !mesh.joints.empty();
+    if (skin && rest_palette.empty()) {
+        throw Error("MeshGpu: a skinned mesh needs its rest pose's joint palette");
+    }
+    // The rest pose: what is drawn until the first skinning pass, and the bounds and uv scale.
+    const Mesh rest = skin ? skin_cpu(mesh, rest_palette) : Mesh{};
+    const Mesh& shape = skin ? rest : mesh;
     std::vector<shader::SkinVertex> geometry(n);
+    std::vector<shader::SkinVertex> rest_geometry(skin ? n : 0);
     std::vector<shader::ShellSurface> surface(n);
-    bounds_min_ = bounds_max_ = mesh.positions[0];
+    bounds_min_ = bounds_max_ = shape.positions[0];
     for (size_t i = 0; i < n; ++i) {
         geometry[i] = {glm::vec4(mesh.positions[i], 1.0f), glm::vec4(mesh.normals[i], 0.0f),
                        mesh.tangents[i]};
+        if (skin) {
+            rest_geometry[i] = {glm::vec4(rest.positions[i], 1.0f), glm::vec4(rest.normals[i], 0.0f),
+                                rest.tangents[i]};
+        }
         surface[i] = {mesh.uvs[i], mesh.color_uvs.empty() ? mesh.uvs[i] : mesh.color_uvs[i],
                       mesh.colors.empty() ? glm::vec4(1.0f) : mesh.colors[i],
                       mesh.groom.empty() ? glm::vec2(1.0f) : mesh.groom[i], glm::vec2(0.0f)};
-        bounds_min_ = glm::min(bounds_min_, mesh.positions[i]);
-        bounds_max_ = glm::max(bounds_max_, mesh.positions[i]);
+        bounds_min_ = glm::min(bounds_min_, shape.positions[i]);
+        bounds_max_ = glm::max(bounds_max_, shape.positions[i]);
     }
     const VkPipelineStageFlags2 vertex_input = VK_PIPELINE_STAGE_2_VERTEX_ATTRIBUTE_INPUT_BIT;
     const VkAccessFlags2 attribute_read = VK_ACCESS_2_VERTEX_ATTRIBUTE_READ_BIT;
-    const bool skin = !mesh.joints.empty();
     geometry_ = upload_buffer(ctx, bytes(geometry),
                               skin ? VK_BUFFER_USAGE_STORAGE_BUFFER_BIT : VK_BUFFER_USAGE_VERTEX_BUFFER_BIT,
                               skin ? VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT : vertex_input,
@@ -156,7 +168,7 @@ MeshGpu::MeshGpu(const gpu::Context& ctx, const Mesh& mesh) {
     indices_ = upload_buffer(ctx, bytes(indices), VK_BUFFER_USAGE_INDEX_BUFFER_BIT,
                              VK_PIPELINE_STAGE_2_INDEX_INPUT_BIT, VK_ACCESS_2_INDEX_READ_BIT, "mesh indices");
     index_count_ = uint32_t(mesh.indices.size());
-    uv_scale_ = engine::uv_scale(mesh);
+    uv_scale_ = engine::uv_scale(shape);
 
     if (skin) {
         std::vector<shader::SkinInfluence> influences(n);
@@ -179,8 +191,7 @@ MeshGpu::MeshGpu(const gpu::Context& ctx, const Mesh& mesh) {
         palette_ = gpu::Buffer(ctx, VkDeviceSize(joint_count_) * sizeof(glm::mat4),
                                VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
                                gpu::MemoryUsage::device, "joint palette");
-        // The bind pose until the first skinning pass: a copy of the bind geometry.
-        posed_ = upload_buffer(ctx, bytes(geometry),
+        posed_ = upload_buffer(ctx, bytes(rest_geometry),
                                VK_BUFFER_USAGE_VERTEX_BUFFER_BIT | VK_BUFFER_USAGE_STORAGE_BUFFER_BIT |
                                    VK_BUFFER_USAGE_TRANSFER_SRC_BIT /* tests read it back */,
                                vertex_input, attribute_read, "posed geometry");

@@ -137,6 +137,21 @@ std::string pipeline_name(int pass, int axes, int bands, int evaluation, int tab
            ")";
 }
 
+// The push constants shared by every draw of a record (the per-draw fields are set at each draw).
+shader::ShellPush shell_push(const MeshGpu& mesh, const FurAsset& fur, const Frame& frame) {
+    const auto size = fur.size();
+    shader::ShellPush push{};
+    push.shells = frame.shells;
+    push.levels = size[2];
+    push.bands = fur.bands();
+    push.fur_length = frame.fur_length;
+    push.tiling = frame.tiling;
+    push.anisotropy =
+        fur_anisotropy(mesh.uv_scale(), frame.tiling, frame.fur_length, fur.tile(), fur.height());
+    push.optical_height = fur.extinction() * fur.height();
+    return push;
+}
+
 } // namespace
 
 VkPipeline ShellRenderer::pipeline(const PipelineKey& key) {
@@ -371,16 +386,7 @@ void ShellRenderer::record_passes(VkCommandBuffer cmd, const DrawTarget& target,
             writes[i].pImageInfo = &images[i - 1];
         }
     }
-    const auto size = fur.size();
-    shader::ShellPush push{};
-    push.shells = frame.shells;
-    push.levels = size[2];
-    push.bands = fur.bands();
-    push.fur_length = frame.fur_length;
-    push.tiling = frame.tiling;
-    push.anisotropy =
-        fur_anisotropy(mesh.uv_scale(), frame.tiling, frame.fur_length, fur.tile(), fur.height());
-    push.optical_height = fur.extinction() * fur.height();
+    shader::ShellPush push = shell_push(mesh, fur, frame);
     const std::array<VkDeviceSize, 2> offsets{0, 0};
     const std::array<VkBuffer, 2> vertex_buffers{mesh.geometry().handle(), mesh.surface().handle()};
     vkCmdBindVertexBuffers(cmd, 0, 2, vertex_buffers.data(), offsets.data());

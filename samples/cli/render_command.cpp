@@ -223,6 +223,7 @@ struct Scene {
     engine::Mesh mesh; // the rest pose: the fur's layout and the camera's box
     // With --animation: the bind mesh and the pose's joint palette, skinned on the GPU.
     std::optional<engine::Mesh> bind_mesh;
+    std::vector<glm::mat4> rest_palette;
     std::vector<glm::mat4> palette;
     glm::vec3 bounds_min{0.0f};
     glm::vec3 bounds_max{0.0f};
@@ -248,7 +249,8 @@ Scene load_scene(const RenderCommand& c) {
             std::cerr << "pelt: warning: " << warning << "\n";
         }
         engine::Pose pose = engine::rest_pose(model);
-        s.mesh = engine::skin_cpu(model.mesh, engine::joint_palette(model, pose));
+        s.rest_palette = engine::joint_palette(model, pose);
+        s.mesh = engine::skin_cpu(model.mesh, s.rest_palette);
         if (!c.animation.empty()) {
             uint32_t index = 0;
             try {
@@ -541,16 +543,13 @@ engine::Frame render_frame(const RenderCommand& c, const Scene& s, const engine:
 int render_prt(const gpu::Context& ctx, const RenderCommand& c, const Scene& s, const bake::BakeResult& bake,
                const std::string& fur_cache) {
     const engine::FurAsset fur(ctx, bake, c.storage);
-    const engine::MeshGpu rest(ctx, s.mesh);
-    std::optional<engine::MeshGpu> posed;
+    // Skinned on the GPU from the bind mesh with --animation; one pose for every frame, so once, first.
+    engine::MeshGpu mesh(ctx, s.bind_mesh ? *s.bind_mesh : s.mesh, s.rest_palette);
     if (s.bind_mesh) {
-        // One pose for every frame: skinned once, before them.
-        posed.emplace(ctx, *s.bind_mesh);
         engine::Skinner skinner(ctx);
-        ctx.submit_and_wait([&](VkCommandBuffer cmd) { skinner.record(cmd, *posed, s.palette); });
+        ctx.submit_and_wait([&](VkCommandBuffer cmd) { skinner.record(cmd, mesh, s.palette); });
     }
-    const engine::MeshGpu& mesh = posed ? *posed : rest;
-    engine::Frame frame = render_frame(c, s, rest, fur);
+    engine::Frame frame = render_frame(c, s, mesh, fur);
     frame.lighting = render_lighting(ctx, c, s, fur.bands());
     engine::OffscreenTarget target(ctx, c.size.width, c.size.height, color_format);
     const FrameTimes times = draw_frames(ctx, c, target, mesh, fur, frame);

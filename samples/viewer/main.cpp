@@ -29,9 +29,13 @@
 #include "pelt/engine/camera.h"
 #include "pelt/engine/fur_asset.h"
 #include "pelt/engine/fur_layout.h"
+#include "pelt/engine/groom.h"
 #include "pelt/engine/lighting.h"
 #include "pelt/engine/mesh.h"
+#include "pelt/engine/mesh_gpu.h"
+#include "pelt/engine/model.h"
 #include "pelt/engine/offscreen.h"
+#include "pelt/engine/scene_defaults.h"
 #include "pelt/engine/shell_lod.h"
 #include "pelt/engine/shell_renderer.h"
 #include "pelt/gpu/barriers.h"
@@ -42,14 +46,24 @@ namespace {
 using namespace pelt;
 
 constexpr const char* usage_text =
-    R"(usage: pelt-viewer [--mesh torus|sphere|plane|FILE] [--fur BAKE.exr] [--env MAP.hdr|MAP.exr]
-                   [--size WxH] [--shells N] [--lod PX|off] [--fur-length L] [--tiling U,V]
+    R"(usage: pelt-viewer [--mesh torus|sphere|plane|FILE] [--fur BAKE.exr] [--groom MAP.png]
+                   [--env MAP.hdr|MAP.exr] [--animation NAME|INDEX|none] [--time S] [--speed X]
+                   [--time-wrap loop|clamp] [--frame-time S] [--paused] [--size WxH] [--shells N] [--lod PX|off] [--fur-length L] [--tiling U,V]
                    [--camera EX,EY,EZ[,TX,TY,TZ[,FOV_DEG]]] [--frames N] [--screenshot OUT.png]
                    [--validate] [--device NAME]
 
 Draws a mesh with shell fur, PRT-shaded, in a window (docs/viewer.md).
   --mesh M          torus (default), sphere, plane or a .gltf/.glb file
   --fur FILE        a bake file (default: bake the built-in default config on the GPU first)
+  --groom MAP       a grooming map (red: fur length, green: density, 0 .. 1), as pelt render's
+  --animation A     the glTF model's animation to play: a name or an index (default: the first, when the
+                    model has any; none: the rest pose), skinned on the GPU every frame
+  --time S          the animation's time at the start, in seconds (default 0)
+  --speed X         the playback speed, a factor of real time (default 1)
+  --time-wrap W     loop (default) or clamp: what a time past the animation's end does
+  --frame-time S    advance the animation by S seconds per frame instead of by the wall clock (scripts,
+                    screenshots: the same frames every run)
+  --paused          start paused
   --env MAP         light with an equirectangular .hdr/.exr projected to SH (default: the built-in sky and sun
                     of `pelt render`)
   --size WxH        window size (default 1024x768)
@@ -69,7 +83,9 @@ Draws a mesh with shell fur, PRT-shaded, in a window (docs/viewer.md).
 
 Controls: left drag orbits the camera, the wheel zooms, right drag turns the lighting; + and - add and
 remove a shell (the LOD's maximum), l turns the shell LOD off and on, [ and ] shorten and lengthen the fur; h/H more/fewer hairs, t/T thicker/thinner hairs,
-c/C more/less curl (each re-bakes the fur); r resets the view and the lighting; Esc quits.
+c/C more/less curl (each re-bakes the fur); r resets the view and the lighting; space pauses and resumes
+the animation, . and , step it a thirtieth of a second forward and back, > and < double and halve its
+speed, n plays the next animation; Esc quits.
 )";
 
 using samples::UsageError;
@@ -97,6 +113,13 @@ constexpr double ms_per_s = 1000.0;
 struct Options {
     std::string mesh = "torus";
     std::string fur;
+    std::string groom;
+    std::string animation; // empty: the first; "none": the rest pose
+    float time = 0.0f;
+    float speed = 1.0f;
+    engine::TimeWrap time_wrap = engine::TimeWrap::loop;
+    std::optional<float> frame_time; // seconds per frame; empty: the wall clock
+    bool paused = false;
     std::string env;
     samples::Size size{1024, 768};
     uint32_t shells = engine::Frame{}.shells;
@@ -121,6 +144,19 @@ std::optional<Options> parse_arguments(const std::vector<std::string>& args) {
         o.mesh = text;
     });
     line.option("--fur", o.fur);
+    line.option("--groom", o.groom);
+    line.option("--animation", o.animation);
+    line.option("--time", [&o](const std::string& text) {
+        o.time = samples::parse_numbers(text, {1}, "--time", "a finite number of seconds")[0];
+    });
+    line.option("--speed", [&o](const std::string& text) {
+        o.speed = samples::parse_numbers(text, {1}, "--speed", "a finite factor of real time")[0];
+    });
+    line.choice("--time-wrap", o.time_wrap, engine::time_wrap_names);
+    line.option("--frame-time", [&o](const std::string& text) {
+        o.frame_time = samples::parse_length(text, false, "--frame-time", "seconds per frame >= 0");
+    });
+    line.flag("--paused", o.paused);
     line.option("--env", o.env);
     line.size("--size", o.size);
     line.count("--shells", o.shells, 0, samples::max_shells);
@@ -204,6 +240,10 @@ struct Input {
     int radius_steps = 0;
     int curl_steps = 0;
     bool reset = false;
+    bool toggle_pause = false;
+    int time_steps = 0;  // frames of step_seconds
+    int speed_steps = 0; // doublings
+    bool next_animation = false;
 };
 
 void on_cursor(GLFWwindow* window, double x, double y) {
@@ -269,6 +309,25 @@ void on_char(GLFWwindow* window, unsigned int codepoint) {
     case 'R':
         input.reset = true;
         break;
+    case ' ':
+        input.toggle_pause = !input.toggle_pause;
+        break;
+    case '.':
+        ++input.time_steps;
+        break;
+    case ',':
+        --input.time_steps;
+        break;
+    case '>':
+        ++input.speed_steps;
+        break;
+    case '<':
+        --input.speed_steps;
+        break;
+    case 'n':
+    case 'N':
+        input.next_animation = true;
+        break;
     default:
         break;
     }
@@ -309,9 +368,15 @@ uint32_t hair_count(const bake::BakeConfig& config) {
     return count;
 }
 
+// A step of the . and , keys: one frame at 30 frames per second.
+constexpr float step_seconds = 1.0f / 30.0f;
+
 // What is read from disk and checked before a window opens.
 struct Inputs {
-    engine::Mesh mesh;
+    engine::Mesh mesh; // the rest pose
+    std::optional<engine::Model> model;
+    std::vector<glm::mat4> rest_palette;
+    std::optional<uint32_t> animation; // what plays; empty: the rest pose
     std::optional<engine::EnvironmentMap> env;
     std::optional<bake::BakeResult> baked;
 };
@@ -322,7 +387,33 @@ Inputs load_inputs(const Options& o) {
     }
     Inputs in;
     const bool builtin = o.mesh == "torus" || o.mesh == "sphere" || o.mesh == "plane";
-    in.mesh = builtin ? engine::make_builtin(o.mesh) : engine::load_gltf(o.mesh);
+    if (builtin) {
+        if (!o.animation.empty() && o.animation != "none") {
+            throw UsageError("--animation needs a glTF model; the built-in '" + o.mesh + "' has none");
+        }
+        in.mesh = engine::make_builtin(o.mesh);
+    } else {
+        in.model = engine::load_model(o.mesh);
+        for (const std::string& warning : in.model->warnings) {
+            std::cerr << "pelt-viewer: warning: " << warning << "\n";
+        }
+        in.rest_palette = engine::joint_palette(*in.model, engine::rest_pose(*in.model));
+        in.mesh = engine::skin_cpu(in.model->mesh, in.rest_palette);
+        if (o.animation != "none" && (in.model->animated() || !o.animation.empty())) {
+            try {
+                in.animation = engine::find_animation(*in.model, o.animation.empty() ? "0" : o.animation);
+            } catch (const Error& e) {
+                throw UsageError("--animation: '" + o.mesh + "': " + e.what());
+            }
+        }
+    }
+    if (!o.groom.empty()) {
+        const engine::GroomMap groom = engine::load_groom_map(o.groom);
+        engine::apply_groom(in.mesh, groom);
+        if (in.model) {
+            engine::apply_groom(in.model->mesh, groom);
+        }
+    }
     if (!o.camera.empty() && !in.mesh.positions.empty()) {
         // Refuse a bad --camera before opening anything (the bounds are MeshGpu's, computed the same way).
         glm::vec3 lo = in.mesh.positions[0];
@@ -401,6 +492,8 @@ private:
     void clear_input();
     WindowState follow_window(bool closing);
     void choose_shells();
+    // The animation's clock: the keys, then the time since the last frame (or --frame-time) times the speed.
+    void apply_animation_controls();
     void record(VkCommandBuffer cmd);
     // Draws and presents a frame (and captures it when `capturing`); false when the swapchain was out of
     // date and nothing was drawn.
@@ -410,7 +503,14 @@ private:
     void print_summary() const;
 
     const Options& o_;
-    engine::Mesh mesh_;
+    engine::Mesh mesh_; // the rest pose
+    std::optional<engine::Model> model_;
+    std::vector<glm::mat4> rest_palette_;
+    std::optional<uint32_t> animation_;
+    float time_ = 0.0f;
+    float speed_ = 1.0f;
+    bool paused_ = false;
+    std::optional<clock::time_point> last_tick_;
     std::optional<engine::EnvironmentMap> env_;
     viewer::Glfw glfw_;
     viewer::Window window_;
@@ -421,7 +521,8 @@ private:
     bake::BakeConfig config_;
     std::optional<engine::FurAsset> fur_;
     engine::ShLighting base_lighting_;
-    engine::MeshGpu gpu_mesh_;
+    engine::MeshGpu gpu_mesh_; // the bind mesh, skinned every frame, while an animation plays
+    std::optional<engine::Skinner> skinner_;
     engine::Camera home_;
     ZoomRange zoom_;
     engine::Camera camera_;
@@ -446,17 +547,23 @@ private:
 };
 
 Viewer::Viewer(const Options& o, Inputs inputs)
-    : o_(o), mesh_(std::move(inputs.mesh)), env_(std::move(inputs.env)),
+    : o_(o), mesh_(std::move(inputs.mesh)), model_(std::move(inputs.model)),
+      rest_palette_(std::move(inputs.rest_palette)), animation_(inputs.animation), time_(o.time),
+      speed_(o.speed), paused_(o.paused), env_(std::move(inputs.env)),
       window_(o.size.width, o.size.height, "pelt-viewer"), ctx_(create_context(o, glfw_)),
       surface_(ctx_->instance(), window_),
       config_(inputs.baked ? inputs.baked->config : bake::default_config()), fur_(first_fur(inputs.baked)),
       base_lighting_(env_ ? engine::project_environment_gpu(*ctx_, *env_, fur_->bands())
                           : engine::default_lighting(fur_->bands())),
-      gpu_mesh_(*ctx_, mesh_), home_(initial_camera(o, gpu_mesh_.bounds_min(), gpu_mesh_.bounds_max())),
+      gpu_mesh_(*ctx_, animation_ ? model_->mesh : mesh_, rest_palette_),
+      home_(initial_camera(o, gpu_mesh_.bounds_min(), gpu_mesh_.bounds_max())),
       zoom_(zoom_range(home_, gpu_mesh_)), camera_(home_), max_shells_(o.shells), lod_(o.lod),
       renderer_(*ctx_, color_format, depth_format),
       presenter_(*ctx_, surface_.handle(), window_.framebuffer_extent(), presenter_options()) {
     inputs.baked.reset();
+    if (animation_) {
+        skinner_.emplace(*ctx_);
+    }
     install_callbacks();
     set_up_frame();
     target_.emplace(*ctx_, presenter_.extent().width, presenter_.extent().height, color_format);
@@ -487,6 +594,7 @@ void Viewer::install_callbacks() {
 
 void Viewer::set_up_frame() {
     frame_.lighting = base_lighting_;
+    frame_.albedo = engine::albedo_for(mesh_);
     frame_.shells = max_shells_;
     const engine::FurLayout layout = engine::default_fur_layout(mesh_, fur_->tile(), fur_->height());
     frame_.fur_length = o_.fur_length.value_or(layout.fur_length);
@@ -593,7 +701,41 @@ void Viewer::choose_shells() {
     }
 }
 
+void Viewer::apply_animation_controls() {
+    const clock::time_point now = clock::now();
+    const float elapsed = last_tick_ ? std::chrono::duration<float>(now - *last_tick_).count() : 0.0f;
+    last_tick_ = now;
+    if (!animation_) {
+        return;
+    }
+    if (input_.toggle_pause || input_.time_steps != 0 || input_.speed_steps != 0 || input_.next_animation) {
+        title_stale_ = true;
+    }
+    paused_ = paused_ != input_.toggle_pause;
+    speed_ *= std::pow(2.0f, float(input_.speed_steps));
+    if (input_.next_animation) {
+        animation_ = (*animation_ + 1) % uint32_t(model_->animations.size());
+        time_ = model_->animations[*animation_].start;
+    }
+    time_ += step_seconds * float(input_.time_steps);
+    if (!paused_) {
+        time_ += speed_ * o_.frame_time.value_or(elapsed);
+    }
+    // The clock stays inside the cycle (or at its ends), so that the title shows the time that is drawn.
+    const engine::Animation& a = model_->animations[*animation_];
+    if (o_.time_wrap == engine::TimeWrap::loop && a.duration() > 0.0f) {
+        time_ = a.start + std::fmod(std::fmod(time_ - a.start, a.duration()) + a.duration(), a.duration());
+    } else {
+        time_ = std::clamp(time_, a.start, a.end);
+    }
+}
+
 void Viewer::record(VkCommandBuffer cmd) {
+    if (animation_) {
+        engine::Pose pose = engine::rest_pose(*model_);
+        engine::apply_animation(model_->animations[*animation_], time_, o_.time_wrap, pose);
+        skinner_->record(cmd, gpu_mesh_, engine::joint_palette(*model_, pose));
+    }
     gpu::Image& color = target_->color();
     const VkPipelineStageFlags2 tests =
         VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT;
@@ -672,6 +814,12 @@ void Viewer::update_title() {
         title << " (LOD, at most " << max_shells_ << ")";
     }
     title << " | fur length " << frame_.fur_length << " | " << hair_count(config_) << " hairs";
+    if (animation_) {
+        const engine::Animation& a = model_->animations[*animation_];
+        title.precision(2);
+        title << " | " << a.name << " " << time_ << " / " << a.end << " s x" << speed_
+              << (paused_ ? " (paused)" : "");
+    }
     glfwSetWindowTitle(window_.handle(), title.str().c_str());
     last_title_ = clock::now();
     title_stale_ = false;
@@ -695,6 +843,7 @@ int Viewer::run() {
         }
         apply_view_controls();
         apply_fur_controls();
+        apply_animation_controls();
         clear_input();
         const WindowState state = follow_window(closing);
         if (state == WindowState::gone) {

@@ -54,7 +54,7 @@ TEST_F(SkinningTest, GpuSkinningMatchesItsCpuTwinInEveryPose) {
     CharacterOptions options;
     options.second_set = true;
     const engine::Model model = engine::load_model(write_character(dir.path() / "tube.gltf", options));
-    engine::MeshGpu mesh(ctx(), model.mesh);
+    engine::MeshGpu mesh(ctx(), model.mesh, engine::joint_palette(model, engine::rest_pose(model)));
     ASSERT_TRUE(mesh.skinned());
     engine::Skinner skinner(ctx());
     struct Case {
@@ -88,11 +88,12 @@ TEST_F(SkinningTest, GpuSkinningMatchesItsCpuTwinInEveryPose) {
 TEST_F(SkinningTest, RecordRefusesAShortPaletteOrAStaticMesh) {
     const ScratchDir dir;
     const engine::Model model = engine::load_model(write_character(dir.path() / "tube.gltf"));
-    engine::MeshGpu skinned(ctx(), model.mesh);
+    engine::MeshGpu skinned(ctx(), model.mesh, engine::joint_palette(model, engine::rest_pose(model)));
     engine::MeshGpu rigid(
         ctx(), engine::skin_cpu(model.mesh, engine::joint_palette(model, engine::rest_pose(model))));
     engine::Skinner skinner(ctx());
     const std::vector<glm::mat4> one(1, glm::mat4(1.0f));
+    EXPECT_THROW(engine::MeshGpu(ctx(), model.mesh), Error) << "a skinned mesh without its rest palette";
     EXPECT_THROW(ctx().submit_and_wait([&](VkCommandBuffer cmd) { skinner.record(cmd, skinned, one); }),
                  Error);
     EXPECT_THROW(ctx().submit_and_wait([&](VkCommandBuffer cmd) { skinner.record(cmd, rigid, one); }), Error);
@@ -107,7 +108,7 @@ TEST_F(SkinningTest, RigidJointMotionRendersAsTheNodeTransform) {
     options.skinned = false;
     const engine::Mesh rigid_mesh = engine::load_gltf(write_character(dir.path() / "rigid.gltf", options));
 
-    engine::MeshGpu skinned(ctx(), model.mesh);
+    engine::MeshGpu skinned(ctx(), model.mesh, engine::joint_palette(model, engine::rest_pose(model)));
     engine::MeshGpu rigid(ctx(), rigid_mesh);
     engine::Skinner skinner(ctx());
     const std::vector<glm::mat4> palette = engine::joint_palette(model, engine::rest_pose(model));

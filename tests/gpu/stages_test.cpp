@@ -1,8 +1,12 @@
 // GPU vs CPU twin for every bake stage, on the default config and on small random configs with odd
-// sizes: density and SH within 1e-5 relative RMS; ZH residual per band equal within 1e-4 of |f_l|.
+// sizes: density, tint (value and hue) and SH within 1e-5 relative RMS (the tint also within 1e-5 per
+// voxel, and exactly neutral where the density is 0); ZH residual per band equal within 1e-4 of |f_l|.
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "common/cxx.h"
 #include "pelt/bake/bake.h"
@@ -17,15 +21,52 @@ namespace {
 
 using bake::BakeConfig;
 
+// The tint of two voxelize runs: value and hue each within 1e-5 relative RMS and 1e-5 per voxel; `a`
+// exactly (1, 0) where its density is 0.
+void expect_same_tint(const bake::VoxelizeOutput& a, const bake::VoxelizeOutput& b) {
+    ASSERT_EQ(a.tint.size(), 2 * a.density.size());
+    ASSERT_EQ(b.tint.size(), a.tint.size());
+    std::vector<float> value_a;
+    std::vector<float> value_b;
+    std::vector<float> hue_a;
+    std::vector<float> hue_b;
+    double largest = 0.0;
+    for (size_t v = 0; v < a.density.size(); ++v) {
+        value_a.push_back(a.tint[2 * v]);
+        value_b.push_back(b.tint[2 * v]);
+        hue_a.push_back(a.tint[2 * v + 1]);
+        hue_b.push_back(b.tint[2 * v + 1]);
+        largest = std::max({largest, std::abs(double(value_a.back()) - value_b.back()),
+                            std::abs(double(hue_a.back()) - hue_b.back())});
+        if (a.density[v] == 0.0f) {
+            ASSERT_EQ(value_a.back(), 1.0f) << "voxel " << v;
+            ASSERT_EQ(hue_a.back(), 0.0f) << "voxel " << v;
+        }
+        ASSERT_TRUE(value_a.back() > 0.0f && std::isfinite(value_a.back())) << "voxel " << v;
+        ASSERT_LE(std::abs(hue_a.back()), 0.5f) << "voxel " << v;
+    }
+    const double value_rms = relative_rms(value_a, value_b);
+    const double hue_rms = relative_rms(hue_a, hue_b);
+    std::printf(
+        "[ measured ] tint GPU vs CPU: value rel. RMS %.2e, hue rel. RMS %.2e, max |difference| %.2e\n",
+        value_rms, hue_rms, largest);
+    EXPECT_LE(value_rms, 1e-5);
+    EXPECT_LE(hue_rms, 1e-5);
+    EXPECT_LE(largest, 1e-5);
+}
+
 class StagesTest : public VulkanTest {
 protected:
     // Runs every stage on both backends (each backend's ZH fit from the same CPU SH, the transfer from the
     // same CPU density) and compares.
     void compare_backends(const BakeConfig& config, const std::string& label) {
         SCOPED_TRACE(label);
-        const auto density_cpu = bake::voxelize::run_cpu(config);
-        const auto density_gpu = bake::voxelize::run_gpu(ctx(), config);
+        const bake::VoxelizeOutput voxels_cpu = bake::voxelize::run_cpu_with_tint(config);
+        const bake::VoxelizeOutput voxels_gpu = bake::voxelize::run_gpu_with_tint(ctx(), config);
+        const auto& density_cpu = voxels_cpu.density;
+        const auto& density_gpu = voxels_gpu.density;
         EXPECT_LE(relative_rms(density_gpu, density_cpu), 1e-5);
+        expect_same_tint(voxels_gpu, voxels_cpu);
         const auto sh_cpu = bake::transfer::run_cpu(config, density_cpu);
         const auto sh_gpu = bake::transfer::run_gpu(ctx(), config, density_cpu);
         EXPECT_LE(relative_rms(sh_gpu, sh_cpu), 1e-5);
@@ -59,6 +100,10 @@ TEST_F(StagesTest, RandomSmallConfigsAgree) {
         config.volume.height = std::uniform_real_distribution<float>(0.3f, 1.0f)(rng) * config.volume.tile;
         config.volume.planes = 1 + rng() % 6;
         config.hair.seed = rng();
+        config.hair.tint.value_jitter = std::uniform_real_distribution<float>(0.0f, 0.9f)(rng);
+        config.hair.tint.hue_jitter = std::uniform_real_distribution<float>(0.0f, 0.5f)(rng);
+        config.hair.tint.root_value = std::uniform_real_distribution<float>(0.1f, 2.0f)(rng);
+        config.hair.tint.tip_value = std::uniform_real_distribution<float>(0.1f, 2.0f)(rng);
         for (auto& coat : config.hair.coats) {
             coat.count = 20 + rng() % 200;
             const float s = config.volume.tile;

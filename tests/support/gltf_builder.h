@@ -217,10 +217,11 @@ public:
         return append("bufferViews", std::move(view));
     }
 
-    // The document with buffer 0 embedded as a base64 data URI; path.
+    // The document with buffer 0 embedded as a base64 data URI (unless the test gave it a uri of its own,
+    // such as an external .bin it wrote from buffer()); path.
     std::filesystem::path write_gltf(const std::filesystem::path& path) const {
         nlohmann::json doc = document();
-        if (doc.contains("buffers") && !buffer_.empty()) {
+        if (doc.contains("buffers") && !buffer_.empty() && !doc["buffers"][0].contains("uri")) {
             doc["buffers"][0]["uri"] = "data:application/octet-stream;base64," + base64(buffer_);
         }
         write_file(path, doc.dump(1));

@@ -1,9 +1,11 @@
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
@@ -63,6 +65,22 @@ BakeResult random_bake(uint32_t X, uint32_t Y, uint32_t Z, uint32_t bands) {
     fill(bake.density, voxels);
     fill(bake.sh, voxels * bake.config.coeff_count());
     fill(bake.lobes, voxels * bake.config.lobe_floats());
+    return bake;
+}
+
+// A random tint within its ranges (value > 0, |hue| <= 0.5), the edges included.
+BakeResult tinted_bake(uint32_t X, uint32_t Y, uint32_t Z, uint32_t bands) {
+    BakeResult bake = random_bake(X, Y, Z, bands);
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<float> value(0.01f, 3.0f);
+    std::uniform_real_distribution<float> hue(-0.5f, 0.5f);
+    bake.tint.resize(bake.config.voxel_count() * 2);
+    for (size_t v = 0; v < bake.config.voxel_count(); ++v) {
+        bake.tint[2 * v] = value(rng);
+        bake.tint[2 * v + 1] = hue(rng);
+    }
+    bake.tint[1] = 0.5f;
+    bake.tint[3] = -0.5f;
     return bake;
 }
 
@@ -188,6 +206,207 @@ TEST_F(BakeFile, PartsAndChannels) {
     EXPECT_EQ(pixels[pixel + size_t(density)], bake.density[voxel]);
     EXPECT_EQ(pixels[pixel + size_t(sh3)], bake.sh[voxel * 9 + 3]);
     EXPECT_EQ(pixels[pixel + size_t(z2)], bake.lobes[voxel * 9 + 8]);
+}
+
+TEST_F(BakeFile, TintRoundTripIsBitIdentical) {
+    const BakeResult bake = tinted_bake(5, 3, 4, 3);
+    const fs::path file = dir_ / "fur.exr";
+    pelt::bake::write_bake_file(file, bake);
+    const BakeResult back = pelt::bake::read_bake_file(file);
+    EXPECT_TRUE(back.has_tint());
+    EXPECT_TRUE(same_bits(back.tint, bake.tint));
+    EXPECT_TRUE(same_bits(back.density, bake.density));
+    EXPECT_TRUE(same_bits(back.lobes, bake.lobes));
+
+    // Voxel (x, y, k) is pixel (x, y) of part k, tint.value and tint.hue among the level's channels.
+    auto input = OIIO::ImageInput::open(file.string());
+    ASSERT_TRUE(input);
+    ASSERT_TRUE(input->seek_subimage(2, 0));
+    const OIIO::ImageSpec spec = input->spec();
+    EXPECT_EQ(spec.nchannels, 19 + 2);
+    const int value = spec.channelindex("tint.value");
+    const int hue = spec.channelindex("tint.hue");
+    ASSERT_GE(value, 0);
+    ASSERT_GE(hue, 0);
+    std::vector<float> pixels(size_t(5 * 3 * spec.nchannels));
+    ASSERT_TRUE(input->read_image(2, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, pixels.data()));
+    const size_t pixel = (size_t(1) * 5 + 4) * size_t(spec.nchannels); // x = 4, y = 1
+    const size_t voxel = (2 * 3 + 1) * 5 + 4;
+    EXPECT_EQ(pixels[pixel + size_t(value)], bake.tint[2 * voxel]);
+    EXPECT_EQ(pixels[pixel + size_t(hue)], bake.tint[2 * voxel + 1]);
+}
+
+// Files without the tint channels (written before they existed, or from a density volume) read as neutral.
+TEST_F(BakeFile, FileWithoutTintReadsNeutral) {
+    const BakeResult bake = random_bake(5, 3, 4, 3);
+    const fs::path file = dir_ / "old.exr";
+    pelt::bake::write_bake_file(file, bake);
+    const BakeResult back = pelt::bake::read_bake_file(file);
+    EXPECT_FALSE(back.has_tint());
+    EXPECT_EQ(back.tint_value(7), 1.0f);
+    EXPECT_EQ(back.tint_hue(7), 0.0f);
+    const std::string summary = pelt::bake::summarize_bake_file(file);
+    EXPECT_NE(summary.find("tint: none (neutral)"), std::string::npos) << summary;
+}
+
+TEST_F(BakeFile, SummaryPrintsTheTintRanges) {
+    const fs::path file = dir_ / "fur.exr";
+    pelt::bake::write_bake_file(file, tinted_bake(5, 3, 4, 3));
+    const std::string summary = pelt::bake::summarize_bake_file(file);
+    EXPECT_EQ(summary.find("tint: none"), std::string::npos) << summary;
+    EXPECT_NE(summary.find("tint:\n  tint.value min "), std::string::npos) << summary;
+    EXPECT_NE(summary.find("  tint.hue   min -0.5 "), std::string::npos) << summary;
+}
+
+TEST_F(BakeFile, InvalidTintIsNotWritten) {
+    const fs::path file = dir_ / "fur.exr";
+    const auto expect_refused = [&](size_t index, float bad, const std::string& what) {
+        BakeResult bake = tinted_bake(5, 3, 4, 3);
+        bake.tint[index] = bad;
+        const std::string message = error_of([&] { pelt::bake::write_bake_file(file, bake); });
+        EXPECT_NE(message.find(file.string()), std::string::npos) << message;
+        EXPECT_NE(message.find("voxel (4, 1, 2)"), std::string::npos) << message;
+        EXPECT_NE(message.find(what), std::string::npos) << message;
+        EXPECT_TRUE(entries().empty());
+    };
+    const size_t voxel = (2 * 3 + 1) * 5 + 4;
+    expect_refused(2 * voxel, 0.0f, "tint value");
+    expect_refused(2 * voxel, std::numeric_limits<float>::infinity(), "tint value");
+    expect_refused(2 * voxel + 1, 0.5000001f, "tint hue");
+    expect_refused(2 * voxel + 1, std::nanf(""), "tint hue");
+    BakeResult bake = tinted_bake(5, 3, 4, 3);
+    bake.tint.pop_back();
+    EXPECT_NE(error_of([&] { pelt::bake::write_bake_file(file, bake); }).find("tint has"), std::string::npos);
+}
+
+// Rewrites every part of `source` into `target` through `edit` (part, its spec and its interleaved pixels).
+void rewrite(const fs::path& source, const fs::path& target,
+             const std::function<void(int, OIIO::ImageSpec&, std::vector<float>&)>& edit) {
+    auto input = OIIO::ImageInput::open(source.string());
+    ASSERT_TRUE(input);
+    std::vector<OIIO::ImageSpec> specs;
+    std::vector<std::vector<float>> parts;
+    while (input->seek_subimage(int(specs.size()), 0)) {
+        specs.push_back(input->spec());
+        const OIIO::ImageSpec& spec = specs.back();
+        parts.emplace_back(size_t(spec.width) * size_t(spec.height) * size_t(spec.nchannels));
+        ASSERT_TRUE(input->read_image(int(parts.size()) - 1, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT,
+                                      parts.back().data()));
+    }
+    input.reset();
+    for (size_t k = 0; k < specs.size(); ++k) {
+        edit(int(k), specs[k], parts[k]);
+    }
+    auto output = OIIO::ImageOutput::create(target.string());
+    ASSERT_TRUE(output->open(target.string(), int(specs.size()), specs.data()));
+    for (size_t k = 0; k < specs.size(); ++k) {
+        if (k > 0) {
+            ASSERT_TRUE(output->open(target.string(), specs[k], OIIO::ImageOutput::AppendSubimage));
+        }
+        ASSERT_TRUE(output->write_image(OIIO::TypeDesc::FLOAT, parts[k].data()));
+    }
+    ASSERT_TRUE(output->close());
+}
+
+// Removes channel `name` from a part.
+void drop_channel(OIIO::ImageSpec& spec, std::vector<float>& pixels, const std::string& name) {
+    const int c = spec.channelindex(name);
+    ASSERT_GE(c, 0) << name;
+    const size_t n = size_t(spec.nchannels);
+    std::vector<float> kept;
+    for (size_t i = 0; i < pixels.size(); ++i) {
+        if (i % n != size_t(c)) {
+            kept.push_back(pixels[i]);
+        }
+    }
+    pixels = kept;
+    spec.channelnames.erase(spec.channelnames.begin() + c);
+    if (!spec.channelformats.empty()) {
+        spec.channelformats.erase(spec.channelformats.begin() + c);
+    }
+    spec.nchannels -= 1;
+}
+
+TEST_F(BakeFile, InvalidTintIsRejectedOnReadNamingPartAndVoxel) {
+    const fs::path source = dir_ / "fur.exr";
+    pelt::bake::write_bake_file(source, tinted_bake(5, 3, 4, 3));
+    const fs::path file = dir_ / "edited.exr";
+    const auto expect_rejected = [&](const char* channel, float bad, const std::string& what) {
+        rewrite(source, file, [&](int part, OIIO::ImageSpec& spec, std::vector<float>& pixels) {
+            if (part == 2) {
+                pixels[(size_t(1) * 5 + 4) * size_t(spec.nchannels) + size_t(spec.channelindex(channel))] =
+                    bad;
+            }
+        });
+        const std::string message = error_of([&] { (void)pelt::bake::read_bake_file(file); });
+        EXPECT_NE(message.find("'" + file.string() + "': part 2 (level.2), voxel (4, 1, 2) has " + what),
+                  std::string::npos)
+            << message;
+    };
+    expect_rejected("tint.value", -1.0f, "tint value");
+    expect_rejected("tint.value", 0.0f, "tint value");
+    expect_rejected("tint.value", std::nanf(""), "tint value");
+    expect_rejected("tint.hue", 0.75f, "tint hue");
+    expect_rejected("tint.hue", -std::numeric_limits<float>::infinity(), "tint hue");
+
+    // One tint channel without the other, and parts that disagree.
+    rewrite(source, file, [](int part, OIIO::ImageSpec& spec, std::vector<float>& pixels) {
+        if (part == 1) {
+            drop_channel(spec, pixels, "tint.hue");
+        }
+    });
+    std::string message = error_of([&] { (void)pelt::bake::read_bake_file(file); });
+    EXPECT_NE(message.find("part 1 has no 'tint.hue' channel"), std::string::npos) << message;
+    rewrite(source, file, [](int part, OIIO::ImageSpec& spec, std::vector<float>& pixels) {
+        if (part == 3) {
+            drop_channel(spec, pixels, "tint.hue");
+            drop_channel(spec, pixels, "tint.value");
+        }
+    });
+    message = error_of([&] { (void)pelt::bake::read_bake_file(file); });
+    EXPECT_NE(message.find("part 3 has no tint channels (tint.value, tint.hue) but part 0 has"),
+              std::string::npos)
+        << message;
+    // Without them in every part: neutral.
+    rewrite(source, file, [](int, OIIO::ImageSpec& spec, std::vector<float>& pixels) {
+        drop_channel(spec, pixels, "tint.hue");
+        drop_channel(spec, pixels, "tint.value");
+    });
+    EXPECT_FALSE(pelt::bake::read_bake_file(file).has_tint());
+}
+
+// A file as a build before the tint wrote it: format version 1, no hair.tint in the config, no tint
+// channels. It reads (with the default hair.tint in its resolved config) and its tint is neutral; a
+// version this build does not know is refused.
+TEST_F(BakeFile, VersionOneFilesReadWithNeutralTint) {
+    const BakeResult bake = tinted_bake(5, 3, 4, 3);
+    const fs::path source = dir_ / "fur.exr";
+    pelt::bake::write_bake_file(source, bake);
+    nlohmann::json old_config = pelt::bake::to_json(bake.config);
+    old_config["hair"].erase("tint");
+    const fs::path file = dir_ / "version1.exr";
+    rewrite(source, file, [&](int, OIIO::ImageSpec& spec, std::vector<float>& pixels) {
+        drop_channel(spec, pixels, "tint.hue");
+        drop_channel(spec, pixels, "tint.value");
+        spec.attribute("pelt:format_version", 1);
+        spec.attribute("pelt:config", old_config.dump());
+    });
+    const BakeResult back = pelt::bake::read_bake_file(file);
+    EXPECT_FALSE(back.has_tint());
+    EXPECT_TRUE(same_bits(back.density, bake.density));
+    EXPECT_TRUE(same_bits(back.lobes, bake.lobes));
+    const std::string summary = pelt::bake::summarize_bake_file(file);
+    EXPECT_NE(summary.find("format version: 1\n"), std::string::npos) << summary;
+    EXPECT_NE(summary.find("tint: none (neutral)"), std::string::npos) << summary;
+    EXPECT_NE(pelt::bake::summarize_bake_file(source).find("format version: 2\n"), std::string::npos);
+
+    rewrite(source, file, [](int, OIIO::ImageSpec& spec, std::vector<float>&) {
+        spec.attribute("pelt:format_version", pelt::bake::bake_format_version + 1);
+    });
+    const std::string message = error_of([&] { (void)pelt::bake::read_bake_file(file); });
+    EXPECT_NE(message.find("unsupported bake format version 3 (this build reads versions 1 to 2)"),
+              std::string::npos)
+        << message;
 }
 
 TEST_F(BakeFile, NoTemporaryLeftAfterSuccess) {

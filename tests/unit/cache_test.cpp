@@ -97,6 +97,10 @@ TEST(BakeKey, EveryInputChangesTheKey) {
         "hair.coats.1.radius=[0.01,0.021]",
         "hair.coats.1.length=[0.35,0.45]",
         "hair.coats.0.curl=[0,0.0300001]",
+        "hair.tint.value_jitter=0.1",
+        "hair.tint.hue_jitter=0",
+        "hair.tint.root_value=0.8",
+        "hair.tint.tip_value=1",
         "transfer.bands=4",
         "transfer.directions=513",
         "transfer.sampling=random",
@@ -224,6 +228,10 @@ TEST_F(Cache, BakeEntriesRoundTrip) {
     }
     bake.sh.assign(voxels * bake.config.coeff_count(), -0.375f);
     bake.lobes.assign(voxels * bake.config.lobe_floats(), 1.0f / 3.0f);
+    for (uint64_t i = 0; i < voxels; ++i) {
+        bake.tint.push_back(0.7f + float(i) / 9.0f);
+        bake.tint.push_back(float(i) / 31.0f - 0.1f);
+    }
     cache.store(key_, bake);
 
     pelt::bake::BakeResult loaded;
@@ -234,6 +242,7 @@ TEST_F(Cache, BakeEntriesRoundTrip) {
     EXPECT_EQ(loaded.density, bake.density);
     EXPECT_EQ(loaded.sh, bake.sh);
     EXPECT_EQ(loaded.lobes, bake.lobes);
+    EXPECT_EQ(loaded.tint, bake.tint);
 
     // Bytes that match their digest but are no bake file are corrupt for load, not an exception.
     cache.store(key_, entry_);

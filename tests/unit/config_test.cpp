@@ -56,6 +56,10 @@ void expect_same(const BakeConfig& a, const BakeConfig& b) {
     EXPECT_EQ(a.volume.height, b.volume.height);
     EXPECT_EQ(a.volume.planes, b.volume.planes);
     EXPECT_EQ(a.hair.seed, b.hair.seed);
+    EXPECT_EQ(a.hair.tint.value_jitter, b.hair.tint.value_jitter);
+    EXPECT_EQ(a.hair.tint.hue_jitter, b.hair.tint.hue_jitter);
+    EXPECT_EQ(a.hair.tint.root_value, b.hair.tint.root_value);
+    EXPECT_EQ(a.hair.tint.tip_value, b.hair.tint.tip_value);
     ASSERT_EQ(a.hair.coats.size(), b.hair.coats.size());
     for (size_t i = 0; i < a.hair.coats.size(); ++i) {
         expect_same_coat(a.hair.coats[i], b.hair.coats[i]);
@@ -94,6 +98,10 @@ TEST(Config, Defaults) {
     EXPECT_EQ(over.radius, (std::array<float, 2>{0.010f, 0.020f}));
     EXPECT_EQ(over.length, (std::array<float, 2>{0.35f, 0.5f}));
     EXPECT_EQ(over.curl, (std::array<float, 2>{0.02f, 0.08f}));
+    EXPECT_EQ(config.hair.tint.value_jitter, 0.15f);
+    EXPECT_EQ(config.hair.tint.hue_jitter, 0.02f);
+    EXPECT_EQ(config.hair.tint.root_value, 0.75f);
+    EXPECT_EQ(config.hair.tint.tip_value, 1.1f);
     EXPECT_EQ(config.transfer.bands, 5u);
     EXPECT_EQ(config.transfer.directions, 512u);
     EXPECT_EQ(config.transfer.sampling, pelt::bake::Sampling::fibonacci);
@@ -123,6 +131,9 @@ TEST(Config, ToJsonHasEveryKey) {
     }
     EXPECT_TRUE(doc["zh"].contains("candidates"));
     EXPECT_TRUE(doc["hair"].contains("seed"));
+    EXPECT_EQ(
+        doc["hair"]["tint"],
+        json::parse(R"({"value_jitter": 0.15, "hue_jitter": 0.02, "root_value": 0.75, "tip_value": 1.1})"));
     // Floats come out as their short decimal form, not as widened doubles.
     EXPECT_NE(doc.dump().find("0.004,"), std::string::npos) << doc.dump();
 }
@@ -142,6 +153,7 @@ TEST(Config, RoundTripThroughText) {
     config.hair.coats[0].radius = {0.1f / 3.0f, 0.2f / 3.0f};
     config.hair.coats[1].length = {0.1f, 0.3333333f};
     config.hair.coats[1].curl = {1.0e-7f, 3.1415927f};
+    config.hair.tint = {0.99999994f, 0.5f, 0.001f, 1000.0f};
     config.transfer.bands = 8;
     config.transfer.directions = 32768;
     config.transfer.sampling = pelt::bake::Sampling::random;
@@ -173,6 +185,7 @@ TEST(Config, RoundTripRandomFloats) {
             coat.length = {l, l + 0.2f * unit(rng)};
             coat.curl = {unit(rng), 1.0f + unit(rng)};
         }
+        config.hair.tint = {0.99f * unit(rng), 0.5f * unit(rng), 0.01f + 3.0f * unit(rng), 0.01f + unit(rng)};
         expect_same(pelt::bake::parse_config(json::parse(pelt::bake::to_json(config).dump())), config);
     }
 }
@@ -325,6 +338,41 @@ TEST(Config, BadEnumStrings) {
     EXPECT_NE(parse_error(json::parse(R"({"transfer": {"below": "closed"}})")).find("transfer.below"),
               std::string::npos);
     EXPECT_NE(parse_error(json::parse(R"({"zh": {"mode": 1}})")).find("zh.mode"), std::string::npos);
+}
+
+TEST(Config, HairTint) {
+    const BakeConfig config = pelt::bake::parse_config(
+        json::parse(R"({"hair": {"tint": {"value_jitter": 0, "root_value": 1, "tip_value": 1}}})"));
+    EXPECT_EQ(config.hair.tint.value_jitter, 0.0f);
+    EXPECT_EQ(config.hair.tint.hue_jitter, 0.02f); // the others keep their defaults
+    EXPECT_EQ(config.hair.tint.root_value, 1.0f);
+    EXPECT_EQ(config.hair.coats.size(), 2u);
+    // The edges of the ranges are accepted.
+    (void)pelt::bake::parse_config(json::parse(
+        R"({"hair": {"tint": {"value_jitter": 0.999, "hue_jitter": 0.5, "root_value": 0.001, "tip_value": 1000}}})"));
+    EXPECT_EQ(parse_error(json::parse(R"({"hair": {"tint": {"value_jitter": 1}}})")),
+              "config: hair.tint.value_jitter: expected a number in [0, 1), got 1");
+    EXPECT_EQ(parse_error(json::parse(R"({"hair": {"tint": {"value_jitter": -0.1}}})")),
+              "config: hair.tint.value_jitter: expected a number in [0, 1), got -0.1");
+    EXPECT_EQ(parse_error(json::parse(R"({"hair": {"tint": {"hue_jitter": 0.6}}})")),
+              "config: hair.tint.hue_jitter: expected a number of turns in [0, 0.5], got 0.6");
+    EXPECT_EQ(parse_error(json::parse(R"({"hair": {"tint": {"root_value": 0}}})")),
+              "config: hair.tint.root_value: expected a number in [0.001, 1000], got 0");
+    EXPECT_EQ(parse_error(json::parse(R"({"hair": {"tint": {"tip_value": 1001}}})")),
+              "config: hair.tint.tip_value: expected a number in [0.001, 1000], got 1001");
+    EXPECT_EQ(parse_error(json::parse(R"({"hair": {"tint": {"tip_value": "bright"}}})")),
+              "config: hair.tint.tip_value: expected a number in [0.001, 1000], got \"bright\"");
+    EXPECT_NE(
+        parse_error(json::parse(R"({"hair": {"tint": {"saturation": 1}}})"))
+            .find("unknown key 'hair.tint.saturation' (known keys: value_jitter, hue_jitter, root_value, "
+                  "tip_value)"),
+        std::string::npos);
+    EXPECT_NE(
+        parse_error(json::parse(R"({"hair": {"tint": 1}})")).find("config: hair.tint: expected an object"),
+        std::string::npos);
+    // --set reaches it without a config file.
+    const std::vector<std::string> overrides{"hair.tint.hue_jitter=0.1"};
+    EXPECT_EQ(pelt::bake::load_config({}, overrides).hair.tint.hue_jitter, 0.1f);
 }
 
 TEST(Override, Number) {

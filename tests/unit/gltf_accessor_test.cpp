@@ -18,6 +18,7 @@
 #include <array>
 #include <cmath>
 #include <cstring>
+#include <fstream>
 #include <functional>
 #include <limits>
 #include <string>
@@ -390,7 +391,7 @@ TEST(GltfAccessor, HonoursByteStrideAndOffsets) {
         const std::vector<std::byte> uv = encode(kUnsignedShort, {double(v * 1000), 65535.0});
         bytes.insert(bytes.end(), p.begin(), p.end());
         bytes.insert(bytes.end(), uv.begin(), uv.end());
-        bytes.insert(bytes.end(), 4, std::byte{0xff});
+        bytes.insert(bytes.end(), 8, std::byte{0xff}); // 12 + 4 + 8 = 24
     }
     const int view = b.add_view(bytes, 24);
     const int position = b.add_accessor(view, kFloat, 3, "VEC3", false, 8);
@@ -589,6 +590,24 @@ TEST(GltfAccessor, RefusesBrokenSparseAccessors) {
         "sparse indices have component type BYTE; expected UNSIGNED_BYTE, UNSIGNED_SHORT or UNSIGNED_INT");
 }
 
+TEST(GltfAccessor, LoadModelReadsExternalBuffersBesideTheFile) {
+    const pelt::test::ScratchDir dir;
+    GltfBuilder b = triangle();
+    b.use_extension("EXT_meshopt_compression", false); // rewritten JSON, relative uri still found
+    std::ofstream(dir / "tri.bin", std::ios::binary)
+        .write(reinterpret_cast<const char*>(b.buffer().data()), std::streamsize(b.buffer().size()));
+    b.json()["buffers"][0]["uri"] = "tri.bin";
+    b.json()["buffers"][0]["byteLength"] = b.buffer().size();
+    b.json()["buffers"].push_back(
+        {{"byteLength", 4}, {"extensions", {{"EXT_meshopt_compression", {{"fallback", true}}}}}});
+    const fs::path path = b.write_gltf(dir / "tri.gltf");
+    const tinygltf::Model model = load(path);
+    EXPECT_EQ(gltf::read_floats(model, 0, Semantic::position, file_of(path), "p").values,
+              (std::vector<float>{0, 0, 0, 1, 0, 0, 0, 1, 0}));
+    EXPECT_TRUE(model.buffers[1].data.empty()); // the fallback's placeholder byte is gone
+    EXPECT_CONTAINS(error_of([&] { load(dir / "missing.gltf"); }), "missing.gltf': cannot be read");
+}
+
 // ---------------------------------------------------------------------------------------------------------
 // Required extensions
 
@@ -730,7 +749,20 @@ TEST(GltfAccessor, DecodesMeshoptViewsWithEveryModeAndFilter) {
         EXPECT_EQ(std::memcmp(p.values.data(), s.positions.data(), 12 * n), 0); // lossless
         const gltf::Floats t = gltf::read_floats(model, uvs, Semantic::texcoord, file, "t");
         EXPECT_EQ(std::memcmp(t.values.data(), s.uvs.data(), 8 * n), 0);
-        EXPECT_EQ(gltf::read_uints(model, indices32, Semantic::indices, file, "i", 1), s.indices);
+        // The triangle codec may rotate a triangle's corners (keeping its winding); the sequence codec
+        // keeps every index.
+        const std::vector<uint32_t> triangles32 =
+            gltf::read_uints(model, indices32, Semantic::indices, file, "i", 1);
+        ASSERT_EQ(triangles32.size(), s.indices.size());
+        for (size_t k = 0; k < s.indices.size(); k += 3) {
+            bool rotated = false;
+            for (size_t r = 0; r < 3; ++r) {
+                rotated = rotated || (triangles32[k] == s.indices[k + r] &&
+                                      triangles32[k + 1] == s.indices[k + (r + 1) % 3] &&
+                                      triangles32[k + 2] == s.indices[k + (r + 2) % 3]);
+            }
+            EXPECT_TRUE(rotated) << "triangle " << k / 3;
+        }
         EXPECT_EQ(gltf::read_uints(model, indices16, Semantic::indices, file, "i", 1), s.indices);
         const gltf::Floats nn = gltf::read_floats(model, normals, Semantic::normal, file, "n");
         for (size_t k = 0; k < n; ++k) {
@@ -761,9 +793,15 @@ TEST(GltfAccessor, MeshoptBoundsAreTheCodecsNotTheHeaders) {
     EXPECT_EQ(gltf::read_floats(load(good), ok, Semantic::animation_input, file_of(good), "in").values,
               std::vector<float>(zeros.size(), 0.0f));
 
+    // The other refusals on 1000 floats that compress less.
+    std::vector<float> ramp(1000);
+    for (size_t k = 0; k < ramp.size(); ++k) {
+        ramp[k] = 0.37f * float(k * k % 101);
+    }
+    const std::vector<unsigned char> ramp_packed = encode_vertices(ramp);
     const auto broken = [&](const std::function<void(nlohmann::json & ext, nlohmann::json & view)>& edit) {
         MeshoptFile g;
-        const int v = g.view(packed, zeros.size(), 4, "ATTRIBUTES");
+        const int v = g.view(ramp_packed, ramp.size(), 4, "ATTRIBUTES");
         edit(g.b.json()["bufferViews"][v]["extensions"]["EXT_meshopt_compression"],
              g.b.json()["bufferViews"][v]);
         const fs::path path = g.b.write_glb(dir / "broken.glb");
@@ -775,16 +813,17 @@ TEST(GltfAccessor, MeshoptBoundsAreTheCodecsNotTheHeaders) {
                         view["byteLength"] = 16000000;
                     }),
                     "buffer view 0 (EXT_meshopt_compression): 16000000 bytes cannot come from");
-    EXPECT_CONTAINS(broken([](nlohmann::json& ext, nlohmann::json&) { ext["count"] = 99999; }),
-                    "the buffer view's byteLength 400000 is not byteStride times count");
+    EXPECT_CONTAINS(broken([](nlohmann::json& ext, nlohmann::json&) { ext["count"] = 999; }),
+                    "the buffer view's byteLength 4000 is not byteStride times count");
     EXPECT_CONTAINS(broken([](nlohmann::json& ext, nlohmann::json&) { ext["mode"] = "TRIANGLES"; }),
-                    "invalid layout (mode TRIANGLES, filter NONE, byteStride 4, count 100000)");
+                    "invalid layout (mode TRIANGLES, filter NONE, byteStride 4, count 1000)");
     EXPECT_CONTAINS(broken([](nlohmann::json& ext, nlohmann::json&) { ext["filter"] = "QUATERNION"; }),
                     "invalid layout (mode ATTRIBUTES, filter QUATERNION");
     EXPECT_CONTAINS(broken([](nlohmann::json& ext, nlohmann::json&) { ext["mode"] = "LINES"; }),
                     "mode 'LINES'; expected ATTRIBUTES, TRIANGLES or INDICES");
-    EXPECT_CONTAINS(broken([](nlohmann::json& ext, nlohmann::json&) { ext["byteLength"] = 10; }),
-                    "the ATTRIBUTES data does not decode");
+    EXPECT_CONTAINS(
+        broken([&](nlohmann::json& ext, nlohmann::json&) { ext["byteLength"] = ramp_packed.size() - 8; }),
+        "the ATTRIBUTES data does not decode");
     EXPECT_CONTAINS(broken([](nlohmann::json& ext, nlohmann::json&) { ext["byteOffset"] = 1 << 20; }),
                     "compressed bytes from byteOffset 1048576 reach past the end of buffer 0");
     EXPECT_CONTAINS(broken([](nlohmann::json& ext, nlohmann::json&) { ext["byteOffset"] = 1ll << 33; }),
@@ -904,10 +943,11 @@ TEST(GltfAccessor, DecodesDracoPrimitivesWithinTheQuantizationStep) {
         const GltfBuilder b = draco_file(d, index_type);
         for (const fs::path& path : {b.write_glb(dir / "draco.glb"), b.write_gltf(dir / "draco.gltf")}) {
             SCOPED_TRACE(path.string());
-            const tinygltf::Model model = load(path);
+            tinygltf::Model model = load(path);
+            const std::string file = file_of(path);
+            gltf::decode_compression(model, file); // a second time: nothing left to decode
             const tinygltf::Primitive& primitive = model.meshes[0].primitives[0];
             EXPECT_EQ(primitive.extensions.count("KHR_draco_mesh_compression"), 0u);
-            const std::string file = file_of(path);
             const gltf::Floats p =
                 gltf::read_floats(model, primitive.attributes.at("POSITION"), Semantic::position, file, "p");
             const gltf::Floats t = gltf::read_floats(model, primitive.attributes.at("TEXCOORD_0"),

@@ -13,15 +13,22 @@ namespace pelt::bake {
 
 // The bake file (docs/bake.md "File format"): a multi-part OpenEXR, one part per level z = 0 .. Z-1,
 // named "level.<k>", X x Y pixels, float32 channels density, sh.0 .. sh.<L*L-1>, zh.0.g and for
-// l = 1 .. L-1 zh.<l>.g, zh.<l>.x, zh.<l>.y, zh.<l>.z. Pixel (x, y) of part k is voxel (x, y, k).
-// String attributes pelt:config (the resolved config, JSON), pelt:conventions; int attribute
-// pelt:format_version.
-inline constexpr int bake_format_version = 1;
+// l = 1 .. L-1 zh.<l>.g, zh.<l>.x, zh.<l>.y, zh.<l>.z, and when the bake has a tint tint.value, tint.hue.
+// Pixel (x, y) of part k is voxel (x, y, k). String attributes pelt:config (the resolved config, JSON),
+// pelt:conventions; int attribute pelt:format_version.
+// Version 2 added the tint: the config's hair.tint and the tint channels (optional: a bake without a tint
+// has none). Version 1 files, which have neither, are still read (with a neutral tint).
+inline constexpr int bake_format_version = 2;
+inline constexpr int bake_format_oldest_readable = 1;
 
-// Writes to a temporary file beside `path` and renames it, so a failure leaves no partial output.
+// Writes to a temporary file beside `path` and renames it, so a failure leaves no partial output. An empty
+// bake.tint writes no tint channels (the file reads back as neutral); a tint that is not finite, has a
+// value <= 0 or |hue| > 0.5 is an error naming the voxel, and nothing is written.
 void write_bake_file(const std::filesystem::path& path, const BakeResult& bake);
 
-// Reads a bake file written by write_bake_file. Throws pelt::Error naming the file and what is wrong.
+// Reads a bake file written by write_bake_file. Throws pelt::Error naming the file and what is wrong (for
+// a tint: the part and the voxel). A file without tint channels (written before they existed, or from a
+// density volume) reads with an empty, i.e. neutral, tint.
 BakeResult read_bake_file(const std::filesystem::path& path);
 
 // The same from a bake file's bytes in memory (a verified cache entry); `name` stands for the file in
@@ -36,7 +43,8 @@ struct DensityVolume {
 };
 DensityVolume read_density_volume(const std::filesystem::path& path);
 
-// A human-readable summary for `pelt info`: size, bands, config, per-channel value ranges.
+// A human-readable summary for `pelt info`: size, bands, config, per-channel value ranges (the tint's, or
+// "tint: none (neutral)").
 std::string summarize_bake_file(const std::filesystem::path& path);
 
 } // namespace pelt::bake

@@ -46,6 +46,17 @@ struct BakeConfig {
     struct Hair {
         uint64_t seed = 1;
         std::vector<CoatConfig> coats; // default_config() fills undercoat and overcoat
+        // Per-hair colour variation (docs/bake.md "Tint"): each hair's value (brightness) factor is
+        // uniform in [1 - value_jitter, 1 + value_jitter] and its hue shift uniform in [-hue_jitter,
+        // +hue_jitter] turns, drawn from a PCG32 stream of its own (seed hair.seed, stream hair_tint_stream
+        // in hairs.h), so the tint never changes the hairs' geometry; the value is also multiplied by
+        // root_value + (tip_value - root_value) z / tip_height along the hair.
+        struct Tint {
+            float value_jitter = 0.15f; // [0, 1)
+            float hue_jitter = 0.02f;   // [0, 0.5] turns
+            float root_value = 0.75f;   // [0.001, 1000]
+            float tip_value = 1.1f;     // [0.001, 1000]
+        } tint;
     } hair;
     struct Transfer {
         uint32_t bands = 5;        // L, 1..8: L*L coefficients

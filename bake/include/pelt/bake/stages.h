@@ -27,17 +27,35 @@ using ProgressFn = std::function<void(double fraction)>;
 // The three bake stages. Each has a GPU implementation (shaders/bake/<stage>.comp) and a multi-threaded
 // CPU twin running the same math (shaders/common/<stage>.h) on the same inputs; docs/bake.md has the
 // equations. Voxel layout and lobe layout: bake_result.h.
+// What voxelize produces: per voxel the density and the tint, (value, hue) interleaved (2 floats per
+// voxel, layout in bake_result.h).
+struct VoxelizeOutput {
+    std::vector<float> density;
+    std::vector<float> tint;
+};
+
 namespace voxelize {
 // Density per voxel from the config's hairs (generate_hairs in hairs.h).
 std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, StageTiming* timing = nullptr,
                            const ProgressFn& progress = {});
 std::vector<float> run_cpu(const BakeConfig& config, StageTiming* timing = nullptr,
                            const ProgressFn& progress = {});
-// The same for hairs given explicitly (config.hair is ignored; radii must stay below volume.tile / 2).
+// The same for hairs given explicitly (config.hair.seed and coats are ignored; radii must stay below
+// volume.tile / 2, values > 0, |hue| <= 0.5; config.hair.tint's root-to-tip gradient still applies).
 std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, std::span<const HairSpec> hairs,
                            StageTiming* timing = nullptr, const ProgressFn& progress = {});
 std::vector<float> run_cpu(const BakeConfig& config, std::span<const HairSpec> hairs,
                            StageTiming* timing = nullptr, const ProgressFn& progress = {});
+// Density and tint from the same pass (the density is the one run_gpu / run_cpu return).
+VoxelizeOutput run_gpu_with_tint(const gpu::Context& ctx, const BakeConfig& config,
+                                 StageTiming* timing = nullptr, const ProgressFn& progress = {});
+VoxelizeOutput run_cpu_with_tint(const BakeConfig& config, StageTiming* timing = nullptr,
+                                 const ProgressFn& progress = {});
+VoxelizeOutput run_gpu_with_tint(const gpu::Context& ctx, const BakeConfig& config,
+                                 std::span<const HairSpec> hairs, StageTiming* timing = nullptr,
+                                 const ProgressFn& progress = {});
+VoxelizeOutput run_cpu_with_tint(const BakeConfig& config, std::span<const HairSpec> hairs,
+                                 StageTiming* timing = nullptr, const ProgressFn& progress = {});
 } // namespace voxelize
 
 namespace transfer {

@@ -1,7 +1,7 @@
 #pragma once
 
 // A baked fur volume as GPU textures (docs/rendering.md "Fur textures and precision"): what the shell
-// shader samples. One array layer per level z = 0 (skin) .. Z-1, each X x Y texels, in three 2D array
+// shader samples. One array layer per level z = 0 (skin) .. Z-1, each X x Y texels, in four 2D array
 // textures packed so that a fragment needs few fetches (each filtered fetch costs about the same whatever
 // its channel count on a software rasterizer; docs/rendering.md "Per-fragment cost"):
 //   density       RG (float32, float16 or 8-bit: RG8_UNORM), Z layers: layer k = (density, g*_0) of level
@@ -14,6 +14,9 @@
 //                 layer p Z + k holds lobe 2p + 1 in RG and lobe 2p + 2 in BA; decode with oct_decode).
 //                 Padding past the last band is the axis +z. At least one layer group (a single band has
 //                 none).
+//   tint          RG16_SFLOAT whatever the storage options, Z layers: layer k = (value, hue) of level k, the
+//                 per-hair colour variation (docs/bake.md "Tint"; apply with fur_tint in
+//                 shaders/common/tint.h). (1, 0), neutral, for a bake without tint.
 // 8-bit storage holds g*_l / s_l (per-band scales s_l, FurTextures::coefficient_scales); the shader
 // multiplies by s_l after the fetch (ShellFrame::storage_scale). The density is stored as is.
 // A lobe's SH coefficients are g*_l Y_lm(axis), as in bake::BakeResult and shaders/common/shading.h.
@@ -78,6 +81,7 @@ struct FurTextures {
     FurTexture density;
     FurTexture coefficients;
     FurTexture axes;
+    FurTexture tint; // RG16_SFLOAT (value, hue), `levels` layers
     // s_l, l = 0 .. 7: what a fetched g*_l is multiplied by. 8-bit storage: the largest |g*_l| over the
     // voxels (1 where all are 0 and past the last band), so the codes span the format's range; float
     // storage: 1 (exact, so the float path reads the texel as is).
@@ -86,14 +90,15 @@ struct FurTextures {
     uint32_t coefficient_groups() const;
     uint32_t axis_groups() const;
     std::size_t byte_size() const {
-        return density.texels.size() + coefficients.texels.size() + axes.texels.size();
+        return density.texels.size() + coefficients.texels.size() + axes.texels.size() + tint.texels.size();
     }
 };
 
 // Throws pelt::Error naming the field when the bake's arrays do not match its config; with float16
 // storage when a value does not fit float16 (|x| > 65504, or not finite), naming the voxel; with 8-bit
 // storage when a density is outside [0, 1], a g*_0 is negative or a value is not finite, naming the voxel
-// and the value (nothing is clamped). 8-bit codes are rounded to nearest: a decoded g*_l is within s_l /
+// and the value (nothing is clamped); when the bake's tint has a value that float16 does not hold, naming
+// the voxel. 8-bit codes are rounded to nearest: a decoded g*_l is within s_l /
 // 254 of the bake's (SNORM step s_l / 127), g*_0 within s_0 / 510 and the density within 1 / 510 (UNORM
 // step 1 / 255), up to float rounding (docs/rendering.md "Fur textures and precision").
 FurTextures encode_fur_textures(const bake::BakeResult& bake, const StorageOptions& storage);
@@ -103,6 +108,8 @@ FurTextures encode_fur_textures(const bake::BakeResult& bake, const StorageOptio
 // 255, SNORM max(c / 127, -1), in float), then times s_l, as the shader multiplies them.
 std::vector<float> decode_density(const FurTextures& textures);
 std::vector<float> decode_lobes(const FurTextures& textures);
+// The tint per voxel as the shader reads it (float16 values): (value, hue), 2 floats per voxel.
+std::vector<float> decode_tint(const FurTextures& textures);
 
 // The fur's textures on the GPU, with a repeating linear sampler. Move-only (it owns images).
 class FurAsset {
@@ -117,10 +124,14 @@ public:
     const gpu::Image& density() const { return density_; }
     const gpu::Image& coefficients() const { return coefficients_; }
     const gpu::Image& axes() const { return axes_; }
+    // (value, hue) per texel, RG16_SFLOAT, one layer per level (FurTextures::tint): multiply the fur's base
+    // colour with fur_tint (shaders/common/tint.h).
+    const gpu::Image& tint() const { return tint_; }
     // Images are non-const for gpu::read_image, which records their state.
     gpu::Image& density() { return density_; }
     gpu::Image& coefficients() { return coefficients_; }
     gpu::Image& axes() { return axes_; }
+    gpu::Image& tint() { return tint_; }
     const gpu::Sampler& sampler() const { return sampler_; }
 
     StorageOptions storage() const { return storage_; }
@@ -131,7 +142,7 @@ public:
     float tile() const { return tile_; }
     float height() const { return height_; }
     float extinction() const { return extinction_; } // bake config transfer.extinction, r per tile unit
-    // Bytes of all three textures' texels (what the GPU stores, without alignment padding).
+    // Bytes of all four textures' texels (what the GPU stores, without alignment padding).
     VkDeviceSize texture_bytes() const;
 
 private:
@@ -145,6 +156,7 @@ private:
     gpu::Image density_;
     gpu::Image coefficients_;
     gpu::Image axes_;
+    gpu::Image tint_;
     gpu::Sampler sampler_;
 };
 

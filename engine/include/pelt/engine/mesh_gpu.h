@@ -40,13 +40,16 @@ struct MeshDraw {
 };
 
 // Move-only. A mesh with joints (Mesh::joints, a bind mesh from load_model) is skinned: its geometry
-// stream is what Skinner::record last wrote (the bind pose until then).
+// stream is what Skinner::record last wrote, the rest pose until then.
 class MeshGpu {
 public:
-    // Throws pelt::Error when the mesh's arrays differ in length, it has no triangles, an index is out of
-    // range, a vertex holds a NaN or infinity (naming the vertex), a submesh or material reaches past its
-    // arrays, or a skinned mesh names a joint past SKIN_MAX_JOINTS.
-    MeshGpu(const gpu::Context& ctx, const Mesh& mesh);
+    // A skinned mesh needs its rest pose's palette (joint_palette of rest_pose): its bounds and uv scale
+    // are the rest pose's, so that the camera, the shell LOD and the fur's proportions do not depend on
+    // the bind space's units, and do not change from frame to frame. Throws pelt::Error when the mesh's
+    // arrays differ in length, it has no triangles, an index is out of range, a vertex holds a NaN or
+    // infinity (naming the vertex), a submesh or material reaches past its arrays, a skinned mesh names a
+    // joint past SKIN_MAX_JOINTS or comes without its rest palette.
+    MeshGpu(const gpu::Context& ctx, const Mesh& mesh, std::span<const glm::mat4> rest_palette = {});
 
     // What the shell renderer binds: the geometry stream (shaders/common/skinning.h SkinVertex) and the
     // surface stream (shaders/common/shell_interface.h ShellSurface).
@@ -58,7 +61,7 @@ public:
     std::span<const MeshDraw> draws() const { return draws_; }
     const gpu::Image& texture(uint32_t i) const { return textures_.at(i); }
     const gpu::Sampler& texture_sampler(uint32_t i) const { return samplers_.at(i); }
-    // The object-space bounding box of the positions as given (the bind pose of a skinned mesh).
+    // The object-space bounding box of the positions (of the rest pose for a skinned mesh).
     glm::vec3 bounds_min() const { return bounds_min_; }
     glm::vec3 bounds_max() const { return bounds_max_; }
     // uv_scale(mesh) (pelt/engine/mesh.h): the mean world length of a unit of u and of v.
