@@ -1,6 +1,6 @@
-// Every model in ../shared/assets/models renders with `pelt render` or fails clearly: exit 1, stderr naming
-// the file and what it lacks, and no output left behind. SimpleSkin.gltf has no TEXCOORD_0 (fur needs
-// UVs) and is the one that must fail; every other model must render, with fur.
+// Every model in ../shared/assets/models renders with `pelt render`. SimpleSkin.gltf has no TEXCOORD_0: it
+// renders as bare skin (no fur, the shells change nothing) with a warning naming the file and the
+// primitive; every other model renders with fur.
 #include <algorithm>
 #include <cctype>
 #include <cstddef>
@@ -87,19 +87,22 @@ protected:
         EXPECT_GT(differing_pixels(furry, skin), covered / 10);
     }
 
-    // Exit 1, stderr naming the file and `missing`, nothing written.
-    void expect_fails_naming(const fs::path& model, const std::string& missing) {
-        const std::set<std::string> before = listing();
+    // Exit 0 with a warning naming the file and `missing`; the shells draw nothing over the bare skin.
+    void expect_bare_skin_warning(const fs::path& model, const std::string& missing) {
         const Outcome run = render(model, "16", "out.png");
-        EXPECT_EQ(run.status, 1) << run.err;
+        ASSERT_EQ(run.status, 0) << run.err;
+        EXPECT_TRUE(contains(run.err, "warning")) << run.err;
         EXPECT_TRUE(contains(run.err, model.filename().string())) << run.err;
         EXPECT_TRUE(contains(run.err, missing)) << run.err;
-        EXPECT_EQ(run.out, "");
-        EXPECT_EQ(listing(), before);
+        const Outcome skin_run = render(model, "0", "skin.png");
+        ASSERT_EQ(skin_run.status, 0) << skin_run.err;
+        const Image8 furry = read_image8(dir_ / "out.png");
+        EXPECT_GT(differing_from_corner(furry), size_t(kWidth * kHeight / 100));
+        EXPECT_EQ(differing_pixels(furry, read_image8(dir_ / "skin.png")), 0u);
     }
 };
 
-TEST_F(RenderModels, EveryModelRendersOrNamesWhatItLacks) {
+TEST_F(RenderModels, EveryModelRenders) {
     const fs::path directory = fs::path(PELT_SHARED_DIR) / "assets" / "models";
     if (!fs::is_directory(directory)) {
         GTEST_SKIP() << directory << " is absent";
@@ -117,7 +120,7 @@ TEST_F(RenderModels, EveryModelRendersOrNamesWhatItLacks) {
         SCOPED_TRACE(fs::relative(model, directory).string());
         if (model.filename() == kModelWithoutUvs) {
             saw_model_without_uvs = true;
-            expect_fails_naming(model, "TEXCOORD_0");
+            expect_bare_skin_warning(model, "has no TEXCOORD_0: drawn as skin without fur");
         } else {
             expect_renders(model);
         }

@@ -3,6 +3,7 @@
 // motion: the skinned character moved by its root joint renders what the unskinned tube shows under the
 // same node transform.
 #include <cmath>
+#include <filesystem>
 #include <cstring>
 #include <string>
 #include <vector>
@@ -140,6 +141,48 @@ TEST_F(SkinningTest, RigidJointMotionRendersAsTheNodeTransform) {
     }
     EXPECT_GT(covered, size_t(kWidth * kHeight / 20)) << "the tube must cover part of the image";
     EXPECT_LE(worst, 2) << "8-bit difference between the skinned and the rigid tube";
+}
+
+TEST_F(SkinningTest, FoxWalksWithFiniteFramesOverItsWholeCycle) {
+    const std::filesystem::path fox = std::filesystem::path(PELT_SHARED_DIR) / "assets" / "models" / "Fox.glb";
+    if (!std::filesystem::is_regular_file(fox)) {
+        GTEST_SKIP() << fox << " is absent";
+    }
+    const engine::Model model = engine::load_model(fox);
+    const uint32_t walk = engine::find_animation(model, "Walk");
+    const engine::Animation& a = model.animations[walk];
+    engine::MeshGpu mesh(ctx(), model.mesh, engine::joint_palette(model, engine::rest_pose(model)));
+    engine::Skinner skinner(ctx());
+    const engine::FurAsset fur(ctx(), filled_bake({8, 8, 4}, kBands, [](uint32_t i, uint32_t, uint32_t, float& d, float* lobe) {
+        d = i % 2 == 0 ? 1.0f : 0.0f;
+        lobe[0] = 1.0f;
+    }));
+    engine::ShellRenderer renderer(ctx(), VK_FORMAT_R8G8B8A8_UNORM, VK_FORMAT_D32_SFLOAT);
+    engine::OffscreenTarget target(ctx(), kWidth, kHeight, VK_FORMAT_R8G8B8A8_UNORM);
+    engine::Frame frame = orbit_frame(mesh, kWidth, kHeight, kBands, 2.0f, {8.0f, 8.0f});
+    frame.albedo = engine::albedo_for(model.mesh);
+    constexpr int kSteps = 12;
+    std::vector<std::byte> previous;
+    size_t changed = 0;
+    for (int step = 0; step <= kSteps; ++step) {
+        const float t = a.start + a.duration() * float(step) / float(kSteps);
+        engine::Pose pose = engine::rest_pose(model);
+        engine::apply_animation(a, t, engine::TimeWrap::clamp, pose);
+        ctx().submit_and_wait([&](VkCommandBuffer cmd) { skinner.record(cmd, mesh, engine::joint_palette(model, pose)); });
+        for (const glm::vec4& v : read_geometry(ctx(), mesh)) {
+            ASSERT_TRUE(std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z) && std::isfinite(v.w))
+                << "t " << t;
+        }
+        const std::vector<std::byte> image = engine::render_to_image(ctx(), renderer, target, mesh, fur, frame);
+        size_t covered = 0;
+        for (size_t i = 3; i < image.size(); i += 4) {
+            covered += image[i] != std::byte{0} ? 1 : 0;
+        }
+        EXPECT_GT(covered, size_t(kWidth * kHeight / 50)) << "t " << t;
+        changed += !previous.empty() && image != previous ? 1 : 0;
+        previous = image;
+    }
+    EXPECT_GE(changed, size_t(kSteps - 1)) << "the walk moves the fox from frame to frame";
 }
 
 } // namespace
