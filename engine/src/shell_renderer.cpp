@@ -71,13 +71,14 @@ ShellRenderer::ShellRenderer(const gpu::Context& ctx, VkFormat color_format, VkF
     }
     const VkShaderStageFlags both = VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT;
     constexpr VkDescriptorType sampled = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
-    const std::array<gpu::DescriptorBinding, 6> bindings{{
+    const std::array<gpu::DescriptorBinding, 7> bindings{{
         {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, both},
         {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // density
         {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // lobe coefficients
         {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // lobe axes
         {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // band table
         {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // the draw's base colour texture
+        {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // the hairs' tint
     }};
     layout_ = gpu::PipelineLayout(ctx, bindings, sizeof(shader::ShellPush), both, "shells");
     frame_buffer_ = gpu::Buffer(ctx, sizeof(shader::ShellFrame),
@@ -136,6 +137,35 @@ std::string pipeline_name(int pass, int axes, int bands, int evaluation, int tab
                                                       : ", coverage") +
            ")";
 }
+
+// The rendering scope of a DrawTarget: its colour and depth attachments, cleared or loaded.
+struct TargetAttachments {
+    VkRenderingAttachmentInfo color{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
+    VkRenderingAttachmentInfo depth{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
+    VkRenderingInfo rendering{VK_STRUCTURE_TYPE_RENDERING_INFO};
+
+    explicit TargetAttachments(const DrawTarget& target) {
+        color.imageView = target.color;
+        color.imageLayout = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL;
+        color.loadOp = target.clear ? VK_ATTACHMENT_LOAD_OP_CLEAR : VK_ATTACHMENT_LOAD_OP_LOAD;
+        color.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
+        color.clearValue.color = {
+            {target.clear_color.r, target.clear_color.g, target.clear_color.b, target.clear_color.a}};
+        depth.imageView = target.depth;
+        depth.imageLayout = VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL;
+        depth.loadOp = color.loadOp;
+        depth.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
+        depth.clearValue.depthStencil = {1.0f, 0};
+        rendering.renderArea = {{0, 0}, target.extent};
+        rendering.layerCount = 1;
+        rendering.colorAttachmentCount = 1;
+        rendering.pColorAttachments = &color;
+        rendering.pDepthAttachment = &depth;
+    }
+    // Points into itself.
+    TargetAttachments(const TargetAttachments&) = delete;
+    TargetAttachments& operator=(const TargetAttachments&) = delete;
+};
 
 // The push constants shared by every draw of a record (the per-draw fields are set at each draw).
 shader::ShellPush shell_push(const MeshGpu& mesh, const FurAsset& fur, const Frame& frame) {
@@ -341,39 +371,25 @@ void ShellRenderer::record_uniforms(VkCommandBuffer cmd, const Frame& frame, con
 void ShellRenderer::record_passes(VkCommandBuffer cmd, const DrawTarget& target, const MeshGpu& mesh,
                                   const FurAsset& fur, const Frame& frame, const SkinPipelines& skin,
                                   VkPipeline shells, const PassTimers& timers) {
-    VkRenderingAttachmentInfo color{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
-    color.imageView = target.color;
-    color.imageLayout = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL;
-    color.loadOp = target.clear ? VK_ATTACHMENT_LOAD_OP_CLEAR : VK_ATTACHMENT_LOAD_OP_LOAD;
-    color.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
-    color.clearValue.color = {
-        {target.clear_color.r, target.clear_color.g, target.clear_color.b, target.clear_color.a}};
-    VkRenderingAttachmentInfo depth{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
-    depth.imageView = target.depth;
-    depth.imageLayout = VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL;
-    depth.loadOp = color.loadOp;
-    depth.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
-    depth.clearValue.depthStencil = {1.0f, 0};
-    VkRenderingInfo rendering{VK_STRUCTURE_TYPE_RENDERING_INFO};
-    rendering.renderArea = {{0, 0}, target.extent};
-    rendering.layerCount = 1;
-    rendering.colorAttachmentCount = 1;
-    rendering.pColorAttachments = &color;
-    rendering.pDepthAttachment = &depth;
+    TargetAttachments attachments(target);
+    VkRenderingAttachmentInfo& color = attachments.color;
+    VkRenderingAttachmentInfo& depth = attachments.depth;
+    const VkRenderingInfo& rendering = attachments.rendering;
     const VkViewport viewport{0.0f, 0.0f, float(target.extent.width), float(target.extent.height),
                               0.0f, 1.0f};
     const VkRect2D scissor{{0, 0}, target.extent};
 
     const VkDescriptorBufferInfo frame_info{frame_buffer_.handle(), 0, VK_WHOLE_SIZE};
     const VkSampler sampler = fur.sampler().handle();
-    std::array<VkDescriptorImageInfo, 5> images{{
+    std::array<VkDescriptorImageInfo, 6> images{{
         {sampler, fur.density().view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL},
         {sampler, fur.coefficients().view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL},
         {sampler, fur.axes().view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL},
         {table_sampler_.handle(), band_table_.view(), VK_IMAGE_LAYOUT_GENERAL},
         {}, // per draw
+        {sampler, fur.tint().view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL},
     }};
-    std::array<VkWriteDescriptorSet, 6> writes{};
+    std::array<VkWriteDescriptorSet, 7> writes{};
     for (uint32_t i = 0; i < writes.size(); ++i) {
         writes[i] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
         writes[i].dstBinding = i;

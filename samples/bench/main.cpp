@@ -15,6 +15,7 @@
 #include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
 
+#include "animated_case.h"
 #include "bake_tradeoff_case.h"
 #include "common/options.h"
 #include "pelt/bake/bake.h"
@@ -151,9 +152,9 @@ std::string run_bake_cases(const std::vector<Case>& cases, const Selected& selec
 
 constexpr const char* usage_text =
     "usage: pelt-bench [--case "
-    "default|large|render|skip|reference|transfer-error|zh-error]...\n"
+    "default|large|render|skip|reference|transfer-error|zh-error|animated]...\n"
     "                  [--rounds N] [--markdown FILE] [--reference-size WxH] [--images DIR]\n"
-    "                  [--csv-dir DIR]\n"
+    "                  [--csv-dir DIR] [--model FILE.glb]...\n"
     "default, large: times voxelize, transfer and zh_fit on the GPU (Vulkan) and CPU "
     "backends,\n"
     "  on the same inputs, for the default config and a large one (128x128x32, 1024 "
@@ -178,13 +179,16 @@ constexpr const char* usage_text =
     "  default plane against the reference (--reference-size, --reference-cache as for\n"
     "  reference; the reference is rendered once and cached), CSVs like transfer-error.\n"
     "render-lod: the shell LOD's counts against 16 shells as the torus recedes.\n"
+    "animated: per --model (a glTF file with an animation; only when named), GPU skinning's\n"
+    "  time per frame against the skin and shell passes and against the unskinned rest pose.\n"
     "  --sun X,Y,Z: the render sweeps with the sun from that direction (CSV <case>-sun.csv).\n"
     "Without --case: default, large, render and skip. --markdown writes the tables to FILE.\n";
 
 // Every --case, in the order of the usage.
 const std::vector<std::string> case_names = {
-    "default",  "large",        "render",        "skip",           "reference",         "transfer-error",
-    "zh-error", "render-bands", "render-shells", "render-storage", "render-evaluation", "render-lod"};
+    "default",           "large",      "render",       "skip",          "reference",
+    "transfer-error",    "zh-error",   "render-bands", "render-shells", "render-storage",
+    "render-evaluation", "render-lod", "animated"};
 // --rounds: more than a sweep would finish in a day.
 constexpr uint32_t max_rounds = 9999;
 
@@ -195,6 +199,7 @@ struct BenchOptions {
     pelt::bench::ReferenceCaseOptions reference;
     pelt::bench::BakeTradeoffOptions tradeoff;
     pelt::bench::RenderErrorOptions render_error;
+    pelt::bench::AnimatedCaseOptions animated;
 };
 
 // Nullopt after printing the usage for --help.
@@ -215,6 +220,7 @@ std::optional<BenchOptions> parse_options(const std::vector<std::string>& args) 
     });
     line.option("--rounds", [&o](const std::string& text) {
         o.render.rounds = pelt::samples::parse_count(text, 1, max_rounds, "--rounds");
+        o.animated.rounds = o.render.rounds;
         o.tradeoff.rounds = o.render.rounds;
         o.render_error.rounds = o.render.rounds;
     });
@@ -226,6 +232,7 @@ std::optional<BenchOptions> parse_options(const std::vector<std::string>& args) 
         o.render_error.csv_dir = o.tradeoff.csv_dir;
     });
     line.option("--images", o.reference.images);
+    line.list("--model", [&o](const std::string& text) { o.animated.models.push_back(text); });
     line.option("--sun", [&o](const std::string& text) {
         const std::vector<float> v =
             pelt::samples::parse_numbers(text, {3}, "--sun", "X,Y,Z, a finite non-zero direction");
@@ -288,6 +295,9 @@ std::string run_cases(const BenchOptions& o) {
     }
     if (named("zh-error")) {
         add(pelt::bench::run_zh_error_case(o.tradeoff), true);
+    }
+    if (named("animated")) {
+        add(pelt::bench::run_animated_case(o.animated), true);
     }
     for (const std::string& name : o.only) {
         if (pelt::bench::is_render_error_case(name)) {

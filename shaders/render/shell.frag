@@ -15,6 +15,7 @@
 #include "common/octahedral.h"
 #include "common/shading.h"
 #include "common/shell_interface.h"
+#include "common/tint.h"
 
 layout(constant_id = SHELL_SPEC_PASS) const int PASS = SHELL_PASS_SKIN;
 layout(constant_id = SHELL_SPEC_AXES) const int AXES = SHELL_AXES_OCT;
@@ -42,6 +43,7 @@ layout(binding = 1) uniform sampler2DArray density_texture;     // (density, g*_
 layout(binding = 2) uniform sampler2DArray coefficient_texture; // g*_l / s_l, four bands per texel
 layout(binding = 3) uniform sampler2DArray axis_texture;        // two octahedral axes or one unit vector
 layout(binding = 4) uniform sampler2DArray band_table;          // SHELL_EVAL_TABLE only
+layout(binding = 6) uniform sampler2DArray tint_texture;        // (value, hue) per voxel: the hairs' tint
 layout(binding = 5) uniform sampler2DArray base_color_texture;  // sRGB, layer 0: the draw's material (white without)
 layout(push_constant) uniform Push { ShellPush push; };
 
@@ -63,7 +65,7 @@ void main() {
     if (base.a < push.alpha_cutoff) {
         discard;
     }
-    const vec3 albedo = frame.albedo.rgb * base.rgb;
+    vec3 albedo = frame.albedo.rgb * base.rgb;
     const float level = float(in_level);
     float lobe_level = level; // the level whose lobes light the fragment
     const float z = float(push.levels);
@@ -168,6 +170,11 @@ void main() {
     // g*_0 of the lobes' level (the shell LOD may light the slab with another level than the one fetched).
     float g0 = (lobe_level == level ? density_g0.g : texture(density_texture, vec3(in_uv, lobe_level)).g) *
                storage_scale(0);
+    // The hairs' own colour variation (docs/bake.md "Tint") at the level whose lobes light the fragment
+    // (level 0 for the skin: the roots' colour). Bare skin has no hairs.
+    if ((push.surface & SHELL_SURFACE_BARE) == 0u) {
+        albedo = fur_tint(albedo, texture(tint_texture, vec3(in_uv, lobe_level)).rg);
+    }
     if (PASS == SHELL_PASS_SKIN && (push.surface & SHELL_SURFACE_BARE) != 0u) {
         // No fur above: the clamped cosine about the normal, whatever the fur textures hold.
         g0 = clamped_cosine_lobe(0);
