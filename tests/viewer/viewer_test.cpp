@@ -36,6 +36,7 @@
 #include "pelt/engine/shell_lod.h"
 #include "pelt/engine/shell_renderer.h"
 #include "pelt/gpu/context.h"
+#include "support/character_model.h"
 #include "support/child_process.h"
 
 extern char** environ;
@@ -294,6 +295,31 @@ TEST_F(Viewer, BadArgumentsNameTheOption) {
     const Outcome help = run(PELT_VIEWER, {"--help"});
     EXPECT_EQ(help.status, 0);
     EXPECT_TRUE(contains(help.out, "usage: pelt-viewer")) << help.out;
+}
+
+// Playback: two frames of a quarter second each from 0.25 s draw the pose at 0.75 s, the same image as
+// that time paused; time 0 is another pose. Validated.
+TEST_F(Viewer, AnimationAdvancesByTheFrameTime) {
+    pelt::test::write_character(dir_ / "tube.glb");
+    const Args common{"--validate", "--size",   "160x120",     "--fur", fur_file().string(),
+                      "--mesh",     "tube.glb", "--animation", "Bend"};
+    const auto shot = [&](const Args& extra, const std::string& name) {
+        Args args = common;
+        args.insert(args.end(), extra.begin(), extra.end());
+        args.insert(args.end(), {"--screenshot", name});
+        const Outcome run = run_windowed(args);
+        EXPECT_EQ(run.status, 0) << "stderr:\n" << run.err;
+        EXPECT_FALSE(contains(run.err, "validation")) << run.err;
+        return read_png(dir_ / name);
+    };
+    const Image8 played = shot({"--time", "0.25", "--frame-time", "0.25", "--frames", "2"}, "played.png");
+    const Image8 paused = shot({"--time", "0.75", "--paused", "--frames", "1"}, "paused.png");
+    const Image8 start = shot({"--time", "0", "--paused", "--frames", "1"}, "start.png");
+    EXPECT_EQ(played.pixels, paused.pixels);
+    EXPECT_NE(played.pixels, start.pixels);
+    const Outcome bad = run(PELT_VIEWER, {"--mesh", "torus", "--animation", "Walk"});
+    EXPECT_EQ(bad.status, exit_usage) << bad.err;
+    EXPECT_TRUE(contains(bad.err, "--animation needs a glTF model")) << bad.err;
 }
 
 } // namespace
