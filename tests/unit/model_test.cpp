@@ -286,5 +286,42 @@ TEST(Character, RefusalsNameTheCulprit) {
     EXPECT_NE(e.find("strictly increasing"), std::string::npos) << e;
 }
 
+TEST(Character, TextureTransformAndSetAreAppliedPerVertex) {
+    const ScratchDir dir;
+    GltfBuilder b;
+    const int positions = b.add_vec3({{0, 0, 0}, {1, 0, 0}, {0, 1, 0}});
+    const int uv0 = b.add_vec2({{0, 0}, {1, 0}, {0, 1}});
+    const int uv1 = b.add_vec2({{0.5f, 0.5f}, {0.25f, 0.5f}, {0.5f, 0.75f}});
+    b.add_node({{"mesh", b.add_mesh({{"attributes",
+                                      {{"POSITION", positions}, {"TEXCOORD_0", uv0}, {"TEXCOORD_1", uv1}}},
+                                     {"material", 0}},
+                                    "tri")}});
+    b.json()["images"] = nlohmann::json::array();
+    b.add_png_image(1, 1, {255, 255, 255, 255});
+    b.json()["textures"] = nlohmann::json::array({{{"source", 0}}});
+    // uv' = T R S uv of TEXCOORD_1: scale (2, 1), then KHR_texture_transform's rotation [cos sin; -sin cos]
+    // by a quarter turn, then offset (0.5, 0): (u, v) -> (0.5 + v, -2u).
+    b.json()["materials"] = nlohmann::json::array(
+        {{{"pbrMetallicRoughness",
+           {{"baseColorTexture",
+             {{"index", 0},
+              {"texCoord", 1},
+              {"extensions",
+               {{"KHR_texture_transform",
+                 {{"offset", {0.5, 0.0}}, {"scale", {2.0, 1.0}}, {"rotation", kPi / 2}}}}}}}}}}});
+    const engine::Model model = engine::load_model(b.write_gltf(dir.path() / "transformed.gltf"));
+    ASSERT_EQ(model.mesh.color_uvs.size(), 3u);
+    const std::vector<glm::vec2> set1{{0.5f, 0.5f}, {0.25f, 0.5f}, {0.5f, 0.75f}};
+    for (size_t i = 0; i < 3; ++i) {
+        const glm::vec2 scaled(2.0f * set1[i].x, set1[i].y);
+        // rotation r: (x, y) -> (x cos r + y sin r, -x sin r + y cos r); at r = pi / 2: (y, -x).
+        const glm::vec2 expected = glm::vec2(scaled.y, -scaled.x) + glm::vec2(0.5f, 0.0f);
+        EXPECT_NEAR(model.mesh.color_uvs[i].x, expected.x, 1e-6f) << i;
+        EXPECT_NEAR(model.mesh.color_uvs[i].y, expected.y, 1e-6f) << i;
+        EXPECT_EQ(model.mesh.uvs[i], glm::vec2(std::vector<glm::vec2>{{0, 0}, {1, 0}, {0, 1}}[i]))
+            << "the fur keeps set 0";
+    }
+}
+
 } // namespace
 } // namespace pelt::test
