@@ -103,6 +103,12 @@ void check_reference_inputs(const ReferenceScene& scene, const bake::BakeResult&
     for (const float rho : bake.density) {
         require(std::isfinite(rho) && rho >= 0.0f, "the bake's density must be finite and >= 0");
     }
+    require(!bake.has_tint() || bake.tint.size() == 2 * bake.config.voxel_count(),
+            "the bake's tint has " + std::to_string(bake.tint.size()) + " floats, volume.size needs " +
+                std::to_string(2 * bake.config.voxel_count()) + " (or none)");
+    for (const float t : bake.tint) {
+        require(std::isfinite(t), "the bake's tint must be finite");
+    }
     require(std::isfinite(scene.fur_length) && scene.fur_length > 0.0f, "fur_length must be finite and > 0");
     require(std::isfinite(scene.tiling.x) && std::isfinite(scene.tiling.y) && scene.tiling.x > 0.0f &&
                 scene.tiling.y > 0.0f,
@@ -184,6 +190,7 @@ ReferenceRenderer::ReferenceRenderer(const ReferenceScene& scene, const bake::Ba
     size_z_ = volume.size[2];
     const ReferenceSurface& s = scene.surface;
     density_ = bake.density;
+    tint_ = bake.tint;
     cell_ = glm::dvec3(double(volume.tile) / size_x_, double(volume.tile) / size_y_,
                        double(volume.height) / size_z_);
     height_ = volume.height;
@@ -725,7 +732,6 @@ RaySample ReferenceRenderer::trace(glm::dvec3 origin, glm::dvec3 direction, doub
         return trace_shells(origin, direction, t_min, t_max);
     }
     RaySample out;
-    const glm::dvec3 albedo(scene_.albedo);
     std::vector<Interval> list;
     intervals(origin, direction, t_min, t_max, true, list);
     const double step = options_.step;
@@ -765,7 +771,9 @@ RaySample ReferenceRenderer::trace(glm::dvec3 origin, glm::dvec3 direction, doub
             }
             if (tau > 0.0) {
                 const glm::dvec3 x = origin + (t + c.centroid * (te - t)) * direction;
-                radiance += transmittance * -std::expm1(-tau) * albedo * incident(x, false);
+                const glm::dvec3 q = q0 + c.centroid * (q1 - q0); // x on the volume chord
+                radiance +=
+                    transmittance * -std::expm1(-tau) * albedo_at(q, level_of(q.z)) * incident(x, false);
                 transmittance *= std::exp(-tau);
             }
             if (stretch < 0.5 * step && tau < 0.5 * max_tau) {
@@ -785,7 +793,7 @@ RaySample ReferenceRenderer::trace(glm::dvec3 origin, glm::dvec3 direction, doub
         }
         if (interval.ends_on_skin) {
             const glm::dvec3 skin = origin + interval.t1 * direction;
-            radiance += transmittance * albedo * incident(skin, true);
+            radiance += transmittance * albedo_at(volume_point(shell_point(skin)), 0) * incident(skin, true);
             transmittance = 0.0;
             out.hit_skin = true;
             break;
@@ -796,8 +804,9 @@ RaySample ReferenceRenderer::trace(glm::dvec3 origin, glm::dvec3 direction, doub
     return out;
 }
 
-// The density of `level` at volume point (x, y), bilinear with wrap (the shells' texture sampling).
-double ReferenceRenderer::density_at(double x, double y, uint32_t level) const {
+// The bilinear sample of a level at volume point (x, y): between texel centres, wrapping in x and y (the
+// shells' REPEAT sampler).
+ReferenceRenderer::Texels ReferenceRenderer::texels(double x, double y) const {
     const double cx = x / cell_.x - 0.5;
     const double cy = y / cell_.y - 0.5;
     const double fx0 = std::floor(cx);
@@ -806,12 +815,48 @@ double ReferenceRenderer::density_at(double x, double y, uint32_t level) const {
     const int iy = wrap(int(fy0), int(size_y_));
     const int ix1 = ix + 1 == int(size_x_) ? 0 : ix + 1;
     const int iy1 = iy + 1 == int(size_y_) ? 0 : iy + 1;
+    return {size_t(iy) * size_x_ + ix,
+            size_t(iy) * size_x_ + ix1,
+            size_t(iy1) * size_x_ + ix,
+            size_t(iy1) * size_x_ + ix1,
+            cx - fx0,
+            cy - fy0};
+}
+
+// The density of `level` at volume point (x, y), bilinear with wrap (the shells' texture sampling).
+double ReferenceRenderer::density_at(double x, double y, uint32_t level) const {
+    const Texels t = texels(x, y);
     const float* d = density_.data() + size_t(level) * size_y_ * size_x_;
-    const double fx = cx - fx0;
-    const double fy = cy - fy0;
-    const double bottom = d[size_t(iy) * size_x_ + ix] * (1.0 - fx) + d[size_t(iy) * size_x_ + ix1] * fx;
-    const double top = d[size_t(iy1) * size_x_ + ix] * (1.0 - fx) + d[size_t(iy1) * size_x_ + ix1] * fx;
-    return bottom * (1.0 - fy) + top * fy;
+    const double bottom = d[t.i00] * (1.0 - t.fx) + d[t.i10] * t.fx;
+    const double top = d[t.i01] * (1.0 - t.fx) + d[t.i11] * t.fx;
+    return bottom * (1.0 - t.fy) + top * t.fy;
+}
+
+// The tint of `level` at volume point (x, y), sampled as the density: the tint texture's layer `level`
+// through the density's sampler.
+glm::dvec2 ReferenceRenderer::tint_at(double x, double y, uint32_t level) const {
+    if (tint_.empty()) {
+        return {1.0, 0.0};
+    }
+    const Texels t = texels(x, y);
+    const float* d = tint_.data() + 2 * size_t(level) * size_y_ * size_x_;
+    const auto texel = [&](size_t i) { return glm::dvec2(d[2 * i], d[2 * i + 1]); };
+    const glm::dvec2 bottom = texel(t.i00) * (1.0 - t.fx) + texel(t.i10) * t.fx;
+    const glm::dvec2 top = texel(t.i01) * (1.0 - t.fx) + texel(t.i11) * t.fx;
+    return bottom * (1.0 - t.fy) + top * t.fy;
+}
+
+// fur_tint of the scene's albedo by the tint at q, in float as the shader computes it. Without a tint the
+// albedo is returned untouched, so that an untinted bake renders exactly as before tints existed.
+glm::dvec3 ReferenceRenderer::albedo_at(glm::dvec3 q, uint32_t level) const {
+    if (tint_.empty()) {
+        return glm::dvec3(scene_.albedo);
+    }
+    return glm::dvec3(shader::fur_tint(scene_.albedo, glm::vec2(tint_at(q.x, q.y, level))));
+}
+
+uint32_t ReferenceRenderer::level_of(double z) const {
+    return uint32_t(std::clamp(std::floor(z / cell_.z), 0.0, double(size_z_ - 1)));
 }
 
 // The shell diagnostic (ReferenceOptions::shells): the shell renderer's slicing and opacity, exact light.
@@ -835,7 +880,6 @@ RaySample ReferenceRenderer::trace_shells(glm::dvec3 origin, glm::dvec3 directio
         return disc > 0.0 ? -b - std::sqrt(disc) : kInfinity;
     };
     RaySample out;
-    const glm::dvec3 albedo(scene_.albedo);
     const double skin = enter(0.0);
     const double t_end = std::min(t_max, skin);
     double transmittance = 1.0;
@@ -862,7 +906,7 @@ RaySample ReferenceRenderer::trace_shells(glm::dvec3 origin, glm::dvec3 directio
         }
         if (alpha > 0.0) {
             const glm::dvec3 x = world_point(s.u, s.v, (level + 0.5) / size_z_);
-            radiance += transmittance * alpha * albedo * incident(x, false);
+            radiance += transmittance * alpha * albedo_at(q, level) * incident(x, false);
             transmittance *= 1.0 - alpha;
         }
     }
@@ -870,7 +914,8 @@ RaySample ReferenceRenderer::trace_shells(glm::dvec3 origin, glm::dvec3 directio
         out.covered = true;
         out.hit_skin = true;
         const ShellPoint s = shell_point(origin + skin * direction);
-        radiance += transmittance * albedo * incident(world_point(s.u, s.v, 0.5 / size_z_), false);
+        radiance += transmittance * albedo_at(volume_point(s), 0) *
+                    incident(world_point(s.u, s.v, 0.5 / size_z_), false);
         transmittance = 0.0;
     }
     out.radiance = radiance + transmittance * glm::dvec3(scene_.background);

@@ -6,7 +6,8 @@
 // sample is the integral of the unprojected sources (directional lights and an environment map) times the
 // transmittance along the exact straight light ray through the same medium, T = exp(-r sum rho l)
 // (docs/bake.md "Stage 2"), with no SH truncation, no lobe fit and no shell slicing; the samples are
-// composited front to back with the medium's opacity over the opaque skin. Slow by design (seconds for a
+// composited front to back with the medium's opacity over the opaque skin. The albedo is tinted per hair by
+// the bake's tint where it has one (fur_tint, as the shells apply it). Slow by design (seconds for a
 // thumbnail, minutes for a full image), multi-threaded.
 //
 // Only the built-in meshes (make_plane, make_sphere, make_torus) are supported: their shell space has a
@@ -69,7 +70,7 @@ struct ReferenceScene {
     glm::mat4 view_projection{1.0f};     // world -> Vulkan clip space (y down, depth 0..1), as Frame's
     float fur_length = 0.1f;             // Frame::fur_length (the model matrix is the identity)
     glm::vec2 tiling{1.0f};              // Frame::tiling
-    glm::vec3 albedo = default_albedo(); // Frame::albedo
+    glm::vec3 albedo = default_albedo(); // Frame::albedo, tinted per voxel by the bake's tint if it has one
     ReferenceLighting lighting;
     glm::vec4 background{0.02f, 0.02f, 0.025f, 1.0f}; // opaque, as `pelt render`'s
 };
@@ -177,7 +178,22 @@ private:
     double march_depth(glm::dvec3 o, glm::dvec3 d, double t0, double t1, double limit) const;
     double transmittance_impl(glm::dvec3 p, glm::dvec3 w, bool on_skin, bool exact_plane) const;
     RaySample trace_shells(glm::dvec3 origin, glm::dvec3 direction, double t_min, double t_max) const;
+    // The four texels (indices within a level) and weights of the bilinear sample at volume point (x, y),
+    // wrapping: the shells' sampling of the density and tint textures.
+    struct Texels {
+        size_t i00, i10, i01, i11;
+        double fx, fy;
+    };
+    Texels texels(double x, double y) const;
     double density_at(double x, double y, uint32_t level) const;
+    // The bake's tint (value, hue) of `level` at volume point (x, y), sampled as density_at; exactly (1, 0)
+    // for a bake without tint.
+    glm::dvec2 tint_at(double x, double y, uint32_t level) const;
+    // The scene's albedo tinted by the tint of `level` at volume point q (fur_tint, shaders/common/tint.h);
+    // the albedo itself for a bake without tint.
+    glm::dvec3 albedo_at(glm::dvec3 q, uint32_t level) const;
+    // The level containing volume height z: floor(z / cell), clamped to 0 .. Z - 1.
+    uint32_t level_of(double z) const;
 
     ReferenceScene scene_;
     ReferenceOptions options_;
@@ -191,6 +207,7 @@ private:
     bool empty_ = false;      // every density 0
     int top_empty_level_ = 0; // the levels from this one up hold no density
     std::vector<float> density_;
+    std::vector<float> tint_;                // (value, hue) per voxel; empty: neutral
     std::vector<glm::dvec3> env_directions_; // Fibonacci directions with non-zero radiance
     std::vector<glm::dvec3> env_radiance_;   // their radiance times 4 pi / N
     std::vector<glm::dvec3> light_directions_;
