@@ -40,6 +40,8 @@ struct Timings {
     std::vector<double> shells_ms;
     std::vector<double> frame_ms;        // wall: skinning submission + frame submission
     std::vector<double> static_frame_ms; // wall: the rest pose, no skinning
+    std::vector<double> skinning_wall_ms; // wall: the skinning's submission alone
+    std::vector<double> empty_wall_ms;    // wall: an empty submission, the floor of any submission
 };
 
 // One table row per model: the first animation at `rounds` times spread over its cycle, each frame
@@ -86,8 +88,12 @@ std::string model_row(const gpu::Context& ctx, const std::string& path, const en
         auto start = std::chrono::steady_clock::now();
         ctx.submit_and_wait(
             [&](VkCommandBuffer cmd) { skinner.record(cmd, skinned, palette, &skinning_timer); });
+        t.skinning_wall_ms.push_back(ms_since(start));
         engine::render_offscreen(ctx, renderer, target, skinned, fur, frame, background, timers);
         t.frame_ms.push_back(ms_since(start));
+        start = std::chrono::steady_clock::now();
+        ctx.submit_and_wait([](VkCommandBuffer) {});
+        t.empty_wall_ms.push_back(ms_since(start));
         t.skinning_ms.push_back(skinning_timer.last_ms());
         t.skin_ms.push_back(skin_timer.last_ms());
         t.shells_ms.push_back(shells_timer.last_ms());
@@ -98,10 +104,14 @@ std::string model_row(const gpu::Context& ctx, const std::string& path, const en
     const double skinning = median(t.skinning_ms);
     const double shells = median(t.shells_ms);
     std::ostringstream row;
+    const double skinning_wall = median(t.skinning_wall_ms);
+    const double floor = median(t.empty_wall_ms);
     row << "| " << std::filesystem::path(path).filename().string() << " '" << a.name << "' | "
         << model.mesh.positions.size() << " | " << model.joints.size() << " | " << fixed(1000.0 * skinning, 1)
-        << " | " << fixed(median(t.skin_ms), 2) << " | " << fixed(shells, 2) << " | "
-        << fixed(100.0 * skinning / shells, 2) << "% | " << fixed(median(t.frame_ms), 1) << " | "
+        << " | " << fixed(skinning_wall, 3) << " | " << fixed(floor, 3) << " | "
+        << fixed(skinning_wall / floor, 2) << "x | " << fixed(median(t.skin_ms), 2) << " | " << fixed(shells, 2)
+        << " | " << fixed(100.0 * (skinning_wall - floor) / shells, 2) << "% | " << fixed(median(t.frame_ms), 1)
+        << " | "
         << fixed(median(t.static_frame_ms), 1) << " | "
         << fixed(median(t.frame_ms) / median(t.static_frame_ms), 2) << "x |\n";
     return row.str();
@@ -123,11 +133,14 @@ std::string run_animated_case(const AnimatedCaseOptions& o) {
     md << "Device: " << ctx->device_name() << ". Each model's first animation at " << o.rounds
        << " times across its cycle, default fur, " << o.shells << " shells, " << o.width << "x" << o.height
        << ", default camera on the rest pose; medians. Skinning: GPU timestamps of the dispatch; skin and "
-          "shells: of the passes; frame: wall time of the skinning's and the frame's submissions; static "
-          "frame: the same frame of the rest pose with no skinning pass.\n\n";
-    md << "| model, animation | vertices | joints | skinning GPU us | skin pass ms | shell pass ms | "
-          "skinning / shells | frame ms | static frame ms | frame / static |\n";
-    md << "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+          "shells: of the passes; skinning wall: its submission alone, submit to completion, against the floor, "
+          "an empty submission's; (skinning wall - floor) / shells: what the pass adds per frame against the "
+          "shell pass; frame: wall time of the skinning's and the frame's submissions; static frame: the same "
+          "frame of the rest pose with no skinning pass.\n\n";
+    md << "| model, animation | vertices | joints | skinning GPU us | skinning wall ms | empty submit ms | "
+          "skinning / floor | skin pass ms | shell pass ms | (skinning - floor) / shells | frame ms | "
+          "static frame ms | frame / static |\n";
+    md << "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
     for (const std::string& model : o.models) {
         md << model_row(*ctx, model, fur, o);
     }
