@@ -200,8 +200,13 @@ MeshGpu::MeshGpu(const gpu::Context& ctx, const Mesh& mesh, std::span<const glm:
     // Texture 0 is white: the base colour of draws without a texture.
     const auto add_texture = [&](uint32_t width, uint32_t height, std::span<const uint8_t> rgba,
                                  const gpu::SamplerDesc& sampler, const std::string& name) {
-        gpu::Image image(
-            ctx, {.width = width, .height = height, .format = VK_FORMAT_R8G8B8A8_SRGB, .name = name.c_str()});
+        gpu::Image image(ctx, {.width = width,
+                               .height = height,
+                               .mip_levels = sampler.mipmaps ? gpu::mip_chain_length(width, height) : 1,
+                               .format = VK_FORMAT_R8G8B8A8_SRGB,
+                               .usage = VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT |
+                                        VK_IMAGE_USAGE_TRANSFER_SRC_BIT,
+                               .name = name.c_str()});
         gpu::upload_image(ctx, image, std::as_bytes(rgba), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
         textures_.push_back(std::move(image));
         samplers_.emplace_back(ctx, sampler);
@@ -214,10 +219,12 @@ MeshGpu::MeshGpu(const gpu::Context& ctx, const Mesh& mesh, std::span<const glm:
                         " bytes for " + std::to_string(t.width) + "x" + std::to_string(t.height) +
                         " RGBA8 texels");
         }
-        // Mip levels are not generated yet: minification samples the one level (docs/characters.md).
+        // The full mip chain, blitted from level 0 in linear light, when the sampler minifies between
+        // levels (glTF's *_MIPMAP_* filters, or none given).
         add_texture(t.width, t.height, t.rgba,
                     {.magnify = filter(t.magnify),
                      .minify = filter(t.minify),
+                     .mipmaps = t.mipmaps,
                      .address_u = address_mode(t.wrap_u),
                      .address_v = address_mode(t.wrap_v),
                      .name = "base colour sampler"},

@@ -53,7 +53,8 @@ VkImageMemoryBarrier2 image_barrier(const Image& image, VkPipelineStageFlags2 sr
                                     VkAccessFlags2 src_access, VkPipelineStageFlags2 dst_stage,
                                     VkAccessFlags2 dst_access, VkImageLayout old_layout,
                                     VkImageLayout new_layout) {
-    return image_barrier(image.handle(), {format_aspect(image.format()), 0, 1, 0, image.layers()}, src_stage,
+    return image_barrier(image.handle(),
+                         {format_aspect(image.format()), 0, image.mip_levels(), 0, image.layers()}, src_stage,
                          src_access, dst_stage, dst_access, old_layout, new_layout);
 }
 

@@ -170,19 +170,44 @@ void check_image_size(const Context& ctx, const ImageDesc& desc) {
 
 } // namespace
 
+uint32_t mip_chain_length(uint32_t width, uint32_t height) {
+    uint32_t levels = 1;
+    for (uint32_t side = std::max(width, height); side > 1; side /= 2) {
+        ++levels;
+    }
+    return levels;
+}
+
 Image::Image(const Context& ctx, const ImageDesc& desc)
-    : format_(desc.format), width_(desc.width), height_(desc.height), layers_(desc.layers) {
+    : format_(desc.format), width_(desc.width), height_(desc.height), layers_(desc.layers),
+      mip_levels_(desc.mip_levels) {
+    if (desc.mip_levels < 1 || desc.mip_levels > mip_chain_length(desc.width, desc.height)) {
+        throw Error(std::string("image \"") + desc.name + "\": " + std::to_string(desc.mip_levels) +
+                    " mip levels; a " + std::to_string(desc.width) + " x " + std::to_string(desc.height) +
+                    " image has 1 .. " + std::to_string(mip_chain_length(desc.width, desc.height)));
+    }
     format_texel_size(desc.format); // refuses formats whose byte layout we do not know
     check_image_size(ctx, desc);
     require_format_features(ctx, desc.format, features_for_usage(desc.usage),
                             (std::string("image \"") + desc.name + "\"").c_str());
+    if (desc.mip_levels > 1) {
+        // upload_image builds the chain by linear blits.
+        require_format_features(ctx, desc.format,
+                                VK_FORMAT_FEATURE_BLIT_SRC_BIT | VK_FORMAT_FEATURE_BLIT_DST_BIT |
+                                    VK_FORMAT_FEATURE_SAMPLED_IMAGE_FILTER_LINEAR_BIT,
+                                (std::string("image \"") + desc.name + "\" (mip chain)").c_str());
+        if (!(desc.usage & VK_IMAGE_USAGE_TRANSFER_SRC_BIT) || !(desc.usage & VK_IMAGE_USAGE_TRANSFER_DST_BIT)) {
+            throw Error(std::string("image \"") + desc.name +
+                        "\": a mip chain is built by blits and needs TRANSFER_SRC and TRANSFER_DST usage");
+        }
+    }
     const VkDevice device = ctx.device();
 
     VkImageCreateInfo info{VK_STRUCTURE_TYPE_IMAGE_CREATE_INFO};
     info.imageType = VK_IMAGE_TYPE_2D;
     info.format = desc.format;
     info.extent = {desc.width, desc.height, 1};
-    info.mipLevels = 1;
+    info.mipLevels = desc.mip_levels;
     info.arrayLayers = desc.layers;
     info.samples = VK_SAMPLE_COUNT_1_BIT;
     info.tiling = VK_IMAGE_TILING_OPTIMAL;
@@ -208,7 +233,7 @@ Image::Image(const Context& ctx, const ImageDesc& desc)
         view.image = image_.get();
         view.viewType = VK_IMAGE_VIEW_TYPE_2D_ARRAY;
         view.format = desc.format;
-        view.subresourceRange = {format_aspect(desc.format), 0, 1, 0, desc.layers};
+        view.subresourceRange = {format_aspect(desc.format), 0, desc.mip_levels, 0, desc.layers};
         view_ = create_owned(vkCreateImageView, device, view, "vkCreateImageView");
         ctx.set_name(view_.get(), desc.name);
     }
@@ -224,6 +249,43 @@ VkBufferImageCopy whole_image_copy(const Image& image) {
     region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, image.layers()};
     region.imageExtent = {image.width(), image.height(), 1};
     return region;
+}
+
+} // namespace
+
+namespace {
+
+// Levels 1.. of `image` (all in TRANSFER_DST_OPTIMAL, level 0 just written), each blitted from the one
+// above with a linear filter; every level is left in TRANSFER_DST_OPTIMAL with its writes done by BLIT.
+void record_mip_chain(VkCommandBuffer cmd, const Image& image) {
+    const VkImageAspectFlags aspect = format_aspect(image.format());
+    int32_t width = int32_t(image.width());
+    int32_t height = int32_t(image.height());
+    for (uint32_t level = 1; level < image.mip_levels(); ++level) {
+        const VkImageSubresourceRange source{aspect, level - 1, 1, 0, image.layers()};
+        // The level above, written by the copy or the previous blit, becomes the blit's source.
+        pipeline_barrier(cmd, image_barrier(image.handle(), source,
+                                            VK_PIPELINE_STAGE_2_COPY_BIT | VK_PIPELINE_STAGE_2_BLIT_BIT,
+                                            VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_BLIT_BIT,
+                                            VK_ACCESS_2_TRANSFER_READ_BIT, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
+                                            VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL));
+        const int32_t next_width = std::max(1, width / 2);
+        const int32_t next_height = std::max(1, height / 2);
+        VkImageBlit blit{};
+        blit.srcSubresource = {aspect, level - 1, 0, image.layers()};
+        blit.srcOffsets[1] = {width, height, 1};
+        blit.dstSubresource = {aspect, level, 0, image.layers()};
+        blit.dstOffsets[1] = {next_width, next_height, 1};
+        vkCmdBlitImage(cmd, image.handle(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, image.handle(),
+                       VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &blit, VK_FILTER_LINEAR);
+        // Back to TRANSFER_DST, so that one final barrier moves every level to the readers' layout.
+        pipeline_barrier(cmd, image_barrier(image.handle(), source, VK_PIPELINE_STAGE_2_BLIT_BIT,
+                                            VK_ACCESS_2_NONE, VK_PIPELINE_STAGE_2_BLIT_BIT, VK_ACCESS_2_NONE,
+                                            VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
+                                            VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL));
+        width = next_width;
+        height = next_height;
+    }
 }
 
 } // namespace
@@ -247,16 +309,21 @@ void upload_image(const Context& ctx, Image& image, std::span<const std::byte> d
     ctx.submit_and_wait([&](VkCommandBuffer cmd) {
         // From UNDEFINED the old contents are discarded, but earlier users of the image (a previous
         // upload, shaders sampling it) must still finish before the transition writes it.
-        pipeline_barrier(cmd, image_barrier(image, image.last_stage(), image.last_access(),
-                                            VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
-                                            VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL));
+        // The levels below 0 are written by the mip chain's blits.
+        const VkPipelineStageFlags2 writers =
+            VK_PIPELINE_STAGE_2_COPY_BIT | (image.mip_levels() > 1 ? VK_PIPELINE_STAGE_2_BLIT_BIT : 0);
+        pipeline_barrier(cmd, image_barrier(image, image.last_stage(), image.last_access(), writers,
+                                            VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
+                                            VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL));
         const VkBufferImageCopy region = whole_image_copy(image);
         vkCmdCopyBufferToImage(cmd, staging.handle(), image.handle(), VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1,
                                &region);
+        record_mip_chain(cmd, image);
         // The readers are recorded in later submissions; this barrier makes the copy visible to them.
-        pipeline_barrier(cmd, image_barrier(image, VK_PIPELINE_STAGE_2_COPY_BIT,
-                                            VK_ACCESS_2_TRANSFER_WRITE_BIT, use.stage, use.access,
-                                            VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, final_layout));
+        const VkPipelineStageFlags2 written = image.mip_levels() > 1 ? VK_PIPELINE_STAGE_2_BLIT_BIT
+                                                                      : VK_PIPELINE_STAGE_2_COPY_BIT;
+        pipeline_barrier(cmd, image_barrier(image, written, VK_ACCESS_2_TRANSFER_WRITE_BIT, use.stage,
+                                            use.access, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, final_layout));
     });
     image.set_state(final_layout, use.stage, use.access);
 }
@@ -310,13 +377,13 @@ Sampler::Sampler(const Context& ctx, const SamplerDesc& desc) {
     VkSamplerCreateInfo info{VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO};
     info.magFilter = desc.magnify;
     info.minFilter = desc.minify;
-    info.mipmapMode = VK_SAMPLER_MIPMAP_MODE_NEAREST;
+    info.mipmapMode = desc.mipmaps ? VK_SAMPLER_MIPMAP_MODE_LINEAR : VK_SAMPLER_MIPMAP_MODE_NEAREST;
     // Array layers are not addressed by W.
     info.addressModeU = desc.address_u;
     info.addressModeV = desc.address_v;
     info.addressModeW = desc.address_u;
     info.minLod = 0.0f;
-    info.maxLod = 0.0f;
+    info.maxLod = desc.mipmaps ? VK_LOD_CLAMP_NONE : 0.0f;
     info.anisotropyEnable = VK_FALSE;
     sampler_ = create_owned(vkCreateSampler, ctx.device(), info, "vkCreateSampler");
     ctx.set_name(sampler_.get(), desc.name);

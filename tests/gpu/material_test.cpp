@@ -2,6 +2,7 @@
 // meshes the tests build themselves: the base colour colours skin and fur, an alpha mask cuts both, a
 // double-sided skin shows from behind, a primitive without TEXCOORD_0 is bare skin, and a grooming map of
 // length 0 (or density 0) leaves exactly the skin.
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -174,6 +175,48 @@ TEST_F(MaterialTest, GroomingMapOfZeroLengthOrDensityLeavesTheSkin) {
     const engine::MeshGpu half(ctx(), mesh);
     EXPECT_GT(half.draws()[0].fur_index_count, 0u);
     EXPECT_LT(half.draws()[0].fur_index_count, half.draws()[0].index_count);
+}
+
+// A 256 x 256 texture of random black and white texels on a plane seen small (about six texels a pixel):
+// with the mip chain (glTF's default minification, LINEAR_MIPMAP_LINEAR) every pixel averages many texels
+// to a near-even grey; sampling level 0 alone picks a few, so pixels scatter between dark and light.
+TEST_F(MaterialTest, MipmappedTexturesAverageWhatTheyMinify) {
+    engine::Mesh plane = engine::make_plane(1.0f, 2);
+    engine::Texture stripes;
+    stripes.width = stripes.height = 256;
+    uint32_t state = 12345u;
+    for (uint32_t i = 0; i < 256u * 256u; ++i) {
+        state = state * 1664525u + 1013904223u; // Numerical Recipes' LCG: any fixed noise does
+        const uint8_t v = (state >> 31) != 0 ? 255 : 0;
+        stripes.rgba.insert(stripes.rgba.end(), {v, v, v, 255});
+    }
+    plane.textures.push_back(stripes);
+    plane.materials.push_back({"stripes", 0});
+    plane.submeshes.push_back({"plane", 0, uint32_t(plane.indices.size()), 0, true});
+    // A bright base colour (the test's fur lights the skin dimly): the texture's contrast is then many
+    // 8-bit steps.
+    plane.colors.assign(plane.positions.size(), glm::vec4(8.0f, 8.0f, 8.0f, 1.0f));
+    const auto spread = [&](bool mipmaps) {
+        plane.textures[0].mipmaps = mipmaps;
+        const Image image = render(plane, 0);
+        // The spread of the red channel over the covered pixels.
+        const double mean = image.mean(0);
+        double sum = 0.0;
+        size_t n = 0;
+        for (size_t p = 0; p + 3 < image.rgba.size(); p += 4) {
+            if (image.rgba[p + 3] != std::byte{0}) {
+                const double d = double(image.rgba[p]) - mean;
+                sum += d * d;
+                ++n;
+            }
+        }
+        EXPECT_GT(n, size_t(kSize * kSize / 10));
+        return std::sqrt(sum / double(n));
+    };
+    const double mipmapped = spread(true);
+    const double aliased = spread(false);
+    EXPECT_LT(mipmapped, 0.25 * aliased) << "standard deviation " << mipmapped << " with mips, " << aliased
+                                         << " without";
 }
 
 } // namespace

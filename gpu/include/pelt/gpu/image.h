@@ -23,11 +23,16 @@ uint32_t format_texel_size(VkFormat format);
 void require_format_features(const Context& ctx, VkFormat format, VkFormatFeatureFlags features,
                              const char* what);
 
+// The levels of a full mip chain down to 1 x 1: floor(log2(max(width, height))) + 1.
+uint32_t mip_chain_length(uint32_t width, uint32_t height);
+
 // What an Image is; the defaults make a one-layer sampled RGBA8 texture filled by upload_image.
 struct ImageDesc {
     uint32_t width = 1;
     uint32_t height = 1;
     uint32_t layers = 1;
+    // 1, or up to mip_chain_length(width, height): upload_image fills level 0 and builds the others from it.
+    uint32_t mip_levels = 1;
     VkFormat format = VK_FORMAT_R8G8B8A8_UNORM;
     VkImageUsageFlags usage = VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT;
     // Memory outside the device's local heap is accepted when the device has none for the image (the
@@ -53,8 +58,9 @@ public:
     uint32_t width() const { return width_; }
     uint32_t height() const { return height_; }
     uint32_t layers() const { return layers_; }
+    uint32_t mip_levels() const { return mip_levels_; }
     VkExtent2D extent() const { return {width_, height_}; }
-    // Tightly packed texel bytes of all layers (what upload_image takes and read_image returns).
+    // Tightly packed texel bytes of all layers of level 0 (what upload_image takes and read_image returns).
     VkDeviceSize byte_size() const {
         return VkDeviceSize(width_) * height_ * layers_ * format_texel_size(format_);
     }
@@ -78,13 +84,16 @@ private:
     uint32_t width_ = 0;
     uint32_t height_ = 0;
     uint32_t layers_ = 0;
+    uint32_t mip_levels_ = 1;
     VkImageLayout layout_ = VK_IMAGE_LAYOUT_UNDEFINED;
     VkPipelineStageFlags2 stage_ = VK_PIPELINE_STAGE_2_NONE;
     VkAccessFlags2 access_ = VK_ACCESS_2_NONE;
 };
 
 // Fills every layer of `image` with `data` (layer-major, tightly packed, image.byte_size() bytes) through a
-// staging buffer and leaves it in `final_layout`: SHADER_READ_ONLY_OPTIMAL (visible to fragment and compute
+// staging buffer, builds its further mip levels by linear blits each from the one above (sRGB formats are
+// filtered in linear light, as vkCmdBlitImage does for them; the image needs TRANSFER_SRC usage and a
+// format that blits with linear filtering), and leaves it in `final_layout`: SHADER_READ_ONLY_OPTIMAL (visible to fragment and compute
 // shader sampling), TRANSFER_SRC_OPTIMAL or GENERAL (compute storage access). Waits for the device. The
 // old contents are discarded. Throws pelt::Error naming the image for a wrong size or another layout.
 void upload_image(const Context& ctx, Image& image, std::span<const std::byte> data,
@@ -99,6 +108,7 @@ void read_image(const Context& ctx, Image& image, std::span<std::byte> out);
 struct SamplerDesc {
     VkFilter magnify = VK_FILTER_LINEAR;
     VkFilter minify = VK_FILTER_LINEAR;
+    bool mipmaps = false; // trilinear over every mip level (else level 0 only)
     VkSamplerAddressMode address_u = VK_SAMPLER_ADDRESS_MODE_REPEAT;
     VkSamplerAddressMode address_v = VK_SAMPLER_ADDRESS_MODE_REPEAT;
     const char* name = "sampler";
