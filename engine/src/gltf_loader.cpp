@@ -76,14 +76,15 @@ struct Loader {
     std::vector<int32_t> rigid_joint;
     // File material index -> index in out.mesh.materials (-1: not added yet).
     std::vector<int32_t> material_index;
-    std::vector<int32_t> texture_index; // file image index -> out.mesh.textures
+    std::vector<int32_t> texture_index; // file texture index -> out.mesh.textures (-1: not decoded yet)
+    std::vector<glm::mat4> rest_world;  // out.nodes' world matrices in the rest pose (read_scene)
 
     Loader(const tinygltf::Model& model, std::string name) : gltf(model), file(std::move(name)) {
         node_index.assign(gltf.nodes.size(), -1);
         skin_base.assign(gltf.skins.size(), -1);
         rigid_joint.assign(gltf.nodes.size(), -1);
         material_index.assign(gltf.materials.size(), -1);
-        texture_index.assign(gltf.images.size(), -1);
+        texture_index.assign(gltf.textures.size(), -1);
     }
 
     std::string node_name(int i) const {
@@ -424,8 +425,7 @@ void Loader::read_influences(Mesh& part, const tinygltf::Primitive& primitive, i
         }
         // A mirroring rest transform would turn the triangles clockwise (glTF 2.0 3.7.2.1): two corners
         // of each are swapped, and the skinning negates the handedness where the matrix mirrors.
-        const Pose pose = rest_pose(out);
-        const glm::mat4 world = node_matrices(out, pose)[size_t(node_index[size_t(file_node)])];
+        const glm::mat4& world = rest_world[size_t(node_index[size_t(file_node)])];
         const float det = glm::determinant(glm::mat3(world));
         if (!(std::abs(det) > 0.0f) || !std::isfinite(det)) {
             throw Error(at + ": its node transform is singular or not finite");
@@ -634,6 +634,9 @@ int32_t Loader::texture(int t, const std::string& what) {
     if (size_t(t) >= gltf.textures.size()) {
         throw Error(file + ": " + what + " names texture " + std::to_string(t) + ", which does not exist");
     }
+    if (texture_index[size_t(t)] >= 0) {
+        return texture_index[size_t(t)]; // decoded once, however many materials use it
+    }
     const tinygltf::Texture& source = gltf.textures[size_t(t)];
     if (source.source < 0 || size_t(source.source) >= gltf.images.size()) {
         throw Error(file + ": texture " + std::to_string(t) + " has no image (image " +
@@ -698,7 +701,8 @@ int32_t Loader::texture(int t, const std::string& what) {
                           sampler.minFilter != TINYGLTF_TEXTURE_FILTER_LINEAR;
     }
     out.mesh.textures.push_back(std::move(decoded));
-    return int32_t(out.mesh.textures.size() - 1);
+    texture_index[size_t(t)] = int32_t(out.mesh.textures.size() - 1);
+    return texture_index[size_t(t)];
 }
 
 void Loader::read_animations() {
@@ -833,6 +837,7 @@ Model load_model(const std::filesystem::path& path) {
     }
     Loader reader(model, file);
     reader.read_scene(scene);
+    reader.rest_world = node_matrices(reader.out, rest_pose(reader.out));
     reader.read_nodes_meshes();
     reader.read_animations();
     if (reader.out.mesh.indices.empty()) {
