@@ -21,6 +21,8 @@
 #include "pelt/gpu/check.h"
 #include "pelt/gpu/context.h"
 #include "pelt_spirv/band_table_comp.h"
+#include "pelt_spirv/shell_floor_frag.h"
+#include "pelt_spirv/shell_floor_vert.h"
 #include "pelt_spirv/shell_frag.h"
 #include "pelt_spirv/shell_vert.h"
 
@@ -125,9 +127,10 @@ namespace {
 std::string pipeline_name(int pass, int axes, int bands, int evaluation, int table_from, int opacity) {
     const char* evaluations[] = {"full", "band", "table"};
     const bool skin = pass == shader::SHELL_PASS_SKIN;
-    return std::string(skin                             ? "skin"
-                       : pass == shader::SHELL_PASS_PRT ? "shells prt"
-                                                        : "shells fill") +
+    return std::string(skin                              ? "skin"
+                       : pass == shader::SHELL_PASS_PRT  ? "shells prt"
+                       : pass == shader::SHELL_PASS_FILL ? "shells fill"
+                                                         : "shells floor") +
            (axes == shader::SHELL_AXES_OCT ? " (octahedral axes, " : " (unit axes, ") +
            std::to_string(bands) + " bands, " + evaluations[evaluation] +
            (evaluation == shader::SHELL_EVAL_TABLE ? " from band " + std::to_string(table_from)
@@ -215,11 +218,20 @@ VkPipeline ShellRenderer::pipeline(const PipelineKey& key) {
         (key.two_sided ? " two-sided" : "");
     gpu::GraphicsPipelineDesc desc;
     desc.layout = &layout_;
-    desc.vertex_spirv = pelt_spirv_shell_vert;
-    desc.fragment_spirv = pelt_spirv_shell_frag;
+    desc.vertex_spirv = key.pass == shader::SHELL_PASS_FLOOR
+                            ? std::span<const uint32_t>(pelt_spirv_shell_floor_vert)
+                            : std::span<const uint32_t>(pelt_spirv_shell_vert);
+    desc.fragment_spirv = key.pass == shader::SHELL_PASS_FLOOR
+                              ? std::span<const uint32_t>(pelt_spirv_shell_floor_frag)
+                              : std::span<const uint32_t>(pelt_spirv_shell_frag);
     desc.specialization = &constants;
     desc.vertex_bindings = bindings;
-    desc.vertex_attributes = attributes;
+    // The floor's vertex shader reads the position, the normal and the groomed length only.
+    const std::array<VkVertexInputAttributeDescription, 3> floor_attributes{attributes[0], attributes[1],
+                                                                            attributes[6]};
+    const bool floor = key.pass == shader::SHELL_PASS_FLOOR;
+    desc.vertex_attributes = floor ? std::span<const VkVertexInputAttributeDescription>(floor_attributes)
+                                   : std::span<const VkVertexInputAttributeDescription>(attributes);
     // Back faces culled for skin and shells: the mesh is closed or seen from its front, and a shell's back
     // faces lie behind the opaque skin. Counter-clockwise fronts, as in the mesh (the projection flips y).
     // A double-sided material's skin is drawn from both sides (its fur grows on the front side only).
@@ -321,8 +333,9 @@ void ShellRenderer::record(VkCommandBuffer cmd, const DrawTarget& target, const 
                                            [](const MeshDraw& d) { return d.double_sided; });
     const SkinPipelines skin_pipelines{pipeline(skin_key),
                                        any_two_sided ? pipeline(two_sided_key) : VK_NULL_HANDLE};
-    const int shell_pass =
-        frame.shading == ShellShading::fill ? shader::SHELL_PASS_FILL : shader::SHELL_PASS_PRT;
+    const int shell_pass = frame.shading == ShellShading::fill    ? shader::SHELL_PASS_FILL
+                           : frame.shading == ShellShading::floor ? shader::SHELL_PASS_FLOOR
+                                                                  : shader::SHELL_PASS_PRT;
     const int opacity =
         frame.opacity == ShellOpacity::medium ? shader::SHELL_OPACITY_MEDIUM : shader::SHELL_OPACITY_COVERAGE;
     const VkPipeline shell_pipeline =

@@ -72,13 +72,15 @@ ImageError compare(const std::vector<std::byte>& a, const std::vector<std::byte>
     return e;
 }
 
-// The shading variants of one run: the skin only, the fill, PRT with the full basis (the exact baseline),
+// The shading variants of one run: the skin only, the floor (a constant colour: the ratio every other
+// variant's cost is stated against), the fill, PRT with the full basis (the exact baseline),
 // PRT with the band only, and PRT with the band table from each band of the fur's `bands` on.
 std::vector<Variant> shading_variants(uint32_t shells, uint32_t bands) {
     using engine::ShellEvaluation;
     using engine::ShellShading;
     std::vector<Variant> variants = {
         {"skin only", 0, ShellShading::prt, ShellEvaluation::band, 1, true, {}, {}, {}, {}},
+        {"floor", shells, ShellShading::floor, ShellEvaluation::band, 1, true, {}, {}, {}, {}},
         {"fill", shells, ShellShading::fill, ShellEvaluation::band, 1, true, {}, {}, {}, {}},
         {"prt full basis", shells, ShellShading::prt, ShellEvaluation::full, 1, false, {}, {}, {}, {}},
         {"prt band only", shells, ShellShading::prt, ShellEvaluation::band, 1, true, {}, {}, {}, {}},
@@ -152,15 +154,15 @@ void time_variants(const Drawing& d, const engine::Frame& base, std::vector<Vari
 // The report's preamble and its table of the variants, each compared with the exact baseline.
 std::string variants_report(const gpu::Context& ctx, const engine::FurAsset& fur,
                             const std::vector<Variant>& variants, const RenderCaseOptions& options) {
-    const Variant& fill = variants[1];
-    const Variant& exact = variants[2];
+    const Variant& floor = variants[1];
+    const Variant& exact = variants[3];
     std::ostringstream md;
     md << "Device: " << ctx.device_name() << ". Scene: torus, default fur (" << fur.bands() << " bands), "
        << options.shells << " shells, " << options.width << "x" << options.height << ", default camera and "
        << "lighting. Median of " << options.rounds << " interleaved rounds (the full basis: one frame, "
        << "it takes seconds); frame = submit to completion of "
        << "one frame's command buffer (clear, skin, shells; no read-back), passes by GPU timestamps.\n\n";
-    md << "| variant | frame ms | fps | skin GPU ms | shells GPU ms | shells / fill | frame / fill | "
+    md << "| variant | frame ms | fps | skin GPU ms | shells GPU ms | shells / floor | frame / floor | "
           "max err vs full (1/255) | RMS err (1/255) | PSNR dB | pixels > 1/255 |\n";
     md << "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
     for (const Variant& v : variants) {
@@ -170,8 +172,8 @@ std::string variants_report(const gpu::Context& ctx, const engine::FurAsset& fur
         const bool comparable = v.shells > 0 && v.shading == engine::ShellShading::prt;
         md << "| " << v.name << " | " << fixed(frame, 1) << " | " << fixed(1000.0 / frame, 1) << " | "
            << fixed(median(v.skin_ms), 1) << " | " << (v.shells > 0 ? fixed(shells, 1) : "-") << " | "
-           << (v.shells > 0 ? fixed(shells / median(fill.shells_ms), 2) + "x" : "-") << " | "
-           << fixed(frame / median(fill.frame_ms), 2) << "x | "
+           << (v.shells > 0 ? fixed(shells / median(floor.shells_ms), 2) + "x" : "-") << " | "
+           << fixed(frame / median(floor.frame_ms), 2) << "x | "
            << (comparable ? std::to_string(e.max_abs) : "-") << " | " << (comparable ? fixed(e.rms, 3) : "-")
            << " | " << (comparable ? (std::isinf(e.psnr) ? std::string("identical") : fixed(e.psnr, 1)) : "-")
            << " | " << (comparable ? fixed(100.0 * e.over_1, 3) + "%" : "-") << " |\n";

@@ -31,7 +31,7 @@ const char* const usage_text = R"(usage:
               [--env-up X,Y,Z] [--env-forward X,Y,Z] [--light DIR,RGB]... [--window W]
               [--animation NAME|INDEX] [--time SECONDS] [--time-wrap loop|clamp]
               [--camera EX,EY,EZ[,TX,TY,TZ[,FOV]]] [--size WxH] [--shells N] [--lod PX|off] [--fur-length L]
-              [--tiling U,V] [--shading prt|fill|reference] [--reference-directions N]
+              [--tiling U,V] [--shading prt|fill|floor|reference] [--reference-directions N]
               [--storage float32|float16|8-bit] [--axes unit|oct16|oct8]
               [--evaluation full|band|table] [--opacity medium|coverage] [--frames N]
               [--no-cache] [--timings] [--validate] [--device NAME] -o OUT.png|OUT.exr
@@ -98,7 +98,9 @@ render    draw a mesh with shell fur, PRT-shaded, headless into OUT.png (sRGB, s
                     bounding radius, 0.101 on the torus)
   --tiling U,V      fur tiles per unit of uv (default: whole tiles fur-length * tile / height wide in
                     the world, the baked hairs' proportions; 34,12 on the torus)
-  --shading S       prt (default), fill (density only: the fill-rate floor) or reference (the ground
+  --shading S       prt (default), fill (the shells' opacity only, unlit), floor (a constant colour over
+                    the same shells, depth test and blending: the cost floor; docs/rendering.md "Floor") or
+                    reference (the ground
                     truth on the CPU, slow: the fur marched as a volume with exact light transmittance to
                     the unprojected sky and lights; built-in meshes only; no --window; --shells and
                     --evaluation do not apply; docs/accuracy.md "Reference renderer")

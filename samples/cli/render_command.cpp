@@ -13,7 +13,6 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
-#include "common/shell_names.h"
 #include "pelt/bake/bake.h"
 #include "pelt/bake/bake_file.h"
 #include "pelt/bake/cache.h"
@@ -40,10 +39,12 @@ namespace {
 
 using samples::UsageError;
 
-// --shading: the shell renderer's two shadings, or the CPU ground truth.
-enum class Shading { prt, fill, reference };
-constexpr EnumNames<Shading, 3> shading_names{
-    {{Shading::prt, "prt"}, {Shading::fill, "fill"}, {Shading::reference, "reference"}}};
+// --shading: the shell renderer's shadings, or the CPU ground truth.
+enum class Shading { prt, fill, floor, reference };
+constexpr EnumNames<Shading, 4> shading_names{{{Shading::prt, "prt"},
+                                               {Shading::fill, "fill"},
+                                               {Shading::floor, "floor"},
+                                               {Shading::reference, "reference"}}};
 
 constexpr uint32_t max_frames = 10000;
 constexpr uint32_t max_reference_directions = 1u << 20;
@@ -146,8 +147,8 @@ void add_output_options(samples::CommandLine& line, RenderCommand& c) {
     line.size("--size", c.size);
     line.choice("--shading", c.shading, shading_names);
     line.count("--reference-directions", c.reference_directions, 1, max_reference_directions);
-    line.choice("--evaluation", c.evaluation, samples::shell_evaluation_names);
-    line.choice("--opacity", c.opacity, samples::shell_opacity_names);
+    line.choice("--evaluation", c.evaluation, engine::shell_evaluation_names);
+    line.choice("--opacity", c.opacity, engine::shell_opacity_names);
     line.count("--frames", c.frames, 1, max_frames);
     line.option("--device", c.device);
     line.option("-o,--output", c.output);
@@ -506,8 +507,8 @@ void print_render_timings(const gpu::Context& ctx, const RenderCommand& c, const
     j["max_shells"] = c.shells;
     j["lod"] = c.lod ? nlohmann::json(*c.lod) : nlohmann::json("off");
     j["shading"] = enum_to_name(shading_names, c.shading);
-    j["evaluation"] = enum_to_name(samples::shell_evaluation_names, c.evaluation);
-    j["opacity"] = enum_to_name(samples::shell_opacity_names, c.opacity);
+    j["evaluation"] = enum_to_name(engine::shell_evaluation_names, c.evaluation);
+    j["opacity"] = enum_to_name(engine::shell_opacity_names, c.opacity);
     j["storage"] = enum_to_name(engine::precision_names, c.storage.precision);
     j["axes"] = enum_to_name(engine::axis_encoding_names, c.storage.axes);
     if (!fur_cache.empty()) {
@@ -521,7 +522,9 @@ engine::Frame render_frame(const RenderCommand& c, const Scene& s, const engine:
                            const engine::FurAsset& fur) {
     engine::Frame frame;
     frame.albedo = engine::albedo_for(s.mesh);
-    frame.shading = c.shading == Shading::fill ? engine::ShellShading::fill : engine::ShellShading::prt;
+    frame.shading = c.shading == Shading::fill    ? engine::ShellShading::fill
+                    : c.shading == Shading::floor ? engine::ShellShading::floor
+                                                  : engine::ShellShading::prt;
     frame.evaluation = c.evaluation;
     frame.opacity = c.opacity;
     const engine::FurLayout layout = engine::default_fur_layout(s.mesh, fur.tile(), fur.height());

@@ -17,9 +17,15 @@ PELT_CONST int SHELL_SPEC_TABLE_FROM = 4; // constant_id 4: under SHELL_EVAL_TAB
 PELT_CONST int SHELL_SPEC_OPACITY = 5;    // constant_id 5: SHELL_OPACITY_*
 PELT_CONST int SHELL_PASS_SKIN = 0;       // the opaque mesh, PRT-shaded with level 0
 PELT_CONST int SHELL_PASS_PRT = 1;        // blended shells, PRT-shaded
-PELT_CONST int SHELL_PASS_FILL = 2;       // blended shells, density only (the fill-rate floor)
-PELT_CONST int SHELL_AXES_UNIT = 0;       // axes texture holds xyz unit vectors
-PELT_CONST int SHELL_AXES_OCT = 1;        // axes texture holds two octahedral axes per texel (oct_decode)
+PELT_CONST int SHELL_PASS_FILL = 2;       // blended shells, density only: the opacity without the lighting
+// The floor (docs/rendering.md "Floor"): blended shells, the same geometry, depth test and blending, with a
+// constant colour (shaders/render/shell_floor.frag): what the device costs per shell fragment before any
+// shading, to state every variant's cost as a ratio to it.
+PELT_CONST int SHELL_PASS_FLOOR = 3;
+// The floor's premultiplied colour: a quarter-opaque grey.
+PELT_CONST float SHELL_FLOOR_ALPHA = 0.25f;
+PELT_CONST int SHELL_AXES_UNIT = 0; // axes texture holds xyz unit vectors
+PELT_CONST int SHELL_AXES_OCT = 1;  // axes texture holds two octahedral axes per texel (oct_decode)
 // How a fragment evaluates band l of the lighting along its lobe's axis (docs/rendering.md "Per-fragment
 // cost"): all bands' basis functions and keep band l's; band l's 2l + 1 functions only (shade_prt); or a
 // bilinear fetch from the band table, band l of the lighting tabulated over the sphere in an octahedral

@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include "common/cxx.h"
 #include "pelt/bake/bake_result.h"
 #include "pelt/bake/config.h"
 #include "pelt/engine/camera.h"
@@ -101,6 +102,49 @@ TEST_F(ShellRendererTest, FillCoversThePixelsOfPrt) {
     }
     EXPECT_EQ(differ, size_t(0));
     EXPECT_GT(count_alpha(prt, true), size_t(0));
+}
+
+// The floor draws every shell fragment, whatever the fur (here none: zero density), as the constant
+// premultiplied colour (a, a) with a = SHELL_FLOOR_ALPHA over grey 0.5: after k shells over a background
+// value c0 a pixel holds c_k = 0.5 a (1 + (1 - a) + ... + (1 - a)^(k-1)) + (1 - a)^k c0. Every covered
+// pixel must be that for some k >= 1, in colour and alpha (within the 8-bit rounding of each blend): k is
+// up to n where a ray crosses the fur once, more near the torus's silhouettes, where it crosses the
+// shells of two sides.
+TEST_F(ShellRendererTest, FloorIsAConstantColourOverEveryShell) {
+    Scene scene(ctx());
+    const engine::FurAsset fur(ctx(), synthetic_bake(false));
+    engine::ShellRenderer renderer(ctx(), VK_FORMAT_R8G8B8A8_UNORM, VK_FORMAT_D32_SFLOAT);
+    engine::OffscreenTarget target(ctx(), kWidth, kHeight, VK_FORMAT_R8G8B8A8_UNORM);
+    engine::Frame skin_only = scene.frame;
+    skin_only.shells = 0;
+    const auto skin = engine::render_to_image(ctx(), renderer, target, scene.gpu_mesh, fur, skin_only);
+    engine::Frame floor_frame = scene.frame;
+    floor_frame.shading = engine::ShellShading::floor;
+    const auto floor = engine::render_to_image(ctx(), renderer, target, scene.gpu_mesh, fur, floor_frame);
+    const double a = shader::SHELL_FLOOR_ALPHA;
+    size_t checked = 0;
+    for (size_t i = 0; i < floor.size(); i += 4) {
+        if (floor[i + 3] == std::byte{0}) {
+            EXPECT_EQ(skin[i + 3], std::byte{0}) << "the floor leaves no skin pixel uncovered";
+            continue;
+        }
+        const double c0 = double(skin[i]) / 255.0;
+        const double alpha0 = double(skin[i + 3]) / 255.0;
+        bool matched = false;
+        double c = c0, alpha = alpha0;
+        for (uint32_t k = 1; k <= 4 * scene.frame.shells && !matched; ++k) {
+            c = 0.5 * a + (1.0 - a) * c;
+            alpha = a + (1.0 - a) * alpha;
+            // Each blend rounds to 8 bits: allow half a step per layer.
+            const double tolerance = (0.5 * std::min(k, 16u) + 1.0) / 255.0;
+            matched = std::abs(double(floor[i]) / 255.0 - c) <= tolerance &&
+                      std::abs(double(floor[i + 3]) / 255.0 - alpha) <= tolerance;
+        }
+        EXPECT_TRUE(matched) << "pixel " << i / 4 << ": " << int(floor[i]) << ", alpha " << int(floor[i + 3])
+                             << " over " << int(skin[i]) << ", alpha " << int(skin[i + 3]);
+        ++checked;
+    }
+    EXPECT_GT(checked, size_t(kWidth * kHeight / 20));
 }
 
 TEST_F(ShellRendererTest, TorusHasFurAndBackground) {

@@ -18,6 +18,7 @@
 #include <glm/vec4.hpp>
 #include <vulkan/vulkan.h>
 
+#include "pelt/core/enum_names.h"
 #include "pelt/engine/fur_asset.h"
 #include "pelt/engine/lighting.h"
 #include "pelt/engine/mesh.h"
@@ -47,7 +48,10 @@ struct DrawTarget {
 
 enum class ShellShading {
     prt,  // shade_prt with the shell level's lobes (shaders/common/shading.h)
-    fill, // density only, as premultiplied grey: the fill-rate floor of the shell pass
+    fill, // the shell's opacity only, as premultiplied grey: the opacity without the lighting
+    // A constant premultiplied colour over the same shells, depth test and blending (no texture, no
+    // arithmetic): the floor every other variant's cost is a ratio to (docs/rendering.md "Floor").
+    floor,
 };
 
 // How a fragment evaluates each lobe's band of the lighting (docs/rendering.md "Per-fragment cost", with the
@@ -68,6 +72,14 @@ enum class ShellOpacity {
     // levels composite Z / n times the fur's coverage, docs/rendering.md).
     coverage,
 };
+
+// Their names in `pelt render` (--shading, --evaluation, --opacity, the --timings JSON) and pelt-bench.
+inline constexpr EnumNames<ShellShading, 3> shell_shading_names{
+    {{ShellShading::prt, "prt"}, {ShellShading::fill, "fill"}, {ShellShading::floor, "floor"}}};
+inline constexpr EnumNames<ShellEvaluation, 3> shell_evaluation_names{
+    {{ShellEvaluation::full, "full"}, {ShellEvaluation::band, "band"}, {ShellEvaluation::table, "table"}}};
+inline constexpr EnumNames<ShellOpacity, 2> shell_opacity_names{
+    {{ShellOpacity::medium, "medium"}, {ShellOpacity::coverage, "coverage"}}};
 
 // One draw's parameters; the defaults in one place.
 struct Frame {
