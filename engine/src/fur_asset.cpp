@@ -426,7 +426,7 @@ std::vector<float> decode_tint(const FurTextures& t) {
 FurAsset::FurAsset(const gpu::Context& ctx, const bake::BakeResult& bake, const StorageOptions& storage)
     : storage_(storage), bands_(bake.config.transfer.bands), size_(bake.config.volume.size),
       tile_(bake.config.volume.tile), height_(bake.config.volume.height),
-      extinction_(bake.config.transfer.extinction) {
+      extinction_(bake.config.transfer.extinction), tinted_(bake.has_tint()) {
     const FurTextures textures = encode_fur_textures(bake, storage);
     coefficient_scales_ = textures.coefficient_scales;
     // TRANSFER_SRC lets tests (and tools) read the textures back.

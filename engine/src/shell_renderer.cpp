@@ -198,7 +198,9 @@ VkPipeline ShellRenderer::pipeline(const PipelineKey& key) {
         .set(shader::SHELL_SPEC_BANDS, key.bands)
         .set(shader::SHELL_SPEC_EVAL, key.evaluation)
         .set(shader::SHELL_SPEC_TABLE_FROM, key.table_from)
-        .set(shader::SHELL_SPEC_OPACITY, key.opacity);
+        .set(shader::SHELL_SPEC_OPACITY, key.opacity)
+        .set(shader::SHELL_SPEC_TEXTURED, key.textured)
+        .set(shader::SHELL_SPEC_TINTED, key.tinted);
     const std::array<VkVertexInputBindingDescription, 2> bindings{{
         {0, sizeof(shader::SkinVertex), VK_VERTEX_INPUT_RATE_VERTEX},
         {1, sizeof(shader::ShellSurface), VK_VERTEX_INPUT_RATE_VERTEX},
@@ -325,8 +327,10 @@ void ShellRenderer::record(VkCommandBuffer cmd, const DrawTarget& target, const 
     // Only the table variant depends on table_from; the others share one pipeline whatever it is.
     const int table_from = evaluation == shader::SHELL_EVAL_TABLE ? int(frame.table_from) : 1;
     // The skin is opaque: one pipeline whatever the shells' opacity.
-    const PipelineKey skin_key{shader::SHELL_PASS_SKIN,      axes, bands, evaluation, table_from,
-                               shader::SHELL_OPACITY_MEDIUM, false};
+    const int textured = mesh.textured() ? 1 : 0;
+    const int tinted = fur.tinted() ? 1 : 0;
+    const PipelineKey skin_key{shader::SHELL_PASS_SKIN,      axes,  bands,    evaluation, table_from,
+                               shader::SHELL_OPACITY_MEDIUM, false, textured, tinted};
     PipelineKey two_sided_key = skin_key;
     two_sided_key.two_sided = true;
     const bool any_two_sided = std::any_of(mesh.draws().begin(), mesh.draws().end(),
@@ -339,8 +343,9 @@ void ShellRenderer::record(VkCommandBuffer cmd, const DrawTarget& target, const 
     const int opacity =
         frame.opacity == ShellOpacity::medium ? shader::SHELL_OPACITY_MEDIUM : shader::SHELL_OPACITY_COVERAGE;
     const VkPipeline shell_pipeline =
-        frame.shells > 0 ? pipeline({shell_pass, axes, bands, evaluation, table_from, opacity, false})
-                         : VK_NULL_HANDLE;
+        frame.shells > 0
+            ? pipeline({shell_pass, axes, bands, evaluation, table_from, opacity, false, textured, tinted})
+            : VK_NULL_HANDLE;
 
     record_uniforms(cmd, frame, fur);
     if (timers.lighting != nullptr) {

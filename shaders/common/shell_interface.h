@@ -15,6 +15,10 @@ PELT_CONST int SHELL_SPEC_BANDS = 2;      // constant_id 2: the fur's bands, 1 .
 PELT_CONST int SHELL_SPEC_EVAL = 3;       // constant_id 3: SHELL_EVAL_*
 PELT_CONST int SHELL_SPEC_TABLE_FROM = 4; // constant_id 4: under SHELL_EVAL_TABLE, the first band fetched
 PELT_CONST int SHELL_SPEC_OPACITY = 5;    // constant_id 5: SHELL_OPACITY_*
+// constant_id 6: 1 when a draw of the mesh has a base colour texture (0: the vertex colour alone, no fetch)
+PELT_CONST int SHELL_SPEC_TEXTURED = 6;
+// constant_id 7: 1 when the fur has a baked tint (0: neutral, no fetch)
+PELT_CONST int SHELL_SPEC_TINTED = 7;
 PELT_CONST int SHELL_PASS_SKIN = 0;       // the opaque mesh, PRT-shaded with level 0
 PELT_CONST int SHELL_PASS_PRT = 1;        // blended shells, PRT-shaded
 PELT_CONST int SHELL_PASS_FILL = 2;       // blended shells, density only: the opacity without the lighting

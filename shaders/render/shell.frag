@@ -25,6 +25,8 @@ layout(constant_id = SHELL_SPEC_EVAL) const int EVAL = SHELL_EVAL_BAND;
 // cheaper than a fetch); docs/rendering.md "Per-fragment cost" has the measurements behind the default.
 layout(constant_id = SHELL_SPEC_TABLE_FROM) const int TABLE_FROM = 1;
 layout(constant_id = SHELL_SPEC_OPACITY) const int OPACITY = SHELL_OPACITY_MEDIUM;
+layout(constant_id = SHELL_SPEC_TEXTURED) const int TEXTURED = 1;
+layout(constant_id = SHELL_SPEC_TINTED) const int TINTED = 1;
 
 layout(location = 0) in vec3 in_normal;
 layout(location = 1) in vec4 in_tangent;
@@ -60,12 +62,24 @@ vec3 band_lookup(int l, vec3 axis) {
 
 void main() {
     // The base colour: the vertex colour (material factor times COLOR_0) times the texture; where an
-    // alpha-masked material cuts, neither skin nor fur is drawn.
-    const vec4 base = in_color * texture(base_color_texture, vec3(in_color_uv, 0.0));
+    // alpha-masked material cuts, neither skin nor fur is drawn. The texture is fetched here only for a
+    // masked draw; otherwise after the density's discards, so that only drawn fragments pay for it, with
+    // the derivatives taken here, where control flow is still uniform.
+    vec4 base = in_color;
+    vec2 color_uv_dx = vec2(0.0);
+    vec2 color_uv_dy = vec2(0.0);
+    bool fetched = TEXTURED == 0;
+    if (TEXTURED != 0) {
+        color_uv_dx = dFdx(in_color_uv);
+        color_uv_dy = dFdy(in_color_uv);
+        if (push.alpha_cutoff > 0.0) {
+            base *= textureGrad(base_color_texture, vec3(in_color_uv, 0.0), color_uv_dx, color_uv_dy);
+            fetched = true;
+        }
+    }
     if (base.a < push.alpha_cutoff) {
         discard;
     }
-    vec3 albedo = frame.albedo.rgb * base.rgb;
     const float level = float(in_level);
     float lobe_level = level; // the level whose lobes light the fragment
     const float z = float(push.levels);
@@ -170,9 +184,13 @@ void main() {
     // g*_0 of the lobes' level (the shell LOD may light the slab with another level than the one fetched).
     float g0 = (lobe_level == level ? density_g0.g : texture(density_texture, vec3(in_uv, lobe_level)).g) *
                storage_scale(0);
+    if (!fetched) {
+        base *= textureGrad(base_color_texture, vec3(in_color_uv, 0.0), color_uv_dx, color_uv_dy);
+    }
+    vec3 albedo = frame.albedo.rgb * base.rgb;
     // The hairs' own colour variation (docs/bake.md "Tint") at the level whose lobes light the fragment
     // (level 0 for the skin: the roots' colour). Bare skin has no hairs.
-    if ((push.surface & SHELL_SURFACE_BARE) == 0u) {
+    if (TINTED != 0 && (push.surface & SHELL_SURFACE_BARE) == 0u) {
         albedo = fur_tint(albedo, texture(tint_texture, vec3(in_uv, lobe_level)).rg);
     }
     if (PASS == SHELL_PASS_SKIN && (push.surface & SHELL_SURFACE_BARE) != 0u) {

@@ -127,6 +127,8 @@ public:
     // (value, hue) per texel, RG16_SFLOAT, one layer per level (FurTextures::tint): multiply the fur's base
     // colour with fur_tint (shaders/common/tint.h).
     const gpu::Image& tint() const { return tint_; }
+    // Whether the bake has a tint (tint() is neutral, (1, 0), otherwise and the shader skips it).
+    bool tinted() const { return tinted_; }
     // Images are non-const for gpu::read_image, which records their state.
     gpu::Image& density() { return density_; }
     gpu::Image& coefficients() { return coefficients_; }
@@ -153,6 +155,7 @@ private:
     float tile_ = 0.0f;
     float height_ = 0.0f;
     float extinction_ = 0.0f;
+    bool tinted_ = false;
     gpu::Image density_;
     gpu::Image coefficients_;
     gpu::Image axes_;

@@ -59,6 +59,15 @@ public:
     uint32_t index_count() const { return index_count_; }
     uint32_t vertex_count() const { return vertex_count_; }
     std::span<const MeshDraw> draws() const { return draws_; }
+    // Whether a draw has a base colour texture (the others sample the white one, or none at all).
+    bool textured() const {
+        for (const MeshDraw& d : draws_) {
+            if (d.texture != 0) {
+                return true;
+            }
+        }
+        return false;
+    }
     const gpu::Image& texture(uint32_t i) const { return textures_.at(i); }
     const gpu::Sampler& texture_sampler(uint32_t i) const { return samplers_.at(i); }
     // The object-space bounding box of the positions (of the rest pose for a skinned mesh).

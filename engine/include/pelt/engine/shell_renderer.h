@@ -152,6 +152,8 @@ private:
         int table_from;
         int opacity;
         bool two_sided; // the skin's back faces drawn (a double-sided material)
+        int textured;   // SHELL_SPEC_TEXTURED: a draw of the mesh has a base colour texture
+        int tinted;     // SHELL_SPEC_TINTED: the fur has a baked tint
         auto operator<=>(const PipelineKey&) const = default;
     };
     VkPipeline pipeline(const PipelineKey& key);
