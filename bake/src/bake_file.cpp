@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <cstdio>
+#include <cstring>
 #include <limits>
 #include <memory>
 #include <optional>
@@ -71,6 +72,24 @@ std::string tint_problem(float value, float hue) {
     }
     if (!(std::abs(hue) <= 0.5f)) {
         return "tint hue " + std::to_string(hue) + "; expected a finite hue in [-0.5, 0.5] turns";
+    }
+    return {};
+}
+
+// What a voxel's other values must be: a finite density >= 0 (like a density volume's) and finite SH and
+// lobe values; `columns` and `names` are the voxel layout's (channel_names). Empty when they are, else what
+// is wrong.
+std::string voxel_problem(const float* pixel, const std::vector<int>& columns,
+                          const std::vector<std::string>& names) {
+    const float density = pixel[columns[0]];
+    if (!(density >= 0.0f) || !std::isfinite(density)) {
+        return "density " + std::to_string(density) + "; expected a finite value >= 0";
+    }
+    for (size_t c = 1; c < columns.size(); ++c) {
+        const float value = pixel[columns[c]];
+        if (!std::isfinite(value)) {
+            return names[c] + " " + std::to_string(value) + "; expected a finite value";
+        }
     }
     return {};
 }
@@ -264,6 +283,31 @@ void write_parts(const fs::path& temporary, const BakeResult& bake) {
     }
 }
 
+// Whether two float arrays hold the same bits (a NaN equals itself; the file keeps every bit).
+bool same_bits(const std::vector<float>& a, const std::vector<float>& b) {
+    return a.size() == b.size() &&
+           (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0);
+}
+
+// Reads the temporary back with the reader (which checks every value) and compares what it holds with
+// `bake`: OpenImageIO's writers do not report every failed write (a full disk), so a file is trusted only
+// once it reads back as what was meant.
+void verify_written(const fs::path& temporary, const BakeResult& bake) {
+    const BakeResult back = read_bake_file(temporary);
+    const std::pair<const char*, bool> checks[] = {
+        {"config", to_json(back.config) == to_json(bake.config)},
+        {"density", same_bits(back.density, bake.density)},
+        {"SH", same_bits(back.sh, bake.sh)},
+        {"lobes", same_bits(back.lobes, bake.lobes)},
+        {"tint", same_bits(back.tint, bake.tint)},
+    };
+    for (const auto& [what, same] : checks) {
+        if (!same) {
+            throw Error("the file read back holds a different " + std::string(what) + " than was written");
+        }
+    }
+}
+
 struct ChannelStats {
     float min = std::numeric_limits<float>::infinity();
     float max = -std::numeric_limits<float>::infinity();
@@ -295,7 +339,9 @@ void write_bake_file(const std::filesystem::path& path, const BakeResult& bake) 
     } catch (const Error& error) {
         throw Error("cannot write " + quoted(path) + ": invalid config: " + error.what());
     }
-    write_atomically(path, [&](const fs::path& temporary) { write_parts(temporary, bake); });
+    write_atomically(
+        path, [&](const fs::path& temporary) { write_parts(temporary, bake); },
+        [&](const fs::path& temporary) { verify_written(temporary, bake); });
 }
 
 namespace {
@@ -327,10 +373,11 @@ BakeResult read_bake(OIIO::ImageInput& input, const fs::path& path) {
     }
 
     BakeResult bake;
+    // parse_json_input checks size and depth first: the attribute is as untrusted as a config file.
+    const nlohmann::json doc =
+        parse_json_input(config_attribute->get_string(), quoted(path) + ": pelt:config");
     try {
-        bake.config = parse_config(nlohmann::json::parse(config_attribute->get_string()));
-    } catch (const nlohmann::json::exception& error) {
-        throw Error(quoted(path) + ": pelt:config is not valid JSON: " + error.what());
+        bake.config = parse_config(doc);
     } catch (const Error& error) {
         throw Error(quoted(path) + ": pelt:config: " + error.what());
     }
@@ -380,6 +427,12 @@ BakeResult read_bake(OIIO::ImageInput& input, const fs::path& path) {
             for (uint32_t x = 0; x < X; ++x) {
                 const size_t voxel = (size_t(k) * Y + y) * X + x;
                 const float* pixel = pixels.data() + (size_t(y) * X + x) * stride;
+                const std::string problem = voxel_problem(pixel, columns, names);
+                if (!problem.empty()) {
+                    throw Error(quoted(path) + ": part " + std::to_string(k) + " (level." +
+                                std::to_string(k) + "), voxel " + voxel_text(voxel, config) + " has " +
+                                problem);
+                }
                 bake.density[voxel] = pixel[columns[0]];
                 for (uint32_t c = 0; c < coeffs; ++c) {
                     bake.sh[voxel * coeffs + c] = pixel[columns[1 + c]];
@@ -419,6 +472,15 @@ DensityVolume read_density_volume(const std::filesystem::path& path) {
     const int width = specs[0].width;
     const int height = specs[0].height;
 
+    // The limits of volume.size, before anything is allocated: the header's sizes may be anything.
+    const uint64_t voxels = uint64_t(std::max(width, 0)) * uint64_t(std::max(height, 0)) * specs.size();
+    if (width < 1 || height < 1 || uint64_t(width) > max_volume_axis || uint64_t(height) > max_volume_axis ||
+        specs.size() > max_volume_axis || voxels > max_volume_voxels) {
+        throw Error(quoted(path) + ": a density volume of " + std::to_string(width) + " x " +
+                    std::to_string(height) + " x " + std::to_string(specs.size()) + " voxels; the limit is " +
+                    std::to_string(max_volume_axis) + " an axis and " + std::to_string(max_volume_voxels) +
+                    " in all");
+    }
     DensityVolume volume;
     volume.size = {uint32_t(width), uint32_t(height), uint32_t(specs.size())};
     const size_t layer = size_t(width) * size_t(height);

@@ -1,5 +1,6 @@
 #include "pelt/bake/config.h"
 
+#include <algorithm>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -21,8 +22,8 @@ using nlohmann::json;
 
 // Limits of the config reference: generous for real bakes, but they stop a typo from asking for
 // terabytes of volume or hours of tracing before anything fails.
-constexpr uint64_t max_axis = 4096;
-constexpr uint64_t max_voxels = uint64_t(1) << 27;
+constexpr uint64_t max_axis = max_volume_axis;
+constexpr uint64_t max_voxels = max_volume_voxels;
 constexpr uint64_t max_planes = 64;
 constexpr uint64_t max_coat_count = 1000000;
 constexpr uint64_t max_hairs = 1000000;
@@ -42,35 +43,79 @@ constexpr uint64_t no_limit = std::numeric_limits<uint64_t>::max();
 }
 
 // Like dump(), but spaced as people write JSON ("[0.2, 0.1]"); strings with broken UTF-8 (possible from a
-// --set value) must not make the error path itself throw.
-std::string spaced_dump(const json& value) {
+// --set value) must not make the error path itself throw. Bounded whatever the value: containers more
+// than `levels` deep print as [...] or {...}, and it stops adding once `text` is longer than `budget`
+// (describe cuts it there), so neither its recursion nor its text grows with the input.
+void spaced_dump(const json& value, int levels, size_t budget, std::string& text) {
     const auto dump = [](const json& item) {
         return item.dump(-1, ' ', false, json::error_handler_t::replace);
     };
-    std::string text;
-    if (value.is_array()) {
-        for (const json& item : value) {
-            text += (text.empty() ? "" : ", ") + spaced_dump(item);
-        }
-        return "[" + text + "]";
+    if (!value.is_array() && !value.is_object()) {
+        text += dump(value);
+        return;
     }
-    if (value.is_object()) {
-        for (const auto& item : value.items()) {
-            text += (text.empty() ? "" : ", ") + dump(item.key()) + ": " + spaced_dump(item.value());
-        }
-        return "{" + text + "}";
+    const bool array = value.is_array();
+    if (levels <= 0) {
+        text += array ? "[...]" : "{...}";
+        return;
     }
-    return dump(value);
+    text += array ? "[" : "{";
+    bool first = true;
+    for (const auto& item : value.items()) {
+        if (text.size() > budget) {
+            return;
+        }
+        text += first ? "" : ", ";
+        first = false;
+        if (!array) {
+            text += dump(item.key()) + ": ";
+        }
+        spaced_dump(item.value(), levels - 1, budget, text);
+    }
+    text += array ? "]" : "}";
 }
 
 // A whole coat list pasted into a message would bury the point.
 std::string describe(const json& value) {
-    std::string text = spaced_dump(value);
     constexpr size_t max_length = 80;
+    constexpr int max_levels = 8;
+    std::string text;
+    spaced_dump(value, max_levels, max_length, text);
     if (text.size() > max_length) {
         text = text.substr(0, max_length - 3) + "...";
     }
     return text;
+}
+
+// How deep JSON text nests arrays and objects, found without parsing (strings skipped, brackets counted):
+// the deepest level reached, or, once it passes `limit`, that level and the byte where it did.
+struct Nesting {
+    size_t depth = 0;
+    size_t too_deep_at = std::string_view::npos;
+};
+
+Nesting scan_nesting(std::string_view text, size_t limit) {
+    Nesting result;
+    size_t depth = 0;
+    bool in_string = false;
+    for (size_t i = 0; i < text.size(); ++i) {
+        const char c = text[i];
+        if (in_string) {
+            i += c == '\\' ? 1 : 0;
+            in_string = c != '"';
+        } else if (c == '"') {
+            in_string = true;
+        } else if (c == '[' || c == '{') {
+            result.depth = std::max(result.depth, ++depth);
+            if (depth > limit) {
+                result.too_deep_at = i;
+                return result;
+            }
+        } else if ((c == ']' || c == '}') && depth > 0) {
+            --depth;
+        }
+    }
+    return result;
 }
 
 std::string format_float(float value) {
@@ -413,8 +458,27 @@ struct Assignment {
     json value;
 };
 
+// The assignment as quoted in errors: up to 80 characters, so that a huge value does not flood them.
 [[noreturn]] void bad_assignment(std::string_view assignment, const std::string& why) {
-    throw Error("config: bad assignment '" + std::string(assignment) + "': " + why);
+    constexpr size_t max_length = 80;
+    const std::string shown = assignment.size() <= max_length
+                                  ? std::string(assignment)
+                                  : std::string(assignment.substr(0, max_length - 3)) + "...";
+    throw Error("config: bad assignment '" + shown + "': " + why);
+}
+
+// A document built from path parts and the value nests at most max_json_depth levels.
+void check_assignment_depth(std::string_view assignment, size_t path_parts, std::string_view value) {
+    const std::string limit = "the limit is " + std::to_string(max_json_depth) +
+                              " levels (path parts plus the value's arrays and objects)";
+    if (path_parts > max_json_depth) {
+        bad_assignment(assignment, "a path of " + std::to_string(path_parts) + " parts; " + limit);
+    }
+    const Nesting nesting = scan_nesting(value, max_json_depth - path_parts);
+    if (nesting.too_deep_at != std::string_view::npos) {
+        bad_assignment(assignment,
+                       "nests more than " + std::to_string(max_json_depth) + " levels deep; " + limit);
+    }
 }
 
 Assignment split_assignment(std::string_view assignment) {
@@ -424,6 +488,10 @@ Assignment split_assignment(std::string_view assignment) {
     }
     const std::string_view path = assignment.substr(0, equals);
     const std::string_view text = assignment.substr(equals + 1);
+    if (assignment.size() > max_json_bytes) {
+        bad_assignment(assignment, std::to_string(assignment.size()) + " bytes; the limit is " +
+                                       std::to_string(max_json_bytes) + " bytes");
+    }
     if (path.empty()) {
         bad_assignment(assignment, "empty path");
     }
@@ -442,9 +510,12 @@ Assignment split_assignment(std::string_view assignment) {
         start = dot + 1;
     }
     // Bare words such as `random` are not JSON; taking them as strings spares the shell quoting.
+    // json::accept and json::parse do not recurse; the depth check keeps later walks shallow.
     if (json::accept(text.begin(), text.end())) {
+        check_assignment_depth(assignment, result.path.size(), text);
         result.value = json::parse(text.begin(), text.end());
     } else {
+        check_assignment_depth(assignment, result.path.size(), {});
         result.value = std::string(text);
     }
     return result;
@@ -531,7 +602,7 @@ void seed_default_arrays(json& doc, const std::vector<std::string>& path, const 
 }
 
 // nlohmann reports the byte offset of the offending character (1-based); editors want line and column.
-std::pair<size_t, size_t> line_and_column(const std::string& text, size_t byte) {
+std::pair<size_t, size_t> line_and_column(std::string_view text, size_t byte) {
     const size_t offset = std::min(byte == 0 ? 0 : byte - 1, text.size());
     size_t line = 1;
     size_t line_start = 0;
@@ -554,6 +625,27 @@ std::string parse_error_reason(const json::parse_error& error) {
 }
 
 } // namespace
+
+nlohmann::json parse_json_input(std::string_view text, const std::string& source) {
+    if (text.size() > max_json_bytes) {
+        throw Error(source + ": " + std::to_string(text.size()) + " bytes; the limit is " +
+                    std::to_string(max_json_bytes) + " bytes of JSON");
+    }
+    const Nesting nesting = scan_nesting(text, max_json_depth);
+    if (nesting.too_deep_at != std::string_view::npos) {
+        const auto [line, column] = line_and_column(text, nesting.too_deep_at + 1);
+        throw Error(source + ": JSON nested more than " + std::to_string(max_json_depth) +
+                    " levels deep at line " + std::to_string(line) + ", column " + std::to_string(column) +
+                    " (the limit is " + std::to_string(max_json_depth) + " levels of arrays and objects)");
+    }
+    try {
+        return json::parse(text.begin(), text.end());
+    } catch (const json::parse_error& error) {
+        const auto [line, column] = line_and_column(text, error.byte);
+        throw Error(source + ": invalid JSON at line " + std::to_string(line) + ", column " +
+                    std::to_string(column) + ": " + parse_error_reason(error));
+    }
+}
 
 BakeConfig default_config() {
     BakeConfig config;
@@ -653,18 +745,18 @@ BakeConfig load_config(const std::filesystem::path& file, std::span<const std::s
     json doc = json::object();
     if (!file.empty()) {
         std::string text;
+        std::error_code ec;
+        const uintmax_t bytes = std::filesystem::file_size(file, ec);
+        if (!ec && bytes > max_json_bytes) {
+            throw Error("config: '" + file.string() + "': " + std::to_string(bytes) +
+                        " bytes; the limit is " + std::to_string(max_json_bytes) + " bytes of JSON");
+        }
         try {
             text = read_file_text(file);
         } catch (const Error& error) {
             throw Error(std::string("config: ") + error.what());
         }
-        try {
-            doc = json::parse(text);
-        } catch (const json::parse_error& error) {
-            const auto [line, column] = line_and_column(text, error.byte);
-            throw Error("config: '" + file.string() + "': invalid JSON at line " + std::to_string(line) +
-                        ", column " + std::to_string(column) + ": " + parse_error_reason(error));
-        }
+        doc = parse_json_input(text, "config: '" + file.string() + "'");
         if (!doc.is_object()) {
             throw Error("config: '" + file.string() + "': expected a JSON object at the top level, got " +
                         describe(doc));

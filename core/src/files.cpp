@@ -8,9 +8,11 @@
 #include <memory>
 #include <system_error>
 
+#include <fcntl.h>
 #include <unistd.h>
 
 #include "pelt/core/error.h"
+#include "pelt/core/temporary_files.h"
 
 namespace pelt {
 namespace {
@@ -59,11 +61,35 @@ void write_with_stdio(const fs::path& temporary, std::span<const std::byte> byte
     if (!file) {
         throw Error(errno_text(errno));
     }
-    if (std::fwrite(bytes.data(), 1, bytes.size(), file.get()) != bytes.size()) {
+    if (std::fwrite(bytes.data(), 1, bytes.size(), file.get()) != bytes.size() ||
+        std::fflush(file.get()) != 0) {
         throw Error(errno_text(errno ? errno : EIO));
     }
     if (std::fclose(file.release()) != 0) {
         throw Error(errno_text(errno ? errno : EIO));
+    }
+}
+
+// fsync of a file or directory. A file system that cannot sync (EINVAL) has nothing to sync.
+void sync_path(const fs::path& path, int flags) {
+    const int fd = ::open(path.c_str(), flags | O_CLOEXEC);
+    if (fd < 0) {
+        throw Error("cannot open " + quoted(path) + " to sync it: " + errno_text(errno));
+    }
+    const int synced = ::fsync(fd);
+    const int sync_error = errno;
+    if (::close(fd) != 0 && synced == 0) {
+        throw Error("cannot sync " + quoted(path) + ": " + errno_text(errno));
+    }
+    if (synced != 0 && sync_error != EINVAL) {
+        throw Error("cannot sync " + quoted(path) + ": " + errno_text(sync_error));
+    }
+}
+
+void verify_regular_file(const fs::path& temporary) {
+    std::error_code ec;
+    if (!fs::is_regular_file(temporary, ec)) {
+        throw Error(quoted(temporary) + " was not written");
     }
 }
 
@@ -85,24 +111,58 @@ std::string read_file_text(const fs::path& path) {
     return text;
 }
 
-void write_atomically(const fs::path& path, const std::function<void(const fs::path& temporary)>& write) {
+void write_atomically(const fs::path& path, const FileWriter& write, const FileVerifier& verify) {
     const fs::path directory = path.parent_path().empty() ? fs::path(".") : path.parent_path();
     std::error_code ec;
     if (!fs::is_directory(directory, ec)) {
         throw Error("cannot write " + quoted(path) + ": directory " + quoted(directory) + " does not exist");
     }
     const fs::path temporary = temporary_beside(path);
+    // Registered before it exists and forgotten only after it is renamed or removed, so that a signal at
+    // any point in between finds it.
+    const TemporaryFileGuard registered(temporary);
     try {
         write(temporary);
+        sync_path(temporary, O_RDONLY);
+        verify(temporary);
         fs::rename(temporary, path);
     } catch (const std::exception& error) {
         fs::remove(temporary, ec);
         throw Error("cannot write " + quoted(path) + ": " + error.what());
+    } catch (...) {
+        fs::remove(temporary, ec);
+        throw;
+    }
+    try {
+        sync_path(directory, O_RDONLY | O_DIRECTORY);
+    } catch (const Error&) {
+        // Best effort: the new file is in place; only how soon the rename reaches the disk is in doubt.
+    }
+}
+
+void write_atomically(const fs::path& path, const FileWriter& write) {
+    write_atomically(path, write, verify_regular_file);
+}
+
+void verify_file_size(const fs::path& path, std::uintmax_t bytes) {
+    std::error_code ec;
+    if (!fs::is_regular_file(path, ec)) {
+        throw Error(quoted(path) + " is not a regular file");
+    }
+    const std::uintmax_t size = fs::file_size(path, ec);
+    if (ec) {
+        throw Error("cannot read the size of " + quoted(path) + ": " + ec.message());
+    }
+    if (size != bytes) {
+        throw Error(quoted(path) + " holds " + std::to_string(size) + " bytes on disk, but " +
+                    std::to_string(bytes) + " were written");
     }
 }
 
 void write_file_bytes(const fs::path& path, std::span<const std::byte> bytes) {
-    write_atomically(path, [&](const fs::path& temporary) { write_with_stdio(temporary, bytes); });
+    write_atomically(
+        path, [&](const fs::path& temporary) { write_with_stdio(temporary, bytes); },
+        [&](const fs::path& temporary) { verify_file_size(temporary, bytes.size()); });
 }
 
 void write_file_text(const fs::path& path, std::string_view text) {

@@ -5,8 +5,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <numbers>
 #include <string>
+#include <string_view>
+#include <system_error>
 
 #include <OpenImageIO/imageio.h>
 #include <glm/glm.hpp>
@@ -108,7 +111,8 @@ shader::EnvProjectParams make_params(const EnvironmentMap& map) {
 
 // The final sum shared by both backends: partials in item order (row-major over (row, segment)),
 // accumulated in double.
-ShLighting sum_partials(const std::vector<glm::vec4>& partial, uint32_t items, uint32_t bands) {
+ShLighting sum_partials(const EnvironmentMap& map, const std::vector<glm::vec4>& partial, uint32_t items,
+                        uint32_t bands, const char* where) {
     const uint32_t coeffs = bands * bands;
     std::vector<glm::dvec3> sum(coeffs, glm::dvec3(0.0));
     for (uint32_t item = 0; item < items; ++item) {
@@ -118,7 +122,14 @@ ShLighting sum_partials(const std::vector<glm::vec4>& partial, uint32_t items, u
     }
     ShLighting out{bands, std::vector<glm::vec3>(coeffs)};
     for (uint32_t i = 0; i < coeffs; ++i) {
-        out.coefficients[i] = glm::vec3(sum[i]);
+        const glm::vec3 c = glm::vec3(sum[i]);
+        if (!std::isfinite(c.r) || !std::isfinite(c.g) || !std::isfinite(c.b)) {
+            const std::string map_name = map.name.empty() ? "the environment map" : "'" + map.name + "'";
+            throw Error(std::string(where) + ": " + map_name + " projects to a non-finite SH coefficient " +
+                        std::to_string(i) + " (" + std::to_string(c.r) + ", " + std::to_string(c.g) + ", " +
+                        std::to_string(c.b) + "): its radiance is too large to project in float");
+        }
+        out.coefficients[i] = c;
     }
     return out;
 }
@@ -179,6 +190,37 @@ ShLighting constant_ambient(glm::vec3 radiance, uint32_t bands) {
     return out;
 }
 
+namespace {
+
+// The header's size, before anything is allocated: positive, 2:1 (in 64 bits: the header's ints may be
+// anything) and within the limit; and, for a Radiance file, a file long enough for its rows.
+void check_environment_header(const OIIO::ImageSpec& spec, std::string_view format,
+                              const std::filesystem::path& path) {
+    const std::string name = path.string();
+    const int64_t width = spec.width;
+    const int64_t height = spec.height;
+    const std::string size = std::to_string(width) + "x" + std::to_string(height);
+    if (width <= 0 || height <= 0 || width != 2 * height) {
+        throw Error("environment map '" + name + "': an equirectangular map must be 2:1, this one is " +
+                    size);
+    }
+    if (width > int64_t(max_environment_width)) {
+        throw Error("environment map '" + name + "': " + size + " pixels; the limit is " +
+                    std::to_string(max_environment_width) + "x" + std::to_string(max_environment_height));
+    }
+    // Every scanline of a Radiance file takes at least 4 bytes (one RGBE pixel, one run-length record or
+    // the 4-byte header of an RLE scanline), whatever its encoding.
+    std::error_code ec;
+    const uintmax_t bytes = std::filesystem::file_size(path, ec);
+    if (format == "hdr" && !ec && bytes < uintmax_t(4 * height)) {
+        throw Error("environment map '" + name + "': its header declares " + size + " pixels, but the file " +
+                    "has only " + std::to_string(bytes) + " bytes (a Radiance file needs at least 4 a row, " +
+                    std::to_string(4 * height) + ")");
+    }
+}
+
+} // namespace
+
 EnvironmentMap load_environment(const std::filesystem::path& path) {
     const std::string name = path.string();
     std::error_code ec;
@@ -196,11 +238,9 @@ EnvironmentMap load_environment(const std::filesystem::path& path) {
         throw Error("environment map '" + name + "': needs 3 channels (RGB), has " +
                     std::to_string(spec.nchannels));
     }
-    if (spec.width <= 0 || spec.height <= 0 || spec.width != 2 * spec.height) {
-        throw Error("environment map '" + name + "': an equirectangular map must be 2:1, this one is " +
-                    std::to_string(spec.width) + "x" + std::to_string(spec.height));
-    }
+    check_environment_header(spec, input->format_name(), path);
     EnvironmentMap map;
+    map.name = name;
     map.width = uint32_t(spec.width);
     map.height = uint32_t(spec.height);
     map.pixels.resize(size_t(map.width) * map.height);
@@ -259,7 +299,7 @@ ShLighting project_environment_gpu(const gpu::Context& ctx, const EnvironmentMap
     ctx.submit_and_wait([&](VkCommandBuffer cmd) { project.dispatch(cmd, bindings, &params, groups); });
     std::vector<glm::vec4> partial(size_t(items) * shader::SH_MAX_COEFFS);
     gpu::read_storage_buffer(ctx, partial_buffer, std::as_writable_bytes(std::span(partial)));
-    return sum_partials(partial, items, bands);
+    return sum_partials(map, partial, items, bands, "project_environment_gpu");
 }
 
 ShLighting project_environment_cpu(const EnvironmentMap& map, uint32_t bands) {
@@ -282,7 +322,7 @@ ShLighting project_environment_cpu(const EnvironmentMap& map, uint32_t bands) {
             }
         }
     });
-    return sum_partials(partial, items, bands);
+    return sum_partials(map, partial, items, bands, "project_environment_cpu");
 }
 
 std::vector<float> window_factors(Window window, uint32_t bands, float width) {
@@ -377,6 +417,7 @@ EnvironmentMap builtin_sky(uint32_t width) {
     const glm::vec3 zenith(0.035f, 0.05f, 0.09f);
     const glm::vec3 ground(0.025f, 0.02f, 0.015f);
     EnvironmentMap map;
+    map.name = "built-in sky";
     map.width = width;
     map.height = width / 2;
     map.pixels.resize(size_t(map.width) * map.height);

@@ -132,37 +132,70 @@ std::vector<std::byte> encode_srgb8(std::span<const std::byte> rgba16f, uint32_t
 
 namespace {
 
-// Writes one image through OpenImageIO's `format` writer, failure-safe (write_atomically).
+// Reads the temporary back and checks that it holds exactly `pixels` as `spec` describes them: OpenImageIO's
+// PNG writer reports no failed write (a full disk), so an image is trusted only once it reads back.
+// UnassociatedAlpha: the PNG reader would otherwise multiply colour by alpha.
+void verify_image(const fs::path& temporary, const OIIO::ImageSpec& spec, OIIO::TypeDesc type,
+                  const void* pixels) {
+    OIIO::ImageSpec config;
+    config.attribute("oiio:UnassociatedAlpha", 1);
+    auto input = OIIO::ImageInput::open(temporary.string(), &config);
+    if (!input) {
+        throw Error("it does not read back: " + OIIO::geterror());
+    }
+    const OIIO::ImageSpec& back = input->spec();
+    if (back.width != spec.width || back.height != spec.height || back.nchannels != spec.nchannels) {
+        throw Error("it reads back as " + std::to_string(back.width) + " x " + std::to_string(back.height) +
+                    " with " + std::to_string(back.nchannels) + " channels, not " +
+                    std::to_string(spec.width) + " x " + std::to_string(spec.height) + " with " +
+                    std::to_string(spec.nchannels));
+    }
+    const size_t bytes = spec.image_bytes();
+    std::vector<std::byte> read(bytes);
+    if (!input->read_image(0, 0, 0, spec.nchannels, type, read.data())) {
+        throw Error("it does not read back: " + input->geterror());
+    }
+    input->close();
+    if (std::memcmp(read.data(), pixels, bytes) != 0) {
+        throw Error("its pixels read back differently from what was written");
+    }
+}
+
+// Writes one image through OpenImageIO's `format` writer, failure-safe (write_atomically) and verified.
 void write_image(const fs::path& path, const char* format, const OIIO::ImageSpec& spec, OIIO::TypeDesc type,
                  const void* pixels) {
-    write_atomically(path, [&](const fs::path& temporary) {
+    const auto write = [&](const fs::path& temporary) {
         auto output = OIIO::ImageOutput::create(format);
         if (!output) {
             throw Error(std::string("no ") + format + " writer: " + OIIO::geterror());
         }
         if (!output->open(temporary.string(), spec) || !output->write_image(type, pixels) ||
             !output->close()) {
-            throw Error(output->geterror());
+            const std::string why = output->geterror();
+            throw Error(why.empty() ? "unknown OpenImageIO error" : why);
         }
-    });
+    };
+    write_atomically(path, write,
+                     [&](const fs::path& temporary) { verify_image(temporary, spec, type, pixels); });
 }
 
 } // namespace
 
 void write_png(const fs::path& path, uint32_t width, uint32_t height, std::span<const std::byte> rgba8) {
     if (rgba8.size() != size_t(width) * height * 4 || width == 0 || height == 0) {
-        throw Error("cannot write \"" + path.string() + "\": " + std::to_string(rgba8.size()) +
-                    " bytes for " + std::to_string(width) + " x " + std::to_string(height) + " RGBA8 pixels");
+        throw Error("cannot write " + quoted(path) + ": " + std::to_string(rgba8.size()) + " bytes for " +
+                    std::to_string(width) + " x " + std::to_string(height) + " RGBA8 pixels");
     }
-    const OIIO::ImageSpec spec(int(width), int(height), 4, OIIO::TypeDesc::UINT8);
+    OIIO::ImageSpec spec(int(width), int(height), 4, OIIO::TypeDesc::UINT8);
+    // The bytes are straight alpha already (PNG's convention): stored as given, not divided by alpha again.
+    spec.attribute("oiio:UnassociatedAlpha", 1);
     write_image(path, "png", spec, OIIO::TypeDesc::UINT8, rgba8.data());
 }
 
 void write_exr(const fs::path& path, uint32_t width, uint32_t height, std::span<const std::byte> rgba16f) {
     if (rgba16f.size() != size_t(width) * height * 8 || width == 0 || height == 0) {
-        throw Error("cannot write \"" + path.string() + "\": " + std::to_string(rgba16f.size()) +
-                    " bytes for " + std::to_string(width) + " x " + std::to_string(height) +
-                    " RGBA16F pixels");
+        throw Error("cannot write " + quoted(path) + ": " + std::to_string(rgba16f.size()) + " bytes for " +
+                    std::to_string(width) + " x " + std::to_string(height) + " RGBA16F pixels");
     }
     OIIO::ImageSpec spec(int(width), int(height), 4, OIIO::TypeDesc::HALF);
     spec.attribute("compression", "zip");

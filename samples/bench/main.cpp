@@ -22,6 +22,7 @@
 #include "pelt/bake/config.h"
 #include "pelt/core/error.h"
 #include "pelt/core/files.h"
+#include "pelt/core/temporary_files.h"
 #include "pelt/gpu/context.h"
 #include "reference_case.h"
 #include "render_case.h"
@@ -310,6 +311,8 @@ std::string run_cases(const BenchOptions& o) {
 } // namespace
 
 int main(int argc, char** argv) {
+    // A signal mid-write removes the output's temporary file (docs/reliability.md "Outputs").
+    pelt::install_temporary_file_cleanup();
     try {
         const std::optional<BenchOptions> options =
             parse_options(std::vector<std::string>(argv + 1, argv + argc));

@@ -10,8 +10,11 @@
 #include <vector>
 
 #include "commands.h"
+#include "pelt/core/temporary_files.h"
 
 int main(int argc, char** argv) {
+    // A signal mid-write removes the output's temporary file (docs/reliability.md "Outputs").
+    pelt::install_temporary_file_cleanup();
     using pelt::samples::UsageError;
     std::vector<std::string> args(argv + 1, argv + argc);
     const std::map<std::string, std::function<int(const std::vector<std::string>&)>> commands{

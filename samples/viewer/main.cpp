@@ -26,6 +26,7 @@
 #include "pelt/bake/bake_file.h"
 #include "pelt/bake/config.h"
 #include "pelt/core/error.h"
+#include "pelt/core/temporary_files.h"
 #include "pelt/engine/camera.h"
 #include "pelt/engine/fur_asset.h"
 #include "pelt/engine/fur_layout.h"
@@ -511,6 +512,8 @@ private:
     float speed_ = 1.0f;
     bool paused_ = false;
     std::optional<clock::time_point> last_tick_;
+    std::optional<uint32_t> skinned_animation_; // what the geometry stream holds
+    float skinned_time_ = 0.0f;
     std::optional<engine::EnvironmentMap> env_;
     viewer::Glfw glfw_;
     viewer::Window window_;
@@ -731,10 +734,14 @@ void Viewer::apply_animation_controls() {
 }
 
 void Viewer::record(VkCommandBuffer cmd) {
-    if (animation_) {
+    // Skinned when the pose changed: a paused animation costs no skinning pass (the geometry stream keeps
+    // the last pose for every frame in flight).
+    if (animation_ && (skinned_animation_ != animation_ || skinned_time_ != time_)) {
         engine::Pose pose = engine::rest_pose(*model_);
         engine::apply_animation(model_->animations[*animation_], time_, o_.time_wrap, pose);
         skinner_->record(cmd, gpu_mesh_, engine::joint_palette(*model_, pose));
+        skinned_animation_ = animation_;
+        skinned_time_ = time_;
     }
     gpu::Image& color = target_->color();
     const VkPipelineStageFlags2 tests =
@@ -875,6 +882,8 @@ int Viewer::run() {
 } // namespace
 
 int main(int argc, char** argv) {
+    // A signal mid-write removes the screenshot's temporary file (docs/reliability.md "Outputs").
+    pelt::install_temporary_file_cleanup();
     const std::vector<std::string> args(argv + 1, argv + argc);
     try {
         const std::optional<Options> options = parse_arguments(args);

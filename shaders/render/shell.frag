@@ -70,8 +70,8 @@ void main() {
     vec2 color_uv_dy = vec2(0.0);
     bool fetched = TEXTURED == 0;
     if (TEXTURED != 0) {
-        color_uv_dx = dFdx(in_color_uv);
-        color_uv_dy = dFdy(in_color_uv);
+        color_uv_dx = dFdxFine(in_color_uv);
+        color_uv_dy = dFdyFine(in_color_uv);
         if (push.alpha_cutoff > 0.0) {
             base *= textureGrad(base_color_texture, vec3(in_color_uv, 0.0), color_uv_dx, color_uv_dy);
             fetched = true;

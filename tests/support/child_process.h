@@ -6,6 +6,7 @@
 
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -34,9 +35,12 @@ inline std::string read_text(const std::filesystem::path& path) {
 }
 
 // Runs argv (argv[0] the program's path) with the environment `env` ("NAME=value" entries) in `cwd`.
+// `file_size_limit` (bytes) becomes the child's RLIMIT_FSIZE, as `ulimit -f` would set it: a write past it
+// fails (EFBIG) or, where the program does not ignore SIGXFSZ, kills it. It applies to the captured
+// stdout and stderr files too.
 inline Outcome run_child(std::vector<std::string> strings, std::vector<std::string> env,
                          const std::string& cwd, const std::string& out_path, const std::string& err_path,
-                         std::chrono::seconds timeout) {
+                         std::chrono::seconds timeout, rlim_t file_size_limit = RLIM_INFINITY) {
     // Everything the child needs is built before fork: between fork and exec only async-signal-safe
     // calls are allowed.
     std::vector<char*> argv;
@@ -67,6 +71,12 @@ inline Outcome run_child(std::vector<std::string> strings, std::vector<std::stri
         for (const int fd : {in, out, err}) {
             if (fd > 2) {
                 ::close(fd);
+            }
+        }
+        if (file_size_limit != RLIM_INFINITY) {
+            const struct rlimit limit { file_size_limit, file_size_limit };
+            if (::setrlimit(RLIMIT_FSIZE, &limit) != 0) {
+                ::_exit(126);
             }
         }
         ::execve(argv[0], argv.data(), envp.data());

@@ -15,6 +15,7 @@
 
 #include "pelt/bake/bake_file.h"
 #include "pelt/core/error.h"
+#include "support/hostile_inputs.h"
 
 namespace {
 
@@ -46,8 +47,9 @@ protected:
     fs::path dir_;
 };
 
-// Random values, including negative ones and values that are not short decimals, so that any
-// conversion or misplaced channel shows up as a bit difference.
+// Random values, including negative ones (but not for the density, which the reader requires >= 0) and
+// values that are not short decimals, so that any conversion or misplaced channel shows up as a bit
+// difference.
 BakeResult random_bake(uint32_t X, uint32_t Y, uint32_t Z, uint32_t bands) {
     BakeResult bake;
     bake.config = pelt::bake::default_config();
@@ -63,6 +65,9 @@ BakeResult random_bake(uint32_t X, uint32_t Y, uint32_t Z, uint32_t bands) {
         }
     };
     fill(bake.density, voxels);
+    for (float& density : bake.density) {
+        density = std::fabs(density);
+    }
     fill(bake.sh, voxels * bake.config.coeff_count());
     fill(bake.lobes, voxels * bake.config.lobe_floats());
     return bake;
@@ -527,15 +532,16 @@ TEST_F(BakeFile, DensityVolumeOfABakeFile) {
     const pelt::bake::DensityVolume volume = pelt::bake::read_density_volume(file);
     EXPECT_EQ(volume.size, (std::array<uint32_t, 3>{5, 3, 4}));
     EXPECT_TRUE(same_bits(volume.density, bake.density));
-    // A negative density is rejected, naming the file and the voxel.
-    bake.density[2] = -1.0f;
-    pelt::bake::write_bake_file(file, bake);
+    // A negative density is rejected, naming the file and the voxel (the writer refuses to write one, so
+    // the file is edited).
+    const fs::path negative = dir_ / "negative.exr";
+    pelt::test::edit_bake_file(file, negative, 0, "density", 2, -1.0f);
     try {
-        pelt::bake::read_density_volume(file);
+        pelt::bake::read_density_volume(negative);
         FAIL() << "expected an error";
     } catch (const pelt::Error& e) {
         const std::string what = e.what();
-        EXPECT_NE(what.find(file.string()), std::string::npos) << what;
+        EXPECT_NE(what.find(negative.string()), std::string::npos) << what;
         EXPECT_NE(what.find("(2, 0, 0)"), std::string::npos) << what;
     }
 }

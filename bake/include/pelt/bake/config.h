@@ -1,6 +1,7 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <filesystem>
 #include <span>
@@ -79,6 +80,24 @@ struct BakeConfig {
     uint32_t lobe_floats() const { return 1 + 4 * (transfer.bands - 1); }
 };
 
+// The largest bake volume (volume.size, and a `pelt bake --volume` file, checked before its voxels are
+// allocated): 4096 voxels an axis and 2^27 voxels (512 MiB of float density) in all.
+inline constexpr uint64_t max_volume_axis = 4096;
+inline constexpr uint64_t max_volume_voxels = uint64_t(1) << 27;
+
+// Limits on JSON read from input (config files, `--set` values, a bake file's pelt:config attribute;
+// docs/reliability.md "Limits and checks"). A real config is under 2 KB and 4 levels deep
+// (hair.coats[i].radius); the limits are far above that, yet keep every walk over a document shallow and
+// its size bounded before anything recurses over it or copies it.
+inline constexpr size_t max_json_depth = 64;              // nested arrays and objects
+inline constexpr size_t max_json_bytes = size_t(1) << 24; // 16 MiB of text
+
+// Parses JSON text from input named `source` ("'CONFIG.json'", "--set 'hair.seed'", "pelt:config") after
+// checking its size against max_json_bytes and its nesting against max_json_depth. The depth is found by
+// an iterative scan before parsing, so no input reaches a recursive walk. Throws pelt::Error starting
+// with `source` for too much text, too deep a nesting (with line and column) or invalid JSON (likewise).
+nlohmann::json parse_json_input(std::string_view text, const std::string& source);
+
 // The built-in default (what `pelt bake` uses without a config file).
 BakeConfig default_config();
 
@@ -91,11 +110,14 @@ nlohmann::json to_json(const BakeConfig& config);
 
 // Applies one `--set` assignment "dotted.path=value" to a JSON document: the value is parsed as JSON
 // when it parses, else taken as a string; numeric path parts index arrays (hair.coats.1.count=50).
-// Throws pelt::Error naming the assignment when it has no '=' or the path crosses a non-object.
+// Throws pelt::Error naming the assignment when it has no '=', the path crosses a non-object, or the
+// assignment is longer than max_json_bytes or nests deeper than max_json_depth (path parts plus the
+// value's own levels).
 void apply_override(nlohmann::json& json, std::string_view assignment);
 
 // Reads CONFIG.json (empty path: none), applies the overrides in order, then parse_config. Errors name
-// the file (missing, unreadable, broken JSON with line and column).
+// the file (missing, unreadable, larger than max_json_bytes, deeper than max_json_depth, broken JSON
+// with line and column).
 BakeConfig load_config(const std::filesystem::path& file, std::span<const std::string> overrides);
 
 } // namespace pelt::bake

@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <string>
 #include <vector>
 
 #include <glm/mat3x3.hpp>
@@ -36,7 +37,15 @@ struct EnvironmentMap {
     uint32_t width = 0;
     uint32_t height = 0;
     std::vector<glm::vec3> pixels; // linear RGB radiance
+    std::string name;              // for errors: load_environment's file; empty for a map made in code
 };
+
+// The largest environment map load_environment reads (docs/reliability.md "Limits and checks"): 16K x 8K,
+// the largest equirectangular HDRIs published. Its pixels take 1.5 GiB as float RGB (2 GiB padded for the
+// GPU projection, which is near every device's maxStorageBufferRange), and SH of at most 8 bands need
+// nowhere near that resolution. Checked against the file's header, before any pixel is allocated.
+inline constexpr uint32_t max_environment_width = 16384;
+inline constexpr uint32_t max_environment_height = max_environment_width / 2;
 
 // The clamped-cosine lobe max(0, n.w) truncated to `bands` bands, evaluated on its own axis:
 //   CosWtInt(L) = sum_{l<L} A_l Y_l0(+z) = sum_{l<L} (2l+1)/2 * integral_0^1 x P_l(x) dx
@@ -87,14 +96,17 @@ void accumulate(ShLighting& into, const ShLighting& other);
 EnvironmentMap builtin_sky(uint32_t width = 256);
 
 // Reads an equirectangular .hdr or .exr (first three channels as RGB float). Throws pelt::Error naming
-// the file when it cannot be read, is not 2:1, has fewer than 3 channels or holds a NaN/Inf pixel
-// (named by its x, y; nothing is clamped).
+// the file when it cannot be read, is not 2:1, is larger than max_environment_width x
+// max_environment_height, is a Radiance file shorter than its header's rows need (at least 4 bytes a
+// row), has fewer than 3 channels or holds a NaN/Inf pixel (named by its x, y; nothing is clamped).
 EnvironmentMap load_environment(const std::filesystem::path& path);
 
 // c_lm = sum_pixels L(w_p) Y_lm(w_p) dOmega_p, with the exact solid angle of each pixel,
 // dOmega = (2 pi / W) (cos theta_top - cos theta_bottom). The GPU stage writes one partial sum per
 // (row, segment of 128 pixels); both backends compute the same partials with shaders/common/env_project.h
-// and add them up on the host in the same order (in double).
+// and add them up on the host in the same order (in double). Throws pelt::Error naming the map (its
+// `name`) when a coefficient is not finite as a float: finite radiance can still overflow the projection
+// (3.4e38 everywhere, or RGBE exponent 255), and such lighting would render as NaN.
 ShLighting project_environment_gpu(const gpu::Context& ctx, const EnvironmentMap& map, uint32_t bands);
 ShLighting project_environment_cpu(const EnvironmentMap& map, uint32_t bands);
 

@@ -1,0 +1,85 @@
+// Outputs that survive failure, end to end (docs/reliability.md "Outputs"): `pelt render -o` and
+// `pelt bake -o` under a file-size limit (RLIMIT_FSIZE, as `ulimit -f` sets it: a full disk, simulated)
+// exit non-zero naming the output, leave an existing output byte for byte as it was, and leave no
+// temporary file in the directory.
+
+#include <sys/resource.h>
+
+#include <filesystem>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "support/cli_fixture.h"
+
+namespace pelt::test {
+namespace {
+
+namespace fs = std::filesystem;
+
+class OutputsCliTest : public SmallFurCliTest {
+protected:
+    // CliTest::pelt with the child's file size limited to `limit` bytes (the captured stdout and stderr
+    // too, which stay far below it).
+    Outcome pelt_limited(const Args& args, rlim_t limit) {
+        std::vector<std::string> strings{PELT_CLI};
+        strings.insert(strings.end(), args.begin(), args.end());
+        std::vector<std::string> environment;
+        for (char** variable = environ; *variable != nullptr; ++variable) {
+            const std::string entry = *variable;
+            if (env_.count(entry.substr(0, entry.find('='))) == 0) {
+                environment.push_back(entry);
+            }
+        }
+        for (const auto& [name, value] : env_) {
+            environment.push_back(name + "=" + value);
+        }
+        return run_child(std::move(strings), std::move(environment), dir_.string(),
+                         (root_ / "stdout").string(), (root_ / "stderr").string(), std::chrono::seconds(300),
+                         limit);
+    }
+
+    std::string bytes(const std::string& name) const { return read_text(dir_ / name); }
+
+    // `args` writes `output` in dir_ (a good one first, without the limit), then again under `limit`
+    // bytes: a failure naming the output, the good file unchanged, nothing else in dir_.
+    void expect_output_survives(const Args& args, const std::string& output, rlim_t limit) {
+        const Outcome good = pelt(args);
+        ASSERT_EQ(good.status, 0) << good.err;
+        const std::string before = bytes(output);
+        ASSERT_GT(before.size(), limit) << "the limit must cut the write short";
+        const Outcome failed = pelt_limited(args, limit);
+        EXPECT_NE(failed.status, 0) << failed.err;
+        EXPECT_TRUE(contains(failed.err, "cannot write '" + output + "'")) << failed.err;
+        EXPECT_EQ(bytes(output), before) << output << " changed";
+        EXPECT_EQ(listing(), std::set<std::string>{output});
+    }
+};
+
+TEST_F(OutputsCliTest, RenderPngUnderAFileSizeLimitKeepsTheOldPng) {
+    expect_output_survives({"render", "--fur", fur(), "--size", "96x72", "-o", "out.png"}, "out.png", 1024);
+}
+
+TEST_F(OutputsCliTest, RenderExrUnderAFileSizeLimitKeepsTheOldExr) {
+    expect_output_survives({"render", "--fur", fur(), "--size", "96x72", "-o", "out.exr"}, "out.exr", 2048);
+}
+
+TEST_F(OutputsCliTest, BakeUnderAFileSizeLimitKeepsTheOldBakeFile) {
+    expect_output_survives({"bake", "--backend", "cpu", "--set", "volume.size=[8,8,4]", "--set",
+                            "transfer.directions=32", "--set", "zh.candidates=32", "-o", "fur.exr"},
+                           "fur.exr", 16384);
+}
+
+TEST_F(OutputsCliTest, WithoutALimitTheOutputIsReplaced) {
+    const Args args{"render", "--fur", fur(), "--size", "96x72", "-o", "out.png"};
+    const Outcome first = pelt(args);
+    ASSERT_EQ(first.status, 0) << first.err;
+    const Outcome again = pelt_limited(args, 1 << 20);
+    EXPECT_EQ(again.status, 0) << again.err;
+    EXPECT_EQ(listing(), std::set<std::string>{"out.png"});
+}
+
+} // namespace
+} // namespace pelt::test
