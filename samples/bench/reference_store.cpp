@@ -86,16 +86,30 @@ void write_reference_image(const fs::path& path, const engine::ReferenceImage& i
     spec.channelnames = {"R", "G", "B", "A", "covered"};
     spec.alpha_channel = 3;
     spec.attribute("compression", "zip");
-    write_atomically(path, [&](const fs::path& temporary) {
+    const auto write = [&](const fs::path& temporary) {
         auto output = OIIO::ImageOutput::create("exr");
         if (!output) {
             throw Error(std::string("no exr writer: ") + OIIO::geterror());
         }
         if (!output->open(temporary.string(), spec) ||
             !output->write_image(OIIO::TypeDesc::FLOAT, pixels.data()) || !output->close()) {
-            throw Error(output->geterror());
+            const std::string why = output->geterror();
+            throw Error(why.empty() ? "unknown OpenImageIO error" : why);
         }
-    });
+    };
+    // Kept only once it reads back exactly (docs/reliability.md "Outputs"): OpenImageIO may not report a
+    // failed write.
+    const auto verify = [&](const fs::path& temporary) {
+        auto input = OIIO::ImageInput::open(temporary.string());
+        std::vector<float> back(pixels.size());
+        if (!input || input->spec().width != spec.width || input->spec().height != spec.height ||
+            input->spec().nchannels != spec.nchannels ||
+            !input->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, back.data()) ||
+            back != pixels) {
+            throw Error("it does not read back as written");
+        }
+    };
+    write_atomically(path, write, verify);
 }
 
 std::optional<engine::ReferenceImage> read_reference_image(const fs::path& path) {

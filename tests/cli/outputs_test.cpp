@@ -21,26 +21,6 @@ namespace fs = std::filesystem;
 
 class OutputsCliTest : public SmallFurCliTest {
 protected:
-    // CliTest::pelt with the child's file size limited to `limit` bytes (the captured stdout and stderr
-    // too, which stay far below it).
-    Outcome pelt_limited(const Args& args, rlim_t limit) {
-        std::vector<std::string> strings{PELT_CLI};
-        strings.insert(strings.end(), args.begin(), args.end());
-        std::vector<std::string> environment;
-        for (char** variable = environ; *variable != nullptr; ++variable) {
-            const std::string entry = *variable;
-            if (env_.count(entry.substr(0, entry.find('='))) == 0) {
-                environment.push_back(entry);
-            }
-        }
-        for (const auto& [name, value] : env_) {
-            environment.push_back(name + "=" + value);
-        }
-        return run_child(std::move(strings), std::move(environment), dir_.string(),
-                         (root_ / "stdout").string(), (root_ / "stderr").string(), std::chrono::seconds(300),
-                         limit);
-    }
-
     std::string bytes(const std::string& name) const { return read_text(dir_ / name); }
 
     // `args` writes `output` in dir_ (a good one first, without the limit), then again under `limit`
@@ -50,7 +30,7 @@ protected:
         ASSERT_EQ(good.status, 0) << good.err;
         const std::string before = bytes(output);
         ASSERT_GT(before.size(), limit) << "the limit must cut the write short";
-        const Outcome failed = pelt_limited(args, limit);
+        const Outcome failed = pelt(args, limit);
         EXPECT_NE(failed.status, 0) << failed.err;
         EXPECT_TRUE(contains(failed.err, "cannot write '" + output + "'")) << failed.err;
         EXPECT_EQ(bytes(output), before) << output << " changed";
@@ -76,7 +56,7 @@ TEST_F(OutputsCliTest, WithoutALimitTheOutputIsReplaced) {
     const Args args{"render", "--fur", fur(), "--size", "96x72", "-o", "out.png"};
     const Outcome first = pelt(args);
     ASSERT_EQ(first.status, 0) << first.err;
-    const Outcome again = pelt_limited(args, 1 << 20);
+    const Outcome again = pelt(args, 1 << 20);
     EXPECT_EQ(again.status, 0) << again.err;
     EXPECT_EQ(listing(), std::set<std::string>{"out.png"});
 }

@@ -75,7 +75,9 @@ protected:
     // Runs PELT_CLI with `args` in dir_, stdin from /dev/null, stdout and stderr each to its own file. The
     // time limit only catches a hung child: lavapipe compiles the full-basis shell pipeline (--evaluation
     // full, every loop unrolled) in 55-90 s on the 2-core machine when other tests share it.
-    Outcome pelt(const std::vector<std::string>& args) {
+    // With `file_size_limit`, the child may write files of at most that many bytes (RLIMIT_FSIZE; the
+    // captured streams too).
+    Outcome pelt(const std::vector<std::string>& args, rlim_t file_size_limit = RLIM_INFINITY) {
         const std::string out_path = (root_ / "stdout").string();
         const std::string err_path = (root_ / "stderr").string();
         const std::string cwd = dir_.string();
@@ -92,7 +94,7 @@ protected:
             environment.push_back(name + "=" + value);
         }
         return run_child(std::move(strings), std::move(environment), cwd, out_path, err_path,
-                         std::chrono::seconds(300));
+                         std::chrono::seconds(300), file_size_limit);
     }
 
     // The names in dir_ (and, recursively, below it).
