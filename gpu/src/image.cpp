@@ -196,7 +196,8 @@ Image::Image(const Context& ctx, const ImageDesc& desc)
                                 VK_FORMAT_FEATURE_BLIT_SRC_BIT | VK_FORMAT_FEATURE_BLIT_DST_BIT |
                                     VK_FORMAT_FEATURE_SAMPLED_IMAGE_FILTER_LINEAR_BIT,
                                 (std::string("image \"") + desc.name + "\" (mip chain)").c_str());
-        if (!(desc.usage & VK_IMAGE_USAGE_TRANSFER_SRC_BIT) || !(desc.usage & VK_IMAGE_USAGE_TRANSFER_DST_BIT)) {
+        if (!(desc.usage & VK_IMAGE_USAGE_TRANSFER_SRC_BIT) ||
+            !(desc.usage & VK_IMAGE_USAGE_TRANSFER_DST_BIT)) {
             throw Error(std::string("image \"") + desc.name +
                         "\": a mip chain is built by blits and needs TRANSFER_SRC and TRANSFER_DST usage");
         }
@@ -264,11 +265,12 @@ void record_mip_chain(VkCommandBuffer cmd, const Image& image) {
     for (uint32_t level = 1; level < image.mip_levels(); ++level) {
         const VkImageSubresourceRange source{aspect, level - 1, 1, 0, image.layers()};
         // The level above, written by the copy or the previous blit, becomes the blit's source.
-        pipeline_barrier(cmd, image_barrier(image.handle(), source,
-                                            VK_PIPELINE_STAGE_2_COPY_BIT | VK_PIPELINE_STAGE_2_BLIT_BIT,
-                                            VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_BLIT_BIT,
-                                            VK_ACCESS_2_TRANSFER_READ_BIT, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
-                                            VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL));
+        pipeline_barrier(cmd,
+                         image_barrier(image.handle(), source,
+                                       VK_PIPELINE_STAGE_2_COPY_BIT | VK_PIPELINE_STAGE_2_BLIT_BIT,
+                                       VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_BLIT_BIT,
+                                       VK_ACCESS_2_TRANSFER_READ_BIT, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
+                                       VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL));
         const int32_t next_width = std::max(1, width / 2);
         const int32_t next_height = std::max(1, height / 2);
         VkImageBlit blit{};
@@ -320,8 +322,8 @@ void upload_image(const Context& ctx, Image& image, std::span<const std::byte> d
                                &region);
         record_mip_chain(cmd, image);
         // The readers are recorded in later submissions; this barrier makes the copy visible to them.
-        const VkPipelineStageFlags2 written = image.mip_levels() > 1 ? VK_PIPELINE_STAGE_2_BLIT_BIT
-                                                                      : VK_PIPELINE_STAGE_2_COPY_BIT;
+        const VkPipelineStageFlags2 written =
+            image.mip_levels() > 1 ? VK_PIPELINE_STAGE_2_BLIT_BIT : VK_PIPELINE_STAGE_2_COPY_BIT;
         pipeline_barrier(cmd, image_barrier(image, written, VK_ACCESS_2_TRANSFER_WRITE_BIT, use.stage,
                                             use.access, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, final_layout));
     });

@@ -38,8 +38,8 @@ struct Timings {
     std::vector<double> skinning_ms; // GPU timestamps of the dispatch
     std::vector<double> skin_ms;
     std::vector<double> shells_ms;
-    std::vector<double> frame_ms;        // wall: skinning submission + frame submission
-    std::vector<double> static_frame_ms; // wall: the rest pose, no skinning
+    std::vector<double> frame_ms;         // wall: skinning submission + frame submission
+    std::vector<double> static_frame_ms;  // wall: the rest pose, no skinning
     std::vector<double> skinning_wall_ms; // wall: the skinning's submission alone
     std::vector<double> empty_wall_ms;    // wall: an empty submission, the floor of any submission
 };
@@ -109,10 +109,9 @@ std::string model_row(const gpu::Context& ctx, const std::string& path, const en
     row << "| " << std::filesystem::path(path).filename().string() << " '" << a.name << "' | "
         << model.mesh.positions.size() << " | " << model.joints.size() << " | " << fixed(1000.0 * skinning, 1)
         << " | " << fixed(skinning_wall, 3) << " | " << fixed(floor, 3) << " | "
-        << fixed(skinning_wall / floor, 2) << "x | " << fixed(median(t.skin_ms), 2) << " | " << fixed(shells, 2)
-        << " | " << fixed(100.0 * (skinning_wall - floor) / shells, 2) << "% | " << fixed(median(t.frame_ms), 1)
-        << " | "
-        << fixed(median(t.static_frame_ms), 1) << " | "
+        << fixed(skinning_wall / floor, 2) << "x | " << fixed(median(t.skin_ms), 2) << " | "
+        << fixed(shells, 2) << " | " << fixed(100.0 * (skinning_wall - floor) / shells, 2) << "% | "
+        << fixed(median(t.frame_ms), 1) << " | " << fixed(median(t.static_frame_ms), 1) << " | "
         << fixed(median(t.frame_ms) / median(t.static_frame_ms), 2) << "x |\n";
     return row.str();
 }
@@ -133,9 +132,11 @@ std::string run_animated_case(const AnimatedCaseOptions& o) {
     md << "Device: " << ctx->device_name() << ". Each model's first animation at " << o.rounds
        << " times across its cycle, default fur, " << o.shells << " shells, " << o.width << "x" << o.height
        << ", default camera on the rest pose; medians. Skinning: GPU timestamps of the dispatch; skin and "
-          "shells: of the passes; skinning wall: its submission alone, submit to completion, against the floor, "
+          "shells: of the passes; skinning wall: its submission alone, submit to completion, against the "
+          "floor, "
           "an empty submission's; (skinning wall - floor) / shells: what the pass adds per frame against the "
-          "shell pass; frame: wall time of the skinning's and the frame's submissions; static frame: the same "
+          "shell pass; frame: wall time of the skinning's and the frame's submissions; static frame: the "
+          "same "
           "frame of the rest pose with no skinning pass.\n\n";
     md << "| model, animation | vertices | joints | skinning GPU us | skinning wall ms | empty submit ms | "
           "skinning / floor | skin pass ms | shell pass ms | (skinning - floor) / shells | frame ms | "

@@ -19,9 +19,9 @@ PELT_CONST int SHELL_SPEC_OPACITY = 5;    // constant_id 5: SHELL_OPACITY_*
 PELT_CONST int SHELL_SPEC_TEXTURED = 6;
 // constant_id 7: 1 when the fur has a baked tint (0: neutral, no fetch)
 PELT_CONST int SHELL_SPEC_TINTED = 7;
-PELT_CONST int SHELL_PASS_SKIN = 0;       // the opaque mesh, PRT-shaded with level 0
-PELT_CONST int SHELL_PASS_PRT = 1;        // blended shells, PRT-shaded
-PELT_CONST int SHELL_PASS_FILL = 2;       // blended shells, density only: the opacity without the lighting
+PELT_CONST int SHELL_PASS_SKIN = 0; // the opaque mesh, PRT-shaded with level 0
+PELT_CONST int SHELL_PASS_PRT = 1;  // blended shells, PRT-shaded
+PELT_CONST int SHELL_PASS_FILL = 2; // blended shells, density only: the opacity without the lighting
 // The floor (docs/rendering.md "Floor"): blended shells, the same geometry, depth test and blending, with a
 // constant colour (shaders/render/shell_floor.frag): what the device costs per shell fragment before any
 // shading, to state every variant's cost as a ratio to it.

@@ -27,8 +27,9 @@ size_t differing_pixels(const Image8& a, const Image8& b) {
 class CharacterCli : public SmallFurCliTest {
 protected:
     Outcome render(const std::vector<std::string>& extra, const std::string& output) {
-        std::vector<std::string> args{"render", "--mesh", (dir_ / "tube.glb").string(), "--fur", fur(),
-                                      "--size", "96x96", "-o", output};
+        std::vector<std::string> args{"render", "--mesh", (dir_ / "tube.glb").string(),
+                                      "--fur",  fur(),    "--size",
+                                      "96x96",  "-o",     output};
         args.insert(args.end(), extra.begin(), extra.end());
         return pelt(args);
     }
@@ -58,7 +59,8 @@ TEST_F(CharacterCli, AnimationTimeChangesThePoseAndLoopsByDefault) {
     ASSERT_EQ(start.status, 0) << start.err;
     // Looping (the default): 2 s into a 1 s cycle is its start; clamped, the end.
     ASSERT_EQ(render({"--animation", "Bend", "--time", "2"}, "looped.png").status, 0);
-    ASSERT_EQ(render({"--animation", "Bend", "--time", "2", "--time-wrap", "clamp"}, "clamped.png").status, 0);
+    ASSERT_EQ(render({"--animation", "Bend", "--time", "2", "--time-wrap", "clamp"}, "clamped.png").status,
+              0);
     const Image8 rest = read_image8(dir_ / "rest.png");
     const Image8 bent_image = read_image8(dir_ / "bent.png");
     EXPECT_GT(differing_pixels(rest, bent_image), size_t(96 * 96 / 50)) << "bending moves the upper half";
@@ -86,7 +88,8 @@ TEST_F(CharacterCli, BadAnimationArgumentsAreUsageErrors) {
 TEST_F(CharacterCli, GroomingMapOfZeroLengthRendersTheSkin) {
     const std::vector<uint8_t> black(4 * 4 * 3, 0);
     auto out = OIIO::ImageOutput::create((dir_ / "bald.png").string());
-    ASSERT_TRUE(out && out->open((dir_ / "bald.png").string(), OIIO::ImageSpec(4, 4, 3, OIIO::TypeDesc::UINT8)) &&
+    ASSERT_TRUE(out &&
+                out->open((dir_ / "bald.png").string(), OIIO::ImageSpec(4, 4, 3, OIIO::TypeDesc::UINT8)) &&
                 out->write_image(OIIO::TypeDesc::UINT8, black.data()) && out->close());
     ASSERT_EQ(render({"--groom", (dir_ / "bald.png").string()}, "bald_render.png").status, 0);
     ASSERT_EQ(render({"--shells", "0"}, "skin.png").status, 0);

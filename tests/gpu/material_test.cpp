@@ -215,8 +215,8 @@ TEST_F(MaterialTest, MipmappedTexturesAverageWhatTheyMinify) {
     };
     const double mipmapped = spread(true);
     const double aliased = spread(false);
-    EXPECT_LT(mipmapped, 0.25 * aliased) << "standard deviation " << mipmapped << " with mips, " << aliased
-                                         << " without";
+    EXPECT_LT(mipmapped, 0.25 * aliased)
+        << "standard deviation " << mipmapped << " with mips, " << aliased << " without";
 }
 
 } // namespace

@@ -3,8 +3,8 @@
 // motion: the skinned character moved by its root joint renders what the unskinned tube shows under the
 // same node transform.
 #include <cmath>
-#include <filesystem>
 #include <cstring>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -144,7 +144,8 @@ TEST_F(SkinningTest, RigidJointMotionRendersAsTheNodeTransform) {
 }
 
 TEST_F(SkinningTest, FoxWalksWithFiniteFramesOverItsWholeCycle) {
-    const std::filesystem::path fox = std::filesystem::path(PELT_SHARED_DIR) / "assets" / "models" / "Fox.glb";
+    const std::filesystem::path fox =
+        std::filesystem::path(PELT_SHARED_DIR) / "assets" / "models" / "Fox.glb";
     if (!std::filesystem::is_regular_file(fox)) {
         GTEST_SKIP() << fox << " is absent";
     }
@@ -153,10 +154,11 @@ TEST_F(SkinningTest, FoxWalksWithFiniteFramesOverItsWholeCycle) {
     const engine::Animation& a = model.animations[walk];
     engine::MeshGpu mesh(ctx(), model.mesh, engine::joint_palette(model, engine::rest_pose(model)));
     engine::Skinner skinner(ctx());
-    const engine::FurAsset fur(ctx(), filled_bake({8, 8, 4}, kBands, [](uint32_t i, uint32_t, uint32_t, float& d, float* lobe) {
-        d = i % 2 == 0 ? 1.0f : 0.0f;
-        lobe[0] = 1.0f;
-    }));
+    const engine::FurAsset fur(
+        ctx(), filled_bake({8, 8, 4}, kBands, [](uint32_t i, uint32_t, uint32_t, float& d, float* lobe) {
+            d = i % 2 == 0 ? 1.0f : 0.0f;
+            lobe[0] = 1.0f;
+        }));
     engine::ShellRenderer renderer(ctx(), VK_FORMAT_R8G8B8A8_UNORM, VK_FORMAT_D32_SFLOAT);
     engine::OffscreenTarget target(ctx(), kWidth, kHeight, VK_FORMAT_R8G8B8A8_UNORM);
     engine::Frame frame = orbit_frame(mesh, kWidth, kHeight, kBands, 2.0f, {8.0f, 8.0f});
@@ -168,12 +170,14 @@ TEST_F(SkinningTest, FoxWalksWithFiniteFramesOverItsWholeCycle) {
         const float t = a.start + a.duration() * float(step) / float(kSteps);
         engine::Pose pose = engine::rest_pose(model);
         engine::apply_animation(a, t, engine::TimeWrap::clamp, pose);
-        ctx().submit_and_wait([&](VkCommandBuffer cmd) { skinner.record(cmd, mesh, engine::joint_palette(model, pose)); });
+        ctx().submit_and_wait(
+            [&](VkCommandBuffer cmd) { skinner.record(cmd, mesh, engine::joint_palette(model, pose)); });
         for (const glm::vec4& v : read_geometry(ctx(), mesh)) {
             ASSERT_TRUE(std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z) && std::isfinite(v.w))
                 << "t " << t;
         }
-        const std::vector<std::byte> image = engine::render_to_image(ctx(), renderer, target, mesh, fur, frame);
+        const std::vector<std::byte> image =
+            engine::render_to_image(ctx(), renderer, target, mesh, fur, frame);
         size_t covered = 0;
         for (size_t i = 3; i < image.size(); i += 4) {
             covered += image[i] != std::byte{0} ? 1 : 0;

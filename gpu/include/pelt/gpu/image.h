@@ -93,9 +93,10 @@ private:
 // Fills every layer of `image` with `data` (layer-major, tightly packed, image.byte_size() bytes) through a
 // staging buffer, builds its further mip levels by linear blits each from the one above (sRGB formats are
 // filtered in linear light, as vkCmdBlitImage does for them; the image needs TRANSFER_SRC usage and a
-// format that blits with linear filtering), and leaves it in `final_layout`: SHADER_READ_ONLY_OPTIMAL (visible to fragment and compute
-// shader sampling), TRANSFER_SRC_OPTIMAL or GENERAL (compute storage access). Waits for the device. The
-// old contents are discarded. Throws pelt::Error naming the image for a wrong size or another layout.
+// format that blits with linear filtering), and leaves it in `final_layout`: SHADER_READ_ONLY_OPTIMAL
+// (visible to fragment and compute shader sampling), TRANSFER_SRC_OPTIMAL or GENERAL (compute storage
+// access). Waits for the device. The old contents are discarded. Throws pelt::Error naming the image for a
+// wrong size or another layout.
 void upload_image(const Context& ctx, Image& image, std::span<const std::byte> data,
                   VkImageLayout final_layout);
 
