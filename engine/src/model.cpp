@@ -116,15 +116,17 @@ glm::vec4 sample(const AnimationSampler& sampler, AnimatedProperty property, flo
     return value(k);
 }
 
-void apply_animation(const Animation& animation, float time, TimeWrap wrap, Pose& pose) {
-    float t = time;
+float wrap_time(const Animation& animation, float time, TimeWrap wrap) {
     const float length = animation.duration();
-    if (wrap == TimeWrap::loop && length > 0.0f) {
-        t = animation.start + std::fmod(time - animation.start, length);
-        if (t < animation.start) {
-            t += length;
-        }
+    if (wrap == TimeWrap::clamp || !(length > 0.0f)) {
+        return std::clamp(time, animation.start, animation.end);
     }
+    const float t = animation.start + std::fmod(time - animation.start, length);
+    return t < animation.start ? t + length : t;
+}
+
+void apply_animation(const Animation& animation, float time, TimeWrap wrap, Pose& pose) {
+    const float t = wrap_time(animation, time, wrap);
     for (const AnimationChannel& channel : animation.channels) {
         if (channel.sampler >= animation.samplers.size() || channel.node >= pose.translation.size()) {
             throw Error("animation '" + animation.name + "': a channel names sampler " +

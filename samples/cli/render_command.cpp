@@ -264,12 +264,9 @@ Scene load_scene(const RenderCommand& c) {
             s.bind_mesh = std::move(model.mesh);
         }
     }
-    s.bounds_min = s.mesh.positions.empty() ? glm::vec3(0.0f) : s.mesh.positions[0];
-    s.bounds_max = s.bounds_min;
-    for (const glm::vec3& p : s.mesh.positions) {
-        s.bounds_min = glm::min(s.bounds_min, p);
-        s.bounds_max = glm::max(s.bounds_max, p);
-    }
+    const engine::Bounds bounds = engine::mesh_bounds(s.mesh);
+    s.bounds_min = bounds.min;
+    s.bounds_max = bounds.max;
     if (!c.groom.empty()) {
         const engine::GroomMap groom = engine::load_groom_map(c.groom);
         engine::apply_groom(s.mesh, groom);

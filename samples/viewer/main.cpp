@@ -417,13 +417,8 @@ Inputs load_inputs(const Options& o) {
     }
     if (!o.camera.empty() && !in.mesh.positions.empty()) {
         // Refuse a bad --camera before opening anything (the bounds are MeshGpu's, computed the same way).
-        glm::vec3 lo = in.mesh.positions[0];
-        glm::vec3 hi = in.mesh.positions[0];
-        for (const glm::vec3& p : in.mesh.positions) {
-            lo = glm::min(lo, p);
-            hi = glm::max(hi, p);
-        }
-        (void)initial_camera(o, lo, hi);
+        const engine::Bounds bounds = engine::mesh_bounds(in.mesh);
+        (void)initial_camera(o, bounds.min, bounds.max);
     }
     if (!o.env.empty()) {
         in.env = engine::load_environment(o.env);
@@ -725,12 +720,7 @@ void Viewer::apply_animation_controls() {
         time_ += speed_ * o_.frame_time.value_or(elapsed);
     }
     // The clock stays inside the cycle (or at its ends), so that the title shows the time that is drawn.
-    const engine::Animation& a = model_->animations[*animation_];
-    if (o_.time_wrap == engine::TimeWrap::loop && a.duration() > 0.0f) {
-        time_ = a.start + std::fmod(std::fmod(time_ - a.start, a.duration()) + a.duration(), a.duration());
-    } else {
-        time_ = std::clamp(time_, a.start, a.end);
-    }
+    time_ = engine::wrap_time(model_->animations[*animation_], time_, o_.time_wrap);
 }
 
 void Viewer::record(VkCommandBuffer cmd) {

@@ -124,6 +124,13 @@ PELT_FN uint shell_level(uint i, uint n, uint levels) {
     return min(levels - 1u, uint(floor((float(i) + 0.5f) / float(n) * float(levels))));
 }
 
+// The offset along the normal of shell i of n (instance i of the shell draw): (i + 1) / n of the fur length,
+// times the vertex's groomed length scale (engine::apply_groom; 1 without a grooming map). shell.vert and
+// shell_floor.vert place the shells with it, so the floor draws exactly the shells' geometry.
+PELT_FN float shell_offset(uint i, uint n, float fur_length, float groom_length) {
+    return float(i + 1u) / float(n) * fur_length * groom_length;
+}
+
 // The fur levels the slab of shell i of n overlaps, [i/n, (i+1)/n) of the fur height against level k's
 // [k/Z, (k+1)/Z): k = shell_first_level .. shell_last_level, and the overlap as a fraction of the fur
 // height, exact in integers: (min((i+1) Z, (k+1) n) - max(i Z, k n)) / (n Z).

@@ -39,7 +39,7 @@ void main() {
     if (PASS != SHELL_PASS_SKIN) {
         i = uint(gl_InstanceIndex);
         // A groomed length squashes the fur volume over the vertex (the same coat, shorter).
-        offset = float(i + 1u) / float(push.shells) * push.fur_length * in_groom.x;
+        offset = shell_offset(i, push.shells, push.fur_length, in_groom.x);
         level = shell_level(i, push.shells, push.levels);
     }
     const vec4 world = frame.model * vec4(in_position + offset * in_normal, 1.0);

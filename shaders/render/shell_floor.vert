@@ -15,6 +15,6 @@ layout(std140, binding = 0) uniform FrameBlock { ShellFrame frame; };
 layout(push_constant) uniform Push { ShellPush push; };
 
 void main() {
-    const float offset = float(uint(gl_InstanceIndex) + 1u) / float(push.shells) * push.fur_length * in_groom.x;
+    const float offset = shell_offset(uint(gl_InstanceIndex), push.shells, push.fur_length, in_groom.x);
     gl_Position = frame.view_projection * (frame.model * vec4(in_position + offset * in_normal, 1.0));
 }

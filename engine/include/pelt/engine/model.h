@@ -105,7 +105,11 @@ Pose rest_pose(const Model& model);
 // shortest arc. Throws pelt::Error for a sampler without keys or with a values count that does not match.
 glm::vec4 sample(const AnimationSampler& sampler, AnimatedProperty property, float time);
 
-// Overwrites the animated properties of `pose` with `animation` at `time` (wrapped into [start, end]).
+// `time` brought into the animation's range: loop wraps it into [start, end) (a time past the end starts
+// the cycle again), clamp holds it at the ends. An animation of no duration keeps its start.
+float wrap_time(const Animation& animation, float time, TimeWrap wrap);
+
+// Overwrites the animated properties of `pose` with `animation` at wrap_time(animation, time, wrap).
 void apply_animation(const Animation& animation, float time, TimeWrap wrap, Pose& pose);
 
 // The animation named `name_or_index` (its name, or its index as a decimal number). Throws pelt::Error
