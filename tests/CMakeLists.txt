@@ -17,7 +17,7 @@ target_include_directories(pelt_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 find_package(TinyGLTF CONFIG REQUIRED)
 find_package(draco CONFIG REQUIRED)
 find_package(meshoptimizer CONFIG REQUIRED)
-target_include_directories(pelt_unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/engine/src)
+target_include_directories(pelt_unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/engine/src ${PROJECT_SOURCE_DIR}/bake/src)
 target_link_libraries(pelt_unit_tests PRIVATE TinyGLTF::TinyGLTF draco::draco meshoptimizer::meshoptimizer)
 gtest_discover_tests(pelt_unit_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 
@@ -62,6 +62,12 @@ if(TARGET pelt-viewer)
   gtest_discover_tests(pelt_viewer_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS viewer RESOURCE_LOCK xvfb)
 endif()
 
+# The tests' animated character as a file, for scripts/soak.sh (tests/tools/write_character.cpp).
+add_executable(pelt_write_character tools/write_character.cpp)
+target_link_libraries(pelt_write_character PRIVATE glm::glm nlohmann_json::nlohmann_json PkgConfig::OpenImageIO
+  pelt_warnings)
+target_include_directories(pelt_write_character PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+
 # Numerical stress: extreme inputs through every stage on both backends (docs/accuracy.md).
 file(GLOB stress_sources CONFIGURE_DEPENDS stress/*.cpp)
 add_executable(pelt_stress_tests ${stress_sources})
@@ -75,3 +81,6 @@ find_package(Python3 REQUIRED COMPONENTS Interpreter)
 add_test(NAME Architecture.LayersAndFunctionSizes
   COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/architecture/check_architecture.py ${PROJECT_SOURCE_DIR})
 set_tests_properties(Architecture.LayersAndFunctionSizes PROPERTIES LABELS unit)
+
+# The fuzz targets replayed over their seeds and regression inputs (tests/fuzz/CMakeLists.txt).
+add_subdirectory(fuzz)

@@ -6,6 +6,7 @@
 #include <numbers>
 
 #include "common/cxx.h"
+#include "crossings.h"
 #include "pelt/bake/limits.h"
 #include "pelt/bake/sampling.h"
 #include "pelt/bake/stages.h"
@@ -95,6 +96,11 @@ std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, st
     const uint64_t traced = visible.size();
     const std::vector<glm::vec3> directions = transfer_directions(config);
     const std::vector<float> basis = basis_table(directions, config.transfer.bands);
+    shader::TransferParams params = make_params(config);
+    CrossingLists lists = build_crossings(params, directions);
+    if (lists.exits.empty()) {
+        lists.exits.push_back(0); // a buffer cannot be empty; no range reads it
+    }
 
     const uint32_t n_directions = config.transfer.directions;
     const auto chunks =
@@ -104,7 +110,8 @@ std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, st
     for (const Chunk& chunk : chunks) {
         largest_chunk = std::max<uint64_t>(largest_chunk, chunk.count);
     }
-    gpu::Buffer density_buffer = gpu::create_storage_buffer(ctx, std::as_bytes(density), "transfer density");
+    const std::vector<float> halo = halo_density(params, density);
+    gpu::Buffer density_buffer = gpu::create_storage_buffer(ctx, bytes_of(halo), "transfer density halo");
     gpu::Buffer direction_buffer =
         gpu::create_storage_buffer(ctx, bytes_of(padded(directions)), "transfer directions");
     gpu::Buffer basis_buffer = gpu::create_storage_buffer(ctx, bytes_of(basis), "transfer basis");
@@ -113,6 +120,12 @@ std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, st
     gpu::Buffer sh_buffer = gpu::create_storage_buffer(ctx, traced * coeffs * sizeof(float), "transfer sh");
     gpu::Buffer index_buffer =
         gpu::create_storage_buffer(ctx, std::as_bytes(std::span(visible)), "transfer voxels");
+    gpu::Buffer crossing_buffer =
+        gpu::create_storage_buffer(ctx, bytes_of(lists.crossings), "transfer crossings");
+    gpu::Buffer range_buffer =
+        gpu::create_storage_buffer(ctx, bytes_of(lists.ranges), "transfer crossing ranges");
+    gpu::Buffer exit_buffer =
+        gpu::create_storage_buffer(ctx, bytes_of(lists.exits), "transfer crossing exits");
     gpu::Specialization specialization;
     specialization.set(shader::BAKE_SPEC_BANDS, config.transfer.bands)
         .set(shader::BAKE_SPEC_SIZE_X, config.volume.size[0])
@@ -122,9 +135,14 @@ std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, st
     // faster that way than from a storage buffer on lavapipe (docs/bake.md "Performance").
     const gpu::BufferView density_texels(ctx, density_buffer, VK_FORMAT_R32_SFLOAT,
                                          "transfer density texels");
+    const gpu::BufferView crossing_texels(ctx, crossing_buffer, VK_FORMAT_R32G32_SINT,
+                                          "transfer crossing texels");
+    const gpu::BufferView exit_texels(ctx, exit_buffer, VK_FORMAT_R32_UINT, "transfer crossing exit texels");
     const VkDescriptorType trace_layout[] = {
         VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
+        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,       VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+        VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+        VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER};
     const VkDescriptorType project_layout[] = {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
                                                VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
                                                VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
@@ -133,25 +151,29 @@ std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, st
     const gpu::ComputePipeline project(ctx, pelt_spirv_transfer_project_comp, project_layout,
                                        sizeof(shader::TransferParams), specialization, "transfer project");
     gpu::GpuTimer timer(ctx);
-    shader::TransferParams params = make_params(config);
-    const gpu::Binding trace_bindings[] = {
-        gpu::Binding::texels(density_texels), gpu::Binding::storage(direction_buffer),
-        gpu::Binding::storage(transmittance_buffer), gpu::Binding::storage(index_buffer)};
+    const gpu::Binding trace_bindings[] = {gpu::Binding::texels(density_texels),
+                                           gpu::Binding::storage(direction_buffer),
+                                           gpu::Binding::storage(transmittance_buffer),
+                                           gpu::Binding::storage(index_buffer),
+                                           gpu::Binding::texels(crossing_texels),
+                                           gpu::Binding::storage(range_buffer),
+                                           gpu::Binding::texels(exit_texels)};
     const gpu::Binding project_bindings[] = {gpu::Binding::storage(transmittance_buffer),
                                              gpu::Binding::storage(basis_buffer),
                                              gpu::Binding::storage(sh_buffer)};
     run_gpu_chunks(ctx, chunks, traced, timer, progress, [&](VkCommandBuffer cmd, const Chunk& chunk) {
         params.voxel_begin = chunk.begin;
         params.voxel_count = chunk.count;
-        const uint32_t groups = (chunk.count + shader::TRANSFER_GROUP_SIZE - 1) / shader::TRANSFER_GROUP_SIZE;
-        trace.dispatch(cmd, trace_bindings, &params, groups,
+        const uint32_t trace_voxels = shader::TRANSFER_GROUP_SIZE * shader::TRANSFER_TRACE_VOXELS;
+        trace.dispatch(cmd, trace_bindings, &params, (chunk.count + trace_voxels - 1) / trace_voxels,
                        (n_directions + params.batch - 1) / params.batch);
         gpu::pipeline_barrier(cmd, gpu::buffer_barrier(transmittance_buffer,
                                                        VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
                                                        VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
                                                        VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
                                                        VK_ACCESS_2_SHADER_STORAGE_READ_BIT));
-        project.dispatch(cmd, project_bindings, &params, groups);
+        const uint32_t project_voxels = shader::TRANSFER_GROUP_SIZE * shader::TRANSFER_PROJECT_VOXELS;
+        project.dispatch(cmd, project_bindings, &params, (chunk.count + project_voxels - 1) / project_voxels);
         // The next chunk's trace overwrites the transmittance this projection reads.
         gpu::pipeline_barrier(cmd, gpu::buffer_barrier(transmittance_buffer,
                                                        VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
@@ -175,6 +197,8 @@ std::vector<float> run_cpu(const BakeConfig& config, std::span<const float> dens
     const std::vector<glm::vec3> directions = transfer_directions(config);
     const std::vector<float> basis = basis_table(directions, config.transfer.bands);
     const shader::TransferParams params = make_params(config);
+    const CrossingLists lists = build_crossings(params, directions);
+    const std::vector<float> halo = halo_density(params, density);
     const std::vector<uint32_t> visible = visible_voxels(config, density);
     const uint64_t traced = visible.size();
     std::vector<float> compact(traced * coeffs);
@@ -186,7 +210,8 @@ std::vector<float> run_cpu(const BakeConfig& config, std::span<const float> dens
         float c[shader::SH_MAX_COEFFS];
         std::fill(c, c + coeffs, 0.0f);
         for (uint32_t n = 0; n < params.direction_count; ++n) {
-            const float t = shader::transfer_transmittance(density.data(), params, index, directions[n]);
+            const float t = shader::transfer_walk(halo.data(), lists.crossings.data(), lists.exits.data(),
+                                                  params, lists.ranges[n], directions[n].z > 0.0f, index);
             if (t == 0.0f) {
                 continue;
             }

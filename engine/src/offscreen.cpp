@@ -84,6 +84,12 @@ void render_offscreen(const gpu::Context& ctx, ShellRenderer& renderer, Offscree
     if (timers.lighting != nullptr) {
         timers.lighting->collect();
     }
+    if (timers.skin_counts != nullptr) {
+        timers.skin_counts->collect();
+    }
+    if (timers.shell_counts != nullptr) {
+        timers.shell_counts->collect();
+    }
 }
 
 std::vector<std::byte> read_color(const gpu::Context& ctx, OffscreenTarget& target) {

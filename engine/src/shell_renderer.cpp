@@ -447,9 +447,13 @@ void ShellRenderer::record_passes(VkCommandBuffer cmd, const DrawTarget& target,
                            0, sizeof(push), &push);
         vkCmdDrawIndexed(cmd, index_count, instances, first_index, 0, 0);
     };
-    const bool timed = timers.skin != nullptr || timers.shells != nullptr;
+    const bool timed = timers.skin != nullptr || timers.shells != nullptr || timers.skin_counts != nullptr ||
+                       timers.shell_counts != nullptr;
     if (timers.skin != nullptr) {
         timers.skin->begin(cmd);
+    }
+    if (timers.skin_counts != nullptr) {
+        timers.skin_counts->begin(cmd);
     }
     begin_rendering();
     for (const MeshDraw& d : mesh.draws()) {
@@ -457,11 +461,17 @@ void ShellRenderer::record_passes(VkCommandBuffer cmd, const DrawTarget& target,
     }
     if (timed) {
         vkCmdEndRendering(cmd);
+        if (timers.skin_counts != nullptr) {
+            timers.skin_counts->end(cmd);
+        }
         if (timers.skin != nullptr) {
             timers.skin->end(cmd);
         }
         if (timers.shells != nullptr) {
             timers.shells->begin(cmd);
+        }
+        if (timers.shell_counts != nullptr) {
+            timers.shell_counts->begin(cmd);
         }
         // The shells' scope loads what the skin's stored: attachment writes before reads and writes.
         const VkPipelineStageFlags2 stages = VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT |
@@ -488,6 +498,9 @@ void ShellRenderer::record_passes(VkCommandBuffer cmd, const DrawTarget& target,
         }
     }
     vkCmdEndRendering(cmd);
+    if (timers.shell_counts != nullptr) {
+        timers.shell_counts->end(cmd);
+    }
     if (timers.shells != nullptr) {
         timers.shells->end(cmd);
     }

@@ -1,5 +1,6 @@
 #include "pelt/gpu/buffer_view.h"
 
+#include <cstdint>
 #include <string>
 
 #include "pelt/gpu/buffer.h"
@@ -14,6 +15,14 @@ BufferView::BufferView(const Context& ctx, const Buffer& buffer, VkFormat format
     if (!(props.bufferFeatures & VK_FORMAT_FEATURE_UNIFORM_TEXEL_BUFFER_BIT)) {
         throw Error(std::string("vulkan: format ") + format_name(format) +
                     " is not usable as a uniform texel buffer on " + ctx.device_name());
+    }
+    // The view covers the whole buffer: its texel count must be within the device's limit.
+    const uint64_t texels = buffer.size() / format_texel_size(format);
+    const uint64_t limit = ctx.properties().limits.maxTexelBufferElements;
+    if (texels > limit) {
+        throw Error(std::string("vulkan: ") + name + " needs " + std::to_string(texels) + " texels of " +
+                    format_name(format) + "; " + ctx.device_name() + " allows at most " +
+                    std::to_string(limit) + " in a texel buffer (maxTexelBufferElements)");
     }
     VkBufferViewCreateInfo info{VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO};
     info.buffer = buffer.handle();

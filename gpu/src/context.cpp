@@ -286,6 +286,13 @@ void Context::create_device(const ContextOptions& options) {
     features13.dynamicRendering = VK_TRUE;
     VkPhysicalDeviceFeatures2 features2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2};
     features2.pNext = &features13;
+    // Optional: the queries of gpu::PassCounters, where the device has them.
+    VkPhysicalDeviceFeatures supported{};
+    vkGetPhysicalDeviceFeatures(physical_device_, &supported);
+    features2.features.pipelineStatisticsQuery = supported.pipelineStatisticsQuery;
+    features2.features.occlusionQueryPrecise = supported.occlusionQueryPrecise;
+    pipeline_statistics_query_ = supported.pipelineStatisticsQuery == VK_TRUE;
+    occlusion_query_precise_ = supported.occlusionQueryPrecise == VK_TRUE;
 
     const std::vector<const char*> device_extensions =
         with_unique({VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME}, options.device_extensions);
@@ -310,6 +317,8 @@ std::unique_ptr<Context> Context::wrap(const HostHandles& host) {
     ctx->device_ = host.device;
     ctx->queue_ = host.queue;
     ctx->queue_family_ = host.queue_family;
+    ctx->pipeline_statistics_query_ = host.pipeline_statistics_query;
+    ctx->occlusion_query_precise_ = host.occlusion_query_precise;
     ctx->init_device_functions();
     return ctx;
 }

@@ -25,6 +25,7 @@
 #include "pelt/engine/scene_defaults.h"
 #include "pelt/engine/shell_renderer.h"
 #include "pelt/gpu/context.h"
+#include "pelt/gpu/pass_counters.h"
 #include "pelt/gpu/timestamps.h"
 
 namespace pelt::bench {
@@ -42,6 +43,8 @@ struct Variant {
     std::vector<double> skin_ms;
     std::vector<double> shells_ms;
     std::vector<std::byte> srgb8;
+    gpu::PassCounts skin_counts;
+    gpu::PassCounts shell_counts;
 };
 
 struct ImageError {
@@ -79,11 +82,22 @@ std::vector<Variant> shading_variants(uint32_t shells, uint32_t bands) {
     using engine::ShellEvaluation;
     using engine::ShellShading;
     std::vector<Variant> variants = {
-        {"skin only", 0, ShellShading::prt, ShellEvaluation::band, 1, true, {}, {}, {}, {}},
-        {"floor", shells, ShellShading::floor, ShellEvaluation::band, 1, true, {}, {}, {}, {}},
-        {"fill", shells, ShellShading::fill, ShellEvaluation::band, 1, true, {}, {}, {}, {}},
-        {"prt full basis", shells, ShellShading::prt, ShellEvaluation::full, 1, false, {}, {}, {}, {}},
-        {"prt band only", shells, ShellShading::prt, ShellEvaluation::band, 1, true, {}, {}, {}, {}},
+        {"skin only", 0, ShellShading::prt, ShellEvaluation::band, 1, true, {}, {}, {}, {}, {}, {}},
+        {"floor", shells, ShellShading::floor, ShellEvaluation::band, 1, true, {}, {}, {}, {}, {}, {}},
+        {"fill", shells, ShellShading::fill, ShellEvaluation::band, 1, true, {}, {}, {}, {}, {}, {}},
+        {"prt full basis",
+         shells,
+         ShellShading::prt,
+         ShellEvaluation::full,
+         1,
+         false,
+         {},
+         {},
+         {},
+         {},
+         {},
+         {}},
+        {"prt band only", shells, ShellShading::prt, ShellEvaluation::band, 1, true, {}, {}, {}, {}, {}, {}},
     };
     for (uint32_t from = 1; from < bands; ++from) {
         variants.push_back({"prt band table from band " + std::to_string(from),
@@ -92,6 +106,8 @@ std::vector<Variant> shading_variants(uint32_t shells, uint32_t bands) {
                             ShellEvaluation::table,
                             from,
                             true,
+                            {},
+                            {},
                             {},
                             {},
                             {},
@@ -149,6 +165,61 @@ void time_variants(const Drawing& d, const engine::Frame& base, std::vector<Vari
             v.shells_ms.push_back(v.shells > 0 ? shells_timer.last_ms() : 0.0);
         }
     }
+    // One more frame per variant with the counters (outside the timed frames: the queries cost a little).
+    gpu::PassCounters skin_counts(d.ctx);
+    gpu::PassCounters shell_counts(d.ctx);
+    engine::PassTimers counted;
+    counted.skin_counts = &skin_counts;
+    counted.shell_counts = &shell_counts;
+    for (Variant& v : variants) {
+        engine::render_offscreen(d.ctx, d.renderer, d.target, d.mesh, d.fur, frame_of(base, v), d.background,
+                                 counted);
+        v.skin_counts = skin_counts.last();
+        v.shell_counts = shell_counts.last();
+    }
+}
+
+// ns per unit of work: `ms` spread over `count` (a dash when there is none).
+std::string ns_per(double ms, uint64_t count) {
+    constexpr double ns_per_ms = 1.0e6;
+    return count > 0 ? fixed(ms * ns_per_ms / double(count), 2) : "-";
+}
+
+// The counters' table (docs/rendering.md "Counting the work"): each variant's shell pass as work done
+// and as its GPU time per fragment shaded and per triangle assembled.
+std::string counts_report(const gpu::Context& ctx, const std::vector<Variant>& variants) {
+    std::ostringstream md;
+    if (!ctx.pipeline_statistics_query()) {
+        md << "\nThe device has no pipeline statistics queries: no counts.\n";
+        return md.str();
+    }
+    md << "\nWork per frame (pipeline statistics and an occlusion query over each pass, one extra frame per "
+          "variant; samples passed "
+       << (ctx.occlusion_query_precise() ? "exact" : "not exact on this device")
+       << "), and the shell pass's GPU time spread over it:\n\n"
+       << "| variant | pass | triangles in | triangles set up | vertex shader runs | fragments shaded | "
+          "samples written | shaded, not written | ns / fragment | ns / triangle in |\n"
+       << "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+    for (const Variant& v : variants) {
+        for (int pass = 0; pass < 2; ++pass) {
+            const gpu::PassCounts& c = pass == 0 ? v.skin_counts : v.shell_counts;
+            if (pass == 1 && v.shells == 0) {
+                continue;
+            }
+            const double ms = median(pass == 0 ? v.skin_ms : v.shells_ms);
+            const uint64_t unwritten =
+                c.fragment_invocations - std::min(c.samples_passed, c.fragment_invocations);
+            md << "| " << v.name << " | " << (pass == 0 ? "skin" : "shells") << " | " << c.input_primitives
+               << " | " << c.clipped_primitives << " | " << c.vertex_invocations << " | "
+               << c.fragment_invocations << " | " << c.samples_passed << " | "
+               << (c.fragment_invocations > 0
+                       ? fixed(100.0 * double(unwritten) / double(c.fragment_invocations), 1) + "%"
+                       : std::string("-"))
+               << " | " << ns_per(ms, c.fragment_invocations) << " | " << ns_per(ms, c.input_primitives)
+               << " |\n";
+        }
+    }
+    return md.str();
 }
 
 // The report's preamble and its table of the variants, each compared with the exact baseline.
@@ -253,6 +324,7 @@ std::string run_render_case(const RenderCaseOptions& options) {
     const engine::PassTimers timers{&skin_timer, &shells_timer};
     time_variants(drawing, base, variants, options, skin_timer, shells_timer, timers);
     std::string md = variants_report(*ctx, fur, variants, options);
+    md += counts_report(*ctx, variants);
     md += lighting_report(drawing, base, skin_timer, shells_timer, options);
     return md;
 }

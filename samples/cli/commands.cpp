@@ -112,11 +112,13 @@ render    draw a mesh with shell fur, PRT-shaded, headless into OUT.png (sRGB, s
                     shell's slab, 1 - exp(-r rho l)) or coverage (the paper's alpha = density)
                     (docs/rendering.md "Shell opacity")
   --frames N        with --timings, the frames timed after the first (default 5)
-  --timings         print {"device", "frame_ms", "passes": {"skin": {"gpu_ms"}, "shells": {"gpu_ms"}},
+  --timings         print {"device", "frame_ms", "passes": {"skin": {"gpu_ms", "counts"}, "shells": {...}},
                     "frames", "first_frame_ms", "size", "shells" (drawn), "max_shells", "lod", "shading",
                     "evaluation", "opacity", "storage", "axes"} as JSON on
                     stdout: medians over the timed frames (frame_ms: submit to completion, no read-back);
-                    without --fur also "cache": "hit" or "miss" when the bake cache was used
+                    counts: {"triangles_in", "triangles_set_up", "vertex_shader_runs", "fragments_shaded",
+                    "samples_written"} of one more frame (null where the device has no pipeline
+                    statistics); without --fur also "cache": "hit" or "miss" when the bake cache was used
   --validate, --device NAME   as for bake
 )";
 

@@ -32,6 +32,7 @@
 #include "pelt/engine/shell_lod.h"
 #include "pelt/engine/shell_renderer.h"
 #include "pelt/gpu/context.h"
+#include "pelt/gpu/pass_counters.h"
 #include "pelt/gpu/timestamps.h"
 
 namespace pelt::cli {
@@ -460,6 +461,8 @@ struct FrameTimes {
     std::vector<double> skin_ms;
     std::vector<double> shell_ms;
     bool gpu_times = false;
+    std::optional<gpu::PassCounts> skin_counts; // one more frame with the counters, where the device has them
+    std::optional<gpu::PassCounts> shell_counts;
 };
 
 // The first frame builds the pipelines (and lavapipe compiles their shaders at the first draw); the timed
@@ -483,9 +486,31 @@ FrameTimes draw_frames(const gpu::Context& ctx, const RenderCommand& c, engine::
             times.skin_ms.push_back(skin_timer.last_ms());
             times.shell_ms.push_back(shells_timer.last_ms());
         }
+        gpu::PassCounters skin_counts(ctx);
+        gpu::PassCounters shell_counts(ctx);
+        if (skin_counts.supported()) {
+            engine::PassTimers counted;
+            counted.skin_counts = &skin_counts;
+            counted.shell_counts = &shell_counts;
+            engine::render_offscreen(ctx, renderer, target, mesh, fur, frame, background, counted);
+            times.skin_counts = skin_counts.last();
+            times.shell_counts = shell_counts.last();
+        }
     }
     times.gpu_times = skin_timer.supported();
     return times;
+}
+
+// A pass's counts as JSON (docs/cli.md "render --timings"); null where the device cannot count.
+nlohmann::json counts_json(const std::optional<gpu::PassCounts>& counts) {
+    if (!counts) {
+        return nullptr;
+    }
+    return {{"triangles_in", counts->input_primitives},
+            {"triangles_set_up", counts->clipped_primitives},
+            {"vertex_shader_runs", counts->vertex_invocations},
+            {"fragments_shaded", counts->fragment_invocations},
+            {"samples_written", counts->samples_passed}};
 }
 
 void print_render_timings(const gpu::Context& ctx, const RenderCommand& c, const engine::Frame& frame,
@@ -497,6 +522,8 @@ void print_render_timings(const gpu::Context& ctx, const RenderCommand& c, const
         times.gpu_times ? nlohmann::json(median(times.skin_ms)) : nlohmann::json();
     j["passes"]["shells"]["gpu_ms"] =
         times.gpu_times && frame.shells > 0 ? nlohmann::json(median(times.shell_ms)) : nlohmann::json();
+    j["passes"]["skin"]["counts"] = counts_json(times.skin_counts);
+    j["passes"]["shells"]["counts"] = frame.shells > 0 ? counts_json(times.shell_counts) : nullptr;
     j["frames"] = c.frames;
     j["first_frame_ms"] = times.first_frame_ms;
     j["size"] = {c.size.width, c.size.height};

@@ -14,7 +14,9 @@ PELT_CONST int BAKE_SPEC_SIZE_Z = 3;
 PELT_CONST int BAKE_SPEC_BAND = 4; // zh_fit.comp: the one band l >= 1 a pipeline fits
 
 PELT_CONST uint VOXELIZE_GROUP_SIZE = 64;
-PELT_CONST uint TRANSFER_GROUP_SIZE = 64; // both transfer kernels: 64 voxels of a chunk
+PELT_CONST uint TRANSFER_GROUP_SIZE = 64; // both transfer kernels: 64 invocations
+PELT_CONST uint TRANSFER_TRACE_VOXELS = 4;   // voxels per transfer_trace.comp invocation
+PELT_CONST uint TRANSFER_PROJECT_VOXELS = 4; // voxels per transfer_project.comp invocation
 PELT_CONST uint ZH_FIT_GROUP_SIZE = 64;
 
 // Voxel v = (i, j, k) is element (k * size_y + j) * size_x + i of every per-voxel buffer: a level k
@@ -66,6 +68,32 @@ struct TransferParams {
     uint max_steps; // voxel steps after which a ray stops (transfer_max_steps: never reached first)
     uint batch;     // directions traced by one invocation of transfer_trace.comp
     uint pad0;
+};
+
+// Crossing lists (docs/bake.md "Crossing lists"). Seen from a voxel centre, the cells a ray of direction
+// d crosses and the path length inside each are the same for every voxel: the lattice is translation-
+// invariant, and x and y wrap. One list per direction, built once on the host
+// (bake/src/crossings.h), turns each voxel's traversal into a gather and a dot product. The walk reads
+// the density tiled 2 x 2 in x and y (the halo volume: 2 size_x by 2 size_y by size_z, voxel (i, j, k)
+// at (k * 2 size_y + j) * 2 size_x + i, holding voxel (i mod size_x, j mod size_y, k)), so that a cell
+// is the start cell's halo index plus one offset and no step wraps: entry k's offset is dx + dy * 2
+// size_x + dz * 4 size_x size_y with dx in [0, size_x), dy in [0, size_y) (the wrapped offsets) and dz
+// signed (it changes by one at a time, monotonically); path is the length inside the cell (`length` is
+// a GLSL built-in).
+struct Crossing {
+    int offset;
+    float path;
+};
+
+// One direction's list: entries [begin, begin + count) of the crossing buffer; a ray from level k walks
+// the first exits[exit_begin + reach - 1] of them, where reach = size_z - k levels up (size_x * size_y
+// per level) or k + 1 levels down, when reach <= exit_count, else all count. exits[m] is the first
+// entry whose |dz| is m + 1. count = 0: the direction reaches the opaque skin (T = 0).
+struct CrossingRange {
+    uint begin;
+    uint count;
+    uint exit_begin;
+    uint exit_count;
 };
 
 PELT_CONST uint ZH_MODE_PAPER = 0;

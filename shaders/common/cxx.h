@@ -37,6 +37,8 @@ static_assert(sizeof(Hair) == 32 && offsetof(Hair, curl) == 8 && offsetof(Hair, 
 static_assert(sizeof(VoxelizeParams) == 48 && offsetof(VoxelizeParams, tile) == 16 &&
               offsetof(VoxelizeParams, root_value) == 36 && offsetof(VoxelizeParams, tip_value) == 40);
 static_assert(sizeof(TransferParams) == 64 && offsetof(TransferParams, weight) == 48);
+static_assert(sizeof(Crossing) == 8 && offsetof(Crossing, path) == 4);
+static_assert(sizeof(CrossingRange) == 16);
 static_assert(sizeof(ZhFitParams) == 32 && offsetof(ZhFitParams, candidate_step) == 16);
 static_assert(sizeof(ShadingProbeCase) == 192 && offsetof(ShadingProbeCase, tangent) == 112 &&
               offsetof(ShadingProbeCase, albedo) == 160 && offsetof(ShadingProbeCase, g0) == 176 &&

@@ -11,6 +11,14 @@
 #ifndef TRANSFER_DENSITY
 #define TRANSFER_DENSITY(i) density[i]
 #endif
+// Likewise how transfer_walk reads crossing entry i and exit i: by default the `crossings` and
+// `crossing_exits` buffers.
+#ifndef TRANSFER_CROSSING
+#define TRANSFER_CROSSING(i) crossings[i]
+#endif
+#ifndef TRANSFER_EXIT
+#define TRANSFER_EXIT(i) crossing_exits[i]
+#endif
 
 // A direction component this small is treated as parallel to the cell faces: its boundary distance is
 // taken as this value, which is beyond any max_distance the config accepts.
@@ -80,6 +88,55 @@ PELT_FN float transfer_transmittance(PELT_BUFFER_ARG(float, density) TransferPar
         return 0.0f;
     }
     return exp(-p.extinction * optical);
+}
+
+// The crossing-list walk (CrossingRange in bake_interface.h) over the halo volume `density` (2 size_x by
+// 2 size_y by size_z) adds the same lengths in the same order as transfer_transmittance, so the two agree
+// to rounding (and bit for bit where both run on one CPU). It has no early stop once the path is
+// blocked: the answer is the same (the optical depth only grows), and on lavapipe and on the CPU the
+// test in the loop cost more than the steps it saved (docs/bake.md "Crossing lists"). Its pieces:
+
+// The halo-volume index of voxel `index`'s cell, where its walk starts.
+PELT_FN int transfer_walk_start(TransferParams p, uint index) {
+    const uint level = p.size_x * p.size_y;
+    const uint k = index / level;
+    const uint in_level = index - k * level;
+    const uint j = in_level / p.size_x;
+    const uint i = in_level - j * p.size_x;
+    return int((k * 2u * p.size_y + j) * 2u * p.size_x + i);
+}
+
+// How many of direction r's entries voxel `index`'s walk takes: all, or those before it leaves through
+// the top (`upward`, d.z > 0) or the bottom.
+PELT_FN uint transfer_walk_count(PELT_BUFFER_ARG(uint, crossing_exits) TransferParams p, CrossingRange r,
+                                 bool upward, uint index) {
+    const uint k = index / (p.size_x * p.size_y);
+    const uint reach = upward ? p.size_z - k : k + 1u;
+    return reach <= r.exit_count ? TRANSFER_EXIT(r.exit_begin + reach - 1u) : r.count;
+}
+
+// T from the walk's optical depth sum rho l: 0 where the direction reaches the opaque skin (an empty
+// list) or the path is blocked (T below min_transmittance), as in transfer_transmittance.
+PELT_FN float transfer_walk_result(TransferParams p, CrossingRange r, float optical) {
+    if (r.count == 0u || p.extinction * optical > p.optical_limit) {
+        return 0.0f;
+    }
+    return exp(-p.extinction * optical);
+}
+
+// One voxel's walk (the CPU twin; transfer_trace.comp walks four voxels at once, each in this order).
+PELT_FN float transfer_walk(PELT_BUFFER_ARG(float, density) PELT_BUFFER_ARG(Crossing, crossings)
+                                PELT_BUFFER_ARG(uint, crossing_exits) TransferParams p,
+                            CrossingRange r, bool upward, uint index) {
+    const int start = transfer_walk_start(p, index);
+    const uint count = transfer_walk_count(PELT_BUFFER_PASS(crossing_exits) p, r, upward, index);
+    float optical = 0.0f;
+    // At most max_steps iterations (transfer_max_steps), the direct traversal's loop budget.
+    for (uint n = 0u; n < count; ++n) {
+        const Crossing c = TRANSFER_CROSSING(r.begin + n);
+        optical += TRANSFER_DENSITY(uint(start + c.offset)) * c.path;
+    }
+    return transfer_walk_result(p, r, optical);
 }
 
 #endif

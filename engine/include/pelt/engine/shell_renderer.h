@@ -26,6 +26,7 @@
 #include "pelt/engine/scene_defaults.h"
 #include "pelt/gpu/buffer.h"
 #include "pelt/gpu/image.h"
+#include "pelt/gpu/pass_counters.h"
 #include "pelt/gpu/pipeline.h"
 #include "pelt/gpu/timestamps.h"
 
@@ -118,6 +119,9 @@ struct PassTimers {
     // Brackets the lighting's work before the rendering: the band table's rebuild when the lighting
     // changed, nothing otherwise (an interval of about 0): what rebuilding only on a change saves.
     gpu::GpuTimer* lighting = nullptr;
+    // Count the skin's and the shells' work (gpu::PassCounters) over the same two scopes.
+    gpu::PassCounters* skin_counts = nullptr;
+    gpu::PassCounters* shell_counts = nullptr;
 };
 
 class ShellRenderer {

@@ -45,6 +45,9 @@ struct HostHandles {
     VkDevice device = VK_NULL_HANDLE;
     VkQueue queue = VK_NULL_HANDLE;
     uint32_t queue_family = 0;
+    // Optional device features the host enabled, which Pelt then uses (gpu::PassCounters).
+    bool pipeline_statistics_query = false;
+    bool occlusion_query_precise = false;
 };
 
 // The instance, device and queue Pelt works with: either its own (create) or a host's (wrap). Not
@@ -68,6 +71,10 @@ public:
 
     // Nanoseconds per timestamp tick; 0 when the queue has no timestamps.
     double timestamp_period_ns() const { return timestamp_period_ns_; }
+    // Whether the device was created with these features (create() enables them where the device has
+    // them; wrap() takes the host's word in HostHandles).
+    bool pipeline_statistics_query() const { return pipeline_statistics_query_; }
+    bool occlusion_query_precise() const { return occlusion_query_precise_; }
 
     uint32_t find_memory_type(uint32_t type_bits, VkMemoryPropertyFlags required,
                               VkMemoryPropertyFlags preferred = 0) const;
@@ -111,6 +118,8 @@ private:
     VkPhysicalDeviceProperties properties_{};
     VkPhysicalDeviceMemoryProperties memory_properties_{};
     double timestamp_period_ns_ = 0.0;
+    bool pipeline_statistics_query_ = false;
+    bool occlusion_query_precise_ = false;
     Owned<VkCommandPool> command_pool_; // reset explicitly before the device is destroyed
     PFN_vkSetDebugUtilsObjectNameEXT set_object_name_ = nullptr;
 
