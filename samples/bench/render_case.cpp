@@ -197,8 +197,8 @@ std::string counts_report(const gpu::Context& ctx, const std::vector<Variant>& v
           "variant; samples passed "
        << (ctx.occlusion_query_precise() ? "exact" : "not exact on this device")
        << "), and the shell pass's GPU time spread over it:\n\n"
-       << "| variant | pass | triangles in | triangles set up | vertex shader runs | fragments shaded | "
-          "samples written | shaded, not written | ns / fragment | ns / triangle in |\n"
+       << "| variant | pass | triangles in | triangles set up | vertex shader runs | fragments counted | "
+          "samples written | counted, not written | ns / fragment | ns / triangle in |\n"
        << "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
     for (const Variant& v : variants) {
         for (int pass = 0; pass < 2; ++pass) {

@@ -116,7 +116,8 @@ render    draw a mesh with shell fur, PRT-shaded, headless into OUT.png (sRGB, s
                     "frames", "first_frame_ms", "size", "shells" (drawn), "max_shells", "lod", "shading",
                     "evaluation", "opacity", "storage", "axes"} as JSON on
                     stdout: medians over the timed frames (frame_ms: submit to completion, no read-back);
-                    counts: {"triangles_in", "triangles_set_up", "vertex_shader_runs", "fragments_shaded",
+                    counts: {"triangles_in", "triangles_set_up", "vertex_shader_runs",
+                    "fragment_shader_invocations" (as the device counts them),
                     "samples_written"} of one more frame (null where the device has no pipeline
                     statistics); without --fur also "cache": "hit" or "miss" when the bake cache was used
   --validate, --device NAME   as for bake

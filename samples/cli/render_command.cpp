@@ -509,7 +509,7 @@ nlohmann::json counts_json(const std::optional<gpu::PassCounts>& counts) {
     return {{"triangles_in", counts->input_primitives},
             {"triangles_set_up", counts->clipped_primitives},
             {"vertex_shader_runs", counts->vertex_invocations},
-            {"fragments_shaded", counts->fragment_invocations},
+            {"fragment_shader_invocations", counts->fragment_invocations},
             {"samples_written", counts->samples_passed}};
 }
 

@@ -256,6 +256,18 @@ TEST_F(RenderOptions, TimingsPrintOneJsonObject) {
         ASSERT_TRUE(gpu_ms.is_number()) << j.dump();
         EXPECT_GE(gpu_ms.get<double>(), 0.0);
     }
+    // The counts of one more frame (lavapipe has pipeline statistics): the shells' triangles are the
+    // skin's times the shells drawn.
+    const json& skin_counts = j["passes"]["skin"]["counts"];
+    const json& shell_counts = j["passes"]["shells"]["counts"];
+    ASSERT_TRUE(skin_counts.is_object() && shell_counts.is_object()) << j.dump();
+    EXPECT_GT(skin_counts.value("triangles_in", 0), 0) << j.dump();
+    EXPECT_EQ(shell_counts.value("triangles_in", 0),
+              skin_counts.value("triangles_in", 0) * j.value("shells", 0))
+        << j.dump();
+    EXPECT_GT(shell_counts.value("samples_written", 0), 0) << j.dump();
+    EXPECT_GE(shell_counts.value("fragment_shader_invocations", 0), shell_counts.value("samples_written", 0))
+        << j.dump();
     // 3, not the default 5.
     EXPECT_EQ(j.value("frames", 0), 3) << j.dump();
     // The shell LOD is on by default: at this size the torus's fur is about 2 pixels long on screen, so
@@ -295,6 +307,7 @@ TEST_F(RenderOptions, TimingsWithoutShellsHaveNoShellTime) {
     ASSERT_TRUE(j["passes"].contains("shells") && j["passes"]["shells"].contains("gpu_ms")) << j.dump();
     EXPECT_TRUE(j["passes"]["shells"]["gpu_ms"].is_null()) << j.dump();
     EXPECT_TRUE(j["passes"]["skin"]["gpu_ms"].is_number()) << j.dump();
+    EXPECT_TRUE(j["passes"]["shells"]["counts"].is_null()) << j.dump();
     EXPECT_EQ(j.value("frames", 0), 5) << j.dump();
     EXPECT_EQ(j.value("shells", -1), 0) << j.dump();
 }

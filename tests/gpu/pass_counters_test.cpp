@@ -3,6 +3,7 @@
 // shows covered, and what the density discards shows as fragments shaded but not written.
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -81,6 +82,13 @@ TEST_F(PassCountersTest, CountTheSkinAndTheShells) {
     floor.shading = engine::ShellShading::floor;
     engine::render_offscreen(ctx(), renderer, target, gpu_mesh, fur, floor, glm::vec4(0.0f), counted);
     const gpu::PassCounts floor_counts = shell_counts.last();
+    std::printf(
+        "[ measured ] plane: skin %llu counted, %llu written (%zu pixels); floor shells %llu counted, "
+        "%llu written\n",
+        (unsigned long long)skin_counts.last().fragment_invocations,
+        (unsigned long long)skin_counts.last().samples_passed, skin_pixels,
+        (unsigned long long)floor_counts.fragment_invocations,
+        (unsigned long long)floor_counts.samples_passed);
     EXPECT_EQ(floor_counts.input_primitives, triangles * frame.shells);
     EXPECT_GE(floor_counts.fragment_invocations, floor_counts.samples_passed);
     EXPECT_GE(floor_counts.samples_passed, skin_pixels * frame.shells / 2);

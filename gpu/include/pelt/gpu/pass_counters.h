@@ -16,7 +16,8 @@ struct PassCounts {
     uint64_t input_primitives = 0;     // triangles assembled from the index buffers (all instances)
     uint64_t vertex_invocations = 0;   // vertex shader runs (a cache may reuse vertices)
     uint64_t clipped_primitives = 0;   // triangles out of clipping: those the rasterizer sets up
-    uint64_t fragment_invocations = 0; // fragment shader runs
+    uint64_t fragment_invocations = 0; // fragment shader runs as the device counts them (lavapipe: about 3x
+                                       // the fragments, docs/rendering.md "Counting the work")
     uint64_t samples_passed = 0;       // samples written: past the fragment shader's discards and the tests
 };
 
