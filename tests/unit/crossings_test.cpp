@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <random>
 #include <string>
 #include <vector>
@@ -127,6 +128,11 @@ TEST(CrossingLists, DefaultDirectionsOnTheDefaultVolume) {
                  -std::log(config.transfer.min_transmittance),
                  0u,
                  0u};
+    const ps::TransferParams p = params_of(c);
+    const pb::CrossingLists all = pb::build_crossings(p, directions);
+    std::printf("[ measured ] default bake: %zu crossing entries, %zu exits for %zu directions\n",
+                all.crossings.size(), all.exits.size(), directions.size());
+    EXPECT_LT(all.crossings.size(), pb::max_crossing_entries / 100);
     // Every 8th direction: the whole set takes a few seconds here.
     std::vector<glm::vec3> some;
     for (size_t n = 0; n < directions.size(); n += 8) {
