@@ -12,6 +12,7 @@ endif()
 option(PELT_BUILD_TESTS "Build the test suite" ON)
 option(PELT_BUILD_SAMPLES "Build the pelt CLI and the benchmark" ON)
 option(PELT_WERROR "Treat warnings as errors" OFF)
+option(PELT_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; the fuzz preset)" OFF)
 
 include(GNUInstallDirs)
 include(cmake/PeltShaders.cmake)
@@ -34,6 +35,18 @@ add_library(pelt_warnings INTERFACE)
 target_compile_options(pelt_warnings INTERFACE -Wall -Wextra -Wpedantic -Wno-missing-field-initializers
   $<$<AND:$<CXX_COMPILER_ID:GNU>,$<VERSION_LESS:$<CXX_COMPILER_VERSION>,13>>:-Wno-restrict> $<$<BOOL:${PELT_WERROR}>:-Werror>)
 
+# The fuzz build (docs/reliability.md "Fuzzing"): every library instrumented for libFuzzer's coverage and
+# checked by AddressSanitizer and UndefinedBehaviorSanitizer, any report fatal; the targets in tests/fuzz
+# add libFuzzer's main.
+if(PELT_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "PELT_FUZZ needs clang (cmake --preset fuzz), not ${CMAKE_CXX_COMPILER_ID}")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all
+    -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 # The layers, bottom up, as the data flows (docs/architecture.md): core (generic) -> gpu (Vulkan) ->
 # shaders (SPIR-V, embedded) -> bake (fur -> volume, transfer, lobes) -> engine (lobes + mesh -> pixels).
 add_subdirectory(core)
@@ -47,6 +60,8 @@ endif()
 if(PELT_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+elseif(PELT_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 
 # Package: find_package(pelt CONFIG) gives pelt::core, pelt::gpu, pelt::bake and pelt::engine.

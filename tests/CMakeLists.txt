@@ -68,6 +68,14 @@ target_link_libraries(pelt_write_character PRIVATE glm::glm nlohmann_json::nlohm
   pelt_warnings)
 target_include_directories(pelt_write_character PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 
+# AddressSanitizer builds (the asan preset): the dlclose that keeps the Vulkan driver and layers mapped
+# until LeakSanitizer's report, preloaded by the asan test preset (docs/reliability.md "Sanitizers").
+if(CMAKE_CXX_FLAGS MATCHES "-fsanitize=[^ ]*address")
+  add_library(pelt_keep_loaded SHARED sanitizers/keep_loaded.cpp)
+  target_compile_options(pelt_keep_loaded PRIVATE -fno-sanitize=all)
+  target_link_options(pelt_keep_loaded PRIVATE -fno-sanitize=all)
+endif()
+
 # Numerical stress: extreme inputs through every stage on both backends (docs/accuracy.md).
 file(GLOB stress_sources CONFIGURE_DEPENDS stress/*.cpp)
 add_executable(pelt_stress_tests ${stress_sources})

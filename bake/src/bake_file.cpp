@@ -16,6 +16,7 @@
 #include <OpenImageIO/imageio.h>
 
 #include "pelt/core/error.h"
+#include "pelt/core/exr_header.h"
 #include "pelt/core/files.h"
 
 namespace pelt::bake {
@@ -102,7 +103,52 @@ std::string oiio_error() {
     return or_unknown(OIIO::geterror());
 }
 
-std::unique_ptr<OIIO::ImageInput> open_exr(const fs::path& path) {
+// A bake file's or density volume's parts as the headers declare them (pelt/core/exr_header.h), checked
+// before OpenEXR reads them: each a level of at most max_volume_axis pixels a side, at most max_volume_axis
+// of them.
+void check_levels(const std::vector<ExrPartHeader>& parts, const fs::path& path) {
+    if (parts.size() > max_volume_axis) {
+        throw Error(quoted(path) + ": has " + std::to_string(parts.size()) + " parts; a volume has at most " +
+                    std::to_string(max_volume_axis) + " levels");
+    }
+    for (size_t k = 0; k < parts.size(); ++k) {
+        if (uint64_t(parts[k].width) > max_volume_axis || uint64_t(parts[k].height) > max_volume_axis) {
+            throw Error(quoted(path) + ": part " + std::to_string(k) + " is " +
+                        std::to_string(parts[k].width) + " x " + std::to_string(parts[k].height) +
+                        " pixels; a level is at most " + std::to_string(max_volume_axis) + " a side");
+        }
+    }
+}
+
+// OpenImageIO's OpenEXR reader alone, on `name` or through `proxy`: ImageInput::open would try every other
+// reader it has (DICOM and camera raw among them) on a file this one refuses.
+std::unique_ptr<OIIO::ImageInput> open_openexr(const fs::path& name, OIIO::Filesystem::IOProxy* proxy) {
+    auto input = OIIO::ImageInput::create("openexr");
+    if (!input) {
+        throw Error(quoted(name) + ": cannot open: " + oiio_error());
+    }
+    OIIO::ImageSpec spec;
+    if ((proxy != nullptr && !input->set_ioproxy(proxy)) || !input->open(name.string(), spec)) {
+        throw Error(quoted(name) + ": cannot open: " + or_unknown(input->geterror()));
+    }
+    return input;
+}
+
+// The limits of volume.size for a density volume, from its headers before anything is allocated.
+void check_volume_size(int64_t width, int64_t height, size_t levels, const fs::path& path) {
+    const bool fits = width >= 1 && height >= 1 && uint64_t(width) <= max_volume_axis &&
+                      uint64_t(height) <= max_volume_axis && levels <= max_volume_axis &&
+                      uint64_t(width) * uint64_t(height) * levels <= max_volume_voxels;
+    if (!fits) {
+        throw Error(quoted(path) + ": a density volume of " + std::to_string(width) + " x " +
+                    std::to_string(height) + " x " + std::to_string(levels) + " voxels; the limit is " +
+                    std::to_string(max_volume_axis) + " an axis and " + std::to_string(max_volume_voxels) +
+                    " in all");
+    }
+}
+
+// A bake file (or, with `density_volume`, a density volume) checked from its headers, then opened.
+std::unique_ptr<OIIO::ImageInput> open_exr(const fs::path& path, bool density_volume = false) {
     std::error_code ec;
     if (!fs::exists(path, ec)) {
         throw Error(quoted(path) + ": no such file");
@@ -110,14 +156,12 @@ std::unique_ptr<OIIO::ImageInput> open_exr(const fs::path& path) {
     if (fs::is_directory(path, ec)) {
         throw Error(quoted(path) + ": is a directory, not an OpenEXR file");
     }
-    auto input = OIIO::ImageInput::open(path.string());
-    if (!input) {
-        throw Error(quoted(path) + ": cannot open: " + oiio_error());
+    const std::vector<ExrPartHeader> parts = read_exr_headers(path, quoted(path));
+    if (density_volume) {
+        check_volume_size(parts[0].width, parts[0].height, parts.size(), path);
     }
-    if (std::string_view(input->format_name()) != "openexr") {
-        throw Error(quoted(path) + ": not an OpenEXR file (it reads as " + input->format_name() + ")");
-    }
-    return input;
+    check_levels(parts, path);
+    return open_openexr(path, nullptr);
 }
 
 // Every part in file order; seek_subimage is the portable way to count them.
@@ -169,34 +213,61 @@ std::optional<std::array<int, 2>> find_tint_channels(const OIIO::ImageSpec& spec
                               find_channel(spec, tint_hue_channel, path, part)};
 }
 
-// Copies and checks the tint of one part's pixels (interleaved, `stride` floats) into bake.tint.
-void read_part_tint(BakeResult& bake, const std::vector<float>& pixels, size_t stride,
-                    const std::array<int, 2>& columns, uint32_t k, const fs::path& path) {
-    const uint64_t layer = uint64_t(bake.config.volume.size[0]) * bake.config.volume.size[1];
-    for (uint64_t i = 0; i < layer; ++i) {
-        const float* pixel = pixels.data() + i * stride;
-        const uint64_t voxel = k * layer + i;
+// Checks and appends the tint of `count` pixels (interleaved, `stride` floats) of part k to bake.tint, the
+// first of them voxel `first`.
+void append_tint(BakeResult& bake, const float* pixels, size_t count, size_t stride,
+                 const std::array<int, 2>& columns, uint32_t k, uint64_t first, const fs::path& path) {
+    for (size_t i = 0; i < count; ++i) {
+        const float* pixel = pixels + i * stride;
         const float value = pixel[columns[0]];
         const float hue = pixel[columns[1]];
         const std::string problem = tint_problem(value, hue);
         if (!problem.empty()) {
             throw Error(quoted(path) + ": part " + std::to_string(k) + " (level." + std::to_string(k) +
-                        "), voxel " + voxel_text(voxel, bake.config) + " has " + problem);
+                        "), voxel " + voxel_text(first + i, bake.config) + " has " + problem);
         }
-        bake.tint[2 * voxel] = value;
-        bake.tint[2 * voxel + 1] = hue;
+        bake.tint.push_back(value);
+        bake.tint.push_back(hue);
     }
 }
 
-// All channels of one part as interleaved float32, whatever the stored pixel type.
-std::vector<float> read_part(OIIO::ImageInput& input, const OIIO::ImageSpec& spec, int part,
-                             const fs::path& path) {
-    std::vector<float> pixels(size_t(spec.width) * size_t(spec.height) * size_t(spec.nchannels));
-    if (!input.read_image(part, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, pixels.data())) {
-        throw Error(quoted(path) + ": cannot read part " + std::to_string(part) + ": " +
-                    or_unknown(input.geterror()));
+// The most bytes one strip of a part takes as float32 while it is read.
+constexpr size_t max_strip_bytes = size_t(1) << 24;
+
+// Calls rows(y0, y1, pixels) for the strips of rows [y0, y1) of one part in order, all channels as
+// interleaved float32 whatever the stored pixel type. Read a strip at a time, so that memory grows with
+// the pixels the file holds, not with what its header declares (a small file may declare 4096 x 4096
+// pixels of a hundred channels). A tiled part is read a row of tiles at a time.
+template <typename Rows>
+void for_each_strip(OIIO::ImageInput& input, const OIIO::ImageSpec& spec, int part, const fs::path& path,
+                    const Rows& rows) {
+    const size_t row_bytes = size_t(spec.width) * size_t(spec.nchannels) * sizeof(float);
+    const bool tiled = spec.tile_width > 0;
+    const int strip = tiled
+                          ? std::max(spec.tile_height, 1)
+                          : int(std::clamp<size_t>(max_strip_bytes / std::max<size_t>(row_bytes, 1), 1, 32));
+    if (tiled && row_bytes * size_t(strip) > max_strip_bytes) {
+        throw Error(quoted(path) + ": part " + std::to_string(part) + " has tiles of " +
+                    std::to_string(spec.tile_height) + " rows: a row of tiles takes " +
+                    std::to_string(row_bytes * size_t(strip)) + " bytes as float; the limit is " +
+                    std::to_string(max_strip_bytes));
     }
-    return pixels;
+    // Left uninitialised: the reader fills it, and a file that fails early costs no zero-filled pages.
+    const auto pixels = std::make_unique_for_overwrite<float[]>(
+        size_t(spec.width) * size_t(std::min(strip, spec.height)) * size_t(spec.nchannels));
+    for (int y0 = 0; y0 < spec.height; y0 += strip) {
+        const int y1 = y0 + std::min(strip, spec.height - y0);
+        const bool read =
+            tiled ? input.read_tiles(part, 0, spec.x, spec.x + spec.width, spec.y + y0, spec.y + y1, spec.z,
+                                     spec.z + 1, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, pixels.get())
+                  : input.read_scanlines(part, 0, spec.y + y0, spec.y + y1, spec.z, 0, spec.nchannels,
+                                         OIIO::TypeDesc::FLOAT, pixels.get());
+        if (!read) {
+            throw Error(quoted(path) + ": cannot read part " + std::to_string(part) + ": " +
+                        or_unknown(input.geterror()));
+        }
+        rows(y0, y1, pixels.get());
+    }
 }
 
 void check_sizes(const BakeResult& bake, const fs::path& path) {
@@ -361,6 +432,30 @@ int format_version(const OIIO::ImageSpec& first, const fs::path& path) {
     return number;
 }
 
+// Checks and appends the voxels of `count` pixels of part k (interleaved, `stride` floats; `columns` and
+// `names` the voxel layout's) to the density, SH and lobes, the first of them voxel `first`.
+void append_voxels(BakeResult& bake, const float* pixels, size_t count, size_t stride,
+                   const std::vector<int>& columns, const std::vector<std::string>& names, uint32_t k,
+                   uint64_t first, const fs::path& path) {
+    const uint32_t coeffs = bake.config.coeff_count();
+    const uint32_t lobe_floats = bake.config.lobe_floats();
+    for (size_t i = 0; i < count; ++i) {
+        const float* pixel = pixels + i * stride;
+        const std::string problem = voxel_problem(pixel, columns, names);
+        if (!problem.empty()) {
+            throw Error(quoted(path) + ": part " + std::to_string(k) + " (level." + std::to_string(k) +
+                        "), voxel " + voxel_text(first + i, bake.config) + " has " + problem);
+        }
+        bake.density.push_back(pixel[columns[0]]);
+        for (uint32_t c = 0; c < coeffs; ++c) {
+            bake.sh.push_back(pixel[columns[1 + c]]);
+        }
+        for (uint32_t l = 0; l < lobe_floats; ++l) {
+            bake.lobes.push_back(pixel[columns[1 + coeffs + l]]);
+        }
+    }
+}
+
 // The body of both read_bake_file overloads: `path` names the file in errors.
 BakeResult read_bake(OIIO::ImageInput& input, const fs::path& path) {
     const std::vector<OIIO::ImageSpec> specs = read_specs(input, path);
@@ -391,57 +486,39 @@ BakeResult read_bake(OIIO::ImageInput& input, const fs::path& path) {
                     std::to_string(Z) + " (volume.size[2] of its config)");
     }
     const std::vector<std::string> names = channel_names(config.transfer.bands);
-    const uint32_t coeffs = config.coeff_count();
-    const uint32_t lobe_floats = config.lobe_floats();
-    bake.density.resize(config.voxel_count());
-    bake.sh.resize(config.voxel_count() * coeffs);
-    bake.lobes.resize(config.voxel_count() * lobe_floats);
-
-    std::vector<int> columns(names.size());
-    bool tinted = false; // part 0 decides; every other part must agree
     for (uint32_t k = 0; k < Z; ++k) {
         const OIIO::ImageSpec& spec = specs[k];
-        const int part = static_cast<int>(k);
         if (spec.width != int(X) || spec.height != int(Y) || spec.depth != 1) {
             throw Error(quoted(path) + ": part " + std::to_string(k) + " is " + std::to_string(spec.width) +
                         " x " + std::to_string(spec.height) + " pixels, expected " + std::to_string(X) +
                         " x " + std::to_string(Y));
         }
+    }
+    // The arrays grow as the pixels arrive (for_each_strip), not to what the config declares.
+    std::vector<int> columns(names.size());
+    bool tinted = false; // part 0 decides; every other part must agree
+    for (uint32_t k = 0; k < Z; ++k) {
+        const OIIO::ImageSpec& spec = specs[k];
+        const int part = static_cast<int>(k);
         for (size_t c = 0; c < names.size(); ++c) {
             columns[c] = find_channel(spec, names[c], path, part);
         }
         const auto tint_columns = find_tint_channels(spec, path, part);
         if (k == 0) {
             tinted = tint_columns.has_value();
-            bake.tint.resize(tinted ? config.voxel_count() * 2 : 0);
         } else if (tint_columns.has_value() != tinted) {
             throw Error(quoted(path) + ": part " + std::to_string(k) + (tinted ? " has no" : " has") +
                         " tint channels (tint.value, tint.hue) but part 0 " + (tinted ? "has" : "has none"));
         }
-        const std::vector<float> pixels = read_part(input, spec, part, path);
         const size_t stride = size_t(spec.nchannels);
-        if (tint_columns) {
-            read_part_tint(bake, pixels, stride, *tint_columns, k, path);
-        }
-        for (uint32_t y = 0; y < Y; ++y) {
-            for (uint32_t x = 0; x < X; ++x) {
-                const size_t voxel = (size_t(k) * Y + y) * X + x;
-                const float* pixel = pixels.data() + (size_t(y) * X + x) * stride;
-                const std::string problem = voxel_problem(pixel, columns, names);
-                if (!problem.empty()) {
-                    throw Error(quoted(path) + ": part " + std::to_string(k) + " (level." +
-                                std::to_string(k) + "), voxel " + voxel_text(voxel, config) + " has " +
-                                problem);
-                }
-                bake.density[voxel] = pixel[columns[0]];
-                for (uint32_t c = 0; c < coeffs; ++c) {
-                    bake.sh[voxel * coeffs + c] = pixel[columns[1 + c]];
-                }
-                for (uint32_t i = 0; i < lobe_floats; ++i) {
-                    bake.lobes[voxel * lobe_floats + i] = pixel[columns[1 + coeffs + i]];
-                }
+        for_each_strip(input, spec, part, path, [&](int y0, int y1, const float* pixels) {
+            const size_t count = size_t(y1 - y0) * X;
+            const uint64_t first = (uint64_t(k) * Y + uint64_t(y0)) * X;
+            if (tint_columns) {
+                append_tint(bake, pixels, count, stride, *tint_columns, k, first, path);
             }
-        }
+            append_voxels(bake, pixels, count, stride, columns, names, k, first, path);
+        });
     }
     return bake;
 }
@@ -455,55 +532,46 @@ BakeResult read_bake_file(const std::filesystem::path& path) {
 
 BakeResult read_bake_file(std::span<const std::byte> bytes, const std::filesystem::path& name) {
     // The proxy outlives the reader that reads through it (locals end in reverse order).
+    check_levels(read_exr_headers(bytes, quoted(name)), name);
     OIIO::Filesystem::IOMemReader proxy(bytes.data(), bytes.size());
-    auto input = OIIO::ImageInput::open(name.string(), nullptr, &proxy);
-    if (!input) {
-        throw Error(quoted(name) + ": cannot open: " + oiio_error());
-    }
-    if (std::string_view(input->format_name()) != "openexr") {
-        throw Error(quoted(name) + ": not an OpenEXR file (it reads as " + input->format_name() + ")");
-    }
+    const auto input = open_openexr(name, &proxy);
     return read_bake(*input, name);
 }
 
 DensityVolume read_density_volume(const std::filesystem::path& path) {
-    auto input = open_exr(path);
+    auto input = open_exr(path, true);
     const std::vector<OIIO::ImageSpec> specs = read_specs(*input, path);
     const int width = specs[0].width;
     const int height = specs[0].height;
 
-    // The limits of volume.size, before anything is allocated: the header's sizes may be anything.
-    const uint64_t voxels = uint64_t(std::max(width, 0)) * uint64_t(std::max(height, 0)) * specs.size();
-    if (width < 1 || height < 1 || uint64_t(width) > max_volume_axis || uint64_t(height) > max_volume_axis ||
-        specs.size() > max_volume_axis || voxels > max_volume_voxels) {
-        throw Error(quoted(path) + ": a density volume of " + std::to_string(width) + " x " +
-                    std::to_string(height) + " x " + std::to_string(specs.size()) + " voxels; the limit is " +
-                    std::to_string(max_volume_axis) + " an axis and " + std::to_string(max_volume_voxels) +
-                    " in all");
-    }
+    check_volume_size(width, height, specs.size(), path); // as OpenImageIO reads it, too
     DensityVolume volume;
     volume.size = {uint32_t(width), uint32_t(height), uint32_t(specs.size())};
-    const size_t layer = size_t(width) * size_t(height);
-    volume.density.resize(layer * specs.size());
     for (size_t k = 0; k < specs.size(); ++k) {
         const OIIO::ImageSpec& spec = specs[k];
-        const int part = static_cast<int>(k);
         if (spec.width != width || spec.height != height || spec.depth != 1) {
             throw Error(quoted(path) + ": part " + std::to_string(k) + " is " + std::to_string(spec.width) +
                         " x " + std::to_string(spec.height) + " pixels, but part 0 is " +
                         std::to_string(width) + " x " + std::to_string(height));
         }
-        const int column = find_channel(spec, "density", path, part);
-        const std::vector<float> pixels = read_part(*input, spec, part, path);
-        for (size_t i = 0; i < layer; ++i) {
-            const float d = pixels[i * size_t(spec.nchannels) + size_t(column)];
-            if (!(d >= 0.0f) || !std::isfinite(d)) {
-                throw Error(quoted(path) + ": density at voxel (" + std::to_string(i % size_t(width)) + ", " +
-                            std::to_string(i / size_t(width)) + ", " + std::to_string(k) + ") is " +
-                            std::to_string(d) + "; expected a finite value >= 0");
+    }
+    // The density grows as the pixels arrive (for_each_strip), not to what the headers declare.
+    for (size_t k = 0; k < specs.size(); ++k) {
+        const OIIO::ImageSpec& spec = specs[k];
+        const int part = static_cast<int>(k);
+        const size_t column = size_t(find_channel(spec, "density", path, part));
+        for_each_strip(*input, spec, part, path, [&](int y0, int y1, const float* pixels) {
+            for (size_t i = 0; i < size_t(y1 - y0) * size_t(width); ++i) {
+                const float d = pixels[i * size_t(spec.nchannels) + column];
+                if (!(d >= 0.0f) || !std::isfinite(d)) {
+                    const size_t at = size_t(y0) * size_t(width) + i;
+                    throw Error(quoted(path) + ": density at voxel (" + std::to_string(at % size_t(width)) +
+                                ", " + std::to_string(at / size_t(width)) + ", " + std::to_string(k) +
+                                ") is " + std::to_string(d) + "; expected a finite value >= 0");
+                }
+                volume.density.push_back(d);
             }
-            volume.density[k * layer + i] = d;
-        }
+        });
     }
     return volume;
 }

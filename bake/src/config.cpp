@@ -14,6 +14,7 @@
 #include "pelt/bake/limits.h"
 #include "pelt/core/error.h"
 #include "pelt/core/files.h"
+#include "pelt/core/json_nesting.h"
 
 namespace pelt::bake {
 namespace {
@@ -85,37 +86,6 @@ std::string describe(const json& value) {
         text = text.substr(0, max_length - 3) + "...";
     }
     return text;
-}
-
-// How deep JSON text nests arrays and objects, found without parsing (strings skipped, brackets counted):
-// the deepest level reached, or, once it passes `limit`, that level and the byte where it did.
-struct Nesting {
-    size_t depth = 0;
-    size_t too_deep_at = std::string_view::npos;
-};
-
-Nesting scan_nesting(std::string_view text, size_t limit) {
-    Nesting result;
-    size_t depth = 0;
-    bool in_string = false;
-    for (size_t i = 0; i < text.size(); ++i) {
-        const char c = text[i];
-        if (in_string) {
-            i += c == '\\' ? 1 : 0;
-            in_string = c != '"';
-        } else if (c == '"') {
-            in_string = true;
-        } else if (c == '[' || c == '{') {
-            result.depth = std::max(result.depth, ++depth);
-            if (depth > limit) {
-                result.too_deep_at = i;
-                return result;
-            }
-        } else if ((c == ']' || c == '}') && depth > 0) {
-            --depth;
-        }
-    }
-    return result;
 }
 
 std::string format_float(float value) {
@@ -474,7 +444,7 @@ void check_assignment_depth(std::string_view assignment, size_t path_parts, std:
     if (path_parts > max_json_depth) {
         bad_assignment(assignment, "a path of " + std::to_string(path_parts) + " parts; " + limit);
     }
-    const Nesting nesting = scan_nesting(value, max_json_depth - path_parts);
+    const JsonNesting nesting = scan_json_nesting(value, max_json_depth - path_parts);
     if (nesting.too_deep_at != std::string_view::npos) {
         bad_assignment(assignment,
                        "nests more than " + std::to_string(max_json_depth) + " levels deep; " + limit);
@@ -631,7 +601,7 @@ nlohmann::json parse_json_input(std::string_view text, const std::string& source
         throw Error(source + ": " + std::to_string(text.size()) + " bytes; the limit is " +
                     std::to_string(max_json_bytes) + " bytes of JSON");
     }
-    const Nesting nesting = scan_nesting(text, max_json_depth);
+    const JsonNesting nesting = scan_json_nesting(text, max_json_depth);
     if (nesting.too_deep_at != std::string_view::npos) {
         const auto [line, column] = line_and_column(text, nesting.too_deep_at + 1);
         throw Error(source + ": JSON nested more than " + std::to_string(max_json_depth) +
@@ -644,6 +614,18 @@ nlohmann::json parse_json_input(std::string_view text, const std::string& source
         const auto [line, column] = line_and_column(text, error.byte);
         throw Error(source + ": invalid JSON at line " + std::to_string(line) + ", column " +
                     std::to_string(column) + ": " + parse_error_reason(error));
+    } catch (const json::out_of_range& error) {
+        // A number beyond double (1e999): nlohmann names the number, not where it is.
+        const std::string what = error.what();
+        const size_t open = what.find('\'');
+        const size_t close = open == std::string::npos ? open : what.find('\'', open + 1);
+        const std::string number = close == std::string::npos ? "" : what.substr(open + 1, close - open - 1);
+        const size_t at = number.empty() ? std::string_view::npos : text.find(number);
+        const auto [line, column] = line_and_column(text, at == std::string_view::npos ? 0 : at + 1);
+        throw Error(source + ": invalid JSON at line " + std::to_string(line) + ", column " +
+                    std::to_string(column) + ": the number " +
+                    (number.size() <= 40 ? number : number.substr(0, 37) + "...") +
+                    " is out of range (a double holds up to about 1.8e308)");
     }
 }
 

@@ -19,6 +19,7 @@
 #include <utility>
 
 #include "pelt/core/error.h"
+#include "pelt/core/json_nesting.h"
 
 namespace pelt::engine::gltf {
 
@@ -662,6 +663,28 @@ bool patch_draco_indices(nlohmann::json& doc) {
     return changed;
 }
 
+// Refuses JSON text nested deeper than kMaxJsonDepth, found without parsing (strings skipped, brackets
+// counted), so that no input reaches tinygltf's recursive reader.
+void check_nesting(const unsigned char* text, size_t size, size_t offset, const std::string& file) {
+    const JsonNesting nesting =
+        scan_json_nesting(std::string_view(reinterpret_cast<const char*>(text), size), kMaxJsonDepth);
+    if (nesting.too_deep_at != std::string_view::npos) {
+        throw Error(file + ": JSON nested more than " + std::to_string(kMaxJsonDepth) +
+                    " levels deep at byte " + std::to_string(offset + nesting.too_deep_at) +
+                    " (the limit is " + std::to_string(kMaxJsonDepth) + " levels of arrays and objects)");
+    }
+}
+
+// The JSON chunk of a GLB as its header declares it, clipped to the file (tinygltf checks the rest).
+std::pair<size_t, size_t> declared_json_chunk(const std::vector<unsigned char>& bytes) {
+    if (bytes.size() < 20) {
+        return {0, 0};
+    }
+    uint32_t length = 0;
+    std::memcpy(&length, bytes.data() + 12, 4);
+    return {20, std::min<size_t>(length, bytes.size() - 20)};
+}
+
 // The JSON chunk of a well-formed GLB: its offset and length; {0, 0} otherwise (tinygltf then says why).
 std::pair<size_t, size_t> glb_json_chunk(const std::vector<unsigned char>& bytes) {
     uint32_t length = 0, type = 0;
@@ -682,6 +705,9 @@ void load_model(tinygltf::TinyGLTF& loader, tinygltf::Model& model, const std::f
                 const std::string& file) {
     std::vector<unsigned char> bytes = read_file(path, file);
     const bool glb = bytes.size() >= 4 && std::memcmp(bytes.data(), "glTF", 4) == 0;
+    const auto [scan_offset, scan_length] =
+        glb ? declared_json_chunk(bytes) : std::pair<size_t, size_t>{0, bytes.size()};
+    check_nesting(bytes.data() + scan_offset, scan_length, scan_offset, file);
     const auto [json_offset, json_length] =
         glb ? glb_json_chunk(bytes) : std::pair<size_t, size_t>{0, bytes.size()};
     nlohmann::json doc =

@@ -42,6 +42,11 @@ enum class Semantic {
 // compressed data would otherwise make us allocate whatever its header claims.
 constexpr size_t kMaxAccessorElements = size_t(1) << 26;
 
+// The deepest nesting of arrays and objects load_model hands to tinygltf, whose reader recurses once a
+// level (200,000 levels in `extras` overflowed the stack): 64, far above glTF's own (about 8, in an
+// extension's attributes) and that of any real `extras`. Found by an iterative scan before anything parses.
+constexpr size_t kMaxJsonDepth = 64;
+
 // An accessor's values converted to float: `components` per element (1 SCALAR ... 16 MAT4, column-major),
 // element after element.
 struct Floats {
@@ -56,7 +61,8 @@ struct Floats {
 // uri that only EXT_meshopt_compression views use (its fallback buffer) gets a one-byte placeholder,
 // and the indices accessor of a KHR_draco_mesh_compression primitive without a buffer view gets an
 // empty placeholder view; decode_compression replaces both. Refuses a .glb buffer other than buffer 0
-// without uri, which tinygltf would fill with the BIN chunk. Throws pelt::Error "<file>: not a valid
+// without uri, which tinygltf would fill with the BIN chunk, and JSON nested deeper than kMaxJsonDepth.
+// Throws pelt::Error "<file>: not a valid
 // glTF 2.0 file: <tinygltf's message>" on failure.
 void load_model(tinygltf::TinyGLTF& loader, tinygltf::Model& model, const std::filesystem::path& path,
                 const std::string& file);

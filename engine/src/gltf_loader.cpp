@@ -652,14 +652,21 @@ int32_t Loader::texture(int t, const std::string& what) {
     Texture decoded;
     decoded.name = image.name.empty() ? image.uri : image.name;
     // Decoded by OpenImageIO from memory, its size checked from the header before the pixels are read.
+    // OpenImageIO's PNG or JPEG reader alone, by the image's signature: ImageInput::open would try every
+    // other reader it has on bytes the first refuses.
     OIIO::Filesystem::IOMemReader reader(image.image.data(), image.image.size());
+    const std::vector<unsigned char>& bytes = image.image;
     const bool png =
-        image.image.size() >= 4 && image.image[1] == 'P' && image.image[2] == 'N' && image.image[3] == 'G';
-    const std::string name = png ? "decoded.png" : "decoded.jpg";
-    auto input = OIIO::ImageInput::open(name, nullptr, &reader);
-    if (!input) {
+        bytes.size() >= 4 && bytes[0] == 0x89 && bytes[1] == 'P' && bytes[2] == 'N' && bytes[3] == 'G';
+    const bool jpeg = bytes.size() >= 3 && bytes[0] == 0xFF && bytes[1] == 0xD8 && bytes[2] == 0xFF;
+    auto input = png || jpeg ? OIIO::ImageInput::create(png ? "png" : "jpeg") : nullptr;
+    OIIO::ImageSpec opened;
+    if (!input || !input->set_ioproxy(&reader) || !input->open(png ? "decoded.png" : "decoded.jpg", opened)) {
+        const std::string why = !png && !jpeg ? "it has neither signature"
+                                : input       ? input->geterror()
+                                              : OIIO::geterror();
         throw Error(file + ": " + what + ": " + image_name +
-                    " is not a PNG or JPEG image OpenImageIO can read: " + OIIO::geterror());
+                    " is not a PNG or JPEG image OpenImageIO can read: " + why);
     }
     const OIIO::ImageSpec& spec = input->spec();
     if (spec.width < 1 || spec.height < 1 || uint32_t(spec.width) > kMaxTextureSide ||

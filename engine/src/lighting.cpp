@@ -6,6 +6,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <memory>
 #include <numbers>
 #include <string>
 #include <string_view>
@@ -16,6 +19,7 @@
 
 #include "common/cxx.h"
 #include "pelt/core/error.h"
+#include "pelt/core/exr_header.h"
 #include "pelt/core/parallel.h"
 #include "pelt/gpu/barriers.h"
 #include "pelt/gpu/buffer.h"
@@ -192,30 +196,101 @@ ShLighting constant_ambient(glm::vec3 radiance, uint32_t bands) {
 
 namespace {
 
-// The header's size, before anything is allocated: positive, 2:1 (in 64 bits: the header's ints may be
-// anything) and within the limit; and, for a Radiance file, a file long enough for its rows.
-void check_environment_header(const OIIO::ImageSpec& spec, std::string_view format,
-                              const std::filesystem::path& path) {
-    const std::string name = path.string();
-    const int64_t width = spec.width;
-    const int64_t height = spec.height;
+// The map's size, before anything is allocated: positive, 2:1 (in 64 bits: a header's ints may be anything)
+// and within the limit.
+void check_environment_size(int64_t width, int64_t height, const std::string& what) {
     const std::string size = std::to_string(width) + "x" + std::to_string(height);
     if (width <= 0 || height <= 0 || width != 2 * height) {
-        throw Error("environment map '" + name + "': an equirectangular map must be 2:1, this one is " +
-                    size);
+        throw Error(what + ": an equirectangular map must be 2:1, this one is " + size);
     }
     if (width > int64_t(max_environment_width)) {
-        throw Error("environment map '" + name + "': " + size + " pixels; the limit is " +
-                    std::to_string(max_environment_width) + "x" + std::to_string(max_environment_height));
+        throw Error(what + ": " + size + " pixels; the limit is " + std::to_string(max_environment_width) +
+                    "x" + std::to_string(max_environment_height));
     }
+}
+
+// The header as OpenImageIO read it: the size, and for a Radiance file a file long enough for its rows.
+void check_environment_header(const OIIO::ImageSpec& spec, std::string_view format,
+                              const std::filesystem::path& path, const std::string& what) {
+    const int64_t height = spec.height;
+    check_environment_size(spec.width, height, what);
     // Every scanline of a Radiance file takes at least 4 bytes (one RGBE pixel, one run-length record or
     // the 4-byte header of an RLE scanline), whatever its encoding.
     std::error_code ec;
     const uintmax_t bytes = std::filesystem::file_size(path, ec);
     if (format == "hdr" && !ec && bytes < uintmax_t(4 * height)) {
-        throw Error("environment map '" + name + "': its header declares " + size + " pixels, but the file " +
-                    "has only " + std::to_string(bytes) + " bytes (a Radiance file needs at least 4 a row, " +
-                    std::to_string(4 * height) + ")");
+        throw Error(what + ": its header declares " + std::to_string(spec.width) + "x" +
+                    std::to_string(height) + " pixels, but the file has only " + std::to_string(bytes) +
+                    " bytes (a Radiance file needs at least 4 a row, " + std::to_string(4 * height) + ")");
+    }
+}
+
+// OpenImageIO's reader for the file's format alone, "hdr" (it starts with "#?") or "openexr" (OpenEXR's
+// magic number), whatever its name: ImageInput::open would try every other reader it has (DICOM and
+// camera raw among them) on a file that the first refuses. An OpenEXR file's headers are checked first
+// (pelt/core/exr_header.h), and its size against the limit.
+std::unique_ptr<OIIO::ImageInput> open_environment(const std::filesystem::path& path,
+                                                   const std::string& what) {
+    char magic[4] = {};
+    std::FILE* file = std::fopen(path.c_str(), "rb");
+    const size_t read = file != nullptr ? std::fread(magic, 1, sizeof magic, file) : 0;
+    if (file != nullptr) {
+        std::fclose(file);
+    }
+    const bool radiance = read >= 2 && magic[0] == '#' && magic[1] == '?';
+    const bool openexr = read == 4 && std::memcmp(magic, "\x76\x2f\x31\x01", 4) == 0;
+    if (!radiance && !openexr) {
+        throw Error(what +
+                    ": not a Radiance .hdr or an OpenEXR .exr file (it starts with neither \"#?\" nor " +
+                    "OpenEXR's magic number)");
+    }
+    if (openexr) {
+        const std::vector<ExrPartHeader> parts = read_exr_headers(path, what);
+        check_environment_size(parts[0].width, parts[0].height, what);
+    }
+    auto input = OIIO::ImageInput::create(radiance ? "hdr" : "openexr");
+    OIIO::ImageSpec spec;
+    if (!input || !input->open(path.string(), spec)) {
+        const std::string message = input ? input->geterror() : OIIO::geterror();
+        throw Error(what + ": cannot read it (" +
+                    (message.empty() ? std::string("unknown OpenImageIO error") : message) + ")");
+    }
+    return input;
+}
+
+// The first three channels, a strip of rows at a time, so that memory grows with the pixels the file
+// holds, not with what its header declares; a tiled map is read a row of tiles at a time.
+void read_environment_pixels(OIIO::ImageInput& input, EnvironmentMap& map, const std::string& what) {
+    const OIIO::ImageSpec& spec = input.spec();
+    const bool tiled = spec.tile_width > 0;
+    const int strip = tiled ? std::max(spec.tile_height, 1) : 16;
+    constexpr size_t max_strip_bytes = size_t(1) << 26;
+    if (size_t(map.width) * size_t(strip) * sizeof(glm::vec3) > max_strip_bytes) {
+        throw Error(what + ": has tiles of " + std::to_string(strip) +
+                    " rows; a row of tiles takes more than " + std::to_string(max_strip_bytes) +
+                    " bytes as float RGB");
+    }
+    for (int y0 = 0; y0 < int(map.height); y0 += strip) {
+        const int y1 = y0 + std::min(strip, int(map.height) - y0);
+        const size_t first = map.pixels.size();
+        map.pixels.resize(first + size_t(map.width) * size_t(y1 - y0));
+        glm::vec3* rows = map.pixels.data() + first;
+        const bool read = tiled
+                              ? input.read_tiles(0, 0, spec.x, spec.x + spec.width, spec.y + y0, spec.y + y1,
+                                                 spec.z, spec.z + 1, 0, 3, OIIO::TypeDesc::FLOAT, rows)
+                              : input.read_scanlines(0, 0, spec.y + y0, spec.y + y1, spec.z, 0, 3,
+                                                     OIIO::TypeDesc::FLOAT, rows);
+        if (!read) {
+            throw Error(what + ": cannot read its pixels (" + input.geterror() + ")");
+        }
+        for (size_t i = first; i < map.pixels.size(); ++i) {
+            const glm::vec3& p = map.pixels[i];
+            if (!std::isfinite(p.r) || !std::isfinite(p.g) || !std::isfinite(p.b)) {
+                throw Error(what + ": pixel (" + std::to_string(i % map.width) + ", " +
+                            std::to_string(i / map.width) + ") is not finite (" + std::to_string(p.r) + ", " +
+                            std::to_string(p.g) + ", " + std::to_string(p.b) + ")");
+            }
+        }
     }
 }
 
@@ -223,40 +298,22 @@ void check_environment_header(const OIIO::ImageSpec& spec, std::string_view form
 
 EnvironmentMap load_environment(const std::filesystem::path& path) {
     const std::string name = path.string();
+    const std::string what = "environment map '" + name + "'";
     std::error_code ec;
     if (!std::filesystem::is_regular_file(path, ec)) {
-        throw Error("environment map '" + name + "': no such file");
+        throw Error(what + ": no such file");
     }
-    auto input = OIIO::ImageInput::open(name);
-    if (!input) {
-        const std::string message = OIIO::geterror();
-        throw Error("environment map '" + name + "': cannot read it (" +
-                    (message.empty() ? std::string("unknown OpenImageIO error") : message) + ")");
-    }
+    const auto input = open_environment(path, what);
     const OIIO::ImageSpec& spec = input->spec();
     if (spec.nchannels < 3) {
-        throw Error("environment map '" + name + "': needs 3 channels (RGB), has " +
-                    std::to_string(spec.nchannels));
+        throw Error(what + ": needs 3 channels (RGB), has " + std::to_string(spec.nchannels));
     }
-    check_environment_header(spec, input->format_name(), path);
+    check_environment_header(spec, input->format_name(), path, what);
     EnvironmentMap map;
     map.name = name;
     map.width = uint32_t(spec.width);
     map.height = uint32_t(spec.height);
-    map.pixels.resize(size_t(map.width) * map.height);
-    if (!input->read_image(0, 0, 0, 3, OIIO::TypeDesc::FLOAT, map.pixels.data())) {
-        throw Error("environment map '" + name + "': cannot read its pixels (" + input->geterror() + ")");
-    }
-    for (uint32_t y = 0; y < map.height; ++y) {
-        for (uint32_t x = 0; x < map.width; ++x) {
-            const glm::vec3& p = map.pixels[size_t(y) * map.width + x];
-            if (!std::isfinite(p.r) || !std::isfinite(p.g) || !std::isfinite(p.b)) {
-                throw Error("environment map '" + name + "': pixel (" + std::to_string(x) + ", " +
-                            std::to_string(y) + ") is not finite (" + std::to_string(p.r) + ", " +
-                            std::to_string(p.g) + ", " + std::to_string(p.b) + ")");
-            }
-        }
-    }
+    read_environment_pixels(*input, map, what);
     return map;
 }
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <sstream>
@@ -351,23 +352,27 @@ void Context::init_device_functions() {
 }
 
 Context::~Context() {
+    const size_t reported = validation_messages().size();
     if (device_) {
         vkDeviceWaitIdle(device_);
         command_pool_.reset(); // before the device, which a member's destructor would run after
     }
-    if (!owned_) {
-        return;
+    if (owned_) {
+        if (device_) {
+            vkDestroyDevice(device_, nullptr);
+        }
+        if (messenger_) {
+            auto destroy_messenger = reinterpret_cast<PFN_vkDestroyDebugUtilsMessengerEXT>(
+                vkGetInstanceProcAddr(instance_, "vkDestroyDebugUtilsMessengerEXT"));
+            destroy_messenger(instance_, messenger_, nullptr);
+        }
+        if (instance_) {
+            vkDestroyInstance(instance_, nullptr); // still reported: the messenger is in the create info
+        }
     }
-    if (device_) {
-        vkDestroyDevice(device_, nullptr);
-    }
-    if (messenger_) {
-        auto destroy_messenger = reinterpret_cast<PFN_vkDestroyDebugUtilsMessengerEXT>(
-            vkGetInstanceProcAddr(instance_, "vkDestroyDebugUtilsMessengerEXT"));
-        destroy_messenger(instance_, messenger_, nullptr);
-    }
-    if (instance_) {
-        vkDestroyInstance(instance_, nullptr);
+    // A destructor cannot fail: the teardown's messages are printed, not dropped.
+    for (size_t i = reported; i < messages_.size(); ++i) {
+        std::fprintf(stderr, "pelt: at teardown: %s\n", messages_[i].c_str());
     }
 }
 

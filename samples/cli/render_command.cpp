@@ -501,7 +501,7 @@ FrameTimes draw_frames(const gpu::Context& ctx, const RenderCommand& c, engine::
     return times;
 }
 
-// A pass's counts as JSON (docs/cli.md "render --timings"); null where the device cannot count.
+// A pass's counts as JSON (docs/rendering.md "Counting the work"); null where the device cannot count.
 nlohmann::json counts_json(const std::optional<gpu::PassCounts>& counts) {
     if (!counts) {
         return nullptr;

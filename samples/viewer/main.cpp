@@ -50,8 +50,8 @@ constexpr const char* usage_text =
     R"(usage: pelt-viewer [--mesh torus|sphere|plane|FILE] [--fur BAKE.exr] [--groom MAP.png]
                    [--env MAP.hdr|MAP.exr] [--animation NAME|INDEX|none] [--time S] [--speed X]
                    [--time-wrap loop|clamp] [--frame-time S] [--paused] [--size WxH] [--shells N] [--lod PX|off] [--fur-length L] [--tiling U,V]
-                   [--camera EX,EY,EZ[,TX,TY,TZ[,FOV_DEG]]] [--frames N] [--screenshot OUT.png]
-                   [--validate] [--device NAME]
+                   [--camera EX,EY,EZ[,TX,TY,TZ[,FOV_DEG]]] [--frames N] [--rebake-every N]
+                   [--screenshot OUT.png] [--validate] [--device NAME]
 
 Draws a mesh with shell fur, PRT-shaded, in a window (docs/viewer.md).
   --mesh M          torus (default), sphere, plane or a .gltf/.glb file
@@ -77,6 +77,8 @@ Draws a mesh with shell fur, PRT-shaded, in a window (docs/viewer.md).
   --camera E[,T[,F]]  eye EX,EY,EZ; target TX,TY,TZ (default: the mesh's bounding-box centre); vertical
                     field of view in degrees (default 35); +z is up (default: the view of `pelt render`)
   --frames N        render N frames, then exit (default 0: until the window is closed)
+  --rebake-every N  re-bake the fur (its current config, unchanged) after every N frames, as the hair keys
+                    do (scripted soak runs; default 0: never)
   --screenshot F    after the last frame, write the presented image, read back, to F (PNG)
   --validate        enable the Vulkan validation layer (with synchronization validation); any message
                     fails (exit status 3, no screenshot written)
@@ -129,6 +131,7 @@ struct Options {
     std::optional<glm::vec2> tiling;
     std::vector<float> camera; // empty, or 3, 6 or 7 numbers
     uint32_t frames = 0;
+    uint32_t rebake_every = 0; // frames between scripted re-bakes; 0: none
     std::string screenshot;
     bool validate = false;
     std::string device;
@@ -180,6 +183,7 @@ std::optional<Options> parse_arguments(const std::vector<std::string>& args) {
             text, {3, 6, 7}, "--camera", "EX,EY,EZ[,TX,TY,TZ[,FOV_DEG]] (3, 6 or 7 comma-separated numbers)");
     });
     line.count("--frames", o.frames, 0, max_frames);
+    line.count("--rebake-every", o.rebake_every, 0, max_frames);
     line.option("--screenshot", [&o](const std::string& text) {
         if (text.empty()) {
             throw UsageError("--screenshot expects a file name, got ''");
@@ -485,6 +489,8 @@ private:
     void set_up_frame();
     void apply_view_controls();
     void apply_fur_controls();
+    // Whether --rebake-every asks for a re-bake before the next frame (once per frame count).
+    bool rebake_due();
     void clear_input();
     WindowState follow_window(bool closing);
     void choose_shells();
@@ -542,6 +548,8 @@ private:
     bool captured_ = false;
     int status_ = samples::exit_success;
     uint32_t frame_count_ = 0;
+    uint32_t rebakes_ = 0;        // re-bakes that replaced the fur (keys and --rebake-every)
+    uint32_t last_rebake_at_ = 0; // frame_count_ at the last scripted re-bake
 };
 
 Viewer::Viewer(const Options& o, Inputs inputs)
@@ -636,21 +644,33 @@ void Viewer::apply_fur_controls() {
                                 : regrown_length;
         title_stale_ = true;
     }
-    if (input_.hair_count_steps != 0 || input_.radius_steps != 0 || input_.curl_steps != 0) {
+    const bool hair_keys = input_.hair_count_steps != 0 || input_.radius_steps != 0 || input_.curl_steps != 0;
+    if (hair_keys || rebake_due()) {
         try {
-            const bake::BakeConfig next =
-                edited_config(config_, input_.hair_count_steps, input_.radius_steps, input_.curl_steps);
+            const bake::BakeConfig next = hair_keys ? edited_config(config_, input_.hair_count_steps,
+                                                                    input_.radius_steps, input_.curl_steps)
+                                                    : config_;
             presenter_.wait_idle(); // the old fur may still be read by frames in flight
             engine::FurAsset fresh = bake_fur(next);
             fur_.reset();
             fur_.emplace(std::move(fresh));
             config_ = next;
+            ++rebakes_;
         } catch (const Error& e) {
             std::cerr << "pelt-viewer: re-bake refused: " << e.what() << "\n";
         }
         last_frame_.reset(); // the bake's time is not a frame time
         title_stale_ = true;
     }
+}
+
+bool Viewer::rebake_due() {
+    if (o_.rebake_every == 0 || frame_count_ == 0 || frame_count_ % o_.rebake_every != 0 ||
+        frame_count_ == last_rebake_at_) {
+        return false;
+    }
+    last_rebake_at_ = frame_count_;
+    return true;
 }
 
 // The events are consumed; the cursor is where it is.
@@ -825,6 +845,9 @@ void Viewer::update_title() {
 void Viewer::print_summary() const {
     std::printf("pelt-viewer: %u frames at %ux%u on %s", frame_count_, presenter_.extent().width,
                 presenter_.extent().height, ctx_->device_name().c_str());
+    if (rebakes_ > 0) {
+        std::printf(", %u re-bake%s", rebakes_, rebakes_ == 1 ? "" : "s");
+    }
     if (timed_frames_ > 0) {
         std::printf(", %.1f ms per frame (smoothed, %.1f fps)", smoothed_ms_, ms_per_s / smoothed_ms_);
     }

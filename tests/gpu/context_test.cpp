@@ -1,4 +1,7 @@
 #include <cstdlib>
+#include <memory>
+#include <string>
+#include <vector>
 
 #include "pelt/core/error.h"
 #include "pelt/gpu/buffer.h"
@@ -64,6 +67,40 @@ TEST(ContextSelection, WrapsHostHandlesWithoutOwningThem) {
     gpu::read_storage_buffer(*owner, buffer, std::as_writable_bytes(std::span(back)));
     EXPECT_EQ(back, values);
     EXPECT_TRUE(owner->validation_messages().empty());
+}
+
+// The layer reports an object never destroyed when the device is destroyed, after anyone could read
+// validation_messages(): the destructor writes it to stderr instead of dropping it. (It used to vanish, and
+// the asan preset's leak suppressions for the driver rely on such leaks being reported.)
+TEST(ContextTeardown, AnObjectNeverDestroyedIsReportedOnStderr) {
+    gpu::ContextOptions options;
+    options.validation = true;
+    std::unique_ptr<gpu::Context> ctx = gpu::Context::create(options);
+    VkBufferCreateInfo info{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
+    info.size = 256;
+    info.usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
+    VkBuffer never_destroyed = VK_NULL_HANDLE;
+    ASSERT_EQ(vkCreateBuffer(ctx->device(), &info, nullptr, &never_destroyed), VK_SUCCESS);
+    EXPECT_TRUE(ctx->validation_messages().empty());
+    ::testing::internal::CaptureStderr();
+    ctx.reset();
+    const std::string err = ::testing::internal::GetCapturedStderr();
+    EXPECT_NE(err.find("pelt: at teardown: validation error"), std::string::npos) << err;
+    EXPECT_NE(err.find("VUID-vkDestroyDevice-device-00378"), std::string::npos) << err;
+}
+
+// A clean teardown prints nothing.
+TEST(ContextTeardown, NothingIsPrintedWhenEverythingWasDestroyed) {
+    gpu::ContextOptions options;
+    options.validation = true;
+    std::unique_ptr<gpu::Context> ctx = gpu::Context::create(options);
+    {
+        std::vector<uint32_t> values{1, 2};
+        const gpu::Buffer buffer = gpu::create_storage_buffer(*ctx, std::as_bytes(std::span(values)), "t");
+    }
+    ::testing::internal::CaptureStderr();
+    ctx.reset();
+    EXPECT_EQ(::testing::internal::GetCapturedStderr(), "");
 }
 
 } // namespace

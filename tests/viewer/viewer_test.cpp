@@ -322,4 +322,46 @@ TEST_F(Viewer, AnimationAdvancesByTheFrameTime) {
     EXPECT_TRUE(contains(bad.err, "--animation needs a glTF model")) << bad.err;
 }
 
+// --rebake-every: the fur is baked again from its own config after every N frames (a re-bake before
+// frames 3 and 5 of 6), on the same context; the bake is deterministic, so the last frame is the image of
+// a run without re-bakes. Validated, the animated character playing.
+TEST_F(Viewer, RebakeEveryRebakesTheSameFur) {
+    pelt::test::write_character(dir_ / "tube.glb");
+    const Args common{"--validate", "--size",   "160x120",      "--fur", fur_file().string(),
+                      "--mesh",     "tube.glb", "--frame-time", "0.1",   "--frames",
+                      "6"};
+    const auto shot = [&](const Args& extra, const std::string& name) {
+        Args args = common;
+        args.insert(args.end(), extra.begin(), extra.end());
+        args.insert(args.end(), {"--screenshot", name});
+        const Outcome run = run_windowed(args);
+        EXPECT_EQ(run.status, 0) << "stderr:\n" << run.err;
+        EXPECT_FALSE(contains(run.err, "validation")) << run.err;
+        return run.out;
+    };
+    const std::string rebaked = shot({"--rebake-every", "2"}, "rebaked.png");
+    EXPECT_TRUE(contains(rebaked, "6 frames at 160x120")) << rebaked;
+    EXPECT_TRUE(contains(rebaked, "2 re-bakes")) << rebaked;
+    const std::string plain = shot({}, "plain.png");
+    EXPECT_FALSE(contains(plain, "re-bake")) << plain;
+    const Image8 a = read_png(dir_ / "rebaked.png");
+    const Image8 b = read_png(dir_ / "plain.png");
+    ASSERT_EQ(a.pixels.size(), b.pixels.size());
+    size_t differing = 0;
+    for (size_t i = 0; i < a.pixels.size(); i += 4) {
+        for (size_t c = 0; c < 4; ++c) {
+            if (std::abs(int(a.pixels[i + c]) - int(b.pixels[i + c])) > 5) {
+                ++differing;
+                break;
+            }
+        }
+    }
+    EXPECT_LE(double(differing), 0.001 * double(a.pixels.size() / 4)) << differing << " pixels over 5/255";
+    for (const std::string bad : {"often", "-1"}) {
+        const Outcome refused = run(PELT_VIEWER, {"--rebake-every", bad});
+        EXPECT_EQ(refused.status, exit_usage) << refused.err;
+        EXPECT_TRUE(contains(refused.err, "--rebake-every")) << refused.err;
+    }
+}
+
 } // namespace

@@ -89,7 +89,9 @@ public:
     // Records commands with `record`, submits them to the queue and waits for completion.
     void submit_and_wait(const std::function<void(VkCommandBuffer)>& record) const;
 
-    // Validation messages (severity warning or error) received so far, oldest first.
+    // Validation messages (severity warning or error) received so far, oldest first. Those of the
+    // destructor itself (an object never destroyed: VUID-vkDestroyDevice-device-00378) come after any
+    // caller could look, so the destructor writes them to stderr.
     std::vector<std::string> validation_messages() const;
     bool validation_enabled() const { return validation_; }
 

@@ -6,7 +6,6 @@
 // need no destructor or move code of their own; members are destroyed in reverse order of declaration,
 // so declare an object after what it depends on (memory before the buffer bound to it).
 
-#include <source_location>
 #include <utility>
 
 #include <vulkan/vulkan.h>
@@ -90,17 +89,27 @@ private:
     T handle_ = VK_NULL_HANDLE;
 };
 
+// The caller's file and line, from the builtins std::source_location is made of (clang 14 with libstdc++ 12,
+// the fuzz build's compiler, has no std::source_location).
+struct CallSite {
+    const char* file;
+    int line;
+    static constexpr CallSite current(const char* file = __builtin_FILE(), int line = __builtin_LINE()) {
+        return {file, line};
+    }
+};
+
 // Calls create(parent, &info, nullptr, &handle) and owns the result; a failure throws pelt::Error naming
 // `call` and the caller's file and line (as PELT_VK_CHECK does). Vulkan leaves the output undefined on
 // failure, so nothing is owned then.
 template <typename Parent, typename Info, typename T>
 Owned<T> create_owned(VkResult (*create)(Parent, const Info*, const VkAllocationCallbacks*, T*),
                       Parent parent, const Info& info, const char* call,
-                      std::source_location where = std::source_location::current()) {
+                      CallSite where = CallSite::current()) {
     T handle = VK_NULL_HANDLE;
     const VkResult result = create(parent, &info, nullptr, &handle);
     if (result != VK_SUCCESS) {
-        throw_vulkan_error(result, call, where.file_name(), int(where.line()));
+        throw_vulkan_error(result, call, where.file, where.line);
     }
     return Owned<T>(parent, handle);
 }
