@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cctype>
 #include <climits>
 #include <cmath>
 #include <cstring>
@@ -608,6 +609,52 @@ bool patch_buffers(nlohmann::json& doc, bool glb, const std::string& file) {
     return changed;
 }
 
+// A URI with its percent-escapes decoded, as tinygltf decodes it before opening the file.
+std::string percent_decoded(const std::string& uri) {
+    std::string out;
+    for (size_t i = 0; i < uri.size(); ++i) {
+        if (uri[i] == '%' && i + 2 < uri.size() && std::isxdigit(static_cast<unsigned char>(uri[i + 1])) &&
+            std::isxdigit(static_cast<unsigned char>(uri[i + 2]))) {
+            out += char(std::stoi(uri.substr(i + 1, 2), nullptr, 16));
+            i += 2;
+        } else {
+            out += uri[i];
+        }
+    }
+    return out;
+}
+
+// The buffers' and images' URIs: a data: URI, or a path relative to the model's file (glTF's relative
+// references). An absolute path, or any other scheme (file:, http:, a drive letter), would let a model
+// read whatever file it names; refused with the URI (docs/reliability.md "Limits and checks").
+void check_uris(const nlohmann::json& doc, const std::string& file) {
+    for (const char* array : {"buffers", "images"}) {
+        if (!doc.contains(array) || !doc[array].is_array()) {
+            continue;
+        }
+        for (size_t i = 0; i < doc[array].size(); ++i) {
+            const nlohmann::json& item = doc[array][i];
+            if (!item.is_object() || !item.contains("uri") || !item["uri"].is_string()) {
+                continue;
+            }
+            const std::string uri = item["uri"].get<std::string>();
+            if (uri.rfind("data:", 0) == 0) {
+                continue;
+            }
+            const std::string path = percent_decoded(uri);
+            const size_t colon = path.find(':');
+            const size_t slash = path.find_first_of("/\\");
+            const bool scheme = colon != std::string::npos && (slash == std::string::npos || colon < slash);
+            const bool absolute = !path.empty() && (path[0] == '/' || path[0] == '\\');
+            if (scheme || absolute) {
+                throw Error(file + ": " + array + "[" + std::to_string(i) + "].uri '" + uri.substr(0, 200) +
+                            "' is " + (scheme ? "a URI with a scheme" : "an absolute path") +
+                            "; Pelt reads data: URIs and paths relative to the model's file");
+            }
+        }
+    }
+}
+
 // tinygltf 2.7 keeps integers inside extension objects as int: larger ones would wrap silently.
 void check_meshopt_integers(const nlohmann::json& doc, const std::string& file) {
     if (!doc.contains("bufferViews") || !doc["bufferViews"].is_array()) {
@@ -714,6 +761,7 @@ void load_model(tinygltf::TinyGLTF& loader, tinygltf::Model& model, const std::f
         nlohmann::json::parse(bytes.begin() + std::ptrdiff_t(json_offset),
                               bytes.begin() + std::ptrdiff_t(json_offset + json_length), nullptr, false);
     if (doc.is_object()) {
+        check_uris(doc, file);
         check_meshopt_integers(doc, file);
         const bool buffers_changed = patch_buffers(doc, glb, file);
         const bool views_changed = patch_draco_indices(doc);

@@ -6,10 +6,8 @@
 #include "pelt/engine/scene_defaults.h"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <limits>
-#include <mutex>
 #include <numbers>
 #include <string>
 
@@ -131,6 +129,8 @@ void check_reference_inputs(const ReferenceScene& scene, const bake::BakeResult&
     require(options.directions >= 1 && options.directions <= (1u << 20), "directions must be in [1, 2^20]");
     require(std::isfinite(options.step) && options.step > 0.0f && options.step <= 1.0f,
             "step must be in (0, 1] voxels");
+    require(std::isfinite(options.light_step) && options.light_step > 0.0f && options.light_step <= 8.0f,
+            "light_step must be in (0, 8] voxels");
     require(std::isfinite(options.max_optical_step) && options.max_optical_step > 0.0f,
             "max_optical_step must be finite and > 0");
     require(options.min_transmittance >= 0.0f && options.min_transmittance < 1.0f,
@@ -234,6 +234,8 @@ ReferenceRenderer::ReferenceRenderer(const ReferenceScene& scene, const bake::Ba
     // there) and a chord of `step` voxels shrinks towards zero length; a floor keeps the march finite
     // there, at the price of straight volume chords longer than `step` within about a voxel of the axis.
     min_chord_ = 0.05 * nominal_chord_;
+    light_nominal_chord_ = options.light_step * world_cell;
+    light_min_chord_ = 0.05 * light_nominal_chord_;
     empty_ = std::all_of(density_.begin(), density_.end(), [](float rho) { return rho == 0.0f; });
     top_empty_level_ = int(size_z_);
     const size_t level_size = size_t(size_x_) * size_y_;
@@ -565,8 +567,9 @@ void ReferenceRenderer::intervals(glm::dvec3 o, glm::dvec3 d, double t_min, doub
 
 // The torus's fur intervals: sphere tracing (the distance to the outer torus and, inside the body, to the
 // skin are exact: |(radial - R, z)| - (r + L) and r - |(radial - R, z)|) between them; inside the fur, steps
-// of L / 16 and bisection where a step leaves it. A ray that dips below the skin (or out of the fur) and
-// back within one step is missed: its dip is shallower than step^2 / (8 r), about 1/500 of a voxel.
+// of the distance to the nearer boundary (exact, so they cross none) but at least L / 16, and bisection
+// where a step leaves it. A ray that dips below the skin (or out of the fur) and back within one L / 16
+// step is missed: its dip is shallower than step^2 / (8 r), about 1/500 of a voxel.
 void ReferenceRenderer::torus_intervals(glm::dvec3 o, glm::dvec3 d, double t_min, double t_max,
                                         bool stop_at_skin, std::vector<Interval>& out) const {
     const double length = scene_.fur_length;
@@ -591,11 +594,16 @@ void ReferenceRenderer::torus_intervals(glm::dvec3 o, glm::dvec3 d, double t_min
             }
         }
         const double start = t;
+        double h = s.h; // at t
         for (;;) {
-            const double te = std::min(t + bracket, t_max);
+            // The fur's boundaries are the tori of tube radius r and r + L, so min(h, 1 - h) L is the exact
+            // distance to the nearest one: a step that long cannot cross one. Shorter than a bracket, the
+            // bracket and the bisection below find the exit.
+            const double te = std::min(t + std::max(bracket, std::min(h, 1.0 - h) * length), t_max);
             const ShellPoint se = shell_point(o + te * d);
             if (inside(se)) {
                 t = te;
+                h = se.h;
                 if (te >= t_max) {
                     out.push_back({start, t_max, false});
                     return;
@@ -604,7 +612,8 @@ void ReferenceRenderer::torus_intervals(glm::dvec3 o, glm::dvec3 d, double t_min
             }
             double lo = t;
             double hi = te;
-            for (int i = 0; i < 60 && hi - lo > 1e-15 * std::max(1.0, std::abs(hi)); ++i) {
+            // To 1e-10 of the fur's length (a path error of 1e-10 L; 30 halvings of the bracket L / 16).
+            for (int i = 0; i < 60 && hi - lo > 1e-10 * length; ++i) {
                 const double mid = 0.5 * (lo + hi);
                 (inside(shell_point(o + mid * d)) ? lo : hi) = mid;
             }
@@ -621,15 +630,15 @@ void ReferenceRenderer::torus_intervals(glm::dvec3 o, glm::dvec3 d, double t_min
 }
 
 // integral rho dl (volume units) along o + t d over [t0, t1] inside the fur: chords of at most
-// options.step voxels along each volume axis (the world ray is straight, its volume path curves with the
-// surface: each chord is the straight volume segment between the exactly mapped ends), integrated
-// exactly (chord()).
+// options.light_step voxels along each volume axis (the world ray is straight, its volume path curves with
+// the surface: each chord is the straight volume segment between the exactly mapped ends), integrated exactly
+// (chord()).
 double ReferenceRenderer::march_depth(glm::dvec3 o, glm::dvec3 d, double t0, double t1, double limit) const {
-    const double step = options_.step;
+    const double step = options_.light_step;
     double t = t0;
     ShellPoint s0 = shell_point(o + t * d);
     glm::dvec3 q0 = volume_point(s0);
-    double dt = nominal_chord_;
+    double dt = light_nominal_chord_;
     double depth = 0.0;
     while (t < t1) {
         double te;
@@ -641,10 +650,10 @@ double ReferenceRenderer::march_depth(glm::dvec3 o, glm::dvec3 d, double t0, dou
             s1 = shell_point(o + te * d);
             q1 = chord_end(s0, q0, s1);
             stretch = volume_stretch(q1 - q0);
-            if (stretch <= step || dt <= min_chord_) {
+            if (stretch <= step || dt <= light_min_chord_) {
                 break;
             }
-            dt = std::max(min_chord_, (te - t) * 0.9 * step / stretch);
+            dt = std::max(light_min_chord_, (te - t) * 0.9 * step / stretch);
         }
         depth += chord<false>(q0, q1, limit - depth).depth;
         if (depth > limit) {
@@ -728,8 +737,22 @@ glm::dvec3 ReferenceRenderer::incident(glm::dvec3 p, bool on_skin) const {
 // skin's albedo incident(skin point).
 RaySample ReferenceRenderer::trace(glm::dvec3 origin, glm::dvec3 direction, double t_min,
                                    double t_max) const {
+    std::vector<EmissionSample> samples;
+    RaySample out = trace_emission(origin, direction, t_min, t_max, samples);
+    glm::dvec3 radiance(0.0);
+    for (const EmissionSample& sample : samples) {
+        radiance += sample.weight * incident(sample.position, sample.on_skin);
+    }
+    out.radiance = radiance + out.radiance;
+    return out;
+}
+
+// The view ray's march, the light at each chord left to the caller: trace() and render() add
+// sample.weight * incident(sample.position) in the samples' order, then the background's share.
+RaySample ReferenceRenderer::trace_emission(glm::dvec3 origin, glm::dvec3 direction, double t_min,
+                                            double t_max, std::vector<EmissionSample>& samples) const {
     if (options_.shells > 0) {
-        return trace_shells(origin, direction, t_min, t_max);
+        return trace_shells(origin, direction, t_min, t_max, samples);
     }
     RaySample out;
     std::vector<Interval> list;
@@ -737,7 +760,6 @@ RaySample ReferenceRenderer::trace(glm::dvec3 origin, glm::dvec3 direction, doub
     const double step = options_.step;
     const double max_tau = options_.max_optical_step;
     double transmittance = 1.0;
-    glm::dvec3 radiance(0.0);
     for (const Interval& interval : list) {
         out.covered = true;
         double t = interval.t0;
@@ -772,8 +794,8 @@ RaySample ReferenceRenderer::trace(glm::dvec3 origin, glm::dvec3 direction, doub
             if (tau > 0.0) {
                 const glm::dvec3 x = origin + (t + c.centroid * (te - t)) * direction;
                 const glm::dvec3 q = q0 + c.centroid * (q1 - q0); // x on the volume chord
-                radiance +=
-                    transmittance * -std::expm1(-tau) * albedo_at(q, level_of(q.z)) * incident(x, false);
+                samples.push_back(
+                    {x, transmittance * -std::expm1(-tau) * albedo_at(q, level_of(q.z)), false});
                 transmittance *= std::exp(-tau);
             }
             if (stretch < 0.5 * step && tau < 0.5 * max_tau) {
@@ -793,13 +815,13 @@ RaySample ReferenceRenderer::trace(glm::dvec3 origin, glm::dvec3 direction, doub
         }
         if (interval.ends_on_skin) {
             const glm::dvec3 skin = origin + interval.t1 * direction;
-            radiance += transmittance * albedo_at(volume_point(shell_point(skin)), 0) * incident(skin, true);
+            samples.push_back({skin, transmittance * albedo_at(volume_point(shell_point(skin)), 0), true});
             transmittance = 0.0;
             out.hit_skin = true;
             break;
         }
     }
-    out.radiance = radiance + transmittance * glm::dvec3(scene_.background);
+    out.radiance = transmittance * glm::dvec3(scene_.background);
     out.transmittance = transmittance;
     return out;
 }
@@ -860,8 +882,8 @@ uint32_t ReferenceRenderer::level_of(double z) const {
 }
 
 // The shell diagnostic (ReferenceOptions::shells): the shell renderer's slicing and opacity, exact light.
-RaySample ReferenceRenderer::trace_shells(glm::dvec3 origin, glm::dvec3 direction, double t_min,
-                                          double t_max) const {
+RaySample ReferenceRenderer::trace_shells(glm::dvec3 origin, glm::dvec3 direction, double t_min, double t_max,
+                                          std::vector<EmissionSample>& samples) const {
     const ReferenceSurface& surface = scene_.surface;
     const uint32_t n = options_.shells;
     const double length = scene_.fur_length;
@@ -883,7 +905,6 @@ RaySample ReferenceRenderer::trace_shells(glm::dvec3 origin, glm::dvec3 directio
     const double skin = enter(0.0);
     const double t_end = std::min(t_max, skin);
     double transmittance = 1.0;
-    glm::dvec3 radiance(0.0);
     for (uint32_t i = n; i-- > 0;) {
         const double t = enter(double(i + 1) / n);
         if (!(t >= t_min && t < t_end)) {
@@ -906,7 +927,7 @@ RaySample ReferenceRenderer::trace_shells(glm::dvec3 origin, glm::dvec3 directio
         }
         if (alpha > 0.0) {
             const glm::dvec3 x = world_point(s.u, s.v, (level + 0.5) / size_z_);
-            radiance += transmittance * alpha * albedo_at(q, level) * incident(x, false);
+            samples.push_back({x, transmittance * alpha * albedo_at(q, level), false});
             transmittance *= 1.0 - alpha;
         }
     }
@@ -914,16 +935,41 @@ RaySample ReferenceRenderer::trace_shells(glm::dvec3 origin, glm::dvec3 directio
         out.covered = true;
         out.hit_skin = true;
         const ShellPoint s = shell_point(origin + skin * direction);
-        radiance += transmittance * albedo_at(volume_point(s), 0) *
-                    incident(world_point(s.u, s.v, 0.5 / size_z_), false);
+        samples.push_back(
+            {world_point(s.u, s.v, 0.5 / size_z_), transmittance * albedo_at(volume_point(s), 0), false});
         transmittance = 0.0;
     }
-    out.radiance = radiance + transmittance * glm::dvec3(scene_.background);
+    out.radiance = transmittance * glm::dvec3(scene_.background);
     out.transmittance = transmittance;
     return out;
 }
 
-ReferenceImage ReferenceRenderer::render(uint32_t width, uint32_t height) const {
+namespace {
+
+// The pixels whose view rays one batch of render() traces before their light is evaluated: enough samples
+// for the GPU's light pass to fill the device, few enough to hold (about 100 samples of 56 bytes each per
+// covered pixel at the default settings).
+constexpr size_t kBatchPixels = 16384;
+
+// The light at every sample by the renderer's own incident(), samples in parallel.
+class CpuIncidentLight final : public IncidentLight {
+public:
+    explicit CpuIncidentLight(const ReferenceRenderer& renderer) : renderer_(renderer) {}
+    void evaluate(std::span<const EmissionSample> samples, std::span<glm::dvec3> incident) const override {
+        pelt::parallel_for(samples.size(), 16, [&](size_t begin, size_t end) {
+            for (size_t i = begin; i < end; ++i) {
+                incident[i] = renderer_.incident(samples[i].position, samples[i].on_skin);
+            }
+        });
+    }
+
+private:
+    const ReferenceRenderer& renderer_;
+};
+
+} // namespace
+
+ReferenceImage ReferenceRenderer::render(uint32_t width, uint32_t height, const IncidentLight* light) const {
     require(width >= 1 && height >= 1 && width <= 16384 && height <= 16384,
             "the image size must be in [1, 16384] in each axis");
     ReferenceImage image;
@@ -931,42 +977,101 @@ ReferenceImage ReferenceRenderer::render(uint32_t width, uint32_t height) const 
     image.height = height;
     image.rgba.assign(size_t(width) * height, glm::vec4(0.0f));
     image.covered.assign(size_t(width) * height, 0);
+    image.skin.assign(size_t(width) * height, 0);
     const glm::dmat4 inverse = glm::inverse(glm::dmat4(scene_.view_projection));
     const auto unproject = [&](double x, double y, double z) {
         const glm::dvec4 p = inverse * glm::dvec4(x, y, z, 1.0);
         return glm::dvec3(p) / p.w;
     };
+    const CpuIncidentLight cpu_light(*this);
+    const IncidentLight& evaluator = light ? *light : cpu_light;
     const double background_alpha = scene_.background.a;
-    std::atomic<uint32_t> rows_done{0};
-    std::mutex progress_mutex;
-    pelt::parallel_for(height, 1, [&](size_t begin, size_t end) {
-        for (size_t y = begin; y < end; ++y) {
-            for (uint32_t x = 0; x < width; ++x) {
-                // The pixel centre in Vulkan's normalised device coordinates (row 0 at y = -1).
-                const double nx = 2.0 * (x + 0.5) / width - 1.0;
-                const double ny = 2.0 * (y + 0.5) / height - 1.0;
-                const glm::dvec3 near = unproject(nx, ny, 0.0);
-                const glm::dvec3 far = unproject(nx, ny, 1.0);
-                const double span = glm::length(far - near);
-                RaySample sample;
-                if (finite(near) && finite(far) && span > 0.0) {
-                    sample = trace(near, (far - near) / span, 0.0, span);
-                } else {
-                    sample.radiance = glm::dvec3(scene_.background);
+    const uint32_t batch_rows = uint32_t(std::max<size_t>(1, kBatchPixels / width));
+    for (uint32_t row0 = 0; row0 < height; row0 += batch_rows) {
+        const uint32_t rows = std::min(batch_rows, height - row0);
+        // Each row's samples, pixel after pixel, and where each pixel's end in them.
+        std::vector<std::vector<EmissionSample>> row_samples(rows);
+        std::vector<std::vector<size_t>> row_ends(rows, std::vector<size_t>(width));
+        std::vector<RaySample> rays(size_t(rows) * width);
+        pelt::parallel_for(rows, 1, [&](size_t begin, size_t end) {
+            for (size_t r = begin; r < end; ++r) {
+                const size_t y = row0 + r;
+                for (uint32_t x = 0; x < width; ++x) {
+                    // The pixel centre in Vulkan's normalised device coordinates (row 0 at y = -1).
+                    const double nx = 2.0 * (x + 0.5) / width - 1.0;
+                    const double ny = 2.0 * (y + 0.5) / height - 1.0;
+                    const glm::dvec3 near = unproject(nx, ny, 0.0);
+                    const glm::dvec3 far = unproject(nx, ny, 1.0);
+                    const double span = glm::length(far - near);
+                    RaySample& ray = rays[r * width + x];
+                    if (finite(near) && finite(far) && span > 0.0) {
+                        ray = trace_emission(near, (far - near) / span, 0.0, span, row_samples[r]);
+                    } else {
+                        ray.radiance = glm::dvec3(scene_.background);
+                    }
+                    row_ends[r][x] = row_samples[r].size();
                 }
-                const size_t i = y * width + x;
-                const double alpha = 1.0 - sample.transmittance * (1.0 - background_alpha);
-                image.rgba[i] = glm::vec4(glm::vec3(sample.radiance), float(alpha));
-                image.covered[i] = sample.covered ? 1 : 0;
             }
-            const uint32_t done = ++rows_done;
-            if (options_.progress) {
-                std::lock_guard lock(progress_mutex);
-                options_.progress(double(done) / height);
-            }
+        });
+        std::vector<EmissionSample> samples;
+        for (const std::vector<EmissionSample>& row : row_samples) {
+            samples.insert(samples.end(), row.begin(), row.end());
         }
-    });
+        std::vector<glm::dvec3> incident(samples.size());
+        evaluator.evaluate(samples, incident);
+        size_t first = 0; // the row's first sample in `samples`
+        for (uint32_t r = 0; r < rows; ++r) {
+            size_t begin = 0;
+            for (uint32_t x = 0; x < width; ++x) {
+                const RaySample& ray = rays[size_t(r) * width + x];
+                glm::dvec3 radiance(0.0);
+                for (size_t k = begin; k < row_ends[r][x]; ++k) {
+                    radiance += samples[first + k].weight * incident[first + k];
+                }
+                begin = row_ends[r][x];
+                const size_t i = size_t(row0 + r) * width + x;
+                const double alpha = 1.0 - ray.transmittance * (1.0 - background_alpha);
+                image.rgba[i] = glm::vec4(glm::vec3(radiance + ray.radiance), float(alpha));
+                image.covered[i] = ray.covered ? 1 : 0;
+                image.skin[i] = ray.hit_skin ? 1 : 0;
+            }
+            first += row_samples[r].size();
+        }
+        if (options_.progress) {
+            options_.progress(double(row0 + rows) / height);
+        }
+    }
     return image;
+}
+
+ReferenceMedium ReferenceRenderer::medium() const {
+    ReferenceMedium m;
+    m.surface = scene_.surface;
+    m.fur_length = scene_.fur_length;
+    m.tiling = glm::dvec2(scene_.tiling);
+    m.size[0] = size_x_;
+    m.size[1] = size_y_;
+    m.size[2] = size_z_;
+    m.cell = cell_;
+    m.height = height_;
+    m.extinction = extinction_;
+    m.below_open = below_open_;
+    m.empty = empty_;
+    m.top_empty_level = top_empty_level_;
+    m.density_filter = options_.density;
+    m.step = options_.light_step;
+    m.depth_limit = options_.min_transmittance > 0.0f && extinction_ > 0.0
+                        ? -std::log(double(options_.min_transmittance)) / extinction_
+                        : kInfinity;
+    m.nominal_chord = light_nominal_chord_;
+    m.min_chord = light_min_chord_;
+    m.bound_radius = bound_radius_;
+    m.density = density_;
+    m.source_directions = light_directions_;
+    m.source_directions.insert(m.source_directions.end(), env_directions_.begin(), env_directions_.end());
+    m.source_power = light_power_;
+    m.source_power.insert(m.source_power.end(), env_radiance_.begin(), env_radiance_.end());
+    return m;
 }
 
 ReferenceImage render_reference(const ReferenceScene& scene, const bake::BakeResult& bake, uint32_t width,
@@ -1004,6 +1109,44 @@ double psnr(double sum_squares, size_t count, double peak) {
 
 } // namespace
 
+std::vector<uint8_t> silhouette_band(const ReferenceImage& reference, uint32_t radius) {
+    const uint32_t w = reference.width;
+    const uint32_t h = reference.height;
+    const size_t n = size_t(w) * h;
+    if (reference.skin.size() != n || reference.covered.size() != n) {
+        return {};
+    }
+    // The pixels on either side of a skin edge, then every covered pixel within `radius` of one.
+    std::vector<uint8_t> edge(n, 0);
+    for (uint32_t y = 0; y < h; ++y) {
+        for (uint32_t x = 0; x < w; ++x) {
+            const size_t i = size_t(y) * w + x;
+            if (x + 1 < w && reference.skin[i] != reference.skin[i + 1]) {
+                edge[i] = edge[i + 1] = 1;
+            }
+            if (y + 1 < h && reference.skin[i] != reference.skin[i + w]) {
+                edge[i] = edge[i + w] = 1;
+            }
+        }
+    }
+    std::vector<uint8_t> band(n, 0);
+    const int r = int(radius);
+    for (int y = 0; y < int(h); ++y) {
+        for (int x = 0; x < int(w); ++x) {
+            if (!edge[size_t(y) * w + x]) {
+                continue;
+            }
+            for (int v = std::max(0, y - r); v <= std::min(int(h) - 1, y + r); ++v) {
+                for (int u = std::max(0, x - r); u <= std::min(int(w) - 1, x + r); ++u) {
+                    const size_t j = size_t(v) * w + u;
+                    band[j] = reference.covered[j];
+                }
+            }
+        }
+    }
+    return band;
+}
+
 ImageComparison compare_with_reference(std::span<const std::byte> rgba16f, const ReferenceImage& reference) {
     check_same_size(rgba16f, reference, "compare_with_reference");
     const uint32_t w = reference.width;
@@ -1013,6 +1156,9 @@ ImageComparison compare_with_reference(std::span<const std::byte> rgba16f, const
     const std::vector<std::byte> b8 = encode_srgb8(reference16, w, h);
     const auto* a16 = reinterpret_cast<const uint16_t*>(rgba16f.data());
     const auto* b16 = reinterpret_cast<const uint16_t*>(reference16.data());
+    const std::vector<uint8_t> band = silhouette_band(reference, silhouette_radius);
+    double srgb_band = 0.0;
+    double linear_band = 0.0;
     double srgb_all = 0.0;
     double srgb_covered = 0.0;
     double linear_all = 0.0;
@@ -1022,7 +1168,9 @@ ImageComparison compare_with_reference(std::span<const std::byte> rgba16f, const
     double mean_reference = 0.0;
     for (size_t p = 0; p < size_t(w) * h; ++p) {
         const bool covered = reference.covered[p] != 0;
+        const bool in_band = !band.empty() && band[p] != 0;
         out.covered_pixels += covered ? 1 : 0;
+        out.silhouette_pixels += in_band ? 1 : 0;
         for (int c = 0; c < 3; ++c) {
             const double d8 = double(int(a8[4 * p + c]) - int(b8[4 * p + c]));
             const double va = glm::unpackHalf1x16(a16[4 * p + c]);
@@ -1036,6 +1184,10 @@ ImageComparison compare_with_reference(std::span<const std::byte> rgba16f, const
                 mean += va;
                 mean_reference += vb;
             }
+            if (in_band) {
+                srgb_band += d8 * d8;
+                linear_band += (va - vb) * (va - vb);
+            }
         }
     }
     const size_t all = size_t(w) * h * 3;
@@ -1044,6 +1196,8 @@ ImageComparison compare_with_reference(std::span<const std::byte> rgba16f, const
     out.psnr_linear = psnr(linear_all, all, 1.0);
     out.psnr_srgb8_covered = psnr(srgb_covered, covered, 255.0);
     out.psnr_linear_covered = psnr(linear_covered, covered, 1.0);
+    out.psnr_srgb8_silhouette = psnr(srgb_band, out.silhouette_pixels * 3, 255.0);
+    out.psnr_linear_silhouette = psnr(linear_band, out.silhouette_pixels * 3, 1.0);
     out.mean_linear = covered > 0 ? mean / double(covered) : 0.0;
     out.mean_linear_reference = covered > 0 ? mean_reference / double(covered) : 0.0;
     return out;

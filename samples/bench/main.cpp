@@ -18,6 +18,7 @@
 #include "animated_case.h"
 #include "bake_tradeoff_case.h"
 #include "common/options.h"
+#include "mesh_accuracy_case.h"
 #include "pelt/bake/bake.h"
 #include "pelt/bake/config.h"
 #include "pelt/core/error.h"
@@ -153,8 +154,10 @@ std::string run_bake_cases(const std::vector<Case>& cases, const Selected& selec
 
 constexpr const char* usage_text =
     "usage: pelt-bench [--case "
-    "default|large|render|skip|reference|transfer-error|zh-error|animated]...\n"
+    "default|large|render|skip|reference|meshes|transfer-error|zh-error|animated]...\n"
     "                  [--rounds N] [--markdown FILE] [--reference-size WxH] [--images DIR]\n"
+    "                  [--mesh plane|sphere|torus]... [--reference-backend cpu|gpu]\n"
+    "                  [--reference-directions N]\n"
     "                  [--csv-dir DIR] [--model FILE.glb]...\n"
     "default, large: times voxelize, transfer and zh_fit on the GPU (Vulkan) and CPU "
     "backends,\n"
@@ -168,6 +171,10 @@ constexpr const char* usage_text =
     "reference: PRT vs the CPU reference renderer on the plane (docs/accuracy.md; minutes,\n"
     "  only when named), --reference-size WxH (default 512x384), PNGs into --images DIR.\n"
     "  --reference-cache DIR keeps the reference renders there (keyed on the scene and fur).\n"
+    "meshes: PRT vs the reference on the plane, sphere and torus (--mesh picks; only when\n"
+    "  named; hours on the CPU at the default 1024x768): covered pixels, 4x4 box, silhouette\n"
+    "  band; --reference-backend gpu integrates the reference's light on the device;\n"
+    "  --reference-directions N (default 1024); --reference-size, --reference-cache, --images.\n"
     "transfer-error: SH transfer GPU time against its error vs a converged bake (Fibonacci\n"
     "  N=16384) for N = 16 .. 4096 directions, Fibonacci and random (minutes, only when "
     "named).\n"
@@ -187,9 +194,9 @@ constexpr const char* usage_text =
 
 // Every --case, in the order of the usage.
 const std::vector<std::string> case_names = {
-    "default",           "large",      "render",       "skip",          "reference",
-    "transfer-error",    "zh-error",   "render-bands", "render-shells", "render-storage",
-    "render-evaluation", "render-lod", "animated"};
+    "default",        "large",    "render",       "skip",          "reference",      "meshes",
+    "transfer-error", "zh-error", "render-bands", "render-shells", "render-storage", "render-evaluation",
+    "render-lod",     "animated"};
 // --rounds: more than a sweep would finish in a day.
 constexpr uint32_t max_rounds = 9999;
 
@@ -198,6 +205,9 @@ struct BenchOptions {
     std::vector<std::string> only; // the --case names; empty: default, large, render and skip
     pelt::bench::RenderCaseOptions render;
     pelt::bench::ReferenceCaseOptions reference;
+    pelt::bench::MeshAccuracyOptions meshes;
+    bool meshes_named = false; // --mesh given: replaces the default three
+    pelt::bake::Backend reference_backend = pelt::bake::Backend::cpu;
     pelt::bench::BakeTradeoffOptions tradeoff;
     pelt::bench::RenderErrorOptions render_error;
     pelt::bench::AnimatedCaseOptions animated;
@@ -232,7 +242,21 @@ std::optional<BenchOptions> parse_options(const std::vector<std::string>& args) 
         o.tradeoff.csv_dir = text;
         o.render_error.csv_dir = o.tradeoff.csv_dir;
     });
-    line.option("--images", o.reference.images);
+    line.option("--images", [&o](const std::string& text) { o.reference.images = o.meshes.images = text; });
+    line.list("--mesh", [&o](const std::string& text) {
+        if (text != "plane" && text != "sphere" && text != "torus") {
+            throw UsageError("--mesh expects plane, sphere or torus, got '" + text + "'");
+        }
+        if (!o.meshes_named) {
+            o.meshes.meshes.clear();
+            o.meshes_named = true;
+        }
+        o.meshes.meshes.push_back(text);
+    });
+    line.choice("--reference-backend", o.reference_backend, pelt::bake::backend_names);
+    line.option("--reference-directions", [&o](const std::string& text) {
+        o.meshes.directions = pelt::samples::parse_count(text, 1, 1u << 20, "--reference-directions");
+    });
     line.list("--model", [&o](const std::string& text) { o.animated.models.push_back(text); });
     line.option("--sun", [&o](const std::string& text) {
         const std::vector<float> v =
@@ -245,16 +269,19 @@ std::optional<BenchOptions> parse_options(const std::vector<std::string>& args) 
     });
     line.option("--reference-cache", [&o](const std::string& text) {
         o.reference.cache = text;
-        o.render_error.cache = o.reference.cache;
+        o.render_error.cache = o.meshes.cache = o.reference.cache;
     });
     line.option("--reference-size", [&o](const std::string& text) {
         const pelt::samples::Size size = pelt::samples::parse_size(text, "--reference-size");
         o.reference.width = o.render_error.width = size.width;
         o.reference.height = o.render_error.height = size.height;
+        o.meshes.width = size.width;
+        o.meshes.height = size.height;
     });
     if (!line.parse(args)) {
         return std::nullopt;
     }
+    o.meshes.gpu_reference = o.reference_backend == pelt::bake::Backend::gpu;
     return o;
 }
 
@@ -290,6 +317,9 @@ std::string run_cases(const BenchOptions& o) {
     }
     if (named("reference")) {
         add(pelt::bench::run_reference_case(o.reference), false); // printed as it goes
+    }
+    if (named("meshes")) {
+        add(pelt::bench::run_mesh_accuracy_case(o.meshes), false); // printed as it goes
     }
     if (named("transfer-error")) {
         add(pelt::bench::run_transfer_error_case(o.tradeoff), true);

@@ -46,20 +46,6 @@ double ms_since(std::chrono::steady_clock::time_point start) {
 // The error image's scale: |difference| of the 8-bit sRGB values times this (docs/accuracy.md).
 constexpr float error_scale = 4.0f;
 
-// The reference's scene: the plane, `pelt render`'s default camera, layout and lighting.
-engine::ReferenceScene plane_reference_scene(const glm::mat4& view_projection,
-                                             const engine::FurLayout& layout, glm::vec4 background) {
-    engine::ReferenceScene scene;
-    scene.surface = engine::reference_surface("plane");
-    scene.view_projection = view_projection;
-    scene.fur_length = layout.fur_length;
-    scene.tiling = layout.tiling;
-    scene.albedo = engine::Frame{}.albedo;
-    scene.lighting = engine::default_reference_lighting();
-    scene.background = background;
-    return scene;
-}
-
 // The CPU renders every PRT image is compared with, and how long the first two took.
 struct References {
     engine::ReferenceImage reference;
@@ -246,8 +232,8 @@ std::string run_reference_case(const ReferenceCaseOptions& options) {
     const glm::vec4 background(0.02f, 0.02f, 0.025f, 1.0f);
 
     // The reference first: it takes minutes.
-    const References r =
-        render_references(options, plane_reference_scene(view_projection, layout, background), bake5);
+    const References r = render_references(
+        options, default_reference_scene("plane", view_projection, layout, background), bake5);
     const std::vector<std::byte> reference16 = engine::to_rgba16f(r.reference);
     const std::vector<std::byte> diagnostic16 = engine::to_rgba16f(r.diagnostic);
 

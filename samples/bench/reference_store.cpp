@@ -15,6 +15,9 @@
 #include "pelt/bake/config.h"
 #include "pelt/core/error.h"
 #include "pelt/core/files.h"
+#include "pelt/engine/reference_gpu.h"
+#include "pelt/engine/scene_defaults.h"
+#include "pelt/engine/shell_renderer.h"
 
 namespace pelt::bench {
 
@@ -23,7 +26,7 @@ namespace fs = std::filesystem;
 namespace {
 
 // Bumped whenever the reference renderer changes what it draws, so stale entries are not reused.
-constexpr int kReferenceCacheVersion = 2;
+constexpr int kReferenceCacheVersion = 3; // 3: the skin channel
 
 void put(std::ostringstream& s, std::span<const float> values) {
     for (const float v : values) {
@@ -56,9 +59,9 @@ std::string reference_key(const engine::ReferenceScene& scene, const engine::Ref
           << sha256_hex(std::as_bytes(std::span(map.pixels))) << " rotation";
         put(s, std::span(&scene.lighting.environment_rotation[0][0], 9));
     }
-    s << " options " << options.directions << ' ' << options.step << ' ' << options.max_optical_step << ' '
-      << options.min_transmittance << ' ' << int(options.density) << ' ' << options.shells << ' '
-      << int(options.shell_opacity);
+    s << " options " << options.directions << ' ' << options.step << ' ' << options.light_step << ' '
+      << options.max_optical_step << ' ' << options.min_transmittance << ' ' << int(options.density) << ' '
+      << options.shells << ' ' << int(options.shell_opacity);
     // Of the bake, what the reference reads (engine/src/reference.cpp): the volume's size and extent,
     // the medium's extinction, the skin below it and the density. Not the SH, the lobes or the settings that
     // made them, so a change of bands, directions or candidates reuses the render.
@@ -71,19 +74,20 @@ std::string reference_key(const engine::ReferenceScene& scene, const engine::Ref
 
 void write_reference_image(const fs::path& path, const engine::ReferenceImage& image) {
     const size_t n = size_t(image.width) * image.height;
-    if (n == 0 || image.rgba.size() != n || image.covered.size() != n) {
+    if (n == 0 || image.rgba.size() != n || image.covered.size() != n || image.skin.size() != n) {
         throw Error("cannot write \"" + path.string() +
                     "\": the reference image's arrays do not match its size");
     }
-    std::vector<float> pixels(n * 5);
+    std::vector<float> pixels(n * 6);
     for (size_t i = 0; i < n; ++i) {
         for (int c = 0; c < 4; ++c) {
-            pixels[5 * i + c] = image.rgba[i][c];
+            pixels[6 * i + c] = image.rgba[i][c];
         }
-        pixels[5 * i + 4] = image.covered[i] ? 1.0f : 0.0f;
+        pixels[6 * i + 4] = image.covered[i] ? 1.0f : 0.0f;
+        pixels[6 * i + 5] = image.skin[i] ? 1.0f : 0.0f;
     }
-    OIIO::ImageSpec spec(int(image.width), int(image.height), 5, OIIO::TypeDesc::FLOAT);
-    spec.channelnames = {"R", "G", "B", "A", "covered"};
+    OIIO::ImageSpec spec(int(image.width), int(image.height), 6, OIIO::TypeDesc::FLOAT);
+    spec.channelnames = {"R", "G", "B", "A", "covered", "skin"};
     spec.alpha_channel = 3;
     spec.attribute("compression", "zip");
     const auto write = [&](const fs::path& temporary) {
@@ -123,30 +127,32 @@ std::optional<engine::ReferenceImage> read_reference_image(const fs::path& path)
         throw Error("cannot read " + name + OIIO::geterror());
     }
     const OIIO::ImageSpec& spec = input->spec();
-    if (spec.nchannels != 5 || spec.channelnames.size() != 5 || spec.channelnames[4] != "covered" ||
-        spec.width < 1 || spec.height < 1) {
-        throw Error(name + "not a reference image (expected channels R, G, B, A, covered)");
+    if (spec.nchannels != 6 || spec.channelnames.size() != 6 || spec.channelnames[4] != "covered" ||
+        spec.channelnames[5] != "skin" || spec.width < 1 || spec.height < 1) {
+        throw Error(name + "not a reference image (expected channels R, G, B, A, covered, skin)");
     }
     engine::ReferenceImage image;
     image.width = uint32_t(spec.width);
     image.height = uint32_t(spec.height);
     const size_t n = size_t(image.width) * image.height;
-    std::vector<float> pixels(n * 5);
-    if (!input->read_image(0, 0, 0, 5, OIIO::TypeDesc::FLOAT, pixels.data())) {
+    std::vector<float> pixels(n * 6);
+    if (!input->read_image(0, 0, 0, 6, OIIO::TypeDesc::FLOAT, pixels.data())) {
         throw Error("cannot read " + name + input->geterror());
     }
     image.rgba.resize(n);
     image.covered.resize(n);
+    image.skin.resize(n);
     for (size_t i = 0; i < n; ++i) {
         for (int c = 0; c < 4; ++c) {
-            const float v = pixels[5 * i + c];
+            const float v = pixels[6 * i + c];
             if (!std::isfinite(v)) {
                 throw Error(name + "pixel " + std::to_string(i % image.width) + ", " +
                             std::to_string(i / image.width) + " is not finite");
             }
             image.rgba[i][c] = v;
         }
-        image.covered[i] = pixels[5 * i + 4] > 0.5f ? 1 : 0;
+        image.covered[i] = pixels[6 * i + 4] > 0.5f ? 1 : 0;
+        image.skin[i] = pixels[6 * i + 5] > 0.5f ? 1 : 0;
     }
     return image;
 }
@@ -179,13 +185,28 @@ double box_psnr(const std::vector<std::byte>& rgba16f, const engine::ReferenceIm
     return engine::compare_with_reference(engine::to_rgba16f(a), b).psnr_srgb8_covered;
 }
 
+engine::ReferenceScene default_reference_scene(const std::string& mesh_name, const glm::mat4& view_projection,
+                                               const engine::FurLayout& layout, glm::vec4 background) {
+    engine::ReferenceScene scene;
+    scene.surface = engine::reference_surface(mesh_name);
+    scene.view_projection = view_projection;
+    scene.fur_length = layout.fur_length;
+    scene.tiling = layout.tiling;
+    scene.albedo = engine::Frame{}.albedo;
+    scene.lighting = engine::default_reference_lighting();
+    scene.background = background;
+    return scene;
+}
+
 engine::ReferenceImage cached_reference(const fs::path& cache_dir, const std::string& name,
                                         const engine::ReferenceScene& scene, const bake::BakeResult& bake,
                                         uint32_t width, uint32_t height, engine::ReferenceOptions options,
-                                        double* render_ms) {
+                                        double* render_ms, const gpu::Context* gpu) {
     fs::path entry;
     if (!cache_dir.empty()) {
-        entry = cache_dir / ("reference-" + reference_key(scene, options, bake, width, height) + ".exr");
+        // The GPU's light integral is the CPU's to float rounding, not bit for bit: kept apart.
+        entry = cache_dir / ("reference-" + reference_key(scene, options, bake, width, height) +
+                             (gpu != nullptr ? "-gpu" : "") + ".exr");
         if (std::optional<engine::ReferenceImage> image = read_reference_image(entry)) {
             if (image->width != width || image->height != height) {
                 throw Error("\"" + entry.string() + "\": " + std::to_string(image->width) + "x" +
@@ -208,7 +229,9 @@ engine::ReferenceImage cached_reference(const fs::path& cache_dir, const std::st
         }
     };
     const auto start = std::chrono::steady_clock::now();
-    engine::ReferenceImage image = engine::render_reference(scene, bake, width, height, options);
+    engine::ReferenceImage image =
+        gpu != nullptr ? engine::render_reference_gpu(*gpu, scene, bake, width, height, options)
+                       : engine::render_reference(scene, bake, width, height, options);
     if (render_ms != nullptr) {
         *render_ms =
             std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();

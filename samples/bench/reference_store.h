@@ -10,7 +10,12 @@
 #include <vector>
 
 #include "pelt/bake/bake_result.h"
+#include "pelt/engine/fur_layout.h"
 #include "pelt/engine/reference.h"
+
+namespace pelt::gpu {
+class Context;
+}
 
 namespace pelt::bench {
 
@@ -32,11 +37,17 @@ std::optional<engine::ReferenceImage> read_reference_image(const std::filesystem
 // an image of truth's size (render_to_image's RGBA16F texels).
 double box_psnr(const std::vector<std::byte>& rgba16f, const engine::ReferenceImage& truth, uint32_t block);
 
-// render_reference(scene, bake, width, height, options), or the entry of `cache_dir` with its key (empty
-// cache_dir: no cache). A render is stored there. `name` labels the progress and cache messages (stderr).
+// The reference's scene for built-in mesh `mesh_name` as `pelt render` draws it by default: its camera's
+// view_projection, its fur layout, the shell renderer's albedo, the built-in sun and sky, `background`.
+engine::ReferenceScene default_reference_scene(const std::string& mesh_name, const glm::mat4& view_projection,
+                                               const engine::FurLayout& layout, glm::vec4 background);
+
+// render_reference(scene, bake, width, height, options) (with `gpu`: render_reference_gpu on it), or the
+// entry of `cache_dir` with its key (empty cache_dir: no cache). A render is stored there. `name` labels
+// the progress and cache messages (stderr).
 engine::ReferenceImage cached_reference(const std::filesystem::path& cache_dir, const std::string& name,
                                         const engine::ReferenceScene& scene, const bake::BakeResult& bake,
                                         uint32_t width, uint32_t height, engine::ReferenceOptions options,
-                                        double* render_ms = nullptr);
+                                        double* render_ms = nullptr, const gpu::Context* gpu = nullptr);
 
 } // namespace pelt::bench

@@ -32,7 +32,7 @@ const char* const usage_text = R"(usage:
               [--animation NAME|INDEX] [--time SECONDS] [--time-wrap loop|clamp]
               [--camera EX,EY,EZ[,TX,TY,TZ[,FOV]]] [--size WxH] [--shells N] [--lod PX|off] [--fur-length L]
               [--tiling U,V] [--shading prt|fill|floor|reference] [--reference-directions N]
-              [--storage float32|float16|8-bit] [--axes unit|oct16|oct8]
+              [--reference-backend cpu|gpu] [--reference-light-step V] [--storage float32|float16|8-bit] [--axes unit|oct16|oct8]
               [--evaluation full|band|table] [--opacity medium|coverage] [--frames N]
               [--no-cache] [--timings] [--validate] [--device NAME] -o OUT.png|OUT.exr
   pelt --help
@@ -105,6 +105,11 @@ render    draw a mesh with shell fur, PRT-shaded, headless into OUT.png (sRGB, s
                     the unprojected sky and lights; built-in meshes only; no --window; --shells and
                     --evaluation do not apply; docs/accuracy.md "Reference renderer")
   --reference-directions N  environment directions of --shading reference (default 1024)
+  --reference-backend B     where --shading reference integrates the light: cpu (default, double
+                    precision) or gpu (a compute pass, float; the view rays stay on the CPU;
+                    docs/accuracy.md "The light integral on the GPU")
+  --reference-light-step V  the longest chord of a light ray on the sphere and the torus, in
+                    voxels per volume axis (default 1; docs/accuracy.md "Light chords")
   --evaluation E    how a fragment evaluates a lobe's band: full, band or table (default: the band
                     table for bands 2 and up)
                     (docs/rendering.md "Per-fragment cost")

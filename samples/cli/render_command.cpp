@@ -28,6 +28,7 @@
 #include "pelt/engine/model.h"
 #include "pelt/engine/offscreen.h"
 #include "pelt/engine/reference.h"
+#include "pelt/engine/reference_gpu.h"
 #include "pelt/engine/scene_defaults.h"
 #include "pelt/engine/shell_lod.h"
 #include "pelt/engine/shell_renderer.h"
@@ -80,6 +81,9 @@ struct RenderCommand {
     engine::StorageOptions storage;
     Shading shading = Shading::prt;
     uint32_t reference_directions = engine::ReferenceOptions{}.directions;
+    // Where the reference integrates the light (docs/accuracy.md "The light integral on the GPU").
+    bake::Backend reference_backend = bake::Backend::cpu;
+    float reference_light_step = engine::ReferenceOptions{}.light_step; // voxels
     engine::ShellEvaluation evaluation = engine::Frame{}.evaluation;
     engine::ShellOpacity opacity = engine::Frame{}.opacity;
     uint32_t frames = 5;
@@ -148,6 +152,14 @@ void add_output_options(samples::CommandLine& line, RenderCommand& c) {
     line.size("--size", c.size);
     line.choice("--shading", c.shading, shading_names);
     line.count("--reference-directions", c.reference_directions, 1, max_reference_directions);
+    line.choice("--reference-backend", c.reference_backend, bake::backend_names);
+    line.option("--reference-light-step", [&c](const std::string& text) {
+        c.reference_light_step =
+            samples::parse_length(text, true, "--reference-light-step", "voxels in (0, 8]");
+        if (c.reference_light_step > 8.0f) {
+            throw UsageError("render: --reference-light-step expects voxels in (0, 8], got '" + text + "'");
+        }
+    });
     line.choice("--evaluation", c.evaluation, engine::shell_evaluation_names);
     line.choice("--opacity", c.opacity, engine::shell_opacity_names);
     line.count("--frames", c.frames, 1, max_frames);
@@ -383,8 +395,8 @@ engine::ReferenceLighting reference_lighting(const RenderCommand& c, const Scene
 
 // The reference renderer on the CPU (docs/accuracy.md "Reference renderer") with the PRT path's defaults:
 // the same camera, layout, albedo and background.
-int render_reference(const RenderCommand& c, const Scene& s, const bake::BakeResult& bake,
-                     const std::string& fur_cache) {
+int render_reference(const gpu::Context* ctx, const RenderCommand& c, const Scene& s,
+                     const bake::BakeResult& bake, const std::string& fur_cache) {
     const uint32_t width = c.size.width;
     const uint32_t height = c.size.height;
     engine::ReferenceScene scene;
@@ -399,20 +411,31 @@ int render_reference(const RenderCommand& c, const Scene& s, const bake::BakeRes
     scene.lighting = reference_lighting(c, s);
     engine::ReferenceOptions options;
     options.directions = c.reference_directions;
+    options.light_step = c.reference_light_step;
     ProgressBar bar;
     options.progress = [&bar](double fraction) { bar.update("reference", fraction); };
     const auto start = std::chrono::steady_clock::now();
-    const engine::ReferenceImage image = engine::render_reference(scene, bake, width, height, options);
+    const engine::ReferenceImage image =
+        c.reference_backend == bake::Backend::gpu
+            ? engine::render_reference_gpu(*ctx, scene, bake, width, height, options)
+            : engine::render_reference(scene, bake, width, height, options);
     const double ms = ms_since(start);
     bar.finish();
+    const int validation_status = report_validation(ctx);
+    if (validation_status != samples::exit_success) {
+        std::cerr << "pelt: render: validation reported problems; no output written\n";
+        return validation_status;
+    }
     write_image(c.output, width, height, engine::to_rgba16f(image));
     if (c.timings) {
         nlohmann::json j;
-        j["device"] = cpu_device_name();
+        j["device"] = c.reference_backend == bake::Backend::gpu ? ctx->device_name() : cpu_device_name();
+        j["backend"] = enum_to_name(bake::backend_names, c.reference_backend);
         j["frame_ms"] = ms;
         j["size"] = {width, height};
         j["shading"] = "reference";
         j["directions"] = c.reference_directions;
+        j["light_step"] = c.reference_light_step;
         if (!fur_cache.empty()) {
             j["cache"] = fur_cache;
         }
@@ -602,21 +625,16 @@ int run_render(const std::vector<std::string>& args) {
     }
     const Scene scene = load_scene(*c);
     const bool reference = c->shading == Shading::reference;
-    // The reference renders on the CPU: a device only to bake the default fur.
-    const std::unique_ptr<gpu::Context> ctx =
-        reference && !c->fur.empty() ? nullptr : create_context(c->validate, c->device);
+    // The CPU reference needs a device only to bake the default fur.
+    const bool device = !reference || c->fur.empty() || c->reference_backend == bake::Backend::gpu;
+    const std::unique_ptr<gpu::Context> ctx = device ? create_context(c->validate, c->device) : nullptr;
     std::string fur_cache; // "hit" or "miss" when the default fur went through the bake cache
     const bake::BakeResult bake =
         c->fur.empty() ? default_fur(*ctx, !c->no_cache, fur_cache) : bake::read_bake_file(c->fur);
     if (!reference) {
         return render_prt(*ctx, *c, scene, bake, fur_cache);
     }
-    const int validation_status = report_validation(ctx.get());
-    if (validation_status != samples::exit_success) {
-        std::cerr << "pelt: render: validation reported problems; no output written\n";
-        return validation_status;
-    }
-    return render_reference(*c, scene, bake, fur_cache);
+    return render_reference(ctx.get(), *c, scene, bake, fur_cache);
 }
 
 } // namespace pelt::cli

@@ -21,6 +21,7 @@ using namespace glm;
 #include "common/bake_interface.h"
 #include "common/env_project.h"
 #include "common/octahedral.h"
+#include "common/reference_interface.h"
 #include "common/sh.h"
 #include "common/shading.h"
 #include "common/shading_interface.h"
@@ -37,6 +38,9 @@ static_assert(sizeof(Hair) == 32 && offsetof(Hair, curl) == 8 && offsetof(Hair, 
 static_assert(sizeof(VoxelizeParams) == 48 && offsetof(VoxelizeParams, tile) == 16 &&
               offsetof(VoxelizeParams, root_value) == 36 && offsetof(VoxelizeParams, tip_value) == 40);
 static_assert(sizeof(TransferParams) == 64 && offsetof(TransferParams, weight) == 48);
+static_assert(sizeof(ReferenceLightParams) == 128 && offsetof(ReferenceLightParams, size_x) == 80 &&
+              offsetof(ReferenceLightParams, pad1) == 124);
+static_assert(sizeof(ReferenceLightPush) == 16);
 static_assert(sizeof(Crossing) == 8 && offsetof(Crossing, path) == 4);
 static_assert(sizeof(CrossingRange) == 16);
 static_assert(sizeof(ZhFitParams) == 32 && offsetof(ZhFitParams, candidate_step) == 16);

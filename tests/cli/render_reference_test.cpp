@@ -1,6 +1,7 @@
 // `pelt render --shading reference` end to end (docs/accuracy.md "Reference renderer"): the CPU reference
 // writes the same kind of images as the PRT path, over the same background, with the same framing; what it
 // cannot render is refused as a usage error before any work.
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -108,6 +109,37 @@ TEST_F(RenderReference, ExrAndTimings) {
     }
 }
 
+std::vector<float> read_exr(const fs::path& path) {
+    auto input = OIIO::ImageInput::open(path.string());
+    EXPECT_TRUE(input) << OIIO::geterror();
+    std::vector<float> pixels(size_t(kWidth) * kHeight * 4);
+    if (input) {
+        EXPECT_TRUE(input->read_image(0, 0, 0, 4, OIIO::TypeDesc::FLOAT, pixels.data()));
+    }
+    return pixels;
+}
+
+// The light integral on the device (docs/accuracy.md "The light integral on the GPU"), validated: the
+// image of the CPU's within float rounding.
+TEST_F(RenderReference, GpuBackendRendersTheCpuImage) {
+    const Outcome cpu = pelt(render("reference", "cpu.exr"));
+    ASSERT_EQ(cpu.status, 0) << cpu.err;
+    Args args = render("reference", "gpu.exr");
+    args.insert(args.end(), {"--reference-backend", "gpu", "--validate", "--timings"});
+    const Outcome gpu = pelt(args);
+    ASSERT_EQ(gpu.status, 0) << gpu.err;
+    const nlohmann::json j = nlohmann::json::parse(gpu.out);
+    EXPECT_EQ(j["backend"], "gpu");
+    EXPECT_EQ(j["device"].get<std::string>().find("cpu ("), std::string::npos) << j.dump();
+    const std::vector<float> a = read_exr(dir_ / "cpu.exr");
+    const std::vector<float> b = read_exr(dir_ / "gpu.exr");
+    double worst = 0.0;
+    for (size_t i = 0; i < a.size(); ++i) {
+        worst = std::max(worst, double(std::abs(a[i] - b[i])) / std::max(1e-3, double(std::abs(a[i]))));
+    }
+    EXPECT_LT(worst, 2e-3); // half-float steps are 1e-3 relative
+}
+
 TEST_F(RenderReference, WhatItCannotRenderIsAUsageError) {
     Args window = render("reference", "x.png");
     window.insert(window.end(), {"--window", "hann"});
@@ -119,6 +151,11 @@ TEST_F(RenderReference, WhatItCannotRenderIsAUsageError) {
     const Outcome d = pelt(directions);
     EXPECT_EQ(d.status, 2);
     EXPECT_NE(d.err.find("--reference-directions"), std::string::npos) << d.err;
+    Args backend = render("reference", "x.png");
+    backend.insert(backend.end(), {"--reference-backend", "quantum"});
+    const Outcome b = pelt(backend);
+    EXPECT_EQ(b.status, 2);
+    EXPECT_NE(b.err.find("--reference-backend"), std::string::npos) << b.err;
     const fs::path model = fs::path(PELT_SHARED_DIR) / "assets" / "models" / "Fox.glb";
     if (fs::exists(model)) {
         Args gltf = render("reference", "x.png");

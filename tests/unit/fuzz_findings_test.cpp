@@ -263,6 +263,43 @@ TEST(FuzzFindings, GltfNestedDeeperThanTheLimitIsRefused) {
 }
 
 // fuzz_gltf: a base colour texture that was neither PNG nor JPEG went to every reader OpenImageIO has.
+// Beside the fuzzer: a buffer or image URI is a data: URI or a path relative to the model; an absolute path
+// or another scheme would read any file it names (tinygltf opens what it is given).
+TEST(FuzzFindings, GltfUriOutsideTheModelIsRefused) {
+    const ScratchDir dir;
+    pelt::test::GltfBuilder b;
+    b.add_node(
+        {{"mesh", b.add_mesh({{"attributes", {{"POSITION", b.add_vec3({{0, 0, 0}, {1, 0, 0}, {0, 1, 0}})}}},
+                              {"indices", b.add_indices({0, 1, 2})}})}});
+    const fs::path good = b.write_gltf(dir / "good.gltf");
+    EXPECT_NO_THROW((void)pelt::engine::load_model(good));
+    // The same bytes as a file beside the model, named relatively: read.
+    nlohmann::json doc = nlohmann::json::parse(read_bytes(good));
+    const std::string data = doc["buffers"][0]["uri"].get<std::string>();
+    {
+        nlohmann::json copy = doc;
+        copy["buffers"][0]["uri"] = "sub/../good.gltf.bin";
+        fs::create_directories(dir / "sub");
+        write_bytes(dir / "good.gltf.bin", std::string(data.size(), '\0')); // wrong bytes, right place
+        write_bytes(dir / "relative.gltf", copy.dump());
+        EXPECT_EQ(error_of([&] { (void)pelt::engine::load_model(dir / "relative.gltf"); }).find("uri '"),
+                  std::string::npos);
+    }
+    for (const std::string uri : {"/etc/hostname", "%2Fetc%2Fhostname", "file:///etc/hostname",
+                                  "http://example.com/x.bin", "C:/x.bin", "\\\\server\\x.bin"}) {
+        nlohmann::json copy = doc;
+        copy["buffers"][0]["uri"] = uri;
+        write_bytes(dir / "outside.gltf", copy.dump());
+        EXPECT_CONTAINS(error_of([&] { (void)pelt::engine::load_model(dir / "outside.gltf"); }),
+                        "buffers[0].uri '" + uri + "' is ");
+    }
+    nlohmann::json image = doc;
+    image["images"] = nlohmann::json::array({{{"uri", "/etc/hostname"}}});
+    write_bytes(dir / "image.gltf", image.dump());
+    EXPECT_CONTAINS(error_of([&] { (void)pelt::engine::load_model(dir / "image.gltf"); }),
+                    "images[0].uri '/etc/hostname' is an absolute path");
+}
+
 TEST(FuzzFindings, TextureOtherThanPngOrJpegIsRefused) {
     const ScratchDir dir;
     pelt::test::GltfBuilder b;

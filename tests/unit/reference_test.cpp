@@ -300,7 +300,11 @@ TEST(Reference, SpherePathsFollowTheCurvedShellSpace) {
     pelt::bake::BakeResult bake = uniform_bake(16, 16, 8, rho);
     pelt::engine::ReferenceOptions options;
     options.min_transmittance = 0.0f;
+    options.light_step = 0.25f;
     const ReferenceRenderer reference(scene, bake, options);
+    // The default light chords (1 voxel): their sagitta costs more, within 2e-5 here (measured 7.5e-6).
+    options.light_step = pelt::engine::ReferenceOptions{}.light_step;
+    const ReferenceRenderer default_chords(scene, bake, options);
     const double r = bake.config.transfer.extinction;
     const double height = bake.config.volume.height;
     for (const double h : {0.0, 0.3, 0.9}) {
@@ -332,6 +336,11 @@ TEST(Reference, SpherePathsFollowTheCurvedShellSpace) {
         length *= t_exit / n / 3.0;
         const double expected = std::exp(-r * rho * length);
         EXPECT_NEAR(reference.transmittance(o, d, true), expected, 2e-6 * expected) << "rise " << rise;
+        const double t_default = default_chords.transmittance(o, d, true);
+        std::printf("rise %.2f: relative error %.2g (1/4-voxel chords), %.2g (default chords)\n", rise,
+                    std::abs(reference.transmittance(o, d, true) / expected - 1.0),
+                    std::abs(t_default / expected - 1.0));
+        EXPECT_NEAR(t_default, expected, 2e-5 * expected) << "rise " << rise;
     }
 }
 

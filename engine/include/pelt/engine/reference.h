@@ -76,8 +76,12 @@ struct ReferenceScene {
 };
 
 struct ReferenceOptions {
-    uint32_t directions = 1024;      // Fibonacci directions over the sphere for the environment
-    float step = 0.25f;              // a march chord moves at most this many voxels along each volume axis
+    uint32_t directions = 1024; // Fibonacci directions over the sphere for the environment
+    float step = 0.25f;         // a view chord moves at most this many voxels along each volume axis
+    // and a light ray's chord on the curved meshes at most this many (the plane's light rays are one exact
+    // chord): a light chord carries no emission, its only error is the sagitta of the curved volume path
+    // (docs/accuracy.md "Light chords").
+    float light_step = 1.0f;
     float max_optical_step = 0.1f;   // and a view chord's optical depth r * integral rho dl is at most this
     float min_transmittance = 1e-6f; // a light ray below this is counted as blocked; a view ray ends there
     DensityFilter density = DensityFilter::bilinear;
@@ -92,18 +96,27 @@ struct ReferenceOptions {
     // 1/n of the fur (measured from the exact local geometry, not shell_medium_opacity's mean anisotropy).
     enum class ShellOpacity { coverage, medium };
     ShellOpacity shell_opacity = ShellOpacity::coverage;
-    // Called with the fraction of rows done, from the rendering threads (one at a time).
+    // Called with the fraction of rows done, from the thread that called render(), after each batch.
     std::function<void(double)> progress;
 };
 
-// Linear premultiplied RGBA per pixel, row-major, top row first (alpha 1: the background is opaque), and
-// which pixels' rays met the fur region or the skin.
+// Linear premultiplied RGBA per pixel, row-major, top row first (alpha 1: the background is opaque),
+// which pixels' rays met the fur region or the skin, and which ended on the skin (empty when unknown: an
+// image made elsewhere).
 struct ReferenceImage {
     uint32_t width = 0;
     uint32_t height = 0;
     std::vector<glm::vec4> rgba;
     std::vector<uint8_t> covered;
+    std::vector<uint8_t> skin;
 };
+
+// The silhouette band of a reference image (docs/accuracy.md "Three meshes"): the covered pixels within
+// `radius` pixels (Chebyshev distance) of the skin's silhouette, i.e. of a pair of horizontally or
+// vertically adjacent pixels of which exactly one ended on the skin. Empty when the image has no skin mask.
+std::vector<uint8_t> silhouette_band(const ReferenceImage& reference, uint32_t radius);
+// The band's radius in compare_with_reference.
+inline constexpr uint32_t silhouette_radius = 3;
 
 // Where a world point sits in shell space: (u, v) on the skin below it and the height h above the skin
 // in units of fur_length (0 at the skin, 1 at the fur's outer boundary). in_domain is false off the
@@ -122,6 +135,49 @@ struct RaySample {
     double transmittance = 1.0; // of the fur along the ray (0 when it ended on the skin)
     bool covered = false;
     bool hit_skin = false;
+};
+
+// A point of a view ray whose incident light its pixel needs, and what that light adds to the pixel:
+// radiance += weight * incident(position, on_skin). A ray's samples come in the order it composites them.
+struct EmissionSample {
+    glm::dvec3 position{0.0};
+    glm::dvec3 weight{0.0};
+    bool on_skin = false;
+};
+
+// ReferenceRenderer::incident for many points at once: the renderer's own (on the CPU, in parallel), or
+// the GPU's light pass (ReferenceLightGpu, pelt/engine/reference_gpu.h). Throws pelt::Error when it
+// cannot integrate a point.
+class IncidentLight {
+public:
+    virtual ~IncidentLight() = default;
+    // incident[i] = the light arriving at samples[i].position (on the skin when samples[i].on_skin).
+    virtual void evaluate(std::span<const EmissionSample> samples, std::span<glm::dvec3> incident) const = 0;
+};
+
+// The renderer's medium and sources as a second implementation of the light integral needs them (the
+// GPU's, engine/src/reference_gpu.cpp). `density` points into the renderer, which must outlive it.
+struct ReferenceMedium {
+    ReferenceSurface surface;
+    double fur_length = 0.0;
+    glm::dvec2 tiling{1.0};
+    uint32_t size[3] = {0, 0, 0};
+    glm::dvec3 cell{0.0}; // the volume's cell size
+    double height = 0.0;  // volume.height
+    double extinction = 0.0;
+    bool below_open = false;
+    bool empty = false;      // every density 0
+    int top_empty_level = 0; // the levels from this one up hold no density
+    DensityFilter density_filter = DensityFilter::bilinear;
+    double step = 0.25;         // ReferenceOptions::light_step
+    double depth_limit = 0.0;   // optical-depth cut -ln(min_transmittance) / extinction; inf for none
+    double nominal_chord = 0.0; // a light march's first chord (world)
+    double min_chord = 0.0;     // its shortest (world)
+    double bound_radius = 0.0;  // of the fur's bounding sphere about the origin
+    std::span<const float> density;
+    // Directional lights first (power pi E), then the environment's directions (radiance 4 pi / N).
+    std::vector<glm::dvec3> source_directions;
+    std::vector<glm::dvec3> source_power;
 };
 
 class ReferenceRenderer {
@@ -149,9 +205,20 @@ public:
     glm::dvec3 incident(glm::dvec3 p, bool on_skin = false) const;
     // One view ray o + t d (d unit), t in [t_min, t_max].
     RaySample trace(glm::dvec3 origin, glm::dvec3 direction, double t_min, double t_max) const;
+    // The view ray's emission samples, appended to `samples`: what trace() returns, except that radiance
+    // holds only the background's share, transmittance * background; trace() adds each sample's weight *
+    // incident(position, on_skin) in order.
+    RaySample trace_emission(glm::dvec3 origin, glm::dvec3 direction, double t_min, double t_max,
+                             std::vector<EmissionSample>& samples) const;
     // Every pixel's ray through its centre (the rasterizer's sample point) by unprojecting
-    // scene.view_projection; rows in parallel (pelt::parallel_for).
-    ReferenceImage render(uint32_t width, uint32_t height) const;
+    // scene.view_projection, in batches of rows: the batch's view rays traced (rows in parallel,
+    // pelt::parallel_for), the light at all their samples evaluated by `light` (null: this renderer's
+    // incident(), samples in parallel), then each pixel's samples added in order. The image does not depend
+    // on the batching.
+    ReferenceImage render(uint32_t width, uint32_t height, const IncidentLight* light = nullptr) const;
+
+    // The medium and sources, for another implementation of the light integral.
+    ReferenceMedium medium() const;
 
     // Exposed for tests: the light march through the general code path (adaptive chords), which the plane
     // otherwise replaces with one exact chord.
@@ -177,7 +244,8 @@ private:
     Chord chord(glm::dvec3 q0, glm::dvec3 q1, double limit) const;
     double march_depth(glm::dvec3 o, glm::dvec3 d, double t0, double t1, double limit) const;
     double transmittance_impl(glm::dvec3 p, glm::dvec3 w, bool on_skin, bool exact_plane) const;
-    RaySample trace_shells(glm::dvec3 origin, glm::dvec3 direction, double t_min, double t_max) const;
+    RaySample trace_shells(glm::dvec3 origin, glm::dvec3 direction, double t_min, double t_max,
+                           std::vector<EmissionSample>& samples) const;
     // The four texels (indices within a level) and weights of the bilinear sample at volume point (x, y),
     // wrapping: the shells' sampling of the density and tint textures.
     struct Texels {
@@ -214,6 +282,8 @@ private:
     std::vector<glm::dvec3> light_power_; // pi * E
     double min_chord_ = 0.0;              // world units
     double nominal_chord_ = 0.0;
+    double light_min_chord_ = 0.0; // the same for light rays (ReferenceOptions::light_step)
+    double light_nominal_chord_ = 0.0;
     glm::dvec3 bound_centre_{0.0};
     double bound_radius_ = 0.0;
 };
@@ -234,7 +304,11 @@ struct ImageComparison {
     double psnr_srgb8_covered = 0.0;
     double psnr_linear_covered = 0.0;
     double max_abs_srgb8 = 0.0; // over covered pixels, 1/255 steps
-    double mean_linear = 0.0;   // mean linear radiance of the covered pixels: image, reference
+    // The same two PSNRs over the silhouette band (silhouette_band, silhouette_radius); 0 without pixels.
+    double psnr_srgb8_silhouette = 0.0;
+    double psnr_linear_silhouette = 0.0;
+    size_t silhouette_pixels = 0;
+    double mean_linear = 0.0; // mean linear radiance of the covered pixels: image, reference
     double mean_linear_reference = 0.0;
     size_t covered_pixels = 0;
 };

@@ -1,0 +1,25 @@
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace pelt::bench {
+
+struct MeshAccuracyOptions {
+    uint32_t width = 1024; // `pelt render`'s default size; --reference-size for a quick look
+    uint32_t height = 768;
+    uint32_t directions = 1024;                                     // the reference's environment directions
+    std::vector<std::string> meshes = {"plane", "sphere", "torus"}; // built-in meshes
+    bool gpu_reference = false; // the reference's light integral on the device
+    std::string images; // directory for each mesh's PRT, reference and error PNGs (empty: none written)
+    std::string cache;  // directory of reference renders (reference_store.h; empty: none)
+};
+
+// The three meshes (docs/accuracy.md "Three meshes"): the default fur on each built-in mesh, `pelt
+// render`'s default camera, layout and lighting at the paper's 16 shells, PRT against the reference over
+// the covered pixels, box-filtered, and in the skin's silhouette band; returns the markdown table (also
+// printed as it goes) and writes the images.
+std::string run_mesh_accuracy_case(const MeshAccuracyOptions& options);
+
+} // namespace pelt::bench
