@@ -94,9 +94,9 @@ void check_range(const gpu::Context& ctx, uint64_t bytes, const char* what) {
     }
 }
 
-constexpr VkDescriptorType kLayout[] = {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-                                        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-                                        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
+constexpr VkDescriptorType kLayout[] = {
+    VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
+    VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
 
 } // namespace
 
@@ -111,6 +111,7 @@ ReferenceLightGpu::ReferenceLightGpu(const gpu::Context& ctx, const ReferenceRen
     check_range(ctx, sources.size() * sizeof(glm::vec4), "light sources");
     params_ = gpu::create_storage_buffer(ctx, bytes_of(params), "reference params");
     density_ = gpu::create_storage_buffer(ctx, bytes_of(density), "reference density");
+    density_texels_.emplace(ctx, density_, VK_FORMAT_R32_SFLOAT, "reference density texels");
     sources_ = gpu::create_storage_buffer(ctx, bytes_of(sources), "reference sources");
 }
 
@@ -137,7 +138,8 @@ void ReferenceLightGpu::evaluate(std::span<const EmissionSample> samples,
         push.count = count;
         push.groups_x = std::min(count, max_groups_x);
         const uint32_t groups_y = (count + push.groups_x - 1) / push.groups_x;
-        const gpu::Binding bindings[] = {gpu::Binding::storage(params_), gpu::Binding::storage(density_),
+        const gpu::Binding bindings[] = {gpu::Binding::storage(params_),
+                                         gpu::Binding::texels(*density_texels_),
                                          gpu::Binding::storage(sources_), gpu::Binding::storage(query_buffer),
                                          gpu::Binding::storage(result_buffer)};
         ctx_.submit_and_wait(

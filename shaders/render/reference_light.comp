@@ -14,7 +14,9 @@
 layout(local_size_x = REFERENCE_GROUP_SIZE) in;
 
 layout(std430, binding = 0) readonly buffer ParamsBuffer { ReferenceLightParams params; };
-layout(std430, binding = 1) readonly buffer DensityBuffer { float density[]; };
+// The density through a texel view: lavapipe turns a storage-buffer read with a different address per lane
+// into a loop over the lanes, a texel fetch into one gather (docs/bake.md "Performance").
+layout(binding = 1) uniform samplerBuffer density_texels;
 // Source i: sources[2 i] = (direction towards the light, 0), sources[2 i + 1] = (power, 0): pi E for a
 // directional light, radiance * 4 pi / N for an environment direction.
 layout(std430, binding = 2) readonly buffer SourceBuffer { vec4 sources[]; };
@@ -41,6 +43,10 @@ bool next_iteration() {
         return false;
     }
     return true;
+}
+
+float density_at(int i) {
+    return texelFetch(density_texels, i).r;
 }
 
 // x mod n in [0, n), for negative x too.
@@ -179,14 +185,14 @@ Cell load_cell(ivec3 n, int ix, int iy, vec3 dc, bool bilinear) {
         const int ix1 = ix + 1 == nx ? 0 : ix + 1;
         const int row0 = level + iy * nx;
         const int row1 = level + (iy + 1 == ny ? 0 : iy + 1) * nx;
-        c.f00 = density[row0 + ix];
-        c.f10 = density[row0 + ix1];
-        c.f01 = density[row1 + ix];
-        c.f11 = density[row1 + ix1];
+        c.f00 = density_at(row0 + ix);
+        c.f10 = density_at(row0 + ix1);
+        c.f01 = density_at(row1 + ix);
+        c.f11 = density_at(row1 + ix1);
         c.curvature = (c.f00 - c.f10 - c.f01 + c.f11) * dc.x * dc.y;
         c.empty = c.f00 + c.f10 + c.f01 + c.f11 == 0.0;
     } else {
-        c.f00 = density[level + iy * nx + ix];
+        c.f00 = density_at(level + iy * nx + ix);
         c.f10 = 0.0;
         c.f01 = 0.0;
         c.f11 = 0.0;

@@ -7,12 +7,14 @@
 // The CPU's ReferenceRenderer::incident is its twin.
 
 #include <cstdint>
+#include <optional>
 #include <span>
 
 #include <glm/vec3.hpp>
 
 #include "pelt/engine/reference.h"
 #include "pelt/gpu/buffer.h"
+#include "pelt/gpu/buffer_view.h"
 #include "pelt/gpu/compute_pipeline.h"
 
 namespace pelt::gpu {
@@ -38,6 +40,7 @@ private:
     const gpu::Context& ctx_;
     gpu::Buffer params_;
     gpu::Buffer density_;
+    std::optional<gpu::BufferView> density_texels_; // made once density_ holds the voxels
     gpu::Buffer sources_;
     gpu::ComputePipeline pipeline_;
 };
