@@ -947,8 +947,8 @@ RaySample ReferenceRenderer::trace_shells(glm::dvec3 origin, glm::dvec3 directio
 namespace {
 
 // The pixels whose view rays one batch of render() traces before their light is evaluated: enough samples
-// for the GPU's light pass to fill the device, few enough to hold (about 100 samples of 56 bytes each per
-// covered pixel at the default settings).
+// for the GPU's light pass to fill the device, few enough to hold (a covered pixel keeps one 56-byte sample
+// per view chord that meets density, plus one for the skin).
 constexpr size_t kBatchPixels = 16384;
 
 // The light at every sample by the renderer's own incident(), samples in parallel.
