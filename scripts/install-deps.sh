@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Installs every package Pelt needs to build, test and run, from Debian's archive.
-# Idempotent: packages already present are left alone; nothing is downloaded from elsewhere.
+# Installs every package Pelt needs to build, test and run, from Debian's archive, and the packages named
+# as arguments (scripts/fuzz.sh adds clang's). Idempotent: packages already present are left alone; nothing
+# is downloaded from elsewhere.
 set -euo pipefail
 
 packages=(
@@ -17,6 +18,7 @@ packages=(
   xvfb xauth python3 python3-matplotlib
   # formatting
   clang-format
+  "$@"
 )
 
 missing=()

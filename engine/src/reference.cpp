@@ -235,6 +235,9 @@ ReferenceRenderer::ReferenceRenderer(const ReferenceScene& scene, const bake::Ba
     // there, at the price of straight volume chords longer than `step` within about a voxel of the axis.
     min_chord_ = 0.05 * nominal_chord_;
     light_nominal_chord_ = options.light_step * world_cell;
+    depth_limit_ = options.min_transmittance > 0.0f && extinction_ > 0.0
+                       ? -std::log(double(options.min_transmittance)) / extinction_
+                       : kInfinity;
     light_min_chord_ = 0.05 * light_nominal_chord_;
     empty_ = std::all_of(density_.begin(), density_.end(), [](float rho) { return rho == 0.0f; });
     top_empty_level_ = int(size_z_);
@@ -677,9 +680,7 @@ double ReferenceRenderer::transmittance_impl(glm::dvec3 p, glm::dvec3 w, bool on
     if (on_skin && !below_open_ && glm::dot(w, skin_normal(p)) <= 0.0) {
         return 0.0; // below the skin's tangent plane
     }
-    const double limit = options_.min_transmittance > 0.0f && extinction_ > 0.0
-                             ? -std::log(double(options_.min_transmittance)) / extinction_
-                             : kInfinity;
+    const double limit = depth_limit_;
     thread_local std::vector<Interval> list;
     intervals(p, w, 0.0, kInfinity, !below_open_, list);
     if (!below_open_) {
@@ -1060,9 +1061,7 @@ ReferenceMedium ReferenceRenderer::medium() const {
     m.top_empty_level = top_empty_level_;
     m.density_filter = options_.density;
     m.step = options_.light_step;
-    m.depth_limit = options_.min_transmittance > 0.0f && extinction_ > 0.0
-                        ? -std::log(double(options_.min_transmittance)) / extinction_
-                        : kInfinity;
+    m.depth_limit = depth_limit_;
     m.nominal_chord = light_nominal_chord_;
     m.min_chord = light_min_chord_;
     m.bound_radius = bound_radius_;

@@ -105,12 +105,11 @@ ReferenceLightGpu::ReferenceLightGpu(const gpu::Context& ctx, const ReferenceRen
                            gpu::Specialization{}, "reference light") {
     const ReferenceMedium m = renderer.medium();
     const std::vector<shader::ReferenceLightParams> params = {make_params(m)};
-    const std::vector<float> density(m.density.begin(), m.density.end());
     const std::vector<glm::vec4> sources = make_sources(m);
-    check_range(ctx, density.size() * sizeof(float), "density");
-    check_range(ctx, sources.size() * sizeof(glm::vec4), "light sources");
+    check_range(ctx, sources.size() * sizeof(glm::vec4),
+                "light sources"); // the density's view checks its own
     params_ = gpu::create_storage_buffer(ctx, bytes_of(params), "reference params");
-    density_ = gpu::create_storage_buffer(ctx, bytes_of(density), "reference density");
+    density_ = gpu::create_storage_buffer(ctx, std::as_bytes(m.density), "reference density");
     density_texels_.emplace(ctx, density_, VK_FORMAT_R32_SFLOAT, "reference density texels");
     sources_ = gpu::create_storage_buffer(ctx, bytes_of(sources), "reference sources");
 }

@@ -201,6 +201,18 @@ protected:
         return run(*xvfb_run, all, extra_env);
     }
 
+    // pelt-viewer windowed with `common` then `extra`, its last frame written to dir_ / `name`: it must exit
+    // 0 without a validation message.
+    Outcome run_screenshot(const Args& common, const Args& extra, const std::string& name) {
+        Args args = common;
+        args.insert(args.end(), extra.begin(), extra.end());
+        args.insert(args.end(), {"--screenshot", name});
+        const Outcome run = run_windowed(args);
+        EXPECT_EQ(run.status, 0) << "stderr:\n" << run.err;
+        EXPECT_FALSE(contains(run.err, "validation")) << run.err;
+        return run;
+    }
+
     // The screenshot against the headless reference: at most 0.1% of the pixels may differ by more than
     // 5/255 in any channel.
     void expect_matches_reference(const fs::path& screenshot) {
@@ -304,12 +316,7 @@ TEST_F(Viewer, AnimationAdvancesByTheFrameTime) {
     const Args common{"--validate", "--size",   "160x120",     "--fur", fur_file().string(),
                       "--mesh",     "tube.glb", "--animation", "Bend"};
     const auto shot = [&](const Args& extra, const std::string& name) {
-        Args args = common;
-        args.insert(args.end(), extra.begin(), extra.end());
-        args.insert(args.end(), {"--screenshot", name});
-        const Outcome run = run_windowed(args);
-        EXPECT_EQ(run.status, 0) << "stderr:\n" << run.err;
-        EXPECT_FALSE(contains(run.err, "validation")) << run.err;
+        run_screenshot(common, extra, name);
         return read_png(dir_ / name);
     };
     const Image8 played = shot({"--time", "0.25", "--frame-time", "0.25", "--frames", "2"}, "played.png");
@@ -331,13 +338,7 @@ TEST_F(Viewer, RebakeEveryRebakesTheSameFur) {
                       "--mesh",     "tube.glb", "--frame-time", "0.1",   "--frames",
                       "6"};
     const auto shot = [&](const Args& extra, const std::string& name) {
-        Args args = common;
-        args.insert(args.end(), extra.begin(), extra.end());
-        args.insert(args.end(), {"--screenshot", name});
-        const Outcome run = run_windowed(args);
-        EXPECT_EQ(run.status, 0) << "stderr:\n" << run.err;
-        EXPECT_FALSE(contains(run.err, "validation")) << run.err;
-        return run.out;
+        return run_screenshot(common, extra, name).out;
     };
     const std::string rebaked = shot({"--rebake-every", "2"}, "rebaked.png");
     EXPECT_TRUE(contains(rebaked, "6 frames at 160x120")) << rebaked;

@@ -76,13 +76,13 @@ struct ReferenceScene {
 };
 
 struct ReferenceOptions {
-    uint32_t directions = 1024; // Fibonacci directions over the sphere for the environment
-    float step = 0.25f;         // a view chord moves at most this many voxels along each volume axis
-    // and a light ray's chord on the curved meshes at most this many (the plane's light rays are one exact
-    // chord): a light chord carries no emission, its only error is the sagitta of the curved volume path
-    // (docs/accuracy.md "Light chords").
+    uint32_t directions = 1024;    // Fibonacci directions over the sphere for the environment
+    float step = 0.25f;            // a view chord moves at most this many voxels along each volume axis
+    float max_optical_step = 0.1f; // and a view chord's optical depth r * integral rho dl is at most this
+    // A light ray's chord on the curved meshes moves at most this many voxels along each volume axis (the
+    // plane's light rays are one exact chord): a light chord carries no emission, its only error is the
+    // sagitta of the curved volume path (docs/accuracy.md "Light chords").
     float light_step = 1.0f;
-    float max_optical_step = 0.1f;   // and a view chord's optical depth r * integral rho dl is at most this
     float min_transmittance = 1e-6f; // a light ray below this is counted as blocked; a view ray ends there
     DensityFilter density = DensityFilter::bilinear;
     // 0: the reference. n > 0: a diagnostic that composites n shells the way the shell renderer does (shell i
@@ -283,6 +283,7 @@ private:
     double min_chord_ = 0.0;              // world units
     double nominal_chord_ = 0.0;
     double light_min_chord_ = 0.0; // the same for light rays (ReferenceOptions::light_step)
+    double depth_limit_ = 0.0;     // -ln(min_transmittance) / extinction: a light ray past it is blocked
     double light_nominal_chord_ = 0.0;
     glm::dvec3 bound_centre_{0.0};
     double bound_radius_ = 0.0;

@@ -26,7 +26,8 @@ namespace pelt::engine {
 class ReferenceLightGpu final : public IncidentLight {
 public:
     // Uploads the renderer's medium and sources; `renderer` and `ctx` must outlive this. Throws
-    // pelt::Error when the density or the sources exceed the device's storage-buffer range.
+    // pelt::Error when the density exceeds the device's texel-buffer elements or the sources its
+    // storage-buffer range.
     ReferenceLightGpu(const gpu::Context& ctx, const ReferenceRenderer& renderer);
 
     // One workgroup per sample, in dispatches of at most `queries_per_submission` samples. Throws
