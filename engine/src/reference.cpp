@@ -191,6 +191,18 @@ ReferenceRenderer::ReferenceRenderer(const ReferenceScene& scene, const bake::Ba
     const ReferenceSurface& s = scene.surface;
     density_ = bake.density;
     tint_ = bake.tint;
+    if (options.light_medium == ReferenceOptions::LightMedium::baked_sh ||
+        options.light_medium == ReferenceOptions::LightMedium::baked_sh_horizon) {
+        require(bake.sh.size() == bake.config.voxel_count() * bake.config.coeff_count(),
+                "the baked_sh light media need the bake's SH transfer (sh: voxel_count * bands^2 values)");
+        sh_ = bake.sh;
+        bands_ = bake.config.transfer.bands;
+    } else if (options.light_medium == ReferenceOptions::LightMedium::baked_lobes) {
+        require(bake.lobes.size() == bake.config.voxel_count() * bake.config.lobe_floats(),
+                "the baked_lobes light medium needs the bake's lobes (voxel_count * lobe_floats values)");
+        sh_ = bake.lobes;
+        bands_ = bake.config.transfer.bands;
+    }
     cell_ = glm::dvec3(double(volume.tile) / size_x_, double(volume.tile) / size_y_,
                        double(volume.height) / size_z_);
     height_ = volume.height;
@@ -719,17 +731,125 @@ double ReferenceRenderer::transmittance_marched(glm::dvec3 p, glm::dvec3 w, bool
 }
 
 glm::dvec3 ReferenceRenderer::incident(glm::dvec3 p, bool on_skin) const {
+    const bool flat = options_.light_medium != ReferenceOptions::LightMedium::curved;
+    glm::dmat3 frame(1.0);
+    glm::dvec3 q(0.0);
+    if (flat) {
+        frame = flat_frame(p);
+        q = volume_point(shell_point(p));
+        if (on_skin) {
+            q.z = 0.0;
+        }
+    }
+    const bool baked = !sh_.empty();
+    const auto t_of = [&](glm::dvec3 w, bool light) {
+        if (baked) {
+            return baked_transfer(q, glm::normalize(frame * w), light);
+        }
+        return flat ? flat_transmittance(q, frame * w, on_skin) : transmittance(p, w, on_skin);
+    };
     glm::dvec3 sum(0.0);
     for (size_t i = 0; i < light_directions_.size(); ++i) {
-        sum += light_power_[i] * transmittance(p, light_directions_[i], on_skin);
+        sum += light_power_[i] * t_of(light_directions_[i], true);
     }
     for (size_t i = 0; i < env_directions_.size(); ++i) {
-        const double t = transmittance(p, env_directions_[i], on_skin);
-        if (t > 0.0) {
+        // The SH transfer rings negative; its product with the environment is the sum, negative parts too.
+        const double t = t_of(env_directions_[i], false);
+        if (t > 0.0 || baked) {
             sum += env_radiance_[i] * t;
         }
     }
     return sum;
+}
+
+double ReferenceRenderer::baked_transfer(glm::dvec3 q, glm::dvec3 d, bool light) const {
+    if (light && options_.light_medium == ReferenceOptions::LightMedium::baked_sh_horizon && !(d.z > 0.0)) {
+        return 0.0;
+    }
+    const auto cell_index = [](double x, double size, uint32_t n) {
+        const int i = int(std::floor(x / size));
+        return uint32_t(std::clamp(i - int(n) * int(std::floor(double(i) / n)), 0, int(n) - 1));
+    };
+    const size_t voxel = (size_t(level_of(q.z)) * size_y_ + cell_index(q.y, cell_.y, size_y_)) * size_x_ +
+                         cell_index(q.x, cell_.x, size_x_);
+    float y[shader::SH_MAX_COEFFS];
+    shader::sh_eval(glm::vec3(d), int(bands_), y);
+    double sum = 0.0;
+    if (options_.light_medium == ReferenceOptions::LightMedium::baked_lobes) {
+        // g*_0, then (g*_l, axis) for l = 1 .. L-1: band l's coefficients are g*_l Y_lm(axis), band 0's
+        // g*_0 Y_00 (Y_00 = y[0], a constant).
+        const float* lobe = sh_.data() + voxel * (1 + 4 * (bands_ - 1));
+        sum = double(lobe[0]) * y[0] * y[0];
+        for (uint32_t l = 1; l < bands_; ++l) {
+            const float* g = lobe + 1 + 4 * (l - 1);
+            float ya[shader::SH_MAX_COEFFS];
+            shader::sh_eval(glm::vec3(g[1], g[2], g[3]), int(l + 1), ya);
+            for (uint32_t i = l * l; i < (l + 1) * (l + 1); ++i) {
+                sum += double(g[0]) * ya[i] * y[i];
+            }
+        }
+    } else {
+        const float* t = sh_.data() + voxel * bands_ * bands_;
+        for (uint32_t i = 0; i < bands_ * bands_; ++i) {
+            sum += double(t[i]) * y[i];
+        }
+    }
+    return light && options_.light_medium == ReferenceOptions::LightMedium::baked_sh_horizon
+               ? std::max(sum, 0.0)
+               : sum;
+}
+
+glm::dmat3 ReferenceRenderer::flat_frame(glm::dvec3 p) const {
+    if (options_.light_medium == ReferenceOptions::LightMedium::curved) {
+        return glm::dmat3(1.0);
+    }
+    // M's columns: the world point's derivatives along the volume axes, d p / d q_k, by central differences
+    // of the closed-form shell space (smooth in u, v, h; exact on the plane).
+    const ShellPoint s = shell_point(p);
+    const double du_dx = 1.0 / (scene_.tiling.x * cell_.x * size_x_);
+    const double dv_dy = 1.0 / (double(scene_.tiling.y) * cell_.y * size_y_);
+    const double dh_dz = 1.0 / height_;
+    constexpr double delta = 1e-6; // in u, v, h: a millionth of the surface, well above rounding
+    const auto derivative = [&](glm::dvec3 step, double scale) {
+        const glm::dvec3 a = world_point(s.u + step.x, s.v + step.y, s.h + step.z);
+        const glm::dvec3 b = world_point(s.u - step.x, s.v - step.y, s.h - step.z);
+        return (a - b) * (scale / (2.0 * delta));
+    };
+    glm::dmat3 m(derivative({delta, 0.0, 0.0}, du_dx), derivative({0.0, delta, 0.0}, dv_dy),
+                 derivative({0.0, 0.0, delta}, dh_dz));
+    const double scale = glm::length(m[0]) * glm::length(m[1]) * glm::length(m[2]);
+    if (!(std::abs(glm::determinant(m)) > 1e-9 * scale)) {
+        throw Error("reference: the flat light medium is undefined at a point where the surface frame is "
+                    "singular (the sphere's poles)");
+    }
+    if (options_.light_medium != ReferenceOptions::LightMedium::flat_orthonormal) {
+        return glm::inverse(m); // J: world -> volume
+    }
+    const glm::dvec3 n = glm::normalize(m[2]);
+    const glm::dvec3 t = glm::normalize(m[0] - glm::dot(m[0], n) * n);
+    const glm::dvec3 b = glm::cross(n, t) * (glm::dot(glm::cross(n, t), m[1]) < 0.0 ? -1.0 : 1.0);
+    return glm::transpose(glm::dmat3(t, b, n)); // rows T, B, N: w -> (w.T, w.B, w.N)
+}
+
+double ReferenceRenderer::flat_transmittance(glm::dvec3 q, glm::dvec3 d, bool on_skin) const {
+    if (!finite(q) || !finite(d)) {
+        return 0.0;
+    }
+    double t_exit = 0.0; // where the ray leaves the slab, in units of d
+    if (d.z > 0.0) {
+        t_exit = (height_ - q.z) / d.z;
+    } else if (d.z < 0.0 && below_open_ && !on_skin) {
+        t_exit = -q.z / d.z;
+    } else if (d.z < 0.0 || !below_open_ || on_skin) {
+        return 0.0; // into the skin (or along the skin's plane)
+    } else {
+        return empty_ ? 1.0 : 0.0; // parallel to the slab, below open: an endless path through the fur
+    }
+    if (empty_) {
+        return 1.0;
+    }
+    const double depth = chord<false>(q, q + t_exit * d, depth_limit_).depth;
+    return depth > depth_limit_ ? 0.0 : std::exp(-extinction_ * depth);
 }
 
 // Front-to-back emission-absorption: each chord of optical depth tau = r integral rho dl (at most
@@ -927,8 +1047,7 @@ RaySample ReferenceRenderer::trace_shells(glm::dvec3 origin, glm::dvec3 directio
             alpha = dh > 0.0 ? -std::expm1(-extinction_ * rho * dq / (dh * n)) : 1.0;
         }
         if (alpha > 0.0) {
-            const glm::dvec3 x = world_point(s.u, s.v, (level + 0.5) / size_z_);
-            samples.push_back({x, transmittance * alpha * albedo_at(q, level), false});
+            push_shell_light(s, q, level, transmittance * alpha * albedo_at(q, level), samples);
             transmittance *= 1.0 - alpha;
         }
     }
@@ -936,13 +1055,47 @@ RaySample ReferenceRenderer::trace_shells(glm::dvec3 origin, glm::dvec3 directio
         out.covered = true;
         out.hit_skin = true;
         const ShellPoint s = shell_point(origin + skin * direction);
-        samples.push_back(
-            {world_point(s.u, s.v, 0.5 / size_z_), transmittance * albedo_at(volume_point(s), 0), false});
+        const glm::dvec3 q = volume_point(s);
+        const glm::dvec3 weight = transmittance * albedo_at(q, 0);
+        if (options_.skin_own_light) {
+            samples.push_back({world_point(s.u, s.v, 0.0), weight, true});
+        } else {
+            push_shell_light(s, q, 0, weight, samples);
+        }
         transmittance = 0.0;
     }
     out.radiance = transmittance * glm::dvec3(scene_.background);
     out.transmittance = transmittance;
     return out;
+}
+
+void ReferenceRenderer::push_shell_light(const ShellPoint& s, glm::dvec3 q, uint32_t level, glm::dvec3 weight,
+                                         std::vector<EmissionSample>& samples) const {
+    const double h = (level + 0.5) / size_z_;
+    if (options_.shell_light_point == ReferenceOptions::ShellLightPoint::shell) {
+        samples.push_back({world_point(s.u, s.v, h), weight, false});
+        return;
+    }
+    // The texel grid of a level: centres at (i + 1/2) cells; the fetch's weights are the bilinear ones of
+    // the point between the four centres around it.
+    const double fx = q.x / cell_.x - 0.5;
+    const double fy = q.y / cell_.y - 0.5;
+    const double x0 = std::floor(fx);
+    const double y0 = std::floor(fy);
+    const double tx = fx - x0;
+    const double ty = fy - y0;
+    const double du_dx = 1.0 / (scene_.tiling.x * cell_.x * size_x_);
+    const double dv_dy = 1.0 / (double(scene_.tiling.y) * cell_.y * size_y_);
+    for (int j = 0; j < 2; ++j) {
+        for (int i = 0; i < 2; ++i) {
+            const double w = (i == 0 ? 1.0 - tx : tx) * (j == 0 ? 1.0 - ty : ty);
+            if (w > 0.0) {
+                const double u = (x0 + i + 0.5) * cell_.x * du_dx;
+                const double v = (y0 + j + 0.5) * cell_.y * dv_dy;
+                samples.push_back({world_point(u, v, h), w * weight, false});
+            }
+        }
+    }
 }
 
 namespace {
@@ -1060,6 +1213,7 @@ ReferenceMedium ReferenceRenderer::medium() const {
     m.empty = empty_;
     m.top_empty_level = top_empty_level_;
     m.density_filter = options_.density;
+    m.light_medium = options_.light_medium;
     m.step = options_.light_step;
     m.depth_limit = depth_limit_;
     m.nominal_chord = light_nominal_chord_;
@@ -1158,6 +1312,7 @@ ImageComparison compare_with_reference(std::span<const std::byte> rgba16f, const
     const std::vector<uint8_t> band = silhouette_band(reference, silhouette_radius);
     double srgb_band = 0.0;
     double linear_band = 0.0;
+    double srgb_interior = 0.0;
     double srgb_all = 0.0;
     double srgb_covered = 0.0;
     double linear_all = 0.0;
@@ -1170,6 +1325,7 @@ ImageComparison compare_with_reference(std::span<const std::byte> rgba16f, const
         const bool in_band = !band.empty() && band[p] != 0;
         out.covered_pixels += covered ? 1 : 0;
         out.silhouette_pixels += in_band ? 1 : 0;
+        out.interior_pixels += covered && !in_band ? 1 : 0;
         for (int c = 0; c < 3; ++c) {
             const double d8 = double(int(a8[4 * p + c]) - int(b8[4 * p + c]));
             const double va = glm::unpackHalf1x16(a16[4 * p + c]);
@@ -1186,6 +1342,8 @@ ImageComparison compare_with_reference(std::span<const std::byte> rgba16f, const
             if (in_band) {
                 srgb_band += d8 * d8;
                 linear_band += (va - vb) * (va - vb);
+            } else if (covered) {
+                srgb_interior += d8 * d8;
             }
         }
     }
@@ -1197,6 +1355,7 @@ ImageComparison compare_with_reference(std::span<const std::byte> rgba16f, const
     out.psnr_linear_covered = psnr(linear_covered, covered, 1.0);
     out.psnr_srgb8_silhouette = psnr(srgb_band, out.silhouette_pixels * 3, 255.0);
     out.psnr_linear_silhouette = psnr(linear_band, out.silhouette_pixels * 3, 1.0);
+    out.psnr_srgb8_interior = psnr(srgb_interior, out.interior_pixels * 3, 255.0);
     out.mean_linear = covered > 0 ? mean / double(covered) : 0.0;
     out.mean_linear_reference = covered > 0 ? mean_reference / double(covered) : 0.0;
     return out;

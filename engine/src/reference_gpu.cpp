@@ -104,6 +104,10 @@ ReferenceLightGpu::ReferenceLightGpu(const gpu::Context& ctx, const ReferenceRen
     : ctx_(ctx), pipeline_(ctx, pelt_spirv_reference_light_comp, kLayout, sizeof(shader::ReferenceLightPush),
                            gpu::Specialization{}, "reference light") {
     const ReferenceMedium m = renderer.medium();
+    if (m.light_medium != ReferenceOptions::LightMedium::curved) {
+        throw Error("reference (GPU): the light pass integrates the curved medium only; the flat light media "
+                    "are the CPU's (ReferenceOptions::light_medium)");
+    }
     const std::vector<shader::ReferenceLightParams> params = {make_params(m)};
     const std::vector<glm::vec4> sources = make_sources(m);
     check_range(ctx, sources.size() * sizeof(glm::vec4),

@@ -182,6 +182,7 @@ shader::ShellPush shell_push(const MeshGpu& mesh, const FurAsset& fur, const Fra
     push.anisotropy =
         fur_anisotropy(mesh.uv_scale(), frame.tiling, frame.fur_length, fur.tile(), fur.height());
     push.optical_height = fur.extinction() * fur.height();
+    push.isotropic_tile = frame.fur_length * fur.tile() / fur.height();
     return push;
 }
 

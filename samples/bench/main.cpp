@@ -157,7 +157,7 @@ constexpr const char* usage_text =
     "default|large|render|skip|reference|meshes|transfer-error|zh-error|animated]...\n"
     "                  [--rounds N] [--markdown FILE] [--reference-size WxH] [--images DIR]\n"
     "                  [--mesh plane|sphere|torus]... [--reference-backend cpu|gpu]\n"
-    "                  [--reference-directions N]\n"
+    "                  [--reference-directions N] [--curved-transfer]\n"
     "                  [--csv-dir DIR] [--model FILE.glb]...\n"
     "default, large: times voxelize, transfer and zh_fit on the GPU (Vulkan) and CPU "
     "backends,\n"
@@ -174,7 +174,8 @@ constexpr const char* usage_text =
     "meshes: PRT vs the reference on the plane, sphere and torus (--mesh picks; only when\n"
     "  named; hours on the CPU at the default 1024x768): covered pixels, 4x4 box, silhouette\n"
     "  band; --reference-backend gpu integrates the reference's light on the device;\n"
-    "  --reference-directions N (default 1024); --reference-size, --reference-cache, --images.\n"
+    "  --reference-directions N (default 1024); --reference-size, --reference-cache, --images;\n"
+    "  --curved-transfer adds the sphere with a transfer taken on the sphere (minutes).\n"
     "transfer-error: SH transfer GPU time against its error vs a converged bake (Fibonacci\n"
     "  N=16384) for N = 16 .. 4096 directions, Fibonacci and random (minutes, only when "
     "named).\n"
@@ -257,6 +258,7 @@ std::optional<BenchOptions> parse_options(const std::vector<std::string>& args) 
     line.option("--reference-directions", [&o](const std::string& text) {
         o.meshes.directions = pelt::samples::parse_count(text, 1, 1u << 20, "--reference-directions");
     });
+    line.flag("--curved-transfer", o.meshes.curved_transfer);
     line.list("--model", [&o](const std::string& text) { o.animated.models.push_back(text); });
     line.option("--sun", [&o](const std::string& text) {
         const std::vector<float> v =

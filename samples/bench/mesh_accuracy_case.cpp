@@ -6,17 +6,23 @@
 #include "bench_util.h"
 #include "reference_store.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <iostream>
 #include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "common/cxx.h"
 #include "pelt/bake/bake.h"
 #include "pelt/bake/config.h"
+#include "pelt/bake/sampling.h"
+#include "pelt/bake/stages.h"
+#include "pelt/core/parallel.h"
 #include "pelt/engine/camera.h"
 #include "pelt/engine/fur_asset.h"
 #include "pelt/engine/fur_layout.h"
@@ -49,12 +55,156 @@ std::string table_row(const std::string& mesh, const std::string& image_name, co
         << number(c.psnr_srgb8_covered, 2) << " | " << number(c.psnr_linear_covered, 2) << " | "
         << number(box_psnr(image, truth, 4), 2) << " | " << c.silhouette_pixels << " | "
         << number(c.psnr_srgb8_silhouette, 2) << " | " << number(c.psnr_linear_silhouette, 2) << " | "
-        << number(c.psnr_srgb8, 2) << " | " << number(c.max_abs_srgb8, 0) << " | " << number(c.mean_linear, 4)
-        << " / " << number(c.mean_linear_reference, 4) << " | " << (ms > 0.0 ? number(ms / 1000.0, 1) : "-")
-        << " | " << (ms > 0.0 && c.covered_pixels > 0 ? number(ms / double(c.covered_pixels), 2) : "-")
-        << " |\n";
+        << number(c.psnr_srgb8_interior, 2) << " | " << number(c.psnr_srgb8, 2) << " | "
+        << number(c.max_abs_srgb8, 0) << " | " << number(c.mean_linear, 4) << " / "
+        << number(c.mean_linear_reference, 4) << " | " << (ms > 0.0 ? number(ms / 1000.0, 1) : "-") << " | "
+        << (ms > 0.0 && c.covered_pixels > 0 ? number(ms / double(c.covered_pixels), 2) : "-") << " |\n";
     std::cout << row.str() << std::flush;
     return row.str();
+}
+
+// The parts of PRT's SH lighting one by one (docs/accuracy.md "The SH lighting's parts"): the shell
+// diagnostic with one of PRT's light approximations at a time against the diagnostic, then all of them
+// together, and PRT against that (what is left: SH truncation, the lobe fit, storage).
+std::string light_part_rows(const MeshAccuracyOptions& options, const std::string& name,
+                            const engine::ReferenceScene& scene, const bake::BakeResult& bake,
+                            const engine::ReferenceOptions& diagnostic_options,
+                            const engine::ReferenceImage& diagnostic, const std::vector<std::byte>& prt,
+                            const gpu::Context* light_device) {
+    using Options = engine::ReferenceOptions;
+    const auto variant = [&](const std::string& label, const std::function<void(Options&)>& change,
+                             const gpu::Context* device) {
+        Options o = diagnostic_options;
+        change(o);
+        double ms = 0.0;
+        engine::ReferenceImage image = cached_reference(options.cache, name + " diagnostic, " + label, scene,
+                                                        bake, options.width, options.height, o, &ms, device);
+        return std::pair(std::move(image), ms);
+    };
+    std::string rows;
+    const auto [skin, skin_ms] = variant(
+        "skin lit at the skin", [](Options& o) { o.skin_own_light = true; }, light_device);
+    rows += table_row(name, "diagnostic, skin lit at the skin", "shell diagnostic", engine::to_rgba16f(skin),
+                      diagnostic, skin_ms);
+    const auto [centres, centres_ms] = variant(
+        "light at voxel centres",
+        [](Options& o) { o.shell_light_point = Options::ShellLightPoint::voxel_centres; }, light_device);
+    rows += table_row(name, "diagnostic, light at voxel centres", "shell diagnostic",
+                      engine::to_rgba16f(centres), diagnostic, centres_ms);
+    // The flat media are the CPU's.
+    const auto [flat, flat_ms] = variant(
+        "flat light", [](Options& o) { o.light_medium = Options::LightMedium::flat; }, nullptr);
+    rows += table_row(name, "diagnostic, flat light", "shell diagnostic", engine::to_rgba16f(flat),
+                      diagnostic, flat_ms);
+    const auto [frame, frame_ms] = variant(
+        "flat light, orthonormal frame",
+        [](Options& o) { o.light_medium = Options::LightMedium::flat_orthonormal; }, nullptr);
+    rows += table_row(name, "diagnostic, flat light, orthonormal frame", "diagnostic, flat light",
+                      engine::to_rgba16f(frame), flat, frame_ms);
+    const auto [all, all_ms] = variant(
+        "PRT's light points",
+        [](Options& o) {
+            o.shell_light_point = Options::ShellLightPoint::voxel_centres;
+            o.light_medium = Options::LightMedium::flat;
+        },
+        nullptr);
+    rows += table_row(name, "diagnostic, PRT's light points (voxel centres, flat)", "shell diagnostic",
+                      engine::to_rgba16f(all), diagnostic, all_ms);
+    rows += table_row(name, "PRT default", "diagnostic, PRT's light points", prt, all, 0.0);
+    // The bake's SH transfer at the same points: the SH truncation's share, with the directional lights
+    // through the SH and with their horizon.
+    const auto baked = [&](Options::LightMedium medium) {
+        return variant(
+            medium == Options::LightMedium::baked_sh ? "baked SH" : "baked SH, lights with their horizon",
+            [medium](Options& o) {
+                o.shell_light_point = Options::ShellLightPoint::voxel_centres;
+                o.light_medium = medium;
+            },
+            nullptr);
+    };
+    const auto [sh, sh_ms] = baked(Options::LightMedium::baked_sh);
+    rows += table_row(name, "diagnostic, baked SH transfer at voxel centres",
+                      "diagnostic, PRT's light points", engine::to_rgba16f(sh), all, sh_ms);
+    const auto [horizon, horizon_ms] = baked(Options::LightMedium::baked_sh_horizon);
+    rows += table_row(name, "diagnostic, baked SH, lights with their horizon",
+                      "diagnostic, PRT's light points", engine::to_rgba16f(horizon), all, horizon_ms);
+    const auto [lobes, lobes_ms] = variant(
+        "baked lobes",
+        [](Options& o) {
+            o.shell_light_point = Options::ShellLightPoint::voxel_centres;
+            o.light_medium = Options::LightMedium::baked_lobes;
+        },
+        nullptr);
+    rows += table_row(name, "diagnostic, baked ZH lobes at voxel centres", "diagnostic, baked SH",
+                      engine::to_rgba16f(lobes), sh, lobes_ms);
+    rows += table_row(name, "PRT default", "diagnostic, baked ZH lobes", prt, lobes, 0.0);
+    return rows;
+}
+
+// The default bake with its transfer taken on the sphere instead of the flat tiled slab (docs/accuracy.md
+// "The SH lighting's parts"): each voxel's transmittance over the bake's directions is the reference's
+// exact light ray through the sphere's curved medium (nearest density and the bake's min_transmittance,
+// as the bake's traversal reads it) from that voxel's centre in one tile, the directions taken in the
+// surface frame there (T along u, B along v, N the normal, as the bake's x, y, z); then projected to SH
+// as the bake does and fitted to lobes by the bake's ZH fit. The tile is the one at latitude 36 degrees,
+// where the layout's u and v metrics agree (the flat bake's isotropic voxels), so only the curvature
+// differs from the flat bake.
+bake::BakeResult curved_transfer_bake(const engine::ReferenceScene& scene, const bake::BakeResult& flat) {
+    engine::ReferenceOptions options;
+    options.density = engine::DensityFilter::nearest;
+    options.min_transmittance = flat.config.transfer.min_transmittance;
+    const engine::ReferenceRenderer reference(scene, flat, options);
+    const bake::BakeConfig& config = flat.config;
+    const uint32_t nx = config.volume.size[0];
+    const uint32_t ny = config.volume.size[1];
+    const uint32_t nz = config.volume.size[2];
+    const uint32_t bands = config.transfer.bands;
+    const uint32_t coeffs = config.coeff_count();
+    const std::vector<glm::vec3> directions = bake::transfer_directions(config);
+    std::vector<float> basis(directions.size() * coeffs);
+    for (size_t n = 0; n < directions.size(); ++n) {
+        float y[shader::SH_MAX_COEFFS];
+        shader::sh_eval(directions[n], int(bands), y);
+        std::copy_n(y, coeffs, &basis[n * coeffs]);
+    }
+    // The tile row holding the latitude where a tile is as long along u as along v, cos(latitude) 2 pi /
+    // tiling.x = pi / tiling.y (36 degrees north on the default layout), v = 1/2 + latitude / pi.
+    const double tile_v = std::floor(
+        (0.5 + std::acos(double(scene.tiling.x) / (2.0 * scene.tiling.y)) / 3.14159265358979323846) *
+        scene.tiling.y);
+    const double weight = 4.0 * 3.14159265358979323846 / double(directions.size());
+    bake::BakeResult curved = flat;
+    curved.sh.assign(config.voxel_count() * coeffs, 0.0f);
+    pelt::parallel_for(config.voxel_count(), 64, [&](size_t begin, size_t end) {
+        for (size_t index = begin; index < end; ++index) {
+            const uint32_t i = uint32_t(index % nx);
+            const uint32_t j = uint32_t((index / nx) % ny);
+            const uint32_t k = uint32_t(index / (size_t(nx) * ny));
+            const double u = (i + 0.5) / nx / scene.tiling.x;
+            const double v = (tile_v + (j + 0.5) / ny) / scene.tiling.y;
+            const double h = (k + 0.5) / nz;
+            const glm::dvec3 x = reference.world_point(u, v, h);
+            const glm::dvec3 n = reference.skin_normal(x);
+            const glm::dvec3 du =
+                reference.world_point(u + 1e-6, v, h) - reference.world_point(u - 1e-6, v, h);
+            const glm::dvec3 t = glm::normalize(du - glm::dot(du, n) * n);
+            const glm::dvec3 b = glm::cross(n, t);
+            double c[shader::SH_MAX_COEFFS] = {};
+            for (size_t d = 0; d < directions.size(); ++d) {
+                const glm::dvec3 w =
+                    double(directions[d].x) * t + double(directions[d].y) * b + double(directions[d].z) * n;
+                const double transmittance = reference.transmittance(x, w);
+                for (uint32_t l = 0; l < coeffs; ++l) {
+                    c[l] += transmittance * basis[d * coeffs + l];
+                }
+            }
+            for (uint32_t l = 0; l < coeffs; ++l) {
+                curved.sh[index * coeffs + l] = float(weight * c[l]);
+            }
+        }
+    });
+    curved.lobes = bake::zh_fit::run_cpu(config, curved.sh);
+    return curved;
 }
 
 // One mesh: its reference and (plane, sphere) shell diagnostic, cached; its PRT image; their comparisons
@@ -93,6 +243,17 @@ std::string measure_mesh(const gpu::Context& ctx, const MeshAccuracyOptions& opt
         engine::render_to_image(ctx, renderer, target, mesh_gpu, fur, frame, background);
     const std::string prt_name = "PRT default";
     std::string rows = table_row(name, prt_name, "reference", prt, reference, reference_ms);
+    if (name == "sphere" && options.curved_transfer) {
+        const auto start = std::chrono::steady_clock::now();
+        const bake::BakeResult curved = curved_transfer_bake(scene, bake);
+        const double bake_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        std::cerr << "sphere: the transfer taken on the sphere in " << bake_s << " s\n";
+        const engine::FurAsset curved_fur(ctx, curved);
+        rows +=
+            table_row(name, "PRT, transfer taken on the sphere", "reference",
+                      engine::render_to_image(ctx, renderer, target, mesh_gpu, curved_fur, frame, background),
+                      reference, 0.0);
+    }
     if (name != "torus") {
         // PRT's 16 shells, medium opacity and sample heights lit exactly (the shell diagnostic, plane and
         // sphere only): against the reference it is the slicing's error, PRT against it the SH lighting's.
@@ -106,6 +267,8 @@ std::string measure_mesh(const gpu::Context& ctx, const MeshAccuracyOptions& opt
         rows += table_row(name, "shell diagnostic", "reference", engine::to_rgba16f(diagnostic), reference,
                           diagnostic_ms);
         rows += table_row(name, prt_name, "shell diagnostic", prt, diagnostic, 0.0);
+        rows +=
+            light_part_rows(options, name, scene, bake, diagnostic_options, diagnostic, prt, light_device);
     }
 
     if (!options.images.empty()) {
@@ -141,10 +304,11 @@ std::string run_mesh_accuracy_case(const MeshAccuracyOptions& options) {
     md << "| mesh | image | against | covered px | PSNR sRGB8 covered dB | PSNR linear covered dB | PSNR "
           "sRGB8 "
           "covered, 4x4 box dB | silhouette px | PSNR sRGB8 silhouette dB | PSNR linear silhouette dB | PSNR "
-          "sRGB8 whole dB | max abs sRGB8 (1/255) | mean linear covered, image / against | against s | "
+          "sRGB8 interior dB | PSNR sRGB8 whole dB | max abs sRGB8 (1/255) | mean linear covered, image / "
+          "against | against s | "
           "against "
           "ms per covered px |\n";
-    md << "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+    md << "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
     std::cout << md.str() << std::flush;
     for (const std::string& name : options.meshes) {
         md << measure_mesh(*ctx, options, name, bake, fur);

@@ -14,6 +14,9 @@ struct MeshAccuracyOptions {
     bool gpu_reference = false; // the reference's light integral on the device
     std::string images; // directory for each mesh's PRT, reference and error PNGs (empty: none written)
     std::string cache;  // directory of reference renders (reference_store.h; empty: none)
+    // The sphere also drawn with a transfer taken on the sphere itself (curved_transfer_bake): what a
+    // curvature-aware bake could give (minutes on the CPU).
+    bool curved_transfer = false;
 };
 
 // The three meshes (docs/accuracy.md "Three meshes"): the default fur on each built-in mesh, `pelt

@@ -62,6 +62,14 @@ std::string reference_key(const engine::ReferenceScene& scene, const engine::Ref
     s << " options " << options.directions << ' ' << options.step << ' ' << options.light_step << ' '
       << options.max_optical_step << ' ' << options.min_transmittance << ' ' << int(options.density) << ' '
       << options.shells << ' ' << int(options.shell_opacity);
+    // The light's parts (the diagnostic's variants), named only when not the default so that the keys of
+    // the renders made before they existed stay valid.
+    const engine::ReferenceOptions defaults;
+    if (options.shell_light_point != defaults.shell_light_point || options.skin_own_light ||
+        options.light_medium != defaults.light_medium) {
+        s << " light " << int(options.shell_light_point) << ' ' << int(options.skin_own_light) << ' '
+          << int(options.light_medium);
+    }
     // Of the bake, what the reference reads (engine/src/reference.cpp): the volume's size and extent,
     // the medium's extinction, the skin below it and the density. Not the SH, the lobes or the settings that
     // made them, so a change of bands, directions or candidates reuses the render.

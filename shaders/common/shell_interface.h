@@ -52,6 +52,9 @@ PELT_CONST uint SHELL_SURFACE_TWO_SIDED = 2u;
 // slab's optical depth along the normal = density) a slab of density >= 0.07 is then opaque to within
 // exp(-64 * 0.07) = 1.1%, so the cap changes only near-empty slabs seen edge-on.
 PELT_CONST float SHELL_MAX_PATH_RATIO = 64.0f;
+// shell_local_anisotropy's test for a finite stretch (GLSL and C++ share no isinf): no mesh's tile is 1e30
+// times narrower or wider than the isotropic one, only a degenerate triangle's quotient (infinite) is.
+PELT_CONST float SHELL_MAX_STRETCH = 1.0e30f;
 
 // The band table: SHELL_TABLE_SIZE^2 texels per band l = 1 .. bands-1 (layer l - 1), RGBA32F, texel (i, j)
 // holding sum_m Y_lm(d) L_lm at d = oct_decode(band_table_oct(i, j)). Texel centres sit on the square's
@@ -108,14 +111,17 @@ struct ShellPush {
     vec2 tiling;      // fur tiles per unit of uv
     // The fur volume's stretch along the tangent and the bitangent relative to the normal: volume units
     // per world unit along u and v over those along the normal (1, 1: the volume is isotropic in world
-    // space; shell_medium_opacity).
+    // space; shell_medium_opacity), the mesh's mean (engine::fur_anisotropy). The fragments use their own
+    // (shell_local_anisotropy) and fall back on this where the uv map is degenerate.
     vec2 anisotropy;
     float optical_height; // r * height: the fur's optical depth along the normal at density 1
     // Base colour alpha below it discards the fragment, skin and fur (alphaMode MASK); 0 cuts nothing.
     float alpha_cutoff;
     // Per draw (submesh): SHELL_SURFACE_* bits.
     uint surface;
-    uint pad0;
+    // fur_length * tile / height: the object-space width of a fur tile whose voxels keep the volume's
+    // proportions (shell_local_anisotropy).
+    float isotropic_tile;
 };
 
 // The fur level shell i of n samples: k = min(Z - 1, floor((i + 0.5) / n * Z)), the level whose slab
@@ -161,6 +167,24 @@ PELT_FN float shell_path_ratio(vec3 view, vec2 anisotropy) {
 }
 PELT_FN float shell_medium_opacity(float column, float optical_height, vec3 view, vec2 anisotropy) {
     return 1.0f - exp(-column * optical_height * shell_path_ratio(view, anisotropy));
+}
+
+// The fur volume's stretch at a fragment (ShellPush::anisotropy's meaning, docs/rendering.md "The fur's
+// local metric"): from the object-space derivatives of the shell point (dp/dx, dp/dy) and of the tiled uv
+// (duv/dx, duv/dy) along the screen axes, [dp/dx dp/dy] = [dp/du dp/dv] [duv/dx duv/dy] solved for the
+// object-space length of a tile along u and v, |dp/du| and |dp/dv|; the stretch is isotropic_tile over
+// each. Exact per triangle (both vary linearly across it); `fallback` (the mesh's mean) where the uv
+// map is degenerate there (a zero determinant, a zero or non-finite length).
+PELT_FN vec2 shell_local_anisotropy(vec3 dp_dx, vec3 dp_dy, vec2 duv_dx, vec2 duv_dy, float isotropic_tile,
+                                    vec2 fallback) {
+    const float det = duv_dx.x * duv_dy.y - duv_dy.x * duv_dx.y;
+    const vec3 dp_du = dp_dx * duv_dy.y - dp_dy * duv_dx.y; // times det
+    const vec3 dp_dv = dp_dy * duv_dx.x - dp_dx * duv_dy.x;
+    const vec2 stretch = (isotropic_tile * abs(det)) / vec2(length(dp_du), length(dp_dv));
+    // Also false for a NaN (0 / 0) and for infinity.
+    const bool valid = stretch.x > 0.0f && stretch.x < SHELL_MAX_STRETCH && stretch.y > 0.0f &&
+                       stretch.y < SHELL_MAX_STRETCH;
+    return valid ? stretch : fallback;
 }
 
 #ifdef __cplusplus

@@ -77,6 +77,13 @@ void main() {
             fetched = true;
         }
     }
+    // The fur's local stretch (docs/rendering.md "The fur's local metric") from the screen derivatives of
+    // the shell point, taken to object space (the model's inverse 3x3 is the normal matrix transposed), and
+    // of the tiled uv, here where control flow is still uniform.
+    const mat3 to_object = transpose(mat3(frame.normal_matrix));
+    const vec2 anisotropy =
+        shell_local_anisotropy(to_object * dFdxFine(in_world), to_object * dFdyFine(in_world), dFdxFine(in_uv),
+                               dFdyFine(in_uv), push.isotropic_tile, push.anisotropy);
     if (base.a < push.alpha_cutoff) {
         discard;
     }
@@ -108,13 +115,13 @@ void main() {
                 if (!(column > 0.0)) {
                     discard;
                 }
-                alpha = shell_medium_opacity(column, push.optical_height, view, push.anisotropy);
+                alpha = shell_medium_opacity(column, push.optical_height, view, anisotropy);
             } else {
                 // The levels front to back (outer first), compositing their opacities (whose product is
                 // shell_medium_opacity of the summed column); the slab is lit with the lobes of the level
                 // nearest the mean of the level indices weighted by what each level adds to the pixel (clear
                 // above it times its alpha), not with the centre level's.
-                const float depth_per_column = push.optical_height * shell_path_ratio(view, push.anisotropy);
+                const float depth_per_column = push.optical_height * shell_path_ratio(view, anisotropy);
                 float column = 0.0;
                 float clear = 1.0;
                 float weight = 0.0;

@@ -186,5 +186,28 @@ TEST_F(ReferenceGpu, RayLongerThanTheLoopBudgetIsRefused) {
     }
 }
 
+// The light pass integrates the curved medium only: the diagnostic's flat and baked light media
+// (ReferenceOptions::light_medium, the CPU's) are refused by name, not integrated as the curved one.
+TEST_F(ReferenceGpu, FlatLightMediaAreRefused) {
+    bake::BakeResult bake;
+    bake.config = bake::default_config();
+    bake.config.volume.size = {4, 4, 2};
+    bake.density.assign(32, 0.1f);
+    const engine::ReferenceScene scene = default_scene("plane", 8, 8);
+    for (const auto medium : {engine::ReferenceOptions::LightMedium::flat,
+                              engine::ReferenceOptions::LightMedium::flat_orthonormal}) {
+        engine::ReferenceOptions options;
+        options.light_medium = medium;
+        const engine::ReferenceRenderer renderer(scene, bake, options);
+        try {
+            engine::ReferenceLightGpu light(ctx(), renderer);
+            FAIL() << "a flat light medium should have been refused";
+        } catch (const Error& error) {
+            EXPECT_NE(std::string(error.what()).find("curved medium only"), std::string::npos)
+                << error.what();
+        }
+    }
+}
+
 } // namespace
 } // namespace pelt::test

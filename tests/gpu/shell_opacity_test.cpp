@@ -229,6 +229,77 @@ TEST_F(ShellOpacityTest, LodSlabsAreLitWithTheirWeightedLevel) {
     }
 }
 
+// The fragments' own stretch (shell_local_anisotropy, docs/rendering.md "The fur's local metric"): the
+// plane with its u squeezed into [0, 1/4] on the left half and stretched over [1/4, 1] on the right
+// (world units per u: 4 and 4/3, per v 2), so the fur's stretch along u is 3 times larger on the left
+// than on the right and neither is the mesh's mean. Each pixel whose ray crosses the fur inside one half
+// has the medium's opacity with that half's stretch; with the mean the check fails (asserted below).
+TEST_F(ShellOpacityTest, LocalStretchFollowsTheUvMap) {
+    const bake::BakeResult bake = uniform_bake();
+    const engine::FurAsset fur(ctx(), bake);
+    engine::Mesh plane = engine::make_plane(2.0f); // 8 x 8 cells: a vertex column at u = 1/2
+    for (glm::vec2& uv : plane.uvs) {
+        uv.x = uv.x < 0.5f ? 0.5f * uv.x : 0.25f + 1.5f * (uv.x - 0.5f);
+    }
+    const engine::MeshGpu mesh(ctx(), plane);
+    engine::ShellRenderer renderer(ctx(), VK_FORMAT_R16G16B16A16_SFLOAT, VK_FORMAT_D32_SFLOAT);
+    engine::OffscreenTarget target(ctx(), kWidth, kHeight, VK_FORMAT_R16G16B16A16_SFLOAT);
+    engine::Frame frame = plane_frame(mesh);
+    frame.lighting = engine::default_lighting(3);
+    frame.shading = engine::ShellShading::fill;
+    frame.shells = 4;
+    // isotropic_tile = fur_length * tile / height = 0.1; a tile is 4 / 7 (left) or 4 / 21 (right) wide
+    // along u and 2 / 14 along v.
+    const float isotropic_tile = frame.fur_length * fur.tile() / fur.height();
+    const glm::vec2 left(isotropic_tile / (4.0f / 7.0f), isotropic_tile / (2.0f / 14.0f));
+    const glm::vec2 right(isotropic_tile / (4.0f / 21.0f), left.y);
+    const glm::vec2 mean =
+        engine::fur_anisotropy(mesh.uv_scale(), frame.tiling, frame.fur_length, fur.tile(), fur.height());
+    EXPECT_NEAR(left.x, 0.175f, 1e-6f);
+    EXPECT_NEAR(right.x, 0.525f, 1e-6f);
+    const float optical_height = bake.config.transfer.extinction * bake.config.volume.height;
+    const float column = (kDensity[0] + kDensity[1] + kDensity[2] + kDensity[3]) / 4.0f;
+    const std::vector<std::byte> image = engine::render_to_image(ctx(), renderer, target, mesh, fur, frame);
+    const auto* halves = reinterpret_cast<const uint16_t*>(image.data());
+    const glm::dmat4 inverse = glm::inverse(glm::dmat4(frame.view_projection));
+    size_t checked[2] = {0, 0};
+    size_t mean_would_fail = 0;
+    double worst = 0.0;
+    const double tolerance = (frame.shells + 1) * std::ldexp(1.0, -11) + 1e-4;
+    for (uint32_t y = 0; y < kHeight; ++y) {
+        for (uint32_t x = 0; x < kWidth; ++x) {
+            const std::optional<glm::dvec3> ray = ray_through_fur(frame, x, y);
+            if (!ray) {
+                continue;
+            }
+            // Which half the ray crosses the fur in: the x of its skin and outer-shell points, 0.05 from
+            // the seam.
+            const glm::dvec4 n = inverse * glm::dvec4(2.0 * (x + 0.5) / kWidth - 1.0,
+                                                      2.0 * (y + 0.5) / kHeight - 1.0, 0.0, 1.0);
+            const glm::dvec3 near = glm::dvec3(n) / n.w;
+            const glm::dvec3 d = *ray;
+            const double x_skin = (near + (0.0 - near.z) / d.z * d).x;
+            const double x_top = (near + (frame.fur_length - near.z) / d.z * d).x;
+            const int half = x_skin < -0.05 && x_top < -0.05 ? 0 : (x_skin > 0.05 && x_top > 0.05 ? 1 : -1);
+            if (half < 0) {
+                continue;
+            }
+            const glm::vec3 view(-d);
+            const double expected =
+                shader::shell_medium_opacity(column, optical_height, view, half == 0 ? left : right);
+            const double got = glm::unpackHalf1x16(halves[4 * (size_t(y) * kWidth + x)]);
+            worst = std::max(worst, std::abs(got - expected));
+            mean_would_fail +=
+                std::abs(got - shader::shell_medium_opacity(column, optical_height, view, mean)) > tolerance;
+            ++checked[half];
+        }
+    }
+    ASSERT_GT(checked[0], size_t(kWidth * kHeight / 40));
+    ASSERT_GT(checked[1], size_t(kWidth * kHeight / 40));
+    EXPECT_LE(worst, tolerance);
+    EXPECT_GT(mean_would_fail, (checked[0] + checked[1]) / 2);
+}
+
 // The composite of n slabs equals one slab of the whole fur on the CPU too, and the formula has its
 // limits: the path along the normal is the slab's thickness, a grazing view is capped at
 // SHELL_MAX_PATH_RATIO thicknesses, a zero view vector gives the cap instead of NaN.

@@ -96,6 +96,40 @@ struct ReferenceOptions {
     // 1/n of the fur (measured from the exact local geometry, not shell_medium_opacity's mean anisotropy).
     enum class ShellOpacity { coverage, medium };
     ShellOpacity shell_opacity = ShellOpacity::coverage;
+    // Where the diagnostic takes each shell's exact light, to measure the parts of PRT's SH lighting one by
+    // one (docs/accuracy.md "The SH lighting's parts"):
+    enum class ShellLightPoint {
+        shell,         // the shell point, raised to its level's voxel-centre height (the default)
+        voxel_centres, // bilinear between the four voxel centres of its level around it, the weights of a
+                       // texture fetch with texel centres at (i + 1/2) cells: as PRT interpolates the
+                       // transfer
+    };
+    ShellLightPoint shell_light_point = ShellLightPoint::shell;
+    // The diagnostic's skin lit at the skin itself (as the reference lights it) instead of at level 0's voxel
+    // centre (as PRT's skin reads level 0's transfer).
+    bool skin_own_light = false;
+    // The medium every light ray crosses (the reference's and the diagnostic's). The flat ones are the bake's
+    // medium, a tiled slab of the volume between z = 0 (the skin) and its height, with the surface's
+    // curvature taken away: from p's volume point q, the straight volume-space ray q + t d, with
+    //   flat:             d = J w, J = d(volume point) / d(world point) at p (the local metric), or
+    //   flat_orthonormal: d = (w . T, w . B, w . N) in p's orthonormalised surface frame (T along u, B along
+    //   v,
+    //                     N the normal), as PRT rotates the lighting into the tangent frame and reads the
+    //                     bake's transfer there, whatever the metric.
+    // On the plane `flat` is the curved medium itself. Two more are no medium but the bake's own SH transfer
+    // of the voxel holding the point (the diagnostic's light at voxel centres), T~(w) = sum_lm T_lm Y_lm(w'),
+    // w' = J w / |J w| in `flat`'s local metric, integrated against the unprojected sources: PRT's SH
+    // product (exactly, for the environment: the integral of T~ L is sum T_lm L_lm) with the exact
+    // geometry and none of the lobe fit, storage or interpolation;
+    //   baked_sh:         the directional lights too (pi E T~(w), LightNormalization::exact's);
+    //   baked_sh_horizon: a directional light as pi E max(0, T~(w)) above the tangent plane and 0 below it,
+    //                     where the flat bake's opaque skin makes T exactly 0 and T~ only rings;
+    //   baked_lobes:      baked_sh with the bake's ZH lobes in place of its SH (g*_0 Y_00 + sum_l g*_l
+    //                     sum_m Y_lm(axis_l) Y_lm(w')): what PRT's textures hold, before their storage.
+    // The CPU's light only (ReferenceLightGpu refuses all but curved); undefined where the surface frame is
+    // singular (the sphere's poles), which throws.
+    enum class LightMedium { curved, flat, flat_orthonormal, baked_sh, baked_sh_horizon, baked_lobes };
+    LightMedium light_medium = LightMedium::curved;
     // Called with the fraction of rows done, from the thread that called render(), after each batch.
     std::function<void(double)> progress;
 };
@@ -169,6 +203,7 @@ struct ReferenceMedium {
     bool empty = false;      // every density 0
     int top_empty_level = 0; // the levels from this one up hold no density
     DensityFilter density_filter = DensityFilter::bilinear;
+    ReferenceOptions::LightMedium light_medium = ReferenceOptions::LightMedium::curved;
     double step = 0.25;         // ReferenceOptions::light_step
     double depth_limit = 0.0;   // optical-depth cut -ln(min_transmittance) / extinction; inf for none
     double nominal_chord = 0.0; // a light march's first chord (world)
@@ -201,8 +236,19 @@ public:
     // min_transmittance. `on_skin`: p is on the skin, and a ray not above its tangent plane is blocked
     // (opaque) as the bake's level 0 assumes.
     double transmittance(glm::dvec3 p, glm::dvec3 w, bool on_skin = false) const;
-    // The light arriving at p: integral of L(w) T(p, w) dw over the lights and the environment (RGB).
+    // The light arriving at p: integral of L(w) T(p, w) dw over the lights and the environment (RGB), through
+    // options.light_medium.
     glm::dvec3 incident(glm::dvec3 p, bool on_skin = false) const;
+    // The light ray's transmittance through the flat slab (ReferenceOptions::LightMedium) from volume point q
+    // along volume direction d (any length): exp(-r integral rho dl) to the slab's top (or, below open, its
+    // bottom), 0 where it meets the skin z = 0 or falls below min_transmittance. `on_skin`: q is on the skin.
+    double flat_transmittance(glm::dvec3 q, glm::dvec3 d, bool on_skin = false) const;
+    // The bake's SH transfer T~ of the voxel holding volume point q along volume direction d (unit), and
+    // as the baked_sh_horizon medium takes it for a directional light (`light`).
+    double baked_transfer(glm::dvec3 q, glm::dvec3 d, bool light) const;
+    // The map from a world direction at p to the flat slab's volume direction, for options.light_medium flat
+    // or flat_orthonormal (the identity for curved). Throws pelt::Error where the surface frame is singular.
+    glm::dmat3 flat_frame(glm::dvec3 p) const;
     // One view ray o + t d (d unit), t in [t_min, t_max].
     RaySample trace(glm::dvec3 origin, glm::dvec3 direction, double t_min, double t_max) const;
     // The view ray's emission samples, appended to `samples`: what trace() returns, except that radiance
@@ -246,6 +292,10 @@ private:
     double transmittance_impl(glm::dvec3 p, glm::dvec3 w, bool on_skin, bool exact_plane) const;
     RaySample trace_shells(glm::dvec3 origin, glm::dvec3 direction, double t_min, double t_max,
                            std::vector<EmissionSample>& samples) const;
+    // The diagnostic's light samples for a shell (or the skin) at shell point s, volume point q, of `level`,
+    // adding `weight` in all (ReferenceOptions::shell_light_point).
+    void push_shell_light(const ShellPoint& s, glm::dvec3 q, uint32_t level, glm::dvec3 weight,
+                          std::vector<EmissionSample>& samples) const;
     // The four texels (indices within a level) and weights of the bilinear sample at volume point (x, y),
     // wrapping: the shells' sampling of the density and tint textures.
     struct Texels {
@@ -275,7 +325,9 @@ private:
     bool empty_ = false;      // every density 0
     int top_empty_level_ = 0; // the levels from this one up hold no density
     std::vector<float> density_;
-    std::vector<float> tint_;                // (value, hue) per voxel; empty: neutral
+    std::vector<float> tint_; // (value, hue) per voxel; empty: neutral
+    std::vector<float> sh_;   // the bake's SH transfer (baked_sh media) or lobes (baked_lobes)
+    uint32_t bands_ = 0;
     std::vector<glm::dvec3> env_directions_; // Fibonacci directions with non-zero radiance
     std::vector<glm::dvec3> env_radiance_;   // their radiance times 4 pi / N
     std::vector<glm::dvec3> light_directions_;
@@ -309,6 +361,10 @@ struct ImageComparison {
     double psnr_srgb8_silhouette = 0.0;
     double psnr_linear_silhouette = 0.0;
     size_t silhouette_pixels = 0;
+    // The covered pixels outside the band (the fur away from the silhouette, whose share of the covered
+    // pixels grows with the image size): their 8-bit PSNR; 0 without pixels.
+    double psnr_srgb8_interior = 0.0;
+    size_t interior_pixels = 0;
     double mean_linear = 0.0; // mean linear radiance of the covered pixels: image, reference
     double mean_linear_reference = 0.0;
     size_t covered_pixels = 0;
