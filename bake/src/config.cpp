@@ -334,7 +334,7 @@ void read_hair(const json& value, BakeConfig::Hair& hair) {
 void read_transfer(const json& value, BakeConfig::Transfer& transfer) {
     check_object(value, "transfer",
                  {"bands", "directions", "sampling", "seed", "extinction", "below", "min_transmittance",
-                  "max_distance", "skip_hidden"});
+                  "max_distance", "curvature", "skip_hidden"});
     if (const json* v = member(value, "bands")) {
         transfer.bands = read_u32(*v, "transfer.bands", 1, max_bands);
     }
@@ -361,6 +361,10 @@ void read_transfer(const json& value, BakeConfig::Transfer& transfer) {
     if (const json* v = member(value, "max_distance")) {
         transfer.max_distance = read_float(*v, "transfer.max_distance", "a number in (0, 1e6]",
                                            [](float x) { return x > 0.0f && x <= max_distance_limit; });
+    }
+    if (const json* v = member(value, "curvature")) {
+        transfer.curvature = read_float(*v, "transfer.curvature", "a number in [0, 1] (fur length / radius)",
+                                        [](float x) { return x >= 0.0f && x <= 1.0f; });
     }
     if (const json* v = member(value, "skip_hidden")) {
         if (!v->is_boolean()) {
@@ -710,6 +714,7 @@ nlohmann::json to_json(const BakeConfig& config) {
                          {"below", enum_name(transfer.below, below_names)},
                          {"min_transmittance", tidy(transfer.min_transmittance)},
                          {"max_distance", tidy(transfer.max_distance)},
+                         {"curvature", tidy(transfer.curvature)},
                          {"skip_hidden", transfer.skip_hidden},
                      })},
         {"zh", json::object({

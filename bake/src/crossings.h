@@ -36,7 +36,21 @@ std::vector<float> halo_density(const shader::TransferParams& params, std::span<
 // start level that goes farthest (it leaves through the top or the bottom from every level, reaches
 // max_distance, or takes max_steps steps).
 // `max_entries` is the limit (a test lowers it).
+//
+// With curvature k > 0 (BakeConfig::transfer.curvature, params.per_level = 1) the slab is bent over a sphere
+// of radius rho = height / k volume units (docs/bake.md "Curvature"), and a ray's cells depend on the level
+// it starts from: one list per direction and level, ranges[n * size_z + level], each ending where that
+// level's ray leaves through the top (count 0 where it meets the opaque skin; below open, where it leaves
+// through the bottom), reaches max_distance of volume path, or takes max_steps entries.
 CrossingLists build_crossings(const shader::TransferParams& params, std::span<const glm::vec3> directions,
-                              uint64_t max_entries = max_crossing_entries);
+                              uint64_t max_entries = max_crossing_entries, float curvature = 0.0f);
+
+// The curved shell space of a level's ray (exposed for tests): the volume point, relative to the start
+// voxel's centre at height z0 (volume units above the skin), of the straight ray from there along d
+// (unit, in the surface frame: x, y along the tile, z the normal) after a path t, over a sphere of radius
+// rho: the height |P| - rho of P = (0, 0, rho + z0) + t d, and the lateral offset rho * angle(P, P0)
+// along P's horizontal direction (the sphere's exponential map, as uv runs along a lat-long sphere's
+// equator and meridians).
+glm::dvec3 curved_shell_point(glm::dvec3 d, double z0, double rho, double t);
 
 } // namespace pelt::bake

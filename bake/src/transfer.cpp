@@ -47,8 +47,11 @@ shader::TransferParams make_params(const BakeConfig& config) {
                     std::to_string(shader_loop_budget) + " are supported (docs/bake.md \"Limits\")");
     }
     p.max_steps = uint32_t(steps);
-    // Directions per trace invocation: up to 32, as many as the loop budget allows.
-    p.batch = uint32_t(std::clamp<uint64_t>(shader_loop_budget / (steps + 1), 1, 32));
+    // Directions per trace invocation: up to 32, as many as the loop budget allows (a curved slab's
+    // invocation walks its TRANSFER_TRACE_VOXELS voxels' lists one after the other).
+    p.per_level = t.curvature > 0.0f ? 1u : 0u;
+    const uint64_t walks = p.per_level != 0u ? shader::TRANSFER_TRACE_VOXELS : 1u;
+    p.batch = uint32_t(std::clamp<uint64_t>(shader_loop_budget / (walks * steps + 1), 1, 32));
     return p;
 }
 
@@ -97,7 +100,8 @@ std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, st
     const std::vector<glm::vec3> directions = transfer_directions(config);
     const std::vector<float> basis = basis_table(directions, config.transfer.bands);
     shader::TransferParams params = make_params(config);
-    CrossingLists lists = build_crossings(params, directions);
+    CrossingLists lists =
+        build_crossings(params, directions, max_crossing_entries, config.transfer.curvature);
     if (lists.exits.empty()) {
         lists.exits.push_back(0); // a buffer cannot be empty; no range reads it
     }
@@ -197,7 +201,8 @@ std::vector<float> run_cpu(const BakeConfig& config, std::span<const float> dens
     const std::vector<glm::vec3> directions = transfer_directions(config);
     const std::vector<float> basis = basis_table(directions, config.transfer.bands);
     const shader::TransferParams params = make_params(config);
-    const CrossingLists lists = build_crossings(params, directions);
+    const CrossingLists lists =
+        build_crossings(params, directions, max_crossing_entries, config.transfer.curvature);
     const std::vector<float> halo = halo_density(params, density);
     const std::vector<uint32_t> visible = visible_voxels(config, density);
     const uint64_t traced = visible.size();
@@ -210,8 +215,9 @@ std::vector<float> run_cpu(const BakeConfig& config, std::span<const float> dens
         float c[shader::SH_MAX_COEFFS];
         std::fill(c, c + coeffs, 0.0f);
         for (uint32_t n = 0; n < params.direction_count; ++n) {
-            const float t = shader::transfer_walk(halo.data(), lists.crossings.data(), lists.exits.data(),
-                                                  params, lists.ranges[n], directions[n].z > 0.0f, index);
+            const float t = shader::transfer_walk(
+                halo.data(), lists.crossings.data(), lists.exits.data(), params,
+                lists.ranges[shader::transfer_range_index(params, n, index)], directions[n].z > 0.0f, index);
             if (t == 0.0f) {
                 continue;
             }

@@ -30,6 +30,11 @@ FurLayout default_fur_layout(const Mesh& mesh, float tile, float height) {
     return layout;
 }
 
+float default_curvature(const Mesh& mesh, float fur_length) {
+    const float k = fur_length * mean_curvature(mesh);
+    return std::isfinite(k) ? std::clamp(k, 0.0f, 1.0f) : 0.0f;
+}
+
 glm::vec2 fur_anisotropy(glm::vec2 uv_scale, glm::vec2 tiling, float fur_length, float tile, float height) {
     glm::vec2 anisotropy(1.0f);
     // Volume units per world unit: tile * tiling / uv_scale along u and v, height / fur_length along the

@@ -14,6 +14,7 @@
 #include <cmath>
 #include <cstring>
 #include <functional>
+#include <map>
 #include <numbers>
 #include <string>
 #include <unordered_map>
@@ -187,6 +188,68 @@ glm::vec2 uv_scale(const Mesh& mesh) {
         weight += area;
     }
     return weight > 0.0 ? glm::vec2(sum / weight) : glm::vec2(0.0f);
+}
+
+float mean_curvature(const Mesh& mesh) {
+    if (mesh.positions.empty()) {
+        return 0.0f;
+    }
+    // Weld: positions quantised to 1e-5 of the box's diagonal.
+    const Bounds bounds = mesh_bounds(mesh);
+    const double quantum = std::max(1e-30, 1e-5 * double(glm::length(bounds.max - bounds.min)));
+    std::map<std::array<int64_t, 3>, uint32_t> welded;
+    std::vector<uint32_t> id(mesh.positions.size());
+    for (size_t i = 0; i < mesh.positions.size(); ++i) {
+        const glm::dvec3 p = glm::dvec3(mesh.positions[i] - bounds.min) / quantum;
+        const std::array<int64_t, 3> key{int64_t(std::llround(p.x)), int64_t(std::llround(p.y)),
+                                         int64_t(std::llround(p.z))};
+        id[i] = welded.emplace(key, uint32_t(welded.size())).first->second;
+    }
+    // Each edge's faces: (face, the face's vertex opposite the edge).
+    struct Side {
+        glm::dvec3 normal;
+        glm::dvec3 opposite;
+    };
+    std::map<std::pair<uint32_t, uint32_t>, std::vector<Side>> edges;
+    double area = 0.0;
+    for (size_t t = 0; t + 2 < mesh.indices.size(); t += 3) {
+        const uint32_t v[3] = {mesh.indices[t], mesh.indices[t + 1], mesh.indices[t + 2]};
+        if (v[0] >= mesh.positions.size() || v[1] >= mesh.positions.size() || v[2] >= mesh.positions.size()) {
+            continue;
+        }
+        const glm::dvec3 p[3] = {glm::dvec3(mesh.positions[v[0]]), glm::dvec3(mesh.positions[v[1]]),
+                                 glm::dvec3(mesh.positions[v[2]])};
+        const glm::dvec3 cross = glm::cross(p[1] - p[0], p[2] - p[0]);
+        const double twice_area = glm::length(cross);
+        if (!(twice_area > 0.0)) {
+            continue;
+        }
+        area += 0.5 * twice_area;
+        for (int e = 0; e < 3; ++e) {
+            const uint32_t a = id[v[e]];
+            const uint32_t b = id[v[(e + 1) % 3]];
+            if (a != b) {
+                edges[{std::min(a, b), std::max(a, b)}].push_back({cross / twice_area, p[(e + 2) % 3]});
+            }
+        }
+    }
+    std::vector<glm::dvec3> welded_position(welded.size());
+    for (size_t i = 0; i < mesh.positions.size(); ++i) {
+        welded_position[id[i]] = glm::dvec3(mesh.positions[i]);
+    }
+    double integral = 0.0; // of H over the area
+    for (const auto& [edge, sides] : edges) {
+        if (sides.size() != 2) {
+            continue;
+        }
+        const glm::dvec3 a = welded_position[edge.first];
+        const double length = glm::length(welded_position[edge.second] - a);
+        const double cosine = std::clamp(glm::dot(sides[0].normal, sides[1].normal), -1.0, 1.0);
+        // Convex where the second face's far vertex lies behind the first face's plane.
+        const double sign = glm::dot(sides[0].normal, sides[1].opposite - a) < 0.0 ? 1.0 : -1.0;
+        integral += 0.5 * length * sign * std::acos(cosine);
+    }
+    return area > 0.0 ? float(integral / area) : 0.0f;
 }
 
 // ---------------------------------------------------------------------------------------------------------

@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <functional>
 #include <iostream>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -110,7 +111,7 @@ std::string light_part_rows(const MeshAccuracyOptions& options, const std::strin
         nullptr);
     rows += table_row(name, "diagnostic, PRT's light points (voxel centres, flat)", "shell diagnostic",
                       engine::to_rgba16f(all), diagnostic, all_ms);
-    rows += table_row(name, "PRT default", "diagnostic, PRT's light points", prt, all, 0.0);
+    rows += table_row(name, "PRT, flat bake", "diagnostic, PRT's light points", prt, all, 0.0);
     // The bake's SH transfer at the same points: the SH truncation's share, with the directional lights
     // through the SH and with their horizon.
     const auto baked = [&](Options::LightMedium medium) {
@@ -137,7 +138,7 @@ std::string light_part_rows(const MeshAccuracyOptions& options, const std::strin
         nullptr);
     rows += table_row(name, "diagnostic, baked ZH lobes at voxel centres", "diagnostic, baked SH",
                       engine::to_rgba16f(lobes), sh, lobes_ms);
-    rows += table_row(name, "PRT default", "diagnostic, baked ZH lobes", prt, lobes, 0.0);
+    rows += table_row(name, "PRT, flat bake", "diagnostic, baked ZH lobes", prt, lobes, 0.0);
     return rows;
 }
 
@@ -207,6 +208,20 @@ bake::BakeResult curved_transfer_bake(const engine::ReferenceScene& scene, const
     return curved;
 }
 
+// The default bake's config bent to `curvature` (transfer.curvature), baked on the device (timed, stderr).
+bake::BakeResult bent_bake(const gpu::Context& ctx, const bake::BakeResult& flat, float curvature,
+                           const std::string& name) {
+    bake::BakeConfig config = flat.config;
+    config.transfer.curvature = curvature;
+    bake::BakeOptions bake_options;
+    bake_options.context = &ctx;
+    const auto start = std::chrono::steady_clock::now();
+    bake::BakeResult bent = bake::bake(config, bake_options);
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    std::cerr << name << ": baked with transfer.curvature " << curvature << " in " << seconds << " s\n";
+    return bent;
+}
+
 // One mesh: its reference and (plane, sphere) shell diagnostic, cached; its PRT image; their comparisons
 // as table rows; the images.
 std::string measure_mesh(const gpu::Context& ctx, const MeshAccuracyOptions& options, const std::string& name,
@@ -239,10 +254,32 @@ std::string measure_mesh(const gpu::Context& ctx, const MeshAccuracyOptions& opt
     frame.lighting = engine::default_lighting(fur.bands());
     frame.fur_length = layout.fur_length;
     frame.tiling = layout.tiling;
-    const std::vector<std::byte> prt =
-        engine::render_to_image(ctx, renderer, target, mesh_gpu, fur, frame, background);
-    const std::string prt_name = "PRT default";
-    std::string rows = table_row(name, prt_name, "reference", prt, reference, reference_ms);
+    // `pelt render`'s default fur for this mesh: the default config bent to its mean curvature
+    // (engine::default_curvature, docs/bake.md "Curvature"; the plane's is flat), the flat bake (the
+    // paper's) beside it; on the torus also the tube's curvature L / r instead of the mean L / (2 r).
+    const float curvature = engine::default_curvature(mesh, layout.fur_length);
+    const std::optional<engine::FurAsset> bent_fur =
+        curvature > 0.0f
+            ? std::optional<engine::FurAsset>(std::in_place, ctx, bent_bake(ctx, bake, curvature, name))
+            : std::nullopt;
+    const std::vector<std::byte> prt = engine::render_to_image(ctx, renderer, target, mesh_gpu,
+                                                               bent_fur ? *bent_fur : fur, frame, background);
+    std::string rows = table_row(name, "PRT default (transfer.curvature " + number(curvature, 4) + ")",
+                                 "reference", prt, reference, reference_ms);
+    const std::vector<std::byte> flat_prt =
+        bent_fur ? engine::render_to_image(ctx, renderer, target, mesh_gpu, fur, frame, background) : prt;
+    if (bent_fur) {
+        rows +=
+            table_row(name, "PRT, flat bake (transfer.curvature 0)", "reference", flat_prt, reference, 0.0);
+    }
+    if (name == "torus") {
+        const float tube = layout.fur_length / engine::reference_surface(name).minor_radius;
+        const engine::FurAsset tube_fur(ctx, bent_bake(ctx, bake, tube, name));
+        rows +=
+            table_row(name, "PRT, transfer.curvature L / r = " + number(tube, 4), "reference",
+                      engine::render_to_image(ctx, renderer, target, mesh_gpu, tube_fur, frame, background),
+                      reference, 0.0);
+    }
     if (name == "sphere" && options.curved_transfer) {
         const auto start = std::chrono::steady_clock::now();
         const bake::BakeResult curved = curved_transfer_bake(scene, bake);
@@ -266,9 +303,9 @@ std::string measure_mesh(const gpu::Context& ctx, const MeshAccuracyOptions& opt
                              &diagnostic_ms, light_device);
         rows += table_row(name, "shell diagnostic", "reference", engine::to_rgba16f(diagnostic), reference,
                           diagnostic_ms);
-        rows += table_row(name, prt_name, "shell diagnostic", prt, diagnostic, 0.0);
-        rows +=
-            light_part_rows(options, name, scene, bake, diagnostic_options, diagnostic, prt, light_device);
+        rows += table_row(name, "PRT, flat bake", "shell diagnostic", flat_prt, diagnostic, 0.0);
+        rows += light_part_rows(options, name, scene, bake, diagnostic_options, diagnostic, flat_prt,
+                                light_device);
     }
 
     if (!options.images.empty()) {

@@ -9,6 +9,8 @@
 
 #include "commands.h"
 #include "pelt/bake/bake_file.h"
+#include "pelt/bake/config.h"
+#include "pelt/engine/fur_layout.h"
 #include "pelt/engine/model.h"
 
 namespace pelt::cli {
@@ -30,6 +32,14 @@ std::string summarize_model(const std::filesystem::path& path) {
     }
     for (const engine::Texture& t : mesh.textures) {
         out << "  texture '" << t.name << "' " << t.width << "x" << t.height << "\n";
+    }
+    // What `pelt render` bakes for it without --fur (docs/bake.md "Curvature").
+    if (!mesh.indices.empty()) {
+        const bake::BakeConfig config = bake::default_config();
+        const engine::FurLayout layout =
+            engine::default_fur_layout(mesh, config.volume.tile, config.volume.height);
+        out << "  fur length " << layout.fur_length << ", mean curvature " << engine::mean_curvature(mesh)
+            << ", default transfer.curvature " << engine::default_curvature(mesh, layout.fur_length) << "\n";
     }
     out << "  animations " << model.animations.size() << "\n";
     out << std::fixed << std::setprecision(3);

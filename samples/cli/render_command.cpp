@@ -328,8 +328,12 @@ std::optional<bake::BakeCache> open_default_cache(bool use_cache) {
     return cache;
 }
 
-bake::BakeResult default_fur(const gpu::Context& ctx, bool use_cache, std::string& cache_state) {
-    const bake::BakeConfig config = bake::default_config();
+// The default config bent to `curvature` (transfer.curvature: engine::default_curvature of the mesh and
+// the fur length it is drawn with, docs/bake.md "Curvature").
+bake::BakeResult default_fur(const gpu::Context& ctx, bool use_cache, float curvature,
+                             std::string& cache_state) {
+    bake::BakeConfig config = bake::default_config();
+    config.transfer.curvature = curvature;
     std::optional<bake::BakeCache> cache = open_default_cache(use_cache);
     const std::string key = bake::bake_key(config, bake::Backend::gpu);
     if (cache) {
@@ -537,7 +541,7 @@ nlohmann::json counts_json(const std::optional<gpu::PassCounts>& counts) {
 }
 
 void print_render_timings(const gpu::Context& ctx, const RenderCommand& c, const engine::Frame& frame,
-                          const FrameTimes& times, const std::string& fur_cache) {
+                          const FrameTimes& times, const std::string& fur_cache, float fur_curvature) {
     nlohmann::json j;
     j["device"] = ctx.device_name();
     j["frame_ms"] = median(times.frame_ms);
@@ -549,6 +553,7 @@ void print_render_timings(const gpu::Context& ctx, const RenderCommand& c, const
     j["passes"]["shells"]["counts"] = frame.shells > 0 ? counts_json(times.shell_counts) : nullptr;
     j["frames"] = c.frames;
     j["first_frame_ms"] = times.first_frame_ms;
+    j["fur_curvature"] = fur_curvature;
     j["size"] = {c.size.width, c.size.height};
     j["shells"] = frame.shells;
     j["max_shells"] = c.shells;
@@ -611,12 +616,21 @@ int render_prt(const gpu::Context& ctx, const RenderCommand& c, const Scene& s, 
     }
     write_image(c.output, c.size.width, c.size.height, texels);
     if (c.timings) {
-        print_render_timings(ctx, c, frame, times, fur_cache);
+        print_render_timings(ctx, c, frame, times, fur_cache, bake.config.transfer.curvature);
     }
     return samples::exit_success;
 }
 
 } // namespace
+
+// The default fur's transfer.curvature: the mesh's mean curvature times the fur length it is drawn with
+// (--fur-length, or the default layout's for the default config's volume).
+float default_fur_curvature(const RenderCommand& c, const Scene& s) {
+    const bake::BakeConfig config = bake::default_config();
+    const engine::FurLayout layout =
+        engine::default_fur_layout(s.mesh, config.volume.tile, config.volume.height);
+    return engine::default_curvature(s.mesh, c.fur_length.value_or(layout.fur_length));
+}
 
 int run_render(const std::vector<std::string>& args) {
     const std::optional<RenderCommand> c = parse_render(args);
@@ -630,7 +644,8 @@ int run_render(const std::vector<std::string>& args) {
     const std::unique_ptr<gpu::Context> ctx = device ? create_context(c->validate, c->device) : nullptr;
     std::string fur_cache; // "hit" or "miss" when the default fur went through the bake cache
     const bake::BakeResult bake =
-        c->fur.empty() ? default_fur(*ctx, !c->no_cache, fur_cache) : bake::read_bake_file(c->fur);
+        c->fur.empty() ? default_fur(*ctx, !c->no_cache, default_fur_curvature(*c, scene), fur_cache)
+                       : bake::read_bake_file(c->fur);
     if (!reference) {
         return render_prt(*ctx, *c, scene, bake, fur_cache);
     }

@@ -61,6 +61,21 @@ void main() {
     const uint first = gl_GlobalInvocationID.y * p.batch;
     const uint last = min(first + p.batch, p.direction_count);
     for (uint n = first; n < last; ++n) {
+        if (p.per_level != 0u) {
+            // A curved slab: each voxel walks its own level's list (transfer_walk, one voxel at a time).
+            [[unroll]] for (uint q = 0u; q < TRANSFER_TRACE_VOXELS; ++q) {
+                const CrossingRange r = crossing_ranges[transfer_range_index(p, n, voxel[q])];
+                float optical = 0.0;
+                for (uint e = 0u; e < r.count; ++e) {
+                    const Crossing c = TRANSFER_CROSSING(r.begin + e);
+                    optical += TRANSFER_DENSITY(uint(start[q] + c.offset)) * c.path;
+                }
+                if (first_local + q < p.voxel_count) {
+                    transmittance[n * p.voxel_count + first_local + q] = transfer_walk_result(p, r, optical);
+                }
+            }
+            continue;
+        }
         const CrossingRange r = crossing_ranges[n];
         const bool upward = directions[n].z > 0.0;
         uint count[TRANSFER_TRACE_VOXELS];

@@ -14,7 +14,7 @@ PELT_CONST int BAKE_SPEC_SIZE_Z = 3;
 PELT_CONST int BAKE_SPEC_BAND = 4; // zh_fit.comp: the one band l >= 1 a pipeline fits
 
 PELT_CONST uint VOXELIZE_GROUP_SIZE = 64;
-PELT_CONST uint TRANSFER_GROUP_SIZE = 64; // both transfer kernels: 64 invocations
+PELT_CONST uint TRANSFER_GROUP_SIZE = 64;    // both transfer kernels: 64 invocations
 PELT_CONST uint TRANSFER_TRACE_VOXELS = 4;   // voxels per transfer_trace.comp invocation
 PELT_CONST uint TRANSFER_PROJECT_VOXELS = 4; // voxels per transfer_project.comp invocation
 PELT_CONST uint ZH_FIT_GROUP_SIZE = 64;
@@ -67,7 +67,9 @@ struct TransferParams {
     float weight;   // 4 pi / N, the quadrature weight
     uint max_steps; // voxel steps after which a ray stops (transfer_max_steps: never reached first)
     uint batch;     // directions traced by one invocation of transfer_trace.comp
-    uint pad0;
+    // 0: one crossing list per direction (the flat slab); 1: one per direction and level (the slab bent by
+    // transfer.curvature, whose rays depend on the level they start from; transfer_range_index).
+    uint per_level;
 };
 
 // Crossing lists (docs/bake.md "Crossing lists"). Seen from a voxel centre, the cells a ray of direction

@@ -96,6 +96,12 @@ PELT_FN float transfer_transmittance(PELT_BUFFER_ARG(float, density) TransferPar
 // blocked: the answer is the same (the optical depth only grows), and on lavapipe and on the CPU the
 // test in the loop cost more than the steps it saved (docs/bake.md "Crossing lists"). Its pieces:
 
+// Which crossing range voxel `index` walks for direction n: the direction's, or with per-level lists
+// (a curved slab) the direction's at the voxel's level.
+PELT_FN uint transfer_range_index(TransferParams p, uint n, uint index) {
+    return p.per_level != 0u ? n * p.size_z + index / (p.size_x * p.size_y) : n;
+}
+
 // The halo-volume index of voxel `index`'s cell, where its walk starts.
 PELT_FN int transfer_walk_start(TransferParams p, uint index) {
     const uint level = p.size_x * p.size_y;

@@ -195,8 +195,12 @@ protected:
                          {"-o", output}}));
     }
 
-    fs::path entry() const {
-        return dir_ / "cache" / (pelt::bake::bake_key(pelt::bake::default_config(), Backend::gpu) + ".exr");
+    // The default config bent as `pelt render` bakes it for the torus (docs/bake.md "Curvature"), with the
+    // curvature its --timings reported.
+    fs::path entry(float curvature) const {
+        pelt::bake::BakeConfig config = pelt::bake::default_config();
+        config.transfer.curvature = curvature;
+        return dir_ / "cache" / (pelt::bake::bake_key(config, Backend::gpu) + ".exr");
     }
 };
 
@@ -206,14 +210,17 @@ TEST_F(RenderCacheCli, TheDefaultFurIsBakedOnceAndReused) {
     ASSERT_EQ(miss.status, 0) << miss.err;
     EXPECT_EQ(miss.err, "");
     EXPECT_EQ(timings_of(miss).value("cache", ""), "miss") << miss.out;
-    ASSERT_TRUE(fs::is_regular_file(entry()));
-    const auto written = fs::last_write_time(entry());
+    // The fur length (5% of the bounding sphere's radius, 0.101) over twice the tube's radius 0.4.
+    const float curvature = timings_of(miss).value("fur_curvature", -1.0f);
+    EXPECT_NEAR(curvature, 0.1264f, 0.002f) << miss.out;
+    ASSERT_TRUE(fs::is_regular_file(entry(curvature)));
+    const auto written = fs::last_write_time(entry(curvature));
 
     const Outcome hit = render("second.png");
     ASSERT_EQ(hit.status, 0) << hit.err;
     EXPECT_EQ(hit.err, "");
     EXPECT_EQ(timings_of(hit).value("cache", ""), "hit") << hit.out;
-    EXPECT_EQ(fs::last_write_time(entry()), written);
+    EXPECT_EQ(fs::last_write_time(entry(curvature)), written);
     // The cached fur holds the bake's exact values, so the image is the same.
     EXPECT_EQ(read_text(dir_ / "second.png"), read_text(dir_ / "first.png"));
 

@@ -48,6 +48,10 @@ TEST_F(CharacterCli, InfoListsTheAnimationsWithTheirDurations) {
     EXPECT_TRUE(contains(run.out, "animations 3")) << run.out;
     EXPECT_TRUE(contains(run.out, "0 'Bend': 1.000 s (0.000 .. 1.000)")) << run.out;
     EXPECT_TRUE(contains(run.out, "2 'Sway': 1.000 s")) << run.out;
+    // What `pelt render` would bake for it (docs/bake.md "Curvature"): a tube is convex on average.
+    EXPECT_TRUE(contains(run.out, "mean curvature ")) << run.out;
+    EXPECT_TRUE(contains(run.out, "default transfer.curvature 0.")) << run.out;
+    EXPECT_FALSE(contains(run.out, "default transfer.curvature 0\n")) << run.out;
 }
 
 TEST_F(CharacterCli, AnimationTimeChangesThePoseAndLoopsByDefault) {

@@ -89,6 +89,12 @@ TEST_F(StagesTest, DefaultConfigAgrees) {
     compare_backends(bake::default_config(), "default");
 }
 
+TEST_F(StagesTest, CurvedDefaultConfigAgrees) {
+    BakeConfig config = bake::default_config();
+    config.transfer.curvature = 0.0866f; // the built-in sphere's fur length over its radius
+    compare_backends(config, "default, curvature 0.0866");
+}
+
 TEST_F(StagesTest, RandomSmallConfigsAgree) {
     std::mt19937 rng(20261213);
     const std::array<std::array<uint32_t, 3>, 5> sizes{
@@ -119,6 +125,9 @@ TEST_F(StagesTest, RandomSmallConfigsAgree) {
         config.transfer.below = rng() % 2 ? bake::Below::open : bake::Below::opaque;
         config.transfer.min_transmittance = rng() % 2 ? 0.0f : 1e-3f;
         config.transfer.max_distance = std::uniform_real_distribution<float>(1.0f, 10.0f)(rng);
+        // Every other config bends the slab (per-level crossing lists, docs/bake.md "Curvature").
+        config.transfer.curvature =
+            c % 2 == 1 ? std::uniform_real_distribution<float>(0.02f, 1.0f)(rng) : 0.0f;
         config.zh.mode = rng() % 2 ? bake::ZhMode::paper : bake::ZhMode::refined;
         config.zh.candidates = 1 + rng() % 400;
         compare_backends(config, "random config " + std::to_string(c) + ": " + bake::to_json(config).dump());
@@ -154,6 +163,9 @@ TEST_F(LoopBudgetTest, LargestSettingsAgree) {
     config.zh.mode = bake::ZhMode::refined;
     config.transfer.directions = 4096;
     compare_backends(config, "loop budget, refined");
+    // Bent (a curvature of 0.02: rho = 50 heights), each invocation walking its four voxels' lists.
+    config.transfer.curvature = 0.02f;
+    compare_backends(config, "loop budget, curved");
 }
 
 TEST(LoopBudget, ConfigRejectsTooLongRays) {

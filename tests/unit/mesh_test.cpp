@@ -1,6 +1,7 @@
 // Tests of the meshes (engine/src/mesh.cpp, docs/meshes.md): the built-ins' frames against their
 // parameterisations (evaluated here independently, by finite differences), generated normals and
 // tangents against the analytic ones, the shipped glTF models, and the loader's errors.
+#include "pelt/engine/fur_layout.h"
 #include "pelt/engine/mesh.h"
 #include "pelt/engine/model.h"
 
@@ -14,6 +15,7 @@
 #include <functional>
 #include <string>
 #include <unistd.h>
+#include <utility>
 
 #include "pelt/core/error.h"
 #include "support/scratch_dir.h"
@@ -148,6 +150,36 @@ TEST(MeshBuiltins, TorusNormalsAreAnalyticAndFramesFollowUv) {
     }
     EXPECT_EQ(u_max, 1.0f);
     EXPECT_EQ(v_max, 1.0f);
+}
+
+// mean_curvature: the sphere's 1 / R and the torus's 1 / (2 r) on the built-in tessellations (their seams
+// welded), 0 on the plane, a cube's pi / (2 a) (each edge a quarter turn: the integral of H is 3 pi a over
+// 6 a^2), negative with the winding turned over; and default_curvature's range.
+TEST(MeshCurvature, MeanCurvatureOfKnownShapes) {
+    using pelt::engine::mean_curvature;
+    EXPECT_NEAR(mean_curvature(pelt::engine::make_sphere(1.0f)), 1.0f, 0.01f);
+    EXPECT_NEAR(mean_curvature(pelt::engine::make_sphere(2.0f)), 0.5f, 0.005f);
+    EXPECT_NEAR(mean_curvature(pelt::engine::make_torus(1.0f, 0.4f)), 1.0f / 0.8f, 0.0125f);
+    EXPECT_EQ(mean_curvature(pelt::engine::make_plane()), 0.0f);
+    Mesh cube;
+    const float a = 2.0f;
+    for (int i = 0; i < 8; ++i) {
+        cube.positions.emplace_back(a * float(i & 1), a * float((i >> 1) & 1), a * float((i >> 2) & 1));
+    }
+    // Counter-clockwise seen from outside.
+    cube.indices = {0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4,
+                    2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6, 1, 3, 5, 3, 7, 5};
+    const float pi = 3.14159265f;
+    EXPECT_NEAR(mean_curvature(cube), pi / (2.0f * a), 1e-5f);
+    Mesh inside_out = cube;
+    for (size_t t = 0; t < inside_out.indices.size(); t += 3) {
+        std::swap(inside_out.indices[t + 1], inside_out.indices[t + 2]);
+    }
+    EXPECT_NEAR(mean_curvature(inside_out), -pi / (2.0f * a), 1e-5f);
+    EXPECT_EQ(pelt::engine::default_curvature(inside_out, 0.1f), 0.0f); // concave: the flat slab
+    EXPECT_NEAR(pelt::engine::default_curvature(pelt::engine::make_sphere(1.0f), 0.0866f), 0.0866f, 0.001f);
+    EXPECT_EQ(pelt::engine::default_curvature(pelt::engine::make_sphere(0.01f), 0.5f), 1.0f);
+    EXPECT_EQ(mean_curvature(Mesh{}), 0.0f);
 }
 
 TEST(MeshBuiltins, BuiltinNamesAndArguments) {

@@ -68,7 +68,11 @@ struct BakeConfig {
         Below below = Below::opaque;
         float min_transmittance = 1.0e-4f; // 0 disables the early stop
         float max_distance = 8.0f;         // path length cap, tile units
-        bool skip_hidden = true;           // no transfer for voxels no shell fetch sees (visibility.h)
+        // The surface the fur grows on, as its curvature times the fur's length, L / R: 0 bakes the paper's
+        // flat slab; k in (0, 1] bends the slab over a sphere of radius L / k (convex), each level's rays
+        // following the curved shell space (docs/bake.md "Curvature").
+        float curvature = 0.0f;
+        bool skip_hidden = true; // no transfer for voxels no shell fetch sees (visibility.h)
     } transfer;
     struct Zh {
         ZhMode mode = ZhMode::refined;

@@ -24,6 +24,12 @@ struct FurLayout {
 // tile or height.
 FurLayout default_fur_layout(const Mesh& mesh, float tile, float height);
 
+// The bake's transfer.curvature for fur `fur_length` long on `mesh` (docs/bake.md "Curvature"):
+// fur_length times the mesh's mean curvature (mean_curvature), the convex bend of a sphere of the mesh's
+// mean radius of curvature; 0 (the flat slab) for a mesh that is flat or concave on average, and at most 1
+// (fur as long as the radius), the range transfer.curvature takes.
+float default_curvature(const Mesh& mesh, float fur_length);
+
 // ShellPush::anisotropy: the fur volume's rate of volume units per world unit along u and v (tile * tiling
 // / uv_scale) over the rate along the normal (height / fur_length); 1 along a direction with uv_scale 0 or
 // a non-finite rate. A mesh's uv_scale is a mean (a sphere's u shrinks towards its poles), so the ratio is

@@ -98,6 +98,14 @@ Mesh load_gltf(const std::filesystem::path& path);
 // non-degenerate uv map). Used to tile the fur in square world-space tiles (default_fur_layout).
 glm::vec2 uv_scale(const Mesh& mesh);
 
+// The mean curvature H = (k1 + k2) / 2 averaged over the mesh's area (1 / R on a sphere, 1 / (2 r) on a
+// torus of tube radius r; positive where convex, as seen from the side the normals point to): the
+// discrete integral of H, half the sum over interior edges of length times signed dihedral angle (the
+// angle between the two faces' normals, positive where the edge is convex), over the total area. Vertices
+// within 1e-5 of the bounding box's diagonal of each other count as one (uv seams duplicate them); boundary
+// and non-manifold edges add nothing. 0 for a mesh without triangles (docs/meshes.md "Curvature").
+float mean_curvature(const Mesh& mesh);
+
 // Smooth area-weighted vertex normals from positions and indices; vertices at bitwise equal positions
 // share one normal, so shells extruded along it do not crack at the edges of unindexed meshes.
 void generate_normals(Mesh& mesh);
