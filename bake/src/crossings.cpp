@@ -125,8 +125,9 @@ void add_curved(const shader::TransferParams& p, glm::vec3 direction, uint32_t l
         return;
     }
     const double t_end = hits_skin ? t_skin : t_top;
-    // Chords of at most an eighth of the smallest cell in volume space: the curve's sagitta over one is
-    // below 1e-5 of a cell for any rho >= height (curvature <= 1).
+    // Chords of at most an eighth of the smallest cell in volume space: the curve's sagitta over one, about
+    // chord^2 / (8 rho), is cell / (512 rho) of a cell (1.1e-5 at the sphere's curvature 0.087 on the
+    // default volume, 1.2e-4 at curvature 1).
     const double chord = 0.125 * std::min({cell.x, cell.y, cell.z});
     const glm::dvec3 start(0.5 * cell.x, 0.5 * cell.y, 0.0);
     const int size_x = int(p.size_x);
