@@ -139,6 +139,24 @@ std::string light_part_rows(const MeshAccuracyOptions& options, const std::strin
     rows += table_row(name, "diagnostic, baked ZH lobes at voxel centres", "diagnostic, baked SH",
                       engine::to_rgba16f(lobes), sh, lobes_ms);
     rows += table_row(name, "PRT, flat bake", "diagnostic, baked ZH lobes", prt, lobes, 0.0);
+    // The truncation again with the whole diagnostic on nearest density, the medium the bake's traversal
+    // reads: what of the baked SH's error is the bilinear medium the bake does not see.
+    const auto nearest = [&](const std::string& label, Options::LightMedium medium) {
+        return variant(
+            label,
+            [medium](Options& o) {
+                o.density = engine::DensityFilter::nearest;
+                o.shell_light_point = Options::ShellLightPoint::voxel_centres;
+                o.light_medium = medium;
+            },
+            nullptr);
+    };
+    const auto [exact_nearest, exact_nearest_ms] =
+        nearest("PRT's light points, nearest", Options::LightMedium::flat);
+    const auto [sh_nearest, sh_nearest_ms] = nearest("baked SH, nearest", Options::LightMedium::baked_sh);
+    rows += table_row(name, "diagnostic, baked SH at voxel centres, nearest density",
+                      "diagnostic, PRT's light points, nearest density", engine::to_rgba16f(sh_nearest),
+                      exact_nearest, sh_nearest_ms);
     return rows;
 }
 
