@@ -10,6 +10,7 @@
 #include <glm/glm.hpp>
 
 #include "pelt/core/error.h"
+#include "pelt/core/parallel.h"
 
 namespace pelt::bake {
 namespace {
@@ -211,21 +212,48 @@ CrossingLists build_crossings(const shader::TransferParams& params, std::span<co
     }
     CrossingLists lists;
     lists.ranges.reserve(directions.size() * (curvature > 0.0f ? params.size_z : 1u));
-    for (const glm::vec3& d : directions) {
-        if (curvature > 0.0f) {
-            for (uint32_t level = 0; level < params.size_z; ++level) {
-                add_curved(params, d, level, double(params.height) / double(curvature), lists);
+    const auto too_many = [&] {
+        return Error("transfer: the crossing lists of transfer.directions " +
+                     std::to_string(directions.size()) + " with transfer.max_distance " +
+                     std::to_string(params.max_distance) + " need more than " + std::to_string(max_entries) +
+                     " entries (" + std::to_string(max_entries * sizeof(shader::Crossing) >> 20) +
+                     " MiB); lower either (docs/bake.md \"Limits\")");
+    };
+    if (curvature > 0.0f) {
+        // Z lists per direction: built in parallel, a block of directions at a time (each into its own
+        // lists, appended in order, so the result does not depend on the threads and the memory check
+        // comes after each block).
+        const double rho = double(params.height) / double(curvature);
+        constexpr size_t block = 64;
+        for (size_t first = 0; first < directions.size(); first += block) {
+            const size_t count = std::min(block, directions.size() - first);
+            std::vector<CrossingLists> parts(count);
+            pelt::parallel_for(count, 1, [&](size_t begin, size_t end) {
+                for (size_t i = begin; i < end; ++i) {
+                    for (uint32_t level = 0; level < params.size_z; ++level) {
+                        add_curved(params, directions[first + i], level, rho, parts[i]);
+                    }
+                }
+            });
+            for (const CrossingLists& part : parts) {
+                const uint32_t base = uint32_t(lists.crossings.size());
+                for (shader::CrossingRange range : part.ranges) {
+                    range.begin += base;
+                    range.exit_begin = uint32_t(lists.exits.size());
+                    lists.ranges.push_back(range);
+                }
+                lists.crossings.insert(lists.crossings.end(), part.crossings.begin(), part.crossings.end());
             }
-        } else {
-            add_direction(params, d, lists);
+            if (lists.crossings.size() > max_entries) {
+                throw too_many();
+            }
         }
+        return lists;
+    }
+    for (const glm::vec3& d : directions) {
+        add_direction(params, d, lists);
         if (lists.crossings.size() > max_entries) {
-            throw Error("transfer: the crossing lists of transfer.directions " +
-                        std::to_string(directions.size()) + " with transfer.max_distance " +
-                        std::to_string(params.max_distance) + " need more than " +
-                        std::to_string(max_entries) + " entries (" +
-                        std::to_string(max_entries * sizeof(shader::Crossing) >> 20) +
-                        " MiB); lower either (docs/bake.md \"Limits\")");
+            throw too_many();
         }
     }
     return lists;

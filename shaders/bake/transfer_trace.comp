@@ -1,7 +1,8 @@
 #version 460
 // SH transfer, pass 1: transmittances, one invocation per (TRANSFER_TRACE_VOXELS voxels, batch of `batch`
 // directions); the lanes of a workgroup are consecutive voxels of the chunk walking the same direction's
-// crossing list (bake_interface.h), and each invocation fetches an entry once for its four voxels (on
+// crossing list (bake_interface.h; on a curved slab the list of the voxels' level, and four voxels on two
+// levels walk theirs one after the other), and each invocation fetches an entry once for its four voxels (on
 // lavapipe every texel fetch is a call, and the entry fetch was half the cost of a step). The walk's
 // pieces are common/transfer.h, shared with transfer::run_cpu's one-voxel transfer_walk. The batch amortises the per-invocation
 // cost (on lavapipe about as much as a short ray) and is sized so that batch x max_steps stays inside the
@@ -61,10 +62,20 @@ void main() {
     const uint first = gl_GlobalInvocationID.y * p.batch;
     const uint last = min(first + p.batch, p.direction_count);
     for (uint n = first; n < last; ++n) {
-        if (p.per_level != 0u) {
-            // A curved slab: each voxel walks its own level's list (transfer_walk, one voxel at a time).
+        // The voxels' lists: the direction's (flat slab), or each voxel's level's (curved), usually one
+        // list for all four (a level holds size_x * size_y consecutive voxels).
+        uint list[TRANSFER_TRACE_VOXELS];
+        [[unroll]] for (uint q = 0u; q < TRANSFER_TRACE_VOXELS; ++q) {
+            list[q] = transfer_range_index(p, n, voxel[q]);
+        }
+        bool one_list = true;
+        [[unroll]] for (uint q = 1u; q < TRANSFER_TRACE_VOXELS; ++q) {
+            one_list = one_list && list[q] == list[0];
+        }
+        if (!one_list) {
+            // Voxels on two levels of a curved slab: each walks its own list (transfer_walk, one at a time).
             [[unroll]] for (uint q = 0u; q < TRANSFER_TRACE_VOXELS; ++q) {
-                const CrossingRange r = crossing_ranges[transfer_range_index(p, n, voxel[q])];
+                const CrossingRange r = crossing_ranges[list[q]];
                 float optical = 0.0;
                 for (uint e = 0u; e < r.count; ++e) {
                     const Crossing c = TRANSFER_CROSSING(r.begin + e);
@@ -76,7 +87,7 @@ void main() {
             }
             continue;
         }
-        const CrossingRange r = crossing_ranges[n];
+        const CrossingRange r = crossing_ranges[list[0]];
         const bool upward = directions[n].z > 0.0;
         uint count[TRANSFER_TRACE_VOXELS];
         uint longest = 0u;
