@@ -105,8 +105,9 @@ ReferenceLightGpu::ReferenceLightGpu(const gpu::Context& ctx, const ReferenceRen
                            gpu::Specialization{}, "reference light") {
     const ReferenceMedium m = renderer.medium();
     if (m.light_medium != ReferenceOptions::LightMedium::curved) {
-        throw Error("reference (GPU): the light pass integrates the curved medium only; the flat light media "
-                    "are the CPU's (ReferenceOptions::light_medium)");
+        throw Error(
+            "reference (GPU): the light pass integrates the curved medium only; the diagnostic's flat "
+            "and baked light media are the CPU's (ReferenceOptions::light_medium)");
     }
     const std::vector<shader::ReferenceLightParams> params = {make_params(m)};
     const std::vector<glm::vec4> sources = make_sources(m);

@@ -98,12 +98,10 @@ struct ReferenceOptions {
     ShellOpacity shell_opacity = ShellOpacity::coverage;
     // Where the diagnostic takes each shell's exact light, to measure the parts of PRT's SH lighting one by
     // one (docs/accuracy.md "The SH lighting's parts"):
-    enum class ShellLightPoint {
-        shell,         // the shell point, raised to its level's voxel-centre height (the default)
-        voxel_centres, // bilinear between the four voxel centres of its level around it, the weights of a
-                       // texture fetch with texel centres at (i + 1/2) cells: as PRT interpolates the
-                       // transfer
-    };
+    //   shell:         the shell point, raised to its level's voxel-centre height (the default);
+    //   voxel_centres: bilinear between the four voxel centres of its level around it, the weights of a
+    //                  texture fetch with texel centres at (i + 1/2) cells, as PRT reads its transfer.
+    enum class ShellLightPoint { shell, voxel_centres };
     ShellLightPoint shell_light_point = ShellLightPoint::shell;
     // The diagnostic's skin lit at the skin itself (as the reference lights it) instead of at level 0's voxel
     // centre (as PRT's skin reads level 0's transfer).
@@ -112,10 +110,9 @@ struct ReferenceOptions {
     // medium, a tiled slab of the volume between z = 0 (the skin) and its height, with the surface's
     // curvature taken away: from p's volume point q, the straight volume-space ray q + t d, with
     //   flat:             d = J w, J = d(volume point) / d(world point) at p (the local metric), or
-    //   flat_orthonormal: d = (w . T, w . B, w . N) in p's orthonormalised surface frame (T along u, B along
-    //   v,
-    //                     N the normal), as PRT rotates the lighting into the tangent frame and reads the
-    //                     bake's transfer there, whatever the metric.
+    //   flat_orthonormal: d = (w . T, w . B, w . N) in p's orthonormalised surface frame (T along u, B
+    //                     along v, N the normal), as PRT rotates the lighting into the tangent frame and
+    //                     reads the bake's transfer there, whatever the metric.
     // On the plane `flat` is the curved medium itself. Two more are no medium but the bake's own SH transfer
     // of the voxel holding the point (the diagnostic's light at voxel centres), T~(w) = sum_lm T_lm Y_lm(w'),
     // w' = J w / |J w| in `flat`'s local metric, integrated against the unprojected sources: PRT's SH
@@ -246,8 +243,9 @@ public:
     // The bake's SH transfer T~ of the voxel holding volume point q along volume direction d (unit), and
     // as the baked_sh_horizon medium takes it for a directional light (`light`).
     double baked_transfer(glm::dvec3 q, glm::dvec3 d, bool light) const;
-    // The map from a world direction at p to the flat slab's volume direction, for options.light_medium flat
-    // or flat_orthonormal (the identity for curved). Throws pelt::Error where the surface frame is singular.
+    // The map from a world direction at p to the flat slab's volume direction for options.light_medium (J
+    // for flat and the baked media, the orthonormal frame for flat_orthonormal, the identity for curved).
+    // Throws pelt::Error where the surface frame is singular.
     glm::dmat3 flat_frame(glm::dvec3 p) const;
     // One view ray o + t d (d unit), t in [t_min, t_max].
     RaySample trace(glm::dvec3 origin, glm::dvec3 direction, double t_min, double t_max) const;
