@@ -35,6 +35,15 @@ float default_curvature(const Mesh& mesh, float fur_length) {
     return std::isfinite(k) ? std::clamp(k, 0.0f, 1.0f) : 0.0f;
 }
 
+bake::BakeConfig default_fur_config(const Mesh& mesh, std::optional<float> fur_length) {
+    bake::BakeConfig config = bake::default_config();
+    const float length = fur_length
+                             ? *fur_length
+                             : default_fur_layout(mesh, config.volume.tile, config.volume.height).fur_length;
+    config.transfer.curvature = default_curvature(mesh, length);
+    return config;
+}
+
 glm::vec2 fur_anisotropy(glm::vec2 uv_scale, glm::vec2 tiling, float fur_length, float tile, float height) {
     glm::vec2 anisotropy(1.0f);
     // Volume units per world unit: tile * tiling / uv_scale along u and v, height / fur_length along the

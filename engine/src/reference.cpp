@@ -178,6 +178,30 @@ void sample_environment(const EnvironmentMap& map, const glm::mat3& rotation_mat
     }
 }
 
+// The SH of the bake's lobes (per voxel g*_0, then (g*_l, axis) for l = 1 .. bands-1): band l's
+// coefficients g*_l Y_lm(axis), band 0's g*_0 Y_00 (docs/bake.md "Stage 3"), bands^2 per voxel.
+std::vector<float> lobe_sh(const std::vector<float>& lobes, uint32_t bands) {
+    const size_t floats = 1 + 4 * size_t(bands - 1);
+    const size_t coeffs = size_t(bands) * bands;
+    const size_t voxels = lobes.size() / floats;
+    std::vector<float> sh(voxels * coeffs);
+    for (size_t v = 0; v < voxels; ++v) {
+        const float* lobe = &lobes[v * floats];
+        float* out = &sh[v * coeffs];
+        float y[shader::SH_MAX_COEFFS];
+        shader::sh_eval(glm::vec3(0.0f, 0.0f, 1.0f), 1, y);
+        out[0] = lobe[0] * y[0];
+        for (uint32_t l = 1; l < bands; ++l) {
+            const float* g = lobe + 1 + 4 * (l - 1);
+            shader::sh_eval(glm::vec3(g[1], g[2], g[3]), int(l + 1), y);
+            for (uint32_t i = l * l; i < (l + 1) * (l + 1); ++i) {
+                out[i] = g[0] * y[i];
+            }
+        }
+    }
+    return sh;
+}
+
 } // namespace
 
 ReferenceRenderer::ReferenceRenderer(const ReferenceScene& scene, const bake::BakeResult& bake,
@@ -200,8 +224,8 @@ ReferenceRenderer::ReferenceRenderer(const ReferenceScene& scene, const bake::Ba
     } else if (options.light_medium == ReferenceOptions::LightMedium::baked_lobes) {
         require(bake.lobes.size() == bake.config.voxel_count() * bake.config.lobe_floats(),
                 "the baked_lobes light medium needs the bake's lobes (voxel_count * lobe_floats values)");
-        sh_ = bake.lobes;
         bands_ = bake.config.transfer.bands;
+        sh_ = lobe_sh(bake.lobes, bands_);
     }
     cell_ = glm::dvec3(double(volume.tile) / size_x_, double(volume.tile) / size_y_,
                        double(volume.height) / size_z_);
@@ -775,24 +799,9 @@ double ReferenceRenderer::baked_transfer(glm::dvec3 q, glm::dvec3 d, bool light)
     float y[shader::SH_MAX_COEFFS];
     shader::sh_eval(glm::vec3(d), int(bands_), y);
     double sum = 0.0;
-    if (options_.light_medium == ReferenceOptions::LightMedium::baked_lobes) {
-        // g*_0, then (g*_l, axis) for l = 1 .. L-1: band l's coefficients are g*_l Y_lm(axis), band 0's
-        // g*_0 Y_00 (Y_00 = y[0], a constant).
-        const float* lobe = sh_.data() + voxel * (1 + 4 * (bands_ - 1));
-        sum = double(lobe[0]) * y[0] * y[0];
-        for (uint32_t l = 1; l < bands_; ++l) {
-            const float* g = lobe + 1 + 4 * (l - 1);
-            float ya[shader::SH_MAX_COEFFS];
-            shader::sh_eval(glm::vec3(g[1], g[2], g[3]), int(l + 1), ya);
-            for (uint32_t i = l * l; i < (l + 1) * (l + 1); ++i) {
-                sum += double(g[0]) * ya[i] * y[i];
-            }
-        }
-    } else {
-        const float* t = sh_.data() + voxel * bands_ * bands_;
-        for (uint32_t i = 0; i < bands_ * bands_; ++i) {
-            sum += double(t[i]) * y[i];
-        }
+    const float* t = sh_.data() + voxel * bands_ * bands_;
+    for (uint32_t i = 0; i < bands_ * bands_; ++i) {
+        sum += double(t[i]) * y[i];
     }
     return light && options_.light_medium == ReferenceOptions::LightMedium::baked_sh_horizon
                ? std::max(sum, 0.0)

@@ -275,7 +275,7 @@ std::string measure_mesh(const gpu::Context& ctx, const MeshAccuracyOptions& opt
     // `pelt render`'s default fur for this mesh: the default config bent to its mean curvature
     // (engine::default_curvature, docs/bake.md "Curvature"; the plane's is flat), the flat bake (the
     // paper's) beside it; on the torus also the tube's curvature L / r instead of the mean L / (2 r).
-    const float curvature = engine::default_curvature(mesh, layout.fur_length);
+    const float curvature = engine::default_fur_config(mesh).transfer.curvature;
     const std::optional<engine::FurAsset> bent_fur =
         curvature > 0.0f
             ? std::optional<engine::FurAsset>(std::in_place, ctx, bent_bake(ctx, bake, curvature, name))

@@ -9,7 +9,6 @@
 
 #include "commands.h"
 #include "pelt/bake/bake_file.h"
-#include "pelt/bake/config.h"
 #include "pelt/engine/fur_layout.h"
 #include "pelt/engine/model.h"
 
@@ -35,11 +34,11 @@ std::string summarize_model(const std::filesystem::path& path) {
     }
     // What `pelt render` bakes for it without --fur (docs/bake.md "Curvature").
     if (!mesh.indices.empty()) {
-        const bake::BakeConfig config = bake::default_config();
-        const engine::FurLayout layout =
-            engine::default_fur_layout(mesh, config.volume.tile, config.volume.height);
-        out << "  fur length " << layout.fur_length << ", mean curvature " << engine::mean_curvature(mesh)
-            << ", default transfer.curvature " << engine::default_curvature(mesh, layout.fur_length) << "\n";
+        const bake::BakeConfig config = engine::default_fur_config(mesh);
+        out << "  fur length "
+            << engine::default_fur_layout(mesh, config.volume.tile, config.volume.height).fur_length
+            << ", mean curvature " << engine::mean_curvature(mesh) << ", default transfer.curvature "
+            << config.transfer.curvature << "\n";
     }
     out << "  animations " << model.animations.size() << "\n";
     out << std::fixed << std::setprecision(3);

@@ -328,12 +328,10 @@ std::optional<bake::BakeCache> open_default_cache(bool use_cache) {
     return cache;
 }
 
-// The default config bent to `curvature` (transfer.curvature: engine::default_curvature of the mesh and
-// the fur length it is drawn with, docs/bake.md "Curvature").
-bake::BakeResult default_fur(const gpu::Context& ctx, bool use_cache, float curvature,
+// `config` (engine::default_fur_config of the mesh: the default bent to its curvature, docs/bake.md
+// "Curvature"), baked or from the cache.
+bake::BakeResult default_fur(const gpu::Context& ctx, const bake::BakeConfig& config, bool use_cache,
                              std::string& cache_state) {
-    bake::BakeConfig config = bake::default_config();
-    config.transfer.curvature = curvature;
     std::optional<bake::BakeCache> cache = open_default_cache(use_cache);
     const std::string key = bake::bake_key(config, bake::Backend::gpu);
     if (cache) {
@@ -623,15 +621,6 @@ int render_prt(const gpu::Context& ctx, const RenderCommand& c, const Scene& s, 
 
 } // namespace
 
-// The default fur's transfer.curvature: the mesh's mean curvature times the fur length it is drawn with
-// (--fur-length, or the default layout's for the default config's volume).
-float default_fur_curvature(const RenderCommand& c, const Scene& s) {
-    const bake::BakeConfig config = bake::default_config();
-    const engine::FurLayout layout =
-        engine::default_fur_layout(s.mesh, config.volume.tile, config.volume.height);
-    return engine::default_curvature(s.mesh, c.fur_length.value_or(layout.fur_length));
-}
-
 int run_render(const std::vector<std::string>& args) {
     const std::optional<RenderCommand> c = parse_render(args);
     if (!c) {
@@ -644,7 +633,8 @@ int run_render(const std::vector<std::string>& args) {
     const std::unique_ptr<gpu::Context> ctx = device ? create_context(c->validate, c->device) : nullptr;
     std::string fur_cache; // "hit" or "miss" when the default fur went through the bake cache
     const bake::BakeResult bake =
-        c->fur.empty() ? default_fur(*ctx, !c->no_cache, default_fur_curvature(*c, scene), fur_cache)
+        c->fur.empty() ? default_fur(*ctx, engine::default_fur_config(scene.mesh, c->fur_length),
+                                     !c->no_cache, fur_cache)
                        : bake::read_bake_file(c->fur);
     if (!reference) {
         return render_prt(*ctx, *c, scene, bake, fur_cache);

@@ -470,16 +470,6 @@ ZoomRange zoom_range(const engine::Camera& home, const engine::MeshGpu& mesh) {
 }
 
 // The window, the device and everything drawn, and the loop that turns input into frames.
-// The default fur for `mesh`, as `pelt render` bakes it: the default config bent to the mesh's curvature
-// at the fur length it is drawn with (engine::default_curvature, docs/bake.md "Curvature").
-bake::BakeConfig default_fur_config(const Options& o, const engine::Mesh& mesh) {
-    bake::BakeConfig config = bake::default_config();
-    const engine::FurLayout layout =
-        engine::default_fur_layout(mesh, config.volume.tile, config.volume.height);
-    config.transfer.curvature = engine::default_curvature(mesh, o.fur_length.value_or(layout.fur_length));
-    return config;
-}
-
 class Viewer {
 public:
     Viewer(const Options& o, Inputs inputs);
@@ -568,7 +558,7 @@ Viewer::Viewer(const Options& o, Inputs inputs)
       speed_(o.speed), paused_(o.paused), env_(std::move(inputs.env)),
       window_(o.size.width, o.size.height, "pelt-viewer"), ctx_(create_context(o, glfw_)),
       surface_(ctx_->instance(), window_),
-      config_(inputs.baked ? inputs.baked->config : default_fur_config(o, mesh_)),
+      config_(inputs.baked ? inputs.baked->config : engine::default_fur_config(mesh_, o.fur_length)),
       fur_(first_fur(inputs.baked)),
       base_lighting_(env_ ? engine::project_environment_gpu(*ctx_, *env_, fur_->bands())
                           : engine::default_lighting(fur_->bands())),

@@ -72,23 +72,19 @@ void main() {
         [[unroll]] for (uint q = 1u; q < TRANSFER_TRACE_VOXELS; ++q) {
             one_list = one_list && list[q] == list[0];
         }
+        const bool upward = directions[n].z > 0.0;
         if (!one_list) {
-            // Voxels on two levels of a curved slab: each walks its own list (transfer_walk, one at a time).
+            // Voxels on two levels of a curved slab: each walks its own list (transfer_walk, the CPU twin's
+            // one-voxel walk).
             [[unroll]] for (uint q = 0u; q < TRANSFER_TRACE_VOXELS; ++q) {
-                const CrossingRange r = crossing_ranges[list[q]];
-                float optical = 0.0;
-                for (uint e = 0u; e < r.count; ++e) {
-                    const Crossing c = TRANSFER_CROSSING(r.begin + e);
-                    optical += TRANSFER_DENSITY(uint(start[q] + c.offset)) * c.path;
-                }
                 if (first_local + q < p.voxel_count) {
-                    transmittance[n * p.voxel_count + first_local + q] = transfer_walk_result(p, r, optical);
+                    transmittance[n * p.voxel_count + first_local + q] =
+                        transfer_walk(p, crossing_ranges[list[q]], upward, voxel[q]);
                 }
             }
             continue;
         }
         const CrossingRange r = crossing_ranges[list[0]];
-        const bool upward = directions[n].z > 0.0;
         uint count[TRANSFER_TRACE_VOXELS];
         uint longest = 0u;
         [[unroll]] for (uint q = 0u; q < TRANSFER_TRACE_VOXELS; ++q) {

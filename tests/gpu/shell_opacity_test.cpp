@@ -326,6 +326,36 @@ TEST(ShellOpacityFormula, SlabsCompositeAndTheCapHolds) {
 // The slabs of n shells tile the fur height: for every n and Z the overlaps of each shell with its
 // levels sum to 1/n, the levels of consecutive shells meet, and each level's overlaps over all shells sum
 // to 1/Z; a shell inside one level holds the level of its centre (shell_level).
+// shell_local_anisotropy on the CPU: a triangle whose tile is 0.4 long along u and 0.25 along v, seen
+// through screen axes that mix u and v (any invertible duv/dx, duv/dy gives the same answer), and the
+// fallback for a degenerate uv map (zero determinant) and a zero-length tile (an infinite stretch).
+TEST(ShellOpacityFormula, LocalStretchFromScreenDerivatives) {
+    const glm::vec3 dp_du(0.4f * 0.6f, 0.4f * 0.8f, 0.0f); // a tile's object-space extent along u
+    const glm::vec3 dp_dv(-0.25f * 0.8f, 0.25f * 0.6f, 0.0f);
+    const glm::vec2 fallback(7.0f, 9.0f);
+    const float isotropic_tile = 0.1f;
+    for (const glm::mat2 screen :
+         {glm::mat2(1.0f), glm::mat2(0.3f, -0.2f, 0.5f, 0.7f), glm::mat2(0.0f, 2.0f, -1.5f, 0.1f)}) {
+        // Columns: duv/dx and duv/dy; dp/dx = dp/du du/dx + dp/dv dv/dx.
+        const glm::vec2 duv_dx = screen[0];
+        const glm::vec2 duv_dy = screen[1];
+        const glm::vec3 dp_dx = dp_du * duv_dx.x + dp_dv * duv_dx.y;
+        const glm::vec3 dp_dy = dp_du * duv_dy.x + dp_dv * duv_dy.y;
+        const glm::vec2 a =
+            shader::shell_local_anisotropy(dp_dx, dp_dy, duv_dx, duv_dy, isotropic_tile, fallback);
+        EXPECT_NEAR(a.x, 0.1f / 0.4f, 1e-5f);
+        EXPECT_NEAR(a.y, 0.1f / 0.25f, 1e-5f);
+    }
+    // uv constant along the screen's y: no solution.
+    EXPECT_EQ(shader::shell_local_anisotropy(dp_du, dp_dv, glm::vec2(1.0f, 0.0f), glm::vec2(0.0f),
+                                             isotropic_tile, fallback),
+              fallback);
+    // A uv map whose u does not move the point: the tile has zero length, the stretch is infinite.
+    EXPECT_EQ(shader::shell_local_anisotropy(glm::vec3(0.0f), dp_dv, glm::vec2(1.0f, 0.0f),
+                                             glm::vec2(0.0f, 1.0f), isotropic_tile, fallback),
+              fallback);
+}
+
 TEST(ShellOpacityFormula, SlabsTileTheLevels) {
     for (const uint32_t levels : {1u, 3u, 4u, 16u, 64u}) {
         for (const uint32_t n : {1u, 2u, 3u, 5u, 15u, 16u, 17u, 40u, 1024u}) {

@@ -3,8 +3,11 @@
 // Where the fur goes on a mesh: its length along the normal and its tiling over the uv, by default and as
 // the shells' anisotropy (docs/rendering.md "Fur layout").
 
+#include <optional>
+
 #include <glm/vec2.hpp>
 
+#include "pelt/bake/config.h"
 #include "pelt/engine/mesh.h"
 
 namespace pelt::engine {
@@ -29,6 +32,11 @@ FurLayout default_fur_layout(const Mesh& mesh, float tile, float height);
 // mean radius of curvature; 0 (the flat slab) for a mesh that is flat or concave on average, and at most 1
 // (fur as long as the radius), the range transfer.curvature takes.
 float default_curvature(const Mesh& mesh, float fur_length);
+
+// The fur `pelt render`, the viewer and pelt-bench bake for `mesh` when none is given: bake::default_config()
+// with transfer.curvature = default_curvature(mesh, L), L the fur length it is drawn with (`fur_length`, or
+// default_fur_layout's for the default volume).
+bake::BakeConfig default_fur_config(const Mesh& mesh, std::optional<float> fur_length = std::nullopt);
 
 // ShellPush::anisotropy: the fur volume's rate of volume units per world unit along u and v (tile * tiling
 // / uv_scale) over the rate along the normal (height / fur_length); 1 along a direction with uv_scale 0 or

@@ -324,7 +324,7 @@ private:
     int top_empty_level_ = 0; // the levels from this one up hold no density
     std::vector<float> density_;
     std::vector<float> tint_; // (value, hue) per voxel; empty: neutral
-    std::vector<float> sh_;   // the bake's SH transfer (baked_sh media) or lobes (baked_lobes)
+    std::vector<float> sh_;   // the baked media's SH transfer: the bake's, or its lobes' (baked_lobes)
     uint32_t bands_ = 0;
     std::vector<glm::dvec3> env_directions_; // Fibonacci directions with non-zero radiance
     std::vector<glm::dvec3> env_radiance_;   // their radiance times 4 pi / N
