@@ -4,7 +4,7 @@ pelt_add_shaders(TARGET pelt_bake_shaders
   INCLUDE_DIRS ${CMAKE_CURRENT_SOURCE_DIR})
 pelt_add_shaders(TARGET pelt_render_shaders
   SOURCES render/band_table.comp render/env_project.comp render/shading_probe.comp render/shell.vert render/shell.frag
-    render/skin.comp render/shell_floor.vert render/shell_floor.frag render/reference_light.comp
+    render/skin.comp render/fin_select.comp render/fin.vert render/shell_floor.vert render/shell_floor.frag render/reference_light.comp
   INCLUDE_DIRS ${CMAKE_CURRENT_SOURCE_DIR})
 
 # The polyglot headers, for the C++ twins.

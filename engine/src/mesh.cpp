@@ -190,11 +190,10 @@ glm::vec2 uv_scale(const Mesh& mesh) {
     return weight > 0.0 ? glm::vec2(sum / weight) : glm::vec2(0.0f);
 }
 
-float mean_curvature(const Mesh& mesh) {
+std::vector<uint32_t> welded_vertices(const Mesh& mesh) {
     if (mesh.positions.empty()) {
-        return 0.0f;
+        return {};
     }
-    // Weld: positions quantised to 1e-5 of the box's diagonal.
     const Bounds bounds = mesh_bounds(mesh);
     const double quantum = std::max(1e-30, 1e-5 * double(glm::length(bounds.max - bounds.min)));
     std::map<std::array<int64_t, 3>, uint32_t> welded;
@@ -205,6 +204,15 @@ float mean_curvature(const Mesh& mesh) {
                                          int64_t(std::llround(p.z))};
         id[i] = welded.emplace(key, uint32_t(welded.size())).first->second;
     }
+    return id;
+}
+
+float mean_curvature(const Mesh& mesh) {
+    if (mesh.positions.empty()) {
+        return 0.0f;
+    }
+    const std::vector<uint32_t> id = welded_vertices(mesh);
+    const size_t welded_count = id.empty() ? 0 : size_t(*std::max_element(id.begin(), id.end())) + 1;
     // Each edge's faces: (face, the face's vertex opposite the edge).
     struct Side {
         glm::dvec3 normal;
@@ -233,7 +241,7 @@ float mean_curvature(const Mesh& mesh) {
             }
         }
     }
-    std::vector<glm::dvec3> welded_position(welded.size());
+    std::vector<glm::dvec3> welded_position(welded_count);
     for (size_t i = 0; i < mesh.positions.size(); ++i) {
         welded_position[id[i]] = glm::dvec3(mesh.positions[i]);
     }

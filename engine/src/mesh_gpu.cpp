@@ -1,6 +1,7 @@
 // Meshes on the GPU and the skinning pass (docs/characters.md "Skinning").
 #include "pelt/engine/mesh_gpu.h"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstring>
@@ -8,6 +9,7 @@
 
 #include "common/cxx.h"
 #include "pelt/core/error.h"
+#include "pelt/engine/fins.h"
 #include "pelt/engine/model.h"
 #include "pelt/gpu/barriers.h"
 #include "pelt/gpu/context.h"
@@ -155,12 +157,18 @@ MeshGpu::MeshGpu(const gpu::Context& ctx, const Mesh& mesh, std::span<const glm:
     }
     const VkPipelineStageFlags2 vertex_input = VK_PIPELINE_STAGE_2_VERTEX_ATTRIBUTE_INPUT_BIT;
     const VkAccessFlags2 attribute_read = VK_ACCESS_2_VERTEX_ATTRIBUTE_READ_BIT;
-    geometry_ = upload_buffer(ctx, bytes(geometry),
-                              skin ? VK_BUFFER_USAGE_STORAGE_BUFFER_BIT : VK_BUFFER_USAGE_VERTEX_BUFFER_BIT,
-                              skin ? VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT : vertex_input,
-                              skin ? VK_ACCESS_2_SHADER_STORAGE_READ_BIT : attribute_read, "mesh geometry");
-    surface_ = upload_buffer(ctx, bytes(surface), VK_BUFFER_USAGE_VERTEX_BUFFER_BIT, vertex_input,
-                             attribute_read, "mesh surface");
+    // Storage too: the fins' passes read the geometry and the surface as buffers.
+    const VkPipelineStageFlags2 storage_stages =
+        VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_VERTEX_SHADER_BIT;
+    const VkAccessFlags2 storage_read = VK_ACCESS_2_SHADER_STORAGE_READ_BIT;
+    geometry_ =
+        upload_buffer(ctx, bytes(geometry),
+                      VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | (skin ? 0 : VK_BUFFER_USAGE_VERTEX_BUFFER_BIT),
+                      skin ? VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT : vertex_input | storage_stages,
+                      skin ? storage_read : attribute_read | storage_read, "mesh geometry");
+    surface_ = upload_buffer(
+        ctx, bytes(surface), VK_BUFFER_USAGE_VERTEX_BUFFER_BIT | VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
+        vertex_input | VK_PIPELINE_STAGE_2_VERTEX_SHADER_BIT, attribute_read | storage_read, "mesh surface");
     // The draws, and with a grooming map, after the mesh's indices, each furry draw's triangles that have
     // fur: those with a vertex of groomed length > 0.
     std::vector<uint32_t> indices = mesh.indices;
@@ -169,6 +177,7 @@ MeshGpu::MeshGpu(const gpu::Context& ctx, const Mesh& mesh, std::span<const glm:
                              VK_PIPELINE_STAGE_2_INDEX_INPUT_BIT, VK_ACCESS_2_INDEX_READ_BIT, "mesh indices");
     index_count_ = uint32_t(mesh.indices.size());
     uv_scale_ = engine::uv_scale(shape);
+    make_fins(ctx, mesh, indices);
 
     if (skin) {
         std::vector<shader::SkinInfluence> influences(n);
@@ -191,10 +200,11 @@ MeshGpu::MeshGpu(const gpu::Context& ctx, const Mesh& mesh, std::span<const glm:
         palette_ = gpu::Buffer(ctx, VkDeviceSize(joint_count_) * sizeof(glm::mat4),
                                VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
                                gpu::MemoryUsage::device, "joint palette");
-        posed_ = upload_buffer(ctx, bytes(rest_geometry),
-                               VK_BUFFER_USAGE_VERTEX_BUFFER_BIT | VK_BUFFER_USAGE_STORAGE_BUFFER_BIT |
-                                   VK_BUFFER_USAGE_TRANSFER_SRC_BIT /* tests read it back */,
-                               vertex_input, attribute_read, "posed geometry");
+        posed_ =
+            upload_buffer(ctx, bytes(rest_geometry),
+                          VK_BUFFER_USAGE_VERTEX_BUFFER_BIT | VK_BUFFER_USAGE_STORAGE_BUFFER_BIT |
+                              VK_BUFFER_USAGE_TRANSFER_SRC_BIT /* tests read it back */,
+                          vertex_input | storage_stages, attribute_read | storage_read, "posed geometry");
     }
 
     // Texture 0 is white: the base colour of draws without a texture.
@@ -271,6 +281,44 @@ void MeshGpu::make_draws(const Mesh& mesh, std::vector<uint32_t>& indices) {
     }
 }
 
+void MeshGpu::make_fins(const gpu::Context& ctx, const Mesh& mesh, const std::vector<uint32_t>& indices) {
+    std::vector<shader::FinEdge> edges;
+    for (MeshDraw& d : draws_) {
+        d.fin_first_edge = uint32_t(edges.size());
+        if (d.fur && d.fur_index_count > 0) {
+            const std::span<const uint32_t> triangles(indices.data() + d.fur_first_index, d.fur_index_count);
+            for (const FinEdge& e : engine::fin_edges(mesh, triangles)) {
+                edges.push_back(
+                    {glm::uvec4(e.a, e.b, e.own, e.across), glm::vec4(e.width, 0.0f, 0.0f, 0.0f)});
+            }
+        }
+        d.fin_edge_count = uint32_t(edges.size()) - d.fin_first_edge;
+    }
+    fin_edge_count_ = uint32_t(edges.size());
+    // One element at least: a buffer cannot be empty (a mesh without fur draws no fins).
+    if (edges.empty()) {
+        edges.push_back({glm::uvec4(0u), glm::vec4(0.0f)});
+    }
+    const VkPipelineStageFlags2 stages =
+        VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_VERTEX_SHADER_BIT;
+    fin_edges_ = upload_buffer(ctx, bytes(edges), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, stages,
+                               VK_ACCESS_2_SHADER_STORAGE_READ_BIT, "fin edges");
+    fin_selected_ = gpu::Buffer(ctx, VkDeviceSize(edges.size()) * sizeof(uint32_t),
+                                VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT,
+                                gpu::MemoryUsage::device, "fin selection");
+    VkDeviceSize groups = 0;
+    for (const MeshDraw& d : draws_) {
+        groups += (d.fin_edge_count + uint32_t(shader::FIN_GROUP) - 1) / uint32_t(shader::FIN_GROUP);
+    }
+    fin_group_counts_ =
+        gpu::Buffer(ctx, std::max<VkDeviceSize>(groups, 1) * sizeof(uint32_t),
+                    VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, gpu::MemoryUsage::device, "fin group counts");
+    fin_commands_ = gpu::Buffer(ctx, VkDeviceSize(draws_.size()) * sizeof(VkDrawIndirectCommand),
+                                VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT |
+                                    VK_BUFFER_USAGE_TRANSFER_DST_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT,
+                                gpu::MemoryUsage::device, "fin draw commands");
+}
+
 Skinner::Skinner(const gpu::Context& ctx) : ctx_(&ctx) {
     const std::array<gpu::DescriptorBinding, 4> bindings{{
         {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_SHADER_STAGE_COMPUTE_BIT}, // bind vertices
@@ -296,6 +344,8 @@ void Skinner::record(VkCommandBuffer cmd, MeshGpu& mesh, std::span<const glm::ma
     const VkDeviceSize palette_bytes = VkDeviceSize(mesh.joint_count()) * sizeof(glm::mat4);
     const VkPipelineStageFlags2 compute = VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT;
     const VkPipelineStageFlags2 vertex_input = VK_PIPELINE_STAGE_2_VERTEX_ATTRIBUTE_INPUT_BIT;
+    // The fins' passes read the posed geometry as a storage buffer (ShellRenderer::record).
+    const VkPipelineStageFlags2 readers = compute | VK_PIPELINE_STAGE_2_VERTEX_SHADER_BIT;
     // Write-after-read on the palette (the previous dispatch) and on the posed vertices (the previous
     // draws), then the palette's upload before this dispatch reads it.
     gpu::pipeline_barrier(cmd, gpu::buffer_barrier(mesh.palette_, compute, VK_ACCESS_2_NONE,
@@ -305,7 +355,7 @@ void Skinner::record(VkCommandBuffer cmd, MeshGpu& mesh, std::span<const glm::ma
     const std::array<VkBufferMemoryBarrier2, 2> before{
         gpu::buffer_barrier(mesh.palette_, VK_PIPELINE_STAGE_2_TRANSFER_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
                             compute, VK_ACCESS_2_SHADER_STORAGE_READ_BIT),
-        gpu::buffer_barrier(mesh.posed_, vertex_input, VK_ACCESS_2_NONE, compute,
+        gpu::buffer_barrier(mesh.posed_, vertex_input | readers, VK_ACCESS_2_NONE, compute,
                             VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT),
     };
     gpu::pipeline_barrier(cmd, gpu::Barriers{.buffers = before});
@@ -337,7 +387,9 @@ void Skinner::record(VkCommandBuffer cmd, MeshGpu& mesh, std::span<const glm::ma
         timer->end(cmd);
     }
     gpu::pipeline_barrier(cmd, gpu::buffer_barrier(mesh.posed_, compute, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
-                                                   vertex_input, VK_ACCESS_2_VERTEX_ATTRIBUTE_READ_BIT));
+                                                   vertex_input | readers,
+                                                   VK_ACCESS_2_VERTEX_ATTRIBUTE_READ_BIT |
+                                                       VK_ACCESS_2_SHADER_STORAGE_READ_BIT));
 }
 
 } // namespace pelt::engine

@@ -21,6 +21,8 @@
 #include "pelt/gpu/check.h"
 #include "pelt/gpu/context.h"
 #include "pelt_spirv/band_table_comp.h"
+#include "pelt_spirv/fin_select_comp.h"
+#include "pelt_spirv/fin_vert.h"
 #include "pelt_spirv/shell_floor_frag.h"
 #include "pelt_spirv/shell_floor_vert.h"
 #include "pelt_spirv/shell_frag.h"
@@ -60,6 +62,31 @@ std::vector<glm::vec4> band_table_cpu(const ShLighting& lighting, uint32_t bands
     return texels;
 }
 
+std::vector<uint32_t> fins_drawn(const gpu::Context& ctx, const MeshGpu& mesh) {
+    const VkDeviceSize bytes = VkDeviceSize(mesh.draws().size()) * sizeof(VkDrawIndirectCommand);
+    gpu::Buffer readback(ctx, bytes, VK_BUFFER_USAGE_TRANSFER_DST_BIT, gpu::MemoryUsage::readback,
+                         "fin commands readback");
+    ctx.submit_and_wait([&](VkCommandBuffer cmd) {
+        gpu::pipeline_barrier(
+            cmd, gpu::buffer_barrier(mesh.fin_commands(), VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                                     VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT, VK_PIPELINE_STAGE_2_COPY_BIT,
+                                     VK_ACCESS_2_TRANSFER_READ_BIT));
+        const VkBufferCopy region{0, 0, bytes};
+        vkCmdCopyBuffer(cmd, mesh.fin_commands().handle(), readback.handle(), 1, &region);
+        gpu::pipeline_barrier(
+            cmd, gpu::buffer_barrier(readback, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
+                                     VK_PIPELINE_STAGE_2_HOST_BIT, VK_ACCESS_2_HOST_READ_BIT));
+    });
+    readback.invalidate();
+    std::vector<VkDrawIndirectCommand> commands(mesh.draws().size());
+    std::memcpy(commands.data(), readback.mapped(), bytes);
+    std::vector<uint32_t> counts;
+    for (const VkDrawIndirectCommand& c : commands) {
+        counts.push_back(c.instanceCount);
+    }
+    return counts;
+}
+
 ShellRenderer::ShellRenderer(const gpu::Context& ctx, VkFormat color_format, VkFormat depth_format)
     : ctx_(&ctx), color_format_(color_format), depth_format_(depth_format) {
     if (color_format != VK_FORMAT_R8G8B8A8_UNORM && color_format != VK_FORMAT_R16G16B16A16_SFLOAT) {
@@ -73,7 +100,8 @@ ShellRenderer::ShellRenderer(const gpu::Context& ctx, VkFormat color_format, VkF
     }
     const VkShaderStageFlags both = VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT;
     constexpr VkDescriptorType sampled = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
-    const std::array<gpu::DescriptorBinding, 7> bindings{{
+    constexpr VkDescriptorType storage = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+    const std::array<gpu::DescriptorBinding, 11> bindings{{
         {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, both},
         {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // density
         {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // lobe coefficients
@@ -81,8 +109,23 @@ ShellRenderer::ShellRenderer(const gpu::Context& ctx, VkFormat color_format, VkF
         {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // band table
         {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // the draw's base colour texture
         {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // the hairs' tint
+        {storage, VK_SHADER_STAGE_VERTEX_BIT},   // fins: the edges
+        {storage, VK_SHADER_STAGE_VERTEX_BIT},   // fins: the geometry stream
+        {storage, VK_SHADER_STAGE_VERTEX_BIT},   // fins: the surface stream
+        {storage, VK_SHADER_STAGE_VERTEX_BIT},   // fins: the selection list
     }};
     layout_ = gpu::PipelineLayout(ctx, bindings, sizeof(shader::ShellPush), both, "shells");
+    const std::array<gpu::DescriptorBinding, 5> fin_bindings{{
+        {storage, VK_SHADER_STAGE_COMPUTE_BIT}, // edges
+        {storage, VK_SHADER_STAGE_COMPUTE_BIT}, // geometry
+        {storage, VK_SHADER_STAGE_COMPUTE_BIT}, // selection list
+        {storage, VK_SHADER_STAGE_COMPUTE_BIT}, // draw commands
+        {storage, VK_SHADER_STAGE_COMPUTE_BIT}, // group counts
+    }};
+    fin_select_layout_ = gpu::PipelineLayout(ctx, fin_bindings, sizeof(shader::FinSelectPush),
+                                             VK_SHADER_STAGE_COMPUTE_BIT, "fin selection");
+    fin_select_ = gpu::create_compute_pipeline(ctx, fin_select_layout_, pelt_spirv_fin_select_comp,
+                                               gpu::Specialization{}, "fin selection");
     frame_buffer_ = gpu::Buffer(ctx, sizeof(shader::ShellFrame),
                                 VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
                                 gpu::MemoryUsage::device, "shell frame");
@@ -135,9 +178,10 @@ std::string pipeline_name(int pass, int axes, int bands, int evaluation, int tab
            std::to_string(bands) + " bands, " + evaluations[evaluation] +
            (evaluation == shader::SHELL_EVAL_TABLE ? " from band " + std::to_string(table_from)
                                                    : std::string()) +
-           (skin                                      ? std::string()
-            : opacity == shader::SHELL_OPACITY_MEDIUM ? ", medium opacity"
-                                                      : ", coverage") +
+           (skin                                           ? std::string()
+            : opacity == shader::SHELL_OPACITY_MEDIUM      ? ", medium opacity"
+            : opacity == shader::SHELL_OPACITY_MEDIUM_FLAT ? ", medium opacity, flat slabs"
+                                                           : ", coverage") +
            ")";
 }
 
@@ -168,6 +212,52 @@ struct TargetAttachments {
     // Points into itself.
     TargetAttachments(const TargetAttachments&) = delete;
     TargetAttachments& operator=(const TargetAttachments&) = delete;
+};
+
+// The push descriptors of the shell layout's bindings: the frame's uniforms, the fur's textures, the band
+// table, the draw's base colour texture (images[4], set per draw) and the fins' buffers.
+struct ShellDescriptors {
+    VkDescriptorBufferInfo frame_info;
+    std::array<VkDescriptorImageInfo, 6> images;
+    std::array<VkDescriptorBufferInfo, 4> fin_buffers;
+    std::array<VkWriteDescriptorSet, 11> writes{};
+
+    ShellDescriptors(const gpu::Buffer& frame, const FurAsset& fur, const gpu::Sampler& table_sampler,
+                     const gpu::Image& table, const MeshGpu& mesh)
+        : frame_info{frame.handle(), 0, VK_WHOLE_SIZE},
+          images{{
+              {fur.sampler().handle(), fur.density().view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL},
+              {fur.sampler().handle(), fur.coefficients().view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL},
+              {fur.sampler().handle(), fur.axes().view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL},
+              {table_sampler.handle(), table.view(), VK_IMAGE_LAYOUT_GENERAL},
+              {}, // per draw
+              {fur.sampler().handle(), fur.tint().view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL},
+          }},
+          fin_buffers{{
+              {mesh.fin_edges().handle(), 0, VK_WHOLE_SIZE},
+              {mesh.geometry().handle(), 0, VK_WHOLE_SIZE},
+              {mesh.surface().handle(), 0, VK_WHOLE_SIZE},
+              {mesh.fin_selected().handle(), 0, VK_WHOLE_SIZE},
+          }} {
+        for (uint32_t i = 0; i < writes.size(); ++i) {
+            writes[i] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
+            writes[i].dstBinding = i;
+            writes[i].descriptorCount = 1;
+            if (i == 0) {
+                writes[i].descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER;
+                writes[i].pBufferInfo = &frame_info;
+            } else if (i >= 7) {
+                writes[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+                writes[i].pBufferInfo = &fin_buffers[i - 7];
+            } else {
+                writes[i].descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
+                writes[i].pImageInfo = &images[i - 1];
+            }
+        }
+    }
+    // Points into itself.
+    ShellDescriptors(const ShellDescriptors&) = delete;
+    ShellDescriptors& operator=(const ShellDescriptors&) = delete;
 };
 
 // The push constants shared by every draw of a record (the per-draw fields are set at each draw).
@@ -201,7 +291,8 @@ VkPipeline ShellRenderer::pipeline(const PipelineKey& key) {
         .set(shader::SHELL_SPEC_TABLE_FROM, key.table_from)
         .set(shader::SHELL_SPEC_OPACITY, key.opacity)
         .set(shader::SHELL_SPEC_TEXTURED, key.textured)
-        .set(shader::SHELL_SPEC_TINTED, key.tinted);
+        .set(shader::SHELL_SPEC_TINTED, key.tinted)
+        .set(shader::SHELL_SPEC_FIN, key.fin ? 1 : 0);
     const std::array<VkVertexInputBindingDescription, 2> bindings{{
         {0, sizeof(shader::SkinVertex), VK_VERTEX_INPUT_RATE_VERTEX},
         {1, sizeof(shader::ShellSurface), VK_VERTEX_INPUT_RATE_VERTEX},
@@ -218,10 +309,11 @@ VkPipeline ShellRenderer::pipeline(const PipelineKey& key) {
     const bool skin = key.pass == shader::SHELL_PASS_SKIN;
     const std::string name =
         pipeline_name(key.pass, key.axes, key.bands, key.evaluation, key.table_from, key.opacity) +
-        (key.two_sided ? " two-sided" : "");
+        (key.two_sided ? " two-sided" : "") + (key.fin ? " fins" : "");
     gpu::GraphicsPipelineDesc desc;
     desc.layout = &layout_;
-    desc.vertex_spirv = key.pass == shader::SHELL_PASS_FLOOR
+    desc.vertex_spirv = key.fin ? std::span<const uint32_t>(pelt_spirv_fin_vert)
+                        : key.pass == shader::SHELL_PASS_FLOOR
                             ? std::span<const uint32_t>(pelt_spirv_shell_floor_vert)
                             : std::span<const uint32_t>(pelt_spirv_shell_vert);
     desc.fragment_spirv = key.pass == shader::SHELL_PASS_FLOOR
@@ -235,10 +327,16 @@ VkPipeline ShellRenderer::pipeline(const PipelineKey& key) {
     const bool floor = key.pass == shader::SHELL_PASS_FLOOR;
     desc.vertex_attributes = floor ? std::span<const VkVertexInputAttributeDescription>(floor_attributes)
                                    : std::span<const VkVertexInputAttributeDescription>(attributes);
+    if (key.fin) {
+        // The fins read their vertices from storage buffers (fin.vert).
+        desc.vertex_bindings = {};
+        desc.vertex_attributes = {};
+    }
     // Back faces culled for skin and shells: the mesh is closed or seen from its front, and a shell's back
     // faces lie behind the opaque skin. Counter-clockwise fronts, as in the mesh (the projection flips y).
     // A double-sided material's skin is drawn from both sides (its fur grows on the front side only).
-    desc.cull_mode = key.two_sided ? VK_CULL_MODE_NONE : VK_CULL_MODE_BACK_BIT;
+    // A fin is seen from either side.
+    desc.cull_mode = key.two_sided || key.fin ? VK_CULL_MODE_NONE : VK_CULL_MODE_BACK_BIT;
     desc.front_face = VK_FRONT_FACE_COUNTER_CLOCKWISE;
     // The skin writes depth; the shells test against it but do not write, so every shell behind the
     // outer ones still blends (drawn inner to outer: instance order), premultiplied "over".
@@ -341,12 +439,18 @@ void ShellRenderer::record(VkCommandBuffer cmd, const DrawTarget& target, const 
     const int shell_pass = frame.shading == ShellShading::fill    ? shader::SHELL_PASS_FILL
                            : frame.shading == ShellShading::floor ? shader::SHELL_PASS_FLOOR
                                                                   : shader::SHELL_PASS_PRT;
-    const int opacity =
-        frame.opacity == ShellOpacity::medium ? shader::SHELL_OPACITY_MEDIUM : shader::SHELL_OPACITY_COVERAGE;
+    const int opacity = frame.opacity == ShellOpacity::medium        ? shader::SHELL_OPACITY_MEDIUM
+                        : frame.opacity == ShellOpacity::medium_flat ? shader::SHELL_OPACITY_MEDIUM_FLAT
+                                                                     : shader::SHELL_OPACITY_COVERAGE;
     const VkPipeline shell_pipeline =
         frame.shells > 0
             ? pipeline({shell_pass, axes, bands, evaluation, table_from, opacity, false, textured, tinted})
             : VK_NULL_HANDLE;
+    const bool fins =
+        frame.fins && frame.shells > 0 && frame.shading != ShellShading::floor && mesh.fin_edge_count() > 0;
+    const VkPipeline fin_pipeline = fins ? pipeline({shell_pass, axes, bands, evaluation, table_from, opacity,
+                                                     false, textured, tinted, true})
+                                         : VK_NULL_HANDLE;
 
     record_uniforms(cmd, frame, fur);
     if (timers.lighting != nullptr) {
@@ -356,7 +460,79 @@ void ShellRenderer::record(VkCommandBuffer cmd, const DrawTarget& target, const 
     if (timers.lighting != nullptr) {
         timers.lighting->end(cmd);
     }
-    record_passes(cmd, target, mesh, fur, frame, skin_pipelines, shell_pipeline, timers);
+    if (fins) {
+        record_fin_selection(cmd, mesh, frame);
+    }
+    record_passes(cmd, target, mesh, fur, frame, skin_pipelines, shell_pipeline, fin_pipeline, timers);
+}
+
+void ShellRenderer::record_fin_selection(VkCommandBuffer cmd, const MeshGpu& mesh, const Frame& frame) {
+    const VkPipelineStageFlags2 compute = VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT;
+    const VkPipelineStageFlags2 readers =
+        VK_PIPELINE_STAGE_2_DRAW_INDIRECT_BIT | VK_PIPELINE_STAGE_2_VERTEX_SHADER_BIT;
+    const VkAccessFlags2 read = VK_ACCESS_2_INDIRECT_COMMAND_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_READ_BIT;
+    const VkAccessFlags2 write = VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT;
+    // The previous record's fin draws read the commands and the list, its second stage the group counts
+    // (write-after-read); then the commands are reset to (6 vertices, 0 instances) per draw.
+    const std::array<VkBufferMemoryBarrier2, 3> before{
+        gpu::buffer_barrier(mesh.fin_commands(), readers | compute, VK_ACCESS_2_NONE,
+                            VK_PIPELINE_STAGE_2_TRANSFER_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT),
+        gpu::buffer_barrier(mesh.fin_selected(), readers, VK_ACCESS_2_NONE, compute, write),
+        gpu::buffer_barrier(mesh.fin_group_counts(), compute, VK_ACCESS_2_NONE, compute, write),
+    };
+    gpu::pipeline_barrier(cmd, gpu::Barriers{.buffers = before});
+    const std::vector<VkDrawIndirectCommand> reset(
+        mesh.draws().size(), VkDrawIndirectCommand{uint32_t(shader::FIN_VERTICES), 0, 0, 0});
+    vkCmdUpdateBuffer(cmd, mesh.fin_commands().handle(), 0, reset.size() * sizeof(VkDrawIndirectCommand),
+                      reset.data());
+    gpu::pipeline_barrier(cmd, gpu::buffer_barrier(mesh.fin_commands(), VK_PIPELINE_STAGE_2_TRANSFER_BIT,
+                                                   VK_ACCESS_2_TRANSFER_WRITE_BIT, compute, write));
+    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, fin_select_.get());
+    const std::array<VkDescriptorBufferInfo, 5> infos{{
+        {mesh.fin_edges().handle(), 0, VK_WHOLE_SIZE},
+        {mesh.geometry().handle(), 0, VK_WHOLE_SIZE},
+        {mesh.fin_selected().handle(), 0, VK_WHOLE_SIZE},
+        {mesh.fin_commands().handle(), 0, VK_WHOLE_SIZE},
+        {mesh.fin_group_counts().handle(), 0, VK_WHOLE_SIZE},
+    }};
+    std::array<VkWriteDescriptorSet, 5> writes{};
+    for (uint32_t i = 0; i < writes.size(); ++i) {
+        writes[i] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
+        writes[i].dstBinding = i;
+        writes[i].descriptorCount = 1;
+        writes[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+        writes[i].pBufferInfo = &infos[i];
+    }
+    ctx_->cmd_push_descriptor_set(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, fin_select_layout_.handle(), 0,
+                                  uint32_t(writes.size()), writes.data());
+    const glm::vec4 eye = glm::inverse(frame.model) * camera_eye(frame.view_projection);
+    // Both stages over every draw with edges, a barrier on the group counts between them.
+    for (const uint32_t stage : {shader::FIN_SELECT_COUNT, shader::FIN_SELECT_WRITE}) {
+        uint32_t first_group = 0;
+        for (size_t i = 0; i < mesh.draws().size(); ++i) {
+            const MeshDraw& d = mesh.draws()[i];
+            const uint32_t groups =
+                (d.fin_edge_count + uint32_t(shader::FIN_GROUP) - 1) / uint32_t(shader::FIN_GROUP);
+            if (groups == 0) {
+                continue;
+            }
+            const shader::FinSelectPush push{
+                eye, d.fin_first_edge, d.fin_edge_count, uint32_t(i), stage, first_group, 0, 0, 0};
+            vkCmdPushConstants(cmd, fin_select_layout_.handle(), VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(push),
+                               &push);
+            vkCmdDispatch(cmd, groups, 1, 1);
+            first_group += groups;
+        }
+        if (stage == shader::FIN_SELECT_COUNT) {
+            gpu::pipeline_barrier(cmd, gpu::buffer_barrier(mesh.fin_group_counts(), compute, write, compute,
+                                                           VK_ACCESS_2_SHADER_STORAGE_READ_BIT));
+        }
+    }
+    const std::array<VkBufferMemoryBarrier2, 2> after{
+        gpu::buffer_barrier(mesh.fin_commands(), compute, write, readers, read),
+        gpu::buffer_barrier(mesh.fin_selected(), compute, write, readers, read),
+    };
+    gpu::pipeline_barrier(cmd, gpu::Barriers{.buffers = after});
 }
 
 void ShellRenderer::record_uniforms(VkCommandBuffer cmd, const Frame& frame, const FurAsset& fur) {
@@ -369,6 +545,7 @@ void ShellRenderer::record_uniforms(VkCommandBuffer cmd, const Frame& frame, con
         uniforms.lighting[i] = glm::vec4(frame.lighting.coefficients[i], 0.0f);
     }
     uniforms.eye = camera_eye(frame.view_projection);
+    uniforms.eye_object = glm::inverse(frame.model) * uniforms.eye;
     const std::array<float, fur_max_bands> scales = fur.coefficient_scales();
     for (uint32_t l = 0; l < fur_max_bands; ++l) {
         uniforms.storage_scale[l / 4][l % 4] = scales[l];
@@ -389,7 +566,7 @@ void ShellRenderer::record_uniforms(VkCommandBuffer cmd, const Frame& frame, con
 
 void ShellRenderer::record_passes(VkCommandBuffer cmd, const DrawTarget& target, const MeshGpu& mesh,
                                   const FurAsset& fur, const Frame& frame, const SkinPipelines& skin,
-                                  VkPipeline shells, const PassTimers& timers) {
+                                  VkPipeline shells, VkPipeline fins, const PassTimers& timers) {
     TargetAttachments attachments(target);
     VkRenderingAttachmentInfo& color = attachments.color;
     VkRenderingAttachmentInfo& depth = attachments.depth;
@@ -398,29 +575,9 @@ void ShellRenderer::record_passes(VkCommandBuffer cmd, const DrawTarget& target,
                               0.0f, 1.0f};
     const VkRect2D scissor{{0, 0}, target.extent};
 
-    const VkDescriptorBufferInfo frame_info{frame_buffer_.handle(), 0, VK_WHOLE_SIZE};
-    const VkSampler sampler = fur.sampler().handle();
-    std::array<VkDescriptorImageInfo, 6> images{{
-        {sampler, fur.density().view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL},
-        {sampler, fur.coefficients().view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL},
-        {sampler, fur.axes().view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL},
-        {table_sampler_.handle(), band_table_.view(), VK_IMAGE_LAYOUT_GENERAL},
-        {}, // per draw
-        {sampler, fur.tint().view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL},
-    }};
-    std::array<VkWriteDescriptorSet, 7> writes{};
-    for (uint32_t i = 0; i < writes.size(); ++i) {
-        writes[i] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
-        writes[i].dstBinding = i;
-        writes[i].descriptorCount = 1;
-        if (i == 0) {
-            writes[i].descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER;
-            writes[i].pBufferInfo = &frame_info;
-        } else {
-            writes[i].descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
-            writes[i].pImageInfo = &images[i - 1];
-        }
-    }
+    ShellDescriptors descriptors(frame_buffer_, fur, table_sampler_, band_table_, mesh);
+    std::array<VkDescriptorImageInfo, 6>& images = descriptors.images;
+    const std::array<VkWriteDescriptorSet, 11>& writes = descriptors.writes;
     shader::ShellPush push = shell_push(mesh, fur, frame);
     const std::array<VkDeviceSize, 2> offsets{0, 0};
     const std::array<VkBuffer, 2> vertex_buffers{mesh.geometry().handle(), mesh.surface().handle()};
@@ -434,8 +591,7 @@ void ShellRenderer::record_passes(VkCommandBuffer cmd, const DrawTarget& target,
     };
     // Push descriptors and push constants are set per draw (its base colour texture, cut-off and
     // surface bits); every pipeline shares the layout.
-    const auto draw = [&](VkPipeline p, const MeshDraw& d, uint32_t instances, uint32_t first_index,
-                          uint32_t index_count) {
+    const auto bind = [&](VkPipeline p, const MeshDraw& d) {
         vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, p);
         images[4] = {mesh.texture_sampler(d.texture).handle(), mesh.texture(d.texture).view(),
                      VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
@@ -444,6 +600,10 @@ void ShellRenderer::record_passes(VkCommandBuffer cmd, const DrawTarget& target,
         push.alpha_cutoff = d.alpha_cutoff;
         push.surface = (d.fur ? 0u : shader::SHELL_SURFACE_BARE) |
                        (d.double_sided ? shader::SHELL_SURFACE_TWO_SIDED : 0u);
+    };
+    const auto draw = [&](VkPipeline p, const MeshDraw& d, uint32_t instances, uint32_t first_index,
+                          uint32_t index_count) {
+        bind(p, d);
         vkCmdPushConstants(cmd, layout_.handle(), VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT,
                            0, sizeof(push), &push);
         vkCmdDrawIndexed(cmd, index_count, instances, first_index, 0, 0);
@@ -490,11 +650,24 @@ void ShellRenderer::record_passes(VkCommandBuffer cmd, const DrawTarget& target,
         depth.loadOp = VK_ATTACHMENT_LOAD_OP_LOAD;
         begin_rendering();
     }
-    // Instance i = shell i, in order, so inner shells blend first.
+    // Instance i = shell i, in order, so inner shells blend first; then the draw's fins, one instance per
+    // selected edge (the selection pass's count), over its shells.
     if (shells != VK_NULL_HANDLE) {
-        for (const MeshDraw& d : mesh.draws()) {
-            if (d.fur && d.fur_index_count > 0) {
-                draw(shells, d, frame.shells, d.fur_first_index, d.fur_index_count);
+        for (size_t i = 0; i < mesh.draws().size(); ++i) {
+            const MeshDraw& d = mesh.draws()[i];
+            if (!d.fur || d.fur_index_count == 0) {
+                continue;
+            }
+            draw(shells, d, frame.shells, d.fur_first_index, d.fur_index_count);
+            if (fins != VK_NULL_HANDLE && d.fin_edge_count > 0) {
+                bind(fins, d);
+                push.fin_first_edge = d.fin_first_edge;
+                vkCmdPushConstants(cmd, layout_.handle(),
+                                   VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0, sizeof(push),
+                                   &push);
+                vkCmdDrawIndirect(cmd, mesh.fin_commands().handle(), i * sizeof(VkDrawIndirectCommand), 1,
+                                  sizeof(VkDrawIndirectCommand));
+                push.fin_first_edge = 0;
             }
         }
     }

@@ -45,6 +45,8 @@ struct Variant {
     std::vector<std::byte> srgb8;
     gpu::PassCounts skin_counts;
     gpu::PassCounts shell_counts;
+    bool fins = false; // fins at the silhouette edges (docs/rendering.md "Fins")
+    engine::ShellOpacity opacity = engine::Frame{}.opacity;
 };
 
 struct ImageError {
@@ -113,6 +115,22 @@ std::vector<Variant> shading_variants(uint32_t shells, uint32_t bands) {
                             {},
                             {}});
     }
+    // The default (the table from band 2) with fins: what they cost.
+    const engine::Frame defaults;
+    Variant fins = variants.back();
+    for (const Variant& v : variants) {
+        if (v.evaluation == defaults.evaluation && v.table_from == defaults.table_from) {
+            fins = v;
+        }
+    }
+    // And with flat slabs (docs/rendering.md "Curved slabs"): what the curved ones cost.
+    Variant flat = fins;
+    flat.name += ", flat slabs (opacity medium-flat)";
+    flat.opacity = engine::ShellOpacity::medium_flat;
+    variants.push_back(flat);
+    fins.name += " with fins";
+    fins.fins = true;
+    variants.push_back(fins);
     return variants;
 }
 
@@ -137,6 +155,8 @@ engine::Frame frame_of(const engine::Frame& base, const Variant& v) {
     frame.shading = v.shading;
     frame.evaluation = v.evaluation;
     frame.table_from = v.table_from;
+    frame.fins = v.fins;
+    frame.opacity = v.opacity;
     return frame;
 }
 

@@ -33,7 +33,7 @@ const char* const usage_text = R"(usage:
               [--camera EX,EY,EZ[,TX,TY,TZ[,FOV]]] [--size WxH] [--shells N] [--lod PX|off] [--fur-length L]
               [--tiling U,V] [--shading prt|fill|floor|reference] [--reference-directions N]
               [--reference-backend cpu|gpu] [--reference-light-step V] [--storage float32|float16|8-bit] [--axes unit|oct16|oct8]
-              [--evaluation full|band|table] [--opacity medium|coverage] [--frames N]
+              [--evaluation full|band|table] [--opacity medium|coverage] [--fins on|off] [--frames N]
               [--no-cache] [--timings] [--validate] [--device NAME] -o OUT.png|OUT.exr
   pelt --help
 
@@ -114,12 +114,14 @@ render    draw a mesh with shell fur, PRT-shaded, headless into OUT.png (sRGB, s
                     table for bands 2 and up)
                     (docs/rendering.md "Per-fragment cost")
   --opacity O       a shell's alpha: medium (default: the fur's medium along the view ray through the
-                    shell's slab, 1 - exp(-r rho l)) or coverage (the paper's alpha = density)
+                    shell's slab, bent as the shell is, 1 - exp(-r rho l)), coverage (the paper's
+                    alpha = density) or medium-flat (medium through a flat slab)
                     (docs/rendering.md "Shell opacity")
+  --fins on|off     fins at the silhouette edges over the shells (default on; docs/rendering.md "Fins")
   --frames N        with --timings, the frames timed after the first (default 5)
   --timings         print {"device", "frame_ms", "passes": {"skin": {"gpu_ms", "counts"}, "shells": {...}},
                     "frames", "first_frame_ms", "size", "shells" (drawn), "max_shells", "lod", "shading",
-                    "evaluation", "opacity", "storage", "axes"} as JSON on
+                    "evaluation", "opacity", "fins", "fins_drawn", "storage", "axes"} as JSON on
                     stdout: medians over the timed frames (frame_ms: submit to completion, no read-back);
                     counts: {"triangles_in", "triangles_set_up", "vertex_shader_runs",
                     "fragment_shader_invocations" (as the device counts them),

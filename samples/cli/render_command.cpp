@@ -86,6 +86,7 @@ struct RenderCommand {
     float reference_light_step = engine::ReferenceOptions{}.light_step; // voxels
     engine::ShellEvaluation evaluation = engine::Frame{}.evaluation;
     engine::ShellOpacity opacity = engine::Frame{}.opacity;
+    bool fins = engine::Frame{}.fins;
     uint32_t frames = 5;
     std::string output;
     std::string device;
@@ -162,6 +163,12 @@ void add_output_options(samples::CommandLine& line, RenderCommand& c) {
     });
     line.choice("--evaluation", c.evaluation, engine::shell_evaluation_names);
     line.choice("--opacity", c.opacity, engine::shell_opacity_names);
+    line.option("--fins", [&c](const std::string& text) {
+        if (text != "on" && text != "off") {
+            throw UsageError("render: --fins expects on or off, got '" + text + "'");
+        }
+        c.fins = text == "on";
+    });
     line.count("--frames", c.frames, 1, max_frames);
     line.option("--device", c.device);
     line.option("-o,--output", c.output);
@@ -488,6 +495,7 @@ struct FrameTimes {
     bool gpu_times = false;
     std::optional<gpu::PassCounts> skin_counts; // one more frame with the counters, where the device has them
     std::optional<gpu::PassCounts> shell_counts;
+    uint32_t fins = 0; // drawn in the last frame, over every draw
 };
 
 // The first frame builds the pipelines (and lavapipe compiles their shaders at the first draw); the timed
@@ -523,6 +531,12 @@ FrameTimes draw_frames(const gpu::Context& ctx, const RenderCommand& c, engine::
         }
     }
     times.gpu_times = skin_timer.supported();
+    // The commands are reset to 0 fins by every record with fins; without fins they are never written.
+    if (frame.fins && frame.shells > 0 && frame.shading != engine::ShellShading::floor) {
+        for (const uint32_t n : engine::fins_drawn(ctx, mesh)) {
+            times.fins += n;
+        }
+    }
     return times;
 }
 
@@ -559,6 +573,8 @@ void print_render_timings(const gpu::Context& ctx, const RenderCommand& c, const
     j["shading"] = enum_to_name(shading_names, c.shading);
     j["evaluation"] = enum_to_name(engine::shell_evaluation_names, c.evaluation);
     j["opacity"] = enum_to_name(engine::shell_opacity_names, c.opacity);
+    j["fins"] = frame.fins && frame.shading != engine::ShellShading::floor && frame.shells > 0;
+    j["fins_drawn"] = times.fins;
     j["storage"] = enum_to_name(engine::precision_names, c.storage.precision);
     j["axes"] = enum_to_name(engine::axis_encoding_names, c.storage.axes);
     if (!fur_cache.empty()) {
@@ -577,6 +593,7 @@ engine::Frame render_frame(const RenderCommand& c, const Scene& s, const engine:
                                                   : engine::ShellShading::prt;
     frame.evaluation = c.evaluation;
     frame.opacity = c.opacity;
+    frame.fins = c.fins;
     const engine::FurLayout layout = engine::default_fur_layout(s.mesh, fur.tile(), fur.height());
     frame.fur_length = c.fur_length.value_or(layout.fur_length);
     frame.tiling = c.tiling.value_or(layout.tiling);

@@ -73,6 +73,7 @@ Draws a mesh with shell fur, PRT-shaded, in a window (docs/viewer.md).
                     most --shells (default 1, as pelt render; off: always --shells)
   --fur-length L    object-space length of the outermost shell's offset (default: as pelt render, 5%
                     of the mesh's bounding radius)
+  --fins on|off     fins at the silhouette edges (default off, as pelt render; the f key toggles them)
   --tiling U,V      fur tiles per unit of uv (default: as pelt render, from the mesh's uv scale)
   --camera E[,T[,F]]  eye EX,EY,EZ; target TX,TY,TZ (default: the mesh's bounding-box centre); vertical
                     field of view in degrees (default 35); +z is up (default: the view of `pelt render`)
@@ -127,6 +128,7 @@ struct Options {
     samples::Size size{1024, 768};
     uint32_t shells = engine::Frame{}.shells;
     std::optional<float> lod = engine::kLodPixelsPerShell; // pixels per shell; empty: off
+    bool fins = engine::Frame{}.fins;
     std::optional<float> fur_length; // default: engine::default_fur_layout of the mesh, as pelt render
     std::optional<glm::vec2> tiling;
     std::vector<float> camera; // empty, or 3, 6 or 7 numbers
@@ -172,6 +174,12 @@ std::optional<Options> parse_arguments(const std::vector<std::string>& args) {
     });
     line.option("--fur-length", [&o](const std::string& text) {
         o.fur_length = samples::parse_length(text, false, "--fur-length", "a number >= 0");
+    });
+    line.option("--fins", [&o](const std::string& text) {
+        if (text != "on" && text != "off") {
+            throw UsageError("--fins expects on or off, got '" + text + "'");
+        }
+        o.fins = text == "on";
     });
     line.option("--tiling", [&o](const std::string& text) {
         const std::vector<float> t =
@@ -240,6 +248,7 @@ struct Input {
     float wheel = 0.0f;
     int shell_steps = 0;
     bool toggle_lod = false;
+    bool toggle_fins = false;
     int length_steps = 0;
     int hair_count_steps = 0;
     int radius_steps = 0;
@@ -285,6 +294,10 @@ void on_char(GLFWwindow* window, unsigned int codepoint) {
     case 'l':
     case 'L':
         input.toggle_lod = !input.toggle_lod;
+        break;
+    case 'f':
+    case 'F':
+        input.toggle_fins = !input.toggle_fins;
         break;
     case ']':
         ++input.length_steps;
@@ -606,6 +619,7 @@ void Viewer::set_up_frame() {
     const engine::FurLayout layout = engine::default_fur_layout(mesh_, fur_->tile(), fur_->height());
     frame_.fur_length = o_.fur_length.value_or(layout.fur_length);
     frame_.tiling = o_.tiling.value_or(layout.tiling);
+    frame_.fins = o_.fins;
 }
 
 void Viewer::apply_view_controls() {
@@ -637,6 +651,10 @@ void Viewer::apply_fur_controls() {
     }
     if (input_.toggle_lod) {
         lod_ = lod_ ? std::nullopt : std::optional<float>(o_.lod.value_or(engine::kLodPixelsPerShell));
+        title_stale_ = true;
+    }
+    if (input_.toggle_fins) {
+        frame_.fins = !frame_.fins;
         title_stale_ = true;
     }
     if (input_.length_steps != 0) {
@@ -831,7 +849,8 @@ void Viewer::update_title() {
     if (lod_) {
         title << " (LOD, at most " << max_shells_ << ")";
     }
-    title << " | fur length " << frame_.fur_length << " | " << hair_count(config_) << " hairs";
+    title << (frame_.fins ? " | fins" : "") << " | fur length " << frame_.fur_length << " | "
+          << hair_count(config_) << " hairs";
     if (animation_) {
         const engine::Animation& a = model_->animations[*animation_];
         title.precision(2);

@@ -20,6 +20,7 @@ using namespace glm;
 
 #include "common/bake_interface.h"
 #include "common/env_project.h"
+#include "common/fin_interface.h"
 #include "common/octahedral.h"
 #include "common/reference_interface.h"
 #include "common/sh.h"

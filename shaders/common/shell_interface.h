@@ -19,6 +19,9 @@ PELT_CONST int SHELL_SPEC_OPACITY = 5;    // constant_id 5: SHELL_OPACITY_*
 PELT_CONST int SHELL_SPEC_TEXTURED = 6;
 // constant_id 7: 1 when the fur has a baked tint (0: neutral, no fetch)
 PELT_CONST int SHELL_SPEC_TINTED = 7;
+// constant_id 8: 1 for the fins' pipeline (shaders/render/fin.vert; the fragments' level and opacity are
+// the fin's, shaders/common/fin_interface.h), 0 for the skin's and the shells'
+PELT_CONST int SHELL_SPEC_FIN = 8;
 PELT_CONST int SHELL_PASS_SKIN = 0; // the opaque mesh, PRT-shaded with level 0
 PELT_CONST int SHELL_PASS_PRT = 1;  // blended shells, PRT-shaded
 PELT_CONST int SHELL_PASS_FILL = 2; // blended shells, density only: the opacity without the lighting
@@ -42,6 +45,9 @@ PELT_CONST int SHELL_EVAL_TABLE = 2;
 // the view.
 PELT_CONST int SHELL_OPACITY_MEDIUM = 0;
 PELT_CONST int SHELL_OPACITY_COVERAGE = 1;
+// The medium's through a flat slab whatever the shell's curvature (shell_path_ratio; SHELL_OPACITY_MEDIUM
+// bends the slab as the shell is, shell_curved_path_ratio).
+PELT_CONST int SHELL_OPACITY_MEDIUM_FLAT = 2;
 // ShellPush::surface bits. BARE: a skin without fur above it (a primitive without fur coordinates), lit as
 // an unoccluded diffuse surface. TWO_SIDED: the skin's back faces are drawn with the frame turned over.
 PELT_CONST uint SHELL_SURFACE_BARE = 1u;
@@ -55,6 +61,14 @@ PELT_CONST float SHELL_MAX_PATH_RATIO = 64.0f;
 // shell_local_anisotropy's test for a finite stretch (GLSL and C++ share no isinf): no mesh's tile is 1e30
 // times narrower or wider than the isotropic one, only a degenerate triangle's quotient (infinite) is.
 PELT_CONST float SHELL_MAX_STRETCH = 1.0e30f;
+// shell_view_curvature's test for two independent screen axes: det(G) > eps |dp/dx|^2 |dp/dy|^2, eps = 2^-20,
+// about eight float roundings of the two products it subtracts (2^-23 each): below it the axes are
+// parallel to rounding and the solve would return noise.
+PELT_CONST float SHELL_DET_EPSILON = 9.5367431640625e-7f;
+// shell_curved_path_ratio's flat limit, a curvature of 2^-40 per slab (a radius of 10^12 slab thicknesses):
+// below it the bent and the flat paths agree to float precision (relative difference 1 / (2 R cos^2) <=
+// 2^-40 * 64^2 / 2 = 2^-29 within the path cap), and R^2 cos^2 stays far below float's range.
+PELT_CONST float SHELL_FLAT_CURVATURE = 9.094947017729282e-13f;
 
 // The band table: SHELL_TABLE_SIZE^2 texels per band l = 1 .. bands-1 (layer l - 1), RGBA32F, texel (i, j)
 // holding sum_m Y_lm(d) L_lm at d = oct_decode(band_table_oct(i, j)). Texel centres sit on the square's
@@ -100,6 +114,8 @@ struct ShellFrame {
     // coefficient_scales): a fetched g*_l (g*_0 included, the density not) is multiplied by s_l. 8-bit
     // storage holds g*_l / s_l; float storage has s_l = 1, an exact multiplication.
     vec4 storage_scale[SH_MAX_BANDS / 4];
+    // eye in object space (the model's inverse applied to it): the fins' silhouettes are found there.
+    vec4 eye_object;
 };
 
 // Push constants (both stages).
@@ -122,6 +138,11 @@ struct ShellPush {
     // fur_length * tile / height: the object-space width of a fur tile whose voxels keep the volume's
     // proportions (shell_local_anisotropy).
     float isotropic_tile;
+    // The fin draw's range of the selection list starts here (shaders/render/fin.vert); 0 otherwise.
+    uint fin_first_edge;
+    uint pad0;
+    uint pad1;
+    uint pad2;
 };
 
 // The fur level shell i of n samples: k = min(Z - 1, floor((i + 0.5) / n * Z)), the level whose slab
@@ -169,6 +190,56 @@ PELT_FN float shell_medium_opacity(float column, float optical_height, vec3 view
     return 1.0f - exp(-column * optical_height * shell_path_ratio(view, anisotropy));
 }
 
+// The shell's normal curvature along the view's direction across the surface, from the screen
+// derivatives of the shell point (dp/dx, dp/dy) and of its unit normal (dn/dx, dn/dy), n the unit normal and
+// view towards the camera: the view's tangential part t = view - (view . n) n written as a dp/dx + b dp/dy
+// (least squares), the curvature dn(t) . dp(t) / |dp(t)|^2 (positive where convex). 0 where that is not
+// defined: screen axes whose derivatives are parallel (det = 0, within the float rounding of its two
+// products) or a view along the normal (t = 0); comparisons of finite values only, so that no NaN has to
+// survive a compiler's fast-math.
+PELT_FN float shell_view_curvature(vec3 dp_dx, vec3 dp_dy, vec3 dn_dx, vec3 dn_dy, vec3 n, vec3 view) {
+    const vec3 t = view - dot(view, n) * n;
+    const float xx = dot(dp_dx, dp_dx);
+    const float xy = dot(dp_dx, dp_dy);
+    const float yy = dot(dp_dy, dp_dy);
+    const float det = xx * yy - xy * xy;
+    if (!(det > SHELL_DET_EPSILON * xx * yy)) {
+        return 0.0f;
+    }
+    const float rx = dot(dp_dx, t);
+    const float ry = dot(dp_dy, t);
+    const float a = (yy * rx - xy * ry) / det;
+    const float b = (xx * ry - xy * rx) / det;
+    const vec3 dp = a * dp_dx + b * dp_dy;
+    const vec3 dn = a * dn_dx + b * dn_dy;
+    const float dp2 = dot(dp, dp);
+    return dp2 > 0.0f ? dot(dn, dp) / dp2 : 0.0f;
+}
+
+// shell_path_ratio on a convex shell of curvature `curvature` per slab thickness (the shell's normal
+// curvature along the view times the slab's thickness), radius R = 1 / curvature slab thicknesses: a
+// straight ray crossing the shell's sphere at cos(theta) = |view.z| / |view| runs R cos(theta) -
+// sqrt((R - 1)^2 - R^2 sin^2(theta)) slab thicknesses inside the slab below it, only R cos(theta) where it
+// passes above the slab's inner sphere (at most sqrt(2 R - 1) at a grazing crossing instead of the flat
+// slab's 1 / cos(theta)); times the volume's metric along the view, |A view| / |view|; capped as
+// shell_path_ratio is. The flat formula outside (SHELL_FLAT_CURVATURE, 1): a concave or flat shell, and a
+// shell as tight as its slab, where the slab is no sphere shell at all.
+PELT_FN float shell_curved_path_ratio(vec3 view, vec2 anisotropy, float curvature) {
+    if (!(curvature > SHELL_FLAT_CURVATURE && curvature < 1.0f)) {
+        return shell_path_ratio(view, anisotropy);
+    }
+    const float radius = 1.0f / curvature;
+    const float length_v = length(view);
+    const float c = abs(view.z) / length_v;
+    const float metric = length(vec3(anisotropy.x * view.x, anisotropy.y * view.y, view.z)) / length_v;
+    const float a = radius * c;
+    const float disc = a * a - 2.0f * radius + 1.0f;
+    // (2 R - 1) / (a + sqrt(disc)) = a - sqrt(disc) without the cancellation.
+    const float inside = disc >= 0.0f ? (2.0f * radius - 1.0f) / (a + sqrt(disc)) : a;
+    const float path = inside * metric;
+    return path < SHELL_MAX_PATH_RATIO ? path : SHELL_MAX_PATH_RATIO;
+}
+
 // The fur volume's stretch at a fragment (ShellPush::anisotropy's meaning, docs/rendering.md "The fur's
 // local metric"): from the object-space derivatives of the shell point (dp/dx, dp/dy) and of the tiled uv
 // (duv/dx, duv/dy) along the screen axes, [dp/dx dp/dy] = [dp/du dp/dv] [duv/dx duv/dy] solved for the
@@ -192,11 +263,13 @@ PELT_FN vec2 shell_local_anisotropy(vec3 dp_dx, vec3 dp_dy, vec2 duv_dx, vec2 du
 static_assert(sizeof(ShellSurface) == 48 && offsetof(ShellSurface, color) == 16 &&
               offsetof(ShellSurface, groom) == 32);
 static_assert(SH_MAX_BANDS % 4 == 0);
-static_assert(sizeof(ShellFrame) == 1280 && offsetof(ShellFrame, lighting) == 208 &&
-              offsetof(ShellFrame, eye) == 1232 && offsetof(ShellFrame, storage_scale) == 1248);
-static_assert(sizeof(ShellPush) == 48 && offsetof(ShellPush, tiling) == 16 &&
+static_assert(sizeof(ShellFrame) == 1296 && offsetof(ShellFrame, lighting) == 208 &&
+              offsetof(ShellFrame, eye) == 1232 && offsetof(ShellFrame, storage_scale) == 1248 &&
+              offsetof(ShellFrame, eye_object) == 1280);
+static_assert(sizeof(ShellPush) == 64 && offsetof(ShellPush, tiling) == 16 &&
               offsetof(ShellPush, anisotropy) == 24 && offsetof(ShellPush, optical_height) == 32 &&
-              offsetof(ShellPush, alpha_cutoff) == 36 && offsetof(ShellPush, surface) == 40);
+              offsetof(ShellPush, alpha_cutoff) == 36 && offsetof(ShellPush, surface) == 40 &&
+              offsetof(ShellPush, fin_first_edge) == 48);
 #endif
 
 #endif

@@ -12,6 +12,7 @@
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
 
+#include "common/fin_interface.h"
 #include "common/octahedral.h"
 #include "common/shading.h"
 #include "common/shell_interface.h"
@@ -27,6 +28,9 @@ layout(constant_id = SHELL_SPEC_TABLE_FROM) const int TABLE_FROM = 1;
 layout(constant_id = SHELL_SPEC_OPACITY) const int OPACITY = SHELL_OPACITY_MEDIUM;
 layout(constant_id = SHELL_SPEC_TEXTURED) const int TEXTURED = 1;
 layout(constant_id = SHELL_SPEC_TINTED) const int TINTED = 1;
+// The fins' pipeline (shaders/render/fin.vert, docs/rendering.md "Fins"): the level from the fragment's
+// height on the fin, the opacity through the fin's strip.
+layout(constant_id = SHELL_SPEC_FIN) const int FIN = 0;
 
 layout(location = 0) in vec3 in_normal;
 layout(location = 1) in vec4 in_tangent;
@@ -36,7 +40,9 @@ layout(location = 4) in vec3 in_world;
 layout(location = 5) flat in uint in_shell;
 layout(location = 6) in vec2 in_color_uv;
 layout(location = 7) in vec4 in_color;
-layout(location = 8) in float in_density_scale; // the grooming map's thinning, 0 .. 1
+layout(location = 8) in vec2 in_groom;       // the grooming scales (length, density: the thinning), 0 .. 1
+layout(location = 9) in vec2 in_fin;         // fins: (height as a fraction of the fur's, fade)
+layout(location = 10) flat in vec4 in_strip; // fins: (the fin plane's normal in world space, width / height)
 
 layout(location = 0) out vec4 out_color;
 
@@ -81,17 +87,29 @@ void main() {
     // the shell point, taken to object space (the model's inverse 3x3 is the normal matrix transposed), and
     // of the tiled uv, here where control flow is still uniform.
     const mat3 to_object = transpose(mat3(frame.normal_matrix));
-    const vec2 anisotropy =
-        shell_local_anisotropy(to_object * dFdxFine(in_world), to_object * dFdyFine(in_world), dFdxFine(in_uv),
-                               dFdyFine(in_uv), push.isotropic_tile, push.anisotropy);
+    const vec3 dp_dx = to_object * dFdxFine(in_world);
+    const vec3 dp_dy = to_object * dFdyFine(in_world);
+    const vec2 anisotropy = shell_local_anisotropy(dp_dx, dp_dy, dFdxFine(in_uv), dFdyFine(in_uv),
+                                                   push.isotropic_tile, push.anisotropy);
+    // The shell's curvature along the view (docs/rendering.md "Curved slabs"), in object space (the
+    // object's normal is the model's transpose times the world one), for the shells' medium opacity.
+    float view_curvature = 0.0;
+    if (PASS != SHELL_PASS_SKIN && FIN == 0 && OPACITY == SHELL_OPACITY_MEDIUM) {
+        const vec3 object_normal = transpose(mat3(frame.model)) * in_normal;
+        const float normal_length = length(object_normal);
+        view_curvature = shell_view_curvature(
+            dp_dx, dp_dy, dFdxFine(object_normal) / normal_length, dFdyFine(object_normal) / normal_length,
+            object_normal / normal_length, to_object * (frame.eye.xyz - frame.eye.w * in_world));
+    }
     if (base.a < push.alpha_cutoff) {
         discard;
     }
-    const float level = float(in_level);
-    float lobe_level = level; // the level whose lobes light the fragment
+    // A fin's fragment samples the level at its height (the shells' rule, shell_level, at that height).
     const float z = float(push.levels);
+    const float level = FIN != 0 ? min(z - 1.0, floor(in_fin.x * z)) : float(in_level);
+    float lobe_level = level; // the level whose lobes light the fragment
     vec2 density_g0 = texture(density_texture, vec3(in_uv, level)).rg;
-    density_g0.r *= in_density_scale;
+    density_g0.r *= in_groom.y;
     // A two-sided skin seen from behind is lit as the surface facing the viewer: the frame turned over
     // (normal and bitangent negated, so T, B, N stay right-handed as before).
     const float side = (push.surface & SHELL_SURFACE_TWO_SIDED) != 0u && !gl_FrontFacing ? -1.0 : 1.0;
@@ -100,14 +118,35 @@ void main() {
     const vec3 b = in_tangent.w * cross(n, t);
     const mat3 tbn = mat3(t, b, n);
     float alpha = 1.0;
-    if (PASS != SHELL_PASS_SKIN) {
-        if (OPACITY == SHELL_OPACITY_MEDIUM) {
+    if (PASS != SHELL_PASS_SKIN && FIN != 0) {
+        // A fade of 0 (the edge entering or leaving the silhouette, a flat or folded edge) draws nothing.
+        if (!(density_g0.r > 0.0) || !(in_fin.y > 0.0)) {
+            discard;
+        }
+        if (OPACITY != SHELL_OPACITY_COVERAGE) {
+            const vec3 view = (frame.eye.xyz - frame.eye.w * in_world) * tbn;
+            // The mesh's mean stretch: a fin's own screen derivatives span the normal and the edge, not
+            // the surface's uv map.
+            const float ratio =
+                fin_path_ratio(view, normalize(in_strip.xyz) * tbn, push.anisotropy, in_strip.w);
+            alpha = fin_medium_opacity(density_g0.r, push.optical_height, ratio, in_fin.y);
+        } else {
+            alpha = in_fin.y * min(density_g0.r, 1.0);
+        }
+        if (!(alpha > 0.0)) {
+            discard;
+        }
+    } else if (PASS != SHELL_PASS_SKIN) {
+        if (OPACITY != SHELL_OPACITY_COVERAGE) {
             // The density column of the shell's slab (shell_medium_opacity): the fetch above when the slab
             // lies inside one level (n >= Z: n a multiple of Z, or most shells otherwise), else every level
             // it overlaps (n < Z, the shell LOD), so that fewer shells keep the fur's opacity.
             const uint k0 = shell_first_level(in_shell, push.shells, push.levels);
             const uint k1 = shell_last_level(in_shell, push.shells, push.levels);
             const vec3 view = (frame.eye.xyz - frame.eye.w * in_world) * tbn;
+            // The shell's curvature along the view in units of the slab's thickness (the groomed fur length
+            // over n), for the view path through a curved slab (shell_curved_path_ratio).
+            const float curvature = view_curvature * push.fur_length * in_groom.x / float(push.shells);
             if (k0 == k1) {
                 const float column = density_g0.r / float(push.shells);
                 // Bilinear filtering of non-negative texels is non-negative; a negative or NaN column is a
@@ -115,19 +154,21 @@ void main() {
                 if (!(column > 0.0)) {
                     discard;
                 }
-                alpha = shell_medium_opacity(column, push.optical_height, view, anisotropy);
+                alpha = 1.0 - exp(-column * push.optical_height *
+                                  shell_curved_path_ratio(view, anisotropy, curvature));
             } else {
                 // The levels front to back (outer first), compositing their opacities (whose product is
                 // shell_medium_opacity of the summed column); the slab is lit with the lobes of the level
                 // nearest the mean of the level indices weighted by what each level adds to the pixel (clear
                 // above it times its alpha), not with the centre level's.
-                const float depth_per_column = push.optical_height * shell_path_ratio(view, anisotropy);
+                const float depth_per_column =
+                    push.optical_height * shell_curved_path_ratio(view, anisotropy, curvature);
                 float column = 0.0;
                 float clear = 1.0;
                 float weight = 0.0;
                 float weighted_level = 0.0;
                 for (uint k = k1 + 1u; k-- > k0;) {
-                    const float c = texture(density_texture, vec3(in_uv, float(k))).r * in_density_scale *
+                    const float c = texture(density_texture, vec3(in_uv, float(k))).r * in_groom.y *
                                     shell_level_overlap(k, in_shell, push.shells, push.levels);
                     const float transmitted = exp(-c * depth_per_column);
                     const float w = clear * (1.0 - transmitted);
@@ -221,7 +262,7 @@ void main() {
                 const float length2 = dot(axis, axis);
                 if (length2 > 0.0) {
                     sum += lobes[k].x * (l < TABLE_FROM ? sh_band_dot(l, axis / sqrt(length2), lighting)
-                                                                    : band_lookup(l, axis));
+                                                        : band_lookup(l, axis));
                 }
             }
         }

@@ -27,7 +27,9 @@ layout(location = 4) out vec3 out_world;
 layout(location = 5) flat out uint out_shell;
 layout(location = 6) out vec2 out_color_uv;
 layout(location = 7) out vec4 out_color;
-layout(location = 8) out float out_density_scale;
+layout(location = 8) out vec2 out_groom; // the grooming scales (length, density), 0 .. 1
+layout(location = 9) out vec2 out_fin;         // the fins' (fin.vert); unused here
+layout(location = 10) flat out vec4 out_strip; // the fins' (fin.vert); unused here
 
 layout(std140, binding = 0) uniform FrameBlock { ShellFrame frame; };
 layout(push_constant) uniform Push { ShellPush push; };
@@ -52,5 +54,7 @@ void main() {
     out_shell = i;
     out_color_uv = in_color_uv;
     out_color = in_color;
-    out_density_scale = in_groom.y;
+    out_groom = in_groom;
+    out_fin = vec2(0.0);
+    out_strip = vec4(0.0);
 }

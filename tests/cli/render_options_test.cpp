@@ -257,13 +257,15 @@ TEST_F(RenderOptions, TimingsPrintOneJsonObject) {
         EXPECT_GE(gpu_ms.get<double>(), 0.0);
     }
     // The counts of one more frame (lavapipe has pipeline statistics): the shells' triangles are the
-    // skin's times the shells drawn.
+    // skin's times the shells drawn, plus two per fin.
     const json& skin_counts = j["passes"]["skin"]["counts"];
     const json& shell_counts = j["passes"]["shells"]["counts"];
     ASSERT_TRUE(skin_counts.is_object() && shell_counts.is_object()) << j.dump();
     EXPECT_GT(skin_counts.value("triangles_in", 0), 0) << j.dump();
+    EXPECT_TRUE(j.value("fins", false)) << j.dump();
+    EXPECT_GT(j.value("fins_drawn", 0), 0) << j.dump();
     EXPECT_EQ(shell_counts.value("triangles_in", 0),
-              skin_counts.value("triangles_in", 0) * j.value("shells", 0))
+              skin_counts.value("triangles_in", 0) * j.value("shells", 0) + 2 * j.value("fins_drawn", 0))
         << j.dump();
     EXPECT_GT(shell_counts.value("samples_written", 0), 0) << j.dump();
     EXPECT_GE(shell_counts.value("fragment_shader_invocations", 0), shell_counts.value("samples_written", 0))
@@ -517,9 +519,10 @@ TEST_F(RenderOptions, OpacityModes) {
 // The defaults are float16 and oct16 (the same image when named); float32 unit vectors and 8-bit storage
 // with 8-bit octahedral axes are other encodings of the same fur: other images (the option reaches the
 // textures; how close they are is measured in tests/gpu/fur_asset_test.cpp). float32 keeps the silhouette
-// but for pixels where a faint fringe rounds to the background in 8 bits; 8-bit storage adds no coverage
-// and loses some fringe: densities under 1 / 510 round to 0, which the shells discard (2.9% of the
-// silhouette on this small fur). --timings reports both choices.
+// but for pixels where a faint fringe rounds to the background in 8 bits; 8-bit storage loses some fringe:
+// densities under 1 / 510 round to 0, which the shells discard (2.9% of the silhouette on this small fur),
+// and gains almost none: a density rounded up can lift a faint fringe pixel over the 8-bit threshold (one
+// pixel here, 0.2% of the silhouette allowed). --timings reports both choices.
 TEST_F(RenderOptions, StorageAndAxes) {
     const Image8 standard = rendered({}, "default.png");
     const Image8 named = rendered({"--storage", "float16", "--axes", "oct16"}, "named.png");
@@ -546,7 +549,7 @@ TEST_F(RenderOptions, StorageAndAxes) {
     EXPECT_LE(double(minus(silhouette, unit_silhouette) + minus(unit_silhouette, silhouette)),
               0.02 * double(silhouette.size()));
     const std::set<size_t> eight_silhouette = covered(eight);
-    EXPECT_EQ(minus(eight_silhouette, silhouette), 0u);
+    EXPECT_LE(double(minus(eight_silhouette, silhouette)), 0.002 * double(silhouette.size()));
     EXPECT_LE(double(minus(silhouette, eight_silhouette)), 0.05 * double(silhouette.size()));
 
     const Outcome defaults = render({"--timings", "--frames", "1"}, "timed.png");

@@ -106,6 +106,12 @@ glm::vec2 uv_scale(const Mesh& mesh);
 // and non-manifold edges add nothing. 0 for a mesh without triangles (docs/meshes.md "Curvature").
 float mean_curvature(const Mesh& mesh);
 
+// The welded position of each vertex: vertices within 1e-5 of the bounding box's diagonal of each other
+// (positions quantised to that step) get one id, ids numbered 0 .. count - 1 in order of first appearance;
+// what mean_curvature and fin_edges (pelt/engine/fins.h) see as one point where uv seams duplicate it.
+// Empty for a mesh without positions.
+std::vector<uint32_t> welded_vertices(const Mesh& mesh);
+
 // Smooth area-weighted vertex normals from positions and indices; vertices at bitwise equal positions
 // share one normal, so shells extruded along it do not crack at the edges of unindexed meshes.
 void generate_normals(Mesh& mesh);

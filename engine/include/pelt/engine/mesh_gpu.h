@@ -37,6 +37,10 @@ struct MeshDraw {
     // The shells' triangles: those of the submesh with fur over them (a vertex of groomed length > 0).
     uint32_t fur_first_index = 0;
     uint32_t fur_index_count = 0;
+    // The fins' edges of the shell triangles (fin_edges, pelt/engine/fins.h): this range of
+    // MeshGpu::fin_edges and of the selection list.
+    uint32_t fin_first_edge = 0;
+    uint32_t fin_edge_count = 0;
 };
 
 // Move-only. A mesh with joints (Mesh::joints, a bind mesh from load_model) is skinned: its geometry
@@ -76,6 +80,19 @@ public:
     // uv_scale(mesh) (pelt/engine/mesh.h): the mean world length of a unit of u and of v.
     glm::vec2 uv_scale() const { return uv_scale_; }
 
+    // The fins (docs/rendering.md "Fins"): every furry draw's edges (shaders/common/fin_interface.h
+    // FinEdge), the selection list the selection pass writes (an edge index per slot, each draw's
+    // selected edges at the start of its range) and one VkDrawIndirectCommand per draw (MeshGpu::draws'
+    // order), its instanceCount the draw's selected edges. Storage buffers; the list and the commands
+    // are rewritten by every ShellRenderer::record with fins and can be read back (TRANSFER_SRC).
+    const gpu::Buffer& fin_edges() const { return fin_edges_; }
+    const gpu::Buffer& fin_selected() const { return fin_selected_; }
+    const gpu::Buffer& fin_commands() const { return fin_commands_; }
+    // The selection pass's scratch: a count per workgroup of shader::FIN_GROUP edges, the draws' groups
+    // one after the other (fin_select.comp).
+    const gpu::Buffer& fin_group_counts() const { return fin_group_counts_; }
+    uint32_t fin_edge_count() const { return fin_edge_count_; }
+
     bool skinned() const { return joint_count_ > 0; }
     // The palette size the mesh's joints index (1 + the largest joint index), 0 when not skinned.
     uint32_t joint_count() const { return joint_count_; }
@@ -84,6 +101,8 @@ private:
     friend class Skinner;
     // The draws of the mesh's submeshes; appends each furry draw's shell triangles to `indices`.
     void make_draws(const Mesh& mesh, std::vector<uint32_t>& indices);
+    // The fins' edges of each furry draw and their buffers.
+    void make_fins(const gpu::Context& ctx, const Mesh& mesh, const std::vector<uint32_t>& indices);
     gpu::Buffer geometry_; // the mesh as given (bind space when skinned)
     gpu::Buffer surface_;
     gpu::Buffer indices_;
@@ -93,6 +112,11 @@ private:
     std::vector<gpu::Image> textures_; // [0]: white
     std::vector<gpu::Sampler> samplers_;
     std::vector<MeshDraw> draws_;
+    gpu::Buffer fin_edges_;
+    gpu::Buffer fin_selected_;
+    gpu::Buffer fin_commands_;
+    gpu::Buffer fin_group_counts_;
+    uint32_t fin_edge_count_ = 0;
     uint32_t index_count_ = 0;
     uint32_t vertex_count_ = 0;
     uint32_t joint_count_ = 0;

@@ -67,11 +67,16 @@ enum class ShellEvaluation {
 enum class ShellOpacity {
     // The medium's: 1 - exp(-r rho l) with l the view ray's volume path through the slab of height / n the
     // shell stands for (shaders/common/shell_interface.h shell_medium_opacity). The fur's opacity along
-    // the view is then the bake's medium's whatever the view and the shell count n.
+    // the view is then the bake's medium's whatever the view and the shell count n. The slab is bent as the
+    // shell is along the view (shell_curved_path_ratio, docs/rendering.md "Curved slabs"), so that a grazing
+    // view near a shell's own silhouette counts the path a curved slab has, not a flat one's.
     medium,
     // The paper's: alpha = min(density, 1), the level's coverage, whatever the view and n (n shells per Z
     // levels composite Z / n times the fur's coverage, docs/rendering.md).
     coverage,
+    // medium through a flat slab whatever the shell's curvature (shell_path_ratio): the formula before the
+    // curved slabs, kept to measure them against.
+    medium_flat,
 };
 
 // Their names in `pelt render` (--shading, --evaluation, --opacity, the --timings JSON) and pelt-bench.
@@ -79,8 +84,9 @@ inline constexpr EnumNames<ShellShading, 3> shell_shading_names{
     {{ShellShading::prt, "prt"}, {ShellShading::fill, "fill"}, {ShellShading::floor, "floor"}}};
 inline constexpr EnumNames<ShellEvaluation, 3> shell_evaluation_names{
     {{ShellEvaluation::full, "full"}, {ShellEvaluation::band, "band"}, {ShellEvaluation::table, "table"}}};
-inline constexpr EnumNames<ShellOpacity, 2> shell_opacity_names{
-    {{ShellOpacity::medium, "medium"}, {ShellOpacity::coverage, "coverage"}}};
+inline constexpr EnumNames<ShellOpacity, 3> shell_opacity_names{{{ShellOpacity::medium, "medium"},
+                                                                 {ShellOpacity::coverage, "coverage"},
+                                                                 {ShellOpacity::medium_flat, "medium-flat"}}};
 
 // One draw's parameters; the defaults in one place.
 struct Frame {
@@ -101,6 +107,11 @@ struct Frame {
     uint32_t table_from = 2;
     // The default, medium, is the one measured closest to the reference renderer (docs/accuracy.md).
     ShellOpacity opacity = ShellOpacity::medium;
+    // Fins at the silhouette edges (docs/rendering.md "Fins"), drawn after each draw's shells with the
+    // shells' shading and opacity rule; not with ShellShading::floor (the floor is the shells' alone) or
+    // without shells. On: measured closer to the reference on the torus and the sphere, the same on the
+    // plane, for about 4% of the paper's frame (docs/accuracy.md "Three meshes", docs/rendering.md "Fins").
+    bool fins = true;
 };
 
 // What band_table.comp writes for `lighting` truncated to `bands` (its CPU twin, in float): layer-major,
@@ -108,6 +119,11 @@ struct Frame {
 // L_lm, 0) at the texel's direction d (shaders/common/shell_interface.h). Throws pelt::Error for bands
 // outside 2 .. 8.
 std::vector<glm::vec4> band_table_cpu(const ShLighting& lighting, uint32_t bands);
+
+// The fins the last ShellRenderer::record with fins drew over each of the mesh's draws (MeshGpu::draws'
+// order; the selection pass's counts, read back after a barrier; for tools and tests). Waits for the
+// queue; the record's command buffer must have completed.
+std::vector<uint32_t> fins_drawn(const gpu::Context& ctx, const MeshGpu& mesh);
 
 // Optional GPU timing of record()'s two passes. With either timer set, record() splits its rendering in
 // two (the skin, then the shells loading the skin's attachments) and brackets each with the timer's
@@ -155,15 +171,19 @@ private:
         int evaluation;
         int table_from;
         int opacity;
-        bool two_sided; // the skin's back faces drawn (a double-sided material)
-        int textured;   // SHELL_SPEC_TEXTURED: a draw of the mesh has a base colour texture
-        int tinted;     // SHELL_SPEC_TINTED: the fur has a baked tint
+        bool two_sided;   // the skin's back faces drawn (a double-sided material)
+        int textured;     // SHELL_SPEC_TEXTURED: a draw of the mesh has a base colour texture
+        int tinted;       // SHELL_SPEC_TINTED: the fur has a baked tint
+        bool fin = false; // SHELL_SPEC_FIN: the fins' pipeline (shaders/render/fin.vert)
         auto operator<=>(const PipelineKey&) const = default;
     };
     VkPipeline pipeline(const PipelineKey& key);
     // Records the band table's rebuild when `frame` needs the table and its lighting differs from the
     // table's (after the uniform upload, before rendering).
     void record_band_table(VkCommandBuffer cmd, const Frame& frame, uint32_t bands);
+    // The fins' selection pass over every furry draw's edges (fin_select.comp), ordered after the previous
+    // record's fin draws and before this one's.
+    void record_fin_selection(VkCommandBuffer cmd, const MeshGpu& mesh, const Frame& frame);
     // The uniform block's update, ordered after the previous record's reads and before this one's.
     void record_uniforms(VkCommandBuffer cmd, const Frame& frame, const FurAsset& fur);
     struct SkinPipelines {
@@ -173,7 +193,7 @@ private:
     // The skin, then the shells (in two rendering scopes when timed).
     void record_passes(VkCommandBuffer cmd, const DrawTarget& target, const MeshGpu& mesh,
                        const FurAsset& fur, const Frame& frame, const SkinPipelines& skin, VkPipeline shells,
-                       const PassTimers& timers);
+                       VkPipeline fins, const PassTimers& timers);
 
     const gpu::Context* ctx_;
     VkFormat color_format_;
@@ -188,6 +208,8 @@ private:
     gpu::PipelineLayout table_layout_;
     std::map<int, gpu::Owned<VkPipeline>> table_pipelines_;
     ShLighting table_lighting_;
+    gpu::PipelineLayout fin_select_layout_;
+    gpu::Owned<VkPipeline> fin_select_;
 };
 
 } // namespace pelt::engine
