@@ -284,15 +284,14 @@ std::string measure_mesh(const gpu::Context& ctx, const MeshAccuracyOptions& opt
                                                                bent_fur ? *bent_fur : fur, frame, background);
     std::string rows = table_row(name, "PRT default (transfer.curvature " + number(curvature, 4) + ")",
                                  "reference", prt, reference, reference_ms);
-    // The same with fins at the silhouette edges (docs/rendering.md "Fins"), and with flat slabs
+    // The same without the fins at the silhouette edges (docs/rendering.md "Fins"), and with flat slabs
     // (docs/rendering.md "Curved slabs"): what each does to the band and the rest.
     const engine::FurAsset& default_fur = bent_fur ? *bent_fur : fur;
-    engine::Frame with_fins = frame;
-    with_fins.fins = true;
-    rows += table_row(
-        name, "PRT default with fins", "reference",
-        engine::render_to_image(ctx, renderer, target, mesh_gpu, default_fur, with_fins, background),
-        reference, 0.0);
+    engine::Frame without_fins = frame;
+    without_fins.fins = false;
+    rows += table_row(name, "PRT default without fins", "reference",
+                      engine::render_to_image(ctx, renderer, target, mesh_gpu, default_fur, without_fins, background),
+                      reference, 0.0);
     engine::Frame flat_slabs = frame;
     flat_slabs.opacity = engine::ShellOpacity::medium_flat;
     rows += table_row(

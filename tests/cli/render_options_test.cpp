@@ -514,6 +514,28 @@ TEST_F(RenderOptions, OpacityModes) {
     EXPECT_GT(difference(medium, coverage, 4).over, covered(medium).size() / 10);
 }
 
+// --fins, --opacity medium-flat -----------------------------------------------------------------------------
+
+// The fins (on by default) and the curved slabs of the medium opacity each change the image; --fins off
+// draws none and says so in --timings; medium-flat is named back in the JSON.
+TEST_F(RenderOptions, FinsAndFlatSlabs) {
+    const Image8 standard = rendered({}, "default.png");
+    const Image8 no_fins = rendered({"--fins", "off"}, "no_fins.png");
+    const Image8 fins = rendered({"--fins", "on"}, "fins.png");
+    const Image8 flat = rendered({"--opacity", "medium-flat"}, "flat.png");
+    ASSERT_FALSE(HasFailure());
+    EXPECT_EQ(difference(standard, fins, 0).over, 0u);
+    EXPECT_GT(difference(standard, no_fins, 0).over, 0u);
+    EXPECT_GT(difference(standard, flat, 0).over, 0u);
+    const Outcome off =
+        render({"--fins", "off", "--opacity", "medium-flat", "--timings", "--frames", "1"}, "t.png");
+    ASSERT_EQ(off.status, 0) << off.err;
+    const json j = parse_timings(off.out);
+    EXPECT_FALSE(j.value("fins", true)) << j.dump();
+    EXPECT_EQ(j.value("fins_drawn", -1), 0) << j.dump();
+    EXPECT_EQ(j.value("opacity", ""), "medium-flat") << j.dump();
+}
+
 // --storage, --axes ---------------------------------------------------------------------------------------
 
 // The defaults are float16 and oct16 (the same image when named); float32 unit vectors and 8-bit storage
@@ -678,6 +700,7 @@ std::vector<BadCase> bad_cases() {
          map("square.exr", 32, 32, 1.0f)},
         {"EvaluationBogus", {"--evaluation", "bogus"}, exit_usage, {"--evaluation", "'bogus'"}},
         {"OpacityBogus", {"--opacity", "alpha"}, exit_usage, {"--opacity", "'alpha'"}},
+        {"FinsBogus", {"--fins", "yes"}, exit_usage, {"--fins", "'yes'"}},
         {"LodZero", {"--lod", "0"}, exit_usage, {"--lod", "'0'"}},
         {"LodWord", {"--lod", "on"}, exit_usage, {"--lod"}},
         {"StorageBogus", {"--storage", "int8"}, exit_usage, {"--storage", "'int8'"}},

@@ -295,6 +295,7 @@ TEST_F(Viewer, BadArgumentsNameTheOption) {
         {{"--camera", "0,0,5"}, "--camera"}, // looking straight down +z: up is parallel to the view
         {{"--tiling", "32"}, "--tiling"},    {{"--frames"}, "--frames"},
         {{"--frobnicate"}, "--frobnicate"},  {{"--mesh", "--validate"}, "--mesh"},
+        {{"--fins", "maybe"}, "--fins"},
     };
     for (const auto& [args, culprit] : cases) {
         Args all = args;
