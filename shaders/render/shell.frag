@@ -4,8 +4,10 @@
 // shell's level (summed over the levels its slab spans when there are fewer shells than levels: the shell
 // LOD), discarded at 0 before any PRT math, then PRT with that level's lobes (with the LOD, the lobes of
 // the level weighted by what each adds to the pixel, docs/rendering.md "Shell LOD"); premultiplied
-// output with the shell's opacity as alpha: the medium's along the view (shell_medium_opacity) or the
-// level's coverage (docs/rendering.md "Shell opacity"). Fill: the opacity only, the fill-rate floor. The
+// output with the shell's opacity as alpha: the medium's along the view through a slab bent as the shell
+// is (shell_curved_path_ratio), the same through a flat slab, or the level's coverage (docs/rendering.md
+// "Shell opacity"). Fins (fin.vert): the level at the fragment's height, the medium's opacity through the
+// fin's strip times its fade (docs/rendering.md "Fins"). Fill: the opacity only, the fill-rate floor. The
 // band count, the axis encoding, the evaluation strategy and the opacity are specialization constants, so
 // every loop below unrolls to straight-line code for exactly the fur's bands (docs/rendering.md
 // "Per-fragment cost").

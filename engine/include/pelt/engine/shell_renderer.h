@@ -1,9 +1,10 @@
 #pragma once
 
-// The headless-first shell renderer (docs/rendering.md "Shell renderer"): the skin (the mesh, opaque) and
-// n shells (one instanced draw, premultiplied alpha, inner to outer) shaded per fragment with the fur's
-// PRT lobes (shaders/render/shell.vert, shell.frag). It records into the caller's command buffer and
-// attachments, so a host engine embeds it as one more pass.
+// The headless-first shell renderer (docs/rendering.md "Shell renderer"): the skin (the mesh, opaque),
+// n shells (one instanced draw, premultiplied alpha, inner to outer) and the fins at the silhouette edges
+// (selected on the GPU each frame, one indirect draw; docs/rendering.md "Fins"), shaded per fragment with
+// the fur's PRT lobes (shaders/render/shell.vert, fin.vert, shell.frag, fin_select.comp). It records into
+// the caller's command buffer and attachments, so a host engine embeds it as one more pass.
 
 #include <compare>
 #include <cstdint>
