@@ -283,6 +283,7 @@ void MeshGpu::make_draws(const Mesh& mesh, std::vector<uint32_t>& indices) {
 
 void MeshGpu::make_fins(const gpu::Context& ctx, const Mesh& mesh, const std::vector<uint32_t>& indices) {
     std::vector<shader::FinEdge> edges;
+    uint32_t groups = 0;
     for (MeshDraw& d : draws_) {
         d.fin_first_edge = uint32_t(edges.size());
         if (d.fur && d.fur_index_count > 0) {
@@ -293,6 +294,10 @@ void MeshGpu::make_fins(const gpu::Context& ctx, const Mesh& mesh, const std::ve
             }
         }
         d.fin_edge_count = uint32_t(edges.size()) - d.fin_first_edge;
+        d.fin_first_group = groups;
+        d.fin_group_count =
+            (d.fin_edge_count + uint32_t(shader::FIN_GROUP) - 1) / uint32_t(shader::FIN_GROUP);
+        groups += d.fin_group_count;
     }
     fin_edge_count_ = uint32_t(edges.size());
     // One element at least: a buffer cannot be empty (a mesh without fur draws no fins).
@@ -306,12 +311,8 @@ void MeshGpu::make_fins(const gpu::Context& ctx, const Mesh& mesh, const std::ve
     fin_selected_ = gpu::Buffer(ctx, VkDeviceSize(edges.size()) * sizeof(uint32_t),
                                 VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT,
                                 gpu::MemoryUsage::device, "fin selection");
-    VkDeviceSize groups = 0;
-    for (const MeshDraw& d : draws_) {
-        groups += (d.fin_edge_count + uint32_t(shader::FIN_GROUP) - 1) / uint32_t(shader::FIN_GROUP);
-    }
     fin_group_counts_ =
-        gpu::Buffer(ctx, std::max<VkDeviceSize>(groups, 1) * sizeof(uint32_t),
+        gpu::Buffer(ctx, VkDeviceSize(std::max(groups, 1u)) * sizeof(uint32_t),
                     VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, gpu::MemoryUsage::device, "fin group counts");
     fin_commands_ = gpu::Buffer(ctx, VkDeviceSize(draws_.size()) * sizeof(VkDrawIndirectCommand),
                                 VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT |

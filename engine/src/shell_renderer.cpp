@@ -115,17 +115,10 @@ ShellRenderer::ShellRenderer(const gpu::Context& ctx, VkFormat color_format, VkF
         {storage, VK_SHADER_STAGE_VERTEX_BIT},   // fins: the selection list
     }};
     layout_ = gpu::PipelineLayout(ctx, bindings, sizeof(shader::ShellPush), both, "shells");
-    const std::array<gpu::DescriptorBinding, 5> fin_bindings{{
-        {storage, VK_SHADER_STAGE_COMPUTE_BIT}, // edges
-        {storage, VK_SHADER_STAGE_COMPUTE_BIT}, // geometry
-        {storage, VK_SHADER_STAGE_COMPUTE_BIT}, // selection list
-        {storage, VK_SHADER_STAGE_COMPUTE_BIT}, // draw commands
-        {storage, VK_SHADER_STAGE_COMPUTE_BIT}, // group counts
-    }};
-    fin_select_layout_ = gpu::PipelineLayout(ctx, fin_bindings, sizeof(shader::FinSelectPush),
-                                             VK_SHADER_STAGE_COMPUTE_BIT, "fin selection");
-    fin_select_ = gpu::create_compute_pipeline(ctx, fin_select_layout_, pelt_spirv_fin_select_comp,
-                                               gpu::Specialization{}, "fin selection");
+    // The fins' selection: edges, geometry, selection list, draw commands, group counts.
+    const std::array<VkDescriptorType, 5> fin_layout{storage, storage, storage, storage, storage};
+    fin_select_.emplace(ctx, pelt_spirv_fin_select_comp, fin_layout, uint32_t(sizeof(shader::FinSelectPush)),
+                        gpu::Specialization{}, "fin selection");
     frame_buffer_ = gpu::Buffer(ctx, sizeof(shader::ShellFrame),
                                 VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
                                 gpu::MemoryUsage::device, "shell frame");
@@ -487,41 +480,22 @@ void ShellRenderer::record_fin_selection(VkCommandBuffer cmd, const MeshGpu& mes
                       reset.data());
     gpu::pipeline_barrier(cmd, gpu::buffer_barrier(mesh.fin_commands(), VK_PIPELINE_STAGE_2_TRANSFER_BIT,
                                                    VK_ACCESS_2_TRANSFER_WRITE_BIT, compute, write));
-    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, fin_select_.get());
-    const std::array<VkDescriptorBufferInfo, 5> infos{{
-        {mesh.fin_edges().handle(), 0, VK_WHOLE_SIZE},
-        {mesh.geometry().handle(), 0, VK_WHOLE_SIZE},
-        {mesh.fin_selected().handle(), 0, VK_WHOLE_SIZE},
-        {mesh.fin_commands().handle(), 0, VK_WHOLE_SIZE},
-        {mesh.fin_group_counts().handle(), 0, VK_WHOLE_SIZE},
-    }};
-    std::array<VkWriteDescriptorSet, 5> writes{};
-    for (uint32_t i = 0; i < writes.size(); ++i) {
-        writes[i] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
-        writes[i].dstBinding = i;
-        writes[i].descriptorCount = 1;
-        writes[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-        writes[i].pBufferInfo = &infos[i];
-    }
-    ctx_->cmd_push_descriptor_set(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, fin_select_layout_.handle(), 0,
-                                  uint32_t(writes.size()), writes.data());
+    const std::array<gpu::Binding, 5> bindings{
+        gpu::Binding::storage(mesh.fin_edges()),        gpu::Binding::storage(mesh.geometry()),
+        gpu::Binding::storage(mesh.fin_selected()),     gpu::Binding::storage(mesh.fin_commands()),
+        gpu::Binding::storage(mesh.fin_group_counts()),
+    };
     const glm::vec4 eye = glm::inverse(frame.model) * camera_eye(frame.view_projection);
     // Both stages over every draw with edges, a barrier on the group counts between them.
     for (const uint32_t stage : {shader::FIN_SELECT_COUNT, shader::FIN_SELECT_WRITE}) {
-        uint32_t first_group = 0;
         for (size_t i = 0; i < mesh.draws().size(); ++i) {
             const MeshDraw& d = mesh.draws()[i];
-            const uint32_t groups =
-                (d.fin_edge_count + uint32_t(shader::FIN_GROUP) - 1) / uint32_t(shader::FIN_GROUP);
-            if (groups == 0) {
+            if (d.fin_group_count == 0) {
                 continue;
             }
             const shader::FinSelectPush push{
-                eye, d.fin_first_edge, d.fin_edge_count, uint32_t(i), stage, first_group, 0, 0, 0};
-            vkCmdPushConstants(cmd, fin_select_layout_.handle(), VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(push),
-                               &push);
-            vkCmdDispatch(cmd, groups, 1, 1);
-            first_group += groups;
+                eye, d.fin_first_edge, d.fin_edge_count, uint32_t(i), stage, d.fin_first_group, 0, 0, 0};
+            fin_select_->dispatch(cmd, bindings, &push, d.fin_group_count);
         }
         if (stage == shader::FIN_SELECT_COUNT) {
             gpu::pipeline_barrier(cmd, gpu::buffer_barrier(mesh.fin_group_counts(), compute, write, compute,

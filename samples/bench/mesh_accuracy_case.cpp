@@ -289,9 +289,10 @@ std::string measure_mesh(const gpu::Context& ctx, const MeshAccuracyOptions& opt
     const engine::FurAsset& default_fur = bent_fur ? *bent_fur : fur;
     engine::Frame without_fins = frame;
     without_fins.fins = false;
-    rows += table_row(name, "PRT default without fins", "reference",
-                      engine::render_to_image(ctx, renderer, target, mesh_gpu, default_fur, without_fins, background),
-                      reference, 0.0);
+    rows += table_row(
+        name, "PRT default without fins", "reference",
+        engine::render_to_image(ctx, renderer, target, mesh_gpu, default_fur, without_fins, background),
+        reference, 0.0);
     engine::Frame flat_slabs = frame;
     flat_slabs.opacity = engine::ShellOpacity::medium_flat;
     rows += table_row(

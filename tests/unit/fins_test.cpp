@@ -23,26 +23,22 @@ size_t welded_count(const engine::Mesh& mesh) {
     return std::set<uint32_t>(id.begin(), id.end()).size();
 }
 
-size_t triangles_with_area(const engine::Mesh& mesh) {
-    size_t n = 0;
-    for (size_t t = 0; t < mesh.indices.size(); t += 3) {
-        const glm::vec3 a = mesh.positions[mesh.indices[t]];
-        const glm::vec3 b = mesh.positions[mesh.indices[t + 1]];
-        const glm::vec3 c = mesh.positions[mesh.indices[t + 2]];
-        n += glm::length(glm::cross(b - a, c - a)) > 0.0f ? 1 : 0;
-    }
-    return n;
-}
-
-double area_of(const engine::Mesh& mesh) {
+// The triangles of non-zero area and the total area.
+struct Triangles {
+    size_t with_area = 0;
     double area = 0.0;
-    for (size_t t = 0; t < mesh.indices.size(); t += 3) {
-        const glm::dvec3 a = mesh.positions[mesh.indices[t]];
-        const glm::dvec3 b = mesh.positions[mesh.indices[t + 1]];
-        const glm::dvec3 c = mesh.positions[mesh.indices[t + 2]];
-        area += 0.5 * glm::length(glm::cross(b - a, c - a));
+};
+Triangles triangles_of(const engine::Mesh& mesh) {
+    Triangles t;
+    for (size_t i = 0; i < mesh.indices.size(); i += 3) {
+        const glm::dvec3 a = mesh.positions[mesh.indices[i]];
+        const glm::dvec3 b = mesh.positions[mesh.indices[i + 1]];
+        const glm::dvec3 c = mesh.positions[mesh.indices[i + 2]];
+        const double area = 0.5 * glm::length(glm::cross(b - a, c - a));
+        t.with_area += area > 0.0 ? 1 : 0;
+        t.area += area;
     }
-    return area;
+    return t;
 }
 
 // Sum over edges of width x length: the strips tile the surface once where every edge has its two
@@ -61,12 +57,13 @@ TEST(FinEdges, ClosedMeshesHaveEveryEdgeOnceAndTheirStripsTileTheSurface) {
     for (const auto& [mesh, genus] : {std::pair{engine::make_sphere(1.0f, 16, 8), 0},
                                       std::pair{engine::make_torus(1.0f, 0.4f, 24, 12), 1}}) {
         const std::vector<engine::FinEdge> edges = engine::fin_edges(mesh, mesh.indices);
-        const size_t expected = welded_count(mesh) + triangles_with_area(mesh) - size_t(2 - 2 * genus);
+        const Triangles triangles = triangles_of(mesh);
+        const size_t expected = welded_count(mesh) + triangles.with_area - size_t(2 - 2 * genus);
         EXPECT_EQ(edges.size(), expected) << "genus " << genus;
         for (const engine::FinEdge& e : edges) {
             ASSERT_GT(e.width, 0.0f);
         }
-        EXPECT_NEAR(strip_area(mesh, edges), area_of(mesh), 1e-4 * area_of(mesh)) << "genus " << genus;
+        EXPECT_NEAR(strip_area(mesh, edges), triangles.area, 1e-4 * triangles.area) << "genus " << genus;
     }
 }
 

@@ -41,6 +41,10 @@ struct MeshDraw {
     // MeshGpu::fin_edges and of the selection list.
     uint32_t fin_first_edge = 0;
     uint32_t fin_edge_count = 0;
+    // The selection pass's workgroups for those edges (one per shader::FIN_GROUP), from this one on in
+    // MeshGpu::fin_group_counts.
+    uint32_t fin_first_group = 0;
+    uint32_t fin_group_count = 0;
 };
 
 // Move-only. A mesh with joints (Mesh::joints, a bind mesh from load_model) is skinned: its geometry

@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <map>
 #include <memory>
+#include <optional>
 #include <utility>
 #include <vector>
 
@@ -26,6 +27,7 @@
 #include "pelt/engine/mesh_gpu.h"
 #include "pelt/engine/scene_defaults.h"
 #include "pelt/gpu/buffer.h"
+#include "pelt/gpu/compute_pipeline.h"
 #include "pelt/gpu/image.h"
 #include "pelt/gpu/pass_counters.h"
 #include "pelt/gpu/pipeline.h"
@@ -209,8 +211,7 @@ private:
     gpu::PipelineLayout table_layout_;
     std::map<int, gpu::Owned<VkPipeline>> table_pipelines_;
     ShLighting table_lighting_;
-    gpu::PipelineLayout fin_select_layout_;
-    gpu::Owned<VkPipeline> fin_select_;
+    std::optional<gpu::ComputePipeline> fin_select_; // shaders/render/fin_select.comp
 };
 
 } // namespace pelt::engine
