@@ -34,11 +34,11 @@ namespace {
 
 struct Variant {
     std::string name;
-    uint32_t shells;
-    engine::ShellShading shading;
-    engine::ShellEvaluation evaluation;
-    uint32_t table_from;
-    bool every_round; // false: timed in one round only (the full basis takes seconds a frame here)
+    uint32_t shells = 0;
+    engine::ShellShading shading = engine::ShellShading::prt;
+    engine::ShellEvaluation evaluation = engine::ShellEvaluation::band;
+    uint32_t table_from = 1;
+    bool every_round = true; // false: timed in one round only (the full basis takes seconds a frame here)
     std::vector<double> frame_ms;
     std::vector<double> skin_ms;
     std::vector<double> shells_ms;
@@ -46,7 +46,7 @@ struct Variant {
     gpu::PassCounts skin_counts;
     gpu::PassCounts shell_counts;
     bool fins = false; // fins at the silhouette edges (docs/rendering.md "Fins")
-    engine::ShellOpacity opacity = engine::Frame{}.opacity;
+    engine::ShellOpacity opacity = engine::ShellOpacity::medium; // set from engine::Frame by make_variant
 };
 
 struct ImageError {
@@ -77,46 +77,44 @@ ImageError compare(const std::vector<std::byte>& a, const std::vector<std::byte>
     return e;
 }
 
+// One variant with no measurements yet, drawn with the frame's default opacity.
+Variant make_variant(std::string name, uint32_t shells, engine::ShellShading shading,
+                     engine::ShellEvaluation evaluation, uint32_t table_from, bool every_round,
+                     const engine::Frame& defaults) {
+    Variant v;
+    v.name = std::move(name);
+    v.shells = shells;
+    v.shading = shading;
+    v.evaluation = evaluation;
+    v.table_from = table_from;
+    v.every_round = every_round;
+    v.opacity = defaults.opacity;
+    return v;
+}
+
 // The shading variants of one run: the skin only, the floor (a constant colour: the ratio every other
 // variant's cost is stated against), the fill, PRT with the full basis (the exact baseline),
 // PRT with the band only, and PRT with the band table from each band of the fur's `bands` on.
 std::vector<Variant> shading_variants(uint32_t shells, uint32_t bands) {
     using engine::ShellEvaluation;
     using engine::ShellShading;
-    std::vector<Variant> variants = {
-        {"skin only", 0, ShellShading::prt, ShellEvaluation::band, 1, true, {}, {}, {}, {}, {}, {}},
-        {"floor", shells, ShellShading::floor, ShellEvaluation::band, 1, true, {}, {}, {}, {}, {}, {}},
-        {"fill", shells, ShellShading::fill, ShellEvaluation::band, 1, true, {}, {}, {}, {}, {}, {}},
-        {"prt full basis",
-         shells,
-         ShellShading::prt,
-         ShellEvaluation::full,
-         1,
-         false,
-         {},
-         {},
-         {},
-         {},
-         {},
-         {}},
-        {"prt band only", shells, ShellShading::prt, ShellEvaluation::band, 1, true, {}, {}, {}, {}, {}, {}},
-    };
+    const engine::Frame defaults;
+    std::vector<Variant> variants;
+    variants.push_back(
+        make_variant("skin only", 0, ShellShading::prt, ShellEvaluation::band, 1, true, defaults));
+    variants.push_back(
+        make_variant("floor", shells, ShellShading::floor, ShellEvaluation::band, 1, true, defaults));
+    variants.push_back(
+        make_variant("fill", shells, ShellShading::fill, ShellEvaluation::band, 1, true, defaults));
+    variants.push_back(
+        make_variant("prt full basis", shells, ShellShading::prt, ShellEvaluation::full, 1, false, defaults));
+    variants.push_back(
+        make_variant("prt band only", shells, ShellShading::prt, ShellEvaluation::band, 1, true, defaults));
     for (uint32_t from = 1; from < bands; ++from) {
-        variants.push_back({"prt band table from band " + std::to_string(from),
-                            shells,
-                            ShellShading::prt,
-                            ShellEvaluation::table,
-                            from,
-                            true,
-                            {},
-                            {},
-                            {},
-                            {},
-                            {},
-                            {}});
+        variants.push_back(make_variant("prt band table from band " + std::to_string(from), shells,
+                                        ShellShading::prt, ShellEvaluation::table, from, true, defaults));
     }
     // The default (the table from band 2) with fins: what they cost.
-    const engine::Frame defaults;
     Variant fins = variants.back();
     for (const Variant& v : variants) {
         if (v.evaluation == defaults.evaluation && v.table_from == defaults.table_from) {
