@@ -29,10 +29,12 @@ void check_backend(const BakeOptions& options) {
 }
 
 BakeResult finish(const BakeConfig& config, std::vector<float> density, std::vector<float> tint,
-                  const BakeOptions& options, BakeTimings* timings, double start) {
+                  std::vector<float> direction, const BakeOptions& options, BakeTimings* timings,
+                  double start) {
     BakeResult result;
     result.config = config;
     result.tint = std::move(tint);
+    result.direction = std::move(direction);
     StageTiming transfer_timing;
     StageTiming zh_timing;
     const double transfer_share = 1.0 - start - zh_fit_share;
@@ -61,13 +63,13 @@ BakeResult bake(const BakeConfig& config, const BakeOptions& options, BakeTiming
     const auto progress = stage_progress(options, "voxelize", 0.0, voxelize_share);
     VoxelizeOutput voxels =
         options.backend == Backend::gpu
-            ? voxelize::run_gpu_with_tint(*options.context, config, &voxelize_timing, progress)
-            : voxelize::run_cpu_with_tint(config, &voxelize_timing, progress);
+            ? voxelize::run_gpu_with_attributes(*options.context, config, &voxelize_timing, progress)
+            : voxelize::run_cpu_with_attributes(config, &voxelize_timing, progress);
     if (timings) {
         timings->voxelize = voxelize_timing;
     }
-    return finish(config, std::move(voxels.density), std::move(voxels.tint), options, timings,
-                  voxelize_share);
+    return finish(config, std::move(voxels.density), std::move(voxels.tint), std::move(voxels.direction),
+                  options, timings, voxelize_share);
 }
 
 BakeResult bake_volume(const BakeConfig& config, const DensityVolume& volume, const BakeOptions& options,
@@ -92,8 +94,8 @@ BakeResult bake_volume(const BakeConfig& config, const DensityVolume& volume, co
     if (timings) {
         timings->voxelize.reset();
     }
-    // No hairs, no tint: neutral everywhere (an empty tint, bake_result.h).
-    return finish(config, volume.density, {}, options, timings, 0.0);
+    // No hairs, no tint and no hair direction: neutral and straight up everywhere (bake_result.h).
+    return finish(config, volume.density, {}, {}, options, timings, 0.0);
 }
 
 } // namespace pelt::bake

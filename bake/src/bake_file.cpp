@@ -45,15 +45,22 @@ std::vector<std::string> channel_names(uint32_t bands) {
     return names;
 }
 
-// The tint's channels (docs/bake.md "File format"), after the others when the bake has a tint.
+// The tint's channels (docs/bake.md "File format"), after the others when the bake has a tint; then the
+// hair direction's when it has one.
 constexpr const char* tint_value_channel = "tint.value";
 constexpr const char* tint_hue_channel = "tint.hue";
+constexpr const char* direction_x_channel = "direction.x";
+constexpr const char* direction_y_channel = "direction.y";
 
 std::vector<std::string> channel_names(const BakeResult& bake) {
     std::vector<std::string> names = channel_names(bake.config.transfer.bands);
     if (bake.has_tint()) {
         names.push_back(tint_value_channel);
         names.push_back(tint_hue_channel);
+    }
+    if (bake.has_direction()) {
+        names.push_back(direction_x_channel);
+        names.push_back(direction_y_channel);
     }
     return names;
 }
@@ -76,6 +83,33 @@ std::string tint_problem(float value, float hue) {
     }
     return {};
 }
+
+// What a hair direction must be (bake_result.h): finite x and y of a unit vector pointing up, x^2 + y^2 <= 1
+// up to the rounding of a normalised float vector (a few units in the last place of 1; 8 float epsilons
+// leave room for it and for nothing a real direction needs). Empty when it is, else what is wrong.
+std::string direction_problem(float x, float y) {
+    if (!std::isfinite(x) || !std::isfinite(y) ||
+        !(x * x + y * y <= 1.0f + 8.0f * std::numeric_limits<float>::epsilon())) {
+        return "hair direction (" + std::to_string(x) + ", " + std::to_string(y) +
+               "); expected the finite x and y of a unit vector, x^2 + y^2 <= 1";
+    }
+    return {};
+}
+
+// An optional pair of per-voxel channels (the tint, the hair direction): their names, the BakeResult array
+// they fill (2 floats per voxel) and the check of one voxel's pair.
+struct ChannelPair {
+    const char* what;
+    const char* first;
+    const char* second;
+    std::vector<float> BakeResult::*values;
+    std::string (*problem)(float, float);
+};
+
+constexpr ChannelPair channel_pairs[] = {
+    {"tint", tint_value_channel, tint_hue_channel, &BakeResult::tint, tint_problem},
+    {"hair direction", direction_x_channel, direction_y_channel, &BakeResult::direction, direction_problem},
+};
 
 // What a voxel's other values must be: a finite density >= 0 (like a density volume's) and finite SH and
 // lobe values; `columns` and `names` are the voxel layout's (channel_names). Empty when they are, else what
@@ -199,35 +233,36 @@ int find_channel(const OIIO::ImageSpec& spec, const std::string& name, const fs:
     return static_cast<int>(it - spec.channelnames.begin());
 }
 
-// The columns of tint.value and tint.hue in a part: both or neither (a file written without tint, which
-// reads as neutral); one without the other is an error.
-std::optional<std::array<int, 2>> find_tint_channels(const OIIO::ImageSpec& spec, const fs::path& path,
-                                                     int part) {
+// The columns of a channel pair in a part: both or neither (a file written without them, which reads as
+// the neutral value); one without the other is an error.
+std::optional<std::array<int, 2>> find_pair_channels(const OIIO::ImageSpec& spec, const ChannelPair& pair,
+                                                     const fs::path& path, int part) {
     const auto has = [&](const char* name) {
         return std::find(spec.channelnames.begin(), spec.channelnames.end(), name) != spec.channelnames.end();
     };
-    if (!has(tint_value_channel) && !has(tint_hue_channel)) {
+    if (!has(pair.first) && !has(pair.second)) {
         return std::nullopt;
     }
-    return std::array<int, 2>{find_channel(spec, tint_value_channel, path, part),
-                              find_channel(spec, tint_hue_channel, path, part)};
+    return std::array<int, 2>{find_channel(spec, pair.first, path, part),
+                              find_channel(spec, pair.second, path, part)};
 }
 
-// Checks and appends the tint of `count` pixels (interleaved, `stride` floats) of part k to bake.tint, the
-// first of them voxel `first`.
-void append_tint(BakeResult& bake, const float* pixels, size_t count, size_t stride,
+// Checks and appends a channel pair of `count` pixels (interleaved, `stride` floats) of part k to its
+// array of `bake`, the first of them voxel `first`.
+void append_pair(BakeResult& bake, const ChannelPair& pair, const float* pixels, size_t count, size_t stride,
                  const std::array<int, 2>& columns, uint32_t k, uint64_t first, const fs::path& path) {
+    std::vector<float>& values = bake.*pair.values;
     for (size_t i = 0; i < count; ++i) {
         const float* pixel = pixels + i * stride;
-        const float value = pixel[columns[0]];
-        const float hue = pixel[columns[1]];
-        const std::string problem = tint_problem(value, hue);
+        const float a = pixel[columns[0]];
+        const float b = pixel[columns[1]];
+        const std::string problem = pair.problem(a, b);
         if (!problem.empty()) {
             throw Error(quoted(path) + ": part " + std::to_string(k) + " (level." + std::to_string(k) +
                         "), voxel " + voxel_text(first + i, bake.config) + " has " + problem);
         }
-        bake.tint.push_back(value);
-        bake.tint.push_back(hue);
+        values.push_back(a);
+        values.push_back(b);
     }
 }
 
@@ -282,10 +317,14 @@ void check_sizes(const BakeResult& bake, const fs::path& path) {
     check("density", bake.density.size(), voxels);
     check("sh", bake.sh.size(), voxels * config.coeff_count());
     check("lobes", bake.lobes.size(), voxels * config.lobe_floats());
-    if (bake.has_tint()) {
-        check("tint", bake.tint.size(), voxels * 2);
+    for (const ChannelPair& pair : channel_pairs) {
+        const std::vector<float>& values = bake.*pair.values;
+        if (values.empty()) {
+            continue;
+        }
+        check(pair.what, values.size(), voxels * 2);
         for (uint64_t v = 0; v < voxels; ++v) {
-            const std::string problem = tint_problem(bake.tint[2 * v], bake.tint[2 * v + 1]);
+            const std::string problem = pair.problem(values[2 * v], values[2 * v + 1]);
             if (!problem.empty()) {
                 throw Error("cannot write " + quoted(path) + ": voxel " + voxel_text(v, config) + " has " +
                             problem);
@@ -340,8 +379,13 @@ void write_parts(const fs::path& temporary, const BakeResult& bake) {
                 pixel[0] = bake.density[voxel];
                 std::copy_n(bake.sh.data() + voxel * coeffs, coeffs, pixel + 1);
                 std::copy_n(bake.lobes.data() + voxel * lobe_floats, lobe_floats, pixel + 1 + coeffs);
-                if (bake.has_tint()) {
-                    std::copy_n(bake.tint.data() + voxel * 2, 2, pixel + 1 + coeffs + lobe_floats);
+                float* extra = pixel + 1 + coeffs + lobe_floats;
+                for (const ChannelPair& pair : channel_pairs) {
+                    const std::vector<float>& values = bake.*pair.values;
+                    if (!values.empty()) {
+                        std::copy_n(values.data() + voxel * 2, 2, extra);
+                        extra += 2;
+                    }
                 }
             }
         }
@@ -371,6 +415,7 @@ void verify_written(const fs::path& temporary, const BakeResult& bake) {
         {"SH", same_bits(back.sh, bake.sh)},
         {"lobes", same_bits(back.lobes, bake.lobes)},
         {"tint", same_bits(back.tint, bake.tint)},
+        {"hair direction", same_bits(back.direction, bake.direction)},
     };
     for (const auto& [what, same] : checks) {
         if (!same) {
@@ -496,26 +541,35 @@ BakeResult read_bake(OIIO::ImageInput& input, const fs::path& path) {
     }
     // The arrays grow as the pixels arrive (for_each_strip), not to what the config declares.
     std::vector<int> columns(names.size());
-    bool tinted = false; // part 0 decides; every other part must agree
+    constexpr size_t pairs = std::size(channel_pairs);
+    std::array<bool, pairs> present{}; // part 0 decides; every other part must agree
     for (uint32_t k = 0; k < Z; ++k) {
         const OIIO::ImageSpec& spec = specs[k];
         const int part = static_cast<int>(k);
         for (size_t c = 0; c < names.size(); ++c) {
             columns[c] = find_channel(spec, names[c], path, part);
         }
-        const auto tint_columns = find_tint_channels(spec, path, part);
-        if (k == 0) {
-            tinted = tint_columns.has_value();
-        } else if (tint_columns.has_value() != tinted) {
-            throw Error(quoted(path) + ": part " + std::to_string(k) + (tinted ? " has no" : " has") +
-                        " tint channels (tint.value, tint.hue) but part 0 " + (tinted ? "has" : "has none"));
+        std::array<std::optional<std::array<int, 2>>, pairs> pair_columns;
+        for (size_t q = 0; q < pairs; ++q) {
+            const ChannelPair& pair = channel_pairs[q];
+            pair_columns[q] = find_pair_channels(spec, pair, path, part);
+            if (k == 0) {
+                present[q] = pair_columns[q].has_value();
+            } else if (pair_columns[q].has_value() != present[q]) {
+                throw Error(quoted(path) + ": part " + std::to_string(k) + (present[q] ? " has no" : " has") +
+                            " " + pair.what + " channels (" + pair.first + ", " + pair.second +
+                            ") but part 0 " + (present[q] ? "has" : "has none"));
+            }
         }
         const size_t stride = size_t(spec.nchannels);
         for_each_strip(input, spec, part, path, [&](int y0, int y1, const float* pixels) {
             const size_t count = size_t(y1 - y0) * X;
             const uint64_t first = (uint64_t(k) * Y + uint64_t(y0)) * X;
-            if (tint_columns) {
-                append_tint(bake, pixels, count, stride, *tint_columns, k, first, path);
+            for (size_t q = 0; q < pairs; ++q) {
+                if (pair_columns[q]) {
+                    append_pair(bake, channel_pairs[q], pixels, count, stride, *pair_columns[q], k, first,
+                                path);
+                }
             }
             append_voxels(bake, pixels, count, stride, columns, names, k, first, path);
         });
@@ -624,6 +678,18 @@ std::string summarize_bake_file(const std::filesystem::path& path) {
         text << "tint:\n" << format_stats(tint_value_channel, value) << format_stats(tint_hue_channel, hue);
     } else {
         text << "tint: none (neutral)\n";
+    }
+    if (bake.has_direction()) {
+        ChannelStats x;
+        ChannelStats y;
+        for (uint64_t v = 0; v < voxels; ++v) {
+            x.add(bake.direction[2 * v]);
+            y.add(bake.direction[2 * v + 1]);
+        }
+        text << "hair direction:\n"
+             << format_stats(direction_x_channel, x) << format_stats(direction_y_channel, y);
+    } else {
+        text << "hair direction: none (straight up)\n";
     }
     text << "config:\n" << resolved.dump(2) << "\n";
     return text.str();

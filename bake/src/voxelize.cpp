@@ -132,35 +132,36 @@ shader::VoxelizeParams make_params(const BakeConfig& config, size_t hair_count) 
 
 std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, StageTiming* timing,
                            const ProgressFn& progress) {
-    return run_gpu_with_tint(ctx, config, generate_hairs(config), timing, progress).density;
+    return run_gpu_with_attributes(ctx, config, generate_hairs(config), timing, progress).density;
 }
 
 std::vector<float> run_cpu(const BakeConfig& config, StageTiming* timing, const ProgressFn& progress) {
-    return run_cpu_with_tint(config, generate_hairs(config), timing, progress).density;
+    return run_cpu_with_attributes(config, generate_hairs(config), timing, progress).density;
 }
 
 std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, std::span<const HairSpec> specs,
                            StageTiming* timing, const ProgressFn& progress) {
-    return run_gpu_with_tint(ctx, config, specs, timing, progress).density;
+    return run_gpu_with_attributes(ctx, config, specs, timing, progress).density;
 }
 
 std::vector<float> run_cpu(const BakeConfig& config, std::span<const HairSpec> specs, StageTiming* timing,
                            const ProgressFn& progress) {
-    return run_cpu_with_tint(config, specs, timing, progress).density;
+    return run_cpu_with_attributes(config, specs, timing, progress).density;
 }
 
-VoxelizeOutput run_gpu_with_tint(const gpu::Context& ctx, const BakeConfig& config, StageTiming* timing,
-                                 const ProgressFn& progress) {
-    return run_gpu_with_tint(ctx, config, generate_hairs(config), timing, progress);
+VoxelizeOutput run_gpu_with_attributes(const gpu::Context& ctx, const BakeConfig& config, StageTiming* timing,
+                                       const ProgressFn& progress) {
+    return run_gpu_with_attributes(ctx, config, generate_hairs(config), timing, progress);
 }
 
-VoxelizeOutput run_cpu_with_tint(const BakeConfig& config, StageTiming* timing, const ProgressFn& progress) {
-    return run_cpu_with_tint(config, generate_hairs(config), timing, progress);
+VoxelizeOutput run_cpu_with_attributes(const BakeConfig& config, StageTiming* timing,
+                                       const ProgressFn& progress) {
+    return run_cpu_with_attributes(config, generate_hairs(config), timing, progress);
 }
 
-VoxelizeOutput run_gpu_with_tint(const gpu::Context& ctx, const BakeConfig& config,
-                                 std::span<const HairSpec> specs, StageTiming* timing,
-                                 const ProgressFn& progress) {
+VoxelizeOutput run_gpu_with_attributes(const gpu::Context& ctx, const BakeConfig& config,
+                                       std::span<const HairSpec> specs, StageTiming* timing,
+                                       const ProgressFn& progress) {
     const Stopwatch clock;
     const std::vector<shader::Hair> hairs = shader_hairs(config, specs);
     const Bins bins = bin_hairs(config, hairs);
@@ -171,6 +172,8 @@ VoxelizeOutput run_gpu_with_tint(const gpu::Context& ctx, const BakeConfig& conf
         gpu::create_storage_buffer(ctx, bytes_of(bins.offsets), "voxelize bin offsets");
     gpu::Buffer density_buffer = gpu::create_storage_buffer(ctx, voxels * sizeof(float), "voxelize density");
     gpu::Buffer tint_buffer = gpu::create_storage_buffer(ctx, voxels * 2 * sizeof(float), "voxelize tint");
+    gpu::Buffer direction_buffer =
+        gpu::create_storage_buffer(ctx, voxels * 2 * sizeof(float), "voxelize hair direction");
     gpu::Specialization specialization;
     specialization.set(shader::BAKE_SPEC_SIZE_X, config.volume.size[0])
         .set(shader::BAKE_SPEC_SIZE_Y, config.volume.size[1])
@@ -179,18 +182,18 @@ VoxelizeOutput run_gpu_with_tint(const gpu::Context& ctx, const BakeConfig& conf
     const gpu::BufferView hair_texels(ctx, hair_buffer, VK_FORMAT_R32G32B32A32_SFLOAT,
                                       "voxelize hair texels");
     const gpu::BufferView bin_texels(ctx, bin_hair_buffer, VK_FORMAT_R32_UINT, "voxelize bin texels");
-    const VkDescriptorType layout[] = {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
-                                       VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
-                                       VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-                                       VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
+    const VkDescriptorType layout[] = {
+        VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
+        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,       VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,       VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
     const gpu::ComputePipeline pipeline(ctx, pelt_spirv_voxelize_comp, layout, sizeof(shader::VoxelizeParams),
                                         specialization, "voxelize");
     gpu::GpuTimer timer(ctx);
     shader::VoxelizeParams params = make_params(config, hairs.size());
-    const gpu::Binding buffers[] = {gpu::Binding::texels(hair_texels), gpu::Binding::texels(bin_texels),
-                                    gpu::Binding::storage(bin_offset_buffer),
-                                    gpu::Binding::storage(density_buffer),
-                                    gpu::Binding::storage(tint_buffer)};
+    const gpu::Binding buffers[] = {
+        gpu::Binding::texels(hair_texels),        gpu::Binding::texels(bin_texels),
+        gpu::Binding::storage(bin_offset_buffer), gpu::Binding::storage(density_buffer),
+        gpu::Binding::storage(tint_buffer),       gpu::Binding::storage(direction_buffer)};
     const auto chunks =
         plan_chunks(voxels, shader::VOXELIZE_GROUP_SIZE, ctx.properties().limits.maxComputeWorkGroupCount[0]);
     run_gpu_chunks(ctx, chunks, voxels, timer, progress, [&](VkCommandBuffer cmd, const Chunk& chunk) {
@@ -202,14 +205,16 @@ VoxelizeOutput run_gpu_with_tint(const gpu::Context& ctx, const BakeConfig& conf
     VoxelizeOutput output;
     output.density.resize(voxels);
     output.tint.resize(voxels * 2);
+    output.direction.resize(voxels * 2);
     gpu::read_storage_buffer(ctx, density_buffer, std::as_writable_bytes(std::span(output.density)));
     gpu::read_storage_buffer(ctx, tint_buffer, std::as_writable_bytes(std::span(output.tint)));
+    gpu::read_storage_buffer(ctx, direction_buffer, std::as_writable_bytes(std::span(output.direction)));
     record_timing(timing, clock, &timer);
     return output;
 }
 
-VoxelizeOutput run_cpu_with_tint(const BakeConfig& config, std::span<const HairSpec> specs,
-                                 StageTiming* timing, const ProgressFn& progress) {
+VoxelizeOutput run_cpu_with_attributes(const BakeConfig& config, std::span<const HairSpec> specs,
+                                       StageTiming* timing, const ProgressFn& progress) {
     const Stopwatch clock;
     const std::vector<shader::Hair> hairs = shader_hairs(config, specs);
     const Bins bins = bin_hairs(config, hairs);
@@ -218,13 +223,16 @@ VoxelizeOutput run_cpu_with_tint(const BakeConfig& config, std::span<const HairS
     VoxelizeOutput output;
     output.density.resize(voxels);
     output.tint.resize(voxels * 2);
+    output.direction.resize(voxels * 2);
     run_cpu_chunks(plan_chunks(voxels, shader::VOXELIZE_GROUP_SIZE, UINT32_MAX), voxels,
                    shader::VOXELIZE_GROUP_SIZE, progress, [&](uint32_t index) {
-                       const shader::vec3 voxel = shader::voxelize_voxel(hairs.data(), bins.hairs.data(),
-                                                                         bins.offsets.data(), params, index);
-                       output.density[index] = voxel.x;
-                       output.tint[2 * size_t(index)] = voxel.y;
-                       output.tint[2 * size_t(index) + 1] = voxel.z;
+                       const shader::VoxelizeVoxel voxel = shader::voxelize_voxel(
+                           hairs.data(), bins.hairs.data(), bins.offsets.data(), params, index);
+                       output.density[index] = voxel.density;
+                       output.tint[2 * size_t(index)] = voxel.tint.x;
+                       output.tint[2 * size_t(index) + 1] = voxel.tint.y;
+                       output.direction[2 * size_t(index)] = voxel.direction.x;
+                       output.direction[2 * size_t(index) + 1] = voxel.direction.y;
                    });
     record_timing(timing, clock, nullptr);
     return output;

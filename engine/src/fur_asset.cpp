@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <sstream>
 #include <string>
 
@@ -225,16 +226,21 @@ void check_bake(const bake::BakeResult& bake) {
         throw Error("FurAsset: bake tint has " + std::to_string(bake.tint.size()) + " values, expected " +
                     std::to_string(voxels * 2) + " (or none)");
     }
+    if (bake.has_direction() && bake.direction.size() != voxels * 2) {
+        throw Error("FurAsset: bake hair direction has " + std::to_string(bake.direction.size()) +
+                    " values, expected " + std::to_string(voxels * 2) + " (or none)");
+    }
 }
 
-// The tint texture: RG16_SFLOAT (value, hue) in voxel order, (1, 0) without a tint. A value that float16
-// does not hold (or a tint that is no tint, bake_result.h) is refused, naming the voxel.
-FurTexture encode_tint(const bake::BakeResult& bake) {
-    FurTexture tint;
-    tint.format = VK_FORMAT_R16G16_SFLOAT;
-    tint.layers = bake.config.volume.size[2];
+// The hair texture: RGBA16_SFLOAT (value, hue, x, y) in voxel order, (1, 0) without a tint, (0, 0) without
+// a hair direction. A value that float16 does not hold (or a tint that is no tint, or a direction that is
+// no unit vector's (x, y), bake_result.h) is refused, naming the voxel.
+FurTexture encode_hair(const bake::BakeResult& bake) {
+    FurTexture hair;
+    hair.format = VK_FORMAT_R16G16B16A16_SFLOAT;
+    hair.layers = bake.config.volume.size[2];
     const uint64_t voxels = bake.config.voxel_count();
-    tint.texels.reserve(voxels * 2 * sizeof(uint16_t));
+    hair.texels.reserve(voxels * 4 * sizeof(uint16_t));
     for (uint64_t v = 0; v < voxels; ++v) {
         const float value = bake.tint_value(v);
         const float hue = bake.tint_hue(v);
@@ -243,10 +249,20 @@ FurTexture encode_tint(const bake::BakeResult& bake) {
                         voxel_name(bake.config, v) +
                         " is not a tint RG16_SFLOAT holds (expected 0 < value <= 65504, |hue| <= 0.5)");
         }
-        put_float(tint.texels, value, Precision::float16);
-        put_float(tint.texels, hue, Precision::float16);
+        const float x = bake.direction_x(v);
+        const float y = bake.direction_y(v);
+        // The bake file's bound (bake_file.cpp direction_problem): a unit vector's, up to its rounding.
+        if (!(x * x + y * y <= 1.0f + 8.0f * std::numeric_limits<float>::epsilon())) {
+            throw Error("FurAsset: hair direction (" + format_value(x) + ", " + format_value(y) + ") of " +
+                        voxel_name(bake.config, v) +
+                        " is not a unit vector's (x, y) (expected x^2 + y^2 <= 1)");
+        }
+        put_float(hair.texels, value, Precision::float16);
+        put_float(hair.texels, hue, Precision::float16);
+        put_float(hair.texels, x, Precision::float16);
+        put_float(hair.texels, y, Precision::float16);
     }
-    return tint;
+    return hair;
 }
 
 } // namespace
@@ -361,7 +377,7 @@ FurTextures encode_fur_textures(const bake::BakeResult& bake, const StorageOptio
             }
         }
     }
-    t.tint = encode_tint(bake);
+    t.hair = encode_hair(bake);
     return t;
 }
 
@@ -414,19 +430,36 @@ std::vector<float> decode_lobes(const FurTextures& t) {
     return lobes;
 }
 
-std::vector<float> decode_tint(const FurTextures& t) {
+namespace {
+
+// Channels first and first + 1 of every voxel's hair texel, as float.
+std::vector<float> decode_hair_pair(const FurTextures& t, uint32_t first) {
     const uint64_t voxels = uint64_t(t.width) * t.height * t.levels;
-    std::vector<float> tint(voxels * 2);
-    for (uint64_t i = 0; i < voxels * 2; ++i) {
-        tint[i] = get_float(&t.tint.texels[i * sizeof(uint16_t)], Precision::float16);
+    std::vector<float> values(voxels * 2);
+    for (uint64_t v = 0; v < voxels; ++v) {
+        for (uint32_t c = 0; c < 2; ++c) {
+            values[2 * v + c] =
+                get_float(&t.hair.texels[(4 * v + first + c) * sizeof(uint16_t)], Precision::float16);
+        }
     }
-    return tint;
+    return values;
+}
+
+} // namespace
+
+std::vector<float> decode_tint(const FurTextures& t) {
+    return decode_hair_pair(t, 0);
+}
+
+std::vector<float> decode_direction(const FurTextures& t) {
+    return decode_hair_pair(t, 2);
 }
 
 FurAsset::FurAsset(const gpu::Context& ctx, const bake::BakeResult& bake, const StorageOptions& storage)
     : storage_(storage), bands_(bake.config.transfer.bands), size_(bake.config.volume.size),
       tile_(bake.config.volume.tile), height_(bake.config.volume.height),
-      extinction_(bake.config.transfer.extinction), tinted_(bake.has_tint()) {
+      extinction_(bake.config.transfer.extinction), tinted_(bake.has_tint()),
+      directed_(bake.has_direction()) {
     const FurTextures textures = encode_fur_textures(bake, storage);
     coefficient_scales_ = textures.coefficient_scales;
     // TRANSFER_SRC lets tests (and tools) read the textures back.
@@ -448,7 +481,7 @@ FurAsset::FurAsset(const gpu::Context& ctx, const bake::BakeResult& bake, const 
     density_ = make(textures.density, "fur density");
     coefficients_ = make(textures.coefficients, "fur lobe coefficients");
     axes_ = make(textures.axes, "fur lobe axes");
-    tint_ = make(textures.tint, "fur tint");
+    hair_ = make(textures.hair, "fur hair");
     sampler_ = gpu::Sampler(ctx, "fur sampler");
 }
 
@@ -458,7 +491,7 @@ FurAsset FurAsset::load(const gpu::Context& ctx, const std::filesystem::path& ba
 }
 
 VkDeviceSize FurAsset::texture_bytes() const {
-    return density_.byte_size() + coefficients_.byte_size() + axes_.byte_size() + tint_.byte_size();
+    return density_.byte_size() + coefficients_.byte_size() + axes_.byte_size() + hair_.byte_size();
 }
 
 } // namespace pelt::engine

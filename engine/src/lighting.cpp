@@ -186,6 +186,42 @@ ShLighting directional_light(glm::vec3 direction, glm::vec3 radiance, uint32_t b
     return out;
 }
 
+std::optional<DirectionalSource> dominant_light(const ShLighting& lighting) {
+    check_bands(lighting.bands, "dominant_light");
+    if (lighting.coefficients.size() != size_t(lighting.bands) * lighting.bands || lighting.bands < 2) {
+        return std::nullopt;
+    }
+    // Rec. 709 luminance.
+    const glm::vec3 luminance(0.2126f, 0.7152f, 0.0722f);
+    // Y_1m(d) is linear in d: Y_1m(d) = a_m . d with a_m = (Y_1m(x), Y_1m(y), Y_1m(z)) at the axes.
+    glm::vec3 gradient(0.0f);
+    const glm::vec3 axes[3] = {{1.0f, 0.0f, 0.0f}, {0.0f, 1.0f, 0.0f}, {0.0f, 0.0f, 1.0f}};
+    for (int a = 0; a < 3; ++a) {
+        float y[shader::SH_MAX_COEFFS];
+        shader::sh_eval(axes[a], 2, y);
+        for (int i = 1; i < 4; ++i) {
+            gradient[a] += y[i] * glm::dot(luminance, lighting.coefficients[size_t(i)]);
+        }
+    }
+    const float length = glm::length(gradient);
+    if (!(length > 0.0f) || !std::isfinite(length)) {
+        return std::nullopt;
+    }
+    const glm::vec3 d = gradient / length;
+    const uint32_t fitted = std::min(lighting.bands, 3u);
+    float y[shader::SH_MAX_COEFFS];
+    shader::sh_eval(d, int(fitted), y);
+    glm::vec3 sum(0.0f);
+    for (uint32_t i = 0; i < fitted * fitted; ++i) {
+        sum += y[i] * lighting.coefficients[i];
+    }
+    const glm::vec3 radiance = glm::max(sum * (4.0f / float(fitted * fitted)), glm::vec3(0.0f));
+    if (!(radiance.r > 0.0f || radiance.g > 0.0f || radiance.b > 0.0f)) {
+        return std::nullopt;
+    }
+    return DirectionalSource{d, radiance};
+}
+
 ShLighting constant_ambient(glm::vec3 radiance, uint32_t bands) {
     check_bands(bands, "constant_ambient");
     ShLighting out{bands, std::vector<glm::vec3>(bands * bands, glm::vec3(0.0f))};

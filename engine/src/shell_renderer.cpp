@@ -224,7 +224,7 @@ struct ShellDescriptors {
               {fur.sampler().handle(), fur.axes().view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL},
               {table_sampler.handle(), table.view(), VK_IMAGE_LAYOUT_GENERAL},
               {}, // per draw
-              {fur.sampler().handle(), fur.tint().view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL},
+              {fur.sampler().handle(), fur.hair().view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL},
           }},
           fin_buffers{{
               {mesh.fin_edges().handle(), 0, VK_WHOLE_SIZE},
@@ -252,6 +252,40 @@ struct ShellDescriptors {
     ShellDescriptors(const ShellDescriptors&) = delete;
     ShellDescriptors& operator=(const ShellDescriptors&) = delete;
 };
+
+// Whether the frame's shells and fins add the highlight: on, with lights, and lit by PRT.
+bool highlight_on(const Frame& frame) {
+    return frame.highlight.strength > 0.0f && !frame.highlight.lights.empty() &&
+           frame.shading == ShellShading::prt;
+}
+
+// The highlight's parameters as Highlight states them, else pelt::Error naming the field.
+void check_highlight(const Highlight& h) {
+    const auto fail = [](const std::string& what) {
+        throw Error("ShellRenderer::record: highlight " + what);
+    };
+    if (!std::isfinite(h.strength) || !(h.strength >= 0.0f)) {
+        fail("strength must be finite and >= 0, got " + std::to_string(h.strength));
+    }
+    if (!std::isfinite(h.exponent) || !(h.exponent > 0.0f)) {
+        fail("exponent must be finite and > 0, got " + std::to_string(h.exponent));
+    }
+    if (h.lights.size() > size_t(shader::HIGHLIGHT_MAX_LIGHTS)) {
+        fail("has " + std::to_string(h.lights.size()) + " lights; at most " +
+             std::to_string(shader::HIGHLIGHT_MAX_LIGHTS));
+    }
+    for (size_t i = 0; i < h.lights.size(); ++i) {
+        const DirectionalSource& light = h.lights[i];
+        const float length = glm::length(light.direction);
+        if (!std::isfinite(length) || !(length > 0.0f)) {
+            fail("light " + std::to_string(i) + " needs a finite non-zero direction");
+        }
+        const glm::vec3 e = light.radiance;
+        if (!std::isfinite(e.r + e.g + e.b) || !(e.r >= 0.0f && e.g >= 0.0f && e.b >= 0.0f)) {
+            fail("light " + std::to_string(i) + " needs a finite radiance >= 0");
+        }
+    }
+}
 
 // The push constants shared by every draw of a record (the per-draw fields are set at each draw).
 shader::ShellPush shell_push(const MeshGpu& mesh, const FurAsset& fur, const Frame& frame) {
@@ -285,7 +319,8 @@ VkPipeline ShellRenderer::pipeline(const PipelineKey& key) {
         .set(shader::SHELL_SPEC_OPACITY, key.opacity)
         .set(shader::SHELL_SPEC_TEXTURED, key.textured)
         .set(shader::SHELL_SPEC_TINTED, key.tinted)
-        .set(shader::SHELL_SPEC_FIN, key.fin ? 1 : 0);
+        .set(shader::SHELL_SPEC_FIN, key.fin ? 1 : 0)
+        .set(shader::SHELL_SPEC_HIGHLIGHT, key.highlight);
     const std::array<VkVertexInputBindingDescription, 2> bindings{{
         {0, sizeof(shader::SkinVertex), VK_VERTEX_INPUT_RATE_VERTEX},
         {1, sizeof(shader::ShellSurface), VK_VERTEX_INPUT_RATE_VERTEX},
@@ -435,15 +470,16 @@ void ShellRenderer::record(VkCommandBuffer cmd, const DrawTarget& target, const 
     const int opacity = frame.opacity == ShellOpacity::medium        ? shader::SHELL_OPACITY_MEDIUM
                         : frame.opacity == ShellOpacity::medium_flat ? shader::SHELL_OPACITY_MEDIUM_FLAT
                                                                      : shader::SHELL_OPACITY_COVERAGE;
-    const VkPipeline shell_pipeline =
-        frame.shells > 0
-            ? pipeline({shell_pass, axes, bands, evaluation, table_from, opacity, false, textured, tinted})
-            : VK_NULL_HANDLE;
+    check_highlight(frame.highlight);
+    const int highlight = highlight_on(frame) ? 1 : 0;
+    const PipelineKey shell_key{shell_pass, axes,     bands,  evaluation, table_from, opacity,
+                                false,      textured, tinted, false,      highlight};
+    const VkPipeline shell_pipeline = frame.shells > 0 ? pipeline(shell_key) : VK_NULL_HANDLE;
     const bool fins =
         frame.fins && frame.shells > 0 && frame.shading != ShellShading::floor && mesh.fin_edge_count() > 0;
-    const VkPipeline fin_pipeline = fins ? pipeline({shell_pass, axes, bands, evaluation, table_from, opacity,
-                                                     false, textured, tinted, true})
-                                         : VK_NULL_HANDLE;
+    PipelineKey fin_key = shell_key;
+    fin_key.fin = true;
+    const VkPipeline fin_pipeline = fins ? pipeline(fin_key) : VK_NULL_HANDLE;
 
     record_uniforms(cmd, frame, fur);
     if (timers.lighting != nullptr) {
@@ -520,6 +556,14 @@ void ShellRenderer::record_uniforms(VkCommandBuffer cmd, const Frame& frame, con
     }
     uniforms.eye = camera_eye(frame.view_projection);
     uniforms.eye_object = glm::inverse(frame.model) * uniforms.eye;
+    if (highlight_on(frame)) {
+        const Highlight& h = frame.highlight;
+        uniforms.highlight = glm::vec4(h.strength, h.exponent, float(h.lights.size()), 0.0f);
+        for (size_t i = 0; i < h.lights.size(); ++i) {
+            uniforms.highlight_direction[i] = glm::vec4(glm::normalize(h.lights[i].direction), 0.0f);
+            uniforms.highlight_radiance[i] = glm::vec4(h.lights[i].radiance, 0.0f);
+        }
+    }
     const std::array<float, fur_max_bands> scales = fur.coefficient_scales();
     for (uint32_t l = 0; l < fur_max_bands; ++l) {
         uniforms.storage_scale[l / 4][l % 4] = scales[l];

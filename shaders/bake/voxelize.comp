@@ -20,6 +20,8 @@ layout(std430, binding = 2) readonly buffer BinOffsetBuffer { uint bin_offsets[]
 layout(std430, binding = 3) writeonly buffer DensityBuffer { float density[]; };
 // Per voxel (value, hue), the same index as the density.
 layout(std430, binding = 4) writeonly buffer TintBuffer { vec2 tint[]; };
+// Per voxel the hair direction (x, y), the same index.
+layout(std430, binding = 5) writeonly buffer DirectionBuffer { vec2 direction[]; };
 
 Hair voxelize_fetch_hair(uint i) {
     const vec4 a = texelFetch(hair_texels, int(2u * i));
@@ -56,7 +58,8 @@ void main() {
     const uint k = g % SIZE_Z;
     const uint column = g / SIZE_Z;
     const uint index = k * SIZE_X * SIZE_Y + column;
-    const vec3 voxel = voxelize_voxel(p, index);
-    density[index] = voxel.x;
-    tint[index] = voxel.yz;
+    const VoxelizeVoxel voxel = voxelize_voxel(p, index);
+    density[index] = voxel.density;
+    tint[index] = voxel.tint;
+    direction[index] = voxel.direction;
 }

@@ -5,6 +5,7 @@
 #ifndef PELT_SHELL_INTERFACE_H
 #define PELT_SHELL_INTERFACE_H
 
+#include "highlight.h"
 #include "sh.h"
 #include "skinning.h"
 
@@ -22,6 +23,9 @@ PELT_CONST int SHELL_SPEC_TINTED = 7;
 // constant_id 8: 1 for the fins' pipeline (shaders/render/fin.vert; the fragments' level and opacity are
 // the fin's, shaders/common/fin_interface.h), 0 for the skin's and the shells'
 PELT_CONST int SHELL_SPEC_FIN = 8;
+// constant_id 9: 1 when the shells and fins add the fibres' highlight (shaders/common/highlight.h; 0: none,
+// no fetch of the hair direction, no math)
+PELT_CONST int SHELL_SPEC_HIGHLIGHT = 9;
 PELT_CONST int SHELL_PASS_SKIN = 0; // the opaque mesh, PRT-shaded with level 0
 PELT_CONST int SHELL_PASS_PRT = 1;  // blended shells, PRT-shaded
 PELT_CONST int SHELL_PASS_FILL = 2; // blended shells, density only: the opacity without the lighting
@@ -116,6 +120,12 @@ struct ShellFrame {
     vec4 storage_scale[SH_MAX_BANDS / 4];
     // eye in object space (the model's inverse applied to it): the fins' silhouettes are found there.
     vec4 eye_object;
+    // The fibres' highlight (shaders/common/highlight.h, engine::Highlight): (strength, exponent, light
+    // count, 0); per light i < count its unit direction towards the light in world space (w = 0) and its
+    // radiance E (rgb, w = 0).
+    vec4 highlight;
+    vec4 highlight_direction[HIGHLIGHT_MAX_LIGHTS];
+    vec4 highlight_radiance[HIGHLIGHT_MAX_LIGHTS];
 };
 
 // Push constants (both stages).
@@ -263,9 +273,11 @@ PELT_FN vec2 shell_local_anisotropy(vec3 dp_dx, vec3 dp_dy, vec2 duv_dx, vec2 du
 static_assert(sizeof(ShellSurface) == 48 && offsetof(ShellSurface, color) == 16 &&
               offsetof(ShellSurface, groom) == 32);
 static_assert(SH_MAX_BANDS % 4 == 0);
-static_assert(sizeof(ShellFrame) == 1296 && offsetof(ShellFrame, lighting) == 208 &&
+static_assert(sizeof(ShellFrame) == 1440 && offsetof(ShellFrame, lighting) == 208 &&
               offsetof(ShellFrame, eye) == 1232 && offsetof(ShellFrame, storage_scale) == 1248 &&
-              offsetof(ShellFrame, eye_object) == 1280);
+              offsetof(ShellFrame, eye_object) == 1280 && offsetof(ShellFrame, highlight) == 1296 &&
+              offsetof(ShellFrame, highlight_direction) == 1312 &&
+              offsetof(ShellFrame, highlight_radiance) == 1376);
 static_assert(sizeof(ShellPush) == 64 && offsetof(ShellPush, tiling) == 16 &&
               offsetof(ShellPush, anisotropy) == 24 && offsetof(ShellPush, optical_height) == 32 &&
               offsetof(ShellPush, alpha_cutoff) == 36 && offsetof(ShellPush, surface) == 40 &&

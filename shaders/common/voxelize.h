@@ -6,7 +6,8 @@
 // the order of the hairs. x and y wrap: every periodic image of a disc that reaches the cell counts.
 // The voxel's tint (value, hue; docs/bake.md "Tint") is the mean of the tints of the hairs crossing it,
 // each weighted by its cross-section area inside the voxel's cell summed over the planes; (1, 0) where the
-// density is 0.
+// density is 0. The voxel's hair direction (docs/bake.md "Hair direction") is the same weighted mean of the
+// hairs' unit tangents, normalised; straight up, (0, 0, 1), where the density is 0.
 #ifndef PELT_VOXELIZE_H
 #define PELT_VOXELIZE_H
 
@@ -104,15 +105,23 @@ PELT_FN float voxelize_value_gradient(VoxelizeParams p, float t) {
     return p.root_value + (p.tip_value - p.root_value) * clamp(t, 0.0f, 1.0f);
 }
 
+// The unit tangent of a hair's axis at height fraction t = z / tip_height, pointing up, from the root: the
+// axis root + curl t^2 rises by tip_height per unit of t and moves by 2 curl t, so its derivative along z is
+// (2 curl t / tip_height, 1).
+PELT_FN vec3 voxelize_hair_tangent(vec2 curl, float tip_height, float t) {
+    return normalize(vec3(curl * (2.0f * t / tip_height), 1.0f));
+}
+
 // Covered fraction of cell (i, j) in the plane at height z, over the entries of the cell's bin:
 // bin_hairs[bin_begin .. bin_end) are the hair images whose footprint (the box around the axis from root
 // to root + curl, widened by base_radius) overlaps column (i, j), in increasing hair order. One exact
 // disc-rectangle area per entry: the binning already chose the image. tint_sums gains, per entry, its area
 // a, a times the hair's value (times the gradient at z) and a times its hue: the coverage weights of the
-// tint's mean (voxelize_mean_tint).
+// tint's mean (voxelize_mean_tint); direction_sums gains a times the hair's unit tangent at z
+// (voxelize_hair_tangent), the weights of the direction's mean (voxelize_mean_direction).
 PELT_FN float voxelize_plane(PELT_BUFFER_ARG(Hair, hairs) PELT_BUFFER_ARG(uint, bin_hairs) VoxelizeParams p,
                              uint i, uint j, uint bin_begin, uint bin_end, float z,
-                             PELT_INOUT(vec3) tint_sums) {
+                             PELT_INOUT(vec3) tint_sums, PELT_INOUT(vec3) direction_sums) {
     const vec2 cell = vec2(p.tile / float(p.size_x), p.tile / float(p.size_y));
     const vec2 lo = vec2(float(i) * cell.x, float(j) * cell.y);
     const vec2 hi = lo + cell;
@@ -139,18 +148,20 @@ PELT_FN float voxelize_plane(PELT_BUFFER_ARG(Hair, hairs) PELT_BUFFER_ARG(uint, 
         const float area = voxelize_disc_rect_area(c, r, lo, hi);
         hair_area += area;
         tint_sums += area * vec3(1.0f, hair.value * voxelize_value_gradient(p, t), hair.hue);
+        direction_sums += area * voxelize_hair_tangent(hair.curl, hair.tip_height, t);
     }
     uncovered *= 1.0f - min(hair_area / cell_area, 1.0f); // rounding can put a covered cell a hair above 1
     return 1.0f - uncovered;
 }
 
-// voxelize_plane without the tint.
+// voxelize_plane without the tint and the direction.
 PELT_FN float voxelize_plane_coverage(PELT_BUFFER_ARG(Hair, hairs) PELT_BUFFER_ARG(uint, bin_hairs)
                                           VoxelizeParams p,
                                       uint i, uint j, uint bin_begin, uint bin_end, float z) {
     vec3 tint_sums = vec3(0.0f);
+    vec3 direction_sums = vec3(0.0f);
     return voxelize_plane(PELT_BUFFER_PASS(hairs) PELT_BUFFER_PASS(bin_hairs) p, i, j, bin_begin, bin_end, z,
-                          tint_sums);
+                          tint_sums, direction_sums);
 }
 
 // The tint of a voxel (value, hue) from its density and its tint sums (weight, weight * value,
@@ -164,14 +175,31 @@ PELT_FN vec2 voxelize_mean_tint(float density, vec3 tint_sums) {
     return vec2(tint_sums.y / tint_sums.x, clamp(tint_sums.z / tint_sums.x, -0.5f, 0.5f));
 }
 
-// Density and tint of voxel `index` (layout in bake_interface.h) as (density, value, hue). The density is
-// the mean coverage over the planes, which sit at the centres of `planes` equal slabs of the voxel; the
-// tint the mean of voxelize_mean_tint over all planes' areas. The counted loops run planes x (hairs in the
-// bin) iterations; voxelize checks that against the shader loop budget.
+// The hair direction of a voxel from its density and its direction sums (the coverage-weighted sum of its
+// hairs' unit tangents): their mean, normalised, as (x, y); z = sqrt(1 - x^2 - y^2) > 0, since every
+// tangent points up. Exactly (0, 0), straight up, where the density is 0 or nothing was summed.
+PELT_FN vec2 voxelize_mean_direction(float density, vec3 direction_sums) {
+    if (!(density > 0.0f) || !(direction_sums.z > 0.0f)) {
+        return vec2(0.0f);
+    }
+    return vec2(direction_sums.x, direction_sums.y) / length(direction_sums);
+}
+
+// What voxelize writes per voxel: the density, the tint (value, hue) and the hair direction (x, y).
+struct VoxelizeVoxel {
+    float density;
+    vec2 tint;
+    vec2 direction;
+};
+
+// Density, tint and hair direction of voxel `index` (layout in bake_interface.h). The density is the mean
+// coverage over the planes, which sit at the centres of `planes` equal slabs of the voxel; the tint and the
+// direction the means of voxelize_mean_tint and voxelize_mean_direction over all planes' areas. The counted
+// loops run planes x (hairs in the bin) iterations; voxelize checks that against the shader loop budget.
 // bin_offsets[c] .. bin_offsets[c + 1] delimit column c = j * size_x + i in bin_hairs.
-PELT_FN vec3 voxelize_voxel(PELT_BUFFER_ARG(Hair, hairs) PELT_BUFFER_ARG(uint, bin_hairs)
-                                PELT_BUFFER_ARG(uint, bin_offsets) VoxelizeParams p,
-                            uint index) {
+PELT_FN VoxelizeVoxel voxelize_voxel(PELT_BUFFER_ARG(Hair, hairs) PELT_BUFFER_ARG(uint, bin_hairs)
+                                         PELT_BUFFER_ARG(uint, bin_offsets) VoxelizeParams p,
+                                     uint index) {
     const uint i = index % p.size_x;
     const uint j = (index / p.size_x) % p.size_y;
     const uint k = index / (p.size_x * p.size_y);
@@ -181,22 +209,26 @@ PELT_FN vec3 voxelize_voxel(PELT_BUFFER_ARG(Hair, hairs) PELT_BUFFER_ARG(uint, b
     const float dz = p.height / float(p.size_z);
     float sum = 0.0f;
     vec3 tint_sums = vec3(0.0f);
+    vec3 direction_sums = vec3(0.0f);
     for (uint s = 0; s < p.planes; ++s) {
         const float z = (float(k) + (float(s) + 0.5f) / float(p.planes)) * dz;
         sum += voxelize_plane(PELT_BUFFER_PASS(hairs) PELT_BUFFER_PASS(bin_hairs) p, i, j, bin_begin, bin_end,
-                              z, tint_sums);
+                              z, tint_sums, direction_sums);
     }
-    const float density = sum / float(p.planes);
-    return vec3(density, voxelize_mean_tint(density, tint_sums));
+    VoxelizeVoxel voxel;
+    voxel.density = sum / float(p.planes);
+    voxel.tint = voxelize_mean_tint(voxel.density, tint_sums);
+    voxel.direction = voxelize_mean_direction(voxel.density, direction_sums);
+    return voxel;
 }
 
-// The density alone (voxelize_voxel's x).
+// The density alone (voxelize_voxel's density).
 PELT_FN float voxelize_density(PELT_BUFFER_ARG(Hair, hairs) PELT_BUFFER_ARG(uint, bin_hairs)
                                    PELT_BUFFER_ARG(uint, bin_offsets) VoxelizeParams p,
                                uint index) {
     return voxelize_voxel(PELT_BUFFER_PASS(hairs) PELT_BUFFER_PASS(bin_hairs) PELT_BUFFER_PASS(bin_offsets) p,
                           index)
-        .x;
+        .density;
 }
 
 #endif

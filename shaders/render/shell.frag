@@ -15,6 +15,7 @@
 #extension GL_EXT_control_flow_attributes : require
 
 #include "common/fin_interface.h"
+#include "common/highlight.h"
 #include "common/octahedral.h"
 #include "common/shading.h"
 #include "common/shell_interface.h"
@@ -33,6 +34,8 @@ layout(constant_id = SHELL_SPEC_TINTED) const int TINTED = 1;
 // The fins' pipeline (shaders/render/fin.vert, docs/rendering.md "Fins"): the level from the fragment's
 // height on the fin, the opacity through the fin's strip.
 layout(constant_id = SHELL_SPEC_FIN) const int FIN = 0;
+// The fibres' highlight on the shells and fins (docs/rendering.md "Highlights").
+layout(constant_id = SHELL_SPEC_HIGHLIGHT) const int HIGHLIGHT = 0;
 
 layout(location = 0) in vec3 in_normal;
 layout(location = 1) in vec4 in_tangent;
@@ -53,7 +56,7 @@ layout(binding = 1) uniform sampler2DArray density_texture;     // (density, g*_
 layout(binding = 2) uniform sampler2DArray coefficient_texture; // g*_l / s_l, four bands per texel
 layout(binding = 3) uniform sampler2DArray axis_texture;        // two octahedral axes or one unit vector
 layout(binding = 4) uniform sampler2DArray band_table;          // SHELL_EVAL_TABLE only
-layout(binding = 6) uniform sampler2DArray tint_texture;        // (value, hue) per voxel: the hairs' tint
+layout(binding = 6) uniform sampler2DArray hair_texture;        // (tint value, hue, direction x, y) per voxel
 layout(binding = 5) uniform sampler2DArray base_color_texture;  // sRGB, layer 0: the draw's material (white without)
 layout(push_constant) uniform Push { ShellPush push; };
 
@@ -238,10 +241,17 @@ void main() {
         base *= textureGrad(base_color_texture, vec3(in_color_uv, 0.0), color_uv_dx, color_uv_dy);
     }
     vec3 albedo = frame.albedo.rgb * base.rgb;
-    // The hairs' own colour variation (docs/bake.md "Tint") at the level whose lobes light the fragment
-    // (level 0 for the skin: the roots' colour). Bare skin has no hairs.
-    if (TINTED != 0 && (push.surface & SHELL_SURFACE_BARE) == 0u) {
-        albedo = fur_tint(albedo, texture(tint_texture, vec3(in_uv, lobe_level)).rg);
+    // The hairs' own colour variation (docs/bake.md "Tint") and direction (docs/bake.md "Hair direction") at
+    // the level whose lobes light the fragment (level 0 for the skin: the roots' colour); one fetch for both.
+    // Bare skin has no hairs.
+    const bool hairy = (push.surface & SHELL_SURFACE_BARE) == 0u;
+    const bool highlighted = HIGHLIGHT != 0 && PASS != SHELL_PASS_SKIN;
+    vec4 hair = vec4(1.0, 0.0, 0.0, 0.0);
+    if ((TINTED != 0 || highlighted) && hairy) {
+        hair = texture(hair_texture, vec3(in_uv, lobe_level));
+    }
+    if (TINTED != 0 && hairy) {
+        albedo = fur_tint(albedo, hair.rg);
     }
     if (PASS == SHELL_PASS_SKIN && (push.surface & SHELL_SURFACE_BARE) != 0u) {
         // No fur above: the clamped cosine about the normal, whatever the fur textures hold.
@@ -272,6 +282,23 @@ void main() {
     } else {
         radiance = EVAL == SHELL_EVAL_FULL ? shade_prt_full(lobes, g0, tbn, lighting, BANDS, albedo)
                                            : shade_prt(lobes, g0, tbn, lighting, BANDS, albedo);
+    }
+    if (highlighted) {
+        // The lights' reflection off the fibres, shadowed by the fur's transfer towards each light.
+        const vec3 fibre = normalize(tbn * hair_direction(hair.ba));
+        const vec3 view = normalize(frame.eye.xyz - frame.eye.w * in_world);
+        vec3 reflected = vec3(0.0);
+        [[unroll]] for (int i = 0; i < HIGHLIGHT_MAX_LIGHTS; ++i) {
+            if (float(i) < frame.highlight.z) {
+                const vec3 light = frame.highlight_direction[i].xyz;
+                const float lobe = highlight_lobe(fibre, light, view, frame.highlight.y);
+                if (lobe > 0.0) {
+                    const float shadow = transfer_toward(lobes, g0, light * tbn, BANDS);
+                    reflected += frame.highlight_radiance[i].rgb * (lobe * shadow);
+                }
+            }
+        }
+        radiance += frame.highlight.x * reflected;
     }
     out_color = vec4(radiance * alpha, alpha);
 }

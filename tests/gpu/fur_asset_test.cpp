@@ -71,10 +71,10 @@ TEST_F(FurAssetTest, TexturesReadBackAsTheCpuEncoding) {
             EXPECT_EQ(asset.axes().layers(),
                       bake.config.volume.size[2] * (axes == AxisEncoding::unit_vector ? 4u : 2u));
             EXPECT_EQ(asset.axes().format(), expected.axes.format);
-            EXPECT_EQ(asset.tint().layers(), bake.config.volume.size[2]);
-            EXPECT_EQ(asset.tint().format(), VK_FORMAT_R16G16_SFLOAT);
-            EXPECT_EQ(asset.tint().width(), bake.config.volume.size[0]);
-            EXPECT_EQ(asset.tint().height(), bake.config.volume.size[1]);
+            EXPECT_EQ(asset.hair().layers(), bake.config.volume.size[2]);
+            EXPECT_EQ(asset.hair().format(), VK_FORMAT_R16G16B16A16_SFLOAT);
+            EXPECT_EQ(asset.hair().width(), bake.config.volume.size[0]);
+            EXPECT_EQ(asset.hair().height(), bake.config.volume.size[1]);
             EXPECT_EQ(asset.texture_bytes(), expected.byte_size());
             EXPECT_EQ(asset.coefficient_scales(), expected.coefficient_scales);
             EXPECT_NE(asset.sampler().handle(), VK_NULL_HANDLE);
@@ -84,7 +84,7 @@ TEST_F(FurAssetTest, TexturesReadBackAsTheCpuEncoding) {
                 EXPECT_EQ(read_back(ctx(), asset.density()), expected.density.texels);
                 EXPECT_EQ(read_back(ctx(), asset.coefficients()), expected.coefficients.texels);
                 EXPECT_EQ(read_back(ctx(), asset.axes()), expected.axes.texels);
-                EXPECT_EQ(read_back(ctx(), asset.tint()), expected.tint.texels);
+                EXPECT_EQ(read_back(ctx(), asset.hair()), expected.hair.texels);
             }
         }
     }
@@ -102,45 +102,57 @@ TEST_F(FurAssetTest, Float32UnitVectorsDecodeBitIdentical) {
     EXPECT_EQ(engine::decode_lobes(textures), bake.lobes);
 }
 
-// The tint texture as the shader samples it: the bake's tint rounded to half floats, and (1, 0) in every
-// texel for a bake without tint (a density-volume bake, an older bake file).
-TEST_F(FurAssetTest, TintReadsBackAsHalfFloatsAndNeutralWithoutTint) {
+// The hair texture as the shader samples it: the bake's tint and hair direction rounded to half floats,
+// and (1, 0, 0, 0) in every texel for a bake without either (a density-volume bake, an older bake file).
+TEST_F(FurAssetTest, HairReadsBackAsHalfFloatsAndNeutralWithoutTintOrDirection) {
     const bake::BakeResult& bake = default_bake();
     ASSERT_TRUE(bake.has_tint());
+    ASSERT_TRUE(bake.has_direction());
     engine::FurAsset asset(ctx(), bake);
+    EXPECT_TRUE(asset.tinted());
+    EXPECT_TRUE(asset.directed());
     engine::FurTextures textures = engine::encode_fur_textures(bake, {});
-    textures.tint.texels = read_back(ctx(), asset.tint());
+    textures.hair.texels = read_back(ctx(), asset.hair());
     const std::vector<float> tint = engine::decode_tint(textures);
+    const std::vector<float> direction = engine::decode_direction(textures);
     ASSERT_EQ(tint.size(), bake.tint.size());
+    ASSERT_EQ(direction.size(), bake.direction.size());
     for (size_t i = 0; i < tint.size(); ++i) {
         ASSERT_EQ(tint[i], glm::unpackHalf1x16(glm::packHalf1x16(bake.tint[i]))) << i;
+        ASSERT_EQ(direction[i], glm::unpackHalf1x16(glm::packHalf1x16(bake.direction[i]))) << i;
     }
     bake::BakeResult neutral = bake;
     neutral.tint.clear();
+    neutral.direction.clear();
     engine::FurAsset plain(ctx(), neutral);
-    textures.tint.texels = read_back(ctx(), plain.tint());
+    EXPECT_FALSE(plain.tinted());
+    EXPECT_FALSE(plain.directed());
+    textures.hair.texels = read_back(ctx(), plain.hair());
     const std::vector<float> neutral_tint = engine::decode_tint(textures);
+    const std::vector<float> straight = engine::decode_direction(textures);
     for (size_t v = 0; v < bake.config.voxel_count(); ++v) {
         ASSERT_EQ(neutral_tint[2 * v], 1.0f) << v;
         ASSERT_EQ(neutral_tint[2 * v + 1], 0.0f) << v;
+        ASSERT_EQ(straight[2 * v], 0.0f) << v;
+        ASSERT_EQ(straight[2 * v + 1], 0.0f) << v;
     }
 }
 
 TEST_F(FurAssetTest, DefaultStorageSizeIsReported) {
     engine::FurAsset asset(ctx(), default_bake());
-    // Per voxel: RG16F (density, g*_0) 4 B + RGBA16F g*_1..4 8 B + two RGBA16_SNORM axis pairs 16 B + RG16F
-    // tint 4 B = 32 B, times 32 x 32 x 16 voxels.
-    EXPECT_EQ(asset.texture_bytes(), 524288u);
+    // Per voxel: RG16F (density, g*_0) 4 B + RGBA16F g*_1..4 8 B + two RGBA16_SNORM axis pairs 16 B + RGBA16F
+    // hair (tint, direction) 8 B = 36 B, times 32 x 32 x 16 voxels.
+    EXPECT_EQ(asset.texture_bytes(), 589824u);
     std::printf("default fur textures: %llu bytes\n", static_cast<unsigned long long>(asset.texture_bytes()));
 }
 
-// 8-bit storage at the default bake: RG8 (density, g*_0) 2 B + RGBA8 g*_1..4 4 B + the RG16F tint 4 B per
+// 8-bit storage at the default bake: RG8 (density, g*_0) 2 B + RGBA8 g*_1..4 4 B + the RGBA16F hair 8 B per
 // voxel, plus the axes: two RGBA16_SNORM pairs 16 B, two RGBA8_SNORM pairs 8 B or four RGBA8_SNORM unit
 // vectors 16 B.
 TEST_F(FurAssetTest, EightBitStorageSizeIsReported) {
-    const std::pair<AxisEncoding, VkDeviceSize> cases[] = {{AxisEncoding::unit_vector, 425984},
-                                                           {AxisEncoding::octahedral16, 425984},
-                                                           {AxisEncoding::octahedral8, 294912}};
+    const std::pair<AxisEncoding, VkDeviceSize> cases[] = {{AxisEncoding::unit_vector, 491520},
+                                                           {AxisEncoding::octahedral16, 491520},
+                                                           {AxisEncoding::octahedral8, 360448}};
     for (const auto& [axes, bytes] : cases) {
         const engine::FurAsset asset(ctx(), default_bake(), {Precision::unorm8, axes});
         EXPECT_EQ(asset.texture_bytes(), bytes) << to_string(axes);

@@ -55,18 +55,36 @@ void expect_same_tint(const bake::VoxelizeOutput& a, const bake::VoxelizeOutput&
     EXPECT_LE(largest, 1e-5);
 }
 
+// The hair direction of two voxelize runs: each voxel's (x, y) within 1e-5 (the rounding of a normalised
+// float vector, far below what the highlight can show); `a` exactly (0, 0) where its density is 0.
+void expect_same_direction(const bake::VoxelizeOutput& a, const bake::VoxelizeOutput& b) {
+    ASSERT_EQ(a.direction.size(), 2 * a.density.size());
+    ASSERT_EQ(b.direction.size(), a.direction.size());
+    double largest = 0.0;
+    for (size_t v = 0; v < a.density.size(); ++v) {
+        largest = std::max({largest, std::abs(double(a.direction[2 * v]) - b.direction[2 * v]),
+                            std::abs(double(a.direction[2 * v + 1]) - b.direction[2 * v + 1])});
+        if (a.density[v] == 0.0f) {
+            EXPECT_EQ(a.direction[2 * v], 0.0f) << "voxel " << v;
+            EXPECT_EQ(a.direction[2 * v + 1], 0.0f) << "voxel " << v;
+        }
+    }
+    EXPECT_LE(largest, 1e-5);
+}
+
 class StagesTest : public VulkanTest {
 protected:
     // Runs every stage on both backends (each backend's ZH fit from the same CPU SH, the transfer from the
     // same CPU density) and compares.
     void compare_backends(const BakeConfig& config, const std::string& label) {
         SCOPED_TRACE(label);
-        const bake::VoxelizeOutput voxels_cpu = bake::voxelize::run_cpu_with_tint(config);
-        const bake::VoxelizeOutput voxels_gpu = bake::voxelize::run_gpu_with_tint(ctx(), config);
+        const bake::VoxelizeOutput voxels_cpu = bake::voxelize::run_cpu_with_attributes(config);
+        const bake::VoxelizeOutput voxels_gpu = bake::voxelize::run_gpu_with_attributes(ctx(), config);
         const auto& density_cpu = voxels_cpu.density;
         const auto& density_gpu = voxels_gpu.density;
         EXPECT_LE(relative_rms(density_gpu, density_cpu), 1e-5);
         expect_same_tint(voxels_gpu, voxels_cpu);
+        expect_same_direction(voxels_gpu, voxels_cpu);
         const auto sh_cpu = bake::transfer::run_cpu(config, density_cpu);
         const auto sh_gpu = bake::transfer::run_gpu(ctx(), config, density_cpu);
         EXPECT_LE(relative_rms(sh_gpu, sh_cpu), 1e-5);

@@ -403,13 +403,13 @@ TEST_F(BakeFile, VersionOneFilesReadWithNeutralTint) {
     const std::string summary = pelt::bake::summarize_bake_file(file);
     EXPECT_NE(summary.find("format version: 1\n"), std::string::npos) << summary;
     EXPECT_NE(summary.find("tint: none (neutral)"), std::string::npos) << summary;
-    EXPECT_NE(pelt::bake::summarize_bake_file(source).find("format version: 2\n"), std::string::npos);
+    EXPECT_NE(pelt::bake::summarize_bake_file(source).find("format version: 3\n"), std::string::npos);
 
     rewrite(source, file, [](int, OIIO::ImageSpec& spec, std::vector<float>&) {
         spec.attribute("pelt:format_version", pelt::bake::bake_format_version + 1);
     });
     const std::string message = error_of([&] { (void)pelt::bake::read_bake_file(file); });
-    EXPECT_NE(message.find("unsupported bake format version 3 (this build reads versions 1 to 2)"),
+    EXPECT_NE(message.find("unsupported bake format version 4 (this build reads versions 1 to 3)"),
               std::string::npos)
         << message;
 }
@@ -556,6 +556,116 @@ TEST_F(BakeFile, Summary) {
     for (const char* group : {"density", "sh.0", "zh.0.g", "zh.1.g", "zh.2.g", "\"transfer\""}) {
         EXPECT_NE(summary.find(group), std::string::npos) << group << "\n" << summary;
     }
+}
+
+// A random hair direction per voxel: (x, y) of a unit vector pointing up, the rim x^2 + y^2 = 1 included.
+BakeResult directed_bake(uint32_t X, uint32_t Y, uint32_t Z, uint32_t bands) {
+    BakeResult bake = tinted_bake(X, Y, Z, bands);
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<float> angle(0.0f, 6.2831853f);
+    std::uniform_real_distribution<float> lean(0.0f, 1.0f);
+    bake.direction.resize(bake.config.voxel_count() * 2);
+    for (size_t v = 0; v < bake.config.voxel_count(); ++v) {
+        const float r = lean(rng);
+        const float a = angle(rng);
+        bake.direction[2 * v] = r * std::cos(a);
+        bake.direction[2 * v + 1] = r * std::sin(a);
+    }
+    bake.direction[0] = 1.0f; // lying flat along +x
+    bake.direction[1] = 0.0f;
+    return bake;
+}
+
+TEST_F(BakeFile, HairDirectionRoundTripIsBitIdentical) {
+    const BakeResult bake = directed_bake(5, 3, 4, 3);
+    const fs::path file = dir_ / "fur.exr";
+    pelt::bake::write_bake_file(file, bake);
+    const BakeResult back = pelt::bake::read_bake_file(file);
+    EXPECT_TRUE(back.has_direction());
+    EXPECT_TRUE(same_bits(back.direction, bake.direction));
+    EXPECT_TRUE(same_bits(back.tint, bake.tint));
+    EXPECT_TRUE(same_bits(back.lobes, bake.lobes));
+    auto input = OIIO::ImageInput::open(file.string());
+    ASSERT_TRUE(input);
+    ASSERT_TRUE(input->seek_subimage(2, 0));
+    const OIIO::ImageSpec spec = input->spec();
+    EXPECT_EQ(spec.nchannels, 19 + 2 + 2);
+    EXPECT_EQ(spec.get_int_attribute("pelt:format_version", -1), 3);
+    const int x = spec.channelindex("direction.x");
+    const int y = spec.channelindex("direction.y");
+    ASSERT_GE(x, 0);
+    ASSERT_GE(y, 0);
+    std::vector<float> pixels(size_t(5 * 3 * spec.nchannels));
+    ASSERT_TRUE(input->read_image(2, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, pixels.data()));
+    const size_t pixel = (size_t(1) * 5 + 4) * size_t(spec.nchannels); // x = 4, y = 1
+    const size_t voxel = (2 * 3 + 1) * 5 + 4;
+    EXPECT_EQ(pixels[pixel + size_t(x)], bake.direction[2 * voxel]);
+    EXPECT_EQ(pixels[pixel + size_t(y)], bake.direction[2 * voxel + 1]);
+    const std::string summary = pelt::bake::summarize_bake_file(file);
+    EXPECT_NE(summary.find("hair direction:\n  direction.x min "), std::string::npos) << summary;
+}
+
+// A file without the direction channels (versions 1 and 2, a density volume's bake) reads straight up.
+TEST_F(BakeFile, FileWithoutHairDirectionReadsStraightUp) {
+    const fs::path source = dir_ / "fur.exr";
+    pelt::bake::write_bake_file(source, directed_bake(5, 3, 4, 3));
+    const fs::path file = dir_ / "version2.exr";
+    rewrite(source, file, [&](int, OIIO::ImageSpec& spec, std::vector<float>& pixels) {
+        drop_channel(spec, pixels, "direction.x");
+        drop_channel(spec, pixels, "direction.y");
+        spec.attribute("pelt:format_version", 2);
+    });
+    const BakeResult back = pelt::bake::read_bake_file(file);
+    EXPECT_FALSE(back.has_direction());
+    EXPECT_TRUE(back.has_tint());
+    EXPECT_EQ(back.direction_x(7), 0.0f);
+    EXPECT_EQ(back.direction_y(7), 0.0f);
+    const std::string summary = pelt::bake::summarize_bake_file(file);
+    EXPECT_NE(summary.find("hair direction: none (straight up)"), std::string::npos) << summary;
+    EXPECT_NE(summary.find("format version: 2"), std::string::npos) << summary;
+}
+
+TEST_F(BakeFile, InvalidHairDirectionIsRefusedOnWriteAndRead) {
+    const fs::path file = dir_ / "fur.exr";
+    const size_t voxel = (2 * 3 + 1) * 5 + 4;
+    for (const auto& [x, y] :
+         {std::pair{0.8f, 0.61f}, std::pair{1.001f, 0.0f}, std::pair{std::nanf(""), 0.0f},
+          std::pair{0.0f, -std::numeric_limits<float>::infinity()}}) {
+        BakeResult bake = directed_bake(5, 3, 4, 3);
+        bake.direction[2 * voxel] = x;
+        bake.direction[2 * voxel + 1] = y;
+        const std::string message = error_of([&] { pelt::bake::write_bake_file(file, bake); });
+        EXPECT_NE(message.find("voxel (4, 1, 2) has hair direction"), std::string::npos) << message;
+        EXPECT_TRUE(entries().empty());
+    }
+    BakeResult short_bake = directed_bake(5, 3, 4, 3);
+    short_bake.direction.pop_back();
+    EXPECT_NE(error_of([&] { pelt::bake::write_bake_file(file, short_bake); }).find("hair direction has"),
+              std::string::npos);
+
+    const fs::path source = dir_ / "good.exr";
+    pelt::bake::write_bake_file(source, directed_bake(5, 3, 4, 3));
+    const fs::path edited = dir_ / "edited.exr";
+    rewrite(source, edited, [&](int part, OIIO::ImageSpec& spec, std::vector<float>& pixels) {
+        if (part == 2) {
+            pixels[(size_t(1) * 5 + 4) * size_t(spec.nchannels) + size_t(spec.channelindex("direction.y"))] =
+                1.5f;
+        }
+    });
+    std::string message = error_of([&] { (void)pelt::bake::read_bake_file(edited); });
+    EXPECT_NE(message.find("'" + edited.string() + "': part 2 (level.2), voxel (4, 1, 2) has hair direction"),
+              std::string::npos)
+        << message;
+    rewrite(source, edited, [](int part, OIIO::ImageSpec& spec, std::vector<float>& pixels) {
+        if (part == 3) {
+            drop_channel(spec, pixels, "direction.x");
+            drop_channel(spec, pixels, "direction.y");
+        }
+    });
+    message = error_of([&] { (void)pelt::bake::read_bake_file(edited); });
+    EXPECT_NE(message.find("part 3 has no hair direction channels (direction.x, direction.y) but part 0 has"),
+              std::string::npos)
+        << message;
 }
 
 } // namespace

@@ -1,5 +1,6 @@
 // The per-hair tint (docs/bake.md "Tint"): fur_tint's hue rotation (shaders/common/tint.h), the hairs'
-// tints (generate_hairs), the voxel tint of voxelize.h against hand-computed coverage-weighted means, the
+// tints (generate_hairs), the voxel tint of voxelize.h against hand-computed coverage-weighted means (and the
+// voxel's hair direction, docs/bake.md "Hair direction", which voxelize averages the same way), the
 // CPU voxelize stage on the default config, bake_volume's neutral tint and the tint texture of the fur
 // textures (encode_fur_textures / decode_tint).
 #include "common/cxx.h"
@@ -7,11 +8,13 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <glm/gtc/packing.hpp>
@@ -244,9 +247,12 @@ TEST(VoxelTint, OneHairGivesItsTintWithTheAreaWeightedGradient) {
         const uint32_t i = index % 4;
         const uint32_t j = (index / 4) % 4;
         const uint32_t k = index / 16;
-        const ps::vec3 voxel = ps::voxelize_voxel(&hair, bins.hairs.data(), bins.offsets.data(), p, index);
+        const ps::VoxelizeVoxel voxel =
+            ps::voxelize_voxel(&hair, bins.hairs.data(), bins.offsets.data(), p, index);
         if (i != 1 || j != 2) {
-            EXPECT_EQ(voxel, ps::vec3(0.0f, 1.0f, 0.0f)) << "voxel " << index;
+            EXPECT_EQ(voxel.density, 0.0f) << "voxel " << index;
+            EXPECT_EQ(voxel.tint, ps::vec2(1.0f, 0.0f)) << "voxel " << index;
+            EXPECT_EQ(voxel.direction, ps::vec2(0.0f)) << "voxel " << index;
             continue;
         }
         double weight = 0.0;
@@ -260,9 +266,9 @@ TEST(VoxelTint, OneHairGivesItsTintWithTheAreaWeightedGradient) {
             weighted += area * 1.2 * (root_value + (tip_value - root_value) * std::min(t, 1.0));
         }
         ASSERT_GT(weight, 0.0);
-        EXPECT_GT(voxel.x, 0.0f);
-        EXPECT_NEAR(voxel.y, weighted / weight, 2e-6) << "level " << k;
-        EXPECT_NEAR(voxel.z, 0.1f, 1e-7) << "level " << k;
+        EXPECT_GT(voxel.density, 0.0f);
+        EXPECT_NEAR(voxel.tint.x, weighted / weight, 2e-6) << "level " << k;
+        EXPECT_NEAR(voxel.tint.y, 0.1f, 1e-7) << "level " << k;
     }
 }
 
@@ -274,12 +280,13 @@ TEST(VoxelTint, TwoHairsMixByArea) {
                                tinted_hair(0.40f, 0.64f, 0.06f, 100.0f, 1.3f, 0.02f)};
     const Bins bins = every_hair_everywhere(16, 2);
     const uint32_t index = 2 * 4 + 1; // cell (1, 2): both discs lie inside [0.25, 0.5] x [0.5, 0.75]
-    const ps::vec3 voxel = ps::voxelize_voxel(hairs, bins.hairs.data(), bins.offsets.data(), p, index);
+    const ps::VoxelizeVoxel voxel =
+        ps::voxelize_voxel(hairs, bins.hairs.data(), bins.offsets.data(), p, index);
     const double t = 0.5 / 100.0; // the single plane at z = 0.5
     const double a0 = kPi * std::pow(0.04 * (1.0 - t), 2.0);
     const double a1 = kPi * std::pow(0.06 * (1.0 - t), 2.0);
-    EXPECT_NEAR(voxel.y, (a0 * 0.8 + a1 * 1.3) / (a0 + a1), 3e-6);
-    EXPECT_NEAR(voxel.z, (a0 * -0.04 + a1 * 0.02) / (a0 + a1), 2e-7);
+    EXPECT_NEAR(voxel.tint.x, (a0 * 0.8 + a1 * 1.3) / (a0 + a1), 3e-6);
+    EXPECT_NEAR(voxel.tint.y, (a0 * -0.04 + a1 * 0.02) / (a0 + a1), 2e-7);
 }
 
 TEST(VoxelTint, NoDensityMeansExactlyNeutral) {
@@ -293,14 +300,148 @@ TEST(VoxelTint, NoDensityMeansExactlyNeutral) {
     const ps::Hair hair = tinted_hair(0.5f - 0.05f + 1e-6f, 0.625f, 0.05f, 100.0f, 1.4f, 0.3f);
     const Bins bins = every_hair_everywhere(16, 1);
     for (uint32_t index = 0; index < 16; ++index) {
-        const ps::vec3 voxel = ps::voxelize_voxel(&hair, bins.hairs.data(), bins.offsets.data(), p, index);
-        if (voxel.x == 0.0f) {
-            EXPECT_EQ(voxel, ps::vec3(0.0f, 1.0f, 0.0f)) << "voxel " << index;
+        const ps::VoxelizeVoxel voxel =
+            ps::voxelize_voxel(&hair, bins.hairs.data(), bins.offsets.data(), p, index);
+        if (voxel.density == 0.0f) {
+            EXPECT_EQ(voxel.density, 0.0f) << "voxel " << index;
+            EXPECT_EQ(voxel.tint, ps::vec2(1.0f, 0.0f)) << "voxel " << index;
+            EXPECT_EQ(voxel.direction, ps::vec2(0.0f)) << "voxel " << index;
         } else {
-            EXPECT_NEAR(voxel.y, 1.4f, 1e-6f) << "voxel " << index;
-            EXPECT_NEAR(voxel.z, 0.3f, 1e-7f) << "voxel " << index;
+            EXPECT_NEAR(voxel.tint.x, 1.4f, 1e-6f) << "voxel " << index;
+            EXPECT_NEAR(voxel.tint.y, 0.3f, 1e-7f) << "voxel " << index;
         }
     }
+}
+
+// The tangent of the axis root + curl (z / tip)^2 against a central difference of the axis in double.
+TEST(VoxelDirection, HairTangentIsTheAxisDerivative) {
+    EXPECT_EQ(ps::voxelize_hair_tangent(ps::vec2(0.0f), 0.7f, 0.4f), ps::vec3(0.0f, 0.0f, 1.0f));
+    const double cx = 0.3;
+    const double cy = -0.12;
+    const double tip = 0.8;
+    for (const double z : {0.0, 0.1, 0.35, 0.79}) {
+        const auto axis = [&](double h) {
+            const double t = h / tip;
+            return std::array<double, 3>{cx * t * t, cy * t * t, h};
+        };
+        const double e = 1e-5;
+        const auto a = axis(z + e);
+        const auto b = axis(z - e);
+        double d[3] = {a[0] - b[0], a[1] - b[1], a[2] - b[2]};
+        const double n = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+        const ps::vec3 u =
+            ps::voxelize_hair_tangent(ps::vec2(float(cx), float(cy)), float(tip), float(z / tip));
+        for (int c = 0; c < 3; ++c) {
+            EXPECT_NEAR(u[c], d[c] / n, 2e-7) << "z " << z << ", component " << c;
+        }
+    }
+}
+
+// One curled hair in a 4 x 4 x 4 grid, 4 planes per voxel: where it covers a voxel the direction is the
+// normalised sum of its tangents at the planes weighted by its area in the cell at each (computed here with
+// voxelize_disc_rect_area); (0, 0) exactly where the density is 0.
+TEST(VoxelDirection, OneHairGivesItsAreaWeightedTangent) {
+    const ps::VoxelizeParams p = grid(4, 4, 4, 1.0f, 1.0f);
+    ps::Hair hair = tinted_hair(0.375f, 0.625f, 0.05f, 0.9f, 1.0f, 0.0f);
+    hair.curl = ps::vec2(0.3f, -0.2f);
+    const Bins bins = every_hair_everywhere(16, 1);
+    int covered = 0;
+    for (uint32_t index = 0; index < 64; ++index) {
+        const uint32_t i = index % 4;
+        const uint32_t j = (index / 4) % 4;
+        const uint32_t k = index / 16;
+        const ps::VoxelizeVoxel voxel =
+            ps::voxelize_voxel(&hair, bins.hairs.data(), bins.offsets.data(), p, index);
+        if (voxel.density == 0.0f) {
+            EXPECT_EQ(voxel.direction, ps::vec2(0.0f)) << "voxel " << index;
+            continue;
+        }
+        ++covered;
+        double sum[3] = {0.0, 0.0, 0.0};
+        for (int s = 0; s < 4; ++s) {
+            const float z = (float(k) + (float(s) + 0.5f) / 4.0f) * 0.25f;
+            const float t = z / hair.tip_height;
+            double area = 0.0;
+            for (int sy = -1; sy <= 1; ++sy) {
+                for (int sx = -1; sx <= 1; ++sx) {
+                    const ps::vec2 c = hair.root + hair.curl * (t * t) + ps::vec2(float(sx), float(sy));
+                    area += ps::voxelize_disc_rect_area(c, hair.base_radius * (1.0f - t),
+                                                        ps::vec2(i * 0.25f, j * 0.25f),
+                                                        ps::vec2((i + 1) * 0.25f, (j + 1) * 0.25f));
+                }
+            }
+            const ps::vec3 u = ps::voxelize_hair_tangent(hair.curl, hair.tip_height, t);
+            for (int c = 0; c < 3; ++c) {
+                sum[c] += area * u[c];
+            }
+        }
+        const double n = std::sqrt(sum[0] * sum[0] + sum[1] * sum[1] + sum[2] * sum[2]);
+        ASSERT_GT(n, 0.0);
+        EXPECT_NEAR(voxel.direction.x, sum[0] / n, 1e-6) << "voxel " << index;
+        EXPECT_NEAR(voxel.direction.y, sum[1] / n, 1e-6) << "voxel " << index;
+        // The hair leans along its curl, more with height (the tangent's slope grows as 2 curl t / tip).
+        EXPECT_GT(voxel.direction.x, 0.0f) << "voxel " << index;
+        EXPECT_LT(voxel.direction.y, 0.0f) << "voxel " << index;
+    }
+    EXPECT_GT(covered, 4);
+}
+
+// Two straight hairs and one leaning: the direction is the area-weighted mean of the tangents, normalised,
+// whatever order the hairs come in.
+TEST(VoxelDirection, HairsMixByAreaAndOrderDoesNotMatter) {
+    const ps::VoxelizeParams p = grid(4, 1, 1, 1.0f, 1.0f);
+    ps::Hair hairs[2] = {tinted_hair(0.32f, 0.57f, 0.04f, 100.0f, 1.0f, 0.0f),
+                         tinted_hair(0.40f, 0.64f, 0.06f, 100.0f, 1.0f, 0.0f)};
+    hairs[1].curl = ps::vec2(0.0f, 4000.0f); // at the plane z = 0.5, t = 0.005: the axis moves 0.1
+    hairs[1].root.y -= 0.1f;                 // so that the disc sits where it did without the curl
+    const Bins bins = every_hair_everywhere(16, 2);
+    const uint32_t index = 2 * 4 + 1;
+    const ps::VoxelizeVoxel voxel =
+        ps::voxelize_voxel(hairs, bins.hairs.data(), bins.offsets.data(), p, index);
+    const double t = 0.5 / 100.0;
+    const double a0 = kPi * std::pow(0.04 * (1.0 - t), 2.0);
+    const double a1 = kPi * std::pow(0.06 * (1.0 - t), 2.0);
+    const ps::vec3 u1 = ps::voxelize_hair_tangent(hairs[1].curl, 100.0f, float(t)); // (0, 0.4, 1) normalised
+    const double sum[3] = {0.0, a1 * u1.y, a0 + a1 * u1.z};
+    const double n = std::hypot(sum[1], sum[2]);
+    EXPECT_NEAR(voxel.direction.x, 0.0f, 1e-7);
+    EXPECT_NEAR(voxel.direction.y, sum[1] / n, 2e-6);
+    std::swap(hairs[0], hairs[1]);
+    const ps::VoxelizeVoxel swapped =
+        ps::voxelize_voxel(hairs, bins.hairs.data(), bins.offsets.data(), p, index);
+    EXPECT_NEAR(swapped.direction.y, voxel.direction.y, 1e-7);
+    EXPECT_EQ(ps::voxelize_mean_direction(0.0f, ps::vec3(0.1f, 0.0f, 1.0f)), ps::vec2(0.0f));
+    EXPECT_EQ(ps::voxelize_mean_direction(0.5f, ps::vec3(0.0f)), ps::vec2(0.0f));
+}
+
+// The default config: every covered voxel's direction is a unit vector's (x, y); the default fur's curl
+// leans the hairs, more towards their tips; (0, 0) where the density is 0.
+TEST(VoxelDirection, DefaultBakeDirectionsLeanWithHeight) {
+    const BakeConfig config = pelt::bake::default_config();
+    const pelt::bake::VoxelizeOutput out = pelt::bake::voxelize::run_cpu_with_attributes(config);
+    ASSERT_EQ(out.direction.size(), 2 * out.density.size());
+    const uint64_t layer = uint64_t(config.volume.size[0]) * config.volume.size[1];
+    std::vector<double> lean(config.volume.size[2], 0.0);
+    std::vector<double> count(config.volume.size[2], 0.0);
+    for (size_t v = 0; v < out.density.size(); ++v) {
+        const float x = out.direction[2 * v];
+        const float y = out.direction[2 * v + 1];
+        if (out.density[v] == 0.0f) {
+            ASSERT_EQ(x, 0.0f) << v;
+            ASSERT_EQ(y, 0.0f) << v;
+            continue;
+        }
+        ASSERT_LE(x * x + y * y, 1.0f + 1e-6f) << v;
+        lean[v / layer] += std::sqrt(double(x) * x + double(y) * y);
+        count[v / layer] += 1.0;
+    }
+    const double root = lean[0] / count[0];
+    const double mid = lean[config.volume.size[2] / 2] / count[config.volume.size[2] / 2];
+    std::printf(
+        "[ measured ] default hair direction: mean lean sin(angle from up) level 0 %.4f, level %u %.4f\n",
+        root, config.volume.size[2] / 2, mid);
+    EXPECT_LT(root, 0.05); // at the root the tangent is vertical (the curl's slope is 0 at t = 0)
+    EXPECT_GT(mid, root);
 }
 
 // The CPU voxelize stage on the default config: the density is the stage's own; the tint is neutral
@@ -309,7 +450,7 @@ TEST(VoxelTint, NoDensityMeansExactlyNeutral) {
 TEST(VoxelTint, DefaultBakeTintIsInRange) {
     const BakeConfig config = pelt::bake::default_config();
     const auto& tint = config.hair.tint;
-    const pelt::bake::VoxelizeOutput out = pelt::bake::voxelize::run_cpu_with_tint(config);
+    const pelt::bake::VoxelizeOutput out = pelt::bake::voxelize::run_cpu_with_attributes(config);
     ASSERT_EQ(out.density, pelt::bake::voxelize::run_cpu(config));
     ASSERT_EQ(out.tint.size(), 2 * out.density.size());
     const float lo = (1.0f - tint.value_jitter) * std::min(tint.root_value, tint.tip_value);
@@ -348,7 +489,7 @@ TEST(VoxelTint, NeutralConfigGivesExactlyNeutralTint) {
     BakeConfig config = pelt::bake::default_config();
     config.volume.size = {16, 16, 8};
     config.hair.tint = {0.0f, 0.0f, 1.0f, 1.0f};
-    const pelt::bake::VoxelizeOutput out = pelt::bake::voxelize::run_cpu_with_tint(config);
+    const pelt::bake::VoxelizeOutput out = pelt::bake::voxelize::run_cpu_with_attributes(config);
     for (size_t v = 0; v < out.density.size(); ++v) {
         ASSERT_EQ(out.tint[2 * v], 1.0f) << v;
         ASSERT_EQ(out.tint[2 * v + 1], 0.0f) << v;
@@ -362,14 +503,14 @@ TEST(VoxelTint, ExplicitHairsNeedValidTints) {
     hairs.resize(3);
     hairs[1].value = 0.0f;
     try {
-        (void)pelt::bake::voxelize::run_cpu_with_tint(config, hairs);
+        (void)pelt::bake::voxelize::run_cpu_with_attributes(config, hairs);
         FAIL() << "a hair with value 0 accepted";
     } catch (const pelt::Error& e) {
         EXPECT_NE(std::string(e.what()).find("hair 1"), std::string::npos) << e.what();
     }
     hairs[1].value = 1.0f;
     hairs[2].hue = 0.75f;
-    EXPECT_THROW((void)pelt::bake::voxelize::run_cpu_with_tint(config, hairs), pelt::Error);
+    EXPECT_THROW((void)pelt::bake::voxelize::run_cpu_with_attributes(config, hairs), pelt::Error);
 }
 
 // A density volume has no hairs: its bake has no tint (neutral; bake_result.h).
@@ -405,11 +546,11 @@ TEST(FurTintTexture, EncodesTheBakeTintAsHalfFloats) {
     for (const auto precision : {pelt::engine::Precision::float32, pelt::engine::Precision::float16,
                                  pelt::engine::Precision::unorm8}) {
         const pelt::engine::FurTextures t = pelt::engine::encode_fur_textures(bake, {precision});
-        EXPECT_EQ(t.tint.format, VK_FORMAT_R16G16_SFLOAT);
-        EXPECT_EQ(t.tint.layers, 4u);
-        EXPECT_EQ(t.tint.texels.size(), bake.config.voxel_count() * 4);
+        EXPECT_EQ(t.hair.format, VK_FORMAT_R16G16B16A16_SFLOAT);
+        EXPECT_EQ(t.hair.layers, 4u);
+        EXPECT_EQ(t.hair.texels.size(), bake.config.voxel_count() * 8);
         EXPECT_EQ(t.byte_size(), t.density.texels.size() + t.coefficients.texels.size() +
-                                     t.axes.texels.size() + t.tint.texels.size());
+                                     t.axes.texels.size() + t.hair.texels.size());
         const std::vector<float> decoded = pelt::engine::decode_tint(t);
         ASSERT_EQ(decoded.size(), bake.tint.size());
         for (size_t i = 0; i < decoded.size(); ++i) {
@@ -419,18 +560,28 @@ TEST(FurTintTexture, EncodesTheBakeTintAsHalfFloats) {
                 << i;
             ASSERT_EQ(decoded[i], glm::unpackHalf1x16(glm::packHalf1x16(bake.tint[i]))) << i;
         }
+        // The hair direction beside it, rounded the same way.
+        ASSERT_TRUE(bake.has_direction());
+        const std::vector<float> direction = pelt::engine::decode_direction(t);
+        ASSERT_EQ(direction.size(), bake.direction.size());
+        for (size_t i = 0; i < direction.size(); ++i) {
+            ASSERT_EQ(direction[i], glm::unpackHalf1x16(glm::packHalf1x16(bake.direction[i]))) << i;
+        }
     }
 }
 
 TEST(FurTintTexture, NoTintIsNeutralAndBadTintsAreRefused) {
     pelt::bake::BakeResult bake = small_bake();
     bake.tint.clear();
+    bake.direction.clear();
     const pelt::engine::FurTextures t = pelt::engine::encode_fur_textures(bake, {});
     for (size_t v = 0; v < bake.config.voxel_count(); ++v) {
-        uint16_t texel[2];
-        std::memcpy(texel, &t.tint.texels[v * 4], 4);
+        uint16_t texel[4];
+        std::memcpy(texel, &t.hair.texels[v * 8], 8);
         ASSERT_EQ(texel[0], glm::packHalf1x16(1.0f)) << v;
         ASSERT_EQ(texel[1], glm::packHalf1x16(0.0f)) << v;
+        ASSERT_EQ(texel[2], glm::packHalf1x16(0.0f)) << v; // straight up
+        ASSERT_EQ(texel[3], glm::packHalf1x16(0.0f)) << v;
     }
     bake = small_bake();
     bake.tint[2 * 13] = 1.0e5f; // beyond float16

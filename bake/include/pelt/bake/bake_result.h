@@ -16,17 +16,27 @@ namespace pelt::bake {
 // renderer applies to the fur's base colour (shaders/common/tint.h). Empty means neutral, (1, 0) in every
 // voxel: a bake of a density volume (no hairs), a bake file written without tint, or a result built by
 // hand. A bake of hairs is (1, 0) exactly where its density is 0.
+// direction: per voxel the hair direction (x, y), 2 floats (docs/bake.md "Hair direction"): the normalised
+// coverage-weighted mean of the unit tangents of the hairs crossing the voxel, in volume coordinates, its z
+// = sqrt(1 - x^2 - y^2) (the hairs point up: z > 0). Empty means straight up, (0, 0), in every voxel: a bake
+// of a density volume, a bake file written without it (format versions 1 and 2) or a result built by hand.
+// A bake of hairs is (0, 0) exactly where its density is 0.
 struct BakeResult {
     BakeConfig config;
     std::vector<float> density;
     std::vector<float> sh;
     std::vector<float> lobes;
     std::vector<float> tint;
+    std::vector<float> direction;
 
     bool has_tint() const { return !tint.empty(); }
     // The tint of voxel v, (1, 0) without one.
     float tint_value(uint64_t v) const { return tint.empty() ? 1.0f : tint[2 * v]; }
     float tint_hue(uint64_t v) const { return tint.empty() ? 0.0f : tint[2 * v + 1]; }
+    bool has_direction() const { return !direction.empty(); }
+    // The hair direction's x and y of voxel v, (0, 0) without one.
+    float direction_x(uint64_t v) const { return direction.empty() ? 0.0f : direction[2 * v]; }
+    float direction_y(uint64_t v) const { return direction.empty() ? 0.0f : direction[2 * v + 1]; }
 };
 
 } // namespace pelt::bake

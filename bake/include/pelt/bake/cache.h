@@ -24,7 +24,7 @@ namespace pelt::bake {
 
 // The first line the key hashes. Bump it when a change makes a bake write different bytes for the same
 // config, backend and volume (a new stage, a fixed formula): old entries then stop matching.
-inline constexpr std::string_view bake_cache_version = "pelt-bake-cache 2";
+inline constexpr std::string_view bake_cache_version = "pelt-bake-cache 3";
 
 // The cache key of a bake: the hex SHA-256 of bake_cache_version, bake_format_version, the backend, the
 // canonical JSON of the resolved config and, for `--volume` bakes, the volume's size and density bits

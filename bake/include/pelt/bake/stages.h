@@ -27,11 +27,12 @@ using ProgressFn = std::function<void(double fraction)>;
 // The three bake stages. Each has a GPU implementation (shaders/bake/<stage>.comp) and a multi-threaded
 // CPU twin running the same math (shaders/common/<stage>.h) on the same inputs; docs/bake.md has the
 // equations. Voxel layout and lobe layout: bake_result.h.
-// What voxelize produces: per voxel the density and the tint, (value, hue) interleaved (2 floats per
-// voxel, layout in bake_result.h).
+// What voxelize produces: per voxel the density, the tint, (value, hue) interleaved, and the hair
+// direction, (x, y) interleaved (2 floats per voxel each, layout in bake_result.h).
 struct VoxelizeOutput {
     std::vector<float> density;
     std::vector<float> tint;
+    std::vector<float> direction;
 };
 
 namespace voxelize {
@@ -46,16 +47,16 @@ std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, st
                            StageTiming* timing = nullptr, const ProgressFn& progress = {});
 std::vector<float> run_cpu(const BakeConfig& config, std::span<const HairSpec> hairs,
                            StageTiming* timing = nullptr, const ProgressFn& progress = {});
-// Density and tint from the same pass (the density is the one run_gpu / run_cpu return).
-VoxelizeOutput run_gpu_with_tint(const gpu::Context& ctx, const BakeConfig& config,
-                                 StageTiming* timing = nullptr, const ProgressFn& progress = {});
-VoxelizeOutput run_cpu_with_tint(const BakeConfig& config, StageTiming* timing = nullptr,
-                                 const ProgressFn& progress = {});
-VoxelizeOutput run_gpu_with_tint(const gpu::Context& ctx, const BakeConfig& config,
-                                 std::span<const HairSpec> hairs, StageTiming* timing = nullptr,
-                                 const ProgressFn& progress = {});
-VoxelizeOutput run_cpu_with_tint(const BakeConfig& config, std::span<const HairSpec> hairs,
-                                 StageTiming* timing = nullptr, const ProgressFn& progress = {});
+// Density, tint and hair direction from the same pass (the density is the one run_gpu / run_cpu return).
+VoxelizeOutput run_gpu_with_attributes(const gpu::Context& ctx, const BakeConfig& config,
+                                       StageTiming* timing = nullptr, const ProgressFn& progress = {});
+VoxelizeOutput run_cpu_with_attributes(const BakeConfig& config, StageTiming* timing = nullptr,
+                                       const ProgressFn& progress = {});
+VoxelizeOutput run_gpu_with_attributes(const gpu::Context& ctx, const BakeConfig& config,
+                                       std::span<const HairSpec> hairs, StageTiming* timing = nullptr,
+                                       const ProgressFn& progress = {});
+VoxelizeOutput run_cpu_with_attributes(const BakeConfig& config, std::span<const HairSpec> hairs,
+                                       StageTiming* timing = nullptr, const ProgressFn& progress = {});
 } // namespace voxelize
 
 namespace transfer {

@@ -14,9 +14,11 @@
 //                 layer p Z + k holds lobe 2p + 1 in RG and lobe 2p + 2 in BA; decode with oct_decode).
 //                 Padding past the last band is the axis +z. At least one layer group (a single band has
 //                 none).
-//   tint          RG16_SFLOAT whatever the storage options, Z layers: layer k = (value, hue) of level k, the
-//                 per-hair colour variation (docs/bake.md "Tint"; apply with fur_tint in
-//                 shaders/common/tint.h). (1, 0), neutral, for a bake without tint.
+//   hair          RGBA16_SFLOAT whatever the storage options, Z layers: layer k = (value, hue, x, y) of level
+//                 k: the per-hair colour variation (docs/bake.md "Tint"; apply with fur_tint in
+//                 shaders/common/tint.h), (1, 0), neutral, for a bake without tint; and the hair direction's
+//                 x and y (docs/bake.md "Hair direction"; to a unit vector with hair_direction in
+//                 shaders/common/highlight.h), (0, 0), straight up, for a bake without one.
 // 8-bit storage holds g*_l / s_l (per-band scales s_l, FurTextures::coefficient_scales); the shader
 // multiplies by s_l after the fetch (ShellFrame::storage_scale). The density is stored as is.
 // A lobe's SH coefficients are g*_l Y_lm(axis), as in bake::BakeResult and shaders/common/shading.h.
@@ -81,7 +83,7 @@ struct FurTextures {
     FurTexture density;
     FurTexture coefficients;
     FurTexture axes;
-    FurTexture tint; // RG16_SFLOAT (value, hue), `levels` layers
+    FurTexture hair; // RGBA16_SFLOAT (tint value, hue, direction x, y), `levels` layers
     // s_l, l = 0 .. 7: what a fetched g*_l is multiplied by. 8-bit storage: the largest |g*_l| over the
     // voxels (1 where all are 0 and past the last band), so the codes span the format's range; float
     // storage: 1 (exact, so the float path reads the texel as is).
@@ -90,17 +92,18 @@ struct FurTextures {
     uint32_t coefficient_groups() const;
     uint32_t axis_groups() const;
     std::size_t byte_size() const {
-        return density.texels.size() + coefficients.texels.size() + axes.texels.size() + tint.texels.size();
+        return density.texels.size() + coefficients.texels.size() + axes.texels.size() + hair.texels.size();
     }
 };
 
 // Throws pelt::Error naming the field when the bake's arrays do not match its config; with float16
 // storage when a value does not fit float16 (|x| > 65504, or not finite), naming the voxel; with 8-bit
 // storage when a density is outside [0, 1], a g*_0 is negative or a value is not finite, naming the voxel
-// and the value (nothing is clamped); when the bake's tint has a value that float16 does not hold, naming
-// the voxel. 8-bit codes are rounded to nearest: a decoded g*_l is within s_l /
-// 254 of the bake's (SNORM step s_l / 127), g*_0 within s_0 / 510 and the density within 1 / 510 (UNORM
-// step 1 / 255), up to float rounding (docs/rendering.md "Fur textures and precision").
+// and the value (nothing is clamped); when the bake's tint has a value that float16 does not hold, or its
+// hair direction is not a unit vector's (x, y), naming the voxel. 8-bit codes are rounded to nearest: a
+// decoded g*_l is within s_l / 254 of the bake's (SNORM step s_l / 127), g*_0 within s_0 / 510 and the
+// density within 1 / 510 (UNORM step 1 / 255), up to float rounding (docs/rendering.md "Fur textures and
+// precision").
 FurTextures encode_fur_textures(const bake::BakeResult& bake, const StorageOptions& storage);
 // What a shader reads back from the textures (nearest texel), on the CPU: the density per voxel and the
 // lobes in bake::BakeResult's layout (g*_0, then (g*_l, x, y, z) for l = 1 .. L-1, axes decoded to unit
@@ -110,6 +113,8 @@ std::vector<float> decode_density(const FurTextures& textures);
 std::vector<float> decode_lobes(const FurTextures& textures);
 // The tint per voxel as the shader reads it (float16 values): (value, hue), 2 floats per voxel.
 std::vector<float> decode_tint(const FurTextures& textures);
+// The hair direction per voxel as the shader reads it (float16 values): (x, y), 2 floats per voxel.
+std::vector<float> decode_direction(const FurTextures& textures);
 
 // The fur's textures on the GPU, with a repeating linear sampler. Move-only (it owns images).
 class FurAsset {
@@ -124,16 +129,19 @@ public:
     const gpu::Image& density() const { return density_; }
     const gpu::Image& coefficients() const { return coefficients_; }
     const gpu::Image& axes() const { return axes_; }
-    // (value, hue) per texel, RG16_SFLOAT, one layer per level (FurTextures::tint): multiply the fur's base
-    // colour with fur_tint (shaders/common/tint.h).
-    const gpu::Image& tint() const { return tint_; }
-    // Whether the bake has a tint (tint() is neutral, (1, 0), otherwise and the shader skips it).
+    // (tint value, hue, direction x, y) per texel, RGBA16_SFLOAT, one layer per level (FurTextures::hair):
+    // multiply the fur's base colour with fur_tint (shaders/common/tint.h); the highlight's fibres run
+    // along hair_direction (shaders/common/highlight.h).
+    const gpu::Image& hair() const { return hair_; }
+    // Whether the bake has a tint (hair()'s tint is neutral, (1, 0), otherwise and the shader skips it).
     bool tinted() const { return tinted_; }
+    // Whether the bake has a hair direction (hair()'s is straight up, (0, 0), otherwise).
+    bool directed() const { return directed_; }
     // Images are non-const for gpu::read_image, which records their state.
     gpu::Image& density() { return density_; }
     gpu::Image& coefficients() { return coefficients_; }
     gpu::Image& axes() { return axes_; }
-    gpu::Image& tint() { return tint_; }
+    gpu::Image& hair() { return hair_; }
     const gpu::Sampler& sampler() const { return sampler_; }
 
     StorageOptions storage() const { return storage_; }
@@ -156,10 +164,11 @@ private:
     float height_ = 0.0f;
     float extinction_ = 0.0f;
     bool tinted_ = false;
+    bool directed_ = false;
     gpu::Image density_;
     gpu::Image coefficients_;
     gpu::Image axes_;
-    gpu::Image tint_;
+    gpu::Image hair_;
     gpu::Sampler sampler_;
 };
 

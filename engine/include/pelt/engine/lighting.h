@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -80,6 +81,18 @@ struct DirectionalSource {
 // must be finite and non-zero), projected to `bands` bands with `normalization`.
 ShLighting directional_light(glm::vec3 direction, glm::vec3 radiance, uint32_t bands,
                              LightNormalization normalization = LightNormalization::exact);
+
+// The directional light that best stands for `lighting` (docs/lighting.md "Dominant light"; what the fibres'
+// highlight reflects of an environment, docs/rendering.md "Highlights"): its direction is the gradient of
+// band 1 of the lighting's luminance (Rec. 709 weights), the direction band 1 is brightest along; its
+// radiance E the least-squares fit of the light's exact projection pi E Y_lm(d) to bands 0 .. 2 of the
+// lighting (fewer when it has fewer), per channel:
+//   E = sum_{l < B} sum_m L_lm Y_lm(d) / (pi sum_{l < B} sum_m Y_lm(d)^2) = 4 sum_{l < B} sum_m L_lm Y_lm(d)
+//   / B^2,
+// B = min(bands, 3), since sum_m Y_lm(d)^2 = (2l + 1) / (4 pi). A channel the fit gives a negative radiance
+// gets 0. None (nullopt) when band 1 has no direction (a single band, a constant ambient) or every
+// channel's fit is <= 0.
+std::optional<DirectionalSource> dominant_light(const ShLighting& lighting);
 
 // Radiance constant over the sphere: only the DC term, radiance * sqrt(4 pi).
 ShLighting constant_ambient(glm::vec3 radiance, uint32_t bands);

@@ -91,6 +91,22 @@ inline constexpr EnumNames<ShellOpacity, 3> shell_opacity_names{{{ShellOpacity::
                                                                  {ShellOpacity::coverage, "coverage"},
                                                                  {ShellOpacity::medium_flat, "medium-flat"}}};
 
+// The hair fibres' highlight (docs/rendering.md "Highlights", shaders/common/highlight.h): Kajiya and Kay's
+// lobe about each voxel's hair direction (docs/bake.md "Hair direction"), for each light, shadowed by the
+// fur's transfer towards it; added to the shells' and fins' radiance (not the skin's) under
+// ShellShading::prt. Off unless strength > 0 and there is a light.
+struct Highlight {
+    // The highlight's peak radiance relative to what a white Lambertian surface facing the light reflects
+    // (finite, >= 0; 0: off).
+    float strength = 0.0f;
+    // The lobe's exponent (finite, > 0): larger is a narrower, sharper highlight.
+    float exponent = 48.0f;
+    // The lights it reflects (directions towards the light, finite and non-zero; radiance finite, >= 0), at
+    // most shader::HIGHLIGHT_MAX_LIGHTS (4): the scene's directional lights, and an environment's
+    // dominant_light (lighting.h) to stand for it.
+    std::vector<DirectionalSource> lights;
+};
+
 // One draw's parameters; the defaults in one place.
 struct Frame {
     glm::mat4 view_projection{1.0f}; // world -> Vulkan clip space (y down, depth 0..1)
@@ -115,6 +131,7 @@ struct Frame {
     // without shells. On: measured closer to the reference on the torus and the sphere, the same on the
     // plane, for about 4% of the paper's frame (docs/accuracy.md "Three meshes", docs/rendering.md "Fins").
     bool fins = true;
+    Highlight highlight;
 };
 
 // What band_table.comp writes for `lighting` truncated to `bands` (its CPU twin, in float): layer-major,
@@ -174,10 +191,11 @@ private:
         int evaluation;
         int table_from;
         int opacity;
-        bool two_sided;   // the skin's back faces drawn (a double-sided material)
-        int textured;     // SHELL_SPEC_TEXTURED: a draw of the mesh has a base colour texture
-        int tinted;       // SHELL_SPEC_TINTED: the fur has a baked tint
-        bool fin = false; // SHELL_SPEC_FIN: the fins' pipeline (shaders/render/fin.vert)
+        bool two_sided;    // the skin's back faces drawn (a double-sided material)
+        int textured;      // SHELL_SPEC_TEXTURED: a draw of the mesh has a base colour texture
+        int tinted;        // SHELL_SPEC_TINTED: the fur has a baked tint
+        bool fin = false;  // SHELL_SPEC_FIN: the fins' pipeline (shaders/render/fin.vert)
+        int highlight = 0; // SHELL_SPEC_HIGHLIGHT: the shells and fins add the fibres' highlight
         auto operator<=>(const PipelineKey&) const = default;
     };
     VkPipeline pipeline(const PipelineKey& key);
