@@ -112,6 +112,23 @@ void check_reference_inputs(const ReferenceScene& scene, const bake::BakeResult&
                 scene.tiling.y > 0.0f,
             "tiling must be finite and > 0");
     require(finite(glm::dvec3(scene.albedo)), "albedo must be finite");
+    require(!bake.has_direction() || bake.direction.size() == 2 * bake.config.voxel_count(),
+            "the bake's hair direction has " + std::to_string(bake.direction.size()) +
+                " floats, volume.size needs " + std::to_string(2 * bake.config.voxel_count()) + " (or none)");
+    for (size_t v = 0; 2 * v < bake.direction.size(); ++v) {
+        const double x = bake.direction[2 * v];
+        const double y = bake.direction[2 * v + 1];
+        // The bake file's bound: a unit vector's (x, y) up to its float rounding (8 float epsilons).
+        require(std::isfinite(x) && std::isfinite(y) &&
+                    x * x + y * y <= 1.0 + 8.0 * std::numeric_limits<float>::epsilon(),
+                "the bake's hair direction must be the finite (x, y) of a unit vector");
+    }
+    require(std::isfinite(scene.highlight_strength) && scene.highlight_strength >= 0.0f,
+            "highlight_strength must be finite and >= 0");
+    require(std::isfinite(scene.highlight_exponent) && scene.highlight_exponent > 0.0f,
+            "highlight_exponent must be finite and > 0");
+    require(!(scene.highlight_strength > 0.0f) || options.shells == 0,
+            "the shell diagnostic (shells > 0) has no highlight; render it with highlight_strength 0");
     const ReferenceSurface& s = scene.surface;
     switch (s.kind) {
     case ReferenceSurface::Kind::plane:
@@ -215,6 +232,7 @@ ReferenceRenderer::ReferenceRenderer(const ReferenceScene& scene, const bake::Ba
     const ReferenceSurface& s = scene.surface;
     density_ = bake.density;
     tint_ = bake.tint;
+    direction_ = bake.direction;
     if (options.light_medium == ReferenceOptions::LightMedium::baked_sh ||
         options.light_medium == ReferenceOptions::LightMedium::baked_sh_horizon) {
         require(bake.sh.size() == bake.config.voxel_count() * bake.config.coeff_count(),
@@ -755,6 +773,12 @@ double ReferenceRenderer::transmittance_marched(glm::dvec3 p, glm::dvec3 w, bool
 }
 
 glm::dvec3 ReferenceRenderer::incident(glm::dvec3 p, bool on_skin) const {
+    glm::dvec3 unused(0.0);
+    return incident(p, on_skin, glm::dvec3(0.0), glm::dvec3(0.0), unused);
+}
+
+glm::dvec3 ReferenceRenderer::incident(glm::dvec3 p, bool on_skin, glm::dvec3 fibre, glm::dvec3 view,
+                                       glm::dvec3& highlight) const {
     const bool flat = options_.light_medium != ReferenceOptions::LightMedium::curved;
     glm::dmat3 frame(1.0);
     glm::dvec3 q(0.0);
@@ -772,17 +796,36 @@ glm::dvec3 ReferenceRenderer::incident(glm::dvec3 p, bool on_skin) const {
         }
         return flat ? flat_transmittance(q, frame * w, on_skin) : transmittance(p, w, on_skin);
     };
+    // S(fibre, w, view) of shaders/common/highlight.h in double; 0 without a fibre.
+    const bool lit = glm::dot(fibre, fibre) > 0.0;
+    const double exponent = scene_.highlight_exponent;
+    const auto lobe = [&](glm::dvec3 w) {
+        const double tl = glm::dot(fibre, w);
+        const double tv = glm::dot(fibre, view);
+        const double c =
+            std::sqrt(std::max(1.0 - tl * tl, 0.0)) * std::sqrt(std::max(1.0 - tv * tv, 0.0)) - tl * tv;
+        return c > 0.0 ? std::pow(c, exponent) : 0.0;
+    };
     glm::dvec3 sum(0.0);
+    highlight = glm::dvec3(0.0);
     for (size_t i = 0; i < light_directions_.size(); ++i) {
-        sum += light_power_[i] * t_of(light_directions_[i], true);
+        const double t = t_of(light_directions_[i], true);
+        sum += light_power_[i] * t;
+        if (lit) {
+            highlight += light_power_[i] * (t * lobe(light_directions_[i]));
+        }
     }
     for (size_t i = 0; i < env_directions_.size(); ++i) {
         // The SH transfer rings negative; its product with the environment is the sum, negative parts too.
         const double t = t_of(env_directions_[i], false);
         if (t > 0.0 || baked) {
             sum += env_radiance_[i] * t;
+            if (lit) {
+                highlight += env_radiance_[i] * (t * lobe(env_directions_[i]));
+            }
         }
     }
+    highlight /= kPi;
     return sum;
 }
 
@@ -808,12 +851,8 @@ double ReferenceRenderer::baked_transfer(glm::dvec3 q, glm::dvec3 d, bool light)
                : sum;
 }
 
-glm::dmat3 ReferenceRenderer::flat_frame(glm::dvec3 p) const {
-    if (options_.light_medium == ReferenceOptions::LightMedium::curved) {
-        return glm::dmat3(1.0);
-    }
-    // M's columns: the world point's derivatives along the volume axes, d p / d q_k, by central differences
-    // of the closed-form shell space (smooth in u, v, h; exact on the plane).
+glm::dmat3 ReferenceRenderer::volume_to_world(glm::dvec3 p) const {
+    // By central differences of the closed-form shell space (smooth in u, v, h; exact on the plane).
     const ShellPoint s = shell_point(p);
     const double du_dx = 1.0 / (scene_.tiling.x * cell_.x * size_x_);
     const double dv_dy = 1.0 / (double(scene_.tiling.y) * cell_.y * size_y_);
@@ -824,8 +863,15 @@ glm::dmat3 ReferenceRenderer::flat_frame(glm::dvec3 p) const {
         const glm::dvec3 b = world_point(s.u - step.x, s.v - step.y, s.h - step.z);
         return (a - b) * (scale / (2.0 * delta));
     };
-    glm::dmat3 m(derivative({delta, 0.0, 0.0}, du_dx), derivative({0.0, delta, 0.0}, dv_dy),
-                 derivative({0.0, 0.0, delta}, dh_dz));
+    return glm::dmat3(derivative({delta, 0.0, 0.0}, du_dx), derivative({0.0, delta, 0.0}, dv_dy),
+                      derivative({0.0, 0.0, delta}, dh_dz));
+}
+
+glm::dmat3 ReferenceRenderer::flat_frame(glm::dvec3 p) const {
+    if (options_.light_medium == ReferenceOptions::LightMedium::curved) {
+        return glm::dmat3(1.0);
+    }
+    const glm::dmat3 m = volume_to_world(p);
     const double scale = glm::length(m[0]) * glm::length(m[1]) * glm::length(m[2]);
     if (!(std::abs(glm::determinant(m)) > 1e-9 * scale)) {
         throw Error("reference: the flat light medium is undefined at a point where the surface frame is "
@@ -871,7 +917,10 @@ RaySample ReferenceRenderer::trace(glm::dvec3 origin, glm::dvec3 direction, doub
     RaySample out = trace_emission(origin, direction, t_min, t_max, samples);
     glm::dvec3 radiance(0.0);
     for (const EmissionSample& sample : samples) {
-        radiance += sample.weight * incident(sample.position, sample.on_skin);
+        glm::dvec3 highlight(0.0);
+        radiance +=
+            sample.weight * incident(sample.position, sample.on_skin, sample.fibre, sample.view, highlight) +
+            sample.highlight * highlight;
     }
     out.radiance = radiance + out.radiance;
     return out;
@@ -924,8 +973,14 @@ RaySample ReferenceRenderer::trace_emission(glm::dvec3 origin, glm::dvec3 direct
             if (tau > 0.0) {
                 const glm::dvec3 x = origin + (t + c.centroid * (te - t)) * direction;
                 const glm::dvec3 q = q0 + c.centroid * (q1 - q0); // x on the volume chord
-                samples.push_back(
-                    {x, transmittance * -std::expm1(-tau) * albedo_at(q, level_of(q.z)), false});
+                const double share = transmittance * -std::expm1(-tau);
+                EmissionSample sample{x, share * albedo_at(q, level_of(q.z)), false};
+                if (scene_.highlight_strength > 0.0f) {
+                    sample.highlight = share * double(scene_.highlight_strength);
+                    sample.fibre = glm::normalize(volume_to_world(x) * direction_at(q.x, q.y, level_of(q.z)));
+                    sample.view = -direction;
+                }
+                samples.push_back(sample);
                 transmittance *= std::exp(-tau);
             }
             if (stretch < 0.5 * step && tau < 0.5 * max_tau) {
@@ -996,6 +1051,19 @@ glm::dvec2 ReferenceRenderer::tint_at(double x, double y, uint32_t level) const 
     const glm::dvec2 bottom = texel(t.i00) * (1.0 - t.fx) + texel(t.i10) * t.fx;
     const glm::dvec2 top = texel(t.i01) * (1.0 - t.fx) + texel(t.i11) * t.fx;
     return bottom * (1.0 - t.fy) + top * t.fy;
+}
+
+glm::dvec3 ReferenceRenderer::direction_at(double x, double y, uint32_t level) const {
+    if (direction_.empty()) {
+        return {0.0, 0.0, 1.0};
+    }
+    const Texels t = texels(x, y);
+    const float* d = direction_.data() + 2 * size_t(level) * size_y_ * size_x_;
+    const auto texel = [&](size_t i) { return glm::dvec2(d[2 * i], d[2 * i + 1]); };
+    const glm::dvec2 bottom = texel(t.i00) * (1.0 - t.fx) + texel(t.i10) * t.fx;
+    const glm::dvec2 top = texel(t.i01) * (1.0 - t.fx) + texel(t.i11) * t.fx;
+    const glm::dvec2 xy = bottom * (1.0 - t.fy) + top * t.fy;
+    return {xy.x, xy.y, std::sqrt(std::max(1.0 - xy.x * xy.x - xy.y * xy.y, 0.0))};
 }
 
 // fur_tint of the scene's albedo by the tint at q, in float as the shader computes it. Without a tint the
@@ -1114,6 +1182,22 @@ namespace {
 // per view chord that meets density, plus one for the skin).
 constexpr size_t kBatchPixels = 16384;
 
+} // namespace
+
+void IncidentLight::evaluate(std::span<const EmissionSample> samples, std::span<glm::dvec3> incident,
+                             std::span<glm::dvec3> highlight) const {
+    for (const EmissionSample& s : samples) {
+        if (s.highlight > 0.0) {
+            throw Error("reference: this light integral does not integrate the fibres' highlight (render the "
+                        "reference with its CPU light, or without --highlight)");
+        }
+    }
+    evaluate(samples, incident);
+    std::fill(highlight.begin(), highlight.end(), glm::dvec3(0.0));
+}
+
+namespace {
+
 // The light at every sample by the renderer's own incident(), samples in parallel.
 class CpuIncidentLight final : public IncidentLight {
 public:
@@ -1122,6 +1206,20 @@ public:
         pelt::parallel_for(samples.size(), 16, [&](size_t begin, size_t end) {
             for (size_t i = begin; i < end; ++i) {
                 incident[i] = renderer_.incident(samples[i].position, samples[i].on_skin);
+            }
+        });
+    }
+    void evaluate(std::span<const EmissionSample> samples, std::span<glm::dvec3> incident,
+                  std::span<glm::dvec3> highlight) const override {
+        pelt::parallel_for(samples.size(), 16, [&](size_t begin, size_t end) {
+            for (size_t i = begin; i < end; ++i) {
+                const EmissionSample& s = samples[i];
+                if (s.highlight > 0.0) {
+                    incident[i] = renderer_.incident(s.position, s.on_skin, s.fibre, s.view, highlight[i]);
+                } else {
+                    incident[i] = renderer_.incident(s.position, s.on_skin);
+                    highlight[i] = glm::dvec3(0.0);
+                }
             }
         });
     }
@@ -1181,7 +1279,8 @@ ReferenceImage ReferenceRenderer::render(uint32_t width, uint32_t height, const 
             samples.insert(samples.end(), row.begin(), row.end());
         }
         std::vector<glm::dvec3> incident(samples.size());
-        evaluator.evaluate(samples, incident);
+        std::vector<glm::dvec3> highlight(samples.size());
+        evaluator.evaluate(samples, incident, highlight);
         size_t first = 0; // the row's first sample in `samples`
         for (uint32_t r = 0; r < rows; ++r) {
             size_t begin = 0;
@@ -1189,7 +1288,8 @@ ReferenceImage ReferenceRenderer::render(uint32_t width, uint32_t height, const 
                 const RaySample& ray = rays[size_t(r) * width + x];
                 glm::dvec3 radiance(0.0);
                 for (size_t k = begin; k < row_ends[r][x]; ++k) {
-                    radiance += samples[first + k].weight * incident[first + k];
+                    const EmissionSample& sample = samples[first + k];
+                    radiance += sample.weight * incident[first + k] + sample.highlight * highlight[first + k];
                 }
                 begin = row_ends[r][x];
                 const size_t i = size_t(row0 + r) * width + x;

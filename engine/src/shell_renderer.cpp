@@ -253,6 +253,8 @@ struct ShellDescriptors {
     ShellDescriptors& operator=(const ShellDescriptors&) = delete;
 };
 
+static_assert(highlight_max_lights == size_t(shader::HIGHLIGHT_MAX_LIGHTS));
+
 // Whether the frame's shells and fins add the highlight: on, with lights, and lit by PRT.
 bool highlight_on(const Frame& frame) {
     return frame.highlight.strength > 0.0f && !frame.highlight.lights.empty() &&
@@ -270,9 +272,9 @@ void check_highlight(const Highlight& h) {
     if (!std::isfinite(h.exponent) || !(h.exponent > 0.0f)) {
         fail("exponent must be finite and > 0, got " + std::to_string(h.exponent));
     }
-    if (h.lights.size() > size_t(shader::HIGHLIGHT_MAX_LIGHTS)) {
+    if (h.lights.size() > highlight_max_lights) {
         fail("has " + std::to_string(h.lights.size()) + " lights; at most " +
-             std::to_string(shader::HIGHLIGHT_MAX_LIGHTS));
+             std::to_string(highlight_max_lights));
     }
     for (size_t i = 0; i < h.lights.size(); ++i) {
         const DirectionalSource& light = h.lights[i];

@@ -87,6 +87,8 @@ struct RenderCommand {
     engine::ShellEvaluation evaluation = engine::Frame{}.evaluation;
     engine::ShellOpacity opacity = engine::Frame{}.opacity;
     bool fins = engine::Frame{}.fins;
+    float highlight = engine::Highlight{}.strength; // 0: off
+    float highlight_exponent = engine::Highlight{}.exponent;
     uint32_t frames = 5;
     std::string output;
     std::string device;
@@ -168,6 +170,13 @@ void add_output_options(samples::CommandLine& line, RenderCommand& c) {
             throw UsageError("render: --fins expects on or off, got '" + text + "'");
         }
         c.fins = text == "on";
+    });
+    line.option("--highlight", [&c](const std::string& text) {
+        c.highlight = samples::parse_length(text, false, "--highlight", "a finite strength >= 0 (0: off)");
+    });
+    line.option("--highlight-exponent", [&c](const std::string& text) {
+        c.highlight_exponent =
+            samples::parse_length(text, true, "--highlight-exponent", "a finite exponent > 0");
     });
     line.count("--frames", c.frames, 1, max_frames);
     line.option("--device", c.device);
@@ -418,6 +427,8 @@ int render_reference(const gpu::Context* ctx, const RenderCommand& c, const Scen
     scene.view_projection =
         engine::view_projection(s.camera, float(width) / float(height), s.bounds_min, s.bounds_max);
     scene.lighting = reference_lighting(c, s);
+    scene.highlight_strength = c.highlight;
+    scene.highlight_exponent = c.highlight_exponent;
     engine::ReferenceOptions options;
     options.directions = c.reference_directions;
     options.light_step = c.reference_light_step;
@@ -575,6 +586,9 @@ void print_render_timings(const gpu::Context& ctx, const RenderCommand& c, const
     j["opacity"] = enum_to_name(engine::shell_opacity_names, c.opacity);
     j["fins"] = frame.fins && frame.shading != engine::ShellShading::floor && frame.shells > 0;
     j["fins_drawn"] = times.fins;
+    j["highlight"] = frame.highlight.strength;
+    j["highlight_exponent"] = frame.highlight.exponent;
+    j["highlight_lights"] = frame.highlight.lights.size();
     j["storage"] = enum_to_name(engine::precision_names, c.storage.precision);
     j["axes"] = enum_to_name(engine::axis_encoding_names, c.storage.axes);
     if (!fur_cache.empty()) {
@@ -610,6 +624,32 @@ engine::Frame render_frame(const RenderCommand& c, const Scene& s, const engine:
     return frame;
 }
 
+// The lights the fibres' highlight reflects (docs/rendering.md "Highlights"): the reference's sources (the
+// --light list, or the built-in sun turned with the sky) and the sky's dominant light (the map's or the
+// built-in sky's, turned), at most engine::highlight_max_lights.
+std::vector<engine::DirectionalSource> highlight_lights(const gpu::Context& ctx, const RenderCommand& c,
+                                                        const Scene& s, uint32_t bands) {
+    const engine::ReferenceLighting sources = reference_lighting(c, s);
+    std::vector<engine::DirectionalSource> lights = sources.lights;
+    if (sources.environment) {
+        engine::ShLighting sky = s.environment
+                                     ? engine::project_environment_gpu(ctx, *sources.environment, bands)
+                                     : engine::project_environment_cpu(*sources.environment, bands);
+        if (sources.environment_rotation != glm::mat3(1.0f)) {
+            sky = engine::rotate_lighting(sky, sources.environment_rotation);
+        }
+        if (const auto dominant = engine::dominant_light(sky)) {
+            lights.push_back(*dominant);
+        }
+    }
+    if (lights.size() > engine::highlight_max_lights) {
+        throw UsageError(
+            "render: --highlight reflects at most " + std::to_string(engine::highlight_max_lights) +
+            " lights (the --light list and the sky's dominant light), got " + std::to_string(lights.size()));
+    }
+    return lights;
+}
+
 int render_prt(const gpu::Context& ctx, const RenderCommand& c, const Scene& s, const bake::BakeResult& bake,
                const std::string& fur_cache) {
     const engine::FurAsset fur(ctx, bake, c.storage);
@@ -621,6 +661,11 @@ int render_prt(const gpu::Context& ctx, const RenderCommand& c, const Scene& s, 
     }
     engine::Frame frame = render_frame(c, s, mesh, fur);
     frame.lighting = render_lighting(ctx, c, s, fur.bands());
+    frame.highlight.strength = c.highlight;
+    frame.highlight.exponent = c.highlight_exponent;
+    if (c.highlight > 0.0f) {
+        frame.highlight.lights = highlight_lights(ctx, c, s, fur.bands());
+    }
     engine::OffscreenTarget target(ctx, c.size.width, c.size.height, color_format);
     const FrameTimes times = draw_frames(ctx, c, target, mesh, fur, frame);
     const std::vector<std::byte> texels = engine::read_color(ctx, target);

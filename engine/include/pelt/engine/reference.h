@@ -73,6 +73,11 @@ struct ReferenceScene {
     glm::vec3 albedo = default_albedo(); // Frame::albedo, tinted per voxel by the bake's tint if it has one
     ReferenceLighting lighting;
     glm::vec4 background{0.02f, 0.02f, 0.025f, 1.0f}; // opaque, as `pelt render`'s
+    // The fibres' highlight (Highlight's strength and exponent, shaders/common/highlight.h): each fur sample
+    // adds strength / pi * integral L(w) T(w) S(t, w, v) dw over the same sources as its diffuse light, t the
+    // bake's hair direction there (sampled as the tint) taken to world space by the exact shell map. 0: off.
+    float highlight_strength = 0.0f;
+    float highlight_exponent = 48.0f;
 };
 
 struct ReferenceOptions {
@@ -169,11 +174,16 @@ struct RaySample {
 };
 
 // A point of a view ray whose incident light its pixel needs, and what that light adds to the pixel:
-// radiance += weight * incident(position, on_skin). A ray's samples come in the order it composites them.
+// radiance += weight * incident(position, on_skin) + highlight * the highlight's integral there (fibre:
+// the unit hair tangent in world space, view: the unit direction towards the viewer; highlight 0 for the
+// skin and without a highlight). A ray's samples come in the order it composites them.
 struct EmissionSample {
     glm::dvec3 position{0.0};
     glm::dvec3 weight{0.0};
     bool on_skin = false;
+    double highlight = 0.0;
+    glm::dvec3 fibre{0.0};
+    glm::dvec3 view{0.0};
 };
 
 // ReferenceRenderer::incident for many points at once: the renderer's own (on the CPU, in parallel), or
@@ -184,6 +194,11 @@ public:
     virtual ~IncidentLight() = default;
     // incident[i] = the light arriving at samples[i].position (on the skin when samples[i].on_skin).
     virtual void evaluate(std::span<const EmissionSample> samples, std::span<glm::dvec3> incident) const = 0;
+    // The same, and highlight[i] = (1 / pi) integral L(w) T(w) S(fibre, w, view) dw at samples with a
+    // highlight weight (0 elsewhere). This default refuses samples with one (pelt::Error): an
+    // implementation that integrates the highlight overrides it.
+    virtual void evaluate(std::span<const EmissionSample> samples, std::span<glm::dvec3> incident,
+                          std::span<glm::dvec3> highlight) const;
 };
 
 // The renderer's medium and sources as a second implementation of the light integral needs them (the
@@ -236,6 +251,13 @@ public:
     // The light arriving at p: integral of L(w) T(p, w) dw over the lights and the environment (RGB), through
     // options.light_medium.
     glm::dvec3 incident(glm::dvec3 p, bool on_skin = false) const;
+    // The same integral, and in `highlight` (1 / pi) integral L(w) T(p, w) S(fibre, w, view) dw over the same
+    // sources (shaders/common/highlight.h, in double, with scene.highlight_exponent).
+    glm::dvec3 incident(glm::dvec3 p, bool on_skin, glm::dvec3 fibre, glm::dvec3 view,
+                        glm::dvec3& highlight) const;
+    // d(world point) / d(volume point) at p: the columns are the world point's derivatives along the volume
+    // axes (central differences of the closed-form shell space; exact on the plane).
+    glm::dmat3 volume_to_world(glm::dvec3 p) const;
     // The light ray's transmittance through the flat slab (ReferenceOptions::LightMedium) from volume point q
     // along volume direction d (any length): exp(-r integral rho dl) to the slab's top (or, below open, its
     // bottom), 0 where it meets the skin z = 0 or falls below min_transmittance. `on_skin`: q is on the skin.
@@ -305,6 +327,9 @@ private:
     // The bake's tint (value, hue) of `level` at volume point (x, y), sampled as density_at; exactly (1, 0)
     // for a bake without tint.
     glm::dvec2 tint_at(double x, double y, uint32_t level) const;
+    // The bake's hair direction of `level` at volume point (x, y) as a unit volume vector (hair_direction of
+    // the (x, y) sampled as density_at); exactly (0, 0, 1) for a bake without one.
+    glm::dvec3 direction_at(double x, double y, uint32_t level) const;
     // The scene's albedo tinted by the tint of `level` at volume point q (fur_tint, shaders/common/tint.h);
     // the albedo itself for a bake without tint.
     glm::dvec3 albedo_at(glm::dvec3 q, uint32_t level) const;
@@ -323,8 +348,9 @@ private:
     bool empty_ = false;      // every density 0
     int top_empty_level_ = 0; // the levels from this one up hold no density
     std::vector<float> density_;
-    std::vector<float> tint_; // (value, hue) per voxel; empty: neutral
-    std::vector<float> sh_;   // the baked media's SH transfer: the bake's, or its lobes' (baked_lobes)
+    std::vector<float> tint_;      // (value, hue) per voxel; empty: neutral
+    std::vector<float> direction_; // the hair direction (x, y) per voxel; empty: straight up
+    std::vector<float> sh_;        // the baked media's SH transfer: the bake's, or its lobes' (baked_lobes)
     uint32_t bands_ = 0;
     std::vector<glm::dvec3> env_directions_; // Fibonacci directions with non-zero radiance
     std::vector<glm::dvec3> env_radiance_;   // their radiance times 4 pi / N

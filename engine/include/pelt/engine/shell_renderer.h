@@ -91,6 +91,9 @@ inline constexpr EnumNames<ShellOpacity, 3> shell_opacity_names{{{ShellOpacity::
                                                                  {ShellOpacity::coverage, "coverage"},
                                                                  {ShellOpacity::medium_flat, "medium-flat"}}};
 
+// The most lights a Highlight reflects (shaders/common/highlight.h HIGHLIGHT_MAX_LIGHTS).
+inline constexpr size_t highlight_max_lights = 4;
+
 // The hair fibres' highlight (docs/rendering.md "Highlights", shaders/common/highlight.h): Kajiya and Kay's
 // lobe about each voxel's hair direction (docs/bake.md "Hair direction"), for each light, shadowed by the
 // fur's transfer towards it; added to the shells' and fins' radiance (not the skin's) under
@@ -102,7 +105,7 @@ struct Highlight {
     // The lobe's exponent (finite, > 0): larger is a narrower, sharper highlight.
     float exponent = 48.0f;
     // The lights it reflects (directions towards the light, finite and non-zero; radiance finite, >= 0), at
-    // most shader::HIGHLIGHT_MAX_LIGHTS (4): the scene's directional lights, and an environment's
+    // most highlight_max_lights: the scene's directional lights, and an environment's
     // dominant_light (lighting.h) to stand for it.
     std::vector<DirectionalSource> lights;
 };
