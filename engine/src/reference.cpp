@@ -4,6 +4,7 @@
 // float32 volume.
 #include "pelt/engine/reference.h"
 #include "pelt/engine/scene_defaults.h"
+#include "pelt/engine/shell_renderer.h"
 
 #include <algorithm>
 #include <cmath>
@@ -80,6 +81,28 @@ ReferenceLighting default_reference_lighting() {
     lighting.lights.push_back(default_sun());
     lighting.environment = builtin_sky();
     return lighting;
+}
+
+std::vector<DirectionalSource> highlight_lights(const ReferenceLighting& sources, uint32_t bands,
+                                                const gpu::Context* ctx) {
+    std::vector<DirectionalSource> lights = sources.lights;
+    if (sources.environment) {
+        ShLighting sky = ctx != nullptr ? project_environment_gpu(*ctx, *sources.environment, bands)
+                                        : project_environment_cpu(*sources.environment, bands);
+        if (sources.environment_rotation != glm::mat3(1.0f)) {
+            sky = rotate_lighting(sky, sources.environment_rotation);
+        }
+        if (const std::optional<DirectionalSource> dominant = dominant_light(sky)) {
+            lights.push_back(*dominant);
+        }
+    }
+    if (lights.size() > highlight_max_lights) {
+        throw Error("highlight_lights: the highlight reflects at most " +
+                    std::to_string(highlight_max_lights) +
+                    " lights (the directional lights and the sky's dominant light), got " +
+                    std::to_string(lights.size()));
+    }
+    return lights;
 }
 
 namespace {

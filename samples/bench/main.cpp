@@ -157,7 +157,7 @@ constexpr const char* usage_text =
     "default|large|render|skip|reference|meshes|transfer-error|zh-error|animated]...\n"
     "                  [--rounds N] [--markdown FILE] [--reference-size WxH] [--images DIR]\n"
     "                  [--mesh plane|sphere|torus]... [--reference-backend cpu|gpu]\n"
-    "                  [--reference-directions N] [--curved-transfer]\n"
+    "                  [--reference-directions N] [--curved-transfer] [--highlight S[,P]]\n"
     "                  [--csv-dir DIR] [--model FILE.glb]...\n"
     "default, large: times voxelize, transfer and zh_fit on the GPU (Vulkan) and CPU "
     "backends,\n"
@@ -175,7 +175,8 @@ constexpr const char* usage_text =
     "  named; hours on the CPU at the default 1024x768): covered pixels, 4x4 box, silhouette\n"
     "  band; --reference-backend gpu integrates the reference's light on the device;\n"
     "  --reference-directions N (default 1024); --reference-size, --reference-cache, --images;\n"
-    "  --curved-transfer adds the sphere with a transfer taken on the sphere (minutes).\n"
+    "  --curved-transfer adds the sphere with a transfer taken on the sphere (minutes);\n"
+    "  --highlight S[,P] adds PRT with the fibres' highlight against the reference with it.\n"
     "transfer-error: SH transfer GPU time against its error vs a converged bake (Fibonacci\n"
     "  N=16384) for N = 16 .. 4096 directions, Fibonacci and random (minutes, only when "
     "named).\n"
@@ -259,6 +260,18 @@ std::optional<BenchOptions> parse_options(const std::vector<std::string>& args) 
         o.meshes.directions = pelt::samples::parse_count(text, 1, 1u << 20, "--reference-directions");
     });
     line.flag("--curved-transfer", o.meshes.curved_transfer);
+    line.option("--highlight", [&o](const std::string& text) {
+        const std::vector<float> v =
+            pelt::samples::parse_numbers(text, {1, 2}, "--highlight", "STRENGTH[,EXPONENT], finite, > 0");
+        if (!(v[0] > 0.0f) || (v.size() == 2 && !(v[1] > 0.0f))) {
+            throw UsageError("--highlight expects STRENGTH[,EXPONENT], both finite and > 0, got '" + text +
+                             "'");
+        }
+        o.meshes.highlight = v[0];
+        if (v.size() == 2) {
+            o.meshes.highlight_exponent = v[1];
+        }
+    });
     line.list("--model", [&o](const std::string& text) { o.animated.models.push_back(text); });
     line.option("--sun", [&o](const std::string& text) {
         const std::vector<float> v =

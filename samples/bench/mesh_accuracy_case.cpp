@@ -242,6 +242,53 @@ bake::BakeResult bent_bake(const gpu::Context& ctx, const bake::BakeResult& flat
 
 // One mesh: its reference and (plane, sphere) shell diagnostic, cached; its PRT image; their comparisons
 // as table rows; the images.
+// The fibres' highlight (docs/rendering.md "Highlights"): the reference with it (the CPU's light: the GPU's
+// does not integrate it) against PRT with it (the sun and the sky's dominant light), PRT without it, and
+// PRT reflecting the sun alone (what standing for the sky with one light does).
+std::string highlight_rows(const gpu::Context& ctx, const MeshAccuracyOptions& options,
+                           const std::string& name, const engine::ReferenceScene& scene,
+                           const bake::BakeResult& bake, const engine::Frame& frame,
+                           engine::ShellRenderer& renderer, engine::OffscreenTarget& target,
+                           const engine::MeshGpu& mesh, const engine::FurAsset& fur,
+                           const std::vector<std::byte>& prt, glm::vec4 background) {
+    engine::ReferenceScene lit = scene;
+    lit.highlight_strength = options.highlight;
+    lit.highlight_exponent = options.highlight_exponent;
+    engine::ReferenceOptions reference_options;
+    reference_options.directions = options.directions;
+    double ms = 0.0;
+    const engine::ReferenceImage reference =
+        cached_reference(options.cache, name + " reference with highlight", lit, bake, options.width,
+                         options.height, reference_options, &ms, nullptr);
+    const std::string label =
+        "highlight " + number(options.highlight, 2) + ", exponent " + number(options.highlight_exponent, 0);
+    engine::Frame highlighted = frame;
+    highlighted.highlight.strength = options.highlight;
+    highlighted.highlight.exponent = options.highlight_exponent;
+    highlighted.highlight.lights = engine::highlight_lights(scene.lighting, fur.bands());
+    const std::vector<std::byte> with =
+        engine::render_to_image(ctx, renderer, target, mesh, fur, highlighted, background);
+    std::string rows = table_row(name, "PRT default, " + label, "reference, " + label, with, reference, ms);
+    rows += table_row(name, "PRT default (no highlight)", "reference, " + label, prt, reference, 0.0);
+    engine::Frame sun_only = highlighted;
+    sun_only.highlight.lights = scene.lighting.lights;
+    rows += table_row(name, "PRT default, " + label + ", the sun alone", "reference, " + label,
+                      engine::render_to_image(ctx, renderer, target, mesh, fur, sun_only, background),
+                      reference, 0.0);
+    if (!options.images.empty()) {
+        const std::filesystem::path dir(options.images);
+        const std::string stem = "accuracy-meshes-" + name + "-highlight";
+        const uint32_t w = options.width;
+        const uint32_t h = options.height;
+        engine::write_png(dir / (stem + "-prt.png"), w, h, engine::encode_srgb8(with, w, h));
+        engine::write_png(dir / (stem + "-reference.png"), w, h,
+                          engine::encode_srgb8(engine::to_rgba16f(reference), w, h));
+        engine::write_png(dir / (stem + "-error.png"), w, h,
+                          engine::error_image(with, reference, error_scale));
+    }
+    return rows;
+}
+
 std::string measure_mesh(const gpu::Context& ctx, const MeshAccuracyOptions& options, const std::string& name,
                          const bake::BakeResult& bake, const engine::FurAsset& fur) {
     const uint32_t w = options.width;
@@ -341,6 +388,10 @@ std::string measure_mesh(const gpu::Context& ctx, const MeshAccuracyOptions& opt
                                 light_device);
     }
 
+    if (options.highlight > 0.0f) {
+        rows += highlight_rows(ctx, options, name, scene, bake, frame, renderer, target, mesh_gpu,
+                               default_fur, prt, background);
+    }
     if (!options.images.empty()) {
         const std::filesystem::path dir(options.images);
         const std::string stem = "accuracy-meshes-" + name;

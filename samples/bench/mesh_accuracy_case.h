@@ -17,6 +17,10 @@ struct MeshAccuracyOptions {
     // The sphere also drawn with a transfer taken on the sphere itself (curved_transfer_bake): what a
     // curvature-aware bake could give (minutes on the CPU).
     bool curved_transfer = false;
+    // The fibres' highlight at this strength and exponent (docs/rendering.md "Highlights"): PRT with it
+    // against the reference with it (whose light is the CPU's). 0: not measured.
+    float highlight = 0.0f;
+    float highlight_exponent = 48.0f;
 };
 
 // The three meshes (docs/accuracy.md "Three meshes"): the default fur on each built-in mesh, `pelt

@@ -70,6 +70,13 @@ std::string reference_key(const engine::ReferenceScene& scene, const engine::Ref
         s << " light " << int(options.shell_light_point) << ' ' << int(options.skin_own_light) << ' '
           << int(options.light_medium);
     }
+    // The fibres' highlight, named only when on (the keys of the renders without it stay valid): its
+    // parameters and what it reads of the bake, the hair direction and the tint.
+    if (scene.highlight_strength > 0.0f) {
+        s << " highlight " << scene.highlight_strength << ' ' << scene.highlight_exponent << " direction "
+          << sha256_hex(std::as_bytes(std::span(bake.direction))) << " tint "
+          << sha256_hex(std::as_bytes(std::span(bake.tint)));
+    }
     // Of the bake, what the reference reads (engine/src/reference.cpp): the volume's size and extent,
     // the medium's extinction, the skin below it and the density. Not the SH, the lobes or the settings that
     // made them, so a change of bands, directions or candidates reuses the render.

@@ -22,6 +22,7 @@
 #include "pelt/engine/lighting.h"
 #include "pelt/engine/mesh.h"
 #include "pelt/engine/offscreen.h"
+#include "pelt/engine/reference.h"
 #include "pelt/engine/scene_defaults.h"
 #include "pelt/engine/shell_renderer.h"
 #include "pelt/gpu/context.h"
@@ -46,6 +47,9 @@ struct Variant {
     gpu::PassCounts skin_counts;
     gpu::PassCounts shell_counts;
     bool fins = false; // fins at the silhouette edges (docs/rendering.md "Fins")
+    // The fibres' highlight's strength (docs/rendering.md "Highlights"; 0: off) and exponent.
+    float highlight = 0.0f;
+    float highlight_exponent = engine::Highlight{}.exponent;
     engine::ShellOpacity opacity = engine::ShellOpacity::medium; // set from engine::Frame by make_variant
 };
 
@@ -126,6 +130,12 @@ std::vector<Variant> shading_variants(uint32_t shells, uint32_t bands) {
     flat.name += ", flat slabs (opacity medium-flat)";
     flat.opacity = engine::ShellOpacity::medium_flat;
     variants.push_back(flat);
+    // And with the fibres' highlight (docs/rendering.md "Highlights"): what it costs.
+    Variant highlighted = fins;
+    highlighted.name += ", highlight 1, exponent 16";
+    highlighted.highlight = 1.0f;
+    highlighted.highlight_exponent = 16.0f;
+    variants.push_back(highlighted);
     fins.name += " with fins";
     fins.fins = true;
     variants.push_back(fins);
@@ -155,6 +165,8 @@ engine::Frame frame_of(const engine::Frame& base, const Variant& v) {
     frame.table_from = v.table_from;
     frame.fins = v.fins;
     frame.opacity = v.opacity;
+    frame.highlight.strength = v.highlight;
+    frame.highlight.exponent = v.highlight_exponent;
     return frame;
 }
 
@@ -331,6 +343,8 @@ std::string run_render_case(const RenderCaseOptions& options) {
     base.view_projection = engine::orbit_view_projection(mesh.bounds_min(), mesh.bounds_max(),
                                                          float(options.width) / float(options.height));
     base.lighting = engine::default_lighting(fur.bands());
+    // The highlight's lights (used by the variants that turn it on): the sun and the sky's dominant light.
+    base.highlight.lights = engine::highlight_lights(engine::default_reference_lighting(), fur.bands());
     base.shells = options.shells;
     const engine::FurLayout layout = engine::default_fur_layout(torus, fur.tile(), fur.height());
     base.fur_length = layout.fur_length;

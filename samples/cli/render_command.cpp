@@ -307,6 +307,17 @@ Scene load_scene(const RenderCommand& c) {
     if (!c.env.empty()) {
         s.environment = engine::load_environment(c.env);
     }
+    // The highlight reflects the --light list and the sky's dominant light (docs/rendering.md "Highlights").
+    if (c.highlight > 0.0f && c.lights.size() + 1 > engine::highlight_max_lights) {
+        throw UsageError(
+            "render: --highlight reflects at most " + std::to_string(engine::highlight_max_lights - 1) +
+            " --light lights (and the sky's dominant light), got " + std::to_string(c.lights.size()));
+    }
+    if (c.shading == Shading::reference && c.highlight > 0.0f && c.reference_backend == bake::Backend::gpu) {
+        throw UsageError(
+            "render: --highlight needs --reference-backend cpu: the GPU's light integral does not "
+            "integrate the fibres' highlight");
+    }
     if (c.shading == Shading::reference) {
         if (c.window != engine::Window::none) {
             throw UsageError("render: --window applies to SH lighting; --shading reference has none");
@@ -624,32 +635,6 @@ engine::Frame render_frame(const RenderCommand& c, const Scene& s, const engine:
     return frame;
 }
 
-// The lights the fibres' highlight reflects (docs/rendering.md "Highlights"): the reference's sources (the
-// --light list, or the built-in sun turned with the sky) and the sky's dominant light (the map's or the
-// built-in sky's, turned), at most engine::highlight_max_lights.
-std::vector<engine::DirectionalSource> highlight_lights(const gpu::Context& ctx, const RenderCommand& c,
-                                                        const Scene& s, uint32_t bands) {
-    const engine::ReferenceLighting sources = reference_lighting(c, s);
-    std::vector<engine::DirectionalSource> lights = sources.lights;
-    if (sources.environment) {
-        engine::ShLighting sky = s.environment
-                                     ? engine::project_environment_gpu(ctx, *sources.environment, bands)
-                                     : engine::project_environment_cpu(*sources.environment, bands);
-        if (sources.environment_rotation != glm::mat3(1.0f)) {
-            sky = engine::rotate_lighting(sky, sources.environment_rotation);
-        }
-        if (const auto dominant = engine::dominant_light(sky)) {
-            lights.push_back(*dominant);
-        }
-    }
-    if (lights.size() > engine::highlight_max_lights) {
-        throw UsageError(
-            "render: --highlight reflects at most " + std::to_string(engine::highlight_max_lights) +
-            " lights (the --light list and the sky's dominant light), got " + std::to_string(lights.size()));
-    }
-    return lights;
-}
-
 int render_prt(const gpu::Context& ctx, const RenderCommand& c, const Scene& s, const bake::BakeResult& bake,
                const std::string& fur_cache) {
     const engine::FurAsset fur(ctx, bake, c.storage);
@@ -664,7 +649,9 @@ int render_prt(const gpu::Context& ctx, const RenderCommand& c, const Scene& s, 
     frame.highlight.strength = c.highlight;
     frame.highlight.exponent = c.highlight_exponent;
     if (c.highlight > 0.0f) {
-        frame.highlight.lights = highlight_lights(ctx, c, s, fur.bands());
+        // The sources the reference integrates; a map projected on the device as the SH lighting is.
+        frame.highlight.lights =
+            engine::highlight_lights(reference_lighting(c, s), fur.bands(), s.environment ? &ctx : nullptr);
     }
     engine::OffscreenTarget target(ctx, c.size.width, c.size.height, color_format);
     const FrameTimes times = draw_frames(ctx, c, target, mesh, fur, frame);

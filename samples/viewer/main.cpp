@@ -36,6 +36,7 @@
 #include "pelt/engine/mesh_gpu.h"
 #include "pelt/engine/model.h"
 #include "pelt/engine/offscreen.h"
+#include "pelt/engine/reference.h"
 #include "pelt/engine/scene_defaults.h"
 #include "pelt/engine/shell_lod.h"
 #include "pelt/engine/shell_renderer.h"
@@ -73,7 +74,9 @@ Draws a mesh with shell fur, PRT-shaded, in a window (docs/viewer.md).
                     most --shells (default 1, as pelt render; off: always --shells)
   --fur-length L    object-space length of the outermost shell's offset (default: as pelt render, 5%
                     of the mesh's bounding radius)
-  --fins on|off     fins at the silhouette edges (default off, as pelt render; the f key toggles them)
+  --fins on|off     fins at the silhouette edges (default on, as pelt render; the f key toggles them)
+  --highlight S     the hair fibres' highlight at strength S (default 0: off, as pelt render; the s key
+                    toggles it, at strength 1 when S is 0)
   --tiling U,V      fur tiles per unit of uv (default: as pelt render, from the mesh's uv scale)
   --camera E[,T[,F]]  eye EX,EY,EZ; target TX,TY,TZ (default: the mesh's bounding-box centre); vertical
                     field of view in degrees (default 35); +z is up (default: the view of `pelt render`)
@@ -86,7 +89,8 @@ Draws a mesh with shell fur, PRT-shaded, in a window (docs/viewer.md).
   --device NAME     pick the Vulkan device whose name contains NAME (default: $PELT_DEVICE, else the best)
 
 Controls: left drag orbits the camera, the wheel zooms, right drag turns the lighting; + and - add and
-remove a shell (the LOD's maximum), l turns the shell LOD off and on, [ and ] shorten and lengthen the fur; h/H more/fewer hairs, t/T thicker/thinner hairs,
+remove a shell (the LOD's maximum), l turns the shell LOD off and on, f the fins, s the highlight, [ and ]
+shorten and lengthen the fur; h/H more/fewer hairs, t/T thicker/thinner hairs,
 c/C more/less curl (each re-bakes the fur); r resets the view and the lighting; space pauses and resumes
 the animation, . and , step it a thirtieth of a second forward and back, > and < double and halve its
 speed, n plays the next animation; Esc quits.
@@ -97,6 +101,9 @@ using samples::UsageError;
 // --frames: a script's length; far past any test, short of overflowing the frame counter.
 constexpr uint32_t max_frames = 100000000;
 constexpr VkFormat color_format = VK_FORMAT_R16G16B16A16_SFLOAT;
+// The s key's highlight strength when --highlight gave none: a peak as bright as what a white Lambertian
+// surface facing the light reflects (engine::Highlight).
+constexpr float toggled_highlight = 1.0f;
 constexpr VkFormat depth_format = VK_FORMAT_D32_SFLOAT;
 // As `pelt render`'s.
 const glm::vec4 background(0.02f, 0.02f, 0.025f, 1.0f);
@@ -129,6 +136,7 @@ struct Options {
     uint32_t shells = engine::Frame{}.shells;
     std::optional<float> lod = engine::kLodPixelsPerShell; // pixels per shell; empty: off
     bool fins = engine::Frame{}.fins;
+    float highlight = engine::Highlight{}.strength; // 0: off
     std::optional<float> fur_length; // default: engine::default_fur_layout of the mesh, as pelt render
     std::optional<glm::vec2> tiling;
     std::vector<float> camera; // empty, or 3, 6 or 7 numbers
@@ -180,6 +188,9 @@ std::optional<Options> parse_arguments(const std::vector<std::string>& args) {
             throw UsageError("--fins expects on or off, got '" + text + "'");
         }
         o.fins = text == "on";
+    });
+    line.option("--highlight", [&o](const std::string& text) {
+        o.highlight = samples::parse_length(text, false, "--highlight", "a finite strength >= 0 (0: off)");
     });
     line.option("--tiling", [&o](const std::string& text) {
         const std::vector<float> t =
@@ -249,6 +260,7 @@ struct Input {
     int shell_steps = 0;
     bool toggle_lod = false;
     bool toggle_fins = false;
+    bool toggle_highlight = false;
     int length_steps = 0;
     int hair_count_steps = 0;
     int radius_steps = 0;
@@ -298,6 +310,10 @@ void on_char(GLFWwindow* window, unsigned int codepoint) {
     case 'f':
     case 'F':
         input.toggle_fins = !input.toggle_fins;
+        break;
+    case 's':
+    case 'S':
+        input.toggle_highlight = !input.toggle_highlight;
         break;
     case ']':
         ++input.length_steps;
@@ -500,6 +516,8 @@ private:
     engine::FurAsset first_fur(const std::optional<bake::BakeResult>& baked);
     void install_callbacks();
     void set_up_frame();
+    // The highlight's lights turned with the lighting (light_rotation_).
+    void turn_highlight_lights();
     void apply_view_controls();
     void apply_fur_controls();
     // Whether --rebake-every asks for a re-bake before the next frame (once per frame count).
@@ -538,6 +556,9 @@ private:
     bake::BakeConfig config_;
     std::optional<engine::FurAsset> fur_;
     engine::ShLighting base_lighting_;
+    // The lights the highlight reflects before the lighting is turned (engine::highlight_lights of the
+    // sources the SH lighting projects).
+    std::vector<engine::DirectionalSource> base_highlight_lights_;
     engine::MeshGpu gpu_mesh_; // the bind mesh, skinned every frame, while an animation plays
     std::optional<engine::Skinner> skinner_;
     engine::Camera home_;
@@ -575,6 +596,9 @@ Viewer::Viewer(const Options& o, Inputs inputs)
       fur_(first_fur(inputs.baked)),
       base_lighting_(env_ ? engine::project_environment_gpu(*ctx_, *env_, fur_->bands())
                           : engine::default_lighting(fur_->bands())),
+      base_highlight_lights_(engine::highlight_lights(
+          env_ ? engine::ReferenceLighting{{}, *env_, glm::mat3(1.0f)} : engine::default_reference_lighting(),
+          fur_->bands(), env_ ? ctx_.get() : nullptr)),
       gpu_mesh_(*ctx_, animation_ ? model_->mesh : mesh_, rest_palette_),
       home_(initial_camera(o, gpu_mesh_.bounds_min(), gpu_mesh_.bounds_max())),
       zoom_(zoom_range(home_, gpu_mesh_)), camera_(home_), max_shells_(o.shells), lod_(o.lod),
@@ -620,6 +644,15 @@ void Viewer::set_up_frame() {
     frame_.fur_length = o_.fur_length.value_or(layout.fur_length);
     frame_.tiling = o_.tiling.value_or(layout.tiling);
     frame_.fins = o_.fins;
+    frame_.highlight.strength = o_.highlight;
+    frame_.highlight.lights = base_highlight_lights_;
+}
+
+void Viewer::turn_highlight_lights() {
+    const glm::mat3 turn = glm::mat3_cast(light_rotation_);
+    for (size_t i = 0; i < base_highlight_lights_.size(); ++i) {
+        frame_.highlight.lights[i].direction = turn * base_highlight_lights_[i].direction;
+    }
 }
 
 void Viewer::apply_view_controls() {
@@ -628,6 +661,7 @@ void Viewer::apply_view_controls() {
         camera_ = home_;
         light_rotation_ = glm::quat(1.0f, 0.0f, 0.0f, 0.0f);
         frame_.lighting = base_lighting_;
+        turn_highlight_lights();
     }
     if (input_.orbit_drag != glm::vec2(0.0f)) {
         camera_ = viewer::orbit(camera_, glm::vec2(-input_.orbit_drag.x, input_.orbit_drag.y) * turn);
@@ -640,6 +674,7 @@ void Viewer::apply_view_controls() {
         light_rotation_ =
             glm::normalize(viewer::lighting_turn(camera_, input_.light_drag * turn) * light_rotation_);
         frame_.lighting = engine::rotate_lighting(base_lighting_, glm::mat3_cast(light_rotation_));
+        turn_highlight_lights();
     }
 }
 
@@ -655,6 +690,12 @@ void Viewer::apply_fur_controls() {
     }
     if (input_.toggle_fins) {
         frame_.fins = !frame_.fins;
+        title_stale_ = true;
+    }
+    if (input_.toggle_highlight) {
+        frame_.highlight.strength = frame_.highlight.strength > 0.0f
+                                        ? 0.0f
+                                        : (o_.highlight > 0.0f ? o_.highlight : toggled_highlight);
         title_stale_ = true;
     }
     if (input_.length_steps != 0) {
@@ -849,8 +890,11 @@ void Viewer::update_title() {
     if (lod_) {
         title << " (LOD, at most " << max_shells_ << ")";
     }
-    title << (frame_.fins ? " | fins" : "") << " | fur length " << frame_.fur_length << " | "
-          << hair_count(config_) << " hairs";
+    title << (frame_.fins ? " | fins" : "");
+    if (frame_.highlight.strength > 0.0f) {
+        title << " | highlight " << frame_.highlight.strength;
+    }
+    title << " | fur length " << frame_.fur_length << " | " << hair_count(config_) << " hairs";
     if (animation_) {
         const engine::Animation& a = model_->animations[*animation_];
         title.precision(2);

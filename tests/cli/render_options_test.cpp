@@ -536,6 +536,32 @@ TEST_F(RenderOptions, FinsAndFlatSlabs) {
     EXPECT_EQ(j.value("opacity", ""), "medium-flat") << j.dump();
 }
 
+// --highlight, --highlight-exponent (docs/rendering.md "Highlights"): off by default (the same image as at
+// strength 0), on it adds light and never takes any (the highlight is added to the fibres' radiance); its
+// lights are the sun and the sky's dominant light; --timings reports the parameters.
+TEST_F(RenderOptions, Highlight) {
+    const Image8 standard = rendered({}, "default.png");
+    const Image8 zero = rendered({"--highlight", "0"}, "zero.png");
+    const Image8 lit = rendered({"--highlight", "3", "--highlight-exponent", "8"}, "lit.png");
+    ASSERT_FALSE(HasFailure());
+    EXPECT_EQ(difference(standard, zero, 0).over, 0u);
+    EXPECT_GT(difference(standard, lit, 0).over, 0u);
+    ASSERT_EQ(standard.pixels.size(), lit.pixels.size());
+    const size_t channels = size_t(lit.channels);
+    for (size_t i = 0; i < lit.pixels.size(); i += channels) {
+        for (size_t c = 0; c < 3; ++c) {
+            ASSERT_GE(int(lit.pixels[i + c]), int(standard.pixels[i + c])) << "byte " << i + c;
+        }
+    }
+    const Outcome run =
+        render({"--highlight", "3", "--highlight-exponent", "8", "--timings", "--frames", "1"}, "t.png");
+    ASSERT_EQ(run.status, 0) << run.err;
+    const json j = parse_timings(run.out);
+    EXPECT_EQ(j.value("highlight", 0.0), 3.0) << j.dump();
+    EXPECT_EQ(j.value("highlight_exponent", 0.0), 8.0) << j.dump();
+    EXPECT_EQ(j.value("highlight_lights", 0), 2) << j.dump(); // the sun and the sky's dominant light
+}
+
 // --storage, --axes ---------------------------------------------------------------------------------------
 
 // The defaults are float16 and oct16 (the same image when named); float32 unit vectors and 8-bit storage
@@ -701,6 +727,17 @@ std::vector<BadCase> bad_cases() {
         {"EvaluationBogus", {"--evaluation", "bogus"}, exit_usage, {"--evaluation", "'bogus'"}},
         {"OpacityBogus", {"--opacity", "alpha"}, exit_usage, {"--opacity", "'alpha'"}},
         {"FinsBogus", {"--fins", "yes"}, exit_usage, {"--fins", "'yes'"}},
+        {"HighlightNegative", {"--highlight", "-1"}, exit_usage, {"--highlight", "'-1'"}},
+        {"HighlightExponentZero", {"--highlight-exponent", "0"}, exit_usage, {"--highlight-exponent", "'0'"}},
+        {"HighlightOfTooManyLights",
+         {"--highlight", "1", "--light", "0,0,1,1,1,1", "--light", "0,1,1,1,1,1", "--light", "1,0,1,1,1,1",
+          "--light", "1,1,1,1,1,1"},
+         exit_usage,
+         {"--highlight", "at most 3 --light"}},
+        {"HighlightOnTheGpuReference",
+         {"--shading", "reference", "--reference-backend", "gpu", "--highlight", "1"},
+         exit_usage,
+         {"--highlight", "--reference-backend cpu"}},
         {"LodZero", {"--lod", "0"}, exit_usage, {"--lod", "'0'"}},
         {"LodWord", {"--lod", "on"}, exit_usage, {"--lod"}},
         {"StorageBogus", {"--storage", "int8"}, exit_usage, {"--storage", "'int8'"}},

@@ -296,6 +296,7 @@ TEST_F(Viewer, BadArgumentsNameTheOption) {
         {{"--tiling", "32"}, "--tiling"},    {{"--frames"}, "--frames"},
         {{"--frobnicate"}, "--frobnicate"},  {{"--mesh", "--validate"}, "--mesh"},
         {{"--fins", "maybe"}, "--fins"},
+        {{"--highlight", "-0.5"}, "--highlight"},
     };
     for (const auto& [args, culprit] : cases) {
         Args all = args;

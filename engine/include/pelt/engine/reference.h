@@ -31,6 +31,10 @@
 #include "pelt/engine/lighting.h"
 #include "pelt/engine/scene_defaults.h"
 
+namespace pelt::gpu {
+class Context;
+}
+
 namespace pelt::engine {
 
 // A built-in mesh as a closed-form surface, with make_builtin's dimensions by default.
@@ -58,6 +62,13 @@ struct ReferenceLighting {
 
 // The sources of default_lighting() (pelt/engine/scene_defaults.h): default_sun() under builtin_sky().
 ReferenceLighting default_reference_lighting();
+
+// The lights the fibres' highlight reflects under these sources (Highlight::lights, docs/rendering.md
+// "Highlights"): the directional lights, then with an environment its dominant_light (lighting.h) of the
+// map projected to `bands` (on `ctx`'s device when given, else on the CPU) and turned by the rotation.
+// Throws pelt::Error when they are more than highlight_max_lights (4).
+std::vector<DirectionalSource> highlight_lights(const ReferenceLighting& sources, uint32_t bands,
+                                                const gpu::Context* ctx = nullptr);
 
 // How the medium's density is read at a volume point (docs/accuracy.md "Reference renderer").
 enum class DensityFilter {
