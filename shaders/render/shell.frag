@@ -7,7 +7,9 @@
 // output with the shell's opacity as alpha: the medium's along the view through a slab bent as the shell
 // is (shell_curved_path_ratio), the same through a flat slab, or the level's coverage (docs/rendering.md
 // "Shell opacity"). Fins (fin.vert): the level at the fragment's height, the medium's opacity through the
-// fin's strip times its fade (docs/rendering.md "Fins"). Fill: the opacity only, the fill-rate floor. The
+// fin's strip times its fade (docs/rendering.md "Fins"). Shells and fins may add the fibres' highlight, a
+// Kajiya-Kay lobe about the voxel's hair direction per light, shadowed by the transfer towards it
+// (docs/rendering.md "Highlights"). Fill: the opacity only, the fill-rate floor. The
 // band count, the axis encoding, the evaluation strategy and the opacity are specialization constants, so
 // every loop below unrolls to straight-line code for exactly the fur's bands (docs/rendering.md
 // "Per-fragment cost").

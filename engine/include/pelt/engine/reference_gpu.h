@@ -34,6 +34,8 @@ public:
     // pelt::Error, naming the sample, when the pass could not integrate one of its light rays within the
     // device's loop budget (nothing is silently cut short).
     void evaluate(std::span<const EmissionSample> samples, std::span<glm::dvec3> incident) const override;
+    // The highlight is not integrated here: IncidentLight's default refuses samples that ask for it.
+    using IncidentLight::evaluate;
 
     static constexpr uint32_t queries_per_submission = 1u << 16;
 
