@@ -247,7 +247,7 @@ FurTexture encode_hair(const bake::BakeResult& bake) {
         if (!(value > 0.0f && value <= 65504.0f) || !(std::abs(hue) <= 0.5f)) {
             throw Error("FurAsset: tint (" + format_value(value) + ", " + format_value(hue) + ") of " +
                         voxel_name(bake.config, v) +
-                        " is not a tint RG16_SFLOAT holds (expected 0 < value <= 65504, |hue| <= 0.5)");
+                        " is not a tint float16 holds (expected 0 < value <= 65504, |hue| <= 0.5)");
         }
         const float x = bake.direction_x(v);
         const float y = bake.direction_y(v);
