@@ -287,6 +287,25 @@ TEST_F(Viewer, UnreadableSwapchainFallsBackToTheOffscreenImage) {
     expect_matches_reference(dir_ / "O.png");
 }
 
+// --highlight (docs/rendering.md "Highlights"): validated frames with the highlight on add light to the
+// headless picture and take none (the highlight is added to the fibres' radiance), at the rims.
+TEST_F(Viewer, HighlightAddsLight) {
+    const Args common = {"--validate", "--size", "320x240", "--frames", "2", "--fur", fur_file().string()};
+    run_screenshot(common, {}, "plain.png");
+    run_screenshot(common, {"--highlight", "3"}, "lit.png");
+    const Image8 plain = read_png(dir_ / "plain.png");
+    const Image8 lit = read_png(dir_ / "lit.png");
+    ASSERT_EQ(plain.pixels.size(), lit.pixels.size());
+    size_t brighter = 0;
+    for (size_t i = 0; i < lit.pixels.size(); i += 4) {
+        for (size_t c = 0; c < 3; ++c) {
+            ASSERT_GE(int(lit.pixels[i + c]), int(plain.pixels[i + c])) << "byte " << i + c;
+        }
+        brighter += lit.pixels[i] > plain.pixels[i] ? 1 : 0;
+    }
+    EXPECT_GT(brighter, size_t(50)) << "the highlight must show at the rims";
+}
+
 // Bad arguments fail before any window opens: exit 2, a message naming the option, nothing written.
 TEST_F(Viewer, BadArgumentsNameTheOption) {
     const std::vector<std::pair<Args, std::string>> cases = {
@@ -295,8 +314,7 @@ TEST_F(Viewer, BadArgumentsNameTheOption) {
         {{"--camera", "0,0,5"}, "--camera"}, // looking straight down +z: up is parallel to the view
         {{"--tiling", "32"}, "--tiling"},    {{"--frames"}, "--frames"},
         {{"--frobnicate"}, "--frobnicate"},  {{"--mesh", "--validate"}, "--mesh"},
-        {{"--fins", "maybe"}, "--fins"},
-        {{"--highlight", "-0.5"}, "--highlight"},
+        {{"--fins", "maybe"}, "--fins"},     {{"--highlight", "-0.5"}, "--highlight"},
     };
     for (const auto& [args, culprit] : cases) {
         Args all = args;
