@@ -84,12 +84,9 @@ std::string tint_problem(float value, float hue) {
     return {};
 }
 
-// What a hair direction must be (bake_result.h): finite x and y of a unit vector pointing up, x^2 + y^2 <= 1
-// up to the rounding of a normalised float vector (a few units in the last place of 1; 8 float epsilons
-// leave room for it and for nothing a real direction needs). Empty when it is, else what is wrong.
+// What a hair direction must be (is_hair_direction, bake_result.h). Empty when it is, else what is wrong.
 std::string direction_problem(float x, float y) {
-    if (!std::isfinite(x) || !std::isfinite(y) ||
-        !(x * x + y * y <= 1.0f + 8.0f * std::numeric_limits<float>::epsilon())) {
+    if (!is_hair_direction(x, y)) {
         return "hair direction (" + std::to_string(x) + ", " + std::to_string(y) +
                "); expected the finite x and y of a unit vector, x^2 + y^2 <= 1";
     }
@@ -97,9 +94,10 @@ std::string direction_problem(float x, float y) {
 }
 
 // An optional pair of per-voxel channels (the tint, the hair direction): their names, the BakeResult array
-// they fill (2 floats per voxel) and the check of one voxel's pair.
+// they fill (2 floats per voxel), the check of one voxel's pair and what `pelt info` says without them.
 struct ChannelPair {
     const char* what;
+    const char* absent;
     const char* first;
     const char* second;
     std::vector<float> BakeResult::*values;
@@ -107,8 +105,9 @@ struct ChannelPair {
 };
 
 constexpr ChannelPair channel_pairs[] = {
-    {"tint", tint_value_channel, tint_hue_channel, &BakeResult::tint, tint_problem},
-    {"hair direction", direction_x_channel, direction_y_channel, &BakeResult::direction, direction_problem},
+    {"tint", "none (neutral)", tint_value_channel, tint_hue_channel, &BakeResult::tint, tint_problem},
+    {"hair direction", "none (straight up)", direction_x_channel, direction_y_channel, &BakeResult::direction,
+     direction_problem},
 };
 
 // What a voxel's other values must be: a finite density >= 0 (like a density volume's) and finite SH and
@@ -668,28 +667,19 @@ std::string summarize_bake_file(const std::filesystem::path& path) {
     for (uint32_t l = 0; l < bands; ++l) {
         text << format_stats("zh." + std::to_string(l) + ".g", lobe_g[l]);
     }
-    if (bake.has_tint()) {
-        ChannelStats value;
-        ChannelStats hue;
-        for (uint64_t v = 0; v < voxels; ++v) {
-            value.add(bake.tint[2 * v]);
-            hue.add(bake.tint[2 * v + 1]);
+    for (const ChannelPair& pair : channel_pairs) {
+        const std::vector<float>& values = bake.*pair.values;
+        if (values.empty()) {
+            text << pair.what << ": " << pair.absent << "\n";
+            continue;
         }
-        text << "tint:\n" << format_stats(tint_value_channel, value) << format_stats(tint_hue_channel, hue);
-    } else {
-        text << "tint: none (neutral)\n";
-    }
-    if (bake.has_direction()) {
-        ChannelStats x;
-        ChannelStats y;
+        ChannelStats first;
+        ChannelStats second;
         for (uint64_t v = 0; v < voxels; ++v) {
-            x.add(bake.direction[2 * v]);
-            y.add(bake.direction[2 * v + 1]);
+            first.add(values[2 * v]);
+            second.add(values[2 * v + 1]);
         }
-        text << "hair direction:\n"
-             << format_stats(direction_x_channel, x) << format_stats(direction_y_channel, y);
-    } else {
-        text << "hair direction: none (straight up)\n";
+        text << pair.what << ":\n" << format_stats(pair.first, first) << format_stats(pair.second, second);
     }
     text << "config:\n" << resolved.dump(2) << "\n";
     return text.str();

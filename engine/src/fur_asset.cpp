@@ -251,8 +251,7 @@ FurTexture encode_hair(const bake::BakeResult& bake) {
         }
         const float x = bake.direction_x(v);
         const float y = bake.direction_y(v);
-        // The bake file's bound (bake_file.cpp direction_problem): a unit vector's, up to its rounding.
-        if (!(x * x + y * y <= 1.0f + 8.0f * std::numeric_limits<float>::epsilon())) {
+        if (!bake::is_hair_direction(x, y)) {
             throw Error("FurAsset: hair direction (" + format_value(x) + ", " + format_value(y) + ") of " +
                         voxel_name(bake.config, v) +
                         " is not a unit vector's (x, y) (expected x^2 + y^2 <= 1)");

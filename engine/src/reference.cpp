@@ -139,11 +139,7 @@ void check_reference_inputs(const ReferenceScene& scene, const bake::BakeResult&
             "the bake's hair direction has " + std::to_string(bake.direction.size()) +
                 " floats, volume.size needs " + std::to_string(2 * bake.config.voxel_count()) + " (or none)");
     for (size_t v = 0; 2 * v < bake.direction.size(); ++v) {
-        const double x = bake.direction[2 * v];
-        const double y = bake.direction[2 * v + 1];
-        // The bake file's bound: a unit vector's (x, y) up to its float rounding (8 float epsilons).
-        require(std::isfinite(x) && std::isfinite(y) &&
-                    x * x + y * y <= 1.0 + 8.0 * std::numeric_limits<float>::epsilon(),
+        require(bake::is_hair_direction(bake.direction[2 * v], bake.direction[2 * v + 1]),
                 "the bake's hair direction must be the finite (x, y) of a unit vector");
     }
     require(std::isfinite(scene.highlight_strength) && scene.highlight_strength >= 0.0f,
@@ -1064,28 +1060,25 @@ double ReferenceRenderer::density_at(double x, double y, uint32_t level) const {
 
 // The tint of `level` at volume point (x, y), sampled as the density: the tint texture's layer `level`
 // through the density's sampler.
-glm::dvec2 ReferenceRenderer::tint_at(double x, double y, uint32_t level) const {
-    if (tint_.empty()) {
-        return {1.0, 0.0};
-    }
+glm::dvec2 ReferenceRenderer::pair_at(const std::vector<float>& values, double x, double y,
+                                      uint32_t level) const {
     const Texels t = texels(x, y);
-    const float* d = tint_.data() + 2 * size_t(level) * size_y_ * size_x_;
+    const float* d = values.data() + 2 * size_t(level) * size_y_ * size_x_;
     const auto texel = [&](size_t i) { return glm::dvec2(d[2 * i], d[2 * i + 1]); };
     const glm::dvec2 bottom = texel(t.i00) * (1.0 - t.fx) + texel(t.i10) * t.fx;
     const glm::dvec2 top = texel(t.i01) * (1.0 - t.fx) + texel(t.i11) * t.fx;
     return bottom * (1.0 - t.fy) + top * t.fy;
 }
 
+glm::dvec2 ReferenceRenderer::tint_at(double x, double y, uint32_t level) const {
+    return tint_.empty() ? glm::dvec2(1.0, 0.0) : pair_at(tint_, x, y, level);
+}
+
 glm::dvec3 ReferenceRenderer::direction_at(double x, double y, uint32_t level) const {
     if (direction_.empty()) {
         return {0.0, 0.0, 1.0};
     }
-    const Texels t = texels(x, y);
-    const float* d = direction_.data() + 2 * size_t(level) * size_y_ * size_x_;
-    const auto texel = [&](size_t i) { return glm::dvec2(d[2 * i], d[2 * i + 1]); };
-    const glm::dvec2 bottom = texel(t.i00) * (1.0 - t.fx) + texel(t.i10) * t.fx;
-    const glm::dvec2 top = texel(t.i01) * (1.0 - t.fx) + texel(t.i11) * t.fx;
-    const glm::dvec2 xy = bottom * (1.0 - t.fy) + top * t.fy;
+    const glm::dvec2 xy = pair_at(direction_, x, y, level);
     return {xy.x, xy.y, std::sqrt(std::max(1.0 - xy.x * xy.x - xy.y * xy.y, 0.0))};
 }
 

@@ -35,8 +35,8 @@ constexpr float kLean = 0.95f;
 class HighlightTest : public VulkanTest {};
 
 // Uniform fur: density 0.3, g*_0 = 2.5, a band-1 lobe of 1.2 along the normal and a band-2 lobe of 0.4
-// tilted towards +x, every hair leaning far towards +x, (0.95, 0): fibre (0.95, 0, 0.31) in the tangent frame,
-// whose mirror cone about the view reaches above the skin's horizon.
+// tilted towards +x, every hair leaning far towards +x, (0.95, 0): fibre (0.95, 0, 0.31) in the tangent
+// frame, whose mirror cone about the view reaches above the skin's horizon.
 bake::BakeResult leaning_bake() {
     bake::BakeResult bake =
         filled_bake({8, 8, 4}, kBands, [](uint32_t, uint32_t, uint32_t, float& d, float* lobe) {

@@ -1,6 +1,8 @@
 #pragma once
 
+#include <cmath>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "pelt/bake/config.h"
@@ -21,6 +23,15 @@ namespace pelt::bake {
 // = sqrt(1 - x^2 - y^2) (the hairs point up: z > 0). Empty means straight up, (0, 0), in every voxel: a bake
 // of a density volume, a bake file written without it (format versions 1 and 2) or a result built by hand.
 // A bake of hairs is (0, 0) exactly where its density is 0.
+// Whether (x, y) is a hair direction's (BakeResult::direction): finite, of a unit vector, x^2 + y^2 <= 1 up
+// to the rounding of a normalised float vector (a few units in the last place of 1; 8 float epsilons leave
+// room for it and for nothing a real direction needs). The bake file, the fur textures and the reference
+// check it.
+inline bool is_hair_direction(float x, float y) {
+    return std::isfinite(x) && std::isfinite(y) &&
+           x * x + y * y <= 1.0f + 8.0f * std::numeric_limits<float>::epsilon();
+}
+
 struct BakeResult {
     BakeConfig config;
     std::vector<float> density;

@@ -335,6 +335,9 @@ private:
     };
     Texels texels(double x, double y) const;
     double density_at(double x, double y, uint32_t level) const;
+    // A per-voxel pair of floats (the tint, the hair direction) of `level` at volume point (x, y), sampled as
+    // density_at.
+    glm::dvec2 pair_at(const std::vector<float>& values, double x, double y, uint32_t level) const;
     // The bake's tint (value, hue) of `level` at volume point (x, y), sampled as density_at; exactly (1, 0)
     // for a bake without tint.
     glm::dvec2 tint_at(double x, double y, uint32_t level) const;
