@@ -322,7 +322,8 @@ VkPipeline ShellRenderer::pipeline(const PipelineKey& key) {
         .set(shader::SHELL_SPEC_TEXTURED, key.textured)
         .set(shader::SHELL_SPEC_TINTED, key.tinted)
         .set(shader::SHELL_SPEC_FIN, key.fin ? 1 : 0)
-        .set(shader::SHELL_SPEC_HIGHLIGHT, key.highlight);
+        .set(shader::SHELL_SPEC_HIGHLIGHT, key.highlight)
+        .set(shader::SHELL_SPEC_ONE_LEVEL_SLABS, key.one_level_slabs);
     const std::array<VkVertexInputBindingDescription, 2> bindings{{
         {0, sizeof(shader::SkinVertex), VK_VERTEX_INPUT_RATE_VERTEX},
         {1, sizeof(shader::ShellSurface), VK_VERTEX_INPUT_RATE_VERTEX},
@@ -474,8 +475,10 @@ void ShellRenderer::record(VkCommandBuffer cmd, const DrawTarget& target, const 
                                                                      : shader::SHELL_OPACITY_COVERAGE;
     check_highlight(frame.highlight);
     const int highlight = highlight_on(frame) ? 1 : 0;
-    const PipelineKey shell_key{shell_pass, axes,     bands,  evaluation, table_from, opacity,
-                                false,      textured, tinted, false,      highlight};
+    PipelineKey shell_key{shell_pass, axes,     bands,  evaluation, table_from, opacity,
+                          false,      textured, tinted, false,      highlight};
+    shell_key.one_level_slabs =
+        frame.shells > 0 && shader::shell_slabs_in_one_level(frame.shells, fur.size()[2]) ? 1 : 0;
     const VkPipeline shell_pipeline = frame.shells > 0 ? pipeline(shell_key) : VK_NULL_HANDLE;
     const bool fins =
         frame.fins && frame.shells > 0 && frame.shading != ShellShading::floor && mesh.fin_edge_count() > 0;

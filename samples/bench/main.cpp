@@ -165,7 +165,9 @@ constexpr const char* usage_text =
     "directions).\n"
     "render: the paper's scene (torus, default fur, 16 shells, 1024x768) with every shading\n"
     "  variant, N interleaved rounds (default 7): frame and pass times, error vs the full "
-    "basis.\n"
+    "basis;\n"
+    "  then floor, fill and PRT per scene (plane, sphere, torus, each --model in its rest pose)\n"
+    "  and per colour target format.\n"
     "skip: transfer and ZH fit of the default and a sparse fur with and without skipping\n"
     "  hidden voxels (N rounds).\n"
     "reference: PRT vs the CPU reference renderer on the plane (docs/accuracy.md; minutes,\n"
@@ -189,16 +191,22 @@ constexpr const char* usage_text =
     "  default plane against the reference (--reference-size, --reference-cache as for\n"
     "  reference; the reference is rendered once and cached), CSVs like transfer-error.\n"
     "render-lod: the shell LOD's counts against 16 shells as the torus recedes.\n"
+    "render-tessellation: the paper's torus at tessellations 192x96 .. 24x12: floor, fill and\n"
+    "  PRT shell times, each PRT image against the finest's and the default's.\n"
     "animated: per --model (a glTF file with an animation; only when named), GPU skinning's\n"
     "  time per frame against the skin and shell passes and against the unskinned rest pose.\n"
     "  --sun X,Y,Z: the render sweeps with the sun from that direction (CSV <case>-sun.csv).\n"
     "Without --case: default, large, render and skip. --markdown writes the tables to FILE.\n";
 
 // Every --case, in the order of the usage.
-const std::vector<std::string> case_names = {
-    "default",        "large",    "render",       "skip",          "reference",      "meshes",
-    "transfer-error", "zh-error", "render-bands", "render-shells", "render-storage", "render-evaluation",
-    "render-lod",     "animated"};
+const std::vector<std::string> case_names = {"default",        "large",
+                                             "render",         "skip",
+                                             "reference",      "meshes",
+                                             "transfer-error", "zh-error",
+                                             "render-bands",   "render-shells",
+                                             "render-storage", "render-evaluation",
+                                             "render-lod",     "render-tessellation",
+                                             "animated"};
 // --rounds: more than a sweep would finish in a day.
 constexpr uint32_t max_rounds = 9999;
 
@@ -272,7 +280,10 @@ std::optional<BenchOptions> parse_options(const std::vector<std::string>& args) 
             o.meshes.highlight_exponent = v[1];
         }
     });
-    line.list("--model", [&o](const std::string& text) { o.animated.models.push_back(text); });
+    line.list("--model", [&o](const std::string& text) {
+        o.animated.models.push_back(text);
+        o.render.models.push_back(text);
+    });
     line.option("--sun", [&o](const std::string& text) {
         const std::vector<float> v =
             pelt::samples::parse_numbers(text, {3}, "--sun", "X,Y,Z, a finite non-zero direction");

@@ -6,10 +6,13 @@
 #include "bench_util.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -21,6 +24,7 @@
 #include "pelt/engine/fur_layout.h"
 #include "pelt/engine/lighting.h"
 #include "pelt/engine/mesh.h"
+#include "pelt/engine/model.h"
 #include "pelt/engine/offscreen.h"
 #include "pelt/engine/reference.h"
 #include "pelt/engine/scene_defaults.h"
@@ -130,6 +134,11 @@ std::vector<Variant> shading_variants(uint32_t shells, uint32_t bands) {
     flat.name += ", flat slabs (opacity medium-flat)";
     flat.opacity = engine::ShellOpacity::medium_flat;
     variants.push_back(flat);
+    // And with the paper's alpha (the density, ShellOpacity::coverage): what the medium opacity costs.
+    Variant coverage = fins;
+    coverage.name += ", the paper's alpha (opacity coverage)";
+    coverage.opacity = engine::ShellOpacity::coverage;
+    variants.push_back(coverage);
     // And with the fibres' highlight (docs/rendering.md "Highlights"): what it costs.
     Variant highlighted = fins;
     highlighted.name += ", highlight 1, exponent 16";
@@ -323,6 +332,182 @@ std::string lighting_report(const Drawing& d, const engine::Frame& base, gpu::Gp
     return md.str();
 }
 
+// One scene's three passes timed (floor, fill, the default PRT), interleaved with the other scenes'.
+struct SceneRun {
+    std::string name;
+    engine::Mesh mesh;
+    std::unique_ptr<engine::MeshGpu> gpu_mesh;
+    engine::Frame frame;
+    std::array<std::vector<double>, 3> shells_ms; // floor, fill, prt
+    std::vector<double> frame_ms;                 // prt, wall: submit to completion
+    std::array<gpu::PassCounts, 3> shell_counts;
+};
+
+constexpr std::array<engine::ShellShading, 3> kPassShadings = {
+    engine::ShellShading::floor, engine::ShellShading::fill, engine::ShellShading::prt};
+
+// The built-in meshes and the models of options.models (their rest pose), each framed as `pelt render`
+// frames it (default camera, fur layout, albedo and lighting), with the default shading: floor, fill and
+// PRT per scene, ns per shell sample written and per triangle assembled.
+std::string scenes_report(const gpu::Context& ctx, const engine::FurAsset& fur, VkFormat color_format,
+                          const RenderCaseOptions& options) {
+    std::vector<SceneRun> scenes;
+    for (const char* name : {"plane", "sphere", "torus"}) {
+        SceneRun s;
+        s.name = name;
+        s.mesh = engine::make_builtin(name);
+        scenes.push_back(std::move(s));
+    }
+    for (const std::string& path : options.models) {
+        const engine::Model model = engine::load_model(path);
+        SceneRun s;
+        s.name = std::filesystem::path(path).filename().string() + " (rest pose)";
+        s.mesh = engine::skin_cpu(model.mesh, engine::joint_palette(model, engine::rest_pose(model)));
+        scenes.push_back(std::move(s));
+    }
+    for (SceneRun& s : scenes) {
+        s.gpu_mesh = std::make_unique<engine::MeshGpu>(ctx, s.mesh);
+        s.frame.view_projection = engine::orbit_view_projection(
+            s.gpu_mesh->bounds_min(), s.gpu_mesh->bounds_max(), float(options.width) / float(options.height));
+        s.frame.lighting = engine::default_lighting(fur.bands());
+        s.frame.albedo = engine::albedo_for(s.mesh);
+        s.frame.shells = options.shells;
+        const engine::FurLayout layout = engine::default_fur_layout(s.mesh, fur.tile(), fur.height());
+        s.frame.fur_length = layout.fur_length;
+        s.frame.tiling = layout.tiling;
+    }
+    engine::ShellRenderer renderer(ctx, color_format, VK_FORMAT_D32_SFLOAT);
+    engine::OffscreenTarget target(ctx, options.width, options.height, color_format);
+    const glm::vec4 background(0.02f, 0.02f, 0.025f, 1.0f);
+    gpu::GpuTimer skin_timer(ctx);
+    gpu::GpuTimer shells_timer(ctx);
+    const engine::PassTimers timers{&skin_timer, &shells_timer};
+    const auto frame_for = [](const SceneRun& s, size_t pass) {
+        engine::Frame f = s.frame;
+        f.shading = kPassShadings[pass];
+        return f;
+    };
+    for (const SceneRun& s : scenes) { // warm-up: pipelines and shader compilation
+        for (size_t pass = 0; pass < kPassShadings.size(); ++pass) {
+            engine::render_offscreen(ctx, renderer, target, *s.gpu_mesh, fur, frame_for(s, pass), background,
+                                     timers);
+        }
+    }
+    for (uint32_t round = 0; round < options.rounds; ++round) {
+        for (SceneRun& s : scenes) {
+            for (size_t pass = 0; pass < kPassShadings.size(); ++pass) {
+                const auto start = std::chrono::steady_clock::now();
+                engine::render_offscreen(ctx, renderer, target, *s.gpu_mesh, fur, frame_for(s, pass),
+                                         background, timers);
+                const double wall = ms_since(start);
+                s.shells_ms[pass].push_back(shells_timer.last_ms());
+                if (kPassShadings[pass] == engine::ShellShading::prt) {
+                    s.frame_ms.push_back(wall);
+                }
+            }
+        }
+    }
+    std::ostringstream md;
+    md << "\nPer scene (" << options.rounds << " interleaved rounds, " << options.shells << " shells, "
+       << options.width << "x" << options.height
+       << ", `pelt render`'s default camera, fur layout and lighting "
+       << "for each mesh; the default PRT; models in their rest pose):\n\n";
+    const bool counted = ctx.pipeline_statistics_query();
+    md << "| scene | triangles | shell samples written (PRT) | floor shells ms | fill shells ms | PRT shells "
+          "ms "
+          "| PRT / floor | PRT frame ms | fps | floor ns / triangle in | floor ns / sample | PRT ns / sample "
+          "|\n"
+       << "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+    gpu::PassCounters skin_counts(ctx);
+    gpu::PassCounters shell_counts(ctx);
+    engine::PassTimers counting;
+    if (counted) {
+        counting.skin_counts = &skin_counts;
+        counting.shell_counts = &shell_counts;
+    }
+    for (SceneRun& s : scenes) {
+        for (size_t pass = 0; pass < kPassShadings.size(); ++pass) {
+            engine::render_offscreen(ctx, renderer, target, *s.gpu_mesh, fur, frame_for(s, pass), background,
+                                     counting);
+            s.shell_counts[pass] = counted ? shell_counts.last() : gpu::PassCounts{};
+        }
+        const double floor = median(s.shells_ms[0]);
+        const double prt = median(s.shells_ms[2]);
+        const double frame = median(s.frame_ms);
+        const gpu::PassCounts& floor_counts = s.shell_counts[0];
+        const gpu::PassCounts& prt_counts = s.shell_counts[2];
+        md << "| " << s.name << " | " << s.mesh.indices.size() / 3 << " | "
+           << (counted ? std::to_string(prt_counts.samples_passed) : "-") << " | " << fixed(floor, 1) << " | "
+           << fixed(median(s.shells_ms[1]), 1) << " | " << fixed(prt, 1) << " | " << fixed(prt / floor, 2)
+           << "x | " << fixed(frame, 1) << " | " << fixed(1000.0 / frame, 1) << " | "
+           << ns_per(floor, floor_counts.input_primitives) << " | "
+           << ns_per(floor, floor_counts.samples_passed) << " | " << ns_per(prt, prt_counts.samples_passed)
+           << " |\n";
+    }
+    return md.str();
+}
+
+// The default PRT and the floor of the paper's scene drawn into each colour format the shell renderer
+// takes (ShellRenderer: half floats, the bench's, or bytes): what the target's format costs.
+std::string formats_report(const gpu::Context& ctx, const engine::FurAsset& fur, const engine::MeshGpu& mesh,
+                           const engine::Frame& base, const RenderCaseOptions& options) {
+    struct FormatRun {
+        const char* name;
+        VkFormat format;
+        std::unique_ptr<engine::ShellRenderer> renderer;
+        std::unique_ptr<engine::OffscreenTarget> target;
+        std::array<std::vector<double>, 2> shells_ms; // floor, prt
+    };
+    std::vector<FormatRun> runs;
+    for (const auto& [name, format] : std::vector<std::pair<const char*, VkFormat>>{
+             {"R16G16B16A16_SFLOAT (the bench's)", VK_FORMAT_R16G16B16A16_SFLOAT},
+             {"R8G8B8A8_UNORM", VK_FORMAT_R8G8B8A8_UNORM}}) {
+        VkFormatProperties properties{};
+        vkGetPhysicalDeviceFormatProperties(ctx.physical_device(), format, &properties);
+        if ((properties.optimalTilingFeatures & VK_FORMAT_FEATURE_COLOR_ATTACHMENT_BLEND_BIT) == 0) {
+            continue;
+        }
+        FormatRun r{name, format, nullptr, nullptr, {}};
+        r.renderer = std::make_unique<engine::ShellRenderer>(ctx, format, VK_FORMAT_D32_SFLOAT);
+        r.target = std::make_unique<engine::OffscreenTarget>(ctx, options.width, options.height, format);
+        runs.push_back(std::move(r));
+    }
+    gpu::GpuTimer skin_timer(ctx);
+    gpu::GpuTimer shells_timer(ctx);
+    const engine::PassTimers timers{&skin_timer, &shells_timer};
+    const glm::vec4 background(0.02f, 0.02f, 0.025f, 1.0f);
+    engine::Frame floor_frame = base;
+    floor_frame.shading = engine::ShellShading::floor;
+    for (FormatRun& r : runs) { // warm-up
+        for (size_t i = 0; i < 2; ++i) {
+            engine::render_offscreen(ctx, *r.renderer, *r.target, mesh, fur, i == 0 ? floor_frame : base,
+                                     background, timers);
+        }
+    }
+    for (uint32_t round = 0; round < options.rounds; ++round) {
+        for (FormatRun& r : runs) {
+            for (size_t i = 0; i < 2; ++i) {
+                engine::render_offscreen(ctx, *r.renderer, *r.target, mesh, fur, i == 0 ? floor_frame : base,
+                                         background, timers);
+                r.shells_ms[i].push_back(shells_timer.last_ms());
+            }
+        }
+    }
+    std::ostringstream md;
+    md << "\nColour target formats (the paper's scene, floor and the default PRT, " << options.rounds
+       << " interleaved rounds; a format the device cannot blend into is left out):\n\n"
+       << "| target format | floor shells ms | PRT shells ms | floor / half floats' | PRT / half floats' |\n"
+       << "|---|---:|---:|---:|---:|\n";
+    for (const FormatRun& r : runs) {
+        const double floor = median(r.shells_ms[0]);
+        const double prt = median(r.shells_ms[1]);
+        md << "| " << r.name << " | " << fixed(floor, 1) << " | " << fixed(prt, 1) << " | "
+           << fixed(floor / median(runs[0].shells_ms[0]), 2) << "x | "
+           << fixed(prt / median(runs[0].shells_ms[1]), 2) << "x |\n";
+    }
+    return md.str();
+}
+
 } // namespace
 
 std::string run_render_case(const RenderCaseOptions& options) {
@@ -358,6 +543,8 @@ std::string run_render_case(const RenderCaseOptions& options) {
     std::string md = variants_report(*ctx, fur, variants, options);
     md += counts_report(*ctx, variants);
     md += lighting_report(drawing, base, skin_timer, shells_timer, options);
+    md += scenes_report(*ctx, fur, color_format, options);
+    md += formats_report(*ctx, fur, mesh, base, options);
     return md;
 }
 

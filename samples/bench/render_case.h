@@ -2,6 +2,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace pelt::bench {
 
@@ -10,6 +11,8 @@ struct RenderCaseOptions {
     uint32_t height = 768;
     uint32_t shells = 16;
     uint32_t rounds = 7;
+    // glTF models (--model) added to the per-scene table, in their rest pose.
+    std::vector<std::string> models;
 };
 
 // Runs the render case and returns its markdown table (docs/rendering.md "Measured").

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <iostream>
 #include <memory>
+#include <numbers>
 #include <sstream>
 #include <vector>
 
@@ -35,8 +36,8 @@ namespace pelt::bench {
 
 namespace {
 
-constexpr std::array<const char*, 5> kCases = {"render-bands", "render-shells", "render-storage",
-                                               "render-evaluation", "render-lod"};
+constexpr std::array<const char*, 6> kCases = {"render-bands",      "render-shells", "render-storage",
+                                               "render-evaluation", "render-lod",    "render-tessellation"};
 
 // RMS of the 8-bit sRGB difference over RGB of the covered pixels, from the PSNR (peak 255).
 double rms_from_psnr(double psnr) {
@@ -138,6 +139,40 @@ std::string finish(const std::string& name, std::vector<TradeoffPoint>& points,
     return md.str();
 }
 
+// An RGBA16F image of w x h as the truth of a comparison (compare_with_reference); cover_either sets which
+// pixels count.
+engine::ReferenceImage image_as_truth(const std::vector<std::byte>& rgba16f, uint32_t w, uint32_t h) {
+    engine::ReferenceImage truth;
+    truth.width = w;
+    truth.height = h;
+    truth.rgba.resize(size_t(w) * h);
+    const auto* texels = reinterpret_cast<const uint16_t*>(rgba16f.data());
+    for (size_t p = 0; p < truth.rgba.size(); ++p) {
+        for (int c = 0; c < 4; ++c) {
+            truth.rgba[p][c] = glm::unpackHalf1x16(texels[4 * p + c]);
+        }
+    }
+    truth.covered.assign(truth.rgba.size(), 0);
+    return truth;
+}
+
+// Marks as covered the pixels where either RGBA16F image is not the background.
+void cover_either(engine::ReferenceImage& truth, const std::vector<std::byte>& a,
+                  const std::vector<std::byte>& b, glm::vec4 background) {
+    const auto is_background = [&](const std::vector<std::byte>& image, size_t p) {
+        const auto* texel = reinterpret_cast<const uint16_t*>(image.data()) + 4 * p;
+        for (int c = 0; c < 3; ++c) {
+            if (std::abs(glm::unpackHalf1x16(texel[c]) - background[c]) > 1e-4f) {
+                return false;
+            }
+        }
+        return true;
+    };
+    for (size_t p = 0; p < truth.covered.size(); ++p) {
+        truth.covered[p] = !is_background(a, p) || !is_background(b, p);
+    }
+}
+
 // render-lod: the torus of the paper scene receding from the default camera; at k times the default
 // distance the full 16 shells against the LOD's counts for several rules. The full-count image is the
 // truth, over the pixels where either image is not the background.
@@ -192,32 +227,11 @@ std::string run_lod(const gpu::Context& ctx, engine::ShellRenderer& renderer, en
                  {}});
         }
         measure(ctx, renderer, target, mesh, settings, background, options.rounds);
-        engine::ReferenceImage truth;
-        truth.width = w;
-        truth.height = h;
-        truth.rgba.resize(size_t(w) * h);
-        const auto* full = reinterpret_cast<const uint16_t*>(settings[0].image.data());
-        for (size_t p = 0; p < truth.rgba.size(); ++p) {
-            for (int c = 0; c < 4; ++c) {
-                truth.rgba[p][c] = glm::unpackHalf1x16(full[4 * p + c]);
-            }
-        }
-        const auto is_background = [&](const uint16_t* texel) {
-            for (int c = 0; c < 3; ++c) {
-                if (std::abs(glm::unpackHalf1x16(texel[c]) - background[c]) > 1e-4f) {
-                    return false;
-                }
-            }
-            return true;
-        };
+        engine::ReferenceImage truth = image_as_truth(settings[0].image, w, h);
         const double full_ms = median(settings[0].gpu_ms);
         for (size_t i = 1; i < settings.size(); ++i) {
             const Setting& s = settings[i];
-            const auto* lod = reinterpret_cast<const uint16_t*>(s.image.data());
-            truth.covered.assign(size_t(w) * h, 0);
-            for (size_t p = 0; p < truth.covered.size(); ++p) {
-                truth.covered[p] = !is_background(full + 4 * p) || !is_background(lod + 4 * p);
-            }
+            cover_either(truth, settings[0].image, s.image, background);
             const engine::ImageComparison c = engine::compare_with_reference(s.image, truth);
             const double ms = median(s.gpu_ms);
             const double rms = rms_from_psnr(c.psnr_srgb8_covered);
@@ -254,6 +268,145 @@ std::string run_lod(const gpu::Context& ctx, engine::ShellRenderer& renderer, en
        << " interleaved rounds; error against the 16-shell "
        << "image over the fur pixels (where either image is not the background), 8-bit sRGB, per pixel and "
        << "after a 4x4 box filter; mean radiance: of the fur pixels, linear.\n\n"
+       << table.str();
+    return md.str();
+}
+
+// render-tessellation: the paper's torus at several tessellations (segments around the major circle x
+// sides around the tube), each drawn with the floor, the fill and the default PRT from the default camera
+// (the default torus's framing and fur layout for all, so only the mesh changes), timed in interleaved
+// rounds; each PRT image against the finest tessellation's (the torus's limit) and the default's. The
+// chord error is the largest distance between the outermost shell's circles and their polygons, (radius)
+// (1 - cos(pi / n)), on screen (projected_fur_pixels).
+std::string run_tessellation(const gpu::Context& ctx, engine::ShellRenderer& renderer,
+                             engine::OffscreenTarget& target, const engine::FurAsset& fur,
+                             const engine::Frame& base, glm::vec4 background,
+                             const RenderErrorOptions& options) {
+    const uint32_t w = options.width;
+    const uint32_t h = options.height;
+    constexpr float major = 1.0f; // make_torus's defaults (make_builtin("torus"))
+    constexpr float minor = 0.4f;
+    const engine::Mesh standard = engine::make_builtin("torus");
+    const engine::MeshGpu standard_gpu(ctx, standard);
+    const engine::FurLayout layout = engine::default_fur_layout(standard, fur.tile(), fur.height());
+    engine::Frame frame = base;
+    frame.view_projection = engine::orbit_view_projection(standard_gpu.bounds_min(),
+                                                          standard_gpu.bounds_max(), float(w) / float(h));
+    frame.fur_length = layout.fur_length;
+    frame.tiling = layout.tiling;
+    frame.shells = 16;
+
+    struct Tessellation {
+        uint32_t segments = 0;
+        uint32_t sides = 0;
+        std::unique_ptr<engine::MeshGpu> mesh;
+        std::array<std::vector<double>, 3> shells_ms; // floor, fill, prt
+        std::vector<double> frame_ms;                 // prt: skin + shells
+        std::vector<std::byte> image;                 // prt
+    };
+    std::vector<Tessellation> runs;
+    for (const auto& [segments, sides] : std::vector<std::pair<uint32_t, uint32_t>>{
+             {192, 96}, {96, 48}, {80, 40}, {64, 32}, {48, 24}, {40, 20}, {32, 16}, {24, 12}}) {
+        Tessellation t;
+        t.segments = segments;
+        t.sides = sides;
+        t.mesh = std::make_unique<engine::MeshGpu>(ctx, engine::make_torus(major, minor, segments, sides));
+        runs.push_back(std::move(t));
+    }
+    constexpr std::array<engine::ShellShading, 3> shadings = {
+        engine::ShellShading::floor, engine::ShellShading::fill, engine::ShellShading::prt};
+    gpu::GpuTimer skin_timer(ctx);
+    gpu::GpuTimer shells_timer(ctx);
+    const engine::PassTimers timers{&skin_timer, &shells_timer};
+    for (Tessellation& t : runs) {
+        for (const engine::ShellShading shading : shadings) {
+            engine::Frame f = frame;
+            f.shading = shading;
+            engine::render_offscreen(ctx, renderer, target, *t.mesh, fur, f, background, timers);
+        }
+        t.image = engine::render_to_image(ctx, renderer, target, *t.mesh, fur, frame, background);
+    }
+    for (uint32_t round = 0; round < options.rounds; ++round) {
+        for (Tessellation& t : runs) {
+            for (size_t i = 0; i < shadings.size(); ++i) {
+                engine::Frame f = frame;
+                f.shading = shadings[i];
+                engine::render_offscreen(ctx, renderer, target, *t.mesh, fur, f, background, timers);
+                t.shells_ms[i].push_back(shells_timer.last_ms());
+                if (shadings[i] == engine::ShellShading::prt) {
+                    t.frame_ms.push_back(skin_timer.last_ms() + shells_timer.last_ms());
+                }
+            }
+        }
+        std::cerr << "render-tessellation: round " << round + 1 << " of " << options.rounds << " done\n";
+    }
+
+    const Tessellation& finest = runs[0];
+    const Tessellation& standard_run = runs[1];
+    const double standard_floor = median(standard_run.shells_ms[0]);
+    const double standard_prt = median(standard_run.shells_ms[2]);
+    engine::ReferenceImage limit = image_as_truth(finest.image, w, h);
+    engine::ReferenceImage today = image_as_truth(standard_run.image, w, h);
+    const auto chord_px = [&](float radius, uint32_t n) {
+        const float sagitta = radius * (1.0f - std::cos(std::numbers::pi_v<float> / float(n)));
+        return engine::projected_fur_pixels(frame.view_projection, frame.model, standard_gpu.bounds_min(),
+                                            standard_gpu.bounds_max(), sagitta, {w, h});
+    };
+    std::vector<TradeoffPoint> points;
+    std::ostringstream table;
+    table
+        << "| tessellation | triangles a shell | chord error px (major, tube) | floor shells ms | fill "
+           "shells ms "
+           "| PRT shells ms | PRT skin + shells ms | PRT shells / default floor | PRT shells / default PRT | "
+           "RMS vs finest (1/255) | RMS 4x4 box vs finest | RMS vs default (1/255) | max vs default (1/255) "
+           "|\n"
+           "|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+    for (const Tessellation& t : runs) {
+        cover_either(limit, finest.image, t.image, background);
+        cover_either(today, standard_run.image, t.image, background);
+        const engine::ImageComparison vs_limit = engine::compare_with_reference(t.image, limit);
+        const engine::ImageComparison vs_today = engine::compare_with_reference(t.image, today);
+        const double prt = median(t.shells_ms[2]);
+        const double rms = rms_from_psnr(vs_limit.psnr_srgb8_covered);
+        const std::string name = std::to_string(t.segments) + "x" + std::to_string(t.sides);
+        table << "| " << name << (&t == &standard_run ? " (default)" : "") << " | "
+              << 2 * t.segments * t.sides << " | "
+              << fixed(chord_px(major + minor + frame.fur_length, t.segments), 2) << ", "
+              << fixed(chord_px(minor + frame.fur_length, t.sides), 2) << " | "
+              << fixed(median(t.shells_ms[0]), 1) << " | " << fixed(median(t.shells_ms[1]), 1) << " | "
+              << fixed(prt, 1) << " | " << fixed(median(t.frame_ms), 1) << " | "
+              << fixed(prt / standard_floor, 2) << "x | " << fixed(prt / standard_prt, 2) << "x | "
+              << (&t == &finest ? "-" : fixed(rms, 2)) << " | "
+              << (&t == &finest ? "-" : fixed(rms_from_psnr(box_psnr(t.image, limit, 4)), 2)) << " | "
+              << (&t == &standard_run ? "-" : fixed(rms_from_psnr(vs_today.psnr_srgb8_covered), 2)) << " | "
+              << (&t == &standard_run ? "-" : fixed(vs_today.max_abs_srgb8, 0)) << " |\n";
+        if (&t != &finest) {
+            points.push_back({"torus",
+                              name,
+                              prt / standard_prt,
+                              rms,
+                              &t == &standard_run,
+                              false,
+                              {{"segments", std::to_string(t.segments)},
+                               {"sides", std::to_string(t.sides)},
+                               {"floor_shells_ms", fixed(median(t.shells_ms[0]), 2)},
+                               {"prt_shells_ms", fixed(prt, 2)}}});
+        }
+    }
+    mark_pareto(points);
+    if (!options.csv_dir.empty()) {
+        std::filesystem::create_directories(options.csv_dir);
+        write_tradeoff_csv(options.csv_dir / "render-tessellation.csv", points, "time_over_default",
+                           "rms_srgb8_vs_finest");
+    }
+    std::ostringstream md;
+    md << "Device: " << ctx.device_name() << ". Scene: the paper's torus (R = " << major << ", r = " << minor
+       << "), default fur, 16 shells, `pelt render`'s default camera and lighting, " << w << "x" << h
+       << ", at each tessellation (segments x sides). GPU timestamps, median of " << options.rounds
+       << " interleaved rounds; PRT is the default shading. Error of the PRT image, 8-bit sRGB, over the "
+          "pixels "
+          "where either image is not the background, against the finest tessellation's and against the "
+          "default's.\n\n"
        << table.str();
     return md.str();
 }
@@ -534,6 +687,9 @@ std::string run_render_error_case(const std::string& name, const RenderErrorOpti
     // render-lod compares with the full shell count, not the reference.
     if (name == "render-lod") {
         return run_lod(*ctx, renderer, target, fur5, base, scene.background, options);
+    }
+    if (name == "render-tessellation") {
+        return run_tessellation(*ctx, renderer, target, fur5, base, scene.background, options);
     }
 
     const engine::ReferenceOptions reference_options = [&] {

@@ -26,6 +26,10 @@ PELT_CONST int SHELL_SPEC_FIN = 8;
 // constant_id 9: 1 when the shells and fins add the fibres' highlight (shaders/common/highlight.h; 0: none,
 // no fetch of the hair direction, no math)
 PELT_CONST int SHELL_SPEC_HIGHLIGHT = 9;
+// constant_id 10: 1 when every shell's slab lies inside one fur level (shell_slabs_in_one_level: n a
+// multiple of Z), so the shader has no code for a slab over several levels; 0: it sums the levels a slab
+// overlaps (the shell LOD's fewer shells). A branch costs lavapipe both of its sides.
+PELT_CONST int SHELL_SPEC_ONE_LEVEL_SLABS = 10;
 PELT_CONST int SHELL_PASS_SKIN = 0; // the opaque mesh, PRT-shaded with level 0
 PELT_CONST int SHELL_PASS_PRT = 1;  // blended shells, PRT-shaded
 PELT_CONST int SHELL_PASS_FILL = 2; // blended shells, density only: the opacity without the lighting
@@ -181,6 +185,13 @@ PELT_FN float shell_level_overlap(uint k, uint i, uint n, uint levels) {
     const uint top = min((i + 1u) * levels, (k + 1u) * n);
     const uint bottom = max(i * levels, k * n);
     return top > bottom ? float(top - bottom) / (float(n) * float(levels)) : 0.0f;
+}
+
+// Whether every slab of n shells lies inside one of Z levels (shell_first_level == shell_last_level for
+// every i): exactly when Z divides n. For n < Z every slab is longer than a level; otherwise the level
+// boundary 1 / Z falls strictly inside a slab unless n / Z is a whole number.
+PELT_FN bool shell_slabs_in_one_level(uint n, uint levels) {
+    return n % levels == 0u;
 }
 
 // The medium opacity of a shell (SHELL_OPACITY_MEDIUM) whose slab holds the column `column` = sum over the

@@ -38,6 +38,8 @@ layout(constant_id = SHELL_SPEC_TINTED) const int TINTED = 1;
 layout(constant_id = SHELL_SPEC_FIN) const int FIN = 0;
 // The fibres' highlight on the shells and fins (docs/rendering.md "Highlights").
 layout(constant_id = SHELL_SPEC_HIGHLIGHT) const int HIGHLIGHT = 0;
+// Every slab inside one level (shell_slabs_in_one_level): no code for the shell LOD's thicker slabs.
+layout(constant_id = SHELL_SPEC_ONE_LEVEL_SLABS) const int ONE_LEVEL_SLABS = 0;
 
 layout(location = 0) in vec3 in_normal;
 layout(location = 1) in vec4 in_tangent;
@@ -154,7 +156,7 @@ void main() {
             // The shell's curvature along the view in units of the slab's thickness (the groomed fur length
             // over n), for the view path through a curved slab (shell_curved_path_ratio).
             const float curvature = view_curvature * push.fur_length * in_groom.x / float(push.shells);
-            if (k0 == k1) {
+            if (ONE_LEVEL_SLABS != 0 || k0 == k1) {
                 const float column = density_g0.r / float(push.shells);
                 // Bilinear filtering of non-negative texels is non-negative; a negative or NaN column is a
                 // broken texture and draws nothing.

@@ -390,6 +390,29 @@ TEST(ShellOpacityFormula, SlabsTileTheLevels) {
     }
 }
 
+// The renderer's specialised pipeline for slabs inside one level (SHELL_SPEC_ONE_LEVEL_SLABS) is chosen
+// by shell_slabs_in_one_level: it must hold exactly when no slab spans two levels.
+TEST(ShellOpacityFormula, OneLevelSlabsExactlyWhenTheLevelsDivideTheShells) {
+    size_t specialised = 0;
+    for (uint32_t levels = 1; levels <= 32; ++levels) {
+        for (uint32_t n = 1; n <= 96; ++n) {
+            bool every_slab_in_one_level = true;
+            for (uint32_t i = 0; i < n; ++i) {
+                if (shader::shell_first_level(i, n, levels) != shader::shell_last_level(i, n, levels)) {
+                    every_slab_in_one_level = false;
+                    break;
+                }
+                // The specialised shader lights the slab with the shell's level (shell.vert's).
+                EXPECT_EQ(shader::shell_first_level(i, n, levels), shader::shell_level(i, n, levels));
+            }
+            EXPECT_EQ(shader::shell_slabs_in_one_level(n, levels), every_slab_in_one_level)
+                << n << " shells, " << levels << " levels";
+            specialised += every_slab_in_one_level ? 1 : 0;
+        }
+    }
+    EXPECT_GT(specialised, size_t(96)); // at least n = Z, 2 Z, ... for each Z
+}
+
 TEST(CameraEye, PerspectiveAndOrthographic) {
     engine::Camera camera;
     camera.eye = {1.0f, -2.0f, 3.0f};

@@ -194,11 +194,12 @@ private:
         int evaluation;
         int table_from;
         int opacity;
-        bool two_sided;    // the skin's back faces drawn (a double-sided material)
-        int textured;      // SHELL_SPEC_TEXTURED: a draw of the mesh has a base colour texture
-        int tinted;        // SHELL_SPEC_TINTED: the fur has a baked tint
-        bool fin = false;  // SHELL_SPEC_FIN: the fins' pipeline (shaders/render/fin.vert)
-        int highlight = 0; // SHELL_SPEC_HIGHLIGHT: the shells and fins add the fibres' highlight
+        bool two_sided;          // the skin's back faces drawn (a double-sided material)
+        int textured;            // SHELL_SPEC_TEXTURED: a draw of the mesh has a base colour texture
+        int tinted;              // SHELL_SPEC_TINTED: the fur has a baked tint
+        bool fin = false;        // SHELL_SPEC_FIN: the fins' pipeline (shaders/render/fin.vert)
+        int highlight = 0;       // SHELL_SPEC_HIGHLIGHT: the shells and fins add the fibres' highlight
+        int one_level_slabs = 0; // SHELL_SPEC_ONE_LEVEL_SLABS: every shell's slab inside one level
         auto operator<=>(const PipelineKey&) const = default;
     };
     VkPipeline pipeline(const PipelineKey& key);
