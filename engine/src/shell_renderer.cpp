@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <numbers>
 #include <string>
 #include <vector>
 
@@ -257,7 +258,8 @@ static_assert(highlight_max_lights == size_t(shader::HIGHLIGHT_MAX_LIGHTS));
 
 // Whether the frame's shells and fins add the highlight: on, with lights, and lit by PRT.
 bool highlight_on(const Frame& frame) {
-    return frame.highlight.strength > 0.0f && !frame.highlight.lights.empty() &&
+    return frame.highlight.strength > 0.0f &&
+           (!frame.highlight.lights.empty() || frame.highlight.environment) &&
            frame.shading == ShellShading::prt;
 }
 
@@ -306,6 +308,45 @@ shader::ShellPush shell_push(const MeshGpu& mesh, const FurAsset& fur, const Fra
 }
 
 } // namespace
+
+std::array<float, 8> highlight_kernel(float cos_view, float exponent) {
+    if (!(cos_view >= -1.0f && cos_view <= 1.0f)) {
+        throw Error("highlight_kernel: cos_view must be in [-1, 1], got " + std::to_string(cos_view));
+    }
+    if (!std::isfinite(exponent) || !(exponent > 0.0f)) {
+        throw Error("highlight_kernel: exponent must be finite and > 0, got " + std::to_string(exponent));
+    }
+    // The lobe is about pi / sqrt(p) wide in theta: 64 steps across it, at least 8192 over [0, pi].
+    const double pi = std::numbers::pi;
+    const size_t steps = std::max<size_t>(8192, size_t(std::ceil(64.0 * std::sqrt(double(exponent)))));
+    const double c = cos_view;
+    const double s = std::sqrt(std::max(1.0 - c * c, 0.0));
+    const double dtheta = pi / double(steps);
+    std::array<double, 8> sum{};
+    for (size_t i = 0; i < steps; ++i) {
+        const double theta = (double(i) + 0.5) * dtheta;
+        const double x = std::cos(theta);
+        const double lobe = std::sqrt(std::max(1.0 - x * x, 0.0)) * s - x * c;
+        if (!(lobe > 0.0)) {
+            continue;
+        }
+        const double w = std::pow(lobe, double(exponent)) * std::sin(theta) * dtheta;
+        double p0 = 1.0; // P_{l-1}, Bonnet's recursion
+        double p1 = x;   // P_l
+        sum[0] += w;
+        for (int l = 1; l < 8; ++l) {
+            sum[size_t(l)] += w * p1;
+            const double p2 = (double(2 * l + 1) * x * p1 - double(l) * p0) / double(l + 1);
+            p0 = p1;
+            p1 = p2;
+        }
+    }
+    std::array<float, 8> k{};
+    for (size_t l = 0; l < 8; ++l) {
+        k[l] = float(2.0 * pi * sum[l]);
+    }
+    return k;
+}
 
 VkPipeline ShellRenderer::pipeline(const PipelineKey& key) {
     const auto found = pipelines_.find(key);
@@ -474,7 +515,7 @@ void ShellRenderer::record(VkCommandBuffer cmd, const DrawTarget& target, const 
                         : frame.opacity == ShellOpacity::medium_flat ? shader::SHELL_OPACITY_MEDIUM_FLAT
                                                                      : shader::SHELL_OPACITY_COVERAGE;
     check_highlight(frame.highlight);
-    const int highlight = highlight_on(frame) ? 1 : 0;
+    const int highlight = !highlight_on(frame) ? 0 : frame.highlight.environment ? 2 : 1;
     PipelineKey shell_key{shell_pass, axes,     bands,  evaluation, table_from, opacity,
                           false,      textured, tinted, false,      highlight};
     shell_key.one_level_slabs =
@@ -567,6 +608,30 @@ void ShellRenderer::record_uniforms(VkCommandBuffer cmd, const Frame& frame, con
         for (size_t i = 0; i < h.lights.size(); ++i) {
             uniforms.highlight_direction[i] = glm::vec4(glm::normalize(h.lights[i].direction), 0.0f);
             uniforms.highlight_radiance[i] = glm::vec4(h.lights[i].radiance, 0.0f);
+        }
+        if (h.environment) {
+            ShLighting rest = frame.lighting;
+            for (const DirectionalSource& light : h.lights) {
+                const ShLighting delta = directional_light(light.direction, light.radiance, rest.bands);
+                for (size_t i = 0; i < rest.coefficients.size(); ++i) {
+                    rest.coefficients[i] -= delta.coefficients[i];
+                }
+            }
+            for (size_t i = 0; i < rest.coefficients.size(); ++i) {
+                uniforms.highlight_environment[i] = glm::vec4(rest.coefficients[i], 0.0f);
+            }
+            if (kernel_exponent_ != h.exponent) {
+                for (int j = 0; j <= shader::HIGHLIGHT_KERNEL_STEPS; ++j) {
+                    kernel_[size_t(j)] =
+                        highlight_kernel(float(j) / float(shader::HIGHLIGHT_KERNEL_STEPS), h.exponent);
+                }
+                kernel_exponent_ = h.exponent;
+            }
+            for (int j = 0; j <= shader::HIGHLIGHT_KERNEL_STEPS; ++j) {
+                for (int l = 0; l < 8; ++l) {
+                    uniforms.highlight_kernel[2 * j + l / 4][l % 4] = kernel_[size_t(j)][size_t(l)];
+                }
+            }
         }
     }
     const std::array<float, fur_max_bands> scales = fur.coefficient_scales();

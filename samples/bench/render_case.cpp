@@ -54,6 +54,7 @@ struct Variant {
     // The fibres' highlight's strength (docs/rendering.md "Highlights"; 0: off) and exponent.
     float highlight = 0.0f;
     float highlight_exponent = engine::Highlight{}.exponent;
+    bool highlight_environment = engine::Highlight{}.environment;
     engine::ShellOpacity opacity = engine::ShellOpacity::medium; // set from engine::Frame by make_variant
 };
 
@@ -145,6 +146,10 @@ std::vector<Variant> shading_variants(uint32_t shells, uint32_t bands) {
     highlighted.highlight = 1.0f;
     highlighted.highlight_exponent = 16.0f;
     variants.push_back(highlighted);
+    Variant lights_only = highlighted;
+    lights_only.name += ", its lights only (no environment)";
+    lights_only.highlight_environment = false;
+    variants.push_back(lights_only);
     fins.name += " with fins";
     fins.fins = true;
     variants.push_back(fins);
@@ -176,6 +181,7 @@ engine::Frame frame_of(const engine::Frame& base, const Variant& v) {
     frame.opacity = v.opacity;
     frame.highlight.strength = v.highlight;
     frame.highlight.exponent = v.highlight_exponent;
+    frame.highlight.environment = v.highlight_environment;
     return frame;
 }
 

@@ -89,6 +89,7 @@ struct RenderCommand {
     bool fins = engine::Frame{}.fins;
     float highlight = engine::Highlight{}.strength; // 0: off
     float highlight_exponent = engine::Highlight{}.exponent;
+    bool highlight_environment = engine::Highlight{}.environment;
     uint32_t frames = 5;
     std::string output;
     std::string device;
@@ -173,6 +174,12 @@ void add_output_options(samples::CommandLine& line, RenderCommand& c) {
     });
     line.option("--highlight", [&c](const std::string& text) {
         c.highlight = samples::parse_length(text, false, "--highlight", "a finite strength >= 0 (0: off)");
+    });
+    line.option("--highlight-environment", [&c](const std::string& text) {
+        if (text != "on" && text != "off") {
+            throw UsageError("render: --highlight-environment expects on or off, got '" + text + "'");
+        }
+        c.highlight_environment = text == "on";
     });
     line.option("--highlight-exponent", [&c](const std::string& text) {
         c.highlight_exponent =
@@ -600,6 +607,7 @@ void print_render_timings(const gpu::Context& ctx, const RenderCommand& c, const
     j["highlight"] = frame.highlight.strength;
     j["highlight_exponent"] = frame.highlight.exponent;
     j["highlight_lights"] = frame.highlight.lights.size();
+    j["highlight_environment"] = frame.highlight.strength > 0.0f && frame.highlight.environment;
     j["storage"] = enum_to_name(engine::precision_names, c.storage.precision);
     j["axes"] = enum_to_name(engine::axis_encoding_names, c.storage.axes);
     if (!fur_cache.empty()) {
@@ -648,6 +656,7 @@ int render_prt(const gpu::Context& ctx, const RenderCommand& c, const Scene& s, 
     frame.lighting = render_lighting(ctx, c, s, fur.bands());
     frame.highlight.strength = c.highlight;
     frame.highlight.exponent = c.highlight_exponent;
+    frame.highlight.environment = c.highlight_environment;
     if (c.highlight > 0.0f) {
         // The sources the reference integrates; a map projected on the device as the SH lighting is.
         frame.highlight.lights =

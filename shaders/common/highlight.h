@@ -22,6 +22,14 @@
 // The most directional lights the shell renderer's highlight takes (ShellFrame::highlight_*).
 PELT_CONST int HIGHLIGHT_MAX_LIGHTS = 4;
 
+// The environment's highlight. S(t, w, v) depends on the light's direction w only through x = t . w: it is
+// zonal about the fibre, so by the Funk-Hecke theorem, for incident radiance of SH coefficients L_lm,
+//   integral L(w) S(t, w, v) dw = sum_l k_l(t . v) sum_m L_lm Y_lm(t),
+//   k_l(c) = 2 pi integral_{-1}^{1} S_c(x) P_l(x) dx,   S_c(x) = max(sqrt(1 - x^2) sqrt(1 - c^2) - x c, 0)^p,
+// and k_l(-c) = (-1)^l k_l(c) (x -> -x). The renderer tabulates k_l at c = j / HIGHLIGHT_KERNEL_STEPS,
+// j = 0 .. HIGHLIGHT_KERNEL_STEPS (engine::highlight_kernel), and interpolates linearly in |c|.
+PELT_CONST int HIGHLIGHT_KERNEL_STEPS = 32;
+
 // The hair direction stored per voxel as its (x, y) (docs/bake.md "Hair direction"), back to a unit vector
 // in the fur's tangent frame: z = sqrt(1 - x^2 - y^2). A filtered texel's (x, y) is a blend of unit
 // vectors' (a shorter vector, or one a rounding step past the unit circle): z from it still gives a unit

@@ -23,8 +23,9 @@ PELT_CONST int SHELL_SPEC_TINTED = 7;
 // constant_id 8: 1 for the fins' pipeline (shaders/render/fin.vert; the fragments' level and opacity are
 // the fin's, shaders/common/fin_interface.h), 0 for the skin's and the shells'
 PELT_CONST int SHELL_SPEC_FIN = 8;
-// constant_id 9: 1 when the shells and fins add the fibres' highlight (shaders/common/highlight.h; 0: none,
-// no fetch of the hair direction, no math)
+// constant_id 9: 1 when the shells and fins add the fibres' highlight from the lights
+// (shaders/common/highlight.h; 0: none, no fetch of the hair direction, no math), 2 from the lights and
+// the rest of the lighting (engine::Highlight::environment)
 PELT_CONST int SHELL_SPEC_HIGHLIGHT = 9;
 // constant_id 10: 1 when every shell's slab lies inside one fur level (shell_slabs_in_one_level: n a
 // multiple of Z), so the shader has no code for a slab over several levels; 0: it sums the levels a slab
@@ -130,6 +131,11 @@ struct ShellFrame {
     vec4 highlight;
     vec4 highlight_direction[HIGHLIGHT_MAX_LIGHTS];
     vec4 highlight_radiance[HIGHLIGHT_MAX_LIGHTS];
+    // With the environment's highlight (SHELL_SPEC_HIGHLIGHT 2): the RGB SH of the lighting less the
+    // highlight's lights (engine::Highlight::environment), and k_l(c) of highlight.h at c = j / STEPS:
+    // bands 0 .. 3 in highlight_kernel[2 j], 4 .. 7 in highlight_kernel[2 j + 1].
+    vec4 highlight_environment[SH_MAX_COEFFS];
+    vec4 highlight_kernel[2 * (HIGHLIGHT_KERNEL_STEPS + 1)];
 };
 
 // Push constants (both stages).
@@ -284,11 +290,13 @@ PELT_FN vec2 shell_local_anisotropy(vec3 dp_dx, vec3 dp_dy, vec2 duv_dx, vec2 du
 static_assert(sizeof(ShellSurface) == 48 && offsetof(ShellSurface, color) == 16 &&
               offsetof(ShellSurface, groom) == 32);
 static_assert(SH_MAX_BANDS % 4 == 0);
-static_assert(sizeof(ShellFrame) == 1440 && offsetof(ShellFrame, lighting) == 208 &&
+static_assert(sizeof(ShellFrame) == 3520 && offsetof(ShellFrame, lighting) == 208 &&
               offsetof(ShellFrame, eye) == 1232 && offsetof(ShellFrame, storage_scale) == 1248 &&
               offsetof(ShellFrame, eye_object) == 1280 && offsetof(ShellFrame, highlight) == 1296 &&
               offsetof(ShellFrame, highlight_direction) == 1312 &&
-              offsetof(ShellFrame, highlight_radiance) == 1376);
+              offsetof(ShellFrame, highlight_radiance) == 1376 &&
+              offsetof(ShellFrame, highlight_environment) == 1440 &&
+              offsetof(ShellFrame, highlight_kernel) == 2464);
 static_assert(sizeof(ShellPush) == 64 && offsetof(ShellPush, tiling) == 16 &&
               offsetof(ShellPush, anisotropy) == 24 && offsetof(ShellPush, optical_height) == 32 &&
               offsetof(ShellPush, alpha_cutoff) == 36 && offsetof(ShellPush, surface) == 40 &&

@@ -69,6 +69,17 @@ float storage_scale(int l) {
     return frame.storage_scale[l / 4][l % 4];
 }
 
+// k_l(c) of the environment's highlight (shaders/common/highlight.h), from the frame's table: linear in
+// |c| between its samples, (-1)^l for c < 0.
+float highlight_kernel(int l, float c) {
+    const float f = min(abs(c), 1.0) * float(HIGHLIGHT_KERNEL_STEPS);
+    const int j = min(int(f), HIGHLIGHT_KERNEL_STEPS - 1);
+    const float k0 = frame.highlight_kernel[2 * j + l / 4][l % 4];
+    const float k1 = frame.highlight_kernel[2 * j + 2 + l / 4][l % 4];
+    const float k = mix(k0, k1, f - float(j));
+    return c < 0.0 && (l & 1) != 0 ? -k : k;
+}
+
 // Band l of the lighting along the world-space direction `axis` (any length > 0), from the band table.
 vec3 band_lookup(int l, vec3 axis) {
     const vec2 uv = band_table_uv(oct_encode(axis), float(SHELL_TABLE_SIZE));
@@ -301,6 +312,28 @@ void main() {
                     reflected += frame.highlight_radiance[i].rgb * (lobe * shadow);
                 }
             }
+        }
+        if (HIGHLIGHT == 2) {
+            // The rest of the lighting through its SH (highlight.h): strength / pi * T(w) * sum_l k_l(t . v)
+            // (band l of it along t), T taken towards the point of the fibre's mirror cone nearest the
+            // normal, where the sky is most open (for a fibre along the normal, any point of the cone).
+            const vec3 t_local = fibre * tbn;
+            const float c = dot(fibre, view);
+            const vec3 up = vec3(0.0, 0.0, 1.0) - t_local.z * t_local;
+            const vec3 side = abs(t_local.x) < 0.5 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0);
+            const vec3 across = dot(up, up) > 1e-12 ? up : side - dot(side, t_local) * t_local;
+            const vec3 toward = -c * t_local + sqrt(max(1.0 - c * c, 0.0)) * normalize(across);
+            vec3 environment[SH_MAX_COEFFS];
+            [[unroll]] for (int j = 0; j < SH_MAX_COEFFS; ++j) {
+                environment[j] = frame.highlight_environment[j].rgb;
+            }
+            vec3 sum = vec3(0.0);
+            [[unroll]] for (int l = 0; l < SH_MAX_BANDS; ++l) {
+                if (l < BANDS) {
+                    sum += highlight_kernel(l, c) * sh_band_dot(l, fibre, environment);
+                }
+            }
+            reflected += max(sum, vec3(0.0)) * (transfer_toward(lobes, g0, toward, BANDS) / PELT_PI);
         }
         radiance += frame.highlight.x * reflected;
     }

@@ -536,9 +536,10 @@ TEST_F(RenderOptions, FinsAndFlatSlabs) {
     EXPECT_EQ(j.value("opacity", ""), "medium-flat") << j.dump();
 }
 
-// --highlight, --highlight-exponent (docs/rendering.md "Highlights"): off by default (the same image as at
-// strength 0), on it adds light and never takes any (the highlight is added to the fibres' radiance); its
-// lights are the sun and the sky's dominant light; --timings reports the parameters.
+// --highlight, --highlight-exponent, --highlight-environment (docs/rendering.md "Highlights"): off by default
+// (the same image as at strength 0), on it adds light and never takes any (the highlight is added to the
+// fibres' radiance); its lights are the sun and the sky's dominant light, and the rest of the sky adds its
+// own unless turned off; --timings reports the parameters.
 TEST_F(RenderOptions, Highlight) {
     const Image8 standard = rendered({}, "default.png");
     const Image8 zero = rendered({"--highlight", "0"}, "zero.png");
@@ -560,6 +561,18 @@ TEST_F(RenderOptions, Highlight) {
     EXPECT_EQ(j.value("highlight", 0.0), 3.0) << j.dump();
     EXPECT_EQ(j.value("highlight_exponent", 0.0), 8.0) << j.dump();
     EXPECT_EQ(j.value("highlight_lights", 0), 2) << j.dump(); // the sun and the sky's dominant light
+    EXPECT_TRUE(j.value("highlight_environment", false)) << j.dump();
+    // --highlight-environment off: the lights alone, which is less light (the rest of the sky reflects
+    // nothing) and another image.
+    const Image8 lights_only = rendered(
+        {"--highlight", "3", "--highlight-exponent", "8", "--highlight-environment", "off"}, "off.png");
+    ASSERT_FALSE(HasFailure());
+    EXPECT_GT(difference(lit, lights_only, 0).over, 0u);
+    for (size_t i = 0; i < lit.pixels.size(); i += channels) {
+        for (size_t c = 0; c < 3; ++c) {
+            ASSERT_GE(int(lit.pixels[i + c]), int(lights_only.pixels[i + c])) << "byte " << i + c;
+        }
+    }
 }
 
 // --storage, --axes ---------------------------------------------------------------------------------------
@@ -729,6 +742,10 @@ std::vector<BadCase> bad_cases() {
         {"FinsBogus", {"--fins", "yes"}, exit_usage, {"--fins", "'yes'"}},
         {"HighlightNegative", {"--highlight", "-1"}, exit_usage, {"--highlight", "'-1'"}},
         {"HighlightExponentZero", {"--highlight-exponent", "0"}, exit_usage, {"--highlight-exponent", "'0'"}},
+        {"HighlightEnvironmentNotOnOff",
+         {"--highlight-environment", "yes"},
+         exit_usage,
+         {"--highlight-environment", "'yes'"}},
         {"HighlightOfTooManyLights",
          {"--highlight", "1", "--light", "0,0,1,1,1,1", "--light", "0,1,1,1,1,1", "--light", "1,0,1,1,1,1",
           "--light", "1,1,1,1,1,1"},

@@ -4,6 +4,7 @@
 // coverage (the fill shading's image of the same shells); no highlight on the skin, none outside the
 // mirror cone, none at strength 0; and the parameters the renderer refuses.
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -79,6 +80,7 @@ struct Scene {
         frame.tiling = glm::vec2(2.0f);
         frame.fins = false;
         frame.highlight.exponent = 6.0f;
+        frame.highlight.environment = false; // the lights alone, unless a test turns it on
         const glm::mat4 vp = glm::orthoRH_ZO(-0.7f, 0.7f, -0.7f, 0.7f, 0.1f, 10.0f) *
                              glm::lookAt(4.0f * towards, glm::vec3(0.0f), glm::vec3(0.0f, 1.0f, 0.0f));
         frame.view_projection = glm::scale(glm::mat4(1.0f), glm::vec3(1, -1, 1)) * vp;
@@ -158,6 +160,96 @@ TEST_F(HighlightTest, MatchesItsCpuTwinTimesTheShellsCoverage) {
         std::printf("[ measured ] highlight %.4f %.4f %.4f: worst relative difference %.2e\n", h.r, h.g, h.b,
                     worst);
     }
+}
+
+// The environment's highlight (Highlight::environment) with no lights: the whole lighting through the
+// lobe's zonal kernel, strength / pi T(w) max(sum_l k_l(t . v) band_l(t), 0), k_l interpolated from the
+// renderer's table as the shader does, T towards the mirror cone's point nearest the normal.
+glm::vec3 expected_environment_highlight(const engine::FurAsset& fur, const bake::BakeResult& bake,
+                                         const Scene& s, float strength) {
+    const engine::FurTextures textures = engine::encode_fur_textures(bake, fur.storage());
+    const std::vector<float> lobes = engine::decode_lobes(textures);
+    const std::vector<float> direction = engine::decode_direction(textures);
+    glm::vec4 shader_lobes[shader::SHADING_MAX_LOBES] = {};
+    for (uint32_t l = 1; l < kBands; ++l) {
+        shader_lobes[l - 1] = glm::vec4(lobes[1 + 4 * (l - 1)], lobes[2 + 4 * (l - 1)],
+                                        lobes[3 + 4 * (l - 1)], lobes[4 + 4 * (l - 1)]);
+    }
+    const glm::mat3 tbn = s.tbn();
+    const glm::vec3 t_local = shader::hair_direction(glm::vec2(direction[0], direction[1]));
+    const glm::vec3 fibre = glm::normalize(tbn * t_local);
+    const float c = glm::dot(fibre, s.towards);
+    const float f = std::min(std::abs(c), 1.0f) * float(shader::HIGHLIGHT_KERNEL_STEPS);
+    const int j = std::min(int(f), shader::HIGHLIGHT_KERNEL_STEPS - 1);
+    const std::array<float, 8> k0 =
+        engine::highlight_kernel(float(j) / shader::HIGHLIGHT_KERNEL_STEPS, s.frame.highlight.exponent);
+    const std::array<float, 8> k1 =
+        engine::highlight_kernel(float(j + 1) / shader::HIGHLIGHT_KERNEL_STEPS, s.frame.highlight.exponent);
+    glm::vec3 lighting[shader::SH_MAX_COEFFS] = {};
+    for (size_t i = 0; i < s.frame.lighting.coefficients.size(); ++i) {
+        lighting[i] = s.frame.lighting.coefficients[i];
+    }
+    glm::vec3 sum(0.0f);
+    for (int l = 0; l < int(kBands); ++l) {
+        const float k =
+            glm::mix(k0[size_t(l)], k1[size_t(l)], f - float(j)) * (c < 0.0f && l % 2 == 1 ? -1.0f : 1.0f);
+        sum += k * shader::sh_band_dot(l, fibre, lighting);
+    }
+    const glm::vec3 up = glm::vec3(0.0f, 0.0f, 1.0f) - t_local.z * t_local;
+    const glm::vec3 toward = -c * t_local + std::sqrt(std::max(1.0f - c * c, 0.0f)) * glm::normalize(up);
+    const float shadow = shader::transfer_toward(shader_lobes, lobes[0], toward, int(kBands));
+    return strength * glm::max(sum, glm::vec3(0.0f)) * (shadow / shader::PELT_PI);
+}
+
+TEST_F(HighlightTest, EnvironmentMatchesItsCpuTwinTimesTheShellsCoverage) {
+    const bake::BakeResult bake = leaning_bake();
+    const engine::FurAsset fur(ctx(), bake);
+    Scene s;
+    const engine::MeshGpu mesh(ctx(), s.mesh);
+    engine::ShellRenderer renderer(ctx(), VK_FORMAT_R16G16B16A16_SFLOAT, VK_FORMAT_D32_SFLOAT);
+    engine::OffscreenTarget target(ctx(), kSize, kSize, VK_FORMAT_R16G16B16A16_SFLOAT);
+    engine::Frame fill = s.frame;
+    fill.shading = engine::ShellShading::fill;
+    const std::vector<std::byte> coverage = engine::render_to_image(ctx(), renderer, target, mesh, fur, fill);
+    constexpr float kStrength = 1.5f;
+    s.frame.highlight.strength = kStrength;
+    s.frame.highlight.environment = true; // no lights: all of the lighting through its SH
+    const std::vector<std::byte> image = engine::render_to_image(ctx(), renderer, target, mesh, fur, s.frame);
+    const glm::vec3 h = expected_environment_highlight(fur, bake, s, kStrength);
+    ASSERT_GT(h.g, 0.01f) << "the sky must give a measurable highlight";
+    float worst = 0.0f;
+    for (size_t i = 0; i < size_t(kSize) * kSize; ++i) {
+        const float c = texel(coverage, i).r;
+        ASSERT_GT(c, 0.2f) << "every pixel sees the fur";
+        const glm::vec4 got = texel(image, i);
+        for (int k = 0; k < 3; ++k) {
+            worst = std::max(worst, std::abs(got[k] - h[k] * c) / (h[k] * c));
+        }
+    }
+    EXPECT_LE(worst, 2e-3f);
+    std::printf("[ measured ] environment highlight %.4f %.4f %.4f: worst relative difference %.2e\n", h.r,
+                h.g, h.b, worst);
+    // A light that is the whole lighting leaves no rest: the environment adds nothing to the light's own.
+    Scene lone;
+    const engine::DirectionalSource light{glm::normalize(glm::vec3(-0.5f, 0.6f, 0.6f)), glm::vec3(0.7f)};
+    lone.frame.lighting = engine::directional_light(light.direction, light.radiance, kBands);
+    lone.frame.highlight.strength = kStrength;
+    lone.frame.highlight.lights = {light};
+    const std::vector<std::byte> lights_only =
+        engine::render_to_image(ctx(), renderer, target, mesh, fur, lone.frame);
+    lone.frame.highlight.environment = true;
+    const std::vector<std::byte> with_rest =
+        engine::render_to_image(ctx(), renderer, target, mesh, fur, lone.frame);
+    float largest = 0.0f;
+    float difference = 0.0f;
+    for (size_t i = 0; i < size_t(kSize) * kSize; ++i) {
+        for (int k = 0; k < 3; ++k) {
+            largest = std::max(largest, texel(lights_only, i)[k]);
+            difference = std::max(difference, std::abs(texel(with_rest, i)[k] - texel(lights_only, i)[k]));
+        }
+    }
+    ASSERT_GT(largest, 0.0f);
+    EXPECT_LE(difference, 2e-3f * largest);
 }
 
 TEST_F(HighlightTest, NoneOnTheSkinOutsideTheConeOrAtStrengthZero) {

@@ -8,14 +8,18 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <numbers>
 #include <optional>
 #include <random>
 #include <string>
 
+#include "pelt/core/error.h"
 #include "pelt/engine/lighting.h"
+#include "pelt/engine/shell_renderer.h"
 
 namespace {
 
@@ -531,6 +535,82 @@ TEST(DominantLight, TwoLightsGiveADirectionBetweenNearerTheBrighter) {
             EXPECT_GT(glm::dot(d, d1), glm::dot(d, d2)) << what;
         }
     }
+}
+
+} // namespace
+
+namespace {
+
+// The environment's highlight (shaders/common/highlight.h, engine::highlight_kernel): the integral of an
+// SH radiance against the lobe, by a fine quadrature over the sphere, equals sum_l k_l(t . v) times band l
+// of the radiance along the fibre (Funk-Hecke), for fibres and views at several angles.
+TEST(HighlightKernel, IsTheLobesZonalConvolution) {
+    constexpr int kBands = 5;
+    std::mt19937 rng(11);
+    std::normal_distribution<float> gauss(0.0f, 1.0f);
+    float radiance[kBands * kBands];
+    for (float& c : radiance) {
+        c = gauss(rng);
+    }
+    const auto unit = [&] { return glm::normalize(glm::vec3(gauss(rng), gauss(rng), gauss(rng))); };
+    // Fibonacci directions, each of solid angle 4 pi / N.
+    constexpr size_t kDirections = 400000;
+    const double golden = std::numbers::pi * (3.0 - std::sqrt(5.0));
+    for (const float exponent : {4.0f, 16.0f, 48.0f}) {
+        for (int trial = 0; trial < 3; ++trial) {
+            const glm::vec3 t = unit();
+            const glm::vec3 v = unit();
+            double integral = 0.0;
+            double integral_abs = 0.0; // of |L| S: what the error is relative to
+            float y[ps::SH_MAX_COEFFS];
+            for (size_t i = 0; i < kDirections; ++i) {
+                const double z = 1.0 - (2.0 * double(i) + 1.0) / double(kDirections);
+                const double r = std::sqrt(1.0 - z * z);
+                const glm::vec3 w(float(r * std::cos(golden * double(i))),
+                                  float(r * std::sin(golden * double(i))), float(z));
+                const float s = ps::highlight_lobe(t, w, v, exponent);
+                if (s == 0.0f) {
+                    continue;
+                }
+                ps::sh_eval(w, kBands, y);
+                double l = 0.0;
+                for (int j = 0; j < kBands * kBands; ++j) {
+                    l += double(y[j]) * radiance[j];
+                }
+                integral += l * s;
+                integral_abs += std::abs(l) * s;
+            }
+            integral *= 4.0 * std::numbers::pi / double(kDirections);
+            integral_abs *= 4.0 * std::numbers::pi / double(kDirections);
+            const std::array<float, 8> k = engine::highlight_kernel(glm::dot(t, v), exponent);
+            ps::sh_eval(t, kBands, y);
+            double sum = 0.0;
+            for (int l = 0; l < kBands; ++l) {
+                for (int m = -l; m <= l; ++m) {
+                    sum += double(k[size_t(l)]) * y[l * l + l + m] * radiance[l * l + l + m];
+                }
+            }
+            EXPECT_NEAR(sum, integral, 2e-3 * integral_abs) << "exponent " << exponent << ", trial " << trial;
+        }
+    }
+}
+
+TEST(HighlightKernel, IsOddInTheViewForOddBandsAndRefusesBadInput) {
+    for (const float c : {0.0f, 0.3f, 0.8f, 1.0f}) {
+        const std::array<float, 8> a = engine::highlight_kernel(c, 16.0f);
+        const std::array<float, 8> b = engine::highlight_kernel(-c, 16.0f);
+        for (size_t l = 0; l < 8; ++l) {
+            EXPECT_NEAR(b[l], (l % 2 == 0 ? 1.0f : -1.0f) * a[l], 1e-5f * std::abs(a[0]))
+                << c << ", band " << l;
+        }
+    }
+    // k_0 is the lobe's solid angle: positive, and smaller for a sharper lobe.
+    EXPECT_GT(engine::highlight_kernel(0.5f, 4.0f)[0], engine::highlight_kernel(0.5f, 64.0f)[0]);
+    EXPECT_GT(engine::highlight_kernel(0.5f, 64.0f)[0], 0.0f);
+    EXPECT_THROW(engine::highlight_kernel(1.5f, 16.0f), pelt::Error);
+    EXPECT_THROW(engine::highlight_kernel(std::nanf(""), 16.0f), pelt::Error);
+    EXPECT_THROW(engine::highlight_kernel(0.5f, 0.0f), pelt::Error);
+    EXPECT_THROW(engine::highlight_kernel(0.5f, std::numeric_limits<float>::infinity()), pelt::Error);
 }
 
 } // namespace

@@ -6,6 +6,7 @@
 // the fur's PRT lobes (shaders/render/shell.vert, fin.vert, shell.frag, fin_select.comp). It records into
 // the caller's command buffer and attachments, so a host engine embeds it as one more pass.
 
+#include <array>
 #include <compare>
 #include <cstdint>
 #include <map>
@@ -108,7 +109,20 @@ struct Highlight {
     // most highlight_max_lights: the scene's directional lights, and an environment's
     // dominant_light (lighting.h) to stand for it.
     std::vector<DirectionalSource> lights;
+    // Also reflect the rest of the lighting: Frame::lighting less the SH of `lights` (each a delta of
+    // integral pi E, directional_light), through the lobe's zonal kernel (highlight_kernel; shaders/common/
+    // highlight.h), shadowed by the transfer towards the mirror cone's point nearest the normal. The lights
+    // must be part of Frame::lighting for the rest to be the environment's (a sky, a map less its dominant
+    // light); with it on, `lights` may be empty. On by default: docs/accuracy.md "With the fibres'
+    // highlight" measures it against the reference.
+    bool environment = true;
 };
+
+// k_l(c), l = 0 .. 7, of the environment's highlight (shaders/common/highlight.h) for c = cos_view (the
+// fibre's cosine with the view, -1 .. 1) and the lobe's exponent: 2 pi times the integral over x = cos(theta)
+// of S_c(x) P_l(x), midpoint rule in theta with at least 8192 steps and 64 per lobe width (pi / sqrt(p)).
+// Throws pelt::Error for a cos_view outside [-1, 1] or an exponent not finite and > 0.
+std::array<float, 8> highlight_kernel(float cos_view, float exponent);
 
 // One draw's parameters; the defaults in one place.
 struct Frame {
@@ -225,6 +239,10 @@ private:
     VkFormat depth_format_;
     gpu::PipelineLayout layout_;
     std::map<PipelineKey, gpu::Owned<VkPipeline>> pipelines_;
+    // The environment highlight's kernel table (highlight_kernel at c = j / HIGHLIGHT_KERNEL_STEPS) and the
+    // exponent it was computed for (0: none yet), recomputed only when the exponent changes.
+    float kernel_exponent_ = 0.0f;
+    std::array<std::array<float, 8>, 33> kernel_{};
     gpu::Buffer frame_buffer_; // ShellFrame (uniform)
     // The band table (shaders/common/shell_interface.h), in GENERAL layout from construction on, its
     // compute pipelines by band count, and the lighting it holds (bands 0: never built).
