@@ -617,7 +617,9 @@ void ShellRenderer::record_uniforms(VkCommandBuffer cmd, const Frame& frame, con
                     rest.coefficients[i] -= delta.coefficients[i];
                 }
             }
-            for (size_t i = 0; i < rest.coefficients.size(); ++i) {
+            constexpr size_t kept =
+                size_t(shader::HIGHLIGHT_ENVIRONMENT_BANDS * shader::HIGHLIGHT_ENVIRONMENT_BANDS);
+            for (size_t i = 0; i < std::min(rest.coefficients.size(), kept); ++i) {
                 uniforms.highlight_environment[i] = glm::vec4(rest.coefficients[i], 0.0f);
             }
             if (kernel_exponent_ != h.exponent) {
@@ -628,8 +630,8 @@ void ShellRenderer::record_uniforms(VkCommandBuffer cmd, const Frame& frame, con
                 kernel_exponent_ = h.exponent;
             }
             for (int j = 0; j <= shader::HIGHLIGHT_KERNEL_STEPS; ++j) {
-                for (int l = 0; l < 8; ++l) {
-                    uniforms.highlight_kernel[2 * j + l / 4][l % 4] = kernel_[size_t(j)][size_t(l)];
+                for (int l = 0; l < shader::HIGHLIGHT_ENVIRONMENT_BANDS; ++l) {
+                    uniforms.highlight_kernel[j][l] = kernel_[size_t(j)][size_t(l)];
                 }
             }
         }

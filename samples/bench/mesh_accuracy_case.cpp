@@ -243,9 +243,9 @@ bake::BakeResult bent_bake(const gpu::Context& ctx, const bake::BakeResult& flat
 // One mesh: its reference and (plane, sphere) shell diagnostic, cached; its PRT image; their comparisons
 // as table rows; the images.
 // The fibres' highlight (docs/rendering.md "Highlights"): the reference with it (the CPU's light: the GPU's
-// does not integrate it) against PRT with it (the sun, the sky's dominant light and the rest of the sky
-// through its SH), PRT without it, with its lights only, with the sun alone, and with the sun and the sky
-// all through its SH.
+// does not integrate it) against PRT with it (the sun and the sky's dominant light), PRT without it, with
+// the rest of the sky through its SH too (Highlight::environment), with the sun alone, and with the sun and
+// the sky all through its SH.
 std::string highlight_rows(const gpu::Context& ctx, const MeshAccuracyOptions& options,
                            const std::string& name, const engine::ReferenceScene& scene,
                            const bake::BakeResult& bake, const engine::Frame& frame,
@@ -271,18 +271,18 @@ std::string highlight_rows(const gpu::Context& ctx, const MeshAccuracyOptions& o
         engine::render_to_image(ctx, renderer, target, mesh, fur, highlighted, background);
     std::string rows = table_row(name, "PRT default, " + label, "reference, " + label, with, reference, ms);
     rows += table_row(name, "PRT default (no highlight)", "reference, " + label, prt, reference, 0.0);
-    // The lights alone (Highlight::environment off: the rest of the lighting reflects nothing), then the
-    // sun alone with and without the rest (the sky all through its SH).
-    engine::Frame lights_only = highlighted;
-    lights_only.highlight.environment = false;
-    rows += table_row(
-        name, "PRT default, " + label + ", its lights only (no environment)", "reference, " + label,
-        engine::render_to_image(ctx, renderer, target, mesh, fur, lights_only, background), reference, 0.0);
-    engine::Frame sun_only = lights_only;
+    // With the rest of the lighting too (Highlight::environment), then the sun alone without and with the
+    // rest (the sky all through its SH).
+    engine::Frame with_rest = highlighted;
+    with_rest.highlight.environment = true;
+    rows += table_row(name, "PRT default, " + label + ", with the environment", "reference, " + label,
+                      engine::render_to_image(ctx, renderer, target, mesh, fur, with_rest, background),
+                      reference, 0.0);
+    engine::Frame sun_only = highlighted;
     sun_only.highlight.lights = scene.lighting.lights;
-    rows += table_row(
-        name, "PRT default, " + label + ", the sun alone (no environment)", "reference, " + label,
-        engine::render_to_image(ctx, renderer, target, mesh, fur, sun_only, background), reference, 0.0);
+    rows += table_row(name, "PRT default, " + label + ", the sun alone", "reference, " + label,
+                      engine::render_to_image(ctx, renderer, target, mesh, fur, sun_only, background),
+                      reference, 0.0);
     engine::Frame sky_sh = sun_only;
     sky_sh.highlight.environment = true;
     rows += table_row(

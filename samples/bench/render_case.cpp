@@ -146,10 +146,10 @@ std::vector<Variant> shading_variants(uint32_t shells, uint32_t bands) {
     highlighted.highlight = 1.0f;
     highlighted.highlight_exponent = 16.0f;
     variants.push_back(highlighted);
-    Variant lights_only = highlighted;
-    lights_only.name += ", its lights only (no environment)";
-    lights_only.highlight_environment = false;
-    variants.push_back(lights_only);
+    Variant with_rest = highlighted;
+    with_rest.name += ", with the environment";
+    with_rest.highlight_environment = true;
+    variants.push_back(with_rest);
     fins.name += " with fins";
     fins.fins = true;
     variants.push_back(fins);

@@ -124,7 +124,7 @@ render    draw a mesh with shell fur, PRT-shaded, headless into OUT.png (sRGB, s
                     light reflected along each voxel's hair direction, shadowed by the fur's transfer
   --highlight-exponent P  the highlight lobe's exponent (default 48; larger is sharper)
   --highlight-environment on|off  also reflect the rest of the lighting (the sky or the map less the
-                    lights) through the lobe's zonal kernel (default on; the reference always
+                    lights) through the lobe's zonal kernel (default off; the reference always
                     integrates all the light)
   --frames N        with --timings, the frames timed after the first (default 5)
   --timings         print {"device", "frame_ms", "passes": {"skin": {"gpu_ms", "counts"}, "shells": {...}},

@@ -29,6 +29,10 @@ PELT_CONST int HIGHLIGHT_MAX_LIGHTS = 4;
 // and k_l(-c) = (-1)^l k_l(c) (x -> -x). The renderer tabulates k_l at c = j / HIGHLIGHT_KERNEL_STEPS,
 // j = 0 .. HIGHLIGHT_KERNEL_STEPS (engine::highlight_kernel), and interpolates linearly in |c|.
 PELT_CONST int HIGHLIGHT_KERNEL_STEPS = 32;
+// The bands of the rest of the lighting that the renderer reflects: 0 .. 2. Once the lights are taken out,
+// the rest is smooth; its bands 3 and 4 changed the error against the reference by 0.01 dB or less on the
+// sphere and the torus and cost half of the term on lavapipe (docs/rendering.md "Highlights").
+PELT_CONST int HIGHLIGHT_ENVIRONMENT_BANDS = 3;
 
 // The hair direction stored per voxel as its (x, y) (docs/bake.md "Hair direction"), back to a unit vector
 // in the fur's tangent frame: z = sqrt(1 - x^2 - y^2). A filtered texel's (x, y) is a blend of unit

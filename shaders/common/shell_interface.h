@@ -131,11 +131,11 @@ struct ShellFrame {
     vec4 highlight;
     vec4 highlight_direction[HIGHLIGHT_MAX_LIGHTS];
     vec4 highlight_radiance[HIGHLIGHT_MAX_LIGHTS];
-    // With the environment's highlight (SHELL_SPEC_HIGHLIGHT 2): the RGB SH of the lighting less the
-    // highlight's lights (engine::Highlight::environment), and k_l(c) of highlight.h at c = j / STEPS:
-    // bands 0 .. 3 in highlight_kernel[2 j], 4 .. 7 in highlight_kernel[2 j + 1].
-    vec4 highlight_environment[SH_MAX_COEFFS];
-    vec4 highlight_kernel[2 * (HIGHLIGHT_KERNEL_STEPS + 1)];
+    // With the environment's highlight (SHELL_SPEC_HIGHLIGHT 2): bands 0 .. HIGHLIGHT_ENVIRONMENT_BANDS - 1
+    // of the RGB SH of the lighting less the highlight's lights (engine::Highlight::environment), and
+    // k_l(c) of highlight.h for those bands (xyz) at c = j / HIGHLIGHT_KERNEL_STEPS.
+    vec4 highlight_environment[HIGHLIGHT_ENVIRONMENT_BANDS * HIGHLIGHT_ENVIRONMENT_BANDS];
+    vec4 highlight_kernel[HIGHLIGHT_KERNEL_STEPS + 1];
 };
 
 // Push constants (both stages).
@@ -290,13 +290,15 @@ PELT_FN vec2 shell_local_anisotropy(vec3 dp_dx, vec3 dp_dy, vec2 duv_dx, vec2 du
 static_assert(sizeof(ShellSurface) == 48 && offsetof(ShellSurface, color) == 16 &&
               offsetof(ShellSurface, groom) == 32);
 static_assert(SH_MAX_BANDS % 4 == 0);
-static_assert(sizeof(ShellFrame) == 3520 && offsetof(ShellFrame, lighting) == 208 &&
+static_assert(sizeof(ShellFrame) == 2112 && offsetof(ShellFrame, lighting) == 208 &&
               offsetof(ShellFrame, eye) == 1232 && offsetof(ShellFrame, storage_scale) == 1248 &&
               offsetof(ShellFrame, eye_object) == 1280 && offsetof(ShellFrame, highlight) == 1296 &&
               offsetof(ShellFrame, highlight_direction) == 1312 &&
               offsetof(ShellFrame, highlight_radiance) == 1376 &&
               offsetof(ShellFrame, highlight_environment) == 1440 &&
-              offsetof(ShellFrame, highlight_kernel) == 2464);
+              offsetof(ShellFrame, highlight_kernel) == 1584);
+// shell.frag holds the environment's k_l in a vec3.
+static_assert(HIGHLIGHT_ENVIRONMENT_BANDS == 3);
 static_assert(sizeof(ShellPush) == 64 && offsetof(ShellPush, tiling) == 16 &&
               offsetof(ShellPush, anisotropy) == 24 && offsetof(ShellPush, optical_height) == 32 &&
               offsetof(ShellPush, alpha_cutoff) == 36 && offsetof(ShellPush, surface) == 40 &&

@@ -69,15 +69,13 @@ float storage_scale(int l) {
     return frame.storage_scale[l / 4][l % 4];
 }
 
-// k_l(c) of the environment's highlight (shaders/common/highlight.h), from the frame's table: linear in
-// |c| between its samples, (-1)^l for c < 0.
-float highlight_kernel(int l, float c) {
+// k_l(c), l = 0 .. 2 (HIGHLIGHT_ENVIRONMENT_BANDS), of the environment's highlight (shaders/common/
+// highlight.h), from the frame's table: linear in |c| between its samples, (-1)^l for c < 0.
+vec3 highlight_kernel(float c) {
     const float f = min(abs(c), 1.0) * float(HIGHLIGHT_KERNEL_STEPS);
     const int j = min(int(f), HIGHLIGHT_KERNEL_STEPS - 1);
-    const float k0 = frame.highlight_kernel[2 * j + l / 4][l % 4];
-    const float k1 = frame.highlight_kernel[2 * j + 2 + l / 4][l % 4];
-    const float k = mix(k0, k1, f - float(j));
-    return c < 0.0 && (l & 1) != 0 ? -k : k;
+    const vec3 k = mix(frame.highlight_kernel[j].xyz, frame.highlight_kernel[j + 1].xyz, f - float(j));
+    return c < 0.0 ? vec3(k.x, -k.y, k.z) : k;
 }
 
 // Band l of the lighting along the world-space direction `axis` (any length > 0), from the band table.
@@ -314,23 +312,25 @@ void main() {
             }
         }
         if (HIGHLIGHT == 2) {
-            // The rest of the lighting through its SH (highlight.h): strength / pi * T(w) * sum_l k_l(t . v)
-            // (band l of it along t), T taken towards the point of the fibre's mirror cone nearest the
-            // normal, where the sky is most open (for a fibre along the normal, any point of the cone).
+            // The rest of the lighting through its bands 0 .. 2 (highlight.h): strength / pi * T(w) *
+            // sum_l k_l(t . v) (band l of it along t), T towards the point of the fibre's mirror cone
+            // nearest the normal, where the sky is most open (for a fibre along the normal, any point).
             const vec3 t_local = fibre * tbn;
             const float c = dot(fibre, view);
             const vec3 up = vec3(0.0, 0.0, 1.0) - t_local.z * t_local;
             const vec3 side = abs(t_local.x) < 0.5 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0);
             const vec3 across = dot(up, up) > 1e-12 ? up : side - dot(side, t_local) * t_local;
             const vec3 toward = -c * t_local + sqrt(max(1.0 - c * c, 0.0)) * normalize(across);
+            const int kept = HIGHLIGHT_ENVIRONMENT_BANDS * HIGHLIGHT_ENVIRONMENT_BANDS;
             vec3 environment[SH_MAX_COEFFS];
             [[unroll]] for (int j = 0; j < SH_MAX_COEFFS; ++j) {
-                environment[j] = frame.highlight_environment[j].rgb;
+                environment[j] = j < kept ? frame.highlight_environment[min(j, kept - 1)].rgb : vec3(0.0);
             }
+            const vec3 kernel = highlight_kernel(c);
             vec3 sum = vec3(0.0);
-            [[unroll]] for (int l = 0; l < SH_MAX_BANDS; ++l) {
+            [[unroll]] for (int l = 0; l < HIGHLIGHT_ENVIRONMENT_BANDS; ++l) {
                 if (l < BANDS) {
-                    sum += highlight_kernel(l, c) * sh_band_dot(l, fibre, environment);
+                    sum += kernel[l] * sh_band_dot(l, fibre, environment);
                 }
             }
             reflected += max(sum, vec3(0.0)) * (transfer_toward(lobes, g0, toward, BANDS) / PELT_PI);

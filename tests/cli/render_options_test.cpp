@@ -538,8 +538,8 @@ TEST_F(RenderOptions, FinsAndFlatSlabs) {
 
 // --highlight, --highlight-exponent, --highlight-environment (docs/rendering.md "Highlights"): off by default
 // (the same image as at strength 0), on it adds light and never takes any (the highlight is added to the
-// fibres' radiance); its lights are the sun and the sky's dominant light, and the rest of the sky adds its
-// own unless turned off; --timings reports the parameters.
+// fibres' radiance); its lights are the sun and the sky's dominant light, and with --highlight-environment
+// on the rest of the sky adds its own; --timings reports the parameters.
 TEST_F(RenderOptions, Highlight) {
     const Image8 standard = rendered({}, "default.png");
     const Image8 zero = rendered({"--highlight", "0"}, "zero.png");
@@ -561,16 +561,19 @@ TEST_F(RenderOptions, Highlight) {
     EXPECT_EQ(j.value("highlight", 0.0), 3.0) << j.dump();
     EXPECT_EQ(j.value("highlight_exponent", 0.0), 8.0) << j.dump();
     EXPECT_EQ(j.value("highlight_lights", 0), 2) << j.dump(); // the sun and the sky's dominant light
-    EXPECT_TRUE(j.value("highlight_environment", false)) << j.dump();
-    // --highlight-environment off: the lights alone, which is less light (the rest of the sky reflects
-    // nothing) and another image.
-    const Image8 lights_only = rendered(
+    EXPECT_FALSE(j.value("highlight_environment", true)) << j.dump();
+    // --highlight-environment on: the rest of the sky adds its own highlight, more light and another image
+    // (off is the default's image).
+    const Image8 off = rendered(
         {"--highlight", "3", "--highlight-exponent", "8", "--highlight-environment", "off"}, "off.png");
+    const Image8 with_sky = rendered(
+        {"--highlight", "3", "--highlight-exponent", "8", "--highlight-environment", "on"}, "on.png");
     ASSERT_FALSE(HasFailure());
-    EXPECT_GT(difference(lit, lights_only, 0).over, 0u);
+    EXPECT_EQ(difference(lit, off, 0).over, 0u);
+    EXPECT_GT(difference(lit, with_sky, 0).over, 0u);
     for (size_t i = 0; i < lit.pixels.size(); i += channels) {
         for (size_t c = 0; c < 3; ++c) {
-            ASSERT_GE(int(lit.pixels[i + c]), int(lights_only.pixels[i + c])) << "byte " << i + c;
+            ASSERT_GE(int(with_sky.pixels[i + c]), int(lit.pixels[i + c])) << "byte " << i + c;
         }
     }
 }

@@ -109,13 +109,14 @@ struct Highlight {
     // most highlight_max_lights: the scene's directional lights, and an environment's
     // dominant_light (lighting.h) to stand for it.
     std::vector<DirectionalSource> lights;
-    // Also reflect the rest of the lighting: Frame::lighting less the SH of `lights` (each a delta of
-    // integral pi E, directional_light), through the lobe's zonal kernel (highlight_kernel; shaders/common/
-    // highlight.h), shadowed by the transfer towards the mirror cone's point nearest the normal. The lights
-    // must be part of Frame::lighting for the rest to be the environment's (a sky, a map less its dominant
-    // light); with it on, `lights` may be empty. On by default: docs/accuracy.md "With the fibres'
-    // highlight" measures it against the reference.
-    bool environment = true;
+    // Also reflect the rest of the lighting: bands 0 .. 2 of Frame::lighting less the SH of `lights` (each a
+    // delta of integral pi E, directional_light), through the lobe's zonal kernel (highlight_kernel;
+    // shaders/common/highlight.h), shadowed by the transfer towards the mirror cone's point nearest the
+    // normal. The lights must be part of Frame::lighting for the rest to be the environment's (a sky, a map
+    // less its dominant light); with it on, `lights` may be empty. Off by default: it moved the error
+    // against the reference by under 0.1 dB for +16 % of the shell pass (docs/accuracy.md "With the fibres'
+    // highlight").
+    bool environment = false;
 };
 
 // k_l(c), l = 0 .. 7, of the environment's highlight (shaders/common/highlight.h) for c = cos_view (the
