@@ -114,8 +114,8 @@ struct Highlight {
     // shaders/common/highlight.h), shadowed by the transfer towards the mirror cone's point nearest the
     // normal. The lights must be part of Frame::lighting for the rest to be the environment's (a sky, a map
     // less its dominant light); with it on, `lights` may be empty. Off by default: it moved the error
-    // against the reference by under 0.1 dB for +16 % of the shell pass (docs/accuracy.md "With the fibres'
-    // highlight").
+    // against the reference by under 0.1 dB for +13 % of the highlight's shell pass (docs/accuracy.md
+    // "With the fibres' highlight").
     bool environment = false;
 };
 
