@@ -35,9 +35,10 @@ file(GLOB cli_sources CONFIGURE_DEPENDS cli/*.cpp)
 add_executable(pelt_cli_tests ${cli_sources})
 target_link_libraries(pelt_cli_tests PRIVATE pelt::bake pelt_warnings GTest::gtest_main PkgConfig::OpenImageIO)
 target_compile_definitions(pelt_cli_tests PRIVATE PELT_CLI="$<TARGET_FILE:pelt>"
+  PELT_BENCH="$<TARGET_FILE:pelt-bench>"
   PELT_SHARED_DIR="${PELT_SHARED_DIR}" PELT_GOLDEN_DIR="${CMAKE_CURRENT_SOURCE_DIR}/golden")
 target_include_directories(pelt_cli_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-add_dependencies(pelt_cli_tests pelt)
+add_dependencies(pelt_cli_tests pelt pelt-bench)
 gtest_discover_tests(pelt_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS cli)
 
 # find_package(pelt CONFIG) from a separate project against an installed tree.

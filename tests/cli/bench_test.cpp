@@ -1,0 +1,98 @@
+// End-to-end tests of pelt-bench (samples/bench/): the real binary (PELT_BENCH) as a child process in a
+// fresh directory. Its numbers are timings and errors, so the tests check what a table must hold (its rows,
+// the default marked, the ratios against the default exactly 1 for the default), not the times.
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "support/cli_fixture.h"
+
+namespace {
+
+using pelt::test::contains;
+using pelt::test::Outcome;
+
+class BenchCli : public pelt::test::CliTest {
+protected:
+    Outcome bench(const std::vector<std::string>& args) {
+        const std::string out_path = (root_ / "stdout").string();
+        const std::string err_path = (root_ / "stderr").string();
+        std::vector<std::string> strings{PELT_BENCH};
+        strings.insert(strings.end(), args.begin(), args.end());
+        std::vector<std::string> environment;
+        for (char** variable = environ; *variable != nullptr; ++variable) {
+            environment.push_back(*variable);
+        }
+        return pelt::test::run_child(std::move(strings), std::move(environment), dir_.string(), out_path,
+                                     err_path, std::chrono::seconds(300));
+    }
+
+    std::vector<std::string> lines_of(const std::filesystem::path& path) {
+        std::ifstream in(path);
+        std::vector<std::string> lines;
+        for (std::string line; std::getline(in, line);) {
+            lines.push_back(line);
+        }
+        return lines;
+    }
+};
+
+// The cells of a markdown table row, trimmed.
+std::vector<std::string> cells(const std::string& row) {
+    std::vector<std::string> out;
+    std::stringstream in(row);
+    std::string cell;
+    std::getline(in, cell, '|'); // before the first bar
+    while (std::getline(in, cell, '|')) {
+        const size_t a = cell.find_first_not_of(' ');
+        const size_t b = cell.find_last_not_of(' ');
+        out.push_back(a == std::string::npos ? "" : cell.substr(a, b - a + 1));
+    }
+    return out;
+}
+
+TEST_F(BenchCli, UnknownCaseIsAUsageErrorNamingIt) {
+    const Outcome run = bench({"--case", "no-such-case"});
+    EXPECT_EQ(run.status, 2) << run.err;
+    EXPECT_TRUE(contains(run.err, "--case")) << run.err;
+    EXPECT_TRUE(contains(run.err, "'no-such-case'")) << run.err;
+    EXPECT_TRUE(contains(run.err, "render-tessellation")) << run.err; // the cases it expects
+}
+
+// render-tessellation (docs/performance.md "Tessellation of the built-in meshes"): one row per
+// tessellation, the finest first, the default marked and at exactly 1.00x of itself, its chord error
+// growing as the tessellation coarsens; the CSV holds every row but the finest (the truth).
+TEST_F(BenchCli, TessellationSweepHasEveryTessellation) {
+    const Outcome run = bench({"--case", "render-tessellation", "--rounds", "1", "--reference-size", "64x48",
+                               "--markdown", "t.md", "--csv-dir", "csv"});
+    ASSERT_EQ(run.status, 0) << run.err;
+    std::vector<std::vector<std::string>> rows;
+    for (const std::string& line : lines_of(dir_ / "t.md")) {
+        if (line.rfind("| ", 0) == 0 && !contains(line, "tessellation |")) {
+            rows.push_back(cells(line));
+        }
+    }
+    ASSERT_EQ(rows.size(), 8u);
+    EXPECT_EQ(rows[0][0], "192x96");
+    EXPECT_EQ(rows[1][0], "96x48 (default)");
+    EXPECT_EQ(rows[1][8], "1.00x"); // PRT shells / default PRT
+    EXPECT_EQ(rows[1][1], "9216");  // triangles a shell: 2 x 96 x 48
+    // The major circle's chord error ("major, tube"), printed to 0.01 px: never smaller for fewer segments.
+    double previous = 0.0;
+    for (const auto& row : rows) {
+        const double chord = std::stod(row[2]);
+        EXPECT_GE(chord, previous) << row[0];
+        previous = chord;
+    }
+    EXPECT_GT(previous, std::stod(rows[0][2]));
+    const std::vector<std::string> csv = lines_of(dir_ / "csv" / "render-tessellation.csv");
+    ASSERT_EQ(csv.size(), 8u); // a header and 7 rows
+    EXPECT_TRUE(contains(csv[1], "96x48")) << csv[1];
+}
+
+} // namespace
