@@ -272,6 +272,51 @@ std::string run_lod(const gpu::Context& ctx, engine::ShellRenderer& renderer, en
     return md.str();
 }
 
+// One tessellation of the render-tessellation sweep and what was measured of it.
+struct Tessellation {
+    uint32_t segments = 0;
+    uint32_t sides = 0;
+    std::unique_ptr<engine::MeshGpu> mesh;
+    std::array<std::vector<double>, 3> shells_ms; // floor, fill, prt
+    std::vector<double> frame_ms;                 // prt: skin + shells
+    std::vector<std::byte> image;                 // prt
+};
+
+// Draws every tessellation with the floor, the fill and `frame` (PRT) once to build the pipelines, keeps
+// the PRT image, then times them in `rounds` interleaved rounds.
+void measure_tessellations(const gpu::Context& ctx, engine::ShellRenderer& renderer,
+                           engine::OffscreenTarget& target, const engine::FurAsset& fur,
+                           const engine::Frame& frame, glm::vec4 background, uint32_t rounds,
+                           std::vector<Tessellation>& runs) {
+    constexpr std::array<engine::ShellShading, 3> shadings = {
+        engine::ShellShading::floor, engine::ShellShading::fill, engine::ShellShading::prt};
+    gpu::GpuTimer skin_timer(ctx);
+    gpu::GpuTimer shells_timer(ctx);
+    const engine::PassTimers timers{&skin_timer, &shells_timer};
+    for (Tessellation& t : runs) {
+        for (const engine::ShellShading shading : shadings) {
+            engine::Frame f = frame;
+            f.shading = shading;
+            engine::render_offscreen(ctx, renderer, target, *t.mesh, fur, f, background, timers);
+        }
+        t.image = engine::render_to_image(ctx, renderer, target, *t.mesh, fur, frame, background);
+    }
+    for (uint32_t round = 0; round < rounds; ++round) {
+        for (Tessellation& t : runs) {
+            for (size_t i = 0; i < shadings.size(); ++i) {
+                engine::Frame f = frame;
+                f.shading = shadings[i];
+                engine::render_offscreen(ctx, renderer, target, *t.mesh, fur, f, background, timers);
+                t.shells_ms[i].push_back(shells_timer.last_ms());
+                if (shadings[i] == engine::ShellShading::prt) {
+                    t.frame_ms.push_back(skin_timer.last_ms() + shells_timer.last_ms());
+                }
+            }
+        }
+        std::cerr << "render-tessellation: round " << round + 1 << " of " << rounds << " done\n";
+    }
+}
+
 // render-tessellation: the paper's torus at several tessellations (segments around the major circle x
 // sides around the tube), each drawn with the floor, the fill and the default PRT from the default camera
 // (the default torus's framing and fur layout for all, so only the mesh changes), timed in interleaved
@@ -296,14 +341,6 @@ std::string run_tessellation(const gpu::Context& ctx, engine::ShellRenderer& ren
     frame.tiling = layout.tiling;
     frame.shells = 16;
 
-    struct Tessellation {
-        uint32_t segments = 0;
-        uint32_t sides = 0;
-        std::unique_ptr<engine::MeshGpu> mesh;
-        std::array<std::vector<double>, 3> shells_ms; // floor, fill, prt
-        std::vector<double> frame_ms;                 // prt: skin + shells
-        std::vector<std::byte> image;                 // prt
-    };
     std::vector<Tessellation> runs;
     for (const auto& [segments, sides] : std::vector<std::pair<uint32_t, uint32_t>>{
              {192, 96}, {96, 48}, {80, 40}, {64, 32}, {48, 24}, {40, 20}, {32, 16}, {24, 12}}) {
@@ -313,33 +350,7 @@ std::string run_tessellation(const gpu::Context& ctx, engine::ShellRenderer& ren
         t.mesh = std::make_unique<engine::MeshGpu>(ctx, engine::make_torus(major, minor, segments, sides));
         runs.push_back(std::move(t));
     }
-    constexpr std::array<engine::ShellShading, 3> shadings = {
-        engine::ShellShading::floor, engine::ShellShading::fill, engine::ShellShading::prt};
-    gpu::GpuTimer skin_timer(ctx);
-    gpu::GpuTimer shells_timer(ctx);
-    const engine::PassTimers timers{&skin_timer, &shells_timer};
-    for (Tessellation& t : runs) {
-        for (const engine::ShellShading shading : shadings) {
-            engine::Frame f = frame;
-            f.shading = shading;
-            engine::render_offscreen(ctx, renderer, target, *t.mesh, fur, f, background, timers);
-        }
-        t.image = engine::render_to_image(ctx, renderer, target, *t.mesh, fur, frame, background);
-    }
-    for (uint32_t round = 0; round < options.rounds; ++round) {
-        for (Tessellation& t : runs) {
-            for (size_t i = 0; i < shadings.size(); ++i) {
-                engine::Frame f = frame;
-                f.shading = shadings[i];
-                engine::render_offscreen(ctx, renderer, target, *t.mesh, fur, f, background, timers);
-                t.shells_ms[i].push_back(shells_timer.last_ms());
-                if (shadings[i] == engine::ShellShading::prt) {
-                    t.frame_ms.push_back(skin_timer.last_ms() + shells_timer.last_ms());
-                }
-            }
-        }
-        std::cerr << "render-tessellation: round " << round + 1 << " of " << options.rounds << " done\n";
-    }
+    measure_tessellations(ctx, renderer, target, fur, frame, background, options.rounds, runs);
 
     const Tessellation& finest = runs[0];
     const Tessellation& standard_run = runs[1];
