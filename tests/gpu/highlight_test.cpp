@@ -93,43 +93,87 @@ struct Scene {
     }
 };
 
+// The largest relative difference over every pixel and channel between `image` and `expected` times the
+// shells' composite coverage (the fill image's red); NaN (which fails any bound) where a pixel does not see
+// the fur (coverage 0.2 or less). Half-float blending of 8 shells costs a few 2^-11 relative steps of each.
+float worst_against_coverage(const std::vector<std::byte>& image, const std::vector<std::byte>& coverage,
+                             glm::vec3 expected) {
+    float worst = 0.0f;
+    for (size_t i = 0; i < size_t(kSize) * kSize; ++i) {
+        const float c = texel(coverage, i).r;
+        if (!(c > 0.2f)) {
+            ADD_FAILURE() << "pixel " << i << " does not see the fur (coverage " << c << ")";
+            return NAN;
+        }
+        const glm::vec4 got = texel(image, i);
+        for (int k = 0; k < 3; ++k) {
+            worst = std::max(worst, std::abs(got[k] - expected[k] * c) / (expected[k] * c));
+        }
+    }
+    return worst;
+}
+
+// The first voxel of the fur's textures, decoded as the shader reads it: g*_0, the lobes (g*_l, axis) of
+// bands 1 .. kBands - 1 and the hair direction's (x, y).
+struct DecodedVoxel {
+    float g0 = 0.0f;
+    glm::vec4 lobes[shader::SHADING_MAX_LOBES] = {};
+    glm::vec2 direction{0.0f};
+
+    DecodedVoxel(const engine::FurAsset& fur, const bake::BakeResult& bake) {
+        const engine::FurTextures textures = engine::encode_fur_textures(bake, fur.storage());
+        const std::vector<float> decoded = engine::decode_lobes(textures);
+        const std::vector<float> hair = engine::decode_direction(textures);
+        g0 = decoded[0];
+        for (uint32_t l = 1; l < kBands; ++l) {
+            lobes[l - 1] = glm::vec4(decoded[1 + 4 * (l - 1)], decoded[2 + 4 * (l - 1)],
+                                     decoded[3 + 4 * (l - 1)], decoded[4 + 4 * (l - 1)]);
+        }
+        direction = glm::vec2(hair[0], hair[1]);
+    }
+};
+
 // strength E S(t, l, v) T(l) of the fur's (decoded) texels for one light, in float as the shader has it.
 glm::vec3 expected_highlight(const engine::FurAsset& fur, const bake::BakeResult& bake, const Scene& s,
                              const engine::DirectionalSource& light, float strength) {
-    const engine::FurTextures textures = engine::encode_fur_textures(bake, fur.storage());
-    const std::vector<float> lobes = engine::decode_lobes(textures);
-    const std::vector<float> direction = engine::decode_direction(textures);
-    glm::vec4 shader_lobes[shader::SHADING_MAX_LOBES] = {};
-    for (uint32_t l = 1; l < kBands; ++l) {
-        shader_lobes[l - 1] = glm::vec4(lobes[1 + 4 * (l - 1)], lobes[2 + 4 * (l - 1)],
-                                        lobes[3 + 4 * (l - 1)], lobes[4 + 4 * (l - 1)]);
-    }
+    const DecodedVoxel voxel(fur, bake);
     const glm::mat3 tbn = s.tbn();
-    const glm::vec3 fibre =
-        glm::normalize(tbn * shader::hair_direction(glm::vec2(direction[0], direction[1])));
+    const glm::vec3 fibre = glm::normalize(tbn * shader::hair_direction(voxel.direction));
     const glm::vec3 l = glm::normalize(light.direction);
     const float lobe = shader::highlight_lobe(fibre, l, s.towards, s.frame.highlight.exponent);
-    const float shadow =
-        shader::transfer_toward(shader_lobes, lobes[0], glm::transpose(tbn) * l, int(kBands));
+    const float shadow = shader::transfer_toward(voxel.lobes, voxel.g0, glm::transpose(tbn) * l, int(kBands));
     return strength * light.radiance * (lobe * shadow);
 }
 
+// The leaning fur on the plane with its renderer and target, and the shells' composite coverage (the fill
+// shading's image of the same shells): with a black albedo, an image is that coverage times the highlight.
+struct LeaningPlane {
+    bake::BakeResult bake = leaning_bake();
+    engine::FurAsset fur;
+    Scene scene;
+    engine::MeshGpu mesh;
+    engine::ShellRenderer renderer;
+    engine::OffscreenTarget target;
+    std::vector<std::byte> coverage;
+
+    explicit LeaningPlane(const gpu::Context& ctx)
+        : fur(ctx, bake), mesh(ctx, scene.mesh),
+          renderer(ctx, VK_FORMAT_R16G16B16A16_SFLOAT, VK_FORMAT_D32_SFLOAT),
+          target(ctx, kSize, kSize, VK_FORMAT_R16G16B16A16_SFLOAT) {
+        engine::Frame fill = scene.frame;
+        fill.shading = engine::ShellShading::fill;
+        coverage = engine::render_to_image(ctx, renderer, target, mesh, fur, fill);
+    }
+};
+
 TEST_F(HighlightTest, MatchesItsCpuTwinTimesTheShellsCoverage) {
-    const bake::BakeResult bake = leaning_bake();
-    const engine::FurAsset fur(ctx(), bake);
-    ASSERT_TRUE(fur.directed());
-    Scene s;
-    const engine::MeshGpu mesh(ctx(), s.mesh);
-    engine::ShellRenderer renderer(ctx(), VK_FORMAT_R16G16B16A16_SFLOAT, VK_FORMAT_D32_SFLOAT);
-    engine::OffscreenTarget target(ctx(), kSize, kSize, VK_FORMAT_R16G16B16A16_SFLOAT);
-    engine::Frame fill = s.frame;
-    fill.shading = engine::ShellShading::fill;
-    const std::vector<std::byte> coverage = engine::render_to_image(ctx(), renderer, target, mesh, fur, fill);
+    LeaningPlane p(ctx());
+    ASSERT_TRUE(p.fur.directed());
 
     // A light on the fibre's mirror cone about the view (t . l = -t . v: v mirrored through the plane
     // normal to t) gives S = 1; a second one off the cone gives a fraction of it.
-    const glm::vec3 t = glm::normalize(s.tbn() * shader::hair_direction(glm::vec2(kLean, 0.0f)));
-    const glm::vec3 v = s.towards;
+    const glm::vec3 t = glm::normalize(p.scene.tbn() * shader::hair_direction(glm::vec2(kLean, 0.0f)));
+    const glm::vec3 v = p.scene.towards;
     const glm::vec3 on_cone = glm::normalize(v - 2.0f * glm::dot(t, v) * t);
     ASSERT_GT(on_cone.z, 0.3f) << "above the skin's horizon";
     const engine::DirectionalSource lights[] = {
@@ -142,19 +186,10 @@ TEST_F(HighlightTest, MatchesItsCpuTwinTimesTheShellsCoverage) {
         lit.frame.highlight.strength = kStrength;
         lit.frame.highlight.lights = {light};
         const std::vector<std::byte> image =
-            engine::render_to_image(ctx(), renderer, target, mesh, fur, lit.frame);
-        const glm::vec3 h = expected_highlight(fur, bake, lit, light, kStrength);
+            engine::render_to_image(ctx(), p.renderer, p.target, p.mesh, p.fur, lit.frame);
+        const glm::vec3 h = expected_highlight(p.fur, p.bake, lit, light, kStrength);
         ASSERT_GT(h.g, 0.02f) << "the light must give a measurable highlight";
-        float worst = 0.0f;
-        for (size_t i = 0; i < size_t(kSize) * kSize; ++i) {
-            const float c = texel(coverage, i).r;
-            ASSERT_GT(c, 0.2f) << "every pixel sees the fur";
-            const glm::vec4 got = texel(image, i);
-            for (int k = 0; k < 3; ++k) {
-                // Half-float blending of 8 shells: a few 2^-11 relative steps of each.
-                worst = std::max(worst, std::abs(got[k] - h[k] * c) / (h[k] * c));
-            }
-        }
+        const float worst = worst_against_coverage(image, p.coverage, h);
         EXPECT_LE(worst, 2e-3f) << "light (" << light.direction.x << ", " << light.direction.y << ", "
                                 << light.direction.z << ")";
         std::printf("[ measured ] highlight %.4f %.4f %.4f: worst relative difference %.2e\n", h.r, h.g, h.b,
@@ -167,16 +202,9 @@ TEST_F(HighlightTest, MatchesItsCpuTwinTimesTheShellsCoverage) {
 // renderer's table as the shader does, T towards the mirror cone's point nearest the normal.
 glm::vec3 expected_environment_highlight(const engine::FurAsset& fur, const bake::BakeResult& bake,
                                          const Scene& s, float strength) {
-    const engine::FurTextures textures = engine::encode_fur_textures(bake, fur.storage());
-    const std::vector<float> lobes = engine::decode_lobes(textures);
-    const std::vector<float> direction = engine::decode_direction(textures);
-    glm::vec4 shader_lobes[shader::SHADING_MAX_LOBES] = {};
-    for (uint32_t l = 1; l < kBands; ++l) {
-        shader_lobes[l - 1] = glm::vec4(lobes[1 + 4 * (l - 1)], lobes[2 + 4 * (l - 1)],
-                                        lobes[3 + 4 * (l - 1)], lobes[4 + 4 * (l - 1)]);
-    }
+    const DecodedVoxel voxel(fur, bake);
     const glm::mat3 tbn = s.tbn();
-    const glm::vec3 t_local = shader::hair_direction(glm::vec2(direction[0], direction[1]));
+    const glm::vec3 t_local = shader::hair_direction(voxel.direction);
     const glm::vec3 fibre = glm::normalize(tbn * t_local);
     const float c = glm::dot(fibre, s.towards);
     const float f = std::min(std::abs(c), 1.0f) * float(shader::HIGHLIGHT_KERNEL_STEPS);
@@ -197,35 +225,20 @@ glm::vec3 expected_environment_highlight(const engine::FurAsset& fur, const bake
     }
     const glm::vec3 up = glm::vec3(0.0f, 0.0f, 1.0f) - t_local.z * t_local;
     const glm::vec3 toward = -c * t_local + std::sqrt(std::max(1.0f - c * c, 0.0f)) * glm::normalize(up);
-    const float shadow = shader::transfer_toward(shader_lobes, lobes[0], toward, int(kBands));
+    const float shadow = shader::transfer_toward(voxel.lobes, voxel.g0, toward, int(kBands));
     return strength * glm::max(sum, glm::vec3(0.0f)) * (shadow / shader::PELT_PI);
 }
 
 TEST_F(HighlightTest, EnvironmentMatchesItsCpuTwinTimesTheShellsCoverage) {
-    const bake::BakeResult bake = leaning_bake();
-    const engine::FurAsset fur(ctx(), bake);
-    Scene s;
-    const engine::MeshGpu mesh(ctx(), s.mesh);
-    engine::ShellRenderer renderer(ctx(), VK_FORMAT_R16G16B16A16_SFLOAT, VK_FORMAT_D32_SFLOAT);
-    engine::OffscreenTarget target(ctx(), kSize, kSize, VK_FORMAT_R16G16B16A16_SFLOAT);
-    engine::Frame fill = s.frame;
-    fill.shading = engine::ShellShading::fill;
-    const std::vector<std::byte> coverage = engine::render_to_image(ctx(), renderer, target, mesh, fur, fill);
+    LeaningPlane p(ctx());
     constexpr float kStrength = 1.5f;
-    s.frame.highlight.strength = kStrength;
-    s.frame.highlight.environment = true; // no lights: all of the lighting through its SH
-    const std::vector<std::byte> image = engine::render_to_image(ctx(), renderer, target, mesh, fur, s.frame);
-    const glm::vec3 h = expected_environment_highlight(fur, bake, s, kStrength);
+    p.scene.frame.highlight.strength = kStrength;
+    p.scene.frame.highlight.environment = true; // no lights: all of the lighting through its SH
+    const std::vector<std::byte> image =
+        engine::render_to_image(ctx(), p.renderer, p.target, p.mesh, p.fur, p.scene.frame);
+    const glm::vec3 h = expected_environment_highlight(p.fur, p.bake, p.scene, kStrength);
     ASSERT_GT(h.g, 0.01f) << "the sky must give a measurable highlight";
-    float worst = 0.0f;
-    for (size_t i = 0; i < size_t(kSize) * kSize; ++i) {
-        const float c = texel(coverage, i).r;
-        ASSERT_GT(c, 0.2f) << "every pixel sees the fur";
-        const glm::vec4 got = texel(image, i);
-        for (int k = 0; k < 3; ++k) {
-            worst = std::max(worst, std::abs(got[k] - h[k] * c) / (h[k] * c));
-        }
-    }
+    const float worst = worst_against_coverage(image, p.coverage, h);
     EXPECT_LE(worst, 2e-3f);
     std::printf("[ measured ] environment highlight %.4f %.4f %.4f: worst relative difference %.2e\n", h.r,
                 h.g, h.b, worst);
@@ -236,10 +249,10 @@ TEST_F(HighlightTest, EnvironmentMatchesItsCpuTwinTimesTheShellsCoverage) {
     lone.frame.highlight.strength = kStrength;
     lone.frame.highlight.lights = {light};
     const std::vector<std::byte> lights_only =
-        engine::render_to_image(ctx(), renderer, target, mesh, fur, lone.frame);
+        engine::render_to_image(ctx(), p.renderer, p.target, p.mesh, p.fur, lone.frame);
     lone.frame.highlight.environment = true;
     const std::vector<std::byte> with_rest =
-        engine::render_to_image(ctx(), renderer, target, mesh, fur, lone.frame);
+        engine::render_to_image(ctx(), p.renderer, p.target, p.mesh, p.fur, lone.frame);
     float largest = 0.0f;
     float difference = 0.0f;
     for (size_t i = 0; i < size_t(kSize) * kSize; ++i) {
