@@ -51,6 +51,7 @@ constexpr const char* usage_text =
     R"(usage: pelt-viewer [--mesh torus|sphere|plane|FILE] [--fur BAKE.exr] [--groom MAP.png]
                    [--env MAP.hdr|MAP.exr] [--animation NAME|INDEX|none] [--time S] [--speed X]
                    [--time-wrap loop|clamp] [--frame-time S] [--paused] [--size WxH] [--shells N] [--lod PX|off] [--fur-length L] [--tiling U,V]
+                   [--fins on|off] [--highlight S] [--highlight-environment on|off]
                    [--camera EX,EY,EZ[,TX,TY,TZ[,FOV_DEG]]] [--frames N] [--rebake-every N]
                    [--screenshot OUT.png] [--validate] [--device NAME]
 
@@ -77,6 +78,8 @@ Draws a mesh with shell fur, PRT-shaded, in a window (docs/viewer.md).
   --fins on|off     fins at the silhouette edges (default on, as pelt render; the f key toggles them)
   --highlight S     the hair fibres' highlight at strength S (default 0: off, as pelt render; the s key
                     toggles it, at strength 1 when S is 0)
+  --highlight-environment on|off  the highlight also reflects the rest of the lighting through its SH
+                    (default off, as pelt render)
   --tiling U,V      fur tiles per unit of uv (default: as pelt render, from the mesh's uv scale)
   --camera E[,T[,F]]  eye EX,EY,EZ; target TX,TY,TZ (default: the mesh's bounding-box centre); vertical
                     field of view in degrees (default 35); +z is up (default: the view of `pelt render`)
@@ -137,6 +140,7 @@ struct Options {
     std::optional<float> lod = engine::kLodPixelsPerShell; // pixels per shell; empty: off
     bool fins = engine::Frame{}.fins;
     float highlight = engine::Highlight{}.strength; // 0: off
+    bool highlight_environment = engine::Highlight{}.environment;
     std::optional<float> fur_length; // default: engine::default_fur_layout of the mesh, as pelt render
     std::optional<glm::vec2> tiling;
     std::vector<float> camera; // empty, or 3, 6 or 7 numbers
@@ -191,6 +195,12 @@ std::optional<Options> parse_arguments(const std::vector<std::string>& args) {
     });
     line.option("--highlight", [&o](const std::string& text) {
         o.highlight = samples::parse_length(text, false, "--highlight", "a finite strength >= 0 (0: off)");
+    });
+    line.option("--highlight-environment", [&o](const std::string& text) {
+        if (text != "on" && text != "off") {
+            throw UsageError("--highlight-environment expects on or off, got '" + text + "'");
+        }
+        o.highlight_environment = text == "on";
     });
     line.option("--tiling", [&o](const std::string& text) {
         const std::vector<float> t =
@@ -645,6 +655,7 @@ void Viewer::set_up_frame() {
     frame_.tiling = o_.tiling.value_or(layout.tiling);
     frame_.fins = o_.fins;
     frame_.highlight.strength = o_.highlight;
+    frame_.highlight.environment = o_.highlight_environment;
     frame_.highlight.lights = base_highlight_lights_;
 }
 

@@ -309,12 +309,18 @@ TEST_F(Viewer, HighlightAddsLight) {
 // Bad arguments fail before any window opens: exit 2, a message naming the option, nothing written.
 TEST_F(Viewer, BadArgumentsNameTheOption) {
     const std::vector<std::pair<Args, std::string>> cases = {
-        {{"--size", "0x10"}, "--size"},      {{"--size", "big"}, "--size"},
-        {{"--shells", "many"}, "--shells"},  {{"--camera", "1,2"}, "--camera"},
+        {{"--size", "0x10"}, "--size"},
+        {{"--size", "big"}, "--size"},
+        {{"--shells", "many"}, "--shells"},
+        {{"--camera", "1,2"}, "--camera"},
         {{"--camera", "0,0,5"}, "--camera"}, // looking straight down +z: up is parallel to the view
-        {{"--tiling", "32"}, "--tiling"},    {{"--frames"}, "--frames"},
-        {{"--frobnicate"}, "--frobnicate"},  {{"--mesh", "--validate"}, "--mesh"},
-        {{"--fins", "maybe"}, "--fins"},     {{"--highlight", "-0.5"}, "--highlight"},
+        {{"--tiling", "32"}, "--tiling"},
+        {{"--frames"}, "--frames"},
+        {{"--frobnicate"}, "--frobnicate"},
+        {{"--mesh", "--validate"}, "--mesh"},
+        {{"--fins", "maybe"}, "--fins"},
+        {{"--highlight", "-0.5"}, "--highlight"},
+        {{"--highlight-environment", "yes"}, "--highlight-environment"},
     };
     for (const auto& [args, culprit] : cases) {
         Args all = args;
