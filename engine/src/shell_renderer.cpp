@@ -256,7 +256,8 @@ struct ShellDescriptors {
 
 static_assert(highlight_max_lights == size_t(shader::HIGHLIGHT_MAX_LIGHTS));
 
-// Whether the frame's shells and fins add the highlight: on, with lights, and lit by PRT.
+// Whether the frame's shells and fins add the highlight: on, with lights or the environment's part, and lit
+// by PRT.
 bool highlight_on(const Frame& frame) {
     return frame.highlight.strength > 0.0f &&
            (!frame.highlight.lights.empty() || frame.highlight.environment) &&
@@ -622,6 +623,7 @@ void ShellRenderer::record_uniforms(VkCommandBuffer cmd, const Frame& frame, con
             for (size_t i = 0; i < std::min(rest.coefficients.size(), kept); ++i) {
                 uniforms.highlight_environment[i] = glm::vec4(rest.coefficients[i], 0.0f);
             }
+            static_assert(std::tuple_size_v<decltype(kernel_)> == size_t(shader::HIGHLIGHT_KERNEL_STEPS) + 1);
             if (kernel_exponent_ != h.exponent) {
                 for (int j = 0; j <= shader::HIGHLIGHT_KERNEL_STEPS; ++j) {
                     kernel_[size_t(j)] =
