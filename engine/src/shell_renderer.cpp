@@ -526,6 +526,9 @@ void ShellRenderer::record(VkCommandBuffer cmd, const DrawTarget& target, const 
         frame.fins && frame.shells > 0 && frame.shading != ShellShading::floor && mesh.fin_edge_count() > 0;
     PipelineKey fin_key = shell_key;
     fin_key.fin = true;
+    // A fin's fragment takes its level from its height, never a shell's slab: one fin pipeline whatever
+    // the shell count.
+    fin_key.one_level_slabs = 0;
     const VkPipeline fin_pipeline = fins ? pipeline(fin_key) : VK_NULL_HANDLE;
 
     record_uniforms(cmd, frame, fur);
