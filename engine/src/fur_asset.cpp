@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <span>
 #include <sstream>
 #include <string>
 
@@ -454,7 +455,8 @@ std::vector<float> decode_direction(const FurTextures& t) {
     return decode_hair_pair(t, 2);
 }
 
-FurAsset::FurAsset(const gpu::Context& ctx, const bake::BakeResult& bake, const StorageOptions& storage)
+FurAsset::FurAsset(const gpu::Context& ctx, const bake::BakeResult& bake, const StorageOptions& storage,
+                   float direct_off_cap_weight)
     : storage_(storage), bands_(bake.config.transfer.bands), size_(bake.config.volume.size),
       tile_(bake.config.volume.tile), height_(bake.config.volume.height),
       extinction_(bake.config.transfer.extinction), tinted_(bake.has_tint()),
@@ -481,6 +483,13 @@ FurAsset::FurAsset(const gpu::Context& ctx, const bake::BakeResult& bake, const 
     coefficients_ = make(textures.coefficients, "fur lobe coefficients");
     axes_ = make(textures.axes, "fur lobe axes");
     hair_ = make(textures.hair, "fur hair");
+    const std::vector<glm::vec4> fit = direct_light_fit_table(bake.config, direct_off_cap_weight);
+    direct_fit_ = gpu::Image(ctx, {.width = uint32_t(std::tuple_size_v<DirectLightFit>),
+                                   .height = bake.config.volume.size[2],
+                                   .format = VK_FORMAT_R32G32B32A32_SFLOAT,
+                                   .usage = usage,
+                                   .name = "fur direct-light fit"});
+    gpu::upload_image(ctx, direct_fit_, std::as_bytes(std::span(fit)), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
     sampler_ = gpu::Sampler(ctx, "fur sampler");
 }
 

@@ -102,7 +102,7 @@ ShellRenderer::ShellRenderer(const gpu::Context& ctx, VkFormat color_format, VkF
     const VkShaderStageFlags both = VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT;
     constexpr VkDescriptorType sampled = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
     constexpr VkDescriptorType storage = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-    const std::array<gpu::DescriptorBinding, 11> bindings{{
+    const std::array<gpu::DescriptorBinding, 12> bindings{{
         {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, both},
         {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // density
         {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // lobe coefficients
@@ -114,6 +114,7 @@ ShellRenderer::ShellRenderer(const gpu::Context& ctx, VkFormat color_format, VkF
         {storage, VK_SHADER_STAGE_VERTEX_BIT},   // fins: the geometry stream
         {storage, VK_SHADER_STAGE_VERTEX_BIT},   // fins: the surface stream
         {storage, VK_SHADER_STAGE_VERTEX_BIT},   // fins: the selection list
+        {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // the direct lights' fit rows per level
     }};
     layout_ = gpu::PipelineLayout(ctx, bindings, sizeof(shader::ShellPush), both, "shells");
     // The fins' selection: edges, geometry, selection list, draw commands, group counts.
@@ -212,9 +213,9 @@ struct TargetAttachments {
 // table, the draw's base colour texture (images[4], set per draw) and the fins' buffers.
 struct ShellDescriptors {
     VkDescriptorBufferInfo frame_info;
-    std::array<VkDescriptorImageInfo, 6> images;
+    std::array<VkDescriptorImageInfo, 7> images;
     std::array<VkDescriptorBufferInfo, 4> fin_buffers;
-    std::array<VkWriteDescriptorSet, 11> writes{};
+    std::array<VkWriteDescriptorSet, 12> writes{};
 
     ShellDescriptors(const gpu::Buffer& frame, const FurAsset& fur, const gpu::Sampler& table_sampler,
                      const gpu::Image& table, const MeshGpu& mesh)
@@ -226,6 +227,7 @@ struct ShellDescriptors {
               {table_sampler.handle(), table.view(), VK_IMAGE_LAYOUT_GENERAL},
               {}, // per draw
               {fur.sampler().handle(), fur.hair().view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL},
+              {fur.sampler().handle(), fur.direct_fit().view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL},
           }},
           fin_buffers{{
               {mesh.fin_edges().handle(), 0, VK_WHOLE_SIZE},
@@ -240,12 +242,13 @@ struct ShellDescriptors {
             if (i == 0) {
                 writes[i].descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER;
                 writes[i].pBufferInfo = &frame_info;
-            } else if (i >= 7) {
+            } else if (i >= 7 && i < 11) {
                 writes[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
                 writes[i].pBufferInfo = &fin_buffers[i - 7];
             } else {
+                // Bindings 1 .. 6, then 11 (the direct lights' fit).
                 writes[i].descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
-                writes[i].pImageInfo = &images[i - 1];
+                writes[i].pImageInfo = &images[i == 11 ? 6 : i - 1];
             }
         }
     }
@@ -264,6 +267,48 @@ bool highlight_on(const Frame& frame) {
            frame.shading == ShellShading::prt;
 }
 
+// Directional lights as Highlight::lights and Frame::direct_lights state them, else pelt::Error naming
+// `field`.
+void check_lights(const std::vector<DirectionalSource>& lights, size_t most, const std::string& field) {
+    const auto fail = [&](const std::string& what) { throw Error("ShellRenderer::record: " + field + what); };
+    if (lights.size() > most) {
+        fail(" has " + std::to_string(lights.size()) + " lights; at most " + std::to_string(most));
+    }
+    for (size_t i = 0; i < lights.size(); ++i) {
+        const DirectionalSource& light = lights[i];
+        const float length = glm::length(light.direction);
+        if (!std::isfinite(length) || !(length > 0.0f)) {
+            fail(" light " + std::to_string(i) + " needs a finite non-zero direction");
+        }
+        const glm::vec3 e = light.radiance;
+        if (!std::isfinite(e.r + e.g + e.b) || !(e.r >= 0.0f && e.g >= 0.0f && e.b >= 0.0f)) {
+            fail(" light " + std::to_string(i) + " needs a finite radiance >= 0");
+        }
+    }
+}
+
+static_assert(direct_max_lights == size_t(shader::DIRECT_MAX_LIGHTS));
+
+// Whether the frame's direct lights are shaded per fragment: there are some, and PRT lights the fur.
+bool direct_on(const Frame& frame) {
+    return !frame.direct_lights.empty() && frame.shading == ShellShading::prt;
+}
+
+// The lighting the SH product shades: Frame::lighting, less the SH of the direct lights when they are
+// shaded per fragment.
+ShLighting sh_lighting(const Frame& frame) {
+    ShLighting rest = frame.lighting;
+    if (direct_on(frame)) {
+        for (const DirectionalSource& light : frame.direct_lights) {
+            const ShLighting delta = directional_light(light.direction, light.radiance, rest.bands);
+            for (size_t i = 0; i < rest.coefficients.size(); ++i) {
+                rest.coefficients[i] -= delta.coefficients[i];
+            }
+        }
+    }
+    return rest;
+}
+
 // The highlight's parameters as Highlight states them, else pelt::Error naming the field.
 void check_highlight(const Highlight& h) {
     const auto fail = [](const std::string& what) {
@@ -275,21 +320,7 @@ void check_highlight(const Highlight& h) {
     if (!std::isfinite(h.exponent) || !(h.exponent > 0.0f)) {
         fail("exponent must be finite and > 0, got " + std::to_string(h.exponent));
     }
-    if (h.lights.size() > highlight_max_lights) {
-        fail("has " + std::to_string(h.lights.size()) + " lights; at most " +
-             std::to_string(highlight_max_lights));
-    }
-    for (size_t i = 0; i < h.lights.size(); ++i) {
-        const DirectionalSource& light = h.lights[i];
-        const float length = glm::length(light.direction);
-        if (!std::isfinite(length) || !(length > 0.0f)) {
-            fail("light " + std::to_string(i) + " needs a finite non-zero direction");
-        }
-        const glm::vec3 e = light.radiance;
-        if (!std::isfinite(e.r + e.g + e.b) || !(e.r >= 0.0f && e.g >= 0.0f && e.b >= 0.0f)) {
-            fail("light " + std::to_string(i) + " needs a finite radiance >= 0");
-        }
-    }
+    check_lights(h.lights, highlight_max_lights, "highlight");
 }
 
 // The push constants shared by every draw of a record (the per-draw fields are set at each draw).
@@ -365,7 +396,8 @@ VkPipeline ShellRenderer::pipeline(const PipelineKey& key) {
         .set(shader::SHELL_SPEC_TINTED, key.tinted)
         .set(shader::SHELL_SPEC_FIN, key.fin ? 1 : 0)
         .set(shader::SHELL_SPEC_HIGHLIGHT, key.highlight)
-        .set(shader::SHELL_SPEC_ONE_LEVEL_SLABS, key.one_level_slabs);
+        .set(shader::SHELL_SPEC_ONE_LEVEL_SLABS, key.one_level_slabs)
+        .set(shader::SHELL_SPEC_DIRECT, key.direct);
     const std::array<VkVertexInputBindingDescription, 2> bindings{{
         {0, sizeof(shader::SkinVertex), VK_VERTEX_INPUT_RATE_VERTEX},
         {1, sizeof(shader::ShellSurface), VK_VERTEX_INPUT_RATE_VERTEX},
@@ -426,11 +458,12 @@ void ShellRenderer::record_band_table(VkCommandBuffer cmd, const Frame& frame, u
         return;
     }
     // The table holds band l of the lighting for l < bands; rebuilt when those coefficients change.
+    const ShLighting lighting = sh_lighting(frame);
     ShLighting wanted;
     wanted.bands = bands;
     wanted.coefficients.assign(size_t(bands) * bands, glm::vec3(0.0f));
-    for (size_t i = 0; i < wanted.coefficients.size() && i < frame.lighting.coefficients.size(); ++i) {
-        wanted.coefficients[i] = frame.lighting.coefficients[i];
+    for (size_t i = 0; i < wanted.coefficients.size() && i < lighting.coefficients.size(); ++i) {
+        wanted.coefficients[i] = lighting.coefficients[i];
     }
     if (table_lighting_.bands == wanted.bands && table_lighting_.coefficients == wanted.coefficients) {
         return;
@@ -501,8 +534,11 @@ void ShellRenderer::record(VkCommandBuffer cmd, const DrawTarget& target, const 
     // The skin is opaque: one pipeline whatever the shells' opacity.
     const int textured = mesh.textured() ? 1 : 0;
     const int tinted = fur.tinted() ? 1 : 0;
-    const PipelineKey skin_key{shader::SHELL_PASS_SKIN,      axes,  bands,    evaluation, table_from,
-                               shader::SHELL_OPACITY_MEDIUM, false, textured, tinted};
+    check_lights(frame.direct_lights, direct_max_lights, "direct_lights");
+    const int direct = direct_on(frame) ? 1 : 0;
+    PipelineKey skin_key{shader::SHELL_PASS_SKIN,      axes,  bands,    evaluation, table_from,
+                         shader::SHELL_OPACITY_MEDIUM, false, textured, tinted};
+    skin_key.direct = direct;
     PipelineKey two_sided_key = skin_key;
     two_sided_key.two_sided = true;
     const bool any_two_sided = std::any_of(mesh.draws().begin(), mesh.draws().end(),
@@ -519,6 +555,7 @@ void ShellRenderer::record(VkCommandBuffer cmd, const DrawTarget& target, const 
     const int highlight = !highlight_on(frame) ? 0 : frame.highlight.environment ? 2 : 1;
     PipelineKey shell_key{shell_pass, axes,     bands,  evaluation, table_from, opacity,
                           false,      textured, tinted, false,      highlight};
+    shell_key.direct = direct;
     shell_key.one_level_slabs =
         frame.shells > 0 && shader::shell_slabs_in_one_level(frame.shells, fur.size()[2]) ? 1 : 0;
     const VkPipeline shell_pipeline = frame.shells > 0 ? pipeline(shell_key) : VK_NULL_HANDLE;
@@ -601,8 +638,17 @@ void ShellRenderer::record_uniforms(VkCommandBuffer cmd, const Frame& frame, con
     uniforms.model = frame.model;
     uniforms.normal_matrix = glm::mat4(glm::transpose(glm::inverse(glm::mat3(frame.model))));
     uniforms.albedo = glm::vec4(frame.albedo, 0.0f);
-    for (size_t i = 0; i < frame.lighting.coefficients.size(); ++i) {
-        uniforms.lighting[i] = glm::vec4(frame.lighting.coefficients[i], 0.0f);
+    const ShLighting lighting = sh_lighting(frame);
+    for (size_t i = 0; i < lighting.coefficients.size(); ++i) {
+        uniforms.lighting[i] = glm::vec4(lighting.coefficients[i], 0.0f);
+    }
+    if (direct_on(frame)) {
+        uniforms.direct = glm::vec4(float(frame.direct_lights.size()), 0.0f, 0.0f, 0.0f);
+        for (size_t i = 0; i < frame.direct_lights.size(); ++i) {
+            const DirectionalSource& light = frame.direct_lights[i];
+            uniforms.direct_direction[i] = glm::vec4(glm::normalize(light.direction), 0.0f);
+            uniforms.direct_power[i] = glm::vec4(std::numbers::pi_v<float> * light.radiance, 0.0f);
+        }
     }
     uniforms.eye = camera_eye(frame.view_projection);
     uniforms.eye_object = glm::inverse(frame.model) * uniforms.eye;
@@ -671,8 +717,8 @@ void ShellRenderer::record_passes(VkCommandBuffer cmd, const DrawTarget& target,
     const VkRect2D scissor{{0, 0}, target.extent};
 
     ShellDescriptors descriptors(frame_buffer_, fur, table_sampler_, band_table_, mesh);
-    std::array<VkDescriptorImageInfo, 6>& images = descriptors.images;
-    const std::array<VkWriteDescriptorSet, 11>& writes = descriptors.writes;
+    std::array<VkDescriptorImageInfo, 7>& images = descriptors.images;
+    const std::array<VkWriteDescriptorSet, 12>& writes = descriptors.writes;
     shader::ShellPush push = shell_push(mesh, fur, frame);
     const std::array<VkDeviceSize, 2> offsets{0, 0};
     const std::array<VkBuffer, 2> vertex_buffers{mesh.geometry().handle(), mesh.surface().handle()};

@@ -158,6 +158,7 @@ constexpr const char* usage_text =
     "                  [--rounds N] [--markdown FILE] [--reference-size WxH] [--images DIR]\n"
     "                  [--mesh plane|sphere|torus]... [--reference-backend cpu|gpu]\n"
     "                  [--reference-directions N] [--curved-transfer] [--highlight S[,P]]\n"
+    "                  [--direct-weights W[,W...]]\n"
     "                  [--csv-dir DIR] [--model FILE.glb]...\n"
     "default, large: times voxelize, transfer and zh_fit on the GPU (Vulkan) and CPU "
     "backends,\n"
@@ -178,7 +179,8 @@ constexpr const char* usage_text =
     "  band; --reference-backend gpu integrates the reference's light on the device;\n"
     "  --reference-directions N (default 1024); --reference-size, --reference-cache, --images;\n"
     "  --curved-transfer adds the sphere with a transfer taken on the sphere (minutes);\n"
-    "  --highlight S[,P] adds PRT with the fibres' highlight against the reference with it.\n"
+    "  --highlight S[,P] adds PRT with the fibres' highlight against the reference with it;\n"
+    "  --direct-weights W,... adds PRT with the direct lights' fit at those off-cap weights.\n"
     "transfer-error: SH transfer GPU time against its error vs a converged bake (Fibonacci\n"
     "  N=16384) for N = 16 .. 4096 directions, Fibonacci and random (minutes, only when "
     "named).\n"
@@ -278,6 +280,16 @@ std::optional<BenchOptions> parse_options(const std::vector<std::string>& args) 
         o.meshes.highlight = v[0];
         if (v.size() == 2) {
             o.meshes.highlight_exponent = v[1];
+        }
+    });
+    line.option("--direct-weights", [&o](const std::string& text) {
+        o.meshes.direct_weights =
+            pelt::samples::parse_numbers(text, {1, 2, 3, 4, 5, 6, 7, 8}, "--direct-weights",
+                                          "W[,W...], at most 8, each finite, 0 .. 1");
+        for (const float w : o.meshes.direct_weights) {
+            if (!(w >= 0.0f && w <= 1.0f)) {
+                throw UsageError("--direct-weights expects weights in 0 .. 1, got '" + text + "'");
+            }
         }
     });
     line.list("--model", [&o](const std::string& text) {

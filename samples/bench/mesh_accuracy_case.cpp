@@ -330,20 +330,36 @@ std::string measure_mesh(const gpu::Context& ctx, const MeshAccuracyOptions& opt
     engine::Frame frame;
     frame.view_projection = view_projection;
     frame.lighting = engine::default_lighting(fur.bands());
+    // `pelt render`'s default: the sun shaded per fragment (docs/rendering.md "Direct lights").
+    frame.direct_lights = {engine::default_sun()};
     frame.fur_length = layout.fur_length;
     frame.tiling = layout.tiling;
     // `pelt render`'s default fur for this mesh: the default config bent to its mean curvature
     // (engine::default_curvature, docs/bake.md "Curvature"; the plane's is flat), the flat bake (the
     // paper's) beside it; on the torus also the tube's curvature L / r instead of the mean L / (2 r).
     const float curvature = engine::default_fur_config(mesh).transfer.curvature;
+    const std::optional<bake::BakeResult> bent =
+        curvature > 0.0f ? std::optional<bake::BakeResult>(bent_bake(ctx, bake, curvature, name)) : std::nullopt;
     const std::optional<engine::FurAsset> bent_fur =
-        curvature > 0.0f
-            ? std::optional<engine::FurAsset>(std::in_place, ctx, bent_bake(ctx, bake, curvature, name))
-            : std::nullopt;
+        bent ? std::optional<engine::FurAsset>(std::in_place, ctx, *bent) : std::nullopt;
     const std::vector<std::byte> prt = engine::render_to_image(ctx, renderer, target, mesh_gpu,
                                                                bent_fur ? *bent_fur : fur, frame, background);
     std::string rows = table_row(name, "PRT default (transfer.curvature " + number(curvature, 4) + ")",
                                  "reference", prt, reference, reference_ms);
+    // The sun through the SH lighting as the paper has it, and through other fits (docs/rendering.md
+    // "Direct lights").
+    engine::Frame sh_sun = frame;
+    sh_sun.direct_lights.clear();
+    rows += table_row(
+        name, "PRT default, sun through the SH (direct lights off)", "reference",
+        engine::render_to_image(ctx, renderer, target, mesh_gpu, bent_fur ? *bent_fur : fur, sh_sun, background),
+        reference, 0.0);
+    for (const float weight : options.direct_weights) {
+        const engine::FurAsset weighted(ctx, bent ? *bent : bake, {}, weight);
+        rows += table_row(
+            name, "PRT default, direct lights' off-cap weight " + number(weight, 2), "reference",
+            engine::render_to_image(ctx, renderer, target, mesh_gpu, weighted, frame, background), reference, 0.0);
+    }
     // The same without the fins at the silhouette edges (docs/rendering.md "Fins"), and with flat slabs
     // (docs/rendering.md "Curved slabs"): what each does to the band and the rest.
     const engine::FurAsset& default_fur = bent_fur ? *bent_fur : fur;

@@ -21,6 +21,9 @@ struct MeshAccuracyOptions {
     // against the reference with it (whose light is the CPU's). 0: not measured.
     float highlight = 0.0f;
     float highlight_exponent = 48.0f;
+    // The direct lights' off-cap weights to compare with the default's (engine::direct_light_off_cap_weight,
+    // docs/accuracy.md "Direct lights"): one PRT row each, the fur's fit rebuilt with it.
+    std::vector<float> direct_weights;
 };
 
 // The three meshes (docs/accuracy.md "Three meshes"): the default fur on each built-in mesh, `pelt

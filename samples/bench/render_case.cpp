@@ -55,6 +55,8 @@ struct Variant {
     float highlight = 0.0f;
     float highlight_exponent = engine::Highlight{}.exponent;
     bool highlight_environment = engine::Highlight{}.environment;
+    // The sun shaded per fragment (docs/rendering.md "Direct lights"; `pelt render`'s default).
+    bool direct = false;
     engine::ShellOpacity opacity = engine::ShellOpacity::medium; // set from engine::Frame by make_variant
 };
 
@@ -153,6 +155,11 @@ std::vector<Variant> shading_variants(uint32_t shells, uint32_t bands) {
     fins.name += " with fins";
     fins.fins = true;
     variants.push_back(fins);
+    // And with the sun per fragment: `pelt render`'s default, and what the direct light costs.
+    Variant direct = fins;
+    direct.name += " and the sun per fragment (direct lights)";
+    direct.direct = true;
+    variants.push_back(direct);
     return variants;
 }
 
@@ -182,6 +189,10 @@ engine::Frame frame_of(const engine::Frame& base, const Variant& v) {
     frame.highlight.strength = v.highlight;
     frame.highlight.exponent = v.highlight_exponent;
     frame.highlight.environment = v.highlight_environment;
+    frame.direct_lights.clear();
+    if (v.direct) {
+        frame.direct_lights.push_back(engine::default_sun());
+    }
     return frame;
 }
 

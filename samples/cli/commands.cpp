@@ -34,7 +34,8 @@ const char* const usage_text = R"(usage:
               [--tiling U,V] [--shading prt|fill|floor|reference] [--reference-directions N]
               [--reference-backend cpu|gpu] [--reference-light-step V] [--storage float32|float16|8-bit] [--axes unit|oct16|oct8]
               [--evaluation full|band|table] [--opacity medium|coverage] [--fins on|off]
-              [--highlight S] [--highlight-exponent P] [--highlight-environment on|off] [--frames N]
+              [--highlight S] [--highlight-exponent P] [--highlight-environment on|off]
+              [--direct-lights on|off] [--frames N]
               [--no-cache] [--timings] [--validate] [--device NAME] -o OUT.png|OUT.exr
   pelt --help
 
@@ -126,11 +127,14 @@ render    draw a mesh with shell fur, PRT-shaded, headless into OUT.png (sRGB, s
   --highlight-environment on|off  also reflect the rest of the lighting (the sky or the map less the
                     lights) through the lobe's zonal kernel (default off; the reference always
                     integrates all the light)
+  --direct-lights on|off  shade the directional lights (the --light list, or the built-in sun) per
+                    fragment through the fur's transfer refitted where a light can arrive, instead
+                    of through the SH lighting (default on; docs/rendering.md "Direct lights")
   --frames N        with --timings, the frames timed after the first (default 5)
   --timings         print {"device", "frame_ms", "passes": {"skin": {"gpu_ms", "counts"}, "shells": {...}},
                     "frames", "first_frame_ms", "size", "shells" (drawn), "max_shells", "lod", "shading",
                     "evaluation", "opacity", "fins", "fins_drawn", "highlight", "highlight_exponent",
-                    "highlight_lights", "highlight_environment", "storage", "axes"} as JSON on
+                    "highlight_lights", "highlight_environment", "direct_lights", "storage", "axes"} as JSON on
                     stdout: medians over the timed frames (frame_ms: submit to completion, no read-back);
                     counts: {"triangles_in", "triangles_set_up", "vertex_shader_runs",
                     "fragment_shader_invocations" (as the device counts them),

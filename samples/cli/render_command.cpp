@@ -90,6 +90,8 @@ struct RenderCommand {
     float highlight = engine::Highlight{}.strength; // 0: off
     float highlight_exponent = engine::Highlight{}.exponent;
     bool highlight_environment = engine::Highlight{}.environment;
+    // The directional lights (--light, or the built-in sun) shaded per fragment (engine::Frame::direct_lights).
+    bool direct_lights = true;
     uint32_t frames = 5;
     std::string output;
     std::string device;
@@ -180,6 +182,12 @@ void add_output_options(samples::CommandLine& line, RenderCommand& c) {
             throw UsageError("render: --highlight-environment expects on or off, got '" + text + "'");
         }
         c.highlight_environment = text == "on";
+    });
+    line.option("--direct-lights", [&c](const std::string& text) {
+        if (text != "on" && text != "off") {
+            throw UsageError("render: --direct-lights expects on or off, got '" + text + "'");
+        }
+        c.direct_lights = text == "on";
     });
     line.option("--highlight-exponent", [&c](const std::string& text) {
         c.highlight_exponent =
@@ -483,30 +491,33 @@ int render_reference(const gpu::Context* ctx, const RenderCommand& c, const Scen
 }
 
 // The sky (the map or the built-in one) turned by --env-up/--env-forward, plus the lights: the --light
-// list, or the built-in sun when neither lights nor a map are given; then --window.
+// list, or the built-in sun when neither lights nor a map are given; then --window. With --direct-lights
+// on, the lights reach the fur per fragment (engine::Frame::direct_lights takes them out of this again):
+// --window then applies to the sky alone, so that what is taken out is exactly what was added.
 engine::ShLighting render_lighting(const gpu::Context& ctx, const RenderCommand& c, const Scene& s,
                                    uint32_t bands) {
     // The exact identity leaves the coefficients untouched (no quadrature rounding).
     const bool turned = s.env_rotation != glm::mat3(1.0f);
-    engine::ShLighting lighting;
-    if (s.environment || !c.lights.empty()) {
-        lighting = s.environment ? engine::project_environment_gpu(ctx, *s.environment, bands)
-                                 : engine::project_environment_cpu(engine::builtin_sky(), bands);
-        if (turned) {
-            lighting = engine::rotate_lighting(lighting, s.env_rotation);
-        }
+    const bool custom = s.environment || !c.lights.empty();
+    engine::ShLighting lighting = s.environment ? engine::project_environment_gpu(ctx, *s.environment, bands)
+                                                : engine::project_environment_cpu(engine::builtin_sky(), bands);
+    if (turned) {
+        lighting = engine::rotate_lighting(lighting, s.env_rotation);
+    }
+    if (c.direct_lights) {
+        lighting = engine::apply_window(lighting, c.window);
+    }
+    if (custom) {
         for (const std::vector<float>& l : c.lights) {
             engine::accumulate(lighting,
                                engine::directional_light({l[0], l[1], l[2]}, {l[3], l[4], l[5]}, bands));
         }
     } else {
-        lighting = engine::default_lighting(bands);
-        if (turned) {
-            // The built-in sun turns with the sky.
-            lighting = engine::rotate_lighting(lighting, s.env_rotation);
-        }
+        // The built-in sun turns with the sky (default_lighting's sun and sky).
+        const engine::DirectionalSource sun = engine::default_sun();
+        engine::accumulate(lighting, engine::directional_light(s.env_rotation * sun.direction, sun.radiance, bands));
     }
-    return engine::apply_window(lighting, c.window);
+    return c.direct_lights ? lighting : engine::apply_window(lighting, c.window);
 }
 
 double median(std::vector<double> values) {
@@ -608,6 +619,7 @@ void print_render_timings(const gpu::Context& ctx, const RenderCommand& c, const
     j["highlight_exponent"] = frame.highlight.exponent;
     j["highlight_lights"] = frame.highlight.lights.size();
     j["highlight_environment"] = frame.highlight.strength > 0.0f && frame.highlight.environment;
+    j["direct_lights"] = frame.shading == engine::ShellShading::prt ? frame.direct_lights.size() : 0;
     j["storage"] = enum_to_name(engine::precision_names, c.storage.precision);
     j["axes"] = enum_to_name(engine::axis_encoding_names, c.storage.axes);
     if (!fur_cache.empty()) {
@@ -657,6 +669,10 @@ int render_prt(const gpu::Context& ctx, const RenderCommand& c, const Scene& s, 
     frame.highlight.strength = c.highlight;
     frame.highlight.exponent = c.highlight_exponent;
     frame.highlight.environment = c.highlight_environment;
+    if (c.direct_lights) {
+        // The directional sources the lighting holds: the --light list, or the built-in sun turned.
+        frame.direct_lights = reference_lighting(c, s).lights;
+    }
     if (c.highlight > 0.0f) {
         // The sources the reference integrates; a map projected on the device as the SH lighting is.
         frame.highlight.lights =

@@ -52,7 +52,7 @@ constexpr const char* usage_text =
                    [--env MAP.hdr|MAP.exr] [--animation NAME|INDEX|none] [--time S] [--speed X]
                    [--time-wrap loop|clamp] [--frame-time S] [--paused] [--size WxH] [--shells N] [--lod PX|off] [--fur-length L] [--tiling U,V]
                    [--fins on|off] [--highlight S] [--highlight-environment on|off]
-                   [--camera EX,EY,EZ[,TX,TY,TZ[,FOV_DEG]]] [--frames N] [--rebake-every N]
+                   [--direct-lights on|off] [--camera EX,EY,EZ[,TX,TY,TZ[,FOV_DEG]]] [--frames N] [--rebake-every N]
                    [--screenshot OUT.png] [--validate] [--device NAME]
 
 Draws a mesh with shell fur, PRT-shaded, in a window (docs/viewer.md).
@@ -80,6 +80,8 @@ Draws a mesh with shell fur, PRT-shaded, in a window (docs/viewer.md).
                     toggles it, at strength 1 when S is 0)
   --highlight-environment on|off  the highlight also reflects the rest of the lighting through its SH
                     (default off, as pelt render)
+  --direct-lights on|off  shade the built-in sun per fragment through the fur's transfer refitted where
+                    a light can arrive (default on, as pelt render; a map's light stays in its SH)
   --tiling U,V      fur tiles per unit of uv (default: as pelt render, from the mesh's uv scale)
   --camera E[,T[,F]]  eye EX,EY,EZ; target TX,TY,TZ (default: the mesh's bounding-box centre); vertical
                     field of view in degrees (default 35); +z is up (default: the view of `pelt render`)
@@ -141,6 +143,7 @@ struct Options {
     bool fins = engine::Frame{}.fins;
     float highlight = engine::Highlight{}.strength; // 0: off
     bool highlight_environment = engine::Highlight{}.environment;
+    bool direct_lights = true; // the built-in sun per fragment (engine::Frame::direct_lights), as pelt render
     std::optional<float> fur_length; // default: engine::default_fur_layout of the mesh, as pelt render
     std::optional<glm::vec2> tiling;
     std::vector<float> camera; // empty, or 3, 6 or 7 numbers
@@ -201,6 +204,12 @@ std::optional<Options> parse_arguments(const std::vector<std::string>& args) {
             throw UsageError("--highlight-environment expects on or off, got '" + text + "'");
         }
         o.highlight_environment = text == "on";
+    });
+    line.option("--direct-lights", [&o](const std::string& text) {
+        if (text != "on" && text != "off") {
+            throw UsageError("--direct-lights expects on or off, got '" + text + "'");
+        }
+        o.direct_lights = text == "on";
     });
     line.option("--tiling", [&o](const std::string& text) {
         const std::vector<float> t =
@@ -526,7 +535,7 @@ private:
     engine::FurAsset first_fur(const std::optional<bake::BakeResult>& baked);
     void install_callbacks();
     void set_up_frame();
-    // The highlight's lights turned with the lighting (light_rotation_).
+    // The highlight's and the direct lights turned with the lighting (light_rotation_).
     void turn_highlight_lights();
     void apply_view_controls();
     void apply_fur_controls();
@@ -569,6 +578,8 @@ private:
     // The lights the highlight reflects before the lighting is turned (engine::highlight_lights of the
     // sources the SH lighting projects).
     std::vector<engine::DirectionalSource> base_highlight_lights_;
+    // The lights shaded per fragment before the lighting is turned: the built-in sun (none with a map).
+    std::vector<engine::DirectionalSource> base_direct_lights_;
     engine::MeshGpu gpu_mesh_; // the bind mesh, skinned every frame, while an animation plays
     std::optional<engine::Skinner> skinner_;
     engine::Camera home_;
@@ -609,6 +620,8 @@ Viewer::Viewer(const Options& o, Inputs inputs)
       base_highlight_lights_(engine::highlight_lights(
           env_ ? engine::ReferenceLighting{{}, *env_, glm::mat3(1.0f)} : engine::default_reference_lighting(),
           fur_->bands(), env_ ? ctx_.get() : nullptr)),
+      base_direct_lights_(o.direct_lights && !env_ ? std::vector<engine::DirectionalSource>{engine::default_sun()}
+                                                   : std::vector<engine::DirectionalSource>{}),
       gpu_mesh_(*ctx_, animation_ ? model_->mesh : mesh_, rest_palette_),
       home_(initial_camera(o, gpu_mesh_.bounds_min(), gpu_mesh_.bounds_max())),
       zoom_(zoom_range(home_, gpu_mesh_)), camera_(home_), max_shells_(o.shells), lod_(o.lod),
@@ -657,12 +670,16 @@ void Viewer::set_up_frame() {
     frame_.highlight.strength = o_.highlight;
     frame_.highlight.environment = o_.highlight_environment;
     frame_.highlight.lights = base_highlight_lights_;
+    frame_.direct_lights = base_direct_lights_;
 }
 
 void Viewer::turn_highlight_lights() {
     const glm::mat3 turn = glm::mat3_cast(light_rotation_);
     for (size_t i = 0; i < base_highlight_lights_.size(); ++i) {
         frame_.highlight.lights[i].direction = turn * base_highlight_lights_[i].direction;
+    }
+    for (size_t i = 0; i < base_direct_lights_.size(); ++i) {
+        frame_.direct_lights[i].direction = turn * base_direct_lights_[i].direction;
     }
 }
 

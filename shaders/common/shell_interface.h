@@ -5,6 +5,7 @@
 #ifndef PELT_SHELL_INTERFACE_H
 #define PELT_SHELL_INTERFACE_H
 
+#include "direct_light.h"
 #include "highlight.h"
 #include "sh.h"
 #include "skinning.h"
@@ -31,6 +32,10 @@ PELT_CONST int SHELL_SPEC_HIGHLIGHT = 9;
 // multiple of Z), so the shader has no code for a slab over several levels; 0: it sums the levels a slab
 // overlaps (the shell LOD's fewer shells). A branch costs lavapipe both of its sides.
 PELT_CONST int SHELL_SPEC_ONE_LEVEL_SLABS = 10;
+// constant_id 11: 1 when the frame's directional lights are shaded per fragment through the transfer's fit
+// where they can arrive (shaders/common/direct_light.h, engine::Frame::direct_lights), 0: they are part of
+// the SH lighting only
+PELT_CONST int SHELL_SPEC_DIRECT = 11;
 PELT_CONST int SHELL_PASS_SKIN = 0; // the opaque mesh, PRT-shaded with level 0
 PELT_CONST int SHELL_PASS_PRT = 1;  // blended shells, PRT-shaded
 PELT_CONST int SHELL_PASS_FILL = 2; // blended shells, density only: the opacity without the lighting
@@ -136,6 +141,12 @@ struct ShellFrame {
     // k_l(c) of highlight.h for those bands (xyz) at c = j / HIGHLIGHT_KERNEL_STEPS.
     vec4 highlight_environment[HIGHLIGHT_ENVIRONMENT_BANDS * HIGHLIGHT_ENVIRONMENT_BANDS];
     vec4 highlight_kernel[HIGHLIGHT_KERNEL_STEPS + 1];
+    // The directional lights shaded per fragment (SHELL_SPEC_DIRECT; engine::Frame::direct_lights, taken out
+    // of `lighting` above): (count, 0, 0, 0); per light i < count its unit direction towards the light in
+    // world space (w = 0) and its power pi E (rgb, w = 0).
+    vec4 direct;
+    vec4 direct_direction[DIRECT_MAX_LIGHTS];
+    vec4 direct_power[DIRECT_MAX_LIGHTS];
 };
 
 // Push constants (both stages).
@@ -290,13 +301,14 @@ PELT_FN vec2 shell_local_anisotropy(vec3 dp_dx, vec3 dp_dy, vec2 duv_dx, vec2 du
 static_assert(sizeof(ShellSurface) == 48 && offsetof(ShellSurface, color) == 16 &&
               offsetof(ShellSurface, groom) == 32);
 static_assert(SH_MAX_BANDS % 4 == 0);
-static_assert(sizeof(ShellFrame) == 2112 && offsetof(ShellFrame, lighting) == 208 &&
+static_assert(sizeof(ShellFrame) == 2256 && offsetof(ShellFrame, lighting) == 208 &&
               offsetof(ShellFrame, eye) == 1232 && offsetof(ShellFrame, storage_scale) == 1248 &&
               offsetof(ShellFrame, eye_object) == 1280 && offsetof(ShellFrame, highlight) == 1296 &&
               offsetof(ShellFrame, highlight_direction) == 1312 &&
               offsetof(ShellFrame, highlight_radiance) == 1376 &&
               offsetof(ShellFrame, highlight_environment) == 1440 &&
-              offsetof(ShellFrame, highlight_kernel) == 1584);
+              offsetof(ShellFrame, highlight_kernel) == 1584 && offsetof(ShellFrame, direct) == 2112 &&
+              offsetof(ShellFrame, direct_direction) == 2128 && offsetof(ShellFrame, direct_power) == 2192);
 // shell.frag holds the environment's k_l in a vec3.
 static_assert(HIGHLIGHT_ENVIRONMENT_BANDS == 3);
 static_assert(sizeof(ShellPush) == 64 && offsetof(ShellPush, tiling) == 16 &&

@@ -16,6 +16,7 @@
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
 
+#include "common/direct_light.h"
 #include "common/fin_interface.h"
 #include "common/highlight.h"
 #include "common/octahedral.h"
@@ -40,6 +41,8 @@ layout(constant_id = SHELL_SPEC_FIN) const int FIN = 0;
 layout(constant_id = SHELL_SPEC_HIGHLIGHT) const int HIGHLIGHT = 0;
 // Every slab inside one level (shell_slabs_in_one_level): no code for the shell LOD's thicker slabs.
 layout(constant_id = SHELL_SPEC_ONE_LEVEL_SLABS) const int ONE_LEVEL_SLABS = 0;
+// The directional lights shaded per fragment (docs/rendering.md "Direct lights").
+layout(constant_id = SHELL_SPEC_DIRECT) const int DIRECT = 0;
 
 layout(location = 0) in vec3 in_normal;
 layout(location = 1) in vec4 in_tangent;
@@ -62,6 +65,7 @@ layout(binding = 3) uniform sampler2DArray axis_texture;        // two octahedra
 layout(binding = 4) uniform sampler2DArray band_table;          // SHELL_EVAL_TABLE only
 layout(binding = 6) uniform sampler2DArray hair_texture;        // (tint value, hue, direction x, y) per voxel
 layout(binding = 5) uniform sampler2DArray base_color_texture;  // sRGB, layer 0: the draw's material (white without)
+layout(binding = 11) uniform sampler2DArray direct_fit_texture; // direct_light.h's fit rows, texel (row, level)
 layout(push_constant) uniform Push { ShellPush push; };
 
 // s_l, the factor of a fetched g*_l (1 for float storage; ShellFrame::storage_scale).
@@ -295,6 +299,27 @@ void main() {
     } else {
         radiance = EVAL == SHELL_EVAL_FULL ? shade_prt_full(lobes, g0, tbn, lighting, BANDS, albedo)
                                            : shade_prt(lobes, g0, tbn, lighting, BANDS, albedo);
+    }
+    if (DIRECT != 0) {
+        // The directional lights taken out of the SH lighting, through the transfer refitted over the
+        // directions they can arrive from (direct_light.h); bare skin is the clamped cosine itself.
+        const bool bare = PASS == SHELL_PASS_SKIN && (push.surface & SHELL_SURFACE_BARE) != 0u;
+        vec4 fit[DIRECT_FIT_ROWS];
+        [[unroll]] for (int r = 0; r < DIRECT_FIT_ROWS; ++r) {
+            fit[r] = r < direct_fit_rows(min(BANDS, DIRECT_FIT_BANDS))
+                         ? texelFetch(direct_fit_texture, ivec3(r, int(lobe_level), 0), 0)
+                         : vec4(0.0);
+        }
+        vec3 direct = vec3(0.0);
+        [[unroll]] for (int i = 0; i < DIRECT_MAX_LIGHTS; ++i) {
+            if (float(i) < frame.direct.x) {
+                const vec3 d = frame.direct_direction[i].xyz * tbn;
+                const float t =
+                    bare ? max(d.z, 0.0) : transfer_fit_toward(lobes, g0, d, BANDS, fit);
+                direct += frame.direct_power[i].rgb * t;
+            }
+        }
+        radiance += albedo * direct;
     }
     if (highlighted) {
         // The lights' reflection off the fibres, shadowed by the fur's transfer towards each light.

@@ -33,6 +33,7 @@
 
 #include "pelt/bake/bake_result.h"
 #include "pelt/core/enum_names.h"
+#include "pelt/engine/direct_light.h"
 #include "pelt/gpu/image.h"
 
 namespace pelt::gpu {
@@ -121,12 +122,18 @@ class FurAsset {
 public:
     // Throws pelt::Error for a malformed bake (encode_fur_textures) or a device lacking sampling with
     // linear filtering for one of the formats (naming the format; float16 storage is the usual way out).
-    FurAsset(const gpu::Context& ctx, const bake::BakeResult& bake, const StorageOptions& storage = {});
+    // `direct_off_cap_weight` is the directional lights' fit weight (direct_light_fit_table; the default
+    // is the measured one, other values are for measuring it).
+    FurAsset(const gpu::Context& ctx, const bake::BakeResult& bake, const StorageOptions& storage = {},
+             float direct_off_cap_weight = direct_light_off_cap_weight);
     // Reads a bake file (bake::read_bake_file) and uploads it.
     static FurAsset load(const gpu::Context& ctx, const std::filesystem::path& bake_file,
                          const StorageOptions& storage = {});
 
     const gpu::Image& density() const { return density_; }
+    // The directional lights' fit rows per level (direct_light_fit_table, pelt/engine/direct_light.h): 3 x Z
+    // texels of RGBA32F, texel (row, level), read with texelFetch.
+    const gpu::Image& direct_fit() const { return direct_fit_; }
     const gpu::Image& coefficients() const { return coefficients_; }
     const gpu::Image& axes() const { return axes_; }
     // (tint value, hue, direction x, y) per texel, RGBA16_SFLOAT, one layer per level (FurTextures::hair):
@@ -142,6 +149,7 @@ public:
     gpu::Image& coefficients() { return coefficients_; }
     gpu::Image& axes() { return axes_; }
     gpu::Image& hair() { return hair_; }
+    gpu::Image& direct_fit() { return direct_fit_; }
     const gpu::Sampler& sampler() const { return sampler_; }
 
     StorageOptions storage() const { return storage_; }
@@ -169,6 +177,7 @@ private:
     gpu::Image coefficients_;
     gpu::Image axes_;
     gpu::Image hair_;
+    gpu::Image direct_fit_;
     gpu::Sampler sampler_;
 };
 

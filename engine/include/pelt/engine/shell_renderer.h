@@ -150,7 +150,18 @@ struct Frame {
     // plane, for about 4% of the paper's frame (docs/accuracy.md "Three meshes", docs/rendering.md "Fins").
     bool fins = true;
     Highlight highlight;
+    // Directional lights that are part of `lighting` (each a delta of integral pi E, as directional_light
+    // projects it with LightNormalization::exact) and that the skin, the shells and the fins shade per
+    // fragment instead (docs/rendering.md "Direct lights", shaders/common/direct_light.h): their SH is taken
+    // out of the lighting, and each adds albedo pi E f(w), f the voxel's transfer refitted over the
+    // directions a light can arrive from, where the SH product would read the truncated transfer T~(w) at
+    // one point. At most direct_max_lights (directions finite and non-zero, radiance finite and >= 0);
+    // empty: the paper's SH lighting alone. Under ShellShading::prt only.
+    std::vector<DirectionalSource> direct_lights;
 };
+
+// The most lights Frame::direct_lights takes (shaders/common/direct_light.h DIRECT_MAX_LIGHTS).
+inline constexpr size_t direct_max_lights = 4;
 
 // What band_table.comp writes for `lighting` truncated to `bands` (its CPU twin, in float): layer-major,
 // SHELL_TABLE_SIZE x SHELL_TABLE_SIZE texels (row-major) per band l = 1 .. bands-1, each (sum_m Y_lm(d)
@@ -215,6 +226,7 @@ private:
         bool fin = false;        // SHELL_SPEC_FIN: the fins' pipeline (shaders/render/fin.vert)
         int highlight = 0;       // SHELL_SPEC_HIGHLIGHT: the shells and fins add the fibres' highlight
         int one_level_slabs = 0; // SHELL_SPEC_ONE_LEVEL_SLABS: every shell's slab inside one level
+        int direct = 0;          // SHELL_SPEC_DIRECT: the frame's direct lights shaded per fragment
         auto operator<=>(const PipelineKey&) const = default;
     };
     VkPipeline pipeline(const PipelineKey& key);
