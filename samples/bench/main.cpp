@@ -18,6 +18,7 @@
 #include "animated_case.h"
 #include "bake_tradeoff_case.h"
 #include "common/options.h"
+#include "direct_fit_case.h"
 #include "mesh_accuracy_case.h"
 #include "pelt/bake/bake.h"
 #include "pelt/bake/config.h"
@@ -154,7 +155,7 @@ std::string run_bake_cases(const std::vector<Case>& cases, const Selected& selec
 
 constexpr const char* usage_text =
     "usage: pelt-bench [--case "
-    "default|large|render|skip|reference|meshes|transfer-error|zh-error|animated]...\n"
+    "default|large|render|skip|reference|meshes|direct-fit|transfer-error|zh-error|animated]...\n"
     "                  [--rounds N] [--markdown FILE] [--reference-size WxH] [--images DIR]\n"
     "                  [--mesh plane|sphere|torus]... [--reference-backend cpu|gpu]\n"
     "                  [--reference-directions N] [--curved-transfer] [--highlight S[,P]]\n"
@@ -181,6 +182,8 @@ constexpr const char* usage_text =
     "  --curved-transfer adds the sphere with a transfer taken on the sphere (minutes);\n"
     "  --highlight S[,P] adds PRT with the fibres' highlight against the reference with it;\n"
     "  --direct-weights W,... adds PRT with the direct lights' fit at those off-cap weights.\n"
+    "direct-fit: the direct lights' transmittance against the exact one over the default fur's\n"
+    "  voxels on the plane and the sphere, per off-cap weight (a minute, only when named).\n"
     "transfer-error: SH transfer GPU time against its error vs a converged bake (Fibonacci\n"
     "  N=16384) for N = 16 .. 4096 directions, Fibonacci and random (minutes, only when "
     "named).\n"
@@ -204,6 +207,7 @@ constexpr const char* usage_text =
 const std::vector<std::string> case_names = {"default",        "large",
                                              "render",         "skip",
                                              "reference",      "meshes",
+                                             "direct-fit",
                                              "transfer-error", "zh-error",
                                              "render-bands",   "render-shells",
                                              "render-storage", "render-evaluation",
@@ -358,6 +362,9 @@ std::string run_cases(const BenchOptions& o) {
     }
     if (named("meshes")) {
         add(pelt::bench::run_mesh_accuracy_case(o.meshes), false); // printed as it goes
+    }
+    if (named("direct-fit")) {
+        add(pelt::bench::run_direct_fit_case(), false); // printed as it goes
     }
     if (named("transfer-error")) {
         add(pelt::bench::run_transfer_error_case(o.tradeoff), true);

@@ -302,6 +302,27 @@ std::string highlight_rows(const gpu::Context& ctx, const MeshAccuracyOptions& o
     return rows;
 }
 
+// The sun through the SH lighting as the paper has it (direct lights off), and through the direct lights'
+// fit at other off-cap weights (docs/rendering.md "Direct lights"), the fur's fit rebuilt for each.
+std::string direct_light_rows(const gpu::Context& ctx, const MeshAccuracyOptions& options, const std::string& name,
+                              const bake::BakeResult& bake, const engine::FurAsset& fur, const engine::Frame& frame,
+                              engine::ShellRenderer& renderer, engine::OffscreenTarget& target,
+                              const engine::MeshGpu& mesh, const engine::ReferenceImage& reference,
+                              glm::vec4 background) {
+    engine::Frame sh_sun = frame;
+    sh_sun.direct_lights.clear();
+    std::string rows = table_row(name, "PRT default, sun through the SH (direct lights off)", "reference",
+                                 engine::render_to_image(ctx, renderer, target, mesh, fur, sh_sun, background),
+                                 reference, 0.0);
+    for (const float weight : options.direct_weights) {
+        const engine::FurAsset weighted(ctx, bake, {}, weight);
+        rows += table_row(name, "PRT default, direct lights' off-cap weight " + number(weight, 2), "reference",
+                          engine::render_to_image(ctx, renderer, target, mesh, weighted, frame, background),
+                          reference, 0.0);
+    }
+    return rows;
+}
+
 std::string measure_mesh(const gpu::Context& ctx, const MeshAccuracyOptions& options, const std::string& name,
                          const bake::BakeResult& bake, const engine::FurAsset& fur) {
     const uint32_t w = options.width;
@@ -346,20 +367,8 @@ std::string measure_mesh(const gpu::Context& ctx, const MeshAccuracyOptions& opt
                                                                bent_fur ? *bent_fur : fur, frame, background);
     std::string rows = table_row(name, "PRT default (transfer.curvature " + number(curvature, 4) + ")",
                                  "reference", prt, reference, reference_ms);
-    // The sun through the SH lighting as the paper has it, and through other fits (docs/rendering.md
-    // "Direct lights").
-    engine::Frame sh_sun = frame;
-    sh_sun.direct_lights.clear();
-    rows += table_row(
-        name, "PRT default, sun through the SH (direct lights off)", "reference",
-        engine::render_to_image(ctx, renderer, target, mesh_gpu, bent_fur ? *bent_fur : fur, sh_sun, background),
-        reference, 0.0);
-    for (const float weight : options.direct_weights) {
-        const engine::FurAsset weighted(ctx, bent ? *bent : bake, {}, weight);
-        rows += table_row(
-            name, "PRT default, direct lights' off-cap weight " + number(weight, 2), "reference",
-            engine::render_to_image(ctx, renderer, target, mesh_gpu, weighted, frame, background), reference, 0.0);
-    }
+    rows += direct_light_rows(ctx, options, name, bent ? *bent : bake, bent_fur ? *bent_fur : fur, frame, renderer,
+                              target, mesh_gpu, reference, background);
     // The same without the fins at the silhouette edges (docs/rendering.md "Fins"), and with flat slabs
     // (docs/rendering.md "Curved slabs"): what each does to the band and the rest.
     const engine::FurAsset& default_fur = bent_fur ? *bent_fur : fur;

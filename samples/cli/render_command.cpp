@@ -328,6 +328,12 @@ Scene load_scene(const RenderCommand& c) {
             "render: --highlight reflects at most " + std::to_string(engine::highlight_max_lights - 1) +
             " --light lights (and the sky's dominant light), got " + std::to_string(c.lights.size()));
     }
+    // The direct lights are the --light list (docs/rendering.md "Direct lights").
+    if (c.direct_lights && c.shading != Shading::reference && c.lights.size() > engine::direct_max_lights) {
+        throw UsageError("render: --direct-lights on shades at most " + std::to_string(engine::direct_max_lights) +
+                         " --light lights per fragment, got " + std::to_string(c.lights.size()) +
+                         " (--direct-lights off puts them all in the SH lighting)");
+    }
     if (c.shading == Shading::reference && c.highlight > 0.0f && c.reference_backend == bake::Backend::gpu) {
         throw UsageError(
             "render: --highlight needs --reference-backend cpu: the GPU's light integral does not "

@@ -637,14 +637,30 @@ TEST_F(RenderOptions, LightDirectionChangesTheImage) {
 }
 
 TEST_F(RenderOptions, WindowChangesTheLighting) {
-    const Image8 none = rendered({"--window", "none"}, "none.png");
-    const Image8 hann = rendered({"--window", "hann"}, "hann.png");
-    const Image8 lanczos = rendered({"--window", "lanczos"}, "lanczos.png");
+    // With the sun in the SH (--direct-lights off) the windows damp its higher bands (band 0, the ambient
+    // and the sun's DC, stays).
+    const Image8 none = rendered({"--window", "none", "--direct-lights", "off"}, "none.png");
+    const Image8 hann = rendered({"--window", "hann", "--direct-lights", "off"}, "hann.png");
+    const Image8 lanczos = rendered({"--window", "lanczos", "--direct-lights", "off"}, "lanczos.png");
     ASSERT_FALSE(HasFailure());
-    // The windows damp the sun's higher bands (band 0, the ambient and the sun's DC, stays).
     EXPECT_GT(difference(none, hann, 1).over, covered(none).size() / 10);
     EXPECT_GT(difference(none, lanczos, 1).over, covered(none).size() / 10);
     EXPECT_GT(difference(hann, lanczos, 0).over, 0u);
+    // With the sun per fragment (the default) the window reaches the sky alone: the built-in sky is smooth,
+    // so it moves far fewer pixels than it did with the sun, yet some.
+    const Image8 direct_none = rendered({"--window", "none"}, "direct-none.png");
+    const Image8 direct_hann = rendered({"--window", "hann"}, "direct-hann.png");
+    ASSERT_FALSE(HasFailure());
+    EXPECT_GT(difference(direct_none, direct_hann, 0).over, 0u);
+    EXPECT_LT(difference(direct_none, direct_hann, 1).over, difference(none, hann, 1).over / 4);
+}
+
+// --direct-lights: off draws the sun through the SH, on (the default) per fragment; the timings say which.
+TEST_F(RenderOptions, DirectLights) {
+    const Image8 on = rendered({}, "direct-on.png");
+    const Image8 off = rendered({"--direct-lights", "off"}, "direct-off.png");
+    ASSERT_FALSE(HasFailure());
+    EXPECT_GT(difference(on, off, 1).over, covered(on).size() / 20);
 }
 
 // --shells, --fur-length ----------------------------------------------------------------------------------
@@ -749,6 +765,12 @@ std::vector<BadCase> bad_cases() {
          {"--highlight-environment", "yes"},
          exit_usage,
          {"--highlight-environment", "'yes'"}},
+        {"DirectLightsNotOnOff", {"--direct-lights", "1"}, exit_usage, {"--direct-lights", "'1'"}},
+        {"DirectLightsOfTooManyLights",
+         {"--light", "0,0,1,1,1,1", "--light", "0,1,1,1,1,1", "--light", "1,0,1,1,1,1", "--light", "1,1,1,1,1,1",
+          "--light", "1,1,2,1,1,1"},
+         exit_usage,
+         {"--direct-lights", "at most 4 --light"}},
         {"HighlightOfTooManyLights",
          {"--highlight", "1", "--light", "0,0,1,1,1,1", "--light", "0,1,1,1,1,1", "--light", "1,0,1,1,1,1",
           "--light", "1,1,1,1,1,1"},

@@ -143,13 +143,15 @@ protected:
     static fs::path fur_file() { return suite_dir_ / "fur.exr"; }
 
     // The first frame of `pelt-viewer --fur fur.exr --size 320x240` rendered headless, as `pelt render`
-    // does: same mesh, fur, lighting, camera, shell LOD, tiling and background; encoded to sRGB on the host.
+    // does: same mesh, fur, lighting (the sun per fragment), camera, shell LOD, tiling and background;
+    // encoded to sRGB on the host.
     static std::vector<std::byte> reference() {
         const pelt::engine::FurAsset fur = pelt::engine::FurAsset::load(*ctx_, fur_file());
         const pelt::engine::Mesh torus = pelt::engine::make_builtin("torus");
         const pelt::engine::MeshGpu mesh(*ctx_, torus);
         pelt::engine::Frame frame;
         frame.lighting = pelt::engine::default_lighting(fur.bands());
+        frame.direct_lights = {pelt::engine::default_sun()}; // the built-in sun per fragment, both defaults
         frame.shells = 16;
         const pelt::engine::FurLayout layout =
             pelt::engine::default_fur_layout(torus, fur.tile(), fur.height());
@@ -321,6 +323,7 @@ TEST_F(Viewer, BadArgumentsNameTheOption) {
         {{"--fins", "maybe"}, "--fins"},
         {{"--highlight", "-0.5"}, "--highlight"},
         {{"--highlight-environment", "yes"}, "--highlight-environment"},
+        {{"--direct-lights", "sometimes"}, "--direct-lights"},
     };
     for (const auto& [args, culprit] : cases) {
         Args all = args;
