@@ -4,9 +4,11 @@
 #include <cmath>
 #include <numbers>
 #include <string>
+#include <vector>
 
 #include "common/cxx.h"
 #include "pelt/core/error.h"
+#include "quadrature.h"
 
 namespace pelt::engine {
 namespace {
@@ -43,40 +45,6 @@ Block inverse(Block a, int n) {
     return inv;
 }
 
-// The n-point Gauss-Legendre rule on [-1, 1]: node i is the i-th root of P_n, found by Newton's method from
-// the asymptotic guess cos(pi (i + 3/4) / (n + 1/2)), and its weight is 2 / ((1 - x^2) P_n'(x)^2). It
-// integrates polynomials of degree < 2n exactly.
-struct GaussLegendre {
-    std::array<double, shader::DIRECT_FIT_BANDS> nodes{};
-    std::array<double, shader::DIRECT_FIT_BANDS> weights{};
-
-    GaussLegendre() {
-        constexpr int n = shader::DIRECT_FIT_BANDS;
-        for (int i = 0; i < n; ++i) {
-            double x = std::cos(std::numbers::pi * (i + 0.75) / (n + 0.5));
-            double derivative = 0.0;
-            for (int iteration = 0; iteration < 100; ++iteration) {
-                // P_n(x) and P_n'(x) by Bonnet's recursion.
-                double p0 = 1.0;
-                double p1 = x;
-                for (int k = 2; k <= n; ++k) {
-                    const double p2 = ((2 * k - 1) * x * p1 - (k - 1) * p0) / k;
-                    p0 = p1;
-                    p1 = p2;
-                }
-                derivative = n * (x * p1 - p0) / (x * x - 1.0);
-                const double step = p1 / derivative;
-                x -= step;
-                if (std::abs(step) < 1e-15) {
-                    break;
-                }
-            }
-            nodes[size_t(i)] = x;
-            weights[size_t(i)] = 2.0 / ((1.0 - x * x) * derivative * derivative);
-        }
-    }
-};
-
 } // namespace
 
 float direct_light_horizon(const bake::BakeConfig& config, uint32_t level) {
@@ -99,25 +67,28 @@ float direct_light_horizon(const bake::BakeConfig& config, uint32_t level) {
 
 DirectLightFit direct_light_fit(uint32_t bands, float horizon, float off_cap_weight) {
     if (bands < 1 || bands > uint32_t(shader::SH_MAX_BANDS)) {
-        throw Error("direct_light_fit: bands must be 1 .. " + std::to_string(shader::SH_MAX_BANDS) + ", got " +
-                    std::to_string(bands));
+        throw Error("direct_light_fit: bands must be 1 .. " + std::to_string(shader::SH_MAX_BANDS) +
+                    ", got " + std::to_string(bands));
     }
     if (!(horizon >= -1.0f && horizon < 1.0f)) {
         throw Error("direct_light_fit: horizon must be in [-1, 1), got " + std::to_string(horizon));
     }
     if (!(off_cap_weight >= 0.0f && off_cap_weight <= 1.0f)) {
-        throw Error("direct_light_fit: off_cap_weight must be in [0, 1], got " + std::to_string(off_cap_weight));
+        throw Error("direct_light_fit: off_cap_weight must be in [0, 1], got " +
+                    std::to_string(off_cap_weight));
     }
     const int n = std::min(int(bands), shader::DIRECT_FIT_BANDS);
     // G's m = 0 block over the cap z > horizon: 2 pi integral Y_l0 Y_l'0 dz, Y_l0 = k_l P_l(z). The product
     // is a polynomial of degree < 2 DIRECT_FIT_BANDS - 1 in z, which the DIRECT_FIT_BANDS-point
     // Gauss-Legendre rule integrates exactly.
-    static const GaussLegendre rule;
+    std::vector<double> nodes;
+    std::vector<double> weights;
+    gauss_legendre(shader::DIRECT_FIT_BANDS, nodes, weights);
     const auto k = [](int l) { return std::sqrt((2.0 * l + 1.0) / (4.0 * std::numbers::pi)); };
     Block w{};
     const double half = 0.5 * (1.0 - double(horizon));
-    for (size_t i = 0; i < rule.nodes.size(); ++i) {
-        const double z = double(horizon) + half * (rule.nodes[i] + 1.0);
+    for (size_t i = 0; i < nodes.size(); ++i) {
+        const double z = double(horizon) + half * (nodes[i] + 1.0);
         std::array<double, shader::DIRECT_FIT_BANDS> p{};
         p[0] = 1.0;
         for (int l = 1; l < n; ++l) {
@@ -126,14 +97,15 @@ DirectLightFit direct_light_fit(uint32_t bands, float horizon, float off_cap_wei
         for (int r = 0; r < n; ++r) {
             for (int c = 0; c < n; ++c) {
                 w[size_t(r * n + c)] +=
-                    2.0 * std::numbers::pi * half * rule.weights[i] * k(r) * p[size_t(r)] * k(c) * p[size_t(c)];
+                    2.0 * std::numbers::pi * half * weights[i] * k(r) * p[size_t(r)] * k(c) * p[size_t(c)];
             }
         }
     }
     // W_0 = (1 - lambda) G_0 + lambda I; D = k_l k_l' (W_0^-1 - I), row-major, then the horizon.
     for (int r = 0; r < n; ++r) {
         for (int c = 0; c < n; ++c) {
-            w[size_t(r * n + c)] = (1.0 - off_cap_weight) * w[size_t(r * n + c)] + (r == c ? off_cap_weight : 0.0);
+            w[size_t(r * n + c)] =
+                (1.0 - off_cap_weight) * w[size_t(r * n + c)] + (r == c ? off_cap_weight : 0.0);
         }
     }
     const Block inv = inverse(w, n);
@@ -153,7 +125,8 @@ std::vector<glm::vec4> direct_light_fit_table(const bake::BakeConfig& config, fl
     std::vector<glm::vec4> table;
     table.reserve(size_t(levels) * std::tuple_size_v<DirectLightFit>);
     for (uint32_t k = 0; k < levels; ++k) {
-        const DirectLightFit fit = direct_light_fit(config.transfer.bands, direct_light_horizon(config, k), off_cap_weight);
+        const DirectLightFit fit =
+            direct_light_fit(config.transfer.bands, direct_light_horizon(config, k), off_cap_weight);
         table.insert(table.end(), fit.begin(), fit.end());
     }
     return table;

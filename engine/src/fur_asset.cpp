@@ -489,7 +489,8 @@ FurAsset::FurAsset(const gpu::Context& ctx, const bake::BakeResult& bake, const 
                                    .format = VK_FORMAT_R32G32B32A32_SFLOAT,
                                    .usage = usage,
                                    .name = "fur direct-light fit"});
-    gpu::upload_image(ctx, direct_fit_, std::as_bytes(std::span(fit)), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
+    gpu::upload_image(ctx, direct_fit_, std::as_bytes(std::span(fit)),
+                      VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
     sampler_ = gpu::Sampler(ctx, "fur sampler");
 }
 

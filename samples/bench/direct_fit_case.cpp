@@ -51,10 +51,10 @@ struct FullFit {
 
     FullFit(float horizon, float lambda, const std::vector<glm::vec3>& quadrature) {
         for (const glm::vec3 d : quadrature) {
-            float y[shader::SH_MAX_COEFFS];
+            float y[shader::SH_MAX_COEFFS] = {};
             shader::sh_eval(d, kBands, y);
-            const double weight = (d.z > horizon ? 1.0 : double(lambda)) * 4.0 * std::numbers::pi /
-                                  double(quadrature.size());
+            const double weight =
+                (d.z > horizon ? 1.0 : double(lambda)) * 4.0 * std::numbers::pi / double(quadrature.size());
             for (int i = 0; i < kCoeffs; ++i) {
                 for (int j = 0; j < kCoeffs; ++j) {
                     w[size_t(i * kCoeffs + j)] += weight * double(y[i]) * double(y[j]);
@@ -84,9 +84,9 @@ struct FullFit {
 };
 
 struct Rows {
-    Error sh;                                  // the SH transfer at a point, clamped to [0, 1]
-    std::array<Error, kWeights.size()> zonal;  // the renderer's refit
-    Error full;                                // every block refitted, at the default weight
+    Error sh;                                 // the SH transfer at a point, clamped to [0, 1]
+    std::array<Error, kWeights.size()> zonal; // the renderer's refit
+    Error full;                               // every block refitted, at the default weight
     Error sh_sun;
     Error zonal_sun; // the default weight
 };
@@ -100,7 +100,8 @@ Rows measure(const std::string& surface) {
     engine::ReferenceScene scene;
     scene.surface = engine::reference_surface(surface);
     scene.lighting = engine::default_reference_lighting();
-    const engine::FurLayout layout = engine::default_fur_layout(mesh, config.volume.tile, config.volume.height);
+    const engine::FurLayout layout =
+        engine::default_fur_layout(mesh, config.volume.tile, config.volume.height);
     scene.fur_length = layout.fur_length;
     scene.tiling = layout.tiling;
     engine::ReferenceOptions options;
@@ -124,7 +125,8 @@ Rows measure(const std::string& surface) {
         for (uint32_t j = 1; j < Y; j += 6) {
             for (uint32_t i = 2; i < X; i += 6) {
                 const double u = (double(i) + 0.5) / X / layout.tiling.x;
-                const double v = (std::floor(0.4 * layout.tiling.y) + (double(j) + 0.5) / Y) / layout.tiling.y;
+                const double v =
+                    (std::floor(0.4 * layout.tiling.y) + (double(j) + 0.5) / Y) / layout.tiling.y;
                 const glm::dvec3 p = reference.world_point(u, v, (double(k) + 0.5) / Z);
                 const glm::dvec3 q = reference.volume_point(reference.shell_point(p));
                 const size_t voxel = (size_t(k) * Y + j) * X + i;
@@ -138,7 +140,7 @@ Rows measure(const std::string& surface) {
                 for (int b = 1; b < kBands; ++b) {
                     lobes[b - 1] = shader::vec4(l[1 + 4 * (b - 1)], l[2 + 4 * (b - 1)], l[3 + 4 * (b - 1)],
                                                 l[4 + 4 * (b - 1)]);
-                    float y[shader::SH_MAX_COEFFS];
+                    float y[shader::SH_MAX_COEFFS] = {};
                     shader::sh_eval(glm::normalize(glm::vec3(lobes[b - 1].y, lobes[b - 1].z, lobes[b - 1].w)),
                                     kBands, y);
                     for (int m = -b; m <= b; ++m) {
@@ -148,7 +150,8 @@ Rows measure(const std::string& surface) {
                 const std::vector<double> c = full.solve(t);
                 const glm::dmat3 frame = reference.flat_frame(p);
                 const auto exact = [&](glm::dvec3 w) {
-                    return surface == "plane" ? reference.flat_transmittance(q, frame * w) : reference.transmittance(p, w);
+                    return surface == "plane" ? reference.flat_transmittance(q, frame * w)
+                                              : reference.transmittance(p, w);
                 };
                 const auto add_direction = [&](glm::dvec3 w, Error& sh, Error* zonal, Error* full_error) {
                     const glm::vec3 d = glm::vec3(glm::normalize(frame * w));
@@ -161,7 +164,7 @@ Rows measure(const std::string& surface) {
                         zonal[n].add(shader::transfer_fit_toward(lobes, l[0], d, kBands, fits[n]), truth);
                     }
                     if (full_error != nullptr) {
-                        float y[shader::SH_MAX_COEFFS];
+                        float y[shader::SH_MAX_COEFFS] = {};
                         shader::sh_eval(d, kBands, y);
                         double f = 0.0;
                         for (int n = 0; n < kCoeffs; ++n) {
@@ -175,8 +178,9 @@ Rows measure(const std::string& surface) {
                 }
                 std::array<Error, kWeights.size()> sun_rows{};
                 add_direction(glm::dvec3(sun), rows.sh_sun, sun_rows.data(), nullptr);
-                const size_t chosen = size_t(std::find(kWeights.begin(), kWeights.end(),
-                                                       engine::direct_light_off_cap_weight) - kWeights.begin());
+                const size_t chosen =
+                    size_t(std::find(kWeights.begin(), kWeights.end(), engine::direct_light_off_cap_weight) -
+                           kWeights.begin());
                 if (sun_rows[chosen].count > 0) {
                     rows.zonal_sun.add(sun_rows[chosen].sum + sun_rows[chosen].exact, sun_rows[chosen].exact);
                 }

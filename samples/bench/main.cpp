@@ -204,14 +204,21 @@ constexpr const char* usage_text =
     "Without --case: default, large, render and skip. --markdown writes the tables to FILE.\n";
 
 // Every --case, in the order of the usage.
-const std::vector<std::string> case_names = {"default",        "large",
-                                             "render",         "skip",
-                                             "reference",      "meshes",
+const std::vector<std::string> case_names = {"default",
+                                             "large",
+                                             "render",
+                                             "skip",
+                                             "reference",
+                                             "meshes",
                                              "direct-fit",
-                                             "transfer-error", "zh-error",
-                                             "render-bands",   "render-shells",
-                                             "render-storage", "render-evaluation",
-                                             "render-lod",     "render-tessellation",
+                                             "transfer-error",
+                                             "zh-error",
+                                             "render-bands",
+                                             "render-shells",
+                                             "render-storage",
+                                             "render-evaluation",
+                                             "render-lod",
+                                             "render-tessellation",
                                              "animated"};
 // --rounds: more than a sweep would finish in a day.
 constexpr uint32_t max_rounds = 9999;
@@ -287,9 +294,8 @@ std::optional<BenchOptions> parse_options(const std::vector<std::string>& args) 
         }
     });
     line.option("--direct-weights", [&o](const std::string& text) {
-        o.meshes.direct_weights =
-            pelt::samples::parse_numbers(text, {1, 2, 3, 4, 5, 6, 7, 8}, "--direct-weights",
-                                          "W[,W...], at most 8, each finite, 0 .. 1");
+        o.meshes.direct_weights = pelt::samples::parse_numbers(
+            text, {1, 2, 3, 4, 5, 6, 7, 8}, "--direct-weights", "W[,W...], at most 8, each finite, 0 .. 1");
         for (const float w : o.meshes.direct_weights) {
             if (!(w >= 0.0f && w <= 1.0f)) {
                 throw UsageError("--direct-weights expects weights in 0 .. 1, got '" + text + "'");

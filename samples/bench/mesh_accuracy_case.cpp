@@ -304,21 +304,23 @@ std::string highlight_rows(const gpu::Context& ctx, const MeshAccuracyOptions& o
 
 // The sun through the SH lighting as the paper has it (direct lights off), and through the direct lights'
 // fit at other off-cap weights (docs/rendering.md "Direct lights"), the fur's fit rebuilt for each.
-std::string direct_light_rows(const gpu::Context& ctx, const MeshAccuracyOptions& options, const std::string& name,
-                              const bake::BakeResult& bake, const engine::FurAsset& fur, const engine::Frame& frame,
+std::string direct_light_rows(const gpu::Context& ctx, const MeshAccuracyOptions& options,
+                              const std::string& name, const bake::BakeResult& bake,
+                              const engine::FurAsset& fur, const engine::Frame& frame,
                               engine::ShellRenderer& renderer, engine::OffscreenTarget& target,
                               const engine::MeshGpu& mesh, const engine::ReferenceImage& reference,
                               glm::vec4 background) {
     engine::Frame sh_sun = frame;
     sh_sun.direct_lights.clear();
-    std::string rows = table_row(name, "PRT default, sun through the SH (direct lights off)", "reference",
-                                 engine::render_to_image(ctx, renderer, target, mesh, fur, sh_sun, background),
-                                 reference, 0.0);
+    std::string rows = table_row(
+        name, "PRT default, sun through the SH (direct lights off)", "reference",
+        engine::render_to_image(ctx, renderer, target, mesh, fur, sh_sun, background), reference, 0.0);
     for (const float weight : options.direct_weights) {
         const engine::FurAsset weighted(ctx, bake, {}, weight);
-        rows += table_row(name, "PRT default, direct lights' off-cap weight " + number(weight, 2), "reference",
-                          engine::render_to_image(ctx, renderer, target, mesh, weighted, frame, background),
-                          reference, 0.0);
+        rows +=
+            table_row(name, "PRT default, direct lights' off-cap weight " + number(weight, 2), "reference",
+                      engine::render_to_image(ctx, renderer, target, mesh, weighted, frame, background),
+                      reference, 0.0);
     }
     return rows;
 }
@@ -360,15 +362,16 @@ std::string measure_mesh(const gpu::Context& ctx, const MeshAccuracyOptions& opt
     // paper's) beside it; on the torus also the tube's curvature L / r instead of the mean L / (2 r).
     const float curvature = engine::default_fur_config(mesh).transfer.curvature;
     const std::optional<bake::BakeResult> bent =
-        curvature > 0.0f ? std::optional<bake::BakeResult>(bent_bake(ctx, bake, curvature, name)) : std::nullopt;
+        curvature > 0.0f ? std::optional<bake::BakeResult>(bent_bake(ctx, bake, curvature, name))
+                         : std::nullopt;
     const std::optional<engine::FurAsset> bent_fur =
         bent ? std::optional<engine::FurAsset>(std::in_place, ctx, *bent) : std::nullopt;
     const std::vector<std::byte> prt = engine::render_to_image(ctx, renderer, target, mesh_gpu,
                                                                bent_fur ? *bent_fur : fur, frame, background);
     std::string rows = table_row(name, "PRT default (transfer.curvature " + number(curvature, 4) + ")",
                                  "reference", prt, reference, reference_ms);
-    rows += direct_light_rows(ctx, options, name, bent ? *bent : bake, bent_fur ? *bent_fur : fur, frame, renderer,
-                              target, mesh_gpu, reference, background);
+    rows += direct_light_rows(ctx, options, name, bent ? *bent : bake, bent_fur ? *bent_fur : fur, frame,
+                              renderer, target, mesh_gpu, reference, background);
     // The same without the fins at the silhouette edges (docs/rendering.md "Fins"), and with flat slabs
     // (docs/rendering.md "Curved slabs"): what each does to the band and the rest.
     const engine::FurAsset& default_fur = bent_fur ? *bent_fur : fur;

@@ -90,7 +90,8 @@ struct RenderCommand {
     float highlight = engine::Highlight{}.strength; // 0: off
     float highlight_exponent = engine::Highlight{}.exponent;
     bool highlight_environment = engine::Highlight{}.environment;
-    // The directional lights (--light, or the built-in sun) shaded per fragment (engine::Frame::direct_lights).
+    // The directional lights (--light, or the built-in sun) shaded per fragment
+    // (engine::Frame::direct_lights).
     bool direct_lights = true;
     uint32_t frames = 5;
     std::string output;
@@ -330,8 +331,9 @@ Scene load_scene(const RenderCommand& c) {
     }
     // The direct lights are the --light list (docs/rendering.md "Direct lights").
     if (c.direct_lights && c.shading != Shading::reference && c.lights.size() > engine::direct_max_lights) {
-        throw UsageError("render: --direct-lights on shades at most " + std::to_string(engine::direct_max_lights) +
-                         " --light lights per fragment, got " + std::to_string(c.lights.size()) +
+        throw UsageError("render: --direct-lights on shades at most " +
+                         std::to_string(engine::direct_max_lights) + " --light lights per fragment, got " +
+                         std::to_string(c.lights.size()) +
                          " (--direct-lights off puts them all in the SH lighting)");
     }
     if (c.shading == Shading::reference && c.highlight > 0.0f && c.reference_backend == bake::Backend::gpu) {
@@ -505,8 +507,9 @@ engine::ShLighting render_lighting(const gpu::Context& ctx, const RenderCommand&
     // The exact identity leaves the coefficients untouched (no quadrature rounding).
     const bool turned = s.env_rotation != glm::mat3(1.0f);
     const bool custom = s.environment || !c.lights.empty();
-    engine::ShLighting lighting = s.environment ? engine::project_environment_gpu(ctx, *s.environment, bands)
-                                                : engine::project_environment_cpu(engine::builtin_sky(), bands);
+    engine::ShLighting lighting = s.environment
+                                      ? engine::project_environment_gpu(ctx, *s.environment, bands)
+                                      : engine::project_environment_cpu(engine::builtin_sky(), bands);
     if (turned) {
         lighting = engine::rotate_lighting(lighting, s.env_rotation);
     }
@@ -521,7 +524,8 @@ engine::ShLighting render_lighting(const gpu::Context& ctx, const RenderCommand&
     } else {
         // The built-in sun turns with the sky (default_lighting's sun and sky).
         const engine::DirectionalSource sun = engine::default_sun();
-        engine::accumulate(lighting, engine::directional_light(s.env_rotation * sun.direction, sun.radiance, bands));
+        engine::accumulate(lighting,
+                           engine::directional_light(s.env_rotation * sun.direction, sun.radiance, bands));
     }
     return c.direct_lights ? lighting : engine::apply_window(lighting, c.window);
 }

@@ -620,8 +620,9 @@ Viewer::Viewer(const Options& o, Inputs inputs)
       base_highlight_lights_(engine::highlight_lights(
           env_ ? engine::ReferenceLighting{{}, *env_, glm::mat3(1.0f)} : engine::default_reference_lighting(),
           fur_->bands(), env_ ? ctx_.get() : nullptr)),
-      base_direct_lights_(o.direct_lights && !env_ ? std::vector<engine::DirectionalSource>{engine::default_sun()}
-                                                   : std::vector<engine::DirectionalSource>{}),
+      base_direct_lights_(o.direct_lights && !env_
+                              ? std::vector<engine::DirectionalSource>{engine::default_sun()}
+                              : std::vector<engine::DirectionalSource>{}),
       gpu_mesh_(*ctx_, animation_ ? model_->mesh : mesh_, rest_palette_),
       home_(initial_camera(o, gpu_mesh_.bounds_min(), gpu_mesh_.bounds_max())),
       zoom_(zoom_range(home_, gpu_mesh_)), camera_(home_), max_shells_(o.shells), lod_(o.lod),

@@ -25,6 +25,7 @@
 #include "pelt/engine/mesh_gpu.h"
 #include "pelt/engine/offscreen.h"
 #include "pelt/engine/shell_renderer.h"
+#include "support/half_texel.h"
 #include "support/synthetic_bake.h"
 #include "vulkan_fixture.h"
 
@@ -44,8 +45,10 @@ bake::BakeResult uniform_bake(float curvature) {
         filled_bake({8, 8, 4}, kBands, [](uint32_t, uint32_t, uint32_t, float& d, float* lobe) {
             d = 0.4f;
             lobe[0] = 4.0f;
-            const float lobes[4][4] = {
-                {1.0f, 0.0f, 0.0f, 1.0f}, {0.8f, 0.6f, 0.0f, 0.8f}, {-0.3f, 0.0f, 0.6f, 0.8f}, {0.2f, 0.0f, 0.0f, 1.0f}};
+            const float lobes[4][4] = {{1.0f, 0.0f, 0.0f, 1.0f},
+                                       {0.8f, 0.6f, 0.0f, 0.8f},
+                                       {-0.3f, 0.0f, 0.6f, 0.8f},
+                                       {0.2f, 0.0f, 0.0f, 1.0f}};
             for (int l = 0; l < 4; ++l) {
                 for (int c = 0; c < 4; ++c) {
                     lobe[1 + 4 * l + c] = lobes[l][c];
@@ -56,17 +59,11 @@ bake::BakeResult uniform_bake(float curvature) {
     return bake;
 }
 
-glm::vec4 texel(const std::vector<std::byte>& image, size_t i) {
-    uint16_t h[4];
-    std::memcpy(h, &image[8 * i], 8);
-    return {glm::unpackHalf1x16(h[0]), glm::unpackHalf1x16(h[1]), glm::unpackHalf1x16(h[2]),
-            glm::unpackHalf1x16(h[3])};
-}
-
 struct Scene {
     engine::Mesh mesh = engine::make_plane();
     engine::Frame frame;
-    engine::DirectionalSource light{glm::normalize(glm::vec3(0.4f, -0.3f, 0.85f)), glm::vec3(1.0f, 0.9f, 0.7f)};
+    engine::DirectionalSource light{glm::normalize(glm::vec3(0.4f, -0.3f, 0.85f)),
+                                    glm::vec3(1.0f, 0.9f, 0.7f)};
 
     Scene() {
         // The light alone: what the SH path leaves once it is taken out is exactly nothing.
@@ -98,7 +95,8 @@ glm::vec3 expected_radiance(const engine::FurAsset& fur, const bake::BakeResult&
     const float* v = decoded.data() + voxel * bake.config.lobe_floats();
     shader::vec4 lobes[shader::SHADING_MAX_LOBES] = {};
     for (uint32_t l = 1; l < kBands; ++l) {
-        lobes[l - 1] = glm::vec4(v[1 + 4 * (l - 1)], v[2 + 4 * (l - 1)], v[3 + 4 * (l - 1)], v[4 + 4 * (l - 1)]);
+        lobes[l - 1] =
+            glm::vec4(v[1 + 4 * (l - 1)], v[2 + 4 * (l - 1)], v[3 + 4 * (l - 1)], v[4 + 4 * (l - 1)]);
     }
     const engine::DirectLightFit fit =
         engine::direct_light_fit(kBands, engine::direct_light_horizon(bake.config, level));
@@ -151,7 +149,8 @@ TEST_F(DirectLightTest, ShellsAndSkinMatchTheirCpuTwin) {
     // The point evaluation it replaces is measurably different for this voxel.
     engine::Frame sh = p.scene.frame;
     sh.direct_lights.clear();
-    const std::vector<std::byte> sh_image = engine::render_to_image(ctx(), p.renderer, p.target, p.mesh, fur, sh);
+    const std::vector<std::byte> sh_image =
+        engine::render_to_image(ctx(), p.renderer, p.target, p.mesh, fur, sh);
     EXPECT_GT(std::abs(texel(sh_image, kSize * kSize / 2).g - texel(image, kSize * kSize / 2).g),
               0.01f * texel(image, kSize * kSize / 2).g);
 }
@@ -164,7 +163,8 @@ TEST_F(DirectLightTest, SkinReadsItsLevelsFit) {
     ASSERT_NE(engine::direct_light_horizon(bake.config, 0), engine::direct_light_horizon(bake.config, 3));
     engine::Frame skin = p.scene.frame;
     skin.shells = 0;
-    const std::vector<std::byte> image = engine::render_to_image(ctx(), p.renderer, p.target, p.mesh, fur, skin);
+    const std::vector<std::byte> image =
+        engine::render_to_image(ctx(), p.renderer, p.target, p.mesh, fur, skin);
     const glm::vec3 expected = expected_radiance(fur, bake, p.scene, 0);
     const float worst = worst_relative(image, expected);
     EXPECT_LE(worst, 2e-3f);
@@ -180,7 +180,8 @@ TEST_F(DirectLightTest, NothingBelowTheHorizonAndNoneIsTheShImage) {
     below.light.direction = glm::normalize(glm::vec3(0.3f, 0.2f, -0.2f));
     below.frame.lighting = engine::directional_light(below.light.direction, below.light.radiance, kBands);
     below.frame.direct_lights = {below.light};
-    const std::vector<std::byte> dark = engine::render_to_image(ctx(), p.renderer, p.target, p.mesh, fur, below.frame);
+    const std::vector<std::byte> dark =
+        engine::render_to_image(ctx(), p.renderer, p.target, p.mesh, fur, below.frame);
     float brightest = 0.0f;
     for (size_t i = 0; i < size_t(kSize) * kSize; ++i) {
         brightest = std::max({brightest, texel(dark, i).r, texel(dark, i).g, texel(dark, i).b});
@@ -218,8 +219,10 @@ TEST_F(DirectLightTest, BadLightsAreRefusedNamingThem) {
     const engine::DirectionalSource sun = p.scene.light;
     EXPECT_NE(error_of({sun, sun, sun, sun, sun}).find("direct_lights has 5 lights; at most 4"),
               std::string::npos);
-    EXPECT_NE(error_of({{glm::vec3(0.0f), glm::vec3(1.0f)}}).find("direct_lights light 0"), std::string::npos);
-    EXPECT_NE(error_of({sun, {sun.direction, glm::vec3(NAN)}}).find("direct_lights light 1"), std::string::npos);
+    EXPECT_NE(error_of({{glm::vec3(0.0f), glm::vec3(1.0f)}}).find("direct_lights light 0"),
+              std::string::npos);
+    EXPECT_NE(error_of({sun, {sun.direction, glm::vec3(NAN)}}).find("direct_lights light 1"),
+              std::string::npos);
     EXPECT_EQ(error_of({sun, sun}), "no error");
 }
 

@@ -23,6 +23,7 @@
 #include "pelt/engine/mesh_gpu.h"
 #include "pelt/engine/offscreen.h"
 #include "pelt/engine/shell_renderer.h"
+#include "support/half_texel.h"
 #include "support/synthetic_bake.h"
 #include "vulkan_fixture.h"
 
@@ -57,14 +58,6 @@ bake::BakeResult leaning_bake() {
         bake.direction[2 * v] = kLean;
     }
     return bake;
-}
-
-// The half-float RGBA of pixel i.
-glm::vec4 texel(const std::vector<std::byte>& image, size_t i) {
-    uint16_t h[4];
-    std::memcpy(h, &image[8 * i], 8);
-    return {glm::unpackHalf1x16(h[0]), glm::unpackHalf1x16(h[1]), glm::unpackHalf1x16(h[2]),
-            glm::unpackHalf1x16(h[3])};
 }
 
 struct Scene {

@@ -36,7 +36,7 @@ std::array<double, kFitted> zonal_coefficients(double horizon, int bands, double
     const double dz = (1.0 - horizon) / steps;
     for (int i = 0; i < steps; ++i) {
         const double z = horizon + (i + 0.5) * dz;
-        float y[ps::SH_MAX_COEFFS];
+        float y[ps::SH_MAX_COEFFS] = {};
         ps::sh_eval(ps::vec3(float(std::sqrt(1.0 - z * z)), 0.0f, float(z)), bands, y);
         for (int l = 0; l < bands; ++l) {
             t[size_t(l)] += 2.0 * std::numbers::pi * dz * double(y[l * l + l]) * value(z);
@@ -52,7 +52,7 @@ struct Lobes {
 };
 
 Lobes zonal_lobes(const std::array<double, kFitted>& t, int bands) {
-    float y[ps::SH_MAX_COEFFS];
+    float y[ps::SH_MAX_COEFFS] = {};
     ps::sh_eval(ps::vec3(0.0f, 0.0f, 1.0f), bands, y);
     Lobes out;
     out.g0 = float(t[0] / y[0]);
@@ -85,13 +85,14 @@ double cosine_value(double z) {
 TEST(DirectLightFit, ConstantOverTheCapIsReproduced) {
     // T = 1/2 wherever a light can arrive, 0 below the horizon: a constant is in the fit's space, so the fit
     // over the cap alone (off-cap weight 0) returns it exactly, whatever the ringing of the SH transfer.
-    // Up to 4 bands: W^-1 without weight off the cap grows ill-conditioned with the bands, and the lobes' float
-    // rounding comes back as 2e-4 at 4 bands over the hemisphere and 7e-3 at 5 (one reason the renderer's
-    // weight is not 0): tolerance() above.
+    // Up to 4 bands: W^-1 without weight off the cap grows ill-conditioned with the bands, and the lobes'
+    // float rounding comes back as 2e-4 at 4 bands over the hemisphere and 7e-3 at 5 (one reason the
+    // renderer's weight is not 0): tolerance() above.
     for (const int bands : {2, 3, 4}) {
         for (const double horizon : {0.0, -0.35}) {
             const Lobes v = zonal_lobes(zonal_coefficients(horizon, bands, half_value), bands);
-            const engine::DirectLightFit fit = engine::direct_light_fit(uint32_t(bands), float(horizon), 0.0f);
+            const engine::DirectLightFit fit =
+                engine::direct_light_fit(uint32_t(bands), float(horizon), 0.0f);
             double worst = 0.0;
             for (const glm::vec3 d : pelt::fibonacci_sphere(2000)) {
                 const float f = fit_at(v, d, bands, fit);
@@ -142,7 +143,8 @@ TEST(DirectLightFit, OffCapWeightOneIsTheShTransfer) {
         const Lobes v = random_lobes(rng);
         for (const glm::vec3 d : pelt::fibonacci_sphere(300)) {
             if (d.z > -0.2f) {
-                EXPECT_NEAR(fit_at(v, d, kFitted, fit), ps::transfer_toward(v.lobes, v.g0, d, kFitted), 2e-5f);
+                EXPECT_NEAR(fit_at(v, d, kFitted, fit), ps::transfer_toward(v.lobes, v.g0, d, kFitted),
+                            2e-5f);
             }
         }
     }
@@ -159,9 +161,10 @@ TEST(DirectLightFit, MatchesABruteForceWeightedLeastSquaresFit) {
     std::vector<double> w(size_t(kCoeffs) * kCoeffs, 0.0);
     const std::vector<glm::vec3> quadrature = pelt::fibonacci_sphere(400000);
     for (const glm::vec3 d : quadrature) {
-        float y[ps::SH_MAX_COEFFS];
+        float y[ps::SH_MAX_COEFFS] = {};
         ps::sh_eval(d, kFitted, y);
-        const double weight = (d.z > horizon ? 1.0 : double(lambda)) * 4.0 * std::numbers::pi / quadrature.size();
+        const double weight =
+            (d.z > horizon ? 1.0 : double(lambda)) * 4.0 * std::numbers::pi / quadrature.size();
         for (int i = 0; i < kCoeffs; ++i) {
             for (int j = 0; j < kCoeffs; ++j) {
                 w[size_t(i * kCoeffs + j)] += weight * double(y[i]) * double(y[j]);
@@ -178,7 +181,7 @@ TEST(DirectLightFit, MatchesABruteForceWeightedLeastSquaresFit) {
         // t = the lobes' SH coefficients, g*_l Y_lm(a_l).
         std::vector<double> a = w;
         std::vector<double> c(size_t(kCoeffs), 0.0);
-        float ya[ps::SH_MAX_COEFFS];
+        float ya[ps::SH_MAX_COEFFS] = {};
         c[0] = double(v.g0) / std::sqrt(4.0 * std::numbers::pi);
         for (int l = 1; l < kFitted; ++l) {
             ps::sh_eval(glm::vec3(v.lobes[l - 1].y, v.lobes[l - 1].z, v.lobes[l - 1].w), kFitted, ya);
@@ -214,7 +217,7 @@ TEST(DirectLightFit, MatchesABruteForceWeightedLeastSquaresFit) {
                 EXPECT_EQ(fit_at(v, d, kFitted, fit), 0.0f) << "below the horizon";
                 continue;
             }
-            float y[ps::SH_MAX_COEFFS];
+            float y[ps::SH_MAX_COEFFS] = {};
             ps::sh_eval(d, kFitted, y);
             double expected = 0.0;
             for (int i = 0; i < kCoeffs; ++i) {
@@ -222,7 +225,8 @@ TEST(DirectLightFit, MatchesABruteForceWeightedLeastSquaresFit) {
             }
             ++count;
             inside += expected > 0.0 && expected < 1.0;
-            worst = std::max(worst, std::abs(double(fit_at(v, d, kFitted, fit)) - std::clamp(expected, 0.0, 1.0)));
+            worst = std::max(worst,
+                             std::abs(double(fit_at(v, d, kFitted, fit)) - std::clamp(expected, 0.0, 1.0)));
         }
     }
     EXPECT_GT(inside, count * 3 / 4) << "most values unclamped, so that the comparison bites";
@@ -258,8 +262,8 @@ TEST(DirectLightFit, TableHoldsEveryLevel) {
     const size_t rows = std::tuple_size_v<engine::DirectLightFit>;
     ASSERT_EQ(table.size(), config.volume.size[2] * rows);
     for (uint32_t k = 0; k < config.volume.size[2]; ++k) {
-        const engine::DirectLightFit fit = engine::direct_light_fit(config.transfer.bands,
-                                                                    engine::direct_light_horizon(config, k));
+        const engine::DirectLightFit fit =
+            engine::direct_light_fit(config.transfer.bands, engine::direct_light_horizon(config, k));
         for (size_t r = 0; r < rows; ++r) {
             EXPECT_EQ(table[k * rows + r], fit[r]) << "level " << k << " row " << r;
         }
