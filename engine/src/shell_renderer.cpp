@@ -210,7 +210,8 @@ struct TargetAttachments {
 };
 
 // The push descriptors of the shell layout's bindings: the frame's uniforms, the fur's textures, the band
-// table, the draw's base colour texture (images[4], set per draw) and the fins' buffers.
+// table, the draw's base colour texture (images[4], set per draw), the fins' buffers and the direct
+// lights' fit rows (images[6], binding 11).
 struct ShellDescriptors {
     VkDescriptorBufferInfo frame_info;
     std::array<VkDescriptorImageInfo, 7> images;

@@ -45,8 +45,9 @@ PELT_FN void legendre(float x, int bands, PELT_OUT_ARRAY(float, p, SH_MAX_BANDS)
     PELT_UNROLL for (int l = 1; l < SH_MAX_BANDS; ++l) {
         p[l] = 0.0f;
         if (l < bands) {
-            p[l] = l == 1 ? x
-                          : (float(2 * l - 1) / float(l)) * x * p[l - 1] - (float(l - 1) / float(l)) * p[l - 2];
+            const float a = float(2 * l - 1) / float(l);
+            const float b = float(l - 1) / float(l);
+            p[l] = l == 1 ? x : a * x * p[l - 1] - b * p[l - 2];
         }
     }
 }

@@ -65,7 +65,7 @@ layout(binding = 3) uniform sampler2DArray axis_texture;        // two octahedra
 layout(binding = 4) uniform sampler2DArray band_table;          // SHELL_EVAL_TABLE only
 layout(binding = 6) uniform sampler2DArray hair_texture;        // (tint value, hue, direction x, y) per voxel
 layout(binding = 5) uniform sampler2DArray base_color_texture;  // sRGB, layer 0: the draw's material (white without)
-layout(binding = 11) uniform sampler2DArray direct_fit_texture; // direct_light.h's fit rows, texel (row, level)
+layout(binding = 11) uniform sampler2DArray direct_fit_texture; // direct_light.h's rows, texel (row, level)
 layout(push_constant) uniform Push { ShellPush push; };
 
 // s_l, the factor of a fetched g*_l (1 for float storage; ShellFrame::storage_scale).
