@@ -454,12 +454,12 @@ VkPipeline ShellRenderer::pipeline(const PipelineKey& key) {
     return pipelines_.emplace(key, gpu::create_graphics_pipeline(*ctx_, desc)).first->second.get();
 }
 
-void ShellRenderer::record_band_table(VkCommandBuffer cmd, const Frame& frame, uint32_t bands) {
+void ShellRenderer::record_band_table(VkCommandBuffer cmd, const Frame& frame, const ShLighting& lighting,
+                                      uint32_t bands) {
     if (frame.evaluation != ShellEvaluation::table || bands < 2) {
         return;
     }
     // The table holds band l of the lighting for l < bands; rebuilt when those coefficients change.
-    const ShLighting lighting = sh_lighting(frame);
     ShLighting wanted;
     wanted.bands = bands;
     wanted.coefficients.assign(size_t(bands) * bands, glm::vec3(0.0f));
@@ -569,11 +569,13 @@ void ShellRenderer::record(VkCommandBuffer cmd, const DrawTarget& target, const 
     fin_key.one_level_slabs = 0;
     const VkPipeline fin_pipeline = fins ? pipeline(fin_key) : VK_NULL_HANDLE;
 
-    record_uniforms(cmd, frame, fur);
+    // What the SH product shades, once for the uniforms and the band table.
+    const ShLighting sh = sh_lighting(frame);
+    record_uniforms(cmd, frame, sh, fur);
     if (timers.lighting != nullptr) {
         timers.lighting->begin(cmd);
     }
-    record_band_table(cmd, frame, uint32_t(bands));
+    record_band_table(cmd, frame, sh, uint32_t(bands));
     if (timers.lighting != nullptr) {
         timers.lighting->end(cmd);
     }
@@ -633,13 +635,13 @@ void ShellRenderer::record_fin_selection(VkCommandBuffer cmd, const MeshGpu& mes
     gpu::pipeline_barrier(cmd, gpu::Barriers{.buffers = after});
 }
 
-void ShellRenderer::record_uniforms(VkCommandBuffer cmd, const Frame& frame, const FurAsset& fur) {
+void ShellRenderer::record_uniforms(VkCommandBuffer cmd, const Frame& frame, const ShLighting& lighting,
+                                    const FurAsset& fur) {
     shader::ShellFrame uniforms{};
     uniforms.view_projection = frame.view_projection;
     uniforms.model = frame.model;
     uniforms.normal_matrix = glm::mat4(glm::transpose(glm::inverse(glm::mat3(frame.model))));
     uniforms.albedo = glm::vec4(frame.albedo, 0.0f);
-    const ShLighting lighting = sh_lighting(frame);
     for (size_t i = 0; i < lighting.coefficients.size(); ++i) {
         uniforms.lighting[i] = glm::vec4(lighting.coefficients[i], 0.0f);
     }

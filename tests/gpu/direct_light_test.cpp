@@ -2,8 +2,8 @@
 // against their CPU twin: a plane of uniform fur under an orthographic view lit by one directional light
 // alone, each pixel against albedo pi E f(w) (shaders/common/direct_light.h, the fur's decoded texels and
 // its fit rows), which the shells composite over the skin; the skin of a bent fur against its level 0's fit
-// (the table is read per level); no light below the horizon; no direct lights is the SH image; and the
-// lights the renderer refuses.
+// (the table is read per level); no light below the horizon; a light of radiance 0 is the image without
+// direct lights; and the lights the renderer refuses.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -171,7 +171,7 @@ TEST_F(DirectLightTest, SkinReadsItsLevelsFit) {
     std::printf("[ measured ] direct light, bent skin: worst relative difference %.2e\n", worst);
 }
 
-TEST_F(DirectLightTest, NothingBelowTheHorizonAndNoneIsTheShImage) {
+TEST_F(DirectLightTest, NothingBelowTheHorizonAndADarkLightChangesNothing) {
     Plane p(ctx());
     const bake::BakeResult bake = uniform_bake(0.0f);
     const engine::FurAsset fur(ctx(), bake);
@@ -187,20 +187,14 @@ TEST_F(DirectLightTest, NothingBelowTheHorizonAndNoneIsTheShImage) {
         brightest = std::max({brightest, texel(dark, i).r, texel(dark, i).g, texel(dark, i).b});
     }
     EXPECT_EQ(brightest, 0.0f);
-    // Without direct lights the renderer draws what it drew before them: the same pipeline, the same image
-    // as a frame that never had the field set.
+    // A direct light of radiance 0 takes nothing out of the SH lighting and adds nothing: the direct
+    // pipeline's image is the one without direct lights, bit for bit (its SH path is untouched).
     engine::Frame none = p.scene.frame;
     none.direct_lights.clear();
-    engine::Frame fresh;
-    fresh.lighting = none.lighting;
-    fresh.albedo = none.albedo;
-    fresh.shells = none.shells;
-    fresh.fur_length = none.fur_length;
-    fresh.tiling = none.tiling;
-    fresh.fins = none.fins;
-    fresh.view_projection = none.view_projection;
-    EXPECT_EQ(engine::render_to_image(ctx(), p.renderer, p.target, p.mesh, fur, none),
-              engine::render_to_image(ctx(), p.renderer, p.target, p.mesh, fur, fresh));
+    engine::Frame dark_light = p.scene.frame;
+    dark_light.direct_lights = {{p.scene.light.direction, glm::vec3(0.0f)}};
+    EXPECT_EQ(engine::render_to_image(ctx(), p.renderer, p.target, p.mesh, fur, dark_light),
+              engine::render_to_image(ctx(), p.renderer, p.target, p.mesh, fur, none));
 }
 
 TEST_F(DirectLightTest, BadLightsAreRefusedNamingThem) {

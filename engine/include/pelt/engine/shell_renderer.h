@@ -230,14 +230,18 @@ private:
         auto operator<=>(const PipelineKey&) const = default;
     };
     VkPipeline pipeline(const PipelineKey& key);
-    // Records the band table's rebuild when `frame` needs the table and its lighting differs from the
-    // table's (after the uniform upload, before rendering).
-    void record_band_table(VkCommandBuffer cmd, const Frame& frame, uint32_t bands);
+    // Records the band table's rebuild when `frame` needs the table and `lighting` (what the SH product
+    // shades: the frame's, less its direct lights) differs from the table's (after the uniform upload,
+    // before rendering).
+    void record_band_table(VkCommandBuffer cmd, const Frame& frame, const ShLighting& lighting,
+                           uint32_t bands);
     // The fins' selection pass over every furry draw's edges (fin_select.comp), ordered after the previous
     // record's fin draws and before this one's.
     void record_fin_selection(VkCommandBuffer cmd, const MeshGpu& mesh, const Frame& frame);
-    // The uniform block's update, ordered after the previous record's reads and before this one's.
-    void record_uniforms(VkCommandBuffer cmd, const Frame& frame, const FurAsset& fur);
+    // The uniform block's update with `lighting` as the SH lighting, ordered after the previous record's
+    // reads and before this one's.
+    void record_uniforms(VkCommandBuffer cmd, const Frame& frame, const ShLighting& lighting,
+                         const FurAsset& fur);
     struct SkinPipelines {
         VkPipeline one_sided;
         VkPipeline two_sided; // null when no draw is double-sided
