@@ -13,6 +13,9 @@ target_link_libraries(pelt_unit_tests PRIVATE pelt::bake pelt::engine pelt_shade
 target_compile_definitions(pelt_unit_tests PRIVATE PELT_SHARED_DIR="${PELT_SHARED_DIR}"
   PELT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_include_directories(pelt_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+# sampled_reference_test.cpp: pelt-bench's reference store and block sampler.
+target_sources(pelt_unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/samples/bench/reference_store.cpp)
+target_include_directories(pelt_unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/samples/bench)
 # gltf_accessor_test.cpp: the engine's private glTF accessor reader, and meshopt/draco encoders for its files.
 find_package(TinyGLTF CONFIG REQUIRED)
 find_package(draco CONFIG REQUIRED)

@@ -1126,18 +1126,33 @@ RaySample ReferenceRenderer::trace_shells(glm::dvec3 origin, glm::dvec3 directio
         }
         out.covered = true;
         const uint32_t level = shader::shell_level(i, n, size_z_);
-        const ShellPoint s = shell_point(origin + t * direction);
-        const glm::dvec3 q = volume_point(s);
-        const double rho = density_at(q.x, q.y, level);
-        double alpha = std::clamp(rho, 0.0, 1.0);
-        if (options_.shell_opacity == ReferenceOptions::ShellOpacity::medium) {
-            // The view ray's volume path through a slab 1/n of the fur thick, from the local rates of change
-            // of the volume point and the height along the ray.
+        ShellPoint s = shell_point(origin + t * direction);
+        glm::dvec3 q = volume_point(s);
+        const bool medium = options_.shell_opacity == ReferenceOptions::ShellOpacity::medium;
+        // The view ray's volume path through a slab 1/n of the fur thick, from the local rates of change of
+        // the volume point and the height along the ray (medium opacity).
+        double path = 0.0;
+        if (medium) {
             const double dt = 1e-3 * nominal_chord_;
             const ShellPoint ahead = shell_point(origin + (t + dt) * direction);
             const double dh = std::abs(ahead.h - s.h);
             const double dq = glm::length(chord_end(s, q, ahead) - q);
-            alpha = dh > 0.0 ? -std::expm1(-extinction_ * rho * dq / (dh * n)) : 1.0;
+            path = dh > 0.0 ? dq / (dh * n) : kInfinity;
+            if (options_.shell_parallax && dh > 0.0) {
+                // Where the light of the ray's path through the slab comes from, as the shells' parallax:
+                // shell_emission_centre of the path's optical depth (from the density at the shell point)
+                // along the path (at most SHELL_MAX_PATH_RATIO slab thicknesses); the level stays the slab's.
+                const double depth = extinction_ * density_at(q.x, q.y, level) * path;
+                const double along = std::min(dt / (dh * n), shader::SHELL_MAX_PATH_RATIO * length / n);
+                s = shell_point(origin + (t + along * double(shader::shell_emission_centre(float(depth)))) *
+                                             direction);
+                q = volume_point(s);
+            }
+        }
+        const double rho = density_at(q.x, q.y, level);
+        double alpha = std::clamp(rho, 0.0, 1.0);
+        if (medium) {
+            alpha = std::isfinite(path) ? -std::expm1(-extinction_ * rho * path) : 1.0;
         }
         if (alpha > 0.0) {
             push_shell_light(s, q, level, transmittance * alpha * albedo_at(q, level), samples);
@@ -1255,6 +1270,12 @@ ReferenceImage ReferenceRenderer::render(uint32_t width, uint32_t height, const 
     image.rgba.assign(size_t(width) * height, glm::vec4(0.0f));
     image.covered.assign(size_t(width) * height, 0);
     image.skin.assign(size_t(width) * height, 0);
+    const std::vector<uint8_t>& traced = options_.traced;
+    require(traced.empty() || traced.size() == size_t(width) * height,
+            "ReferenceOptions::traced holds " + std::to_string(traced.size()) +
+                " entries, expected none or " + std::to_string(size_t(width) * height) + " (one per pixel)");
+    image.traced = traced;
+    const auto lit = [&](size_t pixel) { return traced.empty() || traced[pixel] != 0; };
     const glm::dmat4 inverse = glm::inverse(glm::dmat4(scene_.view_projection));
     const auto unproject = [&](double x, double y, double z) {
         const glm::dvec4 p = inverse * glm::dvec4(x, y, z, 1.0);
@@ -1281,10 +1302,14 @@ ReferenceImage ReferenceRenderer::render(uint32_t width, uint32_t height, const 
                     const glm::dvec3 far = unproject(nx, ny, 1.0);
                     const double span = glm::length(far - near);
                     RaySample& ray = rays[r * width + x];
+                    const size_t before = row_samples[r].size();
                     if (finite(near) && finite(far) && span > 0.0) {
                         ray = trace_emission(near, (far - near) / span, 0.0, span, row_samples[r]);
                     } else {
                         ray.radiance = glm::dvec3(scene_.background);
+                    }
+                    if (!lit(y * width + x)) {
+                        row_samples[r].resize(before); // marched for its coverage, not lit
                     }
                     row_ends[r][x] = row_samples[r].size();
                 }
@@ -1310,7 +1335,9 @@ ReferenceImage ReferenceRenderer::render(uint32_t width, uint32_t height, const 
                 begin = row_ends[r][x];
                 const size_t i = size_t(row0 + r) * width + x;
                 const double alpha = 1.0 - ray.transmittance * (1.0 - background_alpha);
-                image.rgba[i] = glm::vec4(glm::vec3(radiance + ray.radiance), float(alpha));
+                image.rgba[i] = !ray.covered || lit(i)
+                                    ? glm::vec4(glm::vec3(radiance + ray.radiance), float(alpha))
+                                    : glm::vec4(0.0f);
                 image.covered[i] = ray.covered ? 1 : 0;
                 image.skin[i] = ray.hit_skin ? 1 : 0;
             }
@@ -1375,6 +1402,11 @@ void check_same_size(std::span<const std::byte> rgba16f, const ReferenceImage& r
         throw Error(std::string(what) + ": " + std::to_string(rgba16f.size()) + " bytes of RGBA16F for a " +
                     std::to_string(reference.width) + "x" + std::to_string(reference.height) + " reference");
     }
+    const size_t n = size_t(reference.width) * reference.height;
+    if (reference.covered.size() != n || !(reference.traced.empty() || reference.traced.size() == n)) {
+        throw Error(std::string(what) + ": the reference's covered or traced mask does not match its " +
+                    std::to_string(reference.width) + "x" + std::to_string(reference.height) + " pixels");
+    }
 }
 
 double psnr(double sum_squares, size_t count, double peak) {
@@ -1435,54 +1467,82 @@ ImageComparison compare_with_reference(std::span<const std::byte> rgba16f, const
     const auto* a16 = reinterpret_cast<const uint16_t*>(rgba16f.data());
     const auto* b16 = reinterpret_cast<const uint16_t*>(reference16.data());
     const std::vector<uint8_t> band = silhouette_band(reference, silhouette_radius);
-    double srgb_band = 0.0;
-    double linear_band = 0.0;
-    double srgb_interior = 0.0;
-    double srgb_all = 0.0;
-    double srgb_covered = 0.0;
-    double linear_all = 0.0;
-    double linear_covered = 0.0;
+    // Sums over the known pixels of the background, the silhouette band and the interior (the covered
+    // pixels out of the band), each over RGB.
+    struct Sums {
+        double srgb = 0.0;
+        double linear = 0.0;
+        double mean = 0.0;
+        double mean_reference = 0.0;
+        size_t pixels = 0;
+    };
+    Sums background;
+    Sums in_band;
+    Sums interior;
     ImageComparison out;
-    double mean = 0.0;
-    double mean_reference = 0.0;
     for (size_t p = 0; p < size_t(w) * h; ++p) {
         const bool covered = reference.covered[p] != 0;
-        const bool in_band = !band.empty() && band[p] != 0;
+        const bool banded = !band.empty() && band[p] != 0;
         out.covered_pixels += covered ? 1 : 0;
-        out.silhouette_pixels += in_band ? 1 : 0;
-        out.interior_pixels += covered && !in_band ? 1 : 0;
+        out.silhouette_pixels += banded ? 1 : 0;
+        out.interior_pixels += covered && !banded ? 1 : 0;
+        if (!reference_pixel_known(reference, p)) {
+            continue;
+        }
+        Sums& sums = !covered ? background : (banded ? in_band : interior);
+        ++sums.pixels;
         for (int c = 0; c < 3; ++c) {
             const double d8 = double(int(a8[4 * p + c]) - int(b8[4 * p + c]));
             const double va = glm::unpackHalf1x16(a16[4 * p + c]);
             const double vb = glm::unpackHalf1x16(b16[4 * p + c]);
-            srgb_all += d8 * d8;
-            linear_all += (va - vb) * (va - vb);
+            sums.srgb += d8 * d8;
+            sums.linear += (va - vb) * (va - vb);
+            sums.mean += va;
+            sums.mean_reference += vb;
             if (covered) {
-                srgb_covered += d8 * d8;
-                linear_covered += (va - vb) * (va - vb);
                 out.max_abs_srgb8 = std::max(out.max_abs_srgb8, std::abs(d8));
-                mean += va;
-                mean_reference += vb;
-            }
-            if (in_band) {
-                srgb_band += d8 * d8;
-                linear_band += (va - vb) * (va - vb);
-            } else if (covered) {
-                srgb_interior += d8 * d8;
             }
         }
     }
-    const size_t all = size_t(w) * h * 3;
-    const size_t covered = out.covered_pixels * 3;
-    out.psnr_srgb8 = psnr(srgb_all, all, 255.0);
-    out.psnr_linear = psnr(linear_all, all, 1.0);
-    out.psnr_srgb8_covered = psnr(srgb_covered, covered, 255.0);
-    out.psnr_linear_covered = psnr(linear_covered, covered, 1.0);
-    out.psnr_srgb8_silhouette = psnr(srgb_band, out.silhouette_pixels * 3, 255.0);
-    out.psnr_linear_silhouette = psnr(linear_band, out.silhouette_pixels * 3, 1.0);
-    out.psnr_srgb8_interior = psnr(srgb_interior, out.interior_pixels * 3, 255.0);
-    out.mean_linear = covered > 0 ? mean / double(covered) : 0.0;
-    out.mean_linear_reference = covered > 0 ? mean_reference / double(covered) : 0.0;
+    out.lit_pixels = in_band.pixels + interior.pixels;
+    // The covered pixels' means. Lit everywhere: over all of them. Sampled: post-stratified, the band's
+    // and the interior's means over their lit pixels weighted by the two sets' shares of the whole image's
+    // covered pixels (known from the coverage of every pixel), when both have lit pixels; otherwise over
+    // the lit ones.
+    const auto covered_mean = [&](double Sums::*field) {
+        const double lit = double(3 * out.lit_pixels);
+        if (reference.traced.empty() || in_band.pixels == 0 || interior.pixels == 0) {
+            return lit > 0.0 ? (in_band.*field + interior.*field) / lit : 0.0;
+        }
+        const double band_share = double(out.silhouette_pixels) / double(out.covered_pixels);
+        return band_share * in_band.*field / double(3 * in_band.pixels) +
+               (1.0 - band_share) * interior.*field / double(3 * interior.pixels);
+    };
+    const auto to_db = [](double mse, double peak) {
+        return mse > 0.0 ? 10.0 * std::log10(peak * peak / mse) : kInfinity;
+    };
+    const double srgb_mse = covered_mean(&Sums::srgb);
+    const double linear_mse = covered_mean(&Sums::linear);
+    if (out.lit_pixels > 0) {
+        out.psnr_srgb8_covered = to_db(srgb_mse, 255.0);
+        out.psnr_linear_covered = to_db(linear_mse, 1.0);
+        out.mean_linear = covered_mean(&Sums::mean);
+        out.mean_linear_reference = covered_mean(&Sums::mean_reference);
+    }
+    // The whole image: the background's error (every uncovered pixel is known) and the covered mean for
+    // every covered pixel; the sum of all without a mask.
+    const double all = 3.0 * double(w) * double(h);
+    if (reference.traced.empty()) {
+        out.psnr_srgb8 = psnr(background.srgb + in_band.srgb + interior.srgb, size_t(all), 255.0);
+        out.psnr_linear = psnr(background.linear + in_band.linear + interior.linear, size_t(all), 1.0);
+    } else if (out.lit_pixels > 0 || out.covered_pixels == 0) {
+        const double covered = 3.0 * double(out.covered_pixels);
+        out.psnr_srgb8 = to_db((background.srgb + covered * srgb_mse) / all, 255.0);
+        out.psnr_linear = to_db((background.linear + covered * linear_mse) / all, 1.0);
+    }
+    out.psnr_srgb8_silhouette = psnr(in_band.srgb, 3 * in_band.pixels, 255.0);
+    out.psnr_linear_silhouette = psnr(in_band.linear, 3 * in_band.pixels, 1.0);
+    out.psnr_srgb8_interior = psnr(interior.srgb, 3 * interior.pixels, 255.0);
     return out;
 }
 
@@ -1496,7 +1556,10 @@ std::vector<std::byte> error_image(std::span<const std::byte> rgba16f, const Ref
     std::vector<std::byte> out(a8.size());
     for (size_t p = 0; p < size_t(w) * h; ++p) {
         for (int c = 0; c < 3; ++c) {
-            const float d = std::abs(float(int(a8[4 * p + c]) - int(b8[4 * p + c]))) * scale;
+            // 0 where a sampled reference has no value (ReferenceOptions::traced).
+            const float d = !reference_pixel_known(reference, p)
+                                ? 0.0f
+                                : std::abs(float(int(a8[4 * p + c]) - int(b8[4 * p + c]))) * scale;
             out[4 * p + c] = std::byte(uint8_t(std::min(255.0f, std::round(d))));
         }
         out[4 * p + 3] = std::byte{255};

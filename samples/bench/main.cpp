@@ -159,7 +159,7 @@ constexpr const char* usage_text =
     "                  [--rounds N] [--markdown FILE] [--reference-size WxH] [--images DIR]\n"
     "                  [--mesh plane|sphere|torus]... [--reference-backend cpu|gpu]\n"
     "                  [--reference-directions N] [--curved-transfer] [--highlight S[,P]]\n"
-    "                  [--direct-weights W[,W...]]\n"
+    "                  [--direct-weights W[,W...]] [--reference-sample BLOCKS]\n"
     "                  [--csv-dir DIR] [--model FILE.glb]...\n"
     "default, large: times voxelize, transfer and zh_fit on the GPU (Vulkan) and CPU "
     "backends,\n"
@@ -181,7 +181,9 @@ constexpr const char* usage_text =
     "  --reference-directions N (default 1024); --reference-size, --reference-cache, --images;\n"
     "  --curved-transfer adds the sphere with a transfer taken on the sphere (minutes);\n"
     "  --highlight S[,P] adds PRT with the fibres' highlight against the reference with it;\n"
-    "  --direct-weights W,... adds PRT with the direct lights' fit at those off-cap weights.\n"
+    "  --direct-weights W,... adds PRT with the direct lights' fit at those off-cap weights;\n"
+    "  --reference-sample BLOCKS lights only that many random 4x4 blocks of the covered\n"
+    "  pixels (the full size's figures estimated, with their 95% range).\n"
     "direct-fit: the direct lights' transmittance against the exact one over the default fur's\n"
     "  voxels on the plane and the sphere, per off-cap weight (a minute, only when named).\n"
     "transfer-error: SH transfer GPU time against its error vs a converged bake (Fibonacci\n"
@@ -318,6 +320,9 @@ std::optional<BenchOptions> parse_options(const std::vector<std::string>& args) 
     line.option("--reference-cache", [&o](const std::string& text) {
         o.reference.cache = text;
         o.render_error.cache = o.meshes.cache = o.reference.cache;
+    });
+    line.option("--reference-sample", [&o](const std::string& text) {
+        o.meshes.sample_blocks = pelt::samples::parse_count(text, 1, 1u << 20, "--reference-sample");
     });
     line.option("--reference-size", [&o](const std::string& text) {
         const pelt::samples::Size size = pelt::samples::parse_size(text, "--reference-size");

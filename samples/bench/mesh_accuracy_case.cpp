@@ -46,6 +46,9 @@ std::string number(double v, int digits) {
 // The error image's scale, as the plane's accuracy case: |difference| of the 8-bit sRGB values times this.
 constexpr float error_scale = 4.0f;
 
+// A sampled reference's blocks, box_psnr's 4 x 4 so that every block drawn counts in the box filter.
+constexpr uint32_t sample_block = 4;
+
 // One row of the table: `image` (RGBA16F) against `truth`, with the time `ms` that made `truth` (0: none,
 // or from the cache).
 std::string table_row(const std::string& mesh, const std::string& image_name, const std::string& against,
@@ -59,7 +62,14 @@ std::string table_row(const std::string& mesh, const std::string& image_name, co
         << number(c.psnr_srgb8_interior, 2) << " | " << number(c.psnr_srgb8, 2) << " | "
         << number(c.max_abs_srgb8, 0) << " | " << number(c.mean_linear, 4) << " / "
         << number(c.mean_linear_reference, 4) << " | " << (ms > 0.0 ? number(ms / 1000.0, 1) : "-") << " | "
-        << (ms > 0.0 && c.covered_pixels > 0 ? number(ms / double(c.covered_pixels), 2) : "-") << " |\n";
+        << (ms > 0.0 && c.lit_pixels > 0 ? number(ms / double(c.lit_pixels), 2) : "-") << " |";
+    // A sampled reference's two columns (docs/accuracy.md "Sampled references").
+    if (!truth.traced.empty()) {
+        const std::optional<PsnrRange> range = sampled_psnr_range(image, truth, sample_block);
+        row << ' ' << c.lit_pixels << " | "
+            << (range ? number(range->low, 2) + " .. " + number(range->high, 2) : std::string("-")) << " |";
+    }
+    row << '\n';
     std::cout << row.str() << std::flush;
     return row.str();
 }
@@ -251,12 +261,11 @@ std::string highlight_rows(const gpu::Context& ctx, const MeshAccuracyOptions& o
                            const bake::BakeResult& bake, const engine::Frame& frame,
                            engine::ShellRenderer& renderer, engine::OffscreenTarget& target,
                            const engine::MeshGpu& mesh, const engine::FurAsset& fur,
-                           const std::vector<std::byte>& prt, glm::vec4 background) {
+                           const std::vector<std::byte>& prt, glm::vec4 background,
+                           const engine::ReferenceOptions& reference_options) {
     engine::ReferenceScene lit = scene;
     lit.highlight_strength = options.highlight;
     lit.highlight_exponent = options.highlight_exponent;
-    engine::ReferenceOptions reference_options;
-    reference_options.directions = options.directions;
     double ms = 0.0;
     const engine::ReferenceImage reference =
         cached_reference(options.cache, name + " reference with highlight", lit, bake, options.width,
@@ -325,6 +334,49 @@ std::string direct_light_rows(const gpu::Context& ctx, const MeshAccuracyOptions
     return rows;
 }
 
+// The pixels a sampled reference lights (MeshAccuracyOptions::sample_blocks): the reference's view rays
+// marched without light for its coverage, then sample_blocks of them.
+std::vector<uint8_t> sampled_pixels(const MeshAccuracyOptions& options, const std::string& name,
+                                    const engine::ReferenceScene& scene, const bake::BakeResult& bake) {
+    engine::ReferenceOptions coverage_options;
+    coverage_options.directions = options.directions;
+    coverage_options.traced.assign(size_t(options.width) * options.height, 0);
+    const auto start = std::chrono::steady_clock::now();
+    const engine::ReferenceImage coverage =
+        engine::render_reference(scene, bake, options.width, options.height, coverage_options);
+    size_t population = 0;
+    std::vector<uint8_t> mask = sample_blocks(coverage, sample_block, options.sample_blocks, &population);
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    std::cerr << name << ": " << std::min<size_t>(options.sample_blocks, population) << " of " << population
+              << " blocks of " << sample_block << "x" << sample_block
+              << " pixels holding covered ones drawn (" << seconds << " s for the coverage)\n";
+    return mask;
+}
+
+// PRT default with one of its parts changed at a time: without the fins at the silhouette edges
+// (docs/rendering.md "Fins"), with the shells' parallax ("Parallax"), with flat slabs ("Curved slabs"):
+// what each does to the band and the rest.
+std::string without_rows(const gpu::Context& ctx, const std::string& name, const engine::FurAsset& fur,
+                         const engine::Frame& frame, engine::ShellRenderer& renderer,
+                         engine::OffscreenTarget& target, const engine::MeshGpu& mesh,
+                         const engine::ReferenceImage& reference, glm::vec4 background) {
+    const auto row = [&](const std::string& label, const engine::Frame& changed) {
+        return table_row(name, label, "reference",
+                         engine::render_to_image(ctx, renderer, target, mesh, fur, changed, background),
+                         reference, 0.0);
+    };
+    engine::Frame without_fins = frame;
+    without_fins.fins = false;
+    std::string rows = row("PRT default without fins", without_fins);
+    engine::Frame with_parallax = frame;
+    with_parallax.parallax = true;
+    rows += row("PRT default with parallax", with_parallax);
+    engine::Frame flat_slabs = frame;
+    flat_slabs.opacity = engine::ShellOpacity::medium_flat;
+    rows += row("PRT default, flat slabs (opacity medium-flat)", flat_slabs);
+    return rows;
+}
+
 std::string measure_mesh(const gpu::Context& ctx, const MeshAccuracyOptions& options, const std::string& name,
                          const bake::BakeResult& bake, const engine::FurAsset& fur) {
     const uint32_t w = options.width;
@@ -341,6 +393,9 @@ std::string measure_mesh(const gpu::Context& ctx, const MeshAccuracyOptions& opt
     const engine::ReferenceScene scene = default_reference_scene(name, view_projection, layout, background);
     engine::ReferenceOptions reference_options;
     reference_options.directions = options.directions;
+    if (options.sample_blocks > 0) {
+        reference_options.traced = sampled_pixels(options, name, scene, bake);
+    }
     const gpu::Context* light_device = options.gpu_reference ? &ctx : nullptr;
     double reference_ms = 0.0;
     const engine::ReferenceImage reference =
@@ -372,21 +427,8 @@ std::string measure_mesh(const gpu::Context& ctx, const MeshAccuracyOptions& opt
                                  "reference", prt, reference, reference_ms);
     rows += direct_light_rows(ctx, options, name, bent ? *bent : bake, bent_fur ? *bent_fur : fur, frame,
                               renderer, target, mesh_gpu, reference, background);
-    // The same without the fins at the silhouette edges (docs/rendering.md "Fins"), and with flat slabs
-    // (docs/rendering.md "Curved slabs"): what each does to the band and the rest.
     const engine::FurAsset& default_fur = bent_fur ? *bent_fur : fur;
-    engine::Frame without_fins = frame;
-    without_fins.fins = false;
-    rows += table_row(
-        name, "PRT default without fins", "reference",
-        engine::render_to_image(ctx, renderer, target, mesh_gpu, default_fur, without_fins, background),
-        reference, 0.0);
-    engine::Frame flat_slabs = frame;
-    flat_slabs.opacity = engine::ShellOpacity::medium_flat;
-    rows += table_row(
-        name, "PRT default, flat slabs (opacity medium-flat)", "reference",
-        engine::render_to_image(ctx, renderer, target, mesh_gpu, default_fur, flat_slabs, background),
-        reference, 0.0);
+    rows += without_rows(ctx, name, default_fur, frame, renderer, target, mesh_gpu, reference, background);
     const std::vector<std::byte> flat_prt =
         bent_fur ? engine::render_to_image(ctx, renderer, target, mesh_gpu, fur, frame, background) : prt;
     if (bent_fur) {
@@ -424,6 +466,15 @@ std::string measure_mesh(const gpu::Context& ctx, const MeshAccuracyOptions& opt
                              &diagnostic_ms, light_device);
         rows += table_row(name, "shell diagnostic", "reference", engine::to_rgba16f(diagnostic), reference,
                           diagnostic_ms);
+        // The same shells read with the parallax (docs/rendering.md "Parallax"): what it does to the slicing.
+        engine::ReferenceOptions parallax_options = diagnostic_options;
+        parallax_options.shell_parallax = true;
+        double parallax_ms = 0.0;
+        const engine::ReferenceImage parallax =
+            cached_reference(options.cache, name + " shell diagnostic with parallax", scene, bake, w, h,
+                             parallax_options, &parallax_ms, light_device);
+        rows += table_row(name, "shell diagnostic with parallax", "reference", engine::to_rgba16f(parallax),
+                          reference, parallax_ms);
         rows += table_row(name, "PRT, flat bake", "shell diagnostic", flat_prt, diagnostic, 0.0);
         rows += light_part_rows(options, name, scene, bake, diagnostic_options, diagnostic, flat_prt,
                                 light_device);
@@ -431,7 +482,7 @@ std::string measure_mesh(const gpu::Context& ctx, const MeshAccuracyOptions& opt
 
     if (options.highlight > 0.0f) {
         rows += highlight_rows(ctx, options, name, scene, bake, frame, renderer, target, mesh_gpu,
-                               default_fur, prt, background);
+                               default_fur, prt, background, reference_options);
     }
     if (!options.images.empty()) {
         const std::filesystem::path dir(options.images);
@@ -462,15 +513,25 @@ std::string run_mesh_accuracy_case(const MeshAccuracyOptions& options) {
                      std::to_string(std::max(1u, std::thread::hardware_concurrency())) + " threads")
        << "), default fur, camera, layout, sun and sky, " << options.width << "x" << options.height
        << "; PRT on " << ctx->device_name() << ". Silhouette band: the covered pixels within "
-       << engine::silhouette_radius << " pixels of the skin's silhouette.\n\n";
+       << engine::silhouette_radius << " pixels of the skin's silhouette."
+       << (options.sample_blocks > 0
+               ? " Sampled: the reference lit in " + std::to_string(options.sample_blocks) + " random " +
+                     std::to_string(sample_block) + "x" + std::to_string(sample_block) +
+                     " blocks of covered pixels per mesh; every figure over their pixels (the whole image's "
+                     "with their mean error for every covered pixel)."
+               : std::string())
+       << "\n\n";
     md << "| mesh | image | against | covered px | PSNR sRGB8 covered dB | PSNR linear covered dB | PSNR "
           "sRGB8 "
           "covered, 4x4 box dB | silhouette px | PSNR sRGB8 silhouette dB | PSNR linear silhouette dB | PSNR "
           "sRGB8 interior dB | PSNR sRGB8 whole dB | max abs sRGB8 (1/255) | mean linear covered, image / "
           "against | against s | "
           "against "
-          "ms per covered px |\n";
-    md << "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+          "ms per lit covered px |"
+       << (options.sample_blocks > 0 ? " lit covered px | PSNR sRGB8 covered, 95% range dB |" : "") << "\n";
+    md << "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+       << (options.sample_blocks > 0 ? "---:|---:|" : "") << "\n";
+
     std::cout << md.str() << std::flush;
     for (const std::string& name : options.meshes) {
         md << measure_mesh(*ctx, options, name, bake, fur);

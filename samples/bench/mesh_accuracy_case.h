@@ -24,6 +24,10 @@ struct MeshAccuracyOptions {
     // The direct lights' off-cap weights to compare with the default's (engine::direct_light_off_cap_weight,
     // docs/accuracy.md "Direct lights"): one PRT row each, the fur's fit rebuilt with it.
     std::vector<float> direct_weights;
+    // A sampled reference (docs/accuracy.md "Sampled references"): this many of the image's 4 x 4 blocks
+    // holding covered pixels, drawn at random, are the only ones lit; every figure is over their pixels, with
+    // the covered PSNR's 95% range. 0: every pixel.
+    uint32_t sample_blocks = 0;
 };
 
 // The three meshes (docs/accuracy.md "Three meshes"): the default fur on each built-in mesh, `pelt

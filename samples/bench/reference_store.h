@@ -3,7 +3,9 @@
 // A cache of reference renders for pelt-bench (docs/accuracy.md): the reference renderer takes tens of
 // minutes per image on a small CPU, and every accuracy case compares many PRT renders against the same
 // one. An entry is DIR/reference-<key>.exr, float RGBA plus a "covered" channel (1 where the reference's
-// ray met the fur region or the skin), keyed on a SHA-256 of everything the image depends on.
+// ray met the fur region or the skin), a "skin" one (1 where it ended on the skin) and, for a sampled
+// reference, a "traced" one (1 where it was lit: ReferenceOptions::traced), keyed on a SHA-256 of
+// everything the image depends on.
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -36,6 +38,27 @@ std::optional<engine::ReferenceImage> read_reference_image(const std::filesystem
 // mean over a few voxels), without the per-pixel sampling noise of the fur's fine structure. `rgba16f` is
 // an image of truth's size (render_to_image's RGBA16F texels).
 double box_psnr(const std::vector<std::byte>& rgba16f, const engine::ReferenceImage& truth, uint32_t block);
+
+// Of a sampled reference (ReferenceImage::traced, lit in whole blocks of `block` x `block` pixels drawn at
+// random from those holding covered pixels: sample_blocks), the 95% range of the covered pixels' 8-bit
+// PSNR: compare_with_reference's estimate of their mean squared error (post-stratified by the silhouette
+// band) +- 1.96 standard errors over the blocks drawn (by linearisation, with the finite-population
+// correction for the blocks of truth's that hold covered pixels), as [low, high] dB; high is infinite
+// where the range reaches 0. std::nullopt for a reference lit everywhere or fewer than two blocks drawn.
+struct PsnrRange {
+    double low = 0.0;
+    double high = 0.0;
+};
+std::optional<PsnrRange> sampled_psnr_range(const std::vector<std::byte>& rgba16f,
+                                            const engine::ReferenceImage& truth, uint32_t block);
+
+// The pixels a sampled reference lights (ReferenceOptions::traced, docs/accuracy.md "Sampled references"):
+// of the image's `block` x `block` blocks (from the top left, those at the right and bottom edges
+// partial), `count` drawn uniformly without replacement from those holding a covered pixel of `coverage`
+// (a reference image, lit or not), every pixel of each; a fixed seed, so the same coverage draws the same
+// blocks. `population` receives how many blocks hold a covered pixel.
+std::vector<uint8_t> sample_blocks(const engine::ReferenceImage& coverage, uint32_t block, uint32_t count,
+                                   size_t* population);
 
 // The reference's scene for built-in mesh `mesh_name` as `pelt render` draws it by default: its camera's
 // view_projection, its fur layout, the shell renderer's albedo, the built-in sun and sky, `background`.

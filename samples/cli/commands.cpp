@@ -34,7 +34,7 @@ const char* const usage_text = R"(usage:
               [--tiling U,V] [--shading prt|fill|floor|reference] [--reference-directions N]
               [--reference-backend cpu|gpu] [--reference-light-step V] [--storage float32|float16|8-bit] [--axes unit|oct16|oct8]
               [--evaluation full|band|table] [--opacity medium|coverage] [--fins on|off]
-              [--highlight S] [--highlight-exponent P] [--highlight-environment on|off]
+              [--parallax on|off] [--highlight S] [--highlight-exponent P] [--highlight-environment on|off]
               [--direct-lights on|off] [--frames N]
               [--no-cache] [--timings] [--validate] [--device NAME] -o OUT.png|OUT.exr
   pelt --help
@@ -120,6 +120,8 @@ render    draw a mesh with shell fur, PRT-shaded, headless into OUT.png (sRGB, s
                     alpha = density) or medium-flat (medium through a flat slab)
                     (docs/rendering.md "Shell opacity")
   --fins on|off     fins at the silhouette edges over the shells (default on; docs/rendering.md "Fins")
+  --parallax on|off with a medium opacity, each shell reads the fur where the view ray's light through
+                    its slab comes from, not at the shell (default off; docs/rendering.md "Parallax")
   --highlight S     the hair fibres' highlight at strength S (default 0: off; docs/rendering.md
                     "Highlights"): the --light list (at most 3 with it) and the sky's or map's dominant
                     light reflected along each voxel's hair direction, shadowed by the fur's transfer
@@ -133,7 +135,7 @@ render    draw a mesh with shell fur, PRT-shaded, headless into OUT.png (sRGB, s
   --frames N        with --timings, the frames timed after the first (default 5)
   --timings         print {"device", "frame_ms", "passes": {"skin": {"gpu_ms", "counts"}, "shells": {...}},
                     "frames", "first_frame_ms", "size", "shells" (drawn), "max_shells", "lod", "shading",
-                    "evaluation", "opacity", "fins", "fins_drawn", "highlight", "highlight_exponent",
+                    "evaluation", "opacity", "fins", "fins_drawn", "parallax", "highlight", "highlight_exponent",
                     "highlight_lights", "highlight_environment", "direct_lights", "storage", "axes"} as JSON on
                     stdout: medians over the timed frames (frame_ms: submit to completion, no read-back);
                     counts: {"triangles_in", "triangles_set_up", "vertex_shader_runs",

@@ -36,6 +36,9 @@ PELT_CONST int SHELL_SPEC_ONE_LEVEL_SLABS = 10;
 // where they can arrive (shaders/common/direct_light.h, engine::Frame::direct_lights), 0: they are part of
 // the SH lighting only
 PELT_CONST int SHELL_SPEC_DIRECT = 11;
+// constant_id 12: 1 when the shells under a medium opacity sample the fur where the view ray's light through
+// their slab comes from (shell_parallax_shift, engine::Frame::parallax), 0: at the shell point
+PELT_CONST int SHELL_SPEC_PARALLAX = 12;
 PELT_CONST int SHELL_PASS_SKIN = 0; // the opaque mesh, PRT-shaded with level 0
 PELT_CONST int SHELL_PASS_PRT = 1;  // blended shells, PRT-shaded
 PELT_CONST int SHELL_PASS_FILL = 2; // blended shells, density only: the opacity without the lighting
@@ -228,6 +231,21 @@ PELT_FN float shell_medium_opacity(float column, float optical_height, vec3 view
     return 1.0f - exp(-column * optical_height * shell_path_ratio(view, anisotropy));
 }
 
+// A vector t written as a dp/dx + b dp/dy in the shell point's screen derivatives, by least squares: (a, b),
+// or (0, 0) where the two are parallel (det = 0 within the float rounding of its two products).
+PELT_FN vec2 shell_screen_coefficients(vec3 dp_dx, vec3 dp_dy, vec3 t) {
+    const float xx = dot(dp_dx, dp_dx);
+    const float xy = dot(dp_dx, dp_dy);
+    const float yy = dot(dp_dy, dp_dy);
+    const float det = xx * yy - xy * xy;
+    if (!(det > SHELL_DET_EPSILON * xx * yy)) {
+        return vec2(0.0f);
+    }
+    const float rx = dot(dp_dx, t);
+    const float ry = dot(dp_dy, t);
+    return vec2((yy * rx - xy * ry) / det, (xx * ry - xy * rx) / det);
+}
+
 // The shell's normal curvature along the view's direction across the surface, from the screen
 // derivatives of the shell point (dp/dx, dp/dy) and of its unit normal (dn/dx, dn/dy), n the unit normal and
 // view towards the camera: the view's tangential part t = view - (view . n) n written as a dp/dx + b dp/dy
@@ -236,20 +254,9 @@ PELT_FN float shell_medium_opacity(float column, float optical_height, vec3 view
 // products) or a view along the normal (t = 0); comparisons of finite values only, so that no NaN has to
 // survive a compiler's fast-math.
 PELT_FN float shell_view_curvature(vec3 dp_dx, vec3 dp_dy, vec3 dn_dx, vec3 dn_dy, vec3 n, vec3 view) {
-    const vec3 t = view - dot(view, n) * n;
-    const float xx = dot(dp_dx, dp_dx);
-    const float xy = dot(dp_dx, dp_dy);
-    const float yy = dot(dp_dy, dp_dy);
-    const float det = xx * yy - xy * xy;
-    if (!(det > SHELL_DET_EPSILON * xx * yy)) {
-        return 0.0f;
-    }
-    const float rx = dot(dp_dx, t);
-    const float ry = dot(dp_dy, t);
-    const float a = (yy * rx - xy * ry) / det;
-    const float b = (xx * ry - xy * rx) / det;
-    const vec3 dp = a * dp_dx + b * dp_dy;
-    const vec3 dn = a * dn_dx + b * dn_dy;
+    const vec2 ab = shell_screen_coefficients(dp_dx, dp_dy, view - dot(view, n) * n);
+    const vec3 dp = ab.x * dp_dx + ab.y * dp_dy;
+    const vec3 dn = ab.x * dn_dx + ab.y * dn_dy;
     const float dp2 = dot(dp, dp);
     return dp2 > 0.0f ? dot(dn, dp) / dp2 : 0.0f;
 }
@@ -276,6 +283,54 @@ PELT_FN float shell_curved_path_ratio(vec3 view, vec2 anisotropy, float curvatur
     const float inside = disc >= 0.0f ? (2.0f * radius - 1.0f) / (a + sqrt(disc)) : a;
     const float path = inside * metric;
     return path < SHELL_MAX_PATH_RATIO ? path : SHELL_MAX_PATH_RATIO;
+}
+
+// Where along a homogeneous path of optical depth `depth` its emission is centred, as a fraction of the
+// path: the mean of x weighted by what x in [0, 1] adds through the medium in front of it, integral x depth
+// e^(-depth x) dx / integral depth e^(-depth x) dx = 1 / depth - 1 / (e^depth - 1); 1/2 for a clear path,
+// 1 / depth for a thick one (where exp overflows to infinity the second term is 0). Below 2, where the two
+// terms cancel in float, the series from x / (e^x - 1) = sum B_n x^n / n! (Bernoulli numbers): 1/2 - x/12 +
+// x^3/720 - x^5/30240 + x^7/1209600 - x^9/47900160, its first term left out 691 x^11 / (2730 * 12!), under
+// 1.1e-6 at x = 2.
+PELT_FN float shell_emission_centre(float depth) {
+    if (depth < 2.0f) {
+        const float x2 = depth * depth;
+        return 0.5f -
+               depth * (1.0f / 12.0f -
+                        x2 * (1.0f / 720.0f -
+                              x2 * (1.0f / 30240.0f - x2 * (1.0f / 1209600.0f - x2 * (1.0f / 47900160.0f)))));
+    }
+    return 1.0f / depth - 1.0f / (exp(depth) - 1.0f);
+}
+
+// The shift of a shell fragment's tiled uv to where the view ray's light through the shell's slab comes
+// from (docs/rendering.md "Parallax"). A shell sits at the top of its slab and the ray crosses the slab
+// from there, down and across; the medium it meets along that path adds to the pixel centred at
+// shell_emission_centre(depth) of the path, `depth` the path's optical depth (the middle for a clear one,
+// nearer the shell for a dense or long one). In object space, from the shell point, o = -(view / |view|)
+// P shell_emission_centre(depth) thickness with P the path in slab thicknesses (1 / cos(theta) on a flat
+// slab, shell_curved_path_ratio's inside length on a convex one of `curvature` per slab thickness; capped
+// at SHELL_MAX_PATH_RATIO), theta the view's angle to the unit normal n. Its tangential part, written as
+// a dp/dx + b dp/dy by least squares from the screen derivatives of the shell point, is a duv/dx + b duv/dy
+// in uv. 0 where that is not defined: a view not above the shell (cos <= 0), screen axes whose derivatives
+// are parallel (as shell_view_curvature).
+PELT_FN vec2 shell_parallax_shift(vec3 dp_dx, vec3 dp_dy, vec2 duv_dx, vec2 duv_dy, vec3 n, vec3 view,
+                                  float thickness, float curvature, float depth) {
+    const float length_v = length(view);
+    const float c = dot(view, n) / length_v;
+    if (!(c > 0.0f)) {
+        return vec2(0.0f);
+    }
+    float path = c * SHELL_MAX_PATH_RATIO > 1.0f ? 1.0f / c : SHELL_MAX_PATH_RATIO;
+    if (curvature > SHELL_FLAT_CURVATURE && curvature < 1.0f) {
+        const float radius = 1.0f / curvature;
+        const float a = radius * c;
+        const float disc = a * a - 2.0f * radius + 1.0f;
+        path = min(SHELL_MAX_PATH_RATIO, disc >= 0.0f ? (2.0f * radius - 1.0f) / (a + sqrt(disc)) : a);
+    }
+    const vec3 offset = view * (-path * shell_emission_centre(depth) * thickness / length_v);
+    const vec2 ab = shell_screen_coefficients(dp_dx, dp_dy, offset - dot(offset, n) * n);
+    return ab.x * duv_dx + ab.y * duv_dy;
 }
 
 // The fur volume's stretch at a fragment (ShellPush::anisotropy's meaning, docs/rendering.md "The fur's

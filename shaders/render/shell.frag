@@ -6,10 +6,11 @@
 // the level weighted by what each adds to the pixel, docs/rendering.md "Shell LOD"); premultiplied
 // output with the shell's opacity as alpha: the medium's along the view through a slab bent as the shell
 // is (shell_curved_path_ratio), the same through a flat slab, or the level's coverage (docs/rendering.md
-// "Shell opacity"). Fins (fin.vert): the level at the fragment's height, the medium's opacity through the
-// fin's strip times its fade (docs/rendering.md "Fins"). Shells and fins may add the fibres' highlight, a
-// Kajiya-Kay lobe about the voxel's hair direction per light, shadowed by the transfer towards it
-// (docs/rendering.md "Highlights"). Fill: the opacity only, the fill-rate floor. The
+// "Shell opacity"), with a medium's opacity the fur read at the middle of the view's path through the
+// slab (docs/rendering.md "Parallax"). Fins (fin.vert): the level at the fragment's height, the medium's
+// opacity through the fin's strip times its fade (docs/rendering.md "Fins"). Shells and fins may add the
+// fibres' highlight, a Kajiya-Kay lobe about the voxel's hair direction per light, shadowed by the
+// transfer towards it (docs/rendering.md "Highlights"). Fill: the opacity only, the fill-rate floor. The
 // band count, the axis encoding, the evaluation strategy and the opacity are specialization constants, so
 // every loop below unrolls to straight-line code for exactly the fur's bands (docs/rendering.md
 // "Per-fragment cost").
@@ -43,6 +44,8 @@ layout(constant_id = SHELL_SPEC_HIGHLIGHT) const int HIGHLIGHT = 0;
 layout(constant_id = SHELL_SPEC_ONE_LEVEL_SLABS) const int ONE_LEVEL_SLABS = 0;
 // The directional lights shaded per fragment (docs/rendering.md "Direct lights").
 layout(constant_id = SHELL_SPEC_DIRECT) const int DIRECT = 0;
+// The shells' fetches at the middle of the view ray's path through their slab (docs/rendering.md "Parallax").
+layout(constant_id = SHELL_SPEC_PARALLAX) const int PARALLAX = 0;
 
 layout(location = 0) in vec3 in_normal;
 layout(location = 1) in vec4 in_tangent;
@@ -113,15 +116,44 @@ void main() {
     const vec3 dp_dy = to_object * dFdyFine(in_world);
     const vec2 anisotropy = shell_local_anisotropy(dp_dx, dp_dy, dFdxFine(in_uv), dFdyFine(in_uv),
                                                    push.isotropic_tile, push.anisotropy);
+    // A two-sided skin seen from behind is lit as the surface facing the viewer: the frame turned over
+    // (normal and bitangent negated, so T, B, N stay right-handed as before).
+    const float side = (push.surface & SHELL_SURFACE_TWO_SIDED) != 0u && !gl_FrontFacing ? -1.0 : 1.0;
+    const vec3 n = side * normalize(in_normal);
+    const vec3 t = normalize(in_tangent.xyz - dot(in_tangent.xyz, n) * n);
+    const vec3 b = in_tangent.w * cross(n, t);
+    const mat3 tbn = mat3(t, b, n);
     // The shell's curvature along the view (docs/rendering.md "Curved slabs"), in object space (the
     // object's normal is the model's transpose times the world one), for the shells' medium opacity.
+    // The texture coordinates of the shells' fetches, moved to where the view's light through the slab
+    // comes from with PARALLAX (docs/rendering.md "Parallax").
     float view_curvature = 0.0;
-    if (PASS != SHELL_PASS_SKIN && FIN == 0 && OPACITY == SHELL_OPACITY_MEDIUM) {
+    vec2 uv = in_uv;
+    const bool medium = OPACITY == SHELL_OPACITY_MEDIUM || OPACITY == SHELL_OPACITY_MEDIUM_FLAT;
+    if (PASS != SHELL_PASS_SKIN && FIN == 0 && medium && (OPACITY == SHELL_OPACITY_MEDIUM || PARALLAX != 0)) {
         const vec3 object_normal = transpose(mat3(frame.model)) * in_normal;
         const float normal_length = length(object_normal);
-        view_curvature = shell_view_curvature(
-            dp_dx, dp_dy, dFdxFine(object_normal) / normal_length, dFdyFine(object_normal) / normal_length,
-            object_normal / normal_length, to_object * (frame.eye.xyz - frame.eye.w * in_world));
+        const vec3 unit_normal = object_normal / normal_length;
+        const vec3 object_view = to_object * (frame.eye.xyz - frame.eye.w * in_world);
+        if (OPACITY == SHELL_OPACITY_MEDIUM) {
+            view_curvature =
+                shell_view_curvature(dp_dx, dp_dy, dFdxFine(object_normal) / normal_length,
+                                     dFdyFine(object_normal) / normal_length, unit_normal, object_view);
+        }
+        if (PARALLAX != 0) {
+            // The path's optical depth from the density at the shell point, as the opacity below takes it
+            // (one level: the shell LOD's thicker slabs read their first).
+            const float thickness = push.fur_length * in_groom.x / float(push.shells);
+            const float curvature = view_curvature * thickness;
+            const vec3 view = (frame.eye.xyz - frame.eye.w * in_world) * tbn;
+            const float ratio = OPACITY == SHELL_OPACITY_MEDIUM
+                                    ? shell_curved_path_ratio(view, anisotropy, curvature)
+                                    : shell_path_ratio(view, anisotropy);
+            const float entry = texture(density_texture, vec3(in_uv, float(in_level))).r * in_groom.y;
+            const float depth = entry / float(push.shells) * push.optical_height * ratio;
+            uv += shell_parallax_shift(dp_dx, dp_dy, dFdxFine(in_uv), dFdyFine(in_uv), unit_normal,
+                                       object_view, thickness, curvature, max(depth, 0.0));
+        }
     }
     if (base.a < push.alpha_cutoff) {
         discard;
@@ -130,15 +162,8 @@ void main() {
     const float z = float(push.levels);
     const float level = FIN != 0 ? min(z - 1.0, floor(in_fin.x * z)) : float(in_level);
     float lobe_level = level; // the level whose lobes light the fragment
-    vec2 density_g0 = texture(density_texture, vec3(in_uv, level)).rg;
+    vec2 density_g0 = texture(density_texture, vec3(uv, level)).rg;
     density_g0.r *= in_groom.y;
-    // A two-sided skin seen from behind is lit as the surface facing the viewer: the frame turned over
-    // (normal and bitangent negated, so T, B, N stay right-handed as before).
-    const float side = (push.surface & SHELL_SURFACE_TWO_SIDED) != 0u && !gl_FrontFacing ? -1.0 : 1.0;
-    const vec3 n = side * normalize(in_normal);
-    const vec3 t = normalize(in_tangent.xyz - dot(in_tangent.xyz, n) * n);
-    const vec3 b = in_tangent.w * cross(n, t);
-    const mat3 tbn = mat3(t, b, n);
     float alpha = 1.0;
     if (PASS != SHELL_PASS_SKIN && FIN != 0) {
         // A fade of 0 (the edge entering or leaving the silhouette, a flat or folded edge) draws nothing.
@@ -190,7 +215,7 @@ void main() {
                 float weight = 0.0;
                 float weighted_level = 0.0;
                 for (uint k = k1 + 1u; k-- > k0;) {
-                    const float c = texture(density_texture, vec3(in_uv, float(k))).r * in_groom.y *
+                    const float c = texture(density_texture, vec3(uv, float(k))).r * in_groom.y *
                                     shell_level_overlap(k, in_shell, push.shells, push.levels);
                     const float transmitted = exp(-c * depth_per_column);
                     const float w = clear * (1.0 - transmitted);
@@ -226,7 +251,7 @@ void main() {
     }
     [[unroll]] for (int q = 0; q < (SHADING_MAX_LOBES + 3) / 4; ++q) {
         if (4 * q + 1 < BANDS) {
-            const vec4 g = texture(coefficient_texture, vec3(in_uv, float(q) * z + lobe_level));
+            const vec4 g = texture(coefficient_texture, vec3(uv, float(q) * z + lobe_level));
             [[unroll]] for (int c = 0; c < 4; ++c) {
                 if (4 * q + c < SHADING_MAX_LOBES) {
                     lobes[4 * q + c].x = g[c] * storage_scale(4 * q + c + 1);
@@ -237,7 +262,7 @@ void main() {
     if (AXES == SHELL_AXES_OCT) {
         [[unroll]] for (int p = 0; p < (SHADING_MAX_LOBES + 1) / 2; ++p) {
             if (2 * p + 1 < BANDS) {
-                const vec4 e = texture(axis_texture, vec3(in_uv, float(p) * z + lobe_level));
+                const vec4 e = texture(axis_texture, vec3(uv, float(p) * z + lobe_level));
                 lobes[2 * p].yzw = oct_decode(e.xy);
                 if (2 * p + 1 < SHADING_MAX_LOBES) {
                     lobes[2 * p + 1].yzw = oct_decode(e.zw);
@@ -247,12 +272,12 @@ void main() {
     } else {
         [[unroll]] for (int k = 0; k < SHADING_MAX_LOBES; ++k) {
             if (k + 1 < BANDS) {
-                lobes[k].yzw = texture(axis_texture, vec3(in_uv, float(k) * z + lobe_level)).xyz;
+                lobes[k].yzw = texture(axis_texture, vec3(uv, float(k) * z + lobe_level)).xyz;
             }
         }
     }
     // g*_0 of the lobes' level (the shell LOD may light the slab with another level than the one fetched).
-    float g0 = (lobe_level == level ? density_g0.g : texture(density_texture, vec3(in_uv, lobe_level)).g) *
+    float g0 = (lobe_level == level ? density_g0.g : texture(density_texture, vec3(uv, lobe_level)).g) *
                storage_scale(0);
     if (!fetched) {
         base *= textureGrad(base_color_texture, vec3(in_color_uv, 0.0), color_uv_dx, color_uv_dy);
@@ -265,7 +290,7 @@ void main() {
     const bool highlighted = HIGHLIGHT != 0 && PASS != SHELL_PASS_SKIN;
     vec4 hair = vec4(1.0, 0.0, 0.0, 0.0);
     if ((TINTED != 0 || highlighted) && hairy) {
-        hair = texture(hair_texture, vec3(in_uv, lobe_level));
+        hair = texture(hair_texture, vec3(uv, lobe_level));
     }
     if (TINTED != 0 && hairy) {
         albedo = fur_tint(albedo, hair.rg);

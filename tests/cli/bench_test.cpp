@@ -95,4 +95,50 @@ TEST_F(BenchCli, TessellationSweepHasEveryTessellation) {
     EXPECT_TRUE(contains(csv[1], "96x48")) << csv[1];
 }
 
+// --reference-sample (docs/accuracy.md "Sampled references"): the meshes case with the reference lit in a
+// few random 4 x 4 blocks; every row gains the lit pixels' count (whole blocks, at most the blocks drawn)
+// and the covered PSNR's 95% range, around the row's own figure. A count of 0 is a usage error.
+TEST_F(BenchCli, SampledReferenceRowsCarryTheirRange) {
+    const Outcome bad = bench({"--case", "meshes", "--reference-sample", "0"});
+    EXPECT_EQ(bad.status, 2) << bad.err;
+    EXPECT_TRUE(contains(bad.err, "--reference-sample")) << bad.err;
+    const Outcome run = bench({"--case", "meshes", "--mesh", "plane", "--reference-size", "32x24",
+                               "--reference-directions", "16", "--reference-sample", "5"});
+    ASSERT_EQ(run.status, 0) << run.err;
+    EXPECT_TRUE(contains(run.err, "5 of ")) << run.err;
+    std::stringstream in(run.out);
+    size_t rows = 0;
+    bool header = false;
+    for (std::string line; std::getline(in, line);) {
+        if (contains(line, "| mesh | image |")) {
+            header = true;
+            EXPECT_TRUE(contains(line, "lit covered px | PSNR sRGB8 covered, 95% range dB |")) << line;
+            continue;
+        }
+        if (line.rfind("| plane |", 0) != 0) {
+            continue;
+        }
+        ++rows;
+        const std::vector<std::string> c = cells(line);
+        ASSERT_GE(c.size(), 18u) << line;
+        const size_t lit = std::stoul(c[c.size() - 2]);
+        EXPECT_GT(lit, 0u) << line;
+        EXPECT_LE(lit, 5u * 16u) << line;
+        EXPECT_LE(lit, std::stoul(c[3])) << line; // of the covered pixels
+        const std::string& range = c.back();
+        const size_t dots = range.find(" .. ");
+        if (dots == std::string::npos || c[4] == "identical") {
+            continue; // "-": fewer than two blocks of covered pixels in the image compared against
+        }
+        const double psnr = std::stod(c[4]);
+        EXPECT_LE(std::stod(range.substr(0, dots)), psnr) << line;
+        const std::string high = range.substr(dots + 4);
+        if (high != "identical") {
+            EXPECT_GE(std::stod(high), psnr) << line;
+        }
+    }
+    EXPECT_TRUE(header) << run.out;
+    EXPECT_GE(rows, 4u) << run.out;
+}
+
 } // namespace

@@ -536,6 +536,36 @@ TEST_F(RenderOptions, FinsAndFlatSlabs) {
     EXPECT_EQ(j.value("opacity", ""), "medium-flat") << j.dump();
 }
 
+// --parallax (docs/rendering.md "Parallax"): off by default; on, it moves where the shells read the fur, so
+// the image changes and the silhouette does not; --timings names it, false under the coverage opacity,
+// which has no path through the slab.
+TEST_F(RenderOptions, Parallax) {
+    const Image8 standard = rendered({}, "default.png");
+    const Image8 on = rendered({"--parallax", "on"}, "on.png");
+    const Image8 off = rendered({"--parallax", "off"}, "off.png");
+    const Image8 coverage_on = rendered({"--opacity", "coverage", "--parallax", "on"}, "coverage_on.png");
+    const Image8 coverage_off = rendered({"--opacity", "coverage"}, "coverage_off.png");
+    ASSERT_FALSE(HasFailure());
+    EXPECT_EQ(difference(standard, off, 0).over, 0u);
+    EXPECT_GT(difference(standard, on, 2).over, covered(standard).size() / 20);
+    EXPECT_EQ(difference(coverage_on, coverage_off, 0).over, 0u);
+    const std::set<size_t> a = covered(standard);
+    const std::set<size_t> b = covered(on);
+    std::vector<size_t> either;
+    std::set_symmetric_difference(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(either));
+    EXPECT_LE(double(either.size()), 0.02 * double(a.size()));
+    const Outcome timed = render({"--parallax", "on", "--timings", "--frames", "1"}, "t.png");
+    ASSERT_EQ(timed.status, 0) << timed.err;
+    EXPECT_TRUE(parse_timings(timed.out).value("parallax", false)) << timed.out;
+    const Outcome timed_off = render({"--timings", "--frames", "1"}, "t.png");
+    ASSERT_EQ(timed_off.status, 0) << timed_off.err;
+    EXPECT_FALSE(parse_timings(timed_off.out).value("parallax", true)) << timed_off.out;
+    const Outcome timed_coverage =
+        render({"--opacity", "coverage", "--parallax", "on", "--timings", "--frames", "1"}, "t.png");
+    ASSERT_EQ(timed_coverage.status, 0) << timed_coverage.err;
+    EXPECT_FALSE(parse_timings(timed_coverage.out).value("parallax", true)) << timed_coverage.out;
+}
+
 // --highlight, --highlight-exponent, --highlight-environment (docs/rendering.md "Highlights"): off by default
 // (the same image as at strength 0), on it adds light and never takes any (the highlight is added to the
 // fibres' radiance); its lights are the sun and the sky's dominant light, and with --highlight-environment
@@ -759,6 +789,7 @@ std::vector<BadCase> bad_cases() {
         {"EvaluationBogus", {"--evaluation", "bogus"}, exit_usage, {"--evaluation", "'bogus'"}},
         {"OpacityBogus", {"--opacity", "alpha"}, exit_usage, {"--opacity", "'alpha'"}},
         {"FinsBogus", {"--fins", "yes"}, exit_usage, {"--fins", "'yes'"}},
+        {"ParallaxBogus", {"--parallax", "1"}, exit_usage, {"--parallax", "'1'"}},
         {"HighlightNegative", {"--highlight", "-1"}, exit_usage, {"--highlight", "'-1'"}},
         {"HighlightExponentZero", {"--highlight-exponent", "0"}, exit_usage, {"--highlight-exponent", "'0'"}},
         {"HighlightEnvironmentNotOnOff",

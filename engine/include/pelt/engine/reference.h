@@ -112,6 +112,11 @@ struct ReferenceOptions {
     // 1/n of the fur (measured from the exact local geometry, not shell_medium_opacity's mean anisotropy).
     enum class ShellOpacity { coverage, medium };
     ShellOpacity shell_opacity = ShellOpacity::coverage;
+    // With the medium opacity, each shell's density and light taken where the view ray's light through its
+    // slab comes from (shell_emission_centre of the path's optical depth at the shell point, along the path
+    // at the local rate the ray descends there, capped as the shells cap it), as the shell renderer reads
+    // them with Frame::parallax; false (its default too): at the shell point.
+    bool shell_parallax = false;
     // Where the diagnostic takes each shell's exact light, to measure the parts of PRT's SH lighting one by
     // one (docs/accuracy.md "The SH lighting's parts"):
     //   shell:         the shell point, raised to its level's voxel-centre height (the default);
@@ -143,6 +148,13 @@ struct ReferenceOptions {
     // singular (the sphere's poles), which throws.
     enum class LightMedium { curved, flat, flat_orthonormal, baked_sh, baked_sh_horizon, baked_lobes };
     LightMedium light_medium = LightMedium::curved;
+    // Which pixels render() lights (docs/accuracy.md "Sampled references"): empty, every pixel; otherwise one
+    // entry per pixel of the image (row-major, top row first), nonzero for a pixel to light. Every pixel's
+    // view ray is still marched (what it covers and whether it ends on the skin, the background where it
+    // covers nothing: a small share of the cost), but the light, nearly all of it, is integrated only at
+    // the samples of the pixels named. A covered pixel not named is left (0, 0, 0, 0) and out of
+    // compare_with_reference's figures; ReferenceImage::traced records the mask.
+    std::vector<uint8_t> traced;
     // Called with the fraction of rows done, from the thread that called render(), after each batch.
     std::function<void(double)> progress;
 };
@@ -156,7 +168,15 @@ struct ReferenceImage {
     std::vector<glm::vec4> rgba;
     std::vector<uint8_t> covered;
     std::vector<uint8_t> skin;
+    // ReferenceOptions::traced of the render: empty when every pixel was lit. A pixel's value is known where
+    // it was lit or covers nothing (the background); reference_pixel_known.
+    std::vector<uint8_t> traced;
 };
+
+// Whether pixel p's value in `reference` is the reference's: lit (ReferenceImage::traced) or the background.
+inline bool reference_pixel_known(const ReferenceImage& reference, size_t p) {
+    return reference.traced.empty() || reference.traced[p] != 0 || reference.covered[p] == 0;
+}
 
 // The silhouette band of a reference image (docs/accuracy.md "Three meshes"): the covered pixels within
 // `radius` pixels (Chebyshev distance) of the skin's silhouette, i.e. of a pair of horizontally or
@@ -406,10 +426,18 @@ struct ImageComparison {
     double mean_linear = 0.0; // mean linear radiance of the covered pixels: image, reference
     double mean_linear_reference = 0.0;
     size_t covered_pixels = 0;
+    // Of a sampled reference (ReferenceImage::traced), the covered pixels it lit: every covered figure above
+    // is an estimate from these (covered_pixels, silhouette_pixels and interior_pixels still count the whole
+    // image's): the silhouette and interior ones over the lit pixels in the band and out of it, the covered
+    // ones post-stratified (the band's and the interior's means over their lit pixels, weighted by the two
+    // sets' shares of the covered pixels), the whole image's with that mean error for every covered pixel.
+    // covered_pixels without a mask.
+    size_t lit_pixels = 0;
 };
 ImageComparison compare_with_reference(std::span<const std::byte> rgba16f, const ReferenceImage& reference);
 
-// |srgb8(image) - srgb8(reference)| * scale per channel, clamped to 255, opaque (RGBA8 for write_png).
+// |srgb8(image) - srgb8(reference)| * scale per channel, clamped to 255, opaque (RGBA8 for write_png); black
+// where a sampled reference has no value (reference_pixel_known).
 std::vector<std::byte> error_image(std::span<const std::byte> rgba16f, const ReferenceImage& reference,
                                    float scale);
 

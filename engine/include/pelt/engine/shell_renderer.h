@@ -149,6 +149,12 @@ struct Frame {
     // without shells. On: measured closer to the reference on the torus and the sphere, the same on the
     // plane, for about 4% of the paper's frame (docs/accuracy.md "Three meshes", docs/rendering.md "Fins").
     bool fins = true;
+    // Under a medium opacity, each shell reads the fur (density, lobes, tint, hair direction) where the view
+    // ray's light through its slab comes from instead of at the shell point, the top of the slab
+    // (docs/rendering.md "Parallax"). Off by default: at 1024 x 768 it measured closer to the reference per
+    // covered pixel on the plane and the sphere and farther on the torus, whose silhouette band it costs 2.4
+    // dB (docs/accuracy.md "Three meshes at 1024 x 768"). The fins and the skin are unchanged.
+    bool parallax = false;
     Highlight highlight;
     // Directional lights that are part of `lighting` (each a delta of integral pi E, as directional_light
     // projects it with LightNormalization::exact) and that the skin, the shells and the fins shade per
@@ -227,6 +233,7 @@ private:
         int highlight = 0;       // SHELL_SPEC_HIGHLIGHT: the shells and fins add the fibres' highlight
         int one_level_slabs = 0; // SHELL_SPEC_ONE_LEVEL_SLABS: every shell's slab inside one level
         int direct = 0;          // SHELL_SPEC_DIRECT: the frame's direct lights shaded per fragment
+        int parallax = 0;        // SHELL_SPEC_PARALLAX: the shells read the fur at their path's middle
         auto operator<=>(const PipelineKey&) const = default;
     };
     VkPipeline pipeline(const PipelineKey& key);
