@@ -6,14 +6,14 @@
 // the level weighted by what each adds to the pixel, docs/rendering.md "Shell LOD"); premultiplied
 // output with the shell's opacity as alpha: the medium's along the view through a slab bent as the shell
 // is (shell_curved_path_ratio), the same through a flat slab, or the level's coverage (docs/rendering.md
-// "Shell opacity"), with a medium's opacity the fur read at the middle of the view's path through the
-// slab (docs/rendering.md "Parallax"). Fins (fin.vert): the level at the fragment's height, the medium's
-// opacity through the fin's strip times its fade (docs/rendering.md "Fins"). Shells and fins may add the
-// fibres' highlight, a Kajiya-Kay lobe about the voxel's hair direction per light, shadowed by the
-// transfer towards it (docs/rendering.md "Highlights"). Fill: the opacity only, the fill-rate floor. The
-// band count, the axis encoding, the evaluation strategy and the opacity are specialization constants, so
-// every loop below unrolls to straight-line code for exactly the fur's bands (docs/rendering.md
-// "Per-fragment cost").
+// "Shell opacity"), with a medium's opacity and the parallax the fur read where the view path's light
+// through the slab comes from (docs/rendering.md "Parallax"). Fins (fin.vert): the level at the
+// fragment's height, the medium's opacity through the fin's strip times its fade (docs/rendering.md
+// "Fins"). Shells and fins may add the fibres' highlight, a Kajiya-Kay lobe about the voxel's hair
+// direction per light, shadowed by the transfer towards it (docs/rendering.md "Highlights"). Fill: the
+// opacity only, the fill-rate floor. The band count, the axis encoding, the evaluation strategy and the
+// opacity are specialization constants, so every loop below unrolls to straight-line code for exactly the
+// fur's bands (docs/rendering.md "Per-fragment cost").
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
 
@@ -44,7 +44,8 @@ layout(constant_id = SHELL_SPEC_HIGHLIGHT) const int HIGHLIGHT = 0;
 layout(constant_id = SHELL_SPEC_ONE_LEVEL_SLABS) const int ONE_LEVEL_SLABS = 0;
 // The directional lights shaded per fragment (docs/rendering.md "Direct lights").
 layout(constant_id = SHELL_SPEC_DIRECT) const int DIRECT = 0;
-// The shells' fetches at the middle of the view ray's path through their slab (docs/rendering.md "Parallax").
+// The shells' fetches where the view path's light through their slab comes from (docs/rendering.md
+// "Parallax").
 layout(constant_id = SHELL_SPEC_PARALLAX) const int PARALLAX = 0;
 
 layout(location = 0) in vec3 in_normal;
