@@ -125,13 +125,15 @@ void main() {
     const vec3 b = in_tangent.w * cross(n, t);
     const mat3 tbn = mat3(t, b, n);
     // The shell's curvature along the view (docs/rendering.md "Curved slabs"), in object space (the
-    // object's normal is the model's transpose times the world one), for the shells' medium opacity.
-    // The texture coordinates of the shells' fetches, moved to where the view's light through the slab
-    // comes from with PARALLAX (docs/rendering.md "Parallax").
+    // object's normal is the model's transpose times the world one), and the view ray's path through the
+    // slab (shell_curved_path_ratio: flat under medium-flat, whose curvature stays 0), for the shells'
+    // medium opacity. The texture coordinates of the shells' fetches, moved to where the view's light
+    // through the slab comes from with PARALLAX (docs/rendering.md "Parallax").
     float view_curvature = 0.0;
+    float path_ratio = 0.0;
     vec2 uv = in_uv;
     const bool medium = OPACITY == SHELL_OPACITY_MEDIUM || OPACITY == SHELL_OPACITY_MEDIUM_FLAT;
-    if (PASS != SHELL_PASS_SKIN && FIN == 0 && medium && (OPACITY == SHELL_OPACITY_MEDIUM || PARALLAX != 0)) {
+    if (PASS != SHELL_PASS_SKIN && FIN == 0 && medium) {
         const vec3 object_normal = transpose(mat3(frame.model)) * in_normal;
         const float normal_length = length(object_normal);
         const vec3 unit_normal = object_normal / normal_length;
@@ -141,17 +143,16 @@ void main() {
                 shell_view_curvature(dp_dx, dp_dy, dFdxFine(object_normal) / normal_length,
                                      dFdyFine(object_normal) / normal_length, unit_normal, object_view);
         }
+        // The curvature in units of the slab's thickness (the groomed fur length over n).
+        const float curvature = view_curvature * push.fur_length * in_groom.x / float(push.shells);
+        const vec3 view = (frame.eye.xyz - frame.eye.w * in_world) * tbn;
+        path_ratio = shell_curved_path_ratio(view, anisotropy, curvature);
         if (PARALLAX != 0) {
             // The path's optical depth from the density at the shell point, as the opacity below takes it
             // (one level: the shell LOD's thicker slabs read their first).
             const float thickness = push.fur_length * in_groom.x / float(push.shells);
-            const float curvature = view_curvature * thickness;
-            const vec3 view = (frame.eye.xyz - frame.eye.w * in_world) * tbn;
-            const float ratio = OPACITY == SHELL_OPACITY_MEDIUM
-                                    ? shell_curved_path_ratio(view, anisotropy, curvature)
-                                    : shell_path_ratio(view, anisotropy);
             const float entry = texture(density_texture, vec3(in_uv, float(in_level))).r * in_groom.y;
-            const float depth = entry / float(push.shells) * push.optical_height * ratio;
+            const float depth = entry / float(push.shells) * push.optical_height * path_ratio;
             uv += shell_parallax_shift(dp_dx, dp_dy, dFdxFine(in_uv), dFdyFine(in_uv), unit_normal,
                                        object_view, thickness, curvature, max(depth, 0.0));
         }
@@ -191,10 +192,6 @@ void main() {
             // it overlaps (n < Z, the shell LOD), so that fewer shells keep the fur's opacity.
             const uint k0 = shell_first_level(in_shell, push.shells, push.levels);
             const uint k1 = shell_last_level(in_shell, push.shells, push.levels);
-            const vec3 view = (frame.eye.xyz - frame.eye.w * in_world) * tbn;
-            // The shell's curvature along the view in units of the slab's thickness (the groomed fur length
-            // over n), for the view path through a curved slab (shell_curved_path_ratio).
-            const float curvature = view_curvature * push.fur_length * in_groom.x / float(push.shells);
             if (ONE_LEVEL_SLABS != 0 || k0 == k1) {
                 const float column = density_g0.r / float(push.shells);
                 // Bilinear filtering of non-negative texels is non-negative; a negative or NaN column is a
@@ -202,15 +199,13 @@ void main() {
                 if (!(column > 0.0)) {
                     discard;
                 }
-                alpha = 1.0 - exp(-column * push.optical_height *
-                                  shell_curved_path_ratio(view, anisotropy, curvature));
+                alpha = 1.0 - exp(-column * push.optical_height * path_ratio);
             } else {
                 // The levels front to back (outer first), compositing their opacities (whose product is
                 // shell_medium_opacity of the summed column); the slab is lit with the lobes of the level
                 // nearest the mean of the level indices weighted by what each level adds to the pixel (clear
                 // above it times its alpha), not with the centre level's.
-                const float depth_per_column =
-                    push.optical_height * shell_curved_path_ratio(view, anisotropy, curvature);
+                const float depth_per_column = push.optical_height * path_ratio;
                 float column = 0.0;
                 float clear = 1.0;
                 float weight = 0.0;
