@@ -797,15 +797,16 @@ void ShellRenderer::record_passes(VkCommandBuffer cmd, const DrawTarget& target,
         depth.loadOp = VK_ATTACHMENT_LOAD_OP_LOAD;
         begin_rendering();
     }
-    // Instance i = shell i, in order, so inner shells blend first; then the draw's fins, one instance per
-    // selected edge (the selection pass's count), over its shells.
+    // Per draw, its fins first, one instance per selected edge (the selection pass's count), then its
+    // shells, instance i = shell i, in order, so inner shells blend first: the depth order along the rays
+    // that meet a fin, whose front-facing shell fragments lie between the eye and the fin at the skin's
+    // silhouette (docs/rendering.md "Fins").
     if (shells != VK_NULL_HANDLE) {
         for (size_t i = 0; i < mesh.draws().size(); ++i) {
             const MeshDraw& d = mesh.draws()[i];
             if (!d.fur || d.fur_index_count == 0) {
                 continue;
             }
-            draw(shells, d, frame.shells, d.fur_first_index, d.fur_index_count);
             if (fins != VK_NULL_HANDLE && d.fin_edge_count > 0) {
                 bind(fins, d);
                 push.fin_first_edge = d.fin_first_edge;
@@ -816,6 +817,7 @@ void ShellRenderer::record_passes(VkCommandBuffer cmd, const DrawTarget& target,
                                   sizeof(VkDrawIndirectCommand));
                 push.fin_first_edge = 0;
             }
+            draw(shells, d, frame.shells, d.fur_first_index, d.fur_index_count);
         }
     }
     vkCmdEndRendering(cmd);

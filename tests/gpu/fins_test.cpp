@@ -253,7 +253,8 @@ TEST_F(FinsTest, FinOpacityMatchesItsCpuTwin) {
             const float a_off = glm::unpackHalf1x16(h_off);
             const float a_on = glm::unpackHalf1x16(h_on);
             ASSERT_LT(a_off, 0.9f) << "the shells behind must leave the fin's alpha measurable";
-            // Premultiplied over, the fin drawn last: on = fin + (1 - fin) off.
+            // Premultiplied over composes the alphas in either order (the fin is drawn under the shells):
+            // on = fin + (1 - fin) off.
             const float fin = (a_on - a_off) / (1.0f - a_off);
             worst = std::max(worst, std::abs(fin - expected));
             ++checked;

@@ -144,7 +144,7 @@ struct Frame {
     uint32_t table_from = 2;
     // The default, medium, is the one measured closest to the reference renderer (docs/accuracy.md).
     ShellOpacity opacity = ShellOpacity::medium;
-    // Fins at the silhouette edges (docs/rendering.md "Fins"), drawn after each draw's shells with the
+    // Fins at the silhouette edges (docs/rendering.md "Fins"), drawn before each draw's shells with the
     // shells' shading and opacity rule; not with ShellShading::floor (the floor is the shells' alone) or
     // without shells. On: measured closer to the reference on the torus and the sphere, the same on the
     // plane, for about 4% of the paper's frame (docs/accuracy.md "Three meshes", docs/rendering.md "Fins").
