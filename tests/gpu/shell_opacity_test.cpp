@@ -6,7 +6,8 @@
 // fewer shells than levels (the shell LOD) included, and the coverage opacity to 1 - prod_i (1 - rho of
 // shell i's level). Both are checked per pixel against the CPU formulas, for shell counts below, at and
 // above the level count and an anisotropic tiling; the two modes give different answers, so the check
-// fails for the wrong mode.
+// fails for the wrong mode. The parallax's shifted fetches are checked the same way against their CPU twin.
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -428,6 +429,138 @@ TEST(CameraEye, PerspectiveAndOrthographic) {
     EXPECT_EQ(far_eye.w, 0.0f);
     EXPECT_NEAR(far_eye.z, 1.0f, 1e-6f);
     EXPECT_THROW(engine::camera_eye(glm::mat4(0.0f)), Error);
+}
+
+// The parallax (docs/rendering.md "Parallax") against its CPU twin: a fur whose density varies along both
+// tile axes (a sine across u, a cosine across v, a different offset per level) over the plane, drawn with
+// the fill shading at n = Z shells (each slab inside its level), so a shell's alpha is
+// 1 - exp(-rho / n * r H * path) with rho the density where the shell reads it. With the parallax each
+// shell reads at its tiled uv plus shell_parallax_shift, the offset along the view by the emission centre
+// of the path's optical depth from the density at the shell point, taken to uv through the plane's exact
+// uv map (u = x / 2 + 1/2, v = y / 2 + 1/2, tiled 7 x 14); the GPU takes it through the fragment's screen
+// derivatives. The CPU composites the shells' alphas from the bilinear fetches of the same texels. The
+// shift is large enough that the composite without it differs from the GPU's by more than the tolerance
+// on most pixels, so a parallax dropped or reversed fails.
+TEST_F(ShellOpacityTest, ParallaxShiftsTheFetchesAsItsCpuTwin) {
+    constexpr uint32_t kX = 32;
+    constexpr uint32_t kY = 32;
+    constexpr uint32_t kZ = 4;
+    constexpr double kTwoPi = 6.283185307179586;
+    // Two periods of the sine per tile along u, one of the cosine along v; the mean keeps the composite
+    // near half opaque at this view, where it is most sensitive to the density.
+    constexpr double kMean = 0.045;
+    constexpr double kAlongU = 0.02;
+    constexpr double kAlongV = 0.015;
+    const auto density_at = [&](uint32_t i, uint32_t j, uint32_t k) {
+        return float(kMean + kAlongU * std::sin(kTwoPi * (2.0 * (i + 0.5) / kX + 0.25 * k)) +
+                     kAlongV * std::cos(kTwoPi * ((j + 0.5) / kY + 0.1 * k)));
+    };
+    const bake::BakeResult bake =
+        filled_bake({kX, kY, kZ}, 3, [&](uint32_t i, uint32_t j, uint32_t k, float& density, float* lobe) {
+            density = density_at(i, j, k);
+            for (uint32_t l = 1; l < 3; ++l) {
+                lobe[4 * l] = 1.0f; // axis +z, g* = 0
+            }
+        });
+    const engine::FurAsset fur(ctx(), bake, {engine::Precision::float32, engine::AxisEncoding::unit_vector});
+    const engine::Mesh plane = engine::make_plane(2.0f);
+    const engine::MeshGpu mesh(ctx(), plane);
+    engine::ShellRenderer renderer(ctx(), VK_FORMAT_R16G16B16A16_SFLOAT, VK_FORMAT_D32_SFLOAT);
+    engine::OffscreenTarget target(ctx(), kWidth, kHeight, VK_FORMAT_R16G16B16A16_SFLOAT);
+    engine::Frame frame = plane_frame(mesh);
+    frame.lighting = engine::default_lighting(3);
+    frame.shading = engine::ShellShading::fill;
+    frame.shells = kZ;
+    frame.parallax = true;
+    const glm::vec2 anisotropy =
+        engine::fur_anisotropy(mesh.uv_scale(), frame.tiling, frame.fur_length, fur.tile(), fur.height());
+    const float optical_height = bake.config.transfer.extinction * bake.config.volume.height;
+    const float thickness = frame.fur_length / float(kZ);
+    // The plane's uv map, tiled: d(uv)/dx and d(uv)/dy per unit of object space.
+    const glm::vec2 duv_dx(frame.tiling.x / 2.0f, 0.0f);
+    const glm::vec2 duv_dy(0.0f, frame.tiling.y / 2.0f);
+    // The bilinear fetch of level k at tiled uv with repeat wrapping, texel centres at (i + 1/2) / X.
+    const auto fetch = [&](glm::dvec2 uv, uint32_t k) {
+        const double s = uv.x * kX - 0.5;
+        const double t = uv.y * kY - 0.5;
+        const double i0 = std::floor(s);
+        const double j0 = std::floor(t);
+        const double fs = s - i0;
+        const double ft = t - j0;
+        const auto texel = [&](double i, double j) {
+            const auto wrap = [](double a, uint32_t n) {
+                return uint32_t(a - std::floor(a / double(n)) * double(n)) % n;
+            };
+            return double(density_at(wrap(i, kX), wrap(j, kY), k));
+        };
+        return (1.0 - ft) * ((1.0 - fs) * texel(i0, j0) + fs * texel(i0 + 1.0, j0)) +
+               ft * ((1.0 - fs) * texel(i0, j0 + 1.0) + fs * texel(i0 + 1.0, j0 + 1.0));
+    };
+
+    const std::vector<std::byte> image = engine::render_to_image(ctx(), renderer, target, mesh, fur, frame);
+    const auto* halves = reinterpret_cast<const uint16_t*>(image.data());
+    const glm::dmat4 inverse = glm::inverse(glm::dmat4(frame.view_projection));
+    // Each blend rounds to half precision (2^-11 relative at most, values <= 1): n + 1 roundings; the
+    // device's bilinear weights are fixed point (8 bits of sub-texel precision here): a weight off by
+    // 2^-9 moves a fetch by 2^-9 of a neighbouring texels' difference (at most the sines' amplitudes
+    // times their steps' phase), times the alpha's slope r H path / n on each of the n shells.
+    const double max_step = kAlongU * kTwoPi * 2.0 / kX + kAlongV * kTwoPi / kY;
+    size_t checked = 0;
+    size_t discriminating = 0;
+    double worst = 0.0;
+    double worst_tolerance = 0.0;
+    double largest_shift = 0.0;
+    double unshifted_difference = 0.0;
+    for (uint32_t y = 0; y < kHeight; ++y) {
+        for (uint32_t x = 0; x < kWidth; ++x) {
+            const std::optional<glm::dvec3> ray = ray_through_fur(frame, x, y);
+            if (!ray) {
+                continue;
+            }
+            const glm::dvec3 d = *ray;
+            const glm::dvec4 near4 = inverse * glm::dvec4(2.0 * (x + 0.5) / kWidth - 1.0,
+                                                          2.0 * (y + 0.5) / kHeight - 1.0, 0.0, 1.0);
+            const glm::dvec3 near = glm::dvec3(near4) / near4.w;
+            const glm::vec3 view(-d);
+            const float path = shader::shell_path_ratio(view, anisotropy);
+            double clear = 1.0;
+            double clear_unshifted = 1.0;
+            double slope = 0.0;
+            for (uint32_t i = 0; i < kZ; ++i) {
+                const double h = double(i + 1) / kZ * frame.fur_length;
+                const glm::dvec3 p = near + (h - near.z) / d.z * d;
+                const glm::dvec2 uv(((p.x / 2.0) + 0.5) * frame.tiling.x,
+                                    ((p.y / 2.0) + 0.5) * frame.tiling.y);
+                const uint32_t k = shader::shell_level(i, kZ, kZ);
+                const float depth = float(fetch(uv, k)) / float(kZ) * optical_height * path;
+                const glm::vec2 shift =
+                    shader::shell_parallax_shift(glm::vec3(1, 0, 0), glm::vec3(0, 1, 0), duv_dx, duv_dy,
+                                                 glm::vec3(0, 0, 1), view, thickness, 0.0f, depth);
+                largest_shift = std::max(largest_shift, double(glm::length(shift)));
+                const double per_density = double(optical_height) * path / kZ;
+                clear *= std::exp(-fetch(uv + glm::dvec2(shift), k) * per_density);
+                clear_unshifted *= std::exp(-fetch(uv, k) * per_density);
+                slope += per_density;
+            }
+            const double expected = 1.0 - clear;
+            const double tolerance = (kZ + 1) * std::ldexp(1.0, -11) + std::ldexp(1.0, -9) * max_step * slope;
+            const double got = glm::unpackHalf1x16(halves[4 * (size_t(y) * kWidth + x)]);
+            worst = std::max(worst, std::abs(got - expected));
+            worst_tolerance = std::max(worst_tolerance, tolerance);
+            EXPECT_LE(std::abs(got - expected), tolerance) << "pixel " << x << ", " << y;
+            unshifted_difference += std::abs(got - (1.0 - clear_unshifted));
+            if (std::abs(got - (1.0 - clear_unshifted)) > 2.0 * tolerance) {
+                ++discriminating;
+            }
+            ++checked;
+        }
+    }
+    ASSERT_GT(checked, size_t(kWidth * kHeight / 10));
+    EXPECT_GT(discriminating, checked / 2) << "the unshifted composite must differ beyond the tolerance";
+    RecordProperty("worst_alpha_difference", std::to_string(worst));
+    RecordProperty("worst_tolerance", std::to_string(worst_tolerance));
+    RecordProperty("largest_shift_tiles", std::to_string(largest_shift));
+    RecordProperty("mean_unshifted_difference", std::to_string(unshifted_difference / double(checked)));
 }
 
 } // namespace

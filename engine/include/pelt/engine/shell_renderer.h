@@ -233,7 +233,7 @@ private:
         int highlight = 0;       // SHELL_SPEC_HIGHLIGHT: the shells and fins add the fibres' highlight
         int one_level_slabs = 0; // SHELL_SPEC_ONE_LEVEL_SLABS: every shell's slab inside one level
         int direct = 0;          // SHELL_SPEC_DIRECT: the frame's direct lights shaded per fragment
-        int parallax = 0;        // SHELL_SPEC_PARALLAX: the shells read the fur at their path's middle
+        int parallax = 0;        // SHELL_SPEC_PARALLAX: the shells read the fur where their light comes from
         auto operator<=>(const PipelineKey&) const = default;
     };
     VkPipeline pipeline(const PipelineKey& key);
