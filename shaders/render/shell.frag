@@ -146,7 +146,9 @@ void main() {
         // The curvature in units of the slab's thickness (the groomed fur length over n).
         const float curvature = view_curvature * push.fur_length * in_groom.x / float(push.shells);
         const vec3 view = (frame.eye.xyz - frame.eye.w * in_world) * tbn;
-        path_ratio = shell_curved_path_ratio(view, anisotropy, curvature);
+        // The slab's top, shell i's height, is i + 1 slab thicknesses above the skin.
+        const float height = float(in_shell + 1u);
+        path_ratio = shell_curved_path_ratio(view, anisotropy, curvature, height);
         if (PARALLAX != 0) {
             // The path's optical depth from the density at the shell point, as the opacity below takes it
             // (one level: the shell LOD's thicker slabs read their first).
@@ -154,7 +156,7 @@ void main() {
             const float entry = texture(density_texture, vec3(in_uv, float(in_level))).r * in_groom.y;
             const float depth = entry / float(push.shells) * push.optical_height * path_ratio;
             uv += shell_parallax_shift(dp_dx, dp_dy, dFdxFine(in_uv), dFdyFine(in_uv), unit_normal,
-                                       object_view, thickness, curvature, max(depth, 0.0));
+                                       object_view, thickness, curvature, height, max(depth, 0.0));
         }
     }
     if (base.a < push.alpha_cutoff) {

@@ -270,7 +270,8 @@ TEST_F(FinsTest, FinsDrawOnlyAtTheSilhouetteRim) {
     constexpr float kLength = 0.1f;
     const engine::Mesh mesh = engine::make_sphere();
     const engine::MeshGpu gpu_mesh(ctx(), mesh);
-    const engine::FurAsset fur = uniform_fur(ctx(), 0.8f);
+    // Thin enough that the shells' stack over the rim, drawn over the fins, leaves them visible.
+    const engine::FurAsset fur = uniform_fur(ctx(), 0.4f);
     engine::ShellRenderer renderer(ctx(), VK_FORMAT_R8G8B8A8_UNORM, VK_FORMAT_D32_SFLOAT);
     engine::OffscreenTarget target(ctx(), kSize, kSize, VK_FORMAT_R8G8B8A8_UNORM);
     engine::Frame frame = orbit_frame(gpu_mesh, kSize, kSize, kBands, kLength, {8.0f, 4.0f});

@@ -535,7 +535,7 @@ TEST_F(ShellOpacityTest, ParallaxShiftsTheFetchesAsItsCpuTwin) {
                 const float depth = float(fetch(uv, k)) / float(kZ) * optical_height * path;
                 const glm::vec2 shift =
                     shader::shell_parallax_shift(glm::vec3(1, 0, 0), glm::vec3(0, 1, 0), duv_dx, duv_dy,
-                                                 glm::vec3(0, 0, 1), view, thickness, 0.0f, depth);
+                                                 glm::vec3(0, 0, 1), view, thickness, 0.0f, 1.0f, depth);
                 largest_shift = std::max(largest_shift, double(glm::length(shift)));
                 const double per_density = double(optical_height) * path / kZ;
                 clear *= std::exp(-fetch(uv + glm::dvec2(shift), k) * per_density);

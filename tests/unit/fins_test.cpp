@@ -14,6 +14,7 @@
 #include "pelt/core/error.h"
 #include "pelt/engine/fins.h"
 #include "pelt/engine/mesh.h"
+#include "support/convex_slab.h"
 
 namespace pelt::test {
 namespace {
@@ -157,46 +158,44 @@ TEST(FinPath, StripWidthOverTheViewsCosineInTheVolumesMetric) {
     EXPECT_NEAR(shader::fin_medium_opacity(0.5f, 4.0f, 0.25f, 0.5f), 0.5f * (1.0f - std::exp(-0.5f)), 1e-6f);
 }
 
-// The path of a straight ray inside the slab [R - 1, R] (slab thicknesses) on its way in from the sphere
-// of radius R, which it crosses at cos(theta) = c: from the crossing to where it meets radius R - 1, or to
-// its closest approach when it passes above it. Explicit geometry in double.
-double slab_path(double radius, double c) {
-    const double s = std::sqrt(1.0 - c * c);
-    const double closest = radius * s; // the ray's distance from the centre
-    const double to_closest = radius * c;
-    if (closest >= radius - 1.0) {
-        return to_closest;
-    }
-    return to_closest - std::sqrt((radius - 1.0) * (radius - 1.0) - closest * closest);
-}
-
 TEST(CurvedSlab, PathMatchesTheGeometryOfTheBentSlab) {
     std::mt19937 rng(7);
     std::uniform_real_distribution<double> unit(0.0, 1.0);
     double worst = 0.0;
+    int climbing = 0;
     for (int i = 0; i < 2000; ++i) {
         const double radius = 1.5 + 400.0 * unit(rng) * unit(rng);
         const double c = 0.002 + 0.998 * unit(rng);
+        // The slab's top 1 .. 16 slab thicknesses above the skin, at most the radius.
+        const double height = std::min(std::floor(1.0 + 16.0 * unit(rng)), std::floor(radius));
         const glm::vec3 view(float(std::sqrt(1.0 - c * c)), 0.0f, float(c));
-        const double expected = std::min(slab_path(radius, c), double(shader::SHELL_MAX_PATH_RATIO));
-        const double got = shader::shell_curved_path_ratio(view, glm::vec2(1.0f), float(1.0 / radius));
+        const double exact = convex_slab_path(radius, c, height);
+        climbing += exact > convex_slab_path(radius, c, 0.0) ? 1 : 0;
+        const double expected = std::min(exact, double(shader::SHELL_MAX_PATH_RATIO));
+        const double got =
+            shader::shell_curved_path_ratio(view, glm::vec2(1.0f), float(1.0 / radius), float(height));
         worst = std::max(worst, std::abs(got - expected) / expected);
     }
     EXPECT_LT(worst, 1e-4);
-    // A grazing crossing counts at most sqrt(2 R - 1) thicknesses; a flat slab would count the cap.
+    // Both kinds of ray, those that end on the skin and those that climb out again, were drawn.
+    EXPECT_GT(climbing, 200);
+    EXPECT_LT(climbing, 1800);
+    // A grazing crossing counts at most 2 sqrt(2 R - 1) thicknesses, down and out again; a flat slab would
+    // count the cap.
     const glm::vec3 grazing(1.0f, 0.0f, 1e-3f);
-    EXPECT_LE(shader::shell_curved_path_ratio(grazing, glm::vec2(1.0f), 0.01f), std::sqrt(199.0f) + 1e-3f);
+    EXPECT_LE(shader::shell_curved_path_ratio(grazing, glm::vec2(1.0f), 0.01f, 1.0f),
+              2.0f * std::sqrt(199.0f) + 1e-3f);
     EXPECT_EQ(shader::shell_path_ratio(grazing, glm::vec2(1.0f)), shader::SHELL_MAX_PATH_RATIO);
     // Flat, concave, below the flat limit, as tight as the slab or tighter, NaN: the flat slab's path.
     const glm::vec3 oblique(3.0f, 0.0f, 4.0f);
     const glm::vec2 stretch(2.0f, 1.0f);
     for (const float k : {0.0f, -0.2f, 1e-13f, 1.0f, 2.0f, NAN}) {
-        EXPECT_EQ(shader::shell_curved_path_ratio(oblique, stretch, k),
+        EXPECT_EQ(shader::shell_curved_path_ratio(oblique, stretch, k, 1.0f),
                   shader::shell_path_ratio(oblique, stretch))
             << k;
     }
     // The metric along the view multiplies the bent path as it does the flat one.
-    EXPECT_NEAR(shader::shell_curved_path_ratio(oblique, stretch, 1e-6f),
+    EXPECT_NEAR(shader::shell_curved_path_ratio(oblique, stretch, 1e-6f, 1.0f),
                 shader::shell_path_ratio(oblique, stretch), 1e-4f);
 }
 
