@@ -323,10 +323,11 @@ PELT_FN float shell_emission_centre(float depth) {
 // nearer the shell for a dense or long one). In object space, from the shell point, o = -(view / |view|)
 // P shell_emission_centre(depth) thickness with P the path in slab thicknesses (1 / cos(theta) on a flat
 // slab, shell_convex_path on a convex one of `curvature` per slab thickness whose top is `height` slab
-// thicknesses above the skin, the path the opacity counts; capped at SHELL_MAX_PATH_RATIO), theta the view's angle to the unit normal n. Its tangential part, written as
-// a dp/dx + b dp/dy by least squares from the screen derivatives of the shell point, is a duv/dx + b duv/dy
-// in uv. 0 where that is not defined: a view not above the shell (cos <= 0), screen axes whose derivatives
-// are parallel (as shell_view_curvature).
+// thicknesses above the skin, the path the opacity counts; capped at SHELL_MAX_PATH_RATIO), theta the
+// view's angle to the unit normal n. Its tangential part, written as a dp/dx + b dp/dy by least squares
+// from the screen derivatives of the shell point, is a duv/dx + b duv/dy in uv. 0 where that is not
+// defined: a view not above the shell (cos <= 0), screen axes whose derivatives are parallel (as
+// shell_view_curvature).
 PELT_FN vec2 shell_parallax_shift(vec3 dp_dx, vec3 dp_dy, vec2 duv_dx, vec2 duv_dy, vec3 n, vec3 view,
                                   float thickness, float curvature, float height, float depth) {
     const float length_v = length(view);

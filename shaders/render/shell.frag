@@ -68,7 +68,8 @@ layout(binding = 2) uniform sampler2DArray coefficient_texture; // g*_l / s_l, f
 layout(binding = 3) uniform sampler2DArray axis_texture;        // two octahedral axes or one unit vector
 layout(binding = 4) uniform sampler2DArray band_table;          // SHELL_EVAL_TABLE only
 layout(binding = 6) uniform sampler2DArray hair_texture;        // (tint value, hue, direction x, y) per voxel
-layout(binding = 5) uniform sampler2DArray base_color_texture;  // sRGB, layer 0: the draw's material (white without)
+// sRGB, layer 0: the draw's material (white without).
+layout(binding = 5) uniform sampler2DArray base_color_texture;
 layout(binding = 11) uniform sampler2DArray direct_fit_texture; // direct_light.h's rows, texel (row, level)
 layout(push_constant) uniform Push { ShellPush push; };
 
