@@ -159,7 +159,8 @@ constexpr const char* usage_text =
     "                  [--rounds N] [--markdown FILE] [--reference-size WxH] [--images DIR]\n"
     "                  [--mesh plane|sphere|torus]... [--reference-backend cpu|gpu]\n"
     "                  [--reference-directions N] [--curved-transfer] [--highlight S[,P]]\n"
-    "                  [--direct-weights W[,W...]] [--reference-sample BLOCKS]\n"
+    "                  [--direct-weights W[,W...]] [--curvature-scales S[,S...]]\n"
+    "                  [--reference-sample BLOCKS]\n"
     "                  [--csv-dir DIR] [--model FILE.glb]...\n"
     "default, large: times voxelize, transfer and zh_fit on the GPU (Vulkan) and CPU "
     "backends,\n"
@@ -182,6 +183,8 @@ constexpr const char* usage_text =
     "  --curved-transfer adds the sphere with a transfer taken on the sphere (minutes);\n"
     "  --highlight S[,P] adds PRT with the fibres' highlight against the reference with it;\n"
     "  --direct-weights W,... adds PRT with the direct lights' fit at those off-cap weights;\n"
+    "  --curvature-scales S,... adds PRT with the fur baked at S times the mesh's default\n"
+    "  curvature (the sphere and the torus; the curvature capped at 1);\n"
     "  --reference-sample BLOCKS lights only that many random 4x4 blocks of the covered\n"
     "  pixels (the full size's figures estimated, with their 95% range).\n"
     "direct-fit: the direct lights' transmittance against the exact one over the default fur's\n"
@@ -301,6 +304,15 @@ std::optional<BenchOptions> parse_options(const std::vector<std::string>& args) 
         for (const float w : o.meshes.direct_weights) {
             if (!(w >= 0.0f && w <= 1.0f)) {
                 throw UsageError("--direct-weights expects weights in 0 .. 1, got '" + text + "'");
+            }
+        }
+    });
+    line.option("--curvature-scales", [&o](const std::string& text) {
+        o.meshes.curvature_scales = pelt::samples::parse_numbers(
+            text, {1, 2, 3, 4, 5, 6, 7, 8}, "--curvature-scales", "S[,S...], at most 8, each finite, > 0");
+        for (const float s : o.meshes.curvature_scales) {
+            if (!(s > 0.0f)) {
+                throw UsageError("--curvature-scales expects scales > 0, got '" + text + "'");
             }
         }
     });

@@ -435,6 +435,17 @@ std::string measure_mesh(const gpu::Context& ctx, const MeshAccuracyOptions& opt
         rows +=
             table_row(name, "PRT, flat bake (transfer.curvature 0)", "reference", flat_prt, reference, 0.0);
     }
+    for (const float scale : options.curvature_scales) {
+        if (curvature > 0.0f) {
+            const float k = std::min(1.0f, scale * curvature);
+            const engine::FurAsset scaled_fur(ctx, bent_bake(ctx, bake, k, name));
+            rows += table_row(
+                name, "PRT, transfer.curvature " + number(scale, 3) + " x default = " + number(k, 4),
+                "reference",
+                engine::render_to_image(ctx, renderer, target, mesh_gpu, scaled_fur, frame, background),
+                reference, 0.0);
+        }
+    }
     if (name == "torus") {
         const float tube = layout.fur_length / engine::reference_surface(name).minor_radius;
         const engine::FurAsset tube_fur(ctx, bent_bake(ctx, bake, tube, name));

@@ -24,6 +24,9 @@ struct MeshAccuracyOptions {
     // The direct lights' off-cap weights to compare with the default's (engine::direct_light_off_cap_weight,
     // docs/accuracy.md "Direct lights"): one PRT row each, the fur's fit rebuilt with it.
     std::vector<float> direct_weights;
+    // Multiples of the mesh's default curvature (engine::default_curvature, docs/bake.md "Curvature") to
+    // bake the fur with besides it: one PRT row each, on the curved meshes.
+    std::vector<float> curvature_scales;
     // A sampled reference (docs/accuracy.md "Sampled references"): this many of the image's 4 x 4 blocks
     // holding covered pixels, drawn at random, are the only ones lit; every figure is over their pixels, with
     // the covered PSNR's 95% range. 0: every pixel.

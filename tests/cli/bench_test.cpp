@@ -95,6 +95,41 @@ TEST_F(BenchCli, TessellationSweepHasEveryTessellation) {
     EXPECT_TRUE(contains(csv[1], "96x48")) << csv[1];
 }
 
+// --curvature-scales: the meshes case bakes the fur at those multiples of the mesh's default curvature
+// besides it, one row each on a curved mesh, named with the curvature baked; a scale of 0 is a usage error.
+TEST_F(BenchCli, CurvatureScalesAddOneRowEach) {
+    const Outcome bad = bench({"--case", "meshes", "--curvature-scales", "0.5,0"});
+    EXPECT_EQ(bad.status, 2) << bad.err;
+    EXPECT_TRUE(contains(bad.err, "--curvature-scales")) << bad.err;
+    const Outcome run =
+        bench({"--case", "meshes", "--mesh", "sphere", "--reference-size", "32x24", "--reference-directions",
+               "16", "--reference-sample", "5", "--curvature-scales", "0.5,2"});
+    ASSERT_EQ(run.status, 0) << run.err;
+    std::stringstream in(run.out);
+    double default_curvature = 0.0;
+    std::vector<std::string> scaled;
+    for (std::string line; std::getline(in, line);) {
+        const std::vector<std::string> c =
+            line.rfind("| sphere |", 0) == 0 ? cells(line) : std::vector<std::string>{};
+        if (c.size() < 2) {
+            continue;
+        }
+        const std::string prefix = "PRT default (transfer.curvature ";
+        if (c[1].rfind(prefix, 0) == 0) {
+            default_curvature = std::stod(c[1].substr(prefix.size()));
+        } else if (contains(c[1], " x default = ")) {
+            scaled.push_back(c[1]);
+        }
+    }
+    ASSERT_GT(default_curvature, 0.0) << run.out;
+    ASSERT_EQ(scaled.size(), 2u) << run.out;
+    const auto baked = [](const std::string& name) { return std::stod(name.substr(name.find(" = ") + 3)); };
+    EXPECT_TRUE(contains(scaled[0], "curvature 0.500 x default")) << scaled[0];
+    EXPECT_NEAR(baked(scaled[0]), 0.5 * default_curvature, 1e-4) << scaled[0];
+    EXPECT_TRUE(contains(scaled[1], "curvature 2.000 x default")) << scaled[1];
+    EXPECT_NEAR(baked(scaled[1]), 2.0 * default_curvature, 1e-4) << scaled[1];
+}
+
 // --reference-sample (docs/accuracy.md "Sampled references"): the meshes case with the reference lit in a
 // few random 4 x 4 blocks; every row gains the lit pixels' count (whole blocks, at most the blocks drawn)
 // and the covered PSNR's 95% range, around the row's own figure. A count of 0 is a usage error.
