@@ -170,6 +170,37 @@ std::string light_part_rows(const MeshAccuracyOptions& options, const std::strin
     return rows;
 }
 
+// The same chain for the bent bake (docs/accuracy.md "The bent bake's curvature, swept"): the exact light
+// at the voxel centres (the mesh's own medium, which the bent bake bends to), then the bent bake's SH
+// transfer there (the bent transfer's truncation and the bake's geometry), its lobes (the ZH fit), and
+// PRT with the bent bake against those lobes (the shells' evaluation: the lobes' rotation, the band table,
+// the direct lights' fit, the interpolation between voxel centres).
+std::string bent_part_rows(const MeshAccuracyOptions& options, const std::string& name,
+                           const engine::ReferenceScene& scene, const bake::BakeResult& bent,
+                           const engine::ReferenceOptions& diagnostic_options,
+                           const engine::ReferenceImage& centres, const std::vector<std::byte>& prt) {
+    using Options = engine::ReferenceOptions;
+    const auto variant = [&](const std::string& label, Options::LightMedium medium) {
+        Options o = diagnostic_options;
+        o.shell_light_point = Options::ShellLightPoint::voxel_centres;
+        o.light_medium = medium;
+        double ms = 0.0;
+        engine::ReferenceImage image =
+            cached_reference(options.cache, name + " diagnostic, bent " + label, scene, bent, options.width,
+                             options.height, o, &ms, nullptr);
+        return std::pair(std::move(image), ms);
+    };
+    std::string rows;
+    const auto [sh, sh_ms] = variant("baked SH", Options::LightMedium::baked_sh);
+    rows += table_row(name, "diagnostic, bent bake's SH transfer at voxel centres",
+                      "diagnostic, light at voxel centres", engine::to_rgba16f(sh), centres, sh_ms);
+    const auto [lobes, lobes_ms] = variant("baked lobes", Options::LightMedium::baked_lobes);
+    rows += table_row(name, "diagnostic, bent bake's ZH lobes at voxel centres", "diagnostic, bent bake's SH",
+                      engine::to_rgba16f(lobes), sh, lobes_ms);
+    rows += table_row(name, "PRT default", "diagnostic, bent bake's ZH lobes", prt, lobes, 0.0);
+    return rows;
+}
+
 // The default bake with its transfer taken on the sphere instead of the flat tiled slab (docs/accuracy.md
 // "The SH lighting's parts"): each voxel's transmittance over the bake's directions is the reference's
 // exact light ray through the sphere's curved medium (nearest density and the bake's min_transmittance,
@@ -489,6 +520,15 @@ std::string measure_mesh(const gpu::Context& ctx, const MeshAccuracyOptions& opt
         rows += table_row(name, "PRT, flat bake", "shell diagnostic", flat_prt, diagnostic, 0.0);
         rows += light_part_rows(options, name, scene, bake, diagnostic_options, diagnostic, flat_prt,
                                 light_device);
+        if (bent) {
+            // light_part_rows' exact light at the voxel centres, from the cache it was just written to.
+            engine::ReferenceOptions centres_options = diagnostic_options;
+            centres_options.shell_light_point = engine::ReferenceOptions::ShellLightPoint::voxel_centres;
+            const engine::ReferenceImage centres =
+                cached_reference(options.cache, name + " diagnostic, light at voxel centres", scene, bake, w,
+                                 h, centres_options, nullptr, light_device);
+            rows += bent_part_rows(options, name, scene, *bent, diagnostic_options, centres, prt);
+        }
     }
 
     if (options.highlight > 0.0f) {

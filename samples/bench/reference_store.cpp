@@ -94,9 +94,19 @@ std::string reference_key(const engine::ReferenceScene& scene, const engine::Ref
     if (!options.traced.empty()) {
         s << " traced " << sha256_hex(std::as_bytes(std::span(options.traced)));
     }
-    // Of the bake, what the reference reads (engine/src/reference.cpp): the volume's size and extent,
-    // the medium's extinction, the skin below it and the density. Not the SH, the lobes or the settings that
-    // made them, so a change of bands, directions or candidates reuses the render.
+    // The baked light media read the bake's SH transfer or its lobes (ReferenceOptions::LightMedium): those
+    // and the bands they hold are part of what such a render shows.
+    using Medium = engine::ReferenceOptions::LightMedium;
+    if (options.light_medium == Medium::baked_sh || options.light_medium == Medium::baked_sh_horizon) {
+        s << " sh " << bake.config.transfer.bands << ' ' << sha256_hex(std::as_bytes(std::span(bake.sh)));
+    } else if (options.light_medium == Medium::baked_lobes) {
+        s << " lobes " << bake.config.transfer.bands << ' '
+          << sha256_hex(std::as_bytes(std::span(bake.lobes)));
+    }
+    // Of the bake, what every render reads (engine/src/reference.cpp): the volume's size and extent, the
+    // medium's extinction, the skin below it and the density. Not the SH, the lobes or the settings that
+    // made them unless a baked light medium reads them (above), so a change of bands, directions or
+    // candidates reuses the other renders.
     const bake::BakeConfig& c = bake.config;
     s << " volume " << c.volume.size[0] << 'x' << c.volume.size[1] << 'x' << c.volume.size[2] << ' '
       << c.volume.tile << ' ' << c.volume.height << " extinction " << c.transfer.extinction << " below "

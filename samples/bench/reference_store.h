@@ -22,8 +22,8 @@ class Context;
 namespace pelt::bench {
 
 // The key of a reference render: the scene, the options that change the image (not `progress`), the
-// bake's inputs to the reference (volume size and extent, extinction, skin mode, density; not its SH or
-// lobes), and the image size.
+// bake's inputs to the reference (volume size and extent, extinction, skin mode, density; its SH or lobes
+// and bands only under a baked light medium, which reads them), and the image size.
 std::string reference_key(const engine::ReferenceScene& scene, const engine::ReferenceOptions& options,
                           const bake::BakeResult& bake, uint32_t width, uint32_t height);
 

@@ -303,3 +303,41 @@ TEST(SampledReference, RangeHoldsTheFullImagesPsnr) {
 }
 
 } // namespace
+
+// The reference cache's key (samples/bench/reference_store.h): the SH and the lobes change it only under the
+// baked light media that read them, so a bent bake's baked-SH diagnostic is never the flat one's from the
+// cache, while the exact light's renders are shared by every bake of one density.
+TEST(ReferenceCacheKey, NamesTheBakedTransferOnlyWhereItIsRead) {
+    using Medium = pelt::engine::ReferenceOptions::LightMedium;
+    SphereScene s = sphere_scene();
+    const size_t voxels = s.bake.density.size();
+    s.bake.config.transfer.bands = 2;
+    s.bake.sh.assign(voxels * 4, 0.25f);
+    s.bake.lobes.assign(voxels * s.bake.config.lobe_floats(), 0.5f);
+    pelt::bake::BakeResult other_sh = s.bake;
+    other_sh.sh[3] = 0.5f;
+    pelt::bake::BakeResult other_lobes = s.bake;
+    other_lobes.lobes[1] = 0.25f;
+    pelt::bake::BakeResult other_bands = s.bake;
+    other_bands.config.transfer.bands = 3;
+    const auto key = [&](const pelt::bake::BakeResult& bake, Medium medium) {
+        pelt::engine::ReferenceOptions options;
+        options.light_medium = medium;
+        return pelt::bench::reference_key(s.scene, options, bake, kWidth, kHeight);
+    };
+    for (const Medium medium : {Medium::curved, Medium::flat}) {
+        EXPECT_EQ(key(s.bake, medium), key(other_sh, medium));
+        EXPECT_EQ(key(s.bake, medium), key(other_lobes, medium));
+        EXPECT_EQ(key(s.bake, medium), key(other_bands, medium));
+    }
+    for (const Medium medium : {Medium::baked_sh, Medium::baked_sh_horizon}) {
+        EXPECT_NE(key(s.bake, medium), key(other_sh, medium));
+        EXPECT_EQ(key(s.bake, medium), key(other_lobes, medium));
+        EXPECT_NE(key(s.bake, medium), key(other_bands, medium));
+    }
+    EXPECT_NE(key(s.bake, Medium::baked_lobes), key(other_lobes, Medium::baked_lobes));
+    EXPECT_EQ(key(s.bake, Medium::baked_lobes), key(other_sh, Medium::baked_lobes));
+    EXPECT_NE(key(s.bake, Medium::baked_lobes), key(other_bands, Medium::baked_lobes));
+    // The media differ from each other.
+    EXPECT_NE(key(s.bake, Medium::baked_sh), key(s.bake, Medium::baked_lobes));
+}
