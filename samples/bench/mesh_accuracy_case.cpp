@@ -408,6 +408,52 @@ std::string without_rows(const gpu::Context& ctx, const std::string& name, const
     return rows;
 }
 
+// The shell diagnostic's rows (plane and sphere): PRT's shells, medium opacity and sample heights lit
+// exactly, against the reference (the slicing's error) and PRT against it (the SH lighting's), with and
+// without the parallax, then the light's parts for the flat bake and, when the mesh has one, the bent.
+std::string diagnostic_rows(const MeshAccuracyOptions& options, const std::string& name,
+                            const engine::ReferenceScene& scene, const bake::BakeResult& bake,
+                            const bake::BakeResult* bent, const engine::ReferenceOptions& reference_options,
+                            uint32_t shells, const engine::ReferenceImage& reference,
+                            const std::vector<std::byte>& flat_prt, const std::vector<std::byte>& prt,
+                            const gpu::Context* light_device) {
+    const uint32_t w = options.width;
+    const uint32_t h = options.height;
+    std::string rows;
+    engine::ReferenceOptions diagnostic_options = reference_options;
+    diagnostic_options.shells = shells;
+    diagnostic_options.shell_opacity = engine::ReferenceOptions::ShellOpacity::medium;
+    double diagnostic_ms = 0.0;
+    const engine::ReferenceImage diagnostic =
+        cached_reference(options.cache, name + " shell diagnostic", scene, bake, w, h, diagnostic_options,
+                         &diagnostic_ms, light_device);
+    rows += table_row(name, "shell diagnostic", "reference", engine::to_rgba16f(diagnostic), reference,
+                      diagnostic_ms);
+    // The same shells read with the parallax (docs/rendering.md "Parallax"): what it does to the slicing.
+    engine::ReferenceOptions parallax_options = diagnostic_options;
+    parallax_options.shell_parallax = true;
+    double parallax_ms = 0.0;
+    const engine::ReferenceImage parallax =
+        cached_reference(options.cache, name + " shell diagnostic with parallax", scene, bake, w, h,
+                         parallax_options, &parallax_ms, light_device);
+    rows += table_row(name, "shell diagnostic with parallax", "reference", engine::to_rgba16f(parallax),
+                      reference, parallax_ms);
+    rows += table_row(name, "PRT, flat bake", "shell diagnostic", flat_prt, diagnostic, 0.0);
+    rows +=
+        light_part_rows(options, name, scene, bake, diagnostic_options, diagnostic, flat_prt, light_device);
+    if (bent != nullptr) {
+        // light_part_rows' exact light at the voxel centres, from the cache it was just written to (drawn
+        // again without a cache).
+        engine::ReferenceOptions centres_options = diagnostic_options;
+        centres_options.shell_light_point = engine::ReferenceOptions::ShellLightPoint::voxel_centres;
+        const engine::ReferenceImage centres =
+            cached_reference(options.cache, name + " diagnostic, light at voxel centres", scene, bake, w, h,
+                             centres_options, nullptr, light_device);
+        rows += bent_part_rows(options, name, scene, *bent, diagnostic_options, centres, prt);
+    }
+    return rows;
+}
+
 std::string measure_mesh(const gpu::Context& ctx, const MeshAccuracyOptions& options, const std::string& name,
                          const bake::BakeResult& bake, const engine::FurAsset& fur) {
     const uint32_t w = options.width;
@@ -497,38 +543,8 @@ std::string measure_mesh(const gpu::Context& ctx, const MeshAccuracyOptions& opt
                       reference, 0.0);
     }
     if (name != "torus") {
-        // PRT's 16 shells, medium opacity and sample heights lit exactly (the shell diagnostic, plane and
-        // sphere only): against the reference it is the slicing's error, PRT against it the SH lighting's.
-        engine::ReferenceOptions diagnostic_options = reference_options;
-        diagnostic_options.shells = frame.shells;
-        diagnostic_options.shell_opacity = engine::ReferenceOptions::ShellOpacity::medium;
-        double diagnostic_ms = 0.0;
-        const engine::ReferenceImage diagnostic =
-            cached_reference(options.cache, name + " shell diagnostic", scene, bake, w, h, diagnostic_options,
-                             &diagnostic_ms, light_device);
-        rows += table_row(name, "shell diagnostic", "reference", engine::to_rgba16f(diagnostic), reference,
-                          diagnostic_ms);
-        // The same shells read with the parallax (docs/rendering.md "Parallax"): what it does to the slicing.
-        engine::ReferenceOptions parallax_options = diagnostic_options;
-        parallax_options.shell_parallax = true;
-        double parallax_ms = 0.0;
-        const engine::ReferenceImage parallax =
-            cached_reference(options.cache, name + " shell diagnostic with parallax", scene, bake, w, h,
-                             parallax_options, &parallax_ms, light_device);
-        rows += table_row(name, "shell diagnostic with parallax", "reference", engine::to_rgba16f(parallax),
-                          reference, parallax_ms);
-        rows += table_row(name, "PRT, flat bake", "shell diagnostic", flat_prt, diagnostic, 0.0);
-        rows += light_part_rows(options, name, scene, bake, diagnostic_options, diagnostic, flat_prt,
-                                light_device);
-        if (bent) {
-            // light_part_rows' exact light at the voxel centres, from the cache it was just written to.
-            engine::ReferenceOptions centres_options = diagnostic_options;
-            centres_options.shell_light_point = engine::ReferenceOptions::ShellLightPoint::voxel_centres;
-            const engine::ReferenceImage centres =
-                cached_reference(options.cache, name + " diagnostic, light at voxel centres", scene, bake, w,
-                                 h, centres_options, nullptr, light_device);
-            rows += bent_part_rows(options, name, scene, *bent, diagnostic_options, centres, prt);
-        }
+        rows += diagnostic_rows(options, name, scene, bake, bent ? &*bent : nullptr, reference_options,
+                                frame.shells, reference, flat_prt, prt, light_device);
     }
 
     if (options.highlight > 0.0f) {
