@@ -77,11 +77,17 @@ std::string table_row(const std::string& mesh, const std::string& image_name, co
 // The parts of PRT's SH lighting one by one (docs/accuracy.md "The SH lighting's parts"): the shell
 // diagnostic with one of PRT's light approximations at a time against the diagnostic, then all of them
 // together, and PRT against that (what is left: SH truncation, the lobe fit, storage).
-std::string light_part_rows(const MeshAccuracyOptions& options, const std::string& name,
-                            const engine::ReferenceScene& scene, const bake::BakeResult& bake,
-                            const engine::ReferenceOptions& diagnostic_options,
-                            const engine::ReferenceImage& diagnostic, const std::vector<std::byte>& prt,
-                            const gpu::Context* light_device) {
+// The rows, and the exact light at the voxel centres the bent bake's parts are measured against.
+struct LightParts {
+    std::string rows;
+    engine::ReferenceImage centres;
+};
+
+LightParts light_part_rows(const MeshAccuracyOptions& options, const std::string& name,
+                           const engine::ReferenceScene& scene, const bake::BakeResult& bake,
+                           const engine::ReferenceOptions& diagnostic_options,
+                           const engine::ReferenceImage& diagnostic, const std::vector<std::byte>& prt,
+                           const gpu::Context* light_device) {
     using Options = engine::ReferenceOptions;
     const auto variant = [&](const std::string& label, const std::function<void(Options&)>& change,
                              const gpu::Context* device) {
@@ -167,7 +173,7 @@ std::string light_part_rows(const MeshAccuracyOptions& options, const std::strin
     rows += table_row(name, "diagnostic, baked SH at voxel centres, nearest density",
                       "diagnostic, PRT's light points, nearest density", engine::to_rgba16f(sh_nearest),
                       exact_nearest, sh_nearest_ms);
-    return rows;
+    return {std::move(rows), std::move(centres)};
 }
 
 // The same chain for the bent bake (docs/accuracy.md "The bent bake's curvature, swept"): the exact light
@@ -439,17 +445,11 @@ std::string diagnostic_rows(const MeshAccuracyOptions& options, const std::strin
     rows += table_row(name, "shell diagnostic with parallax", "reference", engine::to_rgba16f(parallax),
                       reference, parallax_ms);
     rows += table_row(name, "PRT, flat bake", "shell diagnostic", flat_prt, diagnostic, 0.0);
-    rows +=
+    const LightParts parts =
         light_part_rows(options, name, scene, bake, diagnostic_options, diagnostic, flat_prt, light_device);
+    rows += parts.rows;
     if (bent != nullptr) {
-        // light_part_rows' exact light at the voxel centres, from the cache it was just written to (drawn
-        // again without a cache).
-        engine::ReferenceOptions centres_options = diagnostic_options;
-        centres_options.shell_light_point = engine::ReferenceOptions::ShellLightPoint::voxel_centres;
-        const engine::ReferenceImage centres =
-            cached_reference(options.cache, name + " diagnostic, light at voxel centres", scene, bake, w, h,
-                             centres_options, nullptr, light_device);
-        rows += bent_part_rows(options, name, scene, *bent, diagnostic_options, centres, prt);
+        rows += bent_part_rows(options, name, scene, *bent, diagnostic_options, parts.centres, prt);
     }
     return rows;
 }
