@@ -64,9 +64,15 @@ engine::Frame plane_frame(const engine::MeshGpu& mesh) {
     return frame;
 }
 
-// The direction of pixel (x, y)'s centre ray, when it crosses the skin and the outermost shell well inside
-// the square (0.05 from its edges), so that every shell along it covers the pixel; nullopt otherwise.
-std::optional<glm::dvec3> ray_through_fur(const engine::Frame& frame, uint32_t x, uint32_t y) {
+// Pixel (x, y)'s centre ray: its point on the near plane and its unit direction.
+struct PixelRay {
+    glm::dvec3 origin;
+    glm::dvec3 direction;
+};
+
+// Pixel (x, y)'s centre ray, when it crosses the skin and the outermost shell well inside the square (0.05
+// from its edges), so that every shell along it covers the pixel; nullopt otherwise.
+std::optional<PixelRay> ray_through_fur(const engine::Frame& frame, uint32_t x, uint32_t y) {
     const glm::dmat4 inverse = glm::inverse(glm::dmat4(frame.view_projection));
     const auto unproject = [&](double z) {
         const glm::dvec4 p =
@@ -84,7 +90,7 @@ std::optional<glm::dvec3> ray_through_fur(const engine::Frame& frame, uint32_t x
             return std::nullopt;
         }
     }
-    return d;
+    return PixelRay{near, d};
 }
 
 class ShellOpacityTest : public VulkanTest {};
@@ -119,11 +125,11 @@ TEST_F(ShellOpacityTest, LayeredFurCompositesToTheMediumsOpacityWhateverTheShell
             double mean_expected = 0.0;
             for (uint32_t y = 0; y < kHeight; ++y) {
                 for (uint32_t x = 0; x < kWidth; ++x) {
-                    const std::optional<glm::dvec3> ray = ray_through_fur(frame, x, y);
+                    const std::optional<PixelRay> ray = ray_through_fur(frame, x, y);
                     if (!ray) {
                         continue;
                     }
-                    const glm::dvec3 d = *ray;
+                    const glm::dvec3 d = ray->direction;
                     // The view vector in the plane's tangent frame (t = +x, b = +y, n = +z) is -d.
                     double expected = 0.0;
                     if (opacity == engine::ShellOpacity::medium) {
@@ -191,11 +197,11 @@ TEST_F(ShellOpacityTest, LodSlabsAreLitWithTheirWeightedLevel) {
         double worst = 0.0;
         for (uint32_t y = 0; y < kHeight; ++y) {
             for (uint32_t x = 0; x < kWidth; ++x) {
-                const std::optional<glm::dvec3> ray = ray_through_fur(frame, x, y);
+                const std::optional<PixelRay> ray = ray_through_fur(frame, x, y);
                 if (!ray) {
                     continue;
                 }
-                const glm::dvec3 d = *ray;
+                const glm::dvec3 d = ray->direction;
                 const float depth_per_column =
                     optical_height * shader::shell_path_ratio(glm::vec3(-d), anisotropy);
                 // Outer shell first: what reaches the camera.
@@ -262,23 +268,20 @@ TEST_F(ShellOpacityTest, LocalStretchFollowsTheUvMap) {
     const float column = (kDensity[0] + kDensity[1] + kDensity[2] + kDensity[3]) / 4.0f;
     const std::vector<std::byte> image = engine::render_to_image(ctx(), renderer, target, mesh, fur, frame);
     const auto* halves = reinterpret_cast<const uint16_t*>(image.data());
-    const glm::dmat4 inverse = glm::inverse(glm::dmat4(frame.view_projection));
     size_t checked[2] = {0, 0};
     size_t mean_would_fail = 0;
     double worst = 0.0;
     const double tolerance = (frame.shells + 1) * std::ldexp(1.0, -11) + 1e-4;
     for (uint32_t y = 0; y < kHeight; ++y) {
         for (uint32_t x = 0; x < kWidth; ++x) {
-            const std::optional<glm::dvec3> ray = ray_through_fur(frame, x, y);
+            const std::optional<PixelRay> ray = ray_through_fur(frame, x, y);
             if (!ray) {
                 continue;
             }
             // Which half the ray crosses the fur in: the x of its skin and outer-shell points, 0.05 from
             // the seam.
-            const glm::dvec4 n = inverse * glm::dvec4(2.0 * (x + 0.5) / kWidth - 1.0,
-                                                      2.0 * (y + 0.5) / kHeight - 1.0, 0.0, 1.0);
-            const glm::dvec3 near = glm::dvec3(n) / n.w;
-            const glm::dvec3 d = *ray;
+            const glm::dvec3 near = ray->origin;
+            const glm::dvec3 d = ray->direction;
             const double x_skin = (near + (0.0 - near.z) / d.z * d).x;
             const double x_top = (near + (frame.fur_length - near.z) / d.z * d).x;
             const int half = x_skin < -0.05 && x_top < -0.05 ? 0 : (x_skin > 0.05 && x_top > 0.05 ? 1 : -1);
@@ -499,7 +502,6 @@ TEST_F(ShellOpacityTest, ParallaxShiftsTheFetchesAsItsCpuTwin) {
 
     const std::vector<std::byte> image = engine::render_to_image(ctx(), renderer, target, mesh, fur, frame);
     const auto* halves = reinterpret_cast<const uint16_t*>(image.data());
-    const glm::dmat4 inverse = glm::inverse(glm::dmat4(frame.view_projection));
     // Each blend rounds to half precision (2^-11 relative at most, values <= 1): n + 1 roundings; the
     // device's bilinear weights are fixed point (8 bits of sub-texel precision here): a weight off by
     // 2^-9 moves a fetch by 2^-9 of a neighbouring texels' difference (at most the sines' amplitudes
@@ -513,14 +515,12 @@ TEST_F(ShellOpacityTest, ParallaxShiftsTheFetchesAsItsCpuTwin) {
     double unshifted_difference = 0.0;
     for (uint32_t y = 0; y < kHeight; ++y) {
         for (uint32_t x = 0; x < kWidth; ++x) {
-            const std::optional<glm::dvec3> ray = ray_through_fur(frame, x, y);
+            const std::optional<PixelRay> ray = ray_through_fur(frame, x, y);
             if (!ray) {
                 continue;
             }
-            const glm::dvec3 d = *ray;
-            const glm::dvec4 near4 = inverse * glm::dvec4(2.0 * (x + 0.5) / kWidth - 1.0,
-                                                          2.0 * (y + 0.5) / kHeight - 1.0, 0.0, 1.0);
-            const glm::dvec3 near = glm::dvec3(near4) / near4.w;
+            const glm::dvec3 d = ray->direction;
+            const glm::dvec3 near = ray->origin;
             const glm::vec3 view(-d);
             const float path = shader::shell_path_ratio(view, anisotropy);
             double clear = 1.0;
