@@ -353,15 +353,22 @@ Mesh make_torus(float major_radius, float minor_radius, uint32_t segments, uint3
     });
 }
 
-Mesh make_builtin(std::string_view name) {
+Mesh make_builtin(std::string_view name, uint32_t detail) {
+    // The largest detail whose subdivisions stay well inside the index range (the torus's 96 x 48 grid
+    // times detail squared vertices, six indices a quad).
+    constexpr uint32_t max_detail = 64;
+    if (detail == 0 || detail > max_detail) {
+        throw Error("make_builtin: detail must be 1 .. " + std::to_string(max_detail) + ", got " +
+                    std::to_string(detail));
+    }
     if (name == "plane") {
-        return make_plane();
+        return make_plane(2.0f, 8 * detail);
     }
     if (name == "sphere") {
-        return make_sphere();
+        return make_sphere(1.0f, 64 * detail, 32 * detail);
     }
     if (name == "torus") {
-        return make_torus();
+        return make_torus(1.0f, 0.4f, 96 * detail, 48 * detail);
     }
     throw Error("unknown built-in mesh '" + std::string(name) + "'; expected one of: plane, sphere, torus");
 }

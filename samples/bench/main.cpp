@@ -160,7 +160,7 @@ constexpr const char* usage_text =
     "                  [--mesh plane|sphere|torus]... [--reference-backend cpu|gpu]\n"
     "                  [--reference-directions N] [--curved-transfer] [--highlight S[,P]]\n"
     "                  [--direct-weights W[,W...]] [--curvature-scales S[,S...]]\n"
-    "                  [--reference-sample BLOCKS]\n"
+    "                  [--mesh-details K[,K...]] [--reference-sample BLOCKS]\n"
     "                  [--csv-dir DIR] [--model FILE.glb]...\n"
     "default, large: times voxelize, transfer and zh_fit on the GPU (Vulkan) and CPU "
     "backends,\n"
@@ -185,6 +185,8 @@ constexpr const char* usage_text =
     "  --direct-weights W,... adds PRT with the direct lights' fit at those off-cap weights;\n"
     "  --curvature-scales S,... adds PRT with the fur baked at S times the mesh's default\n"
     "  curvature (the sphere and the torus; the curvature capped at 1);\n"
+    "  --mesh-details K,... adds PRT drawn on the built-in mesh with K times its subdivisions\n"
+    "  (the same camera, layout and fur; K = 1 .. 64);\n"
     "  --reference-sample BLOCKS lights only that many random 4x4 blocks of the covered\n"
     "  pixels (the full size's figures estimated, with their 95% range).\n"
     "direct-fit: the direct lights' transmittance against the exact one over the default fur's\n"
@@ -314,6 +316,18 @@ std::optional<BenchOptions> parse_options(const std::vector<std::string>& args) 
             if (!(s > 0.0f)) {
                 throw UsageError("--curvature-scales expects scales > 0, got '" + text + "'");
             }
+        }
+    });
+    line.option("--mesh-details", [&o](const std::string& text) {
+        const std::vector<float> details =
+            pelt::samples::parse_numbers(text, {1, 2, 3, 4, 5, 6, 7, 8}, "--mesh-details",
+                                         "K[,K...], at most 8, each a whole number 1 .. 64");
+        o.meshes.mesh_details.clear();
+        for (const float k : details) {
+            if (!(k >= 1.0f && k <= 64.0f && k == std::floor(k))) {
+                throw UsageError("--mesh-details expects whole numbers 1 .. 64, got '" + text + "'");
+            }
+            o.meshes.mesh_details.push_back(uint32_t(k));
         }
     });
     line.list("--model", [&o](const std::string& text) {

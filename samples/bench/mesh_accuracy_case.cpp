@@ -523,6 +523,13 @@ std::string measure_mesh(const gpu::Context& ctx, const MeshAccuracyOptions& opt
                 reference, 0.0);
         }
     }
+    for (const uint32_t detail : options.mesh_details) {
+        const engine::MeshGpu finer(ctx, engine::make_builtin(name, detail));
+        rows += table_row(
+            name, "PRT default on the mesh's facets " + std::to_string(detail) + " x finer", "reference",
+            engine::render_to_image(ctx, renderer, target, finer, default_fur, frame, background), reference,
+            0.0);
+    }
     if (name == "torus") {
         const float tube = layout.fur_length / engine::reference_surface(name).minor_radius;
         const engine::FurAsset tube_fur(ctx, bent_bake(ctx, bake, tube, name));

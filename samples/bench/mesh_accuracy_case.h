@@ -27,6 +27,9 @@ struct MeshAccuracyOptions {
     // Multiples of the mesh's default curvature (engine::default_curvature, docs/bake.md "Curvature") to
     // bake the fur with besides it: one PRT row each, on the curved meshes.
     std::vector<float> curvature_scales;
+    // Multiples of the built-in mesh's subdivisions to draw PRT on besides the default
+    // (engine::make_builtin's detail): one row each, the same camera, layout and fur, only the facets finer.
+    std::vector<uint32_t> mesh_details;
     // A sampled reference (docs/accuracy.md "Sampled references"): this many of the image's 4 x 4 blocks
     // holding covered pixels, drawn at random, are the only ones lit; every figure is over their pixels, with
     // the covered PSNR's 95% range. 0: every pixel.

@@ -130,6 +130,44 @@ TEST_F(BenchCli, CurvatureScalesAddOneRowEach) {
     EXPECT_NEAR(baked(scaled[1]), 2.0 * default_curvature, 1e-4) << scaled[1];
 }
 
+// --mesh-details: the meshes case draws PRT on the built-in mesh with that many times its subdivisions
+// besides the default, one row each, against the same reference (the same covered pixels); a detail that is
+// not a whole number 1 .. 64 is a usage error.
+TEST_F(BenchCli, MeshDetailsAddOneRowEach) {
+    for (const char* bad_detail : {"0", "1.5", "65"}) {
+        const Outcome bad = bench({"--case", "meshes", "--mesh-details", bad_detail});
+        EXPECT_EQ(bad.status, 2) << bad_detail << ": " << bad.err;
+        EXPECT_TRUE(contains(bad.err, "--mesh-details")) << bad.err;
+    }
+    const Outcome run =
+        bench({"--case", "meshes", "--mesh", "torus", "--reference-size", "32x24", "--reference-directions",
+               "16", "--reference-sample", "5", "--mesh-details", "2,3"});
+    ASSERT_EQ(run.status, 0) << run.err;
+    std::stringstream in(run.out);
+    std::vector<std::vector<std::string>> rows;
+    std::string default_covered;
+    for (std::string line; std::getline(in, line);) {
+        const std::vector<std::string> c =
+            line.rfind("| torus |", 0) == 0 ? cells(line) : std::vector<std::string>{};
+        if (c.size() < 4) {
+            continue;
+        }
+        if (c[1].rfind("PRT default (", 0) == 0) {
+            default_covered = c[3];
+        } else if (contains(c[1], "x finer")) {
+            rows.push_back(c);
+        }
+    }
+    ASSERT_EQ(rows.size(), 2u) << run.out;
+    EXPECT_TRUE(contains(rows[0][1], "facets 2 x finer")) << rows[0][1];
+    EXPECT_TRUE(contains(rows[1][1], "facets 3 x finer")) << rows[1][1];
+    for (const auto& row : rows) {
+        EXPECT_EQ(row[2], "reference") << row[1];
+        EXPECT_EQ(row[3], default_covered) << row[1];
+        EXPECT_GT(std::stod(row[4]), 10.0) << row[1];
+    }
+}
+
 // --reference-sample (docs/accuracy.md "Sampled references"): the meshes case with the reference lit in a
 // few random 4 x 4 blocks; every row gains the lit pixels' count (whole blocks, at most the blocks drawn)
 // and the covered PSNR's 95% range, around the row's own figure. A count of 0 is a usage error.

@@ -195,6 +195,44 @@ TEST(MeshBuiltins, BuiltinNamesAndArguments) {
     EXPECT_NE(error_of([] { pelt::engine::make_plane(0.0f, 2); }).find("size"), std::string::npos);
 }
 
+// make_builtin's detail multiplies the subdivisions of the same surface: the finer sphere's and torus's
+// vertices lie on the exact surface, its facets' midpoints closer to it (the chord error falls as the square
+// of the facet), and the bounds stay those of the default facets (every default vertex is a finer one).
+TEST(MeshBuiltins, DetailRefinesTheSameSurface) {
+    EXPECT_EQ(pelt::engine::make_builtin("sphere", 1).indices, pelt::engine::make_sphere().indices);
+    EXPECT_EQ(pelt::engine::make_builtin("sphere", 4).indices,
+              pelt::engine::make_sphere(1.0f, 256, 128).indices);
+    EXPECT_EQ(pelt::engine::make_builtin("torus", 2).indices,
+              pelt::engine::make_torus(1.0f, 0.4f, 192, 96).indices);
+    EXPECT_EQ(pelt::engine::make_builtin("plane", 3).positions.size(),
+              pelt::engine::make_plane(2.0f, 24).positions.size());
+    // The largest distance from a triangle's centroid to the unit sphere, per detail.
+    const auto chord_error = [](const Mesh& m) {
+        float worst = 0.0f;
+        for (size_t t = 0; t + 2 < m.indices.size(); t += 3) {
+            const glm::vec3 c =
+                (m.positions[m.indices[t]] + m.positions[m.indices[t + 1]] + m.positions[m.indices[t + 2]]) /
+                3.0f;
+            worst = std::max(worst, 1.0f - glm::length(c));
+        }
+        return worst;
+    };
+    const Mesh coarse = pelt::engine::make_builtin("sphere");
+    const Mesh fine = pelt::engine::make_builtin("sphere", 4);
+    for (const glm::vec3& p : fine.positions) {
+        ASSERT_NEAR(glm::length(p), 1.0f, 1e-6f);
+    }
+    // A quarter of the facet, a sixteenth of the chord error (to within the grid's uneven rows).
+    EXPECT_LT(chord_error(fine), chord_error(coarse) / 12.0f);
+    EXPECT_GT(chord_error(fine), chord_error(coarse) / 20.0f);
+    const pelt::engine::Bounds a = pelt::engine::mesh_bounds(coarse);
+    const pelt::engine::Bounds b = pelt::engine::mesh_bounds(fine);
+    EXPECT_NEAR(glm::length(a.min - b.min), 0.0f, 1e-6f);
+    EXPECT_NEAR(glm::length(a.max - b.max), 0.0f, 1e-6f);
+    EXPECT_NE(error_of([] { pelt::engine::make_builtin("sphere", 0); }).find("detail"), std::string::npos);
+    EXPECT_NE(error_of([] { pelt::engine::make_builtin("torus", 65); }).find("detail"), std::string::npos);
+}
+
 // Regenerated from positions and uvs only, the frames match the analytic ones away from seams and poles.
 void expect_regenerated_match(const Mesh& analytic, const std::function<bool(glm::vec2)>& skip) {
     Mesh m = analytic;
