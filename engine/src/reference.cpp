@@ -1138,12 +1138,24 @@ RaySample ReferenceRenderer::trace_shells(glm::dvec3 origin, glm::dvec3 directio
             const double dh = std::abs(ahead.h - s.h);
             const double dq = glm::length(chord_end(s, q, ahead) - q);
             path = dh > 0.0 ? dq / (dh * n) : kInfinity;
-            if (options_.shell_parallax && dh > 0.0) {
+            // The world length of the ray's way through the slab: at the local rate, or exact.
+            double along =
+                dh > 0.0 ? std::min(dt / (dh * n), shader::SHELL_MAX_PATH_RATIO * length / n) : 0.0;
+            const bool exact = options_.shell_slab_path || options_.shell_slab_depth;
+            if (exact) {
+                const double exit = std::min(t_max, slab_exit(origin, direction, t, i, n));
+                path = options_.shell_slab_depth ? march_depth(origin, direction, t, exit, kInfinity)
+                                                 : slab_path(origin, direction, t, exit);
+                along = exit - t;
+            }
+            if (options_.shell_parallax && (dh > 0.0 || exact)) {
                 // Where the light of the ray's path through the slab comes from, as the shells' parallax:
-                // shell_emission_centre of the path's optical depth (from the density at the shell point)
-                // along the path (at most SHELL_MAX_PATH_RATIO slab thicknesses); the level stays the slab's.
-                const double depth = extinction_ * density_at(q.x, q.y, level) * path;
-                const double along = std::min(dt / (dh * n), shader::SHELL_MAX_PATH_RATIO * length / n);
+                // shell_emission_centre of the path's optical depth (from the density at the shell point, or
+                // the exact one) along the path (at most SHELL_MAX_PATH_RATIO slab thicknesses at the local
+                // rate); the level stays the slab's.
+                const double depth = options_.shell_slab_depth
+                                         ? extinction_ * path
+                                         : extinction_ * density_at(q.x, q.y, level) * path;
                 s = shell_point(origin + (t + along * double(shader::shell_emission_centre(float(depth)))) *
                                              direction);
                 q = volume_point(s);
@@ -1152,7 +1164,9 @@ RaySample ReferenceRenderer::trace_shells(glm::dvec3 origin, glm::dvec3 directio
         const double rho = density_at(q.x, q.y, level);
         double alpha = std::clamp(rho, 0.0, 1.0);
         if (medium) {
-            alpha = std::isfinite(path) ? -std::expm1(-extinction_ * rho * path) : 1.0;
+            // With the slab's exact depth, `path` already holds integral rho dl through the slab.
+            const double depth = options_.shell_slab_depth ? path : rho * path;
+            alpha = std::isfinite(depth) ? -std::expm1(-extinction_ * depth) : 1.0;
         }
         if (alpha > 0.0) {
             push_shell_light(s, q, level, transmittance * alpha * albedo_at(q, level), samples);
@@ -1175,6 +1189,47 @@ RaySample ReferenceRenderer::trace_shells(glm::dvec3 origin, glm::dvec3 directio
     out.radiance = transmittance * glm::dvec3(scene_.background);
     out.transmittance = transmittance;
     return out;
+}
+
+// Where the view ray that enters shell i's slab (between heights (i + 1) / n and i / n) at t leaves it: on
+// the shell below, or back out through shell i where the ray passes above the one below (the sphere).
+double ReferenceRenderer::slab_exit(glm::dvec3 origin, glm::dvec3 direction, double t, uint32_t i,
+                                    uint32_t n) const {
+    const ReferenceSurface& surface = scene_.surface;
+    const double bottom = double(i) / n * scene_.fur_length;
+    if (surface.kind == ReferenceSurface::Kind::plane) {
+        return (bottom - origin.z) / direction.z;
+    }
+    const double b = glm::dot(origin, direction);
+    const double c = glm::dot(origin, origin);
+    const double inner = surface.radius + bottom;
+    const double disc_inner = b * b - (c - inner * inner);
+    if (disc_inner > 0.0) {
+        const double t_inner = -b - std::sqrt(disc_inner);
+        if (t_inner >= t) {
+            return t_inner;
+        }
+    }
+    const double outer = surface.radius + double(i + 1) / n * scene_.fur_length;
+    return -b + std::sqrt(std::max(b * b - (c - outer * outer), 0.0));
+}
+
+// The volume length of the view ray from t0 to t1 (inside the fur), as the sum of kSlabChords straight
+// volume chords between exactly mapped points: each chord's error is its sagitta, second order in its
+// length.
+double ReferenceRenderer::slab_path(glm::dvec3 origin, glm::dvec3 direction, double t0, double t1) const {
+    constexpr int kSlabChords = 32;
+    ShellPoint s = shell_point(origin + t0 * direction);
+    glm::dvec3 q = volume_point(s);
+    double path = 0.0;
+    for (int k = 1; k <= kSlabChords; ++k) {
+        const ShellPoint next = shell_point(origin + (t0 + (t1 - t0) * k / kSlabChords) * direction);
+        const glm::dvec3 q_next = chord_end(s, q, next);
+        path += glm::length(q_next - q);
+        s = next;
+        q = q_next;
+    }
+    return path;
 }
 
 void ReferenceRenderer::push_shell_light(const ShellPoint& s, glm::dvec3 q, uint32_t level, glm::dvec3 weight,

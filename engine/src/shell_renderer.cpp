@@ -399,7 +399,8 @@ VkPipeline ShellRenderer::pipeline(const PipelineKey& key) {
         .set(shader::SHELL_SPEC_HIGHLIGHT, key.highlight)
         .set(shader::SHELL_SPEC_ONE_LEVEL_SLABS, key.one_level_slabs)
         .set(shader::SHELL_SPEC_DIRECT, key.direct)
-        .set(shader::SHELL_SPEC_PARALLAX, key.parallax);
+        .set(shader::SHELL_SPEC_PARALLAX, key.parallax)
+        .set(shader::SHELL_SPEC_SLAB_MARCH, key.slab_march);
     const std::array<VkVertexInputBindingDescription, 2> bindings{{
         {0, sizeof(shader::SkinVertex), VK_VERTEX_INPUT_RATE_VERTEX},
         {1, sizeof(shader::ShellSurface), VK_VERTEX_INPUT_RATE_VERTEX},
@@ -416,7 +417,8 @@ VkPipeline ShellRenderer::pipeline(const PipelineKey& key) {
     const bool skin = key.pass == shader::SHELL_PASS_SKIN;
     const std::string name =
         pipeline_name(key.pass, key.axes, key.bands, key.evaluation, key.table_from, key.opacity) +
-        (key.two_sided ? " two-sided" : "") + (key.fin ? " fins" : "") + (key.parallax ? " parallax" : "");
+        (key.two_sided ? " two-sided" : "") + (key.fin ? " fins" : "") + (key.parallax ? " parallax" : "") +
+        (key.slab_march ? " slab-march" : "");
     gpu::GraphicsPipelineDesc desc;
     desc.layout = &layout_;
     desc.vertex_spirv = key.fin ? std::span<const uint32_t>(pelt_spirv_fin_vert)
@@ -558,7 +560,10 @@ void ShellRenderer::record(VkCommandBuffer cmd, const DrawTarget& target, const 
     PipelineKey shell_key{shell_pass, axes,     bands,  evaluation, table_from, opacity,
                           false,      textured, tinted, false,      highlight};
     shell_key.direct = direct;
-    shell_key.parallax = frame.parallax && opacity != shader::SHELL_OPACITY_COVERAGE ? 1 : 0;
+    // The slab march reads the fur where its taps' emission is centred: its own parallax.
+    shell_key.slab_march = frame.slab_march && opacity != shader::SHELL_OPACITY_COVERAGE ? 1 : 0;
+    shell_key.parallax =
+        frame.parallax && shell_key.slab_march == 0 && opacity != shader::SHELL_OPACITY_COVERAGE ? 1 : 0;
     shell_key.one_level_slabs =
         frame.shells > 0 && shader::shell_slabs_in_one_level(frame.shells, fur.size()[2]) ? 1 : 0;
     const VkPipeline shell_pipeline = frame.shells > 0 ? pipeline(shell_key) : VK_NULL_HANDLE;
@@ -570,6 +575,7 @@ void ShellRenderer::record(VkCommandBuffer cmd, const DrawTarget& target, const 
     // the shell count.
     fin_key.one_level_slabs = 0;
     fin_key.parallax = 0; // a fin reads the level at its height, along no slab
+    fin_key.slab_march = 0;
     const VkPipeline fin_pipeline = fins ? pipeline(fin_key) : VK_NULL_HANDLE;
 
     // What the SH product shades, once for the uniforms and the band table.

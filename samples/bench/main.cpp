@@ -160,7 +160,8 @@ constexpr const char* usage_text =
     "                  [--mesh plane|sphere|torus]... [--reference-backend cpu|gpu]\n"
     "                  [--reference-directions N] [--curved-transfer] [--highlight S[,P]]\n"
     "                  [--direct-weights W[,W...]] [--curvature-scales S[,S...]]\n"
-    "                  [--mesh-details K[,K...]] [--reference-sample BLOCKS]\n"
+    "                  [--mesh-details K[,K...]] [--shell-counts N[,N...]]\n"
+    "                  [--reference-sample BLOCKS]\n"
     "                  [--csv-dir DIR] [--model FILE.glb]...\n"
     "default, large: times voxelize, transfer and zh_fit on the GPU (Vulkan) and CPU "
     "backends,\n"
@@ -187,6 +188,8 @@ constexpr const char* usage_text =
     "  curvature (the sphere and the torus; the curvature capped at 1);\n"
     "  --mesh-details K,... adds PRT drawn on the built-in mesh with K times its subdivisions\n"
     "  (the same camera, layout and fur; K = 1 .. 64);\n"
+    "  --shell-counts N,... adds PRT at N shells (1 .. 256), and the shell diagnostic at N on\n"
+    "  the plane and the sphere;\n"
     "  --reference-sample BLOCKS lights only that many random 4x4 blocks of the covered\n"
     "  pixels (the full size's figures estimated, with their 95% range).\n"
     "direct-fit: the direct lights' transmittance against the exact one over the default fur's\n"
@@ -243,6 +246,63 @@ struct BenchOptions {
     pelt::bench::AnimatedCaseOptions animated;
 };
 
+// Up to 8 comma-separated whole numbers 1 .. `most` for `flag`; a usage error naming the flag otherwise.
+std::vector<uint32_t> parse_whole_numbers(const std::string& text, const std::string& flag, uint32_t most) {
+    const std::string expected = "whole numbers 1 .. " + std::to_string(most);
+    const std::vector<float> values = pelt::samples::parse_numbers(
+        text, {1, 2, 3, 4, 5, 6, 7, 8}, flag, "at most 8 " + expected + ", comma-separated");
+    std::vector<uint32_t> out;
+    for (const float v : values) {
+        if (!(v >= 1.0f && v <= float(most) && v == std::floor(v))) {
+            throw pelt::samples::UsageError(flag + " expects " + expected + ", got '" + text + "'");
+        }
+        out.push_back(uint32_t(v));
+    }
+    return out;
+}
+
+// The meshes case's extra rows: --highlight, --direct-weights, --curvature-scales, --mesh-details and
+// --shell-counts.
+void add_mesh_variant_options(pelt::samples::CommandLine& line, pelt::bench::MeshAccuracyOptions& m) {
+    using pelt::samples::UsageError;
+    line.option("--highlight", [&m](const std::string& text) {
+        const std::vector<float> v =
+            pelt::samples::parse_numbers(text, {1, 2}, "--highlight", "STRENGTH[,EXPONENT], finite, > 0");
+        if (!(v[0] > 0.0f) || (v.size() == 2 && !(v[1] > 0.0f))) {
+            throw UsageError("--highlight expects STRENGTH[,EXPONENT], both finite and > 0, got '" + text +
+                             "'");
+        }
+        m.highlight = v[0];
+        if (v.size() == 2) {
+            m.highlight_exponent = v[1];
+        }
+    });
+    line.option("--direct-weights", [&m](const std::string& text) {
+        m.direct_weights = pelt::samples::parse_numbers(text, {1, 2, 3, 4, 5, 6, 7, 8}, "--direct-weights",
+                                                        "W[,W...], at most 8, each finite, 0 .. 1");
+        for (const float w : m.direct_weights) {
+            if (!(w >= 0.0f && w <= 1.0f)) {
+                throw UsageError("--direct-weights expects weights in 0 .. 1, got '" + text + "'");
+            }
+        }
+    });
+    line.option("--curvature-scales", [&m](const std::string& text) {
+        m.curvature_scales = pelt::samples::parse_numbers(
+            text, {1, 2, 3, 4, 5, 6, 7, 8}, "--curvature-scales", "S[,S...], at most 8, each finite, > 0");
+        for (const float s : m.curvature_scales) {
+            if (!(s > 0.0f)) {
+                throw UsageError("--curvature-scales expects scales > 0, got '" + text + "'");
+            }
+        }
+    });
+    line.option("--mesh-details", [&m](const std::string& text) {
+        m.mesh_details = parse_whole_numbers(text, "--mesh-details", 64);
+    });
+    line.option("--shell-counts", [&m](const std::string& text) {
+        m.shell_counts = parse_whole_numbers(text, "--shell-counts", 256);
+    });
+}
+
 // Nullopt after printing the usage for --help.
 std::optional<BenchOptions> parse_options(const std::vector<std::string>& args) {
     using pelt::samples::UsageError;
@@ -288,48 +348,7 @@ std::optional<BenchOptions> parse_options(const std::vector<std::string>& args) 
         o.meshes.directions = pelt::samples::parse_count(text, 1, 1u << 20, "--reference-directions");
     });
     line.flag("--curved-transfer", o.meshes.curved_transfer);
-    line.option("--highlight", [&o](const std::string& text) {
-        const std::vector<float> v =
-            pelt::samples::parse_numbers(text, {1, 2}, "--highlight", "STRENGTH[,EXPONENT], finite, > 0");
-        if (!(v[0] > 0.0f) || (v.size() == 2 && !(v[1] > 0.0f))) {
-            throw UsageError("--highlight expects STRENGTH[,EXPONENT], both finite and > 0, got '" + text +
-                             "'");
-        }
-        o.meshes.highlight = v[0];
-        if (v.size() == 2) {
-            o.meshes.highlight_exponent = v[1];
-        }
-    });
-    line.option("--direct-weights", [&o](const std::string& text) {
-        o.meshes.direct_weights = pelt::samples::parse_numbers(
-            text, {1, 2, 3, 4, 5, 6, 7, 8}, "--direct-weights", "W[,W...], at most 8, each finite, 0 .. 1");
-        for (const float w : o.meshes.direct_weights) {
-            if (!(w >= 0.0f && w <= 1.0f)) {
-                throw UsageError("--direct-weights expects weights in 0 .. 1, got '" + text + "'");
-            }
-        }
-    });
-    line.option("--curvature-scales", [&o](const std::string& text) {
-        o.meshes.curvature_scales = pelt::samples::parse_numbers(
-            text, {1, 2, 3, 4, 5, 6, 7, 8}, "--curvature-scales", "S[,S...], at most 8, each finite, > 0");
-        for (const float s : o.meshes.curvature_scales) {
-            if (!(s > 0.0f)) {
-                throw UsageError("--curvature-scales expects scales > 0, got '" + text + "'");
-            }
-        }
-    });
-    line.option("--mesh-details", [&o](const std::string& text) {
-        const std::vector<float> details =
-            pelt::samples::parse_numbers(text, {1, 2, 3, 4, 5, 6, 7, 8}, "--mesh-details",
-                                         "K[,K...], at most 8, each a whole number 1 .. 64");
-        o.meshes.mesh_details.clear();
-        for (const float k : details) {
-            if (!(k >= 1.0f && k <= 64.0f && k == std::floor(k))) {
-                throw UsageError("--mesh-details expects whole numbers 1 .. 64, got '" + text + "'");
-            }
-            o.meshes.mesh_details.push_back(uint32_t(k));
-        }
-    });
+    add_mesh_variant_options(line, o.meshes);
     line.list("--model", [&o](const std::string& text) {
         o.animated.models.push_back(text);
         o.render.models.push_back(text);

@@ -405,9 +405,17 @@ std::string without_rows(const gpu::Context& ctx, const std::string& name, const
     engine::Frame without_fins = frame;
     without_fins.fins = false;
     std::string rows = row("PRT default without fins", without_fins);
+    // The parallax only without the slab march, which has its own.
     engine::Frame with_parallax = frame;
     with_parallax.parallax = true;
-    rows += row("PRT default with parallax", with_parallax);
+    with_parallax.slab_march = false;
+    rows += row(frame.slab_march ? "PRT default without the slab march, with parallax"
+                                 : "PRT default with parallax",
+                with_parallax);
+    engine::Frame with_march = frame;
+    with_march.slab_march = !frame.slab_march;
+    rows += row(frame.slab_march ? "PRT default without the slab march" : "PRT default with the slab march",
+                with_march);
     engine::Frame flat_slabs = frame;
     flat_slabs.opacity = engine::ShellOpacity::medium_flat;
     rows += row("PRT default, flat slabs (opacity medium-flat)", flat_slabs);
@@ -444,12 +452,77 @@ std::string diagnostic_rows(const MeshAccuracyOptions& options, const std::strin
                          parallax_options, &parallax_ms, light_device);
     rows += table_row(name, "shell diagnostic with parallax", "reference", engine::to_rgba16f(parallax),
                       reference, parallax_ms);
+    // The same shells with the view ray's exact path through each slab (docs/accuracy.md "The slab's exact
+    // path"): what an exact curved-slab opacity would give.
+    engine::ReferenceOptions slab_options = diagnostic_options;
+    slab_options.shell_slab_path = true;
+    double slab_ms = 0.0;
+    const engine::ReferenceImage slab =
+        cached_reference(options.cache, name + " shell diagnostic, exact slab paths", scene, bake, w, h,
+                         slab_options, &slab_ms, light_device);
+    rows += table_row(name, "shell diagnostic, exact slab paths", "reference", engine::to_rgba16f(slab),
+                      reference, slab_ms);
+    // And with each slab's exact optical depth along that path: the slab's opacity exact.
+    engine::ReferenceOptions depth_options = diagnostic_options;
+    depth_options.shell_slab_depth = true;
+    double depth_ms = 0.0;
+    const engine::ReferenceImage depth =
+        cached_reference(options.cache, name + " shell diagnostic, exact slab depths", scene, bake, w, h,
+                         depth_options, &depth_ms, light_device);
+    rows += table_row(name, "shell diagnostic, exact slab depths", "reference", engine::to_rgba16f(depth),
+                      reference, depth_ms);
+    depth_options.shell_parallax = true;
+    const engine::ReferenceImage depth_parallax =
+        cached_reference(options.cache, name + " shell diagnostic, exact slab depths with parallax", scene,
+                         bake, w, h, depth_options, &depth_ms, light_device);
+    rows += table_row(name, "shell diagnostic, exact slab depths with parallax", "reference",
+                      engine::to_rgba16f(depth_parallax), reference, depth_ms);
     rows += table_row(name, "PRT, flat bake", "shell diagnostic", flat_prt, diagnostic, 0.0);
     const LightParts parts =
         light_part_rows(options, name, scene, bake, diagnostic_options, diagnostic, flat_prt, light_device);
     rows += parts.rows;
     if (bent != nullptr) {
         rows += bent_part_rows(options, name, scene, *bent, diagnostic_options, parts.centres, prt);
+    }
+    return rows;
+}
+
+// PRT on finer facets of the same mesh (--mesh-details) and at other shell counts (--shell-counts, with the
+// shell diagnostic at that count on the plane and the sphere), each against the reference.
+std::string drawing_rows(const gpu::Context& ctx, const MeshAccuracyOptions& options, const std::string& name,
+                         const engine::ReferenceScene& scene, const bake::BakeResult& bake,
+                         const engine::ReferenceOptions& reference_options,
+                         const engine::ReferenceImage& reference, const engine::FurAsset& default_fur,
+                         const engine::Frame& frame, engine::ShellRenderer& renderer,
+                         engine::OffscreenTarget& target, const engine::MeshGpu& mesh_gpu,
+                         glm::vec4 background, const gpu::Context* light_device) {
+    const uint32_t w = options.width;
+    const uint32_t h = options.height;
+    std::string rows;
+    for (const uint32_t detail : options.mesh_details) {
+        const engine::MeshGpu finer(ctx, engine::make_builtin(name, detail));
+        rows += table_row(
+            name, "PRT default on the mesh's facets " + std::to_string(detail) + " x finer", "reference",
+            engine::render_to_image(ctx, renderer, target, finer, default_fur, frame, background), reference,
+            0.0);
+    }
+    for (const uint32_t count : options.shell_counts) {
+        engine::Frame more = frame;
+        more.shells = count;
+        rows +=
+            table_row(name, "PRT default at " + std::to_string(count) + " shells", "reference",
+                      engine::render_to_image(ctx, renderer, target, mesh_gpu, default_fur, more, background),
+                      reference, 0.0);
+        if (name != "torus") {
+            engine::ReferenceOptions diagnostic = reference_options;
+            diagnostic.shells = count;
+            diagnostic.shell_opacity = engine::ReferenceOptions::ShellOpacity::medium;
+            double ms = 0.0;
+            const std::string label = "shell diagnostic at " + std::to_string(count) + " shells";
+            const engine::ReferenceImage image = cached_reference(options.cache, name + " " + label, scene,
+                                                                  bake, w, h, diagnostic, &ms, light_device);
+            rows += table_row(name, label, "reference", engine::to_rgba16f(image), reference, ms);
+        }
     }
     return rows;
 }
@@ -523,13 +596,8 @@ std::string measure_mesh(const gpu::Context& ctx, const MeshAccuracyOptions& opt
                 reference, 0.0);
         }
     }
-    for (const uint32_t detail : options.mesh_details) {
-        const engine::MeshGpu finer(ctx, engine::make_builtin(name, detail));
-        rows += table_row(
-            name, "PRT default on the mesh's facets " + std::to_string(detail) + " x finer", "reference",
-            engine::render_to_image(ctx, renderer, target, finer, default_fur, frame, background), reference,
-            0.0);
-    }
+    rows += drawing_rows(ctx, options, name, scene, bake, reference_options, reference, default_fur, frame,
+                         renderer, target, mesh_gpu, background, light_device);
     if (name == "torus") {
         const float tube = layout.fur_length / engine::reference_surface(name).minor_radius;
         const engine::FurAsset tube_fur(ctx, bent_bake(ctx, bake, tube, name));

@@ -30,6 +30,9 @@ struct MeshAccuracyOptions {
     // Multiples of the built-in mesh's subdivisions to draw PRT on besides the default
     // (engine::make_builtin's detail): one row each, the same camera, layout and fur, only the facets finer.
     std::vector<uint32_t> mesh_details;
+    // Shell counts to draw PRT with besides the default's 16: one row each, and on the plane and the sphere
+    // the shell diagnostic at that count, both against the reference (what more shells buy the slicing).
+    std::vector<uint32_t> shell_counts;
     // A sampled reference (docs/accuracy.md "Sampled references"): this many of the image's 4 x 4 blocks
     // holding covered pixels, drawn at random, are the only ones lit; every figure is over their pixels, with
     // the covered PSNR's 95% range. 0: every pixel.

@@ -71,6 +71,15 @@ std::string reference_key(const engine::ReferenceScene& scene, const engine::Ref
         options.shell_parallax) {
         s << " parallax emission-centre";
     }
+    // The diagnostic's exact slab paths, named only where they are on (the same reason).
+    if (options.shells > 0 && options.shell_opacity == engine::ReferenceOptions::ShellOpacity::medium &&
+        options.shell_slab_path) {
+        s << " slab-path exact";
+    }
+    if (options.shells > 0 && options.shell_opacity == engine::ReferenceOptions::ShellOpacity::medium &&
+        options.shell_slab_depth) {
+        s << " slab-depth exact";
+    }
     // The light's parts (the diagnostic's variants), named only when not the default so that the keys of
     // the renders made before they existed stay valid.
     const engine::ReferenceOptions defaults;

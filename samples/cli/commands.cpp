@@ -35,7 +35,7 @@ const char* const usage_text = R"(usage:
               [--reference-backend cpu|gpu] [--reference-light-step V] [--storage float32|float16|8-bit] [--axes unit|oct16|oct8]
               [--evaluation full|band|table] [--opacity medium|coverage] [--fins on|off]
               [--parallax on|off] [--highlight S] [--highlight-exponent P] [--highlight-environment on|off]
-              [--direct-lights on|off] [--frames N]
+              [--slab-march on|off] [--direct-lights on|off] [--frames N]
               [--no-cache] [--timings] [--validate] [--device NAME] -o OUT.png|OUT.exr
   pelt --help
 
@@ -122,6 +122,9 @@ render    draw a mesh with shell fur, PRT-shaded, headless into OUT.png (sRGB, s
   --fins on|off     fins at the silhouette edges over the shells (default on; docs/rendering.md "Fins")
   --parallax on|off with a medium opacity, each shell reads the fur where the view ray's light through
                     its slab comes from, not at the shell (default off; docs/rendering.md "Parallax")
+  --slab-march on|off  with a medium opacity, each shell's opacity from the density along the view ray's
+                    path through its slab and the fur read where that path's light comes from (default
+                    on; replaces --parallax; docs/rendering.md "Slab march")
   --highlight S     the hair fibres' highlight at strength S (default 0: off; docs/rendering.md
                     "Highlights"): the --light list (at most 3 with it) and the sky's or map's dominant
                     light reflected along each voxel's hair direction, shadowed by the fur's transfer
@@ -135,8 +138,9 @@ render    draw a mesh with shell fur, PRT-shaded, headless into OUT.png (sRGB, s
   --frames N        with --timings, the frames timed after the first (default 5)
   --timings         print {"device", "frame_ms", "passes": {"skin": {"gpu_ms", "counts"}, "shells": {...}},
                     "frames", "first_frame_ms", "size", "shells" (drawn), "max_shells", "lod", "shading",
-                    "evaluation", "opacity", "fins", "fins_drawn", "parallax", "highlight", "highlight_exponent",
-                    "highlight_lights", "highlight_environment", "direct_lights", "storage", "axes"} as JSON on
+                    "evaluation", "opacity", "fins", "fins_drawn", "parallax", "slab_march", "highlight",
+                    "highlight_exponent", "highlight_lights", "highlight_environment", "direct_lights", "storage",
+                    "axes"} as JSON on
                     stdout: medians over the timed frames (frame_ms: submit to completion, no read-back);
                     counts: {"triangles_in", "triangles_set_up", "vertex_shader_runs",
                     "fragment_shader_invocations" (as the device counts them),

@@ -88,6 +88,7 @@ struct RenderCommand {
     engine::ShellOpacity opacity = engine::Frame{}.opacity;
     bool fins = engine::Frame{}.fins;
     bool parallax = engine::Frame{}.parallax;
+    bool slab_march = engine::Frame{}.slab_march;
     float highlight = engine::Highlight{}.strength; // 0: off
     float highlight_exponent = engine::Highlight{}.exponent;
     bool highlight_environment = engine::Highlight{}.environment;
@@ -181,6 +182,12 @@ void add_output_options(samples::CommandLine& line, RenderCommand& c) {
             throw UsageError("render: --parallax expects on or off, got '" + text + "'");
         }
         c.parallax = text == "on";
+    });
+    line.option("--slab-march", [&c](const std::string& text) {
+        if (text != "on" && text != "off") {
+            throw UsageError("render: --slab-march expects on or off, got '" + text + "'");
+        }
+        c.slab_march = text == "on";
     });
     line.option("--highlight", [&c](const std::string& text) {
         c.highlight = samples::parse_length(text, false, "--highlight", "a finite strength >= 0 (0: off)");
@@ -632,8 +639,11 @@ void print_render_timings(const gpu::Context& ctx, const RenderCommand& c, const
     j["opacity"] = enum_to_name(engine::shell_opacity_names, c.opacity);
     j["fins"] = frame.fins && frame.shading != engine::ShellShading::floor && frame.shells > 0;
     j["fins_drawn"] = times.fins;
-    j["parallax"] = frame.parallax && frame.shading != engine::ShellShading::floor && frame.shells > 0 &&
-                    frame.opacity != engine::ShellOpacity::coverage;
+    const bool marchable = frame.shading != engine::ShellShading::floor && frame.shells > 0 &&
+                           frame.opacity != engine::ShellOpacity::coverage;
+    j["slab_march"] = frame.slab_march && marchable;
+    // The slab march reads the fur where its taps' emission is centred: its own parallax.
+    j["parallax"] = frame.parallax && !frame.slab_march && marchable;
     j["highlight"] = frame.highlight.strength;
     j["highlight_exponent"] = frame.highlight.exponent;
     j["highlight_lights"] = frame.highlight.lights.size();
@@ -659,6 +669,7 @@ engine::Frame render_frame(const RenderCommand& c, const Scene& s, const engine:
     frame.opacity = c.opacity;
     frame.fins = c.fins;
     frame.parallax = c.parallax;
+    frame.slab_march = c.slab_march;
     const engine::FurLayout layout = engine::default_fur_layout(s.mesh, fur.tile(), fur.height());
     frame.fur_length = c.fur_length.value_or(layout.fur_length);
     frame.tiling = c.tiling.value_or(layout.tiling);

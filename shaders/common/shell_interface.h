@@ -39,6 +39,10 @@ PELT_CONST int SHELL_SPEC_DIRECT = 11;
 // constant_id 12: 1 when the shells under a medium opacity sample the fur where the view ray's light through
 // their slab comes from (shell_parallax_shift, engine::Frame::parallax), 0: at the shell point
 PELT_CONST int SHELL_SPEC_PARALLAX = 12;
+// constant_id 13: 1 when the shells under a medium opacity take their slab's optical depth from the density
+// averaged along the view ray's path through the slab (shell_slab_taps, engine::Frame::slab_march), 0: from
+// the density at the shell point alone
+PELT_CONST int SHELL_SPEC_SLAB_MARCH = 13;
 PELT_CONST int SHELL_PASS_SKIN = 0; // the opaque mesh, PRT-shaded with level 0
 PELT_CONST int SHELL_PASS_PRT = 1;  // blended shells, PRT-shaded
 PELT_CONST int SHELL_PASS_FILL = 2; // blended shells, density only: the opacity without the lighting
@@ -328,8 +332,10 @@ PELT_FN float shell_emission_centre(float depth) {
 // from the screen derivatives of the shell point, is a duv/dx + b duv/dy in uv. 0 where that is not
 // defined: a view not above the shell (cos <= 0), screen axes whose derivatives are parallel (as
 // shell_view_curvature).
-PELT_FN vec2 shell_parallax_shift(vec3 dp_dx, vec3 dp_dy, vec2 duv_dx, vec2 duv_dy, vec3 n, vec3 view,
-                                  float thickness, float curvature, float height, float depth) {
+// shell_path_shift: the same shift to the point `fraction` of the way along that path (0 the shell point, 1
+// where the ray leaves the slab); shell_parallax_shift is it at shell_emission_centre(depth).
+PELT_FN vec2 shell_path_shift(vec3 dp_dx, vec3 dp_dy, vec2 duv_dx, vec2 duv_dy, vec3 n, vec3 view,
+                              float thickness, float curvature, float height, float fraction) {
     const float length_v = length(view);
     const float c = dot(view, n) / length_v;
     if (!(c > 0.0f)) {
@@ -339,9 +345,30 @@ PELT_FN vec2 shell_parallax_shift(vec3 dp_dx, vec3 dp_dy, vec2 duv_dx, vec2 duv_
     if (curvature > SHELL_FLAT_CURVATURE && curvature < 1.0f) {
         path = min(SHELL_MAX_PATH_RATIO, shell_convex_path(1.0f / curvature, c, height));
     }
-    const vec3 offset = view * (-path * shell_emission_centre(depth) * thickness / length_v);
+    const vec3 offset = view * (-path * fraction * thickness / length_v);
     const vec2 ab = shell_screen_coefficients(dp_dx, dp_dy, offset - dot(offset, n) * n);
     return ab.x * duv_dx + ab.y * duv_dy;
+}
+PELT_FN vec2 shell_parallax_shift(vec3 dp_dx, vec3 dp_dy, vec2 duv_dx, vec2 duv_dy, vec3 n, vec3 view,
+                                  float thickness, float curvature, float height, float depth) {
+    return shell_path_shift(dp_dx, dp_dy, duv_dx, duv_dy, n, view, thickness, curvature, height,
+                            shell_emission_centre(depth));
+}
+
+// The slab march (docs/rendering.md "Slab march", engine::Frame::slab_march): a shell stands for the
+// slab below it, and where the view crosses that slab obliquely its path runs across the fur's texels,
+// whose density the shell point alone does not see. The slab's column is then the density averaged
+// over `taps` bilinear fetches at the midpoints of equal pieces of the path's image in uv (`across`,
+// shell_path_shift at fraction 1), tap j at (j + 1/2) / taps of it: the midpoint rule of the path's
+// integral, as many taps as the path crosses texels (|across| in texels, `texels` the texture's size per
+// unit of tiled uv), at least 1 (the path's midpoint) and at most SHELL_SLAB_MAX_TAPS (a path across more
+// texels is sampled more sparsely: on a flat slab one voxel thick, a view within atan(1/8) = 7 degrees of
+// edge-on).
+PELT_CONST int SHELL_SLAB_MAX_TAPS = 8;
+PELT_FN int shell_slab_taps(vec2 across, vec2 texels) {
+    const float crossed = length(across * texels);
+    // Also 1 for a NaN length (a degenerate fragment's shift).
+    return crossed > 1.0f ? min(int(ceil(crossed)), SHELL_SLAB_MAX_TAPS) : 1;
 }
 
 // The fur volume's stretch at a fragment (ShellPush::anisotropy's meaning, docs/rendering.md "The fur's

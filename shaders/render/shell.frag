@@ -47,6 +47,8 @@ layout(constant_id = SHELL_SPEC_DIRECT) const int DIRECT = 0;
 // The shells' fetches where the view path's light through their slab comes from (docs/rendering.md
 // "Parallax").
 layout(constant_id = SHELL_SPEC_PARALLAX) const int PARALLAX = 0;
+// The shells' column averaged along the view's path through their slab (docs/rendering.md "Slab march").
+layout(constant_id = SHELL_SPEC_SLAB_MARCH) const int SLAB_MARCH = 0;
 
 layout(location = 0) in vec3 in_normal;
 layout(location = 1) in vec4 in_tangent;
@@ -133,6 +135,9 @@ void main() {
     float view_curvature = 0.0;
     float path_ratio = 0.0;
     vec2 uv = in_uv;
+    // SLAB_MARCH: the density averaged along the slab's path (negative: not marched, the slab over several
+    // levels of the shell LOD).
+    float marched = -1.0;
     const bool medium = OPACITY == SHELL_OPACITY_MEDIUM || OPACITY == SHELL_OPACITY_MEDIUM_FLAT;
     if (PASS != SHELL_PASS_SKIN && FIN == 0 && medium) {
         const vec3 object_normal = transpose(mat3(frame.model)) * in_normal;
@@ -150,14 +155,50 @@ void main() {
         // The slab's top, shell i's height, is i + 1 slab thicknesses above the skin.
         const float height = float(in_shell + 1u);
         path_ratio = shell_curved_path_ratio(view, anisotropy, curvature, height);
-        if (PARALLAX != 0) {
+        const float thickness = push.fur_length * in_groom.x / float(push.shells);
+        const vec2 duv_dx = dFdxFine(in_uv);
+        const vec2 duv_dy = dFdyFine(in_uv);
+        const uint first = shell_first_level(in_shell, push.shells, push.levels);
+        const bool one_level =
+            ONE_LEVEL_SLABS != 0 || first == shell_last_level(in_shell, push.shells, push.levels);
+        if (SLAB_MARCH != 0 && one_level) {
+            // The density along the path, from the shell point (shell_slab_taps), fetched at LOD 0 as every
+            // fetch here is (the fur's textures have one level), in a loop whose trip count varies between
+            // fragments. The fur is then read where the taps' emission is centred (the march's own
+            // parallax), each tap's alpha taken through the medium in front of it: the homogeneous path's
+            // shell_emission_centre when every tap reads the same density. A slab whose opacity counts the
+            // fur deeper along the path but whose light is read at the shell point, at the top, measured
+            // brighter than the reference (docs/accuracy.md "The slab march").
+            const vec2 across = shell_path_shift(dp_dx, dp_dy, duv_dx, duv_dy, unit_normal, object_view,
+                                                 thickness, curvature, height, 1.0);
+            const int taps = shell_slab_taps(across, vec2(textureSize(density_texture, 0).xy));
+            const float depth_per_density =
+                in_groom.y * push.optical_height * path_ratio / (float(push.shells) * float(taps));
+            float sum = 0.0;
+            float clear = 1.0;
+            float emitted = 0.0;
+            float centre = 0.0;
+            for (int j = 0; j < taps; ++j) {
+                const float f = (float(j) + 0.5) / float(taps);
+                const vec3 at = vec3(in_uv + across * f, float(in_level));
+                const float rho = textureLod(density_texture, at, 0.0).r;
+                const float a = clear * (1.0 - exp(-rho * depth_per_density));
+                sum += rho;
+                emitted += a;
+                centre += a * f;
+                clear -= a;
+            }
+            marched = sum / float(taps) * in_groom.y;
+            if (emitted > 0.0) {
+                uv += across * (centre / emitted);
+            }
+        } else if (PARALLAX != 0) {
             // The path's optical depth from the density at the shell point, as the opacity below takes it
             // (one level: the shell LOD's thicker slabs read their first).
-            const float thickness = push.fur_length * in_groom.x / float(push.shells);
             const float entry = texture(density_texture, vec3(in_uv, float(in_level))).r * in_groom.y;
             const float depth = entry / float(push.shells) * push.optical_height * path_ratio;
-            uv += shell_parallax_shift(dp_dx, dp_dy, dFdxFine(in_uv), dFdyFine(in_uv), unit_normal,
-                                       object_view, thickness, curvature, height, max(depth, 0.0));
+            uv += shell_parallax_shift(dp_dx, dp_dy, duv_dx, duv_dy, unit_normal, object_view, thickness,
+                                       curvature, height, max(depth, 0.0));
         }
     }
     if (base.a < push.alpha_cutoff) {
@@ -196,7 +237,8 @@ void main() {
             const uint k0 = shell_first_level(in_shell, push.shells, push.levels);
             const uint k1 = shell_last_level(in_shell, push.shells, push.levels);
             if (ONE_LEVEL_SLABS != 0 || k0 == k1) {
-                const float column = density_g0.r / float(push.shells);
+                // The slab march's density along the path, or the fetch's at the shell point.
+                const float column = (marched >= 0.0 ? marched : density_g0.r) / float(push.shells);
                 // Bilinear filtering of non-negative texels is non-negative; a negative or NaN column is a
                 // broken texture and draws nothing.
                 if (!(column > 0.0)) {

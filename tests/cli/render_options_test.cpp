@@ -536,13 +536,18 @@ TEST_F(RenderOptions, FinsAndFlatSlabs) {
     EXPECT_EQ(j.value("opacity", ""), "medium-flat") << j.dump();
 }
 
-// --parallax (docs/rendering.md "Parallax"): off by default; on, it moves where the shells read the fur, so
-// the image changes and the silhouette does not; --timings names it, false under the coverage opacity,
-// which has no path through the slab.
+// --parallax (docs/rendering.md "Parallax"): off by default; on (without the slab march, which has its
+// own), it moves where the shells read the fur, so the image changes and the silhouette does not; --timings
+// names it, false under the coverage opacity, which has no path through the slab, and under the slab march.
 TEST_F(RenderOptions, Parallax) {
-    const Image8 standard = rendered({}, "default.png");
-    const Image8 on = rendered({"--parallax", "on"}, "on.png");
-    const Image8 off = rendered({"--parallax", "off"}, "off.png");
+    const std::vector<std::string> unmarched = {"--slab-march", "off"};
+    const auto with = [&](std::vector<std::string> args) {
+        args.insert(args.end(), unmarched.begin(), unmarched.end());
+        return args;
+    };
+    const Image8 standard = rendered(with({}), "default.png");
+    const Image8 on = rendered(with({"--parallax", "on"}), "on.png");
+    const Image8 off = rendered(with({"--parallax", "off"}), "off.png");
     const Image8 coverage_on = rendered({"--opacity", "coverage", "--parallax", "on"}, "coverage_on.png");
     const Image8 coverage_off = rendered({"--opacity", "coverage"}, "coverage_off.png");
     ASSERT_FALSE(HasFailure());
@@ -554,16 +559,52 @@ TEST_F(RenderOptions, Parallax) {
     std::vector<size_t> either;
     std::set_symmetric_difference(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(either));
     EXPECT_LE(double(either.size()), 0.02 * double(a.size()));
-    const Outcome timed = render({"--parallax", "on", "--timings", "--frames", "1"}, "t.png");
+    const Outcome timed = render(with({"--parallax", "on", "--timings", "--frames", "1"}), "t.png");
     ASSERT_EQ(timed.status, 0) << timed.err;
     EXPECT_TRUE(parse_timings(timed.out).value("parallax", false)) << timed.out;
-    const Outcome timed_off = render({"--timings", "--frames", "1"}, "t.png");
+    const Outcome timed_off = render(with({"--timings", "--frames", "1"}), "t.png");
     ASSERT_EQ(timed_off.status, 0) << timed_off.err;
     EXPECT_FALSE(parse_timings(timed_off.out).value("parallax", true)) << timed_off.out;
     const Outcome timed_coverage =
         render({"--opacity", "coverage", "--parallax", "on", "--timings", "--frames", "1"}, "t.png");
     ASSERT_EQ(timed_coverage.status, 0) << timed_coverage.err;
     EXPECT_FALSE(parse_timings(timed_coverage.out).value("parallax", true)) << timed_coverage.out;
+    const Outcome timed_marched = render({"--parallax", "on", "--timings", "--frames", "1"}, "t.png");
+    ASSERT_EQ(timed_marched.status, 0) << timed_marched.err;
+    EXPECT_FALSE(parse_timings(timed_marched.out).value("parallax", true)) << timed_marched.out;
+}
+
+// --slab-march (docs/rendering.md "Slab march"): on by default; off, the shells' opacity is the density at
+// the shell point again, so the image changes inside the silhouette and not the silhouette; the coverage
+// opacity has no path to march; --timings names it; a value other than on or off is a usage error.
+TEST_F(RenderOptions, SlabMarch) {
+    const Image8 standard = rendered({}, "default.png");
+    const Image8 on = rendered({"--slab-march", "on"}, "on.png");
+    const Image8 off = rendered({"--slab-march", "off"}, "off.png");
+    const Image8 coverage_on = rendered({"--opacity", "coverage", "--slab-march", "on"}, "coverage_on.png");
+    const Image8 coverage_off =
+        rendered({"--opacity", "coverage", "--slab-march", "off"}, "coverage_off.png");
+    ASSERT_FALSE(HasFailure());
+    EXPECT_EQ(difference(standard, on, 0).over, 0u);
+    EXPECT_GT(difference(standard, off, 2).over, covered(standard).size() / 20);
+    EXPECT_EQ(difference(coverage_on, coverage_off, 0).over, 0u);
+    const std::set<size_t> a = covered(standard);
+    const std::set<size_t> b = covered(off);
+    std::vector<size_t> either;
+    std::set_symmetric_difference(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(either));
+    EXPECT_LE(double(either.size()), 0.02 * double(a.size()));
+    const Outcome timed = render({"--timings", "--frames", "1"}, "t.png");
+    ASSERT_EQ(timed.status, 0) << timed.err;
+    EXPECT_TRUE(parse_timings(timed.out).value("slab_march", false)) << timed.out;
+    const Outcome timed_off = render({"--slab-march", "off", "--timings", "--frames", "1"}, "t.png");
+    ASSERT_EQ(timed_off.status, 0) << timed_off.err;
+    EXPECT_FALSE(parse_timings(timed_off.out).value("slab_march", true)) << timed_off.out;
+    const Outcome timed_coverage = render({"--opacity", "coverage", "--timings", "--frames", "1"}, "t.png");
+    ASSERT_EQ(timed_coverage.status, 0) << timed_coverage.err;
+    EXPECT_FALSE(parse_timings(timed_coverage.out).value("slab_march", true)) << timed_coverage.out;
+    const Outcome bad = render({"--slab-march", "maybe"}, "t.png");
+    EXPECT_EQ(bad.status, 2) << bad.err;
+    EXPECT_NE(bad.err.find("--slab-march"), std::string::npos) << bad.err;
 }
 
 // --highlight, --highlight-exponent, --highlight-environment (docs/rendering.md "Highlights"): off by default

@@ -434,6 +434,55 @@ TEST(CameraEye, PerspectiveAndOrthographic) {
     EXPECT_THROW(engine::camera_eye(glm::mat4(0.0f)), Error);
 }
 
+// The fur of the CPU-twin tests below: a density that varies along both tile axes (two periods of a sine
+// per tile along u, one of a cosine along v, a different offset per level) over kVaryingZ levels; the mean
+// keeps the composite near half opaque at the test's view, where it is most sensitive to the density.
+constexpr uint32_t kVaryingX = 32;
+constexpr uint32_t kVaryingY = 32;
+constexpr uint32_t kVaryingZ = 4;
+constexpr double kTwoPi = 6.283185307179586;
+constexpr double kVaryingMean = 0.045;
+constexpr double kAlongU = 0.02;
+constexpr double kAlongV = 0.015;
+
+float varying_density(uint32_t i, uint32_t j, uint32_t k) {
+    return float(kVaryingMean + kAlongU * std::sin(kTwoPi * (2.0 * (i + 0.5) / kVaryingX + 0.25 * k)) +
+                 kAlongV * std::cos(kTwoPi * ((j + 0.5) / kVaryingY + 0.1 * k)));
+}
+
+bake::BakeResult varying_bake() {
+    return filled_bake({kVaryingX, kVaryingY, kVaryingZ}, 3,
+                       [](uint32_t i, uint32_t j, uint32_t k, float& density, float* lobe) {
+                           density = varying_density(i, j, k);
+                           for (uint32_t l = 1; l < 3; ++l) {
+                               lobe[4 * l] = 1.0f; // axis +z, g* = 0
+                           }
+                       });
+}
+
+// The bilinear fetch of the varying fur's level k at tiled uv with repeat wrapping, texel centres at
+// (i + 1/2) / X, in double.
+double varying_fetch(glm::dvec2 uv, uint32_t k) {
+    const double s = uv.x * kVaryingX - 0.5;
+    const double t = uv.y * kVaryingY - 0.5;
+    const double i0 = std::floor(s);
+    const double j0 = std::floor(t);
+    const double fs = s - i0;
+    const double ft = t - j0;
+    const auto texel = [&](double i, double j) {
+        const auto wrap = [](double a, uint32_t n) {
+            return uint32_t(a - std::floor(a / double(n)) * double(n)) % n;
+        };
+        return double(varying_density(wrap(i, kVaryingX), wrap(j, kVaryingY), k));
+    };
+    return (1.0 - ft) * ((1.0 - fs) * texel(i0, j0) + fs * texel(i0 + 1.0, j0)) +
+           ft * ((1.0 - fs) * texel(i0, j0 + 1.0) + fs * texel(i0 + 1.0, j0 + 1.0));
+}
+
+// The largest change of the varying fur's density between neighbouring texels (its sines' amplitudes
+// times their phase steps).
+constexpr double kVaryingMaxStep = kAlongU * kTwoPi * 2.0 / kVaryingX + kAlongV * kTwoPi / kVaryingY;
+
 // The parallax (docs/rendering.md "Parallax") against its CPU twin: a fur whose density varies along both
 // tile axes (a sine across u, a cosine across v, a different offset per level) over the plane, drawn with
 // the fill shading at n = Z shells (each slab inside its level), so a shell's alpha is
@@ -445,26 +494,8 @@ TEST(CameraEye, PerspectiveAndOrthographic) {
 // shift is large enough that the composite without it differs from the GPU's by more than the tolerance
 // on most pixels, so a parallax dropped or reversed fails.
 TEST_F(ShellOpacityTest, ParallaxShiftsTheFetchesAsItsCpuTwin) {
-    constexpr uint32_t kX = 32;
-    constexpr uint32_t kY = 32;
-    constexpr uint32_t kZ = 4;
-    constexpr double kTwoPi = 6.283185307179586;
-    // Two periods of the sine per tile along u, one of the cosine along v; the mean keeps the composite
-    // near half opaque at this view, where it is most sensitive to the density.
-    constexpr double kMean = 0.045;
-    constexpr double kAlongU = 0.02;
-    constexpr double kAlongV = 0.015;
-    const auto density_at = [&](uint32_t i, uint32_t j, uint32_t k) {
-        return float(kMean + kAlongU * std::sin(kTwoPi * (2.0 * (i + 0.5) / kX + 0.25 * k)) +
-                     kAlongV * std::cos(kTwoPi * ((j + 0.5) / kY + 0.1 * k)));
-    };
-    const bake::BakeResult bake =
-        filled_bake({kX, kY, kZ}, 3, [&](uint32_t i, uint32_t j, uint32_t k, float& density, float* lobe) {
-            density = density_at(i, j, k);
-            for (uint32_t l = 1; l < 3; ++l) {
-                lobe[4 * l] = 1.0f; // axis +z, g* = 0
-            }
-        });
+    constexpr uint32_t kZ = kVaryingZ;
+    const bake::BakeResult bake = varying_bake();
     const engine::FurAsset fur(ctx(), bake, {engine::Precision::float32, engine::AxisEncoding::unit_vector});
     const engine::Mesh plane = engine::make_plane(2.0f);
     const engine::MeshGpu mesh(ctx(), plane);
@@ -475,6 +506,7 @@ TEST_F(ShellOpacityTest, ParallaxShiftsTheFetchesAsItsCpuTwin) {
     frame.shading = engine::ShellShading::fill;
     frame.shells = kZ;
     frame.parallax = true;
+    frame.slab_march = false; // the march replaces the parallax
     const glm::vec2 anisotropy =
         engine::fur_anisotropy(mesh.uv_scale(), frame.tiling, frame.fur_length, fur.tile(), fur.height());
     const float optical_height = bake.config.transfer.extinction * bake.config.volume.height;
@@ -482,23 +514,7 @@ TEST_F(ShellOpacityTest, ParallaxShiftsTheFetchesAsItsCpuTwin) {
     // The plane's uv map, tiled: d(uv)/dx and d(uv)/dy per unit of object space.
     const glm::vec2 duv_dx(frame.tiling.x / 2.0f, 0.0f);
     const glm::vec2 duv_dy(0.0f, frame.tiling.y / 2.0f);
-    // The bilinear fetch of level k at tiled uv with repeat wrapping, texel centres at (i + 1/2) / X.
-    const auto fetch = [&](glm::dvec2 uv, uint32_t k) {
-        const double s = uv.x * kX - 0.5;
-        const double t = uv.y * kY - 0.5;
-        const double i0 = std::floor(s);
-        const double j0 = std::floor(t);
-        const double fs = s - i0;
-        const double ft = t - j0;
-        const auto texel = [&](double i, double j) {
-            const auto wrap = [](double a, uint32_t n) {
-                return uint32_t(a - std::floor(a / double(n)) * double(n)) % n;
-            };
-            return double(density_at(wrap(i, kX), wrap(j, kY), k));
-        };
-        return (1.0 - ft) * ((1.0 - fs) * texel(i0, j0) + fs * texel(i0 + 1.0, j0)) +
-               ft * ((1.0 - fs) * texel(i0, j0 + 1.0) + fs * texel(i0 + 1.0, j0 + 1.0));
-    };
+    const auto fetch = varying_fetch;
 
     const std::vector<std::byte> image = engine::render_to_image(ctx(), renderer, target, mesh, fur, frame);
     const auto* halves = reinterpret_cast<const uint16_t*>(image.data());
@@ -506,7 +522,7 @@ TEST_F(ShellOpacityTest, ParallaxShiftsTheFetchesAsItsCpuTwin) {
     // device's bilinear weights are fixed point (8 bits of sub-texel precision here): a weight off by
     // 2^-9 moves a fetch by 2^-9 of a neighbouring texels' difference (at most the sines' amplitudes
     // times their steps' phase), times the alpha's slope r H path / n on each of the n shells.
-    const double max_step = kAlongU * kTwoPi * 2.0 / kX + kAlongV * kTwoPi / kY;
+    const double max_step = kVaryingMaxStep;
     size_t checked = 0;
     size_t discriminating = 0;
     double worst = 0.0;
@@ -561,6 +577,104 @@ TEST_F(ShellOpacityTest, ParallaxShiftsTheFetchesAsItsCpuTwin) {
     RecordProperty("worst_tolerance", std::to_string(worst_tolerance));
     RecordProperty("largest_shift_tiles", std::to_string(largest_shift));
     RecordProperty("mean_unshifted_difference", std::to_string(unshifted_difference / double(checked)));
+}
+
+// The slab march (docs/rendering.md "Slab march") against its CPU twin: the varying fur over the plane,
+// drawn with the fill shading at n = Z shells, so a shell's alpha is 1 - exp(-rho / n * r H * path) with rho
+// the density averaged over shell_slab_taps bilinear fetches along the view's path through the slab, the
+// path's image in uv (shell_path_shift at fraction 1) taken through the plane's exact uv map; the GPU takes
+// it through the fragment's screen derivatives. At this view the paths cross one to three texels, so
+// several tap counts are checked; a pixel whose path crosses within 1/100 texel of a whole number (where the
+// two may count taps differently) is left out. The march's average differs from the shell point's density
+// by more than the tolerance on most pixels, so a march dropped (or its taps misplaced) fails.
+TEST_F(ShellOpacityTest, SlabMarchAveragesTheDensityAlongThePathAsItsCpuTwin) {
+    constexpr uint32_t kZ = kVaryingZ;
+    const bake::BakeResult bake = varying_bake();
+    const engine::FurAsset fur(ctx(), bake, {engine::Precision::float32, engine::AxisEncoding::unit_vector});
+    const engine::MeshGpu mesh(ctx(), engine::make_plane(2.0f));
+    engine::ShellRenderer renderer(ctx(), VK_FORMAT_R16G16B16A16_SFLOAT, VK_FORMAT_D32_SFLOAT);
+    engine::OffscreenTarget target(ctx(), kWidth, kHeight, VK_FORMAT_R16G16B16A16_SFLOAT);
+    engine::Frame frame = plane_frame(mesh);
+    frame.lighting = engine::default_lighting(3);
+    frame.shading = engine::ShellShading::fill;
+    frame.shells = kZ;
+    frame.slab_march = true;
+    const glm::vec2 anisotropy =
+        engine::fur_anisotropy(mesh.uv_scale(), frame.tiling, frame.fur_length, fur.tile(), fur.height());
+    const float optical_height = bake.config.transfer.extinction * bake.config.volume.height;
+    const float thickness = frame.fur_length / float(kZ);
+    const glm::vec2 duv_dx(frame.tiling.x / 2.0f, 0.0f);
+    const glm::vec2 duv_dy(0.0f, frame.tiling.y / 2.0f);
+    const glm::vec2 texels(kVaryingX, kVaryingY);
+
+    const std::vector<std::byte> image = engine::render_to_image(ctx(), renderer, target, mesh, fur, frame);
+    const auto* halves = reinterpret_cast<const uint16_t*>(image.data());
+    size_t checked = 0;
+    size_t discriminating = 0;
+    size_t near_whole = 0;
+    size_t taps_seen[shader::SHELL_SLAB_MAX_TAPS + 1] = {};
+    double worst = 0.0;
+    for (uint32_t y = 0; y < kHeight; ++y) {
+        for (uint32_t x = 0; x < kWidth; ++x) {
+            const std::optional<PixelRay> ray = ray_through_fur(frame, x, y);
+            if (!ray) {
+                continue;
+            }
+            const glm::dvec3 d = ray->direction;
+            const glm::vec3 view(-d);
+            const float path = shader::shell_path_ratio(view, anisotropy);
+            const glm::vec2 across =
+                shader::shell_path_shift(glm::vec3(1, 0, 0), glm::vec3(0, 1, 0), duv_dx, duv_dy,
+                                         glm::vec3(0, 0, 1), view, thickness, 0.0f, 1.0f, 1.0f);
+            const double crossed = glm::length(across * texels);
+            if (std::abs(crossed - std::round(crossed)) < 0.01) {
+                ++near_whole;
+                continue;
+            }
+            const int taps = shader::shell_slab_taps(across, texels);
+            double clear = 1.0;
+            double clear_unmarched = 1.0;
+            double slope = 0.0;
+            for (uint32_t i = 0; i < kZ; ++i) {
+                const double h = double(i + 1) / kZ * frame.fur_length;
+                const glm::dvec3 p = ray->origin + (h - ray->origin.z) / d.z * d;
+                const glm::dvec2 uv(((p.x / 2.0) + 0.5) * frame.tiling.x,
+                                    ((p.y / 2.0) + 0.5) * frame.tiling.y);
+                const uint32_t k = shader::shell_level(i, kZ, kZ);
+                double sum = 0.0;
+                for (int j = 0; j < taps; ++j) {
+                    sum += varying_fetch(uv + glm::dvec2(across) * ((j + 0.5) / taps), k);
+                }
+                const double per_density = double(optical_height) * path / kZ;
+                clear *= std::exp(-sum / taps * per_density);
+                clear_unmarched *= std::exp(-varying_fetch(uv, k) * per_density);
+                slope += per_density;
+            }
+            // As the parallax's: n + 1 half roundings and the fixed-point bilinear weights.
+            const double tolerance =
+                (kZ + 1) * std::ldexp(1.0, -11) + std::ldexp(1.0, -9) * kVaryingMaxStep * slope;
+            const double got = glm::unpackHalf1x16(halves[4 * (size_t(y) * kWidth + x)]);
+            worst = std::max(worst, std::abs(got - (1.0 - clear)));
+            EXPECT_LE(std::abs(got - (1.0 - clear)), tolerance)
+                << "pixel " << x << ", " << y << ", " << taps << " taps";
+            if (std::abs(got - (1.0 - clear_unmarched)) > 2.0 * tolerance) {
+                ++discriminating;
+            }
+            ++taps_seen[taps];
+            ++checked;
+        }
+    }
+    ASSERT_GT(checked, size_t(kWidth * kHeight / 10));
+    EXPECT_LT(near_whole, checked / 10);
+    EXPECT_GT(discriminating, checked / 2) << "the unmarched composite must differ beyond the tolerance";
+    // At least two tap counts, each on a tenth of the pixels.
+    size_t counts = 0;
+    for (const size_t seen : taps_seen) {
+        counts += seen > checked / 10 ? 1 : 0;
+    }
+    EXPECT_GE(counts, size_t(2));
+    RecordProperty("worst_alpha_difference", std::to_string(worst));
+    RecordProperty("discriminating", std::to_string(discriminating) + " of " + std::to_string(checked));
 }
 
 } // namespace

@@ -117,6 +117,16 @@ struct ReferenceOptions {
     // at the local rate the ray descends there, capped as the shells cap it), as the shell renderer reads
     // them with Frame::parallax; false (its default too): at the shell point.
     bool shell_parallax = false;
+    // With the medium opacity, l is the view ray's exact volume path through the shell's slab (from the
+    // shell down to the one below, or back out through the shell where the ray passes above that one: the
+    // climb out), instead of the local rate at the shell point times the slab's thickness: the path that
+    // shell_curved_path_ratio approximates (docs/accuracy.md "The slab march").
+    bool shell_slab_path = false;
+    // With the medium opacity, each slab's optical depth is the view ray's exact integral r * integral rho dl
+    // through the slab (the reference's own, over the path above), instead of the density at the shell point
+    // times the path: the slab's opacity exact, only its light (one point per slab) and its place in the
+    // compositing left of the slicing (docs/accuracy.md "The slab march").
+    bool shell_slab_depth = false;
     // Where the diagnostic takes each shell's exact light, to measure the parts of PRT's SH lighting one by
     // one (docs/accuracy.md "The SH lighting's parts"):
     //   shell:         the shell point, raised to its level's voxel-centre height (the default);
@@ -343,6 +353,10 @@ private:
     double transmittance_impl(glm::dvec3 p, glm::dvec3 w, bool on_skin, bool exact_plane) const;
     RaySample trace_shells(glm::dvec3 origin, glm::dvec3 direction, double t_min, double t_max,
                            std::vector<EmissionSample>& samples) const;
+    // The diagnostic's exact slab path (ReferenceOptions::shell_slab_path): where the ray entering shell i
+    // of n at t leaves its slab, and the ray's volume length between two of its points.
+    double slab_exit(glm::dvec3 origin, glm::dvec3 direction, double t, uint32_t i, uint32_t n) const;
+    double slab_path(glm::dvec3 origin, glm::dvec3 direction, double t0, double t1) const;
     // The diagnostic's light samples for a shell (or the skin) at shell point s, volume point q, of `level`,
     // adding `weight` in all (ReferenceOptions::shell_light_point).
     void push_shell_light(const ShellPoint& s, glm::dvec3 q, uint32_t level, glm::dvec3 weight,

@@ -153,8 +153,18 @@ struct Frame {
     // ray's light through its slab comes from instead of at the shell point, the top of the slab
     // (docs/rendering.md "Parallax"). Off by default: at 1024 x 768 it measured closer to the reference per
     // covered pixel on the plane and the sphere and farther on the torus, whose silhouette band it costs 2.4
-    // dB (docs/accuracy.md "Three meshes at 1024 x 768"). The fins and the skin are unchanged.
+    // dB (docs/accuracy.md "Three meshes at 1024 x 768"). The fins and the skin are unchanged. Only without
+    // `slab_march`, which reads the fur where its own taps' light comes from.
     bool parallax = false;
+    // Under a medium opacity, each shell's column is the fur's density averaged along the view ray's path
+    // through its slab (up to shader::SHELL_SLAB_MAX_TAPS bilinear fetches, one per texel the path crosses)
+    // instead of the density at the shell point alone, and the shell reads the rest of the fur (lobes,
+    // tint, hair direction) where the taps' emission is centred, which replaces `parallax` (docs/rendering.md
+    // "Slab march"). Shells inside one level only: the shell LOD's slabs over several levels read their
+    // levels at the shell point, and the fins and the skin are unchanged. On: at 1024 x 768 about 1 dB
+    // closer to the reference per covered pixel on the plane, the sphere and the torus, for about a fifth
+    // of the paper's shell pass on lavapipe (docs/accuracy.md "The slab march").
+    bool slab_march = true;
     Highlight highlight;
     // Directional lights that are part of `lighting` (each a delta of integral pi E, as directional_light
     // projects it with LightNormalization::exact) and that the skin, the shells and the fins shade per
@@ -234,6 +244,7 @@ private:
         int one_level_slabs = 0; // SHELL_SPEC_ONE_LEVEL_SLABS: every shell's slab inside one level
         int direct = 0;          // SHELL_SPEC_DIRECT: the frame's direct lights shaded per fragment
         int parallax = 0;        // SHELL_SPEC_PARALLAX: the shells read the fur where their light comes from
+        int slab_march = 0;      // SHELL_SPEC_SLAB_MARCH: the shells' column averaged along their slab's path
         auto operator<=>(const PipelineKey&) const = default;
     };
     VkPipeline pipeline(const PipelineKey& key);
