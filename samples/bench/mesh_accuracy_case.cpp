@@ -204,6 +204,33 @@ std::string bent_part_rows(const MeshAccuracyOptions& options, const std::string
     rows += table_row(name, "diagnostic, bent bake's ZH lobes at voxel centres", "diagnostic, bent bake's SH",
                       engine::to_rgba16f(lobes), sh, lobes_ms);
     rows += table_row(name, "PRT default", "diagnostic, bent bake's ZH lobes", prt, lobes, 0.0);
+    // The same chain on the slab march's exact limit (each slab's exact depth, its light where it is
+    // emitted; docs/accuracy.md "The slab march"): the light at the voxel centres, then the bent lobes there,
+    // then PRT against them.
+    const auto marched = [&](const std::string& label, Options::LightMedium medium, bool centres) {
+        Options o = diagnostic_options;
+        o.shell_slab_depth = true;
+        o.shell_parallax = true;
+        o.shell_light_point =
+            centres ? Options::ShellLightPoint::voxel_centres : Options::ShellLightPoint::shell;
+        o.light_medium = medium;
+        double ms = 0.0;
+        engine::ReferenceImage image =
+            cached_reference(options.cache, name + " exact slab depths with parallax, " + label, scene, bent,
+                             options.width, options.height, o, &ms, nullptr);
+        return std::pair(std::move(image), ms);
+    };
+    const auto [exact, exact_ms] = marched("shell light", Options::LightMedium::curved, false);
+    const auto [at_centres, centres_ms] =
+        marched("light at voxel centres", Options::LightMedium::curved, true);
+    rows += table_row(name, "exact slab depths with parallax, light at voxel centres",
+                      "exact slab depths with parallax", engine::to_rgba16f(at_centres), exact, centres_ms);
+    const auto [marched_lobes, marched_ms] = marched("bent lobes", Options::LightMedium::baked_lobes, true);
+    rows += table_row(name, "exact slab depths with parallax, bent bake's ZH lobes at voxel centres",
+                      "exact slab depths with parallax, light at voxel centres",
+                      engine::to_rgba16f(marched_lobes), at_centres, marched_ms);
+    rows += table_row(name, "PRT default", "exact slab depths with parallax, bent bake's ZH lobes", prt,
+                      marched_lobes, 0.0);
     return rows;
 }
 
@@ -443,40 +470,26 @@ std::string diagnostic_rows(const MeshAccuracyOptions& options, const std::strin
                          &diagnostic_ms, light_device);
     rows += table_row(name, "shell diagnostic", "reference", engine::to_rgba16f(diagnostic), reference,
                       diagnostic_ms);
-    // The same shells read with the parallax (docs/rendering.md "Parallax"): what it does to the slicing.
-    engine::ReferenceOptions parallax_options = diagnostic_options;
-    parallax_options.shell_parallax = true;
-    double parallax_ms = 0.0;
-    const engine::ReferenceImage parallax =
-        cached_reference(options.cache, name + " shell diagnostic with parallax", scene, bake, w, h,
-                         parallax_options, &parallax_ms, light_device);
-    rows += table_row(name, "shell diagnostic with parallax", "reference", engine::to_rgba16f(parallax),
-                      reference, parallax_ms);
-    // The same shells with the view ray's exact path through each slab (docs/accuracy.md "The slab's exact
-    // path"): what an exact curved-slab opacity would give.
-    engine::ReferenceOptions slab_options = diagnostic_options;
-    slab_options.shell_slab_path = true;
-    double slab_ms = 0.0;
-    const engine::ReferenceImage slab =
-        cached_reference(options.cache, name + " shell diagnostic, exact slab paths", scene, bake, w, h,
-                         slab_options, &slab_ms, light_device);
-    rows += table_row(name, "shell diagnostic, exact slab paths", "reference", engine::to_rgba16f(slab),
-                      reference, slab_ms);
-    // And with each slab's exact optical depth along that path: the slab's opacity exact.
-    engine::ReferenceOptions depth_options = diagnostic_options;
-    depth_options.shell_slab_depth = true;
-    double depth_ms = 0.0;
-    const engine::ReferenceImage depth =
-        cached_reference(options.cache, name + " shell diagnostic, exact slab depths", scene, bake, w, h,
-                         depth_options, &depth_ms, light_device);
-    rows += table_row(name, "shell diagnostic, exact slab depths", "reference", engine::to_rgba16f(depth),
-                      reference, depth_ms);
-    depth_options.shell_parallax = true;
-    const engine::ReferenceImage depth_parallax =
-        cached_reference(options.cache, name + " shell diagnostic, exact slab depths with parallax", scene,
-                         bake, w, h, depth_options, &depth_ms, light_device);
-    rows += table_row(name, "shell diagnostic, exact slab depths with parallax", "reference",
-                      engine::to_rgba16f(depth_parallax), reference, depth_ms);
+    // The same shells with one option changed, against the reference.
+    using Options = engine::ReferenceOptions;
+    const auto variant = [&](const std::string& label, const std::function<void(Options&)>& change) {
+        Options o = diagnostic_options;
+        change(o);
+        double ms = 0.0;
+        const engine::ReferenceImage image =
+            cached_reference(options.cache, name + " " + label, scene, bake, w, h, o, &ms, light_device);
+        rows += table_row(name, label, "reference", engine::to_rgba16f(image), reference, ms);
+    };
+    // Read with the parallax (docs/rendering.md "Parallax"): what it does to the slicing. With the view ray's
+    // exact path through each slab, then each slab's exact optical depth along it, alone and with the light
+    // where that depth is emitted (docs/accuracy.md "The slab march"): what an exact slab would give.
+    variant("shell diagnostic with parallax", [](Options& o) { o.shell_parallax = true; });
+    variant("shell diagnostic, exact slab paths", [](Options& o) { o.shell_slab_path = true; });
+    variant("shell diagnostic, exact slab depths", [](Options& o) { o.shell_slab_depth = true; });
+    variant("shell diagnostic, exact slab depths with parallax", [](Options& o) {
+        o.shell_slab_depth = true;
+        o.shell_parallax = true;
+    });
     rows += table_row(name, "PRT, flat bake", "shell diagnostic", flat_prt, diagnostic, 0.0);
     const LightParts parts =
         light_part_rows(options, name, scene, bake, diagnostic_options, diagnostic, flat_prt, light_device);
