@@ -1143,10 +1143,10 @@ RaySample ReferenceRenderer::trace_shells(glm::dvec3 origin, glm::dvec3 directio
                 dh > 0.0 ? std::min(dt / (dh * n), shader::SHELL_MAX_PATH_RATIO * length / n) : 0.0;
             const bool exact = options_.shell_slab_path || options_.shell_slab_depth;
             if (exact) {
-                const double exit = std::min(t_max, slab_exit(origin, direction, t, i, n));
+                const double exit = slab_exit(origin, direction, t, t_end, i, n);
                 path = options_.shell_slab_depth ? march_depth(origin, direction, t, exit, kInfinity)
                                                  : slab_path(origin, direction, t, exit);
-                along = exit - t;
+                along = std::max(exit - t, 0.0);
             }
             if (options_.shell_parallax && (dh > 0.0 || exact)) {
                 // Where the light of the ray's path through the slab comes from, as the shells' parallax:
@@ -1191,27 +1191,30 @@ RaySample ReferenceRenderer::trace_shells(glm::dvec3 origin, glm::dvec3 directio
     return out;
 }
 
-// Where the view ray that enters shell i's slab (between heights (i + 1) / n and i / n) at t leaves it: on
-// the shell below, or back out through shell i where the ray passes above the one below (the sphere).
-double ReferenceRenderer::slab_exit(glm::dvec3 origin, glm::dvec3 direction, double t, uint32_t i,
-                                    uint32_t n) const {
+// Where the view ray that enters shell i's slab (between heights i / n and (i + 1) / n) at t leaves it, the
+// ray ending at t_end (the skin or the fur's end): on the shell below, or, where it passes above that one
+// (the sphere), back out through shell i after crossing the slab, the climb out, one continuous chord. A
+// ray that meets the shell below and later comes back out through the slab on the far side crosses it again
+// behind the deeper slabs; as the shell renderer (shell_convex_path), that crossing is not counted here.
+double ReferenceRenderer::slab_exit(glm::dvec3 origin, glm::dvec3 direction, double t, double t_end,
+                                    uint32_t i, uint32_t n) const {
     const ReferenceSurface& surface = scene_.surface;
     const double bottom = double(i) / n * scene_.fur_length;
     if (surface.kind == ReferenceSurface::Kind::plane) {
-        return (bottom - origin.z) / direction.z;
+        return std::min(t_end, (bottom - origin.z) / direction.z);
     }
     const double b = glm::dot(origin, direction);
     const double c = glm::dot(origin, origin);
     const double inner = surface.radius + bottom;
     const double disc_inner = b * b - (c - inner * inner);
     if (disc_inner > 0.0) {
-        const double t_inner = -b - std::sqrt(disc_inner);
-        if (t_inner >= t) {
-            return t_inner;
+        const double t_in = -b - std::sqrt(disc_inner);
+        if (t_in >= t) {
+            return std::min(t_end, t_in);
         }
     }
     const double outer = surface.radius + double(i + 1) / n * scene_.fur_length;
-    return -b + std::sqrt(std::max(b * b - (c - outer * outer), 0.0));
+    return std::min(t_end, -b + std::sqrt(std::max(b * b - (c - outer * outer), 0.0)));
 }
 
 // The volume length of the view ray from t0 to t1 (inside the fur), as the sum of kSlabChords straight

@@ -267,38 +267,36 @@ PELT_FN float shell_view_curvature(vec3 dp_dx, vec3 dp_dy, vec3 dn_dx, vec3 dn_d
 
 // The path of a straight ray through a convex slab (docs/rendering.md "Curved slabs"), in slab
 // thicknesses: the slab between the spheres of radius R and R - 1 about one centre, the ray crossing the
-// outer one at cos(theta) = c on its way in. On the way down it runs R c - sqrt((R - 1)^2 - R^2 (1 - c^2))
-// inside the slab where it meets the inner sphere, R c where it passes above it (at most sqrt(2 R - 1) at a
-// grazing crossing). A ray that also passes above the skin, the sphere of radius R - height (`height` the
-// slab's top above the skin in slab thicknesses), climbs out again through the same slab after its closest
-// approach R sin(theta), over the same length by the sphere's symmetry: the path is twice the way down.
-// The shells cull their back faces, so the shell fragment where the ray enters is the only one that can
-// count that second crossing. The closest approach is above the skin when R (1 - sin) < height, with
-// 1 - sin = c^2 / (1 + sin) against the cancellation at grazing crossings; a ray passing above the inner
-// sphere passes above the skin (height >= 1) whatever the roundings.
-PELT_FN float shell_convex_path(float radius, float c, float height) {
+// outer one at cos(theta) = c on its way in. Where it meets the inner sphere it runs R c - sqrt((R - 1)^2 -
+// R^2 (1 - c^2)) inside the slab on the way down; where it passes above the inner sphere it crosses the slab
+// and climbs out again through the same outer sphere, the whole chord 2 R c (at most 2 sqrt(2 R - 1), a
+// grazing crossing). The shells cull their back faces, so the shell fragment where the ray enters is the
+// only one that can count that climb out, which is the same fur as the way down, one continuous chord. A
+// ray that meets the inner sphere and still passes above the skin also crosses the slab again on the far
+// side, behind the deeper slabs and lit there; that crossing is not counted here (counted at the entering
+// shell, in front of the slabs it lies behind, it measured 0.5 dB farther from the reference on the sphere
+// and 3.2 dB in its silhouette band, docs/accuracy.md "The slab march").
+PELT_FN float shell_convex_path(float radius, float c) {
     const float a = radius * c;
     const float disc = a * a - 2.0f * radius + 1.0f;
     // (2 R - 1) / (a + sqrt(disc)) = a - sqrt(disc) without the cancellation.
-    const float down = disc >= 0.0f ? (2.0f * radius - 1.0f) / (a + sqrt(disc)) : a;
-    const bool climbs_out = disc < 0.0f || a * c < height * (1.0f + sqrt(max(0.0f, 1.0f - c * c)));
-    return climbs_out ? 2.0f * down : down;
+    return disc >= 0.0f ? (2.0f * radius - 1.0f) / (a + sqrt(disc)) : 2.0f * a;
 }
 
 // shell_path_ratio on a convex shell of curvature `curvature` per slab thickness (the shell's normal
-// curvature along the view times the slab's thickness), radius R = 1 / curvature slab thicknesses, whose
-// slab's top is `height` slab thicknesses above the skin (i + 1 for shell i): shell_convex_path at
+// curvature along the view times the slab's thickness), radius R = 1 / curvature slab thicknesses:
+// shell_convex_path at
 // cos(theta) = |view.z| / |view| instead of the flat slab's 1 / cos(theta), times the volume's metric along
 // the view, |A view| / |view|; capped as shell_path_ratio is. The flat formula outside (SHELL_FLAT_CURVATURE,
 // 1): a concave or flat shell, and a shell as tight as its slab, where the slab is no sphere shell at all.
-PELT_FN float shell_curved_path_ratio(vec3 view, vec2 anisotropy, float curvature, float height) {
+PELT_FN float shell_curved_path_ratio(vec3 view, vec2 anisotropy, float curvature) {
     if (!(curvature > SHELL_FLAT_CURVATURE && curvature < 1.0f)) {
         return shell_path_ratio(view, anisotropy);
     }
     const float length_v = length(view);
     const float c = abs(view.z) / length_v;
     const float metric = length(vec3(anisotropy.x * view.x, anisotropy.y * view.y, view.z)) / length_v;
-    const float path = shell_convex_path(1.0f / curvature, c, height) * metric;
+    const float path = shell_convex_path(1.0f / curvature, c) * metric;
     return path < SHELL_MAX_PATH_RATIO ? path : SHELL_MAX_PATH_RATIO;
 }
 
@@ -326,8 +324,8 @@ PELT_FN float shell_emission_centre(float depth) {
 // shell_emission_centre(depth) of the path, `depth` the path's optical depth (the middle for a clear one,
 // nearer the shell for a dense or long one). In object space, from the shell point, o = -(view / |view|)
 // P shell_emission_centre(depth) thickness with P the path in slab thicknesses (1 / cos(theta) on a flat
-// slab, shell_convex_path on a convex one of `curvature` per slab thickness whose top is `height` slab
-// thicknesses above the skin, the path the opacity counts; capped at SHELL_MAX_PATH_RATIO), theta the
+// slab, shell_convex_path on a convex one of `curvature` per slab thickness, the path the opacity counts;
+// capped at SHELL_MAX_PATH_RATIO), theta the
 // view's angle to the unit normal n. Its tangential part, written as a dp/dx + b dp/dy by least squares
 // from the screen derivatives of the shell point, is a duv/dx + b duv/dy in uv. 0 where that is not
 // defined: a view not above the shell (cos <= 0), screen axes whose derivatives are parallel (as
@@ -335,7 +333,7 @@ PELT_FN float shell_emission_centre(float depth) {
 // shell_path_shift: the same shift to the point `fraction` of the way along that path (0 the shell point, 1
 // where the ray leaves the slab); shell_parallax_shift is it at shell_emission_centre(depth).
 PELT_FN vec2 shell_path_shift(vec3 dp_dx, vec3 dp_dy, vec2 duv_dx, vec2 duv_dy, vec3 n, vec3 view,
-                              float thickness, float curvature, float height, float fraction) {
+                              float thickness, float curvature, float fraction) {
     const float length_v = length(view);
     const float c = dot(view, n) / length_v;
     if (!(c > 0.0f)) {
@@ -343,15 +341,15 @@ PELT_FN vec2 shell_path_shift(vec3 dp_dx, vec3 dp_dy, vec2 duv_dx, vec2 duv_dy, 
     }
     float path = c * SHELL_MAX_PATH_RATIO > 1.0f ? 1.0f / c : SHELL_MAX_PATH_RATIO;
     if (curvature > SHELL_FLAT_CURVATURE && curvature < 1.0f) {
-        path = min(SHELL_MAX_PATH_RATIO, shell_convex_path(1.0f / curvature, c, height));
+        path = min(SHELL_MAX_PATH_RATIO, shell_convex_path(1.0f / curvature, c));
     }
     const vec3 offset = view * (-path * fraction * thickness / length_v);
     const vec2 ab = shell_screen_coefficients(dp_dx, dp_dy, offset - dot(offset, n) * n);
     return ab.x * duv_dx + ab.y * duv_dy;
 }
 PELT_FN vec2 shell_parallax_shift(vec3 dp_dx, vec3 dp_dy, vec2 duv_dx, vec2 duv_dy, vec3 n, vec3 view,
-                                  float thickness, float curvature, float height, float depth) {
-    return shell_path_shift(dp_dx, dp_dy, duv_dx, duv_dy, n, view, thickness, curvature, height,
+                                  float thickness, float curvature, float depth) {
+    return shell_path_shift(dp_dx, dp_dy, duv_dx, duv_dy, n, view, thickness, curvature,
                             shell_emission_centre(depth));
 }
 

@@ -152,9 +152,7 @@ void main() {
         // The curvature in units of the slab's thickness (the groomed fur length over n).
         const float curvature = view_curvature * push.fur_length * in_groom.x / float(push.shells);
         const vec3 view = (frame.eye.xyz - frame.eye.w * in_world) * tbn;
-        // The slab's top, shell i's height, is i + 1 slab thicknesses above the skin.
-        const float height = float(in_shell + 1u);
-        path_ratio = shell_curved_path_ratio(view, anisotropy, curvature, height);
+        path_ratio = shell_curved_path_ratio(view, anisotropy, curvature);
         const float thickness = push.fur_length * in_groom.x / float(push.shells);
         const vec2 duv_dx = dFdxFine(in_uv);
         const vec2 duv_dy = dFdyFine(in_uv);
@@ -170,7 +168,7 @@ void main() {
             // fur deeper along the path but whose light is read at the shell point, at the top, measured
             // brighter than the reference (docs/accuracy.md "The slab march").
             const vec2 across = shell_path_shift(dp_dx, dp_dy, duv_dx, duv_dy, unit_normal, object_view,
-                                                 thickness, curvature, height, 1.0);
+                                                 thickness, curvature, 1.0);
             const int taps = shell_slab_taps(across, vec2(textureSize(density_texture, 0).xy));
             const float depth_per_density =
                 in_groom.y * push.optical_height * path_ratio / (float(push.shells) * float(taps));
@@ -198,7 +196,7 @@ void main() {
             const float entry = texture(density_texture, vec3(in_uv, float(in_level))).r * in_groom.y;
             const float depth = entry / float(push.shells) * push.optical_height * path_ratio;
             uv += shell_parallax_shift(dp_dx, dp_dy, duv_dx, duv_dy, unit_normal, object_view, thickness,
-                                       curvature, height, max(depth, 0.0));
+                                       curvature, max(depth, 0.0));
         }
     }
     if (base.a < push.alpha_cutoff) {

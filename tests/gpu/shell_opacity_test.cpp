@@ -551,7 +551,7 @@ TEST_F(ShellOpacityTest, ParallaxShiftsTheFetchesAsItsCpuTwin) {
                 const float depth = float(fetch(uv, k)) / float(kZ) * optical_height * path;
                 const glm::vec2 shift =
                     shader::shell_parallax_shift(glm::vec3(1, 0, 0), glm::vec3(0, 1, 0), duv_dx, duv_dy,
-                                                 glm::vec3(0, 0, 1), view, thickness, 0.0f, 1.0f, depth);
+                                                 glm::vec3(0, 0, 1), view, thickness, 0.0f, depth);
                 largest_shift = std::max(largest_shift, double(glm::length(shift)));
                 const double per_density = double(optical_height) * path / kZ;
                 clear *= std::exp(-fetch(uv + glm::dvec2(shift), k) * per_density);
@@ -625,7 +625,7 @@ TEST_F(ShellOpacityTest, SlabMarchAveragesTheDensityAlongThePathAsItsCpuTwin) {
             const float path = shader::shell_path_ratio(view, anisotropy);
             const glm::vec2 across =
                 shader::shell_path_shift(glm::vec3(1, 0, 0), glm::vec3(0, 1, 0), duv_dx, duv_dy,
-                                         glm::vec3(0, 0, 1), view, thickness, 0.0f, 1.0f, 1.0f);
+                                         glm::vec3(0, 0, 1), view, thickness, 0.0f, 1.0f);
             const double crossed = glm::length(across * texels);
             if (std::abs(crossed - std::round(crossed)) < 0.01) {
                 ++near_whole;

@@ -8,18 +8,15 @@
 
 namespace pelt::test {
 
-// The slab between the spheres of radius `radius` and radius - 1 (slab thicknesses) about the origin, the
-// skin the sphere of radius - height; a ray entering the outer sphere at cos(theta) = c. Its path inside
-// the slab on the way down: from the crossing to where it meets radius - 1, or to its closest approach
-// when it passes above it; and when its closest approach is above the skin, the same again on the way
-// out after it.
-inline double convex_slab_path(double radius, double c, double height) {
+// The slab between the spheres of radius `radius` and radius - 1 (slab thicknesses) about the origin; a
+// ray entering the outer sphere at cos(theta) = c. Its path inside the slab: from the crossing to where it
+// meets radius - 1, or, when its closest approach passes above that sphere, the whole chord across the
+// slab and out again.
+inline double convex_slab_path(double radius, double c) {
     const double closest = radius * std::sqrt(1.0 - c * c); // the ray's distance from the centre
     const double to_closest = radius * c;
     const double inner = radius - 1.0;
-    const double down =
-        closest >= inner ? to_closest : to_closest - std::sqrt(inner * inner - closest * closest);
-    return closest > radius - height ? 2.0 * down : down;
+    return closest >= inner ? 2.0 * to_closest : to_closest - std::sqrt(inner * inner - closest * closest);
 }
 
 } // namespace pelt::test

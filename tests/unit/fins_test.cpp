@@ -166,14 +166,12 @@ TEST(CurvedSlab, PathMatchesTheGeometryOfTheBentSlab) {
     for (int i = 0; i < 2000; ++i) {
         const double radius = 1.5 + 400.0 * unit(rng) * unit(rng);
         const double c = 0.002 + 0.998 * unit(rng);
-        // The slab's top 1 .. 16 slab thicknesses above the skin, at most the radius.
-        const double height = std::min(std::floor(1.0 + 16.0 * unit(rng)), std::floor(radius));
         const glm::vec3 view(float(std::sqrt(1.0 - c * c)), 0.0f, float(c));
-        const double exact = convex_slab_path(radius, c, height);
-        climbing += exact > convex_slab_path(radius, c, 0.0) ? 1 : 0;
+        const double exact = convex_slab_path(radius, c);
+        // A ray passing above the inner sphere, whose path is the chord 2 R c.
+        climbing += radius * std::sqrt(1.0 - c * c) >= radius - 1.0 ? 1 : 0;
         const double expected = std::min(exact, double(shader::SHELL_MAX_PATH_RATIO));
-        const double got =
-            shader::shell_curved_path_ratio(view, glm::vec2(1.0f), float(1.0 / radius), float(height));
+        const double got = shader::shell_curved_path_ratio(view, glm::vec2(1.0f), float(1.0 / radius));
         worst = std::max(worst, std::abs(got - expected) / expected);
     }
     EXPECT_LT(worst, 1e-4);
@@ -183,19 +181,19 @@ TEST(CurvedSlab, PathMatchesTheGeometryOfTheBentSlab) {
     // A grazing crossing counts at most 2 sqrt(2 R - 1) thicknesses, down and out again; a flat slab would
     // count the cap.
     const glm::vec3 grazing(1.0f, 0.0f, 1e-3f);
-    EXPECT_LE(shader::shell_curved_path_ratio(grazing, glm::vec2(1.0f), 0.01f, 1.0f),
+    EXPECT_LE(shader::shell_curved_path_ratio(grazing, glm::vec2(1.0f), 0.01f),
               2.0f * std::sqrt(199.0f) + 1e-3f);
     EXPECT_EQ(shader::shell_path_ratio(grazing, glm::vec2(1.0f)), shader::SHELL_MAX_PATH_RATIO);
     // Flat, concave, below the flat limit, as tight as the slab or tighter, NaN: the flat slab's path.
     const glm::vec3 oblique(3.0f, 0.0f, 4.0f);
     const glm::vec2 stretch(2.0f, 1.0f);
     for (const float k : {0.0f, -0.2f, 1e-13f, 1.0f, 2.0f, NAN}) {
-        EXPECT_EQ(shader::shell_curved_path_ratio(oblique, stretch, k, 1.0f),
+        EXPECT_EQ(shader::shell_curved_path_ratio(oblique, stretch, k),
                   shader::shell_path_ratio(oblique, stretch))
             << k;
     }
     // The metric along the view multiplies the bent path as it does the flat one.
-    EXPECT_NEAR(shader::shell_curved_path_ratio(oblique, stretch, 1e-6f, 1.0f),
+    EXPECT_NEAR(shader::shell_curved_path_ratio(oblique, stretch, 1e-6f),
                 shader::shell_path_ratio(oblique, stretch), 1e-4f);
 }
 

@@ -27,7 +27,7 @@ TEST(Parallax, FlatSlabShiftsHalfTheRaysTraverse) {
         const float e = glm::radians(degrees);
         const glm::vec3 view = 3.0f * glm::vec3(std::cos(e), 0.0f, std::sin(e)); // any length
         const glm::vec2 shift =
-            shader::shell_parallax_shift(dx, dy, duv_dx, duv_dy, n, view, thickness, 0.0f, 1.0f, 0.0f);
+            shader::shell_parallax_shift(dx, dy, duv_dx, duv_dy, n, view, thickness, 0.0f, 0.0f);
         EXPECT_NEAR(shift.x, -scale * 0.5f * thickness * std::cos(e) / std::sin(e), 1e-6f) << degrees;
         EXPECT_NEAR(shift.y, 0.0f, 1e-7f) << degrees;
     }
@@ -37,8 +37,7 @@ TEST(Parallax, FlatSlabShiftsHalfTheRaysTraverse) {
     const glm::vec2 uv_x(scale * ex.x, scale * ex.y);
     const glm::vec2 uv_y(scale * ey.x, scale * ey.y);
     const glm::vec3 view(0.0f, std::cos(0.5f), std::sin(0.5f));
-    const glm::vec2 shift =
-        shader::shell_parallax_shift(ex, ey, uv_x, uv_y, n, view, thickness, 0.0f, 1.0f, 0.0f);
+    const glm::vec2 shift = shader::shell_parallax_shift(ex, ey, uv_x, uv_y, n, view, thickness, 0.0f, 0.0f);
     EXPECT_NEAR(shift.x, 0.0f, 1e-6f);
     EXPECT_NEAR(shift.y, -scale * 0.5f * thickness / std::tan(0.5f), 1e-6f);
 }
@@ -53,23 +52,20 @@ TEST(Parallax, GrazingCappedAndUndefinedGiveNoBlowUp) {
     const glm::vec3 n(0.0f, 0.0f, 1.0f);
     const glm::vec3 grazing = glm::normalize(glm::vec3(1.0f, 0.0f, 1e-4f));
     const glm::vec2 capped =
-        shader::shell_parallax_shift(dx, dy, duv_dx, duv_dy, n, grazing, 1.0f, 0.0f, 1.0f, 0.0f);
+        shader::shell_parallax_shift(dx, dy, duv_dx, duv_dy, n, grazing, 1.0f, 0.0f, 0.0f);
     EXPECT_NEAR(capped.x, -0.5f * shader::SHELL_MAX_PATH_RATIO * grazing.x, 1e-4f);
-    EXPECT_EQ(
-        shader::shell_parallax_shift(dx, dy, duv_dx, duv_dy, n, glm::vec3(1, 0, 0), 1.0f, 0.0f, 1.0f, 0.0f),
-        glm::vec2(0.0f));
-    EXPECT_EQ(
-        shader::shell_parallax_shift(dx, dy, duv_dx, duv_dy, n, glm::vec3(1, 0, -1), 1.0f, 0.0f, 1.0f, 0.0f),
-        glm::vec2(0.0f));
-    EXPECT_EQ(
-        shader::shell_parallax_shift(dx, dx, duv_dx, duv_dx, n, glm::vec3(1, 0, 1), 1.0f, 0.0f, 1.0f, 0.0f),
-        glm::vec2(0.0f));
+    EXPECT_EQ(shader::shell_parallax_shift(dx, dy, duv_dx, duv_dy, n, glm::vec3(1, 0, 0), 1.0f, 0.0f, 0.0f),
+              glm::vec2(0.0f));
+    EXPECT_EQ(shader::shell_parallax_shift(dx, dy, duv_dx, duv_dy, n, glm::vec3(1, 0, -1), 1.0f, 0.0f, 0.0f),
+              glm::vec2(0.0f));
+    EXPECT_EQ(shader::shell_parallax_shift(dx, dx, duv_dx, duv_dx, n, glm::vec3(1, 0, 1), 1.0f, 0.0f, 0.0f),
+              glm::vec2(0.0f));
 }
 
 // On a convex slab (outer radius R slab thicknesses, inner R - 1) the path is the chord's: to the inner
 // sphere, R cos(theta) - sqrt((R - 1)^2 - R^2 sin^2(theta)) (longer than the flat 1 / cos(theta): the
-// inner sphere curves away), or, for a ray passing above it, R cos(theta); twice that for a ray that
-// passes above the skin and climbs out again: the path the opacity counts (shell_curved_path_ratio).
+// inner sphere curves away), or, for a ray passing above it, the whole chord 2 R cos(theta), across the
+// slab and out again: the path the opacity counts (shell_curved_path_ratio). The shift is half of it.
 TEST(Parallax, ConvexSlabShiftsHalfTheChord) {
     const glm::vec3 dx(1.0f, 0.0f, 0.0f);
     const glm::vec3 dy(0.0f, 1.0f, 0.0f);
@@ -77,16 +73,14 @@ TEST(Parallax, ConvexSlabShiftsHalfTheChord) {
     const glm::vec2 duv_dy(0.0f, 1.0f);
     const glm::vec3 n(0.0f, 0.0f, 1.0f);
     const double radius = 4.0;
-    // The skin 1 slab thickness below the top (the inner sphere: a ray passing above it climbs out) and 3.
-    for (const double height : {1.0, 3.0}) {
-        for (const double degrees : {20.0, 50.0, 70.0, 85.0}) {
-            const double theta = degrees * 3.14159265358979323846 / 180.0;
-            const glm::vec3 view(float(std::sin(theta)), 0.0f, float(std::cos(theta)));
-            const double path = convex_slab_path(radius, std::cos(theta), height);
-            const glm::vec2 shift = shader::shell_parallax_shift(dx, dy, duv_dx, duv_dy, n, view, 1.0f,
-                                                                 float(1.0 / radius), float(height), 0.0f);
-            EXPECT_NEAR(shift.x, -0.5 * path * std::sin(theta), 1e-4) << degrees << ", height " << height;
-        }
+    // 20 degrees meets the inner sphere, 50, 70 and 85 pass above it.
+    for (const double degrees : {20.0, 50.0, 70.0, 85.0}) {
+        const double theta = degrees * 3.14159265358979323846 / 180.0;
+        const glm::vec3 view(float(std::sin(theta)), 0.0f, float(std::cos(theta)));
+        const double path = convex_slab_path(radius, std::cos(theta));
+        const glm::vec2 shift =
+            shader::shell_parallax_shift(dx, dy, duv_dx, duv_dy, n, view, 1.0f, float(1.0 / radius), 0.0f);
+        EXPECT_NEAR(shift.x, -0.5 * path * std::sin(theta), 1e-4) << degrees;
     }
 }
 
@@ -114,10 +108,8 @@ TEST(Parallax, EmissionCentreOfAHomogeneousPath) {
     const glm::vec2 duv_dy(0.0f, 1.0f);
     const glm::vec3 n(0.0f, 0.0f, 1.0f);
     const glm::vec3 view = glm::normalize(glm::vec3(1.0f, 0.0f, 1.0f));
-    const glm::vec2 clear =
-        shader::shell_parallax_shift(dx, dy, duv_dx, duv_dy, n, view, 1.0f, 0.0f, 1.0f, 0.0f);
-    const glm::vec2 dense =
-        shader::shell_parallax_shift(dx, dy, duv_dx, duv_dy, n, view, 1.0f, 0.0f, 1.0f, 4.0f);
+    const glm::vec2 clear = shader::shell_parallax_shift(dx, dy, duv_dx, duv_dy, n, view, 1.0f, 0.0f, 0.0f);
+    const glm::vec2 dense = shader::shell_parallax_shift(dx, dy, duv_dx, duv_dy, n, view, 1.0f, 0.0f, 4.0f);
     EXPECT_NEAR(clear.x, -0.5f, 1e-6f);
     EXPECT_NEAR(dense.x / clear.x, shader::shell_emission_centre(4.0f) / 0.5f, 1e-5f);
 }

@@ -215,6 +215,84 @@ TEST(Reference, ShellDiagnosticCompositesLikeTheShells) {
     }
 }
 
+// The shell diagnostic's exact slabs (ReferenceOptions::shell_slab_path, shell_slab_depth) count each slab
+// from the shell where the ray enters it to where it leaves it: the shell below, or back out through the
+// shell where the ray passes above that one (the climb out of the deepest slab it reaches); not the far
+// side's crossings. So over a sphere of uniform fur, along a ray that passes above the skin with its closest
+// approach in slab k, the shells composite to the reference's own transmittance along the ray from where it
+// enters the fur to where it leaves slab k again, exp(-r rho L) with L that stretch's volume path, and the
+// whole fur's transmittance is lower (the far crossings). The local rate at each shell point, the slab's
+// thickness over the ray's rate of descent there, is more than 2% off where the closest approach is at
+// 0.45 and 0.8 of the fur (at 0.1 its long grazing paths happen to come within 1.5%). On the plane, where the
+// local rate is the exact slab path, the two diagnostics agree.
+TEST(Reference, ExactSlabsCompositeThePathToTheDeepestSlabsClimbOut) {
+    ReferenceScene scene;
+    scene.surface = pelt::engine::reference_surface("sphere");
+    scene.fur_length = 0.05f;
+    scene.tiling = glm::vec2(60.0f, 30.0f);
+    scene.lighting.lights.push_back({glm::vec3(0.0f, 0.0f, 1.0f), glm::vec3(1.0f)});
+    const pelt::bake::BakeResult bake = uniform_bake(16, 16, 8, 0.005f);
+    pelt::engine::ReferenceOptions options;
+    options.min_transmittance = 0.0f;
+    options.light_step = 0.25f;
+    const ReferenceRenderer reference(scene, bake, options);
+    constexpr uint32_t n = 8;
+    options.shells = n;
+    options.shell_opacity = pelt::engine::ReferenceOptions::ShellOpacity::medium;
+    const ReferenceRenderer local(scene, bake, options);
+    options.shell_slab_path = true;
+    const ReferenceRenderer path(scene, bake, options);
+    options.shell_slab_path = false;
+    options.shell_slab_depth = true;
+    const ReferenceRenderer depth(scene, bake, options);
+    // Rays along +x in the equator's plane whose closest approach is a fraction f of the fur above the skin.
+    for (const double f : {0.1, 0.45, 0.8}) {
+        const double closest = 1.0 + f * scene.fur_length;
+        const glm::dvec3 o(-3.0, closest, 0.0);
+        const glm::dvec3 d(1.0, 0.0, 0.0);
+        // The deepest slab's top, shell k's sphere, and where the ray leaves it again (x > 0).
+        const double top = 1.0 + std::ceil(f * n) / n * scene.fur_length;
+        const double t_out = 3.0 + std::sqrt(top * top - closest * closest);
+        const pelt::engine::RaySample near = reference.trace(o, d, 0.0, t_out);
+        const pelt::engine::RaySample whole = reference.trace(o, d, 0.0, 10.0);
+        ASSERT_FALSE(whole.hit_skin);
+        ASSERT_GT(near.transmittance, 0.05);
+        ASSERT_LT(near.transmittance, 0.95);
+        for (const ReferenceRenderer* exact : {&path, &depth}) {
+            const pelt::engine::RaySample shells = exact->trace(o, d, 0.0, 10.0);
+            EXPECT_FALSE(shells.hit_skin);
+            EXPECT_NEAR(shells.transmittance, near.transmittance, 1e-4 * near.transmittance) << "f " << f;
+        }
+        if (f < 0.8) {
+            EXPECT_LT(whole.transmittance, 0.99 * near.transmittance) << "f " << f;
+        }
+        if (f > 0.3) {
+            EXPECT_GT(std::abs(local.trace(o, d, 0.0, 10.0).transmittance - near.transmittance),
+                      0.02 * near.transmittance)
+                << "f " << f;
+        }
+    }
+    // The plane: oblique rays onto the skin, the same radiance either way.
+    const ReferenceScene plane = plane_scene();
+    pelt::bake::BakeResult plane_bake = uniform_bake(8, 8, 4, 0.2f);
+    pelt::engine::ReferenceOptions plane_options;
+    plane_options.shells = 4;
+    plane_options.shell_opacity = pelt::engine::ReferenceOptions::ShellOpacity::medium;
+    ReferenceScene lit = plane;
+    lit.lighting.lights.push_back({glm::normalize(glm::vec3(0.3f, 0.2f, 1.0f)), glm::vec3(1.0f)});
+    const ReferenceRenderer plane_local(lit, plane_bake, plane_options);
+    plane_options.shell_slab_path = true;
+    const ReferenceRenderer plane_path(lit, plane_bake, plane_options);
+    for (const double slope : {0.3, 1.0, 2.5}) {
+        const glm::dvec3 o(0.1, 0.2, 0.2);
+        const glm::dvec3 d = glm::normalize(glm::dvec3(slope, 0.4 * slope, -1.0));
+        const pelt::engine::RaySample a = plane_local.trace(o, d, 0.0, 5.0);
+        const pelt::engine::RaySample b = plane_path.trace(o, d, 0.0, 5.0);
+        EXPECT_TRUE(a.hit_skin);
+        EXPECT_NEAR(b.radiance.x, a.radiance.x, 1e-9 * a.radiance.x) << "slope " << slope;
+    }
+}
+
 // A random density volume on the plane with its default layout: the light march from each voxel centre
 // must equal the bake's traversal from that voxel (the plane's shell space is affine, both are exact).
 TEST(Reference, LightMarchOnThePlaneEqualsTheBakeTraversal) {

@@ -118,9 +118,10 @@ struct ReferenceOptions {
     // them with Frame::parallax; false (its default too): at the shell point.
     bool shell_parallax = false;
     // With the medium opacity, l is the view ray's exact volume path through the shell's slab (from the
-    // shell down to the one below, or back out through the shell where the ray passes above that one: the
-    // climb out), instead of the local rate at the shell point times the slab's thickness: the path that
-    // shell_curved_path_ratio approximates (docs/accuracy.md "The slab march").
+    // shell down to the one below, or, where the ray passes above that one, across the slab and back out
+    // through the shell: the climb out; a crossing of the slab on the far side, behind the deeper slabs, is
+    // not counted, as the shells do not), instead of the local rate at the shell point times the slab's
+    // thickness: the path that shell_curved_path_ratio approximates (docs/accuracy.md "The slab march").
     bool shell_slab_path = false;
     // With the medium opacity, each slab's optical depth is the view ray's exact integral r * integral rho dl
     // through the slab (the reference's own, over the path above), instead of the density at the shell point
@@ -354,8 +355,9 @@ private:
     RaySample trace_shells(glm::dvec3 origin, glm::dvec3 direction, double t_min, double t_max,
                            std::vector<EmissionSample>& samples) const;
     // The diagnostic's exact slab path (ReferenceOptions::shell_slab_path): where the ray entering shell i
-    // of n at t leaves its slab, and the ray's volume length between two of its points.
-    double slab_exit(glm::dvec3 origin, glm::dvec3 direction, double t, uint32_t i, uint32_t n) const;
+    // of n at t leaves its slab (ending at t_end), and the ray's volume length between two of its points.
+    double slab_exit(glm::dvec3 origin, glm::dvec3 direction, double t, double t_end, uint32_t i,
+                     uint32_t n) const;
     double slab_path(glm::dvec3 origin, glm::dvec3 direction, double t0, double t1) const;
     // The diagnostic's light samples for a shell (or the skin) at shell point s, volume point q, of `level`,
     // adding `weight` in all (ReferenceOptions::shell_light_point).
