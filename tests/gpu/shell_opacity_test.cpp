@@ -677,5 +677,133 @@ TEST_F(ShellOpacityTest, SlabMarchAveragesTheDensityAlongThePathAsItsCpuTwin) {
     RecordProperty("discriminating", std::to_string(discriminating) + " of " + std::to_string(checked));
 }
 
+// The slab march's light (docs/rendering.md "Slab march"): the shells read the fur where their taps'
+// emission is centred. The varying fur with g*_0 varying along u too (and nothing else in the lobes) under a
+// constant sky, PRT-shaded with no direct lights, so a shell's radiance is its alpha times sky * g*_0 at
+// the point it reads (shade_prt's band 0) and the skin's the sky * g*_0 of level 0 at the skin point. The
+// CPU twin composites the march's taps (their alphas through the taps in front, their centre) and reads
+// g*_0 bilinearly at the shell point plus that centre's share of the path; reading it at the shell point
+// instead differs beyond the tolerance on most pixels, so a march that moves the opacity and not the light
+// fails.
+TEST_F(ShellOpacityTest, SlabMarchReadsTheLightWhereItsTapsEmit) {
+    constexpr uint32_t kZ = kVaryingZ;
+    // g*_0 per texel: a sine along u, three periods per tile, a different phase per level.
+    const auto g0_at = [](uint32_t i, uint32_t, uint32_t k) {
+        return float(0.5 + 0.4 * std::sin(kTwoPi * (3.0 * (i + 0.5) / kVaryingX + 0.3 * k)));
+    };
+    bake::BakeResult bake = varying_bake();
+    const uint32_t floats = bake.config.lobe_floats();
+    for (uint32_t k = 0; k < kZ; ++k) {
+        for (uint32_t j = 0; j < kVaryingY; ++j) {
+            for (uint32_t i = 0; i < kVaryingX; ++i) {
+                bake.lobes[((uint64_t(k) * kVaryingY + j) * kVaryingX + i) * floats] = g0_at(i, j, k);
+            }
+        }
+    }
+    const engine::FurAsset fur(ctx(), bake, {engine::Precision::float32, engine::AxisEncoding::unit_vector});
+    const engine::MeshGpu mesh(ctx(), engine::make_plane(2.0f));
+    engine::ShellRenderer renderer(ctx(), VK_FORMAT_R16G16B16A16_SFLOAT, VK_FORMAT_D32_SFLOAT);
+    engine::OffscreenTarget target(ctx(), kWidth, kHeight, VK_FORMAT_R16G16B16A16_SFLOAT);
+    engine::Frame frame = plane_frame(mesh);
+    const double sky = 0.5;
+    frame.lighting = engine::constant_ambient(glm::vec3(float(sky)), 3);
+    frame.albedo = glm::vec3(1.0f);
+    frame.shells = kZ;
+    frame.slab_march = true;
+    const glm::vec2 anisotropy =
+        engine::fur_anisotropy(mesh.uv_scale(), frame.tiling, frame.fur_length, fur.tile(), fur.height());
+    const double optical_height = double(bake.config.transfer.extinction) * bake.config.volume.height;
+    const float thickness = frame.fur_length / float(kZ);
+    const glm::vec2 duv_dx(frame.tiling.x / 2.0f, 0.0f);
+    const glm::vec2 duv_dy(0.0f, frame.tiling.y / 2.0f);
+    const glm::vec2 texels(kVaryingX, kVaryingY);
+    // g*_0's bilinear fetch, as varying_fetch's.
+    const auto g0_fetch = [&](glm::dvec2 uv, uint32_t k) {
+        const double s = uv.x * kVaryingX - 0.5;
+        const double i0 = std::floor(s);
+        const double fs = s - i0;
+        const auto wrap = [](double a) {
+            return uint32_t(a - std::floor(a / kVaryingX) * kVaryingX) % kVaryingX;
+        };
+        return (1.0 - fs) * g0_at(wrap(i0), 0, k) + fs * g0_at(wrap(i0 + 1.0), 0, k);
+    };
+
+    const std::vector<std::byte> image = engine::render_to_image(ctx(), renderer, target, mesh, fur, frame);
+    const auto* halves = reinterpret_cast<const uint16_t*>(image.data());
+    size_t checked = 0;
+    size_t discriminating = 0;
+    double worst = 0.0;
+    for (uint32_t y = 0; y < kHeight; ++y) {
+        for (uint32_t x = 0; x < kWidth; ++x) {
+            const std::optional<PixelRay> ray = ray_through_fur(frame, x, y);
+            if (!ray) {
+                continue;
+            }
+            const glm::dvec3 d = ray->direction;
+            const glm::vec3 view(-d);
+            const double path = shader::shell_path_ratio(view, anisotropy);
+            const glm::vec2 across =
+                shader::shell_path_shift(glm::vec3(1, 0, 0), glm::vec3(0, 1, 0), duv_dx, duv_dy,
+                                         glm::vec3(0, 0, 1), view, thickness, 0.0f, 1.0f);
+            const double crossed = glm::length(across * texels);
+            if (std::abs(crossed - std::round(crossed)) < 0.01) {
+                continue; // where the two may count taps differently
+            }
+            const int taps = shader::shell_slab_taps(across, texels);
+            const auto uv_at = [&](double h) {
+                const glm::dvec3 p = ray->origin + (h - ray->origin.z) / d.z * d;
+                return glm::dvec2(((p.x / 2.0) + 0.5) * frame.tiling.x, ((p.y / 2.0) + 0.5) * frame.tiling.y);
+            };
+            double radiance = 0.0;
+            double at_shell = 0.0; // the same composite with the light read at the shell point
+            double clear = 1.0;
+            for (uint32_t i = kZ; i-- > 0;) {
+                const glm::dvec2 uv = uv_at(double(i + 1) / kZ * frame.fur_length);
+                const uint32_t k = shader::shell_level(i, kZ, kZ);
+                const double per_tap = optical_height * path / kZ / taps;
+                double tap_clear = 1.0;
+                double emitted = 0.0;
+                double centre = 0.0;
+                double sum = 0.0;
+                for (int j = 0; j < taps; ++j) {
+                    const double f = (j + 0.5) / taps;
+                    const double rho = varying_fetch(uv + glm::dvec2(across) * f, k);
+                    const double a = tap_clear * (1.0 - std::exp(-rho * per_tap));
+                    sum += rho;
+                    emitted += a;
+                    centre += a * f;
+                    tap_clear -= a;
+                }
+                const double alpha = 1.0 - std::exp(-sum / taps * optical_height * path / kZ);
+                const glm::dvec2 lit = uv + glm::dvec2(across) * (centre / emitted);
+                radiance += clear * alpha * sky * g0_fetch(lit, k);
+                at_shell += clear * alpha * sky * g0_fetch(uv, k);
+                clear *= 1.0 - alpha;
+            }
+            const double skin = clear * sky * g0_fetch(uv_at(0.0), 0);
+            radiance += skin;
+            at_shell += skin;
+            // n + 1 half roundings of values up to sky, the fixed-point bilinear weights (2^-9 of a texel
+            // step, of the density's and of g*_0's).
+            const double tolerance =
+                (kZ + 1) * std::ldexp(1.0, -11) * sky +
+                std::ldexp(1.0, -9) *
+                    (kVaryingMaxStep * optical_height * path + 0.4 * kTwoPi * 3.0 / kVaryingX) * sky;
+            const double got = glm::unpackHalf1x16(halves[4 * (size_t(y) * kWidth + x)]);
+            worst = std::max(worst, std::abs(got - radiance));
+            EXPECT_LE(std::abs(got - radiance), tolerance) << "pixel " << x << ", " << y;
+            if (std::abs(got - at_shell) > 2.0 * tolerance) {
+                ++discriminating;
+            }
+            ++checked;
+        }
+    }
+    ASSERT_GT(checked, size_t(kWidth * kHeight / 10));
+    EXPECT_GT(discriminating, checked / 2)
+        << "the light read at the shell point must differ beyond the tolerance";
+    RecordProperty("worst_radiance_difference", std::to_string(worst));
+    RecordProperty("discriminating", std::to_string(discriminating) + " of " + std::to_string(checked));
+}
+
 } // namespace
 } // namespace pelt::test
