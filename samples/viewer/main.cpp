@@ -51,7 +51,7 @@ constexpr const char* usage_text =
     R"(usage: pelt-viewer [--mesh torus|sphere|plane|FILE] [--fur BAKE.exr] [--groom MAP.png]
                    [--env MAP.hdr|MAP.exr] [--animation NAME|INDEX|none] [--time S] [--speed X]
                    [--time-wrap loop|clamp] [--frame-time S] [--paused] [--size WxH] [--shells N] [--lod PX|off] [--fur-length L] [--tiling U,V]
-                   [--fins on|off] [--highlight S] [--highlight-environment on|off]
+                   [--fins on|off] [--slab-march on|off] [--highlight S] [--highlight-environment on|off]
                    [--direct-lights on|off] [--camera EX,EY,EZ[,TX,TY,TZ[,FOV_DEG]]] [--frames N] [--rebake-every N]
                    [--screenshot OUT.png] [--validate] [--device NAME]
 
@@ -76,6 +76,8 @@ Draws a mesh with shell fur, PRT-shaded, in a window (docs/viewer.md).
   --fur-length L    object-space length of the outermost shell's offset (default: as pelt render, 5%
                     of the mesh's bounding radius)
   --fins on|off     fins at the silhouette edges (default on, as pelt render; the f key toggles them)
+  --slab-march on|off  each shell's opacity from the density along the view's path through its slab
+                    (default on, as pelt render; the m key toggles it)
   --highlight S     the hair fibres' highlight at strength S (default 0: off, as pelt render; the s key
                     toggles it, at strength 1 when S is 0)
   --highlight-environment on|off  the highlight also reflects the rest of the lighting through its SH
@@ -94,7 +96,8 @@ Draws a mesh with shell fur, PRT-shaded, in a window (docs/viewer.md).
   --device NAME     pick the Vulkan device whose name contains NAME (default: $PELT_DEVICE, else the best)
 
 Controls: left drag orbits the camera, the wheel zooms, right drag turns the lighting; + and - add and
-remove a shell (the LOD's maximum), l turns the shell LOD off and on, f the fins, s the highlight, [ and ]
+remove a shell (the LOD's maximum), l turns the shell LOD off and on, f the fins, m the slab march, s the
+highlight, [ and ]
 shorten and lengthen the fur; h/H more/fewer hairs, t/T thicker/thinner hairs,
 c/C more/less curl (each re-bakes the fur); r resets the view and the lighting; space pauses and resumes
 the animation, . and , step it a thirtieth of a second forward and back, > and < double and halve its
@@ -141,6 +144,7 @@ struct Options {
     uint32_t shells = engine::Frame{}.shells;
     std::optional<float> lod = engine::kLodPixelsPerShell; // pixels per shell; empty: off
     bool fins = engine::Frame{}.fins;
+    bool slab_march = engine::Frame{}.slab_march;
     float highlight = engine::Highlight{}.strength; // 0: off
     bool highlight_environment = engine::Highlight{}.environment;
     bool direct_lights = true; // the built-in sun per fragment (engine::Frame::direct_lights), as pelt render
@@ -195,6 +199,12 @@ std::optional<Options> parse_arguments(const std::vector<std::string>& args) {
             throw UsageError("--fins expects on or off, got '" + text + "'");
         }
         o.fins = text == "on";
+    });
+    line.option("--slab-march", [&o](const std::string& text) {
+        if (text != "on" && text != "off") {
+            throw UsageError("--slab-march expects on or off, got '" + text + "'");
+        }
+        o.slab_march = text == "on";
     });
     line.option("--highlight", [&o](const std::string& text) {
         o.highlight = samples::parse_length(text, false, "--highlight", "a finite strength >= 0 (0: off)");
@@ -279,6 +289,7 @@ struct Input {
     int shell_steps = 0;
     bool toggle_lod = false;
     bool toggle_fins = false;
+    bool toggle_slab_march = false;
     bool toggle_highlight = false;
     int length_steps = 0;
     int hair_count_steps = 0;
@@ -329,6 +340,10 @@ void on_char(GLFWwindow* window, unsigned int codepoint) {
     case 'f':
     case 'F':
         input.toggle_fins = !input.toggle_fins;
+        break;
+    case 'm':
+    case 'M':
+        input.toggle_slab_march = !input.toggle_slab_march;
         break;
     case 's':
     case 'S':
@@ -668,6 +683,7 @@ void Viewer::set_up_frame() {
     frame_.fur_length = o_.fur_length.value_or(layout.fur_length);
     frame_.tiling = o_.tiling.value_or(layout.tiling);
     frame_.fins = o_.fins;
+    frame_.slab_march = o_.slab_march;
     frame_.highlight.strength = o_.highlight;
     frame_.highlight.environment = o_.highlight_environment;
     frame_.highlight.lights = base_highlight_lights_;
@@ -719,6 +735,10 @@ void Viewer::apply_fur_controls() {
     }
     if (input_.toggle_fins) {
         frame_.fins = !frame_.fins;
+        title_stale_ = true;
+    }
+    if (input_.toggle_slab_march) {
+        frame_.slab_march = !frame_.slab_march;
         title_stale_ = true;
     }
     if (input_.toggle_highlight) {
@@ -920,6 +940,7 @@ void Viewer::update_title() {
         title << " (LOD, at most " << max_shells_ << ")";
     }
     title << (frame_.fins ? " | fins" : "");
+    title << (frame_.slab_march ? " | slab march" : "");
     if (frame_.highlight.strength > 0.0f) {
         title << " | highlight " << frame_.highlight.strength;
     }

@@ -321,6 +321,7 @@ TEST_F(Viewer, BadArgumentsNameTheOption) {
         {{"--frobnicate"}, "--frobnicate"},
         {{"--mesh", "--validate"}, "--mesh"},
         {{"--fins", "maybe"}, "--fins"},
+        {{"--slab-march", "maybe"}, "--slab-march"},
         {{"--highlight", "-0.5"}, "--highlight"},
         {{"--highlight-environment", "yes"}, "--highlight-environment"},
         {{"--direct-lights", "sometimes"}, "--direct-lights"},
