@@ -121,7 +121,8 @@ render    draw a mesh with shell fur, PRT-shaded, headless into OUT.png (sRGB, s
                     (docs/rendering.md "Shell opacity")
   --fins on|off     fins at the silhouette edges over the shells (default on; docs/rendering.md "Fins")
   --parallax on|off with a medium opacity, each shell reads the fur where the view ray's light through
-                    its slab comes from, not at the shell (default off; docs/rendering.md "Parallax")
+                    its slab comes from, not at the shell (default off; with --slab-march off only, the
+                    march has its own; docs/rendering.md "Parallax")
   --slab-march on|off  with a medium opacity, each shell's opacity from the density along the view ray's
                     path through its slab and the fur read where that path's light comes from (default
                     on; replaces --parallax; docs/rendering.md "Slab march")
