@@ -184,48 +184,41 @@ LightParts light_part_rows(const MeshAccuracyOptions& options, const std::string
 std::string bent_part_rows(const MeshAccuracyOptions& options, const std::string& name,
                            const engine::ReferenceScene& scene, const bake::BakeResult& bent,
                            const engine::ReferenceOptions& diagnostic_options,
-                           const engine::ReferenceImage& centres, const std::vector<std::byte>& prt) {
+                           const engine::ReferenceImage& centres, const engine::ReferenceImage& exact_limit,
+                           const std::vector<std::byte>& prt) {
     using Options = engine::ReferenceOptions;
-    const auto variant = [&](const std::string& label, Options::LightMedium medium) {
+    using Medium = Options::LightMedium;
+    // The diagnostic of the bent bake lit at the voxel centres through `medium`, on the default slabs or on
+    // the slab march's exact limit (each slab's exact depth, its light where it is emitted; docs/accuracy.md
+    // "The slab march").
+    const auto variant = [&](const std::string& label, Medium medium, bool exact_slabs) {
         Options o = diagnostic_options;
         o.shell_light_point = Options::ShellLightPoint::voxel_centres;
         o.light_medium = medium;
+        o.shell_slab_depth = exact_slabs;
+        o.shell_parallax = exact_slabs;
         double ms = 0.0;
-        engine::ReferenceImage image =
-            cached_reference(options.cache, name + " diagnostic, bent " + label, scene, bent, options.width,
-                             options.height, o, &ms, nullptr);
+        engine::ReferenceImage image = cached_reference(options.cache, name + " " + label, scene, bent,
+                                                        options.width, options.height, o, &ms, nullptr);
         return std::pair(std::move(image), ms);
     };
     std::string rows;
-    const auto [sh, sh_ms] = variant("baked SH", Options::LightMedium::baked_sh);
+    const auto [sh, sh_ms] = variant("diagnostic, bent baked SH", Medium::baked_sh, false);
     rows += table_row(name, "diagnostic, bent bake's SH transfer at voxel centres",
                       "diagnostic, light at voxel centres", engine::to_rgba16f(sh), centres, sh_ms);
-    const auto [lobes, lobes_ms] = variant("baked lobes", Options::LightMedium::baked_lobes);
+    const auto [lobes, lobes_ms] = variant("diagnostic, bent baked lobes", Medium::baked_lobes, false);
     rows += table_row(name, "diagnostic, bent bake's ZH lobes at voxel centres", "diagnostic, bent bake's SH",
                       engine::to_rgba16f(lobes), sh, lobes_ms);
     rows += table_row(name, "PRT default", "diagnostic, bent bake's ZH lobes", prt, lobes, 0.0);
-    // The same chain on the slab march's exact limit (each slab's exact depth, its light where it is
-    // emitted; docs/accuracy.md "The slab march"): the light at the voxel centres, then the bent lobes there,
-    // then PRT against them.
-    const auto marched = [&](const std::string& label, Options::LightMedium medium, bool centres) {
-        Options o = diagnostic_options;
-        o.shell_slab_depth = true;
-        o.shell_parallax = true;
-        o.shell_light_point =
-            centres ? Options::ShellLightPoint::voxel_centres : Options::ShellLightPoint::shell;
-        o.light_medium = medium;
-        double ms = 0.0;
-        engine::ReferenceImage image =
-            cached_reference(options.cache, name + " exact slab depths with parallax, " + label, scene, bent,
-                             options.width, options.height, o, &ms, nullptr);
-        return std::pair(std::move(image), ms);
-    };
-    const auto [exact, exact_ms] = marched("shell light", Options::LightMedium::curved, false);
+    // The same chain on the exact limit: the light at the voxel centres, then the bent lobes there, then PRT
+    // against them.
     const auto [at_centres, centres_ms] =
-        marched("light at voxel centres", Options::LightMedium::curved, true);
-    rows += table_row(name, "exact slab depths with parallax, light at voxel centres",
-                      "exact slab depths with parallax", engine::to_rgba16f(at_centres), exact, centres_ms);
-    const auto [marched_lobes, marched_ms] = marched("bent lobes", Options::LightMedium::baked_lobes, true);
+        variant("exact slab depths with parallax, light at voxel centres", Medium::curved, true);
+    rows +=
+        table_row(name, "exact slab depths with parallax, light at voxel centres",
+                  "exact slab depths with parallax", engine::to_rgba16f(at_centres), exact_limit, centres_ms);
+    const auto [marched_lobes, marched_ms] =
+        variant("exact slab depths with parallax, bent lobes", Medium::baked_lobes, true);
     rows += table_row(name, "exact slab depths with parallax, bent bake's ZH lobes at voxel centres",
                       "exact slab depths with parallax, light at voxel centres",
                       engine::to_rgba16f(marched_lobes), at_centres, marched_ms);
@@ -476,9 +469,10 @@ std::string diagnostic_rows(const MeshAccuracyOptions& options, const std::strin
         Options o = diagnostic_options;
         change(o);
         double ms = 0.0;
-        const engine::ReferenceImage image =
+        engine::ReferenceImage image =
             cached_reference(options.cache, name + " " + label, scene, bake, w, h, o, &ms, light_device);
         rows += table_row(name, label, "reference", engine::to_rgba16f(image), reference, ms);
+        return image;
     };
     // Read with the parallax (docs/rendering.md "Parallax"): what it does to the slicing. With the view ray's
     // exact path through each slab, then each slab's exact optical depth along it, alone and with the light
@@ -486,16 +480,18 @@ std::string diagnostic_rows(const MeshAccuracyOptions& options, const std::strin
     variant("shell diagnostic with parallax", [](Options& o) { o.shell_parallax = true; });
     variant("shell diagnostic, exact slab paths", [](Options& o) { o.shell_slab_path = true; });
     variant("shell diagnostic, exact slab depths", [](Options& o) { o.shell_slab_depth = true; });
-    variant("shell diagnostic, exact slab depths with parallax", [](Options& o) {
-        o.shell_slab_depth = true;
-        o.shell_parallax = true;
-    });
+    const engine::ReferenceImage exact_limit =
+        variant("shell diagnostic, exact slab depths with parallax", [](Options& o) {
+            o.shell_slab_depth = true;
+            o.shell_parallax = true;
+        });
     rows += table_row(name, "PRT, flat bake", "shell diagnostic", flat_prt, diagnostic, 0.0);
     const LightParts parts =
         light_part_rows(options, name, scene, bake, diagnostic_options, diagnostic, flat_prt, light_device);
     rows += parts.rows;
     if (bent != nullptr) {
-        rows += bent_part_rows(options, name, scene, *bent, diagnostic_options, parts.centres, prt);
+        rows +=
+            bent_part_rows(options, name, scene, *bent, diagnostic_options, parts.centres, exact_limit, prt);
     }
     return rows;
 }

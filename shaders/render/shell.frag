@@ -136,8 +136,9 @@ void main() {
     float path_ratio = 0.0;
     vec2 uv = in_uv;
     // SLAB_MARCH: the density averaged along the slab's path (negative: not marched, the slab over several
-    // levels of the shell LOD).
+    // levels of the shell LOD) and what its taps left clear, exp(-marched / n * optical_height * path_ratio).
     float marched = -1.0;
+    float marched_clear = 1.0;
     const bool medium = OPACITY == SHELL_OPACITY_MEDIUM || OPACITY == SHELL_OPACITY_MEDIUM_FLAT;
     if (PASS != SHELL_PASS_SKIN && FIN == 0 && medium) {
         const vec3 object_normal = transpose(mat3(frame.model)) * in_normal;
@@ -187,6 +188,7 @@ void main() {
                 clear -= a;
             }
             marched = sum / float(taps) * in_groom.y;
+            marched_clear = clear;
             if (emitted > 0.0) {
                 uv += across * (centre / emitted);
             }
@@ -235,14 +237,16 @@ void main() {
             const uint k0 = shell_first_level(in_shell, push.shells, push.levels);
             const uint k1 = shell_last_level(in_shell, push.shells, push.levels);
             if (ONE_LEVEL_SLABS != 0 || k0 == k1) {
-                // The slab march's density along the path, or the fetch's at the shell point.
+                // The slab march's density along the path (its taps composited already), or the fetch's at
+                // the shell point.
                 const float column = (marched >= 0.0 ? marched : density_g0.r) / float(push.shells);
                 // Bilinear filtering of non-negative texels is non-negative; a negative or NaN column is a
                 // broken texture and draws nothing.
                 if (!(column > 0.0)) {
                     discard;
                 }
-                alpha = 1.0 - exp(-column * push.optical_height * path_ratio);
+                alpha = marched >= 0.0 ? 1.0 - marched_clear
+                                       : 1.0 - exp(-column * push.optical_height * path_ratio);
             } else {
                 // The levels front to back (outer first), compositing their opacities (whose product is
                 // shell_medium_opacity of the summed column); the slab is lit with the lobes of the level

@@ -483,6 +483,12 @@ double varying_fetch(glm::dvec2 uv, uint32_t k) {
 // times their phase steps).
 constexpr double kVaryingMaxStep = kAlongU * kTwoPi * 2.0 / kVaryingX + kAlongV * kTwoPi / kVaryingY;
 
+// The plane's tiled uv where pixel ray `ray` crosses height h (plane_frame's exact uv map).
+glm::dvec2 plane_uv(const engine::Frame& frame, const PixelRay& ray, double h) {
+    const glm::dvec3 p = ray.origin + (h - ray.origin.z) / ray.direction.z * ray.direction;
+    return glm::dvec2(((p.x / 2.0) + 0.5) * frame.tiling.x, ((p.y / 2.0) + 0.5) * frame.tiling.y);
+}
+
 // The parallax (docs/rendering.md "Parallax") against its CPU twin: a fur whose density varies along both
 // tile axes (a sine across u, a cosine across v, a different offset per level) over the plane, drawn with
 // the fill shading at n = Z shells (each slab inside its level), so a shell's alpha is
@@ -536,17 +542,13 @@ TEST_F(ShellOpacityTest, ParallaxShiftsTheFetchesAsItsCpuTwin) {
                 continue;
             }
             const glm::dvec3 d = ray->direction;
-            const glm::dvec3 near = ray->origin;
             const glm::vec3 view(-d);
             const float path = shader::shell_path_ratio(view, anisotropy);
             double clear = 1.0;
             double clear_unshifted = 1.0;
             double slope = 0.0;
             for (uint32_t i = 0; i < kZ; ++i) {
-                const double h = double(i + 1) / kZ * frame.fur_length;
-                const glm::dvec3 p = near + (h - near.z) / d.z * d;
-                const glm::dvec2 uv(((p.x / 2.0) + 0.5) * frame.tiling.x,
-                                    ((p.y / 2.0) + 0.5) * frame.tiling.y);
+                const glm::dvec2 uv = plane_uv(frame, *ray, double(i + 1) / kZ * frame.fur_length);
                 const uint32_t k = shader::shell_level(i, kZ, kZ);
                 const float depth = float(fetch(uv, k)) / float(kZ) * optical_height * path;
                 const glm::vec2 shift =
@@ -579,6 +581,53 @@ TEST_F(ShellOpacityTest, ParallaxShiftsTheFetchesAsItsCpuTwin) {
     RecordProperty("mean_unshifted_difference", std::to_string(unshifted_difference / double(checked)));
 }
 
+// A pixel's slab march over the plane at n = kVaryingZ shells of `frame`: the path ratio, the path's image in
+// uv (shell_path_shift at fraction 1, through the plane's exact uv map), its tap count, and whether the path
+// crosses within 1/100 texel of a whole number of the varying fur's texels, where the CPU and the GPU may
+// count the taps differently.
+struct MarchedPixel {
+    double path = 0.0;
+    glm::dvec2 across{0.0};
+    int taps = 1;
+    bool near_whole = false;
+};
+MarchedPixel marched_pixel(const engine::Frame& frame, glm::vec2 anisotropy, const PixelRay& ray) {
+    const glm::vec3 view(-ray.direction);
+    const glm::vec2 duv_dx(frame.tiling.x / 2.0f, 0.0f);
+    const glm::vec2 duv_dy(0.0f, frame.tiling.y / 2.0f);
+    const glm::vec2 texels(kVaryingX, kVaryingY);
+    const glm::vec2 across =
+        shader::shell_path_shift(glm::vec3(1, 0, 0), glm::vec3(0, 1, 0), duv_dx, duv_dy, glm::vec3(0, 0, 1),
+                                 view, frame.fur_length / float(kVaryingZ), 0.0f, 1.0f);
+    const double crossed = glm::length(across * texels);
+    return {shader::shell_path_ratio(view, anisotropy), glm::dvec2(across),
+            shader::shell_slab_taps(across, texels), std::abs(crossed - std::round(crossed)) < 0.01};
+}
+
+// The CPU twin of the shader's taps over level k from the shell point uv: their mean density and where
+// their emission is centred, as a fraction of the path (each tap's alpha through those in front of it, at
+// `per_density` optical depth per unit density over the whole path).
+struct SlabTaps {
+    double mean = 0.0;
+    double centre = 0.0;
+};
+SlabTaps slab_taps(glm::dvec2 uv, const MarchedPixel& m, uint32_t k, double per_density) {
+    double clear = 1.0;
+    double emitted = 0.0;
+    double centre = 0.0;
+    double sum = 0.0;
+    for (int j = 0; j < m.taps; ++j) {
+        const double f = (j + 0.5) / m.taps;
+        const double rho = varying_fetch(uv + m.across * f, k);
+        const double a = clear * (1.0 - std::exp(-rho * per_density / m.taps));
+        sum += rho;
+        emitted += a;
+        centre += a * f;
+        clear -= a;
+    }
+    return {sum / m.taps, emitted > 0.0 ? centre / emitted : 0.0};
+}
+
 // The slab march (docs/rendering.md "Slab march") against its CPU twin: the varying fur over the plane,
 // drawn with the fill shading at n = Z shells, so a shell's alpha is 1 - exp(-rho / n * r H * path) with rho
 // the density averaged over shell_slab_taps bilinear fetches along the view's path through the slab, the
@@ -602,10 +651,6 @@ TEST_F(ShellOpacityTest, SlabMarchAveragesTheDensityAlongThePathAsItsCpuTwin) {
     const glm::vec2 anisotropy =
         engine::fur_anisotropy(mesh.uv_scale(), frame.tiling, frame.fur_length, fur.tile(), fur.height());
     const float optical_height = bake.config.transfer.extinction * bake.config.volume.height;
-    const float thickness = frame.fur_length / float(kZ);
-    const glm::vec2 duv_dx(frame.tiling.x / 2.0f, 0.0f);
-    const glm::vec2 duv_dy(0.0f, frame.tiling.y / 2.0f);
-    const glm::vec2 texels(kVaryingX, kVaryingY);
 
     const std::vector<std::byte> image = engine::render_to_image(ctx(), renderer, target, mesh, fur, frame);
     const auto* halves = reinterpret_cast<const uint16_t*>(image.data());
@@ -620,33 +665,20 @@ TEST_F(ShellOpacityTest, SlabMarchAveragesTheDensityAlongThePathAsItsCpuTwin) {
             if (!ray) {
                 continue;
             }
-            const glm::dvec3 d = ray->direction;
-            const glm::vec3 view(-d);
-            const float path = shader::shell_path_ratio(view, anisotropy);
-            const glm::vec2 across =
-                shader::shell_path_shift(glm::vec3(1, 0, 0), glm::vec3(0, 1, 0), duv_dx, duv_dy,
-                                         glm::vec3(0, 0, 1), view, thickness, 0.0f, 1.0f);
-            const double crossed = glm::length(across * texels);
-            if (std::abs(crossed - std::round(crossed)) < 0.01) {
+            const MarchedPixel m = marched_pixel(frame, anisotropy, *ray);
+            if (m.near_whole) {
                 ++near_whole;
                 continue;
             }
-            const int taps = shader::shell_slab_taps(across, texels);
+            const int taps = m.taps;
             double clear = 1.0;
             double clear_unmarched = 1.0;
             double slope = 0.0;
             for (uint32_t i = 0; i < kZ; ++i) {
-                const double h = double(i + 1) / kZ * frame.fur_length;
-                const glm::dvec3 p = ray->origin + (h - ray->origin.z) / d.z * d;
-                const glm::dvec2 uv(((p.x / 2.0) + 0.5) * frame.tiling.x,
-                                    ((p.y / 2.0) + 0.5) * frame.tiling.y);
+                const glm::dvec2 uv = plane_uv(frame, *ray, double(i + 1) / kZ * frame.fur_length);
                 const uint32_t k = shader::shell_level(i, kZ, kZ);
-                double sum = 0.0;
-                for (int j = 0; j < taps; ++j) {
-                    sum += varying_fetch(uv + glm::dvec2(across) * ((j + 0.5) / taps), k);
-                }
-                const double per_density = double(optical_height) * path / kZ;
-                clear *= std::exp(-sum / taps * per_density);
+                const double per_density = double(optical_height) * m.path / kZ;
+                clear *= std::exp(-slab_taps(uv, m, k, per_density).mean * per_density);
                 clear_unmarched *= std::exp(-varying_fetch(uv, k) * per_density);
                 slope += per_density;
             }
@@ -713,10 +745,6 @@ TEST_F(ShellOpacityTest, SlabMarchReadsTheLightWhereItsTapsEmit) {
     const glm::vec2 anisotropy =
         engine::fur_anisotropy(mesh.uv_scale(), frame.tiling, frame.fur_length, fur.tile(), fur.height());
     const double optical_height = double(bake.config.transfer.extinction) * bake.config.volume.height;
-    const float thickness = frame.fur_length / float(kZ);
-    const glm::vec2 duv_dx(frame.tiling.x / 2.0f, 0.0f);
-    const glm::vec2 duv_dy(0.0f, frame.tiling.y / 2.0f);
-    const glm::vec2 texels(kVaryingX, kVaryingY);
     // g*_0's bilinear fetch, as varying_fetch's.
     const auto g0_fetch = [&](glm::dvec2 uv, uint32_t k) {
         const double s = uv.x * kVaryingX - 0.5;
@@ -739,48 +767,26 @@ TEST_F(ShellOpacityTest, SlabMarchReadsTheLightWhereItsTapsEmit) {
             if (!ray) {
                 continue;
             }
-            const glm::dvec3 d = ray->direction;
-            const glm::vec3 view(-d);
-            const double path = shader::shell_path_ratio(view, anisotropy);
-            const glm::vec2 across =
-                shader::shell_path_shift(glm::vec3(1, 0, 0), glm::vec3(0, 1, 0), duv_dx, duv_dy,
-                                         glm::vec3(0, 0, 1), view, thickness, 0.0f, 1.0f);
-            const double crossed = glm::length(across * texels);
-            if (std::abs(crossed - std::round(crossed)) < 0.01) {
-                continue; // where the two may count taps differently
+            const MarchedPixel m = marched_pixel(frame, anisotropy, *ray);
+            if (m.near_whole) {
+                continue;
             }
-            const int taps = shader::shell_slab_taps(across, texels);
-            const auto uv_at = [&](double h) {
-                const glm::dvec3 p = ray->origin + (h - ray->origin.z) / d.z * d;
-                return glm::dvec2(((p.x / 2.0) + 0.5) * frame.tiling.x, ((p.y / 2.0) + 0.5) * frame.tiling.y);
-            };
+            const double path = m.path;
             double radiance = 0.0;
             double at_shell = 0.0; // the same composite with the light read at the shell point
             double clear = 1.0;
             for (uint32_t i = kZ; i-- > 0;) {
-                const glm::dvec2 uv = uv_at(double(i + 1) / kZ * frame.fur_length);
+                const glm::dvec2 uv = plane_uv(frame, *ray, double(i + 1) / kZ * frame.fur_length);
                 const uint32_t k = shader::shell_level(i, kZ, kZ);
-                const double per_tap = optical_height * path / kZ / taps;
-                double tap_clear = 1.0;
-                double emitted = 0.0;
-                double centre = 0.0;
-                double sum = 0.0;
-                for (int j = 0; j < taps; ++j) {
-                    const double f = (j + 0.5) / taps;
-                    const double rho = varying_fetch(uv + glm::dvec2(across) * f, k);
-                    const double a = tap_clear * (1.0 - std::exp(-rho * per_tap));
-                    sum += rho;
-                    emitted += a;
-                    centre += a * f;
-                    tap_clear -= a;
-                }
-                const double alpha = 1.0 - std::exp(-sum / taps * optical_height * path / kZ);
-                const glm::dvec2 lit = uv + glm::dvec2(across) * (centre / emitted);
+                const double per_density = optical_height * path / kZ;
+                const SlabTaps taps = slab_taps(uv, m, k, per_density);
+                const double alpha = 1.0 - std::exp(-taps.mean * per_density);
+                const glm::dvec2 lit = uv + m.across * taps.centre;
                 radiance += clear * alpha * sky * g0_fetch(lit, k);
                 at_shell += clear * alpha * sky * g0_fetch(uv, k);
                 clear *= 1.0 - alpha;
             }
-            const double skin = clear * sky * g0_fetch(uv_at(0.0), 0);
+            const double skin = clear * sky * g0_fetch(plane_uv(frame, *ray, 0.0), 0);
             radiance += skin;
             at_shell += skin;
             // n + 1 half roundings of values up to sky, the fixed-point bilinear weights (2^-9 of a texel
