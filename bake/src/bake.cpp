@@ -12,6 +12,11 @@ namespace {
 // only needs to be roughly proportional.
 constexpr double voxelize_share = 0.05;
 constexpr double zh_fit_share = 0.15;
+// The direct-light map's share, relative to the transfer's: M * M directions against transfer.directions.
+double direct_map_share(const BakeConfig& config, double transfer_share) {
+    const double texels = config.direct_map_texels();
+    return transfer_share * texels / (texels + config.transfer.directions);
+}
 
 ProgressFn stage_progress(const BakeOptions& options, const char* stage, double start, double share) {
     if (!options.progress) {
@@ -37,20 +42,26 @@ BakeResult finish(const BakeConfig& config, std::vector<float> density, std::vec
     result.direction = std::move(direction);
     StageTiming transfer_timing;
     StageTiming zh_timing;
-    const double transfer_share = 1.0 - start - zh_fit_share;
+    StageTiming map_timing;
+    const double map_share = direct_map_share(config, 1.0 - start - zh_fit_share);
+    const double transfer_share = 1.0 - start - zh_fit_share - map_share;
     const auto transfer_progress = stage_progress(options, "transfer", start, transfer_share);
-    const auto zh_progress = stage_progress(options, "zh_fit", 1.0 - zh_fit_share, zh_fit_share);
+    const auto zh_progress = stage_progress(options, "zh_fit", start + transfer_share, zh_fit_share);
+    const auto map_progress = stage_progress(options, "direct_map", 1.0 - map_share, map_share);
     if (options.backend == Backend::gpu) {
         result.sh = transfer::run_gpu(*options.context, config, density, &transfer_timing, transfer_progress);
         result.lobes = zh_fit::run_gpu(*options.context, config, result.sh, &zh_timing, zh_progress);
+        result.direct_map = direct_map::run_gpu(*options.context, config, density, &map_timing, map_progress);
     } else {
         result.sh = transfer::run_cpu(config, density, &transfer_timing, transfer_progress);
         result.lobes = zh_fit::run_cpu(config, result.sh, &zh_timing, zh_progress);
+        result.direct_map = direct_map::run_cpu(config, density, &map_timing, map_progress);
     }
     result.density = std::move(density);
     if (timings) {
         timings->transfer = transfer_timing;
         timings->zh_fit = zh_timing;
+        timings->direct_map = config.transfer.direct_map > 0 ? std::optional(map_timing) : std::nullopt;
     }
     return result;
 }

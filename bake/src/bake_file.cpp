@@ -15,6 +15,7 @@
 #include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
+#include "pelt/bake/direct_map.h"
 #include "pelt/core/error.h"
 #include "pelt/core/exr_header.h"
 #include "pelt/core/files.h"
@@ -51,6 +52,9 @@ constexpr const char* tint_value_channel = "tint.value";
 constexpr const char* tint_hue_channel = "tint.hue";
 constexpr const char* direction_x_channel = "direction.x";
 constexpr const char* direction_y_channel = "direction.y";
+// The direct-light map's parts (format version 4): "direct.<k>", one half-float channel.
+constexpr const char* direct_map_part_prefix = "direct.";
+constexpr const char* direct_map_channel = "T";
 
 std::vector<std::string> channel_names(const BakeResult& bake) {
     std::vector<std::string> names = channel_names(bake.config.transfer.bands);
@@ -316,6 +320,14 @@ void check_sizes(const BakeResult& bake, const fs::path& path) {
     check("density", bake.density.size(), voxels);
     check("sh", bake.sh.size(), voxels * config.coeff_count());
     check("lobes", bake.lobes.size(), voxels * config.lobe_floats());
+    check("direct_map", bake.direct_map.size(), voxels * config.direct_map_texels());
+    for (size_t i = 0; i < bake.direct_map.size(); ++i) {
+        const float t = bake.direct_map[i];
+        if (!(t >= 0.0f && t <= 1.0f) || direct_map_round(t) != t) {
+            throw Error("cannot write " + quoted(path) + ": direct_map value " + std::to_string(i) + " is " +
+                        std::to_string(t) + "; expected a half float in [0, 1]");
+        }
+    }
     for (const ChannelPair& pair : channel_pairs) {
         const std::vector<float>& values = bake.*pair.values;
         if (values.empty()) {
@@ -355,15 +367,28 @@ void write_parts(const fs::path& temporary, const BakeResult& bake) {
         spec.attribute("pelt:level", static_cast<int>(k));
         specs.push_back(std::move(spec));
     }
+    const uint32_t M = config.transfer.direct_map;
+    for (uint32_t k = 0; k < Z && M > 0; ++k) {
+        OIIO::ImageSpec spec(static_cast<int>(X * M), static_cast<int>(Y * M), 1, OIIO::TypeDesc::HALF);
+        spec.channelnames = {direct_map_channel};
+        // The parts of a multi-part file share one display window: the levels' X x Y.
+        spec.full_width = static_cast<int>(X);
+        spec.full_height = static_cast<int>(Y);
+        spec.attribute("name", direct_map_part_prefix + std::to_string(k));
+        spec.attribute("compression", "zip");
+        spec.attribute("pelt:level", static_cast<int>(k));
+        specs.push_back(std::move(spec));
+    }
+    const int parts = static_cast<int>(specs.size());
 
     auto output = OIIO::ImageOutput::create(temporary.string());
     if (!output) {
         throw Error(oiio_error());
     }
-    if (Z > 1 && !output->supports("multiimage")) {
+    if (parts > 1 && !output->supports("multiimage")) {
         throw Error(std::string("the ") + output->format_name() + " writer cannot write multi-part files");
     }
-    if (!output->open(temporary.string(), static_cast<int>(Z), specs.data())) {
+    if (!output->open(temporary.string(), parts, specs.data())) {
         throw Error(or_unknown(output->geterror()));
     }
     std::vector<float> pixels(size_t(X) * Y * size_t(channels));
@@ -392,6 +417,24 @@ void write_parts(const fs::path& temporary, const BakeResult& bake) {
             throw Error(or_unknown(output->geterror()));
         }
     }
+    // Part Z + k: pixel (i M + a, j M + b) is texel (a, b) of voxel (i, j, k), as the renderer's texture.
+    std::vector<float> texels(size_t(X) * M * size_t(Y) * M);
+    for (uint32_t k = 0; k < Z && M > 0; ++k) {
+        if (!output->open(temporary.string(), specs[Z + k], OIIO::ImageOutput::AppendSubimage)) {
+            throw Error(or_unknown(output->geterror()));
+        }
+        for (uint32_t j = 0; j < Y; ++j) {
+            for (uint32_t i = 0; i < X; ++i) {
+                const float* map = bake.direct_map.data() + ((uint64_t(k) * Y + j) * X + i) * M * M;
+                for (uint32_t b = 0; b < M; ++b) {
+                    std::copy_n(map + b * M, M, texels.data() + (size_t(j) * M + b) * X * M + size_t(i) * M);
+                }
+            }
+        }
+        if (!output->write_image(OIIO::TypeDesc::FLOAT, texels.data())) {
+            throw Error(or_unknown(output->geterror()));
+        }
+    }
     if (!output->close()) {
         throw Error(or_unknown(output->geterror()));
     }
@@ -415,6 +458,7 @@ void verify_written(const fs::path& temporary, const BakeResult& bake) {
         {"lobes", same_bits(back.lobes, bake.lobes)},
         {"tint", same_bits(back.tint, bake.tint)},
         {"hair direction", same_bits(back.direction, bake.direction)},
+        {"direct-light map", same_bits(back.direct_map, bake.direct_map)},
     };
     for (const auto& [what, same] : checks) {
         if (!same) {
@@ -500,12 +544,62 @@ void append_voxels(BakeResult& bake, const float* pixels, size_t count, size_t s
     }
 }
 
+// The direct-light map from parts Z .. 2Z - 1 (write_parts' layout), each checked against the config before
+// it is read and every value checked as it arrives.
+void read_direct_map(OIIO::ImageInput& input, const std::vector<OIIO::ImageSpec>& specs, BakeResult& bake,
+                     const fs::path& path) {
+    const BakeConfig& config = bake.config;
+    const uint32_t X = config.volume.size[0];
+    const uint32_t Y = config.volume.size[1];
+    const uint32_t Z = config.volume.size[2];
+    const uint32_t M = config.transfer.direct_map;
+    // Filled in voxel order as the rows arrive: rows b of every voxel of row j, for every j.
+    std::vector<float> level;
+    for (uint32_t k = 0; k < Z; ++k) {
+        const OIIO::ImageSpec& spec = specs[Z + k];
+        const int part = static_cast<int>(Z + k);
+        const std::string name = direct_map_part_prefix + std::to_string(k);
+        const std::string stored = std::string(spec.get_string_attribute("name"));
+        if (stored != name || spec.width != int(X * M) || spec.height != int(Y * M) || spec.depth != 1) {
+            throw Error(quoted(path) + ": part " + std::to_string(part) + " is '" + stored + "', " +
+                        std::to_string(spec.width) + " x " + std::to_string(spec.height) +
+                        " pixels; expected '" + name + "', " + std::to_string(X * M) + " x " +
+                        std::to_string(Y * M) + " (volume.size times transfer.direct_map)");
+        }
+        const size_t column = size_t(find_channel(spec, direct_map_channel, path, part));
+        const size_t stride = size_t(spec.nchannels);
+        level.clear();
+        for_each_strip(input, spec, part, path, [&](int y0, int y1, const float* pixels) {
+            for (size_t i = 0; i < size_t(y1 - y0) * X * M; ++i) {
+                const float t = pixels[i * stride + column];
+                if (!(t >= 0.0f && t <= 1.0f)) {
+                    const size_t at = size_t(y0) * X * M + i;
+                    throw Error(quoted(path) + ": part " + std::to_string(part) + " (" + name + "), pixel (" +
+                                std::to_string(at % (X * M)) + ", " + std::to_string(at / (X * M)) + ") is " +
+                                std::to_string(t) + "; expected a transmittance in [0, 1]");
+                }
+                level.push_back(t);
+            }
+        });
+        const size_t first = bake.direct_map.size();
+        bake.direct_map.resize(first + level.size());
+        for (uint32_t j = 0; j < Y; ++j) {
+            for (uint32_t b = 0; b < M; ++b) {
+                for (uint32_t i = 0; i < X; ++i) {
+                    std::copy_n(level.data() + (size_t(j) * M + b) * X * M + size_t(i) * M, M,
+                                bake.direct_map.data() + first + ((size_t(j) * X + i) * M + b) * M);
+                }
+            }
+        }
+    }
+}
+
 // The body of both read_bake_file overloads: `path` names the file in errors.
 BakeResult read_bake(OIIO::ImageInput& input, const fs::path& path) {
     const std::vector<OIIO::ImageSpec> specs = read_specs(input, path);
     const OIIO::ImageSpec& first = specs[0];
 
-    (void)format_version(first, path);
+    const int version = format_version(first, path);
     const OIIO::ParamValue* config_attribute = first.find_attribute("pelt:config", OIIO::TypeDesc::STRING);
     if (config_attribute == nullptr) {
         throw Error(quoted(path) + ": not a Pelt bake file (no pelt:config attribute)");
@@ -520,14 +614,20 @@ BakeResult read_bake(OIIO::ImageInput& input, const fs::path& path) {
     } catch (const Error& error) {
         throw Error(quoted(path) + ": pelt:config: " + error.what());
     }
+    if (version < 4) {
+        bake.config.transfer.direct_map = 0; // written before the map existed: its config has no key
+    }
 
     const BakeConfig& config = bake.config;
     const uint32_t X = config.volume.size[0];
     const uint32_t Y = config.volume.size[1];
     const uint32_t Z = config.volume.size[2];
-    if (specs.size() != Z) {
+    const uint32_t M = config.transfer.direct_map;
+    const size_t expected_parts = M > 0 ? 2 * size_t(Z) : Z;
+    if (specs.size() != expected_parts) {
         throw Error(quoted(path) + ": has " + std::to_string(specs.size()) + " parts, expected " +
-                    std::to_string(Z) + " (volume.size[2] of its config)");
+                    std::to_string(expected_parts) + " (volume.size[2] of its config" +
+                    (M > 0 ? ", twice with transfer.direct_map)" : ")"));
     }
     const std::vector<std::string> names = channel_names(config.transfer.bands);
     for (uint32_t k = 0; k < Z; ++k) {
@@ -573,6 +673,9 @@ BakeResult read_bake(OIIO::ImageInput& input, const fs::path& path) {
             append_voxels(bake, pixels, count, stride, columns, names, k, first, path);
         });
     }
+    if (M > 0) {
+        read_direct_map(input, specs, bake, path);
+    }
     return bake;
 }
 
@@ -594,23 +697,36 @@ BakeResult read_bake_file(std::span<const std::byte> bytes, const std::filesyste
 DensityVolume read_density_volume(const std::filesystem::path& path) {
     auto input = open_exr(path, true);
     const std::vector<OIIO::ImageSpec> specs = read_specs(*input, path);
+    // A bake file's direct-light map parts (format version 4) are not levels of the density.
+    const auto is_map = [](const OIIO::ImageSpec& spec) {
+        return std::string(spec.get_string_attribute("name")).starts_with(direct_map_part_prefix);
+    };
+    const size_t levels =
+        size_t(std::count_if(specs.begin(), specs.end(), [&](const auto& s) { return !is_map(s); }));
+    if (levels == 0 || is_map(specs[0])) {
+        throw Error(quoted(path) + ": its first part is a direct-light map part, not a density level");
+    }
     const int width = specs[0].width;
     const int height = specs[0].height;
 
-    check_volume_size(width, height, specs.size(), path); // as OpenImageIO reads it, too
+    check_volume_size(width, height, levels, path); // as OpenImageIO reads it, too
     DensityVolume volume;
-    volume.size = {uint32_t(width), uint32_t(height), uint32_t(specs.size())};
+    volume.size = {uint32_t(width), uint32_t(height), uint32_t(levels)};
     for (size_t k = 0; k < specs.size(); ++k) {
         const OIIO::ImageSpec& spec = specs[k];
-        if (spec.width != width || spec.height != height || spec.depth != 1) {
+        if (!is_map(spec) && (spec.width != width || spec.height != height || spec.depth != 1)) {
             throw Error(quoted(path) + ": part " + std::to_string(k) + " is " + std::to_string(spec.width) +
                         " x " + std::to_string(spec.height) + " pixels, but part 0 is " +
                         std::to_string(width) + " x " + std::to_string(height));
         }
     }
     // The density grows as the pixels arrive (for_each_strip), not to what the headers declare.
+    size_t level = 0;
     for (size_t k = 0; k < specs.size(); ++k) {
         const OIIO::ImageSpec& spec = specs[k];
+        if (is_map(spec)) {
+            continue;
+        }
         const int part = static_cast<int>(k);
         const size_t column = size_t(find_channel(spec, "density", path, part));
         for_each_strip(*input, spec, part, path, [&](int y0, int y1, const float* pixels) {
@@ -619,12 +735,13 @@ DensityVolume read_density_volume(const std::filesystem::path& path) {
                 if (!(d >= 0.0f) || !std::isfinite(d)) {
                     const size_t at = size_t(y0) * size_t(width) + i;
                     throw Error(quoted(path) + ": density at voxel (" + std::to_string(at % size_t(width)) +
-                                ", " + std::to_string(at / size_t(width)) + ", " + std::to_string(k) +
+                                ", " + std::to_string(at / size_t(width)) + ", " + std::to_string(level) +
                                 ") is " + std::to_string(d) + "; expected a finite value >= 0");
                 }
                 volume.density.push_back(d);
             }
         });
+        ++level;
     }
     return volume;
 }
@@ -680,6 +797,17 @@ std::string summarize_bake_file(const std::filesystem::path& path) {
             second.add(values[2 * v + 1]);
         }
         text << pair.what << ":\n" << format_stats(pair.first, first) << format_stats(pair.second, second);
+    }
+    if (bake.has_direct_map()) {
+        ChannelStats map;
+        for (const float t : bake.direct_map) {
+            map.add(t);
+        }
+        text << "direct-light map: " << config.transfer.direct_map << " x " << config.transfer.direct_map
+             << " directions a voxel, horizon " << direct_map_horizon(config) << "\n"
+             << format_stats(direct_map_channel, map);
+    } else {
+        text << "direct-light map: none\n";
     }
     text << "config:\n" << resolved.dump(2) << "\n";
     return text.str();

@@ -334,7 +334,7 @@ void read_hair(const json& value, BakeConfig::Hair& hair) {
 void read_transfer(const json& value, BakeConfig::Transfer& transfer) {
     check_object(value, "transfer",
                  {"bands", "directions", "sampling", "seed", "extinction", "below", "min_transmittance",
-                  "max_distance", "curvature", "skip_hidden"});
+                  "max_distance", "curvature", "skip_hidden", "direct_map"});
     if (const json* v = member(value, "bands")) {
         transfer.bands = read_u32(*v, "transfer.bands", 1, max_bands);
     }
@@ -371,6 +371,12 @@ void read_transfer(const json& value, BakeConfig::Transfer& transfer) {
             fail("transfer.skip_hidden", "true or false", describe(*v));
         }
         transfer.skip_hidden = v->get<bool>();
+    }
+    if (const json* v = member(value, "direct_map")) {
+        transfer.direct_map = read_u32(*v, "transfer.direct_map", 0, max_direct_map);
+        if (transfer.direct_map == 1) {
+            fail("transfer.direct_map", "0 (no map) or 2 .. " + std::to_string(max_direct_map), "1");
+        }
     }
 }
 
@@ -424,6 +430,33 @@ void check_transfer_steps(const BakeConfig& config) {
              "a path of at most " + std::to_string(shader_loop_budget) + " voxel steps, i.e. <= " +
                  format_float(float(double(shader_loop_budget - 3) / per_length)) + " for this volume",
              format_float(config.transfer.max_distance) + " (" + std::to_string(steps) + " steps)");
+    }
+}
+
+// The direct-light map holds M * M texels a voxel: the whole must stay within max_direct_map_texels.
+void check_direct_map(const BakeConfig& config) {
+    const uint64_t texels = config.voxel_count() * config.direct_map_texels();
+    if (texels > max_direct_map_texels) {
+        uint64_t fits = 0; // the largest M whose map fits this volume
+        while ((fits + 1) * (fits + 1) * config.voxel_count() <= max_direct_map_texels) {
+            ++fits;
+        }
+        fail("transfer.direct_map",
+             "at most " + std::to_string(max_direct_map_texels) + " texels in all (voxels x M x M): for " +
+                 std::to_string(config.voxel_count()) +
+                 " voxels M <= " + std::to_string(fits < 2 ? 0 : fits) + " (0 bakes no map)",
+             std::to_string(config.transfer.direct_map) + " (" + std::to_string(texels) + " texels)");
+    }
+    // The bake file holds a level's maps as one (X M) x (Y M) part beside each level's (bake_file.h), both
+    // within max_volume_axis; the renderer's texture is as wide.
+    const uint64_t m = config.transfer.direct_map;
+    const auto& size = config.volume.size;
+    if (m > 0 && (size[0] * m > max_axis || size[1] * m > max_axis || 2 * uint64_t(size[2]) > max_axis)) {
+        fail("transfer.direct_map",
+             "volume.size[0] and [1] times M at most " + std::to_string(max_axis) +
+                 " and volume.size[2] at most " + std::to_string(max_axis / 2),
+             std::to_string(m) + " for a " + std::to_string(size[0]) + " x " + std::to_string(size[1]) +
+                 " x " + std::to_string(size[2]) + " volume");
     }
 }
 
@@ -671,6 +704,7 @@ BakeConfig parse_config(const nlohmann::json& doc) {
     }
     check_coats(config);
     check_transfer_steps(config);
+    check_direct_map(config);
     return config;
 }
 
@@ -716,6 +750,7 @@ nlohmann::json to_json(const BakeConfig& config) {
                          {"max_distance", tidy(transfer.max_distance)},
                          {"curvature", tidy(transfer.curvature)},
                          {"skip_hidden", transfer.skip_hidden},
+                         {"direct_map", transfer.direct_map},
                      })},
         {"zh", json::object({
                    {"mode", enum_name(config.zh.mode, zh_mode_names)},

@@ -5,8 +5,11 @@
 #include <cstdint>
 #include <numbers>
 
+#include <glm/gtc/packing.hpp>
+
 #include "common/cxx.h"
 #include "crossings.h"
+#include "pelt/bake/direct_map.h"
 #include "pelt/bake/limits.h"
 #include "pelt/bake/sampling.h"
 #include "pelt/bake/stages.h"
@@ -23,6 +26,7 @@
 #include "stage_util.h"
 
 namespace pelt::bake::transfer {
+// The helpers below are shared with the direct-light map's stage at the end of this file.
 namespace {
 
 shader::TransferParams make_params(const BakeConfig& config) {
@@ -236,3 +240,205 @@ std::vector<float> run_cpu(const BakeConfig& config, std::span<const float> dens
 }
 
 } // namespace pelt::bake::transfer
+
+namespace pelt::bake {
+
+float light_horizon(const BakeConfig& config, uint32_t level) {
+    const uint32_t levels = config.volume.size[2];
+    if (level >= levels) {
+        throw Error("light_horizon: level " + std::to_string(level) + " outside the fur's " +
+                    std::to_string(levels) + " levels");
+    }
+    if (config.transfer.below == Below::open) {
+        return -1.0f;
+    }
+    const double k = config.transfer.curvature;
+    if (!(k > 0.0)) {
+        return 0.0f;
+    }
+    // rho / (rho + z) with rho = H / k and z = (level + 1/2) H / Z: 1 / (1 + k (level + 1/2) / Z).
+    const double ratio = 1.0 / (1.0 + k * (double(level) + 0.5) / double(levels));
+    return float(-std::sqrt(1.0 - ratio * ratio));
+}
+
+float direct_map_horizon(const BakeConfig& config) {
+    return light_horizon(config, config.volume.size[2] - 1);
+}
+
+std::vector<glm::vec3> direct_map_directions(const BakeConfig& config) {
+    const uint32_t m = config.transfer.direct_map;
+    const float z0 = direct_map_horizon(config);
+    std::vector<glm::vec3> directions;
+    directions.reserve(size_t(m) * m);
+    for (uint32_t b = 0; b < m; ++b) {
+        for (uint32_t a = 0; a < m; ++a) {
+            const glm::vec2 e = 2.0f * (glm::vec2(float(a), float(b)) + 0.5f) / float(m) - 1.0f;
+            directions.push_back(shader::direct_map_decode(e, z0));
+        }
+    }
+    return directions;
+}
+
+float direct_map_round(float transmittance) {
+    return glm::unpackHalf1x16(glm::packHalf1x16(transmittance));
+}
+
+} // namespace pelt::bake
+
+namespace pelt::bake::direct_map {
+namespace {
+
+using transfer::check_density;
+using transfer::make_params;
+using transfer::max_transmittance_floats;
+using transfer::padded;
+
+// parse_config checks the map's size; a config built in code is checked here, before anything is allocated.
+void check_map_size(const BakeConfig& config) {
+    const uint64_t texels = config.voxel_count() * config.direct_map_texels();
+    if (config.transfer.direct_map == 1 || config.transfer.direct_map > max_direct_map ||
+        texels > max_direct_map_texels) {
+        throw Error("direct_map: transfer.direct_map " + std::to_string(config.transfer.direct_map) +
+                    " for " + std::to_string(config.voxel_count()) + " voxels; expected 0 or 2 .. " +
+                    std::to_string(max_direct_map) + " and at most " + std::to_string(max_direct_map_texels) +
+                    " texels in all");
+    }
+}
+
+shader::TransferParams map_params(const BakeConfig& config) {
+    shader::TransferParams p = make_params(config);
+    p.direction_count = config.direct_map_texels();
+    p.weight = 1.0f; // not projected
+    return p;
+}
+
+} // namespace
+
+std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, std::span<const float> density,
+                           StageTiming* timing, const ProgressFn& progress) {
+    check_density(config, density);
+    check_map_size(config);
+    const uint32_t texels = config.direct_map_texels();
+    if (texels == 0) {
+        return {};
+    }
+    const Stopwatch clock;
+    const std::vector<uint32_t> visible = visible_voxels(config, density);
+    const uint64_t traced = visible.size();
+    const std::vector<glm::vec3> directions = direct_map_directions(config);
+    shader::TransferParams params = map_params(config);
+    CrossingLists lists =
+        build_crossings(params, directions, max_crossing_entries, config.transfer.curvature);
+    if (lists.exits.empty()) {
+        lists.exits.push_back(0); // a buffer cannot be empty; no range reads it
+    }
+    const auto chunks =
+        plan_chunks(traced, shader::TRANSFER_GROUP_SIZE, ctx.properties().limits.maxComputeWorkGroupCount[0],
+                    max_transmittance_floats / texels);
+    uint64_t largest_chunk = 0;
+    for (const Chunk& chunk : chunks) {
+        largest_chunk = std::max<uint64_t>(largest_chunk, chunk.count);
+    }
+    const std::vector<float> halo = halo_density(params, density);
+    gpu::Buffer density_buffer = gpu::create_storage_buffer(ctx, bytes_of(halo), "direct map density halo");
+    gpu::Buffer direction_buffer =
+        gpu::create_storage_buffer(ctx, bytes_of(padded(directions)), "direct map directions");
+    gpu::Buffer transmittance_buffer =
+        gpu::create_storage_buffer(ctx, largest_chunk * texels * sizeof(float), "direct map transmittance");
+    gpu::Buffer index_buffer =
+        gpu::create_storage_buffer(ctx, std::as_bytes(std::span(visible)), "direct map voxels");
+    gpu::Buffer crossing_buffer =
+        gpu::create_storage_buffer(ctx, bytes_of(lists.crossings), "direct map crossings");
+    gpu::Buffer range_buffer =
+        gpu::create_storage_buffer(ctx, bytes_of(lists.ranges), "direct map crossing ranges");
+    gpu::Buffer exit_buffer =
+        gpu::create_storage_buffer(ctx, bytes_of(lists.exits), "direct map crossing exits");
+    gpu::Specialization specialization;
+    specialization.set(shader::BAKE_SPEC_BANDS, config.transfer.bands)
+        .set(shader::BAKE_SPEC_SIZE_X, config.volume.size[0])
+        .set(shader::BAKE_SPEC_SIZE_Y, config.volume.size[1])
+        .set(shader::BAKE_SPEC_SIZE_Z, config.volume.size[2]);
+    const gpu::BufferView density_texels(ctx, density_buffer, VK_FORMAT_R32_SFLOAT,
+                                         "direct map density texels");
+    const gpu::BufferView crossing_texels(ctx, crossing_buffer, VK_FORMAT_R32G32_SINT,
+                                          "direct map crossing texels");
+    const gpu::BufferView exit_texels(ctx, exit_buffer, VK_FORMAT_R32_UINT,
+                                      "direct map crossing exit texels");
+    const VkDescriptorType trace_layout[] = {
+        VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,       VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+        VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+        VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER};
+    const gpu::ComputePipeline trace(ctx, pelt_spirv_transfer_trace_comp, trace_layout,
+                                     sizeof(shader::TransferParams), specialization, "direct map trace");
+    gpu::GpuTimer timer(ctx);
+    const gpu::Binding trace_bindings[] = {gpu::Binding::texels(density_texels),
+                                           gpu::Binding::storage(direction_buffer),
+                                           gpu::Binding::storage(transmittance_buffer),
+                                           gpu::Binding::storage(index_buffer),
+                                           gpu::Binding::texels(crossing_texels),
+                                           gpu::Binding::storage(range_buffer),
+                                           gpu::Binding::texels(exit_texels)};
+    std::vector<float> map(config.voxel_count() * texels, 0.0f);
+    std::vector<float> chunk_values(largest_chunk * texels);
+    for (const Chunk& chunk : chunks) {
+        params.voxel_begin = chunk.begin;
+        params.voxel_count = chunk.count;
+        ctx.submit_and_wait([&](VkCommandBuffer cmd) {
+            timer.begin(cmd);
+            const uint32_t trace_voxels = shader::TRANSFER_GROUP_SIZE * shader::TRANSFER_TRACE_VOXELS;
+            trace.dispatch(cmd, trace_bindings, &params, (chunk.count + trace_voxels - 1) / trace_voxels,
+                           (texels + params.batch - 1) / params.batch);
+            timer.end(cmd);
+        });
+        timer.collect();
+        // The trace writes direction-major within the chunk: value n * count + slot.
+        const std::span<float> values(chunk_values.data(), size_t(chunk.count) * texels);
+        gpu::read_storage_buffer(ctx, transmittance_buffer, std::as_writable_bytes(values));
+        for (uint32_t slot = 0; slot < chunk.count; ++slot) {
+            float* out = &map[uint64_t(visible[chunk.begin + slot]) * texels];
+            for (uint32_t n = 0; n < texels; ++n) {
+                out[n] = direct_map_round(values[size_t(n) * chunk.count + slot]);
+            }
+        }
+        if (progress) {
+            progress(double(chunk.begin + chunk.count) / double(traced));
+        }
+    }
+    record_timing(timing, clock, &timer);
+    return map;
+}
+
+std::vector<float> run_cpu(const BakeConfig& config, std::span<const float> density, StageTiming* timing,
+                           const ProgressFn& progress) {
+    check_density(config, density);
+    check_map_size(config);
+    const uint32_t texels = config.direct_map_texels();
+    if (texels == 0) {
+        return {};
+    }
+    const Stopwatch clock;
+    const std::vector<glm::vec3> directions = direct_map_directions(config);
+    const shader::TransferParams params = map_params(config);
+    const CrossingLists lists =
+        build_crossings(params, directions, max_crossing_entries, config.transfer.curvature);
+    const std::vector<float> halo = halo_density(params, density);
+    const std::vector<uint32_t> visible = visible_voxels(config, density);
+    const uint64_t traced = visible.size();
+    std::vector<float> map(config.voxel_count() * texels, 0.0f);
+    const auto chunks =
+        plan_chunks(traced, shader::TRANSFER_GROUP_SIZE, UINT32_MAX, max_transmittance_floats / texels);
+    run_cpu_chunks(chunks, traced, shader::TRANSFER_GROUP_SIZE, progress, [&](uint32_t slot) {
+        const uint32_t index = visible[slot];
+        float* out = &map[uint64_t(index) * texels];
+        for (uint32_t n = 0; n < texels; ++n) {
+            out[n] = direct_map_round(shader::transfer_walk(
+                halo.data(), lists.crossings.data(), lists.exits.data(), params,
+                lists.ranges[shader::transfer_range_index(params, n, index)], directions[n].z > 0.0f, index));
+        }
+    });
+    record_timing(timing, clock, nullptr);
+    return map;
+}
+
+} // namespace pelt::bake::direct_map

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "common/cxx.h"
+#include "pelt/bake/direct_map.h"
 #include "pelt/core/error.h"
 #include "quadrature.h"
 
@@ -48,21 +49,7 @@ Block inverse(Block a, int n) {
 } // namespace
 
 float direct_light_horizon(const bake::BakeConfig& config, uint32_t level) {
-    const uint32_t levels = config.volume.size[2];
-    if (level >= levels) {
-        throw Error("direct_light_horizon: level " + std::to_string(level) + " outside the fur's " +
-                    std::to_string(levels) + " levels");
-    }
-    if (config.transfer.below == bake::Below::open) {
-        return -1.0f;
-    }
-    const double k = config.transfer.curvature;
-    if (!(k > 0.0)) {
-        return 0.0f;
-    }
-    // rho / (rho + z) with rho = H / k and z = (level + 1/2) H / Z: 1 / (1 + k (level + 1/2) / Z).
-    const double ratio = 1.0 / (1.0 + k * (double(level) + 0.5) / double(levels));
-    return float(-std::sqrt(1.0 - ratio * ratio));
+    return bake::light_horizon(config, level);
 }
 
 DirectLightFit direct_light_fit(uint32_t bands, float horizon, float off_cap_weight) {

@@ -12,6 +12,7 @@
 
 #include "common/cxx.h"
 #include "pelt/bake/bake_file.h"
+#include "pelt/bake/direct_map.h"
 #include "pelt/core/error.h"
 #include "pelt/gpu/context.h"
 
@@ -491,7 +492,58 @@ FurAsset::FurAsset(const gpu::Context& ctx, const bake::BakeResult& bake, const 
                                    .name = "fur direct-light fit"});
     gpu::upload_image(ctx, direct_fit_, std::as_bytes(std::span(fit)),
                       VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
+    upload_direct_map(ctx, bake, usage);
     sampler_ = gpu::Sampler(ctx, "fur sampler");
+}
+
+void FurAsset::upload_direct_map(const gpu::Context& ctx, const bake::BakeResult& bake,
+                                 VkImageUsageFlags usage) {
+    const bake::BakeConfig& config = bake.config;
+    const uint32_t m = bake.has_direct_map() ? config.transfer.direct_map : 0;
+    if (m > 0 && bake.direct_map.size() != config.voxel_count() * config.direct_map_texels()) {
+        throw Error("FurAsset: direct_map has " + std::to_string(bake.direct_map.size()) +
+                    " values, expected " + std::to_string(config.voxel_count() * config.direct_map_texels()) +
+                    " for the config");
+    }
+    const auto [X, Y, Z] = config.volume.size;
+    const uint32_t width = m > 0 ? X * m : 1;
+    const uint32_t height = m > 0 ? Y * m : 1;
+    const uint32_t layers = m > 0 ? Z : 1;
+    const VkPhysicalDeviceLimits& limits = ctx.properties().limits;
+    if (width > limits.maxImageDimension2D || height > limits.maxImageDimension2D ||
+        layers > limits.maxImageArrayLayers) {
+        throw Error("FurAsset: the direct-light map needs a " + std::to_string(width) + " x " +
+                    std::to_string(height) + " x " + std::to_string(layers) +
+                    " image array; the device's limits are " + std::to_string(limits.maxImageDimension2D) +
+                    " a side and " + std::to_string(limits.maxImageArrayLayers) +
+                    " layers (a smaller transfer.direct_map fits)");
+    }
+    gpu::require_format_features(ctx, VK_FORMAT_R16_SFLOAT, VK_FORMAT_FEATURE_SAMPLED_IMAGE_FILTER_LINEAR_BIT,
+                                 "FurAsset direct-light map");
+    std::vector<uint16_t> texels(size_t(width) * height * layers, 0);
+    for (uint32_t k = 0; k < Z && m > 0; ++k) {
+        for (uint32_t j = 0; j < Y; ++j) {
+            for (uint32_t i = 0; i < X; ++i) {
+                const float* map = bake.direct_map.data() + ((uint64_t(k) * Y + j) * X + i) * m * m;
+                for (uint32_t b = 0; b < m; ++b) {
+                    for (uint32_t a = 0; a < m; ++a) {
+                        texels[(size_t(k) * height + j * m + b) * width + i * m + a] =
+                            uint16_t(glm::packHalf1x16(map[b * m + a]));
+                    }
+                }
+            }
+        }
+    }
+    direct_map_ = gpu::Image(ctx, {.width = width,
+                                   .height = height,
+                                   .layers = layers,
+                                   .format = VK_FORMAT_R16_SFLOAT,
+                                   .usage = usage,
+                                   .name = "fur direct-light map"});
+    gpu::upload_image(ctx, direct_map_, std::as_bytes(std::span(texels)),
+                      VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
+    direct_map_size_ = m;
+    direct_map_horizon_ = m > 0 ? bake::direct_map_horizon(config) : 0.0f;
 }
 
 FurAsset FurAsset::load(const gpu::Context& ctx, const std::filesystem::path& bake_file,
@@ -501,6 +553,10 @@ FurAsset FurAsset::load(const gpu::Context& ctx, const std::filesystem::path& ba
 
 VkDeviceSize FurAsset::texture_bytes() const {
     return density_.byte_size() + coefficients_.byte_size() + axes_.byte_size() + hair_.byte_size();
+}
+
+VkDeviceSize FurAsset::direct_map_bytes() const {
+    return has_direct_map() ? direct_map_.byte_size() : 0;
 }
 
 } // namespace pelt::engine

@@ -102,7 +102,7 @@ ShellRenderer::ShellRenderer(const gpu::Context& ctx, VkFormat color_format, VkF
     const VkShaderStageFlags both = VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT;
     constexpr VkDescriptorType sampled = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
     constexpr VkDescriptorType storage = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-    const std::array<gpu::DescriptorBinding, 12> bindings{{
+    const std::array<gpu::DescriptorBinding, 13> bindings{{
         {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, both},
         {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // density
         {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // lobe coefficients
@@ -115,6 +115,7 @@ ShellRenderer::ShellRenderer(const gpu::Context& ctx, VkFormat color_format, VkF
         {storage, VK_SHADER_STAGE_VERTEX_BIT},   // fins: the surface stream
         {storage, VK_SHADER_STAGE_VERTEX_BIT},   // fins: the selection list
         {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // the direct lights' fit rows per level
+        {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // the direct-light map
     }};
     layout_ = gpu::PipelineLayout(ctx, bindings, sizeof(shader::ShellPush), both, "shells");
     // The fins' selection: edges, geometry, selection list, draw commands, group counts.
@@ -211,12 +212,12 @@ struct TargetAttachments {
 
 // The push descriptors of the shell layout's bindings: the frame's uniforms, the fur's textures, the band
 // table, the draw's base colour texture (images[4], set per draw), the fins' buffers and the direct
-// lights' fit rows (images[6], binding 11).
+// lights' fit rows (images[6], binding 11) and the direct-light map (images[7], binding 12).
 struct ShellDescriptors {
     VkDescriptorBufferInfo frame_info;
-    std::array<VkDescriptorImageInfo, 7> images;
+    std::array<VkDescriptorImageInfo, 8> images;
     std::array<VkDescriptorBufferInfo, 4> fin_buffers;
-    std::array<VkWriteDescriptorSet, 12> writes{};
+    std::array<VkWriteDescriptorSet, 13> writes{};
 
     ShellDescriptors(const gpu::Buffer& frame, const FurAsset& fur, const gpu::Sampler& table_sampler,
                      const gpu::Image& table, const MeshGpu& mesh)
@@ -229,6 +230,7 @@ struct ShellDescriptors {
               {}, // per draw
               {fur.sampler().handle(), fur.hair().view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL},
               {fur.sampler().handle(), fur.direct_fit().view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL},
+              {fur.sampler().handle(), fur.direct_map().view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL},
           }},
           fin_buffers{{
               {mesh.fin_edges().handle(), 0, VK_WHOLE_SIZE},
@@ -247,9 +249,9 @@ struct ShellDescriptors {
                 writes[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
                 writes[i].pBufferInfo = &fin_buffers[i - 7];
             } else {
-                // Bindings 1 .. 6, then 11 (the direct lights' fit).
+                // Bindings 1 .. 6, then 11 (the direct lights' fit) and 12 (the direct-light map).
                 writes[i].descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
-                writes[i].pImageInfo = &images[i == 11 ? 6 : i - 1];
+                writes[i].pImageInfo = &images[i >= 11 ? i - 5 : i - 1];
             }
         }
     }
@@ -293,6 +295,15 @@ static_assert(direct_max_lights == size_t(shader::DIRECT_MAX_LIGHTS));
 // Whether the frame's direct lights are shaded per fragment: there are some, and PRT lights the fur.
 bool direct_on(const Frame& frame) {
     return !frame.direct_lights.empty() && frame.shading == ShellShading::prt;
+}
+
+// SHELL_SPEC_DIRECT: 0 without direct lights, SHELL_DIRECT_MAP where the fur's direct-light map serves
+// them, else SHELL_DIRECT_FIT.
+int direct_variant(const Frame& frame, const FurAsset& fur) {
+    if (!direct_on(frame)) {
+        return 0;
+    }
+    return frame.direct_map && fur.has_direct_map() ? shader::SHELL_DIRECT_MAP : shader::SHELL_DIRECT_FIT;
 }
 
 // The lighting the SH product shades: Frame::lighting, less the SH of the direct lights when they are
@@ -539,7 +550,7 @@ void ShellRenderer::record(VkCommandBuffer cmd, const DrawTarget& target, const 
     const int textured = mesh.textured() ? 1 : 0;
     const int tinted = fur.tinted() ? 1 : 0;
     check_lights(frame.direct_lights, direct_max_lights, "direct_lights");
-    const int direct = direct_on(frame) ? 1 : 0;
+    const int direct = direct_variant(frame, fur);
     PipelineKey skin_key{shader::SHELL_PASS_SKIN,      axes,  bands,    evaluation, table_from,
                          shader::SHELL_OPACITY_MEDIUM, false, textured, tinted};
     skin_key.direct = direct;
@@ -655,7 +666,8 @@ void ShellRenderer::record_uniforms(VkCommandBuffer cmd, const Frame& frame, con
         uniforms.lighting[i] = glm::vec4(lighting.coefficients[i], 0.0f);
     }
     if (direct_on(frame)) {
-        uniforms.direct = glm::vec4(float(frame.direct_lights.size()), 0.0f, 0.0f, 0.0f);
+        uniforms.direct = glm::vec4(float(frame.direct_lights.size()), fur.direct_map_horizon(),
+                                    float(fur.direct_map_size()), 0.0f);
         for (size_t i = 0; i < frame.direct_lights.size(); ++i) {
             const DirectionalSource& light = frame.direct_lights[i];
             uniforms.direct_direction[i] = glm::vec4(glm::normalize(light.direction), 0.0f);
@@ -729,8 +741,8 @@ void ShellRenderer::record_passes(VkCommandBuffer cmd, const DrawTarget& target,
     const VkRect2D scissor{{0, 0}, target.extent};
 
     ShellDescriptors descriptors(frame_buffer_, fur, table_sampler_, band_table_, mesh);
-    std::array<VkDescriptorImageInfo, 7>& images = descriptors.images;
-    const std::array<VkWriteDescriptorSet, 12>& writes = descriptors.writes;
+    std::array<VkDescriptorImageInfo, 8>& images = descriptors.images;
+    const std::array<VkWriteDescriptorSet, 13>& writes = descriptors.writes;
     shader::ShellPush push = shell_push(mesh, fur, frame);
     const std::array<VkDeviceSize, 2> offsets{0, 0};
     const std::array<VkBuffer, 2> vertex_buffers{mesh.geometry().handle(), mesh.surface().handle()};

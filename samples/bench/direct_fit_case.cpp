@@ -14,6 +14,7 @@
 #include "bench_util.h"
 #include "common/cxx.h"
 #include "pelt/bake/bake.h"
+#include "pelt/bake/direct_map.h"
 #include "pelt/core/sphere_points.h"
 #include "pelt/engine/direct_light.h"
 #include "pelt/engine/fur_layout.h"
@@ -88,8 +89,74 @@ struct Rows {
     std::array<Error, kWeights.size()> zonal; // the renderer's refit
     Error full;                               // every block refitted, at the default weight
     Error sh_sun;
-    Error zonal_sun; // the default weight
+    Error zonal_sun;                 // the default weight
+    std::array<Error, 3> sphere_map; // the exact light on the whole sphere's octahedral grid, interpolated
+    std::array<Error, 3> cap_map;    // the exact light on the direct-light map's grid, interpolated
+    Error baked_map;                 // the bake's own direct-light map
 };
+const std::array<int, 3> kMaps{8, 16, 32};
+
+// Bilinear interpolation of an m x m grid (texel b * m + a) at the continuous texel coordinate t (texel
+// centres at a + 1/2), t already clamped to [1/2, m - 1/2] as the renderer's lookup clamps it.
+template <typename Grid>
+double bilinear(const Grid& grid, int m, glm::vec2 t) {
+    const glm::vec2 s = t - 0.5f;
+    const int i0 = std::min(int(s.x), m - 2);
+    const int j0 = std::min(int(s.y), m - 2);
+    const double fx = double(s.x) - i0;
+    const double fy = double(s.y) - j0;
+    const auto at = [&](int i, int j) { return double(grid[size_t(j * m + i)]); };
+    return (1 - fy) * ((1 - fx) * at(i0, j0) + fx * at(i0 + 1, j0)) +
+           fy * ((1 - fx) * at(i0, j0 + 1) + fx * at(i0 + 1, j0 + 1));
+}
+
+// The whole sphere's octahedral layout (shaders/common/octahedral.h) at texel coordinate of d, for the
+// comparison with the cap's.
+glm::vec2 sphere_texel(glm::vec3 d, int m) {
+    const glm::vec2 t = (shader::oct_encode(d) * 0.5f + 0.5f) * float(m);
+    return glm::clamp(t, glm::vec2(0.5f), glm::vec2(float(m) - 0.5f));
+}
+
+// The maps' rows for one voxel: the exact light `exact(world direction)` at the texel directions of the
+// whole sphere's octahedral grid (0 below the level's horizon) and of the direct-light map's cap grid, each
+// interpolated bilinearly towards the test directions, and the bake's own map read the same way.
+template <typename Exact>
+void add_map_rows(Rows& rows, const bake::BakeResult& bake, size_t voxel, const glm::dmat3& frame,
+                  float horizon, const std::vector<glm::vec3>& tests, const Exact& exact) {
+    const glm::dmat3 to_world = glm::inverse(frame);
+    const float z0 = bake::direct_map_horizon(bake.config);
+    const auto world = [&](glm::vec3 d) { return glm::normalize(to_world * glm::dvec3(d)); };
+    const auto each_test = [&](const auto& estimate, Error& error) {
+        for (const glm::vec3 w : tests) {
+            const glm::vec3 d = glm::vec3(glm::normalize(frame * glm::dvec3(w)));
+            if (d.z > horizon) {
+                error.add(std::clamp(estimate(d), 0.0, 1.0), exact(glm::dvec3(w)));
+            }
+        }
+    };
+    for (size_t n = 0; n < kMaps.size(); ++n) {
+        const int m = kMaps[n];
+        std::vector<double> sphere(size_t(m * m));
+        std::vector<double> cap(size_t(m * m));
+        for (int b = 0; b < m; ++b) {
+            for (int a = 0; a < m; ++a) {
+                const glm::vec2 e = 2.0f * (glm::vec2(float(a), float(b)) + 0.5f) / float(m) - 1.0f;
+                const glm::vec3 d = shader::oct_decode(e);
+                sphere[size_t(b * m + a)] = d.z > horizon ? exact(world(d)) : 0.0;
+                cap[size_t(b * m + a)] = exact(world(shader::direct_map_decode(e, z0)));
+            }
+        }
+        each_test([&](glm::vec3 d) { return bilinear(sphere, m, sphere_texel(d, m)); }, rows.sphere_map[n]);
+        each_test([&](glm::vec3 d) { return bilinear(cap, m, shader::direct_map_texel(d, z0, m)); },
+                  rows.cap_map[n]);
+    }
+    const int m = int(bake.config.transfer.direct_map);
+    if (m > 0) {
+        const float* map = bake.direct_map.data() + voxel * size_t(m * m);
+        each_test([&](glm::vec3 d) { return bilinear(map, m, shader::direct_map_texel(d, z0, m)); },
+                  rows.baked_map);
+    }
+}
 
 // One mesh's voxels: `surface` "plane" (flat bake, exact light through the flat slab) or "sphere" (the bent
 // bake of its default curvature, exact light through the curved medium).
@@ -176,6 +243,7 @@ Rows measure(const std::string& surface) {
                 for (const glm::vec3 w : tests) {
                     add_direction(glm::dvec3(w), rows.sh, rows.zonal.data(), &rows.full);
                 }
+                add_map_rows(rows, bake, voxel, frame, horizon, tests, exact);
                 std::array<Error, kWeights.size()> sun_rows{};
                 add_direction(glm::dvec3(sun), rows.sh_sun, sun_rows.data(), nullptr);
                 const size_t chosen =
@@ -222,6 +290,16 @@ std::string run_direct_fit_case() {
                         "at the default sun: zonal refit, off-cap weight " +
                             fixed(engine::direct_light_off_cap_weight, 2),
                         r.zonal_sun);
+        }
+        for (size_t n = 0; n < kMaps.size(); ++n) {
+            const std::string m = std::to_string(kMaps[n]);
+            rows += row(surface, "exact light on a " + m + " x " + m + " octahedral grid of the sphere",
+                        r.sphere_map[n]);
+            rows +=
+                row(surface, "exact light on a " + m + " x " + m + " direct-light map grid", r.cap_map[n]);
+        }
+        if (r.baked_map.count > 0) {
+            rows += row(surface, "the bake's direct-light map", r.baked_map);
         }
         std::cout << rows << std::flush;
         md << rows;

@@ -161,7 +161,7 @@ constexpr const char* usage_text =
     "                  [--reference-directions N] [--curved-transfer] [--highlight S[,P]]\n"
     "                  [--direct-weights W[,W...]] [--curvature-scales S[,S...]]\n"
     "                  [--mesh-details K[,K...]] [--shell-counts N[,N...]]\n"
-    "                  [--reference-sample BLOCKS]\n"
+    "                  [--direct-maps M[,M...]] [--reference-sample BLOCKS]\n"
     "                  [--csv-dir DIR] [--model FILE.glb]...\n"
     "default, large: times voxelize, transfer and zh_fit on the GPU (Vulkan) and CPU "
     "backends,\n"
@@ -190,6 +190,7 @@ constexpr const char* usage_text =
     "  (the same camera, layout and fur; K = 1 .. 64);\n"
     "  --shell-counts N,... adds PRT at N shells (1 .. 256), and the shell diagnostic at N on\n"
     "  the plane and the sphere;\n"
+    "  --direct-maps M,... adds PRT with the fur baked with an M x M direct-light map (2 .. 64);\n"
     "  --reference-sample BLOCKS lights only that many random 4x4 blocks of the covered\n"
     "  pixels (the full size's figures estimated, with their 95% range).\n"
     "direct-fit: the direct lights' transmittance against the exact one over the default fur's\n"
@@ -300,6 +301,15 @@ void add_mesh_variant_options(pelt::samples::CommandLine& line, pelt::bench::Mes
     });
     line.option("--shell-counts", [&m](const std::string& text) {
         m.shell_counts = parse_whole_numbers(text, "--shell-counts", 256);
+    });
+    line.option("--direct-maps", [&m](const std::string& text) {
+        m.direct_maps = parse_whole_numbers(text, "--direct-maps", pelt::bake::max_direct_map);
+        for (const uint32_t size : m.direct_maps) {
+            if (size < 2) {
+                throw UsageError("--direct-maps expects map sizes 2 .. " +
+                                 std::to_string(pelt::bake::max_direct_map) + ", got '" + text + "'");
+            }
+        }
     });
 }
 

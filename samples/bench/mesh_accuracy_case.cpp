@@ -381,12 +381,15 @@ std::string direct_light_rows(const gpu::Context& ctx, const MeshAccuracyOptions
     std::string rows = table_row(
         name, "PRT default, sun through the SH (direct lights off)", "reference",
         engine::render_to_image(ctx, renderer, target, mesh, fur, sh_sun, background), reference, 0.0);
+    // The weight is the refit's: these rows refit whether or not the fur has a direct-light map.
+    engine::Frame refit = frame;
+    refit.direct_map = false;
     for (const float weight : options.direct_weights) {
         const engine::FurAsset weighted(ctx, bake, {}, weight);
-        rows +=
-            table_row(name, "PRT default, direct lights' off-cap weight " + number(weight, 2), "reference",
-                      engine::render_to_image(ctx, renderer, target, mesh, weighted, frame, background),
-                      reference, 0.0);
+        rows += table_row(name, "PRT default, sun through the refit, off-cap weight " + number(weight, 2),
+                          "reference",
+                          engine::render_to_image(ctx, renderer, target, mesh, weighted, refit, background),
+                          reference, 0.0);
     }
     return rows;
 }
@@ -439,6 +442,12 @@ std::string without_rows(const gpu::Context& ctx, const std::string& name, const
     engine::Frame flat_slabs = frame;
     flat_slabs.opacity = engine::ShellOpacity::medium_flat;
     rows += row("PRT default, flat slabs (opacity medium-flat)", flat_slabs);
+    // The direct lights through the refit instead of the fur's map (docs/rendering.md "Direct-light map").
+    if (fur.has_direct_map()) {
+        engine::Frame refit = frame;
+        refit.direct_map = false;
+        rows += row("PRT default, sun through the refit (direct-light map off)", refit);
+    }
     return rows;
 }
 
@@ -536,6 +545,30 @@ std::string drawing_rows(const gpu::Context& ctx, const MeshAccuracyOptions& opt
     return rows;
 }
 
+// One PRT row per --direct-maps size: the default fur (`config`, bent where the mesh's is) baked again with
+// an M x M direct-light map.
+std::string direct_map_rows(const gpu::Context& ctx, const MeshAccuracyOptions& options,
+                            const std::string& name, bake::BakeConfig config, const engine::Frame& frame,
+                            engine::ShellRenderer& renderer, engine::OffscreenTarget& target,
+                            const engine::MeshGpu& mesh_gpu, const engine::ReferenceImage& reference,
+                            glm::vec4 background) {
+    std::string rows;
+    for (const uint32_t size : options.direct_maps) {
+        config.transfer.direct_map = size;
+        bake::BakeOptions bake_options;
+        bake_options.context = &ctx;
+        bake::BakeTimings timings;
+        const engine::FurAsset mapped(ctx, bake::bake(config, bake_options, &timings));
+        std::cerr << name << ": direct-light map " << size << " x " << size << " in "
+                  << timings.direct_map->wall_ms << " ms\n";
+        rows += table_row(
+            name, "PRT default, direct-light map " + std::to_string(size) + " x " + std::to_string(size),
+            "reference", engine::render_to_image(ctx, renderer, target, mesh_gpu, mapped, frame, background),
+            reference, 0.0);
+    }
+    return rows;
+}
+
 std::string measure_mesh(const gpu::Context& ctx, const MeshAccuracyOptions& options, const std::string& name,
                          const bake::BakeResult& bake, const engine::FurAsset& fur) {
     const uint32_t w = options.width;
@@ -605,6 +638,8 @@ std::string measure_mesh(const gpu::Context& ctx, const MeshAccuracyOptions& opt
                 reference, 0.0);
         }
     }
+    rows += direct_map_rows(ctx, options, name, bent ? bent->config : bake.config, frame, renderer, target,
+                            mesh_gpu, reference, background);
     rows += drawing_rows(ctx, options, name, scene, bake, reference_options, reference, default_fur, frame,
                          renderer, target, mesh_gpu, background, light_device);
     if (name == "torus") {

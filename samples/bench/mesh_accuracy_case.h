@@ -33,6 +33,9 @@ struct MeshAccuracyOptions {
     // Shell counts to draw PRT with besides the default's 16: one row each, and on the plane and the sphere
     // the shell diagnostic at that count, both against the reference (what more shells buy the slicing).
     std::vector<uint32_t> shell_counts;
+    // Direct-light map sizes M (bake transfer.direct_map, docs/bake.md "Direct-light map") to bake the
+    // default fur with besides its own: one PRT row each, the directional lights read through the map.
+    std::vector<uint32_t> direct_maps;
     // A sampled reference (docs/accuracy.md "Sampled references"): this many of the image's 4 x 4 blocks
     // holding covered pixels, drawn at random, are the only ones lit; every figure is over their pixels, with
     // the covered PSNR's 95% range. 0: every pixel.

@@ -35,7 +35,7 @@ const char* const usage_text = R"(usage:
               [--reference-backend cpu|gpu] [--reference-light-step V] [--storage float32|float16|8-bit] [--axes unit|oct16|oct8]
               [--evaluation full|band|table] [--opacity medium|coverage] [--fins on|off]
               [--parallax on|off] [--highlight S] [--highlight-exponent P] [--highlight-environment on|off]
-              [--slab-march on|off] [--direct-lights on|off] [--frames N]
+              [--slab-march on|off] [--direct-lights on|off] [--direct-map on|off] [--frames N]
               [--no-cache] [--timings] [--validate] [--device NAME] -o OUT.png|OUT.exr
   pelt --help
 
@@ -136,12 +136,15 @@ render    draw a mesh with shell fur, PRT-shaded, headless into OUT.png (sRGB, s
   --direct-lights on|off  shade the directional lights (the --light list, or the built-in sun) per
                     fragment through the fur's transfer refitted where a light can arrive, instead
                     of through the SH lighting (default on; docs/rendering.md "Direct lights")
+  --direct-map on|off  the direct lights read the fur's direct-light map (the bake's
+                    transfer.direct_map) where it has one, instead of the refitted transfer
+                    (default on; docs/rendering.md "Direct-light map")
   --frames N        with --timings, the frames timed after the first (default 5)
   --timings         print {"device", "frame_ms", "passes": {"skin": {"gpu_ms", "counts"}, "shells": {...}},
                     "frames", "first_frame_ms", "size", "shells" (drawn), "max_shells", "lod", "shading",
                     "evaluation", "opacity", "fins", "fins_drawn", "parallax", "slab_march", "highlight",
-                    "highlight_exponent", "highlight_lights", "highlight_environment", "direct_lights", "storage",
-                    "axes"} as JSON on
+                    "highlight_exponent", "highlight_lights", "highlight_environment", "direct_lights",
+                    "direct_map", "storage", "axes"} as JSON on
                     stdout: medians over the timed frames (frame_ms: submit to completion, no read-back);
                     counts: {"triangles_in", "triangles_set_up", "vertex_shader_runs",
                     "fragment_shader_invocations" (as the device counts them),

@@ -95,6 +95,8 @@ struct RenderCommand {
     // The directional lights (--light, or the built-in sun) shaded per fragment
     // (engine::Frame::direct_lights).
     bool direct_lights = true;
+    // They read the fur's direct-light map where it has one (engine::Frame::direct_map).
+    bool direct_map = engine::Frame{}.direct_map;
     uint32_t frames = 5;
     std::string output;
     std::string device;
@@ -203,6 +205,12 @@ void add_output_options(samples::CommandLine& line, RenderCommand& c) {
             throw UsageError("render: --direct-lights expects on or off, got '" + text + "'");
         }
         c.direct_lights = text == "on";
+    });
+    line.option("--direct-map", [&c](const std::string& text) {
+        if (text != "on" && text != "off") {
+            throw UsageError("render: --direct-map expects on or off, got '" + text + "'");
+        }
+        c.direct_map = text == "on";
     });
     line.option("--highlight-exponent", [&c](const std::string& text) {
         c.highlight_exponent =
@@ -617,7 +625,8 @@ nlohmann::json counts_json(const std::optional<gpu::PassCounts>& counts) {
 }
 
 void print_render_timings(const gpu::Context& ctx, const RenderCommand& c, const engine::Frame& frame,
-                          const FrameTimes& times, const std::string& fur_cache, float fur_curvature) {
+                          const FrameTimes& times, const std::string& fur_cache, float fur_curvature,
+                          bool fur_has_direct_map) {
     nlohmann::json j;
     j["device"] = ctx.device_name();
     j["frame_ms"] = median(times.frame_ms);
@@ -649,6 +658,8 @@ void print_render_timings(const gpu::Context& ctx, const RenderCommand& c, const
     j["highlight_lights"] = frame.highlight.lights.size();
     j["highlight_environment"] = frame.highlight.strength > 0.0f && frame.highlight.environment;
     j["direct_lights"] = frame.shading == engine::ShellShading::prt ? frame.direct_lights.size() : 0;
+    // Whether those lights read the fur's direct-light map (a fur without one refits its transfer).
+    j["direct_map"] = j["direct_lights"].get<size_t>() > 0 && frame.direct_map && fur_has_direct_map;
     j["storage"] = enum_to_name(engine::precision_names, c.storage.precision);
     j["axes"] = enum_to_name(engine::axis_encoding_names, c.storage.axes);
     if (!fur_cache.empty()) {
@@ -670,6 +681,7 @@ engine::Frame render_frame(const RenderCommand& c, const Scene& s, const engine:
     frame.fins = c.fins;
     frame.parallax = c.parallax;
     frame.slab_march = c.slab_march;
+    frame.direct_map = c.direct_map;
     const engine::FurLayout layout = engine::default_fur_layout(s.mesh, fur.tile(), fur.height());
     frame.fur_length = c.fur_length.value_or(layout.fur_length);
     frame.tiling = c.tiling.value_or(layout.tiling);
@@ -719,7 +731,8 @@ int render_prt(const gpu::Context& ctx, const RenderCommand& c, const Scene& s, 
     }
     write_image(c.output, c.size.width, c.size.height, texels);
     if (c.timings) {
-        print_render_timings(ctx, c, frame, times, fur_cache, bake.config.transfer.curvature);
+        print_render_timings(ctx, c, frame, times, fur_cache, bake.config.transfer.curvature,
+                             bake.has_direct_map());
     }
     return samples::exit_success;
 }

@@ -52,7 +52,7 @@ constexpr const char* usage_text =
                    [--env MAP.hdr|MAP.exr] [--animation NAME|INDEX|none] [--time S] [--speed X]
                    [--time-wrap loop|clamp] [--frame-time S] [--paused] [--size WxH] [--shells N] [--lod PX|off] [--fur-length L] [--tiling U,V]
                    [--fins on|off] [--slab-march on|off] [--highlight S] [--highlight-environment on|off]
-                   [--direct-lights on|off] [--camera EX,EY,EZ[,TX,TY,TZ[,FOV_DEG]]] [--frames N] [--rebake-every N]
+                   [--direct-lights on|off] [--direct-map on|off] [--camera EX,EY,EZ[,TX,TY,TZ[,FOV_DEG]]] [--frames N] [--rebake-every N]
                    [--screenshot OUT.png] [--validate] [--device NAME]
 
 Draws a mesh with shell fur, PRT-shaded, in a window (docs/viewer.md).
@@ -84,6 +84,8 @@ Draws a mesh with shell fur, PRT-shaded, in a window (docs/viewer.md).
                     (default off, as pelt render)
   --direct-lights on|off  shade the built-in sun per fragment through the fur's transfer refitted where
                     a light can arrive (default on, as pelt render; a map's light stays in its SH)
+  --direct-map on|off  the direct lights read the fur's direct-light map where it has one (default
+                    on, as pelt render)
   --tiling U,V      fur tiles per unit of uv (default: as pelt render, from the mesh's uv scale)
   --camera E[,T[,F]]  eye EX,EY,EZ; target TX,TY,TZ (default: the mesh's bounding-box centre); vertical
                     field of view in degrees (default 35); +z is up (default: the view of `pelt render`)
@@ -148,6 +150,7 @@ struct Options {
     float highlight = engine::Highlight{}.strength; // 0: off
     bool highlight_environment = engine::Highlight{}.environment;
     bool direct_lights = true; // the built-in sun per fragment (engine::Frame::direct_lights), as pelt render
+    bool direct_map = engine::Frame{}.direct_map; // through the fur's direct-light map, as pelt render
     std::optional<float> fur_length; // default: engine::default_fur_layout of the mesh, as pelt render
     std::optional<glm::vec2> tiling;
     std::vector<float> camera; // empty, or 3, 6 or 7 numbers
@@ -220,6 +223,12 @@ std::optional<Options> parse_arguments(const std::vector<std::string>& args) {
             throw UsageError("--direct-lights expects on or off, got '" + text + "'");
         }
         o.direct_lights = text == "on";
+    });
+    line.option("--direct-map", [&o](const std::string& text) {
+        if (text != "on" && text != "off") {
+            throw UsageError("--direct-map expects on or off, got '" + text + "'");
+        }
+        o.direct_map = text == "on";
     });
     line.option("--tiling", [&o](const std::string& text) {
         const std::vector<float> t =
@@ -688,6 +697,7 @@ void Viewer::set_up_frame() {
     frame_.highlight.environment = o_.highlight_environment;
     frame_.highlight.lights = base_highlight_lights_;
     frame_.direct_lights = base_direct_lights_;
+    frame_.direct_map = o_.direct_map;
 }
 
 void Viewer::turn_highlight_lights() {

@@ -93,4 +93,43 @@ PELT_FN float transfer_fit_toward(PELT_IN_ARRAY(vec4, lobes, SHADING_MAX_LOBES),
     return clamp(f, 0.0f, 1.0f);
 }
 
+// The direct-light map (docs/rendering.md "Direct-light map", docs/bake.md "Direct-light map"): per voxel the
+// transmittance T(w) towards an M x M grid of directions w of the cap z > z0 of the tangent frame, z0 the
+// map's horizon (the lowest of the levels' horizons: a light from lower is blocked at every level). The
+// cap is warped onto the upper hemisphere by the cosine's affine map z' = (z - z0) / (1 - z0), keeping the
+// azimuth; the hemisphere is projected onto the octahedron's upper half, whose diamond |p.x| + |p.y| <= 1
+// is turned by 45 degrees onto the square [-1, 1]^2, e = (p.x + p.y, p.x - p.y): the horizon lies on the
+// square's edges, the normal at its centre. Texel (a, b) holds the direction of e = 2 ((a, b) + 1/2) / M - 1,
+// so that bilinear interpolation between texel centres, clamped half a texel inside the edges, never
+// reads past the horizon. A level whose own horizon is higher than z0 holds T = 0 (its rays meet the skin)
+// between the two, where the fur is dark anyway.
+
+// The square point of the unit direction d (d.z >= z0, z0 < 1).
+PELT_FN vec2 direct_map_encode(vec3 d, float z0) {
+    const float z = (d.z - z0) / (1.0f - z0);
+    const float r2 = 1.0f - d.z * d.z; // the horizontal length squared, before and after the warp
+    const float warped2 = max(1.0f - z * z, 0.0f);
+    const float s = r2 > 0.0f ? sqrt(warped2 / r2) : 0.0f;
+    const vec3 h = vec3(d.x * s, d.y * s, max(z, 0.0f));
+    const vec2 p = vec2(h.x, h.y) / (abs(h.x) + abs(h.y) + h.z);
+    return vec2(p.x + p.y, p.x - p.y);
+}
+
+// The unit direction of square point e (the inverse of direct_map_encode).
+PELT_FN vec3 direct_map_decode(vec2 e, float z0) {
+    const vec2 p = 0.5f * vec2(e.x + e.y, e.x - e.y);
+    const vec3 h = normalize(vec3(p.x, p.y, 1.0f - abs(p.x) - abs(p.y)));
+    const float z = z0 + h.z * (1.0f - z0);
+    const float r2 = 1.0f - h.z * h.z;
+    const float s = r2 > 0.0f ? sqrt(max(1.0f - z * z, 0.0f) / r2) : 0.0f;
+    return normalize(vec3(h.x * s, h.y * s, z));
+}
+
+// The map's continuous texel coordinate of d within a voxel's M x M block (texel centres at a + 1/2), clamped
+// to [1/2, M - 1/2]: the nearest texel centres' values continue to the horizon.
+PELT_FN vec2 direct_map_texel(vec3 d, float z0, int size) {
+    const vec2 t = (direct_map_encode(d, z0) * 0.5f + vec2(0.5f)) * float(size);
+    return clamp(t, vec2(0.5f), vec2(float(size) - 0.5f));
+}
+
 #endif

@@ -32,10 +32,13 @@ PELT_CONST int SHELL_SPEC_HIGHLIGHT = 9;
 // multiple of Z), so the shader has no code for a slab over several levels; 0: it sums the levels a slab
 // overlaps (the shell LOD's fewer shells). A branch costs lavapipe both of its sides.
 PELT_CONST int SHELL_SPEC_ONE_LEVEL_SLABS = 10;
-// constant_id 11: 1 when the frame's directional lights are shaded per fragment through the transfer's fit
-// where they can arrive (shaders/common/direct_light.h, engine::Frame::direct_lights), 0: they are part of
+// constant_id 11: SHELL_DIRECT_FIT when the frame's directional lights are shaded per fragment through the
+// transfer's fit where they can arrive (shaders/common/direct_light.h, engine::Frame::direct_lights),
+// SHELL_DIRECT_MAP when through the fur's direct-light map (engine::Frame::direct_map), 0: they are part of
 // the SH lighting only
 PELT_CONST int SHELL_SPEC_DIRECT = 11;
+PELT_CONST int SHELL_DIRECT_FIT = 1; // the SH transfer refitted (direct_light.h transfer_fit_toward)
+PELT_CONST int SHELL_DIRECT_MAP = 2; // the fur's direct-light map (direct_light.h direct_map_texel)
 // constant_id 12: 1 when the shells under a medium opacity sample the fur where the view ray's light through
 // their slab comes from (shell_parallax_shift, engine::Frame::parallax), 0: at the shell point
 PELT_CONST int SHELL_SPEC_PARALLAX = 12;
@@ -149,8 +152,8 @@ struct ShellFrame {
     vec4 highlight_environment[HIGHLIGHT_ENVIRONMENT_BANDS * HIGHLIGHT_ENVIRONMENT_BANDS];
     vec4 highlight_kernel[HIGHLIGHT_KERNEL_STEPS + 1];
     // The directional lights shaded per fragment (SHELL_SPEC_DIRECT; engine::Frame::direct_lights, taken out
-    // of `lighting` above): (count, 0, 0, 0); per light i < count its unit direction towards the light in
-    // world space (w = 0) and its power pi E (rgb, w = 0).
+    // of `lighting` above): (count, the direct-light map's horizon z0, its size M, 0); per light i < count
+    // its unit direction towards the light in world space (w = 0) and its power pi E (rgb, w = 0).
     vec4 direct;
     vec4 direct_direction[DIRECT_MAX_LIGHTS];
     vec4 direct_power[DIRECT_MAX_LIGHTS];

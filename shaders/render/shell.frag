@@ -73,11 +73,35 @@ layout(binding = 6) uniform sampler2DArray hair_texture;        // (tint value, 
 // sRGB, layer 0: the draw's material (white without).
 layout(binding = 5) uniform sampler2DArray base_color_texture;
 layout(binding = 11) uniform sampler2DArray direct_fit_texture; // direct_light.h's rows, texel (row, level)
+layout(binding = 12) uniform sampler2DArray direct_map_texture; // engine::FurAsset::direct_map
 layout(push_constant) uniform Push { ShellPush push; };
 
 // s_l, the factor of a fetched g*_l (1 for float storage; ShellFrame::storage_scale).
 float storage_scale(int l) {
     return frame.storage_scale[l / 4][l % 4];
+}
+
+// The direct-light map's transmittance towards d (tangent frame, d.z above the level's horizon) at the fur
+// point uv of level `level`: the four voxels around uv blended with a texture fetch's bilinear weights, as the
+// lobes are, each voxel's M x M block read with bilinear filtering at direct_map_texel (docs/rendering.md
+// "Direct-light map").
+float direct_map_toward(vec2 uv, float level, vec3 d) {
+    const int m = int(frame.direct.z);
+    const vec2 size = vec2(textureSize(density_texture, 0).xy);
+    const vec2 texel = direct_map_texel(d, frame.direct.y, m);
+    const vec2 s = uv * size - 0.5;
+    const vec2 base = floor(s);
+    const vec2 f = s - base;
+    const vec2 extent = size * float(m);
+    float t = 0.0;
+    [[unroll]] for (int q = 0; q < 4; ++q) {
+        const vec2 corner = base + vec2(float(q & 1), float(q >> 1));
+        const vec2 voxel = corner - size * floor(corner / size); // wrapped into the tile
+        const vec2 w2 = mix(vec2(1.0) - f, f, vec2(float(q & 1), float(q >> 1)));
+        const float value = texture(direct_map_texture, vec3((voxel * float(m) + texel) / extent, level)).r;
+        t += w2.x * w2.y * value;
+    }
+    return t;
 }
 
 // k_l(c), l = 0 .. 2 (HIGHLIGHT_ENVIRONMENT_BANDS), of the environment's highlight (shaders/common/
@@ -382,8 +406,16 @@ void main() {
         [[unroll]] for (int i = 0; i < DIRECT_MAX_LIGHTS; ++i) {
             if (float(i) < frame.direct.x) {
                 const vec3 d = frame.direct_direction[i].xyz * tbn;
-                const float t =
-                    bare ? max(d.z, 0.0) : transfer_fit_toward(lobes, g0, d, BANDS, fit);
+                float t;
+                if (bare) {
+                    t = max(d.z, 0.0);
+                } else if (DIRECT == SHELL_DIRECT_MAP) {
+                    // The level's own horizon (the fit rows' z0) bounds the map's cap from below.
+                    const int h = min(BANDS, DIRECT_FIT_BANDS) * min(BANDS, DIRECT_FIT_BANDS);
+                    t = d.z > fit[h / 4][h % 4] ? direct_map_toward(uv, lobe_level, d) : 0.0;
+                } else {
+                    t = transfer_fit_toward(lobes, g0, d, BANDS, fit);
+                }
                 direct += frame.direct_power[i].rgb * t;
             }
         }

@@ -143,7 +143,47 @@ TEST_F(FurAssetTest, DefaultStorageSizeIsReported) {
     // Per voxel: RG16F (density, g*_0) 4 B + RGBA16F g*_1..4 8 B + two RGBA16_SNORM axis pairs 16 B + RGBA16F
     // hair (tint, direction) 8 B = 36 B, times 32 x 32 x 16 voxels.
     EXPECT_EQ(asset.texture_bytes(), 589824u);
-    std::printf("default fur textures: %llu bytes\n", static_cast<unsigned long long>(asset.texture_bytes()));
+    // The default bake's 32 x 32 direct-light map: 1024 half floats a voxel.
+    EXPECT_EQ(asset.direct_map_bytes(), 32u * 32 * 16 * 1024 * 2);
+    std::printf("default fur textures: %llu bytes, direct-light map %llu bytes\n",
+                static_cast<unsigned long long>(asset.texture_bytes()),
+                static_cast<unsigned long long>(asset.direct_map_bytes()));
+}
+
+// The direct-light map's texture holds the bake's values (half floats already) at texel (x M + a, y M + b) of
+// layer k for map texel (a, b) of voxel (x, y, k).
+TEST_F(FurAssetTest, DirectMapReadsBackInItsLayout) {
+    const bake::BakeResult& bake = default_bake();
+    engine::FurAsset asset(ctx(), bake);
+    ASSERT_TRUE(asset.has_direct_map());
+    const uint32_t m = asset.direct_map_size();
+    const auto [X, Y, Z] = bake.config.volume.size;
+    const std::vector<std::byte> bytes = read_back(ctx(), asset.direct_map());
+    ASSERT_EQ(bytes.size(), size_t(X) * m * Y * m * Z * 2);
+    const auto* texels = reinterpret_cast<const uint16_t*>(bytes.data());
+    size_t checked = 0;
+    for (uint32_t k = 0; k < Z; k += 5) {
+        for (uint32_t j = 0; j < Y; j += 7) {
+            for (uint32_t i = 0; i < X; i += 3) {
+                for (uint32_t n = 0; n < m * m; n += 37) {
+                    const uint32_t a = n % m;
+                    const uint32_t b = n / m;
+                    const float stored =
+                        glm::unpackHalf1x16(texels[(size_t(k) * Y * m + j * m + b) * X * m + i * m + a]);
+                    ASSERT_EQ(stored, bake.direct_map[((size_t(k) * Y + j) * X + i) * m * m + n])
+                        << "voxel " << i << " " << j << " " << k << " texel " << n;
+                    ++checked;
+                }
+            }
+        }
+    }
+    EXPECT_GT(checked, 1000u);
+    // A bake without a map binds a 1 x 1 texel of 0.
+    bake::BakeResult without = bake;
+    without.direct_map.clear();
+    const engine::FurAsset plain(ctx(), without);
+    EXPECT_FALSE(plain.has_direct_map());
+    EXPECT_EQ(plain.direct_map_bytes(), 0u);
 }
 
 // 8-bit storage at the default bake: RG8 (density, g*_0) 2 B + RGBA8 g*_1..4 4 B + the RGBA16F hair 8 B per

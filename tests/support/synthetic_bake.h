@@ -12,13 +12,15 @@
 
 namespace pelt::test {
 
-// The default config at `size` voxels (X, Y, Z) and `bands` bands: every density `density`, every SH
+// The default config at `size` voxels (X, Y, Z) and `bands` bands, without a direct-light map: every density
+// `density`, every SH
 // coefficient and lobe float 0.
 inline bake::BakeResult blank_bake(std::array<uint32_t, 3> size, uint32_t bands, float density = 0.0f) {
     bake::BakeResult bake;
     bake.config = bake::default_config();
     bake.config.volume.size = size;
     bake.config.transfer.bands = bands;
+    bake.config.transfer.direct_map = 0; // no direct-light map: a test that wants one fills it
     const uint64_t voxels = bake.config.voxel_count();
     bake.density.assign(voxels, density);
     bake.sh.assign(voxels * bake.config.coeff_count(), 0.0f);

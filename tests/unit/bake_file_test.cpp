@@ -54,6 +54,7 @@ BakeResult random_bake(uint32_t X, uint32_t Y, uint32_t Z, uint32_t bands) {
     BakeResult bake;
     bake.config = pelt::bake::default_config();
     bake.config.volume.size = {X, Y, Z};
+    bake.config.transfer.direct_map = 0; // no map (the direct-light map's own tests: direct_map_test.cpp)
     bake.config.transfer.bands = bands;
     const uint64_t voxels = bake.config.voxel_count();
     std::mt19937 rng(42);
@@ -403,13 +404,16 @@ TEST_F(BakeFile, VersionOneFilesReadWithNeutralTint) {
     const std::string summary = pelt::bake::summarize_bake_file(file);
     EXPECT_NE(summary.find("format version: 1\n"), std::string::npos) << summary;
     EXPECT_NE(summary.find("tint: none (neutral)"), std::string::npos) << summary;
-    EXPECT_NE(pelt::bake::summarize_bake_file(source).find("format version: 3\n"), std::string::npos);
+    EXPECT_NE(pelt::bake::summarize_bake_file(source).find("format version: 4\n"), std::string::npos);
+    // Written before the direct-light map: none, whatever the config's default (32) says.
+    EXPECT_FALSE(back.has_direct_map());
+    EXPECT_EQ(back.config.transfer.direct_map, 0u);
 
     rewrite(source, file, [](int, OIIO::ImageSpec& spec, std::vector<float>&) {
         spec.attribute("pelt:format_version", pelt::bake::bake_format_version + 1);
     });
     const std::string message = error_of([&] { (void)pelt::bake::read_bake_file(file); });
-    EXPECT_NE(message.find("unsupported bake format version 4 (this build reads versions 1 to 3)"),
+    EXPECT_NE(message.find("unsupported bake format version 5 (this build reads versions 1 to 4)"),
               std::string::npos)
         << message;
 }
@@ -590,7 +594,7 @@ TEST_F(BakeFile, HairDirectionRoundTripIsBitIdentical) {
     ASSERT_TRUE(input->seek_subimage(2, 0));
     const OIIO::ImageSpec spec = input->spec();
     EXPECT_EQ(spec.nchannels, 19 + 2 + 2);
-    EXPECT_EQ(spec.get_int_attribute("pelt:format_version", -1), 3);
+    EXPECT_EQ(spec.get_int_attribute("pelt:format_version", -1), 4);
     const int x = spec.channelindex("direction.x");
     const int y = spec.channelindex("direction.y");
     ASSERT_GE(x, 0);

@@ -222,6 +222,7 @@ TEST_F(Cache, BakeEntriesRoundTrip) {
     pelt::bake::BakeResult bake;
     bake.config = with("volume.size=[3,2,2]");
     bake.config.transfer.bands = 2;
+    bake.config.transfer.direct_map = 0; // a hand-made bake without a map
     const uint64_t voxels = bake.config.voxel_count();
     for (uint64_t i = 0; i < voxels; ++i) {
         bake.density.push_back(float(i) / 7.0f);

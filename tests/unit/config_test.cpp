@@ -267,9 +267,10 @@ TEST(Config, VolumeSize) {
         const std::string message = parse_error(json{{"volume", {{"size", json::parse(bad)}}}});
         EXPECT_NE(message.find("config: volume.size: expected"), std::string::npos) << bad << ": " << message;
     }
-    // The largest size needs a shorter max_distance to keep one ray within the shader loop budget.
-    const BakeConfig config = pelt::bake::parse_config(
-        json::parse(R"({"volume": {"size": [4096, 4096, 8]}, "transfer": {"max_distance": 4}})"));
+    // The largest size needs a shorter max_distance to keep one ray within the shader loop budget, and no
+    // direct-light map (the default's 32 x 32 directions a voxel are far beyond the map's texel limit).
+    const BakeConfig config = pelt::bake::parse_config(json::parse(
+        R"({"volume": {"size": [4096, 4096, 8]}, "transfer": {"max_distance": 4, "direct_map": 0}})"));
     EXPECT_EQ(config.volume.size[2], 8u);
     EXPECT_NE(
         parse_error(json::parse(R"({"volume": {"size": [4096, 4096, 8]}})")).find("transfer.max_distance"),

@@ -25,9 +25,10 @@ struct BakeTimings {
     std::optional<StageTiming> voxelize; // absent when the density came from a volume file
     StageTiming transfer;
     StageTiming zh_fit;
+    std::optional<StageTiming> direct_map; // absent without a map (transfer.direct_map 0)
 };
 
-// Runs voxelize, transfer and zh_fit for the config.
+// Runs voxelize, transfer, zh_fit and (with transfer.direct_map > 0) direct_map for the config.
 BakeResult bake(const BakeConfig& config, const BakeOptions& options, BakeTimings* timings = nullptr);
 
 // Runs transfer and zh_fit for a given density volume; config.volume.size must equal volume.size.

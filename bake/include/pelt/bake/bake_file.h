@@ -15,12 +15,16 @@ namespace pelt::bake {
 // named "level.<k>", X x Y pixels, float32 channels density, sh.0 .. sh.<L*L-1>, zh.0.g and for
 // l = 1 .. L-1 zh.<l>.g, zh.<l>.x, zh.<l>.y, zh.<l>.z, when the bake has a tint tint.value, tint.hue, and
 // when it has a hair direction direction.x, direction.y.
+// With transfer.direct_map M > 0 parts Z .. 2Z - 1 follow, named "direct.<k>", (X M) x (Y M) pixels, one
+// half-float channel T: pixel (x M + a, y M + b) of part Z + k is texel (a, b) of voxel (x, y, k)'s
+// direct-light map (pelt/bake/direct_map.h).
 // Pixel (x, y) of part k is voxel (x, y, k). String attributes pelt:config (the resolved config, JSON),
 // pelt:conventions; int attribute pelt:format_version.
 // Version 2 added the tint: the config's hair.tint and the tint channels (optional: a bake without a tint
 // has none). Version 1 files, which have neither, are still read (with a neutral tint). Version 3 added the
-// hair direction (optional like the tint); files of versions 1 and 2 read with none (straight up).
-inline constexpr int bake_format_version = 3;
+// hair direction (optional like the tint); files of versions 1 and 2 read with none (straight up). Version 4
+// added transfer.direct_map and its parts; files of versions 1 to 3 read with none (direct_map 0).
+inline constexpr int bake_format_version = 4;
 inline constexpr int bake_format_oldest_readable = 1;
 
 // Writes to a temporary file beside `path` and renames it, so a failure leaves no partial output. An empty

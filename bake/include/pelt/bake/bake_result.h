@@ -32,6 +32,9 @@ inline bool is_hair_direction(float x, float y) {
            x * x + y * y <= 1.0f + 8.0f * std::numeric_limits<float>::epsilon();
 }
 
+// direct_map: per voxel config.direct_map_texels() transmittances, the direct-light map (pelt/bake/
+// direct_map.h; texel b * M + a of voxel v at v * M * M + b * M + a), half-float values held as floats. Empty
+// without one: transfer.direct_map 0, a bake file of format versions 1 .. 3, or a result built by hand.
 struct BakeResult {
     BakeConfig config;
     std::vector<float> density;
@@ -39,7 +42,9 @@ struct BakeResult {
     std::vector<float> lobes;
     std::vector<float> tint;
     std::vector<float> direction;
+    std::vector<float> direct_map;
 
+    bool has_direct_map() const { return !direct_map.empty(); }
     bool has_tint() const { return !tint.empty(); }
     // The tint of voxel v, (1, 0) without one.
     float tint_value(uint64_t v) const { return tint.empty() ? 1.0f : tint[2 * v]; }

@@ -73,6 +73,11 @@ struct BakeConfig {
         // following the curved shell space (docs/bake.md "Curvature").
         float curvature = 0.0f;
         bool skip_hidden = true; // no transfer for voxels no shell fetch sees (visibility.h)
+        // The direct-light map's size M (docs/bake.md "Direct-light map"): per voxel the transmittance
+        // towards M x M directions of the cap a light can arrive from, for the renderer's directional
+        // lights; 0 bakes none (the renderer then refits the SH transfer for them). 32: measured closest to
+        // the reference of 16 and 32 on the plane, the sphere and the torus (docs/accuracy.md).
+        uint32_t direct_map = 32;
     } transfer;
     struct Zh {
         ZhMode mode = ZhMode::refined;
@@ -82,12 +87,18 @@ struct BakeConfig {
     uint64_t voxel_count() const { return uint64_t(volume.size[0]) * volume.size[1] * volume.size[2]; }
     uint32_t coeff_count() const { return transfer.bands * transfer.bands; }
     uint32_t lobe_floats() const { return 1 + 4 * (transfer.bands - 1); }
+    // The direct-light map's texels per voxel, M * M (0 without a map).
+    uint32_t direct_map_texels() const { return transfer.direct_map * transfer.direct_map; }
 };
 
 // The largest bake volume (volume.size, and a `pelt bake --volume` file, checked before its voxels are
 // allocated): 4096 voxels an axis and 2^27 voxels (512 MiB of float density) in all.
 inline constexpr uint64_t max_volume_axis = 4096;
 inline constexpr uint64_t max_volume_voxels = uint64_t(1) << 27;
+// The largest direct-light map (transfer.direct_map): 64 x 64 directions a voxel, 2^26 texels in all (128
+// MiB of half floats, 256 MiB while the bake holds them as floats).
+inline constexpr uint32_t max_direct_map = 64;
+inline constexpr uint64_t max_direct_map_texels = uint64_t(1) << 26;
 
 // Limits on JSON read from input (config files, `--set` values, a bake file's pelt:config attribute;
 // docs/reliability.md "Limits and checks"). A real config is under 2 KB and 4 levels deep

@@ -67,6 +67,16 @@ std::vector<float> run_cpu(const BakeConfig& config, std::span<const float> dens
                            StageTiming* timing = nullptr, const ProgressFn& progress = {});
 } // namespace transfer
 
+namespace direct_map {
+// config.direct_map_texels() transmittances per voxel (voxel-major, texel order of direct_map_directions),
+// each rounded by direct_map_round; voxels no shell fetch sees (transfer.skip_hidden) hold 0. Empty
+// without a map (transfer.direct_map 0).
+std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, std::span<const float> density,
+                           StageTiming* timing = nullptr, const ProgressFn& progress = {});
+std::vector<float> run_cpu(const BakeConfig& config, std::span<const float> density,
+                           StageTiming* timing = nullptr, const ProgressFn& progress = {});
+} // namespace direct_map
+
 namespace zh_fit {
 // config.lobe_floats() lobe values per voxel.
 std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, std::span<const float> sh,

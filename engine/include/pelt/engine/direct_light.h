@@ -22,15 +22,8 @@ using DirectLightFit = std::array<glm::vec4, 17>;
 // voxels on the plane and the bent sphere (docs/accuracy.md "Direct lights").
 inline constexpr float direct_light_off_cap_weight = 0.1f;
 
-// The skin's horizon z0 seen from level `level`'s voxel centres: the lowest cosine with the normal at which
-// the bake's light rays from there still reach the sky (docs/rendering.md "Direct lights"):
-//   transfer.below open:  -1 (nothing blocks a ray);
-//   the flat slab:         0 (the skin's plane);
-//   curvature k > 0:       -sqrt(1 - (rho / (rho + z))^2), rho = height / k the bent slab's skin radius and
-//                          z = (level + 1/2) height / Z the centre's height (docs/bake.md "Curvature"): a
-//                          straight ray from there misses the skin's sphere exactly when its cosine with
-//                          the normal is above that.
-// Throws pelt::Error for a level outside the config's volume.size[2].
+// The skin's horizon z0 seen from level `level`'s voxel centres: bake::light_horizon (pelt/bake/direct_map.h,
+// its formula there). Throws pelt::Error for a level outside the config's volume.size[2].
 float direct_light_horizon(const bake::BakeConfig& config, uint32_t level);
 
 // The fit rows for a fur of `bands` bands (1 .. 8) over the cap of directions whose cosine with the normal is

@@ -134,6 +134,13 @@ public:
     // The directional lights' fit rows per level (direct_light_fit_table, pelt/engine/direct_light.h): 3 x Z
     // texels of RGBA32F, texel (row, level), read with texelFetch.
     const gpu::Image& direct_fit() const { return direct_fit_; }
+    // The direct-light map (bake::BakeResult::direct_map): R16_SFLOAT, Z layers of (X M) x (Y M) texels,
+    // texel (x M + a, y M + b) of layer k = map texel (a, b) of voxel (x, y, k), as the bake file's parts
+    // (bake_file.h); a 1 x 1 texel of 0 when the bake has none (has_direct_map false).
+    const gpu::Image& direct_map() const { return direct_map_; }
+    bool has_direct_map() const { return direct_map_size_ > 0; }
+    uint32_t direct_map_size() const { return direct_map_size_; }    // M, 0 without a map
+    float direct_map_horizon() const { return direct_map_horizon_; } // bake::direct_map_horizon, 0 without
     const gpu::Image& coefficients() const { return coefficients_; }
     const gpu::Image& axes() const { return axes_; }
     // (tint value, hue, direction x, y) per texel, RGBA16_SFLOAT, one layer per level (FurTextures::hair):
@@ -150,6 +157,7 @@ public:
     gpu::Image& axes() { return axes_; }
     gpu::Image& hair() { return hair_; }
     gpu::Image& direct_fit() { return direct_fit_; }
+    gpu::Image& direct_map() { return direct_map_; }
     const gpu::Sampler& sampler() const { return sampler_; }
 
     StorageOptions storage() const { return storage_; }
@@ -160,10 +168,14 @@ public:
     float tile() const { return tile_; }
     float height() const { return height_; }
     float extinction() const { return extinction_; } // bake config transfer.extinction, r per tile unit
-    // Bytes of all four textures' texels (what the GPU stores, without alignment padding).
+    // Bytes of all four textures' texels (what the GPU stores, without alignment padding; FurTextures).
     VkDeviceSize texture_bytes() const;
+    // Bytes of the direct-light map's texels, 0 without one (M * M half floats a voxel).
+    VkDeviceSize direct_map_bytes() const;
 
 private:
+    void upload_direct_map(const gpu::Context& ctx, const bake::BakeResult& bake, VkImageUsageFlags usage);
+
     StorageOptions storage_;
     std::array<float, fur_max_bands> coefficient_scales_{};
     uint32_t bands_ = 0;
@@ -173,11 +185,14 @@ private:
     float extinction_ = 0.0f;
     bool tinted_ = false;
     bool directed_ = false;
+    uint32_t direct_map_size_ = 0;
+    float direct_map_horizon_ = 0.0f;
     gpu::Image density_;
     gpu::Image coefficients_;
     gpu::Image axes_;
     gpu::Image hair_;
     gpu::Image direct_fit_;
+    gpu::Image direct_map_;
     gpu::Sampler sampler_;
 };
 

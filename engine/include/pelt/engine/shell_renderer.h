@@ -174,6 +174,10 @@ struct Frame {
     // one point. At most direct_max_lights (directions finite and non-zero, radiance finite and >= 0);
     // empty: the paper's SH lighting alone. Under ShellShading::prt only.
     std::vector<DirectionalSource> direct_lights;
+    // The direct lights read the fur's direct-light map (the bake's transfer.direct_map: the transmittance
+    // towards a grid of directions per voxel, interpolated between them) where the fur has one, instead
+    // of the SH transfer refitted (docs/rendering.md "Direct-light map"). A fur without a map ignores it.
+    bool direct_map = true;
 };
 
 // The most lights Frame::direct_lights takes (shaders/common/direct_light.h DIRECT_MAX_LIGHTS).

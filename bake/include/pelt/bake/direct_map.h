@@ -1,0 +1,37 @@
+#pragma once
+
+// The direct-light map (docs/bake.md "Direct-light map"): per voxel the transmittance towards an M x M grid
+// of directions over the cap a directional light can arrive from, laid out by shaders/common/direct_light.h's
+// direct_map_encode. The renderer reads it for its directional lights instead of the SH transfer refitted.
+
+#include <cstdint>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+#include "pelt/bake/config.h"
+
+namespace pelt::bake {
+
+// The skin's horizon z0 seen from level `level`'s voxel centres: the lowest cosine with the normal at which
+// the bake's light rays from there still reach the sky:
+//   transfer.below open:  -1 (nothing blocks a ray);
+//   the flat slab:         0 (the skin's plane);
+//   curvature k > 0:       -sqrt(1 - (rho / (rho + z))^2), rho = height / k the bent slab's skin radius and
+//                          z = (level + 1/2) height / Z the centre's height (docs/bake.md "Curvature"): a
+//                          straight ray from there misses the skin's sphere exactly when its cosine with
+//                          the normal is above that.
+// Throws pelt::Error for a level outside the config's volume.size[2].
+float light_horizon(const BakeConfig& config, uint32_t level);
+
+// The map's horizon: the top level's light_horizon, the lowest of all levels'.
+float direct_map_horizon(const BakeConfig& config);
+
+// The map's M * M directions in the tangent frame, texel (a, b) at index b * M + a (empty without a map).
+std::vector<glm::vec3> direct_map_directions(const BakeConfig& config);
+
+// A map value as the bake stores it: rounded to the nearest half float (the bake file's and the renderer's
+// texture format), so the CPU twin, the file and the GPU texture hold the same numbers.
+float direct_map_round(float transmittance);
+
+} // namespace pelt::bake
