@@ -12,8 +12,10 @@
 #   (b) pelt render --validate --frames N --timings of the first animation's pose at 0.5 s (default 1000
 #       timed frames after the first);
 # at --size (default 320x240). Each process's VmRSS (/proc/PID/status) is sampled every --interval seconds
-# (default 1). The first quarter of a run's samples is its warm-up; its growth is the median RSS of the
-# last quarter minus that of the second (medians, so that a re-bake's transient peak is not growth). A run
+# (default 1). The first quarter of a run's samples is its warm-up; its growth is the lower quartile of the
+# RSS over the last quarter minus that over the second: the level the process rests at between re-bakes,
+# which a leak raises and a re-bake's transient peak does not (a re-bake holds the fur's arrays, the
+# direct-light map's 64 MiB among them, for a second or more, so a quarter's median can land on a peak). A run
 # fails when it exits non-zero, prints a validation message, or grows by more than --bound-mib (default 4)
 # plus, with --validate, --layer-mib (default 1) per re-bake: the validation layer keeps the name of every
 # object Pelt destroyed. Prints a table (frames, wall time, RSS after the warm-up, at the end, the largest,
@@ -122,7 +124,7 @@ report() {
     verdict="FAILED (validation message)"
   fi
   awk -v name="$name" -v frames="$frames" -v wall="$wall" -v bound="$bound" -v verdict="$verdict" '
-    function median(from, to,    i, j, k, v, m) {
+    function floor_level(from, to,    i, j, k, v, m) {
       m = 0
       for (i = from; i <= to; ++i) {
         v = rss[i]
@@ -130,7 +132,7 @@ report() {
         sorted[j + 1] = v
         ++m
       }
-      return m % 2 ? sorted[(m + 1) / 2] : (sorted[m / 2] + sorted[m / 2 + 1]) / 2
+      return sorted[int((m + 3) / 4)]
     }
     { rss[NR] = $2 / 1024; if (rss[NR] > top) top = rss[NR] }
     END {
@@ -140,8 +142,8 @@ report() {
         warm = end = growth = 0
       } else {
         q = int(n / 4)
-        warm = median(q + 1, 2 * q)
-        end = median(n - q + 1, n)
+        warm = floor_level(q + 1, 2 * q)
+        end = floor_level(n - q + 1, n)
         growth = end - warm
       }
       if (growth > bound && verdict == "ok") verdict = "FAILED (grew by more than " bound " MiB)"
@@ -200,5 +202,5 @@ done
 echo "| run | frames | wall s | ms/frame | RSS warm MiB | end MiB | max MiB | growth | bound | result |"
 echo "|---|---|---|---|---|---|---|---|---|---|"
 printf '%s\n' "${rows[@]}"
-echo "soak: RSS warm = median of the second quarter of the samples, end = of the last; files in $out" >&2
+echo "soak: RSS warm = lower quartile of the second quarter of the samples, end = of the last; files in $out" >&2
 exit "$failed"

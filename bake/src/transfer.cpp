@@ -290,7 +290,9 @@ namespace {
 
 using transfer::check_density;
 using transfer::make_params;
-using transfer::max_transmittance_floats;
+// The map's chunk of transmittance read back at a time: at most 8 MiB (a quarter of the transfer's), so
+// that the host holds little beside the map itself while it bakes.
+constexpr uint64_t max_chunk_floats = uint64_t(2) << 20;
 using transfer::padded;
 
 // parse_config checks the map's size; a config built in code is checked here, before anything is allocated.
@@ -334,7 +336,7 @@ std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, st
     }
     const auto chunks =
         plan_chunks(traced, shader::TRANSFER_GROUP_SIZE, ctx.properties().limits.maxComputeWorkGroupCount[0],
-                    max_transmittance_floats / texels);
+                    max_chunk_floats / texels);
     uint64_t largest_chunk = 0;
     for (const Chunk& chunk : chunks) {
         largest_chunk = std::max<uint64_t>(largest_chunk, chunk.count);
@@ -427,7 +429,7 @@ std::vector<float> run_cpu(const BakeConfig& config, std::span<const float> dens
     const uint64_t traced = visible.size();
     std::vector<float> map(config.voxel_count() * texels, 0.0f);
     const auto chunks =
-        plan_chunks(traced, shader::TRANSFER_GROUP_SIZE, UINT32_MAX, max_transmittance_floats / texels);
+        plan_chunks(traced, shader::TRANSFER_GROUP_SIZE, UINT32_MAX, max_chunk_floats / texels);
     run_cpu_chunks(chunks, traced, shader::TRANSFER_GROUP_SIZE, progress, [&](uint32_t slot) {
         const uint32_t index = visible[slot];
         float* out = &map[uint64_t(index) * texels];

@@ -16,6 +16,7 @@
 #include <glm/gtc/packing.hpp>
 
 #include "common/cxx.h"
+#include "pelt/bake/direct_map.h"
 #include "pelt/bake/sampling.h"
 #include "pelt/core/error.h"
 #include "pelt/core/parallel.h"
@@ -258,11 +259,24 @@ ReferenceRenderer::ReferenceRenderer(const ReferenceScene& scene, const bake::Ba
                 "the baked_sh light media need the bake's SH transfer (sh: voxel_count * bands^2 values)");
         sh_ = bake.sh;
         bands_ = bake.config.transfer.bands;
-    } else if (options.light_medium == ReferenceOptions::LightMedium::baked_lobes) {
+    } else if (options.light_medium == ReferenceOptions::LightMedium::baked_lobes ||
+               options.light_medium == ReferenceOptions::LightMedium::baked_lobes_map) {
         require(bake.lobes.size() == bake.config.voxel_count() * bake.config.lobe_floats(),
-                "the baked_lobes light medium needs the bake's lobes (voxel_count * lobe_floats values)");
+                "the baked_lobes light media need the bake's lobes (voxel_count * lobe_floats values)");
         bands_ = bake.config.transfer.bands;
         sh_ = lobe_sh(bake.lobes, bands_);
+    }
+    if (options.light_medium == ReferenceOptions::LightMedium::baked_lobes_map) {
+        require(
+            bake.has_direct_map() &&
+                bake.direct_map.size() == bake.config.voxel_count() * bake.config.direct_map_texels(),
+            "the baked_lobes_map light medium needs the bake's direct-light map (transfer.direct_map > 0)");
+        direct_map_ = bake.direct_map;
+        direct_map_size_ = bake.config.transfer.direct_map;
+        direct_map_horizon_ = bake::direct_map_horizon(bake.config);
+        for (uint32_t k = 0; k < bake.config.volume.size[2]; ++k) {
+            level_horizons_.push_back(bake::light_horizon(bake.config, k));
+        }
     }
     cell_ = glm::dvec3(double(volume.tile) / size_x_, double(volume.tile) / size_y_,
                        double(volume.height) / size_z_);
@@ -856,8 +870,25 @@ double ReferenceRenderer::baked_transfer(glm::dvec3 q, glm::dvec3 d, bool light)
         const int i = int(std::floor(x / size));
         return uint32_t(std::clamp(i - int(n) * int(std::floor(double(i) / n)), 0, int(n) - 1));
     };
-    const size_t voxel = (size_t(level_of(q.z)) * size_y_ + cell_index(q.y, cell_.y, size_y_)) * size_x_ +
+    const uint32_t level = level_of(q.z);
+    const size_t voxel = (size_t(level) * size_y_ + cell_index(q.y, cell_.y, size_y_)) * size_x_ +
                          cell_index(q.x, cell_.x, size_x_);
+    if (light && !direct_map_.empty()) {
+        // The voxel's map, bilinear between its texel centres as a filtered fetch of its block reads it.
+        if (!(d.z > double(level_horizons_[level]))) {
+            return 0.0;
+        }
+        const int m = int(direct_map_size_);
+        const glm::vec2 t = shader::direct_map_texel(glm::vec3(d), direct_map_horizon_, m) - 0.5f;
+        const int a = std::min(int(t.x), m - 2);
+        const int b = std::min(int(t.y), m - 2);
+        const double fa = double(t.x) - a;
+        const double fb = double(t.y) - b;
+        const float* map = direct_map_.data() + voxel * size_t(m) * size_t(m);
+        const auto at = [&](int i, int j) { return double(map[j * m + i]); };
+        return (1.0 - fb) * ((1.0 - fa) * at(a, b) + fa * at(a + 1, b)) +
+               fb * ((1.0 - fa) * at(a, b + 1) + fa * at(a + 1, b + 1));
+    }
     float y[shader::SH_MAX_COEFFS];
     shader::sh_eval(glm::vec3(d), int(bands_), y);
     double sum = 0.0;

@@ -224,6 +224,19 @@ std::string bent_part_rows(const MeshAccuracyOptions& options, const std::string
                       engine::to_rgba16f(marched_lobes), at_centres, marched_ms);
     rows += table_row(name, "PRT default", "exact slab depths with parallax, bent bake's ZH lobes", prt,
                       marched_lobes, 0.0);
+    // The sun through the bake's direct-light map instead (the sky through the lobes), as PRT reads it.
+    if (bent.has_direct_map()) {
+        const auto [mapped, mapped_ms] =
+            variant("exact slab depths with parallax, bent lobes and direct-light map",
+                    Medium::baked_lobes_map, true);
+        rows += table_row(name,
+                          "exact slab depths with parallax, bent lobes and direct-light map at voxel centres",
+                          "exact slab depths with parallax, light at voxel centres",
+                          engine::to_rgba16f(mapped), at_centres, mapped_ms);
+        rows +=
+            table_row(name, "PRT default", "exact slab depths with parallax, bent lobes and direct-light map",
+                      prt, mapped, 0.0);
+    }
     return rows;
 }
 

@@ -111,6 +111,10 @@ std::string reference_key(const engine::ReferenceScene& scene, const engine::Ref
     } else if (options.light_medium == Medium::baked_lobes) {
         s << " lobes " << bake.config.transfer.bands << ' '
           << sha256_hex(std::as_bytes(std::span(bake.lobes)));
+    } else if (options.light_medium == Medium::baked_lobes_map) {
+        s << " lobes " << bake.config.transfer.bands << ' '
+          << sha256_hex(std::as_bytes(std::span(bake.lobes))) << " direct-map "
+          << bake.config.transfer.direct_map << ' ' << sha256_hex(std::as_bytes(std::span(bake.direct_map)));
     }
     // Of the bake, what every render reads (engine/src/reference.cpp): the volume's size and extent, the
     // medium's extinction, the skin below it and the density. Not the SH, the lobes or the settings that

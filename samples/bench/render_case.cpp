@@ -57,6 +57,8 @@ struct Variant {
     bool highlight_environment = engine::Highlight{}.environment;
     // The sun shaded per fragment (docs/rendering.md "Direct lights"; `pelt render`'s default).
     bool direct = false;
+    // Through the fur's direct-light map (docs/rendering.md "Direct-light map"), else the refit.
+    bool direct_map = true;
     engine::ShellOpacity opacity = engine::ShellOpacity::medium; // set from engine::Frame by make_variant
 };
 
@@ -160,6 +162,10 @@ std::vector<Variant> shading_variants(uint32_t shells, uint32_t bands) {
     direct.name += " and the sun per fragment (direct lights)";
     direct.direct = true;
     variants.push_back(direct);
+    Variant refit = direct;
+    refit.name = fins.name + " and the sun per fragment through the refit (direct-light map off)";
+    refit.direct_map = false;
+    variants.push_back(refit);
     return variants;
 }
 
@@ -190,6 +196,7 @@ engine::Frame frame_of(const engine::Frame& base, const Variant& v) {
     frame.highlight.exponent = v.highlight_exponent;
     frame.highlight.environment = v.highlight_environment;
     frame.direct_lights.clear();
+    frame.direct_map = v.direct_map;
     if (v.direct) {
         frame.direct_lights.push_back(engine::default_sun());
     }

@@ -108,6 +108,9 @@ void print_bake_timings(const BakeCommand& c, const gpu::Context* ctx, const bak
     }
     stages["transfer"] = stage_json(timings.transfer);
     stages["zh_fit"] = stage_json(timings.zh_fit);
+    if (timings.direct_map) {
+        stages["direct_map"] = stage_json(*timings.direct_map);
+    }
     j["stages"] = stages;
     if (cached) {
         j["cache"] = "miss";

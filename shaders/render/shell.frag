@@ -396,11 +396,13 @@ void main() {
         // The directional lights taken out of the SH lighting, through the transfer refitted over the
         // directions they can arrive from (direct_light.h); bare skin is the clamped cosine itself.
         const bool bare = PASS == SHELL_PASS_SKIN && (push.surface & SHELL_SURFACE_BARE) != 0u;
+        // The level's fit rows; the map needs only the one holding the level's horizon z0 (after the n x n
+        // floats of D).
+        const int n = min(BANDS, DIRECT_FIT_BANDS);
         vec4 fit[DIRECT_FIT_ROWS];
         [[unroll]] for (int r = 0; r < DIRECT_FIT_ROWS; ++r) {
-            fit[r] = r < direct_fit_rows(min(BANDS, DIRECT_FIT_BANDS))
-                         ? texelFetch(direct_fit_texture, ivec3(r, int(lobe_level), 0), 0)
-                         : vec4(0.0);
+            const bool needed = DIRECT == SHELL_DIRECT_MAP ? r == (n * n) / 4 : r < direct_fit_rows(n);
+            fit[r] = needed ? texelFetch(direct_fit_texture, ivec3(r, int(lobe_level), 0), 0) : vec4(0.0);
         }
         vec3 direct = vec3(0.0);
         [[unroll]] for (int i = 0; i < DIRECT_MAX_LIGHTS; ++i) {
@@ -411,8 +413,7 @@ void main() {
                     t = max(d.z, 0.0);
                 } else if (DIRECT == SHELL_DIRECT_MAP) {
                     // The level's own horizon (the fit rows' z0) bounds the map's cap from below.
-                    const int h = min(BANDS, DIRECT_FIT_BANDS) * min(BANDS, DIRECT_FIT_BANDS);
-                    t = d.z > fit[h / 4][h % 4] ? direct_map_toward(uv, lobe_level, d) : 0.0;
+                    t = d.z > fit[(n * n) / 4][(n * n) % 4] ? direct_map_toward(uv, lobe_level, d) : 0.0;
                 } else {
                     t = transfer_fit_toward(lobes, g0, d, BANDS, fit);
                 }

@@ -13,6 +13,7 @@
 
 #include <glm/glm.hpp>
 
+#include "common/cxx.h"
 #include "pelt/bake/config.h"
 #include "pelt/bake/sampling.h"
 #include "pelt/core/error.h"
@@ -195,6 +196,41 @@ TEST(ReferenceLightParts, DiagnosticLightAtVoxelCentres) {
     const double varied_centres =
         ReferenceRenderer(scene, varied, options).trace(origin, direction, 0.0, 5.0).radiance.x;
     EXPECT_GT(std::abs(varied_centres - varied_point), 1e-4 * varied_point);
+}
+
+// The diagnostic's sun through the bake's direct-light map (baked_lobes_map): a map linear in the square
+// coordinate e, which the bilinear read between texel centres reproduces exactly, so the light a point
+// receives from one directional light is pi E (0.45 + 0.3 e.x - 0.2 e.y) with e of the light's direction in
+// the flat medium's frame; nothing from below the level's horizon; and a bake without a map is refused.
+TEST(ReferenceLightParts, DiagnosticSunThroughTheDirectLightMap) {
+    pelt::bake::BakeResult bake = uniform_bake(8, 8, 4, 0.1f);
+    const uint32_t m = 6;
+    bake.config.transfer.direct_map = m;
+    bake.direct_map.resize(bake.config.voxel_count() * m * m);
+    for (size_t v = 0; v < bake.config.voxel_count(); ++v) {
+        for (uint32_t n = 0; n < m * m; ++n) {
+            const glm::vec2 e = 2.0f * (glm::vec2(float(n % m), float(n / m)) + 0.5f) / float(m) - 1.0f;
+            bake.direct_map[v * m * m + n] = 0.45f + 0.3f * e.x - 0.2f * e.y;
+        }
+    }
+    ReferenceScene scene = default_plane(bake);
+    const glm::vec3 sun = glm::normalize(glm::vec3(0.3f, -0.4f, 0.8f));
+    scene.lighting.lights.push_back({sun, glm::vec3(2.0f)});
+    ReferenceOptions options;
+    options.light_medium = ReferenceOptions::LightMedium::baked_lobes_map;
+    const ReferenceRenderer reference(scene, bake, options);
+    const glm::dvec3 p(0.113, -0.271, 0.5 * double(scene.fur_length)); // halfway up the fur
+    const glm::dvec3 d = glm::normalize(reference.flat_frame(p) * glm::dvec3(sun));
+    ASSERT_GT(d.z, 0.1);
+    const glm::vec2 e = pelt::shader::direct_map_encode(glm::vec3(d), 0.0f);
+    const double expected = kPi * 2.0 * (0.45 + 0.3 * double(e.x) - 0.2 * double(e.y));
+    EXPECT_NEAR(reference.incident(p, false).x, expected, 1e-5 * expected);
+    // A sun below the skin's plane: nothing.
+    ReferenceScene below = scene;
+    below.lighting.lights[0].direction = glm::normalize(glm::vec3(0.3f, -0.4f, -0.2f));
+    EXPECT_EQ(ReferenceRenderer(below, bake, options).incident(p, false).x, 0.0);
+    bake.direct_map.clear();
+    EXPECT_THROW(ReferenceRenderer(scene, bake, options), pelt::Error);
 }
 
 // The diagnostic's skin lit at the skin: a homogeneous slab lit along the normal, the skin's light through

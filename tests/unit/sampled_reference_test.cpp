@@ -340,4 +340,16 @@ TEST(ReferenceCacheKey, NamesTheBakedTransferOnlyWhereItIsRead) {
     EXPECT_NE(key(s.bake, Medium::baked_lobes), key(other_bands, Medium::baked_lobes));
     // The media differ from each other.
     EXPECT_NE(key(s.bake, Medium::baked_sh), key(s.bake, Medium::baked_lobes));
+    // baked_lobes_map reads the lobes and the direct-light map.
+    pelt::bake::BakeResult mapped = s.bake;
+    mapped.config.transfer.direct_map = 2;
+    mapped.direct_map.assign(mapped.config.voxel_count() * 4, 0.5f);
+    pelt::bake::BakeResult other_map = mapped;
+    other_map.direct_map[3] = 0.25f;
+    pelt::bake::BakeResult mapped_lobes = mapped;
+    mapped_lobes.lobes[1] = 0.25f;
+    EXPECT_NE(key(mapped, Medium::baked_lobes_map), key(other_map, Medium::baked_lobes_map));
+    EXPECT_NE(key(mapped, Medium::baked_lobes_map), key(mapped_lobes, Medium::baked_lobes_map));
+    EXPECT_NE(key(mapped, Medium::baked_lobes_map), key(mapped, Medium::baked_lobes));
+    EXPECT_EQ(key(mapped, Medium::baked_lobes), key(other_map, Medium::baked_lobes));
 }

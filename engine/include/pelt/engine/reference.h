@@ -154,10 +154,22 @@ struct ReferenceOptions {
     //   baked_sh_horizon: a directional light as pi E max(0, T~(w)) above the tangent plane and 0 below it,
     //                     where the flat bake's opaque skin makes T exactly 0 and T~ only rings;
     //   baked_lobes:      baked_sh with the bake's ZH lobes in place of its SH (g*_0 Y_00 + sum_l g*_l
-    //                     sum_m Y_lm(axis_l) Y_lm(w')): what PRT's textures hold, before their storage.
+    //                     sum_m Y_lm(axis_l) Y_lm(w')): what PRT's textures hold, before their storage;
+    //   baked_lobes_map:  baked_lobes for the environment, and for a directional light the bake's
+    //                     direct-light map of the voxel (bilinear between its directions, 0 below the
+    //                     level's horizon): what PRT reads for the sun (docs/rendering.md "Direct-light
+    //                     map"), before the blend between voxels. Needs a bake with a map.
     // The CPU's light only (ReferenceLightGpu refuses all but curved); undefined where the surface frame is
     // singular (the sphere's poles), which throws.
-    enum class LightMedium { curved, flat, flat_orthonormal, baked_sh, baked_sh_horizon, baked_lobes };
+    enum class LightMedium {
+        curved,
+        flat,
+        flat_orthonormal,
+        baked_sh,
+        baked_sh_horizon,
+        baked_lobes,
+        baked_lobes_map
+    };
     LightMedium light_medium = LightMedium::curved;
     // Which pixels render() lights (docs/accuracy.md "Sampled references"): empty, every pixel; otherwise one
     // entry per pixel of the image (row-major, top row first), nonzero for a pixel to light. Every pixel's
@@ -402,6 +414,10 @@ private:
     std::vector<float> direction_; // the hair direction (x, y) per voxel; empty: straight up
     std::vector<float> sh_;        // the baked media's SH transfer: the bake's, or its lobes' (baked_lobes)
     uint32_t bands_ = 0;
+    std::vector<float> direct_map_; // baked_lobes_map: the bake's direct-light map
+    uint32_t direct_map_size_ = 0;
+    float direct_map_horizon_ = 0.0f;
+    std::vector<float> level_horizons_;      // baked_lobes_map: bake::light_horizon per level
     std::vector<glm::dvec3> env_directions_; // Fibonacci directions with non-zero radiance
     std::vector<glm::dvec3> env_radiance_;   // their radiance times 4 pi / N
     std::vector<glm::dvec3> light_directions_;
