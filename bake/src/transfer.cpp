@@ -91,6 +91,91 @@ std::vector<glm::vec4> padded(const std::vector<glm::vec3>& directions) {
     return out;
 }
 
+std::string named(const char* stage, const char* what) {
+    return std::string(stage) + " " + what;
+}
+
+// transfer_trace.comp's inputs on the GPU for one direction set and its pipeline: the density halo, the
+// directions, the traced voxels, the crossing lists and a transmittance buffer of `transmittance_floats`
+// (the trace's output, chunk voxels x directions). `stage` prefixes the objects' debug names.
+struct TraceResources {
+    gpu::Buffer density;
+    gpu::Buffer directions;
+    gpu::Buffer transmittance;
+    gpu::Buffer voxels;
+    gpu::Buffer crossings;
+    gpu::Buffer ranges;
+    gpu::Buffer exits;
+    // The density is read through a texel view: scattered reads (one voxel per lane) are several times
+    // faster that way than from a storage buffer on lavapipe (docs/bake.md "Performance").
+    gpu::BufferView density_texels;
+    gpu::BufferView crossing_texels;
+    gpu::BufferView exit_texels;
+    gpu::ComputePipeline pipeline;
+
+    TraceResources(const gpu::Context& ctx, const BakeConfig& config, const shader::TransferParams& params,
+                   std::span<const float> density_volume, const std::vector<glm::vec3>& direction_set,
+                   const std::vector<uint32_t>& visible, CrossingLists& lists, uint64_t transmittance_floats,
+                   const char* stage)
+        : density(gpu::create_storage_buffer(ctx, bytes_of(halo_density(params, density_volume)),
+                                             named(stage, "density halo").c_str())),
+          directions(gpu::create_storage_buffer(ctx, bytes_of(padded(direction_set)),
+                                                named(stage, "directions").c_str())),
+          transmittance(gpu::create_storage_buffer(ctx, transmittance_floats * sizeof(float),
+                                                   named(stage, "transmittance").c_str())),
+          voxels(gpu::create_storage_buffer(ctx, std::as_bytes(std::span(visible)),
+                                            named(stage, "voxels").c_str())),
+          crossings(
+              gpu::create_storage_buffer(ctx, bytes_of(lists.crossings), named(stage, "crossings").c_str())),
+          ranges(gpu::create_storage_buffer(ctx, bytes_of(lists.ranges),
+                                            named(stage, "crossing ranges").c_str())),
+          exits(gpu::create_storage_buffer(ctx, bytes_of(non_empty(lists.exits)),
+                                           named(stage, "crossing exits").c_str())),
+          density_texels(ctx, density, VK_FORMAT_R32_SFLOAT, named(stage, "density texels").c_str()),
+          crossing_texels(ctx, crossings, VK_FORMAT_R32G32_SINT, named(stage, "crossing texels").c_str()),
+          exit_texels(ctx, exits, VK_FORMAT_R32_UINT, named(stage, "crossing exit texels").c_str()),
+          pipeline(ctx, pelt_spirv_transfer_trace_comp, layout, sizeof(shader::TransferParams),
+                   specialization(config), named(stage, "trace").c_str()) {}
+
+    std::array<gpu::Binding, 7> bindings() const {
+        return {gpu::Binding::texels(density_texels),  gpu::Binding::storage(directions),
+                gpu::Binding::storage(transmittance),  gpu::Binding::storage(voxels),
+                gpu::Binding::texels(crossing_texels), gpu::Binding::storage(ranges),
+                gpu::Binding::texels(exit_texels)};
+    }
+
+    // Records the trace of `chunk` (params.voxel_begin / voxel_count set to it) over every direction.
+    void dispatch(VkCommandBuffer cmd, const shader::TransferParams& params) const {
+        const uint32_t trace_voxels = shader::TRANSFER_GROUP_SIZE * shader::TRANSFER_TRACE_VOXELS;
+        const auto b = bindings();
+        pipeline.dispatch(cmd, b, &params, (params.voxel_count + trace_voxels - 1) / trace_voxels,
+                          (params.direction_count + params.batch - 1) / params.batch);
+    }
+
+    static constexpr VkDescriptorType layout[] = {
+        VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,       VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+        VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+        VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER};
+
+    static gpu::Specialization specialization(const BakeConfig& config) {
+        gpu::Specialization constants;
+        constants.set(shader::BAKE_SPEC_BANDS, config.transfer.bands)
+            .set(shader::BAKE_SPEC_SIZE_X, config.volume.size[0])
+            .set(shader::BAKE_SPEC_SIZE_Y, config.volume.size[1])
+            .set(shader::BAKE_SPEC_SIZE_Z, config.volume.size[2]);
+        return constants;
+    }
+
+    // A buffer cannot be empty; no range reads a placeholder entry.
+    static const std::vector<uint32_t>& non_empty(std::vector<uint32_t>& exits) {
+        if (exits.empty()) {
+            exits.push_back(0);
+        }
+        return exits;
+    }
+};
+
 } // namespace
 
 std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, std::span<const float> density,
@@ -106,9 +191,6 @@ std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, st
     shader::TransferParams params = make_params(config);
     CrossingLists lists =
         build_crossings(params, directions, max_crossing_entries, config.transfer.curvature);
-    if (lists.exits.empty()) {
-        lists.exits.push_back(0); // a buffer cannot be empty; no range reads it
-    }
 
     const uint32_t n_directions = config.transfer.directions;
     const auto chunks =
@@ -118,76 +200,37 @@ std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, st
     for (const Chunk& chunk : chunks) {
         largest_chunk = std::max<uint64_t>(largest_chunk, chunk.count);
     }
-    const std::vector<float> halo = halo_density(params, density);
-    gpu::Buffer density_buffer = gpu::create_storage_buffer(ctx, bytes_of(halo), "transfer density halo");
-    gpu::Buffer direction_buffer =
-        gpu::create_storage_buffer(ctx, bytes_of(padded(directions)), "transfer directions");
+    const TraceResources trace(ctx, config, params, density, directions, visible, lists,
+                               largest_chunk * n_directions, "transfer");
     gpu::Buffer basis_buffer = gpu::create_storage_buffer(ctx, bytes_of(basis), "transfer basis");
-    gpu::Buffer transmittance_buffer = gpu::create_storage_buffer(
-        ctx, largest_chunk * n_directions * sizeof(float), "transfer transmittance");
     gpu::Buffer sh_buffer = gpu::create_storage_buffer(ctx, traced * coeffs * sizeof(float), "transfer sh");
-    gpu::Buffer index_buffer =
-        gpu::create_storage_buffer(ctx, std::as_bytes(std::span(visible)), "transfer voxels");
-    gpu::Buffer crossing_buffer =
-        gpu::create_storage_buffer(ctx, bytes_of(lists.crossings), "transfer crossings");
-    gpu::Buffer range_buffer =
-        gpu::create_storage_buffer(ctx, bytes_of(lists.ranges), "transfer crossing ranges");
-    gpu::Buffer exit_buffer =
-        gpu::create_storage_buffer(ctx, bytes_of(lists.exits), "transfer crossing exits");
-    gpu::Specialization specialization;
-    specialization.set(shader::BAKE_SPEC_BANDS, config.transfer.bands)
-        .set(shader::BAKE_SPEC_SIZE_X, config.volume.size[0])
-        .set(shader::BAKE_SPEC_SIZE_Y, config.volume.size[1])
-        .set(shader::BAKE_SPEC_SIZE_Z, config.volume.size[2]);
-    // The density is read through a texel view: scattered reads (one voxel per lane) are several times
-    // faster that way than from a storage buffer on lavapipe (docs/bake.md "Performance").
-    const gpu::BufferView density_texels(ctx, density_buffer, VK_FORMAT_R32_SFLOAT,
-                                         "transfer density texels");
-    const gpu::BufferView crossing_texels(ctx, crossing_buffer, VK_FORMAT_R32G32_SINT,
-                                          "transfer crossing texels");
-    const gpu::BufferView exit_texels(ctx, exit_buffer, VK_FORMAT_R32_UINT, "transfer crossing exit texels");
-    const VkDescriptorType trace_layout[] = {
-        VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,       VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-        VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-        VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER};
     const VkDescriptorType project_layout[] = {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
                                                VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
                                                VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
-    const gpu::ComputePipeline trace(ctx, pelt_spirv_transfer_trace_comp, trace_layout,
-                                     sizeof(shader::TransferParams), specialization, "transfer trace");
     const gpu::ComputePipeline project(ctx, pelt_spirv_transfer_project_comp, project_layout,
-                                       sizeof(shader::TransferParams), specialization, "transfer project");
+                                       sizeof(shader::TransferParams), TraceResources::specialization(config),
+                                       "transfer project");
     gpu::GpuTimer timer(ctx);
-    const gpu::Binding trace_bindings[] = {gpu::Binding::texels(density_texels),
-                                           gpu::Binding::storage(direction_buffer),
-                                           gpu::Binding::storage(transmittance_buffer),
-                                           gpu::Binding::storage(index_buffer),
-                                           gpu::Binding::texels(crossing_texels),
-                                           gpu::Binding::storage(range_buffer),
-                                           gpu::Binding::texels(exit_texels)};
-    const gpu::Binding project_bindings[] = {gpu::Binding::storage(transmittance_buffer),
+    const gpu::Binding project_bindings[] = {gpu::Binding::storage(trace.transmittance),
                                              gpu::Binding::storage(basis_buffer),
                                              gpu::Binding::storage(sh_buffer)};
     run_gpu_chunks(ctx, chunks, traced, timer, progress, [&](VkCommandBuffer cmd, const Chunk& chunk) {
         params.voxel_begin = chunk.begin;
         params.voxel_count = chunk.count;
-        const uint32_t trace_voxels = shader::TRANSFER_GROUP_SIZE * shader::TRANSFER_TRACE_VOXELS;
-        trace.dispatch(cmd, trace_bindings, &params, (chunk.count + trace_voxels - 1) / trace_voxels,
-                       (n_directions + params.batch - 1) / params.batch);
-        gpu::pipeline_barrier(cmd, gpu::buffer_barrier(transmittance_buffer,
-                                                       VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
-                                                       VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
-                                                       VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
-                                                       VK_ACCESS_2_SHADER_STORAGE_READ_BIT));
+        trace.dispatch(cmd, params);
+        gpu::pipeline_barrier(cmd,
+                              gpu::buffer_barrier(trace.transmittance, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                                                  VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
+                                                  VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                                                  VK_ACCESS_2_SHADER_STORAGE_READ_BIT));
         const uint32_t project_voxels = shader::TRANSFER_GROUP_SIZE * shader::TRANSFER_PROJECT_VOXELS;
         project.dispatch(cmd, project_bindings, &params, (chunk.count + project_voxels - 1) / project_voxels);
         // The next chunk's trace overwrites the transmittance this projection reads.
-        gpu::pipeline_barrier(cmd, gpu::buffer_barrier(transmittance_buffer,
-                                                       VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
-                                                       VK_ACCESS_2_SHADER_STORAGE_READ_BIT,
-                                                       VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
-                                                       VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT));
+        gpu::pipeline_barrier(cmd,
+                              gpu::buffer_barrier(trace.transmittance, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                                                  VK_ACCESS_2_SHADER_STORAGE_READ_BIT,
+                                                  VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                                                  VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT));
     });
     std::vector<float> compact(traced * coeffs);
     gpu::read_storage_buffer(ctx, sh_buffer, std::as_writable_bytes(std::span(compact)));
@@ -290,10 +333,11 @@ namespace {
 
 using transfer::check_density;
 using transfer::make_params;
+using transfer::TraceResources;
+
 // The map's chunk of transmittance read back at a time: at most 8 MiB (a quarter of the transfer's), so
 // that the host holds little beside the map itself while it bakes.
 constexpr uint64_t max_chunk_floats = uint64_t(2) << 20;
-using transfer::padded;
 
 // parse_config checks the map's size; a config built in code is checked here, before anything is allocated.
 void check_map_size(const BakeConfig& config) {
@@ -331,9 +375,6 @@ std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, st
     shader::TransferParams params = map_params(config);
     CrossingLists lists =
         build_crossings(params, directions, max_crossing_entries, config.transfer.curvature);
-    if (lists.exits.empty()) {
-        lists.exits.push_back(0); // a buffer cannot be empty; no range reads it
-    }
     const auto chunks =
         plan_chunks(traced, shader::TRANSFER_GROUP_SIZE, ctx.properties().limits.maxComputeWorkGroupCount[0],
                     max_chunk_floats / texels);
@@ -341,46 +382,9 @@ std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, st
     for (const Chunk& chunk : chunks) {
         largest_chunk = std::max<uint64_t>(largest_chunk, chunk.count);
     }
-    const std::vector<float> halo = halo_density(params, density);
-    gpu::Buffer density_buffer = gpu::create_storage_buffer(ctx, bytes_of(halo), "direct map density halo");
-    gpu::Buffer direction_buffer =
-        gpu::create_storage_buffer(ctx, bytes_of(padded(directions)), "direct map directions");
-    gpu::Buffer transmittance_buffer =
-        gpu::create_storage_buffer(ctx, largest_chunk * texels * sizeof(float), "direct map transmittance");
-    gpu::Buffer index_buffer =
-        gpu::create_storage_buffer(ctx, std::as_bytes(std::span(visible)), "direct map voxels");
-    gpu::Buffer crossing_buffer =
-        gpu::create_storage_buffer(ctx, bytes_of(lists.crossings), "direct map crossings");
-    gpu::Buffer range_buffer =
-        gpu::create_storage_buffer(ctx, bytes_of(lists.ranges), "direct map crossing ranges");
-    gpu::Buffer exit_buffer =
-        gpu::create_storage_buffer(ctx, bytes_of(lists.exits), "direct map crossing exits");
-    gpu::Specialization specialization;
-    specialization.set(shader::BAKE_SPEC_BANDS, config.transfer.bands)
-        .set(shader::BAKE_SPEC_SIZE_X, config.volume.size[0])
-        .set(shader::BAKE_SPEC_SIZE_Y, config.volume.size[1])
-        .set(shader::BAKE_SPEC_SIZE_Z, config.volume.size[2]);
-    const gpu::BufferView density_texels(ctx, density_buffer, VK_FORMAT_R32_SFLOAT,
-                                         "direct map density texels");
-    const gpu::BufferView crossing_texels(ctx, crossing_buffer, VK_FORMAT_R32G32_SINT,
-                                          "direct map crossing texels");
-    const gpu::BufferView exit_texels(ctx, exit_buffer, VK_FORMAT_R32_UINT,
-                                      "direct map crossing exit texels");
-    const VkDescriptorType trace_layout[] = {
-        VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-        VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,       VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-        VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-        VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER};
-    const gpu::ComputePipeline trace(ctx, pelt_spirv_transfer_trace_comp, trace_layout,
-                                     sizeof(shader::TransferParams), specialization, "direct map trace");
+    const TraceResources trace(ctx, config, params, density, directions, visible, lists,
+                               largest_chunk * texels, "direct map");
     gpu::GpuTimer timer(ctx);
-    const gpu::Binding trace_bindings[] = {gpu::Binding::texels(density_texels),
-                                           gpu::Binding::storage(direction_buffer),
-                                           gpu::Binding::storage(transmittance_buffer),
-                                           gpu::Binding::storage(index_buffer),
-                                           gpu::Binding::texels(crossing_texels),
-                                           gpu::Binding::storage(range_buffer),
-                                           gpu::Binding::texels(exit_texels)};
     std::vector<float> map(config.voxel_count() * texels, 0.0f);
     std::vector<float> chunk_values(largest_chunk * texels);
     for (const Chunk& chunk : chunks) {
@@ -388,15 +392,13 @@ std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, st
         params.voxel_count = chunk.count;
         ctx.submit_and_wait([&](VkCommandBuffer cmd) {
             timer.begin(cmd);
-            const uint32_t trace_voxels = shader::TRANSFER_GROUP_SIZE * shader::TRANSFER_TRACE_VOXELS;
-            trace.dispatch(cmd, trace_bindings, &params, (chunk.count + trace_voxels - 1) / trace_voxels,
-                           (texels + params.batch - 1) / params.batch);
+            trace.dispatch(cmd, params);
             timer.end(cmd);
         });
         timer.collect();
         // The trace writes direction-major within the chunk: value n * count + slot.
         const std::span<float> values(chunk_values.data(), size_t(chunk.count) * texels);
-        gpu::read_storage_buffer(ctx, transmittance_buffer, std::as_writable_bytes(values));
+        gpu::read_storage_buffer(ctx, trace.transmittance, std::as_writable_bytes(values));
         for (uint32_t slot = 0; slot < chunk.count; ++slot) {
             float* out = &map[uint64_t(visible[chunk.begin + slot]) * texels];
             for (uint32_t n = 0; n < texels; ++n) {
