@@ -130,13 +130,23 @@ std::string run_bake_cases(const std::vector<Case>& cases, const Selected& selec
             gpu_cold, gpu_t);
         rows.push_back({"zh_fit", cpu_t.wall_ms, gpu_cold.wall_ms, gpu_t.wall_ms, gpu_t.gpu_ms.value_or(NAN),
                         relative_rms(lobes_gpu, lobes_cpu)});
+        if (cfg.transfer.direct_map > 0) {
+            const auto map_cpu = pelt::bake::direct_map::run_cpu(cfg, density_cpu, &cpu_t);
+            const auto map_gpu = run_twice(
+                [&](pelt::bake::StageTiming& t) {
+                    return pelt::bake::direct_map::run_gpu(*ctx, cfg, density_cpu, &t);
+                },
+                gpu_cold, gpu_t);
+            rows.push_back({"direct_map", cpu_t.wall_ms, gpu_cold.wall_ms, gpu_t.wall_ms,
+                            gpu_t.gpu_ms.value_or(NAN), relative_rms(map_gpu, map_cpu)});
+        }
         double cpu_total = 0.0;
         double gpu_total = 0.0;
         for (const Row& r : rows) {
             std::ostringstream line;
             line << "| " << c.name << " (" << cfg.volume.size[0] << "x" << cfg.volume.size[1] << "x"
                  << cfg.volume.size[2] << ", N=" << cfg.transfer.directions << ", K=" << cfg.zh.candidates
-                 << ") | " << r.stage << " | " << format_ms(r.cpu_ms) << " | " << format_ms(r.gpu_cold_ms)
+                 << ", M=" << cfg.transfer.direct_map << ") | " << r.stage << " | " << format_ms(r.cpu_ms) << " | " << format_ms(r.gpu_cold_ms)
                  << " | " << format_ms(r.gpu_wall_ms) << " | " << format_ms(r.gpu_ms) << " | "
                  << format_ratio(r.cpu_ms / r.gpu_wall_ms) << " | " << format_sci(r.agreement) << " |\n";
             std::cout << line.str() << std::flush;
@@ -163,7 +173,7 @@ constexpr const char* usage_text =
     "                  [--mesh-details K[,K...]] [--shell-counts N[,N...]]\n"
     "                  [--direct-maps M[,M...]] [--reference-sample BLOCKS]\n"
     "                  [--csv-dir DIR] [--model FILE.glb]...\n"
-    "default, large: times voxelize, transfer and zh_fit on the GPU (Vulkan) and CPU "
+    "default, large: times voxelize, transfer, zh_fit and direct_map on the GPU (Vulkan) and CPU "
     "backends,\n"
     "  on the same inputs, for the default config and a large one (128x128x32, 1024 "
     "directions).\n"
@@ -400,6 +410,8 @@ std::string run_cases(const BenchOptions& o) {
     pelt::bake::BakeConfig large = pelt::bake::default_config();
     large.volume.size = {128, 128, 32};
     large.transfer.directions = 1024;
+    // The largest direct-light map that volume holds within the map's texel limit (docs/bake.md "Stage 4").
+    large.transfer.direct_map = 11;
     cases.push_back({"large", large});
 
     // The minutes-long cases run only when named; the others also without --case.

@@ -82,9 +82,9 @@ float storage_scale(int l) {
 }
 
 // The direct-light map's transmittance towards d (tangent frame, d.z above the level's horizon) at the fur
-// point uv of level `level`: the four voxels around uv blended with a texture fetch's bilinear weights, as the
-// lobes are, each voxel's M x M block read with bilinear filtering at direct_map_texel (docs/rendering.md
-// "Direct-light map").
+// point uv of level `level`: the four voxels around uv blended with a texture fetch's bilinear weights, as
+// the lobes are, each voxel's M x M block read with bilinear filtering at direct_map_texel
+// (docs/rendering.md "Direct-light map").
 float direct_map_toward(vec2 uv, float level, vec3 d) {
     const int m = int(frame.direct.z);
     const vec2 size = vec2(textureSize(density_texture, 0).xy);

@@ -190,6 +190,69 @@ TEST_F(DirectMapTest, RendererReadsTheMapAsItsCpuTwin) {
     }
 }
 
+// The blend between voxels and the tile's wrap: every voxel's map holds one value v(i, j), varying sharply
+// from voxel to voxel; the skin alone, seen from straight above, reads at each pixel's fur point the four
+// voxels around it blended bilinearly, across the tile's edges too (tiling 2: the plane holds two tiles a
+// side). The plane's point (x, y) has uv ((x + 1) / 2, (y + 1) / 2) (make_plane), the fur point uv x tiling.
+TEST_F(DirectMapTest, SkinBlendsTheVoxelsAroundItsFurPointAcrossTheTile) {
+    constexpr uint32_t kSize = 64;
+    const engine::Mesh plane = engine::make_plane();
+    const engine::MeshGpu mesh(ctx(), plane);
+    engine::ShellRenderer renderer(ctx(), VK_FORMAT_R16G16B16A16_SFLOAT, VK_FORMAT_D32_SFLOAT);
+    engine::OffscreenTarget target(ctx(), kSize, kSize, VK_FORMAT_R16G16B16A16_SFLOAT);
+    const engine::DirectionalSource sun{glm::normalize(glm::vec3(0.2f, 0.1f, 0.9f)), glm::vec3(1.0f)};
+    engine::Frame frame;
+    frame.lighting = engine::directional_light(sun.direction, sun.radiance, 5);
+    frame.direct_lights = {sun};
+    frame.albedo = glm::vec3(0.5f);
+    frame.shells = 0;
+    frame.fins = false;
+    frame.tiling = glm::vec2(2.0f);
+    frame.view_projection =
+        glm::scale(glm::mat4(1.0f), glm::vec3(1, -1, 1)) *
+        glm::orthoRH_ZO(-1.0f, 1.0f, -1.0f, 1.0f, 0.1f, 10.0f) *
+        glm::lookAt(glm::vec3(0.0f, 0.0f, 4.0f), glm::vec3(0.0f), glm::vec3(0.0f, 1.0f, 0.0f));
+    bake::BakeResult bake = linear_map_bake(4);
+    const auto [X, Y, Z] = bake.config.volume.size;
+    const auto value = [&](int i, int j) {
+        const int wrapped_i = (i % int(X) + int(X)) % int(X);
+        const int wrapped_j = (j % int(Y) + int(Y)) % int(Y);
+        return 0.2f + 0.15f * float((wrapped_i * 7 + wrapped_j * 3) % 5);
+    };
+    for (uint32_t k = 0; k < Z; ++k) {
+        for (uint32_t j = 0; j < Y; ++j) {
+            for (uint32_t i = 0; i < X; ++i) {
+                float* map = bake.direct_map.data() + ((size_t(k) * Y + j) * X + i) * 16;
+                std::fill(map, map + 16, bake::direct_map_round(value(int(i), int(j))));
+            }
+        }
+    }
+    const engine::FurAsset fur(ctx(), bake);
+    const std::vector<std::byte> image = engine::render_to_image(ctx(), renderer, target, mesh, fur, frame);
+    float worst = 0.0f;
+    for (uint32_t py = 0; py < kSize; ++py) {
+        for (uint32_t px = 0; px < kSize; ++px) {
+            const glm::vec2 world(-1.0f + 2.0f * (float(px) + 0.5f) / kSize,
+                                  1.0f - 2.0f * (float(py) + 0.5f) / kSize);
+            const glm::vec2 fur_uv = (0.5f * world + 0.5f) * frame.tiling;
+            const glm::vec2 s = fur_uv * glm::vec2(float(X), float(Y)) - 0.5f;
+            const glm::vec2 base = glm::floor(s);
+            const glm::vec2 f = s - base;
+            const int i = int(base.x);
+            const int j = int(base.y);
+            const float t = (1 - f.y) * ((1 - f.x) * value(i, j) + f.x * value(i + 1, j)) +
+                            f.y * ((1 - f.x) * value(i, j + 1) + f.x * value(i + 1, j + 1));
+            const float expected = frame.albedo.g * shader::PELT_PI * t;
+            worst = std::max(worst, std::abs(texel(image, size_t(py) * kSize + px).g - expected) / expected);
+        }
+    }
+    // Float16 values in the texture and the image; the spatial weights are the shader's own floats.
+    EXPECT_LE(worst, 3e-3f);
+    std::printf(
+        "[ measured ] direct map across voxels and the tile's edges: worst relative difference %.2e\n",
+        worst);
+}
+
 TEST_F(DirectMapTest, LightBelowTheHorizonIsDark) {
     constexpr uint32_t kSize = 16;
     const engine::Mesh plane = engine::make_plane();
