@@ -15,7 +15,7 @@
 # (default 1). The first quarter of a run's samples is its warm-up; its growth is the lower quartile of the
 # RSS over the last quarter minus that over the second: the level the process rests at between re-bakes,
 # which a leak raises and a re-bake's transient peak does not (a re-bake holds the fur's arrays, the
-# direct-light map's 64 MiB among them, for a second or more, so a quarter's median can land on a peak). A run
+# direct-light map among them, for a second or more, so a quarter's median can land on a peak). A run
 # fails when it exits non-zero, prints a validation message, or grows by more than --bound-mib (default 4)
 # plus, with --validate, --layer-mib (default 1) per re-bake: the validation layer keeps the name of every
 # object Pelt destroyed. Prints a table (frames, wall time, RSS after the warm-up, at the end, the largest,

@@ -456,16 +456,15 @@ namespace {
 
 // On a terminal a bake longer than a second shows a progress bar on stderr. `script` (util-linux) runs the
 // CLI on a pseudo-terminal; off a terminal (every other test here) stderr stays empty. The bake is sized to
-// take several seconds on the 2-core machine's CPU backend: 64 x 64 x 16 with the default 32 x 32
-// direct-light map, the largest map that volume holds (without the map it took 1.03 s, too near the second
-// for a quiet machine).
+// take about three seconds on the 2-core machine's CPU backend: 64 x 64 x 16 with a 16 x 16 direct-light
+// map took 2.9 s (the default 32 x 32 map 10.5 s, no map 1.03 s, too near the second for a quiet machine).
 TEST_F(Cli, ProgressBarOnATerminal) {
     if (std::system("command -v script > /dev/null 2>&1") != 0) {
         GTEST_SKIP() << "script (util-linux) is not installed";
     }
     const std::string command =
         "cd '" + dir_.string() + "' && script -qec \"'" + std::string(PELT_CLI) +
-        "' bake --backend cpu --set volume.size=[64,64,16] -o out.exr\" /dev/null > tty.log 2>&1";
+        "' bake --backend cpu --set volume.size=[64,64,16] --set transfer.direct_map=16 -o out.exr\" /dev/null > tty.log 2>&1";
     ASSERT_EQ(std::system(command.c_str()), 0) << read_text(dir_ / "tty.log");
     const std::string log = read_text(dir_ / "tty.log");
     EXPECT_TRUE(contains(log, "] 100%")) << log;

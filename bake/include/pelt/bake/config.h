@@ -76,7 +76,8 @@ struct BakeConfig {
         // The direct-light map's size M (docs/bake.md "Direct-light map"): per voxel the transmittance
         // towards M x M directions of the cap a light can arrive from, for the renderer's directional
         // lights; 0 bakes none (the renderer then refits the SH transfer for them). 32: measured closest to
-        // the reference of 16 and 32 on the plane, the sphere and the torus (docs/accuracy.md).
+        // the reference of 16 and 32 on the plane, the sphere and the torus (docs/accuracy.md "The
+        // direct-light map"); 16 bakes in half the time for up to 0.4 dB less.
         uint32_t direct_map = 32;
     } transfer;
     struct Zh {
