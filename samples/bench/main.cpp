@@ -146,9 +146,10 @@ std::string run_bake_cases(const std::vector<Case>& cases, const Selected& selec
             std::ostringstream line;
             line << "| " << c.name << " (" << cfg.volume.size[0] << "x" << cfg.volume.size[1] << "x"
                  << cfg.volume.size[2] << ", N=" << cfg.transfer.directions << ", K=" << cfg.zh.candidates
-                 << ", M=" << cfg.transfer.direct_map << ") | " << r.stage << " | " << format_ms(r.cpu_ms) << " | " << format_ms(r.gpu_cold_ms)
-                 << " | " << format_ms(r.gpu_wall_ms) << " | " << format_ms(r.gpu_ms) << " | "
-                 << format_ratio(r.cpu_ms / r.gpu_wall_ms) << " | " << format_sci(r.agreement) << " |\n";
+                 << ", M=" << cfg.transfer.direct_map << ") | " << r.stage << " | " << format_ms(r.cpu_ms)
+                 << " | " << format_ms(r.gpu_cold_ms) << " | " << format_ms(r.gpu_wall_ms) << " | "
+                 << format_ms(r.gpu_ms) << " | " << format_ratio(r.cpu_ms / r.gpu_wall_ms) << " | "
+                 << format_sci(r.agreement) << " |\n";
             std::cout << line.str() << std::flush;
             md << line.str();
             cpu_total += r.cpu_ms;

@@ -462,9 +462,9 @@ TEST_F(Cli, ProgressBarOnATerminal) {
     if (std::system("command -v script > /dev/null 2>&1") != 0) {
         GTEST_SKIP() << "script (util-linux) is not installed";
     }
-    const std::string command =
-        "cd '" + dir_.string() + "' && script -qec \"'" + std::string(PELT_CLI) +
-        "' bake --backend cpu --set volume.size=[64,64,16] --set transfer.direct_map=16 -o out.exr\" /dev/null > tty.log 2>&1";
+    const std::string command = "cd '" + dir_.string() + "' && script -qec \"'" + std::string(PELT_CLI) +
+                                "' bake --backend cpu --set volume.size=[64,64,16] --set "
+                                "transfer.direct_map=16 -o out.exr\" /dev/null > tty.log 2>&1";
     ASSERT_EQ(std::system(command.c_str()), 0) << read_text(dir_ / "tty.log");
     const std::string log = read_text(dir_ / "tty.log");
     EXPECT_TRUE(contains(log, "] 100%")) << log;
