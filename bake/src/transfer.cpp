@@ -91,6 +91,15 @@ std::vector<glm::vec4> padded(const std::vector<glm::vec3>& directions) {
     return out;
 }
 
+// The most voxels any of `chunks` holds.
+uint64_t largest(const std::vector<Chunk>& chunks) {
+    uint64_t most = 0;
+    for (const Chunk& chunk : chunks) {
+        most = std::max<uint64_t>(most, chunk.count);
+    }
+    return most;
+}
+
 std::string named(const char* stage, const char* what) {
     return std::string(stage) + " " + what;
 }
@@ -196,10 +205,7 @@ std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, st
     const auto chunks =
         plan_chunks(traced, shader::TRANSFER_GROUP_SIZE, ctx.properties().limits.maxComputeWorkGroupCount[0],
                     max_transmittance_floats / n_directions);
-    uint64_t largest_chunk = 0;
-    for (const Chunk& chunk : chunks) {
-        largest_chunk = std::max<uint64_t>(largest_chunk, chunk.count);
-    }
+    const uint64_t largest_chunk = largest(chunks);
     const TraceResources trace(ctx, config, params, density, directions, visible, lists,
                                largest_chunk * n_directions, "transfer");
     gpu::Buffer basis_buffer = gpu::create_storage_buffer(ctx, bytes_of(basis), "transfer basis");
@@ -332,6 +338,7 @@ namespace pelt::bake::direct_map {
 namespace {
 
 using transfer::check_density;
+using transfer::largest;
 using transfer::make_params;
 using transfer::TraceResources;
 
@@ -378,10 +385,7 @@ std::vector<float> run_gpu(const gpu::Context& ctx, const BakeConfig& config, st
     const auto chunks =
         plan_chunks(traced, shader::TRANSFER_GROUP_SIZE, ctx.properties().limits.maxComputeWorkGroupCount[0],
                     max_chunk_floats / texels);
-    uint64_t largest_chunk = 0;
-    for (const Chunk& chunk : chunks) {
-        largest_chunk = std::max<uint64_t>(largest_chunk, chunk.count);
-    }
+    const uint64_t largest_chunk = largest(chunks);
     const TraceResources trace(ctx, config, params, density, directions, visible, lists,
                                largest_chunk * texels, "direct map");
     gpu::GpuTimer timer(ctx);

@@ -124,7 +124,6 @@ bake::BakeResult linear_map_bake(uint32_t m) {
             lobe[4] = 1.0f; // band 1 along the normal; the map, not the lobes, lights the direct term
         });
     bake.config.transfer.direct_map = m;
-    const std::vector<glm::vec3> directions = bake::direct_map_directions(bake.config);
     bake.direct_map.resize(bake.config.voxel_count() * m * m);
     for (size_t v = 0; v < bake.config.voxel_count(); ++v) {
         for (uint32_t n = 0; n < m * m; ++n) {
@@ -132,26 +131,42 @@ bake::BakeResult linear_map_bake(uint32_t m) {
             bake.direct_map[v * m * m + n] = bake::direct_map_round(0.45f + 0.3f * e.x - 0.2f * e.y);
         }
     }
-    (void)directions;
     return bake;
 }
 
+// The plane drawn headless at size x size, lit by `light` alone and shaded per fragment: the SH lighting
+// less that light is nothing.
+struct LitPlane {
+    engine::Mesh plane = engine::make_plane();
+    engine::MeshGpu mesh;
+    engine::ShellRenderer renderer;
+    engine::OffscreenTarget target;
+    engine::Frame frame;
+
+    LitPlane(const gpu::Context& ctx, uint32_t size, const engine::DirectionalSource& light)
+        : mesh(ctx, plane), renderer(ctx, VK_FORMAT_R16G16B16A16_SFLOAT, VK_FORMAT_D32_SFLOAT),
+          target(ctx, size, size, VK_FORMAT_R16G16B16A16_SFLOAT) {
+        frame.lighting = engine::directional_light(light.direction, light.radiance, 5);
+        frame.direct_lights = {light};
+        frame.fins = false;
+    }
+    std::vector<std::byte> render(const gpu::Context& ctx, const engine::FurAsset& fur,
+                                  const engine::Frame& f) {
+        return engine::render_to_image(ctx, renderer, target, mesh, fur, f);
+    }
+};
+
 TEST_F(DirectMapTest, RendererReadsTheMapAsItsCpuTwin) {
     constexpr uint32_t kSize = 48;
-    const engine::Mesh plane = engine::make_plane();
-    const engine::MeshGpu mesh(ctx(), plane);
-    engine::ShellRenderer renderer(ctx(), VK_FORMAT_R16G16B16A16_SFLOAT, VK_FORMAT_D32_SFLOAT);
-    engine::OffscreenTarget target(ctx(), kSize, kSize, VK_FORMAT_R16G16B16A16_SFLOAT);
     const engine::DirectionalSource light{glm::normalize(glm::vec3(0.4f, -0.3f, 0.85f)),
                                           glm::vec3(1.0f, 0.9f, 0.7f)};
-    engine::Frame frame;
-    frame.lighting = engine::directional_light(light.direction, light.radiance, 5);
-    frame.direct_lights = {light};
+    LitPlane lit(ctx(), kSize, light);
+    const engine::Mesh& plane = lit.plane;
+    engine::Frame& frame = lit.frame;
     frame.albedo = glm::vec3(0.6f, 0.5f, 0.4f);
     frame.shells = 8;
     frame.fur_length = 0.2f;
     frame.tiling = glm::vec2(2.0f);
-    frame.fins = false;
     const glm::vec3 towards = glm::normalize(glm::vec3(0.2f, -0.4f, 0.9f));
     frame.view_projection = glm::scale(glm::mat4(1.0f), glm::vec3(1, -1, 1)) *
                             glm::orthoRH_ZO(-0.7f, 0.7f, -0.7f, 0.7f, 0.1f, 10.0f) *
@@ -167,8 +182,7 @@ TEST_F(DirectMapTest, RendererReadsTheMapAsItsCpuTwin) {
         const glm::vec2 e = shader::direct_map_encode(d, bake::direct_map_horizon(bake.config));
         const float expected_t = 0.45f + 0.3f * e.x - 0.2f * e.y;
         const glm::vec3 expected = frame.albedo * shader::PELT_PI * light.radiance * expected_t;
-        const std::vector<std::byte> image =
-            engine::render_to_image(ctx(), renderer, target, mesh, fur, frame);
+        const std::vector<std::byte> image = lit.render(ctx(), fur, frame);
         float worst = 0.0f;
         for (size_t i = 0; i < size_t(kSize) * kSize; ++i) {
             const glm::vec4 got = texel(image, i);
@@ -184,7 +198,7 @@ TEST_F(DirectMapTest, RendererReadsTheMapAsItsCpuTwin) {
         // Off: the same fur through the refit instead, measurably different.
         engine::Frame fit = frame;
         fit.direct_map = false;
-        const std::vector<std::byte> refit = engine::render_to_image(ctx(), renderer, target, mesh, fur, fit);
+        const std::vector<std::byte> refit = lit.render(ctx(), fur, fit);
         EXPECT_GT(std::abs(texel(refit, kSize * kSize / 2).g - texel(image, kSize * kSize / 2).g),
                   0.02f * texel(image, kSize * kSize / 2).g);
     }
@@ -196,17 +210,10 @@ TEST_F(DirectMapTest, RendererReadsTheMapAsItsCpuTwin) {
 // side). The plane's point (x, y) has uv ((x + 1) / 2, (y + 1) / 2) (make_plane), the fur point uv x tiling.
 TEST_F(DirectMapTest, SkinBlendsTheVoxelsAroundItsFurPointAcrossTheTile) {
     constexpr uint32_t kSize = 64;
-    const engine::Mesh plane = engine::make_plane();
-    const engine::MeshGpu mesh(ctx(), plane);
-    engine::ShellRenderer renderer(ctx(), VK_FORMAT_R16G16B16A16_SFLOAT, VK_FORMAT_D32_SFLOAT);
-    engine::OffscreenTarget target(ctx(), kSize, kSize, VK_FORMAT_R16G16B16A16_SFLOAT);
-    const engine::DirectionalSource sun{glm::normalize(glm::vec3(0.2f, 0.1f, 0.9f)), glm::vec3(1.0f)};
-    engine::Frame frame;
-    frame.lighting = engine::directional_light(sun.direction, sun.radiance, 5);
-    frame.direct_lights = {sun};
+    LitPlane lit(ctx(), kSize, {glm::normalize(glm::vec3(0.2f, 0.1f, 0.9f)), glm::vec3(1.0f)});
+    engine::Frame& frame = lit.frame;
     frame.albedo = glm::vec3(0.5f);
     frame.shells = 0;
-    frame.fins = false;
     frame.tiling = glm::vec2(2.0f);
     frame.view_projection =
         glm::scale(glm::mat4(1.0f), glm::vec3(1, -1, 1)) *
@@ -228,7 +235,7 @@ TEST_F(DirectMapTest, SkinBlendsTheVoxelsAroundItsFurPointAcrossTheTile) {
         }
     }
     const engine::FurAsset fur(ctx(), bake);
-    const std::vector<std::byte> image = engine::render_to_image(ctx(), renderer, target, mesh, fur, frame);
+    const std::vector<std::byte> image = lit.render(ctx(), fur, frame);
     float worst = 0.0f;
     for (uint32_t py = 0; py < kSize; ++py) {
         for (uint32_t px = 0; px < kSize; ++px) {
@@ -255,23 +262,16 @@ TEST_F(DirectMapTest, SkinBlendsTheVoxelsAroundItsFurPointAcrossTheTile) {
 
 TEST_F(DirectMapTest, LightBelowTheHorizonIsDark) {
     constexpr uint32_t kSize = 16;
-    const engine::Mesh plane = engine::make_plane();
-    const engine::MeshGpu mesh(ctx(), plane);
-    engine::ShellRenderer renderer(ctx(), VK_FORMAT_R16G16B16A16_SFLOAT, VK_FORMAT_D32_SFLOAT);
-    engine::OffscreenTarget target(ctx(), kSize, kSize, VK_FORMAT_R16G16B16A16_SFLOAT);
-    const engine::DirectionalSource below{glm::normalize(glm::vec3(0.6f, 0.2f, -0.3f)), glm::vec3(1.0f)};
-    engine::Frame frame;
-    frame.lighting = engine::directional_light(below.direction, below.radiance, 5);
-    frame.direct_lights = {below};
+    LitPlane lit(ctx(), kSize, {glm::normalize(glm::vec3(0.6f, 0.2f, -0.3f)), glm::vec3(1.0f)});
+    engine::Frame& frame = lit.frame;
     frame.shells = 8;
     frame.fur_length = 0.2f;
-    frame.fins = false;
     frame.view_projection =
         glm::scale(glm::mat4(1.0f), glm::vec3(1, -1, 1)) *
         glm::orthoRH_ZO(-0.7f, 0.7f, -0.7f, 0.7f, 0.1f, 10.0f) *
         glm::lookAt(glm::vec3(0.0f, 0.0f, 4.0f), glm::vec3(0.0f), glm::vec3(0.0f, 1.0f, 0.0f));
     const engine::FurAsset fur(ctx(), linear_map_bake(8));
-    const std::vector<std::byte> image = engine::render_to_image(ctx(), renderer, target, mesh, fur, frame);
+    const std::vector<std::byte> image = lit.render(ctx(), fur, frame);
     for (size_t i = 0; i < size_t(kSize) * kSize; ++i) {
         EXPECT_EQ(texel(image, i).g, 0.0f) << "pixel " << i;
     }
