@@ -417,20 +417,12 @@ void write_parts(const fs::path& temporary, const BakeResult& bake) {
             throw Error(or_unknown(output->geterror()));
         }
     }
-    // Part Z + k: pixel (i M + a, j M + b) is texel (a, b) of voxel (i, j, k), as the renderer's texture.
-    std::vector<float> texels(size_t(X) * M * size_t(Y) * M);
+    // Part Z + k: level k's maps in the renderer's texture layout (direct_map_level_image).
     for (uint32_t k = 0; k < Z && M > 0; ++k) {
         if (!output->open(temporary.string(), specs[Z + k], OIIO::ImageOutput::AppendSubimage)) {
             throw Error(or_unknown(output->geterror()));
         }
-        for (uint32_t j = 0; j < Y; ++j) {
-            for (uint32_t i = 0; i < X; ++i) {
-                const float* map = bake.direct_map.data() + ((uint64_t(k) * Y + j) * X + i) * M * M;
-                for (uint32_t b = 0; b < M; ++b) {
-                    std::copy_n(map + b * M, M, texels.data() + (size_t(j) * M + b) * X * M + size_t(i) * M);
-                }
-            }
-        }
+        const std::vector<float> texels = direct_map_level_image(bake, k);
         if (!output->write_image(OIIO::TypeDesc::FLOAT, texels.data())) {
             throw Error(or_unknown(output->geterror()));
         }

@@ -328,6 +328,33 @@ std::vector<glm::vec3> direct_map_directions(const BakeConfig& config) {
     return directions;
 }
 
+std::vector<float> direct_map_level_image(const BakeResult& bake, uint32_t level) {
+    const uint32_t m = bake.has_direct_map() ? bake.config.transfer.direct_map : 0;
+    const auto [X, Y, Z] = bake.config.volume.size;
+    std::vector<float> image(size_t(X) * m * size_t(Y) * m);
+    for (uint32_t j = 0; j < Y && m > 0; ++j) {
+        for (uint32_t i = 0; i < X; ++i) {
+            const float* map = bake.direct_map.data() + ((uint64_t(level) * Y + j) * X + i) * m * m;
+            for (uint32_t b = 0; b < m; ++b) {
+                std::copy_n(map + b * m, m, image.data() + (size_t(j) * m + b) * X * m + size_t(i) * m);
+            }
+        }
+    }
+    return image;
+}
+
+double direct_map_lookup(const float* block, uint32_t m, float horizon, glm::vec3 d) {
+    const int n = int(m);
+    const glm::vec2 t = shader::direct_map_texel(d, horizon, n) - 0.5f;
+    const int a = std::min(int(t.x), n - 2);
+    const int b = std::min(int(t.y), n - 2);
+    const double fa = double(t.x) - a;
+    const double fb = double(t.y) - b;
+    const auto at = [&](int i, int j) { return double(block[j * n + i]); };
+    return (1.0 - fb) * ((1.0 - fa) * at(a, b) + fa * at(a + 1, b)) +
+           fb * ((1.0 - fa) * at(a, b + 1) + fa * at(a + 1, b + 1));
+}
+
 float direct_map_round(float transmittance) {
     return glm::unpackHalf1x16(glm::packHalf1x16(transmittance));
 }
@@ -342,9 +369,10 @@ using transfer::largest;
 using transfer::make_params;
 using transfer::TraceResources;
 
-// The map's chunk of transmittance read back at a time: at most 8 MiB (a quarter of the transfer's), so
-// that the host holds little beside the map itself while it bakes.
-constexpr uint64_t max_chunk_floats = uint64_t(2) << 20;
+// The map's chunk of transmittance read back at a time: at most 2 MiB, so that the host holds little beside
+// the map itself while it bakes (an 8 MiB chunk buffer, freed and allocated again at every re-bake, raised
+// the viewer's resting RSS in 8 MiB steps: docs/reliability.md "Soak").
+constexpr uint64_t max_chunk_floats = uint64_t(1) << 19;
 
 // parse_config checks the map's size; a config built in code is checked here, before anything is allocated.
 void check_map_size(const BakeConfig& config) {

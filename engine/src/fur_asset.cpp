@@ -522,17 +522,9 @@ void FurAsset::upload_direct_map(const gpu::Context& ctx, const bake::BakeResult
                                  "FurAsset direct-light map");
     std::vector<uint16_t> texels(size_t(width) * height * layers, 0);
     for (uint32_t k = 0; k < Z && m > 0; ++k) {
-        for (uint32_t j = 0; j < Y; ++j) {
-            for (uint32_t i = 0; i < X; ++i) {
-                const float* map = bake.direct_map.data() + ((uint64_t(k) * Y + j) * X + i) * m * m;
-                for (uint32_t b = 0; b < m; ++b) {
-                    for (uint32_t a = 0; a < m; ++a) {
-                        texels[(size_t(k) * height + j * m + b) * width + i * m + a] =
-                            uint16_t(glm::packHalf1x16(map[b * m + a]));
-                    }
-                }
-            }
-        }
+        const std::vector<float> level = bake::direct_map_level_image(bake, k);
+        std::transform(level.begin(), level.end(), texels.begin() + ptrdiff_t(size_t(k) * width * height),
+                       [](float t) { return uint16_t(glm::packHalf1x16(t)); });
     }
     direct_map_ = gpu::Image(ctx, {.width = width,
                                    .height = height,

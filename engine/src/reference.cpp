@@ -878,16 +878,9 @@ double ReferenceRenderer::baked_transfer(glm::dvec3 q, glm::dvec3 d, bool light)
         if (!(d.z > double(level_horizons_[level]))) {
             return 0.0;
         }
-        const int m = int(direct_map_size_);
-        const glm::vec2 t = shader::direct_map_texel(glm::vec3(d), direct_map_horizon_, m) - 0.5f;
-        const int a = std::min(int(t.x), m - 2);
-        const int b = std::min(int(t.y), m - 2);
-        const double fa = double(t.x) - a;
-        const double fb = double(t.y) - b;
-        const float* map = direct_map_.data() + voxel * size_t(m) * size_t(m);
-        const auto at = [&](int i, int j) { return double(map[j * m + i]); };
-        return (1.0 - fb) * ((1.0 - fa) * at(a, b) + fa * at(a + 1, b)) +
-               fb * ((1.0 - fa) * at(a, b + 1) + fa * at(a + 1, b + 1));
+        const size_t texels = size_t(direct_map_size_) * direct_map_size_;
+        return bake::direct_map_lookup(direct_map_.data() + voxel * texels, direct_map_size_,
+                                       direct_map_horizon_, glm::vec3(d));
     }
     float y[shader::SH_MAX_COEFFS];
     shader::sh_eval(glm::vec3(d), int(bands_), y);

@@ -153,7 +153,7 @@ void add_map_rows(Rows& rows, const bake::BakeResult& bake, size_t voxel, const 
     const int m = int(bake.config.transfer.direct_map);
     if (m > 0) {
         const float* map = bake.direct_map.data() + voxel * size_t(m * m);
-        each_test([&](glm::vec3 d) { return bilinear(map, m, shader::direct_map_texel(d, z0, m)); },
+        each_test([&](glm::vec3 d) { return bake::direct_map_lookup(map, uint32_t(m), z0, d); },
                   rows.baked_map);
     }
 }

@@ -9,6 +9,7 @@
 
 #include <glm/vec3.hpp>
 
+#include "pelt/bake/bake_result.h"
 #include "pelt/bake/config.h"
 
 namespace pelt::bake {
@@ -29,6 +30,16 @@ float direct_map_horizon(const BakeConfig& config);
 
 // The map's M * M directions in the tangent frame, texel (a, b) at index b * M + a (empty without a map).
 std::vector<glm::vec3> direct_map_directions(const BakeConfig& config);
+
+// Level `level`'s maps as one (X M) x (Y M) image, row-major: pixel (x M + a, y M + b) is texel (a, b) of
+// voxel (x, y, level), the layout of the bake file's direct.<k> parts and of the renderer's texture layers.
+// Empty without a map.
+std::vector<float> direct_map_level_image(const BakeResult& bake, uint32_t level);
+
+// One voxel's map (`block`, M * M values, texel b * M + a) read towards the unit tangent-frame direction d as
+// the renderer's filtered fetch reads it: bilinear between texel centres at direct_map_texel(d, horizon, M)
+// (horizon: direct_map_horizon). Whether d is above its level's horizon is the caller's.
+double direct_map_lookup(const float* block, uint32_t m, float horizon, glm::vec3 d);
 
 // A map value as the bake stores it: rounded to the nearest half float (the bake file's and the renderer's
 // texture format), so the CPU twin, the file and the GPU texture hold the same numbers.
