@@ -64,11 +64,13 @@ if(TARGET pelt-viewer)
   target_include_directories(pelt_viewer_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   add_dependencies(pelt_viewer_tests pelt-viewer)
   gtest_discover_tests(pelt_viewer_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS viewer RESOURCE_LOCK xvfb)
-  # scripts/soak.sh, short (docs/reliability.md "Soak"): 300 viewer frames with nine re-bakes, with and
-  # without validation, and 300 frames of pelt render; no validation message, RSS within the bounds.
+  # scripts/soak.sh, short (docs/reliability.md "Soak"): 600 viewer frames with 19 re-bakes, with and
+  # without validation, and 300 frames of pelt render; no validation message, RSS within the bounds (a
+  # leak of more than 0.42 MiB per re-bake fails it).
   add_test(NAME Soak.Short
     COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/soak.sh --build ${PROJECT_BINARY_DIR}
-      --out ${CMAKE_CURRENT_BINARY_DIR}/soak-short --viewer-frames 300 --render-frames 300 --interval 0.25)
+      --out ${CMAKE_CURRENT_BINARY_DIR}/soak-short --viewer-frames 600 --rebake-every 30 --render-frames 300
+      --interval 0.25)
   set_tests_properties(Soak.Short PROPERTIES LABELS "viewer;soak" RESOURCE_LOCK xvfb TIMEOUT 600)
 endif()
 

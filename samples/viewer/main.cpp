@@ -17,6 +17,10 @@
 #include <glm/glm.hpp>
 #include <glm/gtc/quaternion.hpp>
 
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+
 #include "controls.h"
 #include "presenter.h"
 #include "window.h"
@@ -565,6 +569,8 @@ private:
     void apply_fur_controls();
     // Whether --rebake-every asks for a re-bake before the next frame (once per frame count).
     bool rebake_due();
+    // Returns the memory a re-bake freed to the system, where the C library keeps it.
+    static void release_freed_memory();
     void clear_input();
     WindowState follow_window(bool closing);
     void choose_shells();
@@ -775,12 +781,23 @@ void Viewer::apply_fur_controls() {
             fur_.emplace(std::move(fresh));
             config_ = next;
             ++rebakes_;
+            release_freed_memory();
         } catch (const Error& e) {
             std::cerr << "pelt-viewer: re-bake refused: " << e.what() << "\n";
         }
         last_frame_.reset(); // the bake's time is not a frame time
         title_stale_ = true;
     }
+}
+
+// A bake's transient arrays (the transfer's samples, the direct-light map's floats: hundreds of MiB) are
+// freed by now; glibc's allocator keeps the pages of those it placed on its heaps resident, and which
+// re-bake raises that high-water mark is up to chance (docs/reliability.md "Soak"). Hand them back, so that
+// the viewer rests at what it holds.
+void Viewer::release_freed_memory() {
+#if defined(__GLIBC__)
+    malloc_trim(0);
+#endif
 }
 
 bool Viewer::rebake_due() {
