@@ -32,7 +32,7 @@ fi
 max_len() {
   case "$1" in
     config) echo 4096 ;;
-    bake_file) echo 32768 ;;
+    bake_file) echo 40960 ;;
     density_volume) echo 8192 ;;
     env_map) echo 8192 ;;
     gltf) echo 16384 ;;

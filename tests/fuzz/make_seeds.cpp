@@ -70,21 +70,25 @@ void config_seeds(const fs::path& dir) {
     write_bytes(dir / "coats_and_sets", config_input(coats.dump(1), {"transfer.max_distance=2.5"}));
 }
 
-// A CPU bake of the default coats at `size`, as `pelt bake --backend cpu --set volume.size=[...]` makes it.
-pelt::bake::BakeResult small_bake(const std::string& size, uint32_t bands) {
+// A CPU bake of the default coats at `size` with an M x M direct-light map (0: none), as `pelt bake
+// --backend cpu --set volume.size=[...] --set transfer.direct_map=M` makes it; a small map keeps the file,
+// its direct.<k> parts included, within the fuzzer's input length.
+pelt::bake::BakeResult small_bake(const std::string& size, uint32_t bands, uint32_t direct_map) {
     const std::vector<std::string> sets{"volume.size=" + size, "transfer.bands=" + std::to_string(bands),
-                                        "transfer.directions=32", "zh.candidates=32"};
+                                        "transfer.directions=32", "zh.candidates=32",
+                                        "transfer.direct_map=" + std::to_string(direct_map)};
     pelt::bake::BakeOptions options;
     options.backend = pelt::bake::Backend::cpu;
     return pelt::bake::bake(pelt::bake::load_config({}, sets), options);
 }
 
 void bake_seeds(const fs::path& dir) {
-    pelt::bake::write_bake_file(dir / "bake_8x8x4.exr", small_bake("[8,8,4]", 3));
-    pelt::bake::BakeResult tiny = small_bake("[2,2,2]", 1);
+    pelt::bake::write_bake_file(dir / "bake_8x8x4.exr", small_bake("[8,8,4]", 3, 2));
+    pelt::bake::BakeResult tiny = small_bake("[2,2,2]", 1, 2);
     pelt::bake::write_bake_file(dir / "bake_2x2x2.exr", tiny);
     tiny.tint.clear(); // no tint channels: read as neutral
     pelt::bake::write_bake_file(dir / "bake_2x2x2_untinted.exr", tiny);
+    pelt::bake::write_bake_file(dir / "bake_2x2x2_no_map.exr", small_bake("[2,2,2]", 1, 0));
 }
 
 // A density volume: one part per level with a `density` channel (and `extra`, which the reader ignores).
@@ -119,7 +123,7 @@ void write_density_volume(const fs::path& path, int width, int height, int level
 void density_volume_seeds(const fs::path& dir) {
     write_density_volume(dir / "volume_8x8x4.exr", 8, 8, 4, false);
     write_density_volume(dir / "volume_2x2x1.exr", 2, 2, 1, true);
-    pelt::bake::write_bake_file(dir / "bake_2x2x2.exr", small_bake("[2,2,2]", 1)); // a bake file is one too
+    pelt::bake::write_bake_file(dir / "bake_2x2x2.exr", small_bake("[2,2,2]", 1, 2)); // a bake file is one too
 }
 
 // The built-in sky at `width` x width / 2 pixels, stored as `type` (and tiled when `tile` > 0).
