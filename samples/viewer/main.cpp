@@ -781,19 +781,20 @@ void Viewer::apply_fur_controls() {
             fur_.emplace(std::move(fresh));
             config_ = next;
             ++rebakes_;
-            release_freed_memory();
         } catch (const Error& e) {
             std::cerr << "pelt-viewer: re-bake refused: " << e.what() << "\n";
         }
+        release_freed_memory();
         last_frame_.reset(); // the bake's time is not a frame time
         title_stale_ = true;
     }
 }
 
-// A bake's transient arrays (the transfer's samples, the direct-light map's floats: hundreds of MiB) are
-// freed by now; glibc's allocator keeps the pages of those it placed on its heaps resident, and which
-// re-bake raises that high-water mark is up to chance (docs/reliability.md "Soak"). Hand them back, so that
-// the viewer rests at what it holds.
+// A bake's transient arrays (the transfer's samples, the direct-light map's floats: about 160 MiB above the
+// viewer's resting level for the default fur) are freed by now, whether the re-bake replaced the fur or was
+// refused; glibc's allocator keeps the pages of those it placed on its heaps resident, and which re-bake
+// raises that high-water mark is up to chance (docs/reliability.md "Soak"). Hand them back, so that the
+// viewer rests at what it holds.
 void Viewer::release_freed_memory() {
 #if defined(__GLIBC__)
     malloc_trim(0);
