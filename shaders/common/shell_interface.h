@@ -286,20 +286,45 @@ PELT_FN float shell_convex_path(float radius, float c) {
     return disc >= 0.0f ? (2.0f * radius - 1.0f) / (a + sqrt(disc)) : 2.0f * a;
 }
 
-// shell_path_ratio on a convex shell of curvature `curvature` per slab thickness (the shell's normal
-// curvature along the view times the slab's thickness), radius R = 1 / curvature slab thicknesses:
-// shell_convex_path at
-// cos(theta) = |view.z| / |view| instead of the flat slab's 1 / cos(theta), times the volume's metric along
-// the view, |A view| / |view|; capped as shell_path_ratio is. The flat formula outside (SHELL_FLAT_CURVATURE,
-// 1): a concave or flat shell, and a shell as tight as its slab, where the slab is no sphere shell at all.
+// The path of a straight ray through a concave slab, in slab thicknesses: the shell is the inner sphere,
+// of radius rho, and the slab below it reaches out to the sphere of radius rho + 1 about the same centre
+// (the fur grows towards the centre of curvature), the ray crossing the inner sphere at cos(theta) = c on
+// its way in, outwards. Leaving the inner sphere outwards, a line cannot meet it again: the ray always
+// runs to the outer sphere, sqrt((rho + 1)^2 - rho^2 (1 - c^2)) - rho c, written (2 rho + 1) / (sqrt(..) +
+// rho c) against the cancellation: 1 / c for a large rho, 1 for a view along the normal and at most
+// sqrt(2 rho + 1) for a grazing one, where the flat slab's path grows without bound.
+PELT_FN float shell_concave_path(float rho, float c) {
+    const float root = sqrt((rho + 1.0f) * (rho + 1.0f) - rho * rho * (1.0f - c * c));
+    return (2.0f * rho + 1.0f) / (root + rho * c);
+}
+
+// The path through the slab below a shell of `curvature` per slab thickness (the shell's normal curvature
+// along the view times the slab's thickness; positive where convex), in slab thicknesses, for a view at
+// cos(theta) = c to the normal: shell_convex_path at R = 1 / curvature for a convex shell in
+// (SHELL_FLAT_CURVATURE, 1), shell_concave_path at rho = 1 / |curvature| for a concave one in (-1,
+// -SHELL_FLAT_CURVATURE), and a negative value otherwise (flat, a shell as tight as its slab, where the slab
+// is no sphere shell at all, or NaN): the caller's flat slab, 1 / c.
+PELT_FN float shell_bent_path(float curvature, float c) {
+    if (curvature > SHELL_FLAT_CURVATURE && curvature < 1.0f) {
+        return shell_convex_path(1.0f / curvature, c);
+    }
+    if (curvature < -SHELL_FLAT_CURVATURE && curvature > -1.0f) {
+        return shell_concave_path(-1.0f / curvature, c);
+    }
+    return -1.0f;
+}
+
+// shell_path_ratio on a shell of curvature `curvature` per slab thickness: shell_bent_path at cos(theta) =
+// |view.z| / |view| instead of the flat slab's 1 / cos(theta), times the volume's metric along the view,
+// |A view| / |view|; capped as shell_path_ratio is. The flat formula where shell_bent_path has none.
 PELT_FN float shell_curved_path_ratio(vec3 view, vec2 anisotropy, float curvature) {
-    if (!(curvature > SHELL_FLAT_CURVATURE && curvature < 1.0f)) {
+    const float length_v = length(view);
+    const float bent = shell_bent_path(curvature, abs(view.z) / length_v);
+    if (!(bent >= 0.0f)) {
         return shell_path_ratio(view, anisotropy);
     }
-    const float length_v = length(view);
-    const float c = abs(view.z) / length_v;
     const float metric = length(vec3(anisotropy.x * view.x, anisotropy.y * view.y, view.z)) / length_v;
-    const float path = shell_convex_path(1.0f / curvature, c) * metric;
+    const float path = bent * metric;
     return path < SHELL_MAX_PATH_RATIO ? path : SHELL_MAX_PATH_RATIO;
 }
 
@@ -327,10 +352,10 @@ PELT_FN float shell_emission_centre(float depth) {
 // shell_emission_centre(depth) of the path, `depth` the path's optical depth (the middle for a clear one,
 // nearer the shell for a dense or long one). In object space, from the shell point, o = -(view / |view|)
 // P shell_emission_centre(depth) thickness with P the path in slab thicknesses (1 / cos(theta) on a flat
-// slab, shell_convex_path on a convex one of `curvature` per slab thickness, the path the opacity counts;
-// capped at SHELL_MAX_PATH_RATIO), theta the
-// view's angle to the unit normal n. Its tangential part, written as a dp/dx + b dp/dy by least squares
-// from the screen derivatives of the shell point, is a duv/dx + b duv/dy in uv. 0 where that is not
+// slab, shell_bent_path on a convex or concave one of `curvature` per slab thickness, the path the opacity
+// counts; capped at SHELL_MAX_PATH_RATIO), theta the view's angle to the unit normal n. Its tangential
+// part, written as a dp/dx + b dp/dy by least squares from the screen derivatives of the shell point, is
+// a duv/dx + b duv/dy in uv. 0 where that is not
 // defined: a view not above the shell (cos <= 0), screen axes whose derivatives are parallel (as
 // shell_view_curvature).
 // shell_path_shift: the same shift to the point `fraction` of the way along that path (0 the shell point, 1
@@ -343,8 +368,9 @@ PELT_FN vec2 shell_path_shift(vec3 dp_dx, vec3 dp_dy, vec2 duv_dx, vec2 duv_dy, 
         return vec2(0.0f);
     }
     float path = c * SHELL_MAX_PATH_RATIO > 1.0f ? 1.0f / c : SHELL_MAX_PATH_RATIO;
-    if (curvature > SHELL_FLAT_CURVATURE && curvature < 1.0f) {
-        path = min(SHELL_MAX_PATH_RATIO, shell_convex_path(1.0f / curvature, c));
+    const float bent = shell_bent_path(curvature, c);
+    if (bent >= 0.0f) {
+        path = min(SHELL_MAX_PATH_RATIO, bent);
     }
     const vec3 offset = view * (-path * fraction * thickness / length_v);
     const vec2 ab = shell_screen_coefficients(dp_dx, dp_dy, offset - dot(offset, n) * n);

@@ -123,7 +123,8 @@ void write_density_volume(const fs::path& path, int width, int height, int level
 void density_volume_seeds(const fs::path& dir) {
     write_density_volume(dir / "volume_8x8x4.exr", 8, 8, 4, false);
     write_density_volume(dir / "volume_2x2x1.exr", 2, 2, 1, true);
-    pelt::bake::write_bake_file(dir / "bake_2x2x2.exr", small_bake("[2,2,2]", 1, 2)); // a bake file is one too
+    pelt::bake::write_bake_file(dir / "bake_2x2x2.exr",
+                                small_bake("[2,2,2]", 1, 2)); // a bake file is one too
 }
 
 // The built-in sky at `width` x width / 2 pixels, stored as `type` (and tiled when `tile` > 0).

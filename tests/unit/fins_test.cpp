@@ -184,10 +184,11 @@ TEST(CurvedSlab, PathMatchesTheGeometryOfTheBentSlab) {
     EXPECT_LE(shader::shell_curved_path_ratio(grazing, glm::vec2(1.0f), 0.01f),
               2.0f * std::sqrt(199.0f) + 1e-3f);
     EXPECT_EQ(shader::shell_path_ratio(grazing, glm::vec2(1.0f)), shader::SHELL_MAX_PATH_RATIO);
-    // Flat, concave, below the flat limit, as tight as the slab or tighter, NaN: the flat slab's path.
+    // Flat, below the flat limit either way, as tight as the slab or tighter either way, NaN: the flat
+    // slab's path.
     const glm::vec3 oblique(3.0f, 0.0f, 4.0f);
     const glm::vec2 stretch(2.0f, 1.0f);
-    for (const float k : {0.0f, -0.2f, 1e-13f, 1.0f, 2.0f, NAN}) {
+    for (const float k : {0.0f, 1e-13f, -1e-13f, 1.0f, 2.0f, -1.0f, -2.0f, NAN}) {
         EXPECT_EQ(shader::shell_curved_path_ratio(oblique, stretch, k),
                   shader::shell_path_ratio(oblique, stretch))
             << k;
@@ -195,6 +196,34 @@ TEST(CurvedSlab, PathMatchesTheGeometryOfTheBentSlab) {
     // The metric along the view multiplies the bent path as it does the flat one.
     EXPECT_NEAR(shader::shell_curved_path_ratio(oblique, stretch, 1e-6f),
                 shader::shell_path_ratio(oblique, stretch), 1e-4f);
+}
+
+// The concave side (the torus's hole, a character's armpit): the ray runs from the shell, the inner sphere,
+// out to the next; never longer than sqrt(2 rho + 1) thicknesses, where the flat slab counts the cap.
+TEST(CurvedSlab, ConcavePathMatchesTheGeometryOfTheHollowSlab) {
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<double> unit(0.0, 1.0);
+    double worst = 0.0;
+    for (int i = 0; i < 2000; ++i) {
+        const double rho = 1.5 + 400.0 * unit(rng) * unit(rng);
+        const double c = 0.002 + 0.998 * unit(rng);
+        const glm::vec3 view(float(std::sqrt(1.0 - c * c)), 0.0f, float(c));
+        const double expected = std::min(concave_slab_path(rho, c), double(shader::SHELL_MAX_PATH_RATIO));
+        const double got = shader::shell_curved_path_ratio(view, glm::vec2(1.0f), float(-1.0 / rho));
+        worst = std::max(worst, std::abs(got - expected) / expected);
+    }
+    EXPECT_LT(worst, 1e-4);
+    const glm::vec3 grazing(1.0f, 0.0f, 1e-3f);
+    const float bound = std::sqrt(2.0f * 100.0f + 1.0f);
+    EXPECT_LE(shader::shell_curved_path_ratio(grazing, glm::vec2(1.0f), -0.01f), bound + 1e-3f);
+    EXPECT_GT(shader::shell_curved_path_ratio(grazing, glm::vec2(1.0f), -0.01f), 0.99f * bound);
+    // Along the normal one thickness whatever the curvature; shorter than the flat slab's path otherwise.
+    EXPECT_NEAR(shader::shell_curved_path_ratio(glm::vec3(0.0f, 0.0f, 2.0f), glm::vec2(1.0f), -0.5f), 1.0f,
+                1e-6f);
+    const glm::vec3 oblique(3.0f, 0.0f, 4.0f);
+    EXPECT_LT(shader::shell_curved_path_ratio(oblique, glm::vec2(1.0f), -0.1f),
+              shader::shell_path_ratio(oblique, glm::vec2(1.0f)));
+    EXPECT_GT(shader::shell_curved_path_ratio(oblique, glm::vec2(1.0f), -0.1f), 1.0f);
 }
 
 TEST(CurvedSlab, ViewCurvatureOfASphereAndACylinder) {
