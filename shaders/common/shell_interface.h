@@ -290,12 +290,13 @@ PELT_FN float shell_convex_path(float radius, float c) {
 // of radius rho, and the slab below it reaches out to the sphere of radius rho + 1 about the same centre
 // (the fur grows towards the centre of curvature), the ray crossing the inner sphere at cos(theta) = c on
 // its way in, outwards. Leaving the inner sphere outwards, a line cannot meet it again: the ray always
-// runs to the outer sphere, sqrt((rho + 1)^2 - rho^2 (1 - c^2)) - rho c, written (2 rho + 1) / (sqrt(..) +
-// rho c) against the cancellation: 1 / c for a large rho, 1 for a view along the normal and at most
-// sqrt(2 rho + 1) for a grazing one, where the flat slab's path grows without bound.
+// runs to the outer sphere, sqrt((rho + 1)^2 - rho^2 (1 - c^2)) - rho c = sqrt(2 rho + 1 + (rho c)^2) - rho
+// c, written (2 rho + 1) / (sqrt(..) + rho c) against the cancellation: 1 / c for a large rho, 1 for a view
+// along the normal and at most sqrt(2 rho + 1) for a grazing one, where the flat slab's path grows without
+// bound.
 PELT_FN float shell_concave_path(float rho, float c) {
-    const float root = sqrt((rho + 1.0f) * (rho + 1.0f) - rho * rho * (1.0f - c * c));
-    return (2.0f * rho + 1.0f) / (root + rho * c);
+    const float a = rho * c;
+    return (2.0f * rho + 1.0f) / (sqrt(2.0f * rho + 1.0f + a * a) + a);
 }
 
 // The path through the slab below a shell of `curvature` per slab thickness (the shell's normal curvature
@@ -355,9 +356,8 @@ PELT_FN float shell_emission_centre(float depth) {
 // slab, shell_bent_path on a convex or concave one of `curvature` per slab thickness, the path the opacity
 // counts; capped at SHELL_MAX_PATH_RATIO), theta the view's angle to the unit normal n. Its tangential
 // part, written as a dp/dx + b dp/dy by least squares from the screen derivatives of the shell point, is
-// a duv/dx + b duv/dy in uv. 0 where that is not
-// defined: a view not above the shell (cos <= 0), screen axes whose derivatives are parallel (as
-// shell_view_curvature).
+// a duv/dx + b duv/dy in uv. 0 where that is not defined: a view not above the shell (cos <= 0), screen
+// axes whose derivatives are parallel (as shell_view_curvature).
 // shell_path_shift: the same shift to the point `fraction` of the way along that path (0 the shell point, 1
 // where the ray leaves the slab); shell_parallax_shift is it at shell_emission_centre(depth).
 PELT_FN vec2 shell_path_shift(vec3 dp_dx, vec3 dp_dy, vec2 duv_dx, vec2 duv_dy, vec3 n, vec3 view,

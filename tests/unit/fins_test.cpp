@@ -213,6 +213,15 @@ TEST(CurvedSlab, ConcavePathMatchesTheGeometryOfTheHollowSlab) {
         worst = std::max(worst, std::abs(got - expected) / expected);
     }
     EXPECT_LT(worst, 1e-4);
+    // Nearly flat shells, where (rho + 1)^2 - rho^2 (1 - c^2) would cancel in float.
+    for (const double rho : {1e4, 1e6, 1e9}) {
+        for (const double c : {0.02, 0.3}) {
+            const glm::vec3 view(float(std::sqrt(1.0 - c * c)), 0.0f, float(c));
+            const double expected = concave_slab_path(rho, c);
+            const double got = shader::shell_curved_path_ratio(view, glm::vec2(1.0f), float(-1.0 / rho));
+            EXPECT_NEAR(got / expected, 1.0, 1e-5) << rho << " " << c;
+        }
+    }
     const glm::vec3 grazing(1.0f, 0.0f, 1e-3f);
     const float bound = std::sqrt(2.0f * 100.0f + 1.0f);
     EXPECT_LE(shader::shell_curved_path_ratio(grazing, glm::vec2(1.0f), -0.01f), bound + 1e-3f);
