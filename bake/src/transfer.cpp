@@ -344,15 +344,7 @@ std::vector<float> direct_map_level_image(const BakeResult& bake, uint32_t level
 }
 
 double direct_map_lookup(const float* block, uint32_t m, float horizon, glm::vec3 d) {
-    const int n = int(m);
-    const glm::vec2 t = shader::direct_map_texel(d, horizon, n) - 0.5f;
-    const int a = std::min(int(t.x), n - 2);
-    const int b = std::min(int(t.y), n - 2);
-    const double fa = double(t.x) - a;
-    const double fb = double(t.y) - b;
-    const auto at = [&](int i, int j) { return double(block[j * n + i]); };
-    return (1.0 - fb) * ((1.0 - fa) * at(a, b) + fa * at(a + 1, b)) +
-           fb * ((1.0 - fa) * at(a, b + 1) + fa * at(a + 1, b + 1));
+    return direct_map_bilinear(block, m, shader::direct_map_texel(d, horizon, int(m)));
 }
 
 float direct_map_round(float transmittance) {

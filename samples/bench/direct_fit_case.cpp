@@ -96,20 +96,6 @@ struct Rows {
 };
 const std::array<int, 3> kMaps{8, 16, 32};
 
-// Bilinear interpolation of an m x m grid (texel b * m + a) at the continuous texel coordinate t (texel
-// centres at a + 1/2), t already clamped to [1/2, m - 1/2] as the renderer's lookup clamps it.
-template <typename Grid>
-double bilinear(const Grid& grid, int m, glm::vec2 t) {
-    const glm::vec2 s = t - 0.5f;
-    const int i0 = std::min(int(s.x), m - 2);
-    const int j0 = std::min(int(s.y), m - 2);
-    const double fx = double(s.x) - i0;
-    const double fy = double(s.y) - j0;
-    const auto at = [&](int i, int j) { return double(grid[size_t(j * m + i)]); };
-    return (1 - fy) * ((1 - fx) * at(i0, j0) + fx * at(i0 + 1, j0)) +
-           fy * ((1 - fx) * at(i0, j0 + 1) + fx * at(i0 + 1, j0 + 1));
-}
-
 // The whole sphere's octahedral layout (shaders/common/octahedral.h) at texel coordinate of d, for the
 // comparison with the cap's.
 glm::vec2 sphere_texel(glm::vec3 d, int m) {
@@ -146,9 +132,14 @@ void add_map_rows(Rows& rows, const bake::BakeResult& bake, size_t voxel, const 
                 cap[size_t(b * m + a)] = exact(world(shader::direct_map_decode(e, z0)));
             }
         }
-        each_test([&](glm::vec3 d) { return bilinear(sphere, m, sphere_texel(d, m)); }, rows.sphere_map[n]);
-        each_test([&](glm::vec3 d) { return bilinear(cap, m, shader::direct_map_texel(d, z0, m)); },
-                  rows.cap_map[n]);
+        each_test(
+            [&](glm::vec3 d) { return bake::direct_map_bilinear(sphere, uint32_t(m), sphere_texel(d, m)); },
+            rows.sphere_map[n]);
+        each_test(
+            [&](glm::vec3 d) {
+                return bake::direct_map_bilinear(cap, uint32_t(m), shader::direct_map_texel(d, z0, m));
+            },
+            rows.cap_map[n]);
     }
     const int m = int(bake.config.transfer.direct_map);
     if (m > 0) {

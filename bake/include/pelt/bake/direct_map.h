@@ -4,9 +4,12 @@
 // of directions over the cap a directional light can arrive from, laid out by shaders/common/direct_light.h's
 // direct_map_encode. The renderer reads it for its directional lights instead of the SH transfer refitted.
 
+#include <algorithm>
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
+#include <glm/vec2.hpp>
 #include <glm/vec3.hpp>
 
 #include "pelt/bake/bake_result.h"
@@ -36,9 +39,25 @@ std::vector<glm::vec3> direct_map_directions(const BakeConfig& config);
 // Empty without a map.
 std::vector<float> direct_map_level_image(const BakeResult& bake, uint32_t level);
 
+// An M x M grid (texel b * M + a, M >= 2) read at the continuous texel coordinate t as a texture's bilinear
+// filter reads it: texel centres at (a + 1/2, b + 1/2), t already within [1/2, M - 1/2] (as
+// direct_map_texel clamps it). Any grid whose elements convert to double.
+template <typename Grid>
+double direct_map_bilinear(const Grid& grid, uint32_t m, glm::vec2 t) {
+    const int n = int(m);
+    const glm::vec2 s = t - 0.5f;
+    const int a = std::min(int(s.x), n - 2);
+    const int b = std::min(int(s.y), n - 2);
+    const double fa = double(s.x) - a;
+    const double fb = double(s.y) - b;
+    const auto at = [&](int i, int j) { return double(grid[size_t(j) * m + size_t(i)]); };
+    return (1.0 - fb) * ((1.0 - fa) * at(a, b) + fa * at(a + 1, b)) +
+           fb * ((1.0 - fa) * at(a, b + 1) + fa * at(a + 1, b + 1));
+}
+
 // One voxel's map (`block`, M * M values, texel b * M + a) read towards the unit tangent-frame direction d as
-// the renderer's filtered fetch reads it: bilinear between texel centres at direct_map_texel(d, horizon, M)
-// (horizon: direct_map_horizon). Whether d is above its level's horizon is the caller's.
+// the renderer's filtered fetch reads it: direct_map_bilinear at direct_map_texel(d, horizon, M) (horizon:
+// direct_map_horizon). Whether d is above its level's horizon is the caller's.
 double direct_map_lookup(const float* block, uint32_t m, float horizon, glm::vec3 d);
 
 // A map value as the bake stores it: rounded to the nearest half float (the bake file's and the renderer's
