@@ -175,6 +175,14 @@ void check_reference_inputs(const ReferenceScene& scene, const bake::BakeResult&
     require(options.shells <= 1024, "shells must be at most 1024");
     require(options.shells == 0 || s.kind != ReferenceSurface::Kind::torus,
             "the shell diagnostic supports the plane and the sphere");
+    require(!options.shell_slab_march ||
+                (options.shells > 0 && options.shell_opacity == ReferenceOptions::ShellOpacity::medium),
+            "shell_slab_march is a shell diagnostic's medium opacity: it needs shells > 0 and shell_opacity "
+            "medium");
+    require(!options.shell_slab_march ||
+                !(options.shell_slab_path || options.shell_slab_depth || options.shell_parallax),
+            "shell_slab_march takes its own path, depth and light point: it excludes shell_slab_path, "
+            "shell_slab_depth and shell_parallax");
 }
 
 // The environment map as weighted samples at `count` Fibonacci directions (zero-radiance ones dropped).
@@ -1165,6 +1173,14 @@ RaySample ReferenceRenderer::trace_shells(glm::dvec3 origin, glm::dvec3 directio
             // The world length of the ray's way through the slab: at the local rate, or exact.
             double along =
                 dh > 0.0 ? std::min(dt / (dh * n), shader::SHELL_MAX_PATH_RATIO * length / n) : 0.0;
+            if (options_.shell_slab_march) {
+                const double alpha = slab_march(direction, dt, ahead, n, level, s, q);
+                if (alpha > 0.0) {
+                    push_shell_light(s, q, level, transmittance * alpha * albedo_at(q, level), samples);
+                    transmittance *= 1.0 - alpha;
+                }
+                continue;
+            }
             const bool exact = options_.shell_slab_path || options_.shell_slab_depth;
             if (exact) {
                 const double exit = slab_exit(origin, direction, t, t_end, i, n);
@@ -1239,6 +1255,59 @@ double ReferenceRenderer::slab_exit(glm::dvec3 origin, glm::dvec3 direction, dou
     }
     const double outer = surface.radius + double(i + 1) / n * scene_.fur_length;
     return std::min(t_end, -b + std::sqrt(std::max(b * b - (c - outer * outer), 0.0)));
+}
+
+// The shell renderer's slab march (shell.frag's SLAB_MARCH) with the exact geometry's local quantities in
+// place of the fragment's screen derivatives: the ray's rates of descent and of the volume point at the shell
+// point (the differences over dt towards `ahead`), the shell's curvature 1 / (R + h L) (the plane's 0) per
+// slab thickness L / n, the path P slab thicknesses as shell_path_shift takes it, the path's image the
+// straight line `across` = (volume rate) P L / n / |rate of descent| within the level, its optical depth
+// at the local rate, extinction * rho * |volume rate| * (the path's t length), over shell_slab_taps
+// midpoint taps composited front to back; the light where the taps' emission is centred.
+double ReferenceRenderer::slab_march(glm::dvec3 direction, double dt, const ShellPoint& ahead, uint32_t n,
+                                     uint32_t level, ShellPoint& s, glm::dvec3& q) const {
+    const ReferenceSurface& surface = scene_.surface;
+    const double length = scene_.fur_length;
+    const glm::dvec3 rate = (chord_end(s, q, ahead) - q) / dt;
+    // cos(theta) to the shell's normal: the world height lost per unit of world length along the ray.
+    const double c = (s.h - ahead.h) * length / (dt * glm::length(direction));
+    // A ray tangent to the shell where it enters (measure zero): no path, as the march's at cos(theta) = 0.
+    if (!(c > 0.0)) {
+        return 0.0;
+    }
+    const double thickness = length / n;
+    const double curvature =
+        surface.kind == ReferenceSurface::Kind::sphere ? thickness / (surface.radius + s.h * length) : 0.0;
+    double path = c * shader::SHELL_MAX_PATH_RATIO > 1.0 ? 1.0 / c : double(shader::SHELL_MAX_PATH_RATIO);
+    const float bent = shader::shell_bent_path(float(curvature), float(c));
+    if (bent >= 0.0f) {
+        path = std::min(double(shader::SHELL_MAX_PATH_RATIO), double(bent));
+    }
+    // The path's length in t, and its image in the level (x, y only: the slab's own level throughout).
+    const double along = path * thickness / glm::length(direction);
+    const glm::dvec2 across = glm::dvec2(rate) * along;
+    const int taps =
+        shader::shell_slab_taps(glm::vec2(across.x / cell_.x, across.y / cell_.y), glm::vec2(1.0f));
+    const double depth_per_density = extinction_ * glm::length(rate) * along / taps;
+    double clear = 1.0;
+    double emitted = 0.0;
+    double centre = 0.0;
+    for (int j = 0; j < taps; ++j) {
+        const double f = (j + 0.5) / taps;
+        const double rho = density_at(q.x + across.x * f, q.y + across.y * f, level);
+        const double a = clear * -std::expm1(-rho * depth_per_density);
+        emitted += a;
+        centre += a * f;
+        clear -= a;
+    }
+    if (emitted > 0.0) {
+        const glm::dvec2 shift = across * (centre / emitted);
+        q.x += shift.x;
+        q.y += shift.y;
+        s.u += shift.x / (double(scene_.tiling.x) * cell_.x * size_x_);
+        s.v += shift.y / (double(scene_.tiling.y) * cell_.y * size_y_);
+    }
+    return 1.0 - clear;
 }
 
 // The volume length of the view ray from t0 to t1 (inside the fur), as the sum of kSlabChords straight

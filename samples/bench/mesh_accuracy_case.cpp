@@ -236,6 +236,31 @@ std::string bent_part_rows(const MeshAccuracyOptions& options, const std::string
         rows +=
             table_row(name, "PRT default", "exact slab depths with parallax, bent lobes and direct-light map",
                       prt, mapped, 0.0);
+        // The shells' own march on the exact geometry (ReferenceOptions::shell_slab_march), lit the same
+        // way: the march's approximations against the exact slabs, then PRT against the march, what the
+        // drawing adds (facets, screen derivatives, interpolated frames, storage, fins).
+        Options o = diagnostic_options;
+        o.shell_light_point = Options::ShellLightPoint::voxel_centres;
+        o.light_medium = Medium::baked_lobes_map;
+        o.shell_slab_march = true;
+        double march_ms = 0.0;
+        const engine::ReferenceImage march =
+            cached_reference(options.cache, name + " shells' slab march, bent lobes and direct-light map",
+                             scene, bent, options.width, options.height, o, &march_ms, nullptr);
+        rows += table_row(name, "shells' slab march, bent lobes and direct-light map at voxel centres",
+                          "exact slab depths with parallax, bent lobes and direct-light map",
+                          engine::to_rgba16f(march), mapped, march_ms);
+        rows += table_row(name, "PRT default", "shells' slab march, bent lobes and direct-light map", prt,
+                          march, 0.0);
+        // And the march lit by the exact light at the voxel centres, against the reference: the most the
+        // shells' march could reach with an exact transfer.
+        o.light_medium = Medium::curved;
+        const engine::ReferenceImage march_exact =
+            cached_reference(options.cache, name + " shells' slab march, light at voxel centres", scene, bent,
+                             options.width, options.height, o, &march_ms, nullptr);
+        rows += table_row(name, "shells' slab march, light at voxel centres",
+                          "exact slab depths with parallax, light at voxel centres",
+                          engine::to_rgba16f(march_exact), at_centres, march_ms);
     }
     return rows;
 }
@@ -518,6 +543,55 @@ std::string diagnostic_rows(const MeshAccuracyOptions& options, const std::strin
     return rows;
 }
 
+// PRT against the shells' slab march on the exact geometry lit as PRT is (the bent lobes and the
+// direct-light map, bent_part_rows' row, read from the cache): the drawing's part of the renderer's error
+// taken apart. PRT without fins, with float32 unit-vector storage, and on the --mesh-details finer facets;
+// and the march lit by the exact light against the reference.
+std::string march_rows(const gpu::Context& ctx, const MeshAccuracyOptions& options, const std::string& name,
+                       const engine::ReferenceScene& scene, const bake::BakeResult& bent,
+                       const engine::ReferenceOptions& reference_options,
+                       const engine::ReferenceImage& reference, const engine::FurAsset& default_fur,
+                       const engine::Frame& frame, engine::ShellRenderer& renderer,
+                       engine::OffscreenTarget& target, const engine::MeshGpu& mesh_gpu,
+                       glm::vec4 background) {
+    using Options = engine::ReferenceOptions;
+    Options o = reference_options;
+    o.shells = frame.shells;
+    o.shell_opacity = Options::ShellOpacity::medium;
+    o.shell_light_point = Options::ShellLightPoint::voxel_centres;
+    o.light_medium = Options::LightMedium::baked_lobes_map;
+    o.shell_slab_march = true;
+    const std::string against = "shells' slab march, bent lobes and direct-light map";
+    const engine::ReferenceImage march = cached_reference(options.cache, name + " " + against, scene, bent,
+                                                          options.width, options.height, o, nullptr, nullptr);
+    const auto row = [&](const std::string& label, const engine::MeshGpu& mesh, const engine::FurAsset& fur,
+                         const engine::Frame& changed) {
+        return table_row(name, label, against,
+                         engine::render_to_image(ctx, renderer, target, mesh, fur, changed, background),
+                         march, 0.0);
+    };
+    // (PRT default against the march is bent_part_rows' row.) The march lit by the exact light at the voxel
+    // centres, against the reference: the shells' march with an exact transfer and no drawing.
+    o.light_medium = Options::LightMedium::curved;
+    const engine::ReferenceImage exact_light =
+        cached_reference(options.cache, name + " shells' slab march, light at voxel centres", scene, bent,
+                         options.width, options.height, o, nullptr, nullptr);
+    std::string rows = table_row(name, "shells' slab march, light at voxel centres", "reference",
+                                 engine::to_rgba16f(exact_light), reference, 0.0);
+    engine::Frame without_fins = frame;
+    without_fins.fins = false;
+    rows += row("PRT default without fins", mesh_gpu, default_fur, without_fins);
+    const engine::FurAsset float_fur(
+        ctx, bent, engine::StorageOptions{engine::Precision::float32, engine::AxisEncoding::unit_vector});
+    rows += row("PRT default, float32 unit-vector storage", mesh_gpu, float_fur, frame);
+    for (const uint32_t detail : options.mesh_details) {
+        const engine::MeshGpu finer(ctx, engine::make_builtin(name, detail));
+        rows += row("PRT default on the mesh's facets " + std::to_string(detail) + " x finer", finer,
+                    default_fur, frame);
+    }
+    return rows;
+}
+
 // PRT on finer facets of the same mesh (--mesh-details) and at other shell counts (--shell-counts, with the
 // shell diagnostic at that count on the plane and the sphere), each against the reference.
 std::string drawing_rows(const gpu::Context& ctx, const MeshAccuracyOptions& options, const std::string& name,
@@ -677,6 +751,10 @@ std::string measure_mesh(const gpu::Context& ctx, const MeshAccuracyOptions& opt
     if (name != "torus") {
         rows += diagnostic_rows(options, name, scene, bake, bent ? &*bent : nullptr, reference_options,
                                 frame.shells, reference, flat_prt, prt, light_device);
+        if (bent && bent->has_direct_map()) {
+            rows += march_rows(ctx, options, name, scene, *bent, reference_options, reference, default_fur,
+                               frame, renderer, target, mesh_gpu, background);
+        }
     }
 
     if (options.highlight > 0.0f) {

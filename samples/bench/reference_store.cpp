@@ -80,6 +80,10 @@ std::string reference_key(const engine::ReferenceScene& scene, const engine::Ref
         options.shell_slab_depth) {
         s << " slab-depth exact";
     }
+    if (options.shells > 0 && options.shell_opacity == engine::ReferenceOptions::ShellOpacity::medium &&
+        options.shell_slab_march) {
+        s << " slab-march shells";
+    }
     // The light's parts (the diagnostic's variants), named only when not the default so that the keys of
     // the renders made before they existed stay valid.
     const engine::ReferenceOptions defaults;

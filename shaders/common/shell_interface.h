@@ -416,6 +416,15 @@ PELT_FN vec2 shell_local_anisotropy(vec3 dp_dx, vec3 dp_dy, vec2 duv_dx, vec2 du
     return valid ? stretch : fallback;
 }
 
+// A direction d of the tangent frame (t, b, n) as a direction of the fur volume, at a fragment whose fur is
+// stretched by `stretch` (shell_local_anisotropy; ShellPush::anisotropy's meaning): the volume's vector
+// diag(stretch, 1) d, normalised (d any length > 0). The bake's transfer and its direct-light map are
+// functions of the volume's directions, as the bake traced them; on an isotropic layout (stretch 1) it is
+// d / |d| (docs/rendering.md "Direct lights").
+PELT_FN vec3 fur_volume_direction(vec3 d, vec2 stretch) {
+    return normalize(vec3(stretch.x * d.x, stretch.y * d.y, d.z));
+}
+
 #ifdef __cplusplus
 // The layouts as the shaders see them (this header is included by shaders/common/cxx.h).
 static_assert(sizeof(ShellSurface) == 48 && offsetof(ShellSurface, color) == 16 &&

@@ -404,18 +404,23 @@ void main() {
             const bool needed = DIRECT == SHELL_DIRECT_MAP ? r == (n * n) / 4 : r < direct_fit_rows(n);
             fit[r] = needed ? texelFetch(direct_fit_texture, ivec3(r, int(lobe_level), 0), 0) : vec4(0.0);
         }
+        // The fur's stretch at the fragment (a fin's screen derivatives span the normal and the edge, not the
+        // surface's uv map: the mesh's mean), which takes a direction in the tangent frame to the volume's.
+        const vec2 stretch = FIN != 0 ? push.anisotropy : anisotropy;
         vec3 direct = vec3(0.0);
         [[unroll]] for (int i = 0; i < DIRECT_MAX_LIGHTS; ++i) {
             if (float(i) < frame.direct.x) {
                 const vec3 d = frame.direct_direction[i].xyz * tbn;
+                // The light's direction in the fur volume, which the map and the refit are functions of.
+                const vec3 dv = fur_volume_direction(d, stretch);
                 float t;
                 if (bare) {
                     t = max(d.z, 0.0);
                 } else if (DIRECT == SHELL_DIRECT_MAP) {
                     // The level's own horizon (the fit rows' z0) bounds the map's cap from below.
-                    t = d.z > fit[(n * n) / 4][(n * n) % 4] ? direct_map_toward(uv, lobe_level, d) : 0.0;
+                    t = dv.z > fit[(n * n) / 4][(n * n) % 4] ? direct_map_toward(uv, lobe_level, dv) : 0.0;
                 } else {
-                    t = transfer_fit_toward(lobes, g0, d, BANDS, fit);
+                    t = transfer_fit_toward(lobes, g0, dv, BANDS, fit);
                 }
                 direct += frame.direct_power[i].rgb * t;
             }

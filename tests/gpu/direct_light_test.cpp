@@ -1,7 +1,7 @@
 // Directional lights shaded per fragment (docs/rendering.md "Direct lights", Frame::direct_lights) on the GPU
 // against their CPU twin: a plane of uniform fur under an orthographic view lit by one directional light
 // alone, each pixel against albedo pi E f(w) (shaders/common/direct_light.h, the fur's decoded texels and
-// its fit rows), which the shells composite over the skin; the skin of a bent fur against its level 0's fit
+// its fit rows, w the light's direction in the fur volume of the plane's stretched layout), which the shells composite over the skin; the skin of a bent fur against its level 0's fit
 // (the table is read per level); no light below the horizon; a light of radiance 0 is the image without
 // direct lights; and the lights the renderer refuses.
 #include <algorithm>
@@ -20,6 +20,7 @@
 #include "pelt/core/error.h"
 #include "pelt/engine/direct_light.h"
 #include "pelt/engine/fur_asset.h"
+#include "pelt/engine/fur_layout.h"
 #include "pelt/engine/lighting.h"
 #include "pelt/engine/mesh.h"
 #include "pelt/engine/mesh_gpu.h"
@@ -38,7 +39,7 @@ constexpr uint32_t kSize = 48;
 class DirectLightTest : public VulkanTest {};
 
 // Uniform fur: density 0.4, g*_0 = 4, a band-1 lobe along the normal and tilted lobes of bands 2 .. 4: a
-// transmittance near 1/2 towards the test's light (away from the clamps), where the fit differs from the SH
+// transmittance between 0.1 and 0.9 towards the test's light (away from the clamps), where the fit differs from the SH
 // transfer by more than the image's rounding.
 bake::BakeResult uniform_bake(float curvature) {
     bake::BakeResult bake =
@@ -62,7 +63,7 @@ bake::BakeResult uniform_bake(float curvature) {
 struct Scene {
     engine::Mesh mesh = engine::make_plane();
     engine::Frame frame;
-    engine::DirectionalSource light{glm::normalize(glm::vec3(0.4f, -0.3f, 0.85f)),
+    engine::DirectionalSource light{glm::normalize(glm::vec3(0.8f, -0.6f, 0.4f)),
                                     glm::vec3(1.0f, 0.9f, 0.7f)};
 
     Scene() {
@@ -102,7 +103,13 @@ glm::vec3 expected_radiance(const engine::FurAsset& fur, const bake::BakeResult&
         engine::direct_light_fit(kBands, engine::direct_light_horizon(bake.config, level));
     shader::vec4 rows[shader::DIRECT_FIT_ROWS];
     std::copy(fit.begin(), fit.end(), rows);
-    const glm::vec3 d = glm::transpose(s.tbn()) * s.light.direction;
+    // The light in the volume's directions: the plane's layout stretches the fur (tile 1 in the world, fur
+    // 0.2 long, against the bake's tile and height).
+    const glm::vec2 stretch =
+        engine::fur_anisotropy(engine::uv_scale(s.mesh), s.frame.tiling, s.frame.fur_length,
+                               bake.config.volume.tile, bake.config.volume.height);
+    EXPECT_GT(std::abs(stretch.x - 1.0f), 0.1f) << "the test's layout must stretch the fur";
+    const glm::vec3 d = shader::fur_volume_direction(glm::transpose(s.tbn()) * s.light.direction, stretch);
     const float f = shader::transfer_fit_toward(lobes, v[0], d, int(kBands), rows);
     EXPECT_TRUE(f > 0.1f && f < 0.9f) << "f = " << f << ": the comparison must not sit on a clamp";
     return s.frame.albedo * shader::PELT_PI * s.light.radiance * f;

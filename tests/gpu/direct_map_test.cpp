@@ -1,7 +1,8 @@
 // The direct-light map (docs/bake.md "Direct-light map", docs/rendering.md "Direct-light map"): the bake's
 // two backends against each other and against a homogeneous slab's closed form, and the renderer's lookup
 // on the GPU against its CPU twin (a map linear in the square coordinate, which bilinear filtering
-// reproduces exactly, on uniform fur: every pixel is albedo pi E T(w)).
+// reproduces exactly, on uniform fur: every pixel is albedo pi E T(w), w the light's direction in the fur
+// volume of the test's stretched layout).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -17,6 +18,7 @@
 #include "pelt/bake/stages.h"
 #include "pelt/engine/direct_light.h"
 #include "pelt/engine/fur_asset.h"
+#include "pelt/engine/fur_layout.h"
 #include "pelt/engine/lighting.h"
 #include "pelt/engine/mesh.h"
 #include "pelt/engine/mesh_gpu.h"
@@ -179,7 +181,14 @@ TEST_F(DirectMapTest, RendererReadsTheMapAsItsCpuTwin) {
         const bake::BakeResult bake = linear_map_bake(m);
         const engine::FurAsset fur(ctx(), bake);
         ASSERT_TRUE(fur.has_direct_map());
-        const glm::vec2 e = shader::direct_map_encode(d, bake::direct_map_horizon(bake.config));
+        // The light in the volume's directions: the plane's layout stretches the fur (tile 1 in the world,
+        // fur 0.2 long, against the bake's tile and height).
+        const glm::vec2 stretch =
+            engine::fur_anisotropy(engine::uv_scale(plane), frame.tiling, frame.fur_length,
+                                   bake.config.volume.tile, bake.config.volume.height);
+        EXPECT_GT(std::abs(stretch.x - 1.0f), 0.1f) << "the test's layout must stretch the fur";
+        const glm::vec2 e = shader::direct_map_encode(shader::fur_volume_direction(d, stretch),
+                                                      bake::direct_map_horizon(bake.config));
         const float expected_t = 0.45f + 0.3f * e.x - 0.2f * e.y;
         const glm::vec3 expected = frame.albedo * shader::PELT_PI * light.radiance * expected_t;
         const std::vector<std::byte> image = lit.render(ctx(), fur, frame);

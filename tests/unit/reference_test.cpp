@@ -215,6 +215,28 @@ TEST(Reference, ShellDiagnosticCompositesLikeTheShells) {
     }
 }
 
+// The sphere with fur 0.05 long, tiling 60 x 30, lit from +z: the exact slabs' tests.
+ReferenceScene thin_fur_sphere_scene() {
+    ReferenceScene scene;
+    scene.surface = pelt::engine::reference_surface("sphere");
+    scene.fur_length = 0.05f;
+    scene.tiling = glm::vec2(60.0f, 30.0f);
+    scene.lighting.lights.push_back({glm::vec3(0.0f, 0.0f, 1.0f), glm::vec3(1.0f)});
+    return scene;
+}
+
+// Two renderers of the plane give the same radiance (to 1e-9) along oblique rays that reach the skin.
+void expect_same_oblique_plane_rays(const ReferenceRenderer& first, const ReferenceRenderer& second) {
+    for (const double slope : {0.3, 1.0, 2.5}) {
+        const glm::dvec3 o(0.1, 0.2, 0.2);
+        const glm::dvec3 d = glm::normalize(glm::dvec3(slope, 0.4 * slope, -1.0));
+        const pelt::engine::RaySample a = first.trace(o, d, 0.0, 5.0);
+        const pelt::engine::RaySample b = second.trace(o, d, 0.0, 5.0);
+        EXPECT_TRUE(a.hit_skin && b.hit_skin);
+        EXPECT_NEAR(b.radiance.x, a.radiance.x, 1e-9 * a.radiance.x) << "slope " << slope;
+    }
+}
+
 // The shell diagnostic's exact slabs (ReferenceOptions::shell_slab_path, shell_slab_depth) count each slab
 // from the shell where the ray enters it to where it leaves it: the shell below, or back out through the
 // shell where the ray passes above that one (the climb out of the deepest slab it reaches); not the far
@@ -226,11 +248,7 @@ TEST(Reference, ShellDiagnosticCompositesLikeTheShells) {
 // 0.45 and 0.8 of the fur (at 0.1 its long grazing paths happen to come within 1.5%). On the plane, where the
 // local rate is the exact slab path, the two diagnostics agree.
 TEST(Reference, ExactSlabsCompositeThePathToTheDeepestSlabsClimbOut) {
-    ReferenceScene scene;
-    scene.surface = pelt::engine::reference_surface("sphere");
-    scene.fur_length = 0.05f;
-    scene.tiling = glm::vec2(60.0f, 30.0f);
-    scene.lighting.lights.push_back({glm::vec3(0.0f, 0.0f, 1.0f), glm::vec3(1.0f)});
+    const ReferenceScene scene = thin_fur_sphere_scene();
     const pelt::bake::BakeResult bake = uniform_bake(16, 16, 8, 0.005f);
     pelt::engine::ReferenceOptions options;
     options.min_transmittance = 0.0f;
@@ -283,14 +301,90 @@ TEST(Reference, ExactSlabsCompositeThePathToTheDeepestSlabsClimbOut) {
     const ReferenceRenderer plane_local(lit, plane_bake, plane_options);
     plane_options.shell_slab_path = true;
     const ReferenceRenderer plane_path(lit, plane_bake, plane_options);
-    for (const double slope : {0.3, 1.0, 2.5}) {
-        const glm::dvec3 o(0.1, 0.2, 0.2);
-        const glm::dvec3 d = glm::normalize(glm::dvec3(slope, 0.4 * slope, -1.0));
-        const pelt::engine::RaySample a = plane_local.trace(o, d, 0.0, 5.0);
-        const pelt::engine::RaySample b = plane_path.trace(o, d, 0.0, 5.0);
-        EXPECT_TRUE(a.hit_skin);
-        EXPECT_NEAR(b.radiance.x, a.radiance.x, 1e-9 * a.radiance.x) << "slope " << slope;
+    expect_same_oblique_plane_rays(plane_local, plane_path);
+}
+
+// The diagnostic's slab march (ReferenceOptions::shell_slab_march, the shells' own march on the exact
+// geometry). Seen along the plane's normal its path has no image in the level (one tap, at the shell point)
+// and it is the default diagnostic's local rate, bit for bit up to rounding, whatever the density. Over
+// uniform fur on the plane its path and depth are the exact slab's and so is its light (the same level, the
+// light the same everywhere in it), obliquely too.
+TEST(Reference, SlabMarchIsTheShellPointAlongTheNormalAndTheExactSlabOnUniformFur) {
+    ReferenceScene lit = plane_scene();
+    lit.lighting.lights.push_back({glm::normalize(glm::vec3(0.3f, 0.2f, 1.0f)), glm::vec3(1.0f)});
+    pelt::bake::BakeResult bake = uniform_bake(8, 8, 4, 0.0f);
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<float> density(0.0f, 0.4f);
+    for (float& rho : bake.density) {
+        rho = density(rng);
     }
+    pelt::engine::ReferenceOptions options;
+    options.shells = 4;
+    options.shell_opacity = pelt::engine::ReferenceOptions::ShellOpacity::medium;
+    const ReferenceRenderer local(lit, bake, options);
+    options.shell_slab_march = true;
+    const ReferenceRenderer march(lit, bake, options);
+    for (const glm::dvec3 o : {glm::dvec3(0.1, 0.2, 0.2), glm::dvec3(-0.37, 0.61, 0.3)}) {
+        const glm::dvec3 d(0.0, 0.0, -1.0);
+        const pelt::engine::RaySample a = local.trace(o, d, 0.0, 5.0);
+        const pelt::engine::RaySample b = march.trace(o, d, 0.0, 5.0);
+        EXPECT_TRUE(b.hit_skin);
+        EXPECT_NEAR(b.radiance.x, a.radiance.x, 1e-9 * a.radiance.x);
+    }
+    const pelt::bake::BakeResult uniform = uniform_bake(8, 8, 4, 0.2f);
+    options.shell_slab_march = false;
+    options.shell_slab_depth = true;
+    options.shell_parallax = true;
+    const ReferenceRenderer exact(lit, uniform, options);
+    options.shell_slab_depth = false;
+    options.shell_parallax = false;
+    options.shell_slab_march = true;
+    const ReferenceRenderer uniform_march(lit, uniform, options);
+    expect_same_oblique_plane_rays(exact, uniform_march);
+}
+
+// On the sphere the march's path is the osculating slab's (shell_bent_path), exact for the concentric
+// spheres, and its volume length the local rate times it: over uniform fur, rays that reach the skin and rays
+// that climb out keep within 0.2% of the exact slabs' transmittance (1.1e-3 at worst, measured); the march is
+// refused beside the exact slabs' options and outside the medium diagnostic.
+TEST(Reference, SlabMarchOnTheSphereFollowsTheExactSlabs) {
+    const ReferenceScene scene = thin_fur_sphere_scene();
+    const pelt::bake::BakeResult bake = uniform_bake(16, 16, 8, 0.005f);
+    pelt::engine::ReferenceOptions options;
+    options.min_transmittance = 0.0f;
+    options.shells = 8;
+    options.shell_opacity = pelt::engine::ReferenceOptions::ShellOpacity::medium;
+    options.shell_slab_depth = true;
+    const ReferenceRenderer exact(scene, bake, options);
+    options.shell_slab_depth = false;
+    options.shell_slab_march = true;
+    const ReferenceRenderer march(scene, bake, options);
+    // Rays along +x at height `closest` above the equator's plane (0.1 off it), up to just above the skin.
+    for (const double closest : {0.2, 0.6, 0.9, 0.99}) {
+        const glm::dvec3 o(-3.0, closest, 0.1);
+        const glm::dvec3 d(1.0, 0.0, 0.0);
+        const double skin = 3.0 - std::sqrt(1.0 - closest * closest - 0.01);
+        const pelt::engine::RaySample a = exact.trace(o, d, 0.0, skin - 1e-9);
+        const pelt::engine::RaySample b = march.trace(o, d, 0.0, skin - 1e-9);
+        ASSERT_FALSE(a.hit_skin);
+        ASSERT_LT(a.transmittance, 0.95);
+        EXPECT_NEAR(b.transmittance, a.transmittance, 2e-3 * a.transmittance) << "closest " << closest;
+    }
+    // Rays that pass above the skin, the closest approach a fraction f of the fur up: the deepest slab's
+    // climb out is the osculating slab's chord too.
+    for (const double f : {0.1, 0.45, 0.8}) {
+        const glm::dvec3 o(-3.0, 1.0 + f * scene.fur_length, 0.0);
+        const glm::dvec3 d(1.0, 0.0, 0.0);
+        const pelt::engine::RaySample a = exact.trace(o, d, 0.0, 10.0);
+        const pelt::engine::RaySample b = march.trace(o, d, 0.0, 10.0);
+        ASSERT_FALSE(a.hit_skin);
+        EXPECT_NEAR(b.transmittance, a.transmittance, 2e-3 * a.transmittance) << "f " << f;
+    }
+    options.shell_parallax = true;
+    EXPECT_THROW(ReferenceRenderer(scene, bake, options), pelt::Error);
+    options.shell_parallax = false;
+    options.shell_opacity = pelt::engine::ReferenceOptions::ShellOpacity::coverage;
+    EXPECT_THROW(ReferenceRenderer(scene, bake, options), pelt::Error);
 }
 
 // A random density volume on the plane with its default layout: the light march from each voxel centre

@@ -128,6 +128,16 @@ struct ReferenceOptions {
     // times the path: the slab's opacity exact, only its light (one point per slab) and its place in the
     // compositing left of the slicing (docs/accuracy.md "The slab march").
     bool shell_slab_depth = false;
+    // With the medium opacity, each slab's opacity and light as the shell renderer's slab march takes them
+    // (shell.frag's SLAB_MARCH, docs/rendering.md "Slab march"), on the exact geometry: the path from the
+    // local rates at the shell point (shell_bent_path of the shell's exact curvature, the flat 1 / cos(theta)
+    // where it has none, capped at SHELL_MAX_PATH_RATIO), its image a straight line in the shell's level at
+    // the volume point's local rate, shell_slab_taps bilinear taps at the midpoints of its equal pieces
+    // composited front to back, and the light where the taps' emission is centred. Against the exact slabs
+    // (shell_slab_depth with shell_parallax) it measures the march's own approximations; PRT against it,
+    // what the shells' drawing adds (facets, screen derivatives, interpolated frames, storage, fins).
+    // Excludes shell_slab_path, shell_slab_depth and shell_parallax (docs/accuracy.md "The slab march").
+    bool shell_slab_march = false;
     // Where the diagnostic takes each shell's exact light, to measure the parts of PRT's SH lighting one by
     // one (docs/accuracy.md "The SH lighting's parts"):
     //   shell:         the shell point, raised to its level's voxel-centre height (the default);
@@ -371,6 +381,11 @@ private:
     double slab_exit(glm::dvec3 origin, glm::dvec3 direction, double t, double t_end, uint32_t i,
                      uint32_t n) const;
     double slab_path(glm::dvec3 origin, glm::dvec3 direction, double t0, double t1) const;
+    // The diagnostic's slab march (ReferenceOptions::shell_slab_march) of the slab below a shell of n,
+    // entered at shell point s, volume point q of `level`, along `direction` (whose t runs `dt` from s to
+    // `ahead`): the slab's alpha, and s and q moved to where its light is read.
+    double slab_march(glm::dvec3 direction, double dt, const ShellPoint& ahead, uint32_t n, uint32_t level,
+                      ShellPoint& s, glm::dvec3& q) const;
     // The diagnostic's light samples for a shell (or the skin) at shell point s, volume point q, of `level`,
     // adding `weight` in all (ReferenceOptions::shell_light_point).
     void push_shell_light(const ShellPoint& s, glm::dvec3 q, uint32_t level, glm::dvec3 weight,
