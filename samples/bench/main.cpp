@@ -171,6 +171,7 @@ constexpr const char* usage_text =
     "                  [--mesh plane|sphere|torus]... [--reference-backend cpu|gpu]\n"
     "                  [--reference-directions N] [--curved-transfer] [--highlight S[,P]]\n"
     "                  [--direct-weights W[,W...]] [--curvature-scales S[,S...]]\n"
+    "                  [--curvature-blend S,S[,S...]]\n"
     "                  [--mesh-details K[,K...]] [--shell-counts N[,N...]]\n"
     "                  [--direct-maps M[,M...]] [--reference-sample BLOCKS]\n"
     "                  [--csv-dir DIR] [--model FILE.glb]...\n"
@@ -197,6 +198,8 @@ constexpr const char* usage_text =
     "  --direct-weights W,... adds PRT with the direct lights' fit at those off-cap weights;\n"
     "  --curvature-scales S,... adds PRT with the fur baked at S times the mesh's default\n"
     "  curvature (the sphere and the torus; the curvature capped at 1);\n"
+    "  --curvature-blend S,S,... (ascending, 2 .. 8) adds the torus blended per pixel between\n"
+    "  bakes at those multiples of its curvature by the pixel's own (an experiment);\n"
     "  --mesh-details K,... adds PRT drawn on the built-in mesh with K times its subdivisions\n"
     "  (the same camera, layout and fur; K = 1 .. 64);\n"
     "  --shell-counts N,... adds PRT at N shells (1 .. 256), and the shell diagnostic at N on\n"
@@ -304,6 +307,16 @@ void add_mesh_variant_options(pelt::samples::CommandLine& line, pelt::bench::Mes
         for (const float s : m.curvature_scales) {
             if (!(s > 0.0f)) {
                 throw UsageError("--curvature-scales expects scales > 0, got '" + text + "'");
+            }
+        }
+    });
+    line.option("--curvature-blend", [&m](const std::string& text) {
+        m.curvature_blend = pelt::samples::parse_numbers(text, {2, 3, 4, 5, 6, 7, 8}, "--curvature-blend",
+                                                         "S,S[,S...], 2 to 8 ascending, each finite, > 0");
+        for (size_t i = 0; i < m.curvature_blend.size(); ++i) {
+            if (!(m.curvature_blend[i] > 0.0f) ||
+                (i > 0 && !(m.curvature_blend[i] > m.curvature_blend[i - 1]))) {
+                throw UsageError("--curvature-blend expects ascending scales > 0, got '" + text + "'");
             }
         }
     });

@@ -8,15 +8,20 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <functional>
 #include <iostream>
+#include <limits>
 #include <optional>
 #include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
+
+#include <glm/gtc/packing.hpp>
 
 #include "common/cxx.h"
 #include "pelt/bake/bake.h"
@@ -592,6 +597,131 @@ std::string march_rows(const gpu::Context& ctx, const MeshAccuracyOptions& optio
     return rows;
 }
 
+// The torus's curvature per covered pixel, from its first fur point along the pixel's view ray (the ray's
+// closest hit of the torus of tube radius r + L, by sphere tracing): the fur length L times the skin's mean
+// curvature there, (1 / r + cos v / (R + r cos v)) / 2, and times its normal curvature along the sun's
+// tangential direction, kappa_u cos^2 a + kappa_v sin^2 a (a the angle of that direction to u). NaN where
+// the ray meets no fur.
+struct PixelCurvatures {
+    std::vector<float> mean;
+    std::vector<float> sun;
+};
+
+PixelCurvatures torus_pixel_curvatures(const engine::ReferenceScene& scene, uint32_t w, uint32_t h,
+                                       glm::vec3 sun) {
+    const double big = scene.surface.major_radius;
+    const double r = scene.surface.minor_radius;
+    const double tube = r + scene.fur_length;
+    const glm::dmat4 inverse = glm::inverse(glm::dmat4(scene.view_projection));
+    PixelCurvatures out;
+    out.mean.assign(size_t(w) * h, std::numeric_limits<float>::quiet_NaN());
+    out.sun = out.mean;
+    for (uint32_t y = 0; y < h; ++y) {
+        for (uint32_t x = 0; x < w; ++x) {
+            const glm::dvec2 ndc(2.0 * (x + 0.5) / w - 1.0, 2.0 * (y + 0.5) / h - 1.0);
+            const glm::dvec4 a = inverse * glm::dvec4(ndc, 0.0, 1.0);
+            const glm::dvec4 b = inverse * glm::dvec4(ndc, 1.0, 1.0);
+            const glm::dvec3 origin = glm::dvec3(a) / a.w;
+            const glm::dvec3 end = glm::dvec3(b) / b.w;
+            const double far = glm::length(end - origin);
+            const glm::dvec3 d = (end - origin) / far;
+            double t = 0.0;
+            bool hit = false;
+            for (int step = 0; step < 512 && t < far; ++step) {
+                const glm::dvec3 p = origin + t * d;
+                const double distance = std::hypot(std::hypot(p.x, p.y) - big, p.z) - tube;
+                if (distance < 1e-7) {
+                    hit = true;
+                    break;
+                }
+                t += distance;
+            }
+            if (!hit) {
+                continue;
+            }
+            const glm::dvec3 p = origin + t * d;
+            const double radial = std::hypot(p.x, p.y);
+            const double v = std::atan2(p.z, radial - big);
+            const double kappa_u = std::cos(v) / (big + r * std::cos(v));
+            const double kappa_v = 1.0 / r;
+            const glm::dvec3 outward(p.x / radial, p.y / radial, 0.0);
+            const glm::dvec3 n = std::cos(v) * outward + glm::dvec3(0.0, 0.0, std::sin(v));
+            const glm::dvec3 u_dir(-outward.y, outward.x, 0.0);
+            const glm::dvec3 s = glm::dvec3(sun) - glm::dot(glm::dvec3(sun), n) * n;
+            const double s2 = glm::dot(s, s);
+            const double c2 = s2 > 1e-12 ? glm::dot(s, u_dir) * glm::dot(s, u_dir) / s2 : 0.5;
+            const size_t i = size_t(y) * w + x;
+            out.mean[i] = float(scene.fur_length * 0.5 * (kappa_u + kappa_v));
+            out.sun[i] = float(scene.fur_length * (kappa_u * c2 + kappa_v * (1.0 - c2)));
+        }
+    }
+    return out;
+}
+
+// An estimate of what a bake whose bend followed the torus's curvature would give (an experiment,
+// --curvature-blend): PRT drawn with bakes bent to each of `scales` times the default curvature, and per
+// pixel the two images whose curvatures bracket the pixel's (torus_pixel_curvatures) blended linearly in
+// the curvature (the end layers beyond them), once keyed by the mean curvature and once by the sun's.
+std::string curvature_blend_rows(const gpu::Context& ctx, const MeshAccuracyOptions& options,
+                                 const std::string& name, const engine::ReferenceScene& scene,
+                                 const bake::BakeResult& bake, float curvature, const engine::Frame& frame,
+                                 engine::ShellRenderer& renderer, engine::OffscreenTarget& target,
+                                 const engine::MeshGpu& mesh_gpu, const engine::ReferenceImage& reference,
+                                 glm::vec4 background) {
+    const uint32_t w = options.width;
+    const uint32_t h = options.height;
+    std::vector<float> layers;
+    std::vector<std::vector<glm::vec4>> images;
+    for (const float scale : options.curvature_blend) {
+        const engine::FurAsset fur(ctx, bent_bake(ctx, bake, scale * curvature, name));
+        const std::vector<std::byte> image =
+            engine::render_to_image(ctx, renderer, target, mesh_gpu, fur, frame, background);
+        std::vector<glm::vec4> decoded(size_t(w) * h);
+        for (size_t i = 0; i < decoded.size(); ++i) {
+            uint16_t half[4];
+            std::memcpy(half, image.data() + 8 * i, 8);
+            decoded[i] = glm::vec4(glm::unpackHalf1x16(half[0]), glm::unpackHalf1x16(half[1]),
+                                   glm::unpackHalf1x16(half[2]), glm::unpackHalf1x16(half[3]));
+        }
+        layers.push_back(scale * curvature);
+        images.push_back(std::move(decoded));
+    }
+    const PixelCurvatures k = torus_pixel_curvatures(scene, w, h, frame.direct_lights.front().direction);
+    std::string rows;
+    std::string list;
+    for (const float scale : options.curvature_blend) {
+        list += (list.empty() ? "" : ", ") + number(scale, 3);
+    }
+    for (const auto& [key, label] :
+         {std::pair(&k.mean, "mean curvature"), std::pair(&k.sun, "sun's curvature")}) {
+        std::vector<std::byte> blended(size_t(w) * h * 8);
+        for (size_t i = 0; i < size_t(w) * h; ++i) {
+            const float c = (*key)[i];
+            glm::vec4 value = images.front()[i];
+            if (std::isfinite(c)) {
+                size_t j = 0;
+                while (j + 1 < layers.size() && layers[j + 1] < c) {
+                    ++j;
+                }
+                if (j + 1 < layers.size()) {
+                    const float f = std::clamp((c - layers[j]) / (layers[j + 1] - layers[j]), 0.0f, 1.0f);
+                    value = glm::mix(images[j][i], images[j + 1][i], f);
+                } else {
+                    value = images.back()[i];
+                }
+            }
+            const uint16_t half[4] = {
+                uint16_t(glm::packHalf1x16(value.r)), uint16_t(glm::packHalf1x16(value.g)),
+                uint16_t(glm::packHalf1x16(value.b)), uint16_t(glm::packHalf1x16(value.a))};
+            std::memcpy(blended.data() + 8 * i, half, 8);
+        }
+        rows += table_row(
+            name, std::string("PRT blended by the ") + label + " between bakes at " + list + " x default",
+            "reference", blended, reference, 0.0);
+    }
+    return rows;
+}
+
 // PRT on finer facets of the same mesh (--mesh-details) and at other shell counts (--shell-counts, with the
 // shell diagnostic at that count on the plane and the sphere), each against the reference.
 std::string drawing_rows(const gpu::Context& ctx, const MeshAccuracyOptions& options, const std::string& name,
@@ -724,6 +854,10 @@ std::string measure_mesh(const gpu::Context& ctx, const MeshAccuracyOptions& opt
                 engine::render_to_image(ctx, renderer, target, mesh_gpu, scaled_fur, frame, background),
                 reference, 0.0);
         }
+    }
+    if (name == "torus" && !options.curvature_blend.empty()) {
+        rows += curvature_blend_rows(ctx, options, name, scene, bake, curvature, frame, renderer, target,
+                                     mesh_gpu, reference, background);
     }
     rows += direct_map_rows(ctx, options, name, bent ? bent->config : bake.config, frame, renderer, target,
                             mesh_gpu, reference, background);

@@ -27,6 +27,9 @@ struct MeshAccuracyOptions {
     // Multiples of the mesh's default curvature (engine::default_curvature, docs/bake.md "Curvature") to
     // bake the fur with besides it: one PRT row each, on the curved meshes.
     std::vector<float> curvature_scales;
+    // An experiment on the torus: PRT blended per pixel between bakes bent to these multiples of the default
+    // curvature (ascending) by the pixel's own curvature (curvature_blend_rows).
+    std::vector<float> curvature_blend;
     // Multiples of the built-in mesh's subdivisions to draw PRT on besides the default
     // (engine::make_builtin's detail): one row each, the same camera, layout and fur, only the facets finer.
     std::vector<uint32_t> mesh_details;
