@@ -1260,10 +1260,10 @@ double ReferenceRenderer::slab_exit(glm::dvec3 origin, glm::dvec3 direction, dou
 // The shell renderer's slab march (shell.frag's SLAB_MARCH) with the exact geometry's local quantities in
 // place of the fragment's screen derivatives: the ray's rates of descent and of the volume point at the shell
 // point (the differences over dt towards `ahead`), the shell's curvature 1 / (R + h L) (the plane's 0) per
-// slab thickness L / n, the path P slab thicknesses as shell_path_shift takes it, the path's image the
-// straight line `across` = (volume rate) P L / n / |rate of descent| within the level, its optical depth
-// at the local rate, extinction * rho * |volume rate| * (the path's t length), over shell_slab_taps
-// midpoint taps composited front to back; the light where the taps' emission is centred.
+// slab thickness L / n, the path P slab thicknesses as shell_path_shift takes it (shell_view_path), the
+// path's image the straight line `across` = (volume rate) P L / n / |rate of descent| within the level, its
+// optical depth at the local rate, extinction * rho * |volume rate| * (the path's t length), over
+// shell_slab_taps midpoint taps composited front to back; the light where the taps' emission is centred.
 double ReferenceRenderer::slab_march(glm::dvec3 direction, double dt, const ShellPoint& ahead, uint32_t n,
                                      uint32_t level, ShellPoint& s, glm::dvec3& q) const {
     const ReferenceSurface& surface = scene_.surface;
@@ -1278,11 +1278,7 @@ double ReferenceRenderer::slab_march(glm::dvec3 direction, double dt, const Shel
     const double thickness = length / n;
     const double curvature =
         surface.kind == ReferenceSurface::Kind::sphere ? thickness / (surface.radius + s.h * length) : 0.0;
-    double path = c * shader::SHELL_MAX_PATH_RATIO > 1.0 ? 1.0 / c : double(shader::SHELL_MAX_PATH_RATIO);
-    const float bent = shader::shell_bent_path(float(curvature), float(c));
-    if (bent >= 0.0f) {
-        path = std::min(double(shader::SHELL_MAX_PATH_RATIO), double(bent));
-    }
+    const double path = shader::shell_view_path(float(curvature), float(c));
     // The path's length in t, and its image in the level (x, y only: the slab's own level throughout).
     const double along = path * thickness / glm::length(direction);
     const glm::dvec2 across = glm::dvec2(rate) * along;

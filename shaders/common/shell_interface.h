@@ -360,6 +360,14 @@ PELT_FN float shell_emission_centre(float depth) {
 // axes whose derivatives are parallel (as shell_view_curvature).
 // shell_path_shift: the same shift to the point `fraction` of the way along that path (0 the shell point, 1
 // where the ray leaves the slab); shell_parallax_shift is it at shell_emission_centre(depth).
+// shell_view_path: that path P in slab thicknesses for a view at cos(theta) = c > 0 to the normal.
+PELT_FN float shell_view_path(float curvature, float c) {
+    const float bent = shell_bent_path(curvature, c);
+    if (bent >= 0.0f) {
+        return min(SHELL_MAX_PATH_RATIO, bent);
+    }
+    return c * SHELL_MAX_PATH_RATIO > 1.0f ? 1.0f / c : SHELL_MAX_PATH_RATIO;
+}
 PELT_FN vec2 shell_path_shift(vec3 dp_dx, vec3 dp_dy, vec2 duv_dx, vec2 duv_dy, vec3 n, vec3 view,
                               float thickness, float curvature, float fraction) {
     const float length_v = length(view);
@@ -367,11 +375,7 @@ PELT_FN vec2 shell_path_shift(vec3 dp_dx, vec3 dp_dy, vec2 duv_dx, vec2 duv_dy, 
     if (!(c > 0.0f)) {
         return vec2(0.0f);
     }
-    float path = c * SHELL_MAX_PATH_RATIO > 1.0f ? 1.0f / c : SHELL_MAX_PATH_RATIO;
-    const float bent = shell_bent_path(curvature, c);
-    if (bent >= 0.0f) {
-        path = min(SHELL_MAX_PATH_RATIO, bent);
-    }
+    const float path = shell_view_path(curvature, c);
     const vec3 offset = view * (-path * fraction * thickness / length_v);
     const vec2 ab = shell_screen_coefficients(dp_dx, dp_dy, offset - dot(offset, n) * n);
     return ab.x * duv_dx + ab.y * duv_dy;

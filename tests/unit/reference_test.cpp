@@ -225,15 +225,16 @@ ReferenceScene thin_fur_sphere_scene() {
     return scene;
 }
 
-// Two renderers of the plane give the same radiance (to 1e-9) along oblique rays that reach the skin.
-void expect_same_oblique_plane_rays(const ReferenceRenderer& first, const ReferenceRenderer& second) {
+// Two renderers of the plane give the same radiance (to `relative`) along oblique rays that reach the skin.
+void expect_same_oblique_plane_rays(const ReferenceRenderer& first, const ReferenceRenderer& second,
+                                    double relative) {
     for (const double slope : {0.3, 1.0, 2.5}) {
         const glm::dvec3 o(0.1, 0.2, 0.2);
         const glm::dvec3 d = glm::normalize(glm::dvec3(slope, 0.4 * slope, -1.0));
         const pelt::engine::RaySample a = first.trace(o, d, 0.0, 5.0);
         const pelt::engine::RaySample b = second.trace(o, d, 0.0, 5.0);
         EXPECT_TRUE(a.hit_skin && b.hit_skin);
-        EXPECT_NEAR(b.radiance.x, a.radiance.x, 1e-9 * a.radiance.x) << "slope " << slope;
+        EXPECT_NEAR(b.radiance.x, a.radiance.x, relative * a.radiance.x) << "slope " << slope;
     }
 }
 
@@ -301,14 +302,14 @@ TEST(Reference, ExactSlabsCompositeThePathToTheDeepestSlabsClimbOut) {
     const ReferenceRenderer plane_local(lit, plane_bake, plane_options);
     plane_options.shell_slab_path = true;
     const ReferenceRenderer plane_path(lit, plane_bake, plane_options);
-    expect_same_oblique_plane_rays(plane_local, plane_path);
+    expect_same_oblique_plane_rays(plane_local, plane_path, 1e-9);
 }
 
 // The diagnostic's slab march (ReferenceOptions::shell_slab_march, the shells' own march on the exact
 // geometry). Seen along the plane's normal its path has no image in the level (one tap, at the shell point)
 // and it is the default diagnostic's local rate, bit for bit up to rounding, whatever the density. Over
-// uniform fur on the plane its path and depth are the exact slab's and so is its light (the same level, the
-// light the same everywhere in it), obliquely too.
+// uniform fur on the plane its path and depth are the exact slab's (to the float rounding of its path) and so
+// is its light (the same level, the light the same everywhere in it), obliquely too.
 TEST(Reference, SlabMarchIsTheShellPointAlongTheNormalAndTheExactSlabOnUniformFur) {
     ReferenceScene lit = plane_scene();
     lit.lighting.lights.push_back({glm::normalize(glm::vec3(0.3f, 0.2f, 1.0f)), glm::vec3(1.0f)});
@@ -340,7 +341,8 @@ TEST(Reference, SlabMarchIsTheShellPointAlongTheNormalAndTheExactSlabOnUniformFu
     options.shell_parallax = false;
     options.shell_slab_march = true;
     const ReferenceRenderer uniform_march(lit, uniform, options);
-    expect_same_oblique_plane_rays(exact, uniform_march);
+    // The march's path in float, as the shells take it (shell_view_path).
+    expect_same_oblique_plane_rays(exact, uniform_march, 1e-7);
 }
 
 // On the sphere the march's path is the osculating slab's (shell_bent_path), exact for the concentric
