@@ -354,11 +354,8 @@ Mesh make_torus(float major_radius, float minor_radius, uint32_t segments, uint3
 }
 
 Mesh make_builtin(std::string_view name, uint32_t detail) {
-    // The largest detail whose subdivisions stay well inside the index range (the torus's 96 x 48 grid
-    // times detail squared vertices, six indices a quad).
-    constexpr uint32_t max_detail = 64;
-    if (detail == 0 || detail > max_detail) {
-        throw Error("make_builtin: detail must be 1 .. " + std::to_string(max_detail) + ", got " +
+    if (detail == 0 || detail > max_builtin_detail) {
+        throw Error("make_builtin: detail must be 1 .. " + std::to_string(max_builtin_detail) + ", got " +
                     std::to_string(detail));
     }
     if (name == "plane") {

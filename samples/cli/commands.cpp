@@ -27,7 +27,8 @@ const char* const usage_text = R"(usage:
   pelt info FILE.exr|MODEL.gltf|MODEL.glb
   pelt sh MAP.hdr|MAP.exr [--bands L] [--backend gpu|cpu] [--window none|hann|lanczos]
           [--validate] [--device NAME]
-  pelt render [--mesh torus|sphere|plane|FILE] [--fur BAKE.exr] [--groom MAP.png] [--env MAP.hdr|MAP.exr]
+  pelt render [--mesh torus|sphere|plane|FILE] [--mesh-detail K] [--fur BAKE.exr] [--groom MAP.png]
+              [--env MAP.hdr|MAP.exr]
               [--env-up X,Y,Z] [--env-forward X,Y,Z] [--light DIR,RGB]... [--window W]
               [--animation NAME|INDEX] [--time SECONDS] [--time-wrap loop|clamp]
               [--camera EX,EY,EZ[,TX,TY,TZ[,FOV]]] [--size WxH] [--shells N] [--lod PX|off] [--fur-length L]
@@ -68,6 +69,8 @@ render    draw a mesh with shell fur, PRT-shaded, headless into OUT.png (sRGB, s
           the default fur under the built-in sky and sun at 1024x768
   --mesh M          torus (default), sphere, plane or a .gltf/.glb file (its materials colour the fur;
                     docs/characters.md)
+  --mesh-detail K   a built-in mesh's subdivisions times K, 1 .. 64 (default 1): the same surface with
+                    finer facets (docs/meshes.md "Built-in meshes"); a glTF model keeps its own
   --animation A     pose a glTF model by its animation A (a name or an index, as `pelt info MODEL` lists
                     them), skinned on the GPU; without it the model is drawn in its rest pose
   --time S          the animation's time in seconds (default 0)

@@ -62,6 +62,8 @@ constexpr float tiny_length = 1e-30f;
 
 struct RenderCommand {
     std::string mesh = "torus";
+    // A built-in mesh's subdivisions times this (engine::make_builtin's detail; docs/meshes.md).
+    uint32_t mesh_detail = 1;
     std::string animation; // empty: the rest pose
     float time = 0.0f;
     engine::TimeWrap time_wrap = engine::TimeWrap::loop;
@@ -107,6 +109,7 @@ struct RenderCommand {
 
 void add_scene_options(samples::CommandLine& line, RenderCommand& c) {
     line.option("--mesh", c.mesh);
+    line.count("--mesh-detail", c.mesh_detail, 1, engine::max_builtin_detail);
     line.option("--animation", c.animation);
     line.option("--time", [&c](const std::string& text) {
         c.time = samples::parse_numbers(text, {1}, "--time", "a finite number of seconds")[0];
@@ -310,8 +313,12 @@ Scene load_scene(const RenderCommand& c) {
             throw UsageError("render: --animation needs a glTF model; the built-in '" + c.mesh +
                              "' has none");
         }
-        s.mesh = engine::make_builtin(c.mesh);
+        s.mesh = engine::make_builtin(c.mesh, c.mesh_detail);
     } else {
+        if (c.mesh_detail != 1) {
+            throw UsageError("render: --mesh-detail subdivides a built-in mesh (torus, sphere, plane); '" +
+                             c.mesh + "' has its own facets");
+        }
         engine::Model model = engine::load_model(c.mesh);
         for (const std::string& warning : model.warnings) {
             std::cerr << "pelt: warning: " << warning << "\n";

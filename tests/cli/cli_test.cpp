@@ -468,7 +468,9 @@ TEST_F(Cli, ProgressBarOnATerminal) {
     ASSERT_EQ(std::system(command.c_str()), 0) << read_text(dir_ / "tty.log");
     const std::string log = read_text(dir_ / "tty.log");
     EXPECT_TRUE(contains(log, "] 100%")) << log;
-    EXPECT_TRUE(contains(log, "transfer") || contains(log, "zh_fit")) << log;
+    // The bar names the stage it is in; which stages it reaches depends on the machine's speed (the bar
+    // shows after a second, which a quiet machine spends in the first stages).
+    EXPECT_TRUE(contains(log, "transfer") || contains(log, "zh_fit") || contains(log, "direct_map")) << log;
     EXPECT_TRUE(fs::exists(dir_ / "out.exr"));
 }
 

@@ -734,6 +734,24 @@ TEST_F(RenderOptions, DirectLights) {
     EXPECT_GT(difference(on, off, 1).over, covered(on).size() / 20);
 }
 
+// --mesh-detail -------------------------------------------------------------------------------------------
+
+// Finer facets of the same built-in surface: the same pixels covered within its silhouette's rounding and
+// another image inside (the shells sample the fur at other points of their finer facets); 1 is the default.
+TEST_F(RenderOptions, MeshDetailRefinesTheBuiltinMesh) {
+    const Image8 standard = rendered({"--mesh", "sphere"}, "sphere.png");
+    const Image8 same = rendered({"--mesh", "sphere", "--mesh-detail", "1"}, "sphere-1.png");
+    const Image8 finer = rendered({"--mesh", "sphere", "--mesh-detail", "4"}, "sphere-4.png");
+    ASSERT_FALSE(HasFailure());
+    EXPECT_EQ(difference(standard, same, 0).over, 0u);
+    const std::set<size_t> a = covered(standard);
+    const std::set<size_t> b = covered(finer);
+    std::vector<size_t> changed;
+    std::set_symmetric_difference(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(changed));
+    EXPECT_LT(changed.size(), a.size() / 20);
+    EXPECT_GT(difference(standard, finer, 2).over, 0u);
+}
+
 // --shells, --fur-length ----------------------------------------------------------------------------------
 
 // Coverage by design: the skin is drawn (and depth-tested) the same way with and without shells, and the
@@ -869,6 +887,13 @@ std::vector<BadCase> bad_cases() {
         {"FramesZero", {"--timings", "--frames", "0"}, exit_usage, {"--frames"}},
         {"FurMissing", {"--fur", "nowhere.exr"}, exit_error, {"nowhere.exr"}},
         {"MeshValueIsAnOption", {"--mesh", "--timings"}, exit_usage, {"--mesh", "'--timings'"}},
+        {"MeshDetailZero", {"--mesh-detail", "0"}, exit_usage, {"--mesh-detail", "'0'"}},
+        {"MeshDetailTooFine", {"--mesh-detail", "65"}, exit_usage, {"--mesh-detail", "'65'"}},
+        // Refused before the model is read: a glTF has its own facets.
+        {"MeshDetailOfAModel",
+         {"--mesh", "nowhere.glb", "--mesh-detail", "2"},
+         exit_usage,
+         {"--mesh-detail", "nowhere.glb"}},
     };
 }
 

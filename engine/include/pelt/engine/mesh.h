@@ -133,9 +133,13 @@ Mesh make_sphere(float radius = 1.0f, uint32_t segments = 64, uint32_t rings = 3
 Mesh make_torus(float major_radius = 1.0f, float minor_radius = 0.4f, uint32_t segments = 96,
                 uint32_t sides = 48);
 
+// The largest detail of make_builtin: the torus's 96 x 48 grid times its square in vertices, six indices a
+// quad, stays well inside the 32-bit index range.
+inline constexpr uint32_t max_builtin_detail = 64;
+
 // "plane", "sphere" or "torus" with the defaults above, their subdivisions (segments, rings, sides) times
-// `detail` (>= 1; the same surface, finer facets: docs/meshes.md "Built-in meshes"); anything else throws
-// pelt::Error listing them, as does a detail of 0 or one whose subdivisions overflow.
+// `detail` (1 .. max_builtin_detail; the same surface, finer facets: docs/meshes.md "Built-in meshes");
+// anything else throws pelt::Error listing them, as does a detail outside that range.
 Mesh make_builtin(std::string_view name, uint32_t detail = 1);
 
 // The object-space bounding box of a mesh's positions. Throws pelt::Error for a mesh without positions.
