@@ -1,9 +1,10 @@
 // Directional lights shaded per fragment (docs/rendering.md "Direct lights", Frame::direct_lights) on the GPU
 // against their CPU twin: a plane of uniform fur under an orthographic view lit by one directional light
 // alone, each pixel against albedo pi E f(w) (shaders/common/direct_light.h, the fur's decoded texels and
-// its fit rows, w the light's direction in the fur volume of the plane's stretched layout), which the shells composite over the skin; the skin of a bent fur against its level 0's fit
-// (the table is read per level); no light below the horizon; a light of radiance 0 is the image without
-// direct lights; and the lights the renderer refuses.
+// its fit rows, w the light's direction in the fur volume of the plane's stretched layout), which the shells
+// composite over the skin; the skin of a bent fur against its level 0's fit (the table is read per level); no
+// light below the horizon; a light of radiance 0 is the image without direct lights; and the lights the
+// renderer refuses.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -39,8 +40,8 @@ constexpr uint32_t kSize = 48;
 class DirectLightTest : public VulkanTest {};
 
 // Uniform fur: density 0.4, g*_0 = 4, a band-1 lobe along the normal and tilted lobes of bands 2 .. 4: a
-// transmittance between 0.1 and 0.9 towards the test's light (away from the clamps), where the fit differs from the SH
-// transfer by more than the image's rounding.
+// transmittance between 0.1 and 0.9 towards the test's light (away from the clamps), where the fit differs
+// from the SH transfer by more than the image's rounding.
 bake::BakeResult uniform_bake(float curvature) {
     bake::BakeResult bake =
         filled_bake({8, 8, 4}, kBands, [](uint32_t, uint32_t, uint32_t, float& d, float* lobe) {
