@@ -1167,12 +1167,6 @@ RaySample ReferenceRenderer::trace_shells(glm::dvec3 origin, glm::dvec3 directio
         if (medium) {
             const double dt = 1e-3 * nominal_chord_;
             const ShellPoint ahead = shell_point(origin + (t + dt) * direction);
-            const double dh = std::abs(ahead.h - s.h);
-            const double dq = glm::length(chord_end(s, q, ahead) - q);
-            path = dh > 0.0 ? dq / (dh * n) : kInfinity;
-            // The world length of the ray's way through the slab: at the local rate, or exact.
-            double along =
-                dh > 0.0 ? std::min(dt / (dh * n), shader::SHELL_MAX_PATH_RATIO * length / n) : 0.0;
             if (options_.shell_slab_march) {
                 const double alpha = slab_march(direction, dt, ahead, n, level, s, q);
                 if (alpha > 0.0) {
@@ -1181,6 +1175,12 @@ RaySample ReferenceRenderer::trace_shells(glm::dvec3 origin, glm::dvec3 directio
                 }
                 continue;
             }
+            const double dh = std::abs(ahead.h - s.h);
+            const double dq = glm::length(chord_end(s, q, ahead) - q);
+            path = dh > 0.0 ? dq / (dh * n) : kInfinity;
+            // The world length of the ray's way through the slab: at the local rate, or exact.
+            double along =
+                dh > 0.0 ? std::min(dt / (dh * n), shader::SHELL_MAX_PATH_RATIO * length / n) : 0.0;
             const bool exact = options_.shell_slab_path || options_.shell_slab_depth;
             if (exact) {
                 const double exit = slab_exit(origin, direction, t, t_end, i, n);

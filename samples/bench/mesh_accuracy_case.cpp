@@ -181,6 +181,27 @@ LightParts light_part_rows(const MeshAccuracyOptions& options, const std::string
     return {std::move(rows), std::move(centres)};
 }
 
+// The shell diagnostic of the frame's n shells with the medium opacity (docs/accuracy.md "The shell
+// diagnostic"), on the reference's options.
+engine::ReferenceOptions shell_diagnostic_options(const engine::ReferenceOptions& reference_options,
+                                                  uint32_t shells) {
+    engine::ReferenceOptions o = reference_options;
+    o.shells = shells;
+    o.shell_opacity = engine::ReferenceOptions::ShellOpacity::medium;
+    return o;
+}
+
+// That diagnostic with the shells' own slab march on the exact geometry (ReferenceOptions::shell_slab_march),
+// lit through `medium` at the voxel centres: bent_part_rows' and march_rows' images, one cache key.
+engine::ReferenceOptions slab_march_options(const engine::ReferenceOptions& diagnostic_options,
+                                            engine::ReferenceOptions::LightMedium medium) {
+    engine::ReferenceOptions o = diagnostic_options;
+    o.shell_light_point = engine::ReferenceOptions::ShellLightPoint::voxel_centres;
+    o.light_medium = medium;
+    o.shell_slab_march = true;
+    return o;
+}
+
 // The same chain for the bent bake (docs/accuracy.md "The bent bake's curvature, swept"): the exact light
 // at the voxel centres (the mesh's own medium, which the bent bake bends to), then the bent bake's SH
 // transfer there (the bent transfer's truncation and the bake's geometry), its lobes (the ZH fit), and
@@ -244,10 +265,7 @@ std::string bent_part_rows(const MeshAccuracyOptions& options, const std::string
         // The shells' own march on the exact geometry (ReferenceOptions::shell_slab_march), lit the same
         // way: the march's approximations against the exact slabs, then PRT against the march, what the
         // drawing adds (facets, screen derivatives, interpolated frames, storage, fins).
-        Options o = diagnostic_options;
-        o.shell_light_point = Options::ShellLightPoint::voxel_centres;
-        o.light_medium = Medium::baked_lobes_map;
-        o.shell_slab_march = true;
+        Options o = slab_march_options(diagnostic_options, Medium::baked_lobes_map);
         double march_ms = 0.0;
         const engine::ReferenceImage march =
             cached_reference(options.cache, name + " shells' slab march, bent lobes and direct-light map",
@@ -259,10 +277,9 @@ std::string bent_part_rows(const MeshAccuracyOptions& options, const std::string
                           march, 0.0);
         // And the march lit by the exact light at the voxel centres, against the reference: the most the
         // shells' march could reach with an exact transfer.
-        o.light_medium = Medium::curved;
-        const engine::ReferenceImage march_exact =
-            cached_reference(options.cache, name + " shells' slab march, light at voxel centres", scene, bent,
-                             options.width, options.height, o, &march_ms, nullptr);
+        const engine::ReferenceImage march_exact = cached_reference(
+            options.cache, name + " shells' slab march, light at voxel centres", scene, bent, options.width,
+            options.height, slab_march_options(diagnostic_options, Medium::curved), &march_ms, nullptr);
         rows += table_row(name, "shells' slab march, light at voxel centres",
                           "exact slab depths with parallax, light at voxel centres",
                           engine::to_rgba16f(march_exact), at_centres, march_ms);
@@ -506,9 +523,7 @@ std::string diagnostic_rows(const MeshAccuracyOptions& options, const std::strin
     const uint32_t w = options.width;
     const uint32_t h = options.height;
     std::string rows;
-    engine::ReferenceOptions diagnostic_options = reference_options;
-    diagnostic_options.shells = shells;
-    diagnostic_options.shell_opacity = engine::ReferenceOptions::ShellOpacity::medium;
+    const engine::ReferenceOptions diagnostic_options = shell_diagnostic_options(reference_options, shells);
     double diagnostic_ms = 0.0;
     const engine::ReferenceImage diagnostic =
         cached_reference(options.cache, name + " shell diagnostic", scene, bake, w, h, diagnostic_options,
@@ -559,16 +574,12 @@ std::string march_rows(const gpu::Context& ctx, const MeshAccuracyOptions& optio
                        const engine::Frame& frame, engine::ShellRenderer& renderer,
                        engine::OffscreenTarget& target, const engine::MeshGpu& mesh_gpu,
                        glm::vec4 background) {
-    using Options = engine::ReferenceOptions;
-    Options o = reference_options;
-    o.shells = frame.shells;
-    o.shell_opacity = Options::ShellOpacity::medium;
-    o.shell_light_point = Options::ShellLightPoint::voxel_centres;
-    o.light_medium = Options::LightMedium::baked_lobes_map;
-    o.shell_slab_march = true;
+    using Medium = engine::ReferenceOptions::LightMedium;
+    const engine::ReferenceOptions diagnostic = shell_diagnostic_options(reference_options, frame.shells);
     const std::string against = "shells' slab march, bent lobes and direct-light map";
-    const engine::ReferenceImage march = cached_reference(options.cache, name + " " + against, scene, bent,
-                                                          options.width, options.height, o, nullptr, nullptr);
+    const engine::ReferenceImage march =
+        cached_reference(options.cache, name + " " + against, scene, bent, options.width, options.height,
+                         slab_march_options(diagnostic, Medium::baked_lobes_map), nullptr, nullptr);
     const auto row = [&](const std::string& label, const engine::MeshGpu& mesh, const engine::FurAsset& fur,
                          const engine::Frame& changed) {
         return table_row(name, label, against,
@@ -577,10 +588,9 @@ std::string march_rows(const gpu::Context& ctx, const MeshAccuracyOptions& optio
     };
     // (PRT default against the march is bent_part_rows' row.) The march lit by the exact light at the voxel
     // centres, against the reference: the shells' march with an exact transfer and no drawing.
-    o.light_medium = Options::LightMedium::curved;
-    const engine::ReferenceImage exact_light =
-        cached_reference(options.cache, name + " shells' slab march, light at voxel centres", scene, bent,
-                         options.width, options.height, o, nullptr, nullptr);
+    const engine::ReferenceImage exact_light = cached_reference(
+        options.cache, name + " shells' slab march, light at voxel centres", scene, bent, options.width,
+        options.height, slab_march_options(diagnostic, Medium::curved), nullptr, nullptr);
     std::string rows = table_row(name, "shells' slab march, light at voxel centres", "reference",
                                  engine::to_rgba16f(exact_light), reference, 0.0);
     engine::Frame without_fins = frame;
@@ -694,7 +704,10 @@ std::string curvature_blend_rows(const gpu::Context& ctx, const MeshAccuracyOpti
     }
     for (const auto& [key, label] :
          {std::pair(&k.mean, "mean curvature"), std::pair(&k.sun, "sun's curvature")}) {
-        std::vector<std::byte> blended(size_t(w) * h * 8);
+        engine::ReferenceImage blended;
+        blended.width = w;
+        blended.height = h;
+        blended.rgba.resize(size_t(w) * h);
         for (size_t i = 0; i < size_t(w) * h; ++i) {
             const float c = (*key)[i];
             glm::vec4 value = images.front()[i];
@@ -710,14 +723,11 @@ std::string curvature_blend_rows(const gpu::Context& ctx, const MeshAccuracyOpti
                     value = images.back()[i];
                 }
             }
-            const uint16_t half[4] = {
-                uint16_t(glm::packHalf1x16(value.r)), uint16_t(glm::packHalf1x16(value.g)),
-                uint16_t(glm::packHalf1x16(value.b)), uint16_t(glm::packHalf1x16(value.a))};
-            std::memcpy(blended.data() + 8 * i, half, 8);
+            blended.rgba[i] = value;
         }
         rows += table_row(
             name, std::string("PRT blended by the ") + label + " between bakes at " + list + " x default",
-            "reference", blended, reference, 0.0);
+            "reference", engine::to_rgba16f(blended), reference, 0.0);
     }
     return rows;
 }
