@@ -7,11 +7,13 @@
 #include <span>
 #include <sstream>
 #include <string>
+#include <utility>
 
 #include <glm/gtc/packing.hpp>
 
 #include "common/cxx.h"
 #include "pelt/bake/bake_file.h"
+#include "pelt/bake/config.h"
 #include "pelt/bake/direct_map.h"
 #include "pelt/core/error.h"
 #include "pelt/gpu/context.h"
@@ -458,12 +460,57 @@ std::vector<float> decode_direction(const FurTextures& t) {
 
 FurAsset::FurAsset(const gpu::Context& ctx, const bake::BakeResult& bake, const StorageOptions& storage,
                    float direct_off_cap_weight)
-    : storage_(storage), bands_(bake.config.transfer.bands), size_(bake.config.volume.size),
-      tile_(bake.config.volume.tile), height_(bake.config.volume.height),
-      extinction_(bake.config.transfer.extinction), tinted_(bake.has_tint()),
-      directed_(bake.has_direction()) {
+    : FurAsset(ctx, std::span<const bake::BakeResult>(&bake, 1), storage, direct_off_cap_weight) {}
+
+FurAsset::FurAsset(const gpu::Context& ctx, std::span<const bake::BakeResult> bends,
+                   const StorageOptions& storage, float direct_off_cap_weight)
+    : storage_(storage) {
+    if (bends.empty() || bends.size() > fur_max_bends) {
+        throw Error("FurAsset: expected 1 to " + std::to_string(fur_max_bends) + " bends, got " +
+                    std::to_string(bends.size()));
+    }
+    const bake::BakeResult& first = bends.front();
+    bands_ = first.config.transfer.bands;
+    size_ = first.config.volume.size;
+    tile_ = first.config.volume.tile;
+    height_ = first.config.volume.height;
+    extinction_ = first.config.transfer.extinction;
+    tinted_ = first.has_tint();
+    directed_ = first.has_direction();
+    for (size_t b = 1; b < bends.size(); ++b) {
+        const bake::BakeResult& bend = bends[b];
+        const std::string name = "FurAsset: bend " + std::to_string(b);
+        const float previous = bends[b - 1].config.transfer.curvature;
+        if (!(bend.config.transfer.curvature > previous)) {
+            throw Error(name + " has transfer.curvature " + std::to_string(bend.config.transfer.curvature) +
+                        "; the bends' curvatures must ascend (bend " + std::to_string(b - 1) + " has " +
+                        std::to_string(previous) + ")");
+        }
+        bake::BakeConfig same = bend.config;
+        same.transfer.curvature = first.config.transfer.curvature;
+        if (bake::to_json(same) != bake::to_json(first.config)) {
+            throw Error(name + "'s config differs from bend 0's in more than transfer.curvature");
+        }
+        if (bend.density != first.density || bend.tint != first.tint || bend.direction != first.direction) {
+            throw Error(name + "'s " +
+                        std::string(bend.density != first.density ? "density"
+                                    : bend.tint != first.tint     ? "tint"
+                                                                  : "hair direction") +
+                        " differs from bend 0's: the bends must share one voxelization");
+        }
+    }
+    for (size_t b = 0; b < bends.size(); ++b) {
+        upload_bend(ctx, bends[b], storage, direct_off_cap_weight, b == 0);
+    }
+    sampler_ = gpu::Sampler(ctx, "fur sampler");
+}
+
+void FurAsset::upload_bend(const gpu::Context& ctx, const bake::BakeResult& bake, const StorageOptions& storage,
+                           float direct_off_cap_weight, bool first) {
     const FurTextures textures = encode_fur_textures(bake, storage);
-    coefficient_scales_ = textures.coefficient_scales;
+    Bend& bend = bends_.emplace_back();
+    bend.curvature = bake.config.transfer.curvature;
+    bend.coefficient_scales = textures.coefficient_scales;
     // TRANSFER_SRC lets tests (and tools) read the textures back.
     const VkImageUsageFlags usage =
         VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT;
@@ -480,24 +527,36 @@ FurAsset::FurAsset(const gpu::Context& ctx, const bake::BakeResult& bake, const 
         gpu::upload_image(ctx, image, texture.texels, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
         return image;
     };
-    density_ = make(textures.density, "fur density");
-    coefficients_ = make(textures.coefficients, "fur lobe coefficients");
-    axes_ = make(textures.axes, "fur lobe axes");
-    hair_ = make(textures.hair, "fur hair");
+    bend.density = make(textures.density, "fur density");
+    bend.coefficients = make(textures.coefficients, "fur lobe coefficients");
+    bend.axes = make(textures.axes, "fur lobe axes");
+    if (first) {
+        hair_ = make(textures.hair, "fur hair");
+    }
     const std::vector<glm::vec4> fit = direct_light_fit_table(bake.config, direct_off_cap_weight);
-    direct_fit_ = gpu::Image(ctx, {.width = uint32_t(std::tuple_size_v<DirectLightFit>),
-                                   .height = bake.config.volume.size[2],
-                                   .format = VK_FORMAT_R32G32B32A32_SFLOAT,
-                                   .usage = usage,
-                                   .name = "fur direct-light fit"});
-    gpu::upload_image(ctx, direct_fit_, std::as_bytes(std::span(fit)),
+    bend.direct_fit = gpu::Image(ctx, {.width = uint32_t(std::tuple_size_v<DirectLightFit>),
+                                       .height = bake.config.volume.size[2],
+                                       .format = VK_FORMAT_R32G32B32A32_SFLOAT,
+                                       .usage = usage,
+                                       .name = "fur direct-light fit"});
+    gpu::upload_image(ctx, bend.direct_fit, std::as_bytes(std::span(fit)),
                       VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
-    upload_direct_map(ctx, bake, usage);
-    sampler_ = gpu::Sampler(ctx, "fur sampler");
+    upload_direct_map(ctx, bake, usage, bend);
 }
 
-void FurAsset::upload_direct_map(const gpu::Context& ctx, const bake::BakeResult& bake,
-                                 VkImageUsageFlags usage) {
+const FurAsset::Bend& FurAsset::at(uint32_t bend) const {
+    if (bend >= bends_.size()) {
+        throw Error("FurAsset: bend " + std::to_string(bend) + " of " + std::to_string(bends_.size()));
+    }
+    return bends_[bend];
+}
+
+FurAsset::Bend& FurAsset::at(uint32_t bend) {
+    return const_cast<Bend&>(std::as_const(*this).at(bend));
+}
+
+void FurAsset::upload_direct_map(const gpu::Context& ctx, const bake::BakeResult& bake, VkImageUsageFlags usage,
+                                 Bend& bend) {
     const bake::BakeConfig& config = bake.config;
     const uint32_t m = bake.has_direct_map() ? config.transfer.direct_map : 0;
     if (m > 0 && bake.direct_map.size() != config.voxel_count() * config.direct_map_texels()) {
@@ -526,16 +585,16 @@ void FurAsset::upload_direct_map(const gpu::Context& ctx, const bake::BakeResult
         std::transform(level.begin(), level.end(), texels.begin() + ptrdiff_t(size_t(k) * width * height),
                        [](float t) { return uint16_t(glm::packHalf1x16(t)); });
     }
-    direct_map_ = gpu::Image(ctx, {.width = width,
-                                   .height = height,
-                                   .layers = layers,
-                                   .format = VK_FORMAT_R16_SFLOAT,
-                                   .usage = usage,
-                                   .name = "fur direct-light map"});
-    gpu::upload_image(ctx, direct_map_, std::as_bytes(std::span(texels)),
+    bend.direct_map = gpu::Image(ctx, {.width = width,
+                                       .height = height,
+                                       .layers = layers,
+                                       .format = VK_FORMAT_R16_SFLOAT,
+                                       .usage = usage,
+                                       .name = "fur direct-light map"});
+    gpu::upload_image(ctx, bend.direct_map, std::as_bytes(std::span(texels)),
                       VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
     direct_map_size_ = m;
-    direct_map_horizon_ = m > 0 ? bake::direct_map_horizon(config) : 0.0f;
+    bend.direct_map_horizon = m > 0 ? bake::direct_map_horizon(config) : 0.0f;
 }
 
 FurAsset FurAsset::load(const gpu::Context& ctx, const std::filesystem::path& bake_file,
@@ -544,11 +603,19 @@ FurAsset FurAsset::load(const gpu::Context& ctx, const std::filesystem::path& ba
 }
 
 VkDeviceSize FurAsset::texture_bytes() const {
-    return density_.byte_size() + coefficients_.byte_size() + axes_.byte_size() + hair_.byte_size();
+    VkDeviceSize bytes = hair_.byte_size();
+    for (const Bend& bend : bends_) {
+        bytes += bend.density.byte_size() + bend.coefficients.byte_size() + bend.axes.byte_size();
+    }
+    return bytes;
 }
 
 VkDeviceSize FurAsset::direct_map_bytes() const {
-    return has_direct_map() ? direct_map_.byte_size() : 0;
+    VkDeviceSize bytes = 0;
+    for (const Bend& bend : bends_) {
+        bytes += has_direct_map() ? bend.direct_map.byte_size() : 0;
+    }
+    return bytes;
 }
 
 } // namespace pelt::engine

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
+#include <vector>
 
 #include <glm/glm.hpp>
 
@@ -42,6 +44,71 @@ bake::BakeConfig default_fur_config(const Mesh& mesh, std::optional<float> fur_l
                              : default_fur_layout(mesh, config.volume.tile, config.volume.height).fur_length;
     config.transfer.curvature = default_curvature(mesh, length);
     return config;
+}
+
+std::vector<float> default_bend_curvatures(const Mesh& mesh, float fur_length) {
+    const float single = default_curvature(mesh, fur_length);
+    const std::vector<float> h = vertex_mean_curvatures(mesh);
+    // Each vertex's k = groomed length times H, weighted by a third of its faces' areas; ungroomed
+    // vertices (length scale 0) carry no fur.
+    std::vector<std::pair<float, double>> weighted;
+    std::vector<double> area(mesh.positions.size(), 0.0);
+    for (size_t t = 0; t + 2 < mesh.indices.size(); t += 3) {
+        const uint32_t v[3] = {mesh.indices[t], mesh.indices[t + 1], mesh.indices[t + 2]};
+        if (v[0] >= area.size() || v[1] >= area.size() || v[2] >= area.size()) {
+            continue;
+        }
+        const glm::dvec3 p0(mesh.positions[v[0]]);
+        const double third = glm::length(glm::cross(glm::dvec3(mesh.positions[v[1]]) - p0,
+                                                    glm::dvec3(mesh.positions[v[2]]) - p0)) /
+                             6.0;
+        for (const uint32_t i : v) {
+            area[i] += third;
+        }
+    }
+    double total = 0.0;
+    for (size_t i = 0; i < area.size(); ++i) {
+        const float length = fur_length * (mesh.groom.empty() ? 1.0f : mesh.groom[i].x);
+        const float k = length * h[i];
+        if (area[i] > 0.0 && length > 0.0f && std::isfinite(k)) {
+            weighted.emplace_back(k, area[i]);
+            total += area[i];
+        }
+    }
+    if (!(total > 0.0)) {
+        return {single};
+    }
+    std::sort(weighted.begin(), weighted.end());
+    // The k below which `fraction` of the furry area lies.
+    const auto quantile = [&](double fraction) {
+        double below = 0.0;
+        for (const auto& [k, a] : weighted) {
+            below += a;
+            if (below >= fraction * total) {
+                return k;
+            }
+        }
+        return weighted.back().first;
+    };
+    const float low = std::clamp(quantile(default_bend_tail), 0.0f, 1.0f);
+    const float high = std::clamp(quantile(1.0 - default_bend_tail), 0.0f, 1.0f);
+    if (!(high - low > default_bend_spread * high)) {
+        return {single};
+    }
+    return {low, high};
+}
+
+std::vector<bake::BakeConfig> default_fur_bends(const Mesh& mesh, std::optional<float> fur_length) {
+    const bake::BakeConfig single = default_fur_config(mesh, fur_length);
+    const float length = fur_length
+                             ? *fur_length
+                             : default_fur_layout(mesh, single.volume.tile, single.volume.height).fur_length;
+    std::vector<bake::BakeConfig> bends;
+    for (const float k : default_bend_curvatures(mesh, length)) {
+        bends.push_back(single);
+        bends.back().transfer.curvature = k;
+    }
+    return bends;
 }
 
 glm::vec2 fur_anisotropy(glm::vec2 uv_scale, glm::vec2 tiling, float fur_length, float tile, float height) {

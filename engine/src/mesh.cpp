@@ -207,19 +207,29 @@ std::vector<uint32_t> welded_vertices(const Mesh& mesh) {
     return id;
 }
 
-float mean_curvature(const Mesh& mesh) {
-    if (mesh.positions.empty()) {
-        return 0.0f;
-    }
-    const std::vector<uint32_t> id = welded_vertices(mesh);
+namespace {
+
+// The discrete mean curvature's parts per welded vertex (welded_vertices): half of each interior edge's
+// integral of H, l beta / 2, to each of its two ends, and a third of each face's area to each of its corners.
+struct CurvatureParts {
+    std::vector<uint32_t> id; // the welded id of each vertex
+    std::vector<double> integral;
+    std::vector<double> area;
+};
+
+CurvatureParts curvature_parts(const Mesh& mesh) {
+    CurvatureParts parts;
+    parts.id = welded_vertices(mesh);
+    const std::vector<uint32_t>& id = parts.id;
     const size_t welded_count = id.empty() ? 0 : size_t(*std::max_element(id.begin(), id.end())) + 1;
+    parts.integral.assign(welded_count, 0.0);
+    parts.area.assign(welded_count, 0.0);
     // Each edge's faces: (face, the face's vertex opposite the edge).
     struct Side {
         glm::dvec3 normal;
         glm::dvec3 opposite;
     };
     std::map<std::pair<uint32_t, uint32_t>, std::vector<Side>> edges;
-    double area = 0.0;
     for (size_t t = 0; t + 2 < mesh.indices.size(); t += 3) {
         const uint32_t v[3] = {mesh.indices[t], mesh.indices[t + 1], mesh.indices[t + 2]};
         if (v[0] >= mesh.positions.size() || v[1] >= mesh.positions.size() || v[2] >= mesh.positions.size()) {
@@ -232,8 +242,8 @@ float mean_curvature(const Mesh& mesh) {
         if (!(twice_area > 0.0)) {
             continue;
         }
-        area += 0.5 * twice_area;
         for (int e = 0; e < 3; ++e) {
+            parts.area[id[v[e]]] += twice_area / 6.0;
             const uint32_t a = id[v[e]];
             const uint32_t b = id[v[(e + 1) % 3]];
             if (a != b) {
@@ -245,7 +255,6 @@ float mean_curvature(const Mesh& mesh) {
     for (size_t i = 0; i < mesh.positions.size(); ++i) {
         welded_position[id[i]] = glm::dvec3(mesh.positions[i]);
     }
-    double integral = 0.0; // of H over the area
     for (const auto& [edge, sides] : edges) {
         if (sides.size() != 2) {
             continue;
@@ -255,9 +264,40 @@ float mean_curvature(const Mesh& mesh) {
         const double cosine = std::clamp(glm::dot(sides[0].normal, sides[1].normal), -1.0, 1.0);
         // Convex where the second face's far vertex lies behind the first face's plane.
         const double sign = glm::dot(sides[0].normal, sides[1].opposite - a) < 0.0 ? 1.0 : -1.0;
-        integral += 0.5 * length * sign * std::acos(cosine);
+        const double half = 0.25 * length * sign * std::acos(cosine);
+        parts.integral[edge.first] += half;
+        parts.integral[edge.second] += half;
+    }
+    return parts;
+}
+
+} // namespace
+
+float mean_curvature(const Mesh& mesh) {
+    if (mesh.positions.empty()) {
+        return 0.0f;
+    }
+    const CurvatureParts parts = curvature_parts(mesh);
+    double integral = 0.0; // of H over the area
+    double area = 0.0;
+    for (size_t v = 0; v < parts.area.size(); ++v) {
+        integral += parts.integral[v];
+        area += parts.area[v];
     }
     return area > 0.0 ? float(integral / area) : 0.0f;
+}
+
+std::vector<float> vertex_mean_curvatures(const Mesh& mesh) {
+    if (mesh.positions.empty()) {
+        return {};
+    }
+    const CurvatureParts parts = curvature_parts(mesh);
+    std::vector<float> curvatures(mesh.positions.size(), 0.0f);
+    for (size_t i = 0; i < curvatures.size(); ++i) {
+        const uint32_t v = parts.id[i];
+        curvatures[i] = parts.area[v] > 0.0 ? float(parts.integral[v] / parts.area[v]) : 0.0f;
+    }
+    return curvatures;
 }
 
 // ---------------------------------------------------------------------------------------------------------

@@ -102,7 +102,7 @@ ShellRenderer::ShellRenderer(const gpu::Context& ctx, VkFormat color_format, VkF
     const VkShaderStageFlags both = VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT;
     constexpr VkDescriptorType sampled = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
     constexpr VkDescriptorType storage = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-    const std::array<gpu::DescriptorBinding, 13> bindings{{
+    const std::array<gpu::DescriptorBinding, 18> bindings{{
         {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, both},
         {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // density
         {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // lobe coefficients
@@ -116,6 +116,11 @@ ShellRenderer::ShellRenderer(const gpu::Context& ctx, VkFormat color_format, VkF
         {storage, VK_SHADER_STAGE_VERTEX_BIT},   // fins: the selection list
         {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // the direct lights' fit rows per level
         {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // the direct-light map
+        {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // the second bend's density (its g*_0)
+        {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // the second bend's lobe coefficients
+        {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // the second bend's lobe axes
+        {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // the second bend's direct-light fit rows
+        {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // the second bend's direct-light map
     }};
     layout_ = gpu::PipelineLayout(ctx, bindings, sizeof(shader::ShellPush), both, "shells");
     // The fins' selection: edges, geometry, selection list, draw commands, group counts.
@@ -211,33 +216,44 @@ struct TargetAttachments {
 };
 
 // The push descriptors of the shell layout's bindings: the frame's uniforms, the fur's textures, the band
-// table, the draw's base colour texture (images[4], set per draw), the fins' buffers and the direct
-// lights' fit rows (images[6], binding 11) and the direct-light map (images[7], binding 12).
+// table, the draw's base colour texture (images[4], set per draw), the fins' buffers, the direct lights'
+// fit rows (images[6], binding 11), the direct-light map (images[7], binding 12) and the second bend's
+// density, lobes, fit rows and map (images[8 .. 12], bindings 13 .. 17: the first bend's again for a fur
+// of one bend).
 struct ShellDescriptors {
     VkDescriptorBufferInfo frame_info;
-    std::array<VkDescriptorImageInfo, 8> images;
+    std::array<VkDescriptorImageInfo, 13> images;
     std::array<VkDescriptorBufferInfo, 4> fin_buffers;
-    std::array<VkWriteDescriptorSet, 13> writes{};
+    std::array<VkWriteDescriptorSet, 18> writes{};
 
     ShellDescriptors(const gpu::Buffer& frame, const FurAsset& fur, const gpu::Sampler& table_sampler,
                      const gpu::Image& table, const MeshGpu& mesh)
-        : frame_info{frame.handle(), 0, VK_WHOLE_SIZE},
-          images{{
-              {fur.sampler().handle(), fur.density().view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL},
-              {fur.sampler().handle(), fur.coefficients().view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL},
-              {fur.sampler().handle(), fur.axes().view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL},
-              {table_sampler.handle(), table.view(), VK_IMAGE_LAYOUT_GENERAL},
-              {}, // per draw
-              {fur.sampler().handle(), fur.hair().view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL},
-              {fur.sampler().handle(), fur.direct_fit().view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL},
-              {fur.sampler().handle(), fur.direct_map().view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL},
-          }},
-          fin_buffers{{
-              {mesh.fin_edges().handle(), 0, VK_WHOLE_SIZE},
-              {mesh.geometry().handle(), 0, VK_WHOLE_SIZE},
-              {mesh.surface().handle(), 0, VK_WHOLE_SIZE},
-              {mesh.fin_selected().handle(), 0, VK_WHOLE_SIZE},
-          }} {
+        : frame_info{frame.handle(), 0, VK_WHOLE_SIZE}, fin_buffers{{
+                                                            {mesh.fin_edges().handle(), 0, VK_WHOLE_SIZE},
+                                                            {mesh.geometry().handle(), 0, VK_WHOLE_SIZE},
+                                                            {mesh.surface().handle(), 0, VK_WHOLE_SIZE},
+                                                            {mesh.fin_selected().handle(), 0, VK_WHOLE_SIZE},
+                                                        }} {
+        const VkSampler sampler = fur.sampler().handle();
+        const auto read = [&](const gpu::Image& image) {
+            return VkDescriptorImageInfo{sampler, image.view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+        };
+        const uint32_t bent = fur.bend_count() - 1;
+        images = {{
+            read(fur.density()),
+            read(fur.coefficients()),
+            read(fur.axes()),
+            {table_sampler.handle(), table.view(), VK_IMAGE_LAYOUT_GENERAL},
+            {}, // per draw
+            read(fur.hair()),
+            read(fur.direct_fit()),
+            read(fur.direct_map()),
+            read(fur.density(bent)),
+            read(fur.coefficients(bent)),
+            read(fur.axes(bent)),
+            read(fur.direct_fit(bent)),
+            read(fur.direct_map(bent)),
+        }};
         for (uint32_t i = 0; i < writes.size(); ++i) {
             writes[i] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
             writes[i].dstBinding = i;
@@ -249,7 +265,7 @@ struct ShellDescriptors {
                 writes[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
                 writes[i].pBufferInfo = &fin_buffers[i - 7];
             } else {
-                // Bindings 1 .. 6, then 11 (the direct lights' fit) and 12 (the direct-light map).
+                // Bindings 1 .. 6, then 11 .. 17 (the direct lights' fit and map, the second bend's).
                 writes[i].descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
                 writes[i].pImageInfo = &images[i >= 11 ? i - 5 : i - 1];
             }
@@ -411,12 +427,13 @@ VkPipeline ShellRenderer::pipeline(const PipelineKey& key) {
         .set(shader::SHELL_SPEC_ONE_LEVEL_SLABS, key.one_level_slabs)
         .set(shader::SHELL_SPEC_DIRECT, key.direct)
         .set(shader::SHELL_SPEC_PARALLAX, key.parallax)
-        .set(shader::SHELL_SPEC_SLAB_MARCH, key.slab_march);
+        .set(shader::SHELL_SPEC_SLAB_MARCH, key.slab_march)
+        .set(shader::SHELL_SPEC_BENDS, key.bends);
     const std::array<VkVertexInputBindingDescription, 2> bindings{{
         {0, sizeof(shader::SkinVertex), VK_VERTEX_INPUT_RATE_VERTEX},
         {1, sizeof(shader::ShellSurface), VK_VERTEX_INPUT_RATE_VERTEX},
     }};
-    const std::array<VkVertexInputAttributeDescription, 7> attributes{{
+    const std::array<VkVertexInputAttributeDescription, 8> attributes{{
         {0, 0, VK_FORMAT_R32G32B32_SFLOAT, uint32_t(offsetof(shader::SkinVertex, position))},
         {1, 0, VK_FORMAT_R32G32B32_SFLOAT, uint32_t(offsetof(shader::SkinVertex, normal))},
         {2, 0, VK_FORMAT_R32G32B32A32_SFLOAT, uint32_t(offsetof(shader::SkinVertex, tangent))},
@@ -424,12 +441,13 @@ VkPipeline ShellRenderer::pipeline(const PipelineKey& key) {
         {4, 1, VK_FORMAT_R32G32_SFLOAT, uint32_t(offsetof(shader::ShellSurface, color_uv))},
         {5, 1, VK_FORMAT_R32G32B32A32_SFLOAT, uint32_t(offsetof(shader::ShellSurface, color))},
         {6, 1, VK_FORMAT_R32G32_SFLOAT, uint32_t(offsetof(shader::ShellSurface, groom))},
+        {7, 1, VK_FORMAT_R32_SFLOAT, uint32_t(offsetof(shader::ShellSurface, curvature))},
     }};
     const bool skin = key.pass == shader::SHELL_PASS_SKIN;
     const std::string name =
         pipeline_name(key.pass, key.axes, key.bands, key.evaluation, key.table_from, key.opacity) +
         (key.two_sided ? " two-sided" : "") + (key.fin ? " fins" : "") + (key.parallax ? " parallax" : "") +
-        (key.slab_march ? " slab-march" : "");
+        (key.slab_march ? " slab-march" : "") + (key.bends > 1 ? " two bends" : "");
     gpu::GraphicsPipelineDesc desc;
     desc.layout = &layout_;
     desc.vertex_spirv = key.fin ? std::span<const uint32_t>(pelt_spirv_fin_vert)
@@ -554,6 +572,7 @@ void ShellRenderer::record(VkCommandBuffer cmd, const DrawTarget& target, const 
     PipelineKey skin_key{shader::SHELL_PASS_SKIN,      axes,  bands,    evaluation, table_from,
                          shader::SHELL_OPACITY_MEDIUM, false, textured, tinted};
     skin_key.direct = direct;
+    skin_key.bends = int(fur.bend_count());
     PipelineKey two_sided_key = skin_key;
     two_sided_key.two_sided = true;
     const bool any_two_sided = std::any_of(mesh.draws().begin(), mesh.draws().end(),
@@ -571,6 +590,7 @@ void ShellRenderer::record(VkCommandBuffer cmd, const DrawTarget& target, const 
     PipelineKey shell_key{shell_pass, axes,     bands,  evaluation, table_from, opacity,
                           false,      textured, tinted, false,      highlight};
     shell_key.direct = direct;
+    shell_key.bends = int(fur.bend_count());
     // The slab march reads the fur where its taps' emission is centred: its own parallax.
     shell_key.slab_march = frame.slab_march && opacity != shader::SHELL_OPACITY_COVERAGE ? 1 : 0;
     shell_key.parallax =
@@ -711,10 +731,14 @@ void ShellRenderer::record_uniforms(VkCommandBuffer cmd, const Frame& frame, con
             }
         }
     }
+    const uint32_t bent = fur.bend_count() - 1;
     const std::array<float, fur_max_bands> scales = fur.coefficient_scales();
+    const std::array<float, fur_max_bands> bent_scales = fur.coefficient_scales(bent);
     for (uint32_t l = 0; l < fur_max_bands; ++l) {
         uniforms.storage_scale[l / 4][l % 4] = scales[l];
+        uniforms.bend_storage_scale[l / 4][l % 4] = bent_scales[l];
     }
+    uniforms.bend = glm::vec4(fur.bend_curvature(0), fur.bend_curvature(bent), fur.direct_map_horizon(bent), 0.0f);
     // The previous record's draws read the uniforms (write-after-read: an execution dependency), then
     // this record's draws read the new ones.
     const VkPipelineStageFlags2 shader_stages = VK_PIPELINE_STAGE_2_VERTEX_SHADER_BIT |
@@ -741,8 +765,8 @@ void ShellRenderer::record_passes(VkCommandBuffer cmd, const DrawTarget& target,
     const VkRect2D scissor{{0, 0}, target.extent};
 
     ShellDescriptors descriptors(frame_buffer_, fur, table_sampler_, band_table_, mesh);
-    std::array<VkDescriptorImageInfo, 8>& images = descriptors.images;
-    const std::array<VkWriteDescriptorSet, 13>& writes = descriptors.writes;
+    std::array<VkDescriptorImageInfo, 13>& images = descriptors.images;
+    const std::array<VkWriteDescriptorSet, 18>& writes = descriptors.writes;
     shader::ShellPush push = shell_push(mesh, fur, frame);
     const std::array<VkDeviceSize, 2> offsets{0, 0};
     const std::array<VkBuffer, 2> vertex_buffers{mesh.geometry().handle(), mesh.surface().handle()};

@@ -840,13 +840,37 @@ std::string measure_mesh(const gpu::Context& ctx, const MeshAccuracyOptions& opt
                          : std::nullopt;
     const std::optional<engine::FurAsset> bent_fur =
         bent ? std::optional<engine::FurAsset>(std::in_place, ctx, *bent) : std::nullopt;
-    const std::vector<std::byte> prt = engine::render_to_image(ctx, renderer, target, mesh_gpu,
-                                                               bent_fur ? *bent_fur : fur, frame, background);
-    std::string rows = table_row(name, "PRT default (transfer.curvature " + number(curvature, 4) + ")",
-                                 "reference", prt, reference, reference_ms);
-    rows += direct_light_rows(ctx, options, name, bent ? *bent : bake, bent_fur ? *bent_fur : fur, frame,
-                              renderer, target, mesh_gpu, reference, background);
-    const engine::FurAsset& default_fur = bent_fur ? *bent_fur : fur;
+    const engine::FurAsset& one_bend = bent_fur ? *bent_fur : fur;
+    // Where the mesh's curvature spreads (engine::default_bend_curvatures: the torus), the default fur has
+    // two bends blended per fragment (docs/rendering.md "Bends"); the rows after the first two draw it too,
+    // except the direct lights' variants, which re-bake the one bend's config.
+    const std::vector<float> bend_curvatures = engine::default_bend_curvatures(mesh, layout.fur_length);
+    std::optional<engine::FurAsset> two_bends;
+    if (bend_curvatures.size() > 1) {
+        std::vector<bake::BakeResult> bends;
+        for (const float k : bend_curvatures) {
+            bends.push_back(bent_bake(ctx, bake, k, name));
+        }
+        two_bends.emplace(ctx, bends);
+    }
+    const engine::FurAsset& default_fur = two_bends ? *two_bends : one_bend;
+    const std::vector<std::byte> prt =
+        engine::render_to_image(ctx, renderer, target, mesh_gpu, default_fur, frame, background);
+    std::string rows;
+    if (two_bends) {
+        rows += table_row(name,
+                          "PRT default (bends " + number(bend_curvatures[0], 4) + " and " +
+                              number(bend_curvatures[1], 4) + ")",
+                          "reference", prt, reference, reference_ms);
+        rows += table_row(name, "PRT, one bend (transfer.curvature " + number(curvature, 4) + ")", "reference",
+                          engine::render_to_image(ctx, renderer, target, mesh_gpu, one_bend, frame, background),
+                          reference, 0.0);
+    } else {
+        rows += table_row(name, "PRT default (transfer.curvature " + number(curvature, 4) + ")", "reference",
+                          prt, reference, reference_ms);
+    }
+    rows += direct_light_rows(ctx, options, name, bent ? *bent : bake, one_bend, frame, renderer, target,
+                              mesh_gpu, reference, background);
     rows += without_rows(ctx, name, default_fur, frame, renderer, target, mesh_gpu, reference, background);
     const std::vector<std::byte> flat_prt =
         bent_fur ? engine::render_to_image(ctx, renderer, target, mesh_gpu, fur, frame, background) : prt;

@@ -632,8 +632,7 @@ nlohmann::json counts_json(const std::optional<gpu::PassCounts>& counts) {
 }
 
 void print_render_timings(const gpu::Context& ctx, const RenderCommand& c, const engine::Frame& frame,
-                          const FrameTimes& times, const std::string& fur_cache, float fur_curvature,
-                          bool fur_has_direct_map) {
+                          const FrameTimes& times, const std::string& fur_cache, const engine::FurAsset& fur) {
     nlohmann::json j;
     j["device"] = ctx.device_name();
     j["frame_ms"] = median(times.frame_ms);
@@ -645,7 +644,11 @@ void print_render_timings(const gpu::Context& ctx, const RenderCommand& c, const
     j["passes"]["shells"]["counts"] = frame.shells > 0 ? counts_json(times.shell_counts) : nullptr;
     j["frames"] = c.frames;
     j["first_frame_ms"] = times.first_frame_ms;
-    j["fur_curvature"] = fur_curvature;
+    // Each bend's transfer.curvature (docs/rendering.md "Bends").
+    j["fur_bends"] = nlohmann::json::array();
+    for (uint32_t b = 0; b < fur.bend_count(); ++b) {
+        j["fur_bends"].push_back(fur.bend_curvature(b));
+    }
     j["size"] = {c.size.width, c.size.height};
     j["shells"] = frame.shells;
     j["max_shells"] = c.shells;
@@ -666,7 +669,7 @@ void print_render_timings(const gpu::Context& ctx, const RenderCommand& c, const
     j["highlight_environment"] = frame.highlight.strength > 0.0f && frame.highlight.environment;
     j["direct_lights"] = frame.shading == engine::ShellShading::prt ? frame.direct_lights.size() : 0;
     // Whether those lights read the fur's direct-light map (a fur without one refits its transfer).
-    j["direct_map"] = j["direct_lights"].get<size_t>() > 0 && frame.direct_map && fur_has_direct_map;
+    j["direct_map"] = j["direct_lights"].get<size_t>() > 0 && frame.direct_map && fur.has_direct_map();
     j["storage"] = enum_to_name(engine::precision_names, c.storage.precision);
     j["axes"] = enum_to_name(engine::axis_encoding_names, c.storage.axes);
     if (!fur_cache.empty()) {
@@ -705,9 +708,9 @@ engine::Frame render_frame(const RenderCommand& c, const Scene& s, const engine:
     return frame;
 }
 
-int render_prt(const gpu::Context& ctx, const RenderCommand& c, const Scene& s, const bake::BakeResult& bake,
-               const std::string& fur_cache) {
-    const engine::FurAsset fur(ctx, bake, c.storage);
+int render_prt(const gpu::Context& ctx, const RenderCommand& c, const Scene& s,
+               const std::vector<bake::BakeResult>& bends, const std::string& fur_cache) {
+    const engine::FurAsset fur(ctx, bends, c.storage);
     // Skinned on the GPU from the bind mesh with --animation; one pose for every frame, so once, first.
     engine::MeshGpu mesh(ctx, s.bind_mesh ? *s.bind_mesh : s.mesh, s.rest_palette);
     if (s.bind_mesh) {
@@ -738,8 +741,7 @@ int render_prt(const gpu::Context& ctx, const RenderCommand& c, const Scene& s, 
     }
     write_image(c.output, c.size.width, c.size.height, texels);
     if (c.timings) {
-        print_render_timings(ctx, c, frame, times, fur_cache, bake.config.transfer.curvature,
-                             bake.has_direct_map());
+        print_render_timings(ctx, c, frame, times, fur_cache, fur);
     }
     return samples::exit_success;
 }
@@ -756,15 +758,24 @@ int run_render(const std::vector<std::string>& args) {
     // The CPU reference needs a device only to bake the default fur.
     const bool device = !reference || c->fur.empty() || c->reference_backend == bake::Backend::gpu;
     const std::unique_ptr<gpu::Context> ctx = device ? create_context(c->validate, c->device) : nullptr;
-    std::string fur_cache; // "hit" or "miss" when the default fur went through the bake cache
-    const bake::BakeResult bake =
-        c->fur.empty() ? default_fur(*ctx, engine::default_fur_config(scene.mesh, c->fur_length),
-                                     !c->no_cache, fur_cache)
-                       : bake::read_bake_file(c->fur);
-    if (!reference) {
-        return render_prt(*ctx, *c, scene, bake, fur_cache);
+    // "hit" or "miss" when the default fur went through the bake cache ("miss" when any bend was baked).
+    std::string fur_cache;
+    // The default fur: one bake per bend (engine::default_fur_bends, docs/rendering.md "Bends").
+    std::vector<bake::BakeResult> bends;
+    if (c->fur.empty()) {
+        for (const bake::BakeConfig& config : engine::default_fur_bends(scene.mesh, c->fur_length)) {
+            std::string state;
+            bends.push_back(default_fur(*ctx, config, !c->no_cache, state));
+            fur_cache = fur_cache == "miss" ? fur_cache : state;
+        }
+    } else {
+        bends.push_back(bake::read_bake_file(c->fur));
     }
-    return render_reference(ctx.get(), *c, scene, bake, fur_cache);
+    if (!reference) {
+        return render_prt(*ctx, *c, scene, bends, fur_cache);
+    }
+    // The reference integrates the fur's medium, which every bend shares.
+    return render_reference(ctx.get(), *c, scene, bends.front(), fur_cache);
 }
 
 } // namespace pelt::cli

@@ -545,6 +545,16 @@ ZoomRange zoom_range(const engine::Camera& home, const engine::MeshGpu& mesh) {
             std::max(zoom_out_radii * radius, zoom_out_start * home_distance)};
 }
 
+// The curvatures of the default fur's bends on `mesh` (engine::default_fur_bends' rule) for `config` drawn
+// `fur_length` long, or as long as the default layout makes it.
+std::vector<float> default_bends(const engine::Mesh& mesh, const bake::BakeConfig& config,
+                                 std::optional<float> fur_length) {
+    const float length =
+        fur_length ? *fur_length
+                   : engine::default_fur_layout(mesh, config.volume.tile, config.volume.height).fur_length;
+    return engine::default_bend_curvatures(mesh, length);
+}
+
 // The window, the device and everything drawn, and the loop that turns input into frames.
 class Viewer {
 public:
@@ -603,6 +613,9 @@ private:
     // Declared after the context, so destroyed before it.
     viewer::Surface surface_;
     bake::BakeConfig config_;
+    // The curvatures of the fur's bends (engine::default_bend_curvatures; a given bake's own): every re-bake
+    // bakes config_ once per bend (docs/rendering.md "Bends").
+    std::vector<float> bends_;
     std::optional<engine::FurAsset> fur_;
     engine::ShLighting base_lighting_;
     // The lights the highlight reflects before the lighting is turned (engine::highlight_lights of the
@@ -644,6 +657,8 @@ Viewer::Viewer(const Options& o, Inputs inputs)
       window_(o.size.width, o.size.height, "pelt-viewer"), ctx_(create_context(o, glfw_)),
       surface_(ctx_->instance(), window_),
       config_(inputs.baked ? inputs.baked->config : engine::default_fur_config(mesh_, o.fur_length)),
+      bends_(inputs.baked ? std::vector<float>{inputs.baked->config.transfer.curvature}
+                          : default_bends(mesh_, config_, o.fur_length)),
       fur_(first_fur(inputs.baked)),
       base_lighting_(env_ ? engine::project_environment_gpu(*ctx_, *env_, fur_->bands())
                           : engine::default_lighting(fur_->bands())),
@@ -675,7 +690,13 @@ engine::FurAsset Viewer::bake_fur(const bake::BakeConfig& config) {
     glfwSetWindowTitle(window_.handle(), "pelt-viewer | baking...");
     bake::BakeOptions options;
     options.context = ctx_.get();
-    return engine::FurAsset(*ctx_, bake::bake(config, options));
+    std::vector<bake::BakeResult> bends;
+    for (const float k : bends_) {
+        bake::BakeConfig bent = config;
+        bent.transfer.curvature = k;
+        bends.push_back(bake::bake(bent, options));
+    }
+    return engine::FurAsset(*ctx_, bends);
 }
 
 engine::FurAsset Viewer::first_fur(const std::optional<bake::BakeResult>& baked) {

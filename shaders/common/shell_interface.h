@@ -46,6 +46,9 @@ PELT_CONST int SHELL_SPEC_PARALLAX = 12;
 // averaged along the view ray's path through the slab (shell_slab_taps, engine::Frame::slab_march), 0: from
 // the density at the shell point alone
 PELT_CONST int SHELL_SPEC_SLAB_MARCH = 13;
+// constant_id 14: the fur's bends drawn, 1 or 2 (engine::FurAsset's bends, docs/rendering.md "Bends"): with
+// 2 the radiance of both blended by fur_bend_weight at the fragment's curvature.
+PELT_CONST int SHELL_SPEC_BENDS = 14;
 PELT_CONST int SHELL_PASS_SKIN = 0; // the opaque mesh, PRT-shaded with level 0
 PELT_CONST int SHELL_PASS_PRT = 1;  // blended shells, PRT-shaded
 PELT_CONST int SHELL_PASS_FILL = 2; // blended shells, density only: the opacity without the lighting
@@ -115,13 +118,16 @@ PELT_FN vec2 band_table_uv(vec2 e, float size) {
 // the skinning pass writes): location 0 position (xyz), 1 normal (xyz), 2 tangent (xyz, w = handedness).
 // Binding 1, the surface, never changes with the pose (48 bytes): location 3 the fur's uv, 4 the base
 // colour texture's uv, 5 the linear RGBA base colour (material factor times COLOR_0), 6 the grooming
-// scales (length, density), each in [0, 1] (engine::apply_groom).
+// scales (length, density), each in [0, 1] (engine::apply_groom), 7 the mesh's mean curvature at the
+// vertex in object space (engine::vertex_mean_curvatures, of the rest pose for a skinned mesh), which the
+// fur's bends are blended by (fur_bend_weight).
 struct ShellSurface {
     vec2 uv;
     vec2 color_uv;
     vec4 color;
     vec2 groom;
-    vec2 pad;
+    float curvature;
+    float pad;
 };
 
 // Uniform block (binding 0), written by vkCmdUpdateBuffer in the command buffer before each draw.
@@ -157,6 +163,10 @@ struct ShellFrame {
     vec4 direct;
     vec4 direct_direction[DIRECT_MAX_LIGHTS];
     vec4 direct_power[DIRECT_MAX_LIGHTS];
+    // With two bends (SHELL_SPEC_BENDS 2): (k0, k1, the second bend's direct-light map horizon, 0), the
+    // bends' transfer.curvature ascending, and the second bend's s_l as storage_scale holds the first's.
+    vec4 bend;
+    vec4 bend_storage_scale[SH_MAX_BANDS / 4];
 };
 
 // Push constants (both stages).
@@ -429,12 +439,22 @@ PELT_FN vec3 fur_volume_direction(vec3 d, vec2 stretch) {
     return normalize(vec3(stretch.x * d.x, stretch.y * d.y, d.z));
 }
 
+// The second bend's weight in the blend of a fur's two bends (docs/rendering.md "Bends") at a point whose
+// curvature is k (the fur length times the surface's mean curvature there, groomed length included:
+// transfer.curvature's measure), for bends baked at k0 < k1: linear in k between them, (k - k0) / (k1 - k0);
+// beyond them the nearer bend alone (0 below k0, 1 above k1), since a bend is never extrapolated. A
+// non-finite k (a broken vertex stream) weighs the first bend alone.
+PELT_FN float fur_bend_weight(float k, float k0, float k1) {
+    const float w = (k - k0) / (k1 - k0);
+    return w > 0.0f ? (w < 1.0f ? w : 1.0f) : 0.0f;
+}
+
 #ifdef __cplusplus
 // The layouts as the shaders see them (this header is included by shaders/common/cxx.h).
 static_assert(sizeof(ShellSurface) == 48 && offsetof(ShellSurface, color) == 16 &&
-              offsetof(ShellSurface, groom) == 32);
+              offsetof(ShellSurface, groom) == 32 && offsetof(ShellSurface, curvature) == 40);
 static_assert(SH_MAX_BANDS % 4 == 0);
-static_assert(sizeof(ShellFrame) == 2256 && offsetof(ShellFrame, lighting) == 208 &&
+static_assert(sizeof(ShellFrame) == 2304 && offsetof(ShellFrame, bend) == 2256 && offsetof(ShellFrame, lighting) == 208 &&
               offsetof(ShellFrame, eye) == 1232 && offsetof(ShellFrame, storage_scale) == 1248 &&
               offsetof(ShellFrame, eye_object) == 1280 && offsetof(ShellFrame, highlight) == 1296 &&
               offsetof(ShellFrame, highlight_direction) == 1312 &&

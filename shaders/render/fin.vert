@@ -21,6 +21,7 @@ layout(location = 7) out vec4 out_color;
 layout(location = 8) out vec2 out_groom;       // the grooming scales (length, density), 0 .. 1
 layout(location = 9) out vec2 out_fin;         // (height as a fraction of the fur's, fade)
 layout(location = 10) flat out vec4 out_strip; // (the fin plane's normal in world space, width / height)
+layout(location = 11) out float out_curvature;  // the mesh's mean curvature (ShellSurface::curvature)
 
 layout(std140, binding = 0) uniform FrameBlock { ShellFrame frame; };
 layout(std430, binding = 7) readonly buffer Edges { FinEdge edges[]; };
@@ -52,6 +53,7 @@ void main() {
     out_color_uv = surface.color_uv;
     out_color = surface.color;
     out_groom = surface.groom;
+    out_curvature = surface.curvature;
 
     // Per fin (the same in all six invocations): the two faces' normals, the fade seen from the edge's
     // midpoint, the fin plane's normal (across the edge, in the bisector's tangent plane) and the strip's

@@ -49,6 +49,8 @@ layout(constant_id = SHELL_SPEC_DIRECT) const int DIRECT = 0;
 layout(constant_id = SHELL_SPEC_PARALLAX) const int PARALLAX = 0;
 // The shells' column averaged along the view's path through their slab (docs/rendering.md "Slab march").
 layout(constant_id = SHELL_SPEC_SLAB_MARCH) const int SLAB_MARCH = 0;
+// The fur's bends blended by the fragment's curvature (docs/rendering.md "Bends").
+layout(constant_id = SHELL_SPEC_BENDS) const int BENDS = 1;
 
 layout(location = 0) in vec3 in_normal;
 layout(location = 1) in vec4 in_tangent;
@@ -61,6 +63,7 @@ layout(location = 7) in vec4 in_color;
 layout(location = 8) in vec2 in_groom;       // the grooming scales (length, density: the thinning), 0 .. 1
 layout(location = 9) in vec2 in_fin;         // fins: (height as a fraction of the fur's, fade)
 layout(location = 10) flat in vec4 in_strip; // fins: (the fin plane's normal in world space, width / height)
+layout(location = 11) in float in_curvature;  // the mesh's mean curvature, object space (ShellSurface)
 
 layout(location = 0) out vec4 out_color;
 
@@ -74,21 +77,29 @@ layout(binding = 6) uniform sampler2DArray hair_texture;        // (tint value, 
 layout(binding = 5) uniform sampler2DArray base_color_texture;
 layout(binding = 11) uniform sampler2DArray direct_fit_texture; // direct_light.h's rows, texel (row, level)
 layout(binding = 12) uniform sampler2DArray direct_map_texture; // engine::FurAsset::direct_map
+// The fur's second bend (SHELL_SPEC_BENDS 2; the first bend's textures again with one): its density texture
+// for g*_0 (the density is the first's), lobes, direct-light fit rows and map.
+layout(binding = 13) uniform sampler2DArray bend_density_texture;
+layout(binding = 14) uniform sampler2DArray bend_coefficient_texture;
+layout(binding = 15) uniform sampler2DArray bend_axis_texture;
+layout(binding = 16) uniform sampler2DArray bend_direct_fit_texture;
+layout(binding = 17) uniform sampler2DArray bend_direct_map_texture;
 layout(push_constant) uniform Push { ShellPush push; };
 
-// s_l, the factor of a fetched g*_l (1 for float storage; ShellFrame::storage_scale).
-float storage_scale(int l) {
-    return frame.storage_scale[l / 4][l % 4];
+// s_l of bend `bend`, the factor of a fetched g*_l (1 for float storage; ShellFrame::storage_scale and
+// bend_storage_scale).
+float storage_scale(int bend, int l) {
+    return bend == 0 ? frame.storage_scale[l / 4][l % 4] : frame.bend_storage_scale[l / 4][l % 4];
 }
 
 // The direct-light map's transmittance towards d (tangent frame, d.z above the level's horizon) at the fur
 // point uv of level `level`: the four voxels around uv blended with a texture fetch's bilinear weights, as
 // the lobes are, each voxel's M x M block read with bilinear filtering at direct_map_texel
 // (docs/rendering.md "Direct-light map").
-float direct_map_toward(vec2 uv, float level, vec3 d) {
+float direct_map_toward(sampler2DArray map, float horizon, vec2 uv, float level, vec3 d) {
     const int m = int(frame.direct.z);
     const vec2 size = vec2(textureSize(density_texture, 0).xy);
-    const vec2 texel = direct_map_texel(d, frame.direct.y, m);
+    const vec2 texel = direct_map_texel(d, horizon, m);
     const vec2 s = uv * size - 0.5;
     const vec2 base = floor(s);
     const vec2 f = s - base;
@@ -98,7 +109,7 @@ float direct_map_toward(vec2 uv, float level, vec3 d) {
         const vec2 corner = base + vec2(float(q & 1), float(q >> 1));
         const vec2 voxel = corner - size * floor(corner / size); // wrapped into the tile
         const vec2 w2 = mix(vec2(1.0) - f, f, vec2(float(q & 1), float(q >> 1)));
-        const float value = texture(direct_map_texture, vec3((voxel * float(m) + texel) / extent, level)).r;
+        const float value = texture(map, vec3((voxel * float(m) + texel) / extent, level)).r;
         t += w2.x * w2.y * value;
     }
     return t;
@@ -117,6 +128,42 @@ vec3 highlight_kernel(float c) {
 vec3 band_lookup(int l, vec3 axis) {
     const vec2 uv = band_table_uv(oct_encode(axis), float(SHELL_TABLE_SIZE));
     return texture(band_table, vec3(uv, float(l - 1))).rgb;
+}
+
+// One bend's lobes[l - 1] = (g*_l, axis in the tangent frame), l = 1 .. BANDS-1, at (uv, level) (z: the
+// level count, the layer groups' stride); the rest zero.
+void fetch_lobes(sampler2DArray coefficients, sampler2DArray axes, int bend, vec2 uv, float z, float level,
+                 out vec4 lobes[SHADING_MAX_LOBES]) {
+    [[unroll]] for (int k = 0; k < SHADING_MAX_LOBES; ++k) {
+        lobes[k] = vec4(0.0);
+    }
+    [[unroll]] for (int q = 0; q < (SHADING_MAX_LOBES + 3) / 4; ++q) {
+        if (4 * q + 1 < BANDS) {
+            const vec4 g = texture(coefficients, vec3(uv, float(q) * z + level));
+            [[unroll]] for (int c = 0; c < 4; ++c) {
+                if (4 * q + c < SHADING_MAX_LOBES) {
+                    lobes[4 * q + c].x = g[c] * storage_scale(bend, 4 * q + c + 1);
+                }
+            }
+        }
+    }
+    if (AXES == SHELL_AXES_OCT) {
+        [[unroll]] for (int p = 0; p < (SHADING_MAX_LOBES + 1) / 2; ++p) {
+            if (2 * p + 1 < BANDS) {
+                const vec4 e = texture(axes, vec3(uv, float(p) * z + level));
+                lobes[2 * p].yzw = oct_decode(e.xy);
+                if (2 * p + 1 < SHADING_MAX_LOBES) {
+                    lobes[2 * p + 1].yzw = oct_decode(e.zw);
+                }
+            }
+        }
+    } else {
+        [[unroll]] for (int k = 0; k < SHADING_MAX_LOBES; ++k) {
+            if (k + 1 < BANDS) {
+                lobes[k].yzw = texture(axes, vec3(uv, float(k) * z + level)).xyz;
+            }
+        }
+    }
 }
 
 void main() {
@@ -311,41 +358,6 @@ void main() {
         out_color = vec4(alpha);
         return;
     }
-    // lobes[l - 1] = (g*_l, axis in the tangent frame), l = 1 .. BANDS-1; the rest stay zero.
-    vec4 lobes[SHADING_MAX_LOBES];
-    [[unroll]] for (int k = 0; k < SHADING_MAX_LOBES; ++k) {
-        lobes[k] = vec4(0.0);
-    }
-    [[unroll]] for (int q = 0; q < (SHADING_MAX_LOBES + 3) / 4; ++q) {
-        if (4 * q + 1 < BANDS) {
-            const vec4 g = texture(coefficient_texture, vec3(uv, float(q) * z + lobe_level));
-            [[unroll]] for (int c = 0; c < 4; ++c) {
-                if (4 * q + c < SHADING_MAX_LOBES) {
-                    lobes[4 * q + c].x = g[c] * storage_scale(4 * q + c + 1);
-                }
-            }
-        }
-    }
-    if (AXES == SHELL_AXES_OCT) {
-        [[unroll]] for (int p = 0; p < (SHADING_MAX_LOBES + 1) / 2; ++p) {
-            if (2 * p + 1 < BANDS) {
-                const vec4 e = texture(axis_texture, vec3(uv, float(p) * z + lobe_level));
-                lobes[2 * p].yzw = oct_decode(e.xy);
-                if (2 * p + 1 < SHADING_MAX_LOBES) {
-                    lobes[2 * p + 1].yzw = oct_decode(e.zw);
-                }
-            }
-        }
-    } else {
-        [[unroll]] for (int k = 0; k < SHADING_MAX_LOBES; ++k) {
-            if (k + 1 < BANDS) {
-                lobes[k].yzw = texture(axis_texture, vec3(uv, float(k) * z + lobe_level)).xyz;
-            }
-        }
-    }
-    // g*_0 of the lobes' level (the shell LOD may light the slab with another level than the one fetched).
-    float g0 = (lobe_level == level ? density_g0.g : texture(density_texture, vec3(uv, lobe_level)).g) *
-               storage_scale(0);
     if (!fetched) {
         base *= textureGrad(base_color_texture, vec3(in_color_uv, 0.0), color_uv_dx, color_uv_dy);
     }
@@ -362,111 +374,149 @@ void main() {
     if (TINTED != 0 && hairy) {
         albedo = fur_tint(albedo, hair.rg);
     }
-    if (PASS == SHELL_PASS_SKIN && (push.surface & SHELL_SURFACE_BARE) != 0u) {
-        // No fur above: the clamped cosine about the normal, whatever the fur textures hold.
-        g0 = clamped_cosine_lobe(0);
-        [[unroll]] for (int k = 0; k < SHADING_MAX_LOBES; ++k) {
-            lobes[k] = vec4(clamped_cosine_lobe(k + 1), 0.0, 0.0, 1.0);
-        }
-    }
-    vec3 radiance;
     vec3 lighting[SH_MAX_COEFFS];
     [[unroll]] for (int j = 0; j < SH_MAX_COEFFS; ++j) {
         lighting[j] = frame.lighting[j].rgb;
     }
-    if (EVAL == SHELL_EVAL_TABLE) {
-        vec3 sum = (g0 / sqrt(4.0 * PELT_PI)) * lighting[0];
-        [[unroll]] for (int k = 0; k < SHADING_MAX_LOBES; ++k) {
-            const int l = k + 1;
-            if (l < BANDS) {
-                const vec3 axis = tbn * lobes[k].yzw;
-                const float length2 = dot(axis, axis);
-                if (length2 > 0.0) {
-                    sum += lobes[k].x * (l < TABLE_FROM ? sh_band_dot(l, axis / sqrt(length2), lighting)
-                                                        : band_lookup(l, axis));
-                }
+    // Bare skin: no fur above, so the clamped cosine about the normal, whatever the fur textures hold.
+    const bool bare = PASS == SHELL_PASS_SKIN && (push.surface & SHELL_SURFACE_BARE) != 0u;
+    // With two bends, the second's weight at the fragment's curvature (the fur length times the mesh's mean
+    // curvature, the groomed length included: transfer.curvature's measure); each bend's radiance is the
+    // single bend's, and the fragment's their blend, linear in the curvature (docs/rendering.md "Bends").
+    // A fin's curvature is its edge's, interpolated between the two ends.
+    const float bend_weight =
+        BENDS > 1 ? fur_bend_weight(in_curvature * push.fur_length * in_groom.x, frame.bend.x, frame.bend.y)
+                  : 0.0;
+    vec3 radiance = vec3(0.0);
+    [[unroll]] for (int bend = 0; bend < BENDS; ++bend) {
+        const float weight = bend == 0 ? 1.0 - bend_weight : bend_weight;
+        if (!(weight > 0.0)) {
+            continue;
+        }
+        // The bend's lobes and g*_0 at the lobes' level (the shell LOD may light the slab with another level
+        // than the one fetched).
+        vec4 lobes[SHADING_MAX_LOBES];
+        float g0;
+        if (bend == 0) {
+            fetch_lobes(coefficient_texture, axis_texture, 0, uv, z, lobe_level, lobes);
+            g0 = lobe_level == level ? density_g0.g : texture(density_texture, vec3(uv, lobe_level)).g;
+        } else {
+            fetch_lobes(bend_coefficient_texture, bend_axis_texture, 1, uv, z, lobe_level, lobes);
+            g0 = texture(bend_density_texture, vec3(uv, lobe_level)).g;
+        }
+        g0 *= storage_scale(bend, 0);
+        if (bare) {
+            g0 = clamped_cosine_lobe(0);
+            [[unroll]] for (int k = 0; k < SHADING_MAX_LOBES; ++k) {
+                lobes[k] = vec4(clamped_cosine_lobe(k + 1), 0.0, 0.0, 1.0);
             }
         }
-        radiance = albedo * max(sum, vec3(0.0));
-    } else {
-        radiance = EVAL == SHELL_EVAL_FULL ? shade_prt_full(lobes, g0, tbn, lighting, BANDS, albedo)
-                                           : shade_prt(lobes, g0, tbn, lighting, BANDS, albedo);
-    }
-    if (DIRECT != 0) {
-        // The directional lights taken out of the SH lighting, through the transfer refitted over the
-        // directions they can arrive from (direct_light.h); bare skin is the clamped cosine itself.
-        const bool bare = PASS == SHELL_PASS_SKIN && (push.surface & SHELL_SURFACE_BARE) != 0u;
-        // The level's fit rows; the map needs only the one holding the level's horizon z0 (after the n x n
-        // floats of D).
-        const int n = min(BANDS, DIRECT_FIT_BANDS);
-        vec4 fit[DIRECT_FIT_ROWS];
-        [[unroll]] for (int r = 0; r < DIRECT_FIT_ROWS; ++r) {
-            const bool needed = DIRECT == SHELL_DIRECT_MAP ? r == (n * n) / 4 : r < direct_fit_rows(n);
-            fit[r] = needed ? texelFetch(direct_fit_texture, ivec3(r, int(lobe_level), 0), 0) : vec4(0.0);
-        }
-        // The fur's stretch at the fragment (a fin's screen derivatives span the normal and the edge, not the
-        // surface's uv map: the mesh's mean), which takes a direction in the tangent frame to the volume's.
-        const vec2 stretch = FIN != 0 ? push.anisotropy : anisotropy;
-        vec3 direct = vec3(0.0);
-        [[unroll]] for (int i = 0; i < DIRECT_MAX_LIGHTS; ++i) {
-            if (float(i) < frame.direct.x) {
-                const vec3 d = frame.direct_direction[i].xyz * tbn;
-                // The light's direction in the fur volume, which the map and the refit are functions of.
-                const vec3 dv = fur_volume_direction(d, stretch);
-                float t;
-                if (bare) {
-                    t = max(d.z, 0.0);
-                } else if (DIRECT == SHELL_DIRECT_MAP) {
-                    // The level's own horizon (the fit rows' z0) bounds the map's cap from below.
-                    t = dv.z > fit[(n * n) / 4][(n * n) % 4] ? direct_map_toward(uv, lobe_level, dv) : 0.0;
-                } else {
-                    t = transfer_fit_toward(lobes, g0, dv, BANDS, fit);
-                }
-                direct += frame.direct_power[i].rgb * t;
-            }
-        }
-        radiance += albedo * direct;
-    }
-    if (highlighted) {
-        // The lights' reflection off the fibres, shadowed by the fur's transfer towards each light.
-        const vec3 fibre = normalize(tbn * hair_direction(hair.ba));
-        const vec3 view = normalize(frame.eye.xyz - frame.eye.w * in_world);
-        vec3 reflected = vec3(0.0);
-        [[unroll]] for (int i = 0; i < HIGHLIGHT_MAX_LIGHTS; ++i) {
-            if (float(i) < frame.highlight.z) {
-                const vec3 light = frame.highlight_direction[i].xyz;
-                const float lobe = highlight_lobe(fibre, light, view, frame.highlight.y);
-                if (lobe > 0.0) {
-                    const float shadow = transfer_toward(lobes, g0, light * tbn, BANDS);
-                    reflected += frame.highlight_radiance[i].rgb * (lobe * shadow);
-                }
-            }
-        }
-        if (HIGHLIGHT == 2) {
-            // The rest of the lighting through its bands 0 .. 2 (highlight.h): strength / pi * T(w) *
-            // sum_l k_l(t . v) (band l of it along t), T towards the point of the fibre's mirror cone
-            // nearest the normal, where the sky is most open (for a fibre along the normal, any point).
-            const vec3 t_local = fibre * tbn;
-            const float c = dot(fibre, view);
-            const vec3 up = vec3(0.0, 0.0, 1.0) - t_local.z * t_local;
-            const vec3 side = abs(t_local.x) < 0.5 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0);
-            const vec3 across = dot(up, up) > 1e-12 ? up : side - dot(side, t_local) * t_local;
-            const vec3 toward = -c * t_local + sqrt(max(1.0 - c * c, 0.0)) * normalize(across);
-            const int kept = HIGHLIGHT_ENVIRONMENT_BANDS * HIGHLIGHT_ENVIRONMENT_BANDS;
-            vec3 environment[SH_MAX_COEFFS];
-            [[unroll]] for (int j = 0; j < SH_MAX_COEFFS; ++j) {
-                environment[j] = j < kept ? frame.highlight_environment[min(j, kept - 1)].rgb : vec3(0.0);
-            }
-            const vec3 kernel = highlight_kernel(c);
-            vec3 sum = vec3(0.0);
-            [[unroll]] for (int l = 0; l < HIGHLIGHT_ENVIRONMENT_BANDS; ++l) {
+        vec3 light;
+        if (EVAL == SHELL_EVAL_TABLE) {
+            vec3 sum = (g0 / sqrt(4.0 * PELT_PI)) * lighting[0];
+            [[unroll]] for (int k = 0; k < SHADING_MAX_LOBES; ++k) {
+                const int l = k + 1;
                 if (l < BANDS) {
-                    sum += kernel[l] * sh_band_dot(l, fibre, environment);
+                    const vec3 axis = tbn * lobes[k].yzw;
+                    const float length2 = dot(axis, axis);
+                    if (length2 > 0.0) {
+                        sum += lobes[k].x * (l < TABLE_FROM ? sh_band_dot(l, axis / sqrt(length2), lighting)
+                                                            : band_lookup(l, axis));
+                    }
                 }
             }
-            reflected += max(sum, vec3(0.0)) * (transfer_toward(lobes, g0, toward, BANDS) / PELT_PI);
+            light = albedo * max(sum, vec3(0.0));
+        } else {
+            light = EVAL == SHELL_EVAL_FULL ? shade_prt_full(lobes, g0, tbn, lighting, BANDS, albedo)
+                                            : shade_prt(lobes, g0, tbn, lighting, BANDS, albedo);
         }
-        radiance += frame.highlight.x * reflected;
+        if (DIRECT != 0) {
+            // The directional lights taken out of the SH lighting, through the transfer refitted over the
+            // directions they can arrive from (direct_light.h); bare skin is the clamped cosine itself.
+            // The level's fit rows; the map needs only the one holding the level's horizon z0 (after the
+            // n x n floats of D).
+            const int n = min(BANDS, DIRECT_FIT_BANDS);
+            vec4 fit[DIRECT_FIT_ROWS];
+            [[unroll]] for (int r = 0; r < DIRECT_FIT_ROWS; ++r) {
+                const bool needed = DIRECT == SHELL_DIRECT_MAP ? r == (n * n) / 4 : r < direct_fit_rows(n);
+                const ivec3 texel = ivec3(r, int(lobe_level), 0);
+                fit[r] = !needed    ? vec4(0.0)
+                         : bend == 0 ? texelFetch(direct_fit_texture, texel, 0)
+                                     : texelFetch(bend_direct_fit_texture, texel, 0);
+            }
+            // The fur's stretch at the fragment (a fin's screen derivatives span the normal and the edge, not
+            // the surface's uv map: the mesh's mean), which takes a direction in the tangent frame to the
+            // volume's.
+            const vec2 stretch = FIN != 0 ? push.anisotropy : anisotropy;
+            vec3 direct = vec3(0.0);
+            [[unroll]] for (int i = 0; i < DIRECT_MAX_LIGHTS; ++i) {
+                if (float(i) < frame.direct.x) {
+                    const vec3 d = frame.direct_direction[i].xyz * tbn;
+                    // The light's direction in the fur volume, which the map and the refit are functions of.
+                    const vec3 dv = fur_volume_direction(d, stretch);
+                    float t;
+                    if (bare) {
+                        t = max(d.z, 0.0);
+                    } else if (DIRECT == SHELL_DIRECT_MAP) {
+                        // The level's own horizon (the fit rows' z0) bounds the map's cap from below.
+                        const bool lit = dv.z > fit[(n * n) / 4][(n * n) % 4];
+                        if (!lit) {
+                            t = 0.0;
+                        } else if (bend == 0) {
+                            t = direct_map_toward(direct_map_texture, frame.direct.y, uv, lobe_level, dv);
+                        } else {
+                            t = direct_map_toward(bend_direct_map_texture, frame.bend.z, uv, lobe_level, dv);
+                        }
+                    } else {
+                        t = transfer_fit_toward(lobes, g0, dv, BANDS, fit);
+                    }
+                    direct += frame.direct_power[i].rgb * t;
+                }
+            }
+            light += albedo * direct;
+        }
+        if (highlighted) {
+            // The lights' reflection off the fibres, shadowed by the fur's transfer towards each light.
+            const vec3 fibre = normalize(tbn * hair_direction(hair.ba));
+            const vec3 view = normalize(frame.eye.xyz - frame.eye.w * in_world);
+            vec3 reflected = vec3(0.0);
+            [[unroll]] for (int i = 0; i < HIGHLIGHT_MAX_LIGHTS; ++i) {
+                if (float(i) < frame.highlight.z) {
+                    const vec3 to_light = frame.highlight_direction[i].xyz;
+                    const float lobe = highlight_lobe(fibre, to_light, view, frame.highlight.y);
+                    if (lobe > 0.0) {
+                        const float shadow = transfer_toward(lobes, g0, to_light * tbn, BANDS);
+                        reflected += frame.highlight_radiance[i].rgb * (lobe * shadow);
+                    }
+                }
+            }
+            if (HIGHLIGHT == 2) {
+                // The rest of the lighting through its bands 0 .. 2 (highlight.h): strength / pi * T(w) *
+                // sum_l k_l(t . v) (band l of it along t), T towards the point of the fibre's mirror cone
+                // nearest the normal, where the sky is most open (for a fibre along the normal, any point).
+                const vec3 t_local = fibre * tbn;
+                const float c = dot(fibre, view);
+                const vec3 up = vec3(0.0, 0.0, 1.0) - t_local.z * t_local;
+                const vec3 side = abs(t_local.x) < 0.5 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0);
+                const vec3 across = dot(up, up) > 1e-12 ? up : side - dot(side, t_local) * t_local;
+                const vec3 toward = -c * t_local + sqrt(max(1.0 - c * c, 0.0)) * normalize(across);
+                const int kept = HIGHLIGHT_ENVIRONMENT_BANDS * HIGHLIGHT_ENVIRONMENT_BANDS;
+                vec3 environment[SH_MAX_COEFFS];
+                [[unroll]] for (int j = 0; j < SH_MAX_COEFFS; ++j) {
+                    environment[j] = j < kept ? frame.highlight_environment[min(j, kept - 1)].rgb : vec3(0.0);
+                }
+                const vec3 kernel = highlight_kernel(c);
+                vec3 sum = vec3(0.0);
+                [[unroll]] for (int l = 0; l < HIGHLIGHT_ENVIRONMENT_BANDS; ++l) {
+                    if (l < BANDS) {
+                        sum += kernel[l] * sh_band_dot(l, fibre, environment);
+                    }
+                }
+                reflected += max(sum, vec3(0.0)) * (transfer_toward(lobes, g0, toward, BANDS) / PELT_PI);
+            }
+            light += frame.highlight.x * reflected;
+        }
+        radiance += weight * light;
     }
     out_color = vec4(radiance * alpha, alpha);
 }

@@ -18,6 +18,7 @@ layout(location = 3) in vec2 in_uv;
 layout(location = 4) in vec2 in_color_uv;
 layout(location = 5) in vec4 in_color;
 layout(location = 6) in vec2 in_groom;
+layout(location = 7) in float in_curvature;
 
 layout(location = 0) out vec3 out_normal;
 layout(location = 1) out vec4 out_tangent;
@@ -30,6 +31,7 @@ layout(location = 7) out vec4 out_color;
 layout(location = 8) out vec2 out_groom; // the grooming scales (length, density), 0 .. 1
 layout(location = 9) out vec2 out_fin;         // the fins' (fin.vert); unused here
 layout(location = 10) flat out vec4 out_strip; // the fins' (fin.vert); unused here
+layout(location = 11) out float out_curvature;  // the mesh's mean curvature (ShellSurface::curvature)
 
 layout(std140, binding = 0) uniform FrameBlock { ShellFrame frame; };
 layout(push_constant) uniform Push { ShellPush push; };
@@ -55,6 +57,7 @@ void main() {
     out_color_uv = in_color_uv;
     out_color = in_color;
     out_groom = in_groom;
+    out_curvature = in_curvature;
     out_fin = vec2(0.0);
     out_strip = vec4(0.0);
 }

@@ -27,6 +27,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <span>
 #include <vector>
 
 #include <vulkan/vulkan.h>
@@ -117,7 +118,17 @@ std::vector<float> decode_tint(const FurTextures& textures);
 // The hair direction per voxel as the shader reads it (float16 values): (x, y), 2 floats per voxel.
 std::vector<float> decode_direction(const FurTextures& textures);
 
+// The most bends a fur asset holds (FurAsset's bends): the shell renderer blends two per fragment.
+inline constexpr uint32_t fur_max_bends = 2;
+
 // The fur's textures on the GPU, with a repeating linear sampler. Move-only (it owns images).
+//
+// Bends (docs/rendering.md "Bends"): the same fur baked at up to fur_max_bends curvatures
+// (transfer.curvature, docs/bake.md "Curvature"), ascending. The shell renderer blends the radiance of two
+// per fragment by the surface's own mean curvature (fur_bend_weight in shaders/common/shell_interface.h).
+// Each bend has its own density texture (whose g*_0 channel differs; the density is the same), lobe
+// coefficients and axes, direct-light fit rows and map; the hair texture is shared. The accessors with a
+// `bend` argument take 0 .. bend_count() - 1 (0 by default: a one-bend asset is what it always was).
 class FurAsset {
 public:
     // Throws pelt::Error for a malformed bake (encode_fur_textures) or a device lacking sampling with
@@ -126,23 +137,33 @@ public:
     // is the measured one, other values are for measuring it).
     FurAsset(const gpu::Context& ctx, const bake::BakeResult& bake, const StorageOptions& storage = {},
              float direct_off_cap_weight = direct_light_off_cap_weight);
+    // One fur at 1 .. fur_max_bends curvatures. Throws pelt::Error, naming the bend and the field, unless
+    // the bakes' configs agree in everything but transfer.curvature, which must ascend strictly, and their
+    // densities, tints and hair directions are the same (one voxelization).
+    FurAsset(const gpu::Context& ctx, std::span<const bake::BakeResult> bends, const StorageOptions& storage = {},
+             float direct_off_cap_weight = direct_light_off_cap_weight);
     // Reads a bake file (bake::read_bake_file) and uploads it.
     static FurAsset load(const gpu::Context& ctx, const std::filesystem::path& bake_file,
                          const StorageOptions& storage = {});
 
-    const gpu::Image& density() const { return density_; }
+    uint32_t bend_count() const { return uint32_t(bends_.size()); }
+    // The bend's transfer.curvature: the fur length times the mean curvature it was baked for.
+    float bend_curvature(uint32_t bend) const { return at(bend).curvature; }
+
+    const gpu::Image& density(uint32_t bend = 0) const { return at(bend).density; }
     // The directional lights' fit rows per level (direct_light_fit_table, pelt/engine/direct_light.h): 3 x Z
     // texels of RGBA32F, texel (row, level), read with texelFetch.
-    const gpu::Image& direct_fit() const { return direct_fit_; }
+    const gpu::Image& direct_fit(uint32_t bend = 0) const { return at(bend).direct_fit; }
     // The direct-light map (bake::BakeResult::direct_map): R16_SFLOAT, Z layers of (X M) x (Y M) texels,
     // texel (x M + a, y M + b) of layer k = map texel (a, b) of voxel (x, y, k), as the bake file's parts
     // (bake_file.h); a 1 x 1 texel of 0 when the bake has none (has_direct_map false).
-    const gpu::Image& direct_map() const { return direct_map_; }
+    const gpu::Image& direct_map(uint32_t bend = 0) const { return at(bend).direct_map; }
     bool has_direct_map() const { return direct_map_size_ > 0; }
-    uint32_t direct_map_size() const { return direct_map_size_; }    // M, 0 without a map
-    float direct_map_horizon() const { return direct_map_horizon_; } // bake::direct_map_horizon, 0 without
-    const gpu::Image& coefficients() const { return coefficients_; }
-    const gpu::Image& axes() const { return axes_; }
+    uint32_t direct_map_size() const { return direct_map_size_; } // M, 0 without a map
+    // bake::direct_map_horizon of the bend's config, 0 without a map.
+    float direct_map_horizon(uint32_t bend = 0) const { return at(bend).direct_map_horizon; }
+    const gpu::Image& coefficients(uint32_t bend = 0) const { return at(bend).coefficients; }
+    const gpu::Image& axes(uint32_t bend = 0) const { return at(bend).axes; }
     // (tint value, hue, direction x, y) per texel, RGBA16_SFLOAT, one layer per level (FurTextures::hair):
     // multiply the fur's base colour with fur_tint (shaders/common/tint.h); the highlight's fibres run
     // along hair_direction (shaders/common/highlight.h).
@@ -152,32 +173,51 @@ public:
     // Whether the bake has a hair direction (hair()'s is straight up, (0, 0), otherwise).
     bool directed() const { return directed_; }
     // Images are non-const for gpu::read_image, which records their state.
-    gpu::Image& density() { return density_; }
-    gpu::Image& coefficients() { return coefficients_; }
-    gpu::Image& axes() { return axes_; }
+    gpu::Image& density(uint32_t bend = 0) { return at(bend).density; }
+    gpu::Image& coefficients(uint32_t bend = 0) { return at(bend).coefficients; }
+    gpu::Image& axes(uint32_t bend = 0) { return at(bend).axes; }
     gpu::Image& hair() { return hair_; }
-    gpu::Image& direct_fit() { return direct_fit_; }
-    gpu::Image& direct_map() { return direct_map_; }
+    gpu::Image& direct_fit(uint32_t bend = 0) { return at(bend).direct_fit; }
+    gpu::Image& direct_map(uint32_t bend = 0) { return at(bend).direct_map; }
     const gpu::Sampler& sampler() const { return sampler_; }
 
     StorageOptions storage() const { return storage_; }
-    // FurTextures::coefficient_scales: s_l, the factor of a fetched g*_l (ShellFrame::storage_scale).
-    std::array<float, fur_max_bands> coefficient_scales() const { return coefficient_scales_; }
+    // FurTextures::coefficient_scales of the bend: s_l, the factor of a fetched g*_l (ShellFrame::
+    // storage_scale).
+    std::array<float, fur_max_bands> coefficient_scales(uint32_t bend = 0) const {
+        return at(bend).coefficient_scales;
+    }
     uint32_t bands() const { return bands_; }
     std::array<uint32_t, 3> size() const { return size_; } // X, Y, Z
     float tile() const { return tile_; }
     float height() const { return height_; }
     float extinction() const { return extinction_; } // bake config transfer.extinction, r per tile unit
-    // Bytes of all four textures' texels (what the GPU stores, without alignment padding; FurTextures).
+    // Bytes of all textures' texels, every bend's (what the GPU stores, without alignment padding;
+    // FurTextures).
     VkDeviceSize texture_bytes() const;
-    // Bytes of the direct-light map's texels, 0 without one (M * M half floats a voxel).
+    // Bytes of the direct-light maps' texels, every bend's, 0 without one (M * M half floats a voxel).
     VkDeviceSize direct_map_bytes() const;
 
 private:
-    void upload_direct_map(const gpu::Context& ctx, const bake::BakeResult& bake, VkImageUsageFlags usage);
+    struct Bend {
+        float curvature = 0.0f;
+        std::array<float, fur_max_bands> coefficient_scales{};
+        float direct_map_horizon = 0.0f;
+        gpu::Image density;
+        gpu::Image coefficients;
+        gpu::Image axes;
+        gpu::Image direct_fit;
+        gpu::Image direct_map;
+    };
+    // Throws pelt::Error for a bend past the last.
+    const Bend& at(uint32_t bend) const;
+    Bend& at(uint32_t bend);
+    void upload_bend(const gpu::Context& ctx, const bake::BakeResult& bake, const StorageOptions& storage,
+                     float direct_off_cap_weight, bool first);
+    void upload_direct_map(const gpu::Context& ctx, const bake::BakeResult& bake, VkImageUsageFlags usage,
+                           Bend& bend);
 
     StorageOptions storage_;
-    std::array<float, fur_max_bands> coefficient_scales_{};
     uint32_t bands_ = 0;
     std::array<uint32_t, 3> size_{0, 0, 0};
     float tile_ = 0.0f;
@@ -186,13 +226,8 @@ private:
     bool tinted_ = false;
     bool directed_ = false;
     uint32_t direct_map_size_ = 0;
-    float direct_map_horizon_ = 0.0f;
-    gpu::Image density_;
-    gpu::Image coefficients_;
-    gpu::Image axes_;
+    std::vector<Bend> bends_;
     gpu::Image hair_;
-    gpu::Image direct_fit_;
-    gpu::Image direct_map_;
     gpu::Sampler sampler_;
 };
 

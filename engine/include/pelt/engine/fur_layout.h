@@ -4,6 +4,7 @@
 // the shells' anisotropy (docs/rendering.md "Fur layout").
 
 #include <optional>
+#include <vector>
 
 #include <glm/vec2.hpp>
 
@@ -33,10 +34,34 @@ FurLayout default_fur_layout(const Mesh& mesh, float tile, float height);
 // (fur as long as the radius), the range transfer.curvature takes.
 float default_curvature(const Mesh& mesh, float fur_length);
 
-// The fur `pelt render`, the viewer and pelt-bench bake for `mesh` when none is given: bake::default_config()
+// The fur of one bend for `mesh` (default_fur_bends bakes it once per bend): bake::default_config()
 // with transfer.curvature = default_curvature(mesh, L), L the fur length it is drawn with (`fur_length`, or
 // default_fur_layout's for the default volume).
 bake::BakeConfig default_fur_config(const Mesh& mesh, std::optional<float> fur_length = std::nullopt);
+
+// The share of the furry area each end of the bends' range leaves out (default_bend_curvatures): the
+// range is robust to a few vertices of extreme curvature (a character's claws, creases).
+inline constexpr double default_bend_tail = 0.01;
+// The least spread of curvatures, relative to the range's top, worth a second bend: a bend 25% off the
+// surface's reads 0.47 dB below the exact one on the built-in sphere (docs/accuracy.md "The bent bake's
+// curvature, swept"), so a fur whose curvatures lie within +-12.5% of one bend loses about (1/2)^2 of that,
+// 0.12 dB, with the one; a second bend would double the bake, the fur's memory and its lobes' fetches.
+inline constexpr float default_bend_spread = 0.25f;
+
+// The curvatures (transfer.curvature, ascending) to bake the fur `fur_length` long on `mesh` at, for the
+// shell renderer's blend of bends (docs/rendering.md "Bends"): per vertex k = groomed length times the
+// mean curvature there (vertex_mean_curvatures), weighted by the vertex's share of the area (a third of
+// its faces'), ungroomed vertices left out; the range from the default_bend_tail quantile to the 1 -
+// default_bend_tail one, each end clamped to [0, 1] (the bake bends convexly only: a concave part takes
+// the flat slab). Two bends, the range's ends, when they differ by more than default_bend_spread of the
+// top; otherwise one, default_curvature (the built-in sphere, the plane).
+std::vector<float> default_bend_curvatures(const Mesh& mesh, float fur_length);
+
+// default_fur_config once per curvature of default_bend_curvatures (the fur length as default_fur_config
+// takes it): what `pelt render`, the viewer and pelt-bench bake for `mesh` when no fur is given, and load
+// as one engine::FurAsset.
+std::vector<bake::BakeConfig> default_fur_bends(const Mesh& mesh,
+                                                std::optional<float> fur_length = std::nullopt);
 
 // ShellPush::anisotropy: the fur volume's rate of volume units per world unit along u and v (tile * tiling
 // / uv_scale) over the rate along the normal (height / fur_length); 1 along a direction with uv_scale 0 or

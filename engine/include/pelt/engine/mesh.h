@@ -105,6 +105,13 @@ glm::vec2 uv_scale(const Mesh& mesh);
 // within 1e-5 of the bounding box's diagonal of each other count as one (uv seams duplicate them); boundary
 // and non-manifold edges add nothing. 0 for a mesh without triangles (docs/meshes.md "Curvature").
 float mean_curvature(const Mesh& mesh);
+// The mean curvature at each vertex (the same sign and welding): the discrete integral of H about the
+// vertex, half of each interior edge's l beta / 2 at each of its ends, over a third of the area of the faces
+// around it (its barycentric area), so that the vertices' values weighted by those areas average to
+// mean_curvature. What the shell renderer blends a fur's bends by (ShellSurface::curvature, docs/meshes.md
+// "Curvature"). A vertex on a boundary sees only its interior edges (an open cylinder's rim reads about
+// half its curvature); one without a face of non-zero area reads 0.
+std::vector<float> vertex_mean_curvatures(const Mesh& mesh);
 
 // The welded position of each vertex: vertices within 1e-5 of the bounding box's diagonal of each other
 // (positions quantised to that step) get one id, ids numbered 0 .. count - 1 in order of first appearance;

@@ -249,6 +249,7 @@ private:
         int direct = 0;          // SHELL_SPEC_DIRECT: the frame's direct lights shaded per fragment
         int parallax = 0;        // SHELL_SPEC_PARALLAX: the shells read the fur where their light comes from
         int slab_march = 0;      // SHELL_SPEC_SLAB_MARCH: the shells' column averaged along their slab's path
+        int bends = 1;           // SHELL_SPEC_BENDS: the fur's bends blended by the fragment's curvature
         auto operator<=>(const PipelineKey&) const = default;
     };
     VkPipeline pipeline(const PipelineKey& key);
