@@ -505,8 +505,8 @@ FurAsset::FurAsset(const gpu::Context& ctx, std::span<const bake::BakeResult> be
     sampler_ = gpu::Sampler(ctx, "fur sampler");
 }
 
-void FurAsset::upload_bend(const gpu::Context& ctx, const bake::BakeResult& bake, const StorageOptions& storage,
-                           float direct_off_cap_weight, bool first) {
+void FurAsset::upload_bend(const gpu::Context& ctx, const bake::BakeResult& bake,
+                           const StorageOptions& storage, float direct_off_cap_weight, bool first) {
     const FurTextures textures = encode_fur_textures(bake, storage);
     Bend& bend = bends_.emplace_back();
     bend.curvature = bake.config.transfer.curvature;
@@ -555,8 +555,8 @@ FurAsset::Bend& FurAsset::at(uint32_t bend) {
     return const_cast<Bend&>(std::as_const(*this).at(bend));
 }
 
-void FurAsset::upload_direct_map(const gpu::Context& ctx, const bake::BakeResult& bake, VkImageUsageFlags usage,
-                                 Bend& bend) {
+void FurAsset::upload_direct_map(const gpu::Context& ctx, const bake::BakeResult& bake,
+                                 VkImageUsageFlags usage, Bend& bend) {
     const bake::BakeConfig& config = bake.config;
     const uint32_t m = bake.has_direct_map() ? config.transfer.direct_map : 0;
     if (m > 0 && bake.direct_map.size() != config.voxel_count() * config.direct_map_texels()) {

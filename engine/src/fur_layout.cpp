@@ -11,6 +11,20 @@
 
 namespace pelt::engine {
 
+float default_fur_length(const Mesh& mesh) {
+    if (mesh.positions.empty()) {
+        return 0.0f;
+    }
+    const Bounds bounds = mesh_bounds(mesh);
+    // 5% of the radius of the bounding box's sphere.
+    constexpr float fur_fraction_of_radius = 0.05f;
+    return fur_fraction_of_radius * 0.5f * glm::length(bounds.max - bounds.min);
+}
+
+std::vector<float> fur_vertex_curvatures(const Mesh& mesh) {
+    return vertex_mean_curvatures(mesh, default_fur_length(mesh));
+}
+
 FurLayout default_fur_layout(const Mesh& mesh, float tile, float height) {
     if (mesh.positions.empty()) {
         throw Error("default_fur_layout: the mesh has no positions");
@@ -18,11 +32,8 @@ FurLayout default_fur_layout(const Mesh& mesh, float tile, float height) {
     if (!(tile > 0.0f && height > 0.0f && std::isfinite(tile) && std::isfinite(height))) {
         throw Error("default_fur_layout: tile and height must be finite and > 0");
     }
-    const Bounds bounds = mesh_bounds(mesh);
     FurLayout layout;
-    // 5% of the radius of the bounding box's sphere.
-    constexpr float fur_fraction_of_radius = 0.05f;
-    layout.fur_length = fur_fraction_of_radius * 0.5f * glm::length(bounds.max - bounds.min);
+    layout.fur_length = default_fur_length(mesh);
     const float tile_world = layout.fur_length * tile / height;
     const glm::vec2 scale = uv_scale(mesh);
     for (int c = 0; c < 2; ++c) {
@@ -48,7 +59,7 @@ bake::BakeConfig default_fur_config(const Mesh& mesh, std::optional<float> fur_l
 
 std::vector<float> default_bend_curvatures(const Mesh& mesh, float fur_length) {
     const float single = default_curvature(mesh, fur_length);
-    const std::vector<float> h = vertex_mean_curvatures(mesh);
+    const std::vector<float> h = fur_vertex_curvatures(mesh);
     // Each vertex's k = groomed length times H, weighted by a third of its faces' areas; ungroomed
     // vertices (length scale 0) carry no fur.
     std::vector<std::pair<float, double>> weighted;
@@ -90,8 +101,19 @@ std::vector<float> default_bend_curvatures(const Mesh& mesh, float fur_length) {
         }
         return weighted.back().first;
     };
-    const float low = std::clamp(quantile(default_bend_tail), 0.0f, 1.0f);
-    const float high = std::clamp(quantile(1.0 - default_bend_tail), 0.0f, 1.0f);
+    float low = std::clamp(quantile(default_bend_tail), 0.0f, 1.0f);
+    float high = std::clamp(quantile(1.0 - default_bend_tail), 0.0f, 1.0f);
+    if (!(high <= default_bend_ratio * low)) {
+        // Too wide a range for the blend, linear in k, to follow: the ratio's span about the median (in
+        // the geometric sense), inside the range; a median of 0 or below keeps the one bend.
+        const float median = std::clamp(quantile(0.5), 0.0f, 1.0f);
+        if (!(median > 0.0f)) {
+            return {single};
+        }
+        const float half_span = std::sqrt(default_bend_ratio);
+        low = std::max(low, median / half_span);
+        high = std::min(high, median * half_span);
+    }
     if (!(high - low > default_bend_spread * high)) {
         return {single};
     }

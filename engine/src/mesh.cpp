@@ -287,15 +287,63 @@ float mean_curvature(const Mesh& mesh) {
     return area > 0.0 ? float(integral / area) : 0.0f;
 }
 
-std::vector<float> vertex_mean_curvatures(const Mesh& mesh) {
+std::vector<float> vertex_mean_curvatures(const Mesh& mesh, float radius) {
     if (mesh.positions.empty()) {
         return {};
     }
+    if (!(radius >= 0.0f) || !std::isfinite(radius)) {
+        throw Error("vertex_mean_curvatures: radius must be finite and >= 0, got " + std::to_string(radius));
+    }
     const CurvatureParts parts = curvature_parts(mesh);
+    const size_t welded_count = parts.area.size();
+    std::vector<glm::dvec3> position(welded_count);
+    for (size_t i = 0; i < mesh.positions.size(); ++i) {
+        position[parts.id[i]] = glm::dvec3(mesh.positions[i]);
+    }
+    // Each welded vertex's sums over the welded vertices within `radius` of it (itself alone at 0), found
+    // in a grid of cells `radius` wide: a vertex's neighbours lie in the 27 cells around its own.
+    std::vector<double> integral = parts.integral;
+    std::vector<double> area = parts.area;
+    if (radius > 0.0f) {
+        const double cell = double(radius);
+        const auto key = [&](glm::dvec3 p) {
+            return std::array<int64_t, 3>{int64_t(std::floor(p.x / cell)), int64_t(std::floor(p.y / cell)),
+                                          int64_t(std::floor(p.z / cell))};
+        };
+        std::map<std::array<int64_t, 3>, std::vector<uint32_t>> grid;
+        for (uint32_t v = 0; v < welded_count; ++v) {
+            grid[key(position[v])].push_back(v);
+        }
+        const double r2 = cell * cell;
+        for (uint32_t v = 0; v < welded_count; ++v) {
+            const std::array<int64_t, 3> c = key(position[v]);
+            double sum_integral = 0.0;
+            double sum_area = 0.0;
+            for (int64_t dz = -1; dz <= 1; ++dz) {
+                for (int64_t dy = -1; dy <= 1; ++dy) {
+                    for (int64_t dx = -1; dx <= 1; ++dx) {
+                        const auto found = grid.find({c[0] + dx, c[1] + dy, c[2] + dz});
+                        if (found == grid.end()) {
+                            continue;
+                        }
+                        for (const uint32_t u : found->second) {
+                            const glm::dvec3 d = position[u] - position[v];
+                            if (glm::dot(d, d) <= r2) {
+                                sum_integral += parts.integral[u];
+                                sum_area += parts.area[u];
+                            }
+                        }
+                    }
+                }
+            }
+            integral[v] = sum_integral;
+            area[v] = sum_area;
+        }
+    }
     std::vector<float> curvatures(mesh.positions.size(), 0.0f);
     for (size_t i = 0; i < curvatures.size(); ++i) {
         const uint32_t v = parts.id[i];
-        curvatures[i] = parts.area[v] > 0.0 ? float(parts.integral[v] / parts.area[v]) : 0.0f;
+        curvatures[i] = area[v] > 0.0 ? float(integral[v] / area[v]) : 0.0f;
     }
     return curvatures;
 }

@@ -10,6 +10,7 @@
 #include "common/cxx.h"
 #include "pelt/core/error.h"
 #include "pelt/engine/fins.h"
+#include "pelt/engine/fur_layout.h"
 #include "pelt/engine/model.h"
 #include "pelt/gpu/barriers.h"
 #include "pelt/gpu/context.h"
@@ -142,7 +143,7 @@ MeshGpu::MeshGpu(const gpu::Context& ctx, const Mesh& mesh, std::span<const glm:
     std::vector<shader::SkinVertex> rest_geometry(skin ? n : 0);
     std::vector<shader::ShellSurface> surface(n);
     // The curvature the fur's bends are blended by, of the pose the fur is first drawn in.
-    const std::vector<float> curvature = vertex_mean_curvatures(shape);
+    const std::vector<float> curvature = fur_vertex_curvatures(shape);
     bounds_min_ = bounds_max_ = shape.positions[0];
     for (size_t i = 0; i < n; ++i) {
         geometry[i] = {glm::vec4(mesh.positions[i], 1.0f), glm::vec4(mesh.normals[i], 0.0f),
@@ -151,9 +152,12 @@ MeshGpu::MeshGpu(const gpu::Context& ctx, const Mesh& mesh, std::span<const glm:
             rest_geometry[i] = {glm::vec4(rest.positions[i], 1.0f), glm::vec4(rest.normals[i], 0.0f),
                                 rest.tangents[i]};
         }
-        surface[i] = {mesh.uvs[i], mesh.color_uvs.empty() ? mesh.uvs[i] : mesh.color_uvs[i],
+        surface[i] = {mesh.uvs[i],
+                      mesh.color_uvs.empty() ? mesh.uvs[i] : mesh.color_uvs[i],
                       mesh.colors.empty() ? glm::vec4(1.0f) : mesh.colors[i],
-                      mesh.groom.empty() ? glm::vec2(1.0f) : mesh.groom[i], curvature[i], 0.0f};
+                      mesh.groom.empty() ? glm::vec2(1.0f) : mesh.groom[i],
+                      curvature[i],
+                      0.0f};
         bounds_min_ = glm::min(bounds_min_, shape.positions[i]);
         bounds_max_ = glm::max(bounds_max_, shape.positions[i]);
     }

@@ -738,7 +738,8 @@ void ShellRenderer::record_uniforms(VkCommandBuffer cmd, const Frame& frame, con
         uniforms.storage_scale[l / 4][l % 4] = scales[l];
         uniforms.bend_storage_scale[l / 4][l % 4] = bent_scales[l];
     }
-    uniforms.bend = glm::vec4(fur.bend_curvature(0), fur.bend_curvature(bent), fur.direct_map_horizon(bent), 0.0f);
+    uniforms.bend =
+        glm::vec4(fur.bend_curvature(0), fur.bend_curvature(bent), fur.direct_map_horizon(bent), 0.0f);
     // The previous record's draws read the uniforms (write-after-read: an execution dependency), then
     // this record's draws read the new ones.
     const VkPipelineStageFlags2 shader_stages = VK_PIPELINE_STAGE_2_VERTEX_SHADER_BIT |

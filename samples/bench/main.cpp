@@ -171,7 +171,7 @@ constexpr const char* usage_text =
     "                  [--mesh plane|sphere|torus]... [--reference-backend cpu|gpu]\n"
     "                  [--reference-directions N] [--curved-transfer] [--highlight S[,P]]\n"
     "                  [--direct-weights W[,W...]] [--curvature-scales S[,S...]]\n"
-    "                  [--curvature-blend S,S[,S...]]\n"
+    "                  [--curvature-blend S,S[,S...]] [--bend-pairs K0,K1[,K0,K1...]]\n"
     "                  [--mesh-details K[,K...]] [--shell-counts N[,N...]]\n"
     "                  [--direct-maps M[,M...]] [--reference-sample BLOCKS]\n"
     "                  [--csv-dir DIR] [--model FILE.glb]...\n"
@@ -200,6 +200,8 @@ constexpr const char* usage_text =
     "  curvature (the sphere and the torus; the curvature capped at 1);\n"
     "  --curvature-blend S,S,... (ascending, 2 .. 8) adds the torus blended per pixel between\n"
     "  bakes at those multiples of its curvature by the pixel's own (an experiment);\n"
+    "  --bend-pairs K0,K1,... adds PRT with the fur's two bends baked at each pair of\n"
+    "  transfer.curvature (0 <= K0 < K1 <= 1, at most 4 pairs), blended by the renderer;\n"
     "  --mesh-details K,... adds PRT drawn on the built-in mesh with K times its subdivisions\n"
     "  (the same camera, layout and fur; K = 1 .. 64);\n"
     "  --shell-counts N,... adds PRT at N shells (1 .. 256), and the shell diagnostic at N on\n"
@@ -317,6 +319,17 @@ void add_mesh_variant_options(pelt::samples::CommandLine& line, pelt::bench::Mes
             if (!(m.curvature_blend[i] > 0.0f) ||
                 (i > 0 && !(m.curvature_blend[i] > m.curvature_blend[i - 1]))) {
                 throw UsageError("--curvature-blend expects ascending scales > 0, got '" + text + "'");
+            }
+        }
+    });
+    line.option("--bend-pairs", [&m](const std::string& text) {
+        m.bend_pairs = pelt::samples::parse_numbers(text, {2, 4, 6, 8}, "--bend-pairs",
+                                                    "K0,K1[,K0,K1...], 1 to 4 pairs, each finite, 0 .. 1");
+        for (size_t i = 0; i < m.bend_pairs.size(); i += 2) {
+            const float k0 = m.bend_pairs[i];
+            const float k1 = m.bend_pairs[i + 1];
+            if (!(k0 >= 0.0f && k0 < k1 && k1 <= 1.0f)) {
+                throw UsageError("--bend-pairs expects pairs 0 <= K0 < K1 <= 1, got '" + text + "'");
             }
         }
     });

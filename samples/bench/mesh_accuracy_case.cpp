@@ -796,6 +796,64 @@ std::string direct_map_rows(const gpu::Context& ctx, const MeshAccuracyOptions& 
     return rows;
 }
 
+// Other bends of the default fur than its own: each --curvature-scales multiple of the default curvature,
+// each --bend-pairs pair of bends, the blend experiment of --curvature-blend, the torus's tube curvature L /
+// r, and with --curved-transfer the sphere's transfer taken on the sphere itself.
+std::string other_bend_rows(const gpu::Context& ctx, const MeshAccuracyOptions& options,
+                            const std::string& name, const engine::ReferenceScene& scene,
+                            const bake::BakeResult& bake, float curvature, float fur_length,
+                            const engine::Frame& frame, engine::ShellRenderer& renderer,
+                            engine::OffscreenTarget& target, const engine::MeshGpu& mesh_gpu,
+                            const engine::ReferenceImage& reference, glm::vec4 background) {
+    std::string rows;
+    for (const float scale : options.curvature_scales) {
+        if (curvature > 0.0f) {
+            const float k = std::min(1.0f, scale * curvature);
+            const engine::FurAsset scaled_fur(ctx, bent_bake(ctx, bake, k, name));
+            rows += table_row(
+                name, "PRT, transfer.curvature " + number(scale, 3) + " x default = " + number(k, 4),
+                "reference",
+                engine::render_to_image(ctx, renderer, target, mesh_gpu, scaled_fur, frame, background),
+                reference, 0.0);
+        }
+    }
+    for (size_t i = 0; i + 1 < options.bend_pairs.size(); i += 2) {
+        const std::vector<bake::BakeResult> bends{bent_bake(ctx, bake, options.bend_pairs[i], name),
+                                                  bent_bake(ctx, bake, options.bend_pairs[i + 1], name)};
+        const engine::FurAsset pair(ctx, bends);
+        rows += table_row(name,
+                          "PRT with bends " + number(options.bend_pairs[i], 4) + " and " +
+                              number(options.bend_pairs[i + 1], 4),
+                          "reference",
+                          engine::render_to_image(ctx, renderer, target, mesh_gpu, pair, frame, background),
+                          reference, 0.0);
+    }
+    if (name == "torus" && !options.curvature_blend.empty()) {
+        rows += curvature_blend_rows(ctx, options, name, scene, bake, curvature, frame, renderer, target,
+                                     mesh_gpu, reference, background);
+    }
+    if (name == "torus") {
+        const float tube = fur_length / engine::reference_surface(name).minor_radius;
+        const engine::FurAsset tube_fur(ctx, bent_bake(ctx, bake, tube, name));
+        rows +=
+            table_row(name, "PRT, transfer.curvature L / r = " + number(tube, 4), "reference",
+                      engine::render_to_image(ctx, renderer, target, mesh_gpu, tube_fur, frame, background),
+                      reference, 0.0);
+    }
+    if (name == "sphere" && options.curved_transfer) {
+        const auto start = std::chrono::steady_clock::now();
+        const bake::BakeResult curved = curved_transfer_bake(scene, bake);
+        const double bake_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        std::cerr << "sphere: the transfer taken on the sphere in " << bake_s << " s\n";
+        const engine::FurAsset curved_fur(ctx, curved);
+        rows +=
+            table_row(name, "PRT, transfer taken on the sphere", "reference",
+                      engine::render_to_image(ctx, renderer, target, mesh_gpu, curved_fur, frame, background),
+                      reference, 0.0);
+    }
+    return rows;
+}
+
 std::string measure_mesh(const gpu::Context& ctx, const MeshAccuracyOptions& options, const std::string& name,
                          const bake::BakeResult& bake, const engine::FurAsset& fur) {
     const uint32_t w = options.width;
@@ -862,9 +920,10 @@ std::string measure_mesh(const gpu::Context& ctx, const MeshAccuracyOptions& opt
                           "PRT default (bends " + number(bend_curvatures[0], 4) + " and " +
                               number(bend_curvatures[1], 4) + ")",
                           "reference", prt, reference, reference_ms);
-        rows += table_row(name, "PRT, one bend (transfer.curvature " + number(curvature, 4) + ")", "reference",
-                          engine::render_to_image(ctx, renderer, target, mesh_gpu, one_bend, frame, background),
-                          reference, 0.0);
+        rows +=
+            table_row(name, "PRT, one bend (transfer.curvature " + number(curvature, 4) + ")", "reference",
+                      engine::render_to_image(ctx, renderer, target, mesh_gpu, one_bend, frame, background),
+                      reference, 0.0);
     } else {
         rows += table_row(name, "PRT default (transfer.curvature " + number(curvature, 4) + ")", "reference",
                           prt, reference, reference_ms);
@@ -878,44 +937,12 @@ std::string measure_mesh(const gpu::Context& ctx, const MeshAccuracyOptions& opt
         rows +=
             table_row(name, "PRT, flat bake (transfer.curvature 0)", "reference", flat_prt, reference, 0.0);
     }
-    for (const float scale : options.curvature_scales) {
-        if (curvature > 0.0f) {
-            const float k = std::min(1.0f, scale * curvature);
-            const engine::FurAsset scaled_fur(ctx, bent_bake(ctx, bake, k, name));
-            rows += table_row(
-                name, "PRT, transfer.curvature " + number(scale, 3) + " x default = " + number(k, 4),
-                "reference",
-                engine::render_to_image(ctx, renderer, target, mesh_gpu, scaled_fur, frame, background),
-                reference, 0.0);
-        }
-    }
-    if (name == "torus" && !options.curvature_blend.empty()) {
-        rows += curvature_blend_rows(ctx, options, name, scene, bake, curvature, frame, renderer, target,
-                                     mesh_gpu, reference, background);
-    }
+    rows += other_bend_rows(ctx, options, name, scene, bake, curvature, layout.fur_length, frame, renderer,
+                            target, mesh_gpu, reference, background);
     rows += direct_map_rows(ctx, options, name, bent ? bent->config : bake.config, frame, renderer, target,
                             mesh_gpu, reference, background);
     rows += drawing_rows(ctx, options, name, scene, bake, reference_options, reference, default_fur, frame,
                          renderer, target, mesh_gpu, background, light_device);
-    if (name == "torus") {
-        const float tube = layout.fur_length / engine::reference_surface(name).minor_radius;
-        const engine::FurAsset tube_fur(ctx, bent_bake(ctx, bake, tube, name));
-        rows +=
-            table_row(name, "PRT, transfer.curvature L / r = " + number(tube, 4), "reference",
-                      engine::render_to_image(ctx, renderer, target, mesh_gpu, tube_fur, frame, background),
-                      reference, 0.0);
-    }
-    if (name == "sphere" && options.curved_transfer) {
-        const auto start = std::chrono::steady_clock::now();
-        const bake::BakeResult curved = curved_transfer_bake(scene, bake);
-        const double bake_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-        std::cerr << "sphere: the transfer taken on the sphere in " << bake_s << " s\n";
-        const engine::FurAsset curved_fur(ctx, curved);
-        rows +=
-            table_row(name, "PRT, transfer taken on the sphere", "reference",
-                      engine::render_to_image(ctx, renderer, target, mesh_gpu, curved_fur, frame, background),
-                      reference, 0.0);
-    }
     if (name != "torus") {
         rows += diagnostic_rows(options, name, scene, bake, bent ? &*bent : nullptr, reference_options,
                                 frame.shells, reference, flat_prt, prt, light_device);

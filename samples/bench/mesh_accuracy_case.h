@@ -30,6 +30,9 @@ struct MeshAccuracyOptions {
     // An experiment on the torus: PRT blended per pixel between bakes bent to these multiples of the default
     // curvature (ascending) by the pixel's own curvature (curvature_blend_rows).
     std::vector<float> curvature_blend;
+    // Pairs of transfer.curvature (k0 < k1, each in [0, 1]) to bake the fur's two bends at: one PRT row each,
+    // drawn with the renderer's blend by the mesh's vertex curvature (docs/rendering.md "Bends").
+    std::vector<float> bend_pairs;
     // Multiples of the built-in mesh's subdivisions to draw PRT on besides the default
     // (engine::make_builtin's detail): one row each, the same camera, layout and fur, only the facets finer.
     std::vector<uint32_t> mesh_details;

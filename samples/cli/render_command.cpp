@@ -632,7 +632,8 @@ nlohmann::json counts_json(const std::optional<gpu::PassCounts>& counts) {
 }
 
 void print_render_timings(const gpu::Context& ctx, const RenderCommand& c, const engine::Frame& frame,
-                          const FrameTimes& times, const std::string& fur_cache, const engine::FurAsset& fur) {
+                          const FrameTimes& times, const std::string& fur_cache,
+                          const engine::FurAsset& fur) {
     nlohmann::json j;
     j["device"] = ctx.device_name();
     j["frame_ms"] = median(times.frame_ms);

@@ -119,7 +119,7 @@ PELT_FN vec2 band_table_uv(vec2 e, float size) {
 // Binding 1, the surface, never changes with the pose (48 bytes): location 3 the fur's uv, 4 the base
 // colour texture's uv, 5 the linear RGBA base colour (material factor times COLOR_0), 6 the grooming
 // scales (length, density), each in [0, 1] (engine::apply_groom), 7 the mesh's mean curvature at the
-// vertex in object space (engine::vertex_mean_curvatures, of the rest pose for a skinned mesh), which the
+// vertex in object space (engine::fur_vertex_curvatures, of the rest pose for a skinned mesh), which the
 // fur's bends are blended by (fur_bend_weight).
 struct ShellSurface {
     vec2 uv;

@@ -210,17 +210,26 @@ TEST_F(RenderCacheCli, TheDefaultFurIsBakedOnceAndReused) {
     ASSERT_EQ(miss.status, 0) << miss.err;
     EXPECT_EQ(miss.err, "");
     EXPECT_EQ(timings_of(miss).value("cache", ""), "miss") << miss.out;
-    // The fur length (5% of the bounding sphere's radius, 0.101) over twice the tube's radius 0.4.
-    const float curvature = timings_of(miss).value("fur_curvature", -1.0f);
-    EXPECT_NEAR(curvature, 0.1264f, 0.002f) << miss.out;
-    ASSERT_TRUE(fs::is_regular_file(entry(curvature)));
-    const auto written = fs::last_write_time(entry(curvature));
+    // Two bends (docs/rendering.md "Bends"): the fur length (5% of the bounding sphere's radius, 0.101) times
+    // the torus's mean curvature at its inner equator, (1 / r - 1 / (R - r)) / 2, and at its outer one,
+    // (1 / r + 1 / (R + r)) / 2, to the quantiles' 1% of the area; one cache entry each.
+    const nlohmann::json bends = timings_of(miss).value("fur_bends", nlohmann::json::array());
+    ASSERT_EQ(bends.size(), 2u) << miss.out;
+    EXPECT_NEAR(bends[0].get<float>(), 0.101f * 0.5f * (1.0f / 0.4f - 1.0f / 0.6f), 0.003f) << miss.out;
+    EXPECT_NEAR(bends[1].get<float>(), 0.101f * 0.5f * (1.0f / 0.4f + 1.0f / 1.4f), 0.003f) << miss.out;
+    std::vector<fs::file_time_type> written;
+    for (const nlohmann::json& curvature : bends) {
+        ASSERT_TRUE(fs::is_regular_file(entry(curvature.get<float>()))) << curvature;
+        written.push_back(fs::last_write_time(entry(curvature.get<float>())));
+    }
 
     const Outcome hit = render("second.png");
     ASSERT_EQ(hit.status, 0) << hit.err;
     EXPECT_EQ(hit.err, "");
     EXPECT_EQ(timings_of(hit).value("cache", ""), "hit") << hit.out;
-    EXPECT_EQ(fs::last_write_time(entry(curvature)), written);
+    for (size_t b = 0; b < bends.size(); ++b) {
+        EXPECT_EQ(fs::last_write_time(entry(bends[b].get<float>())), written[b]);
+    }
     // The cached fur holds the bake's exact values, so the image is the same.
     EXPECT_EQ(read_text(dir_ / "second.png"), read_text(dir_ / "first.png"));
 

@@ -13,9 +13,11 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <numbers>
 #include <string>
 #include <unistd.h>
 #include <utility>
+#include <vector>
 
 #include "pelt/core/error.h"
 #include "support/scratch_dir.h"
@@ -180,6 +182,160 @@ TEST(MeshCurvature, MeanCurvatureOfKnownShapes) {
     EXPECT_NEAR(pelt::engine::default_curvature(pelt::engine::make_sphere(1.0f), 0.0866f), 0.0866f, 0.001f);
     EXPECT_EQ(pelt::engine::default_curvature(pelt::engine::make_sphere(0.01f), 0.5f), 1.0f);
     EXPECT_EQ(mean_curvature(Mesh{}), 0.0f);
+}
+
+// The exact mean curvature of make_torus(major, minor) at a point p on it: (1 / r + cos psi / (R + r cos
+// psi)) / 2, cos psi = (|p.xy| - R) / r.
+double torus_mean_curvature(glm::vec3 p, double major, double minor) {
+    const double c = (std::hypot(double(p.x), double(p.y)) - major) / minor;
+    return 0.5 * (1.0 / minor + c / (major + minor * c));
+}
+
+// A third of each face's area at each of its vertices (what vertex_mean_curvatures divides by).
+std::vector<double> barycentric_areas(const Mesh& mesh) {
+    std::vector<double> area(mesh.positions.size(), 0.0);
+    for (size_t t = 0; t + 2 < mesh.indices.size(); t += 3) {
+        const glm::dvec3 a(mesh.positions[mesh.indices[t]]);
+        const glm::dvec3 b(mesh.positions[mesh.indices[t + 1]]);
+        const glm::dvec3 c(mesh.positions[mesh.indices[t + 2]]);
+        for (int k = 0; k < 3; ++k) {
+            area[mesh.indices[t + k]] += glm::length(glm::cross(b - a, c - a)) / 6.0;
+        }
+    }
+    return area;
+}
+
+// vertex_mean_curvatures: the sphere's 1 / R at every vertex, the torus's exact H at each vertex, 0 on the
+// plane; weighted by the vertices' areas they average to
+// mean_curvature (the same discrete integral, split between the vertices).
+TEST(MeshCurvature, VertexCurvatureOfKnownShapes) {
+    using pelt::engine::vertex_mean_curvatures;
+    const Mesh sphere = pelt::engine::make_sphere(2.0f);
+    const std::vector<float> h_sphere = vertex_mean_curvatures(sphere);
+    ASSERT_EQ(h_sphere.size(), sphere.positions.size());
+    float worst_sphere = 0.0f;
+    for (const float h : h_sphere) {
+        worst_sphere = std::max(worst_sphere, std::abs(h * 2.0f - 1.0f));
+    }
+    const Mesh torus = pelt::engine::make_torus(1.0f, 0.4f);
+    const std::vector<float> h_torus = vertex_mean_curvatures(torus);
+    ASSERT_EQ(h_torus.size(), torus.positions.size());
+    double worst_torus = 0.0;
+    for (size_t i = 0; i < h_torus.size(); ++i) {
+        const double exact = torus_mean_curvature(torus.positions[i], 1.0, 0.4);
+        worst_torus = std::max(worst_torus, std::abs(h_torus[i] / exact - 1.0));
+    }
+    // The facets' estimate: the torus's vertices within 0.3% of the exact H; the sphere's within 25% (the
+    // poles' fans of thin triangles), 1% away from the poles.
+    EXPECT_LT(worst_torus, 0.003);
+    EXPECT_LT(worst_sphere, 0.25f);
+    for (size_t i = 0; i < h_sphere.size(); ++i) {
+        if (std::abs(sphere.positions[i].z) < 0.9f * 2.0f) {
+            EXPECT_NEAR(h_sphere[i], 0.5f, 0.005f) << i;
+        }
+    }
+    for (const float h : vertex_mean_curvatures(pelt::engine::make_plane())) {
+        EXPECT_EQ(h, 0.0f);
+    }
+    for (const Mesh* mesh : {&sphere, &torus}) {
+        const std::vector<double> area = barycentric_areas(*mesh);
+        const std::vector<float> h = vertex_mean_curvatures(*mesh);
+        double integral = 0.0;
+        double total = 0.0;
+        for (size_t i = 0; i < h.size(); ++i) {
+            integral += h[i] * area[i];
+            total += area[i];
+        }
+        EXPECT_NEAR(integral / total, pelt::engine::mean_curvature(*mesh), 1e-5);
+    }
+    EXPECT_TRUE(vertex_mean_curvatures(Mesh{}).empty());
+}
+
+// vertex_mean_curvatures at a scale: over the torus's disc of radius 0.1 its H within 3% of the exact
+// (H varies smoothly; the ball's mean is H's to second order in its radius); the cube's, whose H lies on its
+// edges, is each corner's own at radius 0 and the whole cube's pi / (2 a) once the radius takes in every
+// vertex; a negative radius is refused by name.
+TEST(MeshCurvature, VertexCurvatureAtAScale) {
+    using pelt::engine::vertex_mean_curvatures;
+    const Mesh torus = pelt::engine::make_torus(1.0f, 0.4f);
+    const std::vector<float> h = vertex_mean_curvatures(torus, 0.1f);
+    double worst = 0.0;
+    for (size_t i = 0; i < h.size(); ++i) {
+        worst = std::max(worst, std::abs(h[i] / torus_mean_curvature(torus.positions[i], 1.0, 0.4) - 1.0));
+    }
+    EXPECT_LT(worst, 0.03);  // 2.1% measured, at the inner equator
+    EXPECT_GT(worst, 0.003); // the neighbourhood is not the vertex alone
+    Mesh cube;
+    const float a = 2.0f;
+    for (int i = 0; i < 8; ++i) {
+        cube.positions.emplace_back(a * float(i & 1), a * float((i >> 1) & 1), a * float((i >> 2) & 1));
+    }
+    cube.indices = {0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4,
+                    2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6, 1, 3, 5, 3, 7, 5};
+    const std::vector<float> corners = vertex_mean_curvatures(cube);
+    const std::vector<float> whole = vertex_mean_curvatures(cube, 4.0f * a);
+    for (size_t i = 0; i < whole.size(); ++i) {
+        EXPECT_NEAR(whole[i], std::numbers::pi_v<float> / (2.0f * a), 1e-5f) << i;
+        EXPECT_GT(corners[i], 0.0f) << i;
+    }
+    EXPECT_NE(error_of([&] { vertex_mean_curvatures(cube, -1.0f); }).find("radius must be finite and >= 0"),
+              std::string::npos);
+}
+
+// default_bend_curvatures: one bend, default_curvature, where the curvature hardly spreads (the sphere, the
+// plane, a concave mesh clamped to the flat slab); two on the torus, the ends of L H over it (the inner
+// equator's L (1 / r - 1 / (R - r)) / 2 and the outer's L (1 / r + 1 / (R + r)) / 2, to the quantiles'
+// and the facets' few percent); with the fur groomed away from the tube's outer half, its upper end the
+// top and bottom circles' L / (2 r) less the quantile's tail; the outer half alone spreads too little (L / (2
+// r) .. 0.161).
+TEST(MeshCurvature, DefaultBendsFollowTheCurvaturesSpread) {
+    using pelt::engine::default_bend_curvatures;
+    const float length = 0.1f;
+    const Mesh sphere = pelt::engine::make_sphere(1.0f);
+    const std::vector<float> one = default_bend_curvatures(sphere, length);
+    ASSERT_EQ(one.size(), 1u);
+    EXPECT_EQ(one[0], pelt::engine::default_curvature(sphere, length));
+    EXPECT_EQ(default_bend_curvatures(pelt::engine::make_plane(), length), std::vector<float>{0.0f});
+    const Mesh torus = pelt::engine::make_torus(1.0f, 0.4f);
+    const std::vector<float> two = default_bend_curvatures(torus, length);
+    ASSERT_EQ(two.size(), 2u);
+    EXPECT_NEAR(two[0], length * 0.5 * (1.0 / 0.4 - 1.0 / 0.6), 0.03 * length);
+    EXPECT_NEAR(two[1], length * 0.5 * (1.0 / 0.4 + 1.0 / 1.4), 0.03 * length);
+    Mesh outer = torus; // fur on the tube's outer half only
+    outer.groom.resize(outer.positions.size());
+    for (size_t i = 0; i < outer.positions.size(); ++i) {
+        const glm::vec3 p = outer.positions[i];
+        outer.groom[i] = glm::vec2(std::hypot(p.x, p.y) >= 1.0f ? 1.0f : 0.0f, 1.0f);
+    }
+    EXPECT_EQ(default_bend_curvatures(outer, length).size(), 1u);
+    Mesh inner = outer;
+    for (glm::vec2& g : inner.groom) {
+        g.x = 1.0f - g.x;
+    }
+    const std::vector<float> groomed = default_bend_curvatures(inner, length);
+    ASSERT_EQ(groomed.size(), 2u);
+    EXPECT_NEAR(groomed[0], two[0], 1e-4f);
+    // The top 1% of the inner half's area lies where H climbs fastest, up to the circles' L / (2 r).
+    EXPECT_LE(groomed[1], length * 0.5f / 0.4f + 1e-4f);
+    EXPECT_GT(groomed[1], 0.9f * length * 0.5f / 0.4f);
+    EXPECT_EQ(default_bend_curvatures(Mesh{}, length), std::vector<float>{0.0f});
+
+    // A range wider than default_bend_ratio: the sphere's fur groomed from 2% of its length at the south
+    // pole to all of it at the north, k from 0.002 to 0.1, is narrowed to the ratio about the median.
+    Mesh groomed_sphere = sphere;
+    groomed_sphere.groom.resize(sphere.positions.size());
+    for (size_t i = 0; i < sphere.positions.size(); ++i) {
+        groomed_sphere.groom[i] = glm::vec2(0.02f + 0.98f * 0.5f * (sphere.positions[i].z + 1.0f), 1.0f);
+    }
+    const std::vector<float> narrowed = default_bend_curvatures(groomed_sphere, length);
+    ASSERT_EQ(narrowed.size(), 2u);
+    // The median's groomed length: half the area lies below z = 0, where the length is 0.51 L; the lower
+    // end half of it, the upper twice it unless the range's top (the 99% quantile, 0.98 L) is below.
+    const float median = 0.51f * length;
+    EXPECT_NEAR(narrowed[0], median / 2.0f, 0.01f * length);
+    EXPECT_LE(narrowed[1], 2.0f * median + 0.01f * length);
+    EXPECT_GT(narrowed[1], 0.95f * length);
+    EXPECT_LE(narrowed[1] / narrowed[0], pelt::engine::default_bend_ratio * (1.0f + 1e-5f));
 }
 
 TEST(MeshBuiltins, BuiltinNamesAndArguments) {

@@ -140,8 +140,8 @@ public:
     // One fur at 1 .. fur_max_bends curvatures. Throws pelt::Error, naming the bend and the field, unless
     // the bakes' configs agree in everything but transfer.curvature, which must ascend strictly, and their
     // densities, tints and hair directions are the same (one voxelization).
-    FurAsset(const gpu::Context& ctx, std::span<const bake::BakeResult> bends, const StorageOptions& storage = {},
-             float direct_off_cap_weight = direct_light_off_cap_weight);
+    FurAsset(const gpu::Context& ctx, std::span<const bake::BakeResult> bends,
+             const StorageOptions& storage = {}, float direct_off_cap_weight = direct_light_off_cap_weight);
     // Reads a bake file (bake::read_bake_file) and uploads it.
     static FurAsset load(const gpu::Context& ctx, const std::filesystem::path& bake_file,
                          const StorageOptions& storage = {});

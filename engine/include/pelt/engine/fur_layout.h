@@ -28,6 +28,15 @@ struct FurLayout {
 // tile or height.
 FurLayout default_fur_layout(const Mesh& mesh, float tile, float height);
 
+// The default fur length: 5% of the radius of the sphere around the mesh's bounding box (FurLayout's
+// fur_length; 0 for a mesh without positions).
+float default_fur_length(const Mesh& mesh);
+
+// The mean curvature per vertex that the fur's bends are blended by (ShellSurface::curvature, what
+// default_bend_curvatures chooses the bends from): vertex_mean_curvatures at the scale of the mesh's default
+// fur length, the neighbourhood whose shape the fur's light sees (docs/rendering.md "Bends").
+std::vector<float> fur_vertex_curvatures(const Mesh& mesh);
+
 // The bake's transfer.curvature for fur `fur_length` long on `mesh` (docs/bake.md "Curvature"):
 // fur_length times the mesh's mean curvature (mean_curvature), the convex bend of a sphere of the mesh's
 // mean radius of curvature; 0 (the flat slab) for a mesh that is flat or concave on average, and at most 1
@@ -47,14 +56,22 @@ inline constexpr double default_bend_tail = 0.01;
 // curvature, swept"), so a fur whose curvatures lie within +-12.5% of one bend loses about (1/2)^2 of that,
 // 0.12 dB, with the one; a second bend would double the bake, the fur's memory and its lobes' fetches.
 inline constexpr float default_bend_spread = 0.25f;
+// The widest ratio k1 / k0 of two bends whose blend, linear in k, follows the transfer between them: on
+// the built-in sphere (k = 0.0867) bends at 0.5 and 1.5 times its k (ratio 3) read 32.96 dB against the
+// exact bend's 32.97, and on the torus two bends 3.8 apart read what seven do to 0.01 dB; bends at 0 and
+// 2 k lose 0.60 dB, at 0 and 0.5 2.39 dB (docs/accuracy.md "Bends").
+inline constexpr float default_bend_ratio = 4.0f;
 
 // The curvatures (transfer.curvature, ascending) to bake the fur `fur_length` long on `mesh` at, for the
 // shell renderer's blend of bends (docs/rendering.md "Bends"): per vertex k = groomed length times the
-// mean curvature there (vertex_mean_curvatures), weighted by the vertex's share of the area (a third of
+// mean curvature there (fur_vertex_curvatures), weighted by the vertex's share of the area (a third of
 // its faces'), ungroomed vertices left out; the range from the default_bend_tail quantile to the 1 -
 // default_bend_tail one, each end clamped to [0, 1] (the bake bends convexly only: a concave part takes
-// the flat slab). Two bends, the range's ends, when they differ by more than default_bend_spread of the
-// top; otherwise one, default_curvature (the built-in sphere, the plane).
+// the flat slab). A range wider than default_bend_ratio (a character's, whose fur is long beside its thin
+// limbs and whose creases are concave) is narrowed to that ratio about the median, k_med / 2 .. 2 k_med
+// (the renderer takes the nearer bend beyond them), or kept to one bend where the median is not convex.
+// Two bends, the range's ends, when they differ by more than default_bend_spread of the top; otherwise
+// one, default_curvature (the built-in sphere, the plane).
 std::vector<float> default_bend_curvatures(const Mesh& mesh, float fur_length);
 
 // default_fur_config once per curvature of default_bend_curvatures (the fur length as default_fur_config

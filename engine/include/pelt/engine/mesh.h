@@ -108,10 +108,13 @@ float mean_curvature(const Mesh& mesh);
 // The mean curvature at each vertex (the same sign and welding): the discrete integral of H about the
 // vertex, half of each interior edge's l beta / 2 at each of its ends, over a third of the area of the faces
 // around it (its barycentric area), so that the vertices' values weighted by those areas average to
-// mean_curvature. What the shell renderer blends a fur's bends by (ShellSurface::curvature, docs/meshes.md
-// "Curvature"). A vertex on a boundary sees only its interior edges (an open cylinder's rim reads about
-// half its curvature); one without a face of non-zero area reads 0.
-std::vector<float> vertex_mean_curvatures(const Mesh& mesh);
+// mean_curvature. With `radius` > 0 the ratio of those integrals and areas summed over the welded vertices
+// within `radius` of the vertex (Euclidean): the curvature at that scale, which on a coarse mesh spreads a
+// sharp crease's H over its neighbourhood instead of its one row of vertices (docs/meshes.md "Curvature").
+// A vertex on a boundary sees only its interior edges (an open cylinder's rim reads about half its
+// curvature); one without a face of non-zero area (and none within the radius) reads 0. Throws pelt::Error
+// for a negative or non-finite radius.
+std::vector<float> vertex_mean_curvatures(const Mesh& mesh, float radius = 0.0f);
 
 // The welded position of each vertex: vertices within 1e-5 of the bounding box's diagonal of each other
 // (positions quantised to that step) get one id, ids numbered 0 .. count - 1 in order of first appearance;
