@@ -91,6 +91,8 @@ struct RenderCommand {
     bool fins = engine::Frame{}.fins;
     bool parallax = engine::Frame{}.parallax;
     bool slab_march = engine::Frame{}.slab_march;
+    // The default fur's bends (engine::default_fur_bends; docs/rendering.md "Bends"); false: one bend.
+    bool bends = true;
     float highlight = engine::Highlight{}.strength; // 0: off
     float highlight_exponent = engine::Highlight{}.exponent;
     bool highlight_environment = engine::Highlight{}.environment;
@@ -193,6 +195,12 @@ void add_output_options(samples::CommandLine& line, RenderCommand& c) {
             throw UsageError("render: --slab-march expects on or off, got '" + text + "'");
         }
         c.slab_march = text == "on";
+    });
+    line.option("--bends", [&c](const std::string& text) {
+        if (text != "auto" && text != "one") {
+            throw UsageError("render: --bends expects auto or one, got '" + text + "'");
+        }
+        c.bends = text == "auto";
     });
     line.option("--highlight", [&c](const std::string& text) {
         c.highlight = samples::parse_length(text, false, "--highlight", "a finite strength >= 0 (0: off)");
@@ -764,7 +772,10 @@ int run_render(const std::vector<std::string>& args) {
     // The default fur: one bake per bend (engine::default_fur_bends, docs/rendering.md "Bends").
     std::vector<bake::BakeResult> bends;
     if (c->fur.empty()) {
-        for (const bake::BakeConfig& config : engine::default_fur_bends(scene.mesh, c->fur_length)) {
+        const std::vector<bake::BakeConfig> configs =
+            c->bends ? engine::default_fur_bends(scene.mesh, c->fur_length)
+                     : std::vector<bake::BakeConfig>{engine::default_fur_config(scene.mesh, c->fur_length)};
+        for (const bake::BakeConfig& config : configs) {
             std::string state;
             bends.push_back(default_fur(*ctx, config, !c->no_cache, state));
             fur_cache = fur_cache == "miss" ? fur_cache : state;
