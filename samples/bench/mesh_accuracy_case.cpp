@@ -901,7 +901,7 @@ std::string measure_mesh(const gpu::Context& ctx, const MeshAccuracyOptions& opt
     const engine::FurAsset& one_bend = bent_fur ? *bent_fur : fur;
     // Where the mesh's curvature spreads (engine::default_bend_curvatures: the torus), the default fur has
     // two bends blended per fragment (docs/rendering.md "Bends"); the rows after the first two draw it too,
-    // except the direct lights' variants, which re-bake the one bend's config.
+    // except the direct lights' off-cap weights and the direct-light map sizes, which rebuild the one bend.
     const std::vector<float> bend_curvatures = engine::default_bend_curvatures(mesh, layout.fur_length);
     std::optional<engine::FurAsset> two_bends;
     if (bend_curvatures.size() > 1) {
@@ -928,7 +928,7 @@ std::string measure_mesh(const gpu::Context& ctx, const MeshAccuracyOptions& opt
         rows += table_row(name, "PRT default (transfer.curvature " + number(curvature, 4) + ")", "reference",
                           prt, reference, reference_ms);
     }
-    rows += direct_light_rows(ctx, options, name, bent ? *bent : bake, one_bend, frame, renderer, target,
+    rows += direct_light_rows(ctx, options, name, bent ? *bent : bake, default_fur, frame, renderer, target,
                               mesh_gpu, reference, background);
     rows += without_rows(ctx, name, default_fur, frame, renderer, target, mesh_gpu, reference, background);
     const std::vector<std::byte> flat_prt =

@@ -151,7 +151,7 @@ render    draw a mesh with shell fur, PRT-shaded, headless into OUT.png (sRGB, s
                     "frames", "first_frame_ms", "size", "shells" (drawn), "max_shells", "lod", "shading",
                     "evaluation", "opacity", "fins", "fins_drawn", "parallax", "slab_march", "highlight",
                     "highlight_exponent", "highlight_lights", "highlight_environment", "direct_lights",
-                    "direct_map", "storage", "axes", "fur_bends" (each bend's transfer.curvature)} as JSON on
+                    "direct_map", "storage", "axes", "fur_bends" (each bend's transfer.curvature), "fur_bytes"} as JSON on
                     stdout: medians over the timed frames (frame_ms: submit to completion, no read-back);
                     counts: {"triangles_in", "triangles_set_up", "vertex_shader_runs",
                     "fragment_shader_invocations" (as the device counts them),

@@ -32,13 +32,20 @@ std::string summarize_model(const std::filesystem::path& path) {
     for (const engine::Texture& t : mesh.textures) {
         out << "  texture '" << t.name << "' " << t.width << "x" << t.height << "\n";
     }
-    // What `pelt render` bakes for it without --fur (docs/bake.md "Curvature").
+    // What `pelt render` bakes for it without --fur (docs/bake.md "Curvature"): one bend's curvature, and
+    // the bends it bakes.
     if (!mesh.indices.empty()) {
         const bake::BakeConfig config = engine::default_fur_config(mesh);
         out << "  fur length "
             << engine::default_fur_layout(mesh, config.volume.tile, config.volume.height).fur_length
             << ", mean curvature " << engine::mean_curvature(mesh) << ", default transfer.curvature "
             << config.transfer.curvature << "\n";
+        // The bends `pelt render` bakes (docs/rendering.md "Bends").
+        out << "  fur bends";
+        for (const bake::BakeConfig& bend : engine::default_fur_bends(mesh)) {
+            out << " " << bend.transfer.curvature;
+        }
+        out << "\n";
     }
     out << "  animations " << model.animations.size() << "\n";
     out << std::fixed << std::setprecision(3);
