@@ -56,7 +56,7 @@ constexpr const char* usage_text =
                    [--env MAP.hdr|MAP.exr] [--animation NAME|INDEX|none] [--time S] [--speed X]
                    [--time-wrap loop|clamp] [--frame-time S] [--paused] [--size WxH] [--shells N] [--lod PX|off] [--fur-length L] [--tiling U,V]
                    [--fins on|off] [--slab-march on|off] [--highlight S] [--highlight-environment on|off]
-                   [--direct-lights on|off] [--direct-map on|off] [--camera EX,EY,EZ[,TX,TY,TZ[,FOV_DEG]]] [--frames N] [--rebake-every N]
+                   [--direct-lights on|off] [--direct-map on|off] [--bends auto|one] [--camera EX,EY,EZ[,TX,TY,TZ[,FOV_DEG]]] [--frames N] [--rebake-every N]
                    [--screenshot OUT.png] [--validate] [--device NAME]
 
 Draws a mesh with shell fur, PRT-shaded, in a window (docs/viewer.md).
@@ -90,6 +90,9 @@ Draws a mesh with shell fur, PRT-shaded, in a window (docs/viewer.md).
                     a light can arrive (default on, as pelt render; a map's light stays in its SH)
   --direct-map on|off  the direct lights read the fur's direct-light map where it has one (default
                     on, as pelt render)
+  --bends auto|one  without --fur: the fur baked at two curvatures where the mesh's spreads, blended
+                    per fragment by the surface's own (default auto, as pelt render), or at its mean
+                    alone (one)
   --tiling U,V      fur tiles per unit of uv (default: as pelt render, from the mesh's uv scale)
   --camera E[,T[,F]]  eye EX,EY,EZ; target TX,TY,TZ (default: the mesh's bounding-box centre); vertical
                     field of view in degrees (default 35); +z is up (default: the view of `pelt render`)
@@ -155,6 +158,7 @@ struct Options {
     bool highlight_environment = engine::Highlight{}.environment;
     bool direct_lights = true; // the built-in sun per fragment (engine::Frame::direct_lights), as pelt render
     bool direct_map = engine::Frame{}.direct_map; // through the fur's direct-light map, as pelt render
+    bool bends = true; // the default fur's bends (engine::default_bend_curvatures), as pelt render
     std::optional<float> fur_length; // default: engine::default_fur_layout of the mesh, as pelt render
     std::optional<glm::vec2> tiling;
     std::vector<float> camera; // empty, or 3, 6 or 7 numbers
@@ -233,6 +237,12 @@ std::optional<Options> parse_arguments(const std::vector<std::string>& args) {
             throw UsageError("--direct-map expects on or off, got '" + text + "'");
         }
         o.direct_map = text == "on";
+    });
+    line.option("--bends", [&o](const std::string& text) {
+        if (text != "auto" && text != "one") {
+            throw UsageError("--bends expects auto or one, got '" + text + "'");
+        }
+        o.bends = text == "auto";
     });
     line.option("--tiling", [&o](const std::string& text) {
         const std::vector<float> t =
@@ -657,8 +667,8 @@ Viewer::Viewer(const Options& o, Inputs inputs)
       window_(o.size.width, o.size.height, "pelt-viewer"), ctx_(create_context(o, glfw_)),
       surface_(ctx_->instance(), window_),
       config_(inputs.baked ? inputs.baked->config : engine::default_fur_config(mesh_, o.fur_length)),
-      bends_(inputs.baked ? std::vector<float>{inputs.baked->config.transfer.curvature}
-                          : default_bends(mesh_, config_, o.fur_length)),
+      bends_(inputs.baked || !o.bends ? std::vector<float>{config_.transfer.curvature}
+                                      : default_bends(mesh_, config_, o.fur_length)),
       fur_(first_fur(inputs.baked)),
       base_lighting_(env_ ? engine::project_environment_gpu(*ctx_, *env_, fur_->bands())
                           : engine::default_lighting(fur_->bands())),
