@@ -27,7 +27,7 @@ const char* const usage_text = R"(usage:
   pelt info FILE.exr|MODEL.gltf|MODEL.glb
   pelt sh MAP.hdr|MAP.exr [--bands L] [--backend gpu|cpu] [--window none|hann|lanczos]
           [--validate] [--device NAME]
-  pelt render [--mesh torus|sphere|plane|FILE] [--mesh-detail K] [--fur BAKE.exr] [--groom MAP.png]
+  pelt render [--mesh torus|sphere|plane|FILE] [--mesh-detail K] [--fur BAKE.exr]... [--groom MAP.png]
               [--env MAP.hdr|MAP.exr]
               [--env-up X,Y,Z] [--env-forward X,Y,Z] [--light DIR,RGB]... [--window W]
               [--animation NAME|INDEX] [--time SECONDS] [--time-wrap loop|clamp]
@@ -81,7 +81,9 @@ render    draw a mesh with shell fur, PRT-shaded, headless into OUT.png (sRGB, s
                     (docs/characters.md "Grooming")
   --fur FILE        a bake file (default: bake the built-in default config on the GPU first, or reuse
                     that bake from the cache in $PELT_CACHE_DIR, else $XDG_CACHE_HOME/pelt, else
-                    $HOME/.cache/pelt; docs/bake.md "Bake cache")
+                    $HOME/.cache/pelt; docs/bake.md "Bake cache"); given twice, two bakes of one fur
+                    at two transfer.curvature values, in either order: its two bends, blended per
+                    fragment by the surface's curvature (docs/rendering.md "Bends")
   --no-cache        bake the default fur afresh, neither reading nor writing the cache
   --storage P       how the fur's textures hold the density and the lobe coefficients: float32, float16
                     (default) or 8-bit (scaled per band; docs/rendering.md "Fur textures and precision")

@@ -67,7 +67,8 @@ struct RenderCommand {
     std::string animation; // empty: the rest pose
     float time = 0.0f;
     engine::TimeWrap time_wrap = engine::TimeWrap::loop;
-    std::string fur;
+    // Bake files, one per bend (at most engine::fur_max_bends); empty: the default fur.
+    std::vector<std::string> fur;
     std::string groom; // a grooming map, empty: none
     std::string env;
     std::vector<float> env_up{0.0f, 0.0f, 1.0f};
@@ -117,7 +118,14 @@ void add_scene_options(samples::CommandLine& line, RenderCommand& c) {
         c.time = samples::parse_numbers(text, {1}, "--time", "a finite number of seconds")[0];
     });
     line.choice("--time-wrap", c.time_wrap, engine::time_wrap_names);
-    line.option("--fur", c.fur);
+    line.list("--fur", [&c](const std::string& text) {
+        if (c.fur.size() == engine::fur_max_bends) {
+            throw UsageError("render: --fur is given at most " + std::to_string(engine::fur_max_bends) +
+                             " times (one bake file per bend), got '" + text + "' after " +
+                             std::to_string(c.fur.size()));
+        }
+        c.fur.push_back(text);
+    });
     line.option("--env", c.env);
     line.option("--env-up", [&c](const std::string& text) {
         c.env_up = samples::parse_numbers(text, {3}, "--env-up", "X,Y,Z (3 comma-separated numbers)");
@@ -721,7 +729,18 @@ engine::Frame render_frame(const RenderCommand& c, const Scene& s, const engine:
 
 int render_prt(const gpu::Context& ctx, const RenderCommand& c, const Scene& s,
                const std::vector<bake::BakeResult>& bends, const std::string& fur_cache) {
-    const engine::FurAsset fur(ctx, bends, c.storage);
+    const engine::FurAsset fur = [&] {
+        try {
+            return engine::FurAsset(ctx, bends, c.storage);
+        } catch (const Error& e) {
+            if (c.fur.size() < 2) {
+                throw;
+            }
+            // Name the files: the asset's message names bends by their order of curvature.
+            throw Error("render: --fur " + c.fur[0] + " and " + c.fur[1] +
+                        " are not one fur at two curvatures: " + e.what());
+        }
+    }();
     // Skinned on the GPU from the bind mesh with --animation; one pose for every frame, so once, first.
     engine::MeshGpu mesh(ctx, s.bind_mesh ? *s.bind_mesh : s.mesh, s.rest_palette);
     if (s.bind_mesh) {
@@ -783,7 +802,14 @@ int run_render(const std::vector<std::string>& args) {
             fur_cache = fur_cache == "miss" ? fur_cache : state;
         }
     } else {
-        bends.push_back(bake::read_bake_file(c->fur));
+        // The bends in order of their curvature, whichever order the files came in.
+        for (const std::string& file : c->fur) {
+            bends.push_back(bake::read_bake_file(file));
+        }
+        std::stable_sort(bends.begin(), bends.end(),
+                         [](const bake::BakeResult& a, const bake::BakeResult& b) {
+                             return a.config.transfer.curvature < b.config.transfer.curvature;
+                         });
     }
     if (!reference) {
         return render_prt(*ctx, *c, scene, bends, fur_cache);

@@ -752,6 +752,50 @@ TEST_F(RenderOptions, MeshDetailRefinesTheBuiltinMesh) {
     EXPECT_GT(difference(standard, finer, 2).over, 0u);
 }
 
+// --fur twice -------------------------------------------------------------------------------------------
+
+// Two bakes of the small fur at two curvatures are its two bends (docs/rendering.md "Bends"), in either
+// order: --timings lists them ascending, the image is the same both ways and differs from each bend's alone
+// (the sphere's k, 0.087, lies between them); a pair that is not one fur is refused naming both files, a
+// third --fur is a usage error.
+TEST_F(RenderOptions, TwoBakesAreTheFursBends) {
+    const auto bake = [&](const std::string& name, const std::string& curvature, const std::string& size) {
+        const std::string file = (root_ / name).string();
+        const Outcome run = pelt({"bake", "--backend", "cpu", "--set", "volume.size=" + size, "--set",
+                                  "transfer.directions=32", "--set", "zh.candidates=32", "--set",
+                                  "transfer.curvature=" + curvature, "-o", file});
+        EXPECT_EQ(run.status, 0) << run.err;
+        return file;
+    };
+    const std::string bent = bake("bent.exr", "0.3", "[8,8,4]");
+    const std::string deeper = bake("deeper.exr", "0.3", "[8,8,8]");
+    const Args size{"--size", std::to_string(kWidth) + "x" + std::to_string(kHeight)};
+    const Args sphere{"--mesh", "sphere"};
+    const Outcome both =
+        pelt(cat({{"render", "--fur", fur(), "--fur", bent}, size, sphere, {"--timings", "-o", "both.png"}}));
+    ASSERT_EQ(both.status, 0) << both.err;
+    const json bends = parse_timings(both.out).value("fur_bends", json::array());
+    ASSERT_EQ(bends.size(), 2u) << both.out;
+    EXPECT_EQ(bends[0].get<float>(), 0.0f);
+    EXPECT_NEAR(bends[1].get<float>(), 0.3f, 1e-6f);
+    const Image8 two = read_image8(dir_ / "both.png");
+    const Outcome swapped =
+        pelt(cat({{"render", "--fur", bent, "--fur", fur()}, size, sphere, {"-o", "swapped.png"}}));
+    ASSERT_EQ(swapped.status, 0) << swapped.err;
+    EXPECT_EQ(difference(two, read_image8(dir_ / "swapped.png"), 0).over, 0u);
+    const Image8 flat = rendered(sphere, "flat.png"); // the small fur alone: its flat bend
+    const Outcome alone = pelt(cat({{"render", "--fur", bent}, size, sphere, {"-o", "bent.png"}}));
+    ASSERT_EQ(alone.status, 0) << alone.err;
+    const Image8 bent_alone = read_image8(dir_ / "bent.png");
+    EXPECT_GT(difference(two, flat, 1).over, covered(two).size() / 20);
+    EXPECT_GT(difference(two, bent_alone, 1).over, covered(two).size() / 20);
+
+    expect_failure(cat({{"render", "--fur", fur(), "--fur", deeper}, size, {"-o", "x.png"}}), exit_error,
+                   {fur(), deeper, "not one fur at two curvatures", "differs from bend 0's"}, "x.png");
+    expect_failure(cat({{"render", "--fur", fur(), "--fur", bent, "--fur", bent}, size, {"-o", "x.png"}}),
+                   exit_usage, {"--fur is given at most 2 times"}, "x.png");
+}
+
 // --shells, --fur-length ----------------------------------------------------------------------------------
 
 // Coverage by design: the skin is drawn (and depth-tested) the same way with and without shells, and the
