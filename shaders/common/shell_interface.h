@@ -454,7 +454,8 @@ PELT_FN float fur_bend_weight(float k, float k0, float k1) {
 static_assert(sizeof(ShellSurface) == 48 && offsetof(ShellSurface, color) == 16 &&
               offsetof(ShellSurface, groom) == 32 && offsetof(ShellSurface, curvature) == 40);
 static_assert(SH_MAX_BANDS % 4 == 0);
-static_assert(sizeof(ShellFrame) == 2304 && offsetof(ShellFrame, bend) == 2256 && offsetof(ShellFrame, lighting) == 208 &&
+static_assert(sizeof(ShellFrame) == 2304 && offsetof(ShellFrame, lighting) == 208 &&
+              offsetof(ShellFrame, bend) == 2256 && offsetof(ShellFrame, bend_storage_scale) == 2272 &&
               offsetof(ShellFrame, eye) == 1232 && offsetof(ShellFrame, storage_scale) == 1248 &&
               offsetof(ShellFrame, eye_object) == 1280 && offsetof(ShellFrame, highlight) == 1296 &&
               offsetof(ShellFrame, highlight_direction) == 1312 &&

@@ -154,6 +154,17 @@ TEST(MeshBuiltins, TorusNormalsAreAnalyticAndFramesFollowUv) {
     EXPECT_EQ(v_max, 1.0f);
 }
 
+// The cube [0, a]^3 as 12 triangles sharing its 8 corners, counter-clockwise seen from outside.
+Mesh make_cube(float a) {
+    Mesh cube;
+    for (int i = 0; i < 8; ++i) {
+        cube.positions.emplace_back(a * float(i & 1), a * float((i >> 1) & 1), a * float((i >> 2) & 1));
+    }
+    cube.indices = {0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4,
+                    2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6, 1, 3, 5, 3, 7, 5};
+    return cube;
+}
+
 // mean_curvature: the sphere's 1 / R and the torus's 1 / (2 r) on the built-in tessellations (their seams
 // welded), 0 on the plane, a cube's pi / (2 a) (each edge a quarter turn: the integral of H is 3 pi a over
 // 6 a^2), negative with the winding turned over; and default_curvature's range.
@@ -163,14 +174,8 @@ TEST(MeshCurvature, MeanCurvatureOfKnownShapes) {
     EXPECT_NEAR(mean_curvature(pelt::engine::make_sphere(2.0f)), 0.5f, 0.005f);
     EXPECT_NEAR(mean_curvature(pelt::engine::make_torus(1.0f, 0.4f)), 1.0f / 0.8f, 0.0125f);
     EXPECT_EQ(mean_curvature(pelt::engine::make_plane()), 0.0f);
-    Mesh cube;
     const float a = 2.0f;
-    for (int i = 0; i < 8; ++i) {
-        cube.positions.emplace_back(a * float(i & 1), a * float((i >> 1) & 1), a * float((i >> 2) & 1));
-    }
-    // Counter-clockwise seen from outside.
-    cube.indices = {0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4,
-                    2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6, 1, 3, 5, 3, 7, 5};
+    const Mesh cube = make_cube(a);
     const float pi = 3.14159265f;
     EXPECT_NEAR(mean_curvature(cube), pi / (2.0f * a), 1e-5f);
     Mesh inside_out = cube;
@@ -265,13 +270,8 @@ TEST(MeshCurvature, VertexCurvatureAtAScale) {
     }
     EXPECT_LT(worst, 0.03);  // 2.1% measured, at the inner equator
     EXPECT_GT(worst, 0.003); // the neighbourhood is not the vertex alone
-    Mesh cube;
     const float a = 2.0f;
-    for (int i = 0; i < 8; ++i) {
-        cube.positions.emplace_back(a * float(i & 1), a * float((i >> 1) & 1), a * float((i >> 2) & 1));
-    }
-    cube.indices = {0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4,
-                    2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6, 1, 3, 5, 3, 7, 5};
+    const Mesh cube = make_cube(a);
     const std::vector<float> corners = vertex_mean_curvatures(cube);
     const std::vector<float> whole = vertex_mean_curvatures(cube, 4.0f * a);
     for (size_t i = 0; i < whole.size(); ++i) {
