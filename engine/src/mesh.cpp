@@ -306,16 +306,22 @@ std::vector<float> vertex_mean_curvatures(const Mesh& mesh, float radius) {
     std::vector<double> area = parts.area;
     if (radius > 0.0f) {
         const double cell = double(radius);
+        // Cells counted from the bounds' minimum corner, so that the keys stay small wherever the mesh lies;
+        // a radius below the bounds' diagonal over 2^40 keeps each vertex alone (the sums are its own).
+        const Bounds bounds = mesh_bounds(mesh);
+        const glm::dvec3 origin(bounds.min);
+        const double extent = glm::length(glm::dvec3(bounds.max) - origin);
+        const bool gridded = std::isfinite(extent) && extent / cell < 0x1p40;
         const auto key = [&](glm::dvec3 p) {
-            return std::array<int64_t, 3>{int64_t(std::floor(p.x / cell)), int64_t(std::floor(p.y / cell)),
-                                          int64_t(std::floor(p.z / cell))};
+            const glm::dvec3 c = glm::floor((p - origin) / cell);
+            return std::array<int64_t, 3>{int64_t(c.x), int64_t(c.y), int64_t(c.z)};
         };
         std::map<std::array<int64_t, 3>, std::vector<uint32_t>> grid;
-        for (uint32_t v = 0; v < welded_count; ++v) {
+        for (uint32_t v = 0; v < welded_count && gridded; ++v) {
             grid[key(position[v])].push_back(v);
         }
         const double r2 = cell * cell;
-        for (uint32_t v = 0; v < welded_count; ++v) {
+        for (uint32_t v = 0; v < welded_count && gridded; ++v) {
             const std::array<int64_t, 3> c = key(position[v]);
             double sum_integral = 0.0;
             double sum_area = 0.0;

@@ -278,6 +278,17 @@ TEST(MeshCurvature, VertexCurvatureAtAScale) {
         EXPECT_NEAR(whole[i], std::numbers::pi_v<float> / (2.0f * a), 1e-5f) << i;
         EXPECT_GT(corners[i], 0.0f) << i;
     }
+    // Wherever the mesh lies: the torus moved 1000 away reads as in place, to the positions' float rounding.
+    Mesh moved = torus;
+    for (glm::vec3& p : moved.positions) {
+        p += glm::vec3(1000.0f, -1000.0f, 1000.0f);
+    }
+    const std::vector<float> h_moved = vertex_mean_curvatures(moved, 0.1f);
+    for (size_t i = 0; i < h.size(); i += 97) {
+        EXPECT_NEAR(h_moved[i], h[i], 0.02f * h[i]) << i;
+    }
+    // A radius below 2^-40 of the diagonal: each vertex its own value.
+    EXPECT_EQ(vertex_mean_curvatures(torus, 1e-15f), vertex_mean_curvatures(torus));
     EXPECT_NE(error_of([&] { vertex_mean_curvatures(cube, -1.0f); }).find("radius must be finite and >= 0"),
               std::string::npos);
 }

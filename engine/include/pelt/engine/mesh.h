@@ -112,8 +112,9 @@ float mean_curvature(const Mesh& mesh);
 // within `radius` of the vertex (Euclidean): the curvature at that scale, which on a coarse mesh spreads a
 // sharp crease's H over its neighbourhood instead of its one row of vertices (docs/meshes.md "Curvature").
 // A vertex on a boundary sees only its interior edges (an open cylinder's rim reads about half its
-// curvature); one without a face of non-zero area (and none within the radius) reads 0. Throws pelt::Error
-// for a negative or non-finite radius.
+// curvature); one without a face of non-zero area (and none within the radius) reads 0. A radius below
+// 2^-40 of the bounds' diagonal leaves each vertex its own value. Throws pelt::Error for a negative or
+// non-finite radius.
 std::vector<float> vertex_mean_curvatures(const Mesh& mesh, float radius = 0.0f);
 
 // The welded position of each vertex: vertices within 1e-5 of the bounding box's diagonal of each other
