@@ -661,9 +661,9 @@ void print_render_timings(const gpu::Context& ctx, const RenderCommand& c, const
     j["passes"]["shells"]["counts"] = frame.shells > 0 ? counts_json(times.shell_counts) : nullptr;
     j["frames"] = c.frames;
     j["first_frame_ms"] = times.first_frame_ms;
-    // Each bend's transfer.curvature (docs/rendering.md "Bends").
     // Every bend's textures and direct-light maps (FurAsset::texture_bytes, direct_map_bytes).
     j["fur_bytes"] = fur.texture_bytes() + fur.direct_map_bytes();
+    // Each bend's transfer.curvature (docs/rendering.md "Bends").
     j["fur_bends"] = nlohmann::json::array();
     for (uint32_t b = 0; b < fur.bend_count(); ++b) {
         j["fur_bends"].push_back(fur.bend_curvature(b));
