@@ -212,7 +212,8 @@ namespace {
 // The discrete mean curvature's parts per welded vertex (welded_vertices): half of each interior edge's
 // integral of H, l beta / 2, to each of its two ends, and a third of each face's area to each of its corners.
 struct CurvatureParts {
-    std::vector<uint32_t> id; // the welded id of each vertex
+    std::vector<uint32_t> id;         // the welded id of each vertex
+    std::vector<glm::dvec3> position; // each welded vertex's
     std::vector<double> integral;
     std::vector<double> area;
 };
@@ -251,7 +252,8 @@ CurvatureParts curvature_parts(const Mesh& mesh) {
             }
         }
     }
-    std::vector<glm::dvec3> welded_position(welded_count);
+    std::vector<glm::dvec3>& welded_position = parts.position;
+    welded_position.resize(welded_count);
     for (size_t i = 0; i < mesh.positions.size(); ++i) {
         welded_position[id[i]] = glm::dvec3(mesh.positions[i]);
     }
@@ -296,10 +298,7 @@ std::vector<float> vertex_mean_curvatures(const Mesh& mesh, float radius) {
     }
     const CurvatureParts parts = curvature_parts(mesh);
     const size_t welded_count = parts.area.size();
-    std::vector<glm::dvec3> position(welded_count);
-    for (size_t i = 0; i < mesh.positions.size(); ++i) {
-        position[parts.id[i]] = glm::dvec3(mesh.positions[i]);
-    }
+    const std::vector<glm::dvec3>& position = parts.position;
     // Each welded vertex's sums over the welded vertices within `radius` of it (itself alone at 0), found
     // in a grid of cells `radius` wide: a vertex's neighbours lie in the 27 cells around its own.
     std::vector<double> integral = parts.integral;

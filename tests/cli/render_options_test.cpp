@@ -58,6 +58,16 @@ std::set<size_t> covered(const Image8& image) {
     return pixels;
 }
 
+// How many pixels one image covers and the other does not (either way): how far their silhouettes differ.
+size_t covered_apart(const Image8& a, const Image8& b) {
+    const std::set<size_t> in_a = covered(a);
+    const std::set<size_t> in_b = covered(b);
+    std::vector<size_t> either;
+    std::set_symmetric_difference(in_a.begin(), in_a.end(), in_b.begin(), in_b.end(),
+                                  std::back_inserter(either));
+    return either.size();
+}
+
 // Pixels with a channel differing by more than `tolerance` (of 255), and the largest difference.
 struct Difference {
     size_t over = 0;
@@ -506,11 +516,7 @@ TEST_F(RenderOptions, OpacityModes) {
     ASSERT_FALSE(HasFailure());
     EXPECT_EQ(difference(standard, medium, 0).over, 0u);
     // The same silhouette, but for pixels where one mode's faint fringe rounds to the background in 8 bits.
-    const std::set<size_t> a = covered(medium);
-    const std::set<size_t> b = covered(coverage);
-    std::vector<size_t> either;
-    std::set_symmetric_difference(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(either));
-    EXPECT_LE(double(either.size()), 0.02 * double(a.size()));
+    EXPECT_LE(double(covered_apart(medium, coverage)), 0.02 * double(covered(medium).size()));
     EXPECT_GT(difference(medium, coverage, 4).over, covered(medium).size() / 10);
 }
 
@@ -554,11 +560,7 @@ TEST_F(RenderOptions, Parallax) {
     EXPECT_EQ(difference(standard, off, 0).over, 0u);
     EXPECT_GT(difference(standard, on, 2).over, covered(standard).size() / 20);
     EXPECT_EQ(difference(coverage_on, coverage_off, 0).over, 0u);
-    const std::set<size_t> a = covered(standard);
-    const std::set<size_t> b = covered(on);
-    std::vector<size_t> either;
-    std::set_symmetric_difference(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(either));
-    EXPECT_LE(double(either.size()), 0.02 * double(a.size()));
+    EXPECT_LE(double(covered_apart(standard, on)), 0.02 * double(covered(standard).size()));
     const Outcome timed = render(with({"--parallax", "on", "--timings", "--frames", "1"}), "t.png");
     ASSERT_EQ(timed.status, 0) << timed.err;
     EXPECT_TRUE(parse_timings(timed.out).value("parallax", false)) << timed.out;
@@ -588,11 +590,7 @@ TEST_F(RenderOptions, SlabMarch) {
     EXPECT_EQ(difference(standard, on, 0).over, 0u);
     EXPECT_GT(difference(standard, off, 2).over, covered(standard).size() / 20);
     EXPECT_EQ(difference(coverage_on, coverage_off, 0).over, 0u);
-    const std::set<size_t> a = covered(standard);
-    const std::set<size_t> b = covered(off);
-    std::vector<size_t> either;
-    std::set_symmetric_difference(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(either));
-    EXPECT_LE(double(either.size()), 0.02 * double(a.size()));
+    EXPECT_LE(double(covered_apart(standard, off)), 0.02 * double(covered(standard).size()));
     const Outcome timed = render({"--timings", "--frames", "1"}, "t.png");
     ASSERT_EQ(timed.status, 0) << timed.err;
     EXPECT_TRUE(parse_timings(timed.out).value("slab_march", false)) << timed.out;
@@ -744,11 +742,7 @@ TEST_F(RenderOptions, MeshDetailRefinesTheBuiltinMesh) {
     const Image8 finer = rendered({"--mesh", "sphere", "--mesh-detail", "4"}, "sphere-4.png");
     ASSERT_FALSE(HasFailure());
     EXPECT_EQ(difference(standard, same, 0).over, 0u);
-    const std::set<size_t> a = covered(standard);
-    const std::set<size_t> b = covered(finer);
-    std::vector<size_t> changed;
-    std::set_symmetric_difference(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(changed));
-    EXPECT_LT(changed.size(), a.size() / 20);
+    EXPECT_LT(covered_apart(standard, finer), covered(standard).size() / 20);
     EXPECT_GT(difference(standard, finer, 2).over, 0u);
 }
 
