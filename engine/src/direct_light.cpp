@@ -15,6 +15,9 @@ namespace pelt::engine {
 namespace {
 
 static_assert(shader::DIRECT_FIT_ROWS == int(std::tuple_size_v<DirectLightFit>));
+// The column's two floats follow the widest fit's D and z0 in the last row.
+static_assert(shader::DIRECT_FIT_BANDS * shader::DIRECT_FIT_BANDS + 1 <= 4 * shader::DIRECT_COLUMN_ROW + 2 &&
+              shader::DIRECT_COLUMN_ROW == shader::DIRECT_FIT_ROWS - 1);
 
 // W's m = 0 block, row-major, at most DIRECT_FIT_BANDS wide.
 using Block = std::array<double, size_t(shader::DIRECT_FIT_BANDS) * shader::DIRECT_FIT_BANDS>;
@@ -117,6 +120,34 @@ std::vector<glm::vec4> direct_light_fit_table(const bake::BakeConfig& config, fl
         table.insert(table.end(), fit.begin(), fit.end());
     }
     return table;
+}
+
+std::vector<glm::vec2> fur_column(const bake::BakeResult& bake) {
+    const bake::BakeConfig& config = bake.config;
+    if (bake.density.size() != config.voxel_count()) {
+        throw Error("fur_column: the density has " + std::to_string(bake.density.size()) +
+                    " values, expected the config's " + std::to_string(config.voxel_count()));
+    }
+    const uint32_t levels = config.volume.size[2];
+    const size_t per_level = size_t(config.volume.size[0]) * config.volume.size[1];
+    // Each level's summed density (the tile's mean times its voxels: the same factor for every level).
+    std::vector<double> sum(levels, 0.0);
+    for (uint32_t k = 0; k < levels; ++k) {
+        for (size_t i = 0; i < per_level; ++i) {
+            sum[k] += double(bake.density[size_t(k) * per_level + i]);
+        }
+    }
+    double total = 0.0;
+    for (const double s : sum) {
+        total += s;
+    }
+    std::vector<glm::vec2> column(levels, glm::vec2(0.0f));
+    double below = 0.0;
+    for (uint32_t k = 0; k < levels && total > 0.0; ++k) {
+        column[k] = glm::vec2(float(below / total), float((below + sum[k]) / total));
+        below += sum[k];
+    }
+    return column;
 }
 
 } // namespace pelt::engine

@@ -533,7 +533,14 @@ void FurAsset::upload_bend(const gpu::Context& ctx, const bake::BakeResult& bake
     if (first) {
         hair_ = make(textures.hair, "fur hair");
     }
-    const std::vector<glm::vec4> fit = direct_light_fit_table(bake.config, direct_off_cap_weight);
+    std::vector<glm::vec4> fit = direct_light_fit_table(bake.config, direct_off_cap_weight);
+    // The column the open edges read beside each level's fit (shaders/common/direct_light.h).
+    const std::vector<glm::vec2> column = fur_column(bake);
+    for (size_t k = 0; k < column.size(); ++k) {
+        glm::vec4& row = fit[k * std::tuple_size_v<DirectLightFit> + size_t(shader::DIRECT_COLUMN_ROW)];
+        row.z = column[k].x;
+        row.w = column[k].y;
+    }
     bend.direct_fit = gpu::Image(ctx, {.width = uint32_t(std::tuple_size_v<DirectLightFit>),
                                        .height = bake.config.volume.size[2],
                                        .format = VK_FORMAT_R32G32B32A32_SFLOAT,

@@ -144,6 +144,9 @@ MeshGpu::MeshGpu(const gpu::Context& ctx, const Mesh& mesh, std::span<const glm:
     std::vector<shader::ShellSurface> surface(n);
     // The curvature the fur's bends are blended by, of the pose the fur is first drawn in.
     const std::vector<float> curvature = fur_vertex_curvatures(shape);
+    // The way to the open boundary, which the direct lights may enter the fur through, of the same pose.
+    const OpenEdges open = engine::open_edges(shape);
+    open_edges_ = !open.walls.empty();
     bounds_min_ = bounds_max_ = shape.positions[0];
     for (size_t i = 0; i < n; ++i) {
         geometry[i] = {glm::vec4(mesh.positions[i], 1.0f), glm::vec4(mesh.normals[i], 0.0f),
@@ -157,15 +160,19 @@ MeshGpu::MeshGpu(const gpu::Context& ctx, const Mesh& mesh, std::span<const glm:
                       mesh.colors.empty() ? glm::vec4(1.0f) : mesh.colors[i],
                       mesh.groom.empty() ? glm::vec2(1.0f) : mesh.groom[i],
                       curvature[i],
-                      0.0f};
+                      0u,
+                      open.nearest.empty() ? glm::uvec2(kNoWall) : glm::uvec2(open.nearest[i][0], open.nearest[i][1]),
+                      glm::uvec2(0u)};
         bounds_min_ = glm::min(bounds_min_, shape.positions[i]);
         bounds_max_ = glm::max(bounds_max_, shape.positions[i]);
     }
     const VkPipelineStageFlags2 vertex_input = VK_PIPELINE_STAGE_2_VERTEX_ATTRIBUTE_INPUT_BIT;
     const VkAccessFlags2 attribute_read = VK_ACCESS_2_VERTEX_ATTRIBUTE_READ_BIT;
-    // Storage too: the fins' passes read the geometry and the surface as buffers.
-    const VkPipelineStageFlags2 storage_stages =
-        VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_VERTEX_SHADER_BIT;
+    // Storage too: the fins' passes read the geometry and the surface as buffers, and the open edges' fragments
+    // the geometry.
+    const VkPipelineStageFlags2 storage_stages = VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT |
+                                                 VK_PIPELINE_STAGE_2_VERTEX_SHADER_BIT |
+                                                 VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT;
     const VkAccessFlags2 storage_read = VK_ACCESS_2_SHADER_STORAGE_READ_BIT;
     geometry_ =
         upload_buffer(ctx, bytes(geometry),
@@ -183,6 +190,16 @@ MeshGpu::MeshGpu(const gpu::Context& ctx, const Mesh& mesh, std::span<const glm:
                              VK_PIPELINE_STAGE_2_INDEX_INPUT_BIT, VK_ACCESS_2_INDEX_READ_BIT, "mesh indices");
     index_count_ = uint32_t(mesh.indices.size());
     uv_scale_ = engine::uv_scale(shape);
+    // The walls' ends; one unused entry for a closed mesh, so that the binding always has a buffer.
+    std::vector<glm::uvec2> walls;
+    for (const std::array<uint32_t, 2>& w : open.walls) {
+        walls.emplace_back(w[0], w[1]);
+    }
+    if (walls.empty()) {
+        walls.emplace_back(0u, 0u);
+    }
+    open_walls_ = upload_buffer(ctx, bytes(walls), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
+                                VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, storage_read, "open walls");
     make_fins(ctx, mesh, indices);
 
     if (skin) {
@@ -352,7 +369,9 @@ void Skinner::record(VkCommandBuffer cmd, MeshGpu& mesh, std::span<const glm::ma
     const VkPipelineStageFlags2 compute = VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT;
     const VkPipelineStageFlags2 vertex_input = VK_PIPELINE_STAGE_2_VERTEX_ATTRIBUTE_INPUT_BIT;
     // The fins' passes read the posed geometry as a storage buffer (ShellRenderer::record).
-    const VkPipelineStageFlags2 readers = compute | VK_PIPELINE_STAGE_2_VERTEX_SHADER_BIT;
+    // So do the open edges' fragments.
+    const VkPipelineStageFlags2 readers =
+        compute | VK_PIPELINE_STAGE_2_VERTEX_SHADER_BIT | VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT;
     // Write-after-read on the palette (the previous dispatch) and on the posed vertices (the previous
     // draws), then the palette's upload before this dispatch reads it.
     gpu::pipeline_barrier(cmd, gpu::buffer_barrier(mesh.palette_, compute, VK_ACCESS_2_NONE,

@@ -102,7 +102,7 @@ ShellRenderer::ShellRenderer(const gpu::Context& ctx, VkFormat color_format, VkF
     const VkShaderStageFlags both = VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT;
     constexpr VkDescriptorType sampled = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
     constexpr VkDescriptorType storage = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-    const std::array<gpu::DescriptorBinding, 18> bindings{{
+    const std::array<gpu::DescriptorBinding, 19> bindings{{
         {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, both},
         {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // density
         {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // lobe coefficients
@@ -111,7 +111,7 @@ ShellRenderer::ShellRenderer(const gpu::Context& ctx, VkFormat color_format, VkF
         {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // the draw's base colour texture
         {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // the hairs' tint
         {storage, VK_SHADER_STAGE_VERTEX_BIT},   // fins: the edges
-        {storage, VK_SHADER_STAGE_VERTEX_BIT},   // fins: the geometry stream
+        {storage, both},                         // fins, and the open edges' fragments: the geometry stream
         {storage, VK_SHADER_STAGE_VERTEX_BIT},   // fins: the surface stream
         {storage, VK_SHADER_STAGE_VERTEX_BIT},   // fins: the selection list
         {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // the direct lights' fit rows per level
@@ -121,6 +121,7 @@ ShellRenderer::ShellRenderer(const gpu::Context& ctx, VkFormat color_format, VkF
         {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // the second bend's lobe axes
         {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // the second bend's direct-light fit rows
         {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // the second bend's direct-light map
+        {storage, VK_SHADER_STAGE_FRAGMENT_BIT}, // the open edges: the walls' ends
     }};
     layout_ = gpu::PipelineLayout(ctx, bindings, sizeof(shader::ShellPush), both, "shells");
     // The fins' selection: edges, geometry, selection list, draw commands, group counts.
@@ -219,12 +220,13 @@ struct TargetAttachments {
 // table, the draw's base colour texture (images[4], set per draw), the fins' buffers, the direct lights'
 // fit rows (images[6], binding 11), the direct-light map (images[7], binding 12) and the second bend's
 // density, lobes, fit rows and map (images[8 .. 12], bindings 13 .. 17: the first bend's again for a fur
-// of one bend).
+// of one bend), the open boundary's walls (binding 18).
 struct ShellDescriptors {
     VkDescriptorBufferInfo frame_info;
     std::array<VkDescriptorImageInfo, 13> images;
     std::array<VkDescriptorBufferInfo, 4> fin_buffers;
-    std::array<VkWriteDescriptorSet, 18> writes{};
+    VkDescriptorBufferInfo walls_info;
+    std::array<VkWriteDescriptorSet, 19> writes{};
 
     ShellDescriptors(const gpu::Buffer& frame, const FurAsset& fur, const gpu::Sampler& table_sampler,
                      const gpu::Image& table, const MeshGpu& mesh)
@@ -233,7 +235,8 @@ struct ShellDescriptors {
                                                             {mesh.geometry().handle(), 0, VK_WHOLE_SIZE},
                                                             {mesh.surface().handle(), 0, VK_WHOLE_SIZE},
                                                             {mesh.fin_selected().handle(), 0, VK_WHOLE_SIZE},
-                                                        }} {
+                                                        }},
+          walls_info{mesh.open_walls().handle(), 0, VK_WHOLE_SIZE} {
         const VkSampler sampler = fur.sampler().handle();
         const auto read = [&](const gpu::Image& image) {
             return VkDescriptorImageInfo{sampler, image.view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
@@ -264,6 +267,9 @@ struct ShellDescriptors {
             } else if (i >= 7 && i < 11) {
                 writes[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
                 writes[i].pBufferInfo = &fin_buffers[i - 7];
+            } else if (i == 18) {
+                writes[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+                writes[i].pBufferInfo = &walls_info;
             } else {
                 // Bindings 1 .. 6, then 11 .. 17 (the direct lights' fit and map, the second bend's).
                 writes[i].descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
@@ -428,12 +434,13 @@ VkPipeline ShellRenderer::pipeline(const PipelineKey& key) {
         .set(shader::SHELL_SPEC_DIRECT, key.direct)
         .set(shader::SHELL_SPEC_PARALLAX, key.parallax)
         .set(shader::SHELL_SPEC_SLAB_MARCH, key.slab_march)
-        .set(shader::SHELL_SPEC_BENDS, key.bends);
+        .set(shader::SHELL_SPEC_BENDS, key.bends)
+        .set(shader::SHELL_SPEC_OPEN_EDGES, key.open_edges);
     const std::array<VkVertexInputBindingDescription, 2> bindings{{
         {0, sizeof(shader::SkinVertex), VK_VERTEX_INPUT_RATE_VERTEX},
         {1, sizeof(shader::ShellSurface), VK_VERTEX_INPUT_RATE_VERTEX},
     }};
-    const std::array<VkVertexInputAttributeDescription, 8> attributes{{
+    const std::array<VkVertexInputAttributeDescription, 9> attributes{{
         {0, 0, VK_FORMAT_R32G32B32_SFLOAT, uint32_t(offsetof(shader::SkinVertex, position))},
         {1, 0, VK_FORMAT_R32G32B32_SFLOAT, uint32_t(offsetof(shader::SkinVertex, normal))},
         {2, 0, VK_FORMAT_R32G32B32A32_SFLOAT, uint32_t(offsetof(shader::SkinVertex, tangent))},
@@ -442,12 +449,14 @@ VkPipeline ShellRenderer::pipeline(const PipelineKey& key) {
         {5, 1, VK_FORMAT_R32G32B32A32_SFLOAT, uint32_t(offsetof(shader::ShellSurface, color))},
         {6, 1, VK_FORMAT_R32G32_SFLOAT, uint32_t(offsetof(shader::ShellSurface, groom))},
         {7, 1, VK_FORMAT_R32_SFLOAT, uint32_t(offsetof(shader::ShellSurface, curvature))},
+        {8, 1, VK_FORMAT_R32G32_UINT, uint32_t(offsetof(shader::ShellSurface, walls))},
     }};
     const bool skin = key.pass == shader::SHELL_PASS_SKIN;
     const std::string name =
         pipeline_name(key.pass, key.axes, key.bands, key.evaluation, key.table_from, key.opacity) +
         (key.two_sided ? " two-sided" : "") + (key.fin ? " fins" : "") + (key.parallax ? " parallax" : "") +
-        (key.slab_march ? " slab-march" : "") + (key.bends > 1 ? " two bends" : "");
+        (key.slab_march ? " slab-march" : "") + (key.bends > 1 ? " two bends" : "") +
+        (key.open_edges != 0 ? " open edges" : "");
     gpu::GraphicsPipelineDesc desc;
     desc.layout = &layout_;
     desc.vertex_spirv = key.fin ? std::span<const uint32_t>(pelt_spirv_fin_vert)
@@ -573,6 +582,7 @@ void ShellRenderer::record(VkCommandBuffer cmd, const DrawTarget& target, const 
                          shader::SHELL_OPACITY_MEDIUM, false, textured, tinted};
     skin_key.direct = direct;
     skin_key.bends = int(fur.bend_count());
+    skin_key.open_edges = direct != 0 && frame.open_edges && mesh.open_edges() ? 1 : 0;
     PipelineKey two_sided_key = skin_key;
     two_sided_key.two_sided = true;
     const bool any_two_sided = std::any_of(mesh.draws().begin(), mesh.draws().end(),
@@ -591,6 +601,7 @@ void ShellRenderer::record(VkCommandBuffer cmd, const DrawTarget& target, const 
                           false,      textured, tinted, false,      highlight};
     shell_key.direct = direct;
     shell_key.bends = int(fur.bend_count());
+    shell_key.open_edges = skin_key.open_edges;
     // The slab march reads the fur where its taps' emission is centred: its own parallax.
     shell_key.slab_march = frame.slab_march && opacity != shader::SHELL_OPACITY_COVERAGE ? 1 : 0;
     shell_key.parallax =
@@ -767,7 +778,7 @@ void ShellRenderer::record_passes(VkCommandBuffer cmd, const DrawTarget& target,
 
     ShellDescriptors descriptors(frame_buffer_, fur, table_sampler_, band_table_, mesh);
     std::array<VkDescriptorImageInfo, 13>& images = descriptors.images;
-    const std::array<VkWriteDescriptorSet, 18>& writes = descriptors.writes;
+    const std::array<VkWriteDescriptorSet, 19>& writes = descriptors.writes;
     shader::ShellPush push = shell_push(mesh, fur, frame);
     const std::array<VkDeviceSize, 2> offsets{0, 0};
     const std::array<VkBuffer, 2> vertex_buffers{mesh.geometry().handle(), mesh.surface().handle()};

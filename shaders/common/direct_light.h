@@ -36,6 +36,9 @@ PELT_FN int direct_fit_rows(int n) {
     return (n * n + 1 + 3) / 4;
 }
 PELT_CONST int DIRECT_FIT_ROWS = (DIRECT_FIT_BANDS * DIRECT_FIT_BANDS + 1 + 3) / 4;
+// The row whose z and w hold the fur's column at the level's bottom and top (engine::fur_column), past the
+// widest fit's D and z0.
+PELT_CONST int DIRECT_COLUMN_ROW = DIRECT_FIT_ROWS - 1;
 
 // P_0(x) .. P_{bands-1}(x) by Bonnet's recursion l P_l = (2l - 1) x P_{l-1} - (l - 1) P_{l-2}, its
 // coefficients divided by l where they fold to constants (a division per step costs lavapipe more than the
@@ -91,6 +94,40 @@ PELT_FN float transfer_fit_toward(PELT_IN_ARRAY(vec4, lobes, SHADING_MAX_LOBES),
         }
     }
     return clamp(f, 0.0f, 1.0f);
+}
+
+// Open edges (docs/rendering.md "Open edges"): where the mesh's surface ends, so does the fur, and a ray
+// towards a light can leave the fur through the side. For the ray from height z0 (a fraction of the fur's
+// length `length`) that reaches the boundary's wall after s units of its direction (shell_wall_crossing;
+// negative: never) and rises `rise` along the normal per unit (the same units as `length`), the height it
+// leaves at, z0 + s rise / length; 1 where it leaves through the top first (a climb past it, s < 0) and for
+// a light at or below the tangent plane (rise <= 0, which a bent fur's cap may hold): its ray goes down
+// through fur the transmittance upwards does not measure.
+PELT_FN float direct_edge_exit(float s, float rise, float length, float z0) {
+    if (!(s >= 0.0f) || !(rise > 0.0f) || !(length > 0.0f)) {
+        return 1.0f;
+    }
+    return min(z0 + s * rise / length, 1.0f);
+}
+
+// The transmittance t from height z0 towards a light, taken over the part of the fur's column below the
+// height the ray leaves at: with C(z) the fraction of the column's mean optical depth below z
+// (engine::fur_column), c0 = C(z0) and ce = C(exit), the ray crosses the fraction f = (ce - c0) / (1 - c0) of
+// the depth above z0, so its optical depth -ln t becomes f (-ln t): t^f (1 where f = 0, even for t = 0; t
+// where no fur lies above z0 or f >= 1).
+PELT_FN float direct_edge_transmittance(float t, float c0, float ce) {
+    const float above = 1.0f - c0;
+    if (!(above > 0.0f)) {
+        return t;
+    }
+    const float f = max(ce - c0, 0.0f) / above;
+    if (!(f < 1.0f)) {
+        return t;
+    }
+    if (!(f > 0.0f)) {
+        return 1.0f;
+    }
+    return t > 0.0f ? exp(f * log(t)) : 0.0f;
 }
 
 // The direct-light map (docs/rendering.md "Direct-light map", docs/bake.md "Direct-light map"): per voxel the

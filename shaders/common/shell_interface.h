@@ -49,6 +49,9 @@ PELT_CONST int SHELL_SPEC_SLAB_MARCH = 13;
 // constant_id 14: the fur's bends drawn, 1 or 2 (engine::FurAsset's bends, docs/rendering.md "Bends"): with
 // 2 the radiance of both blended by fur_bend_weight at the fragment's curvature.
 PELT_CONST int SHELL_SPEC_BENDS = 14;
+// constant_id 15: 1 when the direct lights enter the fur through the mesh's open edges (engine::Frame::
+// open_edges on a mesh with a boundary, docs/rendering.md "Open edges"), 0: as if the fur went on past them.
+PELT_CONST int SHELL_SPEC_OPEN_EDGES = 15;
 PELT_CONST int SHELL_PASS_SKIN = 0; // the opaque mesh, PRT-shaded with level 0
 PELT_CONST int SHELL_PASS_PRT = 1;  // blended shells, PRT-shaded
 PELT_CONST int SHELL_PASS_FILL = 2; // blended shells, density only: the opacity without the lighting
@@ -116,19 +119,25 @@ PELT_FN vec2 band_table_uv(vec2 e, float size) {
 
 // Two vertex streams. Binding 0, the geometry, is SkinVertex (shaders/common/skinning.h, 48 bytes: what
 // the skinning pass writes): location 0 position (xyz), 1 normal (xyz), 2 tangent (xyz, w = handedness).
-// Binding 1, the surface, never changes with the pose (48 bytes): location 3 the fur's uv, 4 the base
+// Binding 1, the surface, never changes with the pose (64 bytes): location 3 the fur's uv, 4 the base
 // colour texture's uv, 5 the linear RGBA base colour (material factor times COLOR_0), 6 the grooming
 // scales (length, density), each in [0, 1] (engine::apply_groom), 7 the mesh's mean curvature at the
 // vertex in object space (engine::fur_vertex_curvatures, of the rest pose for a skinned mesh), which the
-// fur's bends are blended by (fur_bend_weight).
+// fur's bends are blended by (fur_bend_weight), 8 the vertex's nearest two walls of the mesh's open
+// boundary (engine::OpenEdges::nearest, indices into MeshGpu::open_walls; SHELL_NO_WALL: none, and both on
+// a closed mesh).
 struct ShellSurface {
     vec2 uv;
     vec2 color_uv;
     vec4 color;
     vec2 groom;
     float curvature;
-    float pad;
+    uint pad0;
+    uvec2 walls;
+    uvec2 pad1;
 };
+// No wall (engine::kNoWall).
+PELT_CONST uint SHELL_NO_WALL = 0xffffffffu;
 
 // Uniform block (binding 0), written by vkCmdUpdateBuffer in the command buffer before each draw.
 struct ShellFrame {
@@ -439,6 +448,31 @@ PELT_FN vec3 fur_volume_direction(vec3 d, vec2 stretch) {
     return normalize(vec3(stretch.x * d.x, stretch.y * d.y, d.z));
 }
 
+// A wall of the mesh's open boundary (docs/rendering.md "Open edges", engine::OpenEdges): the straight side
+// from a to b (positions in the space of p, normals na and nb there), the plane through it along the surface
+// whose unit outward normal is (b - a) x (na + nb) normalised; from the point p inside, the ray along the
+// direction g (the same space) leaves through it after s units of g, where p + s g crosses the segment from
+// its inner side (s >= 0). Returns s, or -1 where the ray does not leave through this wall: p outside the
+// plane, g not heading out, the crossing past either end, or a degenerate wall.
+PELT_FN float shell_wall_crossing(vec3 a, vec3 na, vec3 b, vec3 nb, vec3 p, vec3 g) {
+    const vec3 side = b - a;
+    const vec3 across = cross(side, na + nb);
+    const float across2 = dot(across, across);
+    if (!(across2 > 0.0f)) {
+        return -1.0f;
+    }
+    const vec3 outward = across * inversesqrt(across2);
+    const float inside = dot(a - p, outward); // p's distance inside the plane
+    const float heading = dot(g, outward);    // how fast the ray heads out
+    if (!(inside >= 0.0f) || !(heading > 0.0f)) {
+        return -1.0f;
+    }
+    const float s = inside / heading;
+    // Where along the side the ray crosses, 0 at a and 1 at b.
+    const float along = dot(p + s * g - a, side) / dot(side, side);
+    return along >= 0.0f && along <= 1.0f ? s : -1.0f;
+}
+
 // The second bend's weight in the blend of a fur's two bends (docs/rendering.md "Bends") at a point whose
 // curvature is k (the fur length times the surface's mean curvature there, groomed length included:
 // transfer.curvature's measure), for bends baked at k0 < k1: linear in k between them, (k - k0) / (k1 - k0);
@@ -451,8 +485,9 @@ PELT_FN float fur_bend_weight(float k, float k0, float k1) {
 
 #ifdef __cplusplus
 // The layouts as the shaders see them (this header is included by shaders/common/cxx.h).
-static_assert(sizeof(ShellSurface) == 48 && offsetof(ShellSurface, color) == 16 &&
-              offsetof(ShellSurface, groom) == 32 && offsetof(ShellSurface, curvature) == 40);
+static_assert(sizeof(ShellSurface) == 64 && offsetof(ShellSurface, color) == 16 &&
+              offsetof(ShellSurface, groom) == 32 && offsetof(ShellSurface, curvature) == 40 &&
+              offsetof(ShellSurface, walls) == 48);
 static_assert(SH_MAX_BANDS % 4 == 0);
 static_assert(sizeof(ShellFrame) == 2304 && offsetof(ShellFrame, lighting) == 208 &&
               offsetof(ShellFrame, bend) == 2256 && offsetof(ShellFrame, bend_storage_scale) == 2272 &&

@@ -22,6 +22,8 @@ layout(location = 8) out vec2 out_groom;       // the grooming scales (length, d
 layout(location = 9) out vec2 out_fin;         // (height as a fraction of the fur's, fade)
 layout(location = 10) flat out vec4 out_strip; // (the fin plane's normal in world space, width / height)
 layout(location = 11) out float out_curvature;  // the mesh's mean curvature (ShellSurface::curvature)
+layout(location = 12) flat out uvec2 out_walls; // the open boundary's walls (ShellSurface::walls)
+layout(location = 13) out vec3 out_object;      // the base point on the skin, object space
 
 layout(std140, binding = 0) uniform FrameBlock { ShellFrame frame; };
 layout(std430, binding = 7) readonly buffer Edges { FinEdge edges[]; };
@@ -54,6 +56,8 @@ void main() {
     out_color = surface.color;
     out_groom = surface.groom;
     out_curvature = surface.curvature;
+    out_walls = surface.walls;
+    out_object = vertex.position.xyz;
 
     // Per fin (the same in all six invocations): the two faces' normals, the fade seen from the edge's
     // midpoint, the fin plane's normal (across the edge, in the bisector's tangent plane) and the strip's

@@ -51,6 +51,8 @@ layout(constant_id = SHELL_SPEC_PARALLAX) const int PARALLAX = 0;
 layout(constant_id = SHELL_SPEC_SLAB_MARCH) const int SLAB_MARCH = 0;
 // The fur's bends blended by the fragment's curvature (docs/rendering.md "Bends").
 layout(constant_id = SHELL_SPEC_BENDS) const int BENDS = 1;
+// The direct lights enter the fur through the mesh's open edges (docs/rendering.md "Open edges").
+layout(constant_id = SHELL_SPEC_OPEN_EDGES) const int OPEN_EDGES = 0;
 
 layout(location = 0) in vec3 in_normal;
 layout(location = 1) in vec4 in_tangent;
@@ -64,6 +66,8 @@ layout(location = 8) in vec2 in_groom;       // the grooming scales (length, den
 layout(location = 9) in vec2 in_fin;         // fins: (height as a fraction of the fur's, fade)
 layout(location = 10) flat in vec4 in_strip; // fins: (the fin plane's normal in world space, width / height)
 layout(location = 11) in float in_curvature;  // the mesh's mean curvature, object space (ShellSurface)
+layout(location = 12) flat in uvec2 in_walls; // the open boundary's walls (ShellSurface::walls)
+layout(location = 13) in vec3 in_object;     // the base point on the skin, object space
 
 layout(location = 0) out vec4 out_color;
 
@@ -84,6 +88,9 @@ layout(binding = 14) uniform sampler2DArray bend_coefficient_texture;
 layout(binding = 15) uniform sampler2DArray bend_axis_texture;
 layout(binding = 16) uniform sampler2DArray bend_direct_fit_texture;
 layout(binding = 17) uniform sampler2DArray bend_direct_map_texture;
+// The open edges (OPEN_EDGES): the drawn pose's vertices (the fins' geometry stream) and the walls' ends.
+layout(std430, binding = 8) readonly buffer Geometry { SkinVertex geometry[]; };
+layout(std430, binding = 18) readonly buffer Walls { uvec2 walls[]; };
 layout(push_constant) uniform Push { ShellPush push; };
 
 // s_l of bend `bend`, the factor of a fetched g*_l (1 for float storage; ShellFrame::storage_scale and
@@ -113,6 +120,41 @@ float direct_map_toward(sampler2DArray map, float horizon, vec2 uv, float level,
         t += w2.x * w2.y * value;
     }
     return t;
+}
+
+// The open edges (docs/rendering.md "Open edges"): t, a direct light's transmittance towards `light` (unit,
+// world space) from the centre of level `level`, taken over the part of the fur's column that the ray from
+// the fragment's base point crosses before it leaves through one of its triangle's two walls of the mesh's
+// open boundary (shell_wall_crossing, in object space with the drawn pose's ends and normals), where that is
+// below the top (direct_edge_exit); the column from the fit rows' DIRECT_COLUMN_ROW (engine::fur_column: C
+// linear within a level).
+float through_open_edge(float t, vec3 light, float level) {
+    const mat3 to_object = transpose(mat3(frame.normal_matrix));
+    const vec3 g = to_object * light;
+    const vec3 up = normalize(transpose(mat3(frame.model)) * in_normal);
+    float s = -1.0;
+    [[unroll]] for (int w = 0; w < 2; ++w) {
+        if (in_walls[w] != SHELL_NO_WALL) {
+            const uvec2 ends = walls[in_walls[w]];
+            const SkinVertex a = geometry[ends.x];
+            const SkinVertex b = geometry[ends.y];
+            const float crossing =
+                shell_wall_crossing(a.position.xyz, a.normal.xyz, b.position.xyz, b.normal.xyz, in_object, g);
+            if (crossing >= 0.0 && (s < 0.0 || crossing < s)) {
+                s = crossing;
+            }
+        }
+    }
+    const float z = float(push.levels);
+    const float z0 = (level + 0.5) / z;
+    const float exit = direct_edge_exit(s, dot(g, up), push.fur_length * in_groom.x, z0);
+    if (!(exit < 1.0)) {
+        return t;
+    }
+    const vec4 here = texelFetch(direct_fit_texture, ivec3(DIRECT_COLUMN_ROW, int(level), 0), 0);
+    const float k = min(floor(exit * z), z - 1.0);
+    const vec4 there = texelFetch(direct_fit_texture, ivec3(DIRECT_COLUMN_ROW, int(k), 0), 0);
+    return direct_edge_transmittance(t, 0.5 * (here.z + here.w), mix(there.z, there.w, exit * z - k));
 }
 
 // k_l(c), l = 0 .. 2 (HIGHLIGHT_ENVIRONMENT_BANDS), of the environment's highlight (shaders/common/
@@ -469,6 +511,9 @@ void main() {
                         }
                     } else {
                         t = transfer_fit_toward(lobes, g0, dv, BANDS, fit);
+                    }
+                    if (OPEN_EDGES != 0 && !bare && t > 0.0) {
+                        t = through_open_edge(t, frame.direct_direction[i].xyz, lobe_level);
                     }
                     direct += frame.direct_power[i].rgb * t;
                 }

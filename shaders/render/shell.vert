@@ -19,6 +19,7 @@ layout(location = 4) in vec2 in_color_uv;
 layout(location = 5) in vec4 in_color;
 layout(location = 6) in vec2 in_groom;
 layout(location = 7) in float in_curvature;
+layout(location = 8) in uvec2 in_walls; // the vertex's nearest two walls of the open boundary
 
 layout(location = 0) out vec3 out_normal;
 layout(location = 1) out vec4 out_tangent;
@@ -32,6 +33,8 @@ layout(location = 8) out vec2 out_groom; // the grooming scales (length, density
 layout(location = 9) out vec2 out_fin;         // the fins' (fin.vert); unused here
 layout(location = 10) flat out vec4 out_strip; // the fins' (fin.vert); unused here
 layout(location = 11) out float out_curvature;  // the mesh's mean curvature (ShellSurface::curvature)
+layout(location = 12) flat out uvec2 out_walls; // the open boundary's walls (ShellSurface::walls)
+layout(location = 13) out vec3 out_object;      // the base point on the skin, object space
 
 layout(std140, binding = 0) uniform FrameBlock { ShellFrame frame; };
 layout(push_constant) uniform Push { ShellPush push; };
@@ -58,6 +61,8 @@ void main() {
     out_color = in_color;
     out_groom = in_groom;
     out_curvature = in_curvature;
+    out_walls = in_walls;
+    out_object = in_position;
     out_fin = vec2(0.0);
     out_strip = vec4(0.0);
 }

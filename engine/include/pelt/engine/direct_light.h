@@ -9,6 +9,9 @@
 
 #include <glm/vec4.hpp>
 
+#include <glm/vec2.hpp>
+
+#include "pelt/bake/bake_result.h"
 #include "pelt/bake/config.h"
 
 namespace pelt::engine {
@@ -37,5 +40,13 @@ DirectLightFit direct_light_fit(uint32_t bands, float horizon,
 // each level's horizon: what the shell renderer reads per fragment (FurAsset::direct_fit).
 std::vector<glm::vec4> direct_light_fit_table(const bake::BakeConfig& config,
                                               float off_cap_weight = direct_light_off_cap_weight);
+
+// The fur's column per level k: (C(k / Z), C((k + 1) / Z)), C(z) the fraction of the fur's mean optical
+// depth along the normal below height z (the tile's mean density per level, summed from the skin up, over
+// the whole column's), linear within a level, 0 .. 1; every level (0, 0) for a fur without density. What
+// the open edges take the direct lights' transmittance over (shaders/common/direct_light.h
+// direct_edge_transmittance; in the fit rows' row DIRECT_COLUMN_ROW, FurAsset::direct_fit). Throws
+// pelt::Error when the density's size is not the config's voxel count.
+std::vector<glm::vec2> fur_column(const bake::BakeResult& bake);
 
 } // namespace pelt::engine

@@ -117,6 +117,26 @@ float mean_curvature(const Mesh& mesh);
 // non-finite radius.
 std::vector<float> vertex_mean_curvatures(const Mesh& mesh, float radius = 0.0f);
 
+// The mesh's open boundary, where the fur's volume ends and a light can enter it from the side
+// (docs/rendering.md "Open edges"). A boundary edge is one face's alone among the welded vertices
+// (welded_vertices; faces of zero area do not count); consecutive boundary edges on one straight line (their
+// walls, the planes through them along the surface, equal within the welding's step) make one wall, a
+// straight side of the boundary. Each vertex names two walls: its nearest, and the nearest other one, so
+// that the fragments of a triangle by a corner see both sides. They are found by propagation from the
+// boundary along the mesh's edges (a vertex takes a neighbour's walls where they are nearer than its own,
+// by the distance to the wall's segment), so that a vertex reaches only the boundary of its own connected
+// part.
+inline constexpr uint32_t kNoWall = 0xffffffffu;
+struct OpenEdges {
+    // Each wall's two ends (indices into the mesh's vertices) in its faces' order, counter-clockwise about
+    // their normal n, so that (b - a) x n points away from the faces.
+    std::vector<std::array<uint32_t, 2>> walls;
+    // Per vertex: its nearest wall and the nearest other one (indices into `walls`), kNoWall where none is
+    // reached. Empty, like `walls`, for a mesh without boundary edges (closed, or without faces).
+    std::vector<std::array<uint32_t, 2>> nearest;
+};
+OpenEdges open_edges(const Mesh& mesh);
+
 // The welded position of each vertex: vertices within 1e-5 of the bounding box's diagonal of each other
 // (positions quantised to that step) get one id, ids numbered 0 .. count - 1 in order of first appearance;
 // what mean_curvature and fin_edges (pelt/engine/fins.h) see as one point where uv seams duplicate it.

@@ -83,6 +83,11 @@ public:
     glm::vec3 bounds_max() const { return bounds_max_; }
     // uv_scale(mesh) (pelt/engine/mesh.h): the mean world length of a unit of u and of v.
     glm::vec2 uv_scale() const { return uv_scale_; }
+    // Whether the mesh has an open boundary (open_edges, pelt/engine/mesh.h), whose walls the direct lights
+    // may enter the fur through (docs/rendering.md "Open edges"), and the walls' ends (OpenEdges::walls as
+    // uvec2, indices into the geometry stream; one unused entry for a closed mesh), a storage buffer.
+    bool open_edges() const { return open_edges_; }
+    const gpu::Buffer& open_walls() const { return open_walls_; }
 
     // The fins (docs/rendering.md "Fins"): every furry draw's edges (shaders/common/fin_interface.h
     // FinEdge), the selection list the selection pass writes (an edge index per slot, each draw's
@@ -117,6 +122,7 @@ private:
     std::vector<gpu::Sampler> samplers_;
     std::vector<MeshDraw> draws_;
     gpu::Buffer fin_edges_;
+    gpu::Buffer open_walls_;
     gpu::Buffer fin_selected_;
     gpu::Buffer fin_commands_;
     gpu::Buffer fin_group_counts_;
@@ -127,6 +133,7 @@ private:
     glm::vec3 bounds_min_{0.0f};
     glm::vec3 bounds_max_{0.0f};
     glm::vec2 uv_scale_{0.0f};
+    bool open_edges_ = false;
 };
 
 // The skinning pass (shaders/render/skin.comp): a compute dispatch that skins a MeshGpu's bind geometry by

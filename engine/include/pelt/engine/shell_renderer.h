@@ -178,6 +178,12 @@ struct Frame {
     // towards a grid of directions per voxel, interpolated between them) where the fur has one, instead
     // of the SH transfer refitted (docs/rendering.md "Direct-light map"). A fur without a map ignores it.
     bool direct_map = true;
+    // On a mesh with an open boundary (MeshGpu::open_edges), the direct lights enter the fur through the
+    // boundary's side where their ray from the fragment leaves there below the fur's top: the transmittance
+    // towards the light, map or refit, taken over the part of the fur's column the ray crosses before it
+    // leaves (docs/rendering.md "Open edges"). Off: as if the fur went on past the edges, as the tiled
+    // bake assumes. A closed mesh ignores it.
+    bool open_edges = true;
 };
 
 // The most lights Frame::direct_lights takes (shaders/common/direct_light.h DIRECT_MAX_LIGHTS).
@@ -250,6 +256,7 @@ private:
         int parallax = 0;        // SHELL_SPEC_PARALLAX: the shells read the fur where their light comes from
         int slab_march = 0;      // SHELL_SPEC_SLAB_MARCH: the shells' column averaged along their slab's path
         int bends = 1;           // SHELL_SPEC_BENDS: the fur's bends blended by the fragment's curvature
+        int open_edges = 0;      // SHELL_SPEC_OPEN_EDGES: the direct lights enter through the open edges
         auto operator<=>(const PipelineKey&) const = default;
     };
     VkPipeline pipeline(const PipelineKey& key);
