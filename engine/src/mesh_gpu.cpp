@@ -161,15 +161,16 @@ MeshGpu::MeshGpu(const gpu::Context& ctx, const Mesh& mesh, std::span<const glm:
                       mesh.groom.empty() ? glm::vec2(1.0f) : mesh.groom[i],
                       curvature[i],
                       0u,
-                      open.nearest.empty() ? glm::uvec2(kNoWall) : glm::uvec2(open.nearest[i][0], open.nearest[i][1]),
+                      open.nearest.empty() ? glm::uvec2(kNoWall)
+                                           : glm::uvec2(open.nearest[i][0], open.nearest[i][1]),
                       glm::uvec2(0u)};
         bounds_min_ = glm::min(bounds_min_, shape.positions[i]);
         bounds_max_ = glm::max(bounds_max_, shape.positions[i]);
     }
     const VkPipelineStageFlags2 vertex_input = VK_PIPELINE_STAGE_2_VERTEX_ATTRIBUTE_INPUT_BIT;
     const VkAccessFlags2 attribute_read = VK_ACCESS_2_VERTEX_ATTRIBUTE_READ_BIT;
-    // Storage too: the fins' passes read the geometry and the surface as buffers, and the open edges' fragments
-    // the geometry.
+    // Storage too: the fins' passes read the geometry and the surface as buffers, and the open edges'
+    // fragments the geometry.
     const VkPipelineStageFlags2 storage_stages = VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT |
                                                  VK_PIPELINE_STAGE_2_VERTEX_SHADER_BIT |
                                                  VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT;
@@ -190,16 +191,7 @@ MeshGpu::MeshGpu(const gpu::Context& ctx, const Mesh& mesh, std::span<const glm:
                              VK_PIPELINE_STAGE_2_INDEX_INPUT_BIT, VK_ACCESS_2_INDEX_READ_BIT, "mesh indices");
     index_count_ = uint32_t(mesh.indices.size());
     uv_scale_ = engine::uv_scale(shape);
-    // The walls' ends; one unused entry for a closed mesh, so that the binding always has a buffer.
-    std::vector<glm::uvec2> walls;
-    for (const std::array<uint32_t, 2>& w : open.walls) {
-        walls.emplace_back(w[0], w[1]);
-    }
-    if (walls.empty()) {
-        walls.emplace_back(0u, 0u);
-    }
-    open_walls_ = upload_buffer(ctx, bytes(walls), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
-                                VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, storage_read, "open walls");
+    make_open_walls(ctx, open);
     make_fins(ctx, mesh, indices);
 
     if (skin) {
@@ -230,6 +222,10 @@ MeshGpu::MeshGpu(const gpu::Context& ctx, const Mesh& mesh, std::span<const glm:
                           vertex_input | storage_stages, attribute_read | storage_read, "posed geometry");
     }
 
+    make_textures(ctx, mesh);
+}
+
+void MeshGpu::make_textures(const gpu::Context& ctx, const Mesh& mesh) {
     // Texture 0 is white: the base colour of draws without a texture.
     const auto add_texture = [&](uint32_t width, uint32_t height, std::span<const uint8_t> rgba,
                                  const gpu::SamplerDesc& sampler, const std::string& name) {
@@ -302,6 +298,20 @@ void MeshGpu::make_draws(const Mesh& mesh, std::vector<uint32_t>& indices) {
             draws_.push_back(draw);
         }
     }
+}
+
+void MeshGpu::make_open_walls(const gpu::Context& ctx, const OpenEdges& open) {
+    // The walls' ends; one unused entry for a closed mesh, so that the binding always has a buffer.
+    std::vector<glm::uvec2> walls;
+    for (const std::array<uint32_t, 2>& w : open.walls) {
+        walls.emplace_back(w[0], w[1]);
+    }
+    if (walls.empty()) {
+        walls.emplace_back(0u, 0u);
+    }
+    open_walls_ = upload_buffer(ctx, bytes(walls), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
+                                VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_READ_BIT,
+                                "open walls");
 }
 
 void MeshGpu::make_fins(const gpu::Context& ctx, const Mesh& mesh, const std::vector<uint32_t>& indices) {

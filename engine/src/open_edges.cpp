@@ -184,7 +184,8 @@ OpenEdges open_edges(const Mesh& mesh) {
         if (w == n.wall[0] || w == n.wall[1]) {
             return false;
         }
-        const double d = segment_distance(position[v], position[walls.welded[w][0]], position[walls.welded[w][1]]);
+        const double d =
+            segment_distance(position[v], position[walls.welded[w][0]], position[walls.welded[w][1]]);
         if (d < n.distance[0]) {
             n.wall[1] = n.wall[0];
             n.distance[1] = n.distance[0];

@@ -508,6 +508,13 @@ std::string without_rows(const gpu::Context& ctx, const std::string& name, const
         refit.direct_map = false;
         rows += row("PRT default, sun through the refit (direct-light map off)", refit);
     }
+    // The direct lights kept from the fur's side where the mesh's surface ends (docs/rendering.md "Open
+    // edges"): as the tiled bake has it, as if the fur went on past the edges.
+    if (mesh.open_edges()) {
+        engine::Frame closed = frame;
+        closed.open_edges = false;
+        rows += row("PRT default without the open edges", closed);
+    }
     return rows;
 }
 

@@ -102,6 +102,8 @@ struct RenderCommand {
     bool direct_lights = true;
     // They read the fur's direct-light map where it has one (engine::Frame::direct_map).
     bool direct_map = engine::Frame{}.direct_map;
+    // They enter the fur through the mesh's open edges (engine::Frame::open_edges).
+    bool open_edges = engine::Frame{}.open_edges;
     uint32_t frames = 5;
     std::string output;
     std::string device;
@@ -230,6 +232,12 @@ void add_output_options(samples::CommandLine& line, RenderCommand& c) {
             throw UsageError("render: --direct-map expects on or off, got '" + text + "'");
         }
         c.direct_map = text == "on";
+    });
+    line.option("--open-edges", [&c](const std::string& text) {
+        if (text != "on" && text != "off") {
+            throw UsageError("render: --open-edges expects on or off, got '" + text + "'");
+        }
+        c.open_edges = text == "on";
     });
     line.option("--highlight-exponent", [&c](const std::string& text) {
         c.highlight_exponent =
@@ -648,8 +656,8 @@ nlohmann::json counts_json(const std::optional<gpu::PassCounts>& counts) {
 }
 
 void print_render_timings(const gpu::Context& ctx, const RenderCommand& c, const engine::Frame& frame,
-                          const FrameTimes& times, const std::string& fur_cache,
-                          const engine::FurAsset& fur) {
+                          const FrameTimes& times, const std::string& fur_cache, const engine::FurAsset& fur,
+                          const engine::MeshGpu& mesh) {
     nlohmann::json j;
     j["device"] = ctx.device_name();
     j["frame_ms"] = median(times.frame_ms);
@@ -689,6 +697,8 @@ void print_render_timings(const gpu::Context& ctx, const RenderCommand& c, const
     j["direct_lights"] = frame.shading == engine::ShellShading::prt ? frame.direct_lights.size() : 0;
     // Whether those lights read the fur's direct-light map (a fur without one refits its transfer).
     j["direct_map"] = j["direct_lights"].get<size_t>() > 0 && frame.direct_map && fur.has_direct_map();
+    // Whether they enter the fur through the mesh's open edges (a closed mesh has none).
+    j["open_edges"] = j["direct_lights"].get<size_t>() > 0 && frame.open_edges && mesh.open_edges();
     j["storage"] = enum_to_name(engine::precision_names, c.storage.precision);
     j["axes"] = enum_to_name(engine::axis_encoding_names, c.storage.axes);
     if (!fur_cache.empty()) {
@@ -711,6 +721,7 @@ engine::Frame render_frame(const RenderCommand& c, const Scene& s, const engine:
     frame.parallax = c.parallax;
     frame.slab_march = c.slab_march;
     frame.direct_map = c.direct_map;
+    frame.open_edges = c.open_edges;
     const engine::FurLayout layout = engine::default_fur_layout(s.mesh, fur.tile(), fur.height());
     frame.fur_length = c.fur_length.value_or(layout.fur_length);
     frame.tiling = c.tiling.value_or(layout.tiling);
@@ -771,7 +782,7 @@ int render_prt(const gpu::Context& ctx, const RenderCommand& c, const Scene& s,
     }
     write_image(c.output, c.size.width, c.size.height, texels);
     if (c.timings) {
-        print_render_timings(ctx, c, frame, times, fur_cache, fur);
+        print_render_timings(ctx, c, frame, times, fur_cache, fur, mesh);
     }
     return samples::exit_success;
 }

@@ -56,7 +56,7 @@ constexpr const char* usage_text =
                    [--env MAP.hdr|MAP.exr] [--animation NAME|INDEX|none] [--time S] [--speed X]
                    [--time-wrap loop|clamp] [--frame-time S] [--paused] [--size WxH] [--shells N] [--lod PX|off] [--fur-length L] [--tiling U,V]
                    [--fins on|off] [--slab-march on|off] [--highlight S] [--highlight-environment on|off]
-                   [--direct-lights on|off] [--direct-map on|off] [--bends auto|one] [--camera EX,EY,EZ[,TX,TY,TZ[,FOV_DEG]]] [--frames N] [--rebake-every N]
+                   [--direct-lights on|off] [--direct-map on|off] [--open-edges on|off] [--bends auto|one] [--camera EX,EY,EZ[,TX,TY,TZ[,FOV_DEG]]] [--frames N] [--rebake-every N]
                    [--screenshot OUT.png] [--validate] [--device NAME]
 
 Draws a mesh with shell fur, PRT-shaded, in a window (docs/viewer.md).
@@ -90,6 +90,8 @@ Draws a mesh with shell fur, PRT-shaded, in a window (docs/viewer.md).
                     a light can arrive (default on, as pelt render; a map's light stays in its SH)
   --direct-map on|off  the direct lights read the fur's direct-light map where it has one (default
                     on, as pelt render)
+  --open-edges on|off  the direct lights enter the fur through the mesh's open boundary (default on,
+                    as pelt render; a closed mesh has none)
   --bends auto|one  without --fur: the fur baked at two curvatures where the mesh's spreads, blended
                     per fragment by the surface's own (default auto, as pelt render), or at its mean
                     alone (one)
@@ -158,6 +160,7 @@ struct Options {
     bool highlight_environment = engine::Highlight{}.environment;
     bool direct_lights = true; // the built-in sun per fragment (engine::Frame::direct_lights), as pelt render
     bool direct_map = engine::Frame{}.direct_map; // through the fur's direct-light map, as pelt render
+    bool open_edges = engine::Frame{}.open_edges; // through the mesh's open edges, as pelt render
     bool bends = true; // the default fur's bends (engine::default_bend_curvatures), as pelt render
     std::optional<float> fur_length; // default: engine::default_fur_layout of the mesh, as pelt render
     std::optional<glm::vec2> tiling;
@@ -237,6 +240,12 @@ std::optional<Options> parse_arguments(const std::vector<std::string>& args) {
             throw UsageError("--direct-map expects on or off, got '" + text + "'");
         }
         o.direct_map = text == "on";
+    });
+    line.option("--open-edges", [&o](const std::string& text) {
+        if (text != "on" && text != "off") {
+            throw UsageError("--open-edges expects on or off, got '" + text + "'");
+        }
+        o.open_edges = text == "on";
     });
     line.option("--bends", [&o](const std::string& text) {
         if (text != "auto" && text != "one") {
@@ -735,6 +744,7 @@ void Viewer::set_up_frame() {
     frame_.highlight.lights = base_highlight_lights_;
     frame_.direct_lights = base_direct_lights_;
     frame_.direct_map = o_.direct_map;
+    frame_.open_edges = o_.open_edges;
 }
 
 void Viewer::turn_highlight_lights() {

@@ -76,6 +76,8 @@ struct Scene {
         frame.fur_length = 0.2f;
         frame.tiling = glm::vec2(2.0f);
         frame.fins = false;
+        // The infinite slab the twin has: the light through the plane's sides is open_edges_test.cpp's.
+        frame.open_edges = false;
         const glm::vec3 towards = glm::normalize(glm::vec3(0.2f, -0.4f, 0.9f));
         const glm::mat4 vp = glm::orthoRH_ZO(-0.7f, 0.7f, -0.7f, 0.7f, 0.1f, 10.0f) *
                              glm::lookAt(4.0f * towards, glm::vec3(0.0f), glm::vec3(0.0f, 1.0f, 0.0f));

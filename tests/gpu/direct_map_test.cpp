@@ -151,6 +151,8 @@ struct LitPlane {
         frame.lighting = engine::directional_light(light.direction, light.radiance, 5);
         frame.direct_lights = {light};
         frame.fins = false;
+        // The infinite slab the twin has: the light through the plane's sides is open_edges_test.cpp's.
+        frame.open_edges = false;
     }
     std::vector<std::byte> render(const gpu::Context& ctx, const engine::FurAsset& fur,
                                   const engine::Frame& f) {

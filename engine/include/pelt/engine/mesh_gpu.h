@@ -110,6 +110,10 @@ private:
     friend class Skinner;
     // The draws of the mesh's submeshes; appends each furry draw's shell triangles to `indices`.
     void make_draws(const Mesh& mesh, std::vector<uint32_t>& indices);
+    // The white texture and the mesh's base colour textures with their samplers.
+    void make_textures(const gpu::Context& ctx, const Mesh& mesh);
+    // The open boundary's walls' buffer (open_walls).
+    void make_open_walls(const gpu::Context& ctx, const OpenEdges& open);
     // The fins' edges of each furry draw and their buffers.
     void make_fins(const gpu::Context& ctx, const Mesh& mesh, const std::vector<uint32_t>& indices);
     gpu::Buffer geometry_; // the mesh as given (bind space when skinned)
