@@ -160,7 +160,7 @@ MeshGpu::MeshGpu(const gpu::Context& ctx, const Mesh& mesh, std::span<const glm:
                       mesh.colors.empty() ? glm::vec4(1.0f) : mesh.colors[i],
                       mesh.groom.empty() ? glm::vec2(1.0f) : mesh.groom[i],
                       curvature[i],
-                      0u,
+                      open.distance.empty() ? 0.0f : open.distance[i],
                       open.nearest.empty() ? glm::uvec2(kNoWall)
                                            : glm::uvec2(open.nearest[i][0], open.nearest[i][1]),
                       glm::uvec2(0u)};
@@ -169,11 +169,9 @@ MeshGpu::MeshGpu(const gpu::Context& ctx, const Mesh& mesh, std::span<const glm:
     }
     const VkPipelineStageFlags2 vertex_input = VK_PIPELINE_STAGE_2_VERTEX_ATTRIBUTE_INPUT_BIT;
     const VkAccessFlags2 attribute_read = VK_ACCESS_2_VERTEX_ATTRIBUTE_READ_BIT;
-    // Storage too: the fins' passes read the geometry and the surface as buffers, and the open edges'
-    // fragments the geometry.
-    const VkPipelineStageFlags2 storage_stages = VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT |
-                                                 VK_PIPELINE_STAGE_2_VERTEX_SHADER_BIT |
-                                                 VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT;
+    // Storage too: the fins' passes and the open edges' walls read the geometry and the surface as buffers.
+    const VkPipelineStageFlags2 storage_stages =
+        VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_VERTEX_SHADER_BIT;
     const VkAccessFlags2 storage_read = VK_ACCESS_2_SHADER_STORAGE_READ_BIT;
     geometry_ =
         upload_buffer(ctx, bytes(geometry),
@@ -310,7 +308,7 @@ void MeshGpu::make_open_walls(const gpu::Context& ctx, const OpenEdges& open) {
         walls.emplace_back(0u, 0u);
     }
     open_walls_ = upload_buffer(ctx, bytes(walls), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
-                                VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_READ_BIT,
+                                VK_PIPELINE_STAGE_2_VERTEX_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_READ_BIT,
                                 "open walls");
 }
 
@@ -378,10 +376,9 @@ void Skinner::record(VkCommandBuffer cmd, MeshGpu& mesh, std::span<const glm::ma
     const VkDeviceSize palette_bytes = VkDeviceSize(mesh.joint_count()) * sizeof(glm::mat4);
     const VkPipelineStageFlags2 compute = VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT;
     const VkPipelineStageFlags2 vertex_input = VK_PIPELINE_STAGE_2_VERTEX_ATTRIBUTE_INPUT_BIT;
-    // The fins' passes read the posed geometry as a storage buffer (ShellRenderer::record).
-    // So do the open edges' fragments.
-    const VkPipelineStageFlags2 readers =
-        compute | VK_PIPELINE_STAGE_2_VERTEX_SHADER_BIT | VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT;
+    // The fins' passes and the open edges' walls read the posed geometry as a storage buffer
+    // (ShellRenderer::record).
+    const VkPipelineStageFlags2 readers = compute | VK_PIPELINE_STAGE_2_VERTEX_SHADER_BIT;
     // Write-after-read on the palette (the previous dispatch) and on the posed vertices (the previous
     // draws), then the palette's upload before this dispatch reads it.
     gpu::pipeline_barrier(cmd, gpu::buffer_barrier(mesh.palette_, compute, VK_ACCESS_2_NONE,

@@ -3,6 +3,7 @@
 #include <glm/geometric.hpp>
 
 #include <algorithm>
+#include <cfloat>
 #include <cmath>
 #include <map>
 #include <numeric>
@@ -231,8 +232,11 @@ OpenEdges open_edges(const Mesh& mesh) {
     OpenEdges out;
     out.walls = walls.vertex;
     out.nearest.resize(mesh.positions.size());
+    out.distance.resize(mesh.positions.size());
     for (size_t i = 0; i < mesh.positions.size(); ++i) {
-        out.nearest[i] = nearest[boundary.id[i]].wall;
+        const Nearest& n = nearest[boundary.id[i]];
+        out.nearest[i] = n.wall;
+        out.distance[i] = n.wall[0] == kNoWall ? FLT_MAX : float(n.distance[0]);
     }
     return out;
 }

@@ -111,7 +111,7 @@ ShellRenderer::ShellRenderer(const gpu::Context& ctx, VkFormat color_format, VkF
         {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // the draw's base colour texture
         {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // the hairs' tint
         {storage, VK_SHADER_STAGE_VERTEX_BIT},   // fins: the edges
-        {storage, both},                         // fins, and the open edges' fragments: the geometry stream
+        {storage, VK_SHADER_STAGE_VERTEX_BIT},   // fins, and the open edges' walls: the geometry stream
         {storage, VK_SHADER_STAGE_VERTEX_BIT},   // fins: the surface stream
         {storage, VK_SHADER_STAGE_VERTEX_BIT},   // fins: the selection list
         {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // the direct lights' fit rows per level
@@ -121,7 +121,7 @@ ShellRenderer::ShellRenderer(const gpu::Context& ctx, VkFormat color_format, VkF
         {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // the second bend's lobe axes
         {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // the second bend's direct-light fit rows
         {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // the second bend's direct-light map
-        {storage, VK_SHADER_STAGE_FRAGMENT_BIT}, // the open edges: the walls' ends
+        {storage, VK_SHADER_STAGE_VERTEX_BIT},   // the open edges: the walls' ends
     }};
     layout_ = gpu::PipelineLayout(ctx, bindings, sizeof(shader::ShellPush), both, "shells");
     // The fins' selection: edges, geometry, selection list, draw commands, group counts.
@@ -440,7 +440,7 @@ VkPipeline ShellRenderer::pipeline(const PipelineKey& key) {
         {0, sizeof(shader::SkinVertex), VK_VERTEX_INPUT_RATE_VERTEX},
         {1, sizeof(shader::ShellSurface), VK_VERTEX_INPUT_RATE_VERTEX},
     }};
-    const std::array<VkVertexInputAttributeDescription, 9> attributes{{
+    const std::array<VkVertexInputAttributeDescription, 10> attributes{{
         {0, 0, VK_FORMAT_R32G32B32_SFLOAT, uint32_t(offsetof(shader::SkinVertex, position))},
         {1, 0, VK_FORMAT_R32G32B32_SFLOAT, uint32_t(offsetof(shader::SkinVertex, normal))},
         {2, 0, VK_FORMAT_R32G32B32A32_SFLOAT, uint32_t(offsetof(shader::SkinVertex, tangent))},
@@ -450,6 +450,7 @@ VkPipeline ShellRenderer::pipeline(const PipelineKey& key) {
         {6, 1, VK_FORMAT_R32G32_SFLOAT, uint32_t(offsetof(shader::ShellSurface, groom))},
         {7, 1, VK_FORMAT_R32_SFLOAT, uint32_t(offsetof(shader::ShellSurface, curvature))},
         {8, 1, VK_FORMAT_R32G32_UINT, uint32_t(offsetof(shader::ShellSurface, walls))},
+        {9, 1, VK_FORMAT_R32_SFLOAT, uint32_t(offsetof(shader::ShellSurface, wall_distance))},
     }};
     const bool skin = key.pass == shader::SHELL_PASS_SKIN;
     const std::string name =

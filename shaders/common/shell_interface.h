@@ -125,16 +125,17 @@ PELT_FN vec2 band_table_uv(vec2 e, float size) {
 // vertex in object space (engine::fur_vertex_curvatures, of the rest pose for a skinned mesh), which the
 // fur's bends are blended by (fur_bend_weight), 8 the vertex's nearest two walls of the mesh's open
 // boundary (engine::OpenEdges::nearest, indices into MeshGpu::open_walls; SHELL_NO_WALL: none, and both on
-// a closed mesh).
+// a closed mesh), 9 its distance to the nearest (engine::OpenEdges::distance, object space; 0 on a closed
+// mesh), which the fragments interpolate to skip the walls where no ray reaches them.
 struct ShellSurface {
     vec2 uv;
     vec2 color_uv;
     vec4 color;
     vec2 groom;
     float curvature;
-    uint pad0;
+    float wall_distance;
     uvec2 walls;
-    uvec2 pad1;
+    uvec2 pad;
 };
 // No wall (engine::kNoWall).
 PELT_CONST uint SHELL_NO_WALL = 0xffffffffu;
@@ -449,22 +450,26 @@ PELT_FN vec3 fur_volume_direction(vec3 d, vec2 stretch) {
 }
 
 // A wall of the mesh's open boundary (docs/rendering.md "Open edges", engine::OpenEdges): the straight side
-// from a to b (positions in the space of p, normals na and nb there), the plane through it along the surface
-// whose unit outward normal is (b - a) x (na + nb) normalised; from the point p inside, the ray along the
-// direction g (the same space) leaves through it after s units of g, where p + s g crosses the segment from
-// its inner side (s >= 0). Returns s, or -1 where the ray does not leave through this wall: p outside the
-// plane, g not heading out, the crossing past either end, or a degenerate wall.
-PELT_FN float shell_wall_crossing(vec3 a, vec3 na, vec3 b, vec3 nb, vec3 p, vec3 g) {
-    const vec3 side = b - a;
-    const vec3 across = cross(side, na + nb);
+// from a to b (positions in one space, normals na and nb there) and the plane through it along the surface,
+// whose unit outward normal is (b - a) x (na + nb) normalised: (outward, 1), or (0, 0, 0, 0) for a
+// degenerate wall. The vertex shaders make it from the drawn pose's ends, so that the walls follow a
+// skinned pose.
+PELT_FN vec4 shell_wall_outward(vec3 a, vec3 na, vec3 b, vec3 nb) {
+    const vec3 across = cross(b - a, na + nb);
     const float across2 = dot(across, across);
-    if (!(across2 > 0.0f)) {
-        return -1.0f;
-    }
-    const vec3 outward = across * inversesqrt(across2);
-    const float inside = dot(a - p, outward); // p's distance inside the plane
-    const float heading = dot(g, outward);    // how fast the ray heads out
-    if (!(inside >= 0.0f) || !(heading > 0.0f)) {
+    return across2 > 0.0f ? vec4(across * inversesqrt(across2), 1.0f) : vec4(0.0f);
+}
+
+// From the point p inside the wall from a along `side` (b - a) with `outward` (shell_wall_outward: w = 0 for a
+// degenerate or missing wall), the ray along the direction g (the same space) leaves through it after s
+// units of g, where p + s g crosses the segment from its inner side (s >= 0). Returns s, or -1 where the ray
+// does not leave through this wall: no wall, p outside its plane, g not heading out, or the crossing past
+// either end.
+PELT_FN float shell_wall_crossing(vec3 a, vec3 side, vec4 outward, vec3 p, vec3 g) {
+    const vec3 n = vec3(outward);
+    const float inside = dot(a - p, n);  // p's distance inside the plane
+    const float heading = dot(g, n);     // how fast the ray heads out
+    if (!(outward.w > 0.0f) || !(inside >= 0.0f) || !(heading > 0.0f)) {
         return -1.0f;
     }
     const float s = inside / heading;
@@ -487,7 +492,7 @@ PELT_FN float fur_bend_weight(float k, float k0, float k1) {
 // The layouts as the shaders see them (this header is included by shaders/common/cxx.h).
 static_assert(sizeof(ShellSurface) == 64 && offsetof(ShellSurface, color) == 16 &&
               offsetof(ShellSurface, groom) == 32 && offsetof(ShellSurface, curvature) == 40 &&
-              offsetof(ShellSurface, walls) == 48);
+              offsetof(ShellSurface, wall_distance) == 44 && offsetof(ShellSurface, walls) == 48);
 static_assert(SH_MAX_BANDS % 4 == 0);
 static_assert(sizeof(ShellFrame) == 2304 && offsetof(ShellFrame, lighting) == 208 &&
               offsetof(ShellFrame, bend) == 2256 && offsetof(ShellFrame, bend_storage_scale) == 2272 &&

@@ -10,6 +10,9 @@
 #include "common/fin_interface.h"
 #include "common/shell_interface.h"
 
+// The direct lights enter the fur through the mesh's open edges (shell.frag): the walls are read here.
+layout(constant_id = SHELL_SPEC_OPEN_EDGES) const int OPEN_EDGES = 0;
+
 layout(location = 0) out vec3 out_normal;
 layout(location = 1) out vec4 out_tangent;
 layout(location = 2) out vec2 out_uv;
@@ -22,14 +25,19 @@ layout(location = 8) out vec2 out_groom;       // the grooming scales (length, d
 layout(location = 9) out vec2 out_fin;         // (height as a fraction of the fur's, fade)
 layout(location = 10) flat out vec4 out_strip; // (the fin plane's normal in world space, width / height)
 layout(location = 11) out float out_curvature;  // the mesh's mean curvature (ShellSurface::curvature)
-layout(location = 12) flat out uvec2 out_walls; // the open boundary's walls (ShellSurface::walls)
-layout(location = 13) out vec3 out_object;      // the base point on the skin, object space
+layout(location = 12) out vec3 out_object;         // the base point on the skin, object space
+layout(location = 13) out float out_wall_distance; // the distance to the nearest wall (ShellSurface)
+// The walls of end 0's vertex (shell.vert's).
+layout(location = 14) flat out vec3 out_wall_start[2];
+layout(location = 16) flat out vec3 out_wall_side[2];
+layout(location = 18) flat out vec4 out_wall_outward[2];
 
 layout(std140, binding = 0) uniform FrameBlock { ShellFrame frame; };
 layout(std430, binding = 7) readonly buffer Edges { FinEdge edges[]; };
 layout(std430, binding = 8) readonly buffer Geometry { SkinVertex geometry[]; };
 layout(std430, binding = 9) readonly buffer Surfaces { ShellSurface surfaces[]; };
 layout(std430, binding = 10) readonly buffer Selected { uint selected[]; };
+layout(std430, binding = 18) readonly buffer Walls { uvec2 walls[]; };
 layout(push_constant) uniform Push { ShellPush push; };
 
 void main() {
@@ -56,7 +64,21 @@ void main() {
     out_color = surface.color;
     out_groom = surface.groom;
     out_curvature = surface.curvature;
-    out_walls = surface.walls;
+    out_wall_distance = surface.wall_distance;
+    const uvec2 own = surfaces[v.x].walls;
+    [[unroll]] for (int w = 0; w < 2; ++w) {
+        out_wall_start[w] = vec3(0.0);
+        out_wall_side[w] = vec3(0.0);
+        out_wall_outward[w] = vec4(0.0);
+        if (OPEN_EDGES != 0 && own[w] != SHELL_NO_WALL) {
+            const uvec2 ends = walls[own[w]];
+            const SkinVertex wa = geometry[ends.x];
+            const SkinVertex wb = geometry[ends.y];
+            out_wall_start[w] = wa.position.xyz;
+            out_wall_side[w] = wb.position.xyz - wa.position.xyz;
+            out_wall_outward[w] = shell_wall_outward(wa.position.xyz, wa.normal.xyz, wb.position.xyz, wb.normal.xyz);
+        }
+    }
     out_object = vertex.position.xyz;
 
     // Per fin (the same in all six invocations): the two faces' normals, the fade seen from the edge's

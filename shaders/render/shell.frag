@@ -66,8 +66,14 @@ layout(location = 8) in vec2 in_groom;       // the grooming scales (length, den
 layout(location = 9) in vec2 in_fin;         // fins: (height as a fraction of the fur's, fade)
 layout(location = 10) flat in vec4 in_strip; // fins: (the fin plane's normal in world space, width / height)
 layout(location = 11) in float in_curvature;  // the mesh's mean curvature, object space (ShellSurface)
-layout(location = 12) flat in uvec2 in_walls; // the open boundary's walls (ShellSurface::walls)
-layout(location = 13) in vec3 in_object;     // the base point on the skin, object space
+layout(location = 12) in vec3 in_object; // the base point on the skin, object space
+// The distance to the nearest wall, interpolated: below the fragment's own on a convex boundary (the
+// distance is concave there), so no ray reaches a wall from farther than it says.
+layout(location = 13) in float in_wall_distance;
+// The provoking vertex's two walls of the open boundary, object space in the drawn pose (shell.vert).
+layout(location = 14) flat in vec3 in_wall_start[2];
+layout(location = 16) flat in vec3 in_wall_side[2];
+layout(location = 18) flat in vec4 in_wall_outward[2];
 
 layout(location = 0) out vec4 out_color;
 
@@ -88,9 +94,6 @@ layout(binding = 14) uniform sampler2DArray bend_coefficient_texture;
 layout(binding = 15) uniform sampler2DArray bend_axis_texture;
 layout(binding = 16) uniform sampler2DArray bend_direct_fit_texture;
 layout(binding = 17) uniform sampler2DArray bend_direct_map_texture;
-// The open edges (OPEN_EDGES): the drawn pose's vertices (the fins' geometry stream) and the walls' ends.
-layout(std430, binding = 8) readonly buffer Geometry { SkinVertex geometry[]; };
-layout(std430, binding = 18) readonly buffer Walls { uvec2 walls[]; };
 layout(push_constant) uniform Push { ShellPush push; };
 
 // s_l of bend `bend`, the factor of a fetched g*_l (1 for float storage; ShellFrame::storage_scale and
@@ -125,29 +128,32 @@ float direct_map_toward(sampler2DArray map, float horizon, vec2 uv, float level,
 // The open edges (docs/rendering.md "Open edges"): t, a direct light's transmittance towards `light` (unit,
 // world space) from the centre of level `level`, taken over the part of the fur's column that the ray from
 // the fragment's base point crosses before it leaves through one of its triangle's two walls of the mesh's
-// open boundary (shell_wall_crossing, in object space with the drawn pose's ends and normals), where that is
+// open boundary (shell_wall_crossing, in object space, the walls the vertex shader made), where that is
 // below the top (direct_edge_exit); the column from the fit rows' DIRECT_COLUMN_ROW (engine::fur_column: C
 // linear within a level).
 float through_open_edge(float t, vec3 light, float level) {
     const mat3 to_object = transpose(mat3(frame.normal_matrix));
     const vec3 g = to_object * light;
     const vec3 up = normalize(transpose(mat3(frame.model)) * in_normal);
-    float s = -1.0;
-    [[unroll]] for (int w = 0; w < 2; ++w) {
-        if (in_walls[w] != SHELL_NO_WALL) {
-            const uvec2 ends = walls[in_walls[w]];
-            const SkinVertex a = geometry[ends.x];
-            const SkinVertex b = geometry[ends.y];
-            const float crossing =
-                shell_wall_crossing(a.position.xyz, a.normal.xyz, b.position.xyz, b.normal.xyz, in_object, g);
-            if (crossing >= 0.0 && (s < 0.0 || crossing < s)) {
-                s = crossing;
-            }
-        }
-    }
     const float z = float(push.levels);
     const float z0 = (level + 0.5) / z;
-    const float exit = direct_edge_exit(s, dot(g, up), push.fur_length * in_groom.x, z0);
+    const float fur = push.fur_length * in_groom.x;
+    // Before it tops out, after (1 - z0) L / rise units of g, the ray moves at most |g across the normal|
+    // per unit towards a wall: from farther, none is reached (the walls' reads skipped); nor is any by a
+    // light at or below the tangent plane (direct_edge_exit).
+    const float rise = dot(g, up);
+    const float across = length(g - rise * up);
+    if (!(rise > 0.0) || !(in_wall_distance * rise < (1.0 - z0) * fur * across)) {
+        return t;
+    }
+    float s = -1.0;
+    [[unroll]] for (int w = 0; w < 2; ++w) {
+        const float crossing = shell_wall_crossing(in_wall_start[w], in_wall_side[w], in_wall_outward[w], in_object, g);
+        if (crossing >= 0.0 && (s < 0.0 || crossing < s)) {
+            s = crossing;
+        }
+    }
+    const float exit = direct_edge_exit(s, rise, fur, z0);
     if (!(exit < 1.0)) {
         return t;
     }

@@ -10,6 +10,8 @@
 #include "common/shell_interface.h"
 
 layout(constant_id = SHELL_SPEC_PASS) const int PASS = SHELL_PASS_SKIN;
+// The direct lights enter the fur through the mesh's open edges (shell.frag): the walls are read here.
+layout(constant_id = SHELL_SPEC_OPEN_EDGES) const int OPEN_EDGES = 0;
 
 layout(location = 0) in vec3 in_position;
 layout(location = 1) in vec3 in_normal;
@@ -20,6 +22,7 @@ layout(location = 5) in vec4 in_color;
 layout(location = 6) in vec2 in_groom;
 layout(location = 7) in float in_curvature;
 layout(location = 8) in uvec2 in_walls; // the vertex's nearest two walls of the open boundary
+layout(location = 9) in float in_wall_distance; // and its distance to the nearest
 
 layout(location = 0) out vec3 out_normal;
 layout(location = 1) out vec4 out_tangent;
@@ -33,11 +36,19 @@ layout(location = 8) out vec2 out_groom; // the grooming scales (length, density
 layout(location = 9) out vec2 out_fin;         // the fins' (fin.vert); unused here
 layout(location = 10) flat out vec4 out_strip; // the fins' (fin.vert); unused here
 layout(location = 11) out float out_curvature;  // the mesh's mean curvature (ShellSurface::curvature)
-layout(location = 12) flat out uvec2 out_walls; // the open boundary's walls (ShellSurface::walls)
-layout(location = 13) out vec3 out_object;      // the base point on the skin, object space
+layout(location = 12) out vec3 out_object;         // the base point on the skin, object space
+layout(location = 13) out float out_wall_distance; // the distance to the nearest wall (ShellSurface)
+// The vertex's two walls of the open boundary (ShellSurface::walls, shell_wall_outward), object space, in
+// the drawn pose: their start, side and outward normal (w = 0: none).
+layout(location = 14) flat out vec3 out_wall_start[2];
+layout(location = 16) flat out vec3 out_wall_side[2];
+layout(location = 18) flat out vec4 out_wall_outward[2];
 
 layout(std140, binding = 0) uniform FrameBlock { ShellFrame frame; };
 layout(push_constant) uniform Push { ShellPush push; };
+// The open boundary's walls' ends (MeshGpu::open_walls) in the drawn pose's geometry stream.
+layout(std430, binding = 8) readonly buffer Geometry { SkinVertex geometry[]; };
+layout(std430, binding = 18) readonly buffer Walls { uvec2 walls[]; };
 
 void main() {
     float offset = 0.0;
@@ -61,7 +72,20 @@ void main() {
     out_color = in_color;
     out_groom = in_groom;
     out_curvature = in_curvature;
-    out_walls = in_walls;
+    out_wall_distance = in_wall_distance;
+    [[unroll]] for (int w = 0; w < 2; ++w) {
+        out_wall_start[w] = vec3(0.0);
+        out_wall_side[w] = vec3(0.0);
+        out_wall_outward[w] = vec4(0.0);
+        if (OPEN_EDGES != 0 && in_walls[w] != SHELL_NO_WALL) {
+            const uvec2 ends = walls[in_walls[w]];
+            const SkinVertex a = geometry[ends.x];
+            const SkinVertex b = geometry[ends.y];
+            out_wall_start[w] = a.position.xyz;
+            out_wall_side[w] = b.position.xyz - a.position.xyz;
+            out_wall_outward[w] = shell_wall_outward(a.position.xyz, a.normal.xyz, b.position.xyz, b.normal.xyz);
+        }
+    }
     out_object = in_position;
     out_fin = vec2(0.0);
     out_strip = vec4(0.0);

@@ -86,7 +86,8 @@ float expected_ratio(const bake::BakeResult& bake, float x, float sx) {
     // The wall x = sx: counter-clockwise about +z seen from inside.
     const glm::vec3 a(sx, -sx, 0.0f);
     const glm::vec3 b(sx, sx, 0.0f);
-    const float s = shader::shell_wall_crossing(a, up, b, up, glm::vec3(x, 0.0f, 0.0f), g);
+    const float s = shader::shell_wall_crossing(a, b - a, shader::shell_wall_outward(a, up, b, up),
+                                                glm::vec3(x, 0.0f, 0.0f), g);
     const float z0 = 0.5f / float(kLevels);
     const float exit = shader::direct_edge_exit(s, glm::dot(g, up), TopView::kLength, z0);
     if (!(exit < 1.0f)) {

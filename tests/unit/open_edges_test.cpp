@@ -129,23 +129,30 @@ TEST(OpenEdges, AHexagonsWallsAreItsSides) {
 
 TEST(OpenEdges, TheRayCrossesAWallFromInside) {
     using shader::shell_wall_crossing;
+    using shader::shell_wall_outward;
     const glm::vec3 up(0.0f, 0.0f, 1.0f);
-    // The wall x = 1 from y = -1 to 1 (counter-clockwise about +z seen from the inside at x < 1).
+    // The wall x = 1 from y = -1 to 1 (counter-clockwise about +z seen from the inside at x < 1): outward +x.
     const glm::vec3 a(1.0f, -1.0f, 0.0f);
     const glm::vec3 b(1.0f, 1.0f, 0.0f);
+    const glm::vec4 outward = shell_wall_outward(a, up, b, up);
+    EXPECT_EQ(outward, glm::vec4(1.0f, 0.0f, 0.0f, 1.0f));
+    EXPECT_EQ(shell_wall_outward(a, up, a, up), glm::vec4(0.0f));
+    EXPECT_EQ(shell_wall_outward(a, up, b, -up), glm::vec4(0.0f));
+    const glm::vec3 side = b - a;
     const glm::vec3 p(0.5f, 0.0f, 0.0f);
     // Straight out, half a unit; at 45 degrees in the plane and rising, the same x in more of g.
-    EXPECT_NEAR(shell_wall_crossing(a, up, b, up, p, glm::vec3(1.0f, 0.0f, 0.0f)), 0.5f, 1e-6f);
-    EXPECT_NEAR(shell_wall_crossing(a, up, b, up, p, glm::vec3(0.5f, 0.5f, 1.0f)), 1.0f, 1e-6f);
-    // Heading in, along the wall, past its end, from outside, a degenerate wall.
-    EXPECT_EQ(shell_wall_crossing(a, up, b, up, p, glm::vec3(-1.0f, 0.0f, 0.0f)), -1.0f);
-    EXPECT_EQ(shell_wall_crossing(a, up, b, up, p, glm::vec3(0.0f, 1.0f, 0.0f)), -1.0f);
-    EXPECT_EQ(shell_wall_crossing(a, up, b, up, p, glm::vec3(0.2f, 1.0f, 0.0f)), -1.0f);
-    EXPECT_EQ(shell_wall_crossing(a, up, b, up, glm::vec3(1.5f, 0.0f, 0.0f), glm::vec3(1.0f, 0.0f, 0.0f)),
+    EXPECT_NEAR(shell_wall_crossing(a, side, outward, p, glm::vec3(1.0f, 0.0f, 0.0f)), 0.5f, 1e-6f);
+    EXPECT_NEAR(shell_wall_crossing(a, side, outward, p, glm::vec3(0.5f, 0.5f, 1.0f)), 1.0f, 1e-6f);
+    // Heading in, along the wall, past its end, from outside, no wall.
+    EXPECT_EQ(shell_wall_crossing(a, side, outward, p, glm::vec3(-1.0f, 0.0f, 0.0f)), -1.0f);
+    EXPECT_EQ(shell_wall_crossing(a, side, outward, p, glm::vec3(0.0f, 1.0f, 0.0f)), -1.0f);
+    EXPECT_EQ(shell_wall_crossing(a, side, outward, p, glm::vec3(0.2f, 1.0f, 0.0f)), -1.0f);
+    EXPECT_EQ(shell_wall_crossing(a, side, outward, glm::vec3(1.5f, 0.0f, 0.0f), glm::vec3(1.0f, 0.0f, 0.0f)),
               -1.0f);
-    EXPECT_EQ(shell_wall_crossing(a, up, a, up, p, glm::vec3(1.0f, 0.0f, 0.0f)), -1.0f);
+    EXPECT_EQ(shell_wall_crossing(a, side, glm::vec4(0.0f), p, glm::vec3(1.0f, 0.0f, 0.0f)), -1.0f);
     // The other way round, the wall faces -x: the point is outside it.
-    EXPECT_EQ(shell_wall_crossing(b, up, a, up, p, glm::vec3(1.0f, 0.0f, 0.0f)), -1.0f);
+    EXPECT_EQ(shell_wall_crossing(b, -side, shell_wall_outward(b, up, a, up), p, glm::vec3(1.0f, 0.0f, 0.0f)),
+              -1.0f);
 }
 
 TEST(OpenEdges, TheExitHeightFollowsTheRaysClimb) {

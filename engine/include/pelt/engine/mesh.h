@@ -134,6 +134,8 @@ struct OpenEdges {
     // Per vertex: its nearest wall and the nearest other one (indices into `walls`), kNoWall where none is
     // reached. Empty, like `walls`, for a mesh without boundary edges (closed, or without faces).
     std::vector<std::array<uint32_t, 2>> nearest;
+    // Per vertex: its distance to its nearest wall's segment (FLT_MAX where none is reached).
+    std::vector<float> distance;
 };
 OpenEdges open_edges(const Mesh& mesh);
 
