@@ -460,8 +460,8 @@ PELT_FN vec4 shell_wall_outward(vec3 a, vec3 na, vec3 b, vec3 nb) {
     return across2 > 0.0f ? vec4(across * inversesqrt(across2), 1.0f) : vec4(0.0f);
 }
 
-// From the point p inside the wall from a along `side` (b - a) with `outward` (shell_wall_outward: w = 0 for a
-// degenerate or missing wall), the ray along the direction g (the same space) leaves through it after s
+// From the point p inside the wall from a along `side` (b - a) with `outward` (shell_wall_outward: w = 0 for
+// a degenerate or missing wall), the ray along the direction g (the same space) leaves through it after s
 // units of g, where p + s g crosses the segment from its inner side (s >= 0). Returns s, or -1 where the ray
 // does not leave through this wall: no wall, p outside its plane, g not heading out, or the crossing past
 // either end.

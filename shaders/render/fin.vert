@@ -76,7 +76,8 @@ void main() {
             const SkinVertex wb = geometry[ends.y];
             out_wall_start[w] = wa.position.xyz;
             out_wall_side[w] = wb.position.xyz - wa.position.xyz;
-            out_wall_outward[w] = shell_wall_outward(wa.position.xyz, wa.normal.xyz, wb.position.xyz, wb.normal.xyz);
+            out_wall_outward[w] =
+                shell_wall_outward(wa.position.xyz, wa.normal.xyz, wb.position.xyz, wb.normal.xyz);
         }
     }
     out_object = vertex.position.xyz;

@@ -148,7 +148,8 @@ float through_open_edge(float t, vec3 light, float level) {
     }
     float s = -1.0;
     [[unroll]] for (int w = 0; w < 2; ++w) {
-        const float crossing = shell_wall_crossing(in_wall_start[w], in_wall_side[w], in_wall_outward[w], in_object, g);
+        const float crossing =
+            shell_wall_crossing(in_wall_start[w], in_wall_side[w], in_wall_outward[w], in_object, g);
         if (crossing >= 0.0 && (s < 0.0 || crossing < s)) {
             s = crossing;
         }

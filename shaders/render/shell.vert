@@ -83,7 +83,8 @@ void main() {
             const SkinVertex b = geometry[ends.y];
             out_wall_start[w] = a.position.xyz;
             out_wall_side[w] = b.position.xyz - a.position.xyz;
-            out_wall_outward[w] = shell_wall_outward(a.position.xyz, a.normal.xyz, b.position.xyz, b.normal.xyz);
+            out_wall_outward[w] =
+                shell_wall_outward(a.position.xyz, a.normal.xyz, b.position.xyz, b.normal.xyz);
         }
     }
     out_object = in_position;

@@ -3,8 +3,9 @@
 // (the walls' crossing, the exit height and the column's fraction of shaders/common/direct_light.h and
 // shell_interface.h, the column of engine::fur_column): by the wall the sun's transmittance T0 becomes
 // T0^f, f the part of the column above the skin's level the ray crosses before it leaves, and away from it
-// T0, as without the open edges; the sun from the other side lights the other wall. A closed mesh draws
-// the same image either way.
+// T0, as without the open edges; the sun from the other side lights the other wall, and a skinned pose
+// carries the walls. A closed mesh draws the same image either way.
+#include <array>
 #include <cmath>
 #include <vector>
 
@@ -129,6 +130,47 @@ TEST_F(OpenEdgesTest, TheSunEntersThePlanesSideAsItsTwinHasIt) {
         EXPECT_GE(lit, 10u) << "sun " << sx;
         EXPECT_LE(lit, 12u) << "sun " << sx;
     }
+}
+
+TEST_F(OpenEdgesTest, TheWallsFollowASkinnedPose) {
+    // The plane bound to one joint, posed turned a quarter about +z, against the unskinned plane turned by
+    // its model matrix: the same image, the strip lit through the side on the side the sun is on in the
+    // pose (walls read from the rest pose would light the side that faced the sun before the turn).
+    engine::Mesh bound = engine::make_plane(2.0f, 8);
+    bound.joints.assign(bound.positions.size(), {});
+    std::array<float, engine::kMaxInfluences> one{};
+    one[0] = 1.0f;
+    bound.weights.assign(bound.positions.size(), one);
+    const std::vector<glm::mat4> rest{glm::mat4(1.0f)};
+    engine::MeshGpu skinned(ctx(), bound, rest);
+    // x to y, y to -x.
+    const glm::mat4 turn(glm::vec4(0, 1, 0, 0), glm::vec4(-1, 0, 0, 0), glm::vec4(0, 0, 1, 0),
+                         glm::vec4(0, 0, 0, 1));
+    const std::vector<glm::mat4> pose{turn};
+    engine::Skinner skinner(ctx());
+    ctx().submit_and_wait([&](VkCommandBuffer cmd) { skinner.record(cmd, skinned, pose); });
+    const engine::MeshGpu rigid(ctx(), engine::make_plane(2.0f, 8));
+    const bake::BakeResult bake = layered_fur();
+    const engine::FurAsset fur(ctx(), bake);
+    TopView view(ctx());
+    const glm::vec3 sun(-1.0f, 0.0f, 1.0f);
+    const std::vector<std::byte> posed = view.render(ctx(), skinned, fur, sun, true);
+    const std::vector<std::byte> closed = view.render(ctx(), skinned, fur, sun, false);
+    view.frame.model = turn;
+    const std::vector<std::byte> turned = view.render(ctx(), rigid, fur, sun, true);
+    constexpr uint32_t n = TopView::kSize;
+    uint32_t lit = 0;
+    for (uint32_t i = 0; i < n; ++i) {
+        const size_t centre_row = size_t(n / 2) * n + i;
+        const float got = texel(posed, centre_row).g;
+        EXPECT_NEAR(got, texel(turned, centre_row).g, 2e-3f * got) << "pixel " << i;
+        // The twin's ratio along world x: the posed plane's side x = -1 faces the sun.
+        const float x = -1.0f + (float(i) + 0.5f) * 2.0f / float(n);
+        const float expected = expected_ratio(bake, x, -1.0f);
+        EXPECT_NEAR(got / texel(closed, centre_row).g, expected, 2e-3f * expected) << "pixel " << i;
+        lit += expected > 1.0f ? 1 : 0;
+    }
+    EXPECT_GE(lit, 10u);
 }
 
 TEST_F(OpenEdgesTest, AClosedMeshDrawsTheSameEitherWay) {
