@@ -57,9 +57,18 @@ bake::BakeConfig default_fur_config(const Mesh& mesh, std::optional<float> fur_l
     return config;
 }
 
-std::vector<float> default_bend_curvatures(const Mesh& mesh, float fur_length) {
+std::vector<float> default_bend_curvatures(const Mesh& mesh, float fur_length,
+                                           std::span<const float> vertex_curvatures) {
     const float single = default_curvature(mesh, fur_length);
-    const std::vector<float> h = fur_vertex_curvatures(mesh);
+    if (!vertex_curvatures.empty() && vertex_curvatures.size() != mesh.positions.size()) {
+        throw Error("default_bend_curvatures: " + std::to_string(vertex_curvatures.size()) +
+                    " vertex curvatures for a mesh of " + std::to_string(mesh.positions.size()) +
+                    " vertices");
+    }
+    const std::vector<float> computed =
+        vertex_curvatures.empty() ? fur_vertex_curvatures(mesh) : std::vector<float>{};
+    const std::span<const float> h =
+        vertex_curvatures.empty() ? std::span<const float>(computed) : vertex_curvatures;
     // Each vertex's k = groomed length times H, weighted by a third of its faces' areas; ungroomed
     // vertices (length scale 0) carry no fur.
     std::vector<std::pair<float, double>> weighted;
@@ -120,13 +129,14 @@ std::vector<float> default_bend_curvatures(const Mesh& mesh, float fur_length) {
     return {low, high};
 }
 
-std::vector<bake::BakeConfig> default_fur_bends(const Mesh& mesh, std::optional<float> fur_length) {
+std::vector<bake::BakeConfig> default_fur_bends(const Mesh& mesh, std::optional<float> fur_length,
+                                                std::span<const float> vertex_curvatures) {
     const bake::BakeConfig single = default_fur_config(mesh, fur_length);
     const float length = fur_length
                              ? *fur_length
                              : default_fur_layout(mesh, single.volume.tile, single.volume.height).fur_length;
     std::vector<bake::BakeConfig> bends;
-    for (const float k : default_bend_curvatures(mesh, length)) {
+    for (const float k : default_bend_curvatures(mesh, length, vertex_curvatures)) {
         bends.push_back(single);
         bends.back().transfer.curvature = k;
     }

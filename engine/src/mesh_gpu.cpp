@@ -128,7 +128,8 @@ VkFilter filter(TextureFilter f) {
 
 } // namespace
 
-MeshGpu::MeshGpu(const gpu::Context& ctx, const Mesh& mesh, std::span<const glm::mat4> rest_palette) {
+MeshGpu::MeshGpu(const gpu::Context& ctx, const Mesh& mesh, std::span<const glm::mat4> rest_palette,
+                 std::span<const float> vertex_curvatures) {
     check_mesh(mesh);
     const size_t n = mesh.positions.size();
     vertex_count_ = uint32_t(n);
@@ -143,7 +144,13 @@ MeshGpu::MeshGpu(const gpu::Context& ctx, const Mesh& mesh, std::span<const glm:
     std::vector<shader::SkinVertex> rest_geometry(skin ? n : 0);
     std::vector<shader::ShellSurface> surface(n);
     // The curvature the fur's bends are blended by, of the pose the fur is first drawn in.
-    const std::vector<float> curvature = fur_vertex_curvatures(shape);
+    if (!vertex_curvatures.empty() && vertex_curvatures.size() != n) {
+        throw Error("MeshGpu: " + std::to_string(vertex_curvatures.size()) + " vertex curvatures for " +
+                    std::to_string(n) + " vertices");
+    }
+    const std::vector<float> curvature =
+        vertex_curvatures.empty() ? fur_vertex_curvatures(shape)
+                                  : std::vector<float>(vertex_curvatures.begin(), vertex_curvatures.end());
     // The way to the open boundary, which the direct lights may enter the fur through, of the same pose.
     const OpenEdges open = engine::open_edges(shape);
     open_edges_ = !open.walls.empty();

@@ -739,7 +739,8 @@ engine::Frame render_frame(const RenderCommand& c, const Scene& s, const engine:
 }
 
 int render_prt(const gpu::Context& ctx, const RenderCommand& c, const Scene& s,
-               const std::vector<bake::BakeResult>& bends, const std::string& fur_cache) {
+               const std::vector<bake::BakeResult>& bends, const std::string& fur_cache,
+               std::span<const float> curvatures) {
     const engine::FurAsset fur = [&] {
         try {
             return engine::FurAsset(ctx, bends, c.storage);
@@ -753,7 +754,7 @@ int render_prt(const gpu::Context& ctx, const RenderCommand& c, const Scene& s,
         }
     }();
     // Skinned on the GPU from the bind mesh with --animation; one pose for every frame, so once, first.
-    engine::MeshGpu mesh(ctx, s.bind_mesh ? *s.bind_mesh : s.mesh, s.rest_palette);
+    engine::MeshGpu mesh(ctx, s.bind_mesh ? *s.bind_mesh : s.mesh, s.rest_palette, curvatures);
     if (s.bind_mesh) {
         engine::Skinner skinner(ctx);
         ctx.submit_and_wait([&](VkCommandBuffer cmd) { skinner.record(cmd, mesh, s.palette); });
@@ -801,12 +802,17 @@ int run_render(const std::vector<std::string>& args) {
     const std::unique_ptr<gpu::Context> ctx = device ? create_context(c->validate, c->device) : nullptr;
     // "hit" or "miss" when the default fur went through the bake cache ("miss" when any bend was baked).
     std::string fur_cache;
+    // The vertices' curvature at the fur's scale, once (a host cost that grows with the mesh): what the
+    // default fur's bends are chosen from and the shells blend them by.
+    const bool bent = c->fur.empty() && c->bends;
+    const std::vector<float> curvatures =
+        !reference || bent ? engine::fur_vertex_curvatures(scene.mesh) : std::vector<float>{};
     // The default fur: one bake per bend (engine::default_fur_bends, docs/rendering.md "Bends").
     std::vector<bake::BakeResult> bends;
     if (c->fur.empty()) {
         const std::vector<bake::BakeConfig> configs =
-            c->bends ? engine::default_fur_bends(scene.mesh, c->fur_length)
-                     : std::vector<bake::BakeConfig>{engine::default_fur_config(scene.mesh, c->fur_length)};
+            bent ? engine::default_fur_bends(scene.mesh, c->fur_length, curvatures)
+                 : std::vector<bake::BakeConfig>{engine::default_fur_config(scene.mesh, c->fur_length)};
         for (const bake::BakeConfig& config : configs) {
             std::string state;
             bends.push_back(default_fur(*ctx, config, !c->no_cache, state));
@@ -823,7 +829,7 @@ int run_render(const std::vector<std::string>& args) {
                          });
     }
     if (!reference) {
-        return render_prt(*ctx, *c, scene, bends, fur_cache);
+        return render_prt(*ctx, *c, scene, bends, fur_cache, curvatures);
     }
     // The reference integrates the fur's medium, which every bend shares.
     return render_reference(ctx.get(), *c, scene, bends.front(), fur_cache);

@@ -14,6 +14,7 @@
 #include <fstream>
 #include <functional>
 #include <numbers>
+#include <span>
 #include <string>
 #include <unistd.h>
 #include <utility>
@@ -310,6 +311,11 @@ TEST(MeshCurvature, DefaultBendsFollowTheCurvaturesSpread) {
     const Mesh torus = pelt::engine::make_torus(1.0f, 0.4f);
     const std::vector<float> two = default_bend_curvatures(torus, length);
     ASSERT_EQ(two.size(), 2u);
+    // The vertices' curvature computed once by the caller gives the same bends; a wrong count is refused.
+    const std::vector<float> h = pelt::engine::fur_vertex_curvatures(torus);
+    EXPECT_EQ(default_bend_curvatures(torus, length, h), two);
+    EXPECT_THROW(default_bend_curvatures(torus, length, std::span<const float>(h).first(h.size() - 1)),
+                 pelt::Error);
     EXPECT_NEAR(two[0], length * 0.5 * (1.0 / 0.4 - 1.0 / 0.6), 0.03 * length);
     EXPECT_NEAR(two[1], length * 0.5 * (1.0 / 0.4 + 1.0 / 1.4), 0.03 * length);
     Mesh outer = torus; // fur on the tube's outer half only

@@ -4,6 +4,7 @@
 // the shells' anisotropy (docs/rendering.md "Fur layout").
 
 #include <optional>
+#include <span>
 #include <vector>
 
 #include <glm/vec2.hpp>
@@ -71,14 +72,19 @@ inline constexpr float default_bend_ratio = 4.0f;
 // limbs and whose creases are concave) is narrowed to that ratio about the median, k_med / 2 .. 2 k_med
 // (the renderer takes the nearer bend beyond them), or kept to one bend where the median is not convex.
 // Two bends, the range's ends, when they differ by more than default_bend_spread of the top; otherwise
-// one, default_curvature (the built-in sphere, the plane).
-std::vector<float> default_bend_curvatures(const Mesh& mesh, float fur_length);
+// one, default_curvature (the built-in sphere, the plane). `vertex_curvatures`, when given, is
+// fur_vertex_curvatures(mesh) computed once by the caller (a host cost that grows with the vertices and
+// their neighbours, 2 s at 300 000), which MeshGpu can take too; empty: computed here. Throws pelt::Error
+// when it is given with another length than the mesh's vertices.
+std::vector<float> default_bend_curvatures(const Mesh& mesh, float fur_length,
+                                           std::span<const float> vertex_curvatures = {});
 
 // default_fur_config once per curvature of default_bend_curvatures (the fur length as default_fur_config
 // takes it): what `pelt render`, the viewer and pelt-bench bake for `mesh` when no fur is given, and load
 // as one engine::FurAsset.
 std::vector<bake::BakeConfig> default_fur_bends(const Mesh& mesh,
-                                                std::optional<float> fur_length = std::nullopt);
+                                                std::optional<float> fur_length = std::nullopt,
+                                                std::span<const float> vertex_curvatures = {});
 
 // ShellPush::anisotropy: the fur volume's rate of volume units per world unit along u and v (tile * tiling
 // / uv_scale) over the rate along the normal (height / fur_length); 1 along a direction with uv_scale 0 or

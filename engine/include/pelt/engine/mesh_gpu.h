@@ -56,8 +56,11 @@ public:
     // the bind space's units, and do not change from frame to frame. Throws pelt::Error when the mesh's
     // arrays differ in length, it has no triangles, an index is out of range, a vertex holds a NaN or
     // infinity (naming the vertex), a submesh or material reaches past its arrays, a skinned mesh names a
-    // joint past SKIN_MAX_JOINTS or comes without its rest palette.
-    MeshGpu(const gpu::Context& ctx, const Mesh& mesh, std::span<const glm::mat4> rest_palette = {});
+    // joint past SKIN_MAX_JOINTS or comes without its rest palette. `vertex_curvatures`, when given, is
+    // fur_vertex_curvatures of the rest pose (pelt/engine/fur_layout.h), computed once by a caller that
+    // also chose the fur's bends from it; empty: computed here (a mismatched length throws, naming it).
+    MeshGpu(const gpu::Context& ctx, const Mesh& mesh, std::span<const glm::mat4> rest_palette = {},
+            std::span<const float> vertex_curvatures = {});
 
     // What the shell renderer binds: the geometry stream (shaders/common/skinning.h SkinVertex) and the
     // surface stream (shaders/common/shell_interface.h ShellSurface).
