@@ -49,39 +49,67 @@ Boundary find_boundary(const Mesh& mesh) {
     for (size_t i = 0; i < mesh.positions.size(); ++i) {
         out.position[out.id[i]] = glm::dvec3(mesh.positions[i]);
     }
-    out.neighbours.resize(count);
-    // Per undirected welded edge: how many faces use it, and the last one's boundary edge.
-    std::map<std::pair<uint32_t, uint32_t>, std::pair<uint32_t, BoundaryEdge>> uses;
+    // Every face edge between two welded vertices, keyed by its undirected pair: sorted, a key that appears
+    // once is a boundary edge (a sort rather than a map: a few hundred milliseconds less at 300 000
+    // vertices, paid by every mesh the renderer loads).
+    struct FaceEdge {
+        uint64_t key;
+        uint32_t face; // the index of its first index in mesh.indices
+        uint32_t e;    // the edge from corner e to corner e + 1
+    };
+    std::vector<FaceEdge> face_edges;
+    face_edges.reserve(mesh.indices.size());
+    const auto corners = [&](size_t t) {
+        return std::array<uint32_t, 3>{mesh.indices[t], mesh.indices[t + 1], mesh.indices[t + 2]};
+    };
+    const auto normal_of = [&](const std::array<uint32_t, 3>& v) {
+        const glm::dvec3 p0 = out.position[out.id[v[0]]];
+        return glm::cross(out.position[out.id[v[1]]] - p0, out.position[out.id[v[2]]] - p0);
+    };
     for (size_t t = 0; t + 2 < mesh.indices.size(); t += 3) {
-        const uint32_t v[3] = {mesh.indices[t], mesh.indices[t + 1], mesh.indices[t + 2]};
-        if (v[0] >= mesh.positions.size() || v[1] >= mesh.positions.size() || v[2] >= mesh.positions.size()) {
+        const std::array<uint32_t, 3> v = corners(t);
+        if (v[0] >= mesh.positions.size() || v[1] >= mesh.positions.size() || v[2] >= mesh.positions.size() ||
+            !(glm::length(normal_of(v)) > 0.0)) {
             continue;
         }
-        const uint32_t w[3] = {out.id[v[0]], out.id[v[1]], out.id[v[2]]};
-        const glm::dvec3 p[3] = {out.position[w[0]], out.position[w[1]], out.position[w[2]]};
-        const glm::dvec3 normal = glm::cross(p[1] - p[0], p[2] - p[0]);
-        if (!(glm::length(normal) > 0.0)) {
-            continue;
-        }
-        for (int e = 0; e < 3; ++e) {
-            const uint32_t a = w[e];
-            const uint32_t b = w[(e + 1) % 3];
-            if (a == b) {
-                continue;
+        for (uint32_t e = 0; e < 3; ++e) {
+            const uint64_t a = out.id[v[e]];
+            const uint64_t b = out.id[v[(e + 1) % 3]];
+            if (a != b) {
+                face_edges.push_back({std::min(a, b) << 32 | std::max(a, b), uint32_t(t), e});
             }
-            out.neighbours[a].push_back(b);
-            out.neighbours[b].push_back(a);
-            // Counter-clockwise about the normal: (b - a) x n points away from the face.
-            const glm::dvec3 outward = glm::normalize(glm::cross(p[(e + 1) % 3] - p[e], normal));
-            auto& [faces, edge] = uses[{std::min(a, b), std::max(a, b)}];
-            ++faces;
-            edge = {{v[e], v[(e + 1) % 3]}, {a, b}, outward, glm::dot(outward, p[e])};
         }
     }
-    for (const auto& [key, use] : uses) {
-        if (use.first == 1) {
-            out.edges.push_back(use.second);
+    std::sort(face_edges.begin(), face_edges.end(),
+              [](const FaceEdge& x, const FaceEdge& y) { return x.key < y.key; });
+    for (size_t i = 0; i < face_edges.size();) {
+        size_t j = i + 1;
+        while (j < face_edges.size() && face_edges[j].key == face_edges[i].key) {
+            ++j;
         }
+        if (j == i + 1) {
+            const FaceEdge& f = face_edges[i];
+            const std::array<uint32_t, 3> v = corners(f.face);
+            const uint32_t va = v[f.e];
+            const uint32_t vb = v[(f.e + 1) % 3];
+            const glm::dvec3 pa = out.position[out.id[va]];
+            // Counter-clockwise about the normal: (b - a) x n points away from the face.
+            const glm::dvec3 outward =
+                glm::normalize(glm::cross(out.position[out.id[vb]] - pa, normal_of(v)));
+            out.edges.push_back({{va, vb}, {out.id[va], out.id[vb]}, outward, glm::dot(outward, pa)});
+        }
+        i = j;
+    }
+    if (out.edges.empty()) {
+        return out;
+    }
+    // The welded graph's neighbours, for the propagation: each face edge's two ends.
+    out.neighbours.resize(count);
+    for (const FaceEdge& f : face_edges) {
+        const uint32_t a = uint32_t(f.key >> 32);
+        const uint32_t b = uint32_t(f.key & 0xffffffffu);
+        out.neighbours[a].push_back(b);
+        out.neighbours[b].push_back(a);
     }
     for (std::vector<uint32_t>& n : out.neighbours) {
         std::sort(n.begin(), n.end());
