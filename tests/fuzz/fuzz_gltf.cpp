@@ -1,7 +1,8 @@
 // Fuzz target: glTF models as `pelt render --mesh` and the viewer read and pose them: load_model (tinygltf,
 // then Pelt's accessors, compression, nodes, skins, materials, textures and animations), the rest pose and
 // every animation at its start, middle and end through the joint palette and the CPU skinning, and the
-// mesh's bounds, uv scale and open boundary (open_edges: its walls and every vertex's two in range). The input is the file: a .glb when it starts with "glTF", else a .gltf.
+// mesh's bounds, uv scale and open boundary (open_edges: its walls and every vertex's two in range). The
+// input is the file: a .glb when it starts with "glTF", else a .gltf.
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -32,7 +33,8 @@ void pose_and_skin(const pelt::engine::Model& model) {
     }
     for (const auto& two : open.nearest) {
         for (const uint32_t w : two) {
-            pelt::fuzz::require(w == pelt::engine::kNoWall || w < open.walls.size(), "a vertex's walls exist");
+            pelt::fuzz::require(w == pelt::engine::kNoWall || w < open.walls.size(),
+                                "a vertex's walls exist");
         }
     }
     for (const pelt::engine::Animation& animation : model.animations) {
