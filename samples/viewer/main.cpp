@@ -10,6 +10,7 @@
 #include <iostream>
 #include <memory>
 #include <optional>
+#include <span>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -566,12 +567,13 @@ ZoomRange zoom_range(const engine::Camera& home, const engine::MeshGpu& mesh) {
 
 // The curvatures of the default fur's bends on `mesh` (engine::default_fur_bends' rule) for `config` drawn
 // `fur_length` long, or as long as the default layout makes it.
+// `curvatures`: engine::fur_vertex_curvatures(mesh), computed once for this and the mesh's surface stream.
 std::vector<float> default_bends(const engine::Mesh& mesh, const bake::BakeConfig& config,
-                                 std::optional<float> fur_length) {
+                                 std::optional<float> fur_length, std::span<const float> curvatures) {
     const float length =
         fur_length ? *fur_length
                    : engine::default_fur_layout(mesh, config.volume.tile, config.volume.height).fur_length;
-    return engine::default_bend_curvatures(mesh, length);
+    return engine::default_bend_curvatures(mesh, length, curvatures);
 }
 
 // The window, the device and everything drawn, and the loop that turns input into frames.
@@ -632,6 +634,9 @@ private:
     // Declared after the context, so destroyed before it.
     viewer::Surface surface_;
     bake::BakeConfig config_;
+    // The rest pose's vertex curvature at the fur's scale (engine::fur_vertex_curvatures), once: what the
+    // default fur's bends are chosen from and the mesh's surface stream holds.
+    std::vector<float> curvatures_;
     // The curvatures of the fur's bends (engine::default_bend_curvatures; a given bake's own): every re-bake
     // bakes config_ once per bend (docs/rendering.md "Bends").
     std::vector<float> bends_;
@@ -676,8 +681,9 @@ Viewer::Viewer(const Options& o, Inputs inputs)
       window_(o.size.width, o.size.height, "pelt-viewer"), ctx_(create_context(o, glfw_)),
       surface_(ctx_->instance(), window_),
       config_(inputs.baked ? inputs.baked->config : engine::default_fur_config(mesh_, o.fur_length)),
+      curvatures_(engine::fur_vertex_curvatures(mesh_)),
       bends_(inputs.baked || !o.bends ? std::vector<float>{config_.transfer.curvature}
-                                      : default_bends(mesh_, config_, o.fur_length)),
+                                      : default_bends(mesh_, config_, o.fur_length, curvatures_)),
       fur_(first_fur(inputs.baked)),
       base_lighting_(env_ ? engine::project_environment_gpu(*ctx_, *env_, fur_->bands())
                           : engine::default_lighting(fur_->bands())),
@@ -687,7 +693,7 @@ Viewer::Viewer(const Options& o, Inputs inputs)
       base_direct_lights_(o.direct_lights && !env_
                               ? std::vector<engine::DirectionalSource>{engine::default_sun()}
                               : std::vector<engine::DirectionalSource>{}),
-      gpu_mesh_(*ctx_, animation_ ? model_->mesh : mesh_, rest_palette_),
+      gpu_mesh_(*ctx_, animation_ ? model_->mesh : mesh_, rest_palette_, curvatures_),
       home_(initial_camera(o, gpu_mesh_.bounds_min(), gpu_mesh_.bounds_max())),
       zoom_(zoom_range(home_, gpu_mesh_)), camera_(home_), max_shells_(o.shells), lod_(o.lod),
       renderer_(*ctx_, color_format, depth_format),
