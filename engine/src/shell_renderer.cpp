@@ -103,8 +103,7 @@ ShellRenderer::ShellRenderer(const gpu::Context& ctx, VkFormat color_format, VkF
     constexpr VkDescriptorType sampled = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
     constexpr VkDescriptorType storage = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
     const std::array<gpu::DescriptorBinding, 19> bindings{{
-        {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, both},
-        {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // density
+        {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, both}, {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // density
         {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // lobe coefficients
         {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // lobe axes
         {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // band table
@@ -602,7 +601,8 @@ void ShellRenderer::record(VkCommandBuffer cmd, const DrawTarget& target, const 
                           false,      textured, tinted, false,      highlight};
     shell_key.direct = direct;
     shell_key.bends = int(fur.bend_count());
-    shell_key.open_edges = skin_key.open_edges;
+    // The shells' lights, direct or the highlight's, enter through the open edges.
+    shell_key.open_edges = (direct != 0 || highlight != 0) && frame.open_edges && mesh.open_edges() ? 1 : 0;
     // The slab march reads the fur where its taps' emission is centred: its own parallax.
     shell_key.slab_march = frame.slab_march && opacity != shader::SHELL_OPACITY_COVERAGE ? 1 : 0;
     shell_key.parallax =

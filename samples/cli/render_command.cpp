@@ -697,8 +697,12 @@ void print_render_timings(const gpu::Context& ctx, const RenderCommand& c, const
     j["direct_lights"] = frame.shading == engine::ShellShading::prt ? frame.direct_lights.size() : 0;
     // Whether those lights read the fur's direct-light map (a fur without one refits its transfer).
     j["direct_map"] = j["direct_lights"].get<size_t>() > 0 && frame.direct_map && fur.has_direct_map();
-    // Whether they enter the fur through the mesh's open edges (a closed mesh has none).
-    j["open_edges"] = j["direct_lights"].get<size_t>() > 0 && frame.open_edges && mesh.open_edges();
+    // Whether they, or the highlight's lights, enter the fur through the mesh's open edges (a closed mesh
+    // has none).
+    const bool highlighted = frame.shading == engine::ShellShading::prt && frame.highlight.strength > 0.0f &&
+                             (!frame.highlight.lights.empty() || frame.highlight.environment);
+    j["open_edges"] =
+        (j["direct_lights"].get<size_t>() > 0 || highlighted) && frame.open_edges && mesh.open_edges();
     j["storage"] = enum_to_name(engine::precision_names, c.storage.precision);
     j["axes"] = enum_to_name(engine::axis_encoding_names, c.storage.axes);
     if (!fur_cache.empty()) {

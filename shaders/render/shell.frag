@@ -537,7 +537,11 @@ void main() {
                     const vec3 to_light = frame.highlight_direction[i].xyz;
                     const float lobe = highlight_lobe(fibre, to_light, view, frame.highlight.y);
                     if (lobe > 0.0) {
-                        const float shadow = transfer_toward(lobes, g0, to_light * tbn, BANDS);
+                        float shadow = transfer_toward(lobes, g0, to_light * tbn, BANDS);
+                        // A light's reflection is shadowed as its light is: through the open edges too.
+                        if (OPEN_EDGES != 0 && shadow > 0.0) {
+                            shadow = through_open_edge(shadow, to_light, lobe_level);
+                        }
                         reflected += frame.highlight_radiance[i].rgb * (lobe * shadow);
                     }
                 }

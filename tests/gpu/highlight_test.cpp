@@ -72,6 +72,8 @@ struct Scene {
         frame.fur_length = 0.2f;
         frame.tiling = glm::vec2(2.0f);
         frame.fins = false;
+        // The infinite slab the twin has: the light through the plane's sides is open_edges_test.cpp's.
+        frame.open_edges = false;
         frame.highlight.exponent = 6.0f;
         frame.highlight.environment = false; // the lights alone, unless a test turns it on
         const glm::mat4 vp = glm::orthoRH_ZO(-0.7f, 0.7f, -0.7f, 0.7f, 0.1f, 10.0f) *

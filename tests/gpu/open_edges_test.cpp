@@ -173,6 +173,49 @@ TEST_F(OpenEdgesTest, TheWallsFollowASkinnedPose) {
     EXPECT_GE(lit, 10u);
 }
 
+TEST_F(OpenEdgesTest, TheHighlightsShadowEntersTooAndNothingElseChanges) {
+    // The shells with the fibres' highlight of one light and no direct lights: by the wall the light faces
+    // the highlight is brighter with the open edges (its shadow taken through the side), and beyond the ray's
+    // reach, x > -1 + (1 - z0) L for a light at 45 degrees, every pixel is the same bit for bit.
+    // Hairs leaning along +x, (0.8, 0, 0.6), so that the light at 45 degrees from -x and the view from
+    // above lie on the fibre's mirror cone's lit side.
+    bake::BakeResult bake = layered_fur();
+    bake.direction.clear();
+    for (uint64_t v = 0; v < bake.config.voxel_count(); ++v) {
+        bake.direction.insert(bake.direction.end(), {0.8f, 0.0f});
+    }
+    const engine::FurAsset fur(ctx(), bake);
+    const engine::MeshGpu plane(ctx(), engine::make_plane(2.0f, 8));
+    TopView view(ctx());
+    view.frame.shells = 8;
+    const engine::DirectionalSource light{glm::normalize(glm::vec3(-1.0f, 0.0f, 1.0f)), glm::vec3(1.0f)};
+    view.frame.lighting = engine::directional_light(light.direction, light.radiance, fur.bands());
+    view.frame.highlight.strength = 1.0f;
+    view.frame.highlight.lights = {light};
+    const auto draw = [&](bool open) {
+        view.frame.open_edges = open;
+        return engine::render_to_image(ctx(), view.renderer, view.target, plane, fur, view.frame);
+    };
+    const std::vector<std::byte> open = draw(true);
+    const std::vector<std::byte> closed = draw(false);
+    constexpr uint32_t n = TopView::kSize;
+    const float reach = -1.0f + TopView::kLength;
+    uint32_t brighter = 0;
+    for (uint32_t j = 0; j < n; ++j) {
+        for (uint32_t i = 0; i < n; ++i) {
+            const size_t p = size_t(j) * n + i;
+            const float x = -1.0f + (float(i) + 0.5f) * 2.0f / float(n);
+            if (x > reach) {
+                ASSERT_EQ(texel(open, p), texel(closed, p)) << "pixel " << i << ", " << j;
+            } else {
+                EXPECT_GE(texel(open, p).g, texel(closed, p).g) << "pixel " << i << ", " << j;
+                brighter += texel(open, p).g > texel(closed, p).g ? 1 : 0;
+            }
+        }
+    }
+    EXPECT_GT(brighter, n * 4) << "the highlight by the wall";
+}
+
 TEST_F(OpenEdgesTest, AClosedMeshDrawsTheSameEitherWay) {
     const engine::FurAsset fur(ctx(), layered_fur());
     const engine::MeshGpu sphere(ctx(), engine::make_sphere(1.0f));

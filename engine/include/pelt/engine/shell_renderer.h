@@ -178,11 +178,11 @@ struct Frame {
     // towards a grid of directions per voxel, interpolated between them) where the fur has one, instead
     // of the SH transfer refitted (docs/rendering.md "Direct-light map"). A fur without a map ignores it.
     bool direct_map = true;
-    // On a mesh with an open boundary (MeshGpu::open_edges), the direct lights enter the fur through the
-    // boundary's side where their ray from the fragment leaves there below the fur's top: the transmittance
-    // towards the light, map or refit, taken over the part of the fur's column the ray crosses before it
-    // leaves (docs/rendering.md "Open edges"). Off: as if the fur went on past the edges, as the tiled
-    // bake assumes. A closed mesh ignores it.
+    // On a mesh with an open boundary (MeshGpu::open_edges), the direct lights (and the highlight's lights'
+    // shadow) enter the fur through the boundary's side where their ray from the fragment leaves there
+    // below the fur's top: the transmittance towards the light, map, refit or SH transfer, taken over the
+    // part of the fur's column the ray crosses before it leaves (docs/rendering.md "Open edges"). Off: as if
+    // the fur went on past the edges, as the tiled bake assumes. A closed mesh ignores it.
     bool open_edges = true;
 };
 
