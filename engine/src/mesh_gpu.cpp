@@ -148,9 +148,10 @@ MeshGpu::MeshGpu(const gpu::Context& ctx, const Mesh& mesh, std::span<const glm:
         throw Error("MeshGpu: " + std::to_string(vertex_curvatures.size()) + " vertex curvatures for " +
                     std::to_string(n) + " vertices");
     }
-    const std::vector<float> curvature =
-        vertex_curvatures.empty() ? fur_vertex_curvatures(shape)
-                                  : std::vector<float>(vertex_curvatures.begin(), vertex_curvatures.end());
+    const std::vector<float> computed =
+        vertex_curvatures.empty() ? fur_vertex_curvatures(shape) : std::vector<float>{};
+    const std::span<const float> curvature =
+        vertex_curvatures.empty() ? std::span<const float>(computed) : vertex_curvatures;
     // The way to the open boundary, which the direct lights may enter the fur through, of the same pose.
     const OpenEdges open = engine::open_edges(shape);
     open_edges_ = !open.walls.empty();

@@ -103,24 +103,25 @@ ShellRenderer::ShellRenderer(const gpu::Context& ctx, VkFormat color_format, VkF
     constexpr VkDescriptorType sampled = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
     constexpr VkDescriptorType storage = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
     const std::array<gpu::DescriptorBinding, 19> bindings{{
-        {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, both}, {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // density
-        {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // lobe coefficients
-        {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // lobe axes
-        {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // band table
-        {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // the draw's base colour texture
-        {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // the hairs' tint
-        {storage, VK_SHADER_STAGE_VERTEX_BIT},   // fins: the edges
-        {storage, VK_SHADER_STAGE_VERTEX_BIT},   // fins, and the open edges' walls: the geometry stream
-        {storage, VK_SHADER_STAGE_VERTEX_BIT},   // fins: the surface stream
-        {storage, VK_SHADER_STAGE_VERTEX_BIT},   // fins: the selection list
-        {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // the direct lights' fit rows per level
-        {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // the direct-light map
-        {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // the second bend's density (its g*_0)
-        {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // the second bend's lobe coefficients
-        {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // the second bend's lobe axes
-        {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // the second bend's direct-light fit rows
-        {sampled, VK_SHADER_STAGE_FRAGMENT_BIT}, // the second bend's direct-light map
-        {storage, VK_SHADER_STAGE_VERTEX_BIT},   // the open edges: the walls' ends
+        {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, both}, // the frame's uniforms
+        {sampled, VK_SHADER_STAGE_FRAGMENT_BIT},   // density
+        {sampled, VK_SHADER_STAGE_FRAGMENT_BIT},   // lobe coefficients
+        {sampled, VK_SHADER_STAGE_FRAGMENT_BIT},   // lobe axes
+        {sampled, VK_SHADER_STAGE_FRAGMENT_BIT},   // band table
+        {sampled, VK_SHADER_STAGE_FRAGMENT_BIT},   // the draw's base colour texture
+        {sampled, VK_SHADER_STAGE_FRAGMENT_BIT},   // the hairs' tint
+        {storage, VK_SHADER_STAGE_VERTEX_BIT},     // fins: the edges
+        {storage, VK_SHADER_STAGE_VERTEX_BIT},     // fins, and the open edges' walls: the geometry stream
+        {storage, VK_SHADER_STAGE_VERTEX_BIT},     // fins: the surface stream
+        {storage, VK_SHADER_STAGE_VERTEX_BIT},     // fins: the selection list
+        {sampled, VK_SHADER_STAGE_FRAGMENT_BIT},   // the direct lights' fit rows per level
+        {sampled, VK_SHADER_STAGE_FRAGMENT_BIT},   // the direct-light map
+        {sampled, VK_SHADER_STAGE_FRAGMENT_BIT},   // the second bend's density (its g*_0)
+        {sampled, VK_SHADER_STAGE_FRAGMENT_BIT},   // the second bend's lobe coefficients
+        {sampled, VK_SHADER_STAGE_FRAGMENT_BIT},   // the second bend's lobe axes
+        {sampled, VK_SHADER_STAGE_FRAGMENT_BIT},   // the second bend's direct-light fit rows
+        {sampled, VK_SHADER_STAGE_FRAGMENT_BIT},   // the second bend's direct-light map
+        {storage, VK_SHADER_STAGE_VERTEX_BIT},     // the open edges: the walls' ends
     }};
     layout_ = gpu::PipelineLayout(ctx, bindings, sizeof(shader::ShellPush), both, "shells");
     // The fins' selection: edges, geometry, selection list, draw commands, group counts.

@@ -467,8 +467,8 @@ PELT_FN vec4 shell_wall_outward(vec3 a, vec3 na, vec3 b, vec3 nb) {
 // either end.
 PELT_FN float shell_wall_crossing(vec3 a, vec3 side, vec4 outward, vec3 p, vec3 g) {
     const vec3 n = vec3(outward);
-    const float inside = dot(a - p, n);  // p's distance inside the plane
-    const float heading = dot(g, n);     // how fast the ray heads out
+    const float inside = dot(a - p, n); // p's distance inside the plane
+    const float heading = dot(g, n);    // how fast the ray heads out
     if (!(outward.w > 0.0f) || !(inside >= 0.0f) || !(heading > 0.0f)) {
         return -1.0f;
     }
