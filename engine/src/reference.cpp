@@ -778,6 +778,9 @@ double ReferenceRenderer::transmittance_impl(glm::dvec3 p, glm::dvec3 w, bool on
     const double limit = depth_limit_;
     thread_local std::vector<Interval> list;
     intervals(p, w, 0.0, kInfinity, !below_open_, list);
+    if (!options_.mesh_shadows && list.size() > 1) {
+        list.erase(list.begin() + 1, list.end()); // the fur around p only
+    }
     if (!below_open_) {
         for (const Interval& interval : list) {
             if (interval.ends_on_skin) {
@@ -1513,6 +1516,7 @@ ReferenceMedium ReferenceRenderer::medium() const {
     m.top_empty_level = top_empty_level_;
     m.density_filter = options_.density;
     m.light_medium = options_.light_medium;
+    m.mesh_shadows = options_.mesh_shadows;
     m.step = options_.light_step;
     m.depth_limit = depth_limit_;
     m.nominal_chord = light_nominal_chord_;

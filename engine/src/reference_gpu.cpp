@@ -109,6 +109,10 @@ ReferenceLightGpu::ReferenceLightGpu(const gpu::Context& ctx, const ReferenceRen
             "reference (GPU): the light pass integrates the curved medium only; the diagnostic's flat "
             "and baked light media are the CPU's (ReferenceOptions::light_medium)");
     }
+    if (!m.mesh_shadows) {
+        throw Error("reference (GPU): the light pass follows every light ray across the mesh; the light "
+                    "without the mesh's own shadow is the CPU's (ReferenceOptions::mesh_shadows)");
+    }
     const std::vector<shader::ReferenceLightParams> params = {make_params(m)};
     const std::vector<glm::vec4> sources = make_sources(m);
     check_range(ctx, sources.size() * sizeof(glm::vec4),

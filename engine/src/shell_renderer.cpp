@@ -26,6 +26,7 @@
 #include "pelt_spirv/fin_vert.h"
 #include "pelt_spirv/shell_floor_frag.h"
 #include "pelt_spirv/shell_floor_vert.h"
+#include "pelt_spirv/shell_blend_frag.h"
 #include "pelt_spirv/shell_frag.h"
 #include "pelt_spirv/shell_vert.h"
 
@@ -373,6 +374,21 @@ shader::ShellPush shell_push(const MeshGpu& mesh, const FurAsset& fur, const Fra
     return push;
 }
 
+// Between the skin's rendering scope and the shells' when the two are timed apart: the shells' scope loads
+// what the skin's stored, attachment writes before reads and writes.
+void skin_to_shells_barrier(VkCommandBuffer cmd) {
+    const VkPipelineStageFlags2 stages = VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT |
+                                         VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT |
+                                         VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT;
+    gpu::pipeline_barrier(
+        cmd, gpu::memory_barrier(
+                 stages, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT | VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT,
+                 stages,
+                 VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT |
+                     VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT |
+                     VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT));
+}
+
 } // namespace
 
 std::array<float, 8> highlight_kernel(float cos_view, float exponent) {
@@ -435,7 +451,8 @@ VkPipeline ShellRenderer::pipeline(const PipelineKey& key) {
         .set(shader::SHELL_SPEC_PARALLAX, key.parallax)
         .set(shader::SHELL_SPEC_SLAB_MARCH, key.slab_march)
         .set(shader::SHELL_SPEC_BENDS, key.bends)
-        .set(shader::SHELL_SPEC_OPEN_EDGES, key.open_edges);
+        .set(shader::SHELL_SPEC_OPEN_EDGES, key.open_edges)
+        .set(shader::SHELL_SPEC_FAR_SIDE, key.far_side);
     const std::array<VkVertexInputBindingDescription, 2> bindings{{
         {0, sizeof(shader::SkinVertex), VK_VERTEX_INPUT_RATE_VERTEX},
         {1, sizeof(shader::ShellSurface), VK_VERTEX_INPUT_RATE_VERTEX},
@@ -457,16 +474,19 @@ VkPipeline ShellRenderer::pipeline(const PipelineKey& key) {
         pipeline_name(key.pass, key.axes, key.bands, key.evaluation, key.table_from, key.opacity) +
         (key.two_sided ? " two-sided" : "") + (key.fin ? " fins" : "") + (key.parallax ? " parallax" : "") +
         (key.slab_march ? " slab-march" : "") + (key.bends > 1 ? " two bends" : "") +
-        (key.open_edges != 0 ? " open edges" : "");
+        (key.open_edges != 0 ? " open edges" : "") + (key.far_side != 0 ? " far side" : "");
     gpu::GraphicsPipelineDesc desc;
     desc.layout = &layout_;
     desc.vertex_spirv = key.fin ? std::span<const uint32_t>(pelt_spirv_fin_vert)
                         : key.pass == shader::SHELL_PASS_FLOOR
                             ? std::span<const uint32_t>(pelt_spirv_shell_floor_vert)
                             : std::span<const uint32_t>(pelt_spirv_shell_vert);
+    // The skin writes depth and may discard (an alpha cut-off): its depth test after the shader. The
+    // shells and fins write none: before it (shell_blend, shell.frag with SHELL_EARLY_FRAGMENT_TESTS).
     desc.fragment_spirv = key.pass == shader::SHELL_PASS_FLOOR
                               ? std::span<const uint32_t>(pelt_spirv_shell_floor_frag)
-                              : std::span<const uint32_t>(pelt_spirv_shell_frag);
+                          : key.pass == shader::SHELL_PASS_SKIN ? std::span<const uint32_t>(pelt_spirv_shell_frag)
+                                                                : std::span<const uint32_t>(pelt_spirv_shell_blend_frag);
     desc.specialization = &constants;
     desc.vertex_bindings = bindings;
     // The floor's vertex shader reads the position, the normal and the groomed length only.
@@ -484,7 +504,10 @@ VkPipeline ShellRenderer::pipeline(const PipelineKey& key) {
     // faces lie behind the opaque skin. Counter-clockwise fronts, as in the mesh (the projection flips y).
     // A double-sided material's skin is drawn from both sides (its fur grows on the front side only).
     // A fin is seen from either side.
-    desc.cull_mode = key.two_sided || key.fin ? VK_CULL_MODE_NONE : VK_CULL_MODE_BACK_BIT;
+    // The shells' far side is their back faces alone (docs/rendering.md "Far crossings").
+    desc.cull_mode = key.two_sided || key.fin ? VK_CULL_MODE_NONE
+                     : key.far_side != 0      ? VK_CULL_MODE_FRONT_BIT
+                                              : VK_CULL_MODE_BACK_BIT;
     desc.front_face = VK_FRONT_FACE_COUNTER_CLOCKWISE;
     // The skin writes depth; the shells test against it but do not write, so every shell behind the
     // outer ones still blends (drawn inner to outer: instance order), premultiplied "over".
@@ -621,6 +644,12 @@ void ShellRenderer::record(VkCommandBuffer cmd, const DrawTarget& target, const 
     fin_key.parallax = 0; // a fin reads the level at its height, along no slab
     fin_key.slab_march = 0;
     const VkPipeline fin_pipeline = fins ? pipeline(fin_key) : VK_NULL_HANDLE;
+    // The far crossings: the shells' back faces, under the curved medium opacity whose slab paths they
+    // complete (and under the floor, which draws what the default draws).
+    PipelineKey far_key = shell_key;
+    far_key.far_side = 1;
+    const bool far_side = frame.far_crossings && frame.shells > 0 && opacity == shader::SHELL_OPACITY_MEDIUM;
+    const VkPipeline far_pipeline = far_side ? pipeline(far_key) : VK_NULL_HANDLE;
 
     // What the SH product shades, once for the uniforms and the band table.
     const ShLighting sh = sh_lighting(frame);
@@ -635,7 +664,8 @@ void ShellRenderer::record(VkCommandBuffer cmd, const DrawTarget& target, const 
     if (fins) {
         record_fin_selection(cmd, mesh, frame);
     }
-    record_passes(cmd, target, mesh, fur, frame, skin_pipelines, shell_pipeline, fin_pipeline, timers);
+    record_passes(cmd, target, mesh, fur, frame, skin_pipelines, {shell_pipeline, fin_pipeline, far_pipeline},
+                  timers);
 }
 
 void ShellRenderer::record_fin_selection(VkCommandBuffer cmd, const MeshGpu& mesh, const Frame& frame) {
@@ -769,7 +799,7 @@ void ShellRenderer::record_uniforms(VkCommandBuffer cmd, const Frame& frame, con
 
 void ShellRenderer::record_passes(VkCommandBuffer cmd, const DrawTarget& target, const MeshGpu& mesh,
                                   const FurAsset& fur, const Frame& frame, const SkinPipelines& skin,
-                                  VkPipeline shells, VkPipeline fins, const PassTimers& timers) {
+                                  const ShellPipelines& shells, const PassTimers& timers) {
     TargetAttachments attachments(target);
     VkRenderingAttachmentInfo& color = attachments.color;
     VkRenderingAttachmentInfo& depth = attachments.depth;
@@ -837,18 +867,7 @@ void ShellRenderer::record_passes(VkCommandBuffer cmd, const DrawTarget& target,
         if (timers.shell_counts != nullptr) {
             timers.shell_counts->begin(cmd);
         }
-        // The shells' scope loads what the skin's stored: attachment writes before reads and writes.
-        const VkPipelineStageFlags2 stages = VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT |
-                                             VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT |
-                                             VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT;
-        gpu::pipeline_barrier(cmd, gpu::memory_barrier(stages,
-                                                       VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT |
-                                                           VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT,
-                                                       stages,
-                                                       VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT |
-                                                           VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT |
-                                                           VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT |
-                                                           VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT));
+        skin_to_shells_barrier(cmd);
         color.loadOp = VK_ATTACHMENT_LOAD_OP_LOAD;
         depth.loadOp = VK_ATTACHMENT_LOAD_OP_LOAD;
         begin_rendering();
@@ -857,14 +876,20 @@ void ShellRenderer::record_passes(VkCommandBuffer cmd, const DrawTarget& target,
     // shells, instance i = shell i, in order, so inner shells blend first: the depth order along the rays
     // that meet a fin, whose front-facing shell fragments lie between the eye and the fin at the skin's
     // silhouette (docs/rendering.md "Fins").
-    if (shells != VK_NULL_HANDLE) {
+    // Then the draw's far side, outer shell first (shell.vert): the ray's way out, over its way in (the
+    // order along a ray that leaves this draw's fur and meets fur or skin behind it, and alike in colour to
+    // the way in along one that does not).
+    if (shells.shells != VK_NULL_HANDLE) {
         for (size_t i = 0; i < mesh.draws().size(); ++i) {
             const MeshDraw& d = mesh.draws()[i];
             if (!d.fur || d.fur_index_count == 0) {
                 continue;
             }
-            if (fins != VK_NULL_HANDLE && d.fin_edge_count > 0) {
-                bind(fins, d);
+            if (shells.far_side != VK_NULL_HANDLE) {
+                draw(shells.far_side, d, frame.shells, d.fur_first_index, d.fur_index_count);
+            }
+            if (shells.fins != VK_NULL_HANDLE && d.fin_edge_count > 0) {
+                bind(shells.fins, d);
                 push.fin_first_edge = d.fin_first_edge;
                 vkCmdPushConstants(cmd, layout_.handle(),
                                    VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0, sizeof(push),
@@ -873,7 +898,7 @@ void ShellRenderer::record_passes(VkCommandBuffer cmd, const DrawTarget& target,
                                   sizeof(VkDrawIndirectCommand));
                 push.fin_first_edge = 0;
             }
-            draw(shells, d, frame.shells, d.fur_first_index, d.fur_index_count);
+            draw(shells.shells, d, frame.shells, d.fur_first_index, d.fur_index_count);
         }
     }
     vkCmdEndRendering(cmd);

@@ -169,7 +169,8 @@ constexpr const char* usage_text =
     "default|large|render|skip|reference|meshes|direct-fit|transfer-error|zh-error|animated]...\n"
     "                  [--rounds N] [--markdown FILE] [--reference-size WxH] [--images DIR]\n"
     "                  [--mesh plane|sphere|torus]... [--reference-backend cpu|gpu]\n"
-    "                  [--reference-directions N] [--curved-transfer] [--highlight S[,P]]\n"
+    "                  [--reference-directions N] [--curved-transfer] [--mesh-shadow]\n"
+    "                  [--highlight S[,P]]\n"
     "                  [--direct-weights W[,W...]] [--curvature-scales S[,S...]]\n"
     "                  [--curvature-blend S,S[,S...]] [--bend-pairs K0,K1[,K0,K1...]]\n"
     "                  [--mesh-details K[,K...]] [--shell-counts N[,N...]]\n"
@@ -194,6 +195,8 @@ constexpr const char* usage_text =
     "  band; --reference-backend gpu integrates the reference's light on the device;\n"
     "  --reference-directions N (default 1024); --reference-size, --reference-cache, --images;\n"
     "  --curved-transfer adds the sphere with a transfer taken on the sphere (minutes);\n"
+    "  --mesh-shadow adds the torus's reference without the mesh's own shadow (its light\n"
+    "  rays end where they leave the fur around them) and PRT against it (the reference's time);\n"
     "  --highlight S[,P] adds PRT with the fibres' highlight against the reference with it;\n"
     "  --direct-weights W,... adds PRT with the direct lights' fit at those off-cap weights;\n"
     "  --curvature-scales S,... adds PRT with the fur baked at S times the mesh's default\n"
@@ -395,6 +398,7 @@ std::optional<BenchOptions> parse_options(const std::vector<std::string>& args) 
         o.meshes.directions = pelt::samples::parse_count(text, 1, 1u << 20, "--reference-directions");
     });
     line.flag("--curved-transfer", o.meshes.curved_transfer);
+    line.flag("--mesh-shadow", o.meshes.mesh_shadow);
     add_mesh_variant_options(line, o.meshes);
     line.list("--model", [&o](const std::string& text) {
         o.animated.models.push_back(text);

@@ -488,6 +488,12 @@ std::string without_rows(const gpu::Context& ctx, const std::string& name, const
     engine::Frame without_fins = frame;
     without_fins.fins = false;
     std::string rows = row("PRT default without fins", without_fins);
+    // The shells' front faces alone (docs/rendering.md "Far crossings"): the view rays' way out of the fur
+    // not counted.
+    engine::Frame front_only = frame;
+    front_only.far_crossings = !frame.far_crossings;
+    rows += row(frame.far_crossings ? "PRT default without the far crossings" : "PRT default with the far crossings",
+                front_only);
     // The parallax only without the slab march, which has its own.
     engine::Frame with_parallax = frame;
     with_parallax.parallax = true;
@@ -861,6 +867,23 @@ std::string other_bend_rows(const gpu::Context& ctx, const MeshAccuracyOptions& 
     return rows;
 }
 
+// The light the far side of the torus's hole takes (--mesh-shadow): the reference without the mesh's own
+// shadow (ReferenceOptions::mesh_shadows false) against the reference, and PRT against it.
+std::string mesh_shadow_rows(const MeshAccuracyOptions& options, const std::string& name,
+                             const engine::ReferenceScene& scene, const bake::BakeResult& bake,
+                             const engine::ReferenceOptions& reference_options,
+                             const engine::ReferenceImage& reference, const std::vector<std::byte>& prt) {
+    engine::ReferenceOptions local = reference_options;
+    local.mesh_shadows = false;
+    double local_ms = 0.0;
+    const engine::ReferenceImage unshadowed =
+        cached_reference(options.cache, name + " reference without the mesh's own shadow", scene, bake,
+                         options.width, options.height, local, &local_ms, nullptr);
+    return table_row(name, "reference without the mesh's own shadow", "reference",
+                     engine::to_rgba16f(unshadowed), reference, local_ms) +
+           table_row(name, "PRT default", "reference without the mesh's own shadow", prt, unshadowed, 0.0);
+}
+
 std::string measure_mesh(const gpu::Context& ctx, const MeshAccuracyOptions& options, const std::string& name,
                          const bake::BakeResult& bake, const engine::FurAsset& fur) {
     const uint32_t w = options.width;
@@ -950,6 +973,9 @@ std::string measure_mesh(const gpu::Context& ctx, const MeshAccuracyOptions& opt
                             mesh_gpu, reference, background);
     rows += drawing_rows(ctx, options, name, scene, bake, reference_options, reference, default_fur, frame,
                          renderer, target, mesh_gpu, background, light_device);
+    if (name == "torus" && options.mesh_shadow) {
+        rows += mesh_shadow_rows(options, name, scene, bake, reference_options, reference, prt);
+    }
     if (name != "torus") {
         rows += diagnostic_rows(options, name, scene, bake, bent ? &*bent : nullptr, reference_options,
                                 frame.shells, reference, flat_prt, prt, light_device);

@@ -17,6 +17,10 @@ struct MeshAccuracyOptions {
     // The sphere also drawn with a transfer taken on the sphere itself (curved_transfer_bake): what a
     // curvature-aware bake could give (minutes on the CPU).
     bool curved_transfer = false;
+    // The torus's reference again without the mesh's own shadow (ReferenceOptions::mesh_shadows false: its
+    // light rays end where they leave the fur around them), against the reference and PRT against it: the
+    // share of PRT's error that is the light the far side of the hole takes (as long as the reference).
+    bool mesh_shadow = false;
     // The fibres' highlight at this strength and exponent (docs/rendering.md "Highlights"): PRT with it
     // against the reference with it (whose light is the CPU's). 0: not measured.
     float highlight = 0.0f;

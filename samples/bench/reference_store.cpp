@@ -92,6 +92,10 @@ std::string reference_key(const engine::ReferenceScene& scene, const engine::Ref
         s << " light " << int(options.shell_light_point) << ' ' << int(options.skin_own_light) << ' '
           << int(options.light_medium);
     }
+    // The light without the mesh's own shadow, named only where it is off (the same reason).
+    if (!options.mesh_shadows) {
+        s << " mesh-shadows off";
+    }
     // The fibres' highlight, named only when on (the keys of the renders without it stay valid): its
     // parameters and what it reads of the bake, the hair direction and the tint.
     if (scene.highlight_strength > 0.0f) {

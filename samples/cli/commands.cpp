@@ -37,7 +37,7 @@ const char* const usage_text = R"(usage:
               [--evaluation full|band|table] [--opacity medium|coverage] [--fins on|off]
               [--parallax on|off] [--highlight S] [--highlight-exponent P] [--highlight-environment on|off]
               [--slab-march on|off] [--direct-lights on|off] [--direct-map on|off] [--bends auto|one]
-              [--open-edges on|off] [--frames N]
+              [--open-edges on|off] [--far-crossings on|off] [--frames N]
               [--no-cache] [--timings] [--validate] [--device NAME] -o OUT.png|OUT.exr
   pelt --help
 
@@ -150,12 +150,15 @@ render    draw a mesh with shell fur, PRT-shaded, headless into OUT.png (sRGB, s
                     (one; docs/rendering.md "Bends")
   --open-edges on|off  the direct lights enter the fur through the mesh's open boundary, where the
                     fur's side is (default on; a closed mesh has none; docs/rendering.md "Open edges")
+  --far-crossings on|off  the shells' back faces drawn too, each the view ray's way out of its slab
+                    where it passes through the fur without meeting the skin (default on, medium
+                    opacity only; docs/rendering.md "Far crossings")
   --frames N        with --timings, the frames timed after the first (default 5)
   --timings         print {"device", "frame_ms", "passes": {"skin": {"gpu_ms", "counts"}, "shells": {...}},
                     "frames", "first_frame_ms", "size", "shells" (drawn), "max_shells", "lod", "shading",
                     "evaluation", "opacity", "fins", "fins_drawn", "parallax", "slab_march", "highlight",
                     "highlight_exponent", "highlight_lights", "highlight_environment", "direct_lights",
-                    "direct_map", "open_edges", "storage", "axes", "fur_bends" (each bend's transfer.curvature), "fur_bytes"} as JSON on
+                    "direct_map", "open_edges", "far_crossings", "storage", "axes", "fur_bends" (each bend's transfer.curvature), "fur_bytes"} as JSON on
                     stdout: medians over the timed frames (frame_ms: submit to completion, no read-back);
                     counts: {"triangles_in", "triangles_set_up", "vertex_shader_runs",
                     "fragment_shader_invocations" (as the device counts them),

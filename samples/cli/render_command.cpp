@@ -104,6 +104,7 @@ struct RenderCommand {
     bool direct_map = engine::Frame{}.direct_map;
     // They enter the fur through the mesh's open edges (engine::Frame::open_edges).
     bool open_edges = engine::Frame{}.open_edges;
+    bool far_crossings = engine::Frame{}.far_crossings;
     uint32_t frames = 5;
     std::string output;
     std::string device;
@@ -238,6 +239,12 @@ void add_output_options(samples::CommandLine& line, RenderCommand& c) {
             throw UsageError("render: --open-edges expects on or off, got '" + text + "'");
         }
         c.open_edges = text == "on";
+    });
+    line.option("--far-crossings", [&c](const std::string& text) {
+        if (text != "on" && text != "off") {
+            throw UsageError("render: --far-crossings expects on or off, got '" + text + "'");
+        }
+        c.far_crossings = text == "on";
     });
     line.option("--highlight-exponent", [&c](const std::string& text) {
         c.highlight_exponent =
@@ -703,6 +710,8 @@ void print_render_timings(const gpu::Context& ctx, const RenderCommand& c, const
                              (!frame.highlight.lights.empty() || frame.highlight.environment);
     j["open_edges"] =
         (j["direct_lights"].get<size_t>() > 0 || highlighted) && frame.open_edges && mesh.open_edges();
+    // Whether the shells' back faces were drawn (the medium opacity's far crossings).
+    j["far_crossings"] = frame.far_crossings && frame.shells > 0 && frame.opacity == engine::ShellOpacity::medium;
     j["storage"] = enum_to_name(engine::precision_names, c.storage.precision);
     j["axes"] = enum_to_name(engine::axis_encoding_names, c.storage.axes);
     if (!fur_cache.empty()) {
@@ -726,6 +735,7 @@ engine::Frame render_frame(const RenderCommand& c, const Scene& s, const engine:
     frame.slab_march = c.slab_march;
     frame.direct_map = c.direct_map;
     frame.open_edges = c.open_edges;
+    frame.far_crossings = c.far_crossings;
     const engine::FurLayout layout = engine::default_fur_layout(s.mesh, fur.tile(), fur.height());
     frame.fur_length = c.fur_length.value_or(layout.fur_length);
     frame.tiling = c.tiling.value_or(layout.tiling);

@@ -57,7 +57,7 @@ constexpr const char* usage_text =
                    [--env MAP.hdr|MAP.exr] [--animation NAME|INDEX|none] [--time S] [--speed X]
                    [--time-wrap loop|clamp] [--frame-time S] [--paused] [--size WxH] [--shells N] [--lod PX|off] [--fur-length L] [--tiling U,V]
                    [--fins on|off] [--slab-march on|off] [--highlight S] [--highlight-environment on|off]
-                   [--direct-lights on|off] [--direct-map on|off] [--open-edges on|off] [--bends auto|one] [--camera EX,EY,EZ[,TX,TY,TZ[,FOV_DEG]]] [--frames N] [--rebake-every N]
+                   [--direct-lights on|off] [--direct-map on|off] [--open-edges on|off] [--far-crossings on|off] [--bends auto|one] [--camera EX,EY,EZ[,TX,TY,TZ[,FOV_DEG]]] [--frames N] [--rebake-every N]
                    [--screenshot OUT.png] [--validate] [--device NAME]
 
 Draws a mesh with shell fur, PRT-shaded, in a window (docs/viewer.md).
@@ -93,6 +93,8 @@ Draws a mesh with shell fur, PRT-shaded, in a window (docs/viewer.md).
                     on, as pelt render)
   --open-edges on|off  the direct lights enter the fur through the mesh's open boundary (default on,
                     as pelt render; a closed mesh has none)
+  --far-crossings on|off  the shells' back faces drawn too, the view ray's way out of the fur (default
+                    on, as pelt render)
   --bends auto|one  without --fur: the fur baked at two curvatures where the mesh's spreads, blended
                     per fragment by the surface's own (default auto, as pelt render), or at its mean
                     alone (one)
@@ -162,6 +164,7 @@ struct Options {
     bool direct_lights = true; // the built-in sun per fragment (engine::Frame::direct_lights), as pelt render
     bool direct_map = engine::Frame{}.direct_map; // through the fur's direct-light map, as pelt render
     bool open_edges = engine::Frame{}.open_edges; // through the mesh's open edges, as pelt render
+    bool far_crossings = engine::Frame{}.far_crossings; // the shells' back faces, as pelt render
     bool bends = true; // the default fur's bends (engine::default_bend_curvatures), as pelt render
     std::optional<float> fur_length; // default: engine::default_fur_layout of the mesh, as pelt render
     std::optional<glm::vec2> tiling;
@@ -247,6 +250,12 @@ std::optional<Options> parse_arguments(const std::vector<std::string>& args) {
             throw UsageError("--open-edges expects on or off, got '" + text + "'");
         }
         o.open_edges = text == "on";
+    });
+    line.option("--far-crossings", [&o](const std::string& text) {
+        if (text != "on" && text != "off") {
+            throw UsageError("--far-crossings expects on or off, got '" + text + "'");
+        }
+        o.far_crossings = text == "on";
     });
     line.option("--bends", [&o](const std::string& text) {
         if (text != "auto" && text != "one") {
@@ -751,6 +760,7 @@ void Viewer::set_up_frame() {
     frame_.direct_lights = base_direct_lights_;
     frame_.direct_map = o_.direct_map;
     frame_.open_edges = o_.open_edges;
+    frame_.far_crossings = o_.far_crossings;
 }
 
 void Viewer::turn_highlight_lights() {

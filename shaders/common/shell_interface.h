@@ -52,6 +52,10 @@ PELT_CONST int SHELL_SPEC_BENDS = 14;
 // constant_id 15: 1 when the direct lights enter the fur through the mesh's open edges (engine::Frame::
 // open_edges on a mesh with a boundary, docs/rendering.md "Open edges"), 0: as if the fur went on past them.
 PELT_CONST int SHELL_SPEC_OPEN_EDGES = 15;
+// constant_id 16: 1 for the shells' far side (engine::Frame::far_crossings, docs/rendering.md "Far
+// crossings"): their back faces, drawn outer to inner, each standing for the view ray's crossing of its slab
+// on the way out of the fur (shell_far_crossing); 0: the front faces, the way in.
+PELT_CONST int SHELL_SPEC_FAR_SIDE = 16;
 PELT_CONST int SHELL_PASS_SKIN = 0; // the opaque mesh, PRT-shaded with level 0
 PELT_CONST int SHELL_PASS_PRT = 1;  // blended shells, PRT-shaded
 PELT_CONST int SHELL_PASS_FILL = 2; // blended shells, density only: the opacity without the lighting
@@ -293,12 +297,13 @@ PELT_FN float shell_view_curvature(vec3 dp_dx, vec3 dp_dy, vec3 dn_dx, vec3 dn_d
 // outer one at cos(theta) = c on its way in. Where it meets the inner sphere it runs R c - sqrt((R - 1)^2 -
 // R^2 (1 - c^2)) inside the slab on the way down; where it passes above the inner sphere it crosses the slab
 // and climbs out again through the same outer sphere, the whole chord 2 R c (at most 2 sqrt(2 R - 1), a
-// grazing crossing). The shells cull their back faces, so the shell fragment where the ray enters is the
-// only one that can count that climb out, which is the same fur as the way down, one continuous chord. A
+// grazing crossing). The shell fragment where the ray enters counts that climb out, the same fur as the way
+// down, one continuous chord (its back face, where the ray climbs out, draws nothing: shell_far_crossing). A
 // ray that meets the inner sphere and still passes above the skin also crosses the slab again on the far
-// side, behind the deeper slabs and lit there; that crossing is not counted here (counted at the entering
-// shell, in front of the slabs it lies behind, it measured 0.5 dB farther from the reference on the sphere
-// and 3.2 dB in its silhouette band, docs/accuracy.md "The slab march").
+// side, behind the deeper slabs and lit there; that crossing is not counted here but at the shell's back
+// face where the ray leaves the slab (engine::Frame::far_crossings; counted at the entering shell instead,
+// in front of the slabs it lies behind, it measured 0.5 dB farther from the reference on the sphere and 3.2
+// dB in its silhouette band, docs/accuracy.md "The slab march").
 PELT_FN float shell_convex_path(float radius, float c) {
     const float a = radius * c;
     const float disc = a * a - 2.0f * radius + 1.0f;
@@ -333,6 +338,23 @@ PELT_FN float shell_bent_path(float curvature, float c) {
         return shell_concave_path(-1.0f / curvature, c);
     }
     return -1.0f;
+}
+
+// Whether a shell's back face stands for a crossing of its slab on the view ray's way out of the fur
+// (docs/rendering.md "Far crossings"). At a back face the ray leaves the slab below the shell upwards; traced
+// back towards the camera from there it runs down through the slab at cos(theta) = c to the normal, as a
+// front face's ray does. Where that ray met the slab's floor (the shell below) it came from deeper fur and
+// this is the slab's far crossing, shell_bent_path long as its near one; where it passed above the floor
+// (shell_convex_path's climb out) the slab is the deepest the ray reaches and its whole chord is counted at
+// the front face it entered by, so the back face draws nothing. A concave or flat slab's ray always meets
+// its floor, as does a convex slab's outside (SHELL_FLAT_CURVATURE, 1).
+PELT_FN bool shell_far_crossing(float curvature, float c) {
+    if (curvature > SHELL_FLAT_CURVATURE && curvature < 1.0f) {
+        const float radius = 1.0f / curvature;
+        const float a = radius * c;
+        return a * a - 2.0f * radius + 1.0f >= 0.0f;
+    }
+    return true;
 }
 
 // shell_path_ratio on a shell of curvature `curvature` per slab thickness: shell_bent_path at cos(theta) =

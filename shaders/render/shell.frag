@@ -53,6 +53,16 @@ layout(constant_id = SHELL_SPEC_SLAB_MARCH) const int SLAB_MARCH = 0;
 layout(constant_id = SHELL_SPEC_BENDS) const int BENDS = 1;
 // The direct lights enter the fur through the mesh's open edges (docs/rendering.md "Open edges").
 layout(constant_id = SHELL_SPEC_OPEN_EDGES) const int OPEN_EDGES = 0;
+// The shells' back faces, each the view ray's crossing of its slab on the way out (docs/rendering.md "Far
+// crossings", shell_far_crossing).
+layout(constant_id = SHELL_SPEC_FAR_SIDE) const int FAR_SIDE = 0;
+
+#if SHELL_EARLY_FRAGMENT_TESTS
+// The shells and fins write no depth: their depth test runs before the shader (a fragment behind the skin,
+// the far side's back faces behind it above all, costs no shading), whatever the discards below. The skin
+// writes depth and its alpha cut-off discards: compiled without it.
+layout(early_fragment_tests) in;
+#endif
 
 layout(location = 0) in vec3 in_normal;
 layout(location = 1) in vec4 in_tangent;
@@ -264,7 +274,12 @@ void main() {
         const vec3 object_normal = transpose(mat3(frame.model)) * in_normal;
         const float normal_length = length(object_normal);
         const vec3 unit_normal = object_normal / normal_length;
-        const vec3 object_view = to_object * (frame.eye.xyz - frame.eye.w * in_world);
+        // The direction the slab's path runs in from the shell point, reversed: towards the camera at a
+        // front face, where the ray runs down into the slab; away from it at the far side's back face, where
+        // the ray leaves the slab upwards and its path, traced back, runs down towards the camera.
+        const vec3 toward = FAR_SIDE != 0 ? frame.eye.w * in_world - frame.eye.xyz
+                                          : frame.eye.xyz - frame.eye.w * in_world;
+        const vec3 object_view = to_object * toward;
         if (OPACITY == SHELL_OPACITY_MEDIUM) {
             view_curvature =
                 shell_view_curvature(dp_dx, dp_dy, dFdxFine(object_normal) / normal_length,
@@ -272,7 +287,12 @@ void main() {
         }
         // The curvature in units of the slab's thickness (the groomed fur length over n).
         const float curvature = view_curvature * push.fur_length * in_groom.x / float(push.shells);
-        const vec3 view = (frame.eye.xyz - frame.eye.w * in_world) * tbn;
+        const vec3 view = toward * tbn;
+        // The far side's back face where the ray climbs out of the deepest slab it reaches: that chord was
+        // counted whole at the front face it entered by.
+        if (FAR_SIDE != 0 && !shell_far_crossing(curvature, abs(view.z) / length(view))) {
+            discard;
+        }
         path_ratio = shell_curved_path_ratio(view, anisotropy, curvature);
         const float thickness = push.fur_length * in_groom.x / float(push.shells);
         const vec2 duv_dx = dFdxFine(in_uv);
@@ -298,7 +318,10 @@ void main() {
             float emitted = 0.0;
             float centre = 0.0;
             for (int j = 0; j < taps; ++j) {
-                const float f = (float(j) + 0.5) / float(taps);
+                // Front to back along the ray: from the shell point on a front face, from the path's far
+                // end (nearest the camera) on the far side.
+                const float step = (float(j) + 0.5) / float(taps);
+                const float f = FAR_SIDE != 0 ? 1.0 - step : step;
                 const vec3 at = vec3(in_uv + across * f, float(in_level));
                 const float rho = textureLod(density_texture, at, 0.0).r;
                 const float a = clear * (1.0 - exp(-rho * depth_per_density));
@@ -377,7 +400,9 @@ void main() {
                 float clear = 1.0;
                 float weight = 0.0;
                 float weighted_level = 0.0;
-                for (uint k = k1 + 1u; k-- > k0;) {
+                // (The far side's slab is crossed upwards: its inner level first.)
+                for (uint q = 0u; q <= k1 - k0; ++q) {
+                    const uint k = FAR_SIDE != 0 ? k0 + q : k1 - q;
                     const float c = texture(density_texture, vec3(uv, float(k))).r * in_groom.y *
                                     shell_level_overlap(k, in_shell, push.shells, push.levels);
                     const float transmitted = exp(-c * depth_per_column);

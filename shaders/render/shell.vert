@@ -12,6 +12,8 @@
 layout(constant_id = SHELL_SPEC_PASS) const int PASS = SHELL_PASS_SKIN;
 // The direct lights enter the fur through the mesh's open edges (shell.frag): the walls are read here.
 layout(constant_id = SHELL_SPEC_OPEN_EDGES) const int OPEN_EDGES = 0;
+// The shells' far side (shell.frag): instance j draws shell n - 1 - j, outer to inner.
+layout(constant_id = SHELL_SPEC_FAR_SIDE) const int FAR_SIDE = 0;
 
 layout(location = 0) in vec3 in_position;
 layout(location = 1) in vec3 in_normal;
@@ -55,7 +57,8 @@ void main() {
     uint level = 0u;
     uint i = 0u;
     if (PASS != SHELL_PASS_SKIN) {
-        i = uint(gl_InstanceIndex);
+        // The back faces of the outer shells lie farther along the rays that cross them: drawn first.
+        i = FAR_SIDE != 0 ? push.shells - 1u - uint(gl_InstanceIndex) : uint(gl_InstanceIndex);
         // A groomed length squashes the fur volume over the vertex (the same coat, shorter).
         offset = shell_offset(i, push.shells, push.fur_length, in_groom.x);
         level = shell_level(i, push.shells, push.levels);

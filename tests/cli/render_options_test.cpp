@@ -267,15 +267,17 @@ TEST_F(RenderOptions, TimingsPrintOneJsonObject) {
         EXPECT_GE(gpu_ms.get<double>(), 0.0);
     }
     // The counts of one more frame (lavapipe has pipeline statistics): the shells' triangles are the
-    // skin's times the shells drawn, plus two per fin.
+    // skin's times the shells drawn, twice with the far crossings (their back faces, on by default), plus
+    // two per fin.
     const json& skin_counts = j["passes"]["skin"]["counts"];
     const json& shell_counts = j["passes"]["shells"]["counts"];
     ASSERT_TRUE(skin_counts.is_object() && shell_counts.is_object()) << j.dump();
     EXPECT_GT(skin_counts.value("triangles_in", 0), 0) << j.dump();
     EXPECT_TRUE(j.value("fins", false)) << j.dump();
     EXPECT_GT(j.value("fins_drawn", 0), 0) << j.dump();
+    EXPECT_TRUE(j.value("far_crossings", false)) << j.dump();
     EXPECT_EQ(shell_counts.value("triangles_in", 0),
-              skin_counts.value("triangles_in", 0) * j.value("shells", 0) + 2 * j.value("fins_drawn", 0))
+              2 * skin_counts.value("triangles_in", 0) * j.value("shells", 0) + 2 * j.value("fins_drawn", 0))
         << j.dump();
     EXPECT_GT(shell_counts.value("samples_written", 0), 0) << j.dump();
     EXPECT_GE(shell_counts.value("fragment_shader_invocations", 0), shell_counts.value("samples_written", 0))

@@ -198,6 +198,38 @@ TEST(CurvedSlab, PathMatchesTheGeometryOfTheBentSlab) {
                 shader::shell_path_ratio(oblique, stretch), 1e-4f);
 }
 
+// shell_far_crossing (docs/rendering.md "Far crossings"): a back face of a convex shell stands for a far
+// crossing exactly where the ray, traced back from it, meets the slab's floor (its closest approach to the
+// centre below radius - 1, by explicit geometry), and the two paths there agree (the far crossing's is the
+// near one's mirror image); a concave or flat slab's ray always meets its floor.
+TEST(CurvedSlab, FarCrossingWhereTheRayMeetsTheSlabsFloor) {
+    std::mt19937 rng(13);
+    std::uniform_real_distribution<double> unit(0.0, 1.0);
+    int crossings = 0;
+    int tested = 0;
+    for (int i = 0; i < 2000; ++i) {
+        const double radius = 1.5 + 400.0 * unit(rng) * unit(rng);
+        const double c = 0.002 + 0.998 * unit(rng);
+        const double closest = radius * std::sqrt(1.0 - c * c);
+        // Leave out the rays within float rounding of grazing the floor.
+        if (std::abs(closest - (radius - 1.0)) < 1e-4 * radius) {
+            continue;
+        }
+        ++tested;
+        const bool meets_floor = closest < radius - 1.0;
+        crossings += meets_floor ? 1 : 0;
+        EXPECT_EQ(shader::shell_far_crossing(float(1.0 / radius), float(c)), meets_floor) << radius << " " << c;
+    }
+    // Both kinds were drawn.
+    EXPECT_GT(crossings, tested / 10);
+    EXPECT_LT(crossings, tested - tested / 10);
+    for (const float k : {0.0f, 1e-13f, -1e-13f, -0.01f, -0.5f, 1.0f, 2.0f, -2.0f}) {
+        for (const float c : {0.001f, 0.3f, 1.0f}) {
+            EXPECT_TRUE(shader::shell_far_crossing(k, c)) << k << " " << c;
+        }
+    }
+}
+
 // The concave side (the torus's hole, a character's armpit): the ray runs from the shell, the inner sphere,
 // out to the next; never longer than sqrt(2 rho + 1) thicknesses, where the flat slab counts the cap.
 TEST(CurvedSlab, ConcavePathMatchesTheGeometryOfTheHollowSlab) {

@@ -148,6 +148,12 @@ struct ReferenceOptions {
     // The diagnostic's skin lit at the skin itself (as the reference lights it) instead of at level 0's voxel
     // centre (as PRT's skin reads level 0's transfer).
     bool skin_own_light = false;
+    // Whether the mesh's other parts shade a light ray (true, the ground truth): on the torus a ray that
+    // leaves the fur is followed across the hole, and the far side's skin blocks it, its fur attenuates it.
+    // false: a light ray ends where it first leaves the fur around its start, the most that a transfer baked
+    // from the fur's own neighbourhood can know (docs/accuracy.md "The mesh's own shadow"). The CPU's light
+    // only (ReferenceLightGpu refuses false). The plane and the sphere read the same either way.
+    bool mesh_shadows = true;
     // The medium every light ray crosses (the reference's and the diagnostic's). The flat ones are the bake's
     // medium, a tiled slab of the volume between z = 0 (the skin) and its height, with the surface's
     // curvature taken away: from p's volume point q, the straight volume-space ray q + t d, with
@@ -280,6 +286,7 @@ struct ReferenceMedium {
     int top_empty_level = 0; // the levels from this one up hold no density
     DensityFilter density_filter = DensityFilter::bilinear;
     ReferenceOptions::LightMedium light_medium = ReferenceOptions::LightMedium::curved;
+    bool mesh_shadows = true;   // ReferenceOptions::mesh_shadows
     double step = 0.25;         // ReferenceOptions::light_step
     double depth_limit = 0.0;   // optical-depth cut -ln(min_transmittance) / extinction; inf for none
     double nominal_chord = 0.0; // a light march's first chord (world)

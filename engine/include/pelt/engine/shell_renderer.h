@@ -184,6 +184,12 @@ struct Frame {
     // part of the fur's column the ray crosses before it leaves (docs/rendering.md "Open edges"). Off: as if
     // the fur went on past the edges, as the tiled bake assumes. A closed mesh ignores it.
     bool open_edges = true;
+    // Under the medium opacity (ShellOpacity::medium), the shells' back faces are drawn too, after the front
+    // faces and outer to inner, each standing for the view ray's crossing of its slab on the way out of the
+    // fur (docs/rendering.md "Far crossings"): where a ray passes through the fur without meeting the skin
+    // (the fringe beyond a silhouette, the rim of a hole) its way out is fur as much as its way in. Off: the
+    // front faces alone, which count the way in and the deepest slab's climb out.
+    bool far_crossings = true;
 };
 
 // The most lights Frame::direct_lights takes (shaders/common/direct_light.h DIRECT_MAX_LIGHTS).
@@ -257,6 +263,7 @@ private:
         int slab_march = 0;      // SHELL_SPEC_SLAB_MARCH: the shells' column averaged along their slab's path
         int bends = 1;           // SHELL_SPEC_BENDS: the fur's bends blended by the fragment's curvature
         int open_edges = 0;      // SHELL_SPEC_OPEN_EDGES: the direct lights enter through the open edges
+        int far_side = 0;        // SHELL_SPEC_FAR_SIDE: the shells' back faces (Frame::far_crossings)
         auto operator<=>(const PipelineKey&) const = default;
     };
     VkPipeline pipeline(const PipelineKey& key);
@@ -276,10 +283,15 @@ private:
         VkPipeline one_sided;
         VkPipeline two_sided; // null when no draw is double-sided
     };
-    // The skin, then the shells (in two rendering scopes when timed).
+    // The skin, then per draw its fins, its shells and their far side (in two rendering scopes when timed).
+    struct ShellPipelines {
+        VkPipeline shells;   // null without shells
+        VkPipeline fins;     // null without fins
+        VkPipeline far_side; // null without the far crossings
+    };
     void record_passes(VkCommandBuffer cmd, const DrawTarget& target, const MeshGpu& mesh,
-                       const FurAsset& fur, const Frame& frame, const SkinPipelines& skin, VkPipeline shells,
-                       VkPipeline fins, const PassTimers& timers);
+                       const FurAsset& fur, const Frame& frame, const SkinPipelines& skin,
+                       const ShellPipelines& shells, const PassTimers& timers);
 
     const gpu::Context* ctx_;
     VkFormat color_format_;
