@@ -24,9 +24,9 @@
 #include "pelt_spirv/band_table_comp.h"
 #include "pelt_spirv/fin_select_comp.h"
 #include "pelt_spirv/fin_vert.h"
+#include "pelt_spirv/shell_blend_frag.h"
 #include "pelt_spirv/shell_floor_frag.h"
 #include "pelt_spirv/shell_floor_vert.h"
-#include "pelt_spirv/shell_blend_frag.h"
 #include "pelt_spirv/shell_frag.h"
 #include "pelt_spirv/shell_vert.h"
 
@@ -380,13 +380,14 @@ void skin_to_shells_barrier(VkCommandBuffer cmd) {
     const VkPipelineStageFlags2 stages = VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT |
                                          VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT |
                                          VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT;
-    gpu::pipeline_barrier(
-        cmd, gpu::memory_barrier(
-                 stages, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT | VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT,
-                 stages,
-                 VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT |
-                     VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT |
-                     VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT));
+    gpu::pipeline_barrier(cmd, gpu::memory_barrier(stages,
+                                                   VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT |
+                                                       VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT,
+                                                   stages,
+                                                   VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT |
+                                                       VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT |
+                                                       VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT |
+                                                       VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT));
 }
 
 } // namespace
@@ -483,10 +484,10 @@ VkPipeline ShellRenderer::pipeline(const PipelineKey& key) {
                             : std::span<const uint32_t>(pelt_spirv_shell_vert);
     // The skin writes depth and may discard (an alpha cut-off): its depth test after the shader. The
     // shells and fins write none: before it (shell_blend, shell.frag with SHELL_EARLY_FRAGMENT_TESTS).
-    desc.fragment_spirv = key.pass == shader::SHELL_PASS_FLOOR
-                              ? std::span<const uint32_t>(pelt_spirv_shell_floor_frag)
-                          : key.pass == shader::SHELL_PASS_SKIN ? std::span<const uint32_t>(pelt_spirv_shell_frag)
-                                                                : std::span<const uint32_t>(pelt_spirv_shell_blend_frag);
+    desc.fragment_spirv =
+        key.pass == shader::SHELL_PASS_FLOOR  ? std::span<const uint32_t>(pelt_spirv_shell_floor_frag)
+        : key.pass == shader::SHELL_PASS_SKIN ? std::span<const uint32_t>(pelt_spirv_shell_frag)
+                                              : std::span<const uint32_t>(pelt_spirv_shell_blend_frag);
     desc.specialization = &constants;
     desc.vertex_bindings = bindings;
     // The floor's vertex shader reads the position, the normal and the groomed length only.

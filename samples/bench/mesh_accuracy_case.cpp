@@ -492,7 +492,8 @@ std::string without_rows(const gpu::Context& ctx, const std::string& name, const
     // not counted.
     engine::Frame front_only = frame;
     front_only.far_crossings = !frame.far_crossings;
-    rows += row(frame.far_crossings ? "PRT default without the far crossings" : "PRT default with the far crossings",
+    rows += row(frame.far_crossings ? "PRT default without the far crossings"
+                                    : "PRT default with the far crossings",
                 front_only);
     // The parallax only without the slab march, which has its own.
     engine::Frame with_parallax = frame;

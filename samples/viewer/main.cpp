@@ -162,8 +162,8 @@ struct Options {
     float highlight = engine::Highlight{}.strength; // 0: off
     bool highlight_environment = engine::Highlight{}.environment;
     bool direct_lights = true; // the built-in sun per fragment (engine::Frame::direct_lights), as pelt render
-    bool direct_map = engine::Frame{}.direct_map; // through the fur's direct-light map, as pelt render
-    bool open_edges = engine::Frame{}.open_edges; // through the mesh's open edges, as pelt render
+    bool direct_map = engine::Frame{}.direct_map;       // through the fur's direct-light map, as pelt render
+    bool open_edges = engine::Frame{}.open_edges;       // through the mesh's open edges, as pelt render
     bool far_crossings = engine::Frame{}.far_crossings; // the shells' back faces, as pelt render
     bool bends = true; // the default fur's bends (engine::default_bend_curvatures), as pelt render
     std::optional<float> fur_length; // default: engine::default_fur_layout of the mesh, as pelt render

@@ -607,6 +607,35 @@ TEST_F(RenderOptions, SlabMarch) {
     EXPECT_NE(bad.err.find("--slab-march"), std::string::npos) << bad.err;
 }
 
+// --far-crossings (docs/rendering.md "Far crossings"): on by default; off, the shells' back faces are not
+// drawn, so the fringe beyond the silhouettes thins and the image changes there; the coverage opacity draws
+// none either way; --timings names it; a value other than on or off is a usage error.
+TEST_F(RenderOptions, FarCrossings) {
+    const Image8 standard = rendered({}, "default.png");
+    const Image8 on = rendered({"--far-crossings", "on"}, "on.png");
+    const Image8 off = rendered({"--far-crossings", "off"}, "off.png");
+    const Image8 coverage_on =
+        rendered({"--opacity", "coverage", "--far-crossings", "on"}, "coverage_on.png");
+    const Image8 coverage_off =
+        rendered({"--opacity", "coverage", "--far-crossings", "off"}, "coverage_off.png");
+    ASSERT_FALSE(HasFailure());
+    EXPECT_EQ(difference(standard, on, 0).over, 0u);
+    EXPECT_GT(difference(standard, off, 2).over, 0u);
+    EXPECT_EQ(difference(coverage_on, coverage_off, 0).over, 0u);
+    const Outcome timed = render({"--timings", "--frames", "1"}, "t.png");
+    ASSERT_EQ(timed.status, 0) << timed.err;
+    EXPECT_TRUE(parse_timings(timed.out).value("far_crossings", false)) << timed.out;
+    const Outcome timed_off = render({"--far-crossings", "off", "--timings", "--frames", "1"}, "t.png");
+    ASSERT_EQ(timed_off.status, 0) << timed_off.err;
+    EXPECT_FALSE(parse_timings(timed_off.out).value("far_crossings", true)) << timed_off.out;
+    const Outcome timed_coverage = render({"--opacity", "coverage", "--timings", "--frames", "1"}, "t.png");
+    ASSERT_EQ(timed_coverage.status, 0) << timed_coverage.err;
+    EXPECT_FALSE(parse_timings(timed_coverage.out).value("far_crossings", true)) << timed_coverage.out;
+    const Outcome bad = render({"--far-crossings", "maybe"}, "t.png");
+    EXPECT_EQ(bad.status, 2) << bad.err;
+    EXPECT_NE(bad.err.find("--far-crossings"), std::string::npos) << bad.err;
+}
+
 // --highlight, --highlight-exponent, --highlight-environment (docs/rendering.md "Highlights"): off by default
 // (the same image as at strength 0), on it adds light and never takes any (the highlight is added to the
 // fibres' radiance); its lights are the sun and the sky's dominant light, and with --highlight-environment

@@ -38,8 +38,8 @@ constexpr float kDensity = 0.01f;
 
 class FarCrossingsTest : public VulkanTest {};
 
-// The fringe pixels' optical depths: the shells' (-ln of the pixel) and the reference's, where the reference's
-// ray passes through the fur without meeting the skin and neither image is opaque.
+// The fringe pixels' optical depths: the shells' (-ln of the pixel) and the reference's, where the
+// reference's ray passes through the fur without meeting the skin and neither image is opaque.
 struct Fringe {
     std::vector<double> shells;
     std::vector<double> reference;
@@ -92,9 +92,10 @@ TEST_F(FarCrossingsTest, FringeTakesTheFursOpticalDepthAlongTheWholeChord) {
     frame.lighting.coefficients.assign(9, glm::vec3(0.0f)); // unlit: the shells add no light, only alpha
     frame.fur_length = layout.fur_length;
     frame.tiling = layout.tiling;
-    frame.fins = false; // the shells' own opacity
+    frame.fins = false;               // the shells' own opacity
     ASSERT_TRUE(frame.far_crossings); // the default
-    const std::vector<std::byte> with = engine::render_to_image(ctx(), renderer, target, mesh, fur, frame, white);
+    const std::vector<std::byte> with =
+        engine::render_to_image(ctx(), renderer, target, mesh, fur, frame, white);
     frame.far_crossings = false;
     const std::vector<std::byte> without =
         engine::render_to_image(ctx(), renderer, target, mesh, fur, frame, white);

@@ -207,6 +207,17 @@ TEST_F(ReferenceGpu, FlatLightMediaAreRefused) {
                 << error.what();
         }
     }
+    // So is the light without the mesh's own shadow (ReferenceOptions::mesh_shadows), which the pass does
+    // not cut short.
+    engine::ReferenceOptions local;
+    local.mesh_shadows = false;
+    const engine::ReferenceRenderer renderer(scene, bake, local);
+    try {
+        engine::ReferenceLightGpu light(ctx(), renderer);
+        FAIL() << "the light without the mesh's own shadow should have been refused";
+    } catch (const Error& error) {
+        EXPECT_NE(std::string(error.what()).find("mesh_shadows"), std::string::npos) << error.what();
+    }
 }
 
 } // namespace

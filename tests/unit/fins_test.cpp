@@ -218,7 +218,8 @@ TEST(CurvedSlab, FarCrossingWhereTheRayMeetsTheSlabsFloor) {
         ++tested;
         const bool meets_floor = closest < radius - 1.0;
         crossings += meets_floor ? 1 : 0;
-        EXPECT_EQ(shader::shell_far_crossing(float(1.0 / radius), float(c)), meets_floor) << radius << " " << c;
+        EXPECT_EQ(shader::shell_far_crossing(float(1.0 / radius), float(c)), meets_floor)
+            << radius << " " << c;
     }
     // Both kinds were drawn.
     EXPECT_GT(crossings, tested / 10);

@@ -641,6 +641,17 @@ TEST(Reference, TorusSkinInsideTheHoleIsShadowedByTheOtherSide) {
     EXPECT_NEAR(outer, 2.0 * kPi, 0.02 * 2.0 * kPi);
     EXPECT_LT(inner, 0.9 * outer);
     EXPECT_GT(inner, 0.3 * outer);
+    // Without the mesh's own shadow (ReferenceOptions::mesh_shadows) a light ray ends where it leaves the
+    // fur around its start: the far side no longer blocks the inner equator, whose own concave ring still
+    // does where the rays along it run into the skin beside it (7/8 of the hemisphere's light remain at
+    // these 256 directions); the outer one is unchanged.
+    pelt::engine::ReferenceOptions local = options;
+    local.mesh_shadows = false;
+    const ReferenceRenderer unshadowed(scene, uniform_bake(8, 8, 4, 0.0f), local);
+    const double inner_local = unshadowed.incident(unshadowed.world_point(0.0, 0.5, 0.0), true).x;
+    EXPECT_GT(inner_local, inner + 0.1 * outer);
+    EXPECT_LT(inner_local, outer);
+    EXPECT_EQ(unshadowed.incident(unshadowed.world_point(0.0, 0.0, 0.0), true).x, outer);
     // (u, v, h) -> world -> (u, v, h) round trip.
     for (const double u : {0.1, 0.7}) {
         for (const double v : {0.05, 0.4, 0.9}) {
