@@ -685,7 +685,10 @@ PixelCurvatures torus_pixel_curvatures(const engine::ReferenceScene& scene, uint
 // An estimate of what a bake whose bend followed the torus's curvature would give (an experiment,
 // --curvature-blend): PRT drawn with bakes bent to each of `scales` times the default curvature, and per
 // pixel the two images whose curvatures bracket the pixel's (torus_pixel_curvatures) blended linearly in
-// the curvature (the end layers beyond them), once keyed by the mean curvature and once by the sun's.
+// the curvature (the end layers beyond them), once keyed by the mean curvature and once by the sun's; then
+// the frame's light in two parts, the sky (its SH) blended by the mean curvature and the sun (per fragment)
+// by its own, their sum: what a renderer that bent each direct light's transfer by the surface's normal
+// curvature along the light would give.
 std::string curvature_blend_rows(const gpu::Context& ctx, const MeshAccuracyOptions& options,
                                  const std::string& name, const engine::ReferenceScene& scene,
                                  const bake::BakeResult& bake, float curvature, const engine::Frame& frame,
@@ -694,12 +697,7 @@ std::string curvature_blend_rows(const gpu::Context& ctx, const MeshAccuracyOpti
                                  glm::vec4 background) {
     const uint32_t w = options.width;
     const uint32_t h = options.height;
-    std::vector<float> layers;
-    std::vector<std::vector<glm::vec4>> images;
-    for (const float scale : options.curvature_blend) {
-        const engine::FurAsset fur(ctx, bent_bake(ctx, bake, scale * curvature, name));
-        const std::vector<std::byte> image =
-            engine::render_to_image(ctx, renderer, target, mesh_gpu, fur, frame, background);
+    const auto decode = [&](const std::vector<std::byte>& image) {
         std::vector<glm::vec4> decoded(size_t(w) * h);
         for (size_t i = 0; i < decoded.size(); ++i) {
             uint16_t half[4];
@@ -707,42 +705,84 @@ std::string curvature_blend_rows(const gpu::Context& ctx, const MeshAccuracyOpti
             decoded[i] = glm::vec4(glm::unpackHalf1x16(half[0]), glm::unpackHalf1x16(half[1]),
                                    glm::unpackHalf1x16(half[2]), glm::unpackHalf1x16(half[3]));
         }
-        layers.push_back(scale * curvature);
-        images.push_back(std::move(decoded));
+        return decoded;
+    };
+    // The sky alone (the frame's SH less the direct lights', no direct light) over the background, and the
+    // direct lights alone (their own SH taken out again: nothing left in the SH) over nothing.
+    const engine::DirectionalSource& sun = frame.direct_lights.front();
+    engine::Frame sky = frame;
+    sky.direct_lights.clear();
+    for (const engine::DirectionalSource& light : frame.direct_lights) {
+        const engine::ShLighting delta =
+            engine::directional_light(light.direction, light.radiance, sky.lighting.bands);
+        for (size_t i = 0; i < sky.lighting.coefficients.size(); ++i) {
+            sky.lighting.coefficients[i] -= delta.coefficients[i];
+        }
     }
-    const PixelCurvatures k = torus_pixel_curvatures(scene, w, h, frame.direct_lights.front().direction);
+    engine::Frame direct = frame;
+    direct.lighting.coefficients.assign(direct.lighting.coefficients.size(), glm::vec3(0.0f));
+    for (const engine::DirectionalSource& light : frame.direct_lights) {
+        engine::accumulate(direct.lighting,
+                           engine::directional_light(light.direction, light.radiance, direct.lighting.bands));
+    }
+    std::vector<float> layers;
+    std::vector<std::vector<glm::vec4>> images;
+    std::vector<std::vector<glm::vec4>> sky_images;
+    std::vector<std::vector<glm::vec4>> direct_images;
+    for (const float scale : options.curvature_blend) {
+        const engine::FurAsset fur(ctx, bent_bake(ctx, bake, scale * curvature, name));
+        images.push_back(
+            decode(engine::render_to_image(ctx, renderer, target, mesh_gpu, fur, frame, background)));
+        sky_images.push_back(
+            decode(engine::render_to_image(ctx, renderer, target, mesh_gpu, fur, sky, background)));
+        direct_images.push_back(
+            decode(engine::render_to_image(ctx, renderer, target, mesh_gpu, fur, direct, glm::vec4(0.0f))));
+        layers.push_back(scale * curvature);
+    }
+    const PixelCurvatures k = torus_pixel_curvatures(scene, w, h, sun.direction);
+    // Pixel i of the layers' images blended at curvature c.
+    const auto blend = [&](const std::vector<std::vector<glm::vec4>>& set, size_t i, float c) {
+        if (!std::isfinite(c)) {
+            return set.front()[i];
+        }
+        size_t j = 0;
+        while (j + 1 < layers.size() && layers[j + 1] < c) {
+            ++j;
+        }
+        if (j + 1 == layers.size()) {
+            return set.back()[i];
+        }
+        const float f = std::clamp((c - layers[j]) / (layers[j + 1] - layers[j]), 0.0f, 1.0f);
+        return glm::mix(set[j][i], set[j + 1][i], f);
+    };
     std::string rows;
     std::string list;
     for (const float scale : options.curvature_blend) {
         list += (list.empty() ? "" : ", ") + number(scale, 3);
     }
+    engine::ReferenceImage blended;
+    blended.width = w;
+    blended.height = h;
+    blended.rgba.resize(size_t(w) * h);
     for (const auto& [key, label] :
          {std::pair(&k.mean, "mean curvature"), std::pair(&k.sun, "sun's curvature")}) {
-        engine::ReferenceImage blended;
-        blended.width = w;
-        blended.height = h;
-        blended.rgba.resize(size_t(w) * h);
         for (size_t i = 0; i < size_t(w) * h; ++i) {
-            const float c = (*key)[i];
-            glm::vec4 value = images.front()[i];
-            if (std::isfinite(c)) {
-                size_t j = 0;
-                while (j + 1 < layers.size() && layers[j + 1] < c) {
-                    ++j;
-                }
-                if (j + 1 < layers.size()) {
-                    const float f = std::clamp((c - layers[j]) / (layers[j + 1] - layers[j]), 0.0f, 1.0f);
-                    value = glm::mix(images[j][i], images[j + 1][i], f);
-                } else {
-                    value = images.back()[i];
-                }
-            }
-            blended.rgba[i] = value;
+            blended.rgba[i] = blend(images, i, (*key)[i]);
         }
         rows += table_row(
             name, std::string("PRT blended by the ") + label + " between bakes at " + list + " x default",
             "reference", engine::to_rgba16f(blended), reference, 0.0);
     }
+    for (size_t i = 0; i < size_t(w) * h; ++i) {
+        // The two parts' radiance adds; their alpha is the same fur's (the bends differ in light only).
+        const glm::vec4 sky_part = blend(sky_images, i, k.mean[i]);
+        blended.rgba[i] =
+            glm::vec4(glm::vec3(sky_part) + glm::vec3(blend(direct_images, i, k.sun[i])), sky_part.a);
+    }
+    rows += table_row(name,
+                      "PRT blended, the sky by the mean curvature and the sun by its own, between bakes at " +
+                          list + " x default",
+                      "reference", engine::to_rgba16f(blended), reference, 0.0);
     return rows;
 }
 
