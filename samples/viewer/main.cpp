@@ -332,6 +332,7 @@ struct Input {
     bool toggle_lod = false;
     bool toggle_fins = false;
     bool toggle_slab_march = false;
+    bool toggle_far_crossings = false;
     bool toggle_highlight = false;
     int length_steps = 0;
     int hair_count_steps = 0;
@@ -386,6 +387,10 @@ void on_char(GLFWwindow* window, unsigned int codepoint) {
     case 'm':
     case 'M':
         input.toggle_slab_march = !input.toggle_slab_march;
+        break;
+    case 'b':
+    case 'B':
+        input.toggle_far_crossings = !input.toggle_far_crossings;
         break;
     case 's':
     case 'S':
@@ -814,6 +819,10 @@ void Viewer::apply_fur_controls() {
         frame_.slab_march = !frame_.slab_march;
         title_stale_ = true;
     }
+    if (input_.toggle_far_crossings) {
+        frame_.far_crossings = !frame_.far_crossings;
+        title_stale_ = true;
+    }
     if (input_.toggle_highlight) {
         frame_.highlight.strength = frame_.highlight.strength > 0.0f
                                         ? 0.0f
@@ -1026,6 +1035,7 @@ void Viewer::update_title() {
     }
     title << (frame_.fins ? " | fins" : "");
     title << (frame_.slab_march ? " | slab march" : "");
+    title << (frame_.far_crossings ? " | far crossings" : "");
     if (frame_.highlight.strength > 0.0f) {
         title << " | highlight " << frame_.highlight.strength;
     }
