@@ -132,6 +132,16 @@ TEST_F(FarCrossingsTest, FringeTakesTheFursOpticalDepthAlongTheWholeChord) {
     EXPECT_NEAR(ratio(far), 1.0, 0.08);
     EXPECT_LT(worst, 0.08);
     EXPECT_LT(ratio(near), 0.85);
+
+    // The shell LOD's slabs over two levels each (8 shells over the 16 levels: no slab march, the levels
+    // composited inner first on the far side) give the same fringe.
+    frame.far_crossings = true;
+    frame.shells = 8;
+    const Fringe lod =
+        fringe_depths(engine::render_to_image(ctx(), renderer, target, mesh, fur, frame, white), reference);
+    ASSERT_GT(lod.shells.size(), 100u);
+    std::printf("fringe at 8 shells: optical depth, shells over reference: %.3f\n", ratio(lod));
+    EXPECT_NEAR(ratio(lod), 1.0, 0.08);
 }
 
 } // namespace
