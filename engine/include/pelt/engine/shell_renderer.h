@@ -147,7 +147,8 @@ struct Frame {
     // Fins at the silhouette edges (docs/rendering.md "Fins"), drawn before each draw's shells with the
     // shells' shading and opacity rule; not with ShellShading::floor (the floor is the shells' alone) or
     // without shells. On: measured closer to the reference on the torus and the sphere, the same on the
-    // plane, for about 4% of the paper's frame (docs/accuracy.md "Three meshes", docs/rendering.md "Fins").
+    // plane, for about 4% of the paper's frame, before the far crossings; with them 0.05 and 0.01 dB farther
+    // (docs/accuracy.md "Three meshes at 1024 x 768", docs/rendering.md "Fins").
     bool fins = true;
     // Under a medium opacity, each shell reads the fur (density, lobes, tint, hair direction) where the view
     // ray's light through its slab comes from instead of at the shell point, the top of the slab
