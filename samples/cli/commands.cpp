@@ -151,7 +151,7 @@ render    draw a mesh with shell fur, PRT-shaded, headless into OUT.png (sRGB, s
   --open-edges on|off  the direct lights enter the fur through the mesh's open boundary, where the
                     fur's side is (default on; a closed mesh has none; docs/rendering.md "Open edges")
   --far-crossings on|off  the shells' back faces drawn too, each the view ray's way out of its slab
-                    where it passes through the fur without meeting the skin (default on, medium
+                    where it passes through the fur without meeting the skin (default off, medium
                     opacity only; docs/rendering.md "Far crossings")
   --frames N        with --timings, the frames timed after the first (default 5)
   --timings         print {"device", "frame_ms", "passes": {"skin": {"gpu_ms", "counts"}, "shells": {...}},

@@ -94,7 +94,7 @@ Draws a mesh with shell fur, PRT-shaded, in a window (docs/viewer.md).
   --open-edges on|off  the direct lights enter the fur through the mesh's open boundary (default on,
                     as pelt render; a closed mesh has none)
   --far-crossings on|off  the shells' back faces drawn too, the view ray's way out of the fur (default
-                    on, as pelt render)
+                    off, as pelt render)
   --bends auto|one  without --fur: the fur baked at two curvatures where the mesh's spreads, blended
                     per fragment by the surface's own (default auto, as pelt render), or at its mean
                     alone (one)

@@ -267,17 +267,16 @@ TEST_F(RenderOptions, TimingsPrintOneJsonObject) {
         EXPECT_GE(gpu_ms.get<double>(), 0.0);
     }
     // The counts of one more frame (lavapipe has pipeline statistics): the shells' triangles are the
-    // skin's times the shells drawn, twice with the far crossings (their back faces, on by default), plus
-    // two per fin.
+    // skin's times the shells drawn (twice with the far crossings, off by default), plus two per fin.
     const json& skin_counts = j["passes"]["skin"]["counts"];
     const json& shell_counts = j["passes"]["shells"]["counts"];
     ASSERT_TRUE(skin_counts.is_object() && shell_counts.is_object()) << j.dump();
     EXPECT_GT(skin_counts.value("triangles_in", 0), 0) << j.dump();
     EXPECT_TRUE(j.value("fins", false)) << j.dump();
     EXPECT_GT(j.value("fins_drawn", 0), 0) << j.dump();
-    EXPECT_TRUE(j.value("far_crossings", false)) << j.dump();
+    EXPECT_FALSE(j.value("far_crossings", true)) << j.dump();
     EXPECT_EQ(shell_counts.value("triangles_in", 0),
-              2 * skin_counts.value("triangles_in", 0) * j.value("shells", 0) + 2 * j.value("fins_drawn", 0))
+              skin_counts.value("triangles_in", 0) * j.value("shells", 0) + 2 * j.value("fins_drawn", 0))
         << j.dump();
     EXPECT_GT(shell_counts.value("samples_written", 0), 0) << j.dump();
     EXPECT_GE(shell_counts.value("fragment_shader_invocations", 0), shell_counts.value("samples_written", 0))
@@ -607,9 +606,9 @@ TEST_F(RenderOptions, SlabMarch) {
     EXPECT_NE(bad.err.find("--slab-march"), std::string::npos) << bad.err;
 }
 
-// --far-crossings (docs/rendering.md "Far crossings"): on by default; off, the shells' back faces are not
-// drawn, so the fringe beyond the silhouettes thins and the image changes there; the coverage opacity draws
-// none either way; --timings names it; a value other than on or off is a usage error.
+// --far-crossings (docs/rendering.md "Far crossings"): off by default; on, the shells' back faces are drawn
+// too, so the fringe beyond the silhouettes thickens and the image changes there; the coverage opacity
+// draws none either way; --timings names it; a value other than on or off is a usage error.
 TEST_F(RenderOptions, FarCrossings) {
     const Image8 standard = rendered({}, "default.png");
     const Image8 on = rendered({"--far-crossings", "on"}, "on.png");
@@ -619,16 +618,17 @@ TEST_F(RenderOptions, FarCrossings) {
     const Image8 coverage_off =
         rendered({"--opacity", "coverage", "--far-crossings", "off"}, "coverage_off.png");
     ASSERT_FALSE(HasFailure());
-    EXPECT_EQ(difference(standard, on, 0).over, 0u);
-    EXPECT_GT(difference(standard, off, 2).over, 0u);
+    EXPECT_EQ(difference(standard, off, 0).over, 0u);
+    EXPECT_GT(difference(standard, on, 2).over, 0u);
     EXPECT_EQ(difference(coverage_on, coverage_off, 0).over, 0u);
     const Outcome timed = render({"--timings", "--frames", "1"}, "t.png");
     ASSERT_EQ(timed.status, 0) << timed.err;
-    EXPECT_TRUE(parse_timings(timed.out).value("far_crossings", false)) << timed.out;
-    const Outcome timed_off = render({"--far-crossings", "off", "--timings", "--frames", "1"}, "t.png");
-    ASSERT_EQ(timed_off.status, 0) << timed_off.err;
-    EXPECT_FALSE(parse_timings(timed_off.out).value("far_crossings", true)) << timed_off.out;
-    const Outcome timed_coverage = render({"--opacity", "coverage", "--timings", "--frames", "1"}, "t.png");
+    EXPECT_FALSE(parse_timings(timed.out).value("far_crossings", true)) << timed.out;
+    const Outcome timed_on = render({"--far-crossings", "on", "--timings", "--frames", "1"}, "t.png");
+    ASSERT_EQ(timed_on.status, 0) << timed_on.err;
+    EXPECT_TRUE(parse_timings(timed_on.out).value("far_crossings", false)) << timed_on.out;
+    const Outcome timed_coverage =
+        render({"--opacity", "coverage", "--far-crossings", "on", "--timings", "--frames", "1"}, "t.png");
     ASSERT_EQ(timed_coverage.status, 0) << timed_coverage.err;
     EXPECT_FALSE(parse_timings(timed_coverage.out).value("far_crossings", true)) << timed_coverage.out;
     const Outcome bad = render({"--far-crossings", "maybe"}, "t.png");

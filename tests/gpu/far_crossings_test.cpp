@@ -92,8 +92,8 @@ TEST_F(FarCrossingsTest, FringeTakesTheFursOpticalDepthAlongTheWholeChord) {
     frame.lighting.coefficients.assign(9, glm::vec3(0.0f)); // unlit: the shells add no light, only alpha
     frame.fur_length = layout.fur_length;
     frame.tiling = layout.tiling;
-    frame.fins = false;               // the shells' own opacity
-    ASSERT_TRUE(frame.far_crossings); // the default
+    frame.fins = false; // the shells' own opacity
+    frame.far_crossings = true;
     const std::vector<std::byte> with =
         engine::render_to_image(ctx(), renderer, target, mesh, fur, frame, white);
     frame.far_crossings = false;

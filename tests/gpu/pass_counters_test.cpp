@@ -77,9 +77,9 @@ TEST_F(PassCountersTest, CountTheSkinAndTheShells) {
     }
 
     // The floor over the shells: no discard, so (the plane seen from above, nothing hides a shell) every
-    // fragment is written; the triangles are the fur's, twice per shell: the front faces, and the far
-    // crossings' back faces (Frame::far_crossings), which the plane seen from above culls before any
-    // fragment.
+    // fragment is written; the triangles are the fur's, once per shell (without the far crossings, the
+    // default), and with them twice: their back faces too, which the plane seen from above culls before
+    // any fragment.
     engine::Frame floor = frame;
     floor.shading = engine::ShellShading::floor;
     engine::render_offscreen(ctx(), renderer, target, gpu_mesh, fur, floor, glm::vec4(0.0f), counted);
@@ -91,8 +91,7 @@ TEST_F(PassCountersTest, CountTheSkinAndTheShells) {
         (unsigned long long)skin_counts.last().samples_passed, skin_pixels,
         (unsigned long long)floor_counts.fragment_invocations,
         (unsigned long long)floor_counts.samples_passed);
-    ASSERT_TRUE(frame.far_crossings);
-    EXPECT_EQ(floor_counts.input_primitives, 2 * triangles * frame.shells);
+    EXPECT_EQ(floor_counts.input_primitives, triangles * frame.shells);
     EXPECT_GE(floor_counts.fragment_invocations, floor_counts.samples_passed);
     EXPECT_GE(floor_counts.samples_passed, skin_pixels * frame.shells / 2);
 

@@ -185,12 +185,15 @@ struct Frame {
     // part of the fur's column the ray crosses before it leaves (docs/rendering.md "Open edges"). Off: as if
     // the fur went on past the edges, as the tiled bake assumes. A closed mesh ignores it.
     bool open_edges = true;
-    // Under the medium opacity (ShellOpacity::medium), the shells' back faces are drawn too, after the front
+    // Under the medium opacity (ShellOpacity::medium), the shells' back faces are drawn too, before the front
     // faces and outer to inner, each standing for the view ray's crossing of its slab on the way out of the
     // fur (docs/rendering.md "Far crossings"): where a ray passes through the fur without meeting the skin
-    // (the fringe beyond a silhouette, the rim of a hole) its way out is fur as much as its way in. Off: the
-    // front faces alone, which count the way in and the deepest slab's climb out.
-    bool far_crossings = true;
+    // (the fringe beyond a silhouette, the rim of a hole) its way out is fur as much as its way in. Off (the
+    // default): the front faces alone, which count the way in and the deepest slab's climb out. On, the
+    // fringe's optical depth is the medium's (62% of it off) and the sphere and the torus read 0.33 and
+    // 0.10 dB closer to the reference, for +20% of the paper's shell pass and +34% of the Fox's on lavapipe
+    // (docs/accuracy.md "Far crossings"): not the default's trade there.
+    bool far_crossings = false;
 };
 
 // The most lights Frame::direct_lights takes (shaders/common/direct_light.h DIRECT_MAX_LIGHTS).
