@@ -646,7 +646,7 @@ void ShellRenderer::record(VkCommandBuffer cmd, const DrawTarget& target, const 
     fin_key.slab_march = 0;
     const VkPipeline fin_pipeline = fins ? pipeline(fin_key) : VK_NULL_HANDLE;
     // The far crossings: the shells' back faces, under the curved medium opacity whose slab paths they
-    // complete (and under the floor, which draws what the default draws).
+    // complete (and under the floor, which then draws the same geometry).
     PipelineKey far_key = shell_key;
     far_key.far_side = 1;
     const bool far_side = frame.far_crossings && frame.shells > 0 && opacity == shader::SHELL_OPACITY_MEDIUM;
@@ -877,9 +877,9 @@ void ShellRenderer::record_passes(VkCommandBuffer cmd, const DrawTarget& target,
     // shells, instance i = shell i, in order, so inner shells blend first: the depth order along the rays
     // that meet a fin, whose front-facing shell fragments lie between the eye and the fin at the skin's
     // silhouette (docs/rendering.md "Fins").
-    // Then the draw's far side, outer shell first (shell.vert): the ray's way out, over its way in (the
-    // order along a ray that leaves this draw's fur and meets fur or skin behind it, and alike in colour to
-    // the way in along one that does not).
+    // With the far crossings, before both the draw's far side, outer shell first (shell.vert): the ray's way
+    // out of the fur lies behind the fin at the silhouette and behind its way in (the depth order along a
+    // ray through the fringe; drawn over them instead, the dark far fur covered the lit near fur).
     if (shells.shells != VK_NULL_HANDLE) {
         for (size_t i = 0; i < mesh.draws().size(); ++i) {
             const MeshDraw& d = mesh.draws()[i];
