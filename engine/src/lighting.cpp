@@ -469,6 +469,17 @@ void accumulate(ShLighting& into, const ShLighting& other) {
     }
 }
 
+ShLighting without_lights(const ShLighting& lighting, std::span<const DirectionalSource> lights) {
+    ShLighting rest = lighting;
+    for (const DirectionalSource& light : lights) {
+        const ShLighting delta = directional_light(light.direction, light.radiance, rest.bands);
+        for (size_t i = 0; i < rest.coefficients.size(); ++i) {
+            rest.coefficients[i] -= delta.coefficients[i];
+        }
+    }
+    return rest;
+}
+
 EnvironmentMap builtin_sky(uint32_t width) {
     if (width < 4 || width % 2 != 0 || width > 16384) {
         throw Error("builtin_sky: width must be even and in [4, 16384], got " + std::to_string(width));

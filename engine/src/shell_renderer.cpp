@@ -332,16 +332,7 @@ int direct_variant(const Frame& frame, const FurAsset& fur) {
 // The lighting the SH product shades: Frame::lighting, less the SH of the direct lights when they are
 // shaded per fragment.
 ShLighting sh_lighting(const Frame& frame) {
-    ShLighting rest = frame.lighting;
-    if (direct_on(frame)) {
-        for (const DirectionalSource& light : frame.direct_lights) {
-            const ShLighting delta = directional_light(light.direction, light.radiance, rest.bands);
-            for (size_t i = 0; i < rest.coefficients.size(); ++i) {
-                rest.coefficients[i] -= delta.coefficients[i];
-            }
-        }
-    }
-    return rest;
+    return direct_on(frame) ? without_lights(frame.lighting, frame.direct_lights) : frame.lighting;
 }
 
 // The highlight's parameters as Highlight states them, else pelt::Error naming the field.
@@ -649,8 +640,7 @@ void ShellRenderer::record(VkCommandBuffer cmd, const DrawTarget& target, const 
     // complete (and under the floor, which then draws the same geometry).
     PipelineKey far_key = shell_key;
     far_key.far_side = 1;
-    const bool far_side = frame.far_crossings && frame.shells > 0 && opacity == shader::SHELL_OPACITY_MEDIUM;
-    const VkPipeline far_pipeline = far_side ? pipeline(far_key) : VK_NULL_HANDLE;
+    const VkPipeline far_pipeline = far_crossings_drawn(frame) ? pipeline(far_key) : VK_NULL_HANDLE;
 
     // What the SH product shades, once for the uniforms and the band table.
     const ShLighting sh = sh_lighting(frame);
@@ -748,13 +738,7 @@ void ShellRenderer::record_uniforms(VkCommandBuffer cmd, const Frame& frame, con
             uniforms.highlight_radiance[i] = glm::vec4(h.lights[i].radiance, 0.0f);
         }
         if (h.environment) {
-            ShLighting rest = frame.lighting;
-            for (const DirectionalSource& light : h.lights) {
-                const ShLighting delta = directional_light(light.direction, light.radiance, rest.bands);
-                for (size_t i = 0; i < rest.coefficients.size(); ++i) {
-                    rest.coefficients[i] -= delta.coefficients[i];
-                }
-            }
+            const ShLighting rest = without_lights(frame.lighting, h.lights);
             constexpr size_t kept =
                 size_t(shader::HIGHLIGHT_ENVIRONMENT_BANDS * shader::HIGHLIGHT_ENVIRONMENT_BANDS);
             for (size_t i = 0; i < std::min(rest.coefficients.size(), kept); ++i) {

@@ -711,14 +711,9 @@ std::string curvature_blend_rows(const gpu::Context& ctx, const MeshAccuracyOpti
     // direct lights alone (their own SH taken out again: nothing left in the SH) over nothing.
     const engine::DirectionalSource& sun = frame.direct_lights.front();
     engine::Frame sky = frame;
+    sky.lighting = engine::without_lights(frame.lighting, frame.direct_lights);
     sky.direct_lights.clear();
-    for (const engine::DirectionalSource& light : frame.direct_lights) {
-        const engine::ShLighting delta =
-            engine::directional_light(light.direction, light.radiance, sky.lighting.bands);
-        for (size_t i = 0; i < sky.lighting.coefficients.size(); ++i) {
-            sky.lighting.coefficients[i] -= delta.coefficients[i];
-        }
-    }
+    // The direct lights' own SH, which the renderer takes out again.
     engine::Frame direct = frame;
     direct.lighting.coefficients.assign(direct.lighting.coefficients.size(), glm::vec3(0.0f));
     for (const engine::DirectionalSource& light : frame.direct_lights) {

@@ -711,8 +711,7 @@ void print_render_timings(const gpu::Context& ctx, const RenderCommand& c, const
     j["open_edges"] =
         (j["direct_lights"].get<size_t>() > 0 || highlighted) && frame.open_edges && mesh.open_edges();
     // Whether the shells' back faces were drawn (the medium opacity's far crossings).
-    j["far_crossings"] =
-        frame.far_crossings && frame.shells > 0 && frame.opacity == engine::ShellOpacity::medium;
+    j["far_crossings"] = engine::far_crossings_drawn(frame);
     j["storage"] = enum_to_name(engine::precision_names, c.storage.precision);
     j["axes"] = enum_to_name(engine::axis_encoding_names, c.storage.axes);
     if (!fur_cache.empty()) {

@@ -304,9 +304,15 @@ PELT_FN float shell_view_curvature(vec3 dp_dx, vec3 dp_dy, vec3 dn_dx, vec3 dn_d
 // face where the ray leaves the slab (engine::Frame::far_crossings; counted at the entering shell instead,
 // in front of the slabs it lies behind, it measured 0.5 dB farther from the reference on the sphere and 3.2
 // dB in its silhouette band, docs/accuracy.md "The slab march").
+// shell_convex_floor: (R c)^2 - 2 R + 1, the discriminant of the ray's crossing with the inner sphere, >= 0
+// where it meets it (shell_far_crossing's test too).
+PELT_FN float shell_convex_floor(float radius, float c) {
+    const float a = radius * c;
+    return a * a - 2.0f * radius + 1.0f;
+}
 PELT_FN float shell_convex_path(float radius, float c) {
     const float a = radius * c;
-    const float disc = a * a - 2.0f * radius + 1.0f;
+    const float disc = shell_convex_floor(radius, c);
     // (2 R - 1) / (a + sqrt(disc)) = a - sqrt(disc) without the cancellation.
     return disc >= 0.0f ? (2.0f * radius - 1.0f) / (a + sqrt(disc)) : 2.0f * a;
 }
@@ -329,9 +335,12 @@ PELT_FN float shell_concave_path(float rho, float c) {
 // cos(theta) = c to the normal: shell_convex_path at R = 1 / curvature for a convex shell in
 // (SHELL_FLAT_CURVATURE, 1), shell_concave_path at rho = 1 / |curvature| for a concave one in (-1,
 // -SHELL_FLAT_CURVATURE), and a negative value otherwise (flat, a shell as tight as its slab, where the slab
-// is no sphere shell at all, or NaN): the caller's flat slab, 1 / c.
+// is no sphere shell at all, or NaN): the caller's flat slab, 1 / c. shell_convex_slab: the convex range.
+PELT_FN bool shell_convex_slab(float curvature) {
+    return curvature > SHELL_FLAT_CURVATURE && curvature < 1.0f;
+}
 PELT_FN float shell_bent_path(float curvature, float c) {
-    if (curvature > SHELL_FLAT_CURVATURE && curvature < 1.0f) {
+    if (shell_convex_slab(curvature)) {
         return shell_convex_path(1.0f / curvature, c);
     }
     if (curvature < -SHELL_FLAT_CURVATURE && curvature > -1.0f) {
@@ -349,12 +358,7 @@ PELT_FN float shell_bent_path(float curvature, float c) {
 // the front face it entered by, so the back face draws nothing. A concave or flat slab's ray always meets
 // its floor, as does a convex slab's outside (SHELL_FLAT_CURVATURE, 1).
 PELT_FN bool shell_far_crossing(float curvature, float c) {
-    if (curvature > SHELL_FLAT_CURVATURE && curvature < 1.0f) {
-        const float radius = 1.0f / curvature;
-        const float a = radius * c;
-        return a * a - 2.0f * radius + 1.0f >= 0.0f;
-    }
-    return true;
+    return !shell_convex_slab(curvature) || shell_convex_floor(1.0f / curvature, c) >= 0.0f;
 }
 
 // shell_path_ratio on a shell of curvature `curvature` per slab thickness: shell_bent_path at cos(theta) =

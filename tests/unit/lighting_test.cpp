@@ -200,6 +200,28 @@ TEST(Lighting, ExactDirectionalLightIsTheDeltaProjection) {
     }
 }
 
+// without_lights: the lighting less each light's exact projection, the rest kept: a sky and two lights,
+// less those two, is the sky to float rounding; less none, the lighting itself.
+TEST(Lighting, WithoutLightsLeavesTheRest) {
+    const std::vector<pelt::engine::DirectionalSource> lights = {
+        {glm::vec3(-0.4f, -0.6f, 0.7f), glm::vec3(1.0f, 0.96f, 0.9f)},
+        {glm::vec3(0.0f, 1.0f, 0.2f), glm::vec3(0.5f)}};
+    const ShLighting sky = pelt::engine::constant_ambient(glm::vec3(0.2f, 0.3f, 0.4f), 5);
+    ShLighting all = sky;
+    for (const auto& light : lights) {
+        pelt::engine::accumulate(all, pelt::engine::directional_light(light.direction, light.radiance, 5));
+    }
+    const ShLighting rest = pelt::engine::without_lights(all, lights);
+    ASSERT_EQ(rest.bands, 5u);
+    ASSERT_EQ(rest.coefficients.size(), sky.coefficients.size());
+    for (size_t i = 0; i < rest.coefficients.size(); ++i) {
+        for (int c = 0; c < 3; ++c) {
+            EXPECT_NEAR(rest.coefficients[i][c], sky.coefficients[i][c], 1e-6f) << i << " " << c;
+        }
+    }
+    EXPECT_EQ(pelt::engine::without_lights(all, {}).coefficients, all.coefficients);
+}
+
 TEST(Lighting, ConstantAmbientIsDcOnly) {
     const ShLighting sh = pelt::engine::constant_ambient(glm::vec3(1.0f, 0.5f, 0.25f), 3);
     ASSERT_EQ(sh.coefficients.size(), 9u);

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -100,6 +101,11 @@ ShLighting constant_ambient(glm::vec3 radiance, uint32_t bands);
 // into += other, coefficient by coefficient (the lighting of both light sources). Throws pelt::Error when
 // their band counts differ.
 void accumulate(ShLighting& into, const ShLighting& other);
+
+// `lighting` less each of `lights` as directional_light projects it (LightNormalization::exact) in the
+// lighting's bands: the rest of the light once those are shaded apart (engine::Frame::direct_lights, the
+// highlight's lights). The lights' directions must be finite and non-zero, as directional_light's.
+ShLighting without_lights(const ShLighting& lighting, std::span<const DirectionalSource> lights);
 
 // The built-in sky of `pelt render` (docs/lighting.md "Built-in sky"), an equirectangular map of
 // width x width / 2 pixels (width even, >= 4): radiance mix(horizon, zenith, z) above the horizon, and below

@@ -196,6 +196,12 @@ struct Frame {
     bool far_crossings = false;
 };
 
+// Whether a record of `frame` draws the shells' far crossings (Frame::far_crossings under the medium opacity,
+// with shells): what `pelt render --timings` reports as "far_crossings".
+inline bool far_crossings_drawn(const Frame& frame) {
+    return frame.far_crossings && frame.shells > 0 && frame.opacity == ShellOpacity::medium;
+}
+
 // The most lights Frame::direct_lights takes (shaders/common/direct_light.h DIRECT_MAX_LIGHTS).
 inline constexpr size_t direct_max_lights = 4;
 
